@@ -1,0 +1,392 @@
+//! Command-line interface: flags → config structs → library calls → human or JSON output.
+//! Owns exit codes: 0 ok, 1 bad input or files, 2 usage (clap), 3 no solution (IK).
+
+use clap::{Args, Parser, Subcommand};
+use mpao::io::robot::{RobotSource, load_robot};
+use mpao::math::{matrix_row_major, pose_distance, pose_from_xyz_quat, quat_xyzw};
+use mpao::robot::ik::{IkOptions, solve_with_restarts};
+use mpao::robot::Robot;
+use mpao::{Error, Result, panda};
+use serde_json::json;
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(name = "mpao", version, about = "Motion plans for articulating everyday objects: Franka Panda SeqIK, feasibility labels and Rerun recordings")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Robot description, kinematics and IK debugging commands.
+    Robot {
+        #[command(subcommand)]
+        command: RobotCommand,
+    },
+    /// The demo from the embedded default data (for now: a report of the embedded robot with an
+    /// FK/IK round trip).
+    Demo,
+}
+
+#[derive(Args, Debug, Clone, Default)]
+pub struct RobotArgs {
+    /// URDF file (default: the embedded Franka Panda on its column).
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// SRDF whose <disable_collisions> pairs are excluded from self-collision.
+    #[arg(long)]
+    pub srdf: Option<PathBuf>,
+    /// Directory searched for package://NAME/... (repeatable; ROS_PACKAGE_PATH is searched after).
+    #[arg(long = "package-path", value_name = "DIR")]
+    pub package_path: Vec<PathBuf>,
+    /// Base link of the chain (default: the URDF's root link).
+    #[arg(long)]
+    pub base_link: Option<String>,
+    /// Column height of the embedded Panda in metres (default 0.5).
+    #[arg(long)]
+    pub base_height: Option<f64>,
+}
+
+impl RobotArgs {
+    fn source(&self, tip: Option<&str>) -> RobotSource {
+        RobotSource {
+            urdf: self.urdf.clone(),
+            srdf: self.srdf.clone(),
+            package_paths: self.package_path.clone(),
+            base_height: self.base_height,
+            base_link: self.base_link.clone(),
+            tip: tip.map(str::to_string),
+            visual_meshes: false,
+        }
+    }
+}
+
+#[derive(Subcommand, Debug)]
+pub enum RobotCommand {
+    /// Joints in chain order with limits, links, frames and collision primitives.
+    Info {
+        #[command(flatten)]
+        robot: RobotArgs,
+        /// Tip frame of the chain (default: the robot's tool frame).
+        #[arg(long)]
+        tip: Option<String>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Forward kinematics of one or many configurations.
+    Fk {
+        #[command(flatten)]
+        robot: RobotArgs,
+        /// Joint values in chain order (see `robot info`), comma-separated, radians / metres.
+        #[arg(long, allow_hyphen_values = true, conflicts_with = "q_file", required_unless_present = "q_file")]
+        q: Option<String>,
+        /// File with one comma-separated configuration per line (# comments allowed).
+        #[arg(long)]
+        q_file: Option<PathBuf>,
+        /// Frame to report (default: the tip).
+        #[arg(long)]
+        frame: Option<String>,
+        /// Tip frame of the chain (default: the robot's tool frame).
+        #[arg(long)]
+        tip: Option<String>,
+        /// One JSON object per configuration, one per line.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Inverse kinematics for a 6-D target pose.
+    Ik {
+        #[command(flatten)]
+        robot: RobotArgs,
+        /// Target pose x,y,z,qx,qy,qz,qw in the base frame (m; unit quaternion).
+        #[arg(long, allow_hyphen_values = true)]
+        target: String,
+        /// Frame to place at the target (default: the tip).
+        #[arg(long)]
+        frame: Option<String>,
+        /// Initial configuration (default: the robot's home / ready pose).
+        #[arg(long, allow_hyphen_values = true)]
+        seed_q: Option<String>,
+        /// Random restarts after the seed fails.
+        #[arg(long, default_value_t = IkOptions::default().restarts)]
+        restarts: usize,
+        /// Seed of the random restarts.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Position tolerance (m).
+        #[arg(long, default_value_t = IkOptions::default().tol_position)]
+        tol_pos: f64,
+        /// Orientation tolerance (rad).
+        #[arg(long, default_value_t = IkOptions::default().tol_rotation)]
+        tol_rot: f64,
+        /// Iteration cap per attempt.
+        #[arg(long, default_value_t = IkOptions::default().max_iterations)]
+        max_iters: usize,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print the embedded Panda's URDF for a column height.
+    Urdf {
+        /// Column height (m).
+        #[arg(long, default_value_t = panda::DEFAULT_MOUNT_HEIGHT)]
+        base_height: f64,
+    },
+}
+
+/// Runs a command; Ok(code) is the exit code of a run that completed.
+pub fn run(cli: Cli) -> Result<i32> {
+    match cli.command {
+        Command::Robot { command } => robot_command(command),
+        Command::Demo => demo(),
+    }
+}
+
+fn parse_floats(s: &str, what: &str) -> Result<Vec<f64>> {
+    s.split(',')
+        .map(|t| {
+            let t = t.trim();
+            match t.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(Error::usage(format!("{what}: '{t}' is not a finite number"))),
+            }
+        })
+        .collect()
+}
+
+fn check_q(robot: &Robot, q: &[f64], what: &str) -> Result<()> {
+    if q.len() != robot.kin.dof() {
+        let names: Vec<_> = robot.kin.joints().iter().map(|j| j.name.as_str()).collect();
+        return Err(Error::usage(format!(
+            "{what}: {} values given, the chain has {} joints ({})",
+            q.len(),
+            robot.kin.dof(),
+            names.join(", ")
+        )));
+    }
+    Ok(())
+}
+
+fn load(args: &RobotArgs, tip: Option<&str>) -> Result<Robot> {
+    let (robot, warnings) = load_robot(&args.source(tip))?;
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(robot)
+}
+
+fn robot_command(cmd: RobotCommand) -> Result<i32> {
+    match cmd {
+        RobotCommand::Info { robot, tip, json } => {
+            let r = load(&robot, tip.as_deref())?;
+            let info = robot_info(&r);
+            if json {
+                println!("{}", serde_json::to_string_pretty(&info).expect("json"));
+            } else {
+                print_info(&r);
+            }
+            Ok(0)
+        }
+        RobotCommand::Fk { robot, q, q_file, frame, tip, json } => {
+            let r = load(&robot, tip.as_deref())?;
+            let configs: Vec<(String, Vec<f64>)> = match (q, q_file) {
+                (Some(q), _) => vec![("--q".to_string(), parse_floats(&q, "--q")?)],
+                (None, Some(f)) => {
+                    let text = std::fs::read_to_string(&f).map_err(|e| Error::io(&f, e))?;
+                    let mut out = Vec::new();
+                    for (i, line) in text.lines().enumerate() {
+                        let line = line.split('#').next().unwrap_or("").trim();
+                        if line.is_empty() {
+                            continue;
+                        }
+                        let what = format!("{}: line {}", f.display(), i + 1);
+                        out.push((what.clone(), parse_floats(line, &what)?));
+                    }
+                    out
+                }
+                (None, None) => unreachable!("clap requires --q or --q-file"),
+            };
+            let frame_name = frame.unwrap_or_else(|| r.kin.tip_name().to_string());
+            let fi = r.kin.frame_index(&frame_name).ok_or_else(|| {
+                Error::usage(format!("--frame '{frame_name}' is not a link below base '{}'", r.kin.base_name()))
+            })?;
+            for (what, q) in &configs {
+                check_q(&r, q, what)?;
+                if !r.kin.within_limits(q) {
+                    eprintln!("warning: {what}: configuration is outside the joint limits");
+                }
+                let t = r.kin.fk_all(q)[fi];
+                let tr = t.translation.vector;
+                if json {
+                    let o = json!({
+                        "frame": frame_name,
+                        "q": q,
+                        "matrix": matrix_row_major(&t),
+                        "translation": [tr.x, tr.y, tr.z],
+                        "quaternion_xyzw": quat_xyzw(&t),
+                    });
+                    println!("{o}");
+                } else {
+                    let qq = quat_xyzw(&t);
+                    println!(
+                        "{frame_name}: xyz = [{:.6}, {:.6}, {:.6}]  quat xyzw = [{:.6}, {:.6}, {:.6}, {:.6}]",
+                        tr.x, tr.y, tr.z, qq[0], qq[1], qq[2], qq[3]
+                    );
+                }
+            }
+            Ok(0)
+        }
+        RobotCommand::Ik { robot, target, frame, seed_q, restarts, seed, tol_pos, tol_rot, max_iters, json } => {
+            let r = load(&robot, frame.as_deref())?;
+            let v = parse_floats(&target, "--target")?;
+            if v.len() != 7 {
+                return Err(Error::usage(format!("--target: expected x,y,z,qx,qy,qz,qw (7 values), got {}", v.len())));
+            }
+            let goal = pose_from_xyz_quat([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]])
+                .ok_or_else(|| Error::usage("--target: the quaternion must be non-zero"))?;
+            let start = match seed_q {
+                Some(s) => {
+                    let q = parse_floats(&s, "--seed-q")?;
+                    check_q(&r, &q, "--seed-q")?;
+                    q
+                }
+                None => r.home.clone(),
+            };
+            for (name, v) in [("--tol-pos", tol_pos), ("--tol-rot", tol_rot)] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(Error::usage(format!("{name} must be a positive number")));
+                }
+            }
+            let opts = IkOptions { tol_position: tol_pos, tol_rotation: tol_rot, max_iterations: max_iters, restarts, seed, ..Default::default() };
+            let t0 = std::time::Instant::now();
+            let sol = solve_with_restarts(&r.kin, &goal, &start, &opts);
+            let dt = t0.elapsed();
+            let reached = r.kin.fk_tip(&sol.q);
+            let (pe, re) = pose_distance(&reached, &goal);
+            if json {
+                let o = json!({
+                    "frame": r.kin.tip_name(),
+                    "converged": sol.converged,
+                    "q": sol.q,
+                    "joints": r.kin.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>(),
+                    "position_error": pe,
+                    "rotation_error": re,
+                    "iterations": sol.iterations,
+                    "attempts": sol.attempts,
+                    "seed": seed,
+                    "time_us": dt.as_secs_f64() * 1e6,
+                });
+                println!("{o}");
+            } else {
+                let qs: Vec<String> = sol.q.iter().map(|v| format!("{v:.6}")).collect();
+                if sol.converged {
+                    println!("converged: q = {}", qs.join(","));
+                } else {
+                    println!("no solution within tolerance; best q = {}", qs.join(","));
+                }
+                println!(
+                    "residual: {:.3e} m, {:.3e} rad; {} iterations over {} attempts (seed {seed}); {:.0} us",
+                    pe, re, sol.iterations, sol.attempts, dt.as_secs_f64() * 1e6
+                );
+            }
+            Ok(if sol.converged { 0 } else { 3 })
+        }
+        RobotCommand::Urdf { base_height } => {
+            if !base_height.is_finite() || !(0.0..=3.0).contains(&base_height) {
+                return Err(Error::usage("--base-height: expected a column height in metres, 0 to 3"));
+            }
+            print!("{}", panda::urdf(base_height));
+            Ok(0)
+        }
+    }
+}
+
+fn robot_info(r: &Robot) -> serde_json::Value {
+    let kin = &r.kin;
+    let frames: Vec<_> = kin.frame_names().collect();
+    let shapes: Vec<_> = r
+        .collision
+        .frames
+        .iter()
+        .enumerate()
+        .flat_map(|(i, shapes)| {
+            let frame = frames[i];
+            shapes.iter().map(move |s| {
+                let t = s.origin.translation.vector;
+                let mut o = json!({"frame": frame, "shape": s.shape.kind(), "origin_xyz": [t.x, t.y, t.z], "origin_quaternion_xyzw": quat_xyzw(&s.origin)});
+                match &s.shape {
+                    mpao::geometry::Shape::Sphere { radius } => o["radius"] = json!(radius),
+                    mpao::geometry::Shape::Capsule { a, b, radius } => {
+                        o["radius"] = json!(radius);
+                        o["a"] = json!([a.x, a.y, a.z]);
+                        o["b"] = json!([b.x, b.y, b.z]);
+                    }
+                    mpao::geometry::Shape::Cuboid { half_extents: h } => o["half_extents"] = json!([h.x, h.y, h.z]),
+                    mpao::geometry::Shape::Cylinder { radius, half_length } => {
+                        o["radius"] = json!(radius);
+                        o["length"] = json!(2.0 * half_length);
+                    }
+                    mpao::geometry::Shape::Mesh { mesh, source } => {
+                        o["file"] = json!(source);
+                        o["triangles"] = json!(mesh.num_triangles());
+                    }
+                }
+                o
+            })
+        })
+        .collect();
+    json!({
+        "name": r.model.name,
+        "base": kin.base_name(),
+        "tip": kin.tip_name(),
+        "dof": kin.dof(),
+        "joints": kin.joints().iter().map(|j| json!({"name": j.name, "type": j.kind.name(), "lower": j.lower, "upper": j.upper})).collect::<Vec<_>>(),
+        "home": r.home,
+        "links": r.model.links.iter().map(|l| l.name.clone()).collect::<Vec<_>>(),
+        "frames": frames,
+        "collision_shapes": shapes,
+        "self_collision_pairs": r.collision.self_pairs.len(),
+        "excluded_pairs": r.collision.excluded.iter().map(|e| json!([frames[e.a], frames[e.b], e.reason])).collect::<Vec<_>>(),
+    })
+}
+
+fn print_info(r: &Robot) {
+    let kin = &r.kin;
+    println!("robot '{}': chain {} -> {}, {} joints", r.model.name, kin.base_name(), kin.tip_name(), kin.dof());
+    println!("{:<4} {:<24} {:<11} {:>10} {:>10}", "#", "joint", "type", "lower", "upper");
+    for (i, j) in kin.joints().iter().enumerate() {
+        println!("{:<4} {:<24} {:<11} {:>10.4} {:>10.4}", i, j.name, j.kind.name(), j.lower, j.upper);
+    }
+    let home: Vec<String> = r.home.iter().map(|v| format!("{v:.4}")).collect();
+    println!("home: {}", home.join(","));
+    println!("frames ({}): {}", kin.frame_names().count(), kin.frame_names().collect::<Vec<_>>().join(", "));
+    let frames: Vec<_> = kin.frame_names().collect();
+    println!("collision shapes: {}", r.collision.num_shapes());
+    for (i, shapes) in r.collision.frames.iter().enumerate() {
+        if !shapes.is_empty() {
+            let kinds: Vec<_> = shapes.iter().map(|s| s.shape.kind()).collect();
+            println!("  {:<22} {}", frames[i], kinds.join(", "));
+        }
+    }
+    println!("self-collision: {} pairs checked, {} excluded", r.collision.self_pairs.len(), r.collision.excluded.len());
+    for e in &r.collision.excluded {
+        println!("  {:<22} {:<22} {}", frames[e.a], frames[e.b], e.reason);
+    }
+}
+
+fn demo() -> Result<i32> {
+    let (r, _) = load_robot(&RobotSource::default())?;
+    print_info(&r);
+    let tip = r.kin.fk_tip(&r.home);
+    let t = tip.translation.vector;
+    let q = quat_xyzw(&tip);
+    println!("\nFK at home: {} at [{:.4}, {:.4}, {:.4}], quat xyzw [{:.4}, {:.4}, {:.4}, {:.4}]", r.kin.tip_name(), t.x, t.y, t.z, q[0], q[1], q[2], q[3]);
+    let goal = nalgebra::Translation3::new(0.1, 0.05, -0.1) * tip;
+    let sol = solve_with_restarts(&r.kin, &goal, &r.home, &IkOptions::default());
+    let (pe, re) = pose_distance(&r.kin.fk_tip(&sol.q), &goal);
+    println!(
+        "IK to a target 15 cm away: converged={} in {} iterations, residual {:.1e} m / {:.1e} rad",
+        sol.converged, sol.iterations, pe, re
+    );
+    println!("\n(The demo recording arrives with the inspector; see README.)");
+    Ok(if sol.converged { 0 } else { 3 })
+}

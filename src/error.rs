@@ -1,0 +1,35 @@
+//! Typed errors for user input. Every variant names the file (or `<embedded>`) and what is wrong,
+//! so the CLI can print one clear line and exit non-zero instead of panicking.
+
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be read at all (missing, permissions, ...).
+    #[error("{}: {source}", path.display())]
+    Io { path: PathBuf, source: std::io::Error },
+
+    /// A file was read but its content is unusable. `what` names the element or field.
+    #[error("{}: {what}: {msg}", path.display())]
+    Invalid { path: PathBuf, what: String, msg: String },
+
+    /// A request that does not fit the loaded data (unknown frame, wrong joint count, ...).
+    #[error("{0}")]
+    Usage(String),
+}
+
+impl Error {
+    pub fn io(path: impl AsRef<Path>, source: std::io::Error) -> Self {
+        Error::Io { path: path.as_ref().to_path_buf(), source }
+    }
+
+    pub fn invalid(path: impl AsRef<Path>, what: impl Into<String>, msg: impl Into<String>) -> Self {
+        Error::Invalid { path: path.as_ref().to_path_buf(), what: what.into(), msg: msg.into() }
+    }
+
+    pub fn usage(msg: impl Into<String>) -> Self {
+        Error::Usage(msg.into())
+    }
+}
+
+pub type Result<T> = std::result::Result<T, Error>;

@@ -1,0 +1,96 @@
+//! Plain geometry data shared by the robot, scenes and recordings: triangle meshes and the
+//! primitive shapes of collision models. No file formats here (see `io::mesh`).
+
+use crate::math::Pose;
+use nalgebra::{Point3, Vector3};
+use std::sync::Arc;
+
+/// An indexed triangle mesh. f32 positions: scans reach millions of triangles, and
+/// millimetre-level precision over a room is far below f32's resolution limit.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TriMesh {
+    pub positions: Vec<[f32; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+    /// Per-vertex colours (sRGB, 0..255), same length as `positions`, when the source has them.
+    pub vertex_colors: Option<Vec<[u8; 3]>>,
+}
+
+impl TriMesh {
+    pub fn num_triangles(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// Axis-aligned bounds (min, max); None for an empty mesh.
+    pub fn bounds(&self) -> Option<([f32; 3], [f32; 3])> {
+        let first = *self.positions.first()?;
+        let (mut lo, mut hi) = (first, first);
+        for p in &self.positions {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        Some((lo, hi))
+    }
+
+    /// Scales every vertex component-wise (URDF `<mesh scale>`).
+    pub fn scaled(mut self, s: [f64; 3]) -> Self {
+        for p in &mut self.positions {
+            for k in 0..3 {
+                p[k] = (p[k] as f64 * s[k]) as f32;
+            }
+        }
+        self
+    }
+
+    /// Appends another mesh, transforming its vertices.
+    pub fn append_transformed(&mut self, other: &TriMesh, pose: &Pose) {
+        let base = self.positions.len() as u32;
+        let colors_ok = self.vertex_colors.is_some() == other.vertex_colors.is_some() || self.positions.is_empty();
+        for p in &other.positions {
+            let w = pose * Point3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+            self.positions.push([w.x as f32, w.y as f32, w.z as f32]);
+        }
+        self.triangles.extend(other.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
+        match (&mut self.vertex_colors, &other.vertex_colors) {
+            (Some(c), Some(o)) if colors_ok => c.extend_from_slice(o),
+            (None, Some(o)) if base == 0 => self.vertex_colors = Some(o.clone()),
+            _ => self.vertex_colors = None,
+        }
+    }
+}
+
+/// A collision or visual shape in its own local frame.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Shape {
+    Sphere { radius: f64 },
+    /// Segment from `a` to `b` swept by a sphere of `radius` (a URDF `<capsule>` is along z,
+    /// centred, `length` between the sphere centres).
+    Capsule { a: Point3<f64>, b: Point3<f64>, radius: f64 },
+    /// Box with half extents along x, y, z, centred.
+    Cuboid { half_extents: Vector3<f64> },
+    /// Cylinder along z, centred.
+    Cylinder { radius: f64, half_length: f64 },
+    Mesh { mesh: Arc<TriMesh>, source: String },
+}
+
+impl Shape {
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Shape::Sphere { .. } => "sphere",
+            Shape::Capsule { .. } => "capsule",
+            Shape::Cuboid { .. } => "box",
+            Shape::Cylinder { .. } => "cylinder",
+            Shape::Mesh { .. } => "mesh",
+        }
+    }
+}
+
+/// A shape placed in a link frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacedShape {
+    pub origin: Pose,
+    pub shape: Shape,
+    /// RGBA colour from the URDF material, when given (visuals only).
+    pub rgba: Option<[f32; 4]>,
+}

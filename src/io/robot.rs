@@ -1,0 +1,62 @@
+//! Where a robot comes from: the embedded Panda (default) or a URDF file, with optional SRDF,
+//! package search path and chain overrides.
+
+use crate::error::{Error, Result};
+use crate::io::urdf::{LoadOptions, PackagePath, load_urdf_file, parse_srdf_disabled};
+use crate::panda;
+use crate::robot::Robot;
+use std::path::PathBuf;
+
+#[derive(Debug, Clone, Default)]
+pub struct RobotSource {
+    /// None: the embedded Panda on its column.
+    pub urdf: Option<PathBuf>,
+    pub srdf: Option<PathBuf>,
+    pub package_paths: Vec<PathBuf>,
+    /// Column height of the embedded Panda (m); None: `panda::DEFAULT_MOUNT_HEIGHT`.
+    pub base_height: Option<f64>,
+    pub base_link: Option<String>,
+    pub tip: Option<String>,
+    pub visual_meshes: bool,
+}
+
+/// The robot and the non-fatal warnings of loading it.
+pub fn load_robot(src: &RobotSource) -> Result<(Robot, Vec<String>)> {
+    let no_held = |_: &str| None;
+    match &src.urdf {
+        None => {
+            let h = src.base_height.unwrap_or(panda::DEFAULT_MOUNT_HEIGHT);
+            if !h.is_finite() || !(0.0..=3.0).contains(&h) {
+                return Err(Error::usage(format!("--base-height {h}: expected a column height in metres, 0 to 3")));
+            }
+            let mut model = panda::model(h)?;
+            if let Some(s) = &src.srdf {
+                model.disabled_collisions = read_srdf(s, &model)?;
+            }
+            let base = src.base_link.as_deref().unwrap_or(panda::BASE_LINK);
+            let tip = src.tip.as_deref().unwrap_or(panda::TIP_FRAME);
+            let robot = Robot::new(model, Some(base), Some(tip), Some(panda::READY.to_vec()), &no_held)?;
+            Ok((robot, Vec::new()))
+        }
+        Some(path) => {
+            if src.base_height.is_some() {
+                return Err(Error::usage("--base-height applies to the embedded Panda only (edit your URDF instead)"));
+            }
+            let opts = LoadOptions { package_path: PackagePath::from_env(&src.package_paths), visual_meshes: src.visual_meshes };
+            let loaded = load_urdf_file(path, &opts)?;
+            let mut model = loaded.model;
+            if let Some(s) = &src.srdf {
+                model.disabled_collisions = read_srdf(s, &model)?;
+            }
+            // A Panda description (same joint names) starts cold IK from Franka's ready pose.
+            let home = (model.joint_index("panda_joint1").is_some()).then(|| panda::READY.to_vec());
+            let robot = Robot::new(model, src.base_link.as_deref(), src.tip.as_deref(), home, &no_held)?;
+            Ok((robot, loaded.warnings))
+        }
+    }
+}
+
+fn read_srdf(path: &PathBuf, model: &crate::robot::RobotModel) -> Result<Vec<(String, String, String)>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_srdf_disabled(&text, path, model)
+}

@@ -1,0 +1,440 @@
+//! URDF (and SRDF) files → `RobotModel`.
+//!
+//! Two passes: roxmltree first checks the XML itself and the structure (element names, joint
+//! types, link references) so errors can name the line and element; urdf-rs then gives the typed
+//! description, which is validated (finite numbers, limits, one tree) and turned into the model.
+//! Mesh filenames are resolved relative to the URDF, as absolute paths, `file://` URIs, or
+//! `package://NAME/...` through the package search path (see `PackagePath`).
+
+use crate::error::{Error, Result};
+use crate::geometry::{PlacedShape, Shape, TriMesh};
+use crate::io::mesh;
+use crate::math::{Pose, pose_from_xyz_rpy};
+use crate::robot::model::{Joint, JointKind, Link, Mimic, RobotModel};
+use nalgebra::{Point3, Unit, Vector3};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Directories searched for `package://NAME/...`: the `--package-path` entries first, then
+/// `ROS_PACKAGE_PATH`. In each directory D, package NAME is `D/NAME`, or D itself when D is
+/// named NAME, or a folder named NAME up to three levels below D (as ROS crawls the path).
+#[derive(Debug, Clone, Default)]
+pub struct PackagePath {
+    pub dirs: Vec<PathBuf>,
+}
+
+impl PackagePath {
+    pub fn new(explicit: &[PathBuf], ros_package_path: Option<&str>) -> Self {
+        let mut dirs = explicit.to_vec();
+        if let Some(env) = ros_package_path {
+            dirs.extend(std::env::split_paths(env).filter(|p| !p.as_os_str().is_empty()));
+        }
+        PackagePath { dirs }
+    }
+
+    /// `explicit` plus the `ROS_PACKAGE_PATH` environment variable.
+    pub fn from_env(explicit: &[PathBuf]) -> Self {
+        Self::new(explicit, std::env::var("ROS_PACKAGE_PATH").ok().as_deref())
+    }
+
+    pub fn find_package(&self, name: &str) -> Option<PathBuf> {
+        for d in &self.dirs {
+            if d.file_name().is_some_and(|n| n == name) && d.is_dir() {
+                return Some(d.clone());
+            }
+            let direct = d.join(name);
+            if direct.is_dir() {
+                return Some(direct);
+            }
+        }
+        self.dirs.iter().find_map(|d| find_dir_named(d, name, 3))
+    }
+}
+
+fn find_dir_named(dir: &Path, name: &str, depth: usize) -> Option<PathBuf> {
+    if depth == 0 {
+        return None;
+    }
+    let mut entries: Vec<_> = std::fs::read_dir(dir).ok()?.flatten().map(|e| e.path()).filter(|p| p.is_dir()).collect();
+    entries.sort(); // deterministic choice when a name occurs twice
+    if let Some(hit) = entries.iter().find(|p| p.file_name().is_some_and(|n| n == name)) {
+        return Some(hit.clone());
+    }
+    entries.iter().find_map(|p| find_dir_named(p, name, depth - 1))
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct LoadOptions {
+    pub package_path: PackagePath,
+    /// Load visual meshes (collision meshes are always loaded).
+    pub visual_meshes: bool,
+}
+
+/// A loaded robot and what was noticed but not fatal (e.g. visual meshes in formats not read).
+#[derive(Debug, Clone)]
+pub struct LoadedRobot {
+    pub model: RobotModel,
+    pub warnings: Vec<String>,
+}
+
+pub fn load_urdf_file(path: &Path, opts: &LoadOptions) -> Result<LoadedRobot> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    parse_urdf(&text, path, &dir, opts)
+}
+
+/// Parses URDF text; `path` names it in errors, `dir` anchors relative mesh paths.
+pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<LoadedRobot> {
+    precheck(text, path)?;
+    let urdf = urdf_rs::read_from_string(text).map_err(|e| Error::invalid(path, "urdf", e.to_string()))?;
+    let mut loader = MeshLoader { path, dir, opts, cache: HashMap::new(), warnings: Vec::new() };
+
+    let mut links = Vec::with_capacity(urdf.links.len());
+    let mut index = HashMap::new();
+    for l in &urdf.links {
+        if index.insert(l.name.clone(), links.len()).is_some() {
+            return Err(Error::invalid(path, format!("link '{}'", l.name), "defined twice"));
+        }
+        let what = |kind: &str, i: usize| format!("link '{}' {kind} {}", l.name, i + 1);
+        let mut collisions = Vec::new();
+        for (i, c) in l.collision.iter().enumerate() {
+            let w = what("collision", i);
+            let origin = pose(path, &w, &c.origin)?;
+            if let Some(shape) = loader.shape(&w, &c.geometry, true)? {
+                collisions.push(PlacedShape { origin, shape, rgba: None });
+            }
+        }
+        let mut visuals = Vec::new();
+        for (i, v) in l.visual.iter().enumerate() {
+            let w = what("visual", i);
+            let origin = pose(path, &w, &v.origin)?;
+            if !opts.visual_meshes && matches!(v.geometry, urdf_rs::Geometry::Mesh { .. }) {
+                continue;
+            }
+            let rgba = v.material.as_ref().and_then(|m| m.color.as_ref()).map(|c| c.rgba.0.map(|x| x as f32));
+            if let Some(shape) = loader.shape(&w, &v.geometry, false)? {
+                visuals.push(PlacedShape { origin, shape, rgba });
+            }
+        }
+        links.push(Link { name: l.name.clone(), visuals, collisions });
+    }
+    let warnings = std::mem::take(&mut loader.warnings);
+
+    let mut joints = Vec::with_capacity(urdf.joints.len());
+    let mut joint_names = HashMap::new();
+    let mut has_parent = vec![None::<String>; links.len()];
+    for j in &urdf.joints {
+        let w = format!("joint '{}'", j.name);
+        if joint_names.insert(j.name.clone(), ()).is_some() {
+            return Err(Error::invalid(path, w, "defined twice"));
+        }
+        let link = |name: &str, role: &str| {
+            index.get(name).copied().ok_or_else(|| {
+                Error::invalid(path, &w, format!("{role} link '{name}' is not defined"))
+            })
+        };
+        let parent = link(&j.parent.link, "parent")?;
+        let child = link(&j.child.link, "child")?;
+        if let Some(other) = &has_parent[child] {
+            return Err(Error::invalid(
+                path,
+                &w,
+                format!("link '{}' already has parent joint '{other}' (a URDF must be a tree)", j.child.link),
+            ));
+        }
+        has_parent[child] = Some(j.name.clone());
+        let kind = match j.joint_type {
+            urdf_rs::JointType::Revolute => JointKind::Revolute,
+            urdf_rs::JointType::Continuous => JointKind::Continuous,
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+            urdf_rs::JointType::Fixed => JointKind::Fixed,
+            ref other => {
+                return Err(Error::invalid(
+                    path,
+                    &w,
+                    format!("joint type '{other:?}' is not supported (revolute, continuous, prismatic, fixed)").to_lowercase(),
+                ));
+            }
+        };
+        let origin = pose(path, &w, &j.origin)?;
+        let axis_v = Vector3::from(j.axis.xyz.0);
+        let axis = if kind.is_movable() {
+            if !finite(&j.axis.xyz.0) || axis_v.norm() < 1e-9 {
+                return Err(Error::invalid(path, format!("{w} axis"), format!("must be a finite non-zero vector, got {:?}", j.axis.xyz.0)));
+            }
+            Unit::new_normalize(axis_v)
+        } else {
+            Vector3::z_axis()
+        };
+        let limits = match kind {
+            JointKind::Revolute | JointKind::Prismatic => {
+                let (lo, hi) = (j.limit.lower, j.limit.upper);
+                if !lo.is_finite() || !hi.is_finite() || lo > hi {
+                    return Err(Error::invalid(
+                        path,
+                        format!("{w} limit"),
+                        format!("needs finite lower <= upper, got lower={lo} upper={hi}"),
+                    ));
+                }
+                (lo, hi)
+            }
+            JointKind::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+            JointKind::Fixed => (0.0, 0.0),
+        };
+        let mimic = match &j.mimic {
+            Some(m) => {
+                let (mult, off) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
+                if !mult.is_finite() || !off.is_finite() {
+                    return Err(Error::invalid(path, format!("{w} mimic"), "multiplier and offset must be finite"));
+                }
+                Some(Mimic { joint: m.joint.clone(), multiplier: mult, offset: off })
+            }
+            None => None,
+        };
+        joints.push(Joint { name: j.name.clone(), kind, parent, child, origin, axis, limits, mimic });
+    }
+
+    // Mimic references exist and do not loop.
+    for j in &joints {
+        let Some(m) = &j.mimic else { continue };
+        let mut seen = vec![j.name.as_str()];
+        let mut cur = m.joint.as_str();
+        loop {
+            let Some(mj) = joints.iter().find(|x| x.name == cur) else {
+                return Err(Error::invalid(path, format!("joint '{}' mimic", j.name), format!("mimicked joint '{cur}' is not defined")));
+            };
+            if seen.contains(&cur) {
+                return Err(Error::invalid(path, format!("joint '{}' mimic", j.name), "mimic references form a cycle"));
+            }
+            seen.push(cur);
+            match &mj.mimic {
+                Some(next) => cur = next.joint.as_str(),
+                None => break,
+            }
+        }
+    }
+
+    if links.is_empty() {
+        return Err(Error::invalid(path, "robot", "has no links"));
+    }
+    let roots: Vec<usize> = (0..links.len()).filter(|&i| has_parent[i].is_none()).collect();
+    let root = match roots.as_slice() {
+        [r] => *r,
+        [] => return Err(Error::invalid(path, "joints", "every link has a parent: the joints form a cycle")),
+        many => {
+            let names: Vec<_> = many.iter().map(|&i| links[i].name.as_str()).collect();
+            return Err(Error::invalid(
+                path,
+                "links",
+                format!("the links do not form one tree: {} have no parent joint ({})", many.len(), names.join(", ")),
+            ));
+        }
+    };
+    // With one root and one parent per link, a link that cannot reach the root sits on a cycle.
+    for start in 0..links.len() {
+        let mut l = start;
+        let mut steps = 0;
+        while l != root {
+            let j = joints.iter().find(|j| j.child == l).expect("non-root links have a parent");
+            l = j.parent;
+            steps += 1;
+            if steps > links.len() {
+                return Err(Error::invalid(path, format!("link '{}'", links[start].name), "is on a cycle of joints"));
+            }
+        }
+    }
+
+    Ok(LoadedRobot {
+        model: RobotModel { name: urdf.name, links, joints, root, disabled_collisions: Vec::new() },
+        warnings,
+    })
+}
+
+/// SRDF `<disable_collisions link1 link2 reason>` entries, checked against the model's links.
+pub fn parse_srdf_disabled(text: &str, path: &Path, model: &RobotModel) -> Result<Vec<(String, String, String)>> {
+    let doc = roxmltree::Document::parse(text).map_err(|e| Error::invalid(path, "xml", e.to_string()))?;
+    let mut out = Vec::new();
+    for n in doc.descendants().filter(|n| n.has_tag_name("disable_collisions")) {
+        let line = doc.text_pos_at(n.range().start).row;
+        let get = |a: &str| {
+            n.attribute(a).map(str::to_string).ok_or_else(|| {
+                Error::invalid(path, format!("line {line}: disable_collisions"), format!("missing attribute '{a}'"))
+            })
+        };
+        let (a, b) = (get("link1")?, get("link2")?);
+        for l in [&a, &b] {
+            if model.link_index(l).is_none() {
+                return Err(Error::invalid(path, format!("line {line}: disable_collisions"), format!("link '{l}' is not in the robot")));
+            }
+        }
+        out.push((a, b, n.attribute("reason").unwrap_or("").to_string()));
+    }
+    Ok(out)
+}
+
+fn finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+fn pose(path: &Path, what: &str, p: &urdf_rs::Pose) -> Result<Pose> {
+    if !finite(&p.xyz.0) || !finite(&p.rpy.0) {
+        return Err(Error::invalid(path, format!("{what} origin"), format!("non-finite xyz {:?} / rpy {:?}", p.xyz.0, p.rpy.0)));
+    }
+    Ok(pose_from_xyz_rpy(p.xyz.0, p.rpy.0))
+}
+
+/// Structure checks on the raw XML, with line numbers, before the typed parse.
+fn precheck(text: &str, path: &Path) -> Result<()> {
+    let doc = roxmltree::Document::parse(text).map_err(|e| Error::invalid(path, "xml", format!("malformed XML: {e}")))?;
+    let root = doc.root_element();
+    if !root.has_tag_name("robot") {
+        return Err(Error::invalid(path, "xml", format!("root element is <{}>, expected <robot>", root.tag_name().name())));
+    }
+    let line = |n: &roxmltree::Node| doc.text_pos_at(n.range().start).row;
+    for n in root.children().filter(|n| n.is_element()) {
+        let tag = n.tag_name().name();
+        if tag != "link" && tag != "joint" {
+            continue;
+        }
+        let Some(name) = n.attribute("name") else {
+            return Err(Error::invalid(path, format!("line {}: <{tag}>", line(&n)), "missing attribute 'name'"));
+        };
+        if tag == "joint" {
+            let w = format!("line {}: joint '{name}'", line(&n));
+            match n.attribute("type") {
+                None => return Err(Error::invalid(path, w, "missing attribute 'type'")),
+                Some("revolute" | "continuous" | "prismatic" | "fixed" | "floating" | "planar" | "spherical") => {}
+                Some(t) => {
+                    return Err(Error::invalid(
+                        path,
+                        w,
+                        format!("unknown joint type '{t}' (expected revolute, continuous, prismatic or fixed)"),
+                    ));
+                }
+            }
+            for role in ["parent", "child"] {
+                let link = n.children().find(|c| c.has_tag_name(role)).and_then(|c| c.attribute("link"));
+                if link.is_none() {
+                    return Err(Error::invalid(path, w, format!("missing <{role} link=\"...\"/>")));
+                }
+            }
+            let kind = n.attribute("type").unwrap_or("");
+            if matches!(kind, "revolute" | "prismatic") {
+                match n.children().find(|c| c.has_tag_name("limit")) {
+                    None => return Err(Error::invalid(path, w, format!("a {kind} joint needs a <limit> element"))),
+                    Some(l) if l.attribute("velocity").is_none() => {
+                        return Err(Error::invalid(path, format!("{w} limit"), "missing attribute 'velocity'"));
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+struct MeshLoader<'a> {
+    path: &'a Path,
+    dir: &'a Path,
+    opts: &'a LoadOptions,
+    cache: HashMap<PathBuf, Arc<TriMesh>>,
+    warnings: Vec<String>,
+}
+
+impl MeshLoader<'_> {
+    fn shape(&mut self, what: &str, g: &urdf_rs::Geometry, required: bool) -> Result<Option<Shape>> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(Error::invalid(self.path, format!("{what} geometry"), format!("{name} must be positive and finite, got {v}")))
+            }
+        };
+        Ok(Some(match g {
+            urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: positive("radius", *radius)? },
+            urdf_rs::Geometry::Box { size } => {
+                let s = [positive("box size x", size[0])?, positive("box size y", size[1])?, positive("box size z", size[2])?];
+                Shape::Cuboid { half_extents: Vector3::new(s[0], s[1], s[2]) / 2.0 }
+            }
+            urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
+                radius: positive("radius", *radius)?,
+                half_length: positive("length", *length)? / 2.0,
+            },
+            urdf_rs::Geometry::Capsule { radius, length } => {
+                let r = positive("radius", *radius)?;
+                let l = if *length == 0.0 { 0.0 } else { positive("length", *length)? };
+                Shape::Capsule { a: Point3::new(0.0, 0.0, -l / 2.0), b: Point3::new(0.0, 0.0, l / 2.0), radius: r }
+            }
+            urdf_rs::Geometry::Mesh { filename, scale } => {
+                let file = self.resolve(what, filename)?;
+                if !mesh::is_supported(&file) {
+                    if required {
+                        return Err(Error::invalid(
+                            self.path,
+                            format!("{what} mesh"),
+                            format!("'{filename}': only STL and OBJ collision meshes are supported"),
+                        ));
+                    }
+                    self.warnings.push(format!(
+                        "{}: {what}: visual mesh '{filename}' skipped (only STL and OBJ are read)",
+                        self.path.display()
+                    ));
+                    return Ok(None);
+                }
+                let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
+                if !finite(&s) || s.iter().any(|&x| x == 0.0) {
+                    return Err(Error::invalid(self.path, format!("{what} mesh"), format!("bad scale {s:?}")));
+                }
+                let key = file.clone();
+                let base = match self.cache.get(&key) {
+                    Some(m) => m.clone(),
+                    None => {
+                        let (m, _) = mesh::load_mesh(&file).map_err(|e| {
+                            Error::invalid(self.path, format!("{what} mesh '{filename}'"), e.to_string())
+                        })?;
+                        let m = Arc::new(m);
+                        self.cache.insert(key, m.clone());
+                        m
+                    }
+                };
+                let mesh = if s == [1.0; 3] { base } else { Arc::new((*base).clone().scaled(s)) };
+                Shape::Mesh { mesh, source: file.display().to_string() }
+            }
+        }))
+    }
+
+    fn resolve(&self, what: &str, filename: &str) -> Result<PathBuf> {
+        let err = |msg: String| Error::invalid(self.path, format!("{what} mesh"), msg);
+        let file = if let Some(rest) = filename.strip_prefix("package://") {
+            let (pkg, sub) = rest.split_once('/').unwrap_or((rest, ""));
+            let root = self.opts.package_path.find_package(pkg).or_else(|| {
+                // Fall back to an ancestor of the URDF named like the package (a package's own
+                // URDF usually lives inside it).
+                self.dir.ancestors().find(|a| a.file_name().is_some_and(|n| n == pkg)).map(Path::to_path_buf)
+            });
+            match root {
+                Some(r) => r.join(sub),
+                None => {
+                    return Err(err(format!(
+                        "'{filename}': package '{pkg}' not found (searched --package-path and ROS_PACKAGE_PATH: {})",
+                        if self.opts.package_path.dirs.is_empty() {
+                            "none given".to_string()
+                        } else {
+                            self.opts.package_path.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
+                        }
+                    )));
+                }
+            }
+        } else if let Some(abs) = filename.strip_prefix("file://") {
+            PathBuf::from(abs)
+        } else {
+            let p = Path::new(filename);
+            if p.is_absolute() { p.to_path_buf() } else { self.dir.join(p) }
+        };
+        if !file.is_file() {
+            return Err(err(format!("'{filename}': file not found ({})", file.display())));
+        }
+        Ok(file)
+    }
+}

@@ -1,0 +1,14 @@
+//! mpao: a re-implementation of "Predicting Motion Plans for Articulating Everyday Objects"
+//! (Gupta, Shepherd, Gupta; ICRA 2023) as an inspector.
+//!
+//! Data flows one way: files (`io`) → core structs (`robot`, `geometry`) → computation
+//! (kinematics, IK, Sequential IK) → results → recordings. The core does no I/O.
+
+pub mod error;
+pub mod geometry;
+pub mod io;
+pub mod math;
+pub mod panda;
+pub mod robot;
+
+pub use error::{Error, Result};

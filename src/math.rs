@@ -1,0 +1,61 @@
+//! Small pose helpers shared by kinematics, IK and the CLI. World frame: right-handed, z up,
+//! metres, radians.
+
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
+
+pub type Pose = Isometry3<f64>;
+
+/// URDF convention: fixed-axis roll-pitch-yaw, R = Rz(yaw) * Ry(pitch) * Rx(roll).
+pub fn pose_from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Pose {
+    Isometry3::from_parts(
+        Translation3::new(xyz[0], xyz[1], xyz[2]),
+        UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+    )
+}
+
+/// Pose from translation and quaternion given as (x, y, z, w); the quaternion is normalised.
+/// Returns None for a zero or non-finite quaternion.
+pub fn pose_from_xyz_quat(xyz: [f64; 3], q_xyzw: [f64; 4]) -> Option<Pose> {
+    let q = nalgebra::Quaternion::new(q_xyzw[3], q_xyzw[0], q_xyzw[1], q_xyzw[2]);
+    let n = q.norm();
+    if !n.is_finite() || n < 1e-12 || xyz.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    Some(Isometry3::from_parts(
+        Translation3::new(xyz[0], xyz[1], xyz[2]),
+        UnitQuaternion::new_unchecked(q / n),
+    ))
+}
+
+/// Quaternion of a pose as (x, y, z, w) with w >= 0 (one canonical sign, so outputs compare).
+pub fn quat_xyzw(p: &Pose) -> [f64; 4] {
+    let q = p.rotation.quaternion();
+    let s = if q.w < 0.0 { -1.0 } else { 1.0 };
+    [s * q.i, s * q.j, s * q.k, s * q.w]
+}
+
+/// The 4x4 homogeneous matrix of a pose, row-major.
+pub fn matrix_row_major(p: &Pose) -> [[f64; 4]; 4] {
+    let m = p.to_homogeneous();
+    let mut out = [[0.0; 4]; 4];
+    for (r, row) in out.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = m[(r, c)];
+        }
+    }
+    out
+}
+
+/// Error twist that moves `current` onto `target`, both in the world frame:
+/// (translation difference, rotation vector of target * current^-1).
+pub fn pose_error(target: &Pose, current: &Pose) -> Vector6<f64> {
+    let dp = target.translation.vector - current.translation.vector;
+    let dr = (target.rotation * current.rotation.inverse()).scaled_axis();
+    Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
+}
+
+/// Translation distance (m) and rotation angle (rad) between two poses.
+pub fn pose_distance(a: &Pose, b: &Pose) -> (f64, f64) {
+    let dp: Vector3<f64> = a.translation.vector - b.translation.vector;
+    (dp.norm(), a.rotation.angle_to(&b.rotation))
+}

@@ -1,0 +1,258 @@
+//! Inverse kinematics: Levenberg–Marquardt on the full 6-D pose error with joint limits, seeded
+//! random restarts for cold solves, and Sequential IK (each waypoint warm-started from the last).
+//!
+//! The damping follows Sugihara (2011): lambda = E + lambda_min with E the weighted squared
+//! error, so steps are cautious far from the target and Gauss–Newton-fast close to it.
+
+use super::kinematics::Kinematics;
+use crate::math::{Pose, pose_error};
+use nalgebra::{Matrix6, Matrix6xX, Vector6};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IkOptions {
+    /// Converged when the tip is within this distance of the target (m)...
+    pub tol_position: f64,
+    /// ...and within this angle (rad).
+    pub tol_rotation: f64,
+    /// Iteration cap of one local solve.
+    pub max_iterations: usize,
+    /// Extra attempts from random configurations after the seed fails (cold solves only).
+    pub restarts: usize,
+    /// Seed of the random restarts.
+    pub seed: u64,
+    /// Weight of the rotation error (per rad) against the position error (per m).
+    pub rotation_weight: f64,
+    /// Smallest damping, keeps steps bounded at singularities.
+    pub min_damping: f64,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        IkOptions {
+            tol_position: 1e-4,
+            tol_rotation: 1e-4,
+            max_iterations: 100,
+            restarts: 50,
+            seed: 0,
+            rotation_weight: 0.5,
+            min_damping: 1e-6,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IkSolution {
+    pub q: Vec<f64>,
+    pub converged: bool,
+    /// Remaining translation error (m) and rotation error (rad) at `q`.
+    pub position_error: f64,
+    pub rotation_error: f64,
+    /// Iterations over all attempts.
+    pub iterations: usize,
+    /// Local solves run (1 = the seed alone).
+    pub attempts: usize,
+}
+
+/// Reusable buffers, so hot loops (SeqIK over thousands of candidates) do not allocate.
+pub struct IkWorkspace {
+    jac: Matrix6xX<f64>,
+    q: Vec<f64>,
+    best: Vec<f64>,
+}
+
+impl IkWorkspace {
+    pub fn new(dof: usize) -> Self {
+        IkWorkspace { jac: Matrix6xX::zeros(dof), q: vec![0.0; dof], best: vec![0.0; dof] }
+    }
+}
+
+/// Outcome of one local solve; `ws.best` holds the best configuration found.
+#[derive(Debug, Clone, Copy)]
+struct Local {
+    converged: bool,
+    position_error: f64,
+    rotation_error: f64,
+    iterations: usize,
+}
+
+fn local_solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, ws: &mut IkWorkspace) -> Local {
+    let n = kin.dof();
+    ws.q.copy_from_slice(seed);
+    kin.clamp(&mut ws.q);
+    let w = opts.rotation_weight;
+    let weights = Vector6::new(1.0, 1.0, 1.0, w, w, w);
+    let mut best = (f64::INFINITY, 0.0, 0.0);
+    let mut stall = 0;
+    for it in 0..=opts.max_iterations {
+        let tip = kin.fk_jacobian(&ws.q, &mut ws.jac);
+        let e = pose_error(target, &tip);
+        let (pe, re) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
+        let we = e.component_mul(&weights);
+        let cost = 0.5 * we.dot(&we);
+        if cost < best.0 {
+            if cost < 0.98 * best.0 {
+                stall = 0;
+            }
+            best = (cost, pe, re);
+            ws.best.copy_from_slice(&ws.q);
+        } else {
+            stall += 1;
+        }
+        if pe <= opts.tol_position && re <= opts.tol_rotation {
+            ws.best.copy_from_slice(&ws.q);
+            return Local { converged: true, position_error: pe, rotation_error: re, iterations: it };
+        }
+        if it == opts.max_iterations || stall >= 12 {
+            return Local { converged: false, position_error: best.1, rotation_error: best.2, iterations: it };
+        }
+        // Weighted Jacobian rows; solve (J J^T + lambda I) y = e, dq = J^T y.
+        for r in 0..6 {
+            for c in 0..n {
+                ws.jac[(r, c)] *= weights[r];
+            }
+        }
+        let lambda = cost + opts.min_damping;
+        let mut a: Matrix6<f64> = &ws.jac * ws.jac.transpose();
+        for d in 0..6 {
+            a[(d, d)] += lambda;
+        }
+        let Some(ch) = a.cholesky() else {
+            return Local { converged: false, position_error: best.1, rotation_error: best.2, iterations: it };
+        };
+        let y = ch.solve(&we);
+        let dq = ws.jac.transpose() * y;
+        for (k, v) in ws.q.iter_mut().enumerate() {
+            *v += dq[k];
+        }
+        kin.clamp(&mut ws.q);
+    }
+    unreachable!("the loop returns at it == max_iterations")
+}
+
+/// One local solve from `seed` (a warm start). Deterministic.
+pub fn solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions) -> IkSolution {
+    let mut ws = IkWorkspace::new(kin.dof());
+    solve_in(kin, target, seed, opts, &mut ws)
+}
+
+pub fn solve_in(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, ws: &mut IkWorkspace) -> IkSolution {
+    let r = local_solve(kin, target, seed, opts, ws);
+    IkSolution {
+        q: ws.best.clone(),
+        converged: r.converged,
+        position_error: r.position_error,
+        rotation_error: r.rotation_error,
+        iterations: r.iterations,
+        attempts: 1,
+    }
+}
+
+/// A cold solve: from `seed`, then from up to `opts.restarts` random in-limit configurations drawn
+/// from a generator seeded with `opts.seed`. Returns the first converged solution, or the best.
+pub fn solve_with_restarts(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions) -> IkSolution {
+    let mut ws = IkWorkspace::new(kin.dof());
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let mut start = seed.to_vec();
+    let mut total = 0;
+    let mut best: Option<IkSolution> = None;
+    for attempt in 0..=opts.restarts {
+        if attempt > 0 {
+            start = random_configuration(kin, &mut rng);
+        }
+        let r = local_solve(kin, target, &start, opts, &mut ws);
+        total += r.iterations;
+        let better = best.as_ref().is_none_or(|b| {
+            r.position_error + opts.rotation_weight * r.rotation_error
+                < b.position_error + opts.rotation_weight * b.rotation_error
+        });
+        if r.converged || better {
+            best = Some(IkSolution {
+                q: ws.best.clone(),
+                converged: r.converged,
+                position_error: r.position_error,
+                rotation_error: r.rotation_error,
+                iterations: total,
+                attempts: attempt + 1,
+            });
+        }
+        if r.converged {
+            break;
+        }
+    }
+    let mut b = best.expect("at least one attempt");
+    b.iterations = total;
+    b
+}
+
+/// Uniform in the joint limits; continuous joints in [-pi, pi].
+pub fn random_configuration(kin: &Kinematics, rng: &mut impl Rng) -> Vec<f64> {
+    kin.joints()
+        .iter()
+        .map(|j| {
+            let (lo, hi) = (j.lower.max(-std::f64::consts::PI), j.upper.min(std::f64::consts::PI));
+            if hi > lo { rng.random_range(lo..=hi) } else { lo }
+        })
+        .collect()
+}
+
+/// Per-waypoint outcome of Sequential IK.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WaypointSolve {
+    pub converged: bool,
+    pub position_error: f64,
+    pub rotation_error: f64,
+    pub iterations: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeqIkResult {
+    /// Joint vectors of the waypoints solved so far (up to and including a failed one).
+    pub solutions: Vec<Vec<f64>>,
+    pub waypoints: Vec<WaypointSolve>,
+    /// Index (0-based) of the first waypoint that did not converge; None when all did.
+    pub first_failure: Option<usize>,
+}
+
+impl SeqIkResult {
+    pub fn succeeded(&self) -> bool {
+        self.first_failure.is_none()
+    }
+}
+
+/// Sequential IK: waypoint t is solved from the solution of t-1, the first from `theta0`. The
+/// initialization is the strategy, so no random restarts happen here; it stops at the first
+/// waypoint that does not converge.
+pub fn seq_ik(kin: &Kinematics, theta0: &[f64], targets: &[Pose], opts: &IkOptions) -> SeqIkResult {
+    let mut ws = IkWorkspace::new(kin.dof());
+    seq_ik_in(kin, theta0, targets, opts, &mut ws)
+}
+
+pub fn seq_ik_in(
+    kin: &Kinematics,
+    theta0: &[f64],
+    targets: &[Pose],
+    opts: &IkOptions,
+    ws: &mut IkWorkspace,
+) -> SeqIkResult {
+    let mut out = SeqIkResult { solutions: Vec::with_capacity(targets.len()), waypoints: Vec::new(), first_failure: None };
+    let mut seed = theta0.to_vec();
+    for (t, target) in targets.iter().enumerate() {
+        let r = local_solve(kin, target, &seed, opts, ws);
+        out.solutions.push(ws.best.clone());
+        out.waypoints.push(WaypointSolve {
+            converged: r.converged,
+            position_error: r.position_error,
+            rotation_error: r.rotation_error,
+            iterations: r.iterations,
+        });
+        if !r.converged {
+            out.first_failure = Some(t);
+            break;
+        }
+        seed.copy_from_slice(&ws.best);
+    }
+    out
+}

@@ -1,0 +1,358 @@
+//! Forward kinematics and the geometric Jacobian of a serial chain picked out of a robot tree.
+//!
+//! All poses are in the frame of the chosen base link; callers that place the robot in a world
+//! compose with the base pose themselves (one `Kinematics` then serves every base position).
+
+use super::model::{JointKind, RobotModel};
+use crate::error::{Error, Result};
+use crate::math::Pose;
+use nalgebra::{Isometry3, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3};
+
+/// Where a joint's position comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum QRef {
+    /// Index into the chain's joint vector.
+    Active(usize),
+    /// `multiplier * q[active] + offset`.
+    Mimic { active: usize, multiplier: f64, offset: f64 },
+    /// A movable joint off the chain (e.g. fingers), held at a fixed value.
+    Held(f64),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Motion {
+    Fixed,
+    Rotate(Unit<Vector3<f64>>, QRef),
+    Slide(Unit<Vector3<f64>>, QRef),
+}
+
+impl Motion {
+    #[inline]
+    fn pose(&self, q: &[f64]) -> Pose {
+        match *self {
+            Motion::Fixed => Pose::identity(),
+            Motion::Rotate(axis, r) => Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&axis, value(r, q)),
+            ),
+            Motion::Slide(axis, r) => Isometry3::from_parts(
+                Translation3::from(axis.into_inner() * value(r, q)),
+                UnitQuaternion::identity(),
+            ),
+        }
+    }
+}
+
+#[inline]
+fn value(r: QRef, q: &[f64]) -> f64 {
+    match r {
+        QRef::Active(i) => q[i],
+        QRef::Mimic { active, multiplier, offset } => multiplier * q[active] + offset,
+        QRef::Held(v) => v,
+    }
+}
+
+/// One link frame of the subtree below the base: `T = T_parent * origin * motion(q)`.
+#[derive(Debug, Clone)]
+struct Frame {
+    name: String,
+    parent: Option<usize>,
+    origin: Pose,
+    motion: Motion,
+}
+
+/// A step of the base-to-tip path with fixed transforms folded into the next joint.
+#[derive(Debug, Clone)]
+struct PathStep {
+    origin: Pose,
+    motion: Motion,
+}
+
+/// An independent degree of freedom of the chain, in chain order (base to tip).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainJoint {
+    pub name: String,
+    pub kind: JointKind,
+    pub lower: f64,
+    pub upper: f64,
+}
+
+#[derive(Debug, Clone)]
+pub struct Kinematics {
+    frames: Vec<Frame>,
+    /// Model link index of each frame (frames are in topological order, base first).
+    frame_link: Vec<usize>,
+    joints: Vec<ChainJoint>,
+    path: Vec<PathStep>,
+    tip_offset: Pose,
+    base: usize,
+    tip: usize,
+}
+
+impl Kinematics {
+    /// The chain from `base` to `tip` (link names). Movable joints on the path become the
+    /// chain's joints (mimic joints follow their master); movable joints off the path are held
+    /// at `held(name)` or, by default, at 0 clamped into their limits.
+    pub fn new(
+        model: &RobotModel,
+        base: &str,
+        tip: &str,
+        held: &dyn Fn(&str) -> Option<f64>,
+    ) -> Result<Self> {
+        let base_link = model
+            .link_index(base)
+            .ok_or_else(|| Error::usage(format!("base link '{base}' is not in robot '{}'", model.name)))?;
+        let tip_link = model
+            .link_index(tip)
+            .ok_or_else(|| Error::usage(format!("tip frame '{tip}' is not in robot '{}'", model.name)))?;
+
+        // Path from tip up to base, via parent joints.
+        let mut path_joints = Vec::new();
+        let mut l = tip_link;
+        while l != base_link {
+            let j = model.parent_joint(l).ok_or_else(|| {
+                Error::usage(format!("tip frame '{tip}' is not below base link '{base}'"))
+            })?;
+            path_joints.push(j);
+            l = model.joints[j].parent;
+        }
+        path_joints.reverse();
+
+        // Active joints: movable, on the path, not mimics of another joint.
+        let mut joints = Vec::new();
+        let mut active_of = vec![None; model.joints.len()];
+        for &j in &path_joints {
+            let mj = &model.joints[j];
+            if mj.kind.is_movable() && mj.mimic.is_none() {
+                active_of[j] = Some(joints.len());
+                joints.push(ChainJoint {
+                    name: mj.name.clone(),
+                    kind: mj.kind,
+                    lower: mj.limits.0,
+                    upper: mj.limits.1,
+                });
+            }
+        }
+
+        let held_value = |j: usize| {
+            let mj = &model.joints[j];
+            held(&mj.name).unwrap_or(0.0).clamp(mj.limits.0, mj.limits.1)
+        };
+        let qref = |j: usize| -> QRef {
+            let mj = &model.joints[j];
+            if let Some(a) = active_of[j] {
+                return QRef::Active(a);
+            }
+            if let Some(m) = &mj.mimic {
+                // Validated at load: the master exists and mimic chains are acyclic; a master
+                // that is itself a mimic is resolved by composing.
+                let (mut mult, mut off, mut master) = (m.multiplier, m.offset, model.joint_index(&m.joint));
+                let mut guard = 0;
+                while let Some(mi) = master {
+                    if let Some(a) = active_of[mi] {
+                        return QRef::Mimic { active: a, multiplier: mult, offset: off };
+                    }
+                    match &model.joints[mi].mimic {
+                        Some(mm) if guard < model.joints.len() => {
+                            off += mult * mm.offset;
+                            mult *= mm.multiplier;
+                            master = model.joint_index(&mm.joint);
+                            guard += 1;
+                        }
+                        _ => return QRef::Held(mult * held_value(mi) + off),
+                    }
+                }
+            }
+            QRef::Held(held_value(j))
+        };
+        let motion = |j: usize| -> Motion {
+            let mj = &model.joints[j];
+            match mj.kind {
+                JointKind::Fixed => Motion::Fixed,
+                JointKind::Revolute | JointKind::Continuous => Motion::Rotate(mj.axis, qref(j)),
+                JointKind::Prismatic => Motion::Slide(mj.axis, qref(j)),
+            }
+        };
+
+        // Frames of the whole subtree below base, breadth first.
+        let mut frames = vec![Frame {
+            name: model.links[base_link].name.clone(),
+            parent: None,
+            origin: Pose::identity(),
+            motion: Motion::Fixed,
+        }];
+        let mut frame_link = vec![base_link];
+        let mut head = 0;
+        while head < frames.len() {
+            let parent_link = frame_link[head];
+            for (j, mj) in model.joints.iter().enumerate() {
+                if mj.parent == parent_link {
+                    frames.push(Frame {
+                        name: model.links[mj.child].name.clone(),
+                        parent: Some(head),
+                        origin: mj.origin,
+                        motion: motion(j),
+                    });
+                    frame_link.push(mj.child);
+                }
+            }
+            head += 1;
+        }
+
+        // Base-to-tip path with fixed joints folded into the following step.
+        let mut path = Vec::new();
+        let mut acc = Pose::identity();
+        for &j in &path_joints {
+            let mj = &model.joints[j];
+            acc *= mj.origin;
+            match motion(j) {
+                Motion::Fixed => {}
+                m => {
+                    path.push(PathStep { origin: acc, motion: m });
+                    acc = Pose::identity();
+                }
+            }
+        }
+        let tip = frame_link.iter().position(|&l| l == tip_link).expect("tip is below base");
+        Ok(Kinematics { frames, frame_link, joints, path, tip_offset: acc, base: 0, tip })
+    }
+
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    pub fn joints(&self) -> &[ChainJoint] {
+        &self.joints
+    }
+
+    pub fn lower(&self) -> Vec<f64> {
+        self.joints.iter().map(|j| j.lower).collect()
+    }
+
+    pub fn upper(&self) -> Vec<f64> {
+        self.joints.iter().map(|j| j.upper).collect()
+    }
+
+    pub fn within_limits(&self, q: &[f64]) -> bool {
+        q.len() == self.dof() && self.joints.iter().zip(q).all(|(j, &v)| v >= j.lower && v <= j.upper)
+    }
+
+    /// Clamps each joint into its limits.
+    pub fn clamp(&self, q: &mut [f64]) {
+        for (j, v) in self.joints.iter().zip(q.iter_mut()) {
+            *v = v.clamp(j.lower, j.upper);
+        }
+    }
+
+    pub fn base_name(&self) -> &str {
+        &self.frames[self.base].name
+    }
+
+    pub fn tip_name(&self) -> &str {
+        &self.frames[self.tip].name
+    }
+
+    /// Names of all link frames below the base (including it), in the order `fk_all` returns.
+    pub fn frame_names(&self) -> impl Iterator<Item = &str> {
+        self.frames.iter().map(|f| f.name.as_str())
+    }
+
+    pub fn frame_index(&self, name: &str) -> Option<usize> {
+        self.frames.iter().position(|f| f.name == name)
+    }
+
+    /// Model link index of frame `i`.
+    pub fn frame_link(&self, i: usize) -> usize {
+        self.frame_link[i]
+    }
+
+    pub fn frame_parent(&self, i: usize) -> Option<usize> {
+        self.frames[i].parent
+    }
+
+    /// Poses of every frame (see `frame_names`), written into `out` (resized as needed).
+    pub fn fk_all_into(&self, q: &[f64], out: &mut Vec<Pose>) {
+        debug_assert_eq!(q.len(), self.dof());
+        out.clear();
+        for f in &self.frames {
+            let local = f.origin * f.motion.pose(q);
+            let t = match f.parent {
+                Some(p) => out[p] * local,
+                None => local,
+            };
+            out.push(t);
+        }
+    }
+
+    pub fn fk_all(&self, q: &[f64]) -> Vec<Pose> {
+        let mut out = Vec::with_capacity(self.frames.len());
+        self.fk_all_into(q, &mut out);
+        out
+    }
+
+    /// Pose of the tip frame.
+    #[inline]
+    pub fn fk_tip(&self, q: &[f64]) -> Pose {
+        let mut t = Pose::identity();
+        for s in &self.path {
+            t = t * s.origin * s.motion.pose(q);
+        }
+        t * self.tip_offset
+    }
+
+    /// Tip pose and geometric Jacobian (rows: linear velocity, angular velocity, both in the base
+    /// frame; columns: chain joints).
+    pub fn fk_jacobian(&self, q: &[f64], jac: &mut Matrix6xX<f64>) -> Pose {
+        debug_assert_eq!(jac.ncols(), self.dof());
+        // Axis (world) and origin of every path step, then the tip, then the columns.
+        let mut axes: [(Vector3<f64>, Vector3<f64>, Motion); 16] = [(Vector3::zeros(), Vector3::zeros(), Motion::Fixed); 16];
+        let n = self.path.len();
+        let mut heap = Vec::new();
+        let store: &mut [(Vector3<f64>, Vector3<f64>, Motion)] = if n <= 16 {
+            &mut axes[..n]
+        } else {
+            heap.resize(n, (Vector3::zeros(), Vector3::zeros(), Motion::Fixed));
+            &mut heap[..]
+        };
+        let mut t = Pose::identity();
+        for (s, slot) in self.path.iter().zip(store.iter_mut()) {
+            t *= s.origin;
+            let axis = match s.motion {
+                Motion::Rotate(a, _) | Motion::Slide(a, _) => t.rotation * a.into_inner(),
+                Motion::Fixed => Vector3::zeros(),
+            };
+            *slot = (axis, t.translation.vector, s.motion);
+            t *= s.motion.pose(q);
+        }
+        let tip = t * self.tip_offset;
+        jac.fill(0.0);
+        let p = tip.translation.vector;
+        for (axis, o, m) in store.iter() {
+            let (col, scale, rot) = match *m {
+                Motion::Rotate(_, r) => match r {
+                    QRef::Active(i) => (i, 1.0, true),
+                    QRef::Mimic { active, multiplier, .. } => (active, multiplier, true),
+                    QRef::Held(_) => continue,
+                },
+                Motion::Slide(_, r) => match r {
+                    QRef::Active(i) => (i, 1.0, false),
+                    QRef::Mimic { active, multiplier, .. } => (active, multiplier, false),
+                    QRef::Held(_) => continue,
+                },
+                Motion::Fixed => continue,
+            };
+            let (lin, ang) = if rot { (axis.cross(&(p - o)), *axis) } else { (*axis, Vector3::zeros()) };
+            for k in 0..3 {
+                jac[(k, col)] += scale * lin[k];
+                jac[(k + 3, col)] += scale * ang[k];
+            }
+        }
+        tip
+    }
+
+    pub fn jacobian(&self, q: &[f64]) -> Matrix6xX<f64> {
+        let mut j = Matrix6xX::zeros(self.dof());
+        self.fk_jacobian(q, &mut j);
+        j
+    }
+}

@@ -1,0 +1,104 @@
+//! A robot description as plain data: links, joints and the tree they form. Built from URDF by
+//! `io::urdf`, validated there; kinematics (`Kinematics`) is derived from it.
+
+use crate::geometry::PlacedShape;
+use crate::math::Pose;
+use nalgebra::{Unit, Vector3};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    Revolute,
+    /// Revolute without limits.
+    Continuous,
+    Prismatic,
+    Fixed,
+}
+
+impl JointKind {
+    pub fn is_movable(self) -> bool {
+        !matches!(self, JointKind::Fixed)
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+            JointKind::Fixed => "fixed",
+        }
+    }
+}
+
+/// `q_this = multiplier * q_joint + offset`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mimic {
+    pub joint: String,
+    pub multiplier: f64,
+    pub offset: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    pub parent: usize,
+    pub child: usize,
+    /// Pose of the child link frame in the parent link frame at q = 0.
+    pub origin: Pose,
+    pub axis: Unit<Vector3<f64>>,
+    /// (lower, upper); infinite for continuous joints.
+    pub limits: (f64, f64),
+    pub mimic: Option<Mimic>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    pub name: String,
+    pub visuals: Vec<PlacedShape>,
+    pub collisions: Vec<PlacedShape>,
+}
+
+/// A validated tree: every link but the root has exactly one parent joint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotModel {
+    pub name: String,
+    pub links: Vec<Link>,
+    pub joints: Vec<Joint>,
+    pub root: usize,
+    /// Link pairs never checked against each other for self-collision (by name, unordered),
+    /// beyond the adjacent pairs that are always excluded.
+    pub disabled_collisions: Vec<(String, String, String)>,
+}
+
+impl RobotModel {
+    pub fn link_index(&self, name: &str) -> Option<usize> {
+        self.links.iter().position(|l| l.name == name)
+    }
+
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    /// The joint whose child is `link`, if any.
+    pub fn parent_joint(&self, link: usize) -> Option<usize> {
+        self.joints.iter().position(|j| j.child == link)
+    }
+
+    /// Default tip: the deepest link, preferring a name that says it is a tool frame.
+    pub fn default_tip(&self) -> usize {
+        for hint in ["tcp", "tool0", "ee_link", "end_effector"] {
+            if let Some(i) = self.links.iter().position(|l| l.name.ends_with(hint)) {
+                return i;
+            }
+        }
+        let depth = |mut l: usize| {
+            let mut d = 0;
+            while let Some(j) = self.parent_joint(l) {
+                l = self.joints[j].parent;
+                d += 1;
+            }
+            d
+        };
+        (0..self.links.len()).max_by_key(|&l| (depth(l), std::cmp::Reverse(l))).unwrap_or(self.root)
+    }
+}
