@@ -291,9 +291,7 @@ fn robot_command(cmd: RobotCommand) -> Result<i32> {
             Ok(if sol.converged { 0 } else { 3 })
         }
         RobotCommand::Urdf { base_height } => {
-            if !base_height.is_finite() || !(0.0..=3.0).contains(&base_height) {
-                return Err(Error::usage("--base-height: expected a column height in metres, 0 to 3"));
-            }
+            panda::check_mount_height(base_height)?;
             print!("{}", panda::urdf(base_height));
             Ok(0)
         }

@@ -50,12 +50,25 @@ pub fn matrix_row_major(p: &Pose) -> [[f64; 4]; 4] {
 /// (translation difference, rotation vector of target * current^-1).
 pub fn pose_error(target: &Pose, current: &Pose) -> Vector6<f64> {
     let dp = target.translation.vector - current.translation.vector;
-    let dr = (target.rotation * current.rotation.inverse()).scaled_axis();
+    let dr = rotation_vector(&(target.rotation * current.rotation.inverse()));
     Vector6::new(dp.x, dp.y, dp.z, dr.x, dr.y, dr.z)
 }
 
 /// Translation distance (m) and rotation angle (rad) between two poses.
 pub fn pose_distance(a: &Pose, b: &Pose) -> (f64, f64) {
     let dp: Vector3<f64> = a.translation.vector - b.translation.vector;
-    (dp.norm(), a.rotation.angle_to(&b.rotation))
+    (dp.norm(), rotation_vector(&(a.rotation * b.rotation.inverse())).norm())
+}
+
+/// Axis * angle of a rotation, angle in [0, pi]. Uses atan2, which stays exact for tiny angles
+/// where acos of the quaternion's w loses half the digits.
+pub fn rotation_vector(r: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let q = r.quaternion();
+    let (w, v) = if q.w < 0.0 { (-q.w, -q.vector()) } else { (q.w, q.vector().into_owned()) };
+    let s = v.norm();
+    if s < 1e-300 {
+        return Vector3::zeros();
+    }
+    let angle = 2.0 * s.atan2(w);
+    v * (angle / s)
 }

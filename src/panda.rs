@@ -122,6 +122,15 @@ fn link_xml(out: &mut String, name: &str) {
     let _ = writeln!(out, "  </link>");
 }
 
+/// Column heights the model supports (m): above the floor gap, at most 3 m.
+pub fn check_mount_height(h: f64) -> Result<()> {
+    if h.is_finite() && h >= 0.05 && h <= 3.0 {
+        Ok(())
+    } else {
+        Err(crate::Error::usage(format!("--base-height {h}: expected a column height in metres, 0.05 to 3")))
+    }
+}
+
 /// The URDF text for a column of height `mount_height` (m).
 pub fn urdf(mount_height: f64) -> String {
     let h = mount_height;

@@ -26,9 +26,7 @@ pub fn load_robot(src: &RobotSource) -> Result<(Robot, Vec<String>)> {
     match &src.urdf {
         None => {
             let h = src.base_height.unwrap_or(panda::DEFAULT_MOUNT_HEIGHT);
-            if !h.is_finite() || !(0.0..=3.0).contains(&h) {
-                return Err(Error::usage(format!("--base-height {h}: expected a column height in metres, 0 to 3")));
-            }
+            panda::check_mount_height(h)?;
             let mut model = panda::model(h)?;
             if let Some(s) = &src.srdf {
                 model.disabled_collisions = read_srdf(s, &model)?;

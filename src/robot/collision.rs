@@ -67,3 +67,65 @@ impl CollisionModel {
         self.frames.iter().map(Vec::len).sum()
     }
 }
+
+/// parry shapes of a collision model, converted once (f32 as parry3d uses).
+pub struct ParryModel {
+    /// Per frame: (pose of the shape in the frame, shape).
+    pub frames: Vec<Vec<(crate::math::Pose, parry3d::shape::SharedShape)>>,
+}
+
+/// Converts a core shape. Link meshes become their convex hull: robot link meshes are close to
+/// convex and parry tests convex pairs exactly. Cylinders are along z here, along y in parry.
+pub fn to_parry(s: &PlacedShape) -> Option<(crate::math::Pose, parry3d::shape::SharedShape)> {
+    use crate::geometry::Shape;
+    use parry3d::math::Vector as V;
+    use parry3d::shape::SharedShape;
+    let p = |x: &nalgebra::Point3<f64>| V::new(x.x as f32, x.y as f32, x.z as f32);
+    Some(match &s.shape {
+        Shape::Sphere { radius } => (s.origin, SharedShape::ball(*radius as f32)),
+        Shape::Capsule { a, b, radius } => (s.origin, SharedShape::capsule(p(a), p(b), *radius as f32)),
+        Shape::Cuboid { half_extents: h } => (s.origin, SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32)),
+        Shape::Cylinder { radius, half_length } => {
+            let y_to_z = nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+            (s.origin * nalgebra::Isometry3::from_parts(nalgebra::Translation3::identity(), y_to_z), SharedShape::cylinder(*half_length as f32, *radius as f32))
+        }
+        Shape::Mesh { mesh, .. } => {
+            let pts: Vec<V> = mesh.positions.iter().map(|v| V::new(v[0], v[1], v[2])).collect();
+            (s.origin, SharedShape::convex_hull(&pts)?)
+        }
+    })
+}
+
+/// parry pose of a core pose.
+pub fn parry_pose(p: &crate::math::Pose) -> parry3d::math::Pose {
+    let t = p.translation.vector;
+    let q = p.rotation.quaternion();
+    parry3d::math::Pose::from_parts(
+        parry3d::math::Vector::new(t.x as f32, t.y as f32, t.z as f32),
+        parry3d::math::Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32),
+    )
+}
+
+impl ParryModel {
+    pub fn new(model: &CollisionModel) -> Self {
+        ParryModel { frames: model.frames.iter().map(|fs| fs.iter().filter_map(to_parry).collect()).collect() }
+    }
+
+    /// Non-excluded frame pairs whose shapes intersect, given every frame's pose.
+    pub fn self_collisions(&self, model: &CollisionModel, frame_poses: &[crate::math::Pose]) -> Vec<(usize, usize)> {
+        let mut hits = Vec::new();
+        for &(a, b) in &model.self_pairs {
+            let touching = self.frames[a].iter().any(|(oa, sa)| {
+                let pa = parry_pose(&(frame_poses[a] * oa));
+                self.frames[b].iter().any(|(ob, sb)| {
+                    let pb = parry_pose(&(frame_poses[b] * ob));
+                    parry3d::query::intersection_test(&pa, sa.as_ref(), &pb, sb.as_ref()).is_ok_and(|r| r.intersecting)
+                })
+            });
+            if touching {
+                hits.push((a, b));
+            }
+        }
+        hits
+    }
+}

@@ -122,8 +122,27 @@ fn local_solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, 
         let Some(ch) = a.cholesky() else {
             return Local { converged: false, position_error: best.1, rotation_error: best.2, iterations: it };
         };
-        let y = ch.solve(&we);
-        let dq = ws.jac.transpose() * y;
+        let mut dq = ws.jac.transpose() * ch.solve(&we);
+        // Joints resting on a limit that the step pushes further out are frozen for this step
+        // and the step is re-solved without them, so the other joints take up the motion
+        // (a plain clamp would stall here).
+        let mut frozen = false;
+        for (c, j) in kin.joints().iter().enumerate() {
+            let q = ws.q[c];
+            if (q <= j.lower && dq[c] < 0.0) || (q >= j.upper && dq[c] > 0.0) {
+                ws.jac.column_mut(c).fill(0.0);
+                frozen = true;
+            }
+        }
+        if frozen {
+            let mut a: Matrix6<f64> = &ws.jac * ws.jac.transpose();
+            for d in 0..6 {
+                a[(d, d)] += lambda;
+            }
+            if let Some(ch) = a.cholesky() {
+                dq = ws.jac.transpose() * ch.solve(&we);
+            }
+        }
         for (k, v) in ws.q.iter_mut().enumerate() {
             *v += dq[k];
         }
