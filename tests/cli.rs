@@ -1,0 +1,115 @@
+//! The `mpao robot` commands as a user runs them: outputs, JSON shapes and exit codes.
+
+use std::process::{Command, Output};
+
+fn mpao(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().expect("run mpao")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn info_works_without_arguments() {
+    let o = mpao(&["robot", "info"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = stdout(&o);
+    assert!(s.contains("panda_joint7") && s.contains("capsule") && s.contains("excluded"), "{s}");
+    let o = mpao(&["robot", "info", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["dof"], 7);
+    assert_eq!(v["joints"][3]["name"], "panda_joint4");
+    assert_eq!(v["joints"][3]["upper"], -0.0698);
+    assert_eq!(v["tip"], "panda_hand_tcp");
+    assert!(v["collision_shapes"].as_array().unwrap().len() >= 17);
+}
+
+#[test]
+fn fk_many_configurations_as_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("qs.txt");
+    std::fs::write(&f, "# ready\n0,-0.7853981633974483,0,-2.356194490192345,0,1.5707963267948966,0.7853981633974483\n\n0.1,0.2,0.3,-1.5,0.5,1.0,0.2\n").unwrap();
+    let o = mpao(&["robot", "fk", "--q-file", f.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines: Vec<serde_json::Value> = stdout(&o).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 2);
+    let ready = &lines[0];
+    assert_eq!(ready["frame"], "panda_hand_tcp");
+    let t = ready["translation"].as_array().unwrap();
+    assert!((t[0].as_f64().unwrap() - 0.3069).abs() < 1e-3 && (t[2].as_f64().unwrap() - 0.9869).abs() < 1e-3);
+    let m = ready["matrix"].as_array().unwrap();
+    assert_eq!(m.len(), 4);
+    assert_eq!(m[0][3], t[0], "row-major: translation in the last column");
+    assert_eq!(m[3], serde_json::json!([0.0, 0.0, 0.0, 1.0]));
+    let q = ready["quaternion_xyzw"].as_array().unwrap();
+    assert!((q[0].as_f64().unwrap().abs() - 1.0).abs() < 1e-9, "pointing down: {q:?}");
+
+    let o = mpao(&["robot", "fk", "--q", "0,0,0,-1,0,1,0", "--frame", "panda_link4"]);
+    assert!(o.status.success() && stdout(&o).starts_with("panda_link4:"), "{}", stdout(&o));
+}
+
+#[test]
+fn ik_round_trip_and_failure_exit_code() {
+    let o = mpao(&["robot", "ik", "--target", "0.4,0.1,0.8,1,0,0,0", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["converged"], true);
+    assert!(v["position_error"].as_f64().unwrap() < 1e-4);
+    let q: Vec<String> = v["q"].as_array().unwrap().iter().map(|x| x.to_string()).collect();
+    let o = mpao(&["robot", "fk", "--q", &q.join(","), "--json"]);
+    let f: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let t = f["translation"].as_array().unwrap();
+    assert!((t[0].as_f64().unwrap() - 0.4).abs() < 1e-4 && (t[2].as_f64().unwrap() - 0.8).abs() < 1e-4);
+
+    // Out of reach: a clear failure, exit code 3.
+    let o = mpao(&["robot", "ik", "--target", "3,0,0.5,0,0,0,1", "--restarts", "3"]);
+    assert_eq!(o.status.code(), Some(3));
+    assert!(stdout(&o).contains("no solution"), "{}", stdout(&o));
+}
+
+#[test]
+fn bad_input_gives_a_message_and_exit_code_1() {
+    let o = mpao(&["robot", "fk", "--q", "1,2,3"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("3 values given, the chain has 7 joints"), "{}", stderr(&o));
+    let o = mpao(&["robot", "fk", "--q", "0,0,0,-1,0,1,nan"]);
+    assert_eq!(o.status.code(), Some(1));
+    let o = mpao(&["robot", "ik", "--target", "0.4,0,0.8,0,0,0,0"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("quaternion"), "{}", stderr(&o));
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("broken.urdf");
+    std::fs::write(&bad, "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/>").unwrap();
+    let o = mpao(&["robot", "info", "--urdf", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("broken.urdf") && e.contains("malformed XML") && !e.contains("panicked"), "{e}");
+    let o = mpao(&["robot", "fk", "--q", "0,0,0,-1,0,1,0", "--frame", "nope"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("'nope'"));
+    let o = mpao(&["robot", "info", "--base-height", "0.01"]);
+    assert_eq!(o.status.code(), Some(1));
+}
+
+#[test]
+fn urdf_command_writes_the_shipped_file_and_heights_differ() {
+    let o = mpao(&["robot", "urdf"]);
+    let shipped = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/robots/panda/panda.urdf")).unwrap();
+    assert_eq!(stdout(&o), shipped);
+    let hi = mpao(&["robot", "fk", "--q", "0,0,0,-1,0,1,0", "--base-height", "1.5", "--json"]);
+    let lo = mpao(&["robot", "fk", "--q", "0,0,0,-1,0,1,0", "--base-height", "0.25", "--json"]);
+    let z = |o: &Output| serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()["translation"][2].as_f64().unwrap();
+    assert!((z(&hi) - z(&lo) - 1.25).abs() < 1e-12);
+}
+
+#[test]
+fn demo_runs() {
+    let o = mpao(&["demo"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("converged=true"));
+}
