@@ -27,6 +27,29 @@ pub enum Command {
     /// The demo from the embedded default data (for now: a report of the embedded robot with an
     /// FK/IK round trip).
     Demo,
+    /// Annotation quality checks of one object in its scene.
+    Check {
+        /// Scene mesh (OBJ, STL, GLB/glTF).
+        #[arg(long)]
+        scene: PathBuf,
+        /// Object JSON (mpao.object v1).
+        #[arg(long)]
+        object: PathBuf,
+        /// Up axis of the scene file (y for HM3D / Habitat / glTF sources).
+        #[arg(long, default_value = "z")]
+        up: mpao::io::scene_mesh::Up,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Generate a procedural dataset of kitchens and bathrooms.
+    Generate {
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = 4)]
+        scenes: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
 }
 
 #[derive(Args, Debug, Clone, Default)]
@@ -138,6 +161,8 @@ pub fn run(cli: Cli) -> Result<i32> {
     match cli.command {
         Command::Robot { command } => robot_command(command),
         Command::Demo => demo(),
+        Command::Check { scene, object, up, json } => check(&scene, &object, up, json),
+        Command::Generate { out, scenes, seed } => generate(&out, scenes, seed),
     }
 }
 
@@ -387,4 +412,56 @@ fn demo() -> Result<i32> {
     );
     println!("\n(The demo recording arrives with the inspector; see README.)");
     Ok(if sol.converged { 0 } else { 3 })
+}
+
+fn check(scene_path: &std::path::Path, object_path: &std::path::Path, up: mpao::io::scene_mesh::Up, json: bool) -> Result<i32> {
+    use mpao::quality::{Verdict, check_object, overall};
+    let obj = mpao::io::object::load_object(object_path)?;
+    let (scene, rep) = mpao::io::scene_mesh::load_scene(scene_path, up)?;
+    let static_scene = scene.without_part(&obj).map_err(|e| Error::invalid(scene_path, "mesh", e))?;
+    let checks = check_object(&obj, &scene, &static_scene);
+    let verdict = overall(&checks);
+    if json {
+        let o = json!({
+            "object": obj.id,
+            "scene": scene_path.display().to_string(),
+            "verdict": verdict,
+            "degenerate_triangles_dropped": rep.degenerate_triangles_dropped,
+            "checks": checks,
+        });
+        println!("{}", serde_json::to_string_pretty(&o).expect("json"));
+    } else {
+        println!("{} ({}, {}) in {}", obj.id, obj.category.name(), obj.articulation.name(), scene_path.display());
+        println!("{:<20} {:>10} {:<8} {:<7} {:<34} {}", "check", "value", "unit", "verdict", "threshold", "detail");
+        for c in &checks {
+            let v = match c.verdict {
+                Verdict::Pass => "pass",
+                Verdict::Warn => "WARN",
+                Verdict::Fail => "FAIL",
+            };
+            println!("{:<20} {:>10.4} {:<8} {:<7} {:<34} {}", c.name, c.value, c.unit, v, c.threshold, c.detail);
+        }
+        println!("overall: {verdict:?}");
+    }
+    Ok(if verdict == Verdict::Fail { 4 } else { 0 })
+}
+
+fn generate(out: &std::path::Path, scenes: usize, seed: u64) -> Result<i32> {
+    if scenes == 0 {
+        return Err(Error::usage("--scenes must be at least 1"));
+    }
+    let generated: Vec<_> = (0..scenes).map(|i| mpao::generate::generate_scene(seed, i)).collect();
+    let m = mpao::io::dataset::write_dataset(out, &generated, &format!("mpao generate --scenes {scenes} --seed {seed}"))?;
+    let mut counts = std::collections::BTreeMap::new();
+    for s in &generated {
+        for o in &s.objects {
+            *counts.entry(o.articulation.family()).or_insert(0usize) += 1;
+        }
+    }
+    let total: usize = counts.values().sum();
+    println!("wrote {} scenes ({} objects) to {} (seed {seed})", m.scenes.len(), total, out.display());
+    for (k, v) in counts {
+        println!("  {k:<16} {v}");
+    }
+    Ok(0)
 }

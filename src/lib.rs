@@ -12,3 +12,7 @@ pub mod panda;
 pub mod robot;
 
 pub use error::{Error, Result};
+pub mod object;
+pub mod quality;
+pub mod scene;
+pub mod generate;

@@ -97,6 +97,11 @@ fn load_stl(path: &Path) -> Result<TriMesh> {
     Ok(TriMesh { positions, triangles, vertex_colors: None })
 }
 
+/// Validation for meshes read elsewhere (glTF): the same checks as `load_mesh`.
+pub fn finish_checked(path: &Path, mesh: TriMesh) -> Result<(TriMesh, MeshRepairs)> {
+    finish(path, mesh)
+}
+
 /// Shared validation: finite coordinates, at least one usable triangle; drops degenerate ones.
 fn finish(path: &Path, mut mesh: TriMesh) -> Result<(TriMesh, MeshRepairs)> {
     if let Some(i) = mesh.positions.iter().position(|p| p.iter().any(|c| !c.is_finite())) {

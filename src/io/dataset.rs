@@ -1,0 +1,124 @@
+//! Datasets on disk (format `mpao.dataset` v1, docs/formats.md): one folder per scene with
+//! `scene.obj` + `scene.mtl` and `objects/*.json`, and `dataset.json` listing scenes, splits and
+//! objects. Writing goes through temp files and renames, so a crash never leaves a half file.
+
+use crate::error::{Error, Result};
+use crate::generate::{GeneratedScene, RoomKind};
+use crate::geometry::TriMesh;
+use crate::io::object::to_file;
+use crate::io::write_atomic;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+pub const FORMAT: &str = "mpao.dataset";
+pub const VERSION: u32 = 1;
+pub const MANIFEST: &str = "dataset.json";
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    pub format: String,
+    pub version: u32,
+    /// How it was made, e.g. "mpao generate --scenes 4 --seed 7".
+    #[serde(default)]
+    pub generator: String,
+    pub scenes: Vec<SceneEntry>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SceneEntry {
+    pub name: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kind: Option<RoomKind>,
+    /// "train", "val" or "test".
+    pub split: String,
+    /// Paths relative to the manifest's folder.
+    pub mesh: String,
+    pub objects: Vec<String>,
+}
+
+impl Manifest {
+    pub fn split(&self, split: &str) -> impl Iterator<Item = &SceneEntry> {
+        self.scenes.iter().filter(move |s| split == "all" || s.split == split)
+    }
+}
+
+pub fn load_manifest(dir_or_file: &Path) -> Result<(Manifest, PathBuf)> {
+    let file = if dir_or_file.is_dir() { dir_or_file.join(MANIFEST) } else { dir_or_file.to_path_buf() };
+    let text = std::fs::read_to_string(&file).map_err(|e| Error::io(&file, e))?;
+    let m: Manifest = serde_json::from_str(&text).map_err(|e| Error::invalid(&file, "json", e.to_string()))?;
+    if m.format != FORMAT {
+        return Err(Error::invalid(&file, "format", format!("expected \"{FORMAT}\", got \"{}\"", m.format)));
+    }
+    if m.version != VERSION {
+        return Err(Error::invalid(&file, "version", format!("version {} is not supported (this mpao reads {VERSION})", m.version)));
+    }
+    for s in &m.scenes {
+        if !matches!(s.split.as_str(), "train" | "val" | "test") {
+            return Err(Error::invalid(&file, format!("scenes '{}' split", s.name), format!("'{}' is not train, val or test", s.split)));
+        }
+    }
+    let root = file.parent().map(Path::to_path_buf).unwrap_or_default();
+    Ok((m, root))
+}
+
+/// OBJ text with one material per colour (MTL diffuse), 0.1 mm precision.
+pub fn obj_text(mesh: &TriMesh, mtl_name: &str) -> (String, String) {
+    let mut obj = String::with_capacity(mesh.positions.len() * 32 + mesh.triangles.len() * 24);
+    let _ = writeln!(obj, "# written by mpao\nmtllib {mtl_name}");
+    for p in &mesh.positions {
+        let _ = writeln!(obj, "v {:.4} {:.4} {:.4}", p[0], p[1], p[2]);
+    }
+    let mut groups: BTreeMap<[u8; 3], Vec<usize>> = BTreeMap::new();
+    for (i, t) in mesh.triangles.iter().enumerate() {
+        let c = mesh.vertex_colors.as_ref().map(|c| c[t[0] as usize]).unwrap_or([180, 180, 180]);
+        groups.entry(c).or_default().push(i);
+    }
+    let mut mtl = String::from("# written by mpao\n");
+    for (c, tris) in &groups {
+        let name = format!("c{:02x}{:02x}{:02x}", c[0], c[1], c[2]);
+        let _ = writeln!(mtl, "newmtl {name}\nKd {:.4} {:.4} {:.4}\n", c[0] as f32 / 255.0, c[1] as f32 / 255.0, c[2] as f32 / 255.0);
+        let _ = writeln!(obj, "usemtl {name}");
+        for &i in tris {
+            let t = mesh.triangles[i];
+            let _ = writeln!(obj, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
+        }
+    }
+    (obj, mtl)
+}
+
+/// Writes scenes into `out` and the manifest (last, so a complete manifest means a complete
+/// dataset).
+pub fn write_dataset(out: &Path, scenes: &[GeneratedScene], generator: &str) -> Result<Manifest> {
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let n = scenes.len();
+    let mut entries = Vec::new();
+    for (i, s) in scenes.iter().enumerate() {
+        let dir = out.join(&s.name);
+        std::fs::create_dir_all(dir.join("objects")).map_err(|e| Error::io(&dir, e))?;
+        let (obj, mtl) = obj_text(&s.mesh, "scene.mtl");
+        write_atomic(&dir.join("scene.mtl"), mtl.as_bytes())?;
+        write_atomic(&dir.join("scene.obj"), obj.as_bytes())?;
+        let mut objects = Vec::new();
+        for o in &s.objects {
+            let rel = format!("{}/objects/{}.json", s.name, o.id);
+            let text = serde_json::to_string_pretty(&to_file(o)).expect("object json") + "\n";
+            write_atomic(&out.join(&rel), text.as_bytes())?;
+            objects.push(rel);
+        }
+        entries.push(SceneEntry {
+            name: s.name.clone(),
+            kind: Some(s.kind),
+            split: crate::generate::split_of(i, n).to_string(),
+            mesh: format!("{}/scene.obj", s.name),
+            objects,
+        });
+    }
+    let m = Manifest { format: FORMAT.into(), version: VERSION, generator: generator.into(), scenes: entries };
+    let text = serde_json::to_string_pretty(&m).expect("manifest json") + "\n";
+    write_atomic(&out.join(MANIFEST), text.as_bytes())?;
+    Ok(m)
+}

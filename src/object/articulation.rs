@@ -1,0 +1,210 @@
+//! Kinematic simulation of an articulated part: its rigid motion over the opening fraction
+//! s ∈ [0, 1], its collision geometry, the handle's continuous 6-D path w(s), the waypoints
+//! sampled from it, and the distance of any end-effector pose to that path.
+//!
+//! Hinges turn about `axis` in the sense that moves the handle towards the outward normal first
+//! (doors swing towards the robot, lids lift). The gripper grasps the handle with its approach
+//! axis (z) pointing into the face (−n), its x axis along the bar and the fingers (y) closing
+//! across it, and keeps that pose relative to the moving part.
+
+use super::{ArticulatedObject, ArticulationType, Axis, HandleKind};
+use crate::math::{Pose, rotation_vector};
+use nalgebra::{Matrix3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
+
+/// Number of waypoints the method uses.
+pub const NUM_WAYPOINTS: usize = 10;
+
+/// The part's collision geometry at the closed state, in world coordinates.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PartShape {
+    /// A box: pose of its centre (axes u, v, n of the face) and half extents.
+    Slab { pose: Pose, half_extents: Vector3<f64> },
+    /// A convex plate given by its corner points (a toilet lid: straight back, rounded front).
+    Plate { points: Vec<Point3<f64>> },
+}
+
+/// Motion of a part, ready to evaluate: closed geometry, grasp pose, and the rigid motion.
+#[derive(Debug, Clone)]
+pub struct Articulation {
+    pub kind: ArticulationType,
+    pub range: f64,
+    /// Signed hinge axis (turning about it by +angle opens), None for prismatic parts.
+    pub axis: Option<Axis>,
+    /// Opening direction of a prismatic part (the face normal).
+    pub normal: Unit<Vector3<f64>>,
+    /// Gripper pose at the handle when closed: w(0).
+    pub grasp: Pose,
+    pub shape: PartShape,
+}
+
+/// Distance of a pose to the handle path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathDistance {
+    /// Opening fraction of the nearest path point.
+    pub s: f64,
+    pub translation: f64,
+    pub rotation: f64,
+}
+
+impl Articulation {
+    pub fn new(obj: &ArticulatedObject) -> Self {
+        let n = obj.normal();
+        let axis = if obj.articulation.is_hinge() {
+            let a = obj.axis.or_else(|| obj.edge_axis()).expect("validated: hinges have an axis");
+            // Turn the sense so the handle moves out of the face first.
+            let vel = a.direction.cross(&(obj.handle.point - a.origin));
+            let dir = if vel.dot(&n) < 0.0 { -a.direction } else { a.direction };
+            Some(Axis { origin: a.origin, direction: dir })
+        } else {
+            None
+        };
+        Articulation {
+            kind: obj.articulation,
+            range: obj.range,
+            axis,
+            normal: n,
+            grasp: grasp_pose(obj),
+            shape: part_shape(obj),
+        }
+    }
+
+    /// Rigid motion that takes the closed part to opening `s` (clamped to [0, 1]).
+    pub fn motion(&self, s: f64) -> Pose {
+        let s = s.clamp(0.0, 1.0);
+        match self.axis {
+            None => Pose::from_parts(Translation3::from(self.normal.into_inner() * (s * self.range)), UnitQuaternion::identity()),
+            Some(a) => {
+                let rot = UnitQuaternion::from_axis_angle(&a.direction, s * self.range);
+                let o = a.origin.coords;
+                // x -> R (x - o) + o
+                Pose::from_parts(Translation3::from(o - rot * o), rot)
+            }
+        }
+    }
+
+    /// Gripper pose on the handle path at opening `s`: w(s).
+    pub fn path(&self, s: f64) -> Pose {
+        self.motion(s) * self.grasp
+    }
+
+    /// The opening fractions of the waypoints: evenly spaced from closed (grasp) to fully open.
+    pub fn waypoint_fractions(n: usize) -> Vec<f64> {
+        (0..n).map(|k| if n > 1 { k as f64 / (n - 1) as f64 } else { 1.0 }).collect()
+    }
+
+    /// The `n` waypoints w_1..w_n (w_1 = grasp at closed, w_n = fully open).
+    pub fn waypoints(&self, n: usize) -> Vec<Pose> {
+        Self::waypoint_fractions(n).into_iter().map(|s| self.path(s)).collect()
+    }
+
+    /// Distance of `pose` to the path: the nearest path point by translation, and the rotation
+    /// between `pose` and the path's pose there.
+    pub fn path_distance(&self, pose: &Pose) -> PathDistance {
+        let p = Point3::from(pose.translation.vector);
+        let s = match self.axis {
+            None => {
+                let d = (p - Point3::from(self.grasp.translation.vector)).dot(&self.normal);
+                if self.range > 0.0 { (d / self.range).clamp(0.0, 1.0) } else { 0.0 }
+            }
+            Some(a) => {
+                let h = Point3::from(self.grasp.translation.vector);
+                let ax = a.direction.into_inner();
+                let r0 = (h - a.origin) - ax * ax.dot(&(h - a.origin));
+                let rp = (p - a.origin) - ax * ax.dot(&(p - a.origin));
+                if r0.norm() < 1e-12 || rp.norm() < 1e-12 || self.range <= 0.0 {
+                    0.0
+                } else {
+                    let phi = ax.dot(&r0.cross(&rp)).atan2(r0.dot(&rp));
+                    if (0.0..=self.range).contains(&phi) {
+                        phi / self.range
+                    } else {
+                        // Outside the arc: the nearer end by angle (both ways round).
+                        let to_start = phi.abs();
+                        let to_end = {
+                            let d = (phi - self.range).rem_euclid(std::f64::consts::TAU);
+                            d.min(std::f64::consts::TAU - d)
+                        };
+                        if to_start <= to_end { 0.0 } else { 1.0 }
+                    }
+                }
+            }
+        };
+        let w = self.path(s);
+        PathDistance {
+            s,
+            translation: (pose.translation.vector - w.translation.vector).norm(),
+            rotation: rotation_vector(&(pose.rotation * w.rotation.inverse())).norm(),
+        }
+    }
+
+    /// The part's shape moved to opening `s`.
+    pub fn shape_at(&self, s: f64) -> PartShape {
+        let m = self.motion(s);
+        match &self.shape {
+            PartShape::Slab { pose, half_extents } => PartShape::Slab { pose: m * pose, half_extents: *half_extents },
+            PartShape::Plate { points } => PartShape::Plate { points: points.iter().map(|p| m * p).collect() },
+        }
+    }
+}
+
+/// The face frame: x along u (right), y along v (up), z along n (out), at the face centre.
+pub fn face_frame(obj: &ArticulatedObject) -> Pose {
+    let x = obj.u().normalize();
+    let z = obj.normal().into_inner();
+    let y = z.cross(&x);
+    let rot = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
+    Pose::from_parts(Translation3::from(obj.center().coords), UnitQuaternion::from_rotation_matrix(&rot))
+}
+
+/// w(0): TCP at the handle point, z into the face, x along the bar (pointing right or up), y
+/// across it. Knobs: x along the face's up direction, so fingers close sideways. Lids: see below.
+pub fn grasp_pose(obj: &ArticulatedObject) -> Pose {
+    let u = obj.u().normalize();
+    let v = obj.v().normalize();
+    if obj.articulation == ArticulationType::UpHinge {
+        // A lid is pinched at its tip: approach horizontally from the front (along v, towards
+        // the hinge), x along the front edge, fingers closing vertically across the lid.
+        let z = v;
+        let x = u;
+        let y = z.cross(&x);
+        let rot = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
+        return Pose::from_parts(Translation3::from(obj.handle.point.coords), UnitQuaternion::from_rotation_matrix(&rot));
+    }
+    let z = -obj.normal().into_inner();
+    let bar = match (obj.handle.kind, obj.handle.direction) {
+        (HandleKind::Bar, Some(d)) => d.into_inner(),
+        _ => v,
+    };
+    // Bar direction in the face plane; sign: pointing up (v) for vertical bars, right (u) else.
+    let mut x = (bar - z * z.dot(&bar)).normalize();
+    let reference = if x.dot(&v).abs() >= x.dot(&u).abs() { v } else { u };
+    if x.dot(&reference) < 0.0 {
+        x = -x;
+    }
+    let y = z.cross(&x);
+    let rot = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
+    Pose::from_parts(Translation3::from(obj.handle.point.coords), UnitQuaternion::from_rotation_matrix(&rot))
+}
+
+/// Closed-state collision geometry: a slab (doors, drawer boxes) behind the face, or a lid plate.
+pub fn part_shape(obj: &ArticulatedObject) -> PartShape {
+    let frame = face_frame(obj);
+    let t = obj.thickness;
+    if obj.articulation == ArticulationType::UpHinge {
+        // Lid outline in face coordinates: straight back edge, front half a semi-ellipse.
+        let (w, h) = (obj.width(), obj.height());
+        let mut outline = vec![(-w / 2.0, h / 2.0), (w / 2.0, h / 2.0)];
+        let k = 12;
+        for i in 0..=k {
+            let a = std::f64::consts::PI * i as f64 / k as f64; // 0..pi, right to left via front
+            outline.push(((w / 2.0) * a.cos(), -(h / 2.0) * a.sin()));
+        }
+        let points = outline
+            .iter()
+            .flat_map(|&(x, y)| [frame * Point3::new(x, y, 0.0), frame * Point3::new(x, y, -t)])
+            .collect();
+        return PartShape::Plate { points };
+    }
+    let pose = frame * Translation3::new(0.0, 0.0, -t / 2.0);
+    PartShape::Slab { pose, half_extents: Vector3::new(obj.width() / 2.0, obj.height() / 2.0, t / 2.0) }
+}

@@ -1,0 +1,209 @@
+//! Articulated objects: what an annotation says (`ArticulatedObject`, plain validated data) and
+//! how the part moves (`articulation`: part pose, handle path, waypoints, path distance).
+//!
+//! Face convention: corners `c0..c3` are bottom-left, bottom-right, top-right, top-left as seen
+//! by someone standing in front of the part; `u = c1 - c0` (to the right), `v = c3 - c0` (up),
+//! outward normal `n = u × v` (towards the viewer, where the robot stands). For a toilet lid
+//! the face is the lid's top: `c0, c1` the front edge, `n` up.
+
+pub mod articulation;
+
+use nalgebra::{Point3, Unit, Vector3};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum Category {
+    Drawer,
+    CabinetDoor,
+    WallCabinet,
+    Fridge,
+    Freezer,
+    Oven,
+    Dishwasher,
+    Microwave,
+    VanityDoor,
+    ToiletLid,
+}
+
+impl Category {
+    pub const ALL: [Category; 10] = [
+        Category::Drawer,
+        Category::CabinetDoor,
+        Category::WallCabinet,
+        Category::Fridge,
+        Category::Freezer,
+        Category::Oven,
+        Category::Dishwasher,
+        Category::Microwave,
+        Category::VanityDoor,
+        Category::ToiletLid,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Category::Drawer => "drawer",
+            Category::CabinetDoor => "cabinet_door",
+            Category::WallCabinet => "wall_cabinet",
+            Category::Fridge => "fridge",
+            Category::Freezer => "freezer",
+            Category::Oven => "oven",
+            Category::Dishwasher => "dishwasher",
+            Category::Microwave => "microwave",
+            Category::VanityDoor => "vanity_door",
+            Category::ToiletLid => "toilet_lid",
+        }
+    }
+
+    /// Plausible face size (width and height, m) for the size check.
+    pub fn size_range(self) -> (f64, f64) {
+        match self {
+            Category::Drawer => (0.08, 1.2),
+            Category::CabinetDoor | Category::WallCabinet | Category::VanityDoor => (0.15, 1.2),
+            Category::Fridge | Category::Freezer => (0.3, 2.0),
+            Category::Oven | Category::Dishwasher | Category::Microwave => (0.2, 1.0),
+            Category::ToiletLid => (0.25, 0.6),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum ArticulationType {
+    /// Pulls out along the face normal (drawers).
+    Prismatic,
+    /// Rotates about the face's left edge (c0–c3), vertical.
+    VerticalHingeLeft,
+    /// Rotates about the face's right edge (c1–c2), vertical.
+    VerticalHingeRight,
+    /// Rotates about the face's bottom edge (c0–c1), horizontal: ovens, dishwashers.
+    DownHinge,
+    /// Rotates upwards about an annotated horizontal axis: toilet lids.
+    UpHinge,
+}
+
+impl ArticulationType {
+    pub const ALL: [ArticulationType; 5] = [
+        ArticulationType::Prismatic,
+        ArticulationType::VerticalHingeLeft,
+        ArticulationType::VerticalHingeRight,
+        ArticulationType::DownHinge,
+        ArticulationType::UpHinge,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ArticulationType::Prismatic => "prismatic",
+            ArticulationType::VerticalHingeLeft => "vertical_hinge_left",
+            ArticulationType::VerticalHingeRight => "vertical_hinge_right",
+            ArticulationType::DownHinge => "down_hinge",
+            ArticulationType::UpHinge => "up_hinge",
+        }
+    }
+
+    /// The paper's four types (left and right vertical hinges are one type there).
+    pub fn family(self) -> &'static str {
+        match self {
+            ArticulationType::Prismatic => "prismatic",
+            ArticulationType::VerticalHingeLeft | ArticulationType::VerticalHingeRight => "vertical_hinge",
+            ArticulationType::DownHinge => "down_hinge",
+            ArticulationType::UpHinge => "up_hinge",
+        }
+    }
+
+    pub fn is_hinge(self) -> bool {
+        self != ArticulationType::Prismatic
+    }
+
+    /// Default opening: travel (m) for prismatic parts, angle (rad) for hinges.
+    pub fn default_range(self) -> f64 {
+        match self {
+            ArticulationType::Prismatic => 0.3,
+            ArticulationType::VerticalHingeLeft | ArticulationType::VerticalHingeRight => std::f64::consts::FRAC_PI_2,
+            ArticulationType::DownHinge => std::f64::consts::FRAC_PI_2,
+            ArticulationType::UpHinge => 1.6,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HandleKind {
+    /// A bar grasped across; `direction` is its long axis.
+    Bar,
+    /// A knob (or a lid's edge): grasped with the fingers closing horizontally.
+    Knob,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Handle {
+    pub point: Point3<f64>,
+    pub kind: HandleKind,
+    /// Long axis of a bar (unit); None for knobs.
+    pub direction: Option<Unit<Vector3<f64>>>,
+    /// Bar length (m), for drawing and checks.
+    pub length: f64,
+}
+
+/// A hinge axis: a point on it and its direction (unit).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axis {
+    pub origin: Point3<f64>,
+    pub direction: Unit<Vector3<f64>>,
+}
+
+/// One articulated part of a scene, validated (see `io::object`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArticulatedObject {
+    pub id: String,
+    pub scene: String,
+    pub category: Category,
+    pub articulation: ArticulationType,
+    pub face: [Point3<f64>; 4],
+    pub handle: Handle,
+    /// For hinges: the rotation axis (derived from the face edge unless given explicitly).
+    pub axis: Option<Axis>,
+    /// Travel (m) or angle (rad) at full opening.
+    pub range: f64,
+    /// Thickness of a door or lid, depth of a drawer (m): the part extends this far behind the face.
+    pub thickness: f64,
+}
+
+impl ArticulatedObject {
+    pub fn u(&self) -> Vector3<f64> {
+        self.face[1] - self.face[0]
+    }
+
+    pub fn v(&self) -> Vector3<f64> {
+        self.face[3] - self.face[0]
+    }
+
+    /// Outward unit normal of the face (see the module doc).
+    pub fn normal(&self) -> Unit<Vector3<f64>> {
+        Unit::new_normalize(self.u().cross(&self.v()))
+    }
+
+    pub fn center(&self) -> Point3<f64> {
+        Point3::from((self.face[0].coords + self.face[1].coords + self.face[2].coords + self.face[3].coords) / 4.0)
+    }
+
+    pub fn width(&self) -> f64 {
+        0.5 * ((self.face[1] - self.face[0]).norm() + (self.face[2] - self.face[3]).norm())
+    }
+
+    pub fn height(&self) -> f64 {
+        0.5 * ((self.face[3] - self.face[0]).norm() + (self.face[2] - self.face[1]).norm())
+    }
+
+    /// The axis implied by the face edge for rectangular hinged parts.
+    pub fn edge_axis(&self) -> Option<Axis> {
+        let up = Unit::new_normalize(self.v());
+        let right = Unit::new_normalize(self.u());
+        match self.articulation {
+            ArticulationType::VerticalHingeLeft => Some(Axis { origin: self.face[0], direction: up }),
+            ArticulationType::VerticalHingeRight => Some(Axis { origin: self.face[1], direction: up }),
+            ArticulationType::DownHinge => Some(Axis { origin: self.face[0], direction: right }),
+            ArticulationType::Prismatic | ArticulationType::UpHinge => None,
+        }
+    }
+}

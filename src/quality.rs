@@ -1,0 +1,224 @@
+//! Annotation quality checks of one object in its scene. Each check has a value, the
+//! thresholds it was judged by, and a verdict: `pass`, `warn` (usable but suspicious) or `fail`
+//! (the annotation is wrong enough that plans for it mean little). Pure computation.
+
+use crate::object::articulation::Articulation;
+use crate::object::{ArticulatedObject, ArticulationType};
+use crate::scene::{Scene, part_collider};
+use nalgebra::{Point3, Vector3};
+use serde::Serialize;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    Pass,
+    Warn,
+    Fail,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Check {
+    pub name: &'static str,
+    pub value: f64,
+    pub unit: &'static str,
+    /// Human-readable thresholds, e.g. "warn > 3, fail > 15".
+    pub threshold: String,
+    pub verdict: Verdict,
+    pub detail: String,
+    /// Where to look in 3D (offending corner, contact point), when there is such a place.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub location: Option<[f64; 3]>,
+}
+
+fn judge(name: &'static str, value: f64, unit: &'static str, warn: f64, fail: f64, detail: String) -> Check {
+    let verdict = if !value.is_finite() || value > fail {
+        Verdict::Fail
+    } else if value > warn {
+        Verdict::Warn
+    } else {
+        Verdict::Pass
+    };
+    Check { name, value, unit, threshold: format!("warn > {warn}, fail > {fail}"), verdict, detail, location: None }
+}
+
+/// Shrink (m) of the part for the swept-volume check: gaps between fronts are a few mm.
+pub const SWEEP_SHRINK: f64 = 0.004;
+/// Openings sampled for the swept-volume check.
+pub const SWEEP_STEPS: usize = 24;
+
+/// All checks. `scene` is the full scene (with the closed part), `static_scene` the scene
+/// without it (see `Scene::without_part`).
+pub fn check_object(obj: &ArticulatedObject, scene: &Scene, static_scene: &Scene) -> Vec<Check> {
+    let mut out = Vec::new();
+    let n = obj.normal().into_inner();
+    let f = &obj.face;
+
+    // Corners: right angles and planarity.
+    let mut worst = (0.0f64, 0usize);
+    for i in 0..4 {
+        let a = f[(i + 3) % 4] - f[i];
+        let b = f[(i + 1) % 4] - f[i];
+        let dev = (a.angle(&b).to_degrees() - 90.0).abs();
+        if dev > worst.0 {
+            worst = (dev, i);
+        }
+    }
+    let mut c = judge("corner_angles", worst.0, "deg", 3.0, 15.0, format!("largest deviation from 90° at corner {}", worst.1));
+    if c.verdict != Verdict::Pass {
+        c.location = Some(f[worst.1].coords.into());
+    }
+    out.push(c);
+    let plane_n = (f[1] - f[0]).cross(&(f[3] - f[0])).normalize();
+    let off = (f[2] - f[0]).dot(&plane_n).abs();
+    let mut c = judge("corner_planarity", off, "m", 0.01, 0.05, "distance of corner 2 from the plane of 0, 1, 3".into());
+    if c.verdict != Verdict::Pass {
+        c.location = Some(f[2].coords.into());
+    }
+    out.push(c);
+
+    // The scanned surface under the face: rays along -n from 2 cm in front (behind most
+    // handles), on a 5 x 5 grid; the RMS of the best 80 % of hits, so a ray that hits a
+    // handle post does not count as a bad fit.
+    let mut offsets = Vec::new();
+    let mut misses = 0;
+    for i in 0..5 {
+        for j in 0..5 {
+            let (a, b) = (0.1 + 0.2 * i as f64, 0.1 + 0.2 * j as f64);
+            let p = f[0] + (f[1] - f[0]) * a + (f[3] - f[0]) * b;
+            match scene.ray(p + n * 0.02, -n, 0.12) {
+                Some(t) => offsets.push((t - 0.02).abs()),
+                None => misses += 1,
+            }
+        }
+    }
+    offsets.sort_by(f64::total_cmp);
+    let kept = &offsets[..(offsets.len() * 4).div_ceil(5)];
+    let rms = if kept.is_empty() { f64::INFINITY } else { (kept.iter().map(|d| d * d).sum::<f64>() / kept.len() as f64).sqrt() };
+    let mut c = judge("surface_fit", rms, "m", 0.01, 0.03, format!("RMS distance from the face plane to the scene surface behind it (best 80 % of {} hits, 25 rays)", 25 - misses));
+    if misses > 12 {
+        c.verdict = Verdict::Fail;
+        c.detail.push_str("; no surface under most of the face");
+    }
+    out.push(c);
+
+    // Handle: in front of the face (a lid's tip: at its front edge), inside its outline.
+    let h = obj.handle.point;
+    if obj.articulation == ArticulationType::UpHinge {
+        let d = segment_distance(&h, &f[0], &f[1]);
+        let mut c = judge("handle_at_lid_tip", d, "m", 0.03, 0.08, "distance of the interaction point from the lid's front edge".into());
+        if c.verdict != Verdict::Pass {
+            c.location = Some(h.coords.into());
+        }
+        out.push(c);
+    } else {
+        let standoff = (h - f[0]).dot(&n);
+        let verdict = if standoff < -0.01 || standoff > 0.2 { Verdict::Fail } else if !(0.0..=0.12).contains(&standoff) { Verdict::Warn } else { Verdict::Pass };
+        out.push(Check {
+            name: "handle_offset",
+            value: standoff,
+            unit: "m",
+            threshold: "pass 0..0.12, fail < -0.01 or > 0.2".into(),
+            verdict,
+            detail: "signed distance of the handle in front of the face".into(),
+            location: (verdict != Verdict::Pass).then(|| h.coords.into()),
+        });
+    }
+    let (u, v) = (f[1] - f[0], f[3] - f[0]);
+    let (a, b) = ((h - f[0]).dot(&u) / u.norm_squared(), (h - f[0]).dot(&v) / v.norm_squared());
+    let outside = [(-a) * u.norm(), (a - 1.0) * u.norm(), (-b) * v.norm(), (b - 1.0) * v.norm()].into_iter().fold(0.0f64, f64::max);
+    let mut c = judge("handle_inside_face", outside, "m", 0.02, 0.1, "how far the handle lies outside the face outline".into());
+    if c.verdict != Verdict::Pass {
+        c.location = Some(h.coords.into());
+    }
+    out.push(c);
+
+    // Axis direction and placement.
+    let z = Vector3::z();
+    let art = Articulation::new(obj);
+    let (name, tilt) = match obj.articulation {
+        ArticulationType::Prismatic => ("opening_direction", (90.0 - n.angle(&z).to_degrees()).abs()),
+        ArticulationType::VerticalHingeLeft | ArticulationType::VerticalHingeRight => {
+            let a = art.axis.expect("hinge").direction;
+            ("axis_vertical", a.angle(&z).to_degrees().min(180.0 - a.angle(&z).to_degrees()))
+        }
+        ArticulationType::DownHinge | ArticulationType::UpHinge => {
+            let a = art.axis.expect("hinge").direction;
+            ("axis_horizontal", (90.0 - a.angle(&z).to_degrees()).abs())
+        }
+    };
+    out.push(judge(name, tilt, "deg", 5.0, 20.0, "tilt from the expected direction (vertical hinge: vertical; horizontal hinge and drawer normal: horizontal)".into()));
+    if let Some(a) = art.axis {
+        // Distance of the axis from the edge it should sit on.
+        let edge = match obj.articulation {
+            ArticulationType::VerticalHingeLeft => (f[0], f[3]),
+            ArticulationType::VerticalHingeRight => (f[1], f[2]),
+            ArticulationType::DownHinge => (f[0], f[1]),
+            _ => (f[3], f[2]), // lid: the back edge
+        };
+        let mid = Point3::from((edge.0.coords + edge.1.coords) / 2.0);
+        let d = mid - a.origin;
+        let dist = (d - a.direction.into_inner() * a.direction.dot(&d)).norm();
+        let mut c = judge("axis_on_edge", dist, "m", 0.03, 0.1, "distance of the axis from the middle of its edge".into());
+        if c.verdict != Verdict::Pass {
+            c.location = Some(mid.coords.into());
+        }
+        out.push(c);
+    }
+
+    // Size.
+    let (lo, hi) = obj.category.size_range();
+    let (w, hgt) = (obj.width(), obj.height());
+    let bad = [w, hgt].iter().map(|&x| if x < lo { lo - x } else if x > hi { x - hi } else { 0.0 }).fold(0.0, f64::max);
+    out.push(Check {
+        name: "size",
+        value: bad,
+        unit: "m",
+        threshold: format!("{} faces {lo}..{hi} m wide and high", obj.category.name()),
+        verdict: if bad > 0.0 { Verdict::Warn } else { Verdict::Pass },
+        detail: format!("face {w:.3} m × {hgt:.3} m"),
+        location: None,
+    });
+
+    // Swept volume against the static scene.
+    let mut hit = None;
+    for k in 1..=SWEEP_STEPS {
+        let s = k as f64 / SWEEP_STEPS as f64;
+        let (pose, shape) = part_collider(&art, s, SWEEP_SHRINK);
+        if let Some(p) = static_scene.contact(&pose, shape.as_ref()) {
+            hit = Some((s, p));
+            break;
+        }
+    }
+    out.push(match hit {
+        None => Check {
+            name: "swept_volume",
+            value: 1.0,
+            unit: "opening",
+            threshold: "fail on any contact".into(),
+            verdict: Verdict::Pass,
+            detail: format!("opens fully without touching the static scene ({SWEEP_STEPS} steps)"),
+            location: None,
+        },
+        Some((s, p)) => Check {
+            name: "swept_volume",
+            value: s,
+            unit: "opening",
+            threshold: "fail on any contact".into(),
+            verdict: Verdict::Fail,
+            detail: format!("hits the static scene at opening {:.0} %", s * 100.0),
+            location: Some(p.coords.into()),
+        },
+    });
+    out
+}
+
+/// The worst verdict of a set of checks.
+pub fn overall(checks: &[Check]) -> Verdict {
+    checks.iter().map(|c| c.verdict).max().unwrap_or(Verdict::Pass)
+}
+
+fn segment_distance(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
+    let ab = b - a;
+    let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+    (p - (a + ab * t)).norm()
+}
