@@ -1,0 +1,162 @@
+//! Kinematic simulation of articulated parts, checked against geometry worked out by hand.
+
+use mpao::math::{Pose, rotation_vector};
+use mpao::object::articulation::{Articulation, NUM_WAYPOINTS};
+use mpao::object::{ArticulatedObject, ArticulationType, Axis, Category, Handle, HandleKind};
+use nalgebra::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
+
+/// A 0.5 m wide, 0.7 m high front in the plane y = 1 facing -y (towards the robot at y < 1).
+fn front(kind: ArticulationType) -> ArticulatedObject {
+    let face = [Point3::new(0.0, 1.0, 0.2), Point3::new(0.5, 1.0, 0.2), Point3::new(0.5, 1.0, 0.9), Point3::new(0.0, 1.0, 0.9)];
+    let (point, dir) = match kind {
+        ArticulationType::VerticalHingeLeft => (Point3::new(0.45, 0.96, 0.6), Vector3::z()),
+        ArticulationType::VerticalHingeRight => (Point3::new(0.05, 0.96, 0.6), Vector3::z()),
+        _ => (Point3::new(0.25, 0.96, 0.8), Vector3::x()),
+    };
+    ArticulatedObject {
+        id: "t".into(),
+        scene: "s".into(),
+        category: Category::CabinetDoor,
+        articulation: kind,
+        face,
+        handle: Handle { point, kind: HandleKind::Bar, direction: Some(Unit::new_normalize(dir)), length: 0.15 },
+        axis: None,
+        range: if kind == ArticulationType::Prismatic { 0.3 } else { std::f64::consts::FRAC_PI_2 },
+        thickness: 0.02,
+    }
+}
+
+#[test]
+fn grasp_points_into_the_face_with_fingers_across_the_bar() {
+    let a = Articulation::new(&front(ArticulationType::VerticalHingeLeft));
+    let r = a.grasp.rotation;
+    assert!((r * Vector3::z() - Vector3::y()).norm() < 1e-12, "approach into the face (+y here)");
+    assert!((r * Vector3::x() - Vector3::z()).norm() < 1e-12, "x along the vertical bar, pointing up");
+    assert!((r * Vector3::y()).dot(&Vector3::z()).abs() < 1e-12, "fingers close across the bar");
+    let d = Articulation::new(&front(ArticulationType::Prismatic));
+    assert!((d.grasp.rotation * Vector3::x() - Vector3::x()).norm() < 1e-12, "horizontal bar: x along it");
+    assert_eq!(d.grasp.translation.vector, Vector3::new(0.25, 0.96, 0.8));
+}
+
+#[test]
+fn vertical_hinges_move_the_handle_on_a_circle_and_swing_outwards() {
+    for (kind, axis_x) in [(ArticulationType::VerticalHingeLeft, 0.0), (ArticulationType::VerticalHingeRight, 0.5)] {
+        let obj = front(kind);
+        let a = Articulation::new(&obj);
+        let h0 = a.grasp.translation.vector;
+        let radius = ((h0.x - axis_x).powi(2) + (h0.y - 1.0).powi(2)).sqrt();
+        for k in 0..=20 {
+            let s = k as f64 / 20.0;
+            let w = a.path(s);
+            let p = w.translation.vector;
+            let r = ((p.x - axis_x).powi(2) + (p.y - 1.0).powi(2)).sqrt();
+            assert!((r - radius).abs() < 1e-12, "{kind:?} s={s}: radius {r} vs {radius}");
+            assert!((p.z - h0.z).abs() < 1e-12, "height is kept");
+            // The gripper turns with the part by exactly s * range about z.
+            let turn = w.rotation * a.grasp.rotation.inverse();
+            let rv = rotation_vector(&turn);
+            assert!((rv.norm() - s * obj.range).abs() < 1e-9 && rv.x.abs() < 1e-12 && rv.y.abs() < 1e-12);
+            if s > 0.0 {
+                assert!(p.y < h0.y, "{kind:?}: the handle swings towards the robot (-y)");
+            }
+        }
+        // Fully open (90 degrees): the door stands perpendicular to the wall.
+        let open = a.path(1.0).translation.vector;
+        assert!((open.x - axis_x).abs() < 0.05, "{kind:?}: {open:?}");
+        assert!((open.y - (1.0 - ((h0.x - axis_x).abs()))).abs() < 0.05);
+    }
+}
+
+#[test]
+fn down_hinge_turns_the_top_out_and_down() {
+    let obj = front(ArticulationType::DownHinge);
+    let a = Articulation::new(&obj);
+    let h0 = a.grasp.translation.vector;
+    let open = a.path(1.0).translation.vector;
+    // Axis along the bottom edge (z = 0.2, y = 1): the handle, 0.6 m above it and 0.04 m in
+    // front, ends 0.6 m in front and 0.04 m below it (the door lies flat, handle down).
+    assert!((open.y - (1.0 - (h0.z - 0.2))).abs() < 1e-9, "{open:?}");
+    assert!((open.z - (0.2 - (1.0 - h0.y))).abs() < 1e-9, "{open:?}");
+    assert!((open.x - h0.x).abs() < 1e-12);
+}
+
+#[test]
+fn prismatic_parts_move_straight_along_the_normal_by_the_travel() {
+    let obj = front(ArticulationType::Prismatic);
+    let a = Articulation::new(&obj);
+    let h0 = a.grasp.translation.vector;
+    for k in 0..=10 {
+        let s = k as f64 / 10.0;
+        let w = a.path(s);
+        assert!((w.translation.vector - (h0 - Vector3::y() * (0.3 * s))).norm() < 1e-12);
+        assert!(w.rotation.angle_to(&a.grasp.rotation) < 1e-12, "orientation is kept");
+    }
+}
+
+#[test]
+fn waypoints_span_closed_to_open() {
+    let a = Articulation::new(&front(ArticulationType::VerticalHingeLeft));
+    let w = a.waypoints(NUM_WAYPOINTS);
+    assert_eq!(w.len(), 10);
+    assert_eq!(w[0], a.grasp);
+    assert!(mpao::math::pose_distance(&w[9], &a.path(1.0)).0 < 1e-15);
+}
+
+#[test]
+fn path_distance_is_zero_on_the_path_and_grows_off_it() {
+    for kind in [ArticulationType::Prismatic, ArticulationType::VerticalHingeLeft, ArticulationType::VerticalHingeRight, ArticulationType::DownHinge] {
+        let a = Articulation::new(&front(kind));
+        for k in 0..=12 {
+            let s = k as f64 / 12.0;
+            let w = a.path(s);
+            let d = a.path_distance(&w);
+            assert!(d.translation < 1e-9 && d.rotation < 1e-9, "{kind:?} s={s}: {d:?}");
+            assert!((d.s - s).abs() < 1e-9, "{kind:?}: nearest s {} vs {s}", d.s);
+            // Off the path along the axis direction / up (perpendicular to the motion).
+            let up = if kind == ArticulationType::DownHinge { Vector3::x() } else { Vector3::z() };
+            for delta in [0.003, 0.02] {
+                let off = Translation3::from(up * delta) * w;
+                let d = a.path_distance(&off);
+                assert!((d.translation - delta).abs() < 1e-9 && d.rotation < 1e-9, "{kind:?}: {d:?}");
+            }
+            // Rotated in place.
+            let rot = Pose::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.05));
+            let turned = Pose::from_parts(w.translation, rot.rotation * w.rotation);
+            let d = a.path_distance(&turned);
+            assert!(d.translation < 1e-9 && (d.rotation - 0.05).abs() < 1e-9, "{kind:?}: {d:?}");
+        }
+        // Beyond the closed end: the distance to the start, not to some far point.
+        let before = a.motion(0.0) * a.grasp;
+        let pushed = match kind {
+            ArticulationType::Prismatic => Translation3::new(0.0, 0.05, 0.0) * before,
+            _ => a.motion(0.0) * before,
+        };
+        assert!(a.path_distance(&pushed).s < 1e-9);
+    }
+}
+
+#[test]
+fn lids_turn_up_about_their_annotated_axis() {
+    // A lid in the plane z = 0.43, front edge at y = 0.5, hinge at the back (y = 0.95), normal up.
+    let obj = ArticulatedObject {
+        id: "lid".into(),
+        scene: "s".into(),
+        category: Category::ToiletLid,
+        articulation: ArticulationType::UpHinge,
+        face: [Point3::new(-0.2, 0.5, 0.43), Point3::new(0.2, 0.5, 0.43), Point3::new(0.2, 0.95, 0.43), Point3::new(-0.2, 0.95, 0.43)],
+        handle: Handle { point: Point3::new(0.0, 0.51, 0.42), kind: HandleKind::Knob, direction: None, length: 0.0 },
+        axis: Some(Axis { origin: Point3::new(-0.2, 0.95, 0.43), direction: Unit::new_normalize(-Vector3::x()) }),
+        range: std::f64::consts::FRAC_PI_2,
+        thickness: 0.02,
+    };
+    let a = Articulation::new(&obj);
+    // The given axis direction is flipped if needed so the tip goes up.
+    let mid = a.path(0.5).translation.vector;
+    assert!(mid.z > 0.6, "{mid:?}");
+    let open = a.path(1.0).translation.vector;
+    assert!((open.y - 0.95).abs() < 0.02 && (open.z - (0.43 + 0.44)).abs() < 0.02, "standing up: {open:?}");
+    // Approach: horizontally towards the hinge, fingers closing vertically.
+    let r = a.grasp.rotation;
+    assert!((r * Vector3::z() - Vector3::y()).norm() < 1e-12);
+    assert!((r * Vector3::y()).dot(&Vector3::z()).abs() > 0.999);
+}

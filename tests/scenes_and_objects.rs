@@ -1,0 +1,279 @@
+//! The procedural dataset, the object format and scene loading, as files on disk.
+
+use mpao::generate::generate_scene;
+use mpao::io::dataset::{load_manifest, write_dataset};
+use mpao::io::object::load_object;
+use mpao::io::scene_mesh::{Up, load_scene, load_scene_mesh};
+use mpao::object::{ArticulationType, Category};
+use mpao::quality::{Verdict, check_object};
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::process::Command;
+
+fn mpao(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap()
+}
+
+#[test]
+fn generator_is_deterministic_and_every_object_passes_its_checks() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let scenes: Vec<_> = (0..6).map(|i| generate_scene(21, i)).collect();
+    write_dataset(&a, &scenes, "test").unwrap();
+    write_dataset(&b, &(0..6).map(|i| generate_scene(21, i)).collect::<Vec<_>>(), "test").unwrap();
+    for e in walk(&a) {
+        let rel = e.strip_prefix(&a).unwrap();
+        assert_eq!(std::fs::read(&e).unwrap(), std::fs::read(b.join(rel)).unwrap(), "{} differs between runs", rel.display());
+    }
+    let (m, root) = load_manifest(&a).unwrap();
+    assert_eq!(m.scenes.len(), 6);
+    let splits: BTreeSet<_> = m.scenes.iter().map(|s| s.split.as_str()).collect();
+    assert_eq!(splits, BTreeSet::from(["test", "train", "val"]));
+    let mut types = BTreeSet::new();
+    let mut cats = BTreeSet::new();
+    let mut n = 0;
+    for s in &m.scenes {
+        let (scene, rep) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
+        assert_eq!(rep.degenerate_triangles_dropped, 0);
+        assert!(scene.mesh.vertex_colors.is_some(), "MTL colours survive the round trip");
+        for o in &s.objects {
+            let obj = load_object(&root.join(o)).unwrap();
+            types.insert(obj.articulation.family());
+            cats.insert(obj.category);
+            let stat = scene.without_part(&obj).unwrap();
+            assert!(stat.mesh.num_triangles() < scene.mesh.num_triangles(), "{o}: the part was removed");
+            let checks = check_object(&obj, &scene, &stat);
+            let bad: Vec<_> = checks.iter().filter(|c| c.verdict != Verdict::Pass).collect();
+            assert!(bad.is_empty(), "{o}: {bad:#?}");
+            n += 1;
+        }
+    }
+    assert!(n > 50, "{n} objects");
+    assert_eq!(types.len(), 4, "{types:?}");
+    assert!(cats.len() >= 8, "{cats:?}");
+}
+
+#[test]
+fn proportions_follow_the_paper_dataset() {
+    let mut count = std::collections::BTreeMap::new();
+    for i in 0..12 {
+        for o in generate_scene(5, i).objects {
+            *count.entry(o.articulation.family()).or_insert(0) += 1;
+        }
+    }
+    let (v, p, d, u) = (count["vertical_hinge"], count["prismatic"], count["down_hinge"], count["up_hinge"]);
+    assert!(v > p && p > d && p > u && d > 0 && u > 0, "{count:?}");
+}
+
+fn walk(d: &Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(d).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() { out.extend(walk(&p)) } else { out.push(p) }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn shipped_default_dataset_is_what_the_generator_makes() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let (m, _) = load_manifest(&root).unwrap();
+    let seed: u64 = m.generator.rsplit(' ').next().unwrap().parse().unwrap();
+    let n = m.scenes.len();
+    let dir = tempfile::tempdir().unwrap();
+    let scenes: Vec<_> = (0..n).map(|i| generate_scene(seed, i)).collect();
+    write_dataset(dir.path(), &scenes, &m.generator).unwrap();
+    for e in walk(dir.path()) {
+        let rel = e.strip_prefix(dir.path()).unwrap();
+        assert_eq!(std::fs::read(&e).unwrap(), std::fs::read(root.join(rel)).unwrap(), "{} is stale: regenerate (README)", rel.display());
+    }
+    let kinds: BTreeSet<_> = scenes.iter().flat_map(|s| s.objects.iter().map(|o| o.articulation)).collect();
+    for k in ArticulationType::ALL {
+        assert!(kinds.contains(&k), "the default dataset lacks {k:?}");
+    }
+}
+
+const GOOD: &str = r#"{
+  "format": "mpao.object", "version": 1, "id": "o1", "scene": "s",
+  "category": "cabinet_door", "articulation": "vertical_hinge_left",
+  "face": [[0, 1, 0.2], [0.5, 1, 0.2], [0.5, 1, 0.9], [0, 1, 0.9]],
+  "handle": {"point": [0.45, 0.96, 0.6], "kind": "bar", "direction": [0, 0, 1]}
+}"#;
+
+fn object_error(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("door.json");
+    std::fs::write(&f, text).unwrap();
+    let e = load_object(&f).expect_err("must fail").to_string();
+    assert!(e.contains("door.json"), "names the file: {e}");
+    // The CLI: non-zero exit, one line, no panic.
+    let scene = dir.path().join("s.obj");
+    std::fs::write(&scene, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let o = mpao(&["check", "--scene", scene.to_str().unwrap(), "--object", f.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("door.json") && !err.contains("panicked"), "{err}");
+    e
+}
+
+#[test]
+fn good_object_loads_with_defaults() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("door.json");
+    std::fs::write(&f, GOOD).unwrap();
+    let o = load_object(&f).unwrap();
+    assert_eq!(o.category, Category::CabinetDoor);
+    assert!((o.range - std::f64::consts::FRAC_PI_2).abs() < 1e-12 && (o.thickness - 0.02).abs() < 1e-12);
+    assert!((o.normal().into_inner() - nalgebra::Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-12);
+}
+
+#[test]
+fn invalid_objects_name_file_and_field() {
+    assert!(object_error(&GOOD[..GOOD.len() - 20]).contains("json"));
+    assert!(object_error(&GOOD.replace("0.45, 0.96", "NaN, 0.96")).contains("json"));
+    let e = object_error(&GOOD.replace(r#""scene": "s","#, ""));
+    assert!(e.contains("missing field `scene`"), "{e}");
+    let e = object_error(&GOOD.replace("[0.5, 1, 0.9], [0, 1, 0.9]", "[0.5, 1, 0.2], [0, 1, 0.2]"));
+    assert!(e.contains("face") && e.contains("degenerate"), "{e}");
+    let e = object_error(&GOOD.replace("cabinet_door", "bookshelf"));
+    assert!(e.contains("bookshelf"), "{e}");
+    let e = object_error(&GOOD.replace("vertical_hinge_left", "up_hinge"));
+    assert!(e.contains("axis") && e.contains("needs an annotated axis"), "{e}");
+    let e = object_error(&GOOD.replace(r#""version": 1"#, r#""version": 7"#));
+    assert!(e.contains("version"), "{e}");
+    let e = object_error(&GOOD.replace(r#""direction": [0, 0, 1]"#, r#""direction": [0, 0, 0]"#));
+    assert!(e.contains("handle.direction"), "{e}");
+    let e = object_error(&GOOD.replace(r#""id": "o1","#, r#""id": "o1", "range": -2,"#));
+    assert!(e.contains("range"), "{e}");
+    let e = object_error(&GOOD.replace(r#""id": "o1","#, r#""id": "o1", "thickness": 20,"#));
+    assert!(e.contains("thickness") && e.contains("metres"), "{e}");
+    let e = object_error(&GOOD.replace(r#"[0.45, 0.96, 0.6]"#, r#"[0.0, 1.0, 0.6]"#));
+    assert!(e.contains("handle.point") && e.contains("axis"), "{e}");
+}
+
+#[test]
+fn scene_mesh_errors_name_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&str, &[u8], &str); 5] = [
+        ("nan.obj", b"v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n", "NaN"),
+        ("empty.obj", b"", "no triangles"),
+        ("flat.obj", b"v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "degenerate"),
+        ("short.stl", &[1u8; 100], "stl"),
+        ("junk.glb", b"glTF\x02\x00\x00\x00junk", "gltf"),
+    ];
+    for (name, bytes, want) in cases {
+        let p = dir.path().join(name);
+        std::fs::write(&p, bytes).unwrap();
+        let e = match load_scene_mesh(&p, Up::Z) {
+            Ok(_) => panic!("{name} loaded"),
+            Err(e) => e.to_string(),
+        };
+        assert!(e.contains(name) && e.to_lowercase().contains(&want.to_lowercase()), "{name}: {e}");
+    }
+    let e = load_scene_mesh(&dir.path().join("missing.obj"), Up::Z).unwrap_err().to_string();
+    assert!(e.contains("missing.obj"), "{e}");
+}
+
+#[test]
+fn degenerate_triangles_are_dropped_and_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("s.obj");
+    std::fs::write(&p, "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 1 2 4\n").unwrap();
+    let (m, rep) = load_scene_mesh(&p, Up::Z).unwrap();
+    assert_eq!((m.num_triangles(), rep.degenerate_triangles_dropped), (1, 1));
+}
+
+/// A minimal binary glTF: one triangle, a node translated by (0, 0, 1), y-up source.
+fn glb() -> Vec<u8> {
+    let mut bin = Vec::new();
+    for v in [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
+        for c in v {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for i in [0u16, 1, 2] {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0,"translation":[0,0,1]}}],
+"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1,"material":0}}]}}],
+"materials":[{{"pbrMetallicRoughness":{{"baseColorFactor":[1,0,0,1]}}}}],
+"buffers":[{{"byteLength":{}}}],
+"bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":36}},{{"buffer":0,"byteOffset":36,"byteLength":6}}],
+"accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}},
+{{"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}}]}}"#,
+        bin.len()
+    );
+    let mut j = json.into_bytes();
+    while j.len() % 4 != 0 {
+        j.push(b' ');
+    }
+    let total = 12 + 8 + j.len() + 8 + bin.len();
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(j.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&j);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    out
+}
+
+#[test]
+fn glb_loads_with_node_transforms_colours_and_y_up_conversion() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("room.glb");
+    std::fs::write(&p, glb()).unwrap();
+    let (m, _) = load_scene_mesh(&p, Up::Z).unwrap();
+    assert_eq!(m.num_triangles(), 1);
+    assert_eq!(m.positions[1], [1.0, 0.0, 1.0], "node translation applied");
+    assert_eq!(m.vertex_colors.as_ref().unwrap()[0], [255, 0, 0]);
+    // y-up: (x, y, z) -> (x, -z, y); the source's up (y) becomes z.
+    let (m, _) = load_scene_mesh(&p, Up::Y).unwrap();
+    assert_eq!(m.positions[2], [0.0, -1.0, 1.0]);
+}
+
+#[test]
+fn check_command_prints_a_table_and_json() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let (m, _) = load_manifest(&root).unwrap();
+    let s = &m.scenes[0];
+    let scene = root.join(&s.mesh);
+    let obj = root.join(&s.objects[0]);
+    let o = mpao(&["check", "--scene", scene.to_str().unwrap(), "--object", obj.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = String::from_utf8_lossy(&o.stdout);
+    for name in ["corner_angles", "surface_fit", "handle_inside_face", "swept_volume", "size"] {
+        assert!(t.contains(name), "{t}");
+    }
+    let o = mpao(&["check", "--scene", scene.to_str().unwrap(), "--object", obj.to_str().unwrap(), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["verdict"], "pass");
+    assert!(v["checks"].as_array().unwrap().iter().all(|c| c["threshold"].is_string() && c["value"].is_number()));
+}
+
+#[test]
+fn a_door_blocked_by_a_wall_fails_the_swept_volume_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("door.json");
+    std::fs::write(&f, GOOD).unwrap();
+    let obj = load_object(&f).unwrap();
+    // Wall behind the door plane plus a post 20 cm in front of the door's free edge.
+    let mut b = mpao::generate::builder::MeshBuilder::new();
+    b.cuboid([-1.0, 1.04, 0.0], [2.0, 1.2, 2.0], [200, 200, 200]);
+    b.cuboid([0.3, 0.7, 0.0], [0.4, 0.8, 2.0], [200, 0, 0]);
+    let scene = mpao::scene::Scene::new(b.finish()).unwrap();
+    let stat = scene.without_part(&obj).unwrap();
+    let checks = check_object(&obj, &scene, &stat);
+    let sweep = checks.iter().find(|c| c.name == "swept_volume").unwrap();
+    assert_eq!(sweep.verdict, Verdict::Fail);
+    let p = sweep.location.unwrap();
+    assert!(p[0] > 0.25 && p[0] < 0.45 && p[1] > 0.65 && p[1] < 0.85, "contact at the post: {p:?}");
+}
