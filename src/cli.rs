@@ -41,6 +41,82 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Ground-truth labels of all 7040 candidates of one object, or of a dataset split.
+    Label {
+        #[arg(long, required_unless_present = "dataset")]
+        scene: Option<PathBuf>,
+        #[arg(long, required_unless_present = "dataset")]
+        object: Option<PathBuf>,
+        /// Dataset folder (or its dataset.json): label every object of --split into --out DIR.
+        #[arg(long, conflicts_with_all = ["scene", "object"])]
+        dataset: Option<PathBuf>,
+        #[arg(long, default_value = "all")]
+        split: String,
+        /// Work on part i of n (1-based), for cluster job arrays.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Labels file (one object) or folder (dataset).
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long, default_value = "z")]
+        up: mpao::io::scene_mesh::Up,
+        /// Arm configurations file (default: the shipped assets/arm_configs.json).
+        #[arg(long)]
+        arm_configs: Option<PathBuf>,
+        #[command(flatten)]
+        tol: TolArgs,
+    },
+    /// One candidate decoded in full: base pose, waypoint and interpolated joints, deviations,
+    /// collisions.
+    Plan {
+        #[arg(long)]
+        scene: PathBuf,
+        #[arg(long)]
+        object: PathBuf,
+        #[arg(long)]
+        candidate: usize,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value = "z")]
+        up: mpao::io::scene_mesh::Up,
+        #[arg(long)]
+        arm_configs: Option<PathBuf>,
+        #[command(flatten)]
+        tol: TolArgs,
+    },
+    /// Success rates over Θ per articulation type and failure reason, from a labels folder.
+    Stats {
+        dir: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Check that every object of a dataset split has labels in DIR (after sharded runs) and
+    /// write DIR/index.json.
+    Merge {
+        dir: PathBuf,
+        #[arg(long)]
+        dataset: PathBuf,
+        #[arg(long, default_value = "all")]
+        split: String,
+    },
+    /// Choose the arm configurations as in the paper: sample 20 random joint vectors, keep the
+    /// 10 with the most SeqIK successes over the split.
+    ArmConfigs {
+        #[arg(long)]
+        dataset: PathBuf,
+        #[arg(long, default_value = "train")]
+        split: String,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[arg(long, default_value_t = 20)]
+        samples: usize,
+        #[arg(long, default_value_t = 10)]
+        keep: usize,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Generate a procedural dataset of kitchens and bathrooms.
     Generate {
         #[arg(long)]
@@ -82,6 +158,44 @@ impl RobotArgs {
             tip: tip.map(str::to_string),
             visual_meshes: false,
         }
+    }
+}
+
+/// Feasibility tolerances (defaults: the paper's).
+#[derive(Args, Debug, Clone)]
+pub struct TolArgs {
+    /// Goal tolerance, translation (m).
+    #[arg(long, default_value_t = 0.01)]
+    pub goal_tol_m: f64,
+    /// Goal tolerance, rotation (rad).
+    #[arg(long, default_value_t = 0.01)]
+    pub goal_tol_rad: f64,
+    /// Path tracking tolerance at every interpolated state, translation (m).
+    #[arg(long, default_value_t = 0.01)]
+    pub path_tol_m: f64,
+    /// Path tracking tolerance at every interpolated state, rotation (rad).
+    #[arg(long, default_value_t = 0.01)]
+    pub path_tol_rad: f64,
+    /// Largest joint step of the interpolation (rad).
+    #[arg(long, default_value_t = 0.01)]
+    pub max_joint_step: f64,
+}
+
+impl TolArgs {
+    pub fn options(&self) -> Result<mpao::feasibility::CheckOptions> {
+        for (n, v) in [("--goal-tol-m", self.goal_tol_m), ("--goal-tol-rad", self.goal_tol_rad), ("--path-tol-m", self.path_tol_m), ("--path-tol-rad", self.path_tol_rad), ("--max-joint-step", self.max_joint_step)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::usage(format!("{n} must be a positive number")));
+            }
+        }
+        Ok(mpao::feasibility::CheckOptions {
+            goal_translation: self.goal_tol_m,
+            goal_rotation: self.goal_tol_rad,
+            path_translation: self.path_tol_m,
+            path_rotation: self.path_tol_rad,
+            max_joint_step: self.max_joint_step,
+            ..Default::default()
+        })
     }
 }
 
@@ -163,6 +277,24 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Demo => demo(),
         Command::Check { scene, object, up, json } => check(&scene, &object, up, json),
         Command::Generate { out, scenes, seed } => generate(&out, scenes, seed),
+        Command::Label { scene, object, dataset, split, shard, out, threads, up, arm_configs, tol } => {
+            let opts = tol.options()?;
+            if let Some(n) = threads {
+                rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global().map_err(|e| Error::usage(e.to_string()))?;
+            }
+            let arms = crate::batch::arm_configs(arm_configs.as_deref())?;
+            match dataset {
+                Some(d) => crate::batch::label_dataset(&d, &split, shard.as_deref(), &out, up, &arms, &opts),
+                None => crate::batch::label_one(scene.as_deref().unwrap(), object.as_deref().unwrap(), &out, up, &arms, &opts),
+            }
+        }
+        Command::Plan { scene, object, candidate, out, up, arm_configs, tol } => {
+            let arms = crate::batch::arm_configs(arm_configs.as_deref())?;
+            crate::batch::plan(&scene, &object, candidate, &out, up, &arms, &tol.options()?)
+        }
+        Command::Stats { dir, json } => crate::batch::stats(&dir, json),
+        Command::Merge { dir, dataset, split } => crate::batch::merge(&dir, &dataset, &split),
+        Command::ArmConfigs { dataset, split, seed, samples, keep, out } => crate::batch::choose_arm_configs(&dataset, &split, seed, samples, keep, &out),
     }
 }
 

@@ -16,3 +16,6 @@ pub mod object;
 pub mod quality;
 pub mod scene;
 pub mod generate;
+pub mod candidates;
+pub mod feasibility;
+pub mod labels;

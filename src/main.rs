@@ -1,3 +1,4 @@
+mod batch;
 mod cli;
 
 use clap::Parser;

@@ -67,6 +67,23 @@ impl Scene {
         })
     }
 
+    /// First surface along the ray, up to `max`: distance and that triangle's normal by its
+    /// winding (counter-clockwise = outward, as OBJ and glTF meshes are written).
+    pub fn ray_hit(&self, origin: Point3<f64>, dir: nalgebra::Vector3<f64>, max: f64) -> Option<(f64, nalgebra::Vector3<f64>)> {
+        let ray = parry3d::query::Ray::new(
+            PV::new(origin.x as f32, origin.y as f32, origin.z as f32),
+            PV::new(dir.x as f32, dir.y as f32, dir.z as f32),
+        );
+        let hit = self.collision.cast_local_ray_and_get_normal(&ray, max as f32, false)?;
+        let t = self.mesh.triangles.get(hit.subshape as usize)?;
+        let p = |i: u32| {
+            let v = self.mesh.positions[i as usize];
+            nalgebra::Vector3::new(v[0] as f64, v[1] as f64, v[2] as f64)
+        };
+        let n = (p(t[1]) - p(t[0])).cross(&(p(t[2]) - p(t[0])));
+        Some((hit.time_of_impact as f64, n.normalize()))
+    }
+
     /// Distance along the ray to the first surface, up to `max`.
     pub fn ray(&self, origin: Point3<f64>, dir: nalgebra::Vector3<f64>, max: f64) -> Option<f64> {
         let ray = parry3d::query::Ray::new(

@@ -137,6 +137,61 @@ impl Articulation {
         }
     }
 
+    /// Distance of `pose` to the path point w(s) (translation, rotation).
+    pub fn distance_at(&self, pose: &Pose, s: f64) -> (f64, f64) {
+        let w = self.path(s);
+        (
+            (pose.translation.vector - w.translation.vector).norm(),
+            rotation_vector(&(pose.rotation * w.rotation.inverse())).norm(),
+        )
+    }
+
+    /// Tracking error against tolerances: is there one path point w(s) within both `tol_t` (m)
+    /// and `tol_r` (rad) of `pose`? Searches s near the translation-nearest point for the s
+    /// minimising max(translation / tol_t, rotation / tol_r) and reports that point.
+    pub fn tracking(&self, pose: &Pose, tol_t: f64, tol_r: f64) -> PathDistance {
+        let near = self.path_distance(pose);
+        // Path speed (m per unit s) bounds how far s can move while staying within 2 tol_t.
+        let speed = match self.axis {
+            None => self.range,
+            Some(a) => {
+                let h = self.grasp.translation.vector;
+                let d = h - a.origin.coords;
+                (d - a.direction.into_inner() * a.direction.dot(&d)).norm() * self.range
+            }
+        }
+        .max(1e-9);
+        let half = (2.0 * tol_t / speed).min(0.5);
+        let f = |s: f64| {
+            let (t, r) = self.distance_at(pose, s);
+            (t / tol_t).max(r / tol_r)
+        };
+        // Golden-section search on [s* - half, s* + half] within [0, 1].
+        let (mut lo, mut hi) = ((near.s - half).max(0.0), (near.s + half).min(1.0));
+        let g = 0.618_033_988_749_895;
+        let (mut x1, mut x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+        let (mut f1, mut f2) = (f(x1), f(x2));
+        for _ in 0..30 {
+            if f1 <= f2 {
+                hi = x2;
+                x2 = x1;
+                f2 = f1;
+                x1 = hi - g * (hi - lo);
+                f1 = f(x1);
+            } else {
+                lo = x1;
+                x1 = x2;
+                f1 = f2;
+                x2 = lo + g * (hi - lo);
+                f2 = f(x2);
+            }
+        }
+        let s_best = if f1 <= f2 { x1 } else { x2 };
+        let best = if f(s_best) < f(near.s) { s_best } else { near.s };
+        let (t, r) = self.distance_at(pose, best);
+        PathDistance { s: best, translation: t, rotation: r }
+    }
+
     /// The part's shape moved to opening `s`.
     pub fn shape_at(&self, s: f64) -> PartShape {
         let m = self.motion(s);

@@ -27,6 +27,8 @@ pub struct IkOptions {
     pub rotation_weight: f64,
     /// Smallest damping, keeps steps bounded at singularities.
     pub min_damping: f64,
+    /// A solve stops early after this many iterations without a 2 % error decrease.
+    pub stall_window: usize,
 }
 
 impl Default for IkOptions {
@@ -39,6 +41,7 @@ impl Default for IkOptions {
             seed: 0,
             rotation_weight: 0.5,
             min_damping: 1e-6,
+            stall_window: 12,
         }
     }
 }
@@ -105,7 +108,7 @@ fn local_solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, 
             ws.best.copy_from_slice(&ws.q);
             return Local { converged: true, position_error: pe, rotation_error: re, iterations: it };
         }
-        if it == opts.max_iterations || stall >= 12 {
+        if it == opts.max_iterations || stall >= opts.stall_window {
             return Local { converged: false, position_error: best.1, rotation_error: best.2, iterations: it };
         }
         // Weighted Jacobian rows; solve (J J^T + lambda I) y = e, dq = J^T y.
@@ -256,9 +259,23 @@ pub fn seq_ik_in(
     opts: &IkOptions,
     ws: &mut IkWorkspace,
 ) -> SeqIkResult {
+    seq_ik_with(kin, theta0, targets, opts, opts, ws)
+}
+
+/// Sequential IK where the first waypoint, solved from θ₀ (often far away), has its own options
+/// (typically more iterations) and the warm-started rest use `rest`.
+pub fn seq_ik_with(
+    kin: &Kinematics,
+    theta0: &[f64],
+    targets: &[Pose],
+    first: &IkOptions,
+    rest: &IkOptions,
+    ws: &mut IkWorkspace,
+) -> SeqIkResult {
     let mut out = SeqIkResult { solutions: Vec::with_capacity(targets.len()), waypoints: Vec::new(), first_failure: None };
     let mut seed = theta0.to_vec();
     for (t, target) in targets.iter().enumerate() {
+        let opts = if t == 0 { first } else { rest };
         let r = local_solve(kin, target, &seed, opts, ws);
         out.solutions.push(ws.best.clone());
         out.waypoints.push(WaypointSolve {

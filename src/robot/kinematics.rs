@@ -270,6 +270,22 @@ impl Kinematics {
         self.frames[i].parent
     }
 
+    /// True when frame `i` moves with some joint of the chain (false for the base and frames
+    /// fixed to it, whose pose never changes).
+    pub fn frame_moves(&self, mut i: usize) -> bool {
+        loop {
+            let f = &self.frames[i];
+            match f.motion {
+                Motion::Rotate(_, QRef::Held(_)) | Motion::Slide(_, QRef::Held(_)) | Motion::Fixed => {}
+                _ => return true,
+            }
+            match f.parent {
+                Some(p) => i = p,
+                None => return false,
+            }
+        }
+    }
+
     /// Poses of every frame (see `frame_names`), written into `out` (resized as needed).
     pub fn fk_all_into(&self, q: &[f64], out: &mut Vec<Pose>) {
         debug_assert_eq!(q.len(), self.dof());

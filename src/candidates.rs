@@ -1,0 +1,114 @@
+//! The candidate set Θ: base positions on a grid in front of the object's face at four column
+//! heights, times a set of arm configurations (the IK initialisations θ₀).
+//!
+//! Grid: `rows` × `cols` points, `spacing` apart. Rows run away from the face along the
+//! horizontal approach direction h (the face normal made horizontal; for a toilet lid, the
+//! direction from its hinge to its front edge): row r lies `offset + r · spacing` in front of
+//! the face plane. Columns run sideways, centred on the handle: column c lies
+//! `(c − (cols − 1)/2) · spacing` to the right of it (seen from the robot). Bases stand on the
+//! floor (z = 0) and face the object (base x axis along −h).
+//!
+//! Index ↔ (height, arm, row, col): `index = ((height · arms + arm) · rows + row) · cols + col`;
+//! heat-map channel = `height · arms + arm`.
+
+use crate::math::Pose;
+use crate::object::{ArticulatedObject, ArticulationType};
+use nalgebra::{Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridSpec {
+    pub rows: usize,
+    pub cols: usize,
+    pub spacing: f64,
+    /// Distance of the first row from the face plane (m).
+    pub offset: f64,
+    /// Column heights (m).
+    pub heights: Vec<f64>,
+    /// Extra yaw added to "facing the object" (rad).
+    pub yaw_offset: f64,
+}
+
+impl Default for GridSpec {
+    /// The paper's grid: 1.0 m × 1.5 m at 0.1 m (11 × 16), heights 0.25, 0.5, 1.0, 1.5 m.
+    fn default() -> Self {
+        GridSpec { rows: 11, cols: 16, spacing: 0.1, offset: 0.3, heights: vec![0.25, 0.5, 1.0, 1.5], yaw_offset: 0.0 }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CandidateIndex {
+    pub index: usize,
+    pub height: usize,
+    pub arm: usize,
+    pub row: usize,
+    pub col: usize,
+}
+
+impl GridSpec {
+    pub fn bases_per_height(&self) -> usize {
+        self.rows * self.cols
+    }
+
+    pub fn count(&self, arms: usize) -> usize {
+        self.heights.len() * arms * self.rows * self.cols
+    }
+
+    pub fn index(&self, arms: usize, height: usize, arm: usize, row: usize, col: usize) -> usize {
+        ((height * arms + arm) * self.rows + row) * self.cols + col
+    }
+
+    pub fn unpack(&self, arms: usize, index: usize) -> CandidateIndex {
+        let col = index % self.cols;
+        let row = (index / self.cols) % self.rows;
+        let ha = index / (self.cols * self.rows);
+        CandidateIndex { index, height: ha / arms, arm: ha % arms, row, col }
+    }
+
+    /// Horizontal approach direction h (unit) and the lateral direction (to the robot's right
+    /// when facing the object) for an object.
+    pub fn directions(obj: &ArticulatedObject) -> (Vector3<f64>, Vector3<f64>) {
+        let n = obj.normal().into_inner();
+        let mut h = Vector3::new(n.x, n.y, 0.0);
+        if obj.articulation == ArticulationType::UpHinge || h.norm() < 0.3 {
+            let v = -obj.v();
+            h = Vector3::new(v.x, v.y, 0.0);
+        }
+        let h = h.normalize();
+        let right = (-h).cross(&Vector3::z());
+        (h, right)
+    }
+
+    /// The base pose (floor, facing the object) of grid point (row, col).
+    pub fn base_pose(&self, obj: &ArticulatedObject, row: usize, col: usize) -> Pose {
+        let (h, right) = Self::directions(obj);
+        let p = obj.handle.point;
+        // Distance along h is measured from the face plane through the handle's foot.
+        let face_point = obj.face[0];
+        let along = (p - face_point).dot(&h);
+        let d = self.offset + row as f64 * self.spacing - along;
+        let lateral = (col as f64 - (self.cols as f64 - 1.0) / 2.0) * self.spacing;
+        let pos = Vector3::new(p.x, p.y, 0.0) + h * d + right * lateral;
+        let yaw = (-h.y).atan2(-h.x) + self.yaw_offset;
+        Pose::from_parts(Translation3::from(pos), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw))
+    }
+}
+
+/// The arm configurations (θ₀ candidates), in chain order of the Panda.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArmConfigs {
+    pub format: String,
+    pub version: u32,
+    /// How they were made (command, seed, dataset).
+    pub provenance: String,
+    pub configs: Vec<Vec<f64>>,
+}
+
+pub const ARM_CONFIGS_FORMAT: &str = "mpao.arm_configs";
+
+impl ArmConfigs {
+    /// The shipped set (assets/arm_configs.json).
+    pub fn embedded() -> Self {
+        serde_json::from_str(include_str!("../assets/arm_configs.json")).expect("assets/arm_configs.json is valid")
+    }
+}

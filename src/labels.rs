@@ -1,0 +1,93 @@
+//! Ground-truth labels: every candidate of Θ decoded and checked, in parallel over candidates.
+//! Results are in index order and each candidate is decoded independently and
+//! deterministically, so labels do not depend on the thread count.
+
+use crate::candidates::{CandidateIndex, GridSpec};
+use crate::feasibility::{Checker, Failure, Outcome};
+use crate::robot::ik::IkWorkspace;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+pub const FORMAT: &str = "mpao.labels";
+pub const VERSION: u32 = 1;
+
+/// All candidates of one object, in index order.
+pub fn label_all(checker: &Checker) -> Vec<Outcome> {
+    let dof = checker.robots[0].robot.kin.dof();
+    (0..checker.count())
+        .into_par_iter()
+        .map_init(|| IkWorkspace::new(dof), |ws, i| checker.decode(i, ws))
+        .collect()
+}
+
+/// One candidate's label as stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CandidateLabel {
+    #[serde(flatten)]
+    pub index: CandidateIndex,
+    /// Base position on the floor and yaw (x, y, yaw).
+    pub base: [f64; 3],
+    #[serde(flatten)]
+    pub outcome: Outcome,
+}
+
+/// The labels file of one object (format `mpao.labels` v1, docs/formats.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LabelFile {
+    pub format: String,
+    pub version: u32,
+    pub object: String,
+    pub scene: String,
+    pub category: String,
+    pub articulation: String,
+    pub family: String,
+    pub grid: GridSpec,
+    pub arm_configs: Vec<Vec<f64>>,
+    pub successes: usize,
+    /// Candidates per failure reason (and "success").
+    pub counts: BTreeMap<String, usize>,
+    pub seconds: f64,
+    pub candidates: Vec<CandidateLabel>,
+}
+
+pub fn counts(outcomes: &[Outcome]) -> BTreeMap<String, usize> {
+    let mut m: BTreeMap<String, usize> = Failure::REASONS.iter().map(|r| (r.to_string(), 0)).collect();
+    m.insert("success".into(), 0);
+    for o in outcomes {
+        let k = o.failure.as_ref().map(|f| f.reason()).unwrap_or("success");
+        *m.entry(k.to_string()).or_default() += 1;
+    }
+    m
+}
+
+pub fn label_file(checker: &Checker, outcomes: Vec<Outcome>, seconds: f64) -> LabelFile {
+    let arms = checker.arms.len();
+    let candidates = outcomes
+        .into_iter()
+        .enumerate()
+        .map(|(i, outcome)| {
+            let index = checker.grid.unpack(arms, i);
+            let b = checker.grid.base_pose(checker.obj, index.row, index.col);
+            let yaw = b.rotation.euler_angles().2;
+            CandidateLabel { index, base: [b.translation.x, b.translation.y, yaw], outcome }
+        })
+        .collect::<Vec<_>>();
+    let outs: Vec<Outcome> = candidates.iter().map(|c| c.outcome.clone()).collect();
+    let counts = counts(&outs);
+    LabelFile {
+        format: FORMAT.into(),
+        version: VERSION,
+        object: checker.obj.id.clone(),
+        scene: checker.obj.scene.clone(),
+        category: checker.obj.category.name().into(),
+        articulation: checker.obj.articulation.name().into(),
+        family: checker.obj.articulation.family().into(),
+        grid: checker.grid.clone(),
+        arm_configs: checker.arms.to_vec(),
+        successes: counts["success"],
+        counts,
+        seconds,
+        candidates,
+    }
+}

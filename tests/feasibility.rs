@@ -1,0 +1,226 @@
+//! Decoding and checking candidates on constructed scenes with known outcomes, an independent
+//! re-check of successful plans, and determinism across thread counts.
+
+use mpao::candidates::{ArmConfigs, GridSpec};
+use mpao::feasibility::{CheckOptions, Checker, Failure, RobotAtHeight, panda_robots};
+use mpao::generate::builder::MeshBuilder;
+use mpao::labels::label_all;
+use mpao::object::articulation::Articulation;
+use mpao::object::{ArticulatedObject, ArticulationType, Axis, Category, Handle, HandleKind};
+use mpao::scene::Scene;
+use nalgebra::{Point3, Unit, Vector3};
+use std::sync::OnceLock;
+
+fn robots() -> &'static [RobotAtHeight] {
+    static R: OnceLock<Vec<RobotAtHeight>> = OnceLock::new();
+    R.get_or_init(|| panda_robots(&GridSpec::default()).unwrap())
+}
+
+fn arms() -> Vec<Vec<f64>> {
+    ArmConfigs::embedded().configs
+}
+
+/// A free-standing drawer: front 0.4 m × 0.2 m at y = 1.0 facing -y, handle bar at 0.63 m.
+fn drawer() -> ArticulatedObject {
+    ArticulatedObject {
+        id: "drawer".into(),
+        scene: "test".into(),
+        category: Category::Drawer,
+        articulation: ArticulationType::Prismatic,
+        face: [Point3::new(-0.2, 1.0, 0.5), Point3::new(0.2, 1.0, 0.5), Point3::new(0.2, 1.0, 0.7), Point3::new(-0.2, 1.0, 0.7)],
+        handle: Handle { point: Point3::new(0.0, 0.96, 0.63), kind: HandleKind::Bar, direction: Some(Vector3::x_axis()), length: 0.2 },
+        axis: None,
+        range: 0.25,
+        thickness: 0.4,
+    }
+}
+
+/// A door 0.45 m wide, 0.6 m high at y = 1.0, hinged on the left, handle near the right edge.
+fn door() -> ArticulatedObject {
+    ArticulatedObject {
+        id: "door".into(),
+        scene: "test".into(),
+        category: Category::CabinetDoor,
+        articulation: ArticulationType::VerticalHingeLeft,
+        face: [Point3::new(-0.25, 1.0, 0.3), Point3::new(0.2, 1.0, 0.3), Point3::new(0.2, 1.0, 0.9), Point3::new(-0.25, 1.0, 0.9)],
+        handle: Handle { point: Point3::new(0.15, 0.96, 0.7), kind: HandleKind::Bar, direction: Some(Vector3::z_axis()), length: 0.15 },
+        axis: None,
+        range: 1.2,
+        thickness: 0.02,
+    }
+}
+
+/// Floor, plus the cabinet body behind the front (starting behind the part's depth).
+fn scene_for(obj: &ArticulatedObject, extra: &[([f64; 3], [f64; 3])]) -> Scene {
+    let mut b = MeshBuilder::new();
+    b.cuboid([-3.0, -3.0, -0.05], [3.0, 4.0, 0.0], [150, 120, 90]);
+    let back = 1.0 + obj.thickness + 0.03;
+    b.cuboid([-0.6, back, 0.0], [0.6, back + 0.3, 1.0], [200, 200, 200]);
+    for (lo, hi) in extra {
+        b.cuboid(*lo, *hi, [200, 0, 0]);
+    }
+    Scene::new(b.finish()).unwrap()
+}
+
+fn checker<'a>(obj: &'a ArticulatedObject, scene: &'a Scene, arms: &'a [Vec<f64>], grid: &'a GridSpec) -> Checker<'a> {
+    Checker::new(obj, scene, robots(), arms, grid, CheckOptions::default())
+}
+
+#[test]
+fn a_free_standing_drawer_with_reachable_bases_succeeds() {
+    let obj = drawer();
+    let scene = scene_for(&obj, &[]);
+    let (arms, grid) = (arms(), GridSpec::default());
+    let c = checker(&obj, &scene, &arms, &grid);
+    let out = label_all(&c);
+    let ok = out.iter().filter(|o| o.success).count();
+    assert!(ok > 50, "only {ok} feasible candidates");
+    for o in out.iter().filter(|o| o.success) {
+        assert!(o.max_translation < 0.01 && o.max_rotation < 0.01 && o.states > 20 && o.progress == 1.0);
+    }
+}
+
+#[test]
+fn successful_plans_pass_an_independent_recheck() {
+    // Re-interpolate the returned waypoint joints, recompute FK and the distance to the drawer's
+    // straight path with code written here, and recheck collisions with parry directly.
+    let obj = drawer();
+    let scene = scene_for(&obj, &[]);
+    let (arms, grid) = (arms(), GridSpec::default());
+    let c = checker(&obj, &scene, &arms, &grid);
+    let out = label_all(&c);
+    let grasp = Articulation::new(&obj).grasp;
+    let start = grasp.translation.vector;
+    let dir = -Vector3::y();
+    let mut checked = 0;
+    for (i, o) in out.iter().enumerate().filter(|(_, o)| o.success).step_by(7) {
+        let plan = c.decode_full(i);
+        assert!(plan.outcome.success);
+        let rh = &robots()[plan.candidate.height];
+        let kin = &rh.robot.kin;
+        let mut states = 0;
+        for w in plan.waypoint_q.windows(2) {
+            let n = (w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / 0.01).ceil().max(1.0) as usize;
+            for k in 0..=n {
+                let t = k as f64 / n as f64;
+                let q: Vec<f64> = w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * t).collect();
+                let tip = plan.base * kin.fk_tip(&q);
+                let d = tip.translation.vector - start;
+                let along = d.dot(&dir).clamp(0.0, obj.range);
+                let off = (d - dir * along).norm();
+                let rot = tip.rotation.angle_to(&grasp.rotation);
+                assert!(off < 0.01 && rot < 0.01 + 1e-6, "candidate {i}: {off} m, {rot} rad");
+                // Collisions: every link shape against the scene, with parry directly.
+                let poses = kin.fk_all(&q);
+                for (fi, shapes) in rh.shapes.frames.iter().enumerate() {
+                    for (origin, shape) in shapes {
+                        let p = mpao::robot::collision::parry_pose(&(plan.base * poses[fi] * origin));
+                        let hit = parry3d::query::intersection_test(&parry3d::math::Pose::IDENTITY, &scene.collision, &p, shape.as_ref()).unwrap().intersecting;
+                        assert!(!hit, "candidate {i}: link {fi} touches the scene");
+                    }
+                }
+                states += 1;
+            }
+        }
+        assert!(states >= o.states);
+        checked += 1;
+    }
+    assert!(checked >= 5);
+}
+
+#[test]
+fn a_wall_across_the_arm_fails_with_a_scene_collision_on_an_arm_link() {
+    let obj = drawer();
+    let free = scene_for(&obj, &[]);
+    let (arms, grid) = (arms(), GridSpec::default());
+    let out = label_all(&checker(&obj, &free, &arms, &grid));
+    let i = out.iter().position(|o| o.success).expect("a feasible candidate");
+    let base = grid.base_pose(&obj, grid.unpack(arms.len(), i).row, grid.unpack(arms.len(), i).col);
+    // A horizontal shelf 8 cm above the handle, between the base and the drawer: the gripper
+    // and the handle stay clear, the arm reaching over it does not.
+    let b = base.translation.vector;
+    let y0 = b.y + 0.12;
+    let shelf = ([-1.0, y0, 0.71], [1.0, 0.9, 0.73]);
+    let blocked = scene_for(&obj, &[shelf]);
+    let c = checker(&obj, &blocked, &arms, &grid);
+    let mut ws = mpao::robot::ik::IkWorkspace::new(7);
+    let o = c.decode(i, &mut ws);
+    match o.failure {
+        Some(Failure::SceneCollision { link, point, .. }) => {
+            assert!(link.starts_with("panda_link") || link == "panda_hand", "{link}");
+            assert!(point[2] > 0.70 && point[2] < 0.74 && point[1] >= y0 - 1e-3, "contact on the shelf: {point:?}");
+        }
+        other => panic!("expected a scene collision, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_base_far_away_fails_ik_at_the_first_waypoint() {
+    let obj = drawer();
+    let scene = scene_for(&obj, &[]);
+    let arms = arms();
+    let grid = GridSpec { offset: 2.5, ..GridSpec::default() };
+    let out = label_all(&checker(&obj, &scene, &arms, &grid));
+    for o in &out {
+        match &o.failure {
+            Some(Failure::IkFailed { waypoint: 0, position_error, .. }) => assert!(*position_error > 0.5),
+            other => panic!("{other:?}"),
+        }
+    }
+}
+
+#[test]
+fn a_hinge_opened_the_wrong_way_fails_deviation() {
+    let obj = door();
+    let scene = scene_for(&obj, &[]);
+    let (arms, grid) = (arms(), GridSpec::default());
+    let mut c = checker(&obj, &scene, &arms, &grid);
+    // Waypoints of the door turning inwards (the wrong way): SeqIK follows them, and the check
+    // against the true path must catch it before anything else.
+    let mut wrong = c.art.clone();
+    let a = wrong.axis.unwrap();
+    wrong.axis = Some(Axis { origin: a.origin, direction: Unit::new_unchecked(-a.direction.into_inner()) });
+    c.waypoints = wrong.waypoints(10);
+    let out = label_all(&c);
+    let beyond_ik: Vec<_> = out.iter().filter(|o| !matches!(o.failure, Some(Failure::IkFailed { .. }) | Some(Failure::BaseInCollision { .. }))).collect();
+    assert!(beyond_ik.len() > 20, "{} candidates got past IK", beyond_ik.len());
+    for o in beyond_ik {
+        assert!(matches!(o.failure, Some(Failure::Deviation { .. })), "{:?}", o.failure);
+    }
+}
+
+#[test]
+fn a_base_inside_a_counter_fails_placement() {
+    let obj = drawer();
+    let grid = GridSpec::default();
+    // A counter block covering part of the grid, 0.6–1.0 m in front of the face, on the left.
+    let counter = ([-1.0, 0.0, 0.0], [-0.2, 0.4, 0.9]);
+    let scene = scene_for(&obj, &[counter]);
+    let arms = arms();
+    let out = label_all(&checker(&obj, &scene, &arms, &grid));
+    let mut inside = 0;
+    for (i, o) in out.iter().enumerate() {
+        let ci = grid.unpack(arms.len(), i);
+        let b = grid.base_pose(&obj, ci.row, ci.col).translation.vector;
+        // Column radius 0.1: a base whose centre is 0.1 m inside the block surely collides.
+        if b.x < -0.3 && b.x > -0.9 && b.y > 0.1 && b.y < 0.3 {
+            inside += 1;
+            assert!(matches!(&o.failure, Some(Failure::BaseInCollision { link, .. }) if link == "column"), "{i}: {:?}", o.failure);
+        }
+    }
+    assert!(inside > 10);
+}
+
+#[test]
+fn labels_do_not_depend_on_threads_or_runs() {
+    let obj = door();
+    let scene = scene_for(&obj, &[]);
+    let (arms, grid) = (arms(), GridSpec::default());
+    let c = checker(&obj, &scene, &arms, &grid);
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| label_all(&c));
+    let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap().install(|| label_all(&c));
+    let again = label_all(&c);
+    assert_eq!(one, two);
+    assert_eq!(one, again);
+    assert_eq!(one.len(), 7040);
+}
