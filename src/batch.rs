@@ -314,3 +314,268 @@ pub fn choose_arm_configs(dataset: &Path, split: &str, seed: u64, samples: usize
     println!("kept {keep} -> {}", out.display());
     Ok(0)
 }
+
+/// One object's inspection data: labels, checks and chosen plans, ready to record.
+struct Inspected {
+    obj: ArticulatedObject,
+    scene: Scene,
+    art: mpao::object::articulation::Articulation,
+    checks: Vec<mpao::quality::Check>,
+    labels: Vec<mpao::feasibility::Outcome>,
+    plans: Vec<mpao::feasibility::Plan>,
+}
+
+/// Labels an object and decodes the candidates `pick` chooses from the labels.
+fn inspect_object(
+    obj: ArticulatedObject,
+    scene: Scene,
+    robots: &[RobotAtHeight],
+    arms: &[Vec<f64>],
+    grid: &GridSpec,
+    opts: &CheckOptions,
+    pick: &dyn Fn(&[mpao::feasibility::Outcome]) -> Vec<usize>,
+) -> Result<Inspected> {
+    let stat = scene.without_part(&obj).map_err(|e| Error::usage(format!("{}: {e}", obj.id)))?;
+    let checks = mpao::quality::check_object(&obj, &scene, &stat);
+    let checker = Checker::new(&obj, &stat, robots, arms, grid, opts.clone());
+    let labels = label_all(&checker);
+    let plans = pick(&labels).into_iter().map(|i| checker.decode_full(i)).collect();
+    let art = checker.art.clone();
+    drop(checker);
+    Ok(Inspected { obj, scene, art, checks, labels, plans })
+}
+
+/// The first feasible candidate, else the failure that got furthest.
+fn best_candidate(labels: &[mpao::feasibility::Outcome]) -> usize {
+    labels.iter().position(|o| o.success).unwrap_or_else(|| nearest_failures(labels, 1)[0])
+}
+
+/// Failed candidates that got furthest (largest part of the trajectory done), best first.
+fn nearest_failures(labels: &[mpao::feasibility::Outcome], n: usize) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..labels.len()).filter(|&i| !labels[i].success).collect();
+    idx.sort_by(|&a, &b| labels[b].progress.total_cmp(&labels[a].progress).then(a.cmp(&b)));
+    idx.truncate(n);
+    idx
+}
+
+fn log_inspected(rec: &rerun::RecordingStream, prefix: &str, title: &str, x: &Inspected, plan: usize, robots: &[RobotAtHeight], grid: &GridSpec, arms: usize) -> Result<()> {
+    let p = &x.plans[plan];
+    let ins = mpao::record::Inspection {
+        title: title.to_string(),
+        scene: &x.scene.mesh,
+        obj: &x.obj,
+        art: &x.art,
+        checks: &x.checks,
+        grid,
+        arms,
+        labels: &x.labels,
+        plan: Some((p, &robots[p.candidate.height].robot)),
+    };
+    mpao::record::log_inspection(rec, prefix, &ins).map_err(|e| Error::usage(format!("recording: {e}")))
+}
+
+/// Writes a recording atomically: log into a temporary file, drop the stream (which writes the
+/// footer), then rename.
+fn write_recording(out: &Path, id: &str, root: rerun::blueprint::ContainerLike, body: &dyn Fn(&rerun::RecordingStream) -> Result<()>) -> Result<u64> {
+    if let Some(d) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
+    }
+    let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = out.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    {
+        let rec = mpao::record::open("mpao", id, root, &tmp).map_err(|e| Error::usage(format!("{}: {e}", tmp.display())))?;
+        let r = body(&rec);
+        rec.flush_blocking().map_err(|e| Error::usage(format!("{}: {e}", tmp.display())))?;
+        drop(rec);
+        if let Err(e) = r {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e);
+        }
+    }
+    std::fs::rename(&tmp, out).map_err(|e| Error::io(out, e))?;
+    Ok(std::fs::metadata(out).map(|m| m.len()).unwrap_or(0))
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn inspect(scene: &Path, object: &Path, candidate: Option<usize>, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions) -> Result<i32> {
+    let t = Instant::now();
+    let obj = load_object(object)?;
+    let (sc, _) = load_scene(scene, up)?;
+    let grid = GridSpec::default();
+    if let Some(c) = candidate
+        && c >= grid.count(arms.len())
+    {
+        return Err(Error::usage(format!("--candidate {c}: there are {} candidates", grid.count(arms.len()))));
+    }
+    let robots = panda_robots(&grid)?;
+    let x = inspect_object(obj, sc, &robots, arms, &grid, opts, &|l| vec![candidate.unwrap_or_else(|| best_candidate(l))])?;
+    let root = mpao::record::layout("", &x.obj.id);
+    let size = write_recording(out, &x.obj.id, root, &|rec| log_inspected(rec, "", &x.obj.id, &x, 0, &robots, &grid, arms.len()))?;
+    let p = &x.plans[0];
+    println!(
+        "{}: candidate {} {} ({} steps, {} of {} candidates feasible) -> {} ({:.1} MiB, {:.1} s)",
+        x.obj.id,
+        p.candidate.index,
+        p.outcome.failure.as_ref().map(|f| f.reason()).unwrap_or("success"),
+        p.steps.len(),
+        x.labels.iter().filter(|o| o.success).count(),
+        x.labels.len(),
+        out.display(),
+        size as f64 / (1 << 20) as f64,
+        t.elapsed().as_secs_f64()
+    );
+    println!("open it with: rerun {}", out.display());
+    Ok(0)
+}
+
+/// The demo: one object of each articulation type from the embedded dataset (the first with a
+/// feasible candidate, else the first, shown failing), one recording with a tab per type.
+pub fn demo(out: &Path) -> Result<i32> {
+    let t = Instant::now();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let (m, root) = load_manifest(&root)?;
+    let grid = GridSpec::default();
+    let robots = panda_robots(&grid)?;
+    let arms = arm_configs(None)?;
+    let opts = CheckOptions::default();
+    let mut shown: Vec<(String, Inspected)> = Vec::new();
+    for family in ["prismatic", "vertical_hinge", "down_hinge", "up_hinge"] {
+        let mut first: Option<Inspected> = None;
+        let mut chosen = None;
+        'scan: for s in &m.scenes {
+            let mut scene: Option<Scene> = None;
+            for o in &s.objects {
+                let obj = load_object(&root.join(o))?;
+                if obj.articulation.family() != family {
+                    continue;
+                }
+                if scene.is_none() {
+                    scene = Some(load_scene(&root.join(&s.mesh), Up::Z)?.0);
+                }
+                let sc = Scene::new(scene.as_ref().expect("loaded").mesh.clone()).map_err(Error::usage)?;
+                let x = inspect_object(obj, sc, &robots, &arms, &grid, &opts, &|l| vec![best_candidate(l)])?;
+                if x.plans[0].outcome.success {
+                    chosen = Some(x);
+                    break 'scan;
+                }
+                if first.is_none() {
+                    first = Some(x);
+                }
+            }
+        }
+        if let Some(x) = chosen.or(first) {
+            shown.push((family.to_string(), x));
+        }
+    }
+    let tabs: Vec<rerun::blueprint::ContainerLike> = shown.iter().map(|(f, x)| {
+        let c: rerun::blueprint::ContainerLike = mpao::record::layout(&format!("{f}/"), &x.obj.id);
+        match c {
+            rerun::blueprint::ContainerLike::Horizontal(h) => h.with_name(f.clone()).into(),
+            other => other,
+        }
+    }).collect();
+    let root_c = rerun::blueprint::Tabs::new(tabs).into();
+    let size = write_recording(out, "mpao-demo", root_c, &|rec| {
+        for (f, x) in &shown {
+            log_inspected(rec, &format!("{f}/"), &format!("{f}: {}", x.obj.id), x, 0, &robots, &grid, arms.len())?;
+        }
+        Ok(())
+    })?;
+    println!("{:<16} {:<34} {:>9} {:<18} {:>6}", "type", "object", "candidate", "result", "steps");
+    for (f, x) in &shown {
+        let p = &x.plans[0];
+        println!("{:<16} {:<34} {:>9} {:<18} {:>6}", f, x.obj.id, p.candidate.index, p.outcome.failure.as_ref().map(|f| f.reason()).unwrap_or("success"), p.steps.len());
+    }
+    println!("wrote {} ({:.1} MiB) in {:.1} s; open it with: rerun {}", out.display(), size as f64 / (1 << 20) as f64, t.elapsed().as_secs_f64(), out.display());
+    Ok(0)
+}
+
+/// Failure cases of a dataset split for review: per object a recording of up to 3 failed
+/// candidates nearest to success (or, with no feasible candidate at all, of its best attempts),
+/// and an index in Markdown and JSON.
+pub fn failures(dataset: &Path, split: &str, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions) -> Result<i32> {
+    let (m, root) = load_manifest(dataset)?;
+    let grid = GridSpec::default();
+    let robots = panda_robots(&grid)?;
+    let work: Vec<_> = m.split(split).flat_map(|s| s.objects.iter().map(move |o| (s, o))).collect();
+    if work.is_empty() {
+        return Err(Error::usage(format!("split '{split}' of {} has no objects", dataset.display())));
+    }
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let bar = ProgressBar::new(work.len() as u64);
+    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} objects {elapsed_precise} eta {eta} {msg}").expect("style"));
+    let mut index: Vec<serde_json::Value> = Vec::new();
+    let mut errors = Vec::new();
+    let mut loaded: Option<(String, Scene)> = None;
+    for (s, o) in work {
+        let stem = Path::new(o).file_stem().and_then(|x| x.to_str()).unwrap_or("object").to_string();
+        let file = out.join(format!("{stem}.rrd"));
+        let meta = out.join(format!(".{stem}.json"));
+        bar.set_message(stem.clone());
+        if file.is_file() && let Some(v) = std::fs::read_to_string(&meta).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()) {
+            index.push(v);
+            bar.inc(1);
+            continue;
+        }
+        let r = (|| -> Result<serde_json::Value> {
+            if loaded.as_ref().is_none_or(|(n, _)| n != &s.name) {
+                loaded = Some((s.name.clone(), load_scene(&root.join(&s.mesh), up)?.0));
+            }
+            let sc = Scene::new(loaded.as_ref().expect("loaded").1.mesh.clone()).map_err(Error::usage)?;
+            let obj = load_object(&root.join(o))?;
+            let x = inspect_object(obj, sc, &robots, arms, &grid, opts, &|l| nearest_failures(l, 3))?;
+            let feasible = x.labels.iter().filter(|l| l.success).count();
+            let tabs: Vec<rerun::blueprint::ContainerLike> = (0..x.plans.len()).map(|k| match mpao::record::layout(&format!("case{}/", k + 1), &x.obj.id) {
+                rerun::blueprint::ContainerLike::Horizontal(h) => h.with_name(format!("case {}", k + 1)).into(),
+                other => other,
+            }).collect();
+            write_recording(&file, &x.obj.id, rerun::blueprint::Tabs::new(tabs).into(), &|rec| {
+                for k in 0..x.plans.len() {
+                    let p = &x.plans[k];
+                    let title = format!("{} — case {}: candidate {} ({})", x.obj.id, k + 1, p.candidate.index, p.outcome.failure.as_ref().map(|f| f.reason()).unwrap_or("success"));
+                    log_inspected(rec, &format!("case{}/", k + 1), &title, &x, k, &robots, &grid, arms.len())?;
+                }
+                Ok(())
+            })?;
+            let cases: Vec<serde_json::Value> = x.plans.iter().map(|p| json!({"candidate": p.candidate.index, "reason": p.outcome.failure.as_ref().map(|f| f.reason()), "failure": p.outcome.failure, "progress": p.outcome.progress})).collect();
+            let v = json!({"object": x.obj.id, "scene": s.name, "articulation": x.obj.articulation.name(), "feasible_candidates": feasible, "no_feasible_candidate": feasible == 0, "cases": cases, "file": file.file_name().map(|n| n.to_string_lossy().into_owned())});
+            write_atomic(&meta, v.to_string().as_bytes())?;
+            Ok(v)
+        })();
+        match r {
+            Ok(v) => index.push(v),
+            Err(e) => {
+                bar.println(format!("error: {e}"));
+                errors.push(json!({"object": o, "scene": s.name, "error": e.to_string()}));
+            }
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let mut md = String::from("# Failure cases\n\n| object | type | feasible candidates | case | candidate | reason | progress | file |\n|---|---|---|---|---|---|---|---|\n");
+    for v in &index {
+        for (k, c) in v["cases"].as_array().into_iter().flatten().enumerate() {
+            md.push_str(&format!(
+                "| {} | {} | {} | {} | {} | {} | {:.2} | {} |\n",
+                v["object"].as_str().unwrap_or(""),
+                v["articulation"].as_str().unwrap_or(""),
+                v["feasible_candidates"],
+                k + 1,
+                c["candidate"],
+                c["reason"].as_str().unwrap_or(""),
+                c["progress"].as_f64().unwrap_or(0.0),
+                v["file"].as_str().unwrap_or("")
+            ));
+        }
+    }
+    if !errors.is_empty() {
+        md.push_str("\n## Objects that could not be processed\n\n");
+        for e in &errors {
+            md.push_str(&format!("- {}: {}\n", e["object"].as_str().unwrap_or(""), e["error"].as_str().unwrap_or("")));
+        }
+    }
+    write_atomic(&out.join("index.md"), md.as_bytes())?;
+    write_json(&out.join("index.json"), &json!({"format": "mpao.failures_index", "version": 1, "split": split, "objects": index, "errors": errors}))?;
+    println!("{} objects reviewed, {} errors -> {}", index.len(), errors.len(), out.join("index.md").display());
+    Ok(if errors.is_empty() { 0 } else { 1 })
+}

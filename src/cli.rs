@@ -24,9 +24,49 @@ pub enum Command {
         #[command(subcommand)]
         command: RobotCommand,
     },
-    /// The demo from the embedded default data (for now: a report of the embedded robot with an
-    /// FK/IK round trip).
-    Demo,
+    /// The demo: one object of each articulation type from the embedded dataset, labeled and
+    /// inspected, in one recording (recordings/demo.rrd).
+    Demo {
+        #[arg(short, long, default_value = "recordings/demo.rrd")]
+        out: PathBuf,
+    },
+    /// A Rerun recording of one object: scene, object, quality report, heat maps of all
+    /// candidates and an animated plan (the chosen candidate, or the best).
+    Inspect {
+        #[arg(long)]
+        scene: PathBuf,
+        #[arg(long)]
+        object: PathBuf,
+        /// Candidate to animate (default: the first feasible, else the failure nearest to success).
+        #[arg(long, conflicts_with = "best")]
+        candidate: Option<usize>,
+        /// Animate the best candidate (the default).
+        #[arg(long)]
+        best: bool,
+        #[arg(short, long)]
+        out: PathBuf,
+        #[arg(long, default_value = "z")]
+        up: mpao::io::scene_mesh::Up,
+        #[arg(long)]
+        arm_configs: Option<PathBuf>,
+        #[command(flatten)]
+        tol: TolArgs,
+    },
+    /// Recordings of failure cases of a dataset split for review, with an index.
+    Failures {
+        #[arg(long)]
+        dataset: PathBuf,
+        #[arg(long, default_value = "all")]
+        split: String,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value = "z")]
+        up: mpao::io::scene_mesh::Up,
+        #[arg(long)]
+        arm_configs: Option<PathBuf>,
+        #[command(flatten)]
+        tol: TolArgs,
+    },
     /// Annotation quality checks of one object in its scene.
     Check {
         /// Scene mesh (OBJ, STL, GLB/glTF).
@@ -274,7 +314,15 @@ pub enum RobotCommand {
 pub fn run(cli: Cli) -> Result<i32> {
     match cli.command {
         Command::Robot { command } => robot_command(command),
-        Command::Demo => demo(),
+        Command::Demo { out } => crate::batch::demo(&out),
+        Command::Inspect { scene, object, candidate, best: _, out, up, arm_configs, tol } => {
+            let arms = crate::batch::arm_configs(arm_configs.as_deref())?;
+            crate::batch::inspect(&scene, &object, candidate, &out, up, &arms, &tol.options()?)
+        }
+        Command::Failures { dataset, split, out, up, arm_configs, tol } => {
+            let arms = crate::batch::arm_configs(arm_configs.as_deref())?;
+            crate::batch::failures(&dataset, &split, &out, up, &arms, &tol.options()?)
+        }
         Command::Check { scene, object, up, json } => check(&scene, &object, up, json),
         Command::Generate { out, scenes, seed } => generate(&out, scenes, seed),
         Command::Label { scene, object, dataset, split, shard, out, threads, up, arm_configs, tol } => {
@@ -526,24 +574,6 @@ fn print_info(r: &Robot) {
     for e in &r.collision.excluded {
         println!("  {:<22} {:<22} {}", frames[e.a], frames[e.b], e.reason);
     }
-}
-
-fn demo() -> Result<i32> {
-    let (r, _) = load_robot(&RobotSource::default())?;
-    print_info(&r);
-    let tip = r.kin.fk_tip(&r.home);
-    let t = tip.translation.vector;
-    let q = quat_xyzw(&tip);
-    println!("\nFK at home: {} at [{:.4}, {:.4}, {:.4}], quat xyzw [{:.4}, {:.4}, {:.4}, {:.4}]", r.kin.tip_name(), t.x, t.y, t.z, q[0], q[1], q[2], q[3]);
-    let goal = nalgebra::Translation3::new(0.1, 0.05, -0.1) * tip;
-    let sol = solve_with_restarts(&r.kin, &goal, &r.home, &IkOptions::default());
-    let (pe, re) = pose_distance(&r.kin.fk_tip(&sol.q), &goal);
-    println!(
-        "IK to a target 15 cm away: converged={} in {} iterations, residual {:.1e} m / {:.1e} rad",
-        sol.converged, sol.iterations, pe, re
-    );
-    println!("\n(The demo recording arrives with the inspector; see README.)");
-    Ok(if sol.converged { 0 } else { 3 })
 }
 
 fn check(scene_path: &std::path::Path, object_path: &std::path::Path, up: mpao::io::scene_mesh::Up, json: bool) -> Result<i32> {

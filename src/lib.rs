@@ -19,3 +19,4 @@ pub mod generate;
 pub mod candidates;
 pub mod feasibility;
 pub mod labels;
+pub mod record;

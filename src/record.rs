@@ -1,0 +1,397 @@
+//! Rerun recordings of an inspection: the only module that knows Rerun. It takes core results
+//! (scene, object, articulation, quality checks, labels, a decoded plan) and logs them; see the
+//! entity layout in README. Geometry is logged static; what changes along a plan (transforms,
+//! highlight colours, contacts, deviations) is logged on the `step` timeline.
+
+use crate::candidates::GridSpec;
+use crate::feasibility::{Outcome, Plan};
+use crate::geometry::{Shape, TriMesh};
+use crate::math::Pose;
+use crate::object::ArticulatedObject;
+use crate::object::articulation::{Articulation, NUM_WAYPOINTS, PartShape};
+use crate::quality::{Check, Verdict};
+use crate::robot::Robot;
+use rerun::RecordingStream;
+use rerun::blueprint::{Horizontal, Spatial2DView, Spatial3DView, TextDocumentView, TimeSeriesView, Vertical};
+
+pub type RecResult<T> = Result<T, rerun::RecordingStreamError>;
+
+/// Everything one inspection shows.
+pub struct Inspection<'a> {
+    pub title: String,
+    pub scene: &'a TriMesh,
+    pub obj: &'a ArticulatedObject,
+    pub art: &'a Articulation,
+    pub checks: &'a [Check],
+    pub grid: &'a GridSpec,
+    pub arms: usize,
+    pub labels: &'a [Outcome],
+    /// The plan shown, with the robot at its column height.
+    pub plan: Option<(&'a Plan, &'a Robot)>,
+}
+
+/// Failure classes of the reason map (class id = index + 1; 0 = separator).
+pub const REASON_CLASSES: [(&str, [u8; 3]); 8] = [
+    ("success", [40, 200, 80]),
+    ("base_in_collision", [90, 90, 90]),
+    ("ik_failed", [50, 80, 160]),
+    ("goal_error", [150, 60, 200]),
+    ("deviation", [240, 180, 40]),
+    ("self_collision", [250, 120, 200]),
+    ("scene_collision", [220, 50, 40]),
+    ("part_collision", [240, 110, 20]),
+];
+
+fn reason_class(o: &Outcome) -> u8 {
+    let name = o.failure.as_ref().map(|f| f.reason()).unwrap_or("success");
+    REASON_CLASSES.iter().position(|(n, _)| *n == name).map(|i| i as u8 + 1).unwrap_or(0)
+}
+
+/// Score of a candidate for maps: 1 for success, else 0.05 + 0.85 × how far it got.
+pub fn score(o: &Outcome) -> f32 {
+    if o.success { 1.0 } else { (0.05 + 0.85 * o.progress) as f32 }
+}
+
+fn p3(p: &nalgebra::Point3<f64>) -> [f32; 3] {
+    [p.x as f32, p.y as f32, p.z as f32]
+}
+
+fn v3(v: &nalgebra::Vector3<f64>) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+fn transform(p: &Pose) -> rerun::Transform3D {
+    let q = p.rotation.quaternion();
+    rerun::Transform3D::from_translation_rotation(
+        v3(&p.translation.vector),
+        rerun::Quaternion::from_xyzw([q.i as f32, q.j as f32, q.k as f32, q.w as f32]),
+    )
+}
+
+const WHITE: [u8; 4] = [235, 235, 235, 255];
+const RED: [u8; 4] = [230, 30, 30, 255];
+
+/// Logs one inspection under `prefix` ("" or e.g. "prismatic/").
+pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecResult<()> {
+    let e = |s: &str| format!("{prefix}{s}");
+    rec.log_static(e("world"), &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+
+    // Scene, cut away around the object so the default camera sees in: only triangles within
+    // 1 m of the base grid sideways, up to 0.3 m past its far end, and below 2.4 m.
+    let m = ins.scene;
+    let (h, right) = GridSpec::directions(ins.obj);
+    let c0 = ins.obj.handle.point;
+    let reach = ins.grid.offset + ins.grid.spacing * (ins.grid.rows as f64 - 1.0) + 0.3;
+    let side = ins.grid.spacing * (ins.grid.cols as f64 - 1.0) / 2.0 + 1.0;
+    let keep = |t: &[u32; 3]| {
+        let c = [0, 1, 2].map(|k| t.iter().map(|&i| m.positions[i as usize][k] as f64).sum::<f64>() / 3.0);
+        let d = nalgebra::Vector3::new(c[0] - c0.x, c[1] - c0.y, 0.0);
+        d.dot(&h) <= reach && d.dot(&right).abs() <= side && c[2] <= 2.4
+    };
+    let tris: Vec<[u32; 3]> = m.triangles.iter().filter(|t| keep(t)).copied().collect();
+    let mut mesh = rerun::Mesh3D::new(m.positions.iter().copied()).with_triangle_indices(tris.into_iter().map(rerun::TriangleIndices::from));
+    if let Some(c) = &m.vertex_colors {
+        mesh = mesh.with_vertex_colors(c.iter().map(|c| rerun::Color::from_rgb(c[0], c[1], c[2])));
+    }
+    rec.log_static(e("world/scene"), &mesh)?;
+
+    // Object: face, axis, handle, part, waypoints, desired path.
+    let obj = ins.obj;
+    let f = &obj.face;
+    rec.log_static(
+        e("world/object/face"),
+        &rerun::LineStrips3D::new([[p3(&f[0]), p3(&f[1]), p3(&f[2]), p3(&f[3]), p3(&f[0])]]).with_colors([[255, 220, 0]]).with_radii([0.006]),
+    )?;
+    let (origin, dir) = match ins.art.axis {
+        Some(a) => (a.origin, a.direction.into_inner() * obj.height().max(obj.width()).min(0.8)),
+        None => (obj.center(), ins.art.normal.into_inner() * obj.range),
+    };
+    rec.log_static(
+        e("world/object/axis"),
+        &rerun::Arrows3D::from_vectors([v3(&dir)]).with_origins([p3(&origin)]).with_colors([[255, 0, 255]]).with_radii([0.008]).with_labels([obj.articulation.name()]),
+    )?;
+    rec.log_static(
+        e("world/object/handle"),
+        &rerun::Points3D::new([p3(&obj.handle.point)]).with_radii([0.02]).with_colors([[0, 200, 255]]).with_labels(["handle"]),
+    )?;
+    let (half, closed) = match &ins.art.shape {
+        PartShape::Slab { pose, half_extents } => (*half_extents, *pose),
+        PartShape::Plate { .. } => {
+            let frame = crate::object::articulation::face_frame(obj);
+            (nalgebra::Vector3::new(obj.width() / 2.0, obj.height() / 2.0, obj.thickness / 2.0), frame * nalgebra::Translation3::new(0.0, 0.0, -obj.thickness / 2.0))
+        }
+    };
+    rec.log_static(
+        e("world/object/part"),
+        &rerun::Boxes3D::from_half_sizes([v3(&half)]).with_colors([[255, 200, 60, 160]]).with_fill_mode(rerun::FillMode::Solid),
+    )?;
+    let wps = ins.art.waypoints(NUM_WAYPOINTS);
+    let mut origins = Vec::new();
+    let mut vectors = Vec::new();
+    let mut colors = Vec::new();
+    for w in &wps {
+        for (k, c) in [[255u8, 0, 0], [0, 255, 0], [0, 0, 255]].into_iter().enumerate() {
+            let mut axis = nalgebra::Vector3::zeros();
+            axis[k] = 0.06;
+            origins.push(v3(&w.translation.vector));
+            vectors.push(v3(&(w.rotation * axis)));
+            colors.push(c);
+        }
+    }
+    rec.log_static(e("world/waypoints"), &rerun::Arrows3D::from_vectors(vectors).with_origins(origins).with_colors(colors).with_radii([0.003]))?;
+    let desired: Vec<[f32; 3]> = (0..=60).map(|k| v3(&ins.art.path(k as f64 / 60.0).translation.vector)).collect();
+    rec.log_static(e("world/desired_path"), &rerun::LineStrips3D::new([desired]).with_colors([[0, 200, 255]]).with_radii([0.004]))?;
+
+    // Failed quality checks, in 3D where they have a place.
+    for c in ins.checks.iter().filter(|c| c.verdict != Verdict::Pass) {
+        if let Some(p) = c.location {
+            let col = if c.verdict == Verdict::Fail { [255, 0, 0] } else { [255, 160, 0] };
+            rec.log_static(
+                e(&format!("world/quality/{}", c.name)),
+                &rerun::Points3D::new([[p[0] as f32, p[1] as f32, p[2] as f32]]).with_radii([0.03]).with_colors([col]).with_labels([format!("{}: {:.3} {}", c.name, c.value, c.unit)]),
+            )?;
+        }
+    }
+
+    log_heatmaps(rec, prefix, ins)?;
+    if let Some((plan, robot)) = ins.plan {
+        log_plan(rec, prefix, ins, plan, robot, closed)?;
+    }
+    rec.log_static(e("report"), &rerun::TextDocument::from_markdown(report(ins)))?;
+    Ok(())
+}
+
+fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecResult<()> {
+    let e = |s: &str| format!("{prefix}{s}");
+    let g = ins.grid;
+    let (rows, cols, hs, arms) = (g.rows, g.cols, g.heights.len(), ins.arms);
+    // 40 maps of 11 x 16, a tensor to browse, and mosaics (heights down, arm configurations
+    // across, one-pixel gaps) for one view each.
+    let mut tensor = Vec::with_capacity(hs * arms * rows * cols);
+    for h in 0..hs {
+        for a in 0..arms {
+            let mut map = Vec::with_capacity(rows * cols);
+            for r in 0..rows {
+                for c in 0..cols {
+                    let s = score(&ins.labels[g.index(arms, h, a, r, c)]);
+                    map.push(s);
+                    tensor.push(s);
+                }
+            }
+            let bytes: Vec<u8> = map.iter().flat_map(|v| v.to_le_bytes()).collect();
+            rec.log_static(
+                e(&format!("heatmaps/maps/h{h}/arm{a}")),
+                &rerun::DepthImage::from_data_type_and_bytes(bytes, [cols as u32, rows as u32], rerun::ChannelDatatype::F32).with_colormap(rerun::components::Colormap::Viridis).with_depth_range([0.0, 1.0]),
+            )?;
+        }
+    }
+    let data = rerun::TensorData::new(vec![(hs * arms) as u64, rows as u64, cols as u64], rerun::TensorBuffer::F32(tensor.into()));
+    rec.log_static(e("heatmaps/tensor"), &rerun::Tensor::new(data).with_dim_names(["height_x_arm", "row", "col"]))?;
+    let (mh, mw) = (hs * (rows + 1) - 1, arms * (cols + 1) - 1);
+    let mut mosaic = vec![0.0f32; mh * mw];
+    let mut classes = vec![0u8; mh * mw];
+    for h in 0..hs {
+        for a in 0..arms {
+            for r in 0..rows {
+                for c in 0..cols {
+                    let o = &ins.labels[g.index(arms, h, a, r, c)];
+                    let (y, x) = (h * (rows + 1) + r, a * (cols + 1) + c);
+                    mosaic[y * mw + x] = score(o);
+                    classes[y * mw + x] = reason_class(o);
+                }
+            }
+        }
+    }
+    let bytes: Vec<u8> = mosaic.iter().flat_map(|v| v.to_le_bytes()).collect();
+    rec.log_static(
+        e("heatmaps/success"),
+        &rerun::DepthImage::from_data_type_and_bytes(bytes, [mw as u32, mh as u32], rerun::ChannelDatatype::F32).with_colormap(rerun::components::Colormap::Viridis).with_depth_range([0.0, 1.0]),
+    )?;
+    let ctx: Vec<rerun::datatypes::ClassDescription> = REASON_CLASSES
+        .iter()
+        .enumerate()
+        .map(|(i, (n, c))| (i as u16 + 1, *n, rerun::datatypes::Rgba32::from_rgb(c[0], c[1], c[2])).into())
+        .chain(std::iter::once((0u16, "gap", rerun::datatypes::Rgba32::from_unmultiplied_rgba(0, 0, 0, 0)).into()))
+        .collect();
+    rec.log_static(e("heatmaps/reasons"), &rerun::AnnotationContext::new(ctx))?;
+    rec.log_static(
+        e("heatmaps/reasons"),
+        &rerun::SegmentationImage::new(classes, rerun::datatypes::ImageFormat::segmentation([mw as u32, mh as u32], rerun::ChannelDatatype::U8)),
+    )?;
+    Ok(())
+}
+
+fn log_plan(rec: &RecordingStream, prefix: &str, ins: &Inspection, plan: &Plan, robot: &Robot, part_closed: Pose) -> RecResult<()> {
+    let e = |s: &str| format!("{prefix}{s}");
+    let g = ins.grid;
+    let kin = &robot.kin;
+    let names: Vec<String> = kin.frame_names().map(str::to_string).collect();
+
+    // The base grid for the plan's height and arm configuration, and the best over arms.
+    let c = plan.candidate;
+    let mut centers = Vec::new();
+    let mut best_centers = Vec::new();
+    let mut col_sel = Vec::new();
+    let mut col_best = Vec::new();
+    for r in 0..g.rows {
+        for cc in 0..g.cols {
+            let b = g.base_pose(ins.obj, r, cc).translation.vector;
+            let o = &ins.labels[g.index(ins.arms, c.height, c.arm, r, cc)];
+            let best = (0..ins.arms).map(|a| score(&ins.labels[g.index(ins.arms, c.height, a, r, cc)])).fold(0.0f32, f32::max);
+            centers.push([b.x as f32, b.y as f32, 0.004]);
+            best_centers.push([b.x as f32, b.y as f32, 0.012]);
+            col_sel.push(color_of(score(o)));
+            col_best.push(color_of(best));
+        }
+    }
+    let half = [(g.spacing * 0.45) as f32, (g.spacing * 0.45) as f32, 0.003];
+    rec.log_static(
+        e("world/base_grid/selected"),
+        &rerun::Boxes3D::from_centers_and_half_sizes(centers, std::iter::repeat_n(half, g.rows * g.cols)).with_colors(col_sel).with_fill_mode(rerun::FillMode::Solid),
+    )?;
+    rec.log_static(
+        e("world/base_grid/best_over_arms"),
+        &rerun::Boxes3D::from_centers_and_half_sizes(best_centers, std::iter::repeat_n([half[0] * 0.5, half[1] * 0.5, 0.003], g.rows * g.cols)).with_colors(col_best).with_fill_mode(rerun::FillMode::Solid),
+    )?;
+    rec.log_static(e("world/robot/base"), &transform(&plan.base))?;
+    rec.log_static(e("world/robot/base"), &rerun::TransformAxes3D::new(0.25))?;
+
+    // Link geometry, static, in each link's frame.
+    for (fi, shapes) in robot.collision.frames.iter().enumerate() {
+        let path = e(&format!("world/robot/{}", names[fi]));
+        let (mut a, mut b, mut r) = (Vec::new(), Vec::new(), Vec::new());
+        for s in shapes {
+            match &s.shape {
+                Shape::Capsule { a: pa, b: pb, radius } => {
+                    a.push(p3(&(s.origin * pa)));
+                    b.push(p3(&(s.origin * pb)));
+                    r.push(*radius as f32);
+                }
+                Shape::Sphere { radius } => {
+                    let c = s.origin * nalgebra::Point3::origin();
+                    a.push(p3(&c));
+                    b.push(p3(&c));
+                    r.push(*radius as f32);
+                }
+                Shape::Cylinder { radius, half_length } => {
+                    rec.log_static(
+                        format!("{path}/cylinder"),
+                        &rerun::Cylinders3D::from_lengths_and_radii([(2.0 * half_length) as f32], [*radius as f32]).with_centers([v3(&s.origin.translation.vector)]).with_colors([[110, 110, 120]]),
+                    )?;
+                }
+                _ => {}
+            }
+        }
+        if !a.is_empty() {
+            rec.log_static(path.clone(), &rerun::Capsules3D::from_endpoints_and_radii(a, b, r))?;
+        }
+    }
+
+    // The trajectory: per step, link transforms, highlight colours, contacts, the part, plots.
+    let mut poses = Vec::new();
+    let mut ee = Vec::with_capacity(plan.steps.len());
+    let tcp = kin.frame_index(kin.tip_name()).unwrap_or(0);
+    for (k, st) in plan.steps.iter().enumerate() {
+        rec.set_time_sequence("step", k as i64);
+        kin.fk_all_into(&st.q, &mut poses);
+        let colliding: Vec<&str> = st.collisions.iter().flat_map(|c| std::iter::once(c.link.as_str()).chain(c.other.as_deref())).collect();
+        for (fi, shapes) in robot.collision.frames.iter().enumerate() {
+            let path = e(&format!("world/robot/{}", names[fi]));
+            let world = plan.base * poses[fi];
+            rec.log(path.clone(), &transform(&world))?;
+            let n_caps = shapes.iter().filter(|s| matches!(s.shape, Shape::Capsule { .. } | Shape::Sphere { .. })).count();
+            if n_caps > 0 {
+                let col = if colliding.contains(&names[fi].as_str()) { RED } else { WHITE };
+                rec.log(path, &rerun::Capsules3D::update_fields().with_colors(std::iter::repeat_n(col, n_caps)))?;
+            }
+        }
+        ee.push(v3(&(plan.base * poses[tcp]).translation.vector));
+        let pts: Vec<[f32; 3]> = st.collisions.iter().map(|c| [c.point[0] as f32, c.point[1] as f32, c.point[2] as f32]).collect();
+        let labels: Vec<String> = st.collisions.iter().map(|c| format!("{}: {}{}", c.kind, c.link, c.other.as_ref().map(|o| format!(" / {o}")).unwrap_or_default())).collect();
+        rec.log(e("world/contacts"), &rerun::Points3D::new(pts).with_radii([0.02]).with_colors([[255, 0, 0]]).with_labels(labels))?;
+        rec.log(e("world/object/part"), &transform(&(ins.art.motion(st.opening) * part_closed)))?;
+        rec.log(e("plots/deviation/translation"), &rerun::Scalars::new([st.translation]))?;
+        rec.log(e("plots/deviation/rotation"), &rerun::Scalars::new([st.rotation]))?;
+        rec.log(e("plots/deviation/limit_0.01"), &rerun::Scalars::new([0.01]))?;
+    }
+    rec.log_static(e("world/ee_path"), &rerun::LineStrips3D::new([ee]).with_colors([[255, 80, 200]]).with_radii([0.004]))?;
+    Ok(())
+}
+
+/// Viridis-like ramp for tiles: dark blue (0) to yellow-green (1).
+fn color_of(s: f32) -> [u8; 4] {
+    let stops = [(0.0, [68, 1, 84]), (0.33, [59, 82, 139]), (0.66, [33, 145, 140]), (0.9, [94, 201, 98]), (1.0, [253, 231, 37])];
+    let s = s.clamp(0.0, 1.0);
+    for w in stops.windows(2) {
+        let ((a, ca), (b, cb)) = (w[0], w[1]);
+        if s <= b {
+            let t = (s - a) / (b - a);
+            let mix = |i: usize| (ca[i] as f32 + (cb[i] as f32 - ca[i] as f32) * t) as u8;
+            return [mix(0), mix(1), mix(2), 255];
+        }
+    }
+    [253, 231, 37, 255]
+}
+
+fn report(ins: &Inspection) -> String {
+    let obj = ins.obj;
+    let mut s = format!("# {}\n\n`{}` — {} ({})\n\n## Annotation quality\n\n| check | value | verdict | thresholds | detail |\n|---|---|---|---|---|\n", ins.title, obj.id, obj.category.name(), obj.articulation.name());
+    for c in ins.checks {
+        let v = match c.verdict {
+            Verdict::Pass => "pass",
+            Verdict::Warn => "**warn**",
+            Verdict::Fail => "**FAIL**",
+        };
+        s.push_str(&format!("| {} | {:.4} {} | {} | {} | {} |\n", c.name, c.value, c.unit, v, c.threshold, c.detail));
+    }
+    let counts = crate::labels::counts(ins.labels);
+    s.push_str(&format!("\n## Candidates ({} total)\n\n| result | count |\n|---|---|\n", ins.labels.len()));
+    for (k, v) in &counts {
+        s.push_str(&format!("| {k} | {v} |\n"));
+    }
+    if let Some((plan, _)) = ins.plan {
+        let c = plan.candidate;
+        s.push_str(&format!(
+            "\n## Plan shown\n\ncandidate {} (column height {} m, arm configuration {}, row {}, col {}): **{}**\n\n{} interpolated states, max deviation {:.4} m / {:.4} rad, joint path {:.2} rad\n",
+            c.index,
+            ins.grid.heights[c.height],
+            c.arm,
+            c.row,
+            c.col,
+            plan.outcome.failure.as_ref().map(|f| format!("{f:?}")).unwrap_or_else(|| "success".into()),
+            plan.steps.len(),
+            plan.outcome.max_translation,
+            plan.outcome.max_rotation,
+            plan.outcome.joint_path_length
+        ));
+    }
+    s.push_str("\nHeat maps: rows = column heights (0.25, 0.5, 1.0, 1.5 m) top to bottom, columns = arm configurations; each tile 11 rows (distance from the face, near at top) × 16 columns (left to right). Score: 1 success, else 0.05 + 0.85 × progress.\n");
+    s
+}
+
+/// The default layout for one inspection under `prefix`.
+pub fn layout(prefix: &str, name: &str) -> rerun::blueprint::ContainerLike {
+    let e = |s: &str| format!("{prefix}{s}");
+    Horizontal::new([
+        Spatial3DView::new(format!("{name}: 3D")).with_origin(e("world")).into(),
+        Vertical::new([
+            Spatial2DView::new("success (heights × arm configurations)").with_origin(e("heatmaps")).with_contents([e("heatmaps/success")]).into(),
+            Spatial2DView::new("failure reasons").with_origin(e("heatmaps")).with_contents([e("heatmaps/reasons")]).into(),
+            TimeSeriesView::new("deviation along the plan").with_origin(e("plots")).into(),
+            TextDocumentView::new("report").with_origin(e("report")).into(),
+        ])
+        .into(),
+    ])
+    .with_column_shares([0.62, 0.38])
+    .into()
+}
+
+/// A headless recording to `tmp` with the blueprint embedded, paused on the `step` timeline.
+pub fn open(app: &'static str, id: &str, root: rerun::blueprint::ContainerLike, tmp: &std::path::Path) -> RecResult<RecordingStream> {
+    let bp = rerun::blueprint::Blueprint::new(root)
+        .with_auto_views(false)
+        .with_time_panel(rerun::blueprint::TimePanel::new().with_timeline("step").with_play_state(rerun::blueprint::components::PlayState::Paused));
+    let rec = rerun::RecordingStreamBuilder::new(app).recording_id(id.to_string()).send_properties(false).with_blueprint(bp).save(tmp)?;
+    rec.set_log_time_enabled(false);
+    Ok(rec)
+}

@@ -1,0 +1,216 @@
+//! Recordings checked with the official Rerun CLI of the locked version (rerun-sdk 0.36.3 from
+//! PyPI, installed by the test into the target directory): `rrd verify`, `rrd print` to read
+//! entities and values back, `rrd compare --unordered` for determinism.
+
+use mpao::candidates::{ArmConfigs, GridSpec};
+use mpao::feasibility::{CheckOptions, Checker, panda_robots};
+use mpao::generate::builder::MeshBuilder;
+use mpao::io::dataset::obj_text;
+use mpao::io::object::to_file;
+use mpao::labels::label_all;
+use mpao::object::{ArticulatedObject, ArticulationType, Category, Handle, HandleKind};
+use nalgebra::{Point3, Vector3};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const RERUN_VERSION: &str = "0.36.3";
+
+/// The official `rerun` CLI, installed once into a venv under the target directory.
+fn rerun() -> PathBuf {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _g = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("rerun-sdk-{RERUN_VERSION}"));
+    let bin = venv.join("bin/rerun");
+    if bin.is_file() {
+        return bin;
+    }
+    let ok = Command::new("python3").args(["-m", "venv"]).arg(&venv).status().expect("python3 -m venv");
+    assert!(ok.success(), "python3 -m venv failed");
+    let ok = Command::new(venv.join("bin/pip")).args(["install", "-q", &format!("rerun-sdk=={RERUN_VERSION}")]).status().unwrap();
+    assert!(ok.success() && bin.is_file(), "pip install rerun-sdk=={RERUN_VERSION} failed");
+    bin
+}
+
+fn rr(args: &[&str]) -> (bool, String) {
+    let o = Command::new(rerun()).args(args).output().unwrap();
+    (o.status.success(), String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr))
+}
+
+fn mpao(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap()
+}
+
+/// Entity path -> (columns, rows) from the chunk summary lines of `rerun rrd print`.
+fn entities(rec: &Path) -> BTreeMap<String, (BTreeSet<String>, usize)> {
+    let (ok, out) = rr(&["rrd", "print", rec.to_str().unwrap()]);
+    assert!(ok, "{out}");
+    let mut m: BTreeMap<String, (BTreeSet<String>, usize)> = BTreeMap::new();
+    for line in out.lines().filter(|l| l.starts_with("Chunk(")) {
+        let rows: usize = line.split(" with ").nth(1).and_then(|s| s.split(' ').next()).and_then(|s| s.parse().ok()).unwrap_or(0);
+        let Some(rest) = line.split(" - ").nth(1) else { continue };
+        let path = rest.trim().to_string();
+        let cols: BTreeSet<String> = line.split("data columns: [").nth(1).map(|s| s.trim_end_matches(']').split(' ').map(str::to_string).collect()).unwrap_or_default();
+        let e = m.entry(path).or_default();
+        e.0.extend(cols);
+        e.1 = e.1.max(rows);
+    }
+    m
+}
+
+/// Drawer in front of a cabinet; with `shelf`, a shelf across the arm's way.
+fn fixture(dir: &Path, shelf: Option<f64>) -> (PathBuf, PathBuf, ArticulatedObject) {
+    let obj = ArticulatedObject {
+        id: "drawer".into(),
+        scene: "test".into(),
+        category: Category::Drawer,
+        articulation: ArticulationType::Prismatic,
+        face: [Point3::new(-0.2, 1.0, 0.5), Point3::new(0.2, 1.0, 0.5), Point3::new(0.2, 1.0, 0.7), Point3::new(-0.2, 1.0, 0.7)],
+        handle: Handle { point: Point3::new(0.0, 0.96, 0.63), kind: HandleKind::Bar, direction: Some(Vector3::x_axis()), length: 0.2 },
+        axis: None,
+        range: 0.25,
+        thickness: 0.4,
+    };
+    let mut b = MeshBuilder::new();
+    b.cuboid([-3.0, -3.0, -0.05], [3.0, 4.0, 0.0], [150, 120, 90]);
+    b.cuboid([-0.6, 1.43, 0.0], [0.6, 1.73, 1.0], [200, 200, 200]);
+    if let Some(y0) = shelf {
+        b.cuboid([-1.0, y0, 0.71], [1.0, 0.9, 0.73], [200, 0, 0]);
+    }
+    let (o, m) = obj_text(&b.finish(), "scene.mtl");
+    std::fs::write(dir.join("scene.obj"), o).unwrap();
+    std::fs::write(dir.join("scene.mtl"), m).unwrap();
+    std::fs::write(dir.join("drawer.json"), serde_json::to_string(&to_file(&obj)).unwrap()).unwrap();
+    (dir.join("scene.obj"), dir.join("drawer.json"), obj)
+}
+
+#[test]
+fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
+    let dir = tempfile::tempdir().unwrap();
+    let free = dir.path().join("free");
+    std::fs::create_dir_all(&free).unwrap();
+    let (_, _, obj) = fixture(&free, None);
+    // A feasible candidate in the free scene, then a shelf across that arm.
+    let grid = GridSpec::default();
+    let robots = panda_robots(&grid).unwrap();
+    let arms = ArmConfigs::embedded().configs;
+    let scene = mpao::io::scene_mesh::load_scene(&free.join("scene.obj"), mpao::io::scene_mesh::Up::Z).unwrap().0;
+    let stat = scene.without_part(&obj).unwrap();
+    let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::default());
+    let i = label_all(&c).iter().position(|o| o.success).unwrap();
+    let base_y = grid.base_pose(&obj, grid.unpack(10, i).row, grid.unpack(10, i).col).translation.y;
+    let blocked = dir.path().join("blocked");
+    std::fs::create_dir_all(&blocked).unwrap();
+    let (scene_p, obj_p, _) = fixture(&blocked, Some(base_y + 0.12));
+    let rec = dir.path().join("out/drawer.rrd");
+    let o = mpao(&["inspect", "--scene", scene_p.to_str().unwrap(), "--object", obj_p.to_str().unwrap(), "--candidate", &i.to_string(), "-o", rec.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let leftovers: Vec<_> = std::fs::read_dir(rec.parent().unwrap()).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().ends_with(".tmp")).collect();
+    assert!(leftovers.is_empty(), "temporary files left behind");
+
+    let (ok, out) = rr(&["rrd", "verify", rec.to_str().unwrap()]);
+    assert!(ok, "rrd verify: {out}");
+
+    let ents = entities(&rec);
+    let has = |path: &str, col: &str| ents.get(path).is_some_and(|(c, _)| c.contains(col));
+    assert!(has("/world/scene", "Mesh3D:vertex_positions"), "{:?}", ents.keys().collect::<Vec<_>>());
+    assert!(has("/world/object/part", "Boxes3D:half_sizes") && has("/world/object/part", "Transform3D:translation"));
+    assert!(has("/world/object/axis", "Arrows3D:vectors") && has("/world/object/face", "LineStrips3D:strips"));
+    assert!(has("/world/waypoints", "Arrows3D:vectors") && has("/world/object/handle", "Points3D:positions"));
+    assert!(has("/world/base_grid/selected", "Boxes3D:half_sizes") && has("/world/contacts", "Points3D:positions"));
+    assert!(has("/report", "TextDocument:text") && has("/plots/deviation/translation", "Scalars:scalars"));
+    for link in ["panda_link1", "panda_link4", "panda_hand", "panda_leftfinger"] {
+        let path = format!("/world/robot/{link}");
+        assert!(has(&path, "Capsules3D:radii") && has(&path, "Transform3D:translation"), "{path}");
+        assert!(ents[&path].1 > 10, "{path}: per-step transforms");
+    }
+    for h in 0..4 {
+        for a in 0..10 {
+            assert!(has(&format!("/heatmaps/maps/h{h}/arm{a}"), "DepthImage:buffer"));
+        }
+    }
+
+    // Values: heat maps are 11 x 16, and the colliding links are red exactly at the steps
+    // where the plan says they collide.
+    let (_, full) = rr(&["rrd", "print", "-vvv", rec.to_str().unwrap()]);
+    let blocks: Vec<&str> = full.split("Chunk(").collect();
+    let hm = blocks.iter().find(|b| b.contains("- /heatmaps/maps/h0/arm0 -")).unwrap();
+    assert!(hm.contains("width: 16, height: 11"), "heat map shape");
+    let plan_p = dir.path().join("plan.json");
+    assert!(mpao(&["plan", "--scene", scene_p.to_str().unwrap(), "--object", obj_p.to_str().unwrap(), "--candidate", &i.to_string(), "--out", plan_p.to_str().unwrap()]).status.success());
+    let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&plan_p).unwrap()).unwrap();
+    assert_eq!(plan["outcome"]["failure"]["reason"], "scene_collision");
+    let mut expected: BTreeMap<String, BTreeSet<i64>> = BTreeMap::new();
+    for (k, st) in plan["steps"].as_array().unwrap().iter().enumerate() {
+        for c in st["collisions"].as_array().unwrap() {
+            expected.entry(c["link"].as_str().unwrap().to_string()).or_default().insert(k as i64);
+            if let Some(o) = c["other"].as_str() {
+                expected.entry(o.to_string()).or_default().insert(k as i64);
+            }
+        }
+    }
+    assert!(!expected.is_empty());
+    let red = u32::from_be_bytes([230, 30, 30, 255]);
+    let mut checked = 0;
+    for (link, steps) in &expected {
+        let Some(block) = blocks.iter().find(|b| b.contains(&format!("- /world/robot/{link} -")) && b.contains("Capsules3D:colors")) else { continue };
+        let mut red_steps = BTreeSet::new();
+        let mut seen = 0;
+        for line in block.lines().filter(|l| l.contains("row_")) {
+            let cells: Vec<&str> = line.split('┆').map(str::trim).collect();
+            if cells.len() < 3 {
+                continue;
+            }
+            let step: i64 = cells[1].parse().unwrap();
+            seen += 1;
+            if cells[2].contains(&red.to_string()) {
+                red_steps.insert(step);
+            }
+        }
+        assert!(seen > 10, "{link}: colour rows");
+        assert_eq!(&red_steps, steps, "{link}: red exactly at its colliding steps");
+        checked += 1;
+    }
+    assert!(checked > 0);
+}
+
+#[test]
+fn recordings_are_deterministic_and_the_demo_verifies() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.rrd"), dir.path().join("b.rrd"));
+    for p in [&a, &b] {
+        let o = mpao(&["demo", "-o", p.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let (ok, out) = rr(&["rrd", "verify", a.to_str().unwrap()]);
+    assert!(ok, "{out}");
+    let (ok, out) = rr(&["rrd", "compare", "--unordered", a.to_str().unwrap(), b.to_str().unwrap()]);
+    assert!(ok, "two demo runs differ: {out}");
+    let ents = entities(&a);
+    for family in ["prismatic", "vertical_hinge", "down_hinge", "up_hinge"] {
+        assert!(ents.contains_key(&format!("/{family}/world/scene")), "{family} tab");
+    }
+}
+
+#[test]
+fn failures_batch_writes_recordings_and_an_index() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let out = dir.path().join("failures");
+    let o = mpao(&["failures", "--dataset", ds.to_str().unwrap(), "--split", "test", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let index: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("index.json")).unwrap()).unwrap();
+    let objs = index["objects"].as_array().unwrap();
+    assert!(!objs.is_empty());
+    let md = std::fs::read_to_string(out.join("index.md")).unwrap();
+    for v in objs {
+        let f = out.join(v["file"].as_str().unwrap());
+        let (ok, msg) = rr(&["rrd", "verify", f.to_str().unwrap()]);
+        assert!(ok, "{msg}");
+        assert!(md.contains(v["object"].as_str().unwrap()));
+        assert!(!v["cases"].as_array().unwrap().is_empty());
+    }
+    // Resumable: a second run reuses what is there.
+    let o = mpao(&["failures", "--dataset", ds.to_str().unwrap(), "--split", "test", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success());
+}
