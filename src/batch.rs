@@ -439,7 +439,7 @@ pub fn demo(out: &Path) -> Result<i32> {
     let arms = arm_configs(None)?;
     let opts = CheckOptions::default();
     let mut shown: Vec<(String, Inspected)> = Vec::new();
-    for family in ["prismatic", "vertical_hinge", "down_hinge", "up_hinge"] {
+    for family in ["vertical_hinge", "prismatic", "down_hinge", "up_hinge"] {
         let mut first: Option<Inspected> = None;
         let mut chosen = None;
         'scan: for s in &m.scenes {

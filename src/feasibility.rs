@@ -260,6 +260,14 @@ impl<'a> Checker<'a> {
             let w = &seq.waypoints[t];
             out.failure = Some(Failure::IkFailed { waypoint: t, position_error: w.position_error, rotation_error: w.rotation_error });
             out.progress = 0.5 * t as f64 / NUM_WAYPOINTS as f64;
+            // For display: the arm through the waypoints it reached and its best attempt at the
+            // failing one (no collision checks; the plan already failed).
+            if let Some(rec) = record {
+                for q in interpolate(&seq.solutions, self.opts.max_joint_step) {
+                    let d = self.art.tracking(&(base * kin.fk_tip(&q)), self.opts.path_translation, self.opts.path_rotation);
+                    rec.push(StepState { q, opening: d.s, translation: d.translation, rotation: d.rotation, collisions: Vec::new() });
+                }
+            }
             return (out, seq.solutions, base);
         }
         let qs = seq.solutions;
@@ -273,16 +281,8 @@ impl<'a> Checker<'a> {
         }
 
         // 4. Interpolated states and their path deviation.
-        let mut states: Vec<Vec<f64>> = vec![qs[0].clone()];
-        for w in qs.windows(2) {
-            let dmax = w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-            out.joint_path_length += w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).sum::<f64>();
-            let n = ((dmax / self.opts.max_joint_step).ceil() as usize).max(1);
-            for k in 1..=n {
-                let t = k as f64 / n as f64;
-                states.push(w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * t).collect());
-            }
-        }
+        out.joint_path_length = qs.windows(2).map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).sum::<f64>()).sum();
+        let states = interpolate(&qs, self.opts.max_joint_step);
         let mut openings = Vec::with_capacity(states.len());
         let record_all = record.is_some();
         let mut deviation: Option<Failure> = None;
@@ -497,4 +497,19 @@ fn segment_closest(a0: &Point3<f64>, a1: &Point3<f64>, b0: &Point3<f64>, b1: &Po
         }
     };
     (a0 + d1 * s, b0 + d2 * t)
+}
+
+/// Joint-space linear interpolation through `qs` such that no joint moves more than `step` (rad)
+/// between consecutive states; starts with `qs[0]` and ends with the last.
+pub fn interpolate(qs: &[Vec<f64>], step: f64) -> Vec<Vec<f64>> {
+    let mut states: Vec<Vec<f64>> = qs.first().cloned().into_iter().collect();
+    for w in qs.windows(2) {
+        let dmax = w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let n = ((dmax / step).ceil() as usize).max(1);
+        for k in 1..=n {
+            let t = k as f64 / n as f64;
+            states.push(w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * t).collect());
+        }
+    }
+    states
 }

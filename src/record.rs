@@ -315,6 +315,35 @@ fn log_plan(rec: &RecordingStream, prefix: &str, ins: &Inspection, plan: &Plan, 
         rec.log(e("plots/deviation/limit_0.01"), &rerun::Scalars::new([0.01]))?;
     }
     rec.log_static(e("world/ee_path"), &rerun::LineStrips3D::new([ee]).with_colors([[255, 80, 200]]).with_radii([0.004]))?;
+
+    // A snapshot of the colliding links at the first colliding step, shown whatever step the
+    // viewer is at, so a failure is visible at a glance.
+    if let Some((k, st)) = plan.steps.iter().enumerate().find(|(_, st)| !st.collisions.is_empty()) {
+        kin.fk_all_into(&st.q, &mut poses);
+        let colliding: Vec<&str> = st.collisions.iter().flat_map(|c| std::iter::once(c.link.as_str()).chain(c.other.as_deref())).collect();
+        let (mut a, mut b, mut r) = (Vec::new(), Vec::new(), Vec::new());
+        for (fi, shapes) in robot.collision.frames.iter().enumerate() {
+            if !colliding.contains(&names[fi].as_str()) {
+                continue;
+            }
+            let w = plan.base * poses[fi];
+            for sh in shapes {
+                if let Shape::Capsule { a: pa, b: pb, radius } = &sh.shape {
+                    a.push(p3(&(w * sh.origin * pa)));
+                    b.push(p3(&(w * sh.origin * pb)));
+                    r.push(*radius as f32);
+                }
+            }
+        }
+        if !a.is_empty() {
+            let n = a.len();
+            let label = format!("first collision, step {k}: {}", colliding.join(", "));
+            rec.log_static(
+                e("world/collision_snapshot"),
+                &rerun::Capsules3D::from_endpoints_and_radii(a, b, r).with_colors(std::iter::repeat_n([230u8, 30, 30, 110], n)).with_labels(std::iter::once(label).chain(std::iter::repeat_n(String::new(), n - 1))),
+            )?;
+        }
+    }
     Ok(())
 }
 

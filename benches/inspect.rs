@@ -1,0 +1,67 @@
+//! `mpao inspect` on a 1M-triangle scene (target ≤ 5 s on the 2-core machine) and the size of
+//! the recording. The scene is the first embedded kitchen with a finely tessellated floor
+//! (1M triangles in all), written once into the target directory. Runs the real binary.
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::Instant;
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--test");
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let data = root.join("target/bench-data");
+    std::fs::create_dir_all(&data).unwrap();
+    let obj_path = data.join("kitchen_1m.obj");
+    let (m, ds) = mpao::io::dataset::load_manifest(&root.join("assets/dataset")).unwrap();
+    let s = &m.scenes[0];
+    let object = ds.join(s.objects.iter().find(|o| o.contains("wall_cabinet")).unwrap_or(&s.objects[0]));
+    if !obj_path.is_file() {
+        let (mut mesh, _) = mpao::io::scene_mesh::load_scene_mesh(&ds.join(&s.mesh), mpao::io::scene_mesh::Up::Z).unwrap();
+        let n: u32 = if quick { 50 } else { 707 };
+        let (lo, hi) = mesh.bounds().unwrap();
+        let base = mesh.positions.len() as u32;
+        for i in 0..=n {
+            for j in 0..=n {
+                let x = lo[0] + (hi[0] - lo[0]) * i as f32 / n as f32;
+                let y = lo[1] + (hi[1] - lo[1]) * j as f32 / n as f32;
+                mesh.positions.push([x, y, -0.001]);
+                if let Some(c) = mesh.vertex_colors.as_mut() {
+                    c.push([140, 115, 90]);
+                }
+            }
+        }
+        for i in 0..n {
+            for j in 0..n {
+                let a = base + i * (n + 1) + j;
+                mesh.triangles.push([a, a + n + 2, a + 1]);
+                mesh.triangles.push([a, a + n + 1, a + n + 2]);
+            }
+        }
+        let (obj, mtl) = mpao::io::dataset::obj_text(&mesh, "kitchen_1m.mtl");
+        std::fs::write(data.join("kitchen_1m.mtl"), mtl).unwrap();
+        std::fs::write(&obj_path, obj).unwrap();
+    }
+    let out = data.join("inspect_1m.rrd");
+    let runs = if quick { 1 } else { 5 };
+    let mut times = Vec::new();
+    for _ in 0..runs {
+        let t = Instant::now();
+        let o = Command::new(env!("CARGO_BIN_EXE_mpao"))
+            .args(["inspect", "--scene", obj_path.to_str().unwrap(), "--object", object.to_str().unwrap(), "-o", out.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        times.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    let (mesh, _) = mpao::io::scene_mesh::load_scene_mesh(&obj_path, mpao::io::scene_mesh::Up::Z).unwrap();
+    println!(
+        "inspect of a {}-triangle scene: median {:.2} s over {} runs (min {:.2}, max {:.2}); recording {:.1} MiB",
+        mesh.num_triangles(),
+        times[times.len() / 2],
+        runs,
+        times[0],
+        times[times.len() - 1],
+        std::fs::metadata(&out).unwrap().len() as f64 / (1 << 20) as f64
+    );
+}
