@@ -45,12 +45,8 @@ pub enum Command {
         best: bool,
         #[arg(short, long)]
         out: PathBuf,
-        #[arg(long, default_value = "z")]
-        up: mpao::io::scene_mesh::Up,
-        #[arg(long)]
-        arm_configs: Option<PathBuf>,
         #[command(flatten)]
-        tol: TolArgs,
+        decode: DecodeArgs,
     },
     /// Recordings of failure cases of a dataset split for review, with an index.
     Failures {
@@ -60,12 +56,8 @@ pub enum Command {
         split: String,
         #[arg(long)]
         out: PathBuf,
-        #[arg(long, default_value = "z")]
-        up: mpao::io::scene_mesh::Up,
-        #[arg(long)]
-        arm_configs: Option<PathBuf>,
         #[command(flatten)]
-        tol: TolArgs,
+        decode: DecodeArgs,
     },
     /// Annotation quality checks of one object in its scene.
     Check {
@@ -100,13 +92,8 @@ pub enum Command {
         out: PathBuf,
         #[arg(long)]
         threads: Option<usize>,
-        #[arg(long, default_value = "z")]
-        up: mpao::io::scene_mesh::Up,
-        /// Arm configurations file (default: the shipped assets/arm_configs.json).
-        #[arg(long)]
-        arm_configs: Option<PathBuf>,
         #[command(flatten)]
-        tol: TolArgs,
+        decode: DecodeArgs,
     },
     /// One candidate decoded in full: base pose, waypoint and interpolated joints, deviations,
     /// collisions.
@@ -119,12 +106,8 @@ pub enum Command {
         candidate: usize,
         #[arg(long)]
         out: PathBuf,
-        #[arg(long, default_value = "z")]
-        up: mpao::io::scene_mesh::Up,
-        #[arg(long)]
-        arm_configs: Option<PathBuf>,
         #[command(flatten)]
-        tol: TolArgs,
+        decode: DecodeArgs,
     },
     /// Success rates over Θ per articulation type and failure reason, from a labels folder.
     Stats {
@@ -198,6 +181,25 @@ impl RobotArgs {
             tip: tip.map(str::to_string),
             visual_meshes: false,
         }
+    }
+}
+
+/// How candidates are decoded: scene up axis, arm configurations, tolerances.
+#[derive(Args, Debug, Clone)]
+pub struct DecodeArgs {
+    /// Up axis of the scene file (y for HM3D / Habitat / glTF sources).
+    #[arg(long, default_value = "z")]
+    pub up: mpao::io::scene_mesh::Up,
+    /// Arm configurations file (default: the shipped assets/arm_configs.json).
+    #[arg(long)]
+    pub arm_configs: Option<PathBuf>,
+    #[command(flatten)]
+    pub tol: TolArgs,
+}
+
+impl DecodeArgs {
+    fn arms(&self) -> Result<Vec<Vec<f64>>> {
+        crate::batch::arm_configs(self.arm_configs.as_deref())
     }
 }
 
@@ -315,30 +317,26 @@ pub fn run(cli: Cli) -> Result<i32> {
     match cli.command {
         Command::Robot { command } => robot_command(command),
         Command::Demo { out } => crate::batch::demo(&out),
-        Command::Inspect { scene, object, candidate, best: _, out, up, arm_configs, tol } => {
-            let arms = crate::batch::arm_configs(arm_configs.as_deref())?;
-            crate::batch::inspect(&scene, &object, candidate, &out, up, &arms, &tol.options()?)
+        Command::Inspect { scene, object, candidate, best: _, out, decode } => {
+            crate::batch::inspect(&scene, &object, candidate, &out, decode.up, &decode.arms()?, &decode.tol.options()?)
         }
-        Command::Failures { dataset, split, out, up, arm_configs, tol } => {
-            let arms = crate::batch::arm_configs(arm_configs.as_deref())?;
-            crate::batch::failures(&dataset, &split, &out, up, &arms, &tol.options()?)
+        Command::Failures { dataset, split, out, decode } => {
+            crate::batch::failures(&dataset, &split, &out, decode.up, &decode.arms()?, &decode.tol.options()?)
         }
         Command::Check { scene, object, up, json } => check(&scene, &object, up, json),
         Command::Generate { out, scenes, seed } => generate(&out, scenes, seed),
-        Command::Label { scene, object, dataset, split, shard, out, threads, up, arm_configs, tol } => {
-            let opts = tol.options()?;
+        Command::Label { scene, object, dataset, split, shard, out, threads, decode } => {
             if let Some(n) = threads {
                 rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global().map_err(|e| Error::usage(e.to_string()))?;
             }
-            let arms = crate::batch::arm_configs(arm_configs.as_deref())?;
+            let (arms, opts) = (decode.arms()?, decode.tol.options()?);
             match dataset {
-                Some(d) => crate::batch::label_dataset(&d, &split, shard.as_deref(), &out, up, &arms, &opts),
-                None => crate::batch::label_one(scene.as_deref().unwrap(), object.as_deref().unwrap(), &out, up, &arms, &opts),
+                Some(d) => crate::batch::label_dataset(&d, &split, shard.as_deref(), &out, decode.up, &arms, &opts),
+                None => crate::batch::label_one(scene.as_deref().unwrap(), object.as_deref().unwrap(), &out, decode.up, &arms, &opts),
             }
         }
-        Command::Plan { scene, object, candidate, out, up, arm_configs, tol } => {
-            let arms = crate::batch::arm_configs(arm_configs.as_deref())?;
-            crate::batch::plan(&scene, &object, candidate, &out, up, &arms, &tol.options()?)
+        Command::Plan { scene, object, candidate, out, decode } => {
+            crate::batch::plan(&scene, &object, candidate, &out, decode.up, &decode.arms()?, &decode.tol.options()?)
         }
         Command::Stats { dir, json } => crate::batch::stats(&dir, json),
         Command::Merge { dir, dataset, split } => crate::batch::merge(&dir, &dataset, &split),

@@ -108,8 +108,15 @@ fn urdf_command_writes_the_shipped_file_and_heights_differ() {
 }
 
 #[test]
-fn demo_runs() {
-    let o = mpao(&["demo"]);
+fn demo_writes_its_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo.rrd");
+    let o = mpao(&["demo", "-o", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).contains("converged=true"));
+    let s = stdout(&o);
+    for family in ["prismatic", "vertical_hinge", "down_hinge", "up_hinge"] {
+        assert!(s.contains(family), "{s}");
+    }
+    assert!(s.contains("wrote") && s.contains("rerun "), "{s}");
+    assert!(std::fs::metadata(&out).unwrap().len() > 100_000);
 }
