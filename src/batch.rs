@@ -358,7 +358,8 @@ fn nearest_failures(labels: &[mpao::feasibility::Outcome], n: usize) -> Vec<usiz
     idx
 }
 
-fn log_inspected(rec: &rerun::RecordingStream, prefix: &str, title: &str, x: &Inspected, plan: usize, robots: &[RobotAtHeight], grid: &GridSpec, arms: usize) -> Result<()> {
+#[allow(clippy::too_many_arguments)]
+fn log_inspected(rec: &rerun::RecordingStream, prefix: &str, title: &str, x: &Inspected, plan: usize, robots: &[RobotAtHeight], grid: &GridSpec, arms: usize, tiles: Option<(usize, usize)>) -> Result<()> {
     let p = &x.plans[plan];
     let ins = mpao::record::Inspection {
         title: title.to_string(),
@@ -370,6 +371,7 @@ fn log_inspected(rec: &rerun::RecordingStream, prefix: &str, title: &str, x: &In
         arms,
         labels: &x.labels,
         plan: Some((p, &robots[p.candidate.height].robot)),
+        tiles,
     };
     mpao::record::log_inspection(rec, prefix, &ins).map_err(|e| Error::usage(format!("recording: {e}")))
 }
@@ -397,8 +399,13 @@ fn write_recording(out: &Path, id: &str, root: rerun::blueprint::ContainerLike, 
 }
 
 #[allow(clippy::too_many_arguments)]
-pub fn inspect(scene: &Path, object: &Path, candidate: Option<usize>, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions) -> Result<i32> {
+pub fn inspect(scene: &Path, object: &Path, candidate: Option<usize>, tiles: Option<(usize, usize)>, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions) -> Result<i32> {
     let t = Instant::now();
+    if let Some((h, a)) = tiles
+        && (h >= GridSpec::default().heights.len() || a >= arms.len())
+    {
+        return Err(Error::usage(format!("--tiles {h},{a}: height index 0..{} and arm configuration 0..{}", GridSpec::default().heights.len() - 1, arms.len() - 1)));
+    }
     let obj = load_object(object)?;
     let (sc, _) = load_scene(scene, up)?;
     let grid = GridSpec::default();
@@ -410,7 +417,7 @@ pub fn inspect(scene: &Path, object: &Path, candidate: Option<usize>, out: &Path
     let robots = panda_robots(&grid)?;
     let x = inspect_object(obj, sc, &robots, arms, &grid, opts, &|l| vec![candidate.unwrap_or_else(|| best_candidate(l))])?;
     let root = mpao::record::layout("", &x.obj.id);
-    let size = write_recording(out, &x.obj.id, root, &|rec| log_inspected(rec, "", &x.obj.id, &x, 0, &robots, &grid, arms.len()))?;
+    let size = write_recording(out, &x.obj.id, root, &|rec| log_inspected(rec, "", &x.obj.id, &x, 0, &robots, &grid, arms.len(), tiles))?;
     let p = &x.plans[0];
     println!(
         "{}: candidate {} {} ({} steps, {} of {} candidates feasible) -> {} ({:.1} MiB, {:.1} s)",
@@ -477,7 +484,7 @@ pub fn demo(out: &Path) -> Result<i32> {
     let root_c = rerun::blueprint::Tabs::new(tabs).into();
     let size = write_recording(out, "mpao-demo", root_c, &|rec| {
         for (f, x) in &shown {
-            log_inspected(rec, &format!("{f}/"), &format!("{f}: {}", x.obj.id), x, 0, &robots, &grid, arms.len())?;
+            log_inspected(rec, &format!("{f}/"), &format!("{f}: {}", x.obj.id), x, 0, &robots, &grid, arms.len(), None)?;
         }
         Ok(())
     })?;
@@ -533,7 +540,7 @@ pub fn failures(dataset: &Path, split: &str, out: &Path, up: Up, arms: &[Vec<f64
                 for k in 0..x.plans.len() {
                     let p = &x.plans[k];
                     let title = format!("{} — case {}: candidate {} ({})", x.obj.id, k + 1, p.candidate.index, p.outcome.failure.as_ref().map(|f| f.reason()).unwrap_or("success"));
-                    log_inspected(rec, &format!("case{}/", k + 1), &title, &x, k, &robots, &grid, arms.len())?;
+                    log_inspected(rec, &format!("case{}/", k + 1), &title, &x, k, &robots, &grid, arms.len(), None)?;
                 }
                 Ok(())
             })?;

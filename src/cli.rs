@@ -43,6 +43,10 @@ pub enum Command {
         /// Animate the best candidate (the default).
         #[arg(long)]
         best: bool,
+        /// Colour the base-grid tiles for this column-height index and arm configuration,
+        /// e.g. 1,4 (default: the plan's).
+        #[arg(long, value_name = "HEIGHT,ARM")]
+        tiles: Option<String>,
         #[arg(short, long)]
         out: PathBuf,
         #[command(flatten)]
@@ -317,8 +321,18 @@ pub fn run(cli: Cli) -> Result<i32> {
     match cli.command {
         Command::Robot { command } => robot_command(command),
         Command::Demo { out } => crate::batch::demo(&out),
-        Command::Inspect { scene, object, candidate, best: _, out, decode } => {
-            crate::batch::inspect(&scene, &object, candidate, &out, decode.up, &decode.arms()?, &decode.tol.options()?)
+        Command::Inspect { scene, object, candidate, best: _, tiles, out, decode } => {
+            let tiles = match tiles {
+                Some(t) => {
+                    let v: Vec<usize> = t.split(',').map(|x| x.trim().parse().map_err(|_| Error::usage(format!("--tiles {t}: expected HEIGHT,ARM indices")))).collect::<Result<_>>()?;
+                    if v.len() != 2 {
+                        return Err(Error::usage(format!("--tiles {t}: expected HEIGHT,ARM indices")));
+                    }
+                    Some((v[0], v[1]))
+                }
+                None => None,
+            };
+            crate::batch::inspect(&scene, &object, candidate, tiles, &out, decode.up, &decode.arms()?, &decode.tol.options()?)
         }
         Command::Failures { dataset, split, out, decode } => {
             crate::batch::failures(&dataset, &split, &out, decode.up, &decode.arms()?, &decode.tol.options()?)

@@ -28,6 +28,8 @@ pub struct Inspection<'a> {
     pub labels: &'a [Outcome],
     /// The plan shown, with the robot at its column height.
     pub plan: Option<(&'a Plan, &'a Robot)>,
+    /// (height, arm configuration) whose scores colour the base-grid tiles; None: the plan's.
+    pub tiles: Option<(usize, usize)>,
 }
 
 /// Failure classes of the reason map (class id = index + 1; 0 = separator).
@@ -227,8 +229,9 @@ fn log_plan(rec: &RecordingStream, prefix: &str, ins: &Inspection, plan: &Plan, 
     let kin = &robot.kin;
     let names: Vec<String> = kin.frame_names().map(str::to_string).collect();
 
-    // The base grid for the plan's height and arm configuration, and the best over arms.
-    let c = plan.candidate;
+    // The base grid for the chosen (default: the plan's) height and arm configuration, and the
+    // best over arm configurations at that height.
+    let (th, ta) = ins.tiles.unwrap_or((plan.candidate.height, plan.candidate.arm));
     let mut centers = Vec::new();
     let mut best_centers = Vec::new();
     let mut col_sel = Vec::new();
@@ -236,8 +239,8 @@ fn log_plan(rec: &RecordingStream, prefix: &str, ins: &Inspection, plan: &Plan, 
     for r in 0..g.rows {
         for cc in 0..g.cols {
             let b = g.base_pose(ins.obj, r, cc).translation.vector;
-            let o = &ins.labels[g.index(ins.arms, c.height, c.arm, r, cc)];
-            let best = (0..ins.arms).map(|a| score(&ins.labels[g.index(ins.arms, c.height, a, r, cc)])).fold(0.0f32, f32::max);
+            let o = &ins.labels[g.index(ins.arms, th, ta, r, cc)];
+            let best = (0..ins.arms).map(|a| score(&ins.labels[g.index(ins.arms, th, a, r, cc)])).fold(0.0f32, f32::max);
             centers.push([b.x as f32, b.y as f32, 0.004]);
             best_centers.push([b.x as f32, b.y as f32, 0.012]);
             col_sel.push(color_of(score(o)));
