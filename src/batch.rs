@@ -74,11 +74,10 @@ fn print_counts(l: &LabelFile) {
     );
 }
 
-pub fn label_one(scene: &Path, object: &Path, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions) -> Result<i32> {
+pub fn label_one(scene: &Path, object: &Path, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions, grid: &GridSpec) -> Result<i32> {
     let (obj, _, stat) = prepare(scene, object, up)?;
-    let grid = GridSpec::default();
-    let robots = panda_robots(&grid)?;
-    let l = label_with(&obj, &stat, &robots, arms, &grid, opts);
+    let robots = panda_robots(grid)?;
+    let l = label_with(&obj, &stat, &robots, arms, grid, opts);
     write_json(out, &l)?;
     println!("{} ({}): {} of {} candidates feasible -> {}", l.object, l.articulation, l.successes, l.candidates.len(), out.display());
     print_counts(&l);
@@ -106,7 +105,8 @@ fn is_done(p: &Path) -> bool {
     std::fs::read_to_string(p).ok().and_then(|t| serde_json::from_str::<LabelFile>(&t).ok()).is_some()
 }
 
-pub fn label_dataset(dataset: &Path, split: &str, shard: Option<&str>, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions) -> Result<i32> {
+#[allow(clippy::too_many_arguments)]
+pub fn label_dataset(dataset: &Path, split: &str, shard: Option<&str>, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions, grid: &GridSpec) -> Result<i32> {
     let (m, root) = load_manifest(dataset)?;
     let (k, n) = match shard {
         Some(s) => parse_shard(s)?,
@@ -122,8 +122,7 @@ pub fn label_dataset(dataset: &Path, split: &str, shard: Option<&str>, out: &Pat
         return Err(Error::usage(format!("split '{split}' of {} has no objects", dataset.display())));
     }
     let mine: Vec<_> = work.into_iter().enumerate().filter(|(i, _)| i % n == k).map(|(_, w)| w).collect();
-    let grid = GridSpec::default();
-    let robots = panda_robots(&grid)?;
+    let robots = panda_robots(grid)?;
     let bar = ProgressBar::new(mine.len() as u64);
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} objects {elapsed_precise} eta {eta} {msg}").expect("style"));
     let mut loaded: Option<(String, Scene)> = None;
@@ -144,7 +143,7 @@ pub fn label_dataset(dataset: &Path, split: &str, shard: Option<&str>, out: &Pat
             let scene = &loaded.as_ref().expect("loaded").1;
             let obj = load_object(&root.join(o))?;
             let stat = scene.without_part(&obj).map_err(|e| Error::invalid(root.join(&s.mesh), "mesh", e))?;
-            let l = label_with(&obj, &stat, &robots, arms, &grid, opts);
+            let l = label_with(&obj, &stat, &robots, arms, grid, opts);
             write_json(&target, &l)
         })();
         match result {
@@ -168,11 +167,11 @@ pub fn label_dataset(dataset: &Path, split: &str, shard: Option<&str>, out: &Pat
     Ok(if failed.is_empty() { 0 } else { 1 })
 }
 
-pub fn plan(scene: &Path, object: &Path, candidate: usize, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions) -> Result<i32> {
+#[allow(clippy::too_many_arguments)]
+pub fn plan(scene: &Path, object: &Path, candidate: usize, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions, grid: &GridSpec) -> Result<i32> {
     let (obj, _, stat) = prepare(scene, object, up)?;
-    let grid = GridSpec::default();
-    let robots = panda_robots(&grid)?;
-    let checker = Checker::new(&obj, &stat, &robots, arms, &grid, opts.clone());
+    let robots = panda_robots(grid)?;
+    let checker = Checker::new(&obj, &stat, &robots, arms, grid, opts.clone());
     if candidate >= checker.count() {
         return Err(Error::usage(format!("--candidate {candidate}: there are {} candidates (0..{})", checker.count(), checker.count() - 1)));
     }
@@ -399,25 +398,24 @@ fn write_recording(out: &Path, id: &str, root: rerun::blueprint::ContainerLike, 
 }
 
 #[allow(clippy::too_many_arguments)]
-pub fn inspect(scene: &Path, object: &Path, candidate: Option<usize>, tiles: Option<(usize, usize)>, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions) -> Result<i32> {
+pub fn inspect(scene: &Path, object: &Path, candidate: Option<usize>, tiles: Option<(usize, usize)>, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions, grid: &GridSpec) -> Result<i32> {
     let t = Instant::now();
     if let Some((h, a)) = tiles
-        && (h >= GridSpec::default().heights.len() || a >= arms.len())
+        && (h >= grid.heights.len() || a >= arms.len())
     {
-        return Err(Error::usage(format!("--tiles {h},{a}: height index 0..{} and arm configuration 0..{}", GridSpec::default().heights.len() - 1, arms.len() - 1)));
+        return Err(Error::usage(format!("--tiles {h},{a}: height index 0..{} and arm configuration 0..{}", grid.heights.len() - 1, arms.len() - 1)));
     }
     let obj = load_object(object)?;
     let (sc, _) = load_scene(scene, up)?;
-    let grid = GridSpec::default();
     if let Some(c) = candidate
         && c >= grid.count(arms.len())
     {
         return Err(Error::usage(format!("--candidate {c}: there are {} candidates", grid.count(arms.len()))));
     }
-    let robots = panda_robots(&grid)?;
-    let x = inspect_object(obj, sc, &robots, arms, &grid, opts, &|l| vec![candidate.unwrap_or_else(|| best_candidate(l))])?;
+    let robots = panda_robots(grid)?;
+    let x = inspect_object(obj, sc, &robots, arms, grid, opts, &|l| vec![candidate.unwrap_or_else(|| best_candidate(l))])?;
     let root = mpao::record::layout("", &x.obj.id);
-    let size = write_recording(out, &x.obj.id, root, &|rec| log_inspected(rec, "", &x.obj.id, &x, 0, &robots, &grid, arms.len(), tiles))?;
+    let size = write_recording(out, &x.obj.id, root, &|rec| log_inspected(rec, "", &x.obj.id, &x, 0, &robots, grid, arms.len(), tiles))?;
     let p = &x.plans[0];
     println!(
         "{}: candidate {} {} ({} steps, {} of {} candidates feasible) -> {} ({:.1} MiB, {:.1} s)",
@@ -500,10 +498,10 @@ pub fn demo(out: &Path) -> Result<i32> {
 /// Failure cases of a dataset split for review: per object a recording of up to 3 failed
 /// candidates nearest to success (or, with no feasible candidate at all, of its best attempts),
 /// and an index in Markdown and JSON.
-pub fn failures(dataset: &Path, split: &str, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions) -> Result<i32> {
+#[allow(clippy::too_many_arguments)]
+pub fn failures(dataset: &Path, split: &str, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions, grid: &GridSpec) -> Result<i32> {
     let (m, root) = load_manifest(dataset)?;
-    let grid = GridSpec::default();
-    let robots = panda_robots(&grid)?;
+    let robots = panda_robots(grid)?;
     let work: Vec<_> = m.split(split).flat_map(|s| s.objects.iter().map(move |o| (s, o))).collect();
     if work.is_empty() {
         return Err(Error::usage(format!("split '{split}' of {} has no objects", dataset.display())));
@@ -530,7 +528,7 @@ pub fn failures(dataset: &Path, split: &str, out: &Path, up: Up, arms: &[Vec<f64
             }
             let sc = Scene::new(loaded.as_ref().expect("loaded").1.mesh.clone()).map_err(Error::usage)?;
             let obj = load_object(&root.join(o))?;
-            let x = inspect_object(obj, sc, &robots, arms, &grid, opts, &|l| nearest_failures(l, 3))?;
+            let x = inspect_object(obj, sc, &robots, arms, grid, opts, &|l| nearest_failures(l, 3))?;
             let feasible = x.labels.iter().filter(|l| l.success).count();
             let tabs: Vec<rerun::blueprint::ContainerLike> = (0..x.plans.len()).map(|k| match mpao::record::layout(&format!("case{}/", k + 1), &x.obj.id) {
                 rerun::blueprint::ContainerLike::Horizontal(h) => h.with_name(format!("case {}", k + 1)).into(),
@@ -540,7 +538,7 @@ pub fn failures(dataset: &Path, split: &str, out: &Path, up: Up, arms: &[Vec<f64
                 for k in 0..x.plans.len() {
                     let p = &x.plans[k];
                     let title = format!("{} — case {}: candidate {} ({})", x.obj.id, k + 1, p.candidate.index, p.outcome.failure.as_ref().map(|f| f.reason()).unwrap_or("success"));
-                    log_inspected(rec, &format!("case{}/", k + 1), &title, &x, k, &robots, &grid, arms.len(), None)?;
+                    log_inspected(rec, &format!("case{}/", k + 1), &title, &x, k, &robots, grid, arms.len(), None)?;
                 }
                 Ok(())
             })?;

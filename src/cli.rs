@@ -199,11 +199,50 @@ pub struct DecodeArgs {
     pub arm_configs: Option<PathBuf>,
     #[command(flatten)]
     pub tol: TolArgs,
+    /// Base grid: rows (away from the face).
+    #[arg(long, default_value_t = 11)]
+    pub grid_rows: usize,
+    /// Base grid: columns (sideways, centred on the handle).
+    #[arg(long, default_value_t = 16)]
+    pub grid_cols: usize,
+    /// Base grid spacing (m).
+    #[arg(long, default_value_t = 0.1)]
+    pub grid_spacing: f64,
+    /// Distance of the first grid row from the face plane (m).
+    #[arg(long, default_value_t = 0.3)]
+    pub grid_offset: f64,
+    /// Column heights (m), comma-separated.
+    #[arg(long, default_value = "0.25,0.5,1.0,1.5")]
+    pub heights: String,
+    /// Extra base yaw added to facing the object (rad).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub yaw_offset: f64,
 }
 
 impl DecodeArgs {
     fn arms(&self) -> Result<Vec<Vec<f64>>> {
         crate::batch::arm_configs(self.arm_configs.as_deref())
+    }
+
+    fn grid(&self) -> Result<mpao::candidates::GridSpec> {
+        let heights = parse_floats(&self.heights, "--heights")?;
+        for &h in &heights {
+            panda::check_mount_height(h)?;
+        }
+        if self.grid_rows == 0 || self.grid_cols == 0 || heights.is_empty() {
+            return Err(Error::usage("the base grid needs at least one row, column and height"));
+        }
+        if !(self.grid_spacing.is_finite() && self.grid_spacing > 0.0) || !self.grid_offset.is_finite() || !self.yaw_offset.is_finite() {
+            return Err(Error::usage("--grid-spacing must be positive; --grid-offset and --yaw-offset finite"));
+        }
+        Ok(mpao::candidates::GridSpec {
+            rows: self.grid_rows,
+            cols: self.grid_cols,
+            spacing: self.grid_spacing,
+            offset: self.grid_offset,
+            heights,
+            yaw_offset: self.yaw_offset,
+        })
     }
 }
 
@@ -332,10 +371,10 @@ pub fn run(cli: Cli) -> Result<i32> {
                 }
                 None => None,
             };
-            crate::batch::inspect(&scene, &object, candidate, tiles, &out, decode.up, &decode.arms()?, &decode.tol.options()?)
+            crate::batch::inspect(&scene, &object, candidate, tiles, &out, decode.up, &decode.arms()?, &decode.tol.options()?, &decode.grid()?)
         }
         Command::Failures { dataset, split, out, decode } => {
-            crate::batch::failures(&dataset, &split, &out, decode.up, &decode.arms()?, &decode.tol.options()?)
+            crate::batch::failures(&dataset, &split, &out, decode.up, &decode.arms()?, &decode.tol.options()?, &decode.grid()?)
         }
         Command::Check { scene, object, up, json } => check(&scene, &object, up, json),
         Command::Generate { out, scenes, seed } => generate(&out, scenes, seed),
@@ -343,14 +382,14 @@ pub fn run(cli: Cli) -> Result<i32> {
             if let Some(n) = threads {
                 rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global().map_err(|e| Error::usage(e.to_string()))?;
             }
-            let (arms, opts) = (decode.arms()?, decode.tol.options()?);
+            let (arms, opts, grid) = (decode.arms()?, decode.tol.options()?, decode.grid()?);
             match dataset {
-                Some(d) => crate::batch::label_dataset(&d, &split, shard.as_deref(), &out, decode.up, &arms, &opts),
-                None => crate::batch::label_one(scene.as_deref().unwrap(), object.as_deref().unwrap(), &out, decode.up, &arms, &opts),
+                Some(d) => crate::batch::label_dataset(&d, &split, shard.as_deref(), &out, decode.up, &arms, &opts, &grid),
+                None => crate::batch::label_one(scene.as_deref().unwrap(), object.as_deref().unwrap(), &out, decode.up, &arms, &opts, &grid),
             }
         }
         Command::Plan { scene, object, candidate, out, decode } => {
-            crate::batch::plan(&scene, &object, candidate, &out, decode.up, &decode.arms()?, &decode.tol.options()?)
+            crate::batch::plan(&scene, &object, candidate, &out, decode.up, &decode.arms()?, &decode.tol.options()?, &decode.grid()?)
         }
         Command::Stats { dir, json } => crate::batch::stats(&dir, json),
         Command::Merge { dir, dataset, split } => crate::batch::merge(&dir, &dataset, &split),

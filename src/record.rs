@@ -397,7 +397,13 @@ fn report(ins: &Inspection) -> String {
             plan.outcome.joint_path_length
         ));
     }
-    s.push_str("\nHeat maps: rows = column heights (0.25, 0.5, 1.0, 1.5 m) top to bottom, columns = arm configurations; each tile 11 rows (distance from the face, near at top) × 16 columns (left to right). Score: 1 success, else 0.05 + 0.85 × progress.\n");
+    let hs: Vec<String> = ins.grid.heights.iter().map(|h| format!("{h}")).collect();
+    s.push_str(&format!(
+        "\nHeat maps: rows = column heights ({} m) top to bottom, columns = arm configurations; each tile {} rows (distance from the face, near at top) × {} columns (left to right). Score: 1 success, else 0.05 + 0.85 × progress.\n",
+        hs.join(", "),
+        ins.grid.rows,
+        ins.grid.cols
+    ));
     s
 }
 

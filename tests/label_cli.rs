@@ -121,3 +121,22 @@ fn single_object_label_and_plan() {
     let o = mpao(&["plan", "--scene", s(&scene), "--object", s(&obj), "--candidate", "99999", "--out", s(&p)]);
     assert_eq!(o.status.code(), Some(1));
 }
+
+#[test]
+fn the_grid_is_configurable() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let (m, _) = mpao::io::dataset::load_manifest(&root).unwrap();
+    let sc = &m.scenes[0];
+    let (scene, obj) = (root.join(&sc.mesh), root.join(&sc.objects[2]));
+    let out = dir.path().join("l.json");
+    let o = mpao(&["label", "--scene", s(&scene), "--object", s(&obj), "--out", s(&out), "--heights", "0.5,1.0", "--grid-rows", "3", "--grid-cols", "4", "--grid-spacing", "0.2", "--grid-offset", "0.4", "--yaw-offset", "-0.1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let l: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(l["candidates"].as_array().unwrap().len(), 2 * 10 * 3 * 4);
+    assert_eq!(l["grid"]["heights"], serde_json::json!([0.5, 1.0]));
+    let last = &l["candidates"][2 * 10 * 3 * 4 - 1];
+    assert_eq!((last["height"].as_u64(), last["row"].as_u64(), last["col"].as_u64()), (Some(1), Some(2), Some(3)));
+    let o = mpao(&["label", "--scene", s(&scene), "--object", s(&obj), "--out", s(&out), "--heights", "7"]);
+    assert_eq!(o.status.code(), Some(1));
+}
