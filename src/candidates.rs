@@ -46,10 +46,6 @@ pub struct CandidateIndex {
 }
 
 impl GridSpec {
-    pub fn bases_per_height(&self) -> usize {
-        self.rows * self.cols
-    }
-
     pub fn count(&self, arms: usize) -> usize {
         self.heights.len() * arms * self.rows * self.cols
     }

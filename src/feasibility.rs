@@ -463,11 +463,6 @@ pub fn panda_robots(grid: &GridSpec) -> crate::Result<Vec<RobotAtHeight>> {
         .collect()
 }
 
-/// A point as an array (for reports).
-pub fn arr(p: &Point3<f64>) -> [f64; 3] {
-    [p.x, p.y, p.z]
-}
-
 /// Closest points of segments [a0, a1] and [b0, b1] (Ericson, Real-Time Collision Detection 5.1.9).
 fn segment_closest(a0: &Point3<f64>, a1: &Point3<f64>, b0: &Point3<f64>, b1: &Point3<f64>) -> (Point3<f64>, Point3<f64>) {
     let (d1, d2, r) = (a1 - a0, b1 - b0, a0 - b0);

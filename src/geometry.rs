@@ -42,22 +42,6 @@ impl TriMesh {
         }
         self
     }
-
-    /// Appends another mesh, transforming its vertices.
-    pub fn append_transformed(&mut self, other: &TriMesh, pose: &Pose) {
-        let base = self.positions.len() as u32;
-        let colors_ok = self.vertex_colors.is_some() == other.vertex_colors.is_some() || self.positions.is_empty();
-        for p in &other.positions {
-            let w = pose * Point3::new(p[0] as f64, p[1] as f64, p[2] as f64);
-            self.positions.push([w.x as f32, w.y as f32, w.z as f32]);
-        }
-        self.triangles.extend(other.triangles.iter().map(|t| [t[0] + base, t[1] + base, t[2] + base]));
-        match (&mut self.vertex_colors, &other.vertex_colors) {
-            (Some(c), Some(o)) if colors_ok => c.extend_from_slice(o),
-            (None, Some(o)) if base == 0 => self.vertex_colors = Some(o.clone()),
-            _ => self.vertex_colors = None,
-        }
-    }
 }
 
 /// A collision or visual shape in its own local frame.

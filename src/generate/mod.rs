@@ -270,7 +270,7 @@ fn room_shell(b: &mut MeshBuilder, l: f64, d: f64) {
 }
 
 #[derive(Clone, Copy, PartialEq)]
-enum Unit_ {
+enum UnitKind {
     Drawers,
     Door,
     DoorAndDrawer,
@@ -300,60 +300,60 @@ fn kitchen(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
     while run_x1 - x > 0.35 {
         let remaining = run_x1 - x;
         let mut kind = match ctx.rng.random_range(0..10) {
-            0..=2 => Unit_::Drawers,
-            3..=5 => Unit_::Door,
-            6 => Unit_::DoorAndDrawer,
-            7 | 8 if !oven => Unit_::Oven,
-            _ if !dish => Unit_::Dishwasher,
-            _ => Unit_::Door,
+            0..=2 => UnitKind::Drawers,
+            3..=5 => UnitKind::Door,
+            6 => UnitKind::DoorAndDrawer,
+            7 | 8 if !oven => UnitKind::Oven,
+            _ if !dish => UnitKind::Dishwasher,
+            _ => UnitKind::Door,
         };
         let mut w = match kind {
-            Unit_::Oven | Unit_::Dishwasher => 0.6,
-            Unit_::Door | Unit_::DoorAndDrawer => *[0.45, 0.5, 0.6, 0.8, 0.9].get(ctx.rng.random_range(0..5)).unwrap(),
-            Unit_::Drawers => *[0.4, 0.45, 0.5, 0.6].get(ctx.rng.random_range(0..4)).unwrap(),
+            UnitKind::Oven | UnitKind::Dishwasher => 0.6,
+            UnitKind::Door | UnitKind::DoorAndDrawer => *[0.45, 0.5, 0.6, 0.8, 0.9].get(ctx.rng.random_range(0..5)).unwrap(),
+            UnitKind::Drawers => *[0.4, 0.45, 0.5, 0.6].get(ctx.rng.random_range(0..4)).unwrap(),
         };
         if w > remaining {
             w = remaining;
-            if matches!(kind, Unit_::Oven | Unit_::Dishwasher) {
-                kind = Unit_::Door;
+            if matches!(kind, UnitKind::Oven | UnitKind::Dishwasher) {
+                kind = UnitKind::Door;
             }
         }
-        oven |= kind == Unit_::Oven;
-        dish |= kind == Unit_::Dishwasher;
+        oven |= kind == UnitKind::Oven;
+        dish |= kind == UnitKind::Dishwasher;
         units.push((x, x + w, kind));
         x += w;
     }
     let depth = 0.6;
     let (zb, zt) = (0.1, 0.87);
     for &(x0, x1, kind) in &units {
-        let dark = kind == Unit_::Oven;
+        let dark = kind == UnitKind::Oven;
         ctx.carcass(&back, x0, x1, zb, zt, depth, if dark { DARK } else { CARCASS });
         back.cuboid(ctx.b, [x0, 0.0, 0.0], [x1, depth - 0.06, zb], DARK); // plinth
         let (ix0, ix1) = (x0 + PANEL + REVEAL, x1 - PANEL - REVEAL);
         let (iz0, iz1) = (zb + PANEL + REVEAL, zt - PANEL - REVEAL);
         match kind {
-            Unit_::Drawers => {
+            UnitKind::Drawers => {
                 let n = ctx.rng.random_range(3..=4);
                 ctx.drawers(&back, ix0, ix1, iz0, iz1, depth, n, 0.45, front_color);
             }
-            Unit_::Door => {
+            UnitKind::Door => {
                 // A shelf, set back behind the door.
                 back.cuboid(ctx.b, [x0 + PANEL, PANEL, 0.45], [x1 - PANEL, depth - 0.06, 0.468], CARCASS);
                 ctx.doors(&back, ix0, ix1, iz0, iz1, depth, Category::CabinetDoor, true, front_color);
             }
-            Unit_::DoorAndDrawer => {
+            UnitKind::DoorAndDrawer => {
                 let split = iz1 - 0.16;
                 back.cuboid(ctx.b, [x0 + PANEL, PANEL, split - 0.02], [x1 - PANEL, depth - 0.06, split - 0.002], CARCASS);
                 ctx.drawers(&back, ix0, ix1, split + 0.0015, iz1, depth, 1, 0.45, front_color);
                 ctx.doors(&back, ix0, ix1, iz0, split - 0.0015 - 0.02, depth, Category::CabinetDoor, true, front_color);
             }
-            Unit_::Oven => {
+            UnitKind::Oven => {
                 let split = 0.3;
                 ctx.drawers(&back, ix0, ix1, iz0, split, depth, 1, 0.45, DARK);
                 back.cuboid(ctx.b, [x0 + PANEL, PANEL, split + 0.002], [x1 - PANEL, depth - 0.07, split + 0.02], DARK);
                 ctx.front(&back, (ix0, ix1, split + 0.024, iz1), depth, Category::Oven, ArticulationType::DownHinge, 0.05, std::f64::consts::FRAC_PI_2, HandleStyle::HorizontalBar, DARK);
             }
-            Unit_::Dishwasher => {
+            UnitKind::Dishwasher => {
                 ctx.front(&back, (ix0, ix1, iz0, iz1), depth, Category::Dishwasher, ArticulationType::DownHinge, 0.05, std::f64::consts::FRAC_PI_2, HandleStyle::HorizontalBar, STEEL);
             }
         }
@@ -373,7 +373,7 @@ fn kitchen(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
     }
     // Wall cabinets over some base units.
     for &(x0, x1, kind) in &units {
-        if kind == Unit_::Oven || !ctx.rng.random_bool(0.75) {
+        if kind == UnitKind::Oven || !ctx.rng.random_bool(0.75) {
             continue;
         }
         let (z0, z1) = (1.45, 1.45 + ctx.rng.random_range(0.6..0.75));

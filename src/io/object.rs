@@ -143,7 +143,7 @@ pub fn validate(raw: &ObjectFile, path: &Path) -> Result<ArticulatedObject> {
         articulation: raw.articulation,
         face,
         handle: Handle { point, kind: raw.handle.kind, direction, length },
-        axis: axis.or(None),
+        axis,
         range,
         thickness,
     };

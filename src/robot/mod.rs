@@ -54,10 +54,4 @@ impl Robot {
         let collision = CollisionModel::new(&model, &kin);
         Ok(Robot { model, kin, collision, home })
     }
-
-    /// Same robot, chain ending at another frame.
-    pub fn with_tip(&self, tip: &str, held: &dyn Fn(&str) -> Option<f64>) -> Result<Self> {
-        let base = self.kin.base_name().to_string();
-        Robot::new(self.model.clone(), Some(&base), Some(tip), Some(self.home.clone()), held)
-    }
 }
