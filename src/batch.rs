@@ -434,31 +434,24 @@ pub fn inspect(scene: &Path, object: &Path, candidate: Option<usize>, tiles: Opt
 }
 
 /// The demo: one object of each articulation type from the embedded dataset (the first with a
-/// feasible candidate, else the first, shown failing), one recording with a tab per type.
+/// feasible candidate, else the first, shown failing), one recording with a tab per type. The
+/// embedded dataset is regenerated in memory (it equals `assets/dataset`, see the tests), so the
+/// demo needs no files.
 pub fn demo(out: &Path) -> Result<i32> {
     let t = Instant::now();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
-    let (m, root) = load_manifest(&root)?;
     let grid = GridSpec::default();
     let robots = panda_robots(&grid)?;
     let arms = arm_configs(None)?;
     let opts = CheckOptions::default();
+    let scenes: Vec<_> = (0..mpao::generate::DEFAULT_SCENES).map(|i| mpao::generate::generate_scene(mpao::generate::DEFAULT_SEED, i)).collect();
     let mut shown: Vec<(String, Inspected)> = Vec::new();
     for family in ["vertical_hinge", "prismatic", "down_hinge", "up_hinge"] {
         let mut first: Option<Inspected> = None;
         let mut chosen = None;
-        'scan: for s in &m.scenes {
-            let mut scene: Option<Scene> = None;
-            for o in &s.objects {
-                let obj = load_object(&root.join(o))?;
-                if obj.articulation.family() != family {
-                    continue;
-                }
-                if scene.is_none() {
-                    scene = Some(load_scene(&root.join(&s.mesh), Up::Z)?.0);
-                }
-                let sc = Scene::new(scene.as_ref().expect("loaded").mesh.clone()).map_err(Error::usage)?;
-                let x = inspect_object(obj, sc, &robots, &arms, &grid, &opts, &|l| vec![best_candidate(l)])?;
+        'scan: for s in &scenes {
+            for obj in s.objects.iter().filter(|o| o.articulation.family() == family) {
+                let sc = Scene::new(s.mesh.clone()).map_err(Error::usage)?;
+                let x = inspect_object(obj.clone(), sc, &robots, &arms, &grid, &opts, &|l| vec![best_candidate(l)])?;
                 if x.plans[0].outcome.success {
                     chosen = Some(x);
                     break 'scan;

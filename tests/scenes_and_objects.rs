@@ -81,6 +81,7 @@ fn shipped_default_dataset_is_what_the_generator_makes() {
     let (m, _) = load_manifest(&root).unwrap();
     let seed: u64 = m.generator.rsplit(' ').next().unwrap().parse().unwrap();
     let n = m.scenes.len();
+    assert_eq!((seed, n), (mpao::generate::DEFAULT_SEED, mpao::generate::DEFAULT_SCENES), "the demo generates the same dataset");
     let dir = tempfile::tempdir().unwrap();
     let scenes: Vec<_> = (0..n).map(|i| generate_scene(seed, i)).collect();
     write_dataset(dir.path(), &scenes, &m.generator).unwrap();

@@ -31,6 +31,10 @@ pub struct GeneratedScene {
     pub objects: Vec<ArticulatedObject>,
 }
 
+/// Seed and size of the embedded default dataset (`assets/dataset`).
+pub const DEFAULT_SEED: u64 = 7;
+pub const DEFAULT_SCENES: usize = 3;
+
 /// Which split a scene of `n` goes to: about 65 : 17 : 15 like ArtObjSim, every split non-empty
 /// when n >= 3 (test and val take the last scenes).
 pub fn split_of(i: usize, n: usize) -> &'static str {
