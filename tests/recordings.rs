@@ -22,9 +22,11 @@ fn rerun() -> PathBuf {
     let _g = LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("rerun-sdk-{RERUN_VERSION}"));
     let bin = venv.join("bin/rerun");
-    if bin.is_file() {
+    // A venv that does not run (e.g. moved with its target directory) is made again.
+    if Command::new(&bin).arg("--version").output().is_ok_and(|o| o.status.success()) {
         return bin;
     }
+    let _ = std::fs::remove_dir_all(&venv);
     let ok = Command::new("python3").args(["-m", "venv"]).arg(&venv).status().expect("python3 -m venv");
     assert!(ok.success(), "python3 -m venv failed");
     let ok = Command::new(venv.join("bin/pip")).args(["install", "-q", &format!("rerun-sdk=={RERUN_VERSION}")]).status().unwrap();
