@@ -11,6 +11,9 @@ use mpao::scene::Scene;
 use nalgebra::{Point3, Unit, Vector3};
 use std::sync::OnceLock;
 
+mod common;
+use common::drawer;
+
 fn robots() -> &'static [RobotAtHeight] {
     static R: OnceLock<Vec<RobotAtHeight>> = OnceLock::new();
     R.get_or_init(|| panda_robots(&GridSpec::default()).unwrap())
@@ -18,21 +21,6 @@ fn robots() -> &'static [RobotAtHeight] {
 
 fn arms() -> Vec<Vec<f64>> {
     ArmConfigs::embedded().configs
-}
-
-/// A free-standing drawer: front 0.4 m × 0.2 m at y = 1.0 facing -y, handle bar at 0.63 m.
-fn drawer() -> ArticulatedObject {
-    ArticulatedObject {
-        id: "drawer".into(),
-        scene: "test".into(),
-        category: Category::Drawer,
-        articulation: ArticulationType::Prismatic,
-        face: [Point3::new(-0.2, 1.0, 0.5), Point3::new(0.2, 1.0, 0.5), Point3::new(0.2, 1.0, 0.7), Point3::new(-0.2, 1.0, 0.7)],
-        handle: Handle { point: Point3::new(0.0, 0.96, 0.63), kind: HandleKind::Bar, direction: Some(Vector3::x_axis()), length: 0.2 },
-        axis: None,
-        range: 0.25,
-        thickness: 0.4,
-    }
 }
 
 /// A door 0.45 m wide, 0.6 m high at y = 1.0, hinged on the left, handle near the right edge.

@@ -8,11 +8,12 @@ use mpao::generate::builder::MeshBuilder;
 use mpao::io::dataset::obj_text;
 use mpao::io::object::to_file;
 use mpao::labels::label_all;
-use mpao::object::{ArticulatedObject, ArticulationType, Category, Handle, HandleKind};
-use nalgebra::{Point3, Vector3};
+use mpao::object::ArticulatedObject;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+mod common;
 
 const RERUN_VERSION: &str = "0.36.3";
 
@@ -62,17 +63,7 @@ fn entities(rec: &Path) -> BTreeMap<String, (BTreeSet<String>, usize)> {
 
 /// Drawer in front of a cabinet; with `shelf`, a shelf across the arm's way.
 fn fixture(dir: &Path, shelf: Option<f64>) -> (PathBuf, PathBuf, ArticulatedObject) {
-    let obj = ArticulatedObject {
-        id: "drawer".into(),
-        scene: "test".into(),
-        category: Category::Drawer,
-        articulation: ArticulationType::Prismatic,
-        face: [Point3::new(-0.2, 1.0, 0.5), Point3::new(0.2, 1.0, 0.5), Point3::new(0.2, 1.0, 0.7), Point3::new(-0.2, 1.0, 0.7)],
-        handle: Handle { point: Point3::new(0.0, 0.96, 0.63), kind: HandleKind::Bar, direction: Some(Vector3::x_axis()), length: 0.2 },
-        axis: None,
-        range: 0.25,
-        thickness: 0.4,
-    };
+    let obj = common::drawer();
     let mut b = MeshBuilder::new();
     b.cuboid([-3.0, -3.0, -0.05], [3.0, 4.0, 0.0], [150, 120, 90]);
     b.cuboid([-0.6, 1.43, 0.0], [0.6, 1.73, 1.0], [200, 200, 200]);
