@@ -152,6 +152,8 @@ pub struct Checker<'a> {
     part_exempt: Vec<bool>,
     /// The part's collision shape at 64 openings, precomputed.
     part_shapes: Vec<(Pose, SharedShape)>,
+    /// A bounding sphere (centre, radius) of each of them, to skip links far from the part.
+    part_spheres: Vec<(Point3<f64>, f64)>,
     /// Frames that move with the joints; the others (column, link0) are checked against the
     /// scene once, at base placement, not at every state.
     moving: Vec<bool>,
@@ -178,7 +180,15 @@ impl<'a> Checker<'a> {
             .frame_names()
             .map(|n| obj.articulation == ArticulationType::UpHinge && n.contains("finger"))
             .collect();
-        let part_shapes = (0..=PART_SAMPLES).map(|k| part_collider(&art, k as f64 / PART_SAMPLES as f64, 0.0)).collect();
+        let part_shapes: Vec<(Pose, SharedShape)> = (0..=PART_SAMPLES).map(|k| part_collider(&art, k as f64 / PART_SAMPLES as f64, 0.0)).collect();
+        let part_spheres = part_shapes
+            .iter()
+            .map(|(pose, shape)| {
+                let aabb = shape.compute_aabb(&parry_pose(pose));
+                let (c, h) = (aabb.center(), aabb.half_extents());
+                (Point3::new(c.x as f64, c.y as f64, c.z as f64), (h.length() as f64) * 1.001 + 1e-4)
+            })
+            .collect();
         let moving = (0..kin.frame_names().count()).map(|i| kin.frame_moves(i)).collect();
         let capsules = robots[0]
             .robot
@@ -199,7 +209,7 @@ impl<'a> Checker<'a> {
                     .collect::<Option<Vec<_>>>()
             })
             .collect();
-        Checker { obj, art, waypoints, scene, robots, arms, grid, opts, part_exempt, part_shapes, moving, capsules }
+        Checker { obj, art, waypoints, scene, robots, arms, grid, opts, part_exempt, part_shapes, part_spheres, moving, capsules }
     }
 
     pub fn count(&self) -> usize {
@@ -415,11 +425,22 @@ impl<'a> Checker<'a> {
                 }
             }
         }
-        // The part at its opening (nearest precomputed sample).
-        let (ppose, pshape) = &self.part_shapes[(opening.clamp(0.0, 1.0) * PART_SAMPLES as f64).round() as usize];
+        // The part at its opening (nearest precomputed sample); links whose capsules all lie
+        // outside the part's bounding sphere are skipped.
+        let sample = (opening.clamp(0.0, 1.0) * PART_SAMPLES as f64).round() as usize;
+        let (ppose, pshape) = &self.part_shapes[sample];
+        let (pc, pr) = self.part_spheres[sample];
         let pp = parry_pose(ppose);
         for (fi, shapes) in rh.shapes.frames.iter().enumerate() {
             if self.part_exempt[fi] {
+                continue;
+            }
+            if let Some(Some(caps)) = segs.get(fi)
+                && caps.iter().all(|(a, b, r)| {
+                    let (q, _) = segment_closest(a, b, &pc, &pc);
+                    (q - pc).norm() > pr + r
+                })
+            {
                 continue;
             }
             for (o, s) in shapes {
