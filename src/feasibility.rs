@@ -382,14 +382,19 @@ impl<'a> Checker<'a> {
         let name = |i: usize| -> String { if all { names[i].to_string() } else { kin.frame_names().nth(i).unwrap_or("").to_string() } };
         let mut out = Vec::new();
         // Self: closed form for capsule pairs (segment distance against the radii), parry else.
-        let mut segs: [Option<Vec<(Point3<f64>, Point3<f64>, f64)>>; 32] = std::array::from_fn(|_| None);
+        // World capsules of every frame in one buffer (one allocation per state).
+        let mut flat: Vec<(Point3<f64>, Point3<f64>, f64)> = Vec::with_capacity(32);
+        let mut ranges = [None::<(usize, usize)>; 32];
         for (fi, caps) in self.capsules.iter().enumerate().take(32) {
             if let Some(caps) = caps {
-                segs[fi] = Some(caps.iter().map(|(a, b, r)| (poses[fi] * a, poses[fi] * b, *r)).collect());
+                let start = flat.len();
+                flat.extend(caps.iter().map(|(a, b, r)| (poses[fi] * a, poses[fi] * b, *r)));
+                ranges[fi] = Some((start, flat.len()));
             }
         }
+        let seg = |fi: usize| ranges.get(fi).copied().flatten().map(|(a, b)| &flat[a..b]);
         for &(a, b) in &rh.robot.collision.self_pairs {
-            if let (Some(Some(ca)), Some(Some(cb))) = (segs.get(a), segs.get(b)) {
+            if let (Some(ca), Some(cb)) = (seg(a), seg(b)) {
                 let hit = ca.iter().find_map(|(a0, a1, ra)| {
                     cb.iter().find_map(|(b0, b1, rb)| {
                         let (p, q) = segment_closest(a0, a1, b0, b1);
@@ -435,7 +440,7 @@ impl<'a> Checker<'a> {
             if self.part_exempt[fi] {
                 continue;
             }
-            if let Some(Some(caps)) = segs.get(fi)
+            if let Some(caps) = seg(fi)
                 && caps.iter().all(|(a, b, r)| {
                     let (q, _) = segment_closest(a, b, &pc, &pc);
                     (q - pc).norm() > pr + r
