@@ -157,6 +157,9 @@ pub struct Checker<'a> {
     /// Frames that move with the joints; the others (column, link0) are checked against the
     /// scene once, at base placement, not at every state.
     moving: Vec<bool>,
+    /// Per robot height, per frame: a bounding sphere (centre in the frame, radius) of its
+    /// collision shapes, to skip self pairs that are far apart.
+    bounds: Vec<Vec<Option<(Point3<f64>, f64)>>>,
     /// Per frame: its shapes as capsules (segment in the frame, radius) when all of them are
     /// capsules or spheres, for the closed-form self-collision test.
     capsules: Vec<Option<Vec<(Point3<f64>, Point3<f64>, f64)>>>,
@@ -190,6 +193,27 @@ impl<'a> Checker<'a> {
             })
             .collect();
         let moving = (0..kin.frame_names().count()).map(|i| kin.frame_moves(i)).collect();
+        let bounds = robots
+            .iter()
+            .map(|rh| {
+                rh.shapes
+                    .frames
+                    .iter()
+                    .map(|shapes| {
+                        let mut it = shapes.iter().map(|(o, sh)| sh.compute_aabb(&parry_pose(o)));
+                        let first = it.next()?;
+                        let (mut lo, mut hi) = (first.mins, first.maxs);
+                        for a in it {
+                            lo = lo.min(a.mins);
+                            hi = hi.max(a.maxs);
+                        }
+                        let c = (lo + hi) * 0.5;
+                        let r = ((hi - lo) * 0.5).length() as f64;
+                        Some((Point3::new(c.x as f64, c.y as f64, c.z as f64), r * 1.001 + 1e-4))
+                    })
+                    .collect()
+            })
+            .collect();
         let capsules = robots[0]
             .robot
             .collision
@@ -209,7 +233,7 @@ impl<'a> Checker<'a> {
                     .collect::<Option<Vec<_>>>()
             })
             .collect();
-        Checker { obj, art, waypoints, scene, robots, arms, grid, opts, part_exempt, part_shapes, part_spheres, moving, capsules }
+        Checker { obj, art, waypoints, scene, robots, arms, grid, opts, part_exempt, part_shapes, part_spheres, moving, bounds, capsules }
     }
 
     pub fn count(&self) -> usize {
@@ -323,7 +347,7 @@ impl<'a> Checker<'a> {
             for p in poses.iter_mut() {
                 *p = base * *p;
             }
-            let contacts = self.state_contacts(rh, &poses, openings[k], record_all);
+            let contacts = self.state_contacts(c.height, &poses, openings[k], record_all);
             if let Some(c0) = contacts.first()
                 && first.is_none()
             {
@@ -362,7 +386,7 @@ impl<'a> Checker<'a> {
         for p in poses.iter_mut() {
             *p = base * *p;
         }
-        self.state_contacts(rh, &poses, opening, false).into_iter().next()
+        self.state_contacts(height, &poses, opening, false).into_iter().next()
     }
 
     fn link_scene_contact(&self, rh: &RobotAtHeight, frame: usize, pose: &Pose) -> Option<[f64; 3]> {
@@ -376,7 +400,8 @@ impl<'a> Checker<'a> {
 
     /// Contacts at one state: self pairs, the part at `opening`, the static scene. With `all`
     /// false it stops at the first.
-    fn state_contacts(&self, rh: &RobotAtHeight, poses: &[Pose], opening: f64, all: bool) -> Vec<Contact> {
+    fn state_contacts(&self, height: usize, poses: &[Pose], opening: f64, all: bool) -> Vec<Contact> {
+        let rh = &self.robots[height];
         let kin = &rh.robot.kin;
         let names: Vec<&str> = if all { kin.frame_names().collect() } else { Vec::new() };
         let name = |i: usize| -> String { if all { names[i].to_string() } else { kin.frame_names().nth(i).unwrap_or("").to_string() } };
@@ -393,7 +418,14 @@ impl<'a> Checker<'a> {
             }
         }
         let seg = |fi: usize| ranges.get(fi).copied().flatten().map(|(a, b)| &flat[a..b]);
+        let bounds = &self.bounds[height];
         for &(a, b) in &rh.robot.collision.self_pairs {
+            // Bounding spheres apart: no contact possible.
+            if let (Some((ca, ra)), Some((cb, rb))) = (bounds[a], bounds[b])
+                && (poses[a] * ca - poses[b] * cb).norm() > ra + rb
+            {
+                continue;
+            }
             if let (Some(ca), Some(cb)) = (seg(a), seg(b)) {
                 let hit = ca.iter().find_map(|(a0, a1, ra)| {
                     cb.iter().find_map(|(b0, b1, rb)| {
