@@ -444,18 +444,7 @@ impl<'a> Checker<'a> {
                 }
                 continue;
             }
-            let hit = rh.shapes.frames[a].iter().find_map(|(oa, sa)| {
-                let pa = parry_pose(&(poses[a] * oa));
-                rh.shapes.frames[b].iter().find_map(|(ob, sb)| {
-                    let pb = parry_pose(&(poses[b] * ob));
-                    let touching = parry3d::query::intersection_test(&pa, sa.as_ref(), &pb, sb.as_ref()).is_ok_and(|r| r.intersecting);
-                    touching.then(|| {
-                        let c = parry3d::query::contact(&pa, sa.as_ref(), &pb, sb.as_ref(), 0.0).ok().flatten();
-                        c.map(|c| [c.point1.x as f64, c.point1.y as f64, c.point1.z as f64]).unwrap_or([0.0; 3])
-                    })
-                })
-            });
-            if let Some(p) = hit {
+            if let Some(p) = rh.shapes.pair_contact(a, b, poses) {
                 out.push(Contact { kind: "self".into(), link: name(a), other: Some(name(b)), point: p });
                 if !all {
                     return out;

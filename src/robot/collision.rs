@@ -111,21 +111,23 @@ impl ParryModel {
         ParryModel { frames: model.frames.iter().map(|fs| fs.iter().filter_map(to_parry).collect()).collect() }
     }
 
+    /// Where the shapes of frames `a` and `b` touch (a contact point), given every frame's pose.
+    pub fn pair_contact(&self, a: usize, b: usize, frame_poses: &[crate::math::Pose]) -> Option<[f64; 3]> {
+        self.frames[a].iter().find_map(|(oa, sa)| {
+            let pa = parry_pose(&(frame_poses[a] * oa));
+            self.frames[b].iter().find_map(|(ob, sb)| {
+                let pb = parry_pose(&(frame_poses[b] * ob));
+                let touching = parry3d::query::intersection_test(&pa, sa.as_ref(), &pb, sb.as_ref()).is_ok_and(|r| r.intersecting);
+                touching.then(|| {
+                    let c = parry3d::query::contact(&pa, sa.as_ref(), &pb, sb.as_ref(), 0.0).ok().flatten();
+                    c.map(|c| [c.point1.x as f64, c.point1.y as f64, c.point1.z as f64]).unwrap_or([0.0; 3])
+                })
+            })
+        })
+    }
+
     /// Non-excluded frame pairs whose shapes intersect, given every frame's pose.
     pub fn self_collisions(&self, model: &CollisionModel, frame_poses: &[crate::math::Pose]) -> Vec<(usize, usize)> {
-        let mut hits = Vec::new();
-        for &(a, b) in &model.self_pairs {
-            let touching = self.frames[a].iter().any(|(oa, sa)| {
-                let pa = parry_pose(&(frame_poses[a] * oa));
-                self.frames[b].iter().any(|(ob, sb)| {
-                    let pb = parry_pose(&(frame_poses[b] * ob));
-                    parry3d::query::intersection_test(&pa, sa.as_ref(), &pb, sb.as_ref()).is_ok_and(|r| r.intersecting)
-                })
-            });
-            if touching {
-                hits.push((a, b));
-            }
-        }
-        hits
+        model.self_pairs.iter().copied().filter(|&(a, b)| self.pair_contact(a, b, frame_poses).is_some()).collect()
     }
 }
