@@ -15,6 +15,7 @@ use crate::candidates::{CandidateIndex, GridSpec};
 use crate::math::Pose;
 use crate::object::articulation::{Articulation, NUM_WAYPOINTS};
 use crate::object::{ArticulatedObject, ArticulationType};
+use crate::geometry::segment_closest;
 use crate::robot::Robot;
 use crate::robot::collision::{ParryModel, parry_pose};
 use crate::robot::ik::{IkOptions, IkWorkspace, seq_ik_with};
@@ -510,36 +511,6 @@ pub fn panda_robots(grid: &GridSpec) -> crate::Result<Vec<RobotAtHeight>> {
         .collect()
 }
 
-/// Closest points of segments [a0, a1] and [b0, b1] (Ericson, Real-Time Collision Detection 5.1.9).
-fn segment_closest(a0: &Point3<f64>, a1: &Point3<f64>, b0: &Point3<f64>, b1: &Point3<f64>) -> (Point3<f64>, Point3<f64>) {
-    let (d1, d2, r) = (a1 - a0, b1 - b0, a0 - b0);
-    let (a, e, f) = (d1.norm_squared(), d2.norm_squared(), d2.dot(&r));
-    let eps = 1e-12;
-    let (s, t) = if a <= eps && e <= eps {
-        (0.0, 0.0)
-    } else if a <= eps {
-        (0.0, (f / e).clamp(0.0, 1.0))
-    } else {
-        let c = d1.dot(&r);
-        if e <= eps {
-            ((-c / a).clamp(0.0, 1.0), 0.0)
-        } else {
-            let b = d1.dot(&d2);
-            let denom = a * e - b * b;
-            let mut s = if denom > eps { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
-            let mut t = (b * s + f) / e;
-            if t < 0.0 {
-                t = 0.0;
-                s = (-c / a).clamp(0.0, 1.0);
-            } else if t > 1.0 {
-                t = 1.0;
-                s = ((b - c) / a).clamp(0.0, 1.0);
-            }
-            (s, t)
-        }
-    };
-    (a0 + d1 * s, b0 + d2 * t)
-}
 
 /// Joint-space linear interpolation through `qs` such that no joint moves more than `step` (rad)
 /// between consecutive states; starts with `qs[0]` and ends with the last.

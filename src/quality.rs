@@ -218,7 +218,6 @@ pub fn overall(checks: &[Check]) -> Verdict {
 }
 
 fn segment_distance(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
-    let ab = b - a;
-    let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
-    (p - (a + ab * t)).norm()
+    let (q, _) = crate::geometry::segment_closest(a, b, p, p);
+    (p - q).norm()
 }

@@ -8,7 +8,7 @@
 //! across it, and keeps that pose relative to the moving part.
 
 use super::{ArticulatedObject, ArticulationType, Axis, HandleKind};
-use crate::math::{Pose, rotation_vector};
+use crate::math::{Pose, pose_distance};
 use nalgebra::{Matrix3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
 
 /// Number of waypoints the method uses.
@@ -129,21 +129,13 @@ impl Articulation {
                 }
             }
         };
-        let w = self.path(s);
-        PathDistance {
-            s,
-            translation: (pose.translation.vector - w.translation.vector).norm(),
-            rotation: rotation_vector(&(pose.rotation * w.rotation.inverse())).norm(),
-        }
+        let (translation, rotation) = self.distance_at(pose, s);
+        PathDistance { s, translation, rotation }
     }
 
     /// Distance of `pose` to the path point w(s) (translation, rotation).
     pub fn distance_at(&self, pose: &Pose, s: f64) -> (f64, f64) {
-        let w = self.path(s);
-        (
-            (pose.translation.vector - w.translation.vector).norm(),
-            rotation_vector(&(pose.rotation * w.rotation.inverse())).norm(),
-        )
+        pose_distance(pose, &self.path(s))
     }
 
     /// Tracking error against tolerances: is there one path point w(s) within both `tol_t` (m)
