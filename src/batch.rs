@@ -94,6 +94,13 @@ fn parse_shard(s: &str) -> Result<(usize, usize)> {
     Ok((i - 1, n))
 }
 
+/// The progress bar of batch runs over objects.
+fn object_progress(n: usize) -> ProgressBar {
+    let bar = ProgressBar::new(n as u64);
+    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} objects {elapsed_precise} eta {eta} {msg}").expect("style"));
+    bar
+}
+
 /// `DIR/<scene>/<object id>.labels.json`.
 pub fn labels_path(out: &Path, scene: &str, object_rel: &str) -> PathBuf {
     let stem = Path::new(object_rel).file_stem().and_then(|s| s.to_str()).unwrap_or("object");
@@ -123,8 +130,7 @@ pub fn label_dataset(dataset: &Path, split: &str, shard: Option<&str>, out: &Pat
     }
     let mine: Vec<_> = work.into_iter().enumerate().filter(|(i, _)| i % n == k).map(|(_, w)| w).collect();
     let robots = panda_robots(grid)?;
-    let bar = ProgressBar::new(mine.len() as u64);
-    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} objects {elapsed_precise} eta {eta} {msg}").expect("style"));
+    let bar = object_progress(mine.len());
     let mut loaded: Option<(String, Scene)> = None;
     let (mut done, mut skipped, mut failed) = (0, 0, Vec::new());
     for (s, o) in mine {
@@ -281,7 +287,7 @@ pub fn choose_arm_configs(dataset: &Path, split: &str, seed: u64, samples: usize
     let mut wins = vec![0usize; samples];
     let entries: Vec<_> = m.split(split).collect();
     let total: usize = entries.iter().map(|s| s.objects.len()).sum();
-    let bar = ProgressBar::new(total as u64);
+    let bar = object_progress(total);
     for s in entries {
         let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z)?;
         for o in &s.objects {
@@ -315,9 +321,9 @@ pub fn choose_arm_configs(dataset: &Path, split: &str, seed: u64, samples: usize
 }
 
 /// One object's inspection data: labels, checks and chosen plans, ready to record.
-struct Inspected {
+struct Inspected<'a> {
     obj: ArticulatedObject,
-    scene: Scene,
+    scene: &'a Scene,
     art: mpao::object::articulation::Articulation,
     checks: Vec<mpao::quality::Check>,
     labels: Vec<mpao::feasibility::Outcome>,
@@ -325,17 +331,17 @@ struct Inspected {
 }
 
 /// Labels an object and decodes the candidates `pick` chooses from the labels.
-fn inspect_object(
+fn inspect_object<'a>(
     obj: ArticulatedObject,
-    scene: Scene,
+    scene: &'a Scene,
     robots: &[RobotAtHeight],
     arms: &[Vec<f64>],
     grid: &GridSpec,
     opts: &CheckOptions,
     pick: &dyn Fn(&[mpao::feasibility::Outcome]) -> Vec<usize>,
-) -> Result<Inspected> {
+) -> Result<Inspected<'a>> {
     let stat = scene.without_part(&obj).map_err(|e| Error::usage(format!("{}: {e}", obj.id)))?;
-    let checks = mpao::quality::check_object(&obj, &scene, &stat);
+    let checks = mpao::quality::check_object(&obj, scene, &stat);
     let checker = Checker::new(&obj, &stat, robots, arms, grid, opts.clone());
     let labels = label_all(&checker);
     let plans = pick(&labels).into_iter().map(|i| checker.decode_full(i)).collect();
@@ -413,8 +419,8 @@ pub fn inspect(scene: &Path, object: &Path, candidate: Option<usize>, tiles: Opt
         return Err(Error::usage(format!("--candidate {c}: there are {} candidates", grid.count(arms.len()))));
     }
     let robots = panda_robots(grid)?;
-    let x = inspect_object(obj, sc, &robots, arms, grid, opts, &|l| vec![candidate.unwrap_or_else(|| best_candidate(l))])?;
-    let root = mpao::record::layout("", &x.obj.id);
+    let x = inspect_object(obj, &sc, &robots, arms, grid, opts, &|l| vec![candidate.unwrap_or_else(|| best_candidate(l))])?;
+    let root = mpao::record::layout("", &x.obj.id).into();
     let size = write_recording(out, &x.obj.id, root, &|rec| log_inspected(rec, "", &x.obj.id, &x, 0, &robots, grid, arms.len(), tiles))?;
     let p = &x.plans[0];
     println!(
@@ -443,14 +449,18 @@ pub fn demo(out: &Path) -> Result<i32> {
     let robots = panda_robots(&grid)?;
     let arms = arm_configs(None)?;
     let opts = CheckOptions::default();
-    let scenes: Vec<_> = (0..mpao::generate::DEFAULT_SCENES).map(|i| mpao::generate::generate_scene(mpao::generate::DEFAULT_SEED, i)).collect();
+    let generated: Vec<_> = (0..mpao::generate::DEFAULT_SCENES).map(|i| mpao::generate::generate_scene(mpao::generate::DEFAULT_SEED, i)).collect();
+    // One collision structure per scene, shared by its objects.
+    let scenes: Vec<(Scene, &[ArticulatedObject])> = generated
+        .iter()
+        .map(|g| Ok((Scene::new(g.mesh.clone()).map_err(Error::usage)?, g.objects.as_slice())))
+        .collect::<Result<_>>()?;
     let mut shown: Vec<(String, Inspected)> = Vec::new();
     for family in ["vertical_hinge", "prismatic", "down_hinge", "up_hinge"] {
         let mut first: Option<Inspected> = None;
         let mut chosen = None;
-        'scan: for s in &scenes {
-            for obj in s.objects.iter().filter(|o| o.articulation.family() == family) {
-                let sc = Scene::new(s.mesh.clone()).map_err(Error::usage)?;
+        'scan: for (sc, objects) in &scenes {
+            for obj in objects.iter().filter(|o| o.articulation.family() == family) {
                 let x = inspect_object(obj.clone(), sc, &robots, &arms, &grid, &opts, &|l| vec![best_candidate(l)])?;
                 if x.plans[0].outcome.success {
                     chosen = Some(x);
@@ -465,13 +475,7 @@ pub fn demo(out: &Path) -> Result<i32> {
             shown.push((family.to_string(), x));
         }
     }
-    let tabs: Vec<rerun::blueprint::ContainerLike> = shown.iter().map(|(f, x)| {
-        let c: rerun::blueprint::ContainerLike = mpao::record::layout(&format!("{f}/"), &x.obj.id);
-        match c {
-            rerun::blueprint::ContainerLike::Horizontal(h) => h.with_name(f.clone()).into(),
-            other => other,
-        }
-    }).collect();
+    let tabs: Vec<rerun::blueprint::ContainerLike> = shown.iter().map(|(f, x)| mpao::record::layout(&format!("{f}/"), &x.obj.id).with_name(f.clone()).into()).collect();
     let root_c = rerun::blueprint::Tabs::new(tabs).into();
     let size = write_recording(out, "mpao-demo", root_c, &|rec| {
         for (f, x) in &shown {
@@ -500,8 +504,7 @@ pub fn failures(dataset: &Path, split: &str, out: &Path, up: Up, arms: &[Vec<f64
         return Err(Error::usage(format!("split '{split}' of {} has no objects", dataset.display())));
     }
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let bar = ProgressBar::new(work.len() as u64);
-    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} objects {elapsed_precise} eta {eta} {msg}").expect("style"));
+    let bar = object_progress(work.len());
     let mut index: Vec<serde_json::Value> = Vec::new();
     let mut errors = Vec::new();
     let mut loaded: Option<(String, Scene)> = None;
@@ -519,14 +522,12 @@ pub fn failures(dataset: &Path, split: &str, out: &Path, up: Up, arms: &[Vec<f64
             if loaded.as_ref().is_none_or(|(n, _)| n != &s.name) {
                 loaded = Some((s.name.clone(), load_scene(&root.join(&s.mesh), up)?.0));
             }
-            let sc = Scene::new(loaded.as_ref().expect("loaded").1.mesh.clone()).map_err(Error::usage)?;
+            let sc = &loaded.as_ref().expect("loaded").1;
             let obj = load_object(&root.join(o))?;
             let x = inspect_object(obj, sc, &robots, arms, grid, opts, &|l| nearest_failures(l, 3))?;
             let feasible = x.labels.iter().filter(|l| l.success).count();
-            let tabs: Vec<rerun::blueprint::ContainerLike> = (0..x.plans.len()).map(|k| match mpao::record::layout(&format!("case{}/", k + 1), &x.obj.id) {
-                rerun::blueprint::ContainerLike::Horizontal(h) => h.with_name(format!("case {}", k + 1)).into(),
-                other => other,
-            }).collect();
+            let tabs: Vec<rerun::blueprint::ContainerLike> =
+                (0..x.plans.len()).map(|k| mpao::record::layout(&format!("case{}/", k + 1), &x.obj.id).with_name(format!("case {}", k + 1)).into()).collect();
             write_recording(&file, &x.obj.id, rerun::blueprint::Tabs::new(tabs).into(), &|rec| {
                 for k in 0..x.plans.len() {
                     let p = &x.plans[k];

@@ -407,8 +407,8 @@ fn report(ins: &Inspection) -> String {
     s
 }
 
-/// The default layout for one inspection under `prefix`.
-pub fn layout(prefix: &str, name: &str) -> rerun::blueprint::ContainerLike {
+/// The default layout for one inspection under `prefix` (name it to use it as a tab).
+pub fn layout(prefix: &str, name: &str) -> Horizontal {
     let e = |s: &str| format!("{prefix}{s}");
     Horizontal::new([
         Spatial3DView::new(format!("{name}: 3D")).with_origin(e("world")).into(),
@@ -421,7 +421,6 @@ pub fn layout(prefix: &str, name: &str) -> rerun::blueprint::ContainerLike {
         .into(),
     ])
     .with_column_shares([0.62, 0.38])
-    .into()
 }
 
 /// A headless recording to `tmp` with the blueprint embedded, paused on the `step` timeline.
