@@ -238,6 +238,16 @@ impl Ctx<'_> {
         }
     }
 
+    /// A unit opening x0..x1 (carcass outer) with one drawer of height `drawer_h` over doors:
+    /// the divider between them sits behind the fronts.
+    #[allow(clippy::too_many_arguments)]
+    fn drawer_over_doors(&mut self, run: &Run, (x0, x1): (f64, f64), (ix0, ix1, iz0, iz1): (f64, f64, f64, f64), drawer_h: f64, depth: f64, drawer_depth: f64, category: Category, color: [u8; 3]) {
+        let split = iz1 - drawer_h;
+        run.cuboid(self.b, [x0 + PANEL, PANEL, split - 0.02], [x1 - PANEL, depth - 0.06, split - 0.002], CARCASS);
+        self.drawers(run, ix0, ix1, split + 0.0015, iz1, depth, 1, drawer_depth, color);
+        self.doors(run, ix0, ix1, iz0, split - 0.0015 - 0.02, depth, category, true, color);
+    }
+
     fn drawers(&mut self, run: &Run, x0: f64, x1: f64, z0: f64, z1: f64, yf: f64, n: usize, depth: f64, color: [u8; 3]) {
         let h = (z1 - z0 - 0.003 * (n as f64 - 1.0)) / n as f64;
         let knobs = self.rng.random_bool(0.2);
@@ -346,10 +356,7 @@ fn kitchen(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
                 ctx.doors(&back, ix0, ix1, iz0, iz1, depth, Category::CabinetDoor, true, front_color);
             }
             UnitKind::DoorAndDrawer => {
-                let split = iz1 - 0.16;
-                back.cuboid(ctx.b, [x0 + PANEL, PANEL, split - 0.02], [x1 - PANEL, depth - 0.06, split - 0.002], CARCASS);
-                ctx.drawers(&back, ix0, ix1, split + 0.0015, iz1, depth, 1, 0.45, front_color);
-                ctx.doors(&back, ix0, ix1, iz0, split - 0.0015 - 0.02, depth, Category::CabinetDoor, true, front_color);
+                ctx.drawer_over_doors(&back, (x0, x1), (ix0, ix1, iz0, iz1), 0.16, depth, 0.45, Category::CabinetDoor, front_color);
             }
             UnitKind::Oven => {
                 let split = 0.3;
@@ -475,10 +482,7 @@ fn bathroom(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
     back.cuboid(ctx.b, [vx0, 0.0, 0.0], [vx1, vd - 0.06, zb], DARK);
     let (ix0, ix1, iz0, iz1) = (vx0 + PANEL + REVEAL, vx1 - PANEL - REVEAL, zb + PANEL + REVEAL, zt - PANEL - REVEAL);
     if vw >= 0.8 {
-        let split = iz1 - 0.15;
-        back.cuboid(ctx.b, [vx0 + PANEL, PANEL, split - 0.02], [vx1 - PANEL, vd - 0.06, split - 0.002], CARCASS);
-        ctx.drawers(&back, ix0, ix1, split + 0.0015, iz1, vd, 1, 0.35, color);
-        ctx.doors(&back, ix0, ix1, iz0, split - 0.0215, vd, Category::VanityDoor, true, color);
+        ctx.drawer_over_doors(&back, (vx0, vx1), (ix0, ix1, iz0, iz1), 0.15, vd, 0.35, Category::VanityDoor, color);
     } else {
         ctx.doors(&back, ix0, ix1, iz0, iz1, vd, Category::VanityDoor, true, color);
     }
