@@ -16,7 +16,8 @@ fn main() {
     let s = &m.scenes[0];
     let object = ds.join(s.objects.iter().find(|o| o.contains("wall_cabinet")).unwrap_or(&s.objects[0]));
     if !obj_path.is_file() {
-        let (mut mesh, _) = mpao::io::scene_mesh::load_scene_mesh(&ds.join(&s.mesh), mpao::io::scene_mesh::Up::Z).unwrap();
+        let (mut mesh, _) =
+            mpao::io::scene_mesh::load_scene_mesh(&ds.join(&s.mesh), mpao::io::scene_mesh::Up::Z).unwrap();
         let n: u32 = if quick { 50 } else { 707 };
         let (lo, hi) = mesh.bounds().unwrap();
         let base = mesh.positions.len() as u32;
@@ -47,7 +48,15 @@ fn main() {
     for _ in 0..runs {
         let t = Instant::now();
         let o = Command::new(env!("CARGO_BIN_EXE_mpao"))
-            .args(["inspect", "--scene", obj_path.to_str().unwrap(), "--object", object.to_str().unwrap(), "-o", out.to_str().unwrap()])
+            .args([
+                "inspect",
+                "--scene",
+                obj_path.to_str().unwrap(),
+                "--object",
+                object.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+            ])
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -45,7 +45,10 @@ fn main() {
             }
         }
     }
-    println!("full Θ labeling, {} threads (wall time per object, incl. removing the part from the scene):", rayon::current_num_threads());
+    println!(
+        "full Θ labeling, {} threads (wall time per object, incl. removing the part from the scene):",
+        rayon::current_num_threads()
+    );
     println!("{:<16} {:>7} {:>9} {:>9} {:>9} {:>14}", "type", "objects", "median s", "min s", "max s", "µs/candidate");
     for (k, v) in times.iter_mut() {
         let (lo, hi) = (v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(0.0, f64::max));
@@ -94,7 +97,12 @@ fn main() {
         per_state.push(t.elapsed().as_secs_f64() * 1e6);
         free += hit.is_none() as usize;
     }
-    let mut free_times: Vec<f64> = states.iter().zip(&per_state).filter(|(q, _)| c.state_contact(1, &base, q, 0.0).is_none()).map(|(_, t)| *t).collect();
+    let mut free_times: Vec<f64> = states
+        .iter()
+        .zip(&per_state)
+        .filter(|(q, _)| c.state_contact(1, &base, q, 0.0).is_none())
+        .map(|(_, t)| *t)
+        .collect();
     println!(
         "per-state collision check, {} triangles: median {:.2} µs over {} states ({} collision-free, median {:.2} µs for those)",
         tris,

@@ -29,7 +29,13 @@ fn main() {
     println!("{:<20} {:<20} {:>9} {:>8}", "link a", "link b", "touching", "at ready");
     for (k, &(a, b)) in all.self_pairs.iter().enumerate() {
         if counts[k] > 0 || at_home.contains(&(a, b)) {
-            println!("{:<20} {:<20} {:>8.2}% {:>8}", names[a], names[b], 100.0 * counts[k] as f64 / n as f64, at_home.contains(&(a, b)));
+            println!(
+                "{:<20} {:<20} {:>8.2}% {:>8}",
+                names[a],
+                names[b],
+                100.0 * counts[k] as f64 / n as f64,
+                at_home.contains(&(a, b))
+            );
         }
     }
 }

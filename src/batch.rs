@@ -45,7 +45,14 @@ pub fn prepare(scene_path: &Path, object_path: &Path, up: Up) -> Result<(Articul
     Ok((obj, scene, stat))
 }
 
-fn label_with(obj: &ArticulatedObject, stat: &Scene, robots: &[RobotAtHeight], arms: &[Vec<f64>], grid: &GridSpec, opts: &CheckOptions) -> LabelFile {
+fn label_with(
+    obj: &ArticulatedObject,
+    stat: &Scene,
+    robots: &[RobotAtHeight],
+    arms: &[Vec<f64>],
+    grid: &GridSpec,
+    opts: &CheckOptions,
+) -> LabelFile {
     let checker = Checker::new(obj, stat, robots, arms, grid, opts.clone());
     let t = Instant::now();
     let outcomes = label_all(&checker);
@@ -74,12 +81,27 @@ fn print_counts(l: &LabelFile) {
     );
 }
 
-pub fn label_one(scene: &Path, object: &Path, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions, grid: &GridSpec) -> Result<i32> {
+pub fn label_one(
+    scene: &Path,
+    object: &Path,
+    out: &Path,
+    up: Up,
+    arms: &[Vec<f64>],
+    opts: &CheckOptions,
+    grid: &GridSpec,
+) -> Result<i32> {
     let (obj, _, stat) = prepare(scene, object, up)?;
     let robots = panda_robots(grid)?;
     let l = label_with(&obj, &stat, &robots, arms, grid, opts);
     write_json(out, &l)?;
-    println!("{} ({}): {} of {} candidates feasible -> {}", l.object, l.articulation, l.successes, l.candidates.len(), out.display());
+    println!(
+        "{} ({}): {} of {} candidates feasible -> {}",
+        l.object,
+        l.articulation,
+        l.successes,
+        l.candidates.len(),
+        out.display()
+    );
     print_counts(&l);
     Ok(0)
 }
@@ -97,7 +119,9 @@ fn parse_shard(s: &str) -> Result<(usize, usize)> {
 /// The progress bar of batch runs over objects.
 fn object_progress(n: usize) -> ProgressBar {
     let bar = ProgressBar::new(n as u64);
-    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} objects {elapsed_precise} eta {eta} {msg}").expect("style"));
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} objects {elapsed_precise} eta {eta} {msg}").expect("style"),
+    );
     bar
 }
 
@@ -113,7 +137,16 @@ fn is_done(p: &Path) -> bool {
 }
 
 #[allow(clippy::too_many_arguments)]
-pub fn label_dataset(dataset: &Path, split: &str, shard: Option<&str>, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions, grid: &GridSpec) -> Result<i32> {
+pub fn label_dataset(
+    dataset: &Path,
+    split: &str,
+    shard: Option<&str>,
+    out: &Path,
+    up: Up,
+    arms: &[Vec<f64>],
+    opts: &CheckOptions,
+    grid: &GridSpec,
+) -> Result<i32> {
     let (m, root) = load_manifest(dataset)?;
     let (k, n) = match shard {
         Some(s) => parse_shard(s)?,
@@ -174,12 +207,25 @@ pub fn label_dataset(dataset: &Path, split: &str, shard: Option<&str>, out: &Pat
 }
 
 #[allow(clippy::too_many_arguments)]
-pub fn plan(scene: &Path, object: &Path, candidate: usize, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions, grid: &GridSpec) -> Result<i32> {
+pub fn plan(
+    scene: &Path,
+    object: &Path,
+    candidate: usize,
+    out: &Path,
+    up: Up,
+    arms: &[Vec<f64>],
+    opts: &CheckOptions,
+    grid: &GridSpec,
+) -> Result<i32> {
     let (obj, _, stat) = prepare(scene, object, up)?;
     let robots = panda_robots(grid)?;
     let checker = Checker::new(&obj, &stat, &robots, arms, grid, opts.clone());
     if candidate >= checker.count() {
-        return Err(Error::usage(format!("--candidate {candidate}: there are {} candidates (0..{})", checker.count(), checker.count() - 1)));
+        return Err(Error::usage(format!(
+            "--candidate {candidate}: there are {} candidates (0..{})",
+            checker.count(),
+            checker.count() - 1
+        )));
     }
     let p = checker.decode_full(candidate);
     let v = json!({
@@ -244,10 +290,25 @@ pub fn stats(dir: &Path, as_json: bool) -> Result<i32> {
         println!("{}", serde_json::to_string_pretty(&v).expect("json"));
         return Ok(0);
     }
-    println!("{:<16} {:>7} {:>14} {:>10} {:>9}   failure reasons (share of candidates)", "type", "objects", "any feasible", "candidates", "success");
+    println!(
+        "{:<16} {:>7} {:>14} {:>10} {:>9}   failure reasons (share of candidates)",
+        "type", "objects", "any feasible", "candidates", "success"
+    );
     for (k, (o, os, c, s, r)) in &by {
-        let reasons: Vec<String> = r.iter().filter(|(n, v)| *n != "success" && **v > 0).map(|(n, v)| format!("{n} {:.1}%", 100.0 * *v as f64 / *c as f64)).collect();
-        println!("{:<16} {:>7} {:>13.1}% {:>10} {:>8.2}%   {}", k, o, 100.0 * *os as f64 / *o as f64, c, 100.0 * *s as f64 / *c as f64, reasons.join(", "));
+        let reasons: Vec<String> = r
+            .iter()
+            .filter(|(n, v)| *n != "success" && **v > 0)
+            .map(|(n, v)| format!("{n} {:.1}%", 100.0 * *v as f64 / *c as f64))
+            .collect();
+        println!(
+            "{:<16} {:>7} {:>13.1}% {:>10} {:>8.2}%   {}",
+            k,
+            o,
+            100.0 * *os as f64 / *o as f64,
+            c,
+            100.0 * *s as f64 / *c as f64,
+            reasons.join(", ")
+        );
     }
     Ok(0)
 }
@@ -266,7 +327,10 @@ pub fn merge(dir: &Path, dataset: &Path, split: &str) -> Result<i32> {
             }
         }
     }
-    write_json(&dir.join("index.json"), &json!({"format": "mpao.labels_index", "version": 1, "split": split, "objects": present, "missing": missing}))?;
+    write_json(
+        &dir.join("index.json"),
+        &json!({"format": "mpao.labels_index", "version": 1, "split": split, "objects": present, "missing": missing}),
+    )?;
     println!("{} objects labeled, {} missing -> {}", present.len(), missing.len(), dir.join("index.json").display());
     for o in &missing {
         println!("  missing: {o}");
@@ -274,7 +338,14 @@ pub fn merge(dir: &Path, dataset: &Path, split: &str) -> Result<i32> {
     Ok(if missing.is_empty() { 0 } else { 1 })
 }
 
-pub fn choose_arm_configs(dataset: &Path, split: &str, seed: u64, samples: usize, keep: usize, out: &Path) -> Result<i32> {
+pub fn choose_arm_configs(
+    dataset: &Path,
+    split: &str,
+    seed: u64,
+    samples: usize,
+    keep: usize,
+    out: &Path,
+) -> Result<i32> {
     use rand::SeedableRng;
     if keep == 0 || keep > samples {
         return Err(Error::usage("--keep must be between 1 and --samples"));
@@ -283,7 +354,8 @@ pub fn choose_arm_configs(dataset: &Path, split: &str, seed: u64, samples: usize
     let grid = GridSpec::default();
     let robots = panda_robots(&grid)?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let cands: Vec<Vec<f64>> = (0..samples).map(|_| mpao::robot::ik::random_configuration(&robots[0].robot.kin, &mut rng)).collect();
+    let cands: Vec<Vec<f64>> =
+        (0..samples).map(|_| mpao::robot::ik::random_configuration(&robots[0].robot.kin, &mut rng)).collect();
     let mut wins = vec![0usize; samples];
     let entries: Vec<_> = m.split(split).collect();
     let total: usize = entries.iter().map(|s| s.objects.len()).sum();
@@ -307,7 +379,11 @@ pub fn choose_arm_configs(dataset: &Path, split: &str, seed: u64, samples: usize
     let a = ArmConfigs {
         format: ARM_CONFIGS_FORMAT.into(),
         version: 1,
-        provenance: format!("mpao arm-configs --dataset {} --split {split} --seed {seed} --samples {samples} --keep {keep}; successes of the kept: {:?}", dataset.display(), order[..keep].iter().map(|&i| wins[i]).collect::<Vec<_>>()),
+        provenance: format!(
+            "mpao arm-configs --dataset {} --split {split} --seed {seed} --samples {samples} --keep {keep}; successes of the kept: {:?}",
+            dataset.display(),
+            order[..keep].iter().map(|&i| wins[i]).collect::<Vec<_>>()
+        ),
         configs: kept,
     };
     let text = serde_json::to_string_pretty(&a).expect("json") + "\n";
@@ -364,7 +440,17 @@ fn nearest_failures(labels: &[mpao::feasibility::Outcome], n: usize) -> Vec<usiz
 }
 
 #[allow(clippy::too_many_arguments)]
-fn log_inspected(rec: &rerun::RecordingStream, prefix: &str, title: &str, x: &Inspected, plan: usize, robots: &[RobotAtHeight], grid: &GridSpec, arms: usize, tiles: Option<(usize, usize)>) -> Result<()> {
+fn log_inspected(
+    rec: &rerun::RecordingStream,
+    prefix: &str,
+    title: &str,
+    x: &Inspected,
+    plan: usize,
+    robots: &[RobotAtHeight],
+    grid: &GridSpec,
+    arms: usize,
+    tiles: Option<(usize, usize)>,
+) -> Result<()> {
     let p = &x.plans[plan];
     let ins = mpao::record::Inspection {
         title: title.to_string(),
@@ -383,14 +469,20 @@ fn log_inspected(rec: &rerun::RecordingStream, prefix: &str, title: &str, x: &In
 
 /// Writes a recording atomically: log into a temporary file, drop the stream (which writes the
 /// footer), then rename.
-fn write_recording(out: &Path, id: &str, root: rerun::blueprint::ContainerLike, body: &dyn Fn(&rerun::RecordingStream) -> Result<()>) -> Result<u64> {
+fn write_recording(
+    out: &Path,
+    id: &str,
+    root: rerun::blueprint::ContainerLike,
+    body: &dyn Fn(&rerun::RecordingStream) -> Result<()>,
+) -> Result<u64> {
     if let Some(d) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
     }
     let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = out.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
     {
-        let rec = mpao::record::open("mpao", id, root, &tmp).map_err(|e| Error::usage(format!("{}: {e}", tmp.display())))?;
+        let rec =
+            mpao::record::open("mpao", id, root, &tmp).map_err(|e| Error::usage(format!("{}: {e}", tmp.display())))?;
         let r = body(&rec);
         rec.flush_blocking().map_err(|e| Error::usage(format!("{}: {e}", tmp.display())))?;
         drop(rec);
@@ -404,12 +496,26 @@ fn write_recording(out: &Path, id: &str, root: rerun::blueprint::ContainerLike, 
 }
 
 #[allow(clippy::too_many_arguments)]
-pub fn inspect(scene: &Path, object: &Path, candidate: Option<usize>, tiles: Option<(usize, usize)>, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions, grid: &GridSpec) -> Result<i32> {
+pub fn inspect(
+    scene: &Path,
+    object: &Path,
+    candidate: Option<usize>,
+    tiles: Option<(usize, usize)>,
+    out: &Path,
+    up: Up,
+    arms: &[Vec<f64>],
+    opts: &CheckOptions,
+    grid: &GridSpec,
+) -> Result<i32> {
     let t = Instant::now();
     if let Some((h, a)) = tiles
         && (h >= grid.heights.len() || a >= arms.len())
     {
-        return Err(Error::usage(format!("--tiles {h},{a}: height index 0..{} and arm configuration 0..{}", grid.heights.len() - 1, arms.len() - 1)));
+        return Err(Error::usage(format!(
+            "--tiles {h},{a}: height index 0..{} and arm configuration 0..{}",
+            grid.heights.len() - 1,
+            arms.len() - 1
+        )));
     }
     let obj = load_object(object)?;
     let (sc, _) = load_scene(scene, up)?;
@@ -419,9 +525,12 @@ pub fn inspect(scene: &Path, object: &Path, candidate: Option<usize>, tiles: Opt
         return Err(Error::usage(format!("--candidate {c}: there are {} candidates", grid.count(arms.len()))));
     }
     let robots = panda_robots(grid)?;
-    let x = inspect_object(obj, &sc, &robots, arms, grid, opts, &|l| vec![candidate.unwrap_or_else(|| best_candidate(l))])?;
+    let x =
+        inspect_object(obj, &sc, &robots, arms, grid, opts, &|l| vec![candidate.unwrap_or_else(|| best_candidate(l))])?;
     let root = mpao::record::layout("", &x.obj.id).into();
-    let size = write_recording(out, &x.obj.id, root, &|rec| log_inspected(rec, "", &x.obj.id, &x, 0, &robots, grid, arms.len(), tiles))?;
+    let size = write_recording(out, &x.obj.id, root, &|rec| {
+        log_inspected(rec, "", &x.obj.id, &x, 0, &robots, grid, arms.len(), tiles)
+    })?;
     let p = &x.plans[0];
     println!(
         "{}: candidate {} {} ({} steps, {} of {} candidates feasible) -> {} ({:.1} MiB, {:.1} s)",
@@ -449,7 +558,9 @@ pub fn demo(out: &Path) -> Result<i32> {
     let robots = panda_robots(&grid)?;
     let arms = arm_configs(None)?;
     let opts = CheckOptions::default();
-    let generated: Vec<_> = (0..mpao::generate::DEFAULT_SCENES).map(|i| mpao::generate::generate_scene(mpao::generate::DEFAULT_SEED, i)).collect();
+    let generated: Vec<_> = (0..mpao::generate::DEFAULT_SCENES)
+        .map(|i| mpao::generate::generate_scene(mpao::generate::DEFAULT_SEED, i))
+        .collect();
     // One collision structure per scene, shared by its objects.
     let scenes: Vec<(Scene, &[ArticulatedObject])> = generated
         .iter()
@@ -475,20 +586,46 @@ pub fn demo(out: &Path) -> Result<i32> {
             shown.push((family.to_string(), x));
         }
     }
-    let tabs: Vec<rerun::blueprint::ContainerLike> = shown.iter().map(|(f, x)| mpao::record::layout(&format!("{f}/"), &x.obj.id).with_name(f.clone()).into()).collect();
+    let tabs: Vec<rerun::blueprint::ContainerLike> = shown
+        .iter()
+        .map(|(f, x)| mpao::record::layout(&format!("{f}/"), &x.obj.id).with_name(f.clone()).into())
+        .collect();
     let root_c = rerun::blueprint::Tabs::new(tabs).into();
     let size = write_recording(out, "mpao-demo", root_c, &|rec| {
         for (f, x) in &shown {
-            log_inspected(rec, &format!("{f}/"), &format!("{f}: {}", x.obj.id), x, 0, &robots, &grid, arms.len(), None)?;
+            log_inspected(
+                rec,
+                &format!("{f}/"),
+                &format!("{f}: {}", x.obj.id),
+                x,
+                0,
+                &robots,
+                &grid,
+                arms.len(),
+                None,
+            )?;
         }
         Ok(())
     })?;
     println!("{:<16} {:<34} {:>9} {:<18} {:>6}", "type", "object", "candidate", "result", "steps");
     for (f, x) in &shown {
         let p = &x.plans[0];
-        println!("{:<16} {:<34} {:>9} {:<18} {:>6}", f, x.obj.id, p.candidate.index, p.outcome.failure.as_ref().map(|f| f.reason()).unwrap_or("success"), p.steps.len());
+        println!(
+            "{:<16} {:<34} {:>9} {:<18} {:>6}",
+            f,
+            x.obj.id,
+            p.candidate.index,
+            p.outcome.failure.as_ref().map(|f| f.reason()).unwrap_or("success"),
+            p.steps.len()
+        );
     }
-    println!("wrote {} ({:.1} MiB) in {:.1} s; open it with: rerun {}", out.display(), size as f64 / (1 << 20) as f64, t.elapsed().as_secs_f64(), out.display());
+    println!(
+        "wrote {} ({:.1} MiB) in {:.1} s; open it with: rerun {}",
+        out.display(),
+        size as f64 / (1 << 20) as f64,
+        t.elapsed().as_secs_f64(),
+        out.display()
+    );
     Ok(0)
 }
 
@@ -496,7 +633,15 @@ pub fn demo(out: &Path) -> Result<i32> {
 /// candidates nearest to success (or, with no feasible candidate at all, of its best attempts),
 /// and an index in Markdown and JSON.
 #[allow(clippy::too_many_arguments)]
-pub fn failures(dataset: &Path, split: &str, out: &Path, up: Up, arms: &[Vec<f64>], opts: &CheckOptions, grid: &GridSpec) -> Result<i32> {
+pub fn failures(
+    dataset: &Path,
+    split: &str,
+    out: &Path,
+    up: Up,
+    arms: &[Vec<f64>],
+    opts: &CheckOptions,
+    grid: &GridSpec,
+) -> Result<i32> {
     let (m, root) = load_manifest(dataset)?;
     let robots = panda_robots(grid)?;
     let work: Vec<_> = m.split(split).flat_map(|s| s.objects.iter().map(move |o| (s, o))).collect();
@@ -513,7 +658,10 @@ pub fn failures(dataset: &Path, split: &str, out: &Path, up: Up, arms: &[Vec<f64
         let file = out.join(format!("{stem}.rrd"));
         let meta = out.join(format!(".{stem}.json"));
         bar.set_message(stem.clone());
-        if file.is_file() && let Some(v) = std::fs::read_to_string(&meta).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()) {
+        if file.is_file()
+            && let Some(v) =
+                std::fs::read_to_string(&meta).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        {
             index.push(v);
             bar.inc(1);
             continue;
@@ -526,12 +674,23 @@ pub fn failures(dataset: &Path, split: &str, out: &Path, up: Up, arms: &[Vec<f64
             let obj = load_object(&root.join(o))?;
             let x = inspect_object(obj, sc, &robots, arms, grid, opts, &|l| nearest_failures(l, 3))?;
             let feasible = x.labels.iter().filter(|l| l.success).count();
-            let tabs: Vec<rerun::blueprint::ContainerLike> =
-                (0..x.plans.len()).map(|k| mpao::record::layout(&format!("case{}/", k + 1), &x.obj.id).with_name(format!("case {}", k + 1)).into()).collect();
+            let tabs: Vec<rerun::blueprint::ContainerLike> = (0..x.plans.len())
+                .map(|k| {
+                    mpao::record::layout(&format!("case{}/", k + 1), &x.obj.id)
+                        .with_name(format!("case {}", k + 1))
+                        .into()
+                })
+                .collect();
             write_recording(&file, &x.obj.id, rerun::blueprint::Tabs::new(tabs).into(), &|rec| {
                 for k in 0..x.plans.len() {
                     let p = &x.plans[k];
-                    let title = format!("{} — case {}: candidate {} ({})", x.obj.id, k + 1, p.candidate.index, p.outcome.failure.as_ref().map(|f| f.reason()).unwrap_or("success"));
+                    let title = format!(
+                        "{} — case {}: candidate {} ({})",
+                        x.obj.id,
+                        k + 1,
+                        p.candidate.index,
+                        p.outcome.failure.as_ref().map(|f| f.reason()).unwrap_or("success")
+                    );
                     log_inspected(rec, &format!("case{}/", k + 1), &title, &x, k, &robots, grid, arms.len(), None)?;
                 }
                 Ok(())
@@ -551,7 +710,9 @@ pub fn failures(dataset: &Path, split: &str, out: &Path, up: Up, arms: &[Vec<f64
         bar.inc(1);
     }
     bar.finish_and_clear();
-    let mut md = String::from("# Failure cases\n\n| object | type | feasible candidates | case | candidate | reason | progress | file |\n|---|---|---|---|---|---|---|---|\n");
+    let mut md = String::from(
+        "# Failure cases\n\n| object | type | feasible candidates | case | candidate | reason | progress | file |\n|---|---|---|---|---|---|---|---|\n",
+    );
     for v in &index {
         for (k, c) in v["cases"].as_array().into_iter().flatten().enumerate() {
             md.push_str(&format!(
@@ -574,7 +735,10 @@ pub fn failures(dataset: &Path, split: &str, out: &Path, up: Up, arms: &[Vec<f64
         }
     }
     write_atomic(&out.join("index.md"), md.as_bytes())?;
-    write_json(&out.join("index.json"), &json!({"format": "mpao.failures_index", "version": 1, "split": split, "objects": index, "errors": errors}))?;
+    write_json(
+        &out.join("index.json"),
+        &json!({"format": "mpao.failures_index", "version": 1, "split": split, "objects": index, "errors": errors}),
+    )?;
     println!("{} objects reviewed, {} errors -> {}", index.len(), errors.len(), out.join("index.md").display());
     Ok(if errors.is_empty() { 0 } else { 1 })
 }

@@ -4,14 +4,18 @@
 use clap::{Args, Parser, Subcommand};
 use mpao::io::robot::{RobotSource, load_robot};
 use mpao::math::{matrix_row_major, pose_distance, pose_from_xyz_quat, quat_xyzw};
-use mpao::robot::ik::{IkOptions, solve_with_restarts};
 use mpao::robot::Robot;
+use mpao::robot::ik::{IkOptions, solve_with_restarts};
 use mpao::{Error, Result, panda};
 use serde_json::json;
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
-#[command(name = "mpao", version, about = "Motion plans for articulating everyday objects: Franka Panda SeqIK, feasibility labels and Rerun recordings")]
+#[command(
+    name = "mpao",
+    version,
+    about = "Motion plans for articulating everyday objects: Franka Panda SeqIK, feasibility labels and Rerun recordings"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -232,7 +236,10 @@ impl DecodeArgs {
         if self.grid_rows == 0 || self.grid_cols == 0 || heights.is_empty() {
             return Err(Error::usage("the base grid needs at least one row, column and height"));
         }
-        if !(self.grid_spacing.is_finite() && self.grid_spacing > 0.0) || !self.grid_offset.is_finite() || !self.yaw_offset.is_finite() {
+        if !(self.grid_spacing.is_finite() && self.grid_spacing > 0.0)
+            || !self.grid_offset.is_finite()
+            || !self.yaw_offset.is_finite()
+        {
             return Err(Error::usage("--grid-spacing must be positive; --grid-offset and --yaw-offset finite"));
         }
         Ok(mpao::candidates::GridSpec {
@@ -268,7 +275,13 @@ pub struct TolArgs {
 
 impl TolArgs {
     pub fn options(&self) -> Result<mpao::feasibility::CheckOptions> {
-        for (n, v) in [("--goal-tol-m", self.goal_tol_m), ("--goal-tol-rad", self.goal_tol_rad), ("--path-tol-m", self.path_tol_m), ("--path-tol-rad", self.path_tol_rad), ("--max-joint-step", self.max_joint_step)] {
+        for (n, v) in [
+            ("--goal-tol-m", self.goal_tol_m),
+            ("--goal-tol-rad", self.goal_tol_rad),
+            ("--path-tol-m", self.path_tol_m),
+            ("--path-tol-rad", self.path_tol_rad),
+            ("--max-joint-step", self.max_joint_step),
+        ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(Error::usage(format!("{n} must be a positive number")));
             }
@@ -363,7 +376,14 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Inspect { scene, object, candidate, best: _, tiles, out, decode } => {
             let tiles = match tiles {
                 Some(t) => {
-                    let v: Vec<usize> = t.split(',').map(|x| x.trim().parse().map_err(|_| Error::usage(format!("--tiles {t}: expected HEIGHT,ARM indices")))).collect::<Result<_>>()?;
+                    let v: Vec<usize> = t
+                        .split(',')
+                        .map(|x| {
+                            x.trim()
+                                .parse()
+                                .map_err(|_| Error::usage(format!("--tiles {t}: expected HEIGHT,ARM indices")))
+                        })
+                        .collect::<Result<_>>()?;
                     if v.len() != 2 {
                         return Err(Error::usage(format!("--tiles {t}: expected HEIGHT,ARM indices")));
                     }
@@ -371,29 +391,67 @@ pub fn run(cli: Cli) -> Result<i32> {
                 }
                 None => None,
             };
-            crate::batch::inspect(&scene, &object, candidate, tiles, &out, decode.up, &decode.arms()?, &decode.tol.options()?, &decode.grid()?)
+            crate::batch::inspect(
+                &scene,
+                &object,
+                candidate,
+                tiles,
+                &out,
+                decode.up,
+                &decode.arms()?,
+                &decode.tol.options()?,
+                &decode.grid()?,
+            )
         }
-        Command::Failures { dataset, split, out, decode } => {
-            crate::batch::failures(&dataset, &split, &out, decode.up, &decode.arms()?, &decode.tol.options()?, &decode.grid()?)
-        }
+        Command::Failures { dataset, split, out, decode } => crate::batch::failures(
+            &dataset,
+            &split,
+            &out,
+            decode.up,
+            &decode.arms()?,
+            &decode.tol.options()?,
+            &decode.grid()?,
+        ),
         Command::Check { scene, object, up, json } => check(&scene, &object, up, json),
         Command::Generate { out, scenes, seed } => generate(&out, scenes, seed),
         Command::Label { scene, object, dataset, split, shard, out, threads, decode } => {
             if let Some(n) = threads {
-                rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global().map_err(|e| Error::usage(e.to_string()))?;
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n.max(1))
+                    .build_global()
+                    .map_err(|e| Error::usage(e.to_string()))?;
             }
             let (arms, opts, grid) = (decode.arms()?, decode.tol.options()?, decode.grid()?);
             match dataset {
-                Some(d) => crate::batch::label_dataset(&d, &split, shard.as_deref(), &out, decode.up, &arms, &opts, &grid),
-                None => crate::batch::label_one(scene.as_deref().unwrap(), object.as_deref().unwrap(), &out, decode.up, &arms, &opts, &grid),
+                Some(d) => {
+                    crate::batch::label_dataset(&d, &split, shard.as_deref(), &out, decode.up, &arms, &opts, &grid)
+                }
+                None => crate::batch::label_one(
+                    scene.as_deref().unwrap(),
+                    object.as_deref().unwrap(),
+                    &out,
+                    decode.up,
+                    &arms,
+                    &opts,
+                    &grid,
+                ),
             }
         }
-        Command::Plan { scene, object, candidate, out, decode } => {
-            crate::batch::plan(&scene, &object, candidate, &out, decode.up, &decode.arms()?, &decode.tol.options()?, &decode.grid()?)
-        }
+        Command::Plan { scene, object, candidate, out, decode } => crate::batch::plan(
+            &scene,
+            &object,
+            candidate,
+            &out,
+            decode.up,
+            &decode.arms()?,
+            &decode.tol.options()?,
+            &decode.grid()?,
+        ),
         Command::Stats { dir, json } => crate::batch::stats(&dir, json),
         Command::Merge { dir, dataset, split } => crate::batch::merge(&dir, &dataset, &split),
-        Command::ArmConfigs { dataset, split, seed, samples, keep, out } => crate::batch::choose_arm_configs(&dataset, &split, seed, samples, keep, &out),
+        Command::ArmConfigs { dataset, split, seed, samples, keep, out } => {
+            crate::batch::choose_arm_configs(&dataset, &split, seed, samples, keep, &out)
+        }
     }
 }
 
@@ -512,7 +570,14 @@ fn robot_command(cmd: RobotCommand) -> Result<i32> {
                     return Err(Error::usage(format!("{name} must be a positive number")));
                 }
             }
-            let opts = IkOptions { tol_position: tol_pos, tol_rotation: tol_rot, max_iterations: max_iters, restarts, seed, ..Default::default() };
+            let opts = IkOptions {
+                tol_position: tol_pos,
+                tol_rotation: tol_rot,
+                max_iterations: max_iters,
+                restarts,
+                seed,
+                ..Default::default()
+            };
             let t0 = std::time::Instant::now();
             let sol = solve_with_restarts(&r.kin, &goal, &start, &opts);
             let dt = t0.elapsed();
@@ -541,7 +606,11 @@ fn robot_command(cmd: RobotCommand) -> Result<i32> {
                 }
                 println!(
                     "residual: {:.3e} m, {:.3e} rad; {} iterations over {} attempts (seed {seed}); {:.0} us",
-                    pe, re, sol.iterations, sol.attempts, dt.as_secs_f64() * 1e6
+                    pe,
+                    re,
+                    sol.iterations,
+                    sol.attempts,
+                    dt.as_secs_f64() * 1e6
                 );
             }
             Ok(if sol.converged { 0 } else { 3 })
@@ -627,7 +696,12 @@ fn print_info(r: &Robot) {
     }
 }
 
-fn check(scene_path: &std::path::Path, object_path: &std::path::Path, up: mpao::io::scene_mesh::Up, json: bool) -> Result<i32> {
+fn check(
+    scene_path: &std::path::Path,
+    object_path: &std::path::Path,
+    up: mpao::io::scene_mesh::Up,
+    json: bool,
+) -> Result<i32> {
     use mpao::quality::{Verdict, check_object, overall};
     let obj = mpao::io::object::load_object(object_path)?;
     let (scene, rep) = mpao::io::scene_mesh::load_scene(scene_path, up)?;
@@ -664,7 +738,8 @@ fn generate(out: &std::path::Path, scenes: usize, seed: u64) -> Result<i32> {
         return Err(Error::usage("--scenes must be at least 1"));
     }
     let generated: Vec<_> = (0..scenes).map(|i| mpao::generate::generate_scene(seed, i)).collect();
-    let m = mpao::io::dataset::write_dataset(out, &generated, &format!("mpao generate --scenes {scenes} --seed {seed}"))?;
+    let m =
+        mpao::io::dataset::write_dataset(out, &generated, &format!("mpao generate --scenes {scenes} --seed {seed}"))?;
     let mut counts = std::collections::BTreeMap::new();
     for s in &generated {
         for o in &s.objects {

@@ -12,10 +12,10 @@
 //! checked against it.
 
 use crate::candidates::{CandidateIndex, GridSpec};
+use crate::geometry::segment_closest;
 use crate::math::Pose;
 use crate::object::articulation::{Articulation, NUM_WAYPOINTS};
 use crate::object::{ArticulatedObject, ArticulationType};
-use crate::geometry::segment_closest;
 use crate::robot::Robot;
 use crate::robot::collision::{ParryModel, parry_pose};
 use crate::robot::ik::{IkOptions, IkWorkspace, seq_ik_with};
@@ -80,8 +80,15 @@ impl Failure {
         }
     }
 
-    pub const REASONS: [&'static str; 7] =
-        ["base_in_collision", "ik_failed", "goal_error", "deviation", "self_collision", "scene_collision", "part_collision"];
+    pub const REASONS: [&'static str; 7] = [
+        "base_in_collision",
+        "ik_failed",
+        "goal_error",
+        "deviation",
+        "self_collision",
+        "scene_collision",
+        "part_collision",
+    ];
 }
 
 /// What a candidate's decoding produced.
@@ -180,11 +187,10 @@ impl<'a> Checker<'a> {
         let art = Articulation::new(obj);
         let waypoints = art.waypoints(NUM_WAYPOINTS);
         let kin = &robots[0].robot.kin;
-        let part_exempt = kin
-            .frame_names()
-            .map(|n| obj.articulation == ArticulationType::UpHinge && n.contains("finger"))
-            .collect();
-        let part_shapes: Vec<(Pose, SharedShape)> = (0..=PART_SAMPLES).map(|k| part_collider(&art, k as f64 / PART_SAMPLES as f64, 0.0)).collect();
+        let part_exempt =
+            kin.frame_names().map(|n| obj.articulation == ArticulationType::UpHinge && n.contains("finger")).collect();
+        let part_shapes: Vec<(Pose, SharedShape)> =
+            (0..=PART_SAMPLES).map(|k| part_collider(&art, k as f64 / PART_SAMPLES as f64, 0.0)).collect();
         let part_spheres = part_shapes
             .iter()
             .map(|(pose, shape)| {
@@ -234,7 +240,22 @@ impl<'a> Checker<'a> {
                     .collect::<Option<Vec<_>>>()
             })
             .collect();
-        Checker { obj, art, waypoints, scene, robots, arms, grid, opts, part_exempt, part_shapes, part_spheres, moving, bounds, capsules }
+        Checker {
+            obj,
+            art,
+            waypoints,
+            scene,
+            robots,
+            arms,
+            grid,
+            opts,
+            part_exempt,
+            part_shapes,
+            part_spheres,
+            moving,
+            bounds,
+            capsules,
+        }
     }
 
     pub fn count(&self) -> usize {
@@ -255,12 +276,25 @@ impl<'a> Checker<'a> {
         Plan { candidate: self.grid.unpack(self.arms.len(), index), base, outcome, waypoint_q, steps }
     }
 
-    fn run(&self, index: usize, ws: &mut IkWorkspace, mut record: Option<&mut Vec<StepState>>) -> (Outcome, Vec<Vec<f64>>, Pose) {
+    fn run(
+        &self,
+        index: usize,
+        ws: &mut IkWorkspace,
+        mut record: Option<&mut Vec<StepState>>,
+    ) -> (Outcome, Vec<Vec<f64>>, Pose) {
         let c = self.grid.unpack(self.arms.len(), index);
         let rh = &self.robots[c.height];
         let kin = &rh.robot.kin;
         let base = self.grid.base_pose(self.obj, c.row, c.col);
-        let mut out = Outcome { success: false, failure: None, max_translation: 0.0, max_rotation: 0.0, joint_path_length: 0.0, states: 0, progress: 0.0 };
+        let mut out = Outcome {
+            success: false,
+            failure: None,
+            max_translation: 0.0,
+            max_rotation: 0.0,
+            joint_path_length: 0.0,
+            states: 0,
+            progress: 0.0,
+        };
 
         // 1. Base placement, by vertical rays up from the floor at the column's centre and rim:
         // the first surface above must not face up (then the column stands inside a solid, a
@@ -293,14 +327,28 @@ impl<'a> Checker<'a> {
         let seq = seq_ik_with(kin, &self.arms[c.arm], &targets, &self.opts.ik_first, &self.opts.ik, ws);
         if let Some(t) = seq.first_failure {
             let w = &seq.waypoints[t];
-            out.failure = Some(Failure::IkFailed { waypoint: t, position_error: w.position_error, rotation_error: w.rotation_error });
+            out.failure = Some(Failure::IkFailed {
+                waypoint: t,
+                position_error: w.position_error,
+                rotation_error: w.rotation_error,
+            });
             out.progress = 0.5 * t as f64 / NUM_WAYPOINTS as f64;
             // For display: the arm through the waypoints it reached and its best attempt at the
             // failing one (no collision checks; the plan already failed).
             if let Some(rec) = record {
                 for q in interpolate(&seq.solutions, self.opts.max_joint_step) {
-                    let d = self.art.tracking(&(base * kin.fk_tip(&q)), self.opts.path_translation, self.opts.path_rotation);
-                    rec.push(StepState { q, opening: d.s, translation: d.translation, rotation: d.rotation, collisions: Vec::new() });
+                    let d = self.art.tracking(
+                        &(base * kin.fk_tip(&q)),
+                        self.opts.path_translation,
+                        self.opts.path_rotation,
+                    );
+                    rec.push(StepState {
+                        q,
+                        opening: d.s,
+                        translation: d.translation,
+                        rotation: d.rotation,
+                        collisions: Vec::new(),
+                    });
                 }
             }
             return (out, seq.solutions, base);
@@ -308,7 +356,10 @@ impl<'a> Checker<'a> {
         let qs = seq.solutions;
 
         // 3. Goal.
-        let (gt, gr) = crate::math::pose_distance(&(base * kin.fk_tip(&qs[qs.len() - 1])), &self.waypoints[self.waypoints.len() - 1]);
+        let (gt, gr) = crate::math::pose_distance(
+            &(base * kin.fk_tip(&qs[qs.len() - 1])),
+            &self.waypoints[self.waypoints.len() - 1],
+        );
         if gt > self.opts.goal_translation || gr > self.opts.goal_rotation {
             out.failure = Some(Failure::GoalError { translation: gt, rotation: gr });
             out.progress = 0.5;
@@ -316,7 +367,8 @@ impl<'a> Checker<'a> {
         }
 
         // 4. Interpolated states and their path deviation.
-        out.joint_path_length = qs.windows(2).map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).sum::<f64>()).sum();
+        out.joint_path_length =
+            qs.windows(2).map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).sum::<f64>()).sum();
         let states = interpolate(&qs, self.opts.max_joint_step);
         let mut openings = Vec::with_capacity(states.len());
         let record_all = record.is_some();
@@ -326,7 +378,9 @@ impl<'a> Checker<'a> {
             out.max_translation = out.max_translation.max(d.translation);
             out.max_rotation = out.max_rotation.max(d.rotation);
             openings.push(d.s);
-            if deviation.is_none() && (d.translation >= self.opts.path_translation || d.rotation >= self.opts.path_rotation) {
+            if deviation.is_none()
+                && (d.translation >= self.opts.path_translation || d.rotation >= self.opts.path_rotation)
+            {
                 deviation = Some(Failure::Deviation { step: k, translation: d.translation, rotation: d.rotation });
                 out.states = k + 1;
                 out.progress = 0.5 + 0.5 * k as f64 / states.len() as f64;
@@ -336,7 +390,13 @@ impl<'a> Checker<'a> {
                 }
             }
             if let Some(rec) = record.as_deref_mut() {
-                rec.push(StepState { q: q.clone(), opening: d.s, translation: d.translation, rotation: d.rotation, collisions: Vec::new() });
+                rec.push(StepState {
+                    q: q.clone(),
+                    opening: d.s,
+                    translation: d.translation,
+                    rotation: d.rotation,
+                    collisions: Vec::new(),
+                });
             }
         }
 
@@ -353,7 +413,11 @@ impl<'a> Checker<'a> {
                 && first.is_none()
             {
                 first = Some(match c0.kind.as_str() {
-                    "self" => Failure::SelfCollision { step: k, link_a: c0.link.clone(), link_b: c0.other.clone().unwrap_or_default() },
+                    "self" => Failure::SelfCollision {
+                        step: k,
+                        link_a: c0.link.clone(),
+                        link_b: c0.other.clone().unwrap_or_default(),
+                    },
                     "part" => Failure::PartCollision { step: k, link: c0.link.clone(), point: c0.point },
                     _ => Failure::SceneCollision { step: k, link: c0.link.clone(), point: c0.point },
                 });
@@ -405,7 +469,9 @@ impl<'a> Checker<'a> {
         let rh = &self.robots[height];
         let kin = &rh.robot.kin;
         let names: Vec<&str> = if all { kin.frame_names().collect() } else { Vec::new() };
-        let name = |i: usize| -> String { if all { names[i].to_string() } else { kin.frame_names().nth(i).unwrap_or("").to_string() } };
+        let name = |i: usize| -> String {
+            if all { names[i].to_string() } else { kin.frame_names().nth(i).unwrap_or("").to_string() }
+        };
         let mut out = Vec::new();
         // Self: closed form for capsule pairs (segment distance against the radii), parry else.
         // World capsules of every frame in one buffer (one allocation per state).
@@ -472,7 +538,9 @@ impl<'a> Checker<'a> {
             }
             for (o, s) in shapes {
                 let lp = parry_pose(&(poses[fi] * o));
-                if parry3d::query::intersection_test(&pp, pshape.as_ref(), &lp, s.as_ref()).is_ok_and(|r| r.intersecting) {
+                if parry3d::query::intersection_test(&pp, pshape.as_ref(), &lp, s.as_ref())
+                    .is_ok_and(|r| r.intersecting)
+                {
                     let c = parry3d::query::contact(&pp, pshape.as_ref(), &lp, s.as_ref(), 0.0).ok().flatten();
                     let p = c.map(|c| [c.point1.x as f64, c.point1.y as f64, c.point1.z as f64]).unwrap_or([0.0; 3]);
                     out.push(Contact { kind: "part".into(), link: name(fi), other: None, point: p });
@@ -504,13 +572,15 @@ pub fn panda_robots(grid: &GridSpec) -> crate::Result<Vec<RobotAtHeight>> {
     grid.heights
         .iter()
         .map(|&h| {
-            let (robot, _) = crate::io::robot::load_robot(&crate::io::robot::RobotSource { base_height: Some(h), ..Default::default() })?;
+            let (robot, _) = crate::io::robot::load_robot(&crate::io::robot::RobotSource {
+                base_height: Some(h),
+                ..Default::default()
+            })?;
             let shapes = ParryModel::new(&robot.collision);
             Ok(RobotAtHeight { robot, shapes })
         })
         .collect()
 }
-
 
 /// Joint-space linear interpolation through `qs` such that no joint moves more than `step` (rad)
 /// between consecutive states; starts with `qs[0]` and ends with the last.

@@ -47,15 +47,29 @@ impl TriMesh {
 /// A collision or visual shape in its own local frame.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Shape {
-    Sphere { radius: f64 },
+    Sphere {
+        radius: f64,
+    },
     /// Segment from `a` to `b` swept by a sphere of `radius` (a URDF `<capsule>` is along z,
     /// centred, `length` between the sphere centres).
-    Capsule { a: Point3<f64>, b: Point3<f64>, radius: f64 },
+    Capsule {
+        a: Point3<f64>,
+        b: Point3<f64>,
+        radius: f64,
+    },
     /// Box with half extents along x, y, z, centred.
-    Cuboid { half_extents: Vector3<f64> },
+    Cuboid {
+        half_extents: Vector3<f64>,
+    },
     /// Cylinder along z, centred.
-    Cylinder { radius: f64, half_length: f64 },
-    Mesh { mesh: Arc<TriMesh>, source: String },
+    Cylinder {
+        radius: f64,
+        half_length: f64,
+    },
+    Mesh {
+        mesh: Arc<TriMesh>,
+        source: String,
+    },
 }
 
 impl Shape {
@@ -80,7 +94,12 @@ pub struct PlacedShape {
 }
 
 /// Closest points of segments [a0, a1] and [b0, b1] (Ericson, Real-Time Collision Detection 5.1.9).
-pub fn segment_closest(a0: &Point3<f64>, a1: &Point3<f64>, b0: &Point3<f64>, b1: &Point3<f64>) -> (Point3<f64>, Point3<f64>) {
+pub fn segment_closest(
+    a0: &Point3<f64>,
+    a1: &Point3<f64>,
+    b0: &Point3<f64>,
+    b1: &Point3<f64>,
+) -> (Point3<f64>, Point3<f64>) {
     let (d1, d2, r) = (a1 - a0, b1 - b0, a0 - b0);
     let (a, e, f) = (d1.norm_squared(), d2.norm_squared(), d2.dot(&r));
     let eps = 1e-12;

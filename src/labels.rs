@@ -15,10 +15,7 @@ pub const VERSION: u32 = 1;
 /// All candidates of one object, in index order.
 pub fn label_all(checker: &Checker) -> Vec<Outcome> {
     let dof = checker.robots[0].robot.kin.dof();
-    (0..checker.count())
-        .into_par_iter()
-        .map_init(|| IkWorkspace::new(dof), |ws, i| checker.decode(i, ws))
-        .collect()
+    (0..checker.count()).into_par_iter().map_init(|| IkWorkspace::new(dof), |ws, i| checker.decode(i, ws)).collect()
 }
 
 /// One candidate's label as stored.

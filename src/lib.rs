@@ -12,11 +12,11 @@ pub mod panda;
 pub mod robot;
 
 pub use error::{Error, Result};
-pub mod object;
-pub mod quality;
-pub mod scene;
-pub mod generate;
 pub mod candidates;
 pub mod feasibility;
+pub mod generate;
 pub mod labels;
+pub mod object;
+pub mod quality;
 pub mod record;
+pub mod scene;

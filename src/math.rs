@@ -21,10 +21,7 @@ pub fn pose_from_xyz_quat(xyz: [f64; 3], q_xyzw: [f64; 4]) -> Option<Pose> {
     if !n.is_finite() || n < 1e-12 || xyz.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    Some(Isometry3::from_parts(
-        Translation3::new(xyz[0], xyz[1], xyz[2]),
-        UnitQuaternion::new_unchecked(q / n),
-    ))
+    Some(Isometry3::from_parts(Translation3::new(xyz[0], xyz[1], xyz[2]), UnitQuaternion::new_unchecked(q / n)))
 }
 
 /// Quaternion of a pose as (x, y, z, w) with w >= 0 (one canonical sign, so outputs compare).

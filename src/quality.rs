@@ -63,14 +63,16 @@ pub fn check_object(obj: &ArticulatedObject, scene: &Scene, static_scene: &Scene
             worst = (dev, i);
         }
     }
-    let mut c = judge("corner_angles", worst.0, "deg", 3.0, 15.0, format!("largest deviation from 90° at corner {}", worst.1));
+    let mut c =
+        judge("corner_angles", worst.0, "deg", 3.0, 15.0, format!("largest deviation from 90° at corner {}", worst.1));
     if c.verdict != Verdict::Pass {
         c.location = Some(f[worst.1].coords.into());
     }
     out.push(c);
     let plane_n = (f[1] - f[0]).cross(&(f[3] - f[0])).normalize();
     let off = (f[2] - f[0]).dot(&plane_n).abs();
-    let mut c = judge("corner_planarity", off, "m", 0.01, 0.05, "distance of corner 2 from the plane of 0, 1, 3".into());
+    let mut c =
+        judge("corner_planarity", off, "m", 0.01, 0.05, "distance of corner 2 from the plane of 0, 1, 3".into());
     if c.verdict != Verdict::Pass {
         c.location = Some(f[2].coords.into());
     }
@@ -93,8 +95,22 @@ pub fn check_object(obj: &ArticulatedObject, scene: &Scene, static_scene: &Scene
     }
     offsets.sort_by(f64::total_cmp);
     let kept = &offsets[..(offsets.len() * 4).div_ceil(5)];
-    let rms = if kept.is_empty() { f64::INFINITY } else { (kept.iter().map(|d| d * d).sum::<f64>() / kept.len() as f64).sqrt() };
-    let mut c = judge("surface_fit", rms, "m", 0.01, 0.03, format!("RMS distance from the face plane to the scene surface behind it (best 80 % of {} hits, 25 rays)", 25 - misses));
+    let rms = if kept.is_empty() {
+        f64::INFINITY
+    } else {
+        (kept.iter().map(|d| d * d).sum::<f64>() / kept.len() as f64).sqrt()
+    };
+    let mut c = judge(
+        "surface_fit",
+        rms,
+        "m",
+        0.01,
+        0.03,
+        format!(
+            "RMS distance from the face plane to the scene surface behind it (best 80 % of {} hits, 25 rays)",
+            25 - misses
+        ),
+    );
     if misses > 12 {
         c.verdict = Verdict::Fail;
         c.detail.push_str("; no surface under most of the face");
@@ -105,14 +121,27 @@ pub fn check_object(obj: &ArticulatedObject, scene: &Scene, static_scene: &Scene
     let h = obj.handle.point;
     if obj.articulation == ArticulationType::UpHinge {
         let d = segment_distance(&h, &f[0], &f[1]);
-        let mut c = judge("handle_at_lid_tip", d, "m", 0.03, 0.08, "distance of the interaction point from the lid's front edge".into());
+        let mut c = judge(
+            "handle_at_lid_tip",
+            d,
+            "m",
+            0.03,
+            0.08,
+            "distance of the interaction point from the lid's front edge".into(),
+        );
         if c.verdict != Verdict::Pass {
             c.location = Some(h.coords.into());
         }
         out.push(c);
     } else {
         let standoff = (h - f[0]).dot(&n);
-        let verdict = if standoff < -0.01 || standoff > 0.2 { Verdict::Fail } else if !(0.0..=0.12).contains(&standoff) { Verdict::Warn } else { Verdict::Pass };
+        let verdict = if standoff < -0.01 || standoff > 0.2 {
+            Verdict::Fail
+        } else if !(0.0..=0.12).contains(&standoff) {
+            Verdict::Warn
+        } else {
+            Verdict::Pass
+        };
         out.push(Check {
             name: "handle_offset",
             value: standoff,
@@ -125,8 +154,11 @@ pub fn check_object(obj: &ArticulatedObject, scene: &Scene, static_scene: &Scene
     }
     let (u, v) = (f[1] - f[0], f[3] - f[0]);
     let (a, b) = ((h - f[0]).dot(&u) / u.norm_squared(), (h - f[0]).dot(&v) / v.norm_squared());
-    let outside = [(-a) * u.norm(), (a - 1.0) * u.norm(), (-b) * v.norm(), (b - 1.0) * v.norm()].into_iter().fold(0.0f64, f64::max);
-    let mut c = judge("handle_inside_face", outside, "m", 0.02, 0.1, "how far the handle lies outside the face outline".into());
+    let outside = [(-a) * u.norm(), (a - 1.0) * u.norm(), (-b) * v.norm(), (b - 1.0) * v.norm()]
+        .into_iter()
+        .fold(0.0f64, f64::max);
+    let mut c =
+        judge("handle_inside_face", outside, "m", 0.02, 0.1, "how far the handle lies outside the face outline".into());
     if c.verdict != Verdict::Pass {
         c.location = Some(h.coords.into());
     }
@@ -146,7 +178,15 @@ pub fn check_object(obj: &ArticulatedObject, scene: &Scene, static_scene: &Scene
             ("axis_horizontal", (90.0 - a.angle(&z).to_degrees()).abs())
         }
     };
-    out.push(judge(name, tilt, "deg", 5.0, 20.0, "tilt from the expected direction (vertical hinge: vertical; horizontal hinge and drawer normal: horizontal)".into()));
+    out.push(judge(
+        name,
+        tilt,
+        "deg",
+        5.0,
+        20.0,
+        "tilt from the expected direction (vertical hinge: vertical; horizontal hinge and drawer normal: horizontal)"
+            .into(),
+    ));
     if let Some(a) = art.axis {
         // Distance of the axis from the edge it should sit on.
         let edge = match obj.articulation {
@@ -158,7 +198,8 @@ pub fn check_object(obj: &ArticulatedObject, scene: &Scene, static_scene: &Scene
         let mid = Point3::from((edge.0.coords + edge.1.coords) / 2.0);
         let d = mid - a.origin;
         let dist = (d - a.direction.into_inner() * a.direction.dot(&d)).norm();
-        let mut c = judge("axis_on_edge", dist, "m", 0.03, 0.1, "distance of the axis from the middle of its edge".into());
+        let mut c =
+            judge("axis_on_edge", dist, "m", 0.03, 0.1, "distance of the axis from the middle of its edge".into());
         if c.verdict != Verdict::Pass {
             c.location = Some(mid.coords.into());
         }
@@ -168,7 +209,18 @@ pub fn check_object(obj: &ArticulatedObject, scene: &Scene, static_scene: &Scene
     // Size.
     let (lo, hi) = obj.category.size_range();
     let (w, hgt) = (obj.width(), obj.height());
-    let bad = [w, hgt].iter().map(|&x| if x < lo { lo - x } else if x > hi { x - hi } else { 0.0 }).fold(0.0, f64::max);
+    let bad = [w, hgt]
+        .iter()
+        .map(|&x| {
+            if x < lo {
+                lo - x
+            } else if x > hi {
+                x - hi
+            } else {
+                0.0
+            }
+        })
+        .fold(0.0, f64::max);
     out.push(Check {
         name: "size",
         value: bad,

@@ -91,7 +91,8 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
         d.dot(&h) <= reach && d.dot(&right).abs() <= side && c[2] <= 2.4
     };
     let tris: Vec<[u32; 3]> = m.triangles.iter().filter(|t| keep(t)).copied().collect();
-    let mut mesh = rerun::Mesh3D::new(m.positions.iter().copied()).with_triangle_indices(tris.into_iter().map(rerun::TriangleIndices::from));
+    let mut mesh = rerun::Mesh3D::new(m.positions.iter().copied())
+        .with_triangle_indices(tris.into_iter().map(rerun::TriangleIndices::from));
     if let Some(c) = &m.vertex_colors {
         mesh = mesh.with_vertex_colors(c.iter().map(|c| rerun::Color::from_rgb(c[0], c[1], c[2])));
     }
@@ -102,7 +103,9 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
     let f = &obj.face;
     rec.log_static(
         e("world/object/face"),
-        &rerun::LineStrips3D::new([[p3(&f[0]), p3(&f[1]), p3(&f[2]), p3(&f[3]), p3(&f[0])]]).with_colors([[255, 220, 0]]).with_radii([0.006]),
+        &rerun::LineStrips3D::new([[p3(&f[0]), p3(&f[1]), p3(&f[2]), p3(&f[3]), p3(&f[0])]])
+            .with_colors([[255, 220, 0]])
+            .with_radii([0.006]),
     )?;
     let (origin, dir) = match ins.art.axis {
         Some(a) => (a.origin, a.direction.into_inner() * obj.height().max(obj.width()).min(0.8)),
@@ -110,22 +113,34 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
     };
     rec.log_static(
         e("world/object/axis"),
-        &rerun::Arrows3D::from_vectors([v3(&dir)]).with_origins([p3(&origin)]).with_colors([[255, 0, 255]]).with_radii([0.008]).with_labels([obj.articulation.name()]),
+        &rerun::Arrows3D::from_vectors([v3(&dir)])
+            .with_origins([p3(&origin)])
+            .with_colors([[255, 0, 255]])
+            .with_radii([0.008])
+            .with_labels([obj.articulation.name()]),
     )?;
     rec.log_static(
         e("world/object/handle"),
-        &rerun::Points3D::new([p3(&obj.handle.point)]).with_radii([0.02]).with_colors([[0, 200, 255]]).with_labels(["handle"]),
+        &rerun::Points3D::new([p3(&obj.handle.point)])
+            .with_radii([0.02])
+            .with_colors([[0, 200, 255]])
+            .with_labels(["handle"]),
     )?;
     let (half, closed) = match &ins.art.shape {
         PartShape::Slab { pose, half_extents } => (*half_extents, *pose),
         PartShape::Plate { .. } => {
             let frame = crate::object::articulation::face_frame(obj);
-            (nalgebra::Vector3::new(obj.width() / 2.0, obj.height() / 2.0, obj.thickness / 2.0), frame * nalgebra::Translation3::new(0.0, 0.0, -obj.thickness / 2.0))
+            (
+                nalgebra::Vector3::new(obj.width() / 2.0, obj.height() / 2.0, obj.thickness / 2.0),
+                frame * nalgebra::Translation3::new(0.0, 0.0, -obj.thickness / 2.0),
+            )
         }
     };
     rec.log_static(
         e("world/object/part"),
-        &rerun::Boxes3D::from_half_sizes([v3(&half)]).with_colors([[255, 200, 60, 160]]).with_fill_mode(rerun::FillMode::Solid),
+        &rerun::Boxes3D::from_half_sizes([v3(&half)])
+            .with_colors([[255, 200, 60, 160]])
+            .with_fill_mode(rerun::FillMode::Solid),
     )?;
     let wps = ins.art.waypoints(NUM_WAYPOINTS);
     let mut origins = Vec::new();
@@ -140,9 +155,15 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
             colors.push(c);
         }
     }
-    rec.log_static(e("world/waypoints"), &rerun::Arrows3D::from_vectors(vectors).with_origins(origins).with_colors(colors).with_radii([0.003]))?;
+    rec.log_static(
+        e("world/waypoints"),
+        &rerun::Arrows3D::from_vectors(vectors).with_origins(origins).with_colors(colors).with_radii([0.003]),
+    )?;
     let desired: Vec<[f32; 3]> = (0..=60).map(|k| v3(&ins.art.path(k as f64 / 60.0).translation.vector)).collect();
-    rec.log_static(e("world/desired_path"), &rerun::LineStrips3D::new([desired]).with_colors([[0, 200, 255]]).with_radii([0.004]))?;
+    rec.log_static(
+        e("world/desired_path"),
+        &rerun::LineStrips3D::new([desired]).with_colors([[0, 200, 255]]).with_radii([0.004]),
+    )?;
 
     // Failed quality checks, in 3D where they have a place.
     for c in ins.checks.iter().filter(|c| c.verdict != Verdict::Pass) {
@@ -150,7 +171,10 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
             let col = if c.verdict == Verdict::Fail { [255, 0, 0] } else { [255, 160, 0] };
             rec.log_static(
                 e(&format!("world/quality/{}", c.name)),
-                &rerun::Points3D::new([[p[0] as f32, p[1] as f32, p[2] as f32]]).with_radii([0.03]).with_colors([col]).with_labels([format!("{}: {:.3} {}", c.name, c.value, c.unit)]),
+                &rerun::Points3D::new([[p[0] as f32, p[1] as f32, p[2] as f32]])
+                    .with_radii([0.03])
+                    .with_colors([col])
+                    .with_labels([format!("{}: {:.3} {}", c.name, c.value, c.unit)]),
             )?;
         }
     }
@@ -183,11 +207,20 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
             let bytes: Vec<u8> = map.iter().flat_map(|v| v.to_le_bytes()).collect();
             rec.log_static(
                 e(&format!("heatmaps/maps/h{h}/arm{a}")),
-                &rerun::DepthImage::from_data_type_and_bytes(bytes, [cols as u32, rows as u32], rerun::ChannelDatatype::F32).with_colormap(rerun::components::Colormap::Viridis).with_depth_range([0.0, 1.0]),
+                &rerun::DepthImage::from_data_type_and_bytes(
+                    bytes,
+                    [cols as u32, rows as u32],
+                    rerun::ChannelDatatype::F32,
+                )
+                .with_colormap(rerun::components::Colormap::Viridis)
+                .with_depth_range([0.0, 1.0]),
             )?;
         }
     }
-    let data = rerun::TensorData::new(vec![(hs * arms) as u64, rows as u64, cols as u64], rerun::TensorBuffer::F32(tensor.into()));
+    let data = rerun::TensorData::new(
+        vec![(hs * arms) as u64, rows as u64, cols as u64],
+        rerun::TensorBuffer::F32(tensor.into()),
+    );
     rec.log_static(e("heatmaps/tensor"), &rerun::Tensor::new(data).with_dim_names(["height_x_arm", "row", "col"]))?;
     let (mh, mw) = (hs * (rows + 1) - 1, arms * (cols + 1) - 1);
     let mut mosaic = vec![0.0f32; mh * mw];
@@ -207,7 +240,9 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
     let bytes: Vec<u8> = mosaic.iter().flat_map(|v| v.to_le_bytes()).collect();
     rec.log_static(
         e("heatmaps/success"),
-        &rerun::DepthImage::from_data_type_and_bytes(bytes, [mw as u32, mh as u32], rerun::ChannelDatatype::F32).with_colormap(rerun::components::Colormap::Viridis).with_depth_range([0.0, 1.0]),
+        &rerun::DepthImage::from_data_type_and_bytes(bytes, [mw as u32, mh as u32], rerun::ChannelDatatype::F32)
+            .with_colormap(rerun::components::Colormap::Viridis)
+            .with_depth_range([0.0, 1.0]),
     )?;
     let ctx: Vec<rerun::datatypes::ClassDescription> = REASON_CLASSES
         .iter()
@@ -218,12 +253,22 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
     rec.log_static(e("heatmaps/reasons"), &rerun::AnnotationContext::new(ctx))?;
     rec.log_static(
         e("heatmaps/reasons"),
-        &rerun::SegmentationImage::new(classes, rerun::datatypes::ImageFormat::segmentation([mw as u32, mh as u32], rerun::ChannelDatatype::U8)),
+        &rerun::SegmentationImage::new(
+            classes,
+            rerun::datatypes::ImageFormat::segmentation([mw as u32, mh as u32], rerun::ChannelDatatype::U8),
+        ),
     )?;
     Ok(())
 }
 
-fn log_plan(rec: &RecordingStream, prefix: &str, ins: &Inspection, plan: &Plan, robot: &Robot, part_closed: Pose) -> RecResult<()> {
+fn log_plan(
+    rec: &RecordingStream,
+    prefix: &str,
+    ins: &Inspection,
+    plan: &Plan,
+    robot: &Robot,
+    part_closed: Pose,
+) -> RecResult<()> {
     let e = |s: &str| format!("{prefix}{s}");
     let g = ins.grid;
     let kin = &robot.kin;
@@ -240,7 +285,8 @@ fn log_plan(rec: &RecordingStream, prefix: &str, ins: &Inspection, plan: &Plan, 
         for cc in 0..g.cols {
             let b = g.base_pose(ins.obj, r, cc).translation.vector;
             let o = &ins.labels[g.index(ins.arms, th, ta, r, cc)];
-            let best = (0..ins.arms).map(|a| score(&ins.labels[g.index(ins.arms, th, a, r, cc)])).fold(0.0f32, f32::max);
+            let best =
+                (0..ins.arms).map(|a| score(&ins.labels[g.index(ins.arms, th, a, r, cc)])).fold(0.0f32, f32::max);
             centers.push([b.x as f32, b.y as f32, 0.004]);
             best_centers.push([b.x as f32, b.y as f32, 0.012]);
             col_sel.push(color_of(score(o)));
@@ -250,11 +296,18 @@ fn log_plan(rec: &RecordingStream, prefix: &str, ins: &Inspection, plan: &Plan, 
     let half = [(g.spacing * 0.45) as f32, (g.spacing * 0.45) as f32, 0.003];
     rec.log_static(
         e("world/base_grid/selected"),
-        &rerun::Boxes3D::from_centers_and_half_sizes(centers, std::iter::repeat_n(half, g.rows * g.cols)).with_colors(col_sel).with_fill_mode(rerun::FillMode::Solid),
+        &rerun::Boxes3D::from_centers_and_half_sizes(centers, std::iter::repeat_n(half, g.rows * g.cols))
+            .with_colors(col_sel)
+            .with_fill_mode(rerun::FillMode::Solid),
     )?;
     rec.log_static(
         e("world/base_grid/best_over_arms"),
-        &rerun::Boxes3D::from_centers_and_half_sizes(best_centers, std::iter::repeat_n([half[0] * 0.5, half[1] * 0.5, 0.003], g.rows * g.cols)).with_colors(col_best).with_fill_mode(rerun::FillMode::Solid),
+        &rerun::Boxes3D::from_centers_and_half_sizes(
+            best_centers,
+            std::iter::repeat_n([half[0] * 0.5, half[1] * 0.5, 0.003], g.rows * g.cols),
+        )
+        .with_colors(col_best)
+        .with_fill_mode(rerun::FillMode::Solid),
     )?;
     rec.log_static(e("world/robot/base"), &transform(&plan.base))?;
     rec.log_static(e("world/robot/base"), &rerun::TransformAxes3D::new(0.25))?;
@@ -279,7 +332,9 @@ fn log_plan(rec: &RecordingStream, prefix: &str, ins: &Inspection, plan: &Plan, 
                 Shape::Cylinder { radius, half_length } => {
                     rec.log_static(
                         format!("{path}/cylinder"),
-                        &rerun::Cylinders3D::from_lengths_and_radii([(2.0 * half_length) as f32], [*radius as f32]).with_centers([v3(&s.origin.translation.vector)]).with_colors([[110, 110, 120]]),
+                        &rerun::Cylinders3D::from_lengths_and_radii([(2.0 * half_length) as f32], [*radius as f32])
+                            .with_centers([v3(&s.origin.translation.vector)])
+                            .with_colors([[110, 110, 120]]),
                     )?;
                 }
                 _ => {}
@@ -297,33 +352,49 @@ fn log_plan(rec: &RecordingStream, prefix: &str, ins: &Inspection, plan: &Plan, 
     for (k, st) in plan.steps.iter().enumerate() {
         rec.set_time_sequence("step", k as i64);
         kin.fk_all_into(&st.q, &mut poses);
-        let colliding: Vec<&str> = st.collisions.iter().flat_map(|c| std::iter::once(c.link.as_str()).chain(c.other.as_deref())).collect();
+        let colliding: Vec<&str> =
+            st.collisions.iter().flat_map(|c| std::iter::once(c.link.as_str()).chain(c.other.as_deref())).collect();
         for (fi, shapes) in robot.collision.frames.iter().enumerate() {
             let path = e(&format!("world/robot/{}", names[fi]));
             let world = plan.base * poses[fi];
             rec.log(path.clone(), &transform(&world))?;
-            let n_caps = shapes.iter().filter(|s| matches!(s.shape, Shape::Capsule { .. } | Shape::Sphere { .. })).count();
+            let n_caps =
+                shapes.iter().filter(|s| matches!(s.shape, Shape::Capsule { .. } | Shape::Sphere { .. })).count();
             if n_caps > 0 {
                 let col = if colliding.contains(&names[fi].as_str()) { RED } else { WHITE };
                 rec.log(path, &rerun::Capsules3D::update_fields().with_colors(std::iter::repeat_n(col, n_caps)))?;
             }
         }
         ee.push(v3(&(plan.base * poses[tcp]).translation.vector));
-        let pts: Vec<[f32; 3]> = st.collisions.iter().map(|c| [c.point[0] as f32, c.point[1] as f32, c.point[2] as f32]).collect();
-        let labels: Vec<String> = st.collisions.iter().map(|c| format!("{}: {}{}", c.kind, c.link, c.other.as_ref().map(|o| format!(" / {o}")).unwrap_or_default())).collect();
-        rec.log(e("world/contacts"), &rerun::Points3D::new(pts).with_radii([0.02]).with_colors([[255, 0, 0]]).with_labels(labels))?;
+        let pts: Vec<[f32; 3]> =
+            st.collisions.iter().map(|c| [c.point[0] as f32, c.point[1] as f32, c.point[2] as f32]).collect();
+        let labels: Vec<String> = st
+            .collisions
+            .iter()
+            .map(|c| {
+                format!("{}: {}{}", c.kind, c.link, c.other.as_ref().map(|o| format!(" / {o}")).unwrap_or_default())
+            })
+            .collect();
+        rec.log(
+            e("world/contacts"),
+            &rerun::Points3D::new(pts).with_radii([0.02]).with_colors([[255, 0, 0]]).with_labels(labels),
+        )?;
         rec.log(e("world/object/part"), &transform(&(ins.art.motion(st.opening) * part_closed)))?;
         rec.log(e("plots/deviation/translation"), &rerun::Scalars::new([st.translation]))?;
         rec.log(e("plots/deviation/rotation"), &rerun::Scalars::new([st.rotation]))?;
         rec.log(e("plots/deviation/limit_0.01"), &rerun::Scalars::new([0.01]))?;
     }
-    rec.log_static(e("world/ee_path"), &rerun::LineStrips3D::new([ee]).with_colors([[255, 80, 200]]).with_radii([0.004]))?;
+    rec.log_static(
+        e("world/ee_path"),
+        &rerun::LineStrips3D::new([ee]).with_colors([[255, 80, 200]]).with_radii([0.004]),
+    )?;
 
     // A snapshot of the colliding links at the first colliding step, shown whatever step the
     // viewer is at, so a failure is visible at a glance.
     if let Some((k, st)) = plan.steps.iter().enumerate().find(|(_, st)| !st.collisions.is_empty()) {
         kin.fk_all_into(&st.q, &mut poses);
-        let colliding: Vec<&str> = st.collisions.iter().flat_map(|c| std::iter::once(c.link.as_str()).chain(c.other.as_deref())).collect();
+        let colliding: Vec<&str> =
+            st.collisions.iter().flat_map(|c| std::iter::once(c.link.as_str()).chain(c.other.as_deref())).collect();
         let (mut a, mut b, mut r) = (Vec::new(), Vec::new(), Vec::new());
         for (fi, shapes) in robot.collision.frames.iter().enumerate() {
             if !colliding.contains(&names[fi].as_str()) {
@@ -343,7 +414,9 @@ fn log_plan(rec: &RecordingStream, prefix: &str, ins: &Inspection, plan: &Plan, 
             let label = format!("first collision, step {k}: {}", colliding.join(", "));
             rec.log_static(
                 e("world/collision_snapshot"),
-                &rerun::Capsules3D::from_endpoints_and_radii(a, b, r).with_colors(std::iter::repeat_n([230u8, 30, 30, 110], n)).with_labels(std::iter::once(label).chain(std::iter::repeat_n(String::new(), n - 1))),
+                &rerun::Capsules3D::from_endpoints_and_radii(a, b, r)
+                    .with_colors(std::iter::repeat_n([230u8, 30, 30, 110], n))
+                    .with_labels(std::iter::once(label).chain(std::iter::repeat_n(String::new(), n - 1))),
             )?;
         }
     }
@@ -352,7 +425,13 @@ fn log_plan(rec: &RecordingStream, prefix: &str, ins: &Inspection, plan: &Plan, 
 
 /// Viridis-like ramp for tiles: dark blue (0) to yellow-green (1).
 fn color_of(s: f32) -> [u8; 4] {
-    let stops = [(0.0, [68, 1, 84]), (0.33, [59, 82, 139]), (0.66, [33, 145, 140]), (0.9, [94, 201, 98]), (1.0, [253, 231, 37])];
+    let stops = [
+        (0.0, [68, 1, 84]),
+        (0.33, [59, 82, 139]),
+        (0.66, [33, 145, 140]),
+        (0.9, [94, 201, 98]),
+        (1.0, [253, 231, 37]),
+    ];
     let s = s.clamp(0.0, 1.0);
     for w in stops.windows(2) {
         let ((a, ca), (b, cb)) = (w[0], w[1]);
@@ -367,7 +446,13 @@ fn color_of(s: f32) -> [u8; 4] {
 
 fn report(ins: &Inspection) -> String {
     let obj = ins.obj;
-    let mut s = format!("# {}\n\n`{}` — {} ({})\n\n## Annotation quality\n\n| check | value | verdict | thresholds | detail |\n|---|---|---|---|---|\n", ins.title, obj.id, obj.category.name(), obj.articulation.name());
+    let mut s = format!(
+        "# {}\n\n`{}` — {} ({})\n\n## Annotation quality\n\n| check | value | verdict | thresholds | detail |\n|---|---|---|---|---|\n",
+        ins.title,
+        obj.id,
+        obj.category.name(),
+        obj.articulation.name()
+    );
     for c in ins.checks {
         let v = match c.verdict {
             Verdict::Pass => "pass",
@@ -413,8 +498,14 @@ pub fn layout(prefix: &str, name: &str) -> Horizontal {
     Horizontal::new([
         Spatial3DView::new(format!("{name}: 3D")).with_origin(e("world")).into(),
         Vertical::new([
-            Spatial2DView::new("success (heights × arm configurations)").with_origin(e("heatmaps")).with_contents([e("heatmaps/success")]).into(),
-            Spatial2DView::new("failure reasons").with_origin(e("heatmaps")).with_contents([e("heatmaps/reasons")]).into(),
+            Spatial2DView::new("success (heights × arm configurations)")
+                .with_origin(e("heatmaps"))
+                .with_contents([e("heatmaps/success")])
+                .into(),
+            Spatial2DView::new("failure reasons")
+                .with_origin(e("heatmaps"))
+                .with_contents([e("heatmaps/reasons")])
+                .into(),
             TimeSeriesView::new("deviation along the plan").with_origin(e("plots")).into(),
             TextDocumentView::new("report").with_origin(e("report")).into(),
         ])
@@ -424,11 +515,22 @@ pub fn layout(prefix: &str, name: &str) -> Horizontal {
 }
 
 /// A headless recording to `tmp` with the blueprint embedded, paused on the `step` timeline.
-pub fn open(app: &'static str, id: &str, root: rerun::blueprint::ContainerLike, tmp: &std::path::Path) -> RecResult<RecordingStream> {
-    let bp = rerun::blueprint::Blueprint::new(root)
-        .with_auto_views(false)
-        .with_time_panel(rerun::blueprint::TimePanel::new().with_timeline("step").with_play_state(rerun::blueprint::components::PlayState::Paused));
-    let rec = rerun::RecordingStreamBuilder::new(app).recording_id(id.to_string()).send_properties(false).with_blueprint(bp).save(tmp)?;
+pub fn open(
+    app: &'static str,
+    id: &str,
+    root: rerun::blueprint::ContainerLike,
+    tmp: &std::path::Path,
+) -> RecResult<RecordingStream> {
+    let bp = rerun::blueprint::Blueprint::new(root).with_auto_views(false).with_time_panel(
+        rerun::blueprint::TimePanel::new()
+            .with_timeline("step")
+            .with_play_state(rerun::blueprint::components::PlayState::Paused),
+    );
+    let rec = rerun::RecordingStreamBuilder::new(app)
+        .recording_id(id.to_string())
+        .send_properties(false)
+        .with_blueprint(bp)
+        .save(tmp)?;
     rec.set_log_time_enabled(false);
     Ok(rec)
 }

@@ -24,7 +24,8 @@ impl Scene {
     /// Builds the BVH. Fails only for meshes parry rejects (e.g. no triangles).
     pub fn new(mesh: TriMesh) -> Result<Self, String> {
         let verts: Vec<PV> = mesh.positions.iter().map(|p| PV::new(p[0], p[1], p[2])).collect();
-        let collision = parry3d::shape::TriMesh::new(verts, mesh.triangles.clone()).map_err(|e| format!("cannot build the collision mesh: {e}"))?;
+        let collision = parry3d::shape::TriMesh::new(verts, mesh.triangles.clone())
+            .map_err(|e| format!("cannot build the collision mesh: {e}"))?;
         Ok(Scene { mesh, collision })
     }
 
@@ -57,7 +58,8 @@ impl Scene {
     pub fn contact(&self, pose: &Pose, shape: &dyn parry3d::shape::Shape) -> Option<Point3<f64>> {
         let id = parry3d::math::Pose::IDENTITY;
         let pp = parry_pose(pose);
-        if !parry3d::query::intersection_test(&id, &self.collision, &pp, shape).map(|r| r.intersecting).unwrap_or(false) {
+        if !parry3d::query::intersection_test(&id, &self.collision, &pp, shape).map(|r| r.intersecting).unwrap_or(false)
+        {
             return None;
         }
         let c = parry3d::query::contact(&id, &self.collision, &pp, shape, 0.0).ok().flatten();
@@ -69,7 +71,12 @@ impl Scene {
 
     /// First surface along the ray, up to `max`: distance and that triangle's normal by its
     /// winding (counter-clockwise = outward, as OBJ and glTF meshes are written).
-    pub fn ray_hit(&self, origin: Point3<f64>, dir: nalgebra::Vector3<f64>, max: f64) -> Option<(f64, nalgebra::Vector3<f64>)> {
+    pub fn ray_hit(
+        &self,
+        origin: Point3<f64>,
+        dir: nalgebra::Vector3<f64>,
+        max: f64,
+    ) -> Option<(f64, nalgebra::Vector3<f64>)> {
         let ray = parry3d::query::Ray::new(
             PV::new(origin.x as f32, origin.y as f32, origin.z as f32),
             PV::new(dir.x as f32, dir.y as f32, dir.z as f32),

@@ -7,7 +7,12 @@ use nalgebra::{Point3, Translation3, Unit, UnitQuaternion, Vector3};
 
 /// A 0.5 m wide, 0.7 m high front in the plane y = 1 facing -y (towards the robot at y < 1).
 fn front(kind: ArticulationType) -> ArticulatedObject {
-    let face = [Point3::new(0.0, 1.0, 0.2), Point3::new(0.5, 1.0, 0.2), Point3::new(0.5, 1.0, 0.9), Point3::new(0.0, 1.0, 0.9)];
+    let face = [
+        Point3::new(0.0, 1.0, 0.2),
+        Point3::new(0.5, 1.0, 0.2),
+        Point3::new(0.5, 1.0, 0.9),
+        Point3::new(0.0, 1.0, 0.9),
+    ];
     let (point, dir) = match kind {
         ArticulationType::VerticalHingeLeft => (Point3::new(0.45, 0.96, 0.6), Vector3::z()),
         ArticulationType::VerticalHingeRight => (Point3::new(0.05, 0.96, 0.6), Vector3::z()),
@@ -104,7 +109,12 @@ fn waypoints_span_closed_to_open() {
 
 #[test]
 fn path_distance_is_zero_on_the_path_and_grows_off_it() {
-    for kind in [ArticulationType::Prismatic, ArticulationType::VerticalHingeLeft, ArticulationType::VerticalHingeRight, ArticulationType::DownHinge] {
+    for kind in [
+        ArticulationType::Prismatic,
+        ArticulationType::VerticalHingeLeft,
+        ArticulationType::VerticalHingeRight,
+        ArticulationType::DownHinge,
+    ] {
         let a = Articulation::new(&front(kind));
         for k in 0..=12 {
             let s = k as f64 / 12.0;
@@ -120,7 +130,8 @@ fn path_distance_is_zero_on_the_path_and_grows_off_it() {
                 assert!((d.translation - delta).abs() < 1e-9 && d.rotation < 1e-9, "{kind:?}: {d:?}");
             }
             // Rotated in place.
-            let rot = Pose::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.05));
+            let rot =
+                Pose::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&Vector3::x_axis(), 0.05));
             let turned = Pose::from_parts(w.translation, rot.rotation * w.rotation);
             let d = a.path_distance(&turned);
             assert!(d.translation < 1e-9 && (d.rotation - 0.05).abs() < 1e-9, "{kind:?}: {d:?}");
@@ -143,7 +154,12 @@ fn lids_turn_up_about_their_annotated_axis() {
         scene: "s".into(),
         category: Category::ToiletLid,
         articulation: ArticulationType::UpHinge,
-        face: [Point3::new(-0.2, 0.5, 0.43), Point3::new(0.2, 0.5, 0.43), Point3::new(0.2, 0.95, 0.43), Point3::new(-0.2, 0.95, 0.43)],
+        face: [
+            Point3::new(-0.2, 0.5, 0.43),
+            Point3::new(0.2, 0.5, 0.43),
+            Point3::new(0.2, 0.95, 0.43),
+            Point3::new(-0.2, 0.95, 0.43),
+        ],
         handle: Handle { point: Point3::new(0.0, 0.51, 0.42), kind: HandleKind::Knob, direction: None, length: 0.0 },
         axis: Some(Axis { origin: Point3::new(-0.2, 0.95, 0.43), direction: Unit::new_normalize(-Vector3::x()) }),
         range: std::f64::consts::FRAC_PI_2,

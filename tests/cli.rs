@@ -99,11 +99,14 @@ fn bad_input_gives_a_message_and_exit_code_1() {
 #[test]
 fn urdf_command_writes_the_shipped_file_and_heights_differ() {
     let o = mpao(&["robot", "urdf"]);
-    let shipped = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/robots/panda/panda.urdf")).unwrap();
+    let shipped =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/robots/panda/panda.urdf")).unwrap();
     assert_eq!(stdout(&o), shipped);
     let hi = mpao(&["robot", "fk", "--q", "0,0,0,-1,0,1,0", "--base-height", "1.5", "--json"]);
     let lo = mpao(&["robot", "fk", "--q", "0,0,0,-1,0,1,0", "--base-height", "0.25", "--json"]);
-    let z = |o: &Output| serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()["translation"][2].as_f64().unwrap();
+    let z = |o: &Output| {
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()["translation"][2].as_f64().unwrap()
+    };
     assert!((z(&hi) - z(&lo) - 1.25).abs() < 1e-12);
 }
 

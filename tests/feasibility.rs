@@ -30,8 +30,18 @@ fn door() -> ArticulatedObject {
         scene: "test".into(),
         category: Category::CabinetDoor,
         articulation: ArticulationType::VerticalHingeLeft,
-        face: [Point3::new(-0.25, 1.0, 0.3), Point3::new(0.2, 1.0, 0.3), Point3::new(0.2, 1.0, 0.9), Point3::new(-0.25, 1.0, 0.9)],
-        handle: Handle { point: Point3::new(0.15, 0.96, 0.7), kind: HandleKind::Bar, direction: Some(Vector3::z_axis()), length: 0.15 },
+        face: [
+            Point3::new(-0.25, 1.0, 0.3),
+            Point3::new(0.2, 1.0, 0.3),
+            Point3::new(0.2, 1.0, 0.9),
+            Point3::new(-0.25, 1.0, 0.9),
+        ],
+        handle: Handle {
+            point: Point3::new(0.15, 0.96, 0.7),
+            kind: HandleKind::Bar,
+            direction: Some(Vector3::z_axis()),
+            length: 0.15,
+        },
         axis: None,
         range: 1.2,
         thickness: 0.02,
@@ -88,7 +98,8 @@ fn successful_plans_pass_an_independent_recheck() {
         let kin = &rh.robot.kin;
         let mut states = 0;
         for w in plan.waypoint_q.windows(2) {
-            let n = (w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / 0.01).ceil().max(1.0) as usize;
+            let n = (w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / 0.01).ceil().max(1.0)
+                as usize;
             for k in 0..=n {
                 let t = k as f64 / n as f64;
                 let q: Vec<f64> = w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * t).collect();
@@ -103,7 +114,14 @@ fn successful_plans_pass_an_independent_recheck() {
                 for (fi, shapes) in rh.shapes.frames.iter().enumerate() {
                     for (origin, shape) in shapes {
                         let p = mpao::robot::collision::parry_pose(&(plan.base * poses[fi] * origin));
-                        let hit = parry3d::query::intersection_test(&parry3d::math::Pose::IDENTITY, &scene.collision, &p, shape.as_ref()).unwrap().intersecting;
+                        let hit = parry3d::query::intersection_test(
+                            &parry3d::math::Pose::IDENTITY,
+                            &scene.collision,
+                            &p,
+                            shape.as_ref(),
+                        )
+                        .unwrap()
+                        .intersecting;
                         assert!(!hit, "candidate {i}: link {fi} touches the scene");
                     }
                 }
@@ -170,7 +188,10 @@ fn a_hinge_opened_the_wrong_way_fails_deviation() {
     wrong.axis = Some(Axis { origin: a.origin, direction: Unit::new_unchecked(-a.direction.into_inner()) });
     c.waypoints = wrong.waypoints(10);
     let out = label_all(&c);
-    let beyond_ik: Vec<_> = out.iter().filter(|o| !matches!(o.failure, Some(Failure::IkFailed { .. }) | Some(Failure::BaseInCollision { .. }))).collect();
+    let beyond_ik: Vec<_> = out
+        .iter()
+        .filter(|o| !matches!(o.failure, Some(Failure::IkFailed { .. }) | Some(Failure::BaseInCollision { .. })))
+        .collect();
     assert!(beyond_ik.len() > 20, "{} candidates got past IK", beyond_ik.len());
     for o in beyond_ik {
         assert!(matches!(o.failure, Some(Failure::Deviation { .. })), "{:?}", o.failure);
@@ -193,7 +214,11 @@ fn a_base_inside_a_counter_fails_placement() {
         // Column radius 0.1: a base whose centre is 0.1 m inside the block surely collides.
         if b.x < -0.3 && b.x > -0.9 && b.y > 0.1 && b.y < 0.3 {
             inside += 1;
-            assert!(matches!(&o.failure, Some(Failure::BaseInCollision { link, .. }) if link == "column"), "{i}: {:?}", o.failure);
+            assert!(
+                matches!(&o.failure, Some(Failure::BaseInCollision { link, .. }) if link == "column"),
+                "{i}: {:?}",
+                o.failure
+            );
         }
     }
     assert!(inside > 10);

@@ -110,7 +110,17 @@ fn our_capsules_cover_franka_collision_meshes() {
     // capsules of that link (sampled on each triangle, not just its corners).
     let (theirs, _) = franka();
     let (ours, _) = load_robot(&RobotSource::default()).unwrap();
-    for link in ["panda_link0", "panda_link1", "panda_link2", "panda_link3", "panda_link4", "panda_link5", "panda_link6", "panda_link7", "panda_hand"] {
+    for link in [
+        "panda_link0",
+        "panda_link1",
+        "panda_link2",
+        "panda_link3",
+        "panda_link4",
+        "panda_link5",
+        "panda_link6",
+        "panda_link7",
+        "panda_hand",
+    ] {
         let mesh_link = &theirs.model.links[theirs.model.link_index(link).unwrap()];
         let caps: Vec<(Point3<f64>, Point3<f64>, f64)> = ours.model.links[ours.model.link_index(link).unwrap()]
             .collisions
@@ -129,9 +139,12 @@ fn our_capsules_cover_franka_collision_meshes() {
                     let v = mesh.positions[i as usize];
                     c.origin * Point3::new(v[0] as f64, v[1] as f64, v[2] as f64)
                 });
-                for (u, w) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0 / 3.0, 1.0 / 3.0), (0.5, 0.0), (0.0, 0.5), (0.5, 0.5)] {
+                for (u, w) in
+                    [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0 / 3.0, 1.0 / 3.0), (0.5, 0.0), (0.0, 0.5), (0.5, 0.5)]
+                {
                     let x = p[0] + (p[1] - p[0]) * u + (p[2] - p[0]) * w;
-                    let outside = caps.iter().map(|(a, b, r)| segment_distance(&x, a, b) - r).fold(f64::INFINITY, f64::min);
+                    let outside =
+                        caps.iter().map(|(a, b, r)| segment_distance(&x, a, b) - r).fold(f64::INFINITY, f64::min);
                     worst = worst.max(outside);
                 }
             }

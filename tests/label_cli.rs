@@ -24,7 +24,11 @@ fn copy_dir(src: &Path, dst: &Path) {
     for e in std::fs::read_dir(src).unwrap().flatten() {
         let p = e.path();
         let t = dst.join(e.file_name());
-        if p.is_dir() { copy_dir(&p, &t) } else { std::fs::copy(&p, &t).unwrap(); }
+        if p.is_dir() {
+            copy_dir(&p, &t)
+        } else {
+            std::fs::copy(&p, &t).unwrap();
+        }
     }
 }
 
@@ -43,14 +47,19 @@ fn shards_merge_resume_and_stats() {
     assert!(o.status.success());
     let m = mpao(&["merge", s(&out), "--dataset", s(&ds), "--split", "test"]);
     assert!(m.status.success(), "{}", String::from_utf8_lossy(&m.stdout));
-    let index: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("index.json")).unwrap()).unwrap();
+    let index: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("index.json")).unwrap()).unwrap();
     assert_eq!(index["missing"].as_array().unwrap().len(), 0);
     let n = index["objects"].as_array().unwrap().len();
     assert!(n >= 3);
 
     // Resume: everything is skipped; a truncated file is redone.
     let o = mpao(&["label", "--dataset", s(&ds), "--split", "test", "--out", s(&out)]);
-    assert!(String::from_utf8_lossy(&o.stdout).contains(&format!("labeled 0, already done {n}")), "{}", String::from_utf8_lossy(&o.stdout));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains(&format!("labeled 0, already done {n}")),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
     let first = out.join(index["objects"][0]["labels"].as_str().unwrap());
     let full = std::fs::read(&first).unwrap();
     std::fs::write(&first, &full[..full.len() / 2]).unwrap();
@@ -85,7 +94,8 @@ fn a_bad_object_is_recorded_and_the_batch_goes_on() {
     let out = dir.path().join("labels");
     let o = mpao(&["label", "--dataset", s(&ds), "--split", "test", "--out", s(&out)]);
     assert_eq!(o.status.code(), Some(1));
-    let failures: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("failures.json")).unwrap()).unwrap();
+    let failures: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("failures.json")).unwrap()).unwrap();
     assert_eq!(failures.as_array().unwrap().len(), 1);
     assert!(failures[0]["error"].as_str().unwrap().contains(bad.file_name().unwrap().to_str().unwrap()));
     let done = String::from_utf8_lossy(&o.stdout);
@@ -107,7 +117,12 @@ fn single_object_label_and_plan() {
     assert!(t.contains("ik_failed") && t.contains("success"), "{t}");
     let l: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(l["candidates"].as_array().unwrap().len(), 7040);
-    let ok = l["candidates"].as_array().unwrap().iter().find(|c| c["success"] == true).expect("a drawer has feasible candidates");
+    let ok = l["candidates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["success"] == true)
+        .expect("a drawer has feasible candidates");
     let i = ok["index"].as_u64().unwrap().to_string();
     let p = dir.path().join("p.json");
     let o = mpao(&["plan", "--scene", s(&scene), "--object", s(&obj), "--candidate", &i, "--out", s(&p)]);
@@ -130,7 +145,27 @@ fn the_grid_is_configurable() {
     let sc = &m.scenes[0];
     let (scene, obj) = (root.join(&sc.mesh), root.join(&sc.objects[2]));
     let out = dir.path().join("l.json");
-    let o = mpao(&["label", "--scene", s(&scene), "--object", s(&obj), "--out", s(&out), "--heights", "0.5,1.0", "--grid-rows", "3", "--grid-cols", "4", "--grid-spacing", "0.2", "--grid-offset", "0.4", "--yaw-offset", "-0.1"]);
+    let o = mpao(&[
+        "label",
+        "--scene",
+        s(&scene),
+        "--object",
+        s(&obj),
+        "--out",
+        s(&out),
+        "--heights",
+        "0.5,1.0",
+        "--grid-rows",
+        "3",
+        "--grid-cols",
+        "4",
+        "--grid-spacing",
+        "0.2",
+        "--grid-offset",
+        "0.4",
+        "--yaw-offset",
+        "-0.1",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let l: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(l["candidates"].as_array().unwrap().len(), 2 * 10 * 3 * 4);

@@ -30,7 +30,10 @@ fn rerun() -> PathBuf {
     let _ = std::fs::remove_dir_all(&venv);
     let ok = Command::new("python3").args(["-m", "venv"]).arg(&venv).status().expect("python3 -m venv");
     assert!(ok.success(), "python3 -m venv failed");
-    let ok = Command::new(venv.join("bin/pip")).args(["install", "-q", &format!("rerun-sdk=={RERUN_VERSION}")]).status().unwrap();
+    let ok = Command::new(venv.join("bin/pip"))
+        .args(["install", "-q", &format!("rerun-sdk=={RERUN_VERSION}")])
+        .status()
+        .unwrap();
     assert!(ok.success() && bin.is_file(), "pip install rerun-sdk=={RERUN_VERSION} failed");
     bin
 }
@@ -50,10 +53,15 @@ fn entities(rec: &Path) -> BTreeMap<String, (BTreeSet<String>, usize)> {
     assert!(ok, "{out}");
     let mut m: BTreeMap<String, (BTreeSet<String>, usize)> = BTreeMap::new();
     for line in out.lines().filter(|l| l.starts_with("Chunk(")) {
-        let rows: usize = line.split(" with ").nth(1).and_then(|s| s.split(' ').next()).and_then(|s| s.parse().ok()).unwrap_or(0);
+        let rows: usize =
+            line.split(" with ").nth(1).and_then(|s| s.split(' ').next()).and_then(|s| s.parse().ok()).unwrap_or(0);
         let Some(rest) = line.split(" - ").nth(1) else { continue };
         let path = rest.trim().to_string();
-        let cols: BTreeSet<String> = line.split("data columns: [").nth(1).map(|s| s.trim_end_matches(']').split(' ').map(str::to_string).collect()).unwrap_or_default();
+        let cols: BTreeSet<String> = line
+            .split("data columns: [")
+            .nth(1)
+            .map(|s| s.trim_end_matches(']').split(' ').map(str::to_string).collect())
+            .unwrap_or_default();
         let e = m.entry(path).or_default();
         e.0.extend(cols);
         e.1 = e.1.max(rows);
@@ -96,9 +104,23 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
     std::fs::create_dir_all(&blocked).unwrap();
     let (scene_p, obj_p, _) = fixture(&blocked, Some(base_y + 0.12));
     let rec = dir.path().join("out/drawer.rrd");
-    let o = mpao(&["inspect", "--scene", scene_p.to_str().unwrap(), "--object", obj_p.to_str().unwrap(), "--candidate", &i.to_string(), "-o", rec.to_str().unwrap()]);
+    let o = mpao(&[
+        "inspect",
+        "--scene",
+        scene_p.to_str().unwrap(),
+        "--object",
+        obj_p.to_str().unwrap(),
+        "--candidate",
+        &i.to_string(),
+        "-o",
+        rec.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let leftovers: Vec<_> = std::fs::read_dir(rec.parent().unwrap()).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().ends_with(".tmp")).collect();
+    let leftovers: Vec<_> = std::fs::read_dir(rec.parent().unwrap())
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
     assert!(leftovers.is_empty(), "temporary files left behind");
 
     let (ok, out) = rr(&["rrd", "verify", rec.to_str().unwrap()]);
@@ -130,7 +152,21 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
     let hm = blocks.iter().find(|b| b.contains("- /heatmaps/maps/h0/arm0 -")).unwrap();
     assert!(hm.contains("width: 16, height: 11"), "heat map shape");
     let plan_p = dir.path().join("plan.json");
-    assert!(mpao(&["plan", "--scene", scene_p.to_str().unwrap(), "--object", obj_p.to_str().unwrap(), "--candidate", &i.to_string(), "--out", plan_p.to_str().unwrap()]).status.success());
+    assert!(
+        mpao(&[
+            "plan",
+            "--scene",
+            scene_p.to_str().unwrap(),
+            "--object",
+            obj_p.to_str().unwrap(),
+            "--candidate",
+            &i.to_string(),
+            "--out",
+            plan_p.to_str().unwrap()
+        ])
+        .status
+        .success()
+    );
     let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&plan_p).unwrap()).unwrap();
     assert_eq!(plan["outcome"]["failure"]["reason"], "scene_collision");
     let mut expected: BTreeMap<String, BTreeSet<i64>> = BTreeMap::new();
@@ -146,7 +182,11 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
     let red = u32::from_be_bytes([230, 30, 30, 255]);
     let mut checked = 0;
     for (link, steps) in &expected {
-        let Some(block) = blocks.iter().find(|b| b.contains(&format!("- /world/robot/{link} -")) && b.contains("Capsules3D:colors")) else { continue };
+        let Some(block) =
+            blocks.iter().find(|b| b.contains(&format!("- /world/robot/{link} -")) && b.contains("Capsules3D:colors"))
+        else {
+            continue;
+        };
         let mut red_steps = BTreeSet::new();
         let mut seen = 0;
         for line in block.lines().filter(|l| l.contains("row_")) {
@@ -192,7 +232,8 @@ fn failures_batch_writes_recordings_and_an_index() {
     let out = dir.path().join("failures");
     let o = mpao(&["failures", "--dataset", ds.to_str().unwrap(), "--split", "test", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let index: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("index.json")).unwrap()).unwrap();
+    let index: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("index.json")).unwrap()).unwrap();
     let objs = index["objects"].as_array().unwrap();
     assert!(!objs.is_empty());
     let md = std::fs::read_to_string(out.join("index.md")).unwrap();

@@ -23,7 +23,12 @@ fn generator_is_deterministic_and_every_object_passes_its_checks() {
     write_dataset(&b, &(0..6).map(|i| generate_scene(21, i)).collect::<Vec<_>>(), "test").unwrap();
     for e in walk(&a) {
         let rel = e.strip_prefix(&a).unwrap();
-        assert_eq!(std::fs::read(&e).unwrap(), std::fs::read(b.join(rel)).unwrap(), "{} differs between runs", rel.display());
+        assert_eq!(
+            std::fs::read(&e).unwrap(),
+            std::fs::read(b.join(rel)).unwrap(),
+            "{} differs between runs",
+            rel.display()
+        );
     }
     let (m, root) = load_manifest(&a).unwrap();
     assert_eq!(m.scenes.len(), 6);
@@ -81,13 +86,22 @@ fn shipped_default_dataset_is_what_the_generator_makes() {
     let (m, _) = load_manifest(&root).unwrap();
     let seed: u64 = m.generator.rsplit(' ').next().unwrap().parse().unwrap();
     let n = m.scenes.len();
-    assert_eq!((seed, n), (mpao::generate::DEFAULT_SEED, mpao::generate::DEFAULT_SCENES), "the demo generates the same dataset");
+    assert_eq!(
+        (seed, n),
+        (mpao::generate::DEFAULT_SEED, mpao::generate::DEFAULT_SCENES),
+        "the demo generates the same dataset"
+    );
     let dir = tempfile::tempdir().unwrap();
     let scenes: Vec<_> = (0..n).map(|i| generate_scene(seed, i)).collect();
     write_dataset(dir.path(), &scenes, &m.generator).unwrap();
     for e in walk(dir.path()) {
         let rel = e.strip_prefix(dir.path()).unwrap();
-        assert_eq!(std::fs::read(&e).unwrap(), std::fs::read(root.join(rel)).unwrap(), "{} is stale: regenerate (README)", rel.display());
+        assert_eq!(
+            std::fs::read(&e).unwrap(),
+            std::fs::read(root.join(rel)).unwrap(),
+            "{} is stale: regenerate (README)",
+            rel.display()
+        );
     }
     let kinds: BTreeSet<_> = scenes.iter().flat_map(|s| s.objects.iter().map(|o| o.articulation)).collect();
     for k in ArticulationType::ALL {

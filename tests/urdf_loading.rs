@@ -21,7 +21,10 @@ fn write_stl_box(path: &Path, s: f32) {
     for q in quads {
         let p: Vec<_> = q.iter().map(|&(x, y, z)| v(x, y, z)).collect();
         for t in [[0, 1, 2], [0, 2, 3]] {
-            tris.push(stl_io::Triangle { normal: stl_io::Normal::new([0.0, 0.0, 1.0]), vertices: [p[t[0]], p[t[1]], p[t[2]]] });
+            tris.push(stl_io::Triangle {
+                normal: stl_io::Normal::new([0.0, 0.0, 1.0]),
+                vertices: [p[t[0]], p[t[1]], p[t[2]]],
+            });
         }
     }
     let mut f = std::fs::File::create(path).unwrap();
@@ -186,11 +189,17 @@ fn missing_link_is_reported() {
 #[test]
 fn cycles_are_reported() {
     // base -> l1 -> ... and a joint making l1 the parent of base: every link has a parent.
-    let text = DEMO.replace("</robot>", r#"<joint name="loop" type="fixed"><parent link="l1"/><child link="base"/></joint></robot>"#);
+    let text = DEMO.replace(
+        "</robot>",
+        r#"<joint name="loop" type="fixed"><parent link="l1"/><child link="base"/></joint></robot>"#,
+    );
     let e = error_of(&text);
     assert!(e.contains("cycle"), "{e}");
     // A second parent for one link is not a tree either.
-    let text = DEMO.replace("</robot>", r#"<joint name="again" type="fixed"><parent link="base"/><child link="l2"/></joint></robot>"#);
+    let text = DEMO.replace(
+        "</robot>",
+        r#"<joint name="again" type="fixed"><parent link="base"/><child link="l2"/></joint></robot>"#,
+    );
     let e = error_of(&text);
     assert!(e.contains("joint 'again'") && e.contains("already has parent joint 'j2'"), "{e}");
 }
@@ -246,8 +255,13 @@ fn missing_urdf_file_is_reported() {
 
 #[test]
 fn shipped_panda_urdf_matches_the_generator() {
-    let shipped = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/robots/panda/panda.urdf")).unwrap();
-    assert_eq!(shipped, mpao::panda::urdf(mpao::panda::DEFAULT_MOUNT_HEIGHT), "regenerate with `mpao robot urdf > assets/robots/panda/panda.urdf`");
+    let shipped =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/robots/panda/panda.urdf")).unwrap();
+    assert_eq!(
+        shipped,
+        mpao::panda::urdf(mpao::panda::DEFAULT_MOUNT_HEIGHT),
+        "regenerate with `mpao robot urdf > assets/robots/panda/panda.urdf`"
+    );
     // And it loads as a file like any third-party URDF, with the same kinematics.
     let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/robots/panda/panda.urdf"));
     let m = load_urdf_file(path, &LoadOptions::default()).unwrap().model;

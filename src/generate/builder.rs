@@ -33,12 +33,18 @@ impl MeshBuilder {
         }
         // Outward-facing (counter-clockwise seen from outside).
         const F: [[u32; 3]; 12] = [
-            [0, 2, 1], [0, 3, 2], // bottom
-            [4, 5, 6], [4, 6, 7], // top
-            [0, 1, 5], [0, 5, 4], // front (-y)
-            [2, 3, 7], [2, 7, 6], // back (+y)
-            [1, 2, 6], [1, 6, 5], // right (+x)
-            [3, 0, 4], [3, 4, 7], // left (-x)
+            [0, 2, 1],
+            [0, 3, 2], // bottom
+            [4, 5, 6],
+            [4, 6, 7], // top
+            [0, 1, 5],
+            [0, 5, 4], // front (-y)
+            [2, 3, 7],
+            [2, 7, 6], // back (+y)
+            [1, 2, 6],
+            [1, 6, 5], // right (+x)
+            [3, 0, 4],
+            [3, 4, 7], // left (-x)
         ];
         for t in F {
             self.mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
@@ -57,8 +63,18 @@ impl MeshBuilder {
             self.colors.push(rgb);
         }
         const F: [[u32; 3]; 12] = [
-            [0, 2, 3], [0, 3, 1], [4, 5, 7], [4, 7, 6], [0, 1, 5], [0, 5, 4],
-            [2, 6, 7], [2, 7, 3], [1, 3, 7], [1, 7, 5], [0, 4, 6], [0, 6, 2],
+            [0, 2, 3],
+            [0, 3, 1],
+            [4, 5, 7],
+            [4, 7, 6],
+            [0, 1, 5],
+            [0, 5, 4],
+            [2, 6, 7],
+            [2, 7, 3],
+            [1, 3, 7],
+            [1, 7, 5],
+            [0, 4, 6],
+            [0, 6, 2],
         ];
         for t in F {
             self.mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);

@@ -98,12 +98,18 @@ impl Run {
     /// Box in run coordinates.
     fn cuboid(&self, b: &mut MeshBuilder, lo: [f64; 3], hi: [f64; 3], rgb: [u8; 3]) {
         let c = self.w((lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, (lo[2] + hi[2]) / 2.0);
-        b.oriented_box(c, [self.along, self.out, Vector3::z()], [(hi[0] - lo[0]) / 2.0, (hi[1] - lo[1]) / 2.0, (hi[2] - lo[2]) / 2.0], rgb);
+        b.oriented_box(
+            c,
+            [self.along, self.out, Vector3::z()],
+            [(hi[0] - lo[0]) / 2.0, (hi[1] - lo[1]) / 2.0, (hi[2] - lo[2]) / 2.0],
+            rgb,
+        );
     }
 }
 
 /// The world frame as a run (x along, y out, z up), for things placed in room coordinates.
-const WORLD: Run = Run { origin: Point3::new(0.0, 0.0, 0.0), along: Vector3::new(1.0, 0.0, 0.0), out: Vector3::new(0.0, 1.0, 0.0) };
+const WORLD: Run =
+    Run { origin: Point3::new(0.0, 0.0, 0.0), along: Vector3::new(1.0, 0.0, 0.0), out: Vector3::new(0.0, 1.0, 0.0) };
 
 struct Ctx<'a> {
     b: &'a mut MeshBuilder,
@@ -223,16 +229,51 @@ impl Ctx<'_> {
     /// Fronts spanning the carcass opening x0..x1 (inner), z0..z1: one door, two doors, or a
     /// stack of drawers.
     #[allow(clippy::too_many_arguments)]
-    fn doors(&mut self, run: &Run, x0: f64, x1: f64, z0: f64, z1: f64, yf: f64, category: Category, handles_at_top: bool, color: [u8; 3]) {
+    fn doors(
+        &mut self,
+        run: &Run,
+        x0: f64,
+        x1: f64,
+        z0: f64,
+        z1: f64,
+        yf: f64,
+        category: Category,
+        handles_at_top: bool,
+        color: [u8; 3],
+    ) {
         let w = x1 - x0;
         if w > 0.7 {
             let mid = (x0 + x1) / 2.0;
             let (s1, s2) = (self.door_style(handles_at_top), self.door_style(handles_at_top));
             let (a1, a2) = (self.hinge_angle(), self.hinge_angle());
-            self.front(run, (x0, mid - 0.0015, z0, z1), yf, category, ArticulationType::VerticalHingeLeft, 0.019, a1, s1, color);
-            self.front(run, (mid + 0.0015, x1, z0, z1), yf, category, ArticulationType::VerticalHingeRight, 0.019, a2, s2, color);
+            self.front(
+                run,
+                (x0, mid - 0.0015, z0, z1),
+                yf,
+                category,
+                ArticulationType::VerticalHingeLeft,
+                0.019,
+                a1,
+                s1,
+                color,
+            );
+            self.front(
+                run,
+                (mid + 0.0015, x1, z0, z1),
+                yf,
+                category,
+                ArticulationType::VerticalHingeRight,
+                0.019,
+                a2,
+                s2,
+                color,
+            );
         } else {
-            let t = if self.rng.random_bool(0.5) { ArticulationType::VerticalHingeLeft } else { ArticulationType::VerticalHingeRight };
+            let t = if self.rng.random_bool(0.5) {
+                ArticulationType::VerticalHingeLeft
+            } else {
+                ArticulationType::VerticalHingeRight
+            };
             let (s, a) = (self.door_style(handles_at_top), self.hinge_angle());
             self.front(run, (x0, x1, z0, z1), yf, category, t, 0.019, a, s, color);
         }
@@ -241,27 +282,59 @@ impl Ctx<'_> {
     /// A unit opening x0..x1 (carcass outer) with one drawer of height `drawer_h` over doors:
     /// the divider between them sits behind the fronts.
     #[allow(clippy::too_many_arguments)]
-    fn drawer_over_doors(&mut self, run: &Run, (x0, x1): (f64, f64), (ix0, ix1, iz0, iz1): (f64, f64, f64, f64), drawer_h: f64, depth: f64, drawer_depth: f64, category: Category, color: [u8; 3]) {
+    fn drawer_over_doors(
+        &mut self,
+        run: &Run,
+        (x0, x1): (f64, f64),
+        (ix0, ix1, iz0, iz1): (f64, f64, f64, f64),
+        drawer_h: f64,
+        depth: f64,
+        drawer_depth: f64,
+        category: Category,
+        color: [u8; 3],
+    ) {
         let split = iz1 - drawer_h;
         run.cuboid(self.b, [x0 + PANEL, PANEL, split - 0.02], [x1 - PANEL, depth - 0.06, split - 0.002], CARCASS);
         self.drawers(run, ix0, ix1, split + 0.0015, iz1, depth, 1, drawer_depth, color);
         self.doors(run, ix0, ix1, iz0, split - 0.0015 - 0.02, depth, category, true, color);
     }
 
-    fn drawers(&mut self, run: &Run, x0: f64, x1: f64, z0: f64, z1: f64, yf: f64, n: usize, depth: f64, color: [u8; 3]) {
+    fn drawers(
+        &mut self,
+        run: &Run,
+        x0: f64,
+        x1: f64,
+        z0: f64,
+        z1: f64,
+        yf: f64,
+        n: usize,
+        depth: f64,
+        color: [u8; 3],
+    ) {
         let h = (z1 - z0 - 0.003 * (n as f64 - 1.0)) / n as f64;
         let knobs = self.rng.random_bool(0.2);
         for k in 0..n {
             let zb = z0 + k as f64 * (h + 0.003);
             let travel = (depth * self.rng.random_range(0.6..0.8)).min(0.4);
             let style = if knobs { HandleStyle::Knob } else { HandleStyle::HorizontalBar };
-            self.front(run, (x0, x1, zb, zb + h), yf, Category::Drawer, ArticulationType::Prismatic, depth, travel, style, color);
+            self.front(
+                run,
+                (x0, x1, zb, zb + h),
+                yf,
+                Category::Drawer,
+                ArticulationType::Prismatic,
+                depth,
+                travel,
+                style,
+                color,
+            );
         }
     }
 
     /// Clutter: a box or a cylinder standing at run-local (x, y) on height z.
     fn clutter(&mut self, run: &Run, x: f64, y: f64, z: f64) {
-        let rgb = [self.rng.random_range(40..230u8), self.rng.random_range(40..230u8), self.rng.random_range(40..230u8)];
+        let rgb =
+            [self.rng.random_range(40..230u8), self.rng.random_range(40..230u8), self.rng.random_range(40..230u8)];
         let h = self.rng.random_range(0.08..0.32);
         if self.rng.random_bool(0.5) {
             let r = self.rng.random_range(0.03..0.07);
@@ -304,7 +377,8 @@ fn kitchen(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
     // Fridge at one end of the back run.
     let fridge_left = ctx.rng.random_bool(0.5);
     let fw = ctx.rng.random_range(0.62..0.76);
-    let (fx0, run_x0, run_x1) = if fridge_left { (0.02, 0.02 + fw + 0.02, l - 0.02) } else { (l - 0.02 - fw, 0.02, l - 0.04 - fw) };
+    let (fx0, run_x0, run_x1) =
+        if fridge_left { (0.02, 0.02 + fw + 0.02, l - 0.02) } else { (l - 0.02 - fw, 0.02, l - 0.04 - fw) };
     fridge(&mut ctx, &back, fx0, fx0 + fw);
 
     // Base units along the rest.
@@ -323,7 +397,9 @@ fn kitchen(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
         };
         let mut w = match kind {
             UnitKind::Oven | UnitKind::Dishwasher => 0.6,
-            UnitKind::Door | UnitKind::DoorAndDrawer => *[0.45, 0.5, 0.6, 0.8, 0.9].get(ctx.rng.random_range(0..5)).unwrap(),
+            UnitKind::Door | UnitKind::DoorAndDrawer => {
+                *[0.45, 0.5, 0.6, 0.8, 0.9].get(ctx.rng.random_range(0..5)).unwrap()
+            }
             UnitKind::Drawers => *[0.4, 0.45, 0.5, 0.6].get(ctx.rng.random_range(0..4)).unwrap(),
         };
         if w > remaining {
@@ -356,16 +432,45 @@ fn kitchen(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
                 ctx.doors(&back, ix0, ix1, iz0, iz1, depth, Category::CabinetDoor, true, front_color);
             }
             UnitKind::DoorAndDrawer => {
-                ctx.drawer_over_doors(&back, (x0, x1), (ix0, ix1, iz0, iz1), 0.16, depth, 0.45, Category::CabinetDoor, front_color);
+                ctx.drawer_over_doors(
+                    &back,
+                    (x0, x1),
+                    (ix0, ix1, iz0, iz1),
+                    0.16,
+                    depth,
+                    0.45,
+                    Category::CabinetDoor,
+                    front_color,
+                );
             }
             UnitKind::Oven => {
                 let split = 0.3;
                 ctx.drawers(&back, ix0, ix1, iz0, split, depth, 1, 0.45, DARK);
                 back.cuboid(ctx.b, [x0 + PANEL, PANEL, split + 0.002], [x1 - PANEL, depth - 0.07, split + 0.02], DARK);
-                ctx.front(&back, (ix0, ix1, split + 0.024, iz1), depth, Category::Oven, ArticulationType::DownHinge, 0.05, std::f64::consts::FRAC_PI_2, HandleStyle::HorizontalBar, DARK);
+                ctx.front(
+                    &back,
+                    (ix0, ix1, split + 0.024, iz1),
+                    depth,
+                    Category::Oven,
+                    ArticulationType::DownHinge,
+                    0.05,
+                    std::f64::consts::FRAC_PI_2,
+                    HandleStyle::HorizontalBar,
+                    DARK,
+                );
             }
             UnitKind::Dishwasher => {
-                ctx.front(&back, (ix0, ix1, iz0, iz1), depth, Category::Dishwasher, ArticulationType::DownHinge, 0.05, std::f64::consts::FRAC_PI_2, HandleStyle::HorizontalBar, STEEL);
+                ctx.front(
+                    &back,
+                    (ix0, ix1, iz0, iz1),
+                    depth,
+                    Category::Dishwasher,
+                    ArticulationType::DownHinge,
+                    0.05,
+                    std::f64::consts::FRAC_PI_2,
+                    HandleStyle::HorizontalBar,
+                    STEEL,
+                );
             }
         }
     }
@@ -390,8 +495,23 @@ fn kitchen(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
         let (z0, z1) = (1.45, 1.45 + ctx.rng.random_range(0.6..0.75));
         let wd = 0.35;
         ctx.carcass(&back, x0, x1, z0, z1, wd, CARCASS);
-        back.cuboid(ctx.b, [x0 + PANEL, PANEL, (z0 + z1) / 2.0], [x1 - PANEL, wd - 0.06, (z0 + z1) / 2.0 + 0.018], CARCASS);
-        ctx.doors(&back, x0 + PANEL + REVEAL, x1 - PANEL - REVEAL, z0 + PANEL + REVEAL, z1 - PANEL - REVEAL, wd, Category::WallCabinet, false, front_color);
+        back.cuboid(
+            ctx.b,
+            [x0 + PANEL, PANEL, (z0 + z1) / 2.0],
+            [x1 - PANEL, wd - 0.06, (z0 + z1) / 2.0 + 0.018],
+            CARCASS,
+        );
+        ctx.doors(
+            &back,
+            x0 + PANEL + REVEAL,
+            x1 - PANEL - REVEAL,
+            z0 + PANEL + REVEAL,
+            z1 - PANEL - REVEAL,
+            wd,
+            Category::WallCabinet,
+            false,
+            front_color,
+        );
     }
     // Counter clutter near the wall, away from the microwave.
     let n_clutter = ctx.rng.random_range(2..=5);
@@ -423,7 +543,17 @@ fn kitchen(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
                 if drawers {
                     ctx.drawers(&side, ix0, ix1, zb + PANEL + REVEAL, zt - PANEL - REVEAL, depth, 3, 0.45, front_color);
                 } else {
-                    ctx.doors(&side, ix0, ix1, zb + PANEL + REVEAL, zt - PANEL - REVEAL, depth, Category::CabinetDoor, true, front_color);
+                    ctx.doors(
+                        &side,
+                        ix0,
+                        ix1,
+                        zb + PANEL + REVEAL,
+                        zt - PANEL - REVEAL,
+                        depth,
+                        Category::CabinetDoor,
+                        true,
+                        front_color,
+                    );
                 }
             }
             side.cuboid(ctx.b, [0.0, 0.0, zt], [len, depth + 0.03, zt + 0.04], COUNTER);
@@ -443,11 +573,35 @@ fn fridge(ctx: &mut Ctx, run: &Run, x0: f64, x1: f64) {
     let (d, t) = (0.7, 0.06);
     let h = ctx.rng.random_range(1.75..1.95);
     run.cuboid(ctx.b, [x0, 0.0, 0.0], [x1, d - t - 0.02, h], STEEL);
-    let hinge = if ctx.rng.random_bool(0.5) { ArticulationType::VerticalHingeLeft } else { ArticulationType::VerticalHingeRight };
+    let hinge = if ctx.rng.random_bool(0.5) {
+        ArticulationType::VerticalHingeLeft
+    } else {
+        ArticulationType::VerticalHingeRight
+    };
     let split = ctx.rng.random_range(0.6..0.8);
     let (a1, a2) = (ctx.hinge_angle(), ctx.hinge_angle());
-    ctx.front(run, (x0 + 0.005, x1 - 0.005, 0.05, split - 0.0015), d, Category::Freezer, hinge, t, a1, HandleStyle::VerticalBar { at_top: true }, CERAMIC);
-    ctx.front(run, (x0 + 0.005, x1 - 0.005, split + 0.0015, h - 0.01), d, Category::Fridge, hinge, t, a2, HandleStyle::VerticalBar { at_top: false }, CERAMIC);
+    ctx.front(
+        run,
+        (x0 + 0.005, x1 - 0.005, 0.05, split - 0.0015),
+        d,
+        Category::Freezer,
+        hinge,
+        t,
+        a1,
+        HandleStyle::VerticalBar { at_top: true },
+        CERAMIC,
+    );
+    ctx.front(
+        run,
+        (x0 + 0.005, x1 - 0.005, split + 0.0015, h - 0.01),
+        d,
+        Category::Fridge,
+        hinge,
+        t,
+        a2,
+        HandleStyle::VerticalBar { at_top: false },
+        CERAMIC,
+    );
 }
 
 fn microwave(ctx: &mut Ctx, run: &Run, x0: f64, z: f64) {
@@ -459,7 +613,17 @@ fn microwave(ctx: &mut Ctx, run: &Run, x0: f64, z: f64) {
     run.cuboid(ctx.b, [x0, back_y, z + h - 0.012], [x0 + w, yf, z + h], DARK);
     run.cuboid(ctx.b, [x0 + 0.37, back_y, z], [x0 + w, yf, z + h], DARK);
     let a = ctx.hinge_angle();
-    ctx.front(run, (x0 + 0.012, x0 + 0.355, z + 0.025, z + h - 0.025), yf, Category::Microwave, ArticulationType::VerticalHingeLeft, t, a, HandleStyle::VerticalBar { at_top: false }, STEEL);
+    ctx.front(
+        run,
+        (x0 + 0.012, x0 + 0.355, z + 0.025, z + h - 0.025),
+        yf,
+        Category::Microwave,
+        ArticulationType::VerticalHingeLeft,
+        t,
+        a,
+        HandleStyle::VerticalBar { at_top: false },
+        STEEL,
+    );
 }
 
 fn bathroom(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
@@ -514,11 +678,21 @@ fn toilet(ctx: &mut Ctx, run: &Run, x: f64) {
     let (lid_t, seat_top) = (0.02, ctx.rng.random_range(0.39..0.43));
     run.cuboid(ctx.b, [x - 0.2, 0.0, 0.42], [x + 0.2, tank_d, 0.8], CERAMIC);
     run.cuboid(ctx.b, [x - 0.13, tank_d, 0.0], [x + 0.13, tank_d + lid_d - 0.05, seat_top - 0.05], CERAMIC);
-    run.cuboid(ctx.b, [x - lid_w / 2.0, tank_d + 0.02, seat_top - 0.05], [x + lid_w / 2.0, tank_d + gap + lid_d, seat_top - 0.002], CERAMIC);
+    run.cuboid(
+        ctx.b,
+        [x - lid_w / 2.0, tank_d + 0.02, seat_top - 0.05],
+        [x + lid_w / 2.0, tank_d + gap + lid_d, seat_top - 0.002],
+        CERAMIC,
+    );
     // The lid: face = its top, c0 c1 at the front (away from the wall), normal up.
     let (yb, yfr, zt) = (tank_d + gap, tank_d + gap + lid_d, seat_top + lid_t);
     run.cuboid(ctx.b, [x - lid_w / 2.0, yb, seat_top], [x + lid_w / 2.0, yfr, zt], CERAMIC);
-    let face = [run.w(x - lid_w / 2.0, yfr, zt), run.w(x + lid_w / 2.0, yfr, zt), run.w(x + lid_w / 2.0, yb, zt), run.w(x - lid_w / 2.0, yb, zt)];
+    let face = [
+        run.w(x - lid_w / 2.0, yfr, zt),
+        run.w(x + lid_w / 2.0, yfr, zt),
+        run.w(x + lid_w / 2.0, yb, zt),
+        run.w(x - lid_w / 2.0, yb, zt),
+    ];
     let k = ctx.objects.len();
     ctx.objects.push(ArticulatedObject {
         id: format!("{}_{:02}_{}", ctx.scene, k, Category::ToiletLid.name()),
@@ -527,7 +701,12 @@ fn toilet(ctx: &mut Ctx, run: &Run, x: f64) {
         articulation: ArticulationType::UpHinge,
         face,
         // The lid tip, 1 cm in from the front edge, mid-thickness.
-        handle: Handle { point: run.w(x, yfr - 0.01, zt - lid_t / 2.0), kind: HandleKind::Knob, direction: None, length: 0.0 },
+        handle: Handle {
+            point: run.w(x, yfr - 0.01, zt - lid_t / 2.0),
+            kind: HandleKind::Knob,
+            direction: None,
+            length: 0.0,
+        },
         axis: Some(Axis { origin: run.w(x - lid_w / 2.0, yb, zt), direction: Unit::new_normalize(run.along) }),
         range: 1.6,
         thickness: lid_t,

@@ -54,11 +54,19 @@ pub fn load_manifest(dir_or_file: &Path) -> Result<(Manifest, PathBuf)> {
         return Err(Error::invalid(&file, "format", format!("expected \"{FORMAT}\", got \"{}\"", m.format)));
     }
     if m.version != VERSION {
-        return Err(Error::invalid(&file, "version", format!("version {} is not supported (this mpao reads {VERSION})", m.version)));
+        return Err(Error::invalid(
+            &file,
+            "version",
+            format!("version {} is not supported (this mpao reads {VERSION})", m.version),
+        ));
     }
     for s in &m.scenes {
         if !matches!(s.split.as_str(), "train" | "val" | "test") {
-            return Err(Error::invalid(&file, format!("scenes '{}' split", s.name), format!("'{}' is not train, val or test", s.split)));
+            return Err(Error::invalid(
+                &file,
+                format!("scenes '{}' split", s.name),
+                format!("'{}' is not train, val or test", s.split),
+            ));
         }
     }
     let root = file.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -80,7 +88,13 @@ pub fn obj_text(mesh: &TriMesh, mtl_name: &str) -> (String, String) {
     let mut mtl = String::from("# written by mpao\n");
     for (c, tris) in &groups {
         let name = format!("c{:02x}{:02x}{:02x}", c[0], c[1], c[2]);
-        let _ = writeln!(mtl, "newmtl {name}\nKd {:.4} {:.4} {:.4}\n", c[0] as f32 / 255.0, c[1] as f32 / 255.0, c[2] as f32 / 255.0);
+        let _ = writeln!(
+            mtl,
+            "newmtl {name}\nKd {:.4} {:.4} {:.4}\n",
+            c[0] as f32 / 255.0,
+            c[1] as f32 / 255.0,
+            c[2] as f32 / 255.0
+        );
         let _ = writeln!(obj, "usemtl {name}");
         for &i in tris {
             let t = mesh.triangles[i];

@@ -31,10 +31,7 @@ pub fn load_mesh(path: &Path) -> Result<(TriMesh, MeshRepairs)> {
 
 /// True when `load_mesh` can read files with this path's extension.
 pub fn is_supported(path: &Path) -> bool {
-    matches!(
-        path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(),
-        Some("obj" | "stl")
-    )
+    matches!(path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(), Some("obj" | "stl"))
 }
 
 fn load_obj(path: &Path) -> Result<TriMesh> {
@@ -42,7 +39,10 @@ fn load_obj(path: &Path) -> Result<TriMesh> {
     let (models, materials) = match tobj::load_obj(path, &opts) {
         Ok(r) => r,
         Err(tobj::LoadError::OpenFileFailed) => {
-            return Err(Error::io(path, std::fs::File::open(path).err().unwrap_or_else(|| std::io::Error::other("cannot open"))));
+            return Err(Error::io(
+                path,
+                std::fs::File::open(path).err().unwrap_or_else(|| std::io::Error::other("cannot open")),
+            ));
         }
         Err(e) => return Err(Error::invalid(path, "obj", format!("malformed OBJ: {e}"))),
     };

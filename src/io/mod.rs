@@ -1,11 +1,11 @@
 //! File formats → core structs. Everything here reports bad input as `Error` naming the file.
 
-pub mod mesh;
-pub mod urdf;
-pub mod robot;
-pub mod object;
-pub mod scene_mesh;
 pub mod dataset;
+pub mod mesh;
+pub mod object;
+pub mod robot;
+pub mod scene_mesh;
+pub mod urdf;
 
 use crate::error::{Error, Result};
 use std::path::Path;

@@ -88,7 +88,11 @@ pub fn validate(raw: &ObjectFile, path: &Path) -> Result<ArticulatedObject> {
         return Err(Error::invalid(path, "format", format!("expected \"{FORMAT}\", got \"{}\"", raw.format)));
     }
     if raw.version != VERSION {
-        return Err(Error::invalid(path, "version", format!("version {} is not supported (this mpao reads {VERSION})", raw.version)));
+        return Err(Error::invalid(
+            path,
+            "version",
+            format!("version {} is not supported (this mpao reads {VERSION})", raw.version),
+        ));
     }
     if raw.id.trim().is_empty() {
         return Err(Error::invalid(path, "id", "must not be empty"));
@@ -101,12 +105,18 @@ pub fn validate(raw: &ObjectFile, path: &Path) -> Result<ArticulatedObject> {
     let v = face[3] - face[0];
     let area = u.cross(&v).norm();
     if !(area > 1e-6) || u.norm() < 1e-3 || v.norm() < 1e-3 {
-        return Err(Error::invalid(path, "face", format!("degenerate rectangle (area {area:.2e} m², edges {:.4} m and {:.4} m)", u.norm(), v.norm())));
+        return Err(Error::invalid(
+            path,
+            "face",
+            format!("degenerate rectangle (area {area:.2e} m², edges {:.4} m and {:.4} m)", u.norm(), v.norm()),
+        ));
     }
     let point = Point3::from(finite3(path, "handle.point", raw.handle.point)?);
     let direction = match (raw.handle.kind, raw.handle.direction) {
         (HandleKind::Bar, Some(d)) => Some(unit(path, "handle.direction", d)?),
-        (HandleKind::Bar, None) => return Err(Error::invalid(path, "handle.direction", "a bar handle needs its direction")),
+        (HandleKind::Bar, None) => {
+            return Err(Error::invalid(path, "handle.direction", "a bar handle needs its direction"));
+        }
         (HandleKind::Knob, _) => None,
     };
     let length = raw.handle.length.unwrap_or(if direction.is_some() { 0.15 } else { 0.03 });
@@ -124,7 +134,11 @@ pub fn validate(raw: &ObjectFile, path: &Path) -> Result<ArticulatedObject> {
         None => None,
     };
     if raw.articulation == ArticulationType::Prismatic && axis.is_some() {
-        return Err(Error::invalid(path, "axis", "a prismatic part has no hinge axis (it opens along the face normal)"));
+        return Err(Error::invalid(
+            path,
+            "axis",
+            "a prismatic part has no hinge axis (it opens along the face normal)",
+        ));
     }
     let range = raw.range.unwrap_or(raw.articulation.default_range());
     let max = if raw.articulation.is_hinge() { std::f64::consts::PI } else { 3.0 };
@@ -149,9 +163,14 @@ pub fn validate(raw: &ObjectFile, path: &Path) -> Result<ArticulatedObject> {
     };
     // A hinge whose handle sits on its own axis cannot be opened by pulling the handle.
     if let Some(a) = obj.axis.or_else(|| obj.edge_axis()) {
-        let r = (obj.handle.point - a.origin) - a.direction.into_inner() * a.direction.dot(&(obj.handle.point - a.origin));
+        let r =
+            (obj.handle.point - a.origin) - a.direction.into_inner() * a.direction.dot(&(obj.handle.point - a.origin));
         if r.norm() < 0.01 {
-            return Err(Error::invalid(path, "handle.point", "lies on the hinge axis (the part cannot be pulled open)"));
+            return Err(Error::invalid(
+                path,
+                "handle.point",
+                "lies on the hinge axis (the part cannot be pulled open)",
+            ));
         }
     }
     Ok(obj)
@@ -174,7 +193,9 @@ pub fn to_file(obj: &ArticulatedObject) -> ObjectFile {
             direction: obj.handle.direction.map(|d| [d.x, d.y, d.z]),
             length: Some(obj.handle.length),
         },
-        axis: obj.axis.map(|a| AxisFile { origin: p(&a.origin), direction: [a.direction.x, a.direction.y, a.direction.z] }),
+        axis: obj
+            .axis
+            .map(|a| AxisFile { origin: p(&a.origin), direction: [a.direction.x, a.direction.y, a.direction.z] }),
         range: Some(obj.range),
         thickness: Some(obj.thickness),
     }

@@ -40,7 +40,10 @@ pub fn load_robot(src: &RobotSource) -> Result<(Robot, Vec<String>)> {
             if src.base_height.is_some() {
                 return Err(Error::usage("--base-height applies to the embedded Panda only (edit your URDF instead)"));
             }
-            let opts = LoadOptions { package_path: PackagePath::from_env(&src.package_paths), visual_meshes: src.visual_meshes };
+            let opts = LoadOptions {
+                package_path: PackagePath::from_env(&src.package_paths),
+                visual_meshes: src.visual_meshes,
+            };
             let loaded = load_urdf_file(path, &opts)?;
             let mut model = loaded.model;
             if let Some(s) = &src.srdf {

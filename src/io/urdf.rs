@@ -130,9 +130,10 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
             return Err(Error::invalid(path, w, "defined twice"));
         }
         let link = |name: &str, role: &str| {
-            index.get(name).copied().ok_or_else(|| {
-                Error::invalid(path, &w, format!("{role} link '{name}' is not defined"))
-            })
+            index
+                .get(name)
+                .copied()
+                .ok_or_else(|| Error::invalid(path, &w, format!("{role} link '{name}' is not defined")))
         };
         let parent = link(&j.parent.link, "parent")?;
         let child = link(&j.child.link, "child")?;
@@ -153,7 +154,8 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
                 return Err(Error::invalid(
                     path,
                     &w,
-                    format!("joint type '{other:?}' is not supported (revolute, continuous, prismatic, fixed)").to_lowercase(),
+                    format!("joint type '{other:?}' is not supported (revolute, continuous, prismatic, fixed)")
+                        .to_lowercase(),
                 ));
             }
         };
@@ -161,7 +163,11 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
         let axis_v = Vector3::from(j.axis.xyz.0);
         let axis = if kind.is_movable() {
             if !finite(&j.axis.xyz.0) || axis_v.norm() < 1e-9 {
-                return Err(Error::invalid(path, format!("{w} axis"), format!("must be a finite non-zero vector, got {:?}", j.axis.xyz.0)));
+                return Err(Error::invalid(
+                    path,
+                    format!("{w} axis"),
+                    format!("must be a finite non-zero vector, got {:?}", j.axis.xyz.0),
+                ));
             }
             Unit::new_normalize(axis_v)
         } else {
@@ -202,7 +208,11 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
         let mut cur = m.joint.as_str();
         loop {
             let Some(mj) = joints.iter().find(|x| x.name == cur) else {
-                return Err(Error::invalid(path, format!("joint '{}' mimic", j.name), format!("mimicked joint '{cur}' is not defined")));
+                return Err(Error::invalid(
+                    path,
+                    format!("joint '{}' mimic", j.name),
+                    format!("mimicked joint '{cur}' is not defined"),
+                ));
             };
             if seen.contains(&cur) {
                 return Err(Error::invalid(path, format!("joint '{}' mimic", j.name), "mimic references form a cycle"));
@@ -265,7 +275,11 @@ pub fn parse_srdf_disabled(text: &str, path: &Path, model: &RobotModel) -> Resul
         let (a, b) = (get("link1")?, get("link2")?);
         for l in [&a, &b] {
             if model.link_index(l).is_none() {
-                return Err(Error::invalid(path, format!("line {line}: disable_collisions"), format!("link '{l}' is not in the robot")));
+                return Err(Error::invalid(
+                    path,
+                    format!("line {line}: disable_collisions"),
+                    format!("link '{l}' is not in the robot"),
+                ));
             }
         }
         out.push((a, b, n.attribute("reason").unwrap_or("").to_string()));
@@ -279,17 +293,26 @@ fn finite(v: &[f64]) -> bool {
 
 fn pose(path: &Path, what: &str, p: &urdf_rs::Pose) -> Result<Pose> {
     if !finite(&p.xyz.0) || !finite(&p.rpy.0) {
-        return Err(Error::invalid(path, format!("{what} origin"), format!("non-finite xyz {:?} / rpy {:?}", p.xyz.0, p.rpy.0)));
+        return Err(Error::invalid(
+            path,
+            format!("{what} origin"),
+            format!("non-finite xyz {:?} / rpy {:?}", p.xyz.0, p.rpy.0),
+        ));
     }
     Ok(pose_from_xyz_rpy(p.xyz.0, p.rpy.0))
 }
 
 /// Structure checks on the raw XML, with line numbers, before the typed parse.
 fn precheck(text: &str, path: &Path) -> Result<()> {
-    let doc = roxmltree::Document::parse(text).map_err(|e| Error::invalid(path, "xml", format!("malformed XML: {e}")))?;
+    let doc =
+        roxmltree::Document::parse(text).map_err(|e| Error::invalid(path, "xml", format!("malformed XML: {e}")))?;
     let root = doc.root_element();
     if !root.has_tag_name("robot") {
-        return Err(Error::invalid(path, "xml", format!("root element is <{}>, expected <robot>", root.tag_name().name())));
+        return Err(Error::invalid(
+            path,
+            "xml",
+            format!("root element is <{}>, expected <robot>", root.tag_name().name()),
+        ));
     }
     let line = |n: &roxmltree::Node| doc.text_pos_at(n.range().start).row;
     for n in root.children().filter(|n| n.is_element()) {
@@ -348,13 +371,21 @@ impl MeshLoader<'_> {
             if v.is_finite() && v > 0.0 {
                 Ok(v)
             } else {
-                Err(Error::invalid(self.path, format!("{what} geometry"), format!("{name} must be positive and finite, got {v}")))
+                Err(Error::invalid(
+                    self.path,
+                    format!("{what} geometry"),
+                    format!("{name} must be positive and finite, got {v}"),
+                ))
             }
         };
         Ok(Some(match g {
             urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: positive("radius", *radius)? },
             urdf_rs::Geometry::Box { size } => {
-                let s = [positive("box size x", size[0])?, positive("box size y", size[1])?, positive("box size z", size[2])?];
+                let s = [
+                    positive("box size x", size[0])?,
+                    positive("box size y", size[1])?,
+                    positive("box size z", size[2])?,
+                ];
                 Shape::Cuboid { half_extents: Vector3::new(s[0], s[1], s[2]) / 2.0 }
             }
             urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder {
@@ -421,7 +452,13 @@ impl MeshLoader<'_> {
                         if self.opts.package_path.dirs.is_empty() {
                             "none given".to_string()
                         } else {
-                            self.opts.package_path.dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
+                            self.opts
+                                .package_path
+                                .dirs
+                                .iter()
+                                .map(|d| d.display().to_string())
+                                .collect::<Vec<_>>()
+                                .join(", ")
                         }
                     )));
                 }

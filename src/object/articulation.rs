@@ -72,7 +72,10 @@ impl Articulation {
     pub fn motion(&self, s: f64) -> Pose {
         let s = s.clamp(0.0, 1.0);
         match self.axis {
-            None => Pose::from_parts(Translation3::from(self.normal.into_inner() * (s * self.range)), UnitQuaternion::identity()),
+            None => Pose::from_parts(
+                Translation3::from(self.normal.into_inner() * (s * self.range)),
+                UnitQuaternion::identity(),
+            ),
             Some(a) => {
                 let rot = UnitQuaternion::from_axis_angle(&a.direction, s * self.range);
                 let o = a.origin.coords;
@@ -215,7 +218,10 @@ pub fn grasp_pose(obj: &ArticulatedObject) -> Pose {
         let x = u;
         let y = z.cross(&x);
         let rot = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
-        return Pose::from_parts(Translation3::from(obj.handle.point.coords), UnitQuaternion::from_rotation_matrix(&rot));
+        return Pose::from_parts(
+            Translation3::from(obj.handle.point.coords),
+            UnitQuaternion::from_rotation_matrix(&rot),
+        );
     }
     let z = -obj.normal().into_inner();
     let bar = match (obj.handle.kind, obj.handle.direction) {

@@ -86,8 +86,12 @@ pub fn to_parry(s: &PlacedShape) -> Option<(crate::math::Pose, parry3d::shape::S
         Shape::Capsule { a, b, radius } => (s.origin, SharedShape::capsule(p(a), p(b), *radius as f32)),
         Shape::Cuboid { half_extents: h } => (s.origin, SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32)),
         Shape::Cylinder { radius, half_length } => {
-            let y_to_z = nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
-            (s.origin * nalgebra::Isometry3::from_parts(nalgebra::Translation3::identity(), y_to_z), SharedShape::cylinder(*half_length as f32, *radius as f32))
+            let y_to_z =
+                nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+            (
+                s.origin * nalgebra::Isometry3::from_parts(nalgebra::Translation3::identity(), y_to_z),
+                SharedShape::cylinder(*half_length as f32, *radius as f32),
+            )
         }
         Shape::Mesh { mesh, .. } => {
             let pts: Vec<V> = mesh.positions.iter().map(|v| V::new(v[0], v[1], v[2])).collect();
@@ -117,7 +121,8 @@ impl ParryModel {
             let pa = parry_pose(&(frame_poses[a] * oa));
             self.frames[b].iter().find_map(|(ob, sb)| {
                 let pb = parry_pose(&(frame_poses[b] * ob));
-                let touching = parry3d::query::intersection_test(&pa, sa.as_ref(), &pb, sb.as_ref()).is_ok_and(|r| r.intersecting);
+                let touching =
+                    parry3d::query::intersection_test(&pa, sa.as_ref(), &pb, sb.as_ref()).is_ok_and(|r| r.intersecting);
                 touching.then(|| {
                     let c = parry3d::query::contact(&pa, sa.as_ref(), &pb, sb.as_ref(), 0.0).ok().flatten();
                     c.map(|c| [c.point1.x as f64, c.point1.y as f64, c.point1.z as f64]).unwrap_or([0.0; 3])

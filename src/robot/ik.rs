@@ -272,7 +272,8 @@ pub fn seq_ik_with(
     rest: &IkOptions,
     ws: &mut IkWorkspace,
 ) -> SeqIkResult {
-    let mut out = SeqIkResult { solutions: Vec::with_capacity(targets.len()), waypoints: Vec::new(), first_failure: None };
+    let mut out =
+        SeqIkResult { solutions: Vec::with_capacity(targets.len()), waypoints: Vec::new(), first_failure: None };
     let mut seed = theta0.to_vec();
     for (t, target) in targets.iter().enumerate() {
         let opts = if t == 0 { first } else { rest };

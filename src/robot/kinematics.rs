@@ -31,14 +31,12 @@ impl Motion {
     fn pose(&self, q: &[f64]) -> Pose {
         match *self {
             Motion::Fixed => Pose::identity(),
-            Motion::Rotate(axis, r) => Isometry3::from_parts(
-                Translation3::identity(),
-                UnitQuaternion::from_axis_angle(&axis, value(r, q)),
-            ),
-            Motion::Slide(axis, r) => Isometry3::from_parts(
-                Translation3::from(axis.into_inner() * value(r, q)),
-                UnitQuaternion::identity(),
-            ),
+            Motion::Rotate(axis, r) => {
+                Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&axis, value(r, q)))
+            }
+            Motion::Slide(axis, r) => {
+                Isometry3::from_parts(Translation3::from(axis.into_inner() * value(r, q)), UnitQuaternion::identity())
+            }
         }
     }
 }
@@ -93,12 +91,7 @@ impl Kinematics {
     /// The chain from `base` to `tip` (link names). Movable joints on the path become the
     /// chain's joints (mimic joints follow their master); movable joints off the path are held
     /// at `held(name)` or, by default, at 0 clamped into their limits.
-    pub fn new(
-        model: &RobotModel,
-        base: &str,
-        tip: &str,
-        held: &dyn Fn(&str) -> Option<f64>,
-    ) -> Result<Self> {
+    pub fn new(model: &RobotModel, base: &str, tip: &str, held: &dyn Fn(&str) -> Option<f64>) -> Result<Self> {
         let base_link = model
             .link_index(base)
             .ok_or_else(|| Error::usage(format!("base link '{base}' is not in robot '{}'", model.name)))?;
@@ -110,9 +103,9 @@ impl Kinematics {
         let mut path_joints = Vec::new();
         let mut l = tip_link;
         while l != base_link {
-            let j = model.parent_joint(l).ok_or_else(|| {
-                Error::usage(format!("tip frame '{tip}' is not below base link '{base}'"))
-            })?;
+            let j = model
+                .parent_joint(l)
+                .ok_or_else(|| Error::usage(format!("tip frame '{tip}' is not below base link '{base}'")))?;
             path_joints.push(j);
             l = model.joints[j].parent;
         }
@@ -321,7 +314,8 @@ impl Kinematics {
     pub fn fk_jacobian(&self, q: &[f64], jac: &mut Matrix6xX<f64>) -> Pose {
         debug_assert_eq!(jac.ncols(), self.dof());
         // Axis (world) and origin of every path step, then the tip, then the columns.
-        let mut axes: [(Vector3<f64>, Vector3<f64>, Motion); 16] = [(Vector3::zeros(), Vector3::zeros(), Motion::Fixed); 16];
+        let mut axes: [(Vector3<f64>, Vector3<f64>, Motion); 16] =
+            [(Vector3::zeros(), Vector3::zeros(), Motion::Fixed); 16];
         let n = self.path.len();
         let mut heap = Vec::new();
         let store: &mut [(Vector3<f64>, Vector3<f64>, Motion)] = if n <= 16 {
