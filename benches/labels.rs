@@ -4,7 +4,8 @@
 //! Run: cargo bench --bench labels
 
 use mpao::candidates::{ArmConfigs, GridSpec};
-use mpao::feasibility::{CheckOptions, Checker, panda_robots};
+use mpao::feasibility::{CheckOptions, Checker};
+use mpao::io::robot::panda_robots;
 use mpao::io::dataset::load_manifest;
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::{Up, load_scene};
@@ -25,7 +26,7 @@ fn median(v: &mut [f64]) -> f64 {
 fn main() {
     let quick = std::env::args().any(|a| a == "--test"); // `cargo test --benches` runs it once, small
     let grid = GridSpec::default();
-    let robots = panda_robots(&grid).unwrap();
+    let robots = panda_robots(&grid.heights).unwrap();
     let arms = ArmConfigs::embedded().configs;
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
     let (m, root) = load_manifest(&root).unwrap();
@@ -36,7 +37,7 @@ fn main() {
             let obj = load_object(&root.join(o)).unwrap();
             let t0 = Instant::now();
             let stat = scene.without_part(&obj).unwrap();
-            let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::default());
+            let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::default()).unwrap();
             let out = label_all(&c);
             times.entry(obj.articulation.family()).or_default().push(t0.elapsed().as_secs_f64());
             assert_eq!(out.len(), 7040);
@@ -85,7 +86,7 @@ fn main() {
     let tris = mesh.triangles.len();
     let scene = mpao::scene::Scene::new(mesh).unwrap();
     let obj = load_object(&root.join(&m.scenes[0].objects[0])).unwrap();
-    let c = Checker::new(&obj, &scene, &robots, &arms, &grid, CheckOptions::default());
+    let c = Checker::new(&obj, &scene, &robots, &arms, &grid, CheckOptions::default()).unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     let states: Vec<Vec<f64>> = (0..2000).map(|_| random_configuration(&robots[1].robot.kin, &mut rng)).collect();
     let base = Pose::translation(0.3, 0.2, 0.0);

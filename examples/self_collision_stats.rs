@@ -3,7 +3,7 @@
 //! Run: cargo run --release --example self_collision_stats [N]
 
 use mpao::io::robot::{RobotSource, load_robot};
-use mpao::robot::collision::ParryModel;
+use mpao::collide::ParryModel;
 use mpao::robot::ik::random_configuration;
 use rand::SeedableRng;
 

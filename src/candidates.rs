@@ -50,6 +50,17 @@ impl GridSpec {
         self.heights.len() * arms * self.rows * self.cols
     }
 
+    /// The index of (height, arm, row, col) for `arms` arm configurations; `unpack` inverts it.
+    ///
+    /// ```
+    /// use mpao::candidates::GridSpec;
+    /// let g = GridSpec::default(); // the paper's: 4 heights, 11 × 16 bases
+    /// assert_eq!(g.count(10), 7040);
+    /// let i = g.index(10, 2, 3, 4, 5);
+    /// assert_eq!(i, ((2 * 10 + 3) * 11 + 4) * 16 + 5);
+    /// let c = g.unpack(10, i);
+    /// assert_eq!((c.height, c.arm, c.row, c.col), (2, 3, 4, 5));
+    /// ```
     pub fn index(&self, arms: usize, height: usize, arm: usize, row: usize, col: usize) -> usize {
         ((height * arms + arm) * self.rows + row) * self.cols + col
     }
@@ -101,6 +112,7 @@ pub struct ArmConfigs {
 }
 
 pub const ARM_CONFIGS_FORMAT: &str = "mpao.arm_configs";
+pub const ARM_CONFIGS_VERSION: u32 = 1;
 
 impl ArmConfigs {
     /// The shipped set (assets/arm_configs.json).

@@ -1,13 +1,14 @@
-//! Command-line interface: flags → config structs → library calls → human or JSON output.
-//! Owns exit codes: 0 ok, 1 bad input or files, 2 usage (clap), 3 no solution (IK).
+//! Command-line interface: raw flags (clap) → one checked config per command → `app::*::run`.
+//! Nothing here does the work; it parses, validates and dispatches. Exit codes: 0 ok, 1 bad
+//! input or files, 2 usage (clap), 3 no solution (IK), 4 a quality check failed (`check`).
 
 use clap::{Args, Parser, Subcommand};
-use mpao::io::robot::{RobotSource, load_robot};
-use mpao::math::{matrix_row_major, pose_distance, pose_from_xyz_quat, quat_xyzw};
-use mpao::robot::Robot;
-use mpao::robot::ik::{IkOptions, solve_with_restarts};
+use crate::app;
+use mpao::io::labels::LabelFormat;
+use mpao::io::robot::RobotSource;
+use mpao::math::pose_from_xyz_quat;
+use mpao::robot::ik::IkOptions;
 use mpao::{Error, Result, panda};
-use serde_json::json;
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
@@ -100,6 +101,11 @@ pub enum Command {
         out: PathBuf,
         #[arg(long)]
         threads: Option<usize>,
+        /// Storage of the labels written into a dataset folder: parquet (one row per
+        /// candidate) or json. One object's file takes the format its name ends with
+        /// (.labels.parquet or .labels.json).
+        #[arg(long, value_enum, default_value = "parquet")]
+        format: LabelFormat,
         #[command(flatten)]
         decode: DecodeArgs,
     },
@@ -131,6 +137,9 @@ pub enum Command {
         dataset: PathBuf,
         #[arg(long, default_value = "all")]
         split: String,
+        /// Format of the labels to look for (as `label --format`).
+        #[arg(long, value_enum, default_value = "parquet")]
+        format: LabelFormat,
     },
     /// Choose the arm configurations as in the paper: sample 20 random joint vectors, keep the
     /// 10 with the most SeqIK successes over the split.
@@ -145,6 +154,9 @@ pub enum Command {
         samples: usize,
         #[arg(long, default_value_t = 10)]
         keep: usize,
+        /// Up axis of the scene files (y for HM3D / Habitat / glTF sources).
+        #[arg(long, default_value = "z")]
+        up: mpao::io::scene_mesh::Up,
         #[arg(long)]
         out: PathBuf,
     },
@@ -224,8 +236,14 @@ pub struct DecodeArgs {
 }
 
 impl DecodeArgs {
-    fn arms(&self) -> Result<Vec<Vec<f64>>> {
-        crate::batch::arm_configs(self.arm_configs.as_deref())
+    /// The checked decode settings (arm configurations for the embedded Panda's 7 joints).
+    fn config(&self) -> Result<app::Decode> {
+        Ok(app::Decode {
+            up: self.up,
+            arms: mpao::io::arm_configs::load_arm_configs(self.arm_configs.as_deref(), panda::LIMITS.len())?,
+            opts: self.tol.options()?,
+            grid: self.grid()?,
+        })
     }
 
     fn grid(&self) -> Result<mpao::candidates::GridSpec> {
@@ -371,138 +389,64 @@ pub enum RobotCommand {
 /// Runs a command; Ok(code) is the exit code of a run that completed.
 pub fn run(cli: Cli) -> Result<i32> {
     match cli.command {
-        Command::Robot { command } => robot_command(command),
-        Command::Demo { out } => crate::batch::demo(&out),
+        Command::Robot { command } => app::robot::run(&robot_config(command)?),
+        Command::Demo { out } => app::demo::run(&app::demo::Config { out }),
         Command::Inspect { scene, object, candidate, best: _, tiles, out, decode } => {
             let tiles = match tiles {
                 Some(t) => {
-                    let v: Vec<usize> = t
-                        .split(',')
-                        .map(|x| {
-                            x.trim()
-                                .parse()
-                                .map_err(|_| Error::usage(format!("--tiles {t}: expected HEIGHT,ARM indices")))
-                        })
-                        .collect::<Result<_>>()?;
-                    if v.len() != 2 {
-                        return Err(Error::usage(format!("--tiles {t}: expected HEIGHT,ARM indices")));
+                    let bad = || Error::usage(format!("--tiles {t}: expected HEIGHT,ARM indices"));
+                    let v: Vec<usize> =
+                        t.split(',').map(|x| x.trim().parse().map_err(|_| bad())).collect::<Result<_>>()?;
+                    match v[..] {
+                        [h, a] => Some((h, a)),
+                        _ => return Err(bad()),
                     }
-                    Some((v[0], v[1]))
                 }
                 None => None,
             };
-            crate::batch::inspect(
-                &scene,
-                &object,
-                candidate,
-                tiles,
-                &out,
-                decode.up,
-                &decode.arms()?,
-                &decode.tol.options()?,
-                &decode.grid()?,
-            )
+            app::inspect::run(&app::inspect::Config { scene, object, candidate, tiles, out, decode: decode.config()? })
         }
-        Command::Failures { dataset, split, out, decode } => crate::batch::failures(
-            &dataset,
-            &split,
-            &out,
-            decode.up,
-            &decode.arms()?,
-            &decode.tol.options()?,
-            &decode.grid()?,
-        ),
-        Command::Check { scene, object, up, json } => check(&scene, &object, up, json),
-        Command::Generate { out, scenes, seed } => generate(&out, scenes, seed),
-        Command::Label { scene, object, dataset, split, shard, out, threads, decode } => {
+        Command::Failures { dataset, split, out, decode } => {
+            app::failures::run(&app::failures::Config { dataset, split, out, decode: decode.config()? })
+        }
+        Command::Check { scene, object, up, json } => app::check::run(&app::check::Config { scene, object, up, json }),
+        Command::Generate { out, scenes, seed } => app::generate::run(&app::generate::Config { out, scenes, seed }),
+        Command::Label { scene, object, dataset, split, shard, out, threads, format, decode } => {
+            let target = match (dataset, scene, object) {
+                (Some(dataset), _, _) => {
+                    let shard = shard.as_deref().map(app::label::Shard::parse).transpose()?.unwrap_or(app::label::Shard::ALL);
+                    app::label::Target::Dataset { dataset, split, shard }
+                }
+                (None, Some(scene), Some(object)) => app::label::Target::Object { scene, object },
+                _ => return Err(Error::usage("give --scene and --object, or --dataset")),
+            };
+            let config = app::label::Config { target, out, format, decode: decode.config()? };
             if let Some(n) = threads {
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(n.max(1))
                     .build_global()
                     .map_err(|e| Error::usage(e.to_string()))?;
             }
-            let (arms, opts, grid) = (decode.arms()?, decode.tol.options()?, decode.grid()?);
-            match dataset {
-                Some(d) => {
-                    crate::batch::label_dataset(&d, &split, shard.as_deref(), &out, decode.up, &arms, &opts, &grid)
-                }
-                None => crate::batch::label_one(
-                    scene.as_deref().unwrap(),
-                    object.as_deref().unwrap(),
-                    &out,
-                    decode.up,
-                    &arms,
-                    &opts,
-                    &grid,
-                ),
-            }
+            app::label::run(&config)
         }
-        Command::Plan { scene, object, candidate, out, decode } => crate::batch::plan(
-            &scene,
-            &object,
-            candidate,
-            &out,
-            decode.up,
-            &decode.arms()?,
-            &decode.tol.options()?,
-            &decode.grid()?,
-        ),
-        Command::Stats { dir, json } => crate::batch::stats(&dir, json),
-        Command::Merge { dir, dataset, split } => crate::batch::merge(&dir, &dataset, &split),
-        Command::ArmConfigs { dataset, split, seed, samples, keep, out } => {
-            crate::batch::choose_arm_configs(&dataset, &split, seed, samples, keep, &out)
+        Command::Plan { scene, object, candidate, out, decode } => {
+            app::plan::run(&app::plan::Config { scene, object, candidate, out, decode: decode.config()? })
+        }
+        Command::Stats { dir, json } => app::stats::run(&app::stats::Config { dir, json }),
+        Command::Merge { dir, dataset, split, format } => {
+            app::merge::run(&app::merge::Config { dir, dataset, split, format })
+        }
+        Command::ArmConfigs { dataset, split, seed, samples, keep, up, out } => {
+            app::arm_configs::run(&app::arm_configs::Config { dataset, split, seed, samples, keep, up, out })
         }
     }
 }
 
-fn parse_floats(s: &str, what: &str) -> Result<Vec<f64>> {
-    s.split(',')
-        .map(|t| {
-            let t = t.trim();
-            match t.parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(v),
-                _ => Err(Error::usage(format!("{what}: '{t}' is not a finite number"))),
-            }
-        })
-        .collect()
-}
-
-fn check_q(robot: &Robot, q: &[f64], what: &str) -> Result<()> {
-    if q.len() != robot.kin.dof() {
-        let names: Vec<_> = robot.kin.joints().iter().map(|j| j.name.as_str()).collect();
-        return Err(Error::usage(format!(
-            "{what}: {} values given, the chain has {} joints ({})",
-            q.len(),
-            robot.kin.dof(),
-            names.join(", ")
-        )));
-    }
-    Ok(())
-}
-
-fn load(args: &RobotArgs, tip: Option<&str>) -> Result<Robot> {
-    let (robot, warnings) = load_robot(&args.source(tip))?;
-    for w in warnings {
-        eprintln!("warning: {w}");
-    }
-    Ok(robot)
-}
-
-fn robot_command(cmd: RobotCommand) -> Result<i32> {
-    match cmd {
-        RobotCommand::Info { robot, tip, json } => {
-            let r = load(&robot, tip.as_deref())?;
-            let info = robot_info(&r);
-            if json {
-                println!("{}", serde_json::to_string_pretty(&info).expect("json"));
-            } else {
-                print_info(&r);
-            }
-            Ok(0)
-        }
+fn robot_config(cmd: RobotCommand) -> Result<app::robot::Config> {
+    Ok(match cmd {
+        RobotCommand::Info { robot, tip, json } => app::robot::Config::Info { source: robot.source(tip.as_deref()), json },
         RobotCommand::Fk { robot, q, q_file, frame, tip, json } => {
-            let r = load(&robot, tip.as_deref())?;
-            let configs: Vec<(String, Vec<f64>)> = match (q, q_file) {
+            let configs = match (q, q_file) {
                 (Some(q), _) => vec![("--q".to_string(), parse_floats(&q, "--q")?)],
                 (None, Some(f)) => {
                     let text = std::fs::read_to_string(&f).map_err(|e| Error::io(&f, e))?;
@@ -513,58 +457,24 @@ fn robot_command(cmd: RobotCommand) -> Result<i32> {
                             continue;
                         }
                         let what = format!("{}: line {}", f.display(), i + 1);
-                        out.push((what.clone(), parse_floats(line, &what)?));
+                        let q = parse_floats(line, "q")
+                            .map_err(|e| Error::invalid(&f, format!("line {}", i + 1), e.to_string()))?;
+                        out.push((what, q));
                     }
                     out
                 }
-                (None, None) => unreachable!("clap requires --q or --q-file"),
+                (None, None) => return Err(Error::usage("give --q or --q-file")),
             };
-            let frame_name = frame.unwrap_or_else(|| r.kin.tip_name().to_string());
-            let fi = r.kin.frame_index(&frame_name).ok_or_else(|| {
-                Error::usage(format!("--frame '{frame_name}' is not a link below base '{}'", r.kin.base_name()))
-            })?;
-            for (what, q) in &configs {
-                check_q(&r, q, what)?;
-                if !r.kin.within_limits(q) {
-                    eprintln!("warning: {what}: configuration is outside the joint limits");
-                }
-                let t = r.kin.fk_all(q)[fi];
-                let tr = t.translation.vector;
-                if json {
-                    let o = json!({
-                        "frame": frame_name,
-                        "q": q,
-                        "matrix": matrix_row_major(&t),
-                        "translation": [tr.x, tr.y, tr.z],
-                        "quaternion_xyzw": quat_xyzw(&t),
-                    });
-                    println!("{o}");
-                } else {
-                    let qq = quat_xyzw(&t);
-                    println!(
-                        "{frame_name}: xyz = [{:.6}, {:.6}, {:.6}]  quat xyzw = [{:.6}, {:.6}, {:.6}, {:.6}]",
-                        tr.x, tr.y, tr.z, qq[0], qq[1], qq[2], qq[3]
-                    );
-                }
-            }
-            Ok(0)
+            app::robot::Config::Fk { source: robot.source(tip.as_deref()), configs, frame, json }
         }
         RobotCommand::Ik { robot, target, frame, seed_q, restarts, seed, tol_pos, tol_rot, max_iters, json } => {
-            let r = load(&robot, frame.as_deref())?;
             let v = parse_floats(&target, "--target")?;
             if v.len() != 7 {
                 return Err(Error::usage(format!("--target: expected x,y,z,qx,qy,qz,qw (7 values), got {}", v.len())));
             }
-            let goal = pose_from_xyz_quat([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]])
+            let target = pose_from_xyz_quat([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]])
                 .ok_or_else(|| Error::usage("--target: the quaternion must be non-zero"))?;
-            let start = match seed_q {
-                Some(s) => {
-                    let q = parse_floats(&s, "--seed-q")?;
-                    check_q(&r, &q, "--seed-q")?;
-                    q
-                }
-                None => r.home.clone(),
-            };
+            let seed_q = seed_q.map(|s| parse_floats(&s, "--seed-q")).transpose()?;
             for (name, v) in [("--tol-pos", tol_pos), ("--tol-rot", tol_rot)] {
                 if !(v.is_finite() && v > 0.0) {
                     return Err(Error::usage(format!("{name} must be a positive number")));
@@ -578,178 +488,20 @@ fn robot_command(cmd: RobotCommand) -> Result<i32> {
                 seed,
                 ..Default::default()
             };
-            let t0 = std::time::Instant::now();
-            let sol = solve_with_restarts(&r.kin, &goal, &start, &opts);
-            let dt = t0.elapsed();
-            let reached = r.kin.fk_tip(&sol.q);
-            let (pe, re) = pose_distance(&reached, &goal);
-            if json {
-                let o = json!({
-                    "frame": r.kin.tip_name(),
-                    "converged": sol.converged,
-                    "q": sol.q,
-                    "joints": r.kin.joints().iter().map(|j| j.name.clone()).collect::<Vec<_>>(),
-                    "position_error": pe,
-                    "rotation_error": re,
-                    "iterations": sol.iterations,
-                    "attempts": sol.attempts,
-                    "seed": seed,
-                    "time_us": dt.as_secs_f64() * 1e6,
-                });
-                println!("{o}");
-            } else {
-                let qs: Vec<String> = sol.q.iter().map(|v| format!("{v:.6}")).collect();
-                if sol.converged {
-                    println!("converged: q = {}", qs.join(","));
-                } else {
-                    println!("no solution within tolerance; best q = {}", qs.join(","));
-                }
-                println!(
-                    "residual: {:.3e} m, {:.3e} rad; {} iterations over {} attempts (seed {seed}); {:.0} us",
-                    pe,
-                    re,
-                    sol.iterations,
-                    sol.attempts,
-                    dt.as_secs_f64() * 1e6
-                );
-            }
-            Ok(if sol.converged { 0 } else { 3 })
+            app::robot::Config::Ik { source: robot.source(frame.as_deref()), target, seed_q, opts, json }
         }
-        RobotCommand::Urdf { base_height } => {
-            panda::check_mount_height(base_height)?;
-            print!("{}", panda::urdf(base_height));
-            Ok(0)
-        }
-    }
-}
-
-fn robot_info(r: &Robot) -> serde_json::Value {
-    let kin = &r.kin;
-    let frames: Vec<_> = kin.frame_names().collect();
-    let shapes: Vec<_> = r
-        .collision
-        .frames
-        .iter()
-        .enumerate()
-        .flat_map(|(i, shapes)| {
-            let frame = frames[i];
-            shapes.iter().map(move |s| {
-                let t = s.origin.translation.vector;
-                let mut o = json!({"frame": frame, "shape": s.shape.kind(), "origin_xyz": [t.x, t.y, t.z], "origin_quaternion_xyzw": quat_xyzw(&s.origin)});
-                match &s.shape {
-                    mpao::geometry::Shape::Sphere { radius } => o["radius"] = json!(radius),
-                    mpao::geometry::Shape::Capsule { a, b, radius } => {
-                        o["radius"] = json!(radius);
-                        o["a"] = json!([a.x, a.y, a.z]);
-                        o["b"] = json!([b.x, b.y, b.z]);
-                    }
-                    mpao::geometry::Shape::Cuboid { half_extents: h } => o["half_extents"] = json!([h.x, h.y, h.z]),
-                    mpao::geometry::Shape::Cylinder { radius, half_length } => {
-                        o["radius"] = json!(radius);
-                        o["length"] = json!(2.0 * half_length);
-                    }
-                    mpao::geometry::Shape::Mesh { mesh, source } => {
-                        o["file"] = json!(source);
-                        o["triangles"] = json!(mesh.num_triangles());
-                    }
-                }
-                o
-            })
-        })
-        .collect();
-    json!({
-        "name": r.model.name,
-        "base": kin.base_name(),
-        "tip": kin.tip_name(),
-        "dof": kin.dof(),
-        "joints": kin.joints().iter().map(|j| json!({"name": j.name, "type": j.kind.name(), "lower": j.lower, "upper": j.upper})).collect::<Vec<_>>(),
-        "home": r.home,
-        "links": r.model.links.iter().map(|l| l.name.clone()).collect::<Vec<_>>(),
-        "frames": frames,
-        "collision_shapes": shapes,
-        "self_collision_pairs": r.collision.self_pairs.len(),
-        "excluded_pairs": r.collision.excluded.iter().map(|e| json!([frames[e.a], frames[e.b], e.reason])).collect::<Vec<_>>(),
+        RobotCommand::Urdf { base_height } => app::robot::Config::Urdf { base_height },
     })
 }
 
-fn print_info(r: &Robot) {
-    let kin = &r.kin;
-    println!("robot '{}': chain {} -> {}, {} joints", r.model.name, kin.base_name(), kin.tip_name(), kin.dof());
-    println!("{:<4} {:<24} {:<11} {:>10} {:>10}", "#", "joint", "type", "lower", "upper");
-    for (i, j) in kin.joints().iter().enumerate() {
-        println!("{:<4} {:<24} {:<11} {:>10.4} {:>10.4}", i, j.name, j.kind.name(), j.lower, j.upper);
-    }
-    let home: Vec<String> = r.home.iter().map(|v| format!("{v:.4}")).collect();
-    println!("home: {}", home.join(","));
-    println!("frames ({}): {}", kin.frame_names().count(), kin.frame_names().collect::<Vec<_>>().join(", "));
-    let frames: Vec<_> = kin.frame_names().collect();
-    println!("collision shapes: {}", r.collision.num_shapes());
-    for (i, shapes) in r.collision.frames.iter().enumerate() {
-        if !shapes.is_empty() {
-            let kinds: Vec<_> = shapes.iter().map(|s| s.shape.kind()).collect();
-            println!("  {:<22} {}", frames[i], kinds.join(", "));
-        }
-    }
-    println!("self-collision: {} pairs checked, {} excluded", r.collision.self_pairs.len(), r.collision.excluded.len());
-    for e in &r.collision.excluded {
-        println!("  {:<22} {:<22} {}", frames[e.a], frames[e.b], e.reason);
-    }
-}
-
-fn check(
-    scene_path: &std::path::Path,
-    object_path: &std::path::Path,
-    up: mpao::io::scene_mesh::Up,
-    json: bool,
-) -> Result<i32> {
-    use mpao::quality::{Verdict, check_object, overall};
-    let obj = mpao::io::object::load_object(object_path)?;
-    let (scene, rep) = mpao::io::scene_mesh::load_scene(scene_path, up)?;
-    let static_scene = scene.without_part(&obj).map_err(|e| Error::invalid(scene_path, "mesh", e))?;
-    let checks = check_object(&obj, &scene, &static_scene);
-    let verdict = overall(&checks);
-    if json {
-        let o = json!({
-            "object": obj.id,
-            "scene": scene_path.display().to_string(),
-            "verdict": verdict,
-            "degenerate_triangles_dropped": rep.degenerate_triangles_dropped,
-            "checks": checks,
-        });
-        println!("{}", serde_json::to_string_pretty(&o).expect("json"));
-    } else {
-        println!("{} ({}, {}) in {}", obj.id, obj.category.name(), obj.articulation.name(), scene_path.display());
-        println!("{:<20} {:>10} {:<8} {:<7} {:<34} {}", "check", "value", "unit", "verdict", "threshold", "detail");
-        for c in &checks {
-            let v = match c.verdict {
-                Verdict::Pass => "pass",
-                Verdict::Warn => "WARN",
-                Verdict::Fail => "FAIL",
-            };
-            println!("{:<20} {:>10.4} {:<8} {:<7} {:<34} {}", c.name, c.value, c.unit, v, c.threshold, c.detail);
-        }
-        println!("overall: {verdict:?}");
-    }
-    Ok(if verdict == Verdict::Fail { 4 } else { 0 })
-}
-
-fn generate(out: &std::path::Path, scenes: usize, seed: u64) -> Result<i32> {
-    if scenes == 0 {
-        return Err(Error::usage("--scenes must be at least 1"));
-    }
-    let generated: Vec<_> = (0..scenes).map(|i| mpao::generate::generate_scene(seed, i)).collect();
-    let m =
-        mpao::io::dataset::write_dataset(out, &generated, &format!("mpao generate --scenes {scenes} --seed {seed}"))?;
-    let mut counts = std::collections::BTreeMap::new();
-    for s in &generated {
-        for o in &s.objects {
-            *counts.entry(o.articulation.family()).or_insert(0usize) += 1;
-        }
-    }
-    let total: usize = counts.values().sum();
-    println!("wrote {} scenes ({} objects) to {} (seed {seed})", m.scenes.len(), total, out.display());
-    for (k, v) in counts {
-        println!("  {k:<16} {v}");
-    }
-    Ok(0)
+fn parse_floats(s: &str, what: &str) -> Result<Vec<f64>> {
+    s.split(',')
+        .map(|t| {
+            let t = t.trim();
+            match t.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(Error::usage(format!("{what}: '{t}' is not a finite number"))),
+            }
+        })
+        .collect()
 }

@@ -13,6 +13,11 @@ pub enum Error {
     #[error("{}: {what}: {msg}", path.display())]
     Invalid { path: PathBuf, what: String, msg: String },
 
+    /// Geometry that cannot be used, found where no file is known (e.g. a mesh built in
+    /// memory); `in_file` names the file once a caller knows it.
+    #[error("{what}: {msg}")]
+    Geometry { what: String, msg: String },
+
     /// A request that does not fit the loaded data (unknown frame, wrong joint count, ...).
     #[error("{0}")]
     Usage(String),
@@ -25,6 +30,18 @@ impl Error {
 
     pub fn invalid(path: impl AsRef<Path>, what: impl Into<String>, msg: impl Into<String>) -> Self {
         Error::Invalid { path: path.as_ref().to_path_buf(), what: what.into(), msg: msg.into() }
+    }
+
+    pub fn geometry(what: impl Into<String>, msg: impl Into<String>) -> Self {
+        Error::Geometry { what: what.into(), msg: msg.into() }
+    }
+
+    /// A `Geometry` error becomes `Invalid` naming `path`; other errors are kept.
+    pub fn in_file(self, path: impl AsRef<Path>) -> Self {
+        match self {
+            Error::Geometry { what, msg } => Error::Invalid { path: path.as_ref().to_path_buf(), what, msg },
+            e => e,
+        }
     }
 
     pub fn usage(msg: impl Into<String>) -> Self {

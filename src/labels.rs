@@ -3,7 +3,7 @@
 //! deterministically, so labels do not depend on the thread count.
 
 use crate::candidates::{CandidateIndex, GridSpec};
-use crate::feasibility::{Checker, Failure, Outcome};
+use crate::feasibility::{Checker, FailureReason, Outcome, SUCCESS};
 use crate::robot::ik::IkWorkspace;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -49,11 +49,10 @@ pub struct LabelFile {
 }
 
 pub fn counts(outcomes: &[Outcome]) -> BTreeMap<String, usize> {
-    let mut m: BTreeMap<String, usize> = Failure::REASONS.iter().map(|r| (r.to_string(), 0)).collect();
-    m.insert("success".into(), 0);
+    let mut m: BTreeMap<String, usize> = FailureReason::ALL.iter().map(|r| (r.name().to_string(), 0)).collect();
+    m.insert(SUCCESS.into(), 0);
     for o in outcomes {
-        let k = o.failure.as_ref().map(|f| f.reason()).unwrap_or("success");
-        *m.entry(k.to_string()).or_default() += 1;
+        *m.entry(o.reason_name().to_string()).or_default() += 1;
     }
     m
 }
@@ -82,7 +81,7 @@ pub fn label_file(checker: &Checker, outcomes: Vec<Outcome>, seconds: f64) -> La
         family: checker.obj.articulation.family().into(),
         grid: checker.grid.clone(),
         arm_configs: checker.arms.to_vec(),
-        successes: counts["success"],
+        successes: counts[SUCCESS],
         counts,
         seconds,
         candidates,

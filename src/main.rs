@@ -1,4 +1,4 @@
-mod batch;
+mod app;
 mod cli;
 
 use clap::Parser;

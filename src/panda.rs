@@ -31,6 +31,9 @@ pub const SRDF: &str = include_str!("../assets/robots/panda/panda.srdf");
 /// the floor is not a collision.
 pub const COLUMN_RADIUS: f64 = 0.1;
 pub const COLUMN_FLOOR_GAP: f64 = 0.02;
+/// Height of the top of link1's collision capsule above the mount (m): the arm is there in
+/// every configuration, so nothing may overhang the column below it.
+pub const LINK1_TOP: f64 = 0.45;
 
 /// Franka's modified-DH table (Craig convention): (a_{i-1}, d_i, alpha_{i-1}) for joints 1..7,
 /// then the flange (d = 0.107).

@@ -4,7 +4,8 @@
 
 use crate::object::articulation::Articulation;
 use crate::object::{ArticulatedObject, ArticulationType};
-use crate::scene::{Scene, part_collider};
+use crate::collide::{Obstacles, part_collider};
+use crate::scene::Scene;
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 

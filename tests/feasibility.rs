@@ -2,7 +2,8 @@
 //! re-check of successful plans, and determinism across thread counts.
 
 use mpao::candidates::{ArmConfigs, GridSpec};
-use mpao::feasibility::{CheckOptions, Checker, Failure, RobotAtHeight, panda_robots};
+use mpao::feasibility::{CheckOptions, Checker, Failure, RobotAtHeight};
+use mpao::io::robot::panda_robots;
 use mpao::generate::builder::MeshBuilder;
 use mpao::labels::label_all;
 use mpao::object::articulation::Articulation;
@@ -16,7 +17,7 @@ use common::drawer;
 
 fn robots() -> &'static [RobotAtHeight] {
     static R: OnceLock<Vec<RobotAtHeight>> = OnceLock::new();
-    R.get_or_init(|| panda_robots(&GridSpec::default()).unwrap())
+    R.get_or_init(|| panda_robots(&GridSpec::default().heights).unwrap())
 }
 
 fn arms() -> Vec<Vec<f64>> {
@@ -61,7 +62,7 @@ fn scene_for(obj: &ArticulatedObject, extra: &[([f64; 3], [f64; 3])]) -> Scene {
 }
 
 fn checker<'a>(obj: &'a ArticulatedObject, scene: &'a Scene, arms: &'a [Vec<f64>], grid: &'a GridSpec) -> Checker<'a> {
-    Checker::new(obj, scene, robots(), arms, grid, CheckOptions::default())
+    Checker::new(obj, scene, robots(), arms, grid, CheckOptions::default()).unwrap()
 }
 
 #[test]
@@ -113,7 +114,7 @@ fn successful_plans_pass_an_independent_recheck() {
                 let poses = kin.fk_all(&q);
                 for (fi, shapes) in rh.shapes.frames.iter().enumerate() {
                     for (origin, shape) in shapes {
-                        let p = mpao::robot::collision::parry_pose(&(plan.base * poses[fi] * origin));
+                        let p = mpao::collide::parry_pose(&(plan.base * poses[fi] * origin));
                         let hit = parry3d::query::intersection_test(
                             &parry3d::math::Pose::IDENTITY,
                             &scene.collision,
@@ -236,4 +237,102 @@ fn labels_do_not_depend_on_threads_or_runs() {
     assert_eq!(one, two);
     assert_eq!(one, again);
     assert_eq!(one.len(), 7040);
+}
+
+/// Parry's own intersection test of two placed shapes, without the checker's culling.
+fn touching(pa: &mpao::math::Pose, a: &dyn parry3d::shape::Shape, pb: &mpao::math::Pose, b: &dyn parry3d::shape::Shape) -> bool {
+    use mpao::collide::parry_pose;
+    parry3d::query::intersection_test(&parry_pose(pa), a, &parry_pose(pb), b).unwrap().intersecting
+}
+
+#[test]
+fn the_culled_state_check_equals_a_brute_force_parry_check() {
+    // Random in-limit states at one base in front of a door (a shelf above the grid gives scene
+    // contacts): the checker's per-state test (bounding-sphere culling, closed-form capsule
+    // pairs, part samples) must report a contact exactly when testing every link pair, every
+    // link against the part and every moving link against the scene with parry does, and of
+    // the first kind in check order (self, part, scene).
+    use mpao::feasibility::ContactKind;
+    use rand::{Rng, SeedableRng};
+    let obj = door();
+    let shelf = ([-1.0, 0.35, 0.95], [1.0, 0.7, 1.0]);
+    let scene = scene_for(&obj, &[shelf]);
+    let (arms, grid) = (arms(), GridSpec::default());
+    let c = checker(&obj, &scene, &arms, &grid);
+    let art = Articulation::new(&obj);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut seen = std::collections::HashMap::new();
+    for k in 0..3000 {
+        let h = k % grid.heights.len();
+        let rh = &robots()[h];
+        let base = grid.base_pose(&obj, rng.random_range(0..3), rng.random_range(4..12));
+        let q = mpao::robot::ik::random_configuration(&rh.robot.kin, &mut rng);
+        let opening: f64 = rng.random_range(0.0..1.0);
+        let fast = c.state_contact(h, &base, &q, opening).map(|ct| ct.kind);
+
+        let poses: Vec<_> = rh.robot.kin.fk_all(&q).iter().map(|p| base * p).collect();
+        let frames = &rh.shapes.frames;
+        let self_hit = rh.robot.collision.self_pairs.iter().any(|&(a, b)| {
+            frames[a].iter().any(|(oa, sa)| {
+                frames[b].iter().any(|(ob, sb)| touching(&(poses[a] * oa), sa.as_ref(), &(poses[b] * ob), sb.as_ref()))
+            })
+        });
+        // The checker tests the part at the nearest of its 64 precomputed openings.
+        let (pp, ps) = mpao::collide::part_collider(&art, (opening * 64.0).round() / 64.0, 0.0);
+        let part_hit = frames.iter().enumerate().any(|(fi, shapes)| {
+            shapes.iter().any(|(o, s)| touching(&pp, ps.as_ref(), &(poses[fi] * o), s.as_ref()))
+        });
+        let scene_hit = frames.iter().enumerate().filter(|(fi, _)| !rh.robot.fixed[*fi]).any(|(fi, shapes)| {
+            shapes.iter().any(|(o, s)| touching(&mpao::math::Pose::identity(), &scene.collision, &(poses[fi] * o), s.as_ref()))
+        });
+        let expected = if self_hit {
+            Some(ContactKind::SelfPair)
+        } else if part_hit {
+            Some(ContactKind::Part)
+        } else if scene_hit {
+            Some(ContactKind::Scene)
+        } else {
+            None
+        };
+        assert_eq!(fast, expected, "state {k}: height {h}, q {q:?}, opening {opening}");
+        *seen.entry(expected).or_insert(0) += 1;
+    }
+    for kind in [None, Some(ContactKind::SelfPair), Some(ContactKind::Part), Some(ContactKind::Scene)] {
+        assert!(seen.get(&kind).copied().unwrap_or(0) >= 20, "too few states of {kind:?}: {seen:?}");
+    }
+}
+
+#[test]
+fn a_goal_tolerance_tighter_than_the_ik_fails_goal_error() {
+    // SeqIK stops once within 1e-4 m / 1e-4 rad; with a goal tolerance of 1e-7 the goal stage
+    // must fail exactly the candidates whose last waypoint is further than that from the goal
+    // (measured here from the plan's joints), with those distances.
+    let obj = drawer();
+    let scene = scene_for(&obj, &[]);
+    let (arms, grid) = (arms(), GridSpec::default());
+    let opts = CheckOptions { goal_translation: 1e-7, goal_rotation: 1e-7, ..CheckOptions::default() };
+    let c = Checker::new(&obj, &scene, robots(), &arms, &grid, opts).unwrap();
+    let out = label_all(&c);
+    let goal = *c.waypoints.last().unwrap();
+    let mut goal_errors = 0;
+    for (i, o) in out.iter().enumerate().step_by(3) {
+        if matches!(o.failure, Some(Failure::IkFailed { .. }) | Some(Failure::BaseInCollision { .. })) {
+            continue;
+        }
+        let plan = c.decode_full(i);
+        let kin = &robots()[plan.candidate.height].robot.kin;
+        let reached = plan.base * kin.fk_tip(plan.waypoint_q.last().unwrap());
+        let (dt, dr) = mpao::math::pose_distance(&reached, &goal);
+        assert!(dt <= 1e-4 + 1e-9 && dr <= 1e-4 + 1e-9, "IK converged: {dt} m, {dr} rad");
+        match &o.failure {
+            Some(Failure::GoalError { translation, rotation }) => {
+                assert!(dt > 1e-7 || dr > 1e-7, "candidate {i} is within the goal tolerance");
+                assert!((translation - dt).abs() < 1e-12 && (rotation - dr).abs() < 1e-12);
+                assert_eq!(o.progress, 0.5);
+                goal_errors += 1;
+            }
+            _ => assert!(dt <= 1e-7 && dr <= 1e-7, "candidate {i}: {dt} m, {dr} rad but {:?}", o.failure),
+        }
+    }
+    assert!(goal_errors > 20, "{goal_errors} goal errors");
 }

@@ -1,50 +1,18 @@
 //! Against a real third-party description: franka_description's `panda.urdf` with its STL
-//! collision meshes, as packaged in `example-robot-data` on PyPI. The test fetches that wheel
-//! itself (pip, the package registry) into the target directory once.
+//! collision meshes and COLLADA visuals, as packaged in `example-robot-data` on PyPI. The test
+//! fetches that wheel itself (pip, the package registry) into the target directory once.
+
+mod common;
+use common::example_robot_data as share_dir;
 
 use mpao::geometry::Shape;
 use mpao::io::robot::{RobotSource, load_robot};
-use mpao::io::urdf::{LoadOptions, PackagePath, load_urdf_file};
 use mpao::math::Pose;
 use mpao::robot::Robot;
 use mpao::robot::ik::random_configuration;
 use nalgebra::{Point3, Vector3};
 use rand::SeedableRng;
-use std::path::PathBuf;
 use std::process::Command;
-
-const WHEEL: &str = "example-robot-data==6.0.0";
-
-/// `.../share` holding the package `example-robot-data/robots/panda_description`.
-fn share_dir() -> PathBuf {
-    // Tests run in parallel: one fetch at a time.
-    static FETCH: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    let _guard = FETCH.lock().unwrap_or_else(|e| e.into_inner());
-    let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("example-robot-data-6.0.0");
-    let share = root.join("cmeel.prefix/share");
-    let urdf = share.join("example-robot-data/robots/panda_description/urdf/panda.urdf");
-    if urdf.is_file() {
-        return share;
-    }
-    std::fs::create_dir_all(&root).unwrap();
-    let dl = Command::new("python3")
-        .args(["-m", "pip", "download", "--no-deps", "-q", "-d"])
-        .arg(&root)
-        .arg(WHEEL)
-        .status()
-        .expect("python3 -m pip must be available to fetch the third-party URDF");
-    assert!(dl.success(), "pip download {WHEEL} failed");
-    let wheel = std::fs::read_dir(&root)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .find(|p| p.extension().is_some_and(|e| e == "whl"))
-        .expect("wheel downloaded");
-    let script = "import sys, zipfile\nz = zipfile.ZipFile(sys.argv[1])\nz.extractall(sys.argv[2], [n for n in z.namelist() if 'panda_description' in n])";
-    let ok = Command::new("python3").args(["-c", script]).arg(&wheel).arg(&root).status().unwrap();
-    assert!(ok.success() && urdf.is_file(), "could not unpack {}", wheel.display());
-    share
-}
 
 fn franka() -> (Robot, Vec<String>) {
     let share = share_dir();
@@ -72,8 +40,15 @@ fn franka_description_loads_with_stl_collision_meshes() {
             "{l} has no STL collision mesh"
         );
     }
-    // Its visual meshes are COLLADA, which are skipped with a warning rather than an error.
-    assert!(warnings.iter().any(|w| w.contains(".dae") && w.contains("skipped")), "{warnings:?}");
+    // Its visual meshes are COLLADA: read too, with their triangles.
+    assert!(warnings.is_empty(), "{warnings:?}");
+    for l in ["panda_link0", "panda_link4", "panda_hand"] {
+        let link = &r.model.links[r.model.link_index(l).unwrap()];
+        assert!(
+            link.visuals.iter().any(|v| matches!(&v.shape, Shape::Mesh { mesh, source } if source.ends_with(".dae") && mesh.num_triangles() > 100)),
+            "{l} has no COLLADA visual mesh"
+        );
+    }
     // Joint limits as published.
     let lims: Vec<_> = r.kin.joints().iter().map(|j| (j.lower, j.upper)).collect();
     assert_eq!(lims, mpao::panda::LIMITS.to_vec());
@@ -163,9 +138,28 @@ fn segment_distance(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
 
 #[test]
 fn package_path_can_come_from_ros_package_path() {
+    // A copy of the URDF outside the package tree: only ROS_PACKAGE_PATH leads to its meshes.
     let share = share_dir();
-    let urdf = share.join("example-robot-data/robots/panda_description/urdf/panda.urdf");
-    let opts = LoadOptions { package_path: PackagePath::new(&[], Some(share.to_str().unwrap())), visual_meshes: false };
-    let m = load_urdf_file(&urdf, &opts).unwrap().model;
-    assert!(m.link_index("panda_rightfinger").is_some());
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = dir.path().join("panda.urdf");
+    std::fs::copy(share.join("example-robot-data/robots/panda_description/urdf/panda.urdf"), &urdf).unwrap();
+    let info = |env: Option<&std::path::Path>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_mpao"));
+        c.args(["robot", "info", "--json", "--urdf"]).arg(&urdf).env_remove("ROS_PACKAGE_PATH");
+        if let Some(e) = env {
+            c.env("ROS_PACKAGE_PATH", format!("/nonexistent:{}", e.display()));
+        }
+        c.output().unwrap()
+    };
+    let without = info(None);
+    assert_eq!(without.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&without.stderr).contains("not found"), "{}", String::from_utf8_lossy(&without.stderr));
+    let with = info(Some(&share));
+    assert!(with.status.success(), "{}", String::from_utf8_lossy(&with.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&with.stdout).unwrap();
+    let meshes: Vec<&serde_json::Value> =
+        v["collision_shapes"].as_array().unwrap().iter().filter(|s| s["shape"] == "mesh").collect();
+    assert!(meshes.len() >= 8, "{} collision meshes", meshes.len());
+    assert!(meshes.iter().all(|m| m["file"].as_str().unwrap().starts_with(share.to_str().unwrap())
+        && m["triangles"].as_u64().unwrap() > 50));
 }

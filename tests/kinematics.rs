@@ -222,7 +222,7 @@ fn seq_ik_reports_the_first_unreachable_waypoint() {
 
 #[test]
 fn ready_pose_is_free_of_self_collision() {
-    use mpao::robot::collision::ParryModel;
+    use mpao::collide::ParryModel;
     let r = panda(0.5);
     let pm = ParryModel::new(&r.collision);
     let hits = pm.self_collisions(&r.collision, &r.kin.fk_all(&r.home));

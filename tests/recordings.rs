@@ -3,7 +3,8 @@
 //! entities and values back, `rrd compare --unordered` for determinism.
 
 use mpao::candidates::{ArmConfigs, GridSpec};
-use mpao::feasibility::{CheckOptions, Checker, panda_robots};
+use mpao::feasibility::{CheckOptions, Checker};
+use mpao::io::robot::panda_robots;
 use mpao::generate::builder::MeshBuilder;
 use mpao::io::dataset::obj_text;
 use mpao::io::object::to_file;
@@ -93,11 +94,11 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
     let (_, _, obj) = fixture(&free, None);
     // A feasible candidate in the free scene, then a shelf across that arm.
     let grid = GridSpec::default();
-    let robots = panda_robots(&grid).unwrap();
+    let robots = panda_robots(&grid.heights).unwrap();
     let arms = ArmConfigs::embedded().configs;
     let scene = mpao::io::scene_mesh::load_scene(&free.join("scene.obj"), mpao::io::scene_mesh::Up::Z).unwrap().0;
     let stat = scene.without_part(&obj).unwrap();
-    let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::default());
+    let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::default()).unwrap();
     let i = label_all(&c).iter().position(|o| o.success).unwrap();
     let base_y = grid.base_pose(&obj, grid.unpack(10, i).row, grid.unpack(10, i).col).translation.y;
     let blocked = dir.path().join("blocked");
@@ -244,7 +245,21 @@ fn failures_batch_writes_recordings_and_an_index() {
         assert!(md.contains(v["object"].as_str().unwrap()));
         assert!(!v["cases"].as_array().unwrap().is_empty());
     }
-    // Resumable: a second run reuses what is there.
+    // Resumable: a second run reuses every finished object (its recording untouched) and
+    // redoes one whose recording is gone.
+    let files: Vec<std::path::PathBuf> = objs.iter().map(|v| out.join(v["file"].as_str().unwrap())).collect();
+    let stamp = |f: &Path| std::fs::metadata(f).unwrap().modified().unwrap();
+    let before: Vec<_> = files.iter().map(|f| stamp(f)).collect();
+    std::fs::remove_file(&files[0]).unwrap();
     let o = mpao(&["failures", "--dataset", ds.to_str().unwrap(), "--split", "test", "--out", out.to_str().unwrap()]);
     assert!(o.status.success());
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        said.contains(&format!("{} objects reviewed ({} already done, reused)", objs.len(), objs.len() - 1)),
+        "{said}"
+    );
+    assert!(files[0].is_file(), "the missing recording is written again");
+    for (f, t) in files.iter().zip(&before).skip(1) {
+        assert_eq!(stamp(f), *t, "{} was rewritten", f.display());
+    }
 }

@@ -158,10 +158,40 @@ fn loads_package_meshes_mimics_and_chain() {
 
 #[test]
 fn ros_package_path_is_searched() {
-    let (dir, urdf) = fixture();
+    // The URDF lies outside its package, so only the search path can find the meshes.
+    let (dir, in_pkg) = fixture();
+    let urdf = dir.path().join("elsewhere/demo.urdf");
+    std::fs::create_dir_all(urdf.parent().unwrap()).unwrap();
+    std::fs::copy(&in_pkg, &urdf).unwrap();
+    let none = LoadOptions { package_path: PackagePath::new(&[], None), visual_meshes: false };
+    let e = load_urdf_file(&urdf, &none).expect_err("no search path: the package is not found").to_string();
+    assert!(e.contains("package 'demo_robot' not found"), "{e}");
+    // ROS_PACKAGE_PATH syntax: ':'-separated, entries that do not exist are passed over.
     let env = format!("/nonexistent:{}", dir.path().join("ws/src").display());
     let o = LoadOptions { package_path: PackagePath::new(&[], Some(&env)), visual_meshes: false };
-    load_urdf_file(&urdf, &o).unwrap();
+    let m = load_urdf_file(&urdf, &o).unwrap().model;
+    let base = &m.links[m.link_index("base").unwrap()];
+    match &base.collisions[0].shape {
+        Shape::Mesh { mesh, source } => {
+            assert_eq!(mesh.num_triangles(), 12);
+            assert!(source.contains("ws/src/demo_robot/meshes/base.stl"), "{source}");
+        }
+        s => panic!("expected the STL mesh, got {s:?}"),
+    }
+}
+
+#[test]
+fn the_robot_knows_its_fixed_and_gripper_frames() {
+    let (dir, urdf) = fixture();
+    let loaded = load_urdf_file(&urdf, &opts(&[dir.path().join("ws")])).unwrap();
+    let r = Robot::new(loaded.model, None, None, None, &|_| None).unwrap();
+    let frames: Vec<&str> = r.kin.frame_names().collect();
+    let pick = |flags: &[bool]| -> Vec<&str> { frames.iter().zip(flags).filter(|(_, f)| **f).map(|(n, _)| *n).collect() };
+    assert_eq!(pick(&r.fixed), ["base"], "only the base frame never moves");
+    let mut gripper = pick(&r.gripper);
+    gripper.sort();
+    assert_eq!(gripper, ["finger_l", "finger_r"], "frames moved by joints off the chain");
+    assert!(r.footprint.is_none(), "a URDF robot stands on no column");
 }
 
 /// Loads `text` as a URDF in the fixture's package and returns the error message.

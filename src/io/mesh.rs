@@ -1,6 +1,8 @@
-//! Mesh files → `TriMesh`: OBJ (tobj, MTL diffuse colours become vertex colours) and STL
-//! (binary and ASCII, stl_io). Bad input is an error naming the file; degenerate triangles
-//! (repeated or collinear corners) are dropped and counted, since scans contain many.
+//! Mesh files → `TriMesh`: OBJ (tobj, MTL diffuse colours become vertex colours), STL (binary
+//! and ASCII) and COLLADA `.dae` (both through mesh-loader, the loader of urdf-viz/openrr;
+//! COLLADA's unit is applied, material diffuse colours become vertex colours). Bad input is an
+//! error naming the file; degenerate triangles (repeated or collinear corners) are dropped and
+//! counted, since scans contain many.
 
 use crate::error::{Error, Result};
 use crate::geometry::TriMesh;
@@ -12,17 +14,17 @@ pub struct MeshRepairs {
     pub degenerate_triangles_dropped: usize,
 }
 
-/// Loads an OBJ or STL file by extension.
+/// Loads an OBJ, STL or COLLADA file by extension.
 pub fn load_mesh(path: &Path) -> Result<(TriMesh, MeshRepairs)> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let mesh = match ext.as_str() {
         "obj" => load_obj(path)?,
-        "stl" => load_stl(path)?,
+        "stl" | "dae" => load_with_mesh_loader(path, &ext)?,
         other => {
             return Err(Error::invalid(
                 path,
                 "mesh",
-                format!("unsupported mesh format '.{other}' (supported: .obj, .stl)"),
+                format!("unsupported mesh format '.{other}' (supported: .obj, .stl, .dae)"),
             ));
         }
     };
@@ -31,7 +33,7 @@ pub fn load_mesh(path: &Path) -> Result<(TriMesh, MeshRepairs)> {
 
 /// True when `load_mesh` can read files with this path's extension.
 pub fn is_supported(path: &Path) -> bool {
-    matches!(path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(), Some("obj" | "stl"))
+    matches!(path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(), Some("obj" | "stl" | "dae"))
 }
 
 fn load_obj(path: &Path) -> Result<TriMesh> {
@@ -82,19 +84,39 @@ fn load_obj(path: &Path) -> Result<TriMesh> {
     Ok(out)
 }
 
-fn load_stl(path: &Path) -> Result<TriMesh> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut reader = std::io::BufReader::new(file);
-    let stl = stl_io::read_stl(&mut reader).map_err(|e| Error::invalid(path, "stl", format!("malformed STL: {e}")))?;
-    let positions = stl.vertices.iter().map(|v| v.0).collect::<Vec<_>>();
-    let mut triangles = Vec::with_capacity(stl.faces.len());
-    for f in &stl.faces {
-        if f.vertices.iter().any(|&i| i >= positions.len()) {
-            return Err(Error::invalid(path, "stl", "face index out of range"));
+fn load_with_mesh_loader(path: &Path, ext: &str) -> Result<TriMesh> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let loader = mesh_loader::Loader::default();
+    let scene = if ext == "stl" { loader.load_stl_from_slice(&bytes, path) } else { loader.load_collada_from_slice(&bytes, path) }
+        .map_err(|e| Error::invalid(path, ext, format!("malformed {}: {e}", ext.to_ascii_uppercase())))?;
+    let mut out = TriMesh::default();
+    // COLLADA materials are listed one per mesh; colours are kept only when some mesh has one.
+    let per_mesh = scene.materials.len() == scene.meshes.len();
+    let color_of = |i: usize| per_mesh.then(|| scene.materials[i].color.diffuse).flatten();
+    let any_color = (0..scene.meshes.len()).any(|i| color_of(i).is_some() || !scene.meshes[i].colors[0].is_empty());
+    let mut colors: Vec<[u8; 3]> = Vec::new();
+    for (mi, m) in scene.meshes.iter().enumerate() {
+        let base = out.positions.len() as u32;
+        let nv = m.vertices.len();
+        out.positions.extend_from_slice(&m.vertices);
+        if any_color {
+            let mat = color_of(mi).unwrap_or([0.7, 0.7, 0.7, 1.0]);
+            for k in 0..nv {
+                let c = m.colors[0].get(k).copied().unwrap_or(mat);
+                colors.push([c[0], c[1], c[2]].map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8));
+            }
         }
-        triangles.push(f.vertices.map(|i| i as u32));
+        for f in &m.faces {
+            if f.iter().any(|&i| i as usize >= nv) {
+                return Err(Error::invalid(path, format!("mesh '{}'", m.name), "face index out of range"));
+            }
+            out.triangles.push([f[0] + base, f[1] + base, f[2] + base]);
+        }
     }
-    Ok(TriMesh { positions, triangles, vertex_colors: None })
+    if any_color {
+        out.vertex_colors = Some(colors);
+    }
+    Ok(out)
 }
 
 /// Validation for meshes read elsewhere (glTF): the same checks as `load_mesh`.

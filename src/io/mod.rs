@@ -1,6 +1,8 @@
 //! File formats → core structs. Everything here reports bad input as `Error` naming the file.
 
 pub mod dataset;
+pub mod labels;
+pub mod arm_configs;
 pub mod mesh;
 pub mod object;
 pub mod robot;
@@ -20,4 +22,40 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         let _ = std::fs::remove_file(&tmp);
         Error::io(path, e)
     })
+}
+
+/// Checks a file's `format` and `version` fields against what this mpao reads.
+pub fn check_format(path: &Path, format: &str, version: u32, expected: &str, supported: u32) -> Result<()> {
+    if format != expected {
+        return Err(Error::invalid(path, "format", format!("expected \"{expected}\", got \"{format}\"")));
+    }
+    if version != supported {
+        return Err(Error::invalid(
+            path,
+            "version",
+            format!("version {version} is not supported (this mpao reads {supported})"),
+        ));
+    }
+    Ok(())
+}
+
+/// Writes JSON (one line) atomically, creating the parent folder.
+pub fn write_json(path: &Path, v: &impl serde::Serialize) -> Result<()> {
+    create_parent(path)?;
+    let text = serde_json::to_string(v).map_err(|e| Error::invalid(path, "json", e.to_string()))?;
+    write_atomic(path, (text + "\n").as_bytes())
+}
+
+/// Creates the folder a file is about to be written into.
+pub fn create_parent(path: &Path) -> Result<()> {
+    match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(d) => std::fs::create_dir_all(d).map_err(|e| Error::io(d, e)),
+        None => Ok(()),
+    }
+}
+
+/// Reads and parses a JSON file.
+pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    serde_json::from_str(&text).map_err(|e| Error::invalid(path, "json", e.to_string()))
 }

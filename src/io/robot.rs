@@ -4,7 +4,8 @@
 use crate::error::{Error, Result};
 use crate::io::urdf::{LoadOptions, PackagePath, load_urdf_file, parse_srdf_disabled};
 use crate::panda;
-use crate::robot::Robot;
+use crate::feasibility::RobotAtHeight;
+use crate::robot::{Footprint, Robot};
 use std::path::PathBuf;
 
 #[derive(Debug, Clone, Default)]
@@ -33,7 +34,15 @@ pub fn load_robot(src: &RobotSource) -> Result<(Robot, Vec<String>)> {
             }
             let base = src.base_link.as_deref().unwrap_or(panda::BASE_LINK);
             let tip = src.tip.as_deref().unwrap_or(panda::TIP_FRAME);
-            let robot = Robot::new(model, Some(base), Some(tip), Some(panda::READY.to_vec()), &no_held)?;
+            let mut robot = Robot::new(model, Some(base), Some(tip), Some(panda::READY.to_vec()), &no_held)?;
+            // The column is the base only when the chain starts at it.
+            if base == panda::BASE_LINK {
+                robot.footprint = Some(Footprint {
+                    radius: panda::COLUMN_RADIUS,
+                    mount_height: h,
+                    clear_above_mount: panda::LINK1_TOP,
+                });
+            }
             Ok((robot, Vec::new()))
         }
         Some(path) => {
@@ -55,6 +64,34 @@ pub fn load_robot(src: &RobotSource) -> Result<(Robot, Vec<String>)> {
             Ok((robot, loaded.warnings))
         }
     }
+}
+
+/// The robots a candidate grid is decoded with, one per column height: the embedded Panda on
+/// each of `heights`. A URDF robot stands as its file says, so it takes exactly one "height"
+/// (a placeholder for its fixed mount).
+pub fn robots_for_heights(src: &RobotSource, heights: &[f64]) -> Result<Vec<RobotAtHeight>> {
+    if src.urdf.is_some() {
+        if heights.len() != 1 {
+            return Err(Error::usage(format!(
+                "a URDF robot has one fixed mount: give one --heights value, not {}",
+                heights.len()
+            )));
+        }
+        let (robot, _) = load_robot(src)?;
+        return Ok(vec![RobotAtHeight::new(robot)]);
+    }
+    heights
+        .iter()
+        .map(|&h| {
+            let (robot, _) = load_robot(&RobotSource { base_height: Some(h), ..src.clone() })?;
+            Ok(RobotAtHeight::new(robot))
+        })
+        .collect()
+}
+
+/// The embedded Panda at every column height of a grid.
+pub fn panda_robots(heights: &[f64]) -> Result<Vec<RobotAtHeight>> {
+    robots_for_heights(&RobotSource::default(), heights)
 }
 
 fn read_srdf(path: &PathBuf, model: &crate::robot::RobotModel) -> Result<Vec<(String, String, String)>> {

@@ -119,6 +119,6 @@ fn linear_to_srgb(x: f32) -> f32 {
 /// Loads a scene file and builds its collision structure.
 pub fn load_scene(path: &Path, up: Up) -> Result<(crate::scene::Scene, MeshRepairs)> {
     let (mesh, rep) = load_scene_mesh(path, up)?;
-    let scene = crate::scene::Scene::new(mesh).map_err(|e| Error::invalid(path, "mesh", e))?;
+    let scene = crate::scene::Scene::new(mesh).map_err(|e| e.in_file(path))?;
     Ok((scene, rep))
 }

@@ -404,11 +404,11 @@ impl MeshLoader<'_> {
                         return Err(Error::invalid(
                             self.path,
                             format!("{what} mesh"),
-                            format!("'{filename}': only STL and OBJ collision meshes are supported"),
+                            format!("'{filename}': only STL, OBJ and COLLADA collision meshes are supported"),
                         ));
                     }
                     self.warnings.push(format!(
-                        "{}: {what}: visual mesh '{filename}' skipped (only STL and OBJ are read)",
+                        "{}: {what}: visual mesh '{filename}' skipped (only STL, OBJ and COLLADA are read)",
                         self.path.display()
                     ));
                     return Ok(None);

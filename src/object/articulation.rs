@@ -85,7 +85,32 @@ impl Articulation {
         }
     }
 
-    /// Gripper pose on the handle path at opening `s`: w(s).
+    /// Gripper pose on the handle path at opening `s` ∈ [0, 1]: w(s).
+    ///
+    /// A drawer facing −y pulls out along its face normal, so the grasp moves by `s · range`
+    /// towards the robot and keeps its orientation:
+    ///
+    /// ```
+    /// use mpao::object::articulation::Articulation;
+    /// use mpao::object::{ArticulatedObject, ArticulationType, Category, Handle, HandleKind};
+    /// use nalgebra::{Point3, Vector3};
+    /// let drawer = ArticulatedObject {
+    ///     id: "drawer".into(),
+    ///     scene: "doc".into(),
+    ///     category: Category::Drawer,
+    ///     articulation: ArticulationType::Prismatic,
+    ///     face: [[-0.2, 1.0, 0.5], [0.2, 1.0, 0.5], [0.2, 1.0, 0.7], [-0.2, 1.0, 0.7]].map(Point3::from),
+    ///     handle: Handle { point: Point3::new(0.0, 0.96, 0.63), kind: HandleKind::Bar, direction: Some(Vector3::x_axis()), length: 0.2 },
+    ///     axis: None,
+    ///     range: 0.25,
+    ///     thickness: 0.4,
+    /// };
+    /// let art = Articulation::new(&drawer);
+    /// let (w0, w1) = (art.path(0.0), art.path(1.0));
+    /// let moved = w1.translation.vector - w0.translation.vector;
+    /// assert!((moved - Vector3::new(0.0, -0.25, 0.0)).norm() < 1e-12);
+    /// assert!(w0.rotation.angle_to(&w1.rotation) < 1e-12);
+    /// ```
     pub fn path(&self, s: f64) -> Pose {
         self.motion(s) * self.grasp
     }

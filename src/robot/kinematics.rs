@@ -279,6 +279,21 @@ impl Kinematics {
         }
     }
 
+    /// True when frame `i` or one of its ancestors is moved by a joint off the chain (held at a
+    /// fixed value, e.g. a gripper's fingers).
+    pub fn frame_held(&self, mut i: usize) -> bool {
+        loop {
+            let f = &self.frames[i];
+            if matches!(f.motion, Motion::Rotate(_, QRef::Held(_)) | Motion::Slide(_, QRef::Held(_))) {
+                return true;
+            }
+            match f.parent {
+                Some(p) => i = p,
+                None => return false,
+            }
+        }
+    }
+
     /// Poses of every frame (see `frame_names`), written into `out` (resized as needed).
     pub fn fk_all_into(&self, q: &[f64], out: &mut Vec<Pose>) {
         debug_assert_eq!(q.len(), self.dof());
@@ -299,7 +314,20 @@ impl Kinematics {
         out
     }
 
-    /// Pose of the tip frame.
+    /// Pose of the tip frame in the base frame.
+    ///
+    /// The embedded Panda (on its 0.5 m column) at Franka's ready pose holds its TCP in front of
+    /// the column, pointing down:
+    ///
+    /// ```
+    /// use mpao::io::robot::{RobotSource, load_robot};
+    /// let (panda, _) = load_robot(&RobotSource::default()).unwrap();
+    /// let tcp = panda.kin.fk_tip(&mpao::panda::READY);
+    /// let p = tcp.translation.vector;
+    /// assert!((p.x - 0.307).abs() < 1e-3 && p.y.abs() < 1e-9 && (p.z - (0.5 + 0.487)).abs() < 1e-3, "{p:?}");
+    /// let down = tcp.rotation * nalgebra::Vector3::z();
+    /// assert!((down.z + 1.0).abs() < 1e-9, "the gripper points down");
+    /// ```
     #[inline]
     pub fn fk_tip(&self, q: &[f64]) -> Pose {
         let mut t = Pose::identity();

@@ -12,6 +12,19 @@ pub use model::RobotModel;
 use crate::error::{Error, Result};
 use collision::CollisionModel;
 
+/// How a robot stands on the floor, for the base-placement check of plans: rays go up from
+/// the floor at the centre and rim of its footprint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Footprint {
+    /// Radius of the column (m).
+    pub radius: f64,
+    /// Height of the arm's mount above the floor (m).
+    pub mount_height: f64,
+    /// How far above the mount (m) the arm stands in every configuration (the Panda: the top
+    /// of link1, 0.45 m): nothing may hang over the column lower than that.
+    pub clear_above_mount: f64,
+}
+
 /// A robot ready for computation: its description, the chain used for IK, its collision model
 /// and the configuration cold IK starts from.
 #[derive(Debug, Clone)]
@@ -21,6 +34,13 @@ pub struct Robot {
     pub collision: CollisionModel,
     /// Start of cold IK solves (the Panda's "ready" pose, or mid-range for other robots).
     pub home: Vec<f64>,
+    /// Where it stands (None: no column to place, e.g. a URDF whose base is the floor).
+    pub footprint: Option<Footprint>,
+    /// Per kinematic frame (`Kinematics::frame_names`): fixed to the base (never moves with q).
+    pub fixed: Vec<bool>,
+    /// Per kinematic frame: part of the gripper, i.e. moved by a joint off the chain (fingers,
+    /// held open), or below one. Grippers may touch what they grasp.
+    pub gripper: Vec<bool>,
 }
 
 impl Robot {
@@ -52,6 +72,9 @@ impl Robot {
                 .collect(),
         };
         let collision = CollisionModel::new(&model, &kin);
-        Ok(Robot { model, kin, collision, home })
+        let n = kin.frame_names().count();
+        let fixed = (0..n).map(|i| !kin.frame_moves(i)).collect();
+        let gripper = (0..n).map(|i| kin.frame_held(i)).collect();
+        Ok(Robot { model, kin, collision, home, footprint: None, fixed, gripper })
     }
 }

@@ -1,10 +1,9 @@
-//! Rerun recordings of an inspection: the only module that knows Rerun. It takes core results
-//! (scene, object, articulation, quality checks, labels, a decoded plan) and logs them; see the
-//! entity layout in README. Geometry is logged static; what changes along a plan (transforms,
-//! highlight colours, contacts, deviations) is logged on the `step` timeline.
+//! One inspection in a recording: scene, object, articulation, quality checks, heat maps of the
+//! labels and a decoded plan. Geometry is logged static; what changes along a plan
+//! (transforms, highlight colours, contacts, deviations) is logged on the `step` timeline.
 
 use crate::candidates::GridSpec;
-use crate::feasibility::{Outcome, Plan};
+use crate::feasibility::{FailureReason, Outcome, Plan, SUCCESS};
 use crate::geometry::{Shape, TriMesh};
 use crate::math::Pose;
 use crate::object::ArticulatedObject;
@@ -12,7 +11,6 @@ use crate::object::articulation::{Articulation, NUM_WAYPOINTS, PartShape};
 use crate::quality::{Check, Verdict};
 use crate::robot::Robot;
 use rerun::RecordingStream;
-use rerun::blueprint::{Horizontal, Spatial2DView, Spatial3DView, TextDocumentView, TimeSeriesView, Vertical};
 
 pub type RecResult<T> = Result<T, rerun::RecordingStreamError>;
 
@@ -30,23 +28,30 @@ pub struct Inspection<'a> {
     pub plan: Option<(&'a Plan, &'a Robot)>,
     /// (height, arm configuration) whose scores colour the base-grid tiles; None: the plan's.
     pub tiles: Option<(usize, usize)>,
+    /// The path tolerance in use (m, rad), drawn beside the deviations.
+    pub path_tolerance: (f64, f64),
 }
 
-/// Failure classes of the reason map (class id = index + 1; 0 = separator).
-pub const REASON_CLASSES: [(&str, [u8; 3]); 8] = [
-    ("success", [40, 200, 80]),
-    ("base_in_collision", [90, 90, 90]),
-    ("ik_failed", [50, 80, 160]),
-    ("goal_error", [150, 60, 200]),
-    ("deviation", [240, 180, 40]),
-    ("self_collision", [250, 120, 200]),
-    ("scene_collision", [220, 50, 40]),
-    ("part_collision", [240, 110, 20]),
+/// Classes of the reason map (class id = index + 1; 0 = separator): success, then each
+/// failure reason in check order, with its colour.
+pub const REASON_CLASSES: [(Option<FailureReason>, [u8; 3]); 8] = [
+    (None, [40, 200, 80]),
+    (Some(FailureReason::BaseInCollision), [90, 90, 90]),
+    (Some(FailureReason::IkFailed), [50, 80, 160]),
+    (Some(FailureReason::GoalError), [150, 60, 200]),
+    (Some(FailureReason::Deviation), [240, 180, 40]),
+    (Some(FailureReason::SelfCollision), [250, 120, 200]),
+    (Some(FailureReason::SceneCollision), [220, 50, 40]),
+    (Some(FailureReason::PartCollision), [240, 110, 20]),
 ];
 
 fn reason_class(o: &Outcome) -> u8 {
-    let name = o.failure.as_ref().map(|f| f.reason()).unwrap_or("success");
-    REASON_CLASSES.iter().position(|(n, _)| *n == name).map(|i| i as u8 + 1).unwrap_or(0)
+    let r = o.failure.as_ref().map(|f| f.reason());
+    REASON_CLASSES.iter().position(|(c, _)| *c == r).map(|i| i as u8 + 1).unwrap_or(0)
+}
+
+fn class_name(c: Option<FailureReason>) -> &'static str {
+    c.map(FailureReason::name).unwrap_or(SUCCESS)
 }
 
 /// Score of a candidate for maps: 1 for success, else 0.05 + 0.85 × how far it got.
@@ -247,7 +252,7 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
     let ctx: Vec<rerun::datatypes::ClassDescription> = REASON_CLASSES
         .iter()
         .enumerate()
-        .map(|(i, (n, c))| (i as u16 + 1, *n, rerun::datatypes::Rgba32::from_rgb(c[0], c[1], c[2])).into())
+        .map(|(i, (n, c))| (i as u16 + 1, class_name(*n), rerun::datatypes::Rgba32::from_rgb(c[0], c[1], c[2])).into())
         .chain(std::iter::once((0u16, "gap", rerun::datatypes::Rgba32::from_unmultiplied_rgba(0, 0, 0, 0)).into()))
         .collect();
     rec.log_static(e("heatmaps/reasons"), &rerun::AnnotationContext::new(ctx))?;
@@ -372,7 +377,7 @@ fn log_plan(
             .collisions
             .iter()
             .map(|c| {
-                format!("{}: {}{}", c.kind, c.link, c.other.as_ref().map(|o| format!(" / {o}")).unwrap_or_default())
+                format!("{}: {}{}", c.kind.name(), c.link, c.other.as_ref().map(|o| format!(" / {o}")).unwrap_or_default())
             })
             .collect();
         rec.log(
@@ -382,7 +387,8 @@ fn log_plan(
         rec.log(e("world/object/part"), &transform(&(ins.art.motion(st.opening) * part_closed)))?;
         rec.log(e("plots/deviation/translation"), &rerun::Scalars::new([st.translation]))?;
         rec.log(e("plots/deviation/rotation"), &rerun::Scalars::new([st.rotation]))?;
-        rec.log(e("plots/deviation/limit_0.01"), &rerun::Scalars::new([0.01]))?;
+        rec.log(e("plots/deviation/limit_m"), &rerun::Scalars::new([ins.path_tolerance.0]))?;
+        rec.log(e("plots/deviation/limit_rad"), &rerun::Scalars::new([ins.path_tolerance.1]))?;
     }
     rec.log_static(
         e("world/ee_path"),
@@ -490,47 +496,4 @@ fn report(ins: &Inspection) -> String {
         ins.grid.cols
     ));
     s
-}
-
-/// The default layout for one inspection under `prefix` (name it to use it as a tab).
-pub fn layout(prefix: &str, name: &str) -> Horizontal {
-    let e = |s: &str| format!("{prefix}{s}");
-    Horizontal::new([
-        Spatial3DView::new(format!("{name}: 3D")).with_origin(e("world")).into(),
-        Vertical::new([
-            Spatial2DView::new("success (heights × arm configurations)")
-                .with_origin(e("heatmaps"))
-                .with_contents([e("heatmaps/success")])
-                .into(),
-            Spatial2DView::new("failure reasons")
-                .with_origin(e("heatmaps"))
-                .with_contents([e("heatmaps/reasons")])
-                .into(),
-            TimeSeriesView::new("deviation along the plan").with_origin(e("plots")).into(),
-            TextDocumentView::new("report").with_origin(e("report")).into(),
-        ])
-        .into(),
-    ])
-    .with_column_shares([0.62, 0.38])
-}
-
-/// A headless recording to `tmp` with the blueprint embedded, paused on the `step` timeline.
-pub fn open(
-    app: &'static str,
-    id: &str,
-    root: rerun::blueprint::ContainerLike,
-    tmp: &std::path::Path,
-) -> RecResult<RecordingStream> {
-    let bp = rerun::blueprint::Blueprint::new(root).with_auto_views(false).with_time_panel(
-        rerun::blueprint::TimePanel::new()
-            .with_timeline("step")
-            .with_play_state(rerun::blueprint::components::PlayState::Paused),
-    );
-    let rec = rerun::RecordingStreamBuilder::new(app)
-        .recording_id(id.to_string())
-        .send_properties(false)
-        .with_blueprint(bp)
-        .save(tmp)?;
-    rec.set_log_time_enabled(false);
-    Ok(rec)
 }

@@ -1,0 +1,46 @@
+//! `mpao check`: annotation quality checks of one object in its scene (exit 4 when one fails).
+
+use mpao::Result;
+use mpao::io::scene_mesh::Up;
+use serde_json::json;
+use std::path::PathBuf;
+
+pub struct Config {
+    pub scene: PathBuf,
+    pub object: PathBuf,
+    pub up: Up,
+    pub json: bool,
+}
+
+pub fn run(c: &Config) -> Result<i32> {
+    let (scene_path, object_path, up, json) = (&c.scene, &c.object, c.up, c.json);
+    use mpao::quality::{Verdict, check_object, overall};
+    let obj = mpao::io::object::load_object(object_path)?;
+    let (scene, rep) = mpao::io::scene_mesh::load_scene(scene_path, up)?;
+    let static_scene = scene.without_part(&obj).map_err(|e| e.in_file(scene_path))?;
+    let checks = check_object(&obj, &scene, &static_scene);
+    let verdict = overall(&checks);
+    if json {
+        let o = json!({
+            "object": obj.id,
+            "scene": scene_path.display().to_string(),
+            "verdict": verdict,
+            "degenerate_triangles_dropped": rep.degenerate_triangles_dropped,
+            "checks": checks,
+        });
+        println!("{}", serde_json::to_string_pretty(&o).expect("json"));
+    } else {
+        println!("{} ({}, {}) in {}", obj.id, obj.category.name(), obj.articulation.name(), scene_path.display());
+        println!("{:<20} {:>10} {:<8} {:<7} {:<34} {}", "check", "value", "unit", "verdict", "threshold", "detail");
+        for c in &checks {
+            let v = match c.verdict {
+                Verdict::Pass => "pass",
+                Verdict::Warn => "WARN",
+                Verdict::Fail => "FAIL",
+            };
+            println!("{:<20} {:>10.4} {:<8} {:<7} {:<34} {}", c.name, c.value, c.unit, v, c.threshold, c.detail);
+        }
+        println!("overall: {verdict:?}");
+    }
+    Ok(if verdict == Verdict::Fail { 4 } else { 0 })
+}

@@ -1,0 +1,82 @@
+//! `mpao demo`: one object of each articulation type from the embedded dataset (the first with
+//! a feasible candidate, else the first, shown failing), one recording with a tab per type. The
+//! embedded dataset is regenerated in memory (it equals `assets/dataset`, see the tests), so the
+//! demo needs no files.
+
+use super::Decode;
+use super::inspect::{Inspected, best_candidate, inspect_object};
+use mpao::Result;
+use mpao::candidates::GridSpec;
+use mpao::feasibility::CheckOptions;
+use mpao::io::scene_mesh::Up;
+use mpao::object::ArticulatedObject;
+use mpao::record::write_recording;
+use mpao::scene::Scene;
+use std::path::PathBuf;
+use std::time::Instant;
+
+pub struct Config {
+    pub out: PathBuf,
+}
+
+pub fn run(c: &Config) -> Result<i32> {
+    let t = Instant::now();
+    let d = Decode {
+        up: Up::Z,
+        arms: mpao::candidates::ArmConfigs::embedded().configs,
+        opts: CheckOptions::default(),
+        grid: GridSpec::default(),
+    };
+    let robots = d.robots()?;
+    let generated: Vec<_> = (0..mpao::generate::DEFAULT_SCENES)
+        .map(|i| mpao::generate::generate_scene(mpao::generate::DEFAULT_SEED, i))
+        .collect();
+    // One collision structure per scene, shared by its objects.
+    let scenes: Vec<(Scene, &[ArticulatedObject])> =
+        generated.iter().map(|g| Ok((Scene::new(g.mesh.clone())?, g.objects.as_slice()))).collect::<Result<_>>()?;
+    let mut shown: Vec<(String, Inspected)> = Vec::new();
+    for family in ["vertical_hinge", "prismatic", "down_hinge", "up_hinge"] {
+        let mut first: Option<Inspected> = None;
+        let mut chosen = None;
+        'scan: for (sc, objects) in &scenes {
+            for obj in objects.iter().filter(|o| o.articulation.family() == family) {
+                let x = inspect_object(obj.clone(), sc, &robots, &d, &|l| vec![best_candidate(l)])?;
+                if x.plans[0].outcome.success {
+                    chosen = Some(x);
+                    break 'scan;
+                }
+                if first.is_none() {
+                    first = Some(x);
+                }
+            }
+        }
+        if let Some(x) = chosen.or(first) {
+            shown.push((family.to_string(), x));
+        }
+    }
+    let tabs: Vec<_> = shown
+        .iter()
+        .map(|(f, x)| x.tab(0, Some(f.clone()), format!("{f}/"), format!("{f}: {}", x.obj.id), &robots, &d, None))
+        .collect();
+    let size = write_recording(&c.out, "mpao-demo", &tabs)?;
+    println!("{:<16} {:<34} {:>9} {:<18} {:>6}", "type", "object", "candidate", "result", "steps");
+    for (f, x) in &shown {
+        let p = &x.plans[0];
+        println!(
+            "{:<16} {:<34} {:>9} {:<18} {:>6}",
+            f,
+            x.obj.id,
+            p.candidate.index,
+            p.outcome.reason_name(),
+            p.steps.len()
+        );
+    }
+    println!(
+        "wrote {} ({:.1} MiB) in {:.1} s; open it with: rerun {}",
+        c.out.display(),
+        size as f64 / (1 << 20) as f64,
+        t.elapsed().as_secs_f64(),
+        c.out.display()
+    );
+    Ok(0)
+}

@@ -1,0 +1,117 @@
+//! `mpao failures`: failure cases of a dataset split for review — per object a recording of
+//! up to 3 failed candidates nearest to success (or, with no feasible candidate at all, of its
+//! best attempts), and an index in Markdown and JSON. Resumable: objects whose recording and
+//! summary exist are reused.
+
+use super::inspect::{inspect_object, nearest_failures};
+use super::{Decode, SceneCache, non_empty, object_progress};
+use mpao::io::dataset::load_manifest;
+use mpao::io::object::load_object;
+use mpao::io::{write_atomic, write_json};
+use mpao::record::write_recording;
+use mpao::{Error, Result};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+pub struct Config {
+    pub dataset: PathBuf,
+    pub split: String,
+    pub out: PathBuf,
+    pub decode: Decode,
+}
+
+pub fn run(c: &Config) -> Result<i32> {
+    let d = &c.decode;
+    let out = &c.out;
+    let (m, root) = load_manifest(&c.dataset)?;
+    let robots = d.robots()?;
+    let work: Vec<_> = m.split(&c.split).flat_map(|s| s.objects.iter().map(move |o| (s, o))).collect();
+    let work = non_empty(work, &c.split, &c.dataset)?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let bar = object_progress(work.len());
+    let mut index: Vec<serde_json::Value> = Vec::new();
+    let mut errors = Vec::new();
+    let mut scenes = SceneCache::default();
+    let mut reused = 0;
+    for (s, o) in work {
+        let stem = Path::new(o).file_stem().and_then(|x| x.to_str()).unwrap_or("object").to_string();
+        let file = out.join(format!("{stem}.rrd"));
+        let meta = out.join(format!(".{stem}.json"));
+        bar.set_message(stem.clone());
+        if file.is_file()
+            && let Some(v) =
+                std::fs::read_to_string(&meta).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        {
+            index.push(v);
+            reused += 1;
+            bar.inc(1);
+            continue;
+        }
+        let r = (|| -> Result<serde_json::Value> {
+            let sc = scenes.get(&s.name, &root.join(&s.mesh), d.up)?;
+            let obj = load_object(&root.join(o))?;
+            let x = inspect_object(obj, sc, &robots, d, &|l| nearest_failures(l, 3))?;
+            let feasible = x.labels.iter().filter(|l| l.success).count();
+            let tabs: Vec<_> = x
+                .plans
+                .iter()
+                .enumerate()
+                .map(|(k, p)| {
+                    let title =
+                        format!("{} — case {}: candidate {} ({})", x.obj.id, k + 1, p.candidate.index, p.outcome.reason_name());
+                    x.tab(k, Some(format!("case {}", k + 1)), format!("case{}/", k + 1), title, &robots, d, None)
+                })
+                .collect();
+            write_recording(&file, &x.obj.id, &tabs)?;
+            let cases: Vec<serde_json::Value> = x.plans.iter().map(|p| json!({"candidate": p.candidate.index, "reason": p.outcome.failure.as_ref().map(|f| f.reason().name()), "failure": p.outcome.failure, "progress": p.outcome.progress})).collect();
+            let v = json!({"object": x.obj.id, "scene": s.name, "articulation": x.obj.articulation.name(), "feasible_candidates": feasible, "no_feasible_candidate": feasible == 0, "cases": cases, "file": file.file_name().map(|n| n.to_string_lossy().into_owned())});
+            write_atomic(&meta, v.to_string().as_bytes())?;
+            Ok(v)
+        })();
+        match r {
+            Ok(v) => index.push(v),
+            Err(e) => {
+                bar.println(format!("error: {e}"));
+                errors.push(json!({"object": o, "scene": s.name, "error": e.to_string()}));
+            }
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let mut md = String::from(
+        "# Failure cases\n\n| object | type | feasible candidates | case | candidate | reason | progress | file |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for v in &index {
+        for (k, c) in v["cases"].as_array().into_iter().flatten().enumerate() {
+            md.push_str(&format!(
+                "| {} | {} | {} | {} | {} | {} | {:.2} | {} |\n",
+                v["object"].as_str().unwrap_or(""),
+                v["articulation"].as_str().unwrap_or(""),
+                v["feasible_candidates"],
+                k + 1,
+                c["candidate"],
+                c["reason"].as_str().unwrap_or(""),
+                c["progress"].as_f64().unwrap_or(0.0),
+                v["file"].as_str().unwrap_or("")
+            ));
+        }
+    }
+    if !errors.is_empty() {
+        md.push_str("\n## Objects that could not be processed\n\n");
+        for e in &errors {
+            md.push_str(&format!("- {}: {}\n", e["object"].as_str().unwrap_or(""), e["error"].as_str().unwrap_or("")));
+        }
+    }
+    write_atomic(&out.join("index.md"), md.as_bytes())?;
+    write_json(
+        &out.join("index.json"),
+        &json!({"format": "mpao.failures_index", "version": 1, "split": c.split, "objects": index, "errors": errors}),
+    )?;
+    println!(
+        "{} objects reviewed ({reused} already done, reused), {} errors -> {}",
+        index.len(),
+        errors.len(),
+        out.join("index.md").display()
+    );
+    Ok(if errors.is_empty() { 0 } else { 1 })
+}

@@ -1,0 +1,142 @@
+//! `mpao inspect`: a recording of one object — scene, object, quality report, heat maps of all
+//! candidates and an animated plan (the chosen candidate, or the best). Also the shared step of
+//! `demo` and `failures`: label an object and decode the candidates worth showing.
+
+use super::Decode;
+use mpao::feasibility::{Outcome, Plan, RobotAtHeight};
+use mpao::io::object::load_object;
+use mpao::io::scene_mesh::load_scene;
+use mpao::labels::label_all;
+use mpao::object::ArticulatedObject;
+use mpao::object::articulation::Articulation;
+use mpao::quality::Check;
+use mpao::record::{Inspection, Tab, write_recording};
+use mpao::scene::Scene;
+use mpao::{Error, Result};
+use std::path::PathBuf;
+use std::time::Instant;
+
+pub struct Config {
+    pub scene: PathBuf,
+    pub object: PathBuf,
+    /// Candidate to animate (None: the best).
+    pub candidate: Option<usize>,
+    /// (height, arm configuration) whose scores colour the base-grid tiles (None: the plan's).
+    pub tiles: Option<(usize, usize)>,
+    pub out: PathBuf,
+    pub decode: Decode,
+}
+
+/// One object's inspection data: labels, checks and chosen plans, ready to record.
+pub struct Inspected<'a> {
+    pub obj: ArticulatedObject,
+    pub scene: &'a Scene,
+    pub art: Articulation,
+    pub checks: Vec<Check>,
+    pub labels: Vec<Outcome>,
+    pub plans: Vec<Plan>,
+}
+
+impl Inspected<'_> {
+    /// The recording's view of plan `k`.
+    pub fn tab<'b>(
+        &'b self,
+        k: usize,
+        name: Option<String>,
+        prefix: String,
+        title: String,
+        robots: &'b [RobotAtHeight],
+        d: &'b Decode,
+        tiles: Option<(usize, usize)>,
+    ) -> Tab<'b> {
+        let p = &self.plans[k];
+        Tab {
+            name,
+            prefix,
+            inspection: Inspection {
+                title,
+                scene: &self.scene.mesh,
+                obj: &self.obj,
+                art: &self.art,
+                checks: &self.checks,
+                grid: &d.grid,
+                arms: d.arms.len(),
+                labels: &self.labels,
+                plan: Some((p, &robots[p.candidate.height].robot)),
+                tiles,
+                path_tolerance: (d.opts.path_translation, d.opts.path_rotation),
+            },
+        }
+    }
+}
+
+/// Labels an object and decodes the candidates `pick` chooses from the labels.
+pub fn inspect_object<'a>(
+    obj: ArticulatedObject,
+    scene: &'a Scene,
+    robots: &[RobotAtHeight],
+    d: &Decode,
+    pick: &dyn Fn(&[Outcome]) -> Vec<usize>,
+) -> Result<Inspected<'a>> {
+    let stat = scene.without_part(&obj).map_err(|e| Error::usage(format!("{}: {e}", obj.id)))?;
+    let checks = mpao::quality::check_object(&obj, scene, &stat);
+    let checker = d.checker(&obj, &stat, robots)?;
+    let labels = label_all(&checker);
+    let plans = pick(&labels).into_iter().map(|i| checker.decode_full(i)).collect();
+    let art = checker.art.clone();
+    drop(checker);
+    Ok(Inspected { obj, scene, art, checks, labels, plans })
+}
+
+/// The first feasible candidate, else the failure that got furthest.
+pub fn best_candidate(labels: &[Outcome]) -> usize {
+    labels.iter().position(|o| o.success).unwrap_or_else(|| nearest_failures(labels, 1)[0])
+}
+
+/// Failed candidates that got furthest (largest part of the trajectory done), best first.
+pub fn nearest_failures(labels: &[Outcome], n: usize) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..labels.len()).filter(|&i| !labels[i].success).collect();
+    idx.sort_by(|&a, &b| labels[b].progress.total_cmp(&labels[a].progress).then(a.cmp(&b)));
+    idx.truncate(n);
+    idx
+}
+
+pub fn run(c: &Config) -> Result<i32> {
+    let t = Instant::now();
+    let d = &c.decode;
+    if let Some((h, a)) = c.tiles
+        && (h >= d.grid.heights.len() || a >= d.arms.len())
+    {
+        return Err(Error::usage(format!(
+            "--tiles {h},{a}: height index 0..{} and arm configuration 0..{}",
+            d.grid.heights.len() - 1,
+            d.arms.len() - 1
+        )));
+    }
+    if let Some(k) = c.candidate
+        && k >= d.grid.count(d.arms.len())
+    {
+        return Err(Error::usage(format!("--candidate {k}: there are {} candidates", d.grid.count(d.arms.len()))));
+    }
+    let obj = load_object(&c.object)?;
+    let (sc, _) = load_scene(&c.scene, d.up)?;
+    let robots = d.robots()?;
+    let x = inspect_object(obj, &sc, &robots, d, &|l| vec![c.candidate.unwrap_or_else(|| best_candidate(l))])?;
+    let tab = x.tab(0, None, String::new(), x.obj.id.clone(), &robots, d, c.tiles);
+    let size = write_recording(&c.out, &x.obj.id, &[tab])?;
+    let p = &x.plans[0];
+    println!(
+        "{}: candidate {} {} ({} steps, {} of {} candidates feasible) -> {} ({:.1} MiB, {:.1} s)",
+        x.obj.id,
+        p.candidate.index,
+        p.outcome.reason_name(),
+        p.steps.len(),
+        x.labels.iter().filter(|o| o.success).count(),
+        x.labels.len(),
+        c.out.display(),
+        size as f64 / (1 << 20) as f64,
+        t.elapsed().as_secs_f64()
+    );
+    println!("open it with: rerun {}", c.out.display());
+    Ok(0)
+}

@@ -1,0 +1,92 @@
+//! The commands, one file each. `cli.rs` parses flags into one checked config per command and
+//! calls `run` here; what is shared between commands (loading an object in its scene, the
+//! decode settings, progress bars) lives in this file.
+
+pub mod arm_configs;
+pub mod check;
+pub mod demo;
+pub mod failures;
+pub mod generate;
+pub mod inspect;
+pub mod label;
+pub mod merge;
+pub mod plan;
+pub mod robot;
+pub mod stats;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use mpao::candidates::GridSpec;
+use mpao::feasibility::{CheckOptions, Checker, RobotAtHeight};
+use mpao::io::object::load_object;
+use mpao::io::scene_mesh::{Up, load_scene};
+use mpao::object::ArticulatedObject;
+use mpao::scene::Scene;
+use mpao::{Error, Result};
+use std::path::Path;
+
+/// How candidates are decoded and checked: shared by label, plan, inspect, failures.
+#[derive(Debug, Clone)]
+pub struct Decode {
+    /// Up axis of the scene files.
+    pub up: Up,
+    pub arms: Vec<Vec<f64>>,
+    pub opts: CheckOptions,
+    pub grid: GridSpec,
+}
+
+impl Decode {
+    /// The embedded Panda at every column height of the grid.
+    pub fn robots(&self) -> Result<Vec<RobotAtHeight>> {
+        mpao::io::robot::panda_robots(&self.grid.heights)
+    }
+
+    pub fn checker<'a>(
+        &'a self,
+        obj: &'a ArticulatedObject,
+        stat: &'a Scene,
+        robots: &'a [RobotAtHeight],
+    ) -> Result<Checker<'a>> {
+        Checker::new(obj, stat, robots, &self.arms, &self.grid, self.opts.clone())
+    }
+}
+
+/// The object, its full scene and the static scene without the part.
+pub fn prepare(scene_path: &Path, object_path: &Path, up: Up) -> Result<(ArticulatedObject, Scene, Scene)> {
+    let obj = load_object(object_path)?;
+    let (scene, _) = load_scene(scene_path, up)?;
+    let stat = scene.without_part(&obj).map_err(|e| e.in_file(scene_path))?;
+    Ok((obj, scene, stat))
+}
+
+/// The progress bar of batch runs over objects.
+pub fn object_progress(n: usize) -> ProgressBar {
+    let bar = ProgressBar::new(n as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} objects {elapsed_precise} eta {eta} {msg}").expect("style"),
+    );
+    bar
+}
+
+/// A dataset's scenes loaded one at a time as batch runs walk its objects (objects of a scene
+/// are listed together, so each scene is loaded once).
+#[derive(Default)]
+pub struct SceneCache {
+    loaded: Option<(String, Scene)>,
+}
+
+impl SceneCache {
+    pub fn get(&mut self, name: &str, path: &Path, up: Up) -> Result<&Scene> {
+        if self.loaded.as_ref().is_none_or(|(n, _)| n != name) {
+            self.loaded = Some((name.to_string(), load_scene(path, up)?.0));
+        }
+        Ok(&self.loaded.as_ref().expect("loaded").1)
+    }
+}
+
+/// Checks that a split of a dataset has objects.
+pub fn non_empty<T>(work: Vec<T>, split: &str, dataset: &Path) -> Result<Vec<T>> {
+    if work.is_empty() {
+        return Err(Error::usage(format!("split '{split}' of {} has no objects", dataset.display())));
+    }
+    Ok(work)
+}

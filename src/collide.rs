@@ -1,0 +1,177 @@
+//! The collision boundary: what the plan checker collides with (`Obstacles`), and every
+//! conversion between the core's shapes and parry's. Nothing else in the crate calls parry's
+//! queries, so a second obstacle representation (a depth-image point cloud) only has to
+//! implement `Obstacles`.
+
+use crate::geometry::{PlacedShape, Shape as CoreShape};
+use crate::math::Pose;
+use crate::object::articulation::{Articulation, PartShape};
+use crate::robot::collision::CollisionModel;
+use crate::scene::Scene;
+use nalgebra::{Point3, Vector3};
+use parry3d::math::Vector as PV;
+use parry3d::query::RayCast;
+use parry3d::shape::{ConvexPolyhedron, Cuboid, Shape, SharedShape};
+
+/// The static geometry a plan is checked against (the scene without the moving part).
+pub trait Obstacles: Sync {
+    /// A point where `shape` placed at `pose` (world frame) touches the obstacles, if it does.
+    fn contact(&self, pose: &Pose, shape: &dyn Shape) -> Option<Point3<f64>>;
+
+    /// First surface along the ray (unit `dir`) up to `max`: its distance and the surface's
+    /// outward normal.
+    fn ray_hit(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<(f64, Vector3<f64>)>;
+
+    /// Distance along the ray to the first surface, up to `max`.
+    fn ray(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<f64> {
+        self.ray_hit(origin, dir, max).map(|(t, _)| t)
+    }
+}
+
+fn parry_ray(origin: Point3<f64>, dir: Vector3<f64>) -> parry3d::query::Ray {
+    parry3d::query::Ray::new(
+        PV::new(origin.x as f32, origin.y as f32, origin.z as f32),
+        PV::new(dir.x as f32, dir.y as f32, dir.z as f32),
+    )
+}
+
+/// The triangle-mesh scene, through parry's BVH.
+impl Obstacles for Scene {
+    fn contact(&self, pose: &Pose, shape: &dyn Shape) -> Option<Point3<f64>> {
+        let id = parry3d::math::Pose::IDENTITY;
+        let pp = parry_pose(pose);
+        if !parry3d::query::intersection_test(&id, &self.collision, &pp, shape).map(|r| r.intersecting).unwrap_or(false)
+        {
+            return None;
+        }
+        let c = parry3d::query::contact(&id, &self.collision, &pp, shape, 0.0).ok().flatten();
+        Some(match c {
+            Some(c) => Point3::new(c.point1.x as f64, c.point1.y as f64, c.point1.z as f64),
+            None => Point3::from(pose.translation.vector),
+        })
+    }
+
+    /// The normal is the hit triangle's by its winding (counter-clockwise = outward, as OBJ and
+    /// glTF meshes are written), not parry's, which faces the ray.
+    fn ray_hit(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<(f64, Vector3<f64>)> {
+        let hit = self.collision.cast_local_ray_and_get_normal(&parry_ray(origin, dir), max as f32, false)?;
+        let t = self.mesh.triangles.get(hit.subshape as usize)?;
+        let p = |i: u32| {
+            let v = self.mesh.positions[i as usize];
+            Vector3::new(v[0] as f64, v[1] as f64, v[2] as f64)
+        };
+        let n = (p(t[1]) - p(t[0])).cross(&(p(t[2]) - p(t[0])));
+        Some((hit.time_of_impact as f64, n.normalize()))
+    }
+
+    fn ray(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<f64> {
+        self.collision.cast_local_ray(&parry_ray(origin, dir), max as f32, false).map(|t| t as f64)
+    }
+}
+
+/// Where two convex shapes touch: a point on `a`, if they intersect.
+pub fn shape_contact(pa: &Pose, a: &dyn Shape, pb: &Pose, b: &dyn Shape) -> Option<[f64; 3]> {
+    let (pa, pb) = (parry_pose(pa), parry_pose(pb));
+    let touching = parry3d::query::intersection_test(&pa, a, &pb, b).is_ok_and(|r| r.intersecting);
+    touching.then(|| {
+        let c = parry3d::query::contact(&pa, a, &pb, b, 0.0).ok().flatten();
+        c.map(|c| [c.point1.x as f64, c.point1.y as f64, c.point1.z as f64]).unwrap_or([0.0; 3])
+    })
+}
+
+/// Axis-aligned bounds of a placed shape: (min, max) corners in the frame of `pose`'s parent.
+pub fn shape_bounds(pose: &Pose, shape: &dyn Shape) -> (Point3<f64>, Point3<f64>) {
+    let a = shape.compute_aabb(&parry_pose(pose));
+    let p = |v: PV| Point3::new(v.x as f64, v.y as f64, v.z as f64);
+    (p(a.mins), p(a.maxs))
+}
+
+/// parry shapes of a robot's collision model, converted once (f32 as parry3d uses).
+pub struct ParryModel {
+    /// Per frame: (pose of the shape in the frame, shape).
+    pub frames: Vec<Vec<(Pose, SharedShape)>>,
+}
+
+/// Converts a core shape. Link meshes become their convex hull: robot link meshes are close to
+/// convex and parry tests convex pairs exactly. Cylinders are along z here, along y in parry.
+pub fn to_parry(s: &PlacedShape) -> Option<(Pose, SharedShape)> {
+    let p = |x: &Point3<f64>| PV::new(x.x as f32, x.y as f32, x.z as f32);
+    Some(match &s.shape {
+        CoreShape::Sphere { radius } => (s.origin, SharedShape::ball(*radius as f32)),
+        CoreShape::Capsule { a, b, radius } => (s.origin, SharedShape::capsule(p(a), p(b), *radius as f32)),
+        CoreShape::Cuboid { half_extents: h } => (s.origin, SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32)),
+        CoreShape::Cylinder { radius, half_length } => {
+            let y_to_z =
+                nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+            (
+                s.origin * nalgebra::Isometry3::from_parts(nalgebra::Translation3::identity(), y_to_z),
+                SharedShape::cylinder(*half_length as f32, *radius as f32),
+            )
+        }
+        CoreShape::Mesh { mesh, .. } => {
+            let pts: Vec<PV> = mesh.positions.iter().map(|v| PV::new(v[0], v[1], v[2])).collect();
+            (s.origin, SharedShape::convex_hull(&pts)?)
+        }
+    })
+}
+
+/// parry pose of a core pose.
+pub fn parry_pose(p: &Pose) -> parry3d::math::Pose {
+    let t = p.translation.vector;
+    let q = p.rotation.quaternion();
+    parry3d::math::Pose::from_parts(
+        PV::new(t.x as f32, t.y as f32, t.z as f32),
+        parry3d::math::Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32),
+    )
+}
+
+impl ParryModel {
+    pub fn new(model: &CollisionModel) -> Self {
+        ParryModel { frames: model.frames.iter().map(|fs| fs.iter().filter_map(to_parry).collect()).collect() }
+    }
+
+    /// Where the shapes of frames `a` and `b` touch (a contact point), given every frame's pose.
+    pub fn pair_contact(&self, a: usize, b: usize, frame_poses: &[Pose]) -> Option<[f64; 3]> {
+        self.frames[a].iter().find_map(|(oa, sa)| {
+            self.frames[b].iter().find_map(|(ob, sb)| {
+                shape_contact(&(frame_poses[a] * oa), sa.as_ref(), &(frame_poses[b] * ob), sb.as_ref())
+            })
+        })
+    }
+
+    /// Non-excluded frame pairs whose shapes intersect, given every frame's pose.
+    pub fn self_collisions(&self, model: &CollisionModel, frame_poses: &[Pose]) -> Vec<(usize, usize)> {
+        model.self_pairs.iter().copied().filter(|&(a, b)| self.pair_contact(a, b, frame_poses).is_some()).collect()
+    }
+
+    /// A point where a shape of `frame` at `pose` touches the obstacles, if any does.
+    pub fn frame_contact(&self, frame: usize, pose: &Pose, obstacles: &dyn Obstacles) -> Option<[f64; 3]> {
+        self.frames[frame].iter().find_map(|(o, shape)| obstacles.contact(&(pose * o), shape.as_ref())).map(|p| [p.x, p.y, p.z])
+    }
+}
+
+/// The part's collision geometry at opening `s` as a parry shape and its pose; `shrink` (m)
+/// makes it smaller on every side (used for the swept-volume check, where touching the gap's
+/// neighbours is not a collision).
+pub fn part_collider(art: &Articulation, s: f64, shrink: f64) -> (Pose, SharedShape) {
+    match art.shape_at(s) {
+        PartShape::Slab { pose, half_extents } => {
+            let h = half_extents.map(|x| (x - shrink).max(1e-4));
+            (pose, SharedShape::new(Cuboid::new(PV::new(h.x as f32, h.y as f32, h.z as f32))))
+        }
+        PartShape::Plate { points } => {
+            let c = points.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / points.len() as f64;
+            let pts: Vec<PV> = points
+                .iter()
+                .map(|p| {
+                    let d = p.coords - c;
+                    let n = d.norm();
+                    let q = if n > shrink { c + d * ((n - shrink) / n) } else { c };
+                    PV::new(q.x as f32, q.y as f32, q.z as f32)
+                })
+                .collect();
+            let hull = ConvexPolyhedron::from_convex_hull(&pts).expect("a lid plate has volume");
+            (Pose::identity(), SharedShape::new(hull))
+        }
+    }
+}

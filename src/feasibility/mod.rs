@@ -1,0 +1,609 @@
+//! Decoding a candidate (base pose, θ₀) into a motion plan with Sequential IK, and checking it:
+//! goal reached, tracking of the handle's path at every interpolated state, and collisions
+//! (self, static scene, the articulating part at its current opening).
+//!
+//! Stages, cheapest and most decisive first, each a method returning `Result<_, Failure>` (or
+//! the first failure it found): `place_base` (column footprint and the frames fixed to the
+//! base against the obstacles), `seq_ik`, `goal`, `tracking` (path deviation over all
+//! interpolated states), `collisions` (state by state: self, part, scene). `decode_at` composes
+//! them; the first failure is the reason. A `Recorder` decides whether every interpolated state
+//! is kept (and checking goes on past the first failure, for display) or not.
+//!
+//! Allowed contact: the handle is not part of the part's collision geometry — the fingers'
+//! contact with it is the grasp. Every link, fingers included, must clear the part's body (slab
+//! or lid plate), except that for a toilet lid the gripper pinches the lid itself, so its
+//! frames are not checked against it.
+
+mod outcome;
+
+pub use outcome::{Contact, ContactKind, Failure, FailureReason, Outcome, Plan, SUCCESS, StepState, result_name};
+
+use crate::candidates::GridSpec;
+use crate::collide::{Obstacles, ParryModel, part_collider, shape_bounds, shape_contact};
+use crate::error::{Error, Result};
+use crate::geometry::segment_closest;
+use crate::math::Pose;
+use crate::object::articulation::{Articulation, NUM_WAYPOINTS};
+use crate::object::{ArticulatedObject, ArticulationType};
+use crate::robot::Robot;
+use crate::robot::ik::{IkOptions, IkWorkspace, seq_ik_with};
+use nalgebra::Point3;
+use parry3d::shape::SharedShape;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckOptions {
+    /// Goal tolerance (m, rad).
+    pub goal_translation: f64,
+    pub goal_rotation: f64,
+    /// Path tracking tolerance at every interpolated state (m, rad).
+    pub path_translation: f64,
+    pub path_rotation: f64,
+    /// Largest joint step of the linear interpolation (rad).
+    pub max_joint_step: f64,
+    /// IK of the first waypoint, from θ₀.
+    pub ik_first: IkOptions,
+    /// IK of the following waypoints, each warm-started from the previous solution.
+    pub ik: IkOptions,
+}
+
+impl Default for CheckOptions {
+    /// The paper's tolerances: 0.01 m / 0.01 rad, 0.01 rad per joint step.
+    fn default() -> Self {
+        CheckOptions {
+            goal_translation: 0.01,
+            goal_rotation: 0.01,
+            path_translation: 0.01,
+            path_rotation: 0.01,
+            max_joint_step: 0.01,
+            ik_first: IkOptions { max_iterations: 300, stall_window: 40, restarts: 0, ..IkOptions::default() },
+            ik: IkOptions { max_iterations: 100, restarts: 0, ..IkOptions::default() },
+        }
+    }
+}
+
+/// A robot at one column height with its shapes converted for collision queries.
+pub struct RobotAtHeight {
+    pub robot: Robot,
+    pub shapes: ParryModel,
+}
+
+impl RobotAtHeight {
+    pub fn new(robot: Robot) -> Self {
+        let shapes = ParryModel::new(&robot.collision);
+        RobotAtHeight { robot, shapes }
+    }
+}
+
+/// Where the states of a decode go. `FirstFailure` keeps nothing and stops at the first
+/// failure (labels); `Steps` keeps every interpolated state with all its contacts and checks
+/// on past the first failure (plans, recordings).
+pub trait Recorder {
+    /// Check every state, not only up to the first failure.
+    const ALL: bool;
+    /// State `make()` was reached (called in order; `make` runs only when kept).
+    fn state(&mut self, make: impl FnOnce() -> StepState);
+    /// The contacts of state `step`.
+    fn contacts(&mut self, step: usize, contacts: Vec<Contact>);
+}
+
+/// Keeps nothing: the fast path.
+pub struct FirstFailure;
+
+impl Recorder for FirstFailure {
+    const ALL: bool = false;
+    fn state(&mut self, _: impl FnOnce() -> StepState) {}
+    fn contacts(&mut self, _: usize, _: Vec<Contact>) {}
+}
+
+/// Keeps every interpolated state.
+#[derive(Debug, Default)]
+pub struct Steps(pub Vec<StepState>);
+
+impl Recorder for Steps {
+    const ALL: bool = true;
+    fn state(&mut self, make: impl FnOnce() -> StepState) {
+        self.0.push(make());
+    }
+    fn contacts(&mut self, step: usize, contacts: Vec<Contact>) {
+        if let Some(s) = self.0.get_mut(step) {
+            s.collisions = contacts;
+        }
+    }
+}
+
+/// What the tracking stage measured over the interpolated states.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tracking {
+    /// The part's opening at each state checked (the nearest point of the handle's path).
+    pub openings: Vec<f64>,
+    pub max_translation: f64,
+    pub max_rotation: f64,
+    /// The first state off the path, if any.
+    pub deviation: Option<(usize, Failure)>,
+}
+
+/// Per-object checking context, shared read-only by all candidates (threads).
+pub struct Checker<'a> {
+    pub obj: &'a ArticulatedObject,
+    pub art: Articulation,
+    pub waypoints: Vec<Pose>,
+    pub obstacles: &'a dyn Obstacles,
+    pub robots: &'a [RobotAtHeight],
+    pub arms: &'a [Vec<f64>],
+    pub grid: &'a GridSpec,
+    pub opts: CheckOptions,
+    /// Frames that may touch the part (the gripper, for lids).
+    part_exempt: Vec<bool>,
+    /// The part's collision shape at 64 openings, precomputed.
+    part_shapes: Vec<(Pose, SharedShape)>,
+    /// A bounding sphere (centre, radius) of each of them, to skip links far from the part.
+    part_spheres: Vec<(Point3<f64>, f64)>,
+    /// Per robot height, per frame: a bounding sphere (centre in the frame, radius) of its
+    /// collision shapes, to skip self pairs that are far apart.
+    bounds: Vec<Vec<Option<(Point3<f64>, f64)>>>,
+    /// Per frame: its shapes as capsules (segment in the frame, radius) when all of them are
+    /// capsules or spheres, for the closed-form self-collision test.
+    capsules: Vec<Option<Vec<(Point3<f64>, Point3<f64>, f64)>>>,
+}
+
+const PART_SAMPLES: usize = 64;
+
+/// A bounding sphere (centre, radius) of an axis-aligned box, grown a little so that a sphere
+/// test never skips a touching pair.
+fn bounding_sphere((lo, hi): (Point3<f64>, Point3<f64>)) -> (Point3<f64>, f64) {
+    let c = nalgebra::center(&lo, &hi);
+    (c, (hi - lo).norm() * 0.5 * 1.001 + 1e-4)
+}
+
+impl<'a> Checker<'a> {
+    /// Fails when the robots are missing, disagree on their joints, or an arm configuration
+    /// does not fit them.
+    pub fn new(
+        obj: &'a ArticulatedObject,
+        obstacles: &'a dyn Obstacles,
+        robots: &'a [RobotAtHeight],
+        arms: &'a [Vec<f64>],
+        grid: &'a GridSpec,
+        opts: CheckOptions,
+    ) -> Result<Self> {
+        let first = robots.first().ok_or_else(|| Error::usage("no robot to decode with"))?;
+        let dof = first.robot.kin.dof();
+        if robots.len() != grid.heights.len() {
+            return Err(Error::usage(format!(
+                "{} robots for {} column heights of the grid",
+                robots.len(),
+                grid.heights.len()
+            )));
+        }
+        if let Some(r) = robots.iter().find(|r| r.robot.kin.dof() != dof) {
+            return Err(Error::usage(format!("robot '{}' has {} joints, not {dof}", r.robot.model.name, r.robot.kin.dof())));
+        }
+        if let Some((i, a)) = arms.iter().enumerate().find(|(_, a)| a.len() != dof) {
+            return Err(Error::usage(format!(
+                "arm configuration {i} has {} joint values, the robot has {dof} joints",
+                a.len()
+            )));
+        }
+        let art = Articulation::new(obj);
+        let waypoints = art.waypoints(NUM_WAYPOINTS);
+        let lid = obj.articulation == ArticulationType::UpHinge;
+        let part_exempt = first.robot.gripper.iter().map(|&g| lid && g).collect();
+        let part_shapes: Vec<(Pose, SharedShape)> =
+            (0..=PART_SAMPLES).map(|k| part_collider(&art, k as f64 / PART_SAMPLES as f64, 0.0)).collect();
+        let part_spheres =
+            part_shapes.iter().map(|(pose, shape)| bounding_sphere(shape_bounds(pose, shape.as_ref()))).collect();
+        let bounds = robots
+            .iter()
+            .map(|rh| {
+                rh.shapes
+                    .frames
+                    .iter()
+                    .map(|shapes| {
+                        let mut it = shapes.iter().map(|(o, sh)| shape_bounds(o, sh.as_ref()));
+                        let (mut lo, mut hi) = it.next()?;
+                        for (a, b) in it {
+                            lo = lo.inf(&a);
+                            hi = hi.sup(&b);
+                        }
+                        Some(bounding_sphere((lo, hi)))
+                    })
+                    .collect()
+            })
+            .collect();
+        let capsules = first
+            .robot
+            .collision
+            .frames
+            .iter()
+            .map(|shapes| {
+                shapes
+                    .iter()
+                    .map(|s| match &s.shape {
+                        crate::geometry::Shape::Capsule { a, b, radius } => Some((s.origin * a, s.origin * b, *radius)),
+                        crate::geometry::Shape::Sphere { radius } => {
+                            let c = s.origin * Point3::origin();
+                            Some((c, c, *radius))
+                        }
+                        _ => None,
+                    })
+                    .collect::<Option<Vec<_>>>()
+            })
+            .collect();
+        Ok(Checker {
+            obj,
+            art,
+            waypoints,
+            obstacles,
+            robots,
+            arms,
+            grid,
+            opts,
+            part_exempt,
+            part_shapes,
+            part_spheres,
+            bounds,
+            capsules,
+        })
+    }
+
+    pub fn count(&self) -> usize {
+        self.grid.count(self.arms.len())
+    }
+
+    /// Decodes and checks candidate `index` (fast path: no per-step record).
+    pub fn decode(&self, index: usize, ws: &mut IkWorkspace) -> Outcome {
+        let c = self.grid.unpack(self.arms.len(), index);
+        let base = self.grid.base_pose(self.obj, c.row, c.col);
+        self.decode_at(c.height, &base, &self.arms[c.arm], ws, &mut FirstFailure).0
+    }
+
+    /// Decodes and checks candidate `index`, recording every interpolated state (collisions at
+    /// every state, not only the first).
+    pub fn decode_full(&self, index: usize) -> Plan {
+        let c = self.grid.unpack(self.arms.len(), index);
+        let base = self.grid.base_pose(self.obj, c.row, c.col);
+        let mut ws = IkWorkspace::new(self.robots[0].robot.kin.dof());
+        let mut steps = Steps::default();
+        let (outcome, waypoint_q) = self.decode_at(c.height, &base, &self.arms[c.arm], &mut ws, &mut steps);
+        Plan { candidate: c, base, outcome, waypoint_q, steps: steps.0 }
+    }
+
+    /// Decodes a strategy — the robot at column height `height` standing at `base`, θ₀ =
+    /// `theta0` — through every stage. Returns the outcome and the joint vectors at the
+    /// waypoints solved.
+    pub fn decode_at<R: Recorder>(
+        &self,
+        height: usize,
+        base: &Pose,
+        theta0: &[f64],
+        ws: &mut IkWorkspace,
+        rec: &mut R,
+    ) -> (Outcome, Vec<Vec<f64>>) {
+        let mut out = Outcome {
+            success: false,
+            failure: None,
+            max_translation: 0.0,
+            max_rotation: 0.0,
+            joint_path_length: 0.0,
+            states: 0,
+            progress: 0.0,
+        };
+        if let Err(f) = self.place_base(height, base) {
+            out.failure = Some(f);
+            return (out, Vec::new());
+        }
+        let qs = match self.seq_ik(height, base, theta0, ws) {
+            Ok(qs) => qs,
+            Err((f, reached)) => {
+                if let Failure::IkFailed { waypoint, .. } = f {
+                    out.progress = 0.5 * waypoint as f64 / NUM_WAYPOINTS as f64;
+                }
+                out.failure = Some(f);
+                // For display: the arm through the waypoints it reached and its best attempt at
+                // the failing one (no collision checks; the plan already failed).
+                if R::ALL {
+                    let kin = &self.robots[height].robot.kin;
+                    for q in interpolate(&reached, self.opts.max_joint_step) {
+                        let d = self.track(&(base * kin.fk_tip(&q)));
+                        rec.state(|| StepState {
+                            q,
+                            opening: d.s,
+                            translation: d.translation,
+                            rotation: d.rotation,
+                            collisions: Vec::new(),
+                        });
+                    }
+                }
+                return (out, reached);
+            }
+        };
+        if let Err(f) = self.goal(height, base, &qs) {
+            out.failure = Some(f);
+            out.progress = 0.5;
+            return (out, qs);
+        }
+        out.joint_path_length =
+            qs.windows(2).map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).sum::<f64>()).sum();
+        let states = interpolate(&qs, self.opts.max_joint_step);
+        let tr = self.tracking(height, base, &states, rec);
+        out.max_translation = tr.max_translation;
+        out.max_rotation = tr.max_rotation;
+        let at = |k: usize| 0.5 + 0.5 * k as f64 / states.len() as f64;
+        if let Some((k, _)) = &tr.deviation {
+            out.states = k + 1;
+            out.progress = at(*k);
+            if !R::ALL {
+                out.failure = tr.deviation.map(|(_, f)| f);
+                return (out, qs);
+            }
+        }
+        let collision = self.collisions(height, base, &states, &tr.openings, rec);
+        if let Some((k, _)) = &collision
+            && tr.deviation.is_none()
+        {
+            out.states = k + 1;
+            out.progress = at(*k);
+        }
+        out.failure = tr.deviation.map(|(_, f)| f).or(collision.map(|(_, f)| f));
+        out.success = out.failure.is_none();
+        if out.success {
+            out.states = states.len();
+            out.progress = 1.0;
+        }
+        (out, qs)
+    }
+
+    /// Stage 1, base placement. Vertical rays go up from the floor at the column's centre and
+    /// rim: the first surface above must not face up (then the column stands inside a solid, a
+    /// counter, and touches no surface), nor hang lower than where the arm always is. Then the
+    /// frames fixed to the base (column, link0) at the home pose against the obstacles.
+    pub fn place_base(&self, height: usize, base: &Pose) -> std::result::Result<(), Failure> {
+        let rh = &self.robots[height];
+        let kin = &rh.robot.kin;
+        if let Some(fp) = rh.robot.footprint {
+            let b = base.translation.vector;
+            let r = fp.radius * 0.9;
+            for (dx, dy) in [(0.0, 0.0), (r, 0.0), (-r, 0.0), (0.0, r), (0.0, -r)] {
+                let o = Point3::new(b.x + dx, b.y + dy, 0.03);
+                if let Some((t, n)) = self.obstacles.ray_hit(o, nalgebra::Vector3::z(), 3.0)
+                    && (n.z > 0.1 || t < fp.mount_height + fp.clear_above_mount)
+                {
+                    return Err(Failure::BaseInCollision { link: kin.base_name().into(), point: [o.x, o.y, o.z + t] });
+                }
+            }
+        }
+        let home = kin.fk_all(&rh.robot.home);
+        for (fi, name) in kin.frame_names().enumerate().filter(|(fi, _)| rh.robot.fixed[*fi]) {
+            if let Some(p) = rh.shapes.frame_contact(fi, &(base * home[fi]), self.obstacles) {
+                return Err(Failure::BaseInCollision { link: name.to_string(), point: p });
+            }
+        }
+        Ok(())
+    }
+
+    /// Stage 2, Sequential IK through the waypoints (in the base frame) from θ₀. On failure
+    /// also the joint vectors reached, the failing waypoint's best attempt last.
+    #[allow(clippy::type_complexity)]
+    pub fn seq_ik(
+        &self,
+        height: usize,
+        base: &Pose,
+        theta0: &[f64],
+        ws: &mut IkWorkspace,
+    ) -> std::result::Result<Vec<Vec<f64>>, (Failure, Vec<Vec<f64>>)> {
+        let kin = &self.robots[height].robot.kin;
+        let inv = base.inverse();
+        let targets: Vec<Pose> = self.waypoints.iter().map(|w| inv * w).collect();
+        let seq = seq_ik_with(kin, theta0, &targets, &self.opts.ik_first, &self.opts.ik, ws);
+        match seq.first_failure {
+            None => Ok(seq.solutions),
+            Some(t) => {
+                let w = &seq.waypoints[t];
+                let f = Failure::IkFailed { waypoint: t, position_error: w.position_error, rotation_error: w.rotation_error };
+                Err((f, seq.solutions))
+            }
+        }
+    }
+
+    /// Stage 3, the last waypoint's joint vector reaches the goal within the goal tolerance.
+    pub fn goal(&self, height: usize, base: &Pose, qs: &[Vec<f64>]) -> std::result::Result<(), Failure> {
+        let kin = &self.robots[height].robot.kin;
+        let (Some(last), Some(goal)) = (qs.last(), self.waypoints.last()) else {
+            return Err(Failure::GoalError { translation: f64::INFINITY, rotation: f64::INFINITY });
+        };
+        let (gt, gr) = crate::math::pose_distance(&(base * kin.fk_tip(last)), goal);
+        if gt > self.opts.goal_translation || gr > self.opts.goal_rotation {
+            return Err(Failure::GoalError { translation: gt, rotation: gr });
+        }
+        Ok(())
+    }
+
+    fn track(&self, tip: &Pose) -> crate::object::articulation::PathDistance {
+        self.art.tracking(tip, self.opts.path_translation, self.opts.path_rotation)
+    }
+
+    /// Stage 4, path tracking: the deviation of every interpolated state from the handle's
+    /// path. Stops at the first deviation unless the recorder keeps every state.
+    pub fn tracking<R: Recorder>(&self, height: usize, base: &Pose, states: &[Vec<f64>], rec: &mut R) -> Tracking {
+        let kin = &self.robots[height].robot.kin;
+        let mut tr =
+            Tracking { openings: Vec::with_capacity(states.len()), max_translation: 0.0, max_rotation: 0.0, deviation: None };
+        for (k, q) in states.iter().enumerate() {
+            let d = self.track(&(base * kin.fk_tip(q)));
+            tr.max_translation = tr.max_translation.max(d.translation);
+            tr.max_rotation = tr.max_rotation.max(d.rotation);
+            tr.openings.push(d.s);
+            if tr.deviation.is_none() && (d.translation >= self.opts.path_translation || d.rotation >= self.opts.path_rotation)
+            {
+                tr.deviation = Some((k, Failure::Deviation { step: k, translation: d.translation, rotation: d.rotation }));
+                if !R::ALL {
+                    return tr;
+                }
+            }
+            rec.state(|| StepState {
+                q: q.clone(),
+                opening: d.s,
+                translation: d.translation,
+                rotation: d.rotation,
+                collisions: Vec::new(),
+            });
+        }
+        tr
+    }
+
+    /// Stage 5, collisions state by state (self, the part at its opening, the obstacles): the
+    /// first state in contact and its failure. Stops there unless the recorder keeps every
+    /// state.
+    pub fn collisions<R: Recorder>(
+        &self,
+        height: usize,
+        base: &Pose,
+        states: &[Vec<f64>],
+        openings: &[f64],
+        rec: &mut R,
+    ) -> Option<(usize, Failure)> {
+        let kin = &self.robots[height].robot.kin;
+        let mut poses = Vec::new();
+        let mut first = None;
+        for (k, q) in states.iter().enumerate() {
+            kin.fk_all_into(q, &mut poses);
+            for p in poses.iter_mut() {
+                *p = base * *p;
+            }
+            let contacts = self.state_contacts(height, &poses, openings[k], R::ALL);
+            if first.is_none()
+                && let Some(c0) = contacts.first()
+            {
+                first = Some((k, Failure::from_contact(k, c0)));
+                if !R::ALL {
+                    return first;
+                }
+            }
+            rec.contacts(k, contacts);
+        }
+        first
+    }
+
+    /// The first contact of one robot state (self, part at `opening`, scene), if any: the
+    /// per-state collision check of the plan checker, for benchmarks and tools.
+    pub fn state_contact(&self, height: usize, base: &Pose, q: &[f64], opening: f64) -> Option<Contact> {
+        let rh = &self.robots[height];
+        let mut poses = rh.robot.kin.fk_all(q);
+        for p in poses.iter_mut() {
+            *p = base * *p;
+        }
+        self.state_contacts(height, &poses, opening, false).into_iter().next()
+    }
+
+    /// Contacts at one state: self pairs, the part at `opening`, the static scene. With `all`
+    /// false it stops at the first.
+    fn state_contacts(&self, height: usize, poses: &[Pose], opening: f64, all: bool) -> Vec<Contact> {
+        let rh = &self.robots[height];
+        let kin = &rh.robot.kin;
+        let names: Vec<&str> = if all { kin.frame_names().collect() } else { Vec::new() };
+        let name = |i: usize| -> String {
+            if all { names[i].to_string() } else { kin.frame_names().nth(i).unwrap_or("").to_string() }
+        };
+        let mut out = Vec::new();
+        // Self: closed form for capsule pairs (segment distance against the radii), parry else.
+        // World capsules of every frame in one buffer (one allocation per state).
+        let mut flat: Vec<(Point3<f64>, Point3<f64>, f64)> = Vec::with_capacity(32);
+        let mut ranges = [None::<(usize, usize)>; 32];
+        for (fi, caps) in self.capsules.iter().enumerate().take(32) {
+            if let Some(caps) = caps {
+                let start = flat.len();
+                flat.extend(caps.iter().map(|(a, b, r)| (poses[fi] * a, poses[fi] * b, *r)));
+                ranges[fi] = Some((start, flat.len()));
+            }
+        }
+        let seg = |fi: usize| ranges.get(fi).copied().flatten().map(|(a, b)| &flat[a..b]);
+        let bounds = &self.bounds[height];
+        for &(a, b) in &rh.robot.collision.self_pairs {
+            // Bounding spheres apart: no contact possible.
+            if let (Some((ca, ra)), Some((cb, rb))) = (bounds[a], bounds[b])
+                && (poses[a] * ca - poses[b] * cb).norm() > ra + rb
+            {
+                continue;
+            }
+            if let (Some(ca), Some(cb)) = (seg(a), seg(b)) {
+                let hit = ca.iter().find_map(|(a0, a1, ra)| {
+                    cb.iter().find_map(|(b0, b1, rb)| {
+                        let (p, q) = segment_closest(a0, a1, b0, b1);
+                        ((p - q).norm() < ra + rb).then(|| {
+                            let m = p + (q - p) * (ra / (ra + rb));
+                            [m.x, m.y, m.z]
+                        })
+                    })
+                });
+                if let Some(p) = hit {
+                    out.push(Contact { kind: ContactKind::SelfPair, link: name(a), other: Some(name(b)), point: p });
+                    if !all {
+                        return out;
+                    }
+                }
+                continue;
+            }
+            if let Some(p) = rh.shapes.pair_contact(a, b, poses) {
+                out.push(Contact { kind: ContactKind::SelfPair, link: name(a), other: Some(name(b)), point: p });
+                if !all {
+                    return out;
+                }
+            }
+        }
+        // The part at its opening (nearest precomputed sample); links whose capsules all lie
+        // outside the part's bounding sphere are skipped.
+        let sample = (opening.clamp(0.0, 1.0) * PART_SAMPLES as f64).round() as usize;
+        let (ppose, pshape) = &self.part_shapes[sample];
+        let (pc, pr) = self.part_spheres[sample];
+        for (fi, shapes) in rh.shapes.frames.iter().enumerate() {
+            if self.part_exempt[fi] {
+                continue;
+            }
+            if let Some(caps) = seg(fi)
+                && caps.iter().all(|(a, b, r)| {
+                    let (q, _) = segment_closest(a, b, &pc, &pc);
+                    (q - pc).norm() > pr + r
+                })
+            {
+                continue;
+            }
+            let hit = shapes.iter().find_map(|(o, s)| shape_contact(ppose, pshape.as_ref(), &(poses[fi] * o), s.as_ref()));
+            if let Some(p) = hit {
+                out.push(Contact { kind: ContactKind::Part, link: name(fi), other: None, point: p });
+                if !all {
+                    return out;
+                }
+            }
+        }
+        // The static scene (frames fixed to the base were checked at placement).
+        for fi in 0..rh.shapes.frames.len() {
+            if rh.robot.fixed[fi] {
+                continue;
+            }
+            if let Some(p) = rh.shapes.frame_contact(fi, &poses[fi], self.obstacles) {
+                out.push(Contact { kind: ContactKind::Scene, link: name(fi), other: None, point: p });
+                if !all {
+                    return out;
+                }
+            }
+        }
+        out
+    }
+}
+
+
+/// Joint-space linear interpolation through `qs` such that no joint moves more than `step` (rad)
+/// between consecutive states; starts with `qs[0]` and ends with the last.
+pub fn interpolate(qs: &[Vec<f64>], step: f64) -> Vec<Vec<f64>> {
+    let mut states: Vec<Vec<f64>> = qs.first().cloned().into_iter().collect();
+    for w in qs.windows(2) {
+        let dmax = w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let n = ((dmax / step).ceil() as usize).max(1);
+        for k in 1..=n {
+            let t = k as f64 / n as f64;
+            states.push(w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * t).collect());
+        }
+    }
+    states
+}

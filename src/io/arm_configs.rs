@@ -1,0 +1,23 @@
+//! Arm configuration files (`mpao.arm_configs` v1, docs/formats.md): the θ₀ candidates.
+
+use crate::candidates::{ARM_CONFIGS_FORMAT, ARM_CONFIGS_VERSION, ArmConfigs};
+use crate::error::{Error, Result};
+use crate::io::{check_format, read_json};
+use std::path::Path;
+
+/// The shipped set (None) or a file's, checked: format, version, a non-empty list of finite
+/// joint vectors of `dof` values each.
+pub fn load_arm_configs(path: Option<&Path>, dof: usize) -> Result<Vec<Vec<f64>>> {
+    let Some(p) = path else { return Ok(ArmConfigs::embedded().configs) };
+    let a: ArmConfigs = read_json(p)?;
+    check_format(p, &a.format, a.version, ARM_CONFIGS_FORMAT, ARM_CONFIGS_VERSION)?;
+    if a.configs.is_empty() {
+        return Err(Error::invalid(p, "configs", "the list is empty"));
+    }
+    for (i, c) in a.configs.iter().enumerate() {
+        if c.len() != dof || c.iter().any(|v| !v.is_finite()) {
+            return Err(Error::invalid(p, format!("configs[{i}]"), format!("expected {dof} finite joint values")));
+        }
+    }
+    Ok(a.configs)
+}
