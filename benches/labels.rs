@@ -5,9 +5,9 @@
 
 use mpao::candidates::{ArmConfigs, GridSpec};
 use mpao::feasibility::{CheckOptions, Checker};
-use mpao::io::robot::panda_robots;
 use mpao::io::dataset::load_manifest;
 use mpao::io::object::load_object;
+use mpao::io::robot::panda_robots;
 use mpao::io::scene_mesh::{Up, load_scene};
 use mpao::labels::label_all;
 use mpao::math::Pose;

@@ -2,8 +2,8 @@
 //! configurations: the evidence behind `assets/robots/panda/panda.srdf`.
 //! Run: cargo run --release --example self_collision_stats [N]
 
-use mpao::io::robot::{RobotSource, load_robot};
 use mpao::collide::ParryModel;
+use mpao::io::robot::{RobotSource, load_robot};
 use mpao::robot::ik::random_configuration;
 use rand::SeedableRng;
 

@@ -2,8 +2,8 @@
 //! Nothing here does the work; it parses, validates and dispatches. Exit codes: 0 ok, 1 bad
 //! input or files, 2 usage (clap), 3 no solution (IK), 4 a quality check failed (`check`).
 
-use clap::{Args, Parser, Subcommand};
 use crate::app;
+use clap::{Args, Parser, Subcommand};
 use mpao::io::labels::LabelFormat;
 use mpao::io::robot::RobotSource;
 use mpao::math::pose_from_xyz_quat;
@@ -414,7 +414,8 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Label { scene, object, dataset, split, shard, out, threads, format, decode } => {
             let target = match (dataset, scene, object) {
                 (Some(dataset), _, _) => {
-                    let shard = shard.as_deref().map(app::label::Shard::parse).transpose()?.unwrap_or(app::label::Shard::ALL);
+                    let shard =
+                        shard.as_deref().map(app::label::Shard::parse).transpose()?.unwrap_or(app::label::Shard::ALL);
                     app::label::Target::Dataset { dataset, split, shard }
                 }
                 (None, Some(scene), Some(object)) => app::label::Target::Object { scene, object },
@@ -444,7 +445,9 @@ pub fn run(cli: Cli) -> Result<i32> {
 
 fn robot_config(cmd: RobotCommand) -> Result<app::robot::Config> {
     Ok(match cmd {
-        RobotCommand::Info { robot, tip, json } => app::robot::Config::Info { source: robot.source(tip.as_deref()), json },
+        RobotCommand::Info { robot, tip, json } => {
+            app::robot::Config::Info { source: robot.source(tip.as_deref()), json }
+        }
         RobotCommand::Fk { robot, q, q_file, frame, tip, json } => {
             let configs = match (q, q_file) {
                 (Some(q), _) => vec![("--q".to_string(), parse_floats(&q, "--q")?)],

@@ -101,8 +101,7 @@ pub fn to_parry(s: &PlacedShape) -> Option<(Pose, SharedShape)> {
         CoreShape::Capsule { a, b, radius } => (s.origin, SharedShape::capsule(p(a), p(b), *radius as f32)),
         CoreShape::Cuboid { half_extents: h } => (s.origin, SharedShape::cuboid(h.x as f32, h.y as f32, h.z as f32)),
         CoreShape::Cylinder { radius, half_length } => {
-            let y_to_z =
-                nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
+            let y_to_z = nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_2);
             (
                 s.origin * nalgebra::Isometry3::from_parts(nalgebra::Translation3::identity(), y_to_z),
                 SharedShape::cylinder(*half_length as f32, *radius as f32),
@@ -146,7 +145,10 @@ impl ParryModel {
 
     /// A point where a shape of `frame` at `pose` touches the obstacles, if any does.
     pub fn frame_contact(&self, frame: usize, pose: &Pose, obstacles: &dyn Obstacles) -> Option<[f64; 3]> {
-        self.frames[frame].iter().find_map(|(o, shape)| obstacles.contact(&(pose * o), shape.as_ref())).map(|p| [p.x, p.y, p.z])
+        self.frames[frame]
+            .iter()
+            .find_map(|(o, shape)| obstacles.contact(&(pose * o), shape.as_ref()))
+            .map(|p| [p.x, p.y, p.z])
     }
 }
 

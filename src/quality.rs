@@ -2,9 +2,9 @@
 //! thresholds it was judged by, and a verdict: `pass`, `warn` (usable but suspicious) or `fail`
 //! (the annotation is wrong enough that plans for it mean little). Pure computation.
 
+use crate::collide::{Obstacles, part_collider};
 use crate::object::articulation::Articulation;
 use crate::object::{ArticulatedObject, ArticulationType};
-use crate::collide::{Obstacles, part_collider};
 use crate::scene::Scene;
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;

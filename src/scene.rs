@@ -3,9 +3,9 @@
 //! (`without_part`): the part is simulated separately at each opening. Queries against it go
 //! through `collide::Obstacles`.
 
+use crate::error::{Error, Result};
 use crate::geometry::TriMesh;
 use crate::object::ArticulatedObject;
-use crate::error::{Error, Result};
 use crate::object::articulation::face_frame;
 use nalgebra::Point3;
 use parry3d::math::Vector as PV;

@@ -3,8 +3,8 @@
 
 use mpao::candidates::{ArmConfigs, GridSpec};
 use mpao::feasibility::{CheckOptions, Checker, Failure, RobotAtHeight};
-use mpao::io::robot::panda_robots;
 use mpao::generate::builder::MeshBuilder;
+use mpao::io::robot::panda_robots;
 use mpao::labels::label_all;
 use mpao::object::articulation::Articulation;
 use mpao::object::{ArticulatedObject, ArticulationType, Axis, Category, Handle, HandleKind};
@@ -240,18 +240,74 @@ fn labels_do_not_depend_on_threads_or_runs() {
 }
 
 /// Parry's own intersection test of two placed shapes, without the checker's culling.
-fn touching(pa: &mpao::math::Pose, a: &dyn parry3d::shape::Shape, pb: &mpao::math::Pose, b: &dyn parry3d::shape::Shape) -> bool {
+fn touching(
+    pa: &mpao::math::Pose,
+    a: &dyn parry3d::shape::Shape,
+    pb: &mpao::math::Pose,
+    b: &dyn parry3d::shape::Shape,
+) -> bool {
     use mpao::collide::parry_pose;
     parry3d::query::intersection_test(&parry_pose(pa), a, &parry_pose(pb), b).unwrap().intersecting
+}
+
+/// Distance between segments p0–p1 and q0–q1 (Ericson, Real-Time Collision Detection, 5.1.9),
+/// written here independently of the checker's.
+fn segment_distance(p0: Point3<f64>, p1: Point3<f64>, q0: Point3<f64>, q1: Point3<f64>) -> f64 {
+    let (d1, d2, r) = (p1 - p0, q1 - q0, p0 - q0);
+    let (a, e, f) = (d1.dot(&d1), d2.dot(&d2), d2.dot(&r));
+    let (s, t) = if a <= 1e-15 && e <= 1e-15 {
+        (0.0, 0.0)
+    } else if a <= 1e-15 {
+        (0.0, (f / e).clamp(0.0, 1.0))
+    } else {
+        let c = d1.dot(&r);
+        if e <= 1e-15 {
+            ((-c / a).clamp(0.0, 1.0), 0.0)
+        } else {
+            let b = d1.dot(&d2);
+            let den = a * e - b * b;
+            let mut s = if den > 1e-15 { ((b * f - c * e) / den).clamp(0.0, 1.0) } else { 0.0 };
+            let mut t = (b * s + f) / e;
+            if t < 0.0 {
+                t = 0.0;
+                s = (-c / a).clamp(0.0, 1.0);
+            } else if t > 1.0 {
+                t = 1.0;
+                s = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            (s, t)
+        }
+    };
+    ((p0 + d1 * s) - (q0 + d2 * t)).norm()
+}
+
+/// The capsules of a frame in the world (segment, radius); spheres are zero-length capsules.
+fn world_capsules(
+    shapes: &[mpao::geometry::PlacedShape],
+    pose: &mpao::math::Pose,
+) -> Vec<(Point3<f64>, Point3<f64>, f64)> {
+    use mpao::geometry::Shape;
+    shapes
+        .iter()
+        .map(|s| match &s.shape {
+            Shape::Capsule { a, b, radius } => (pose * s.origin * a, pose * s.origin * b, *radius),
+            Shape::Sphere { radius } => {
+                let c = pose * s.origin * Point3::origin();
+                (c, c, *radius)
+            }
+            other => panic!("the embedded Panda has capsules and spheres, not {other:?}"),
+        })
+        .collect()
 }
 
 #[test]
 fn the_culled_state_check_equals_a_brute_force_parry_check() {
     // Random in-limit states at one base in front of a door (a shelf above the grid gives scene
     // contacts): the checker's per-state test (bounding-sphere culling, closed-form capsule
-    // pairs, part samples) must report a contact exactly when testing every link pair, every
-    // link against the part and every moving link against the scene with parry does, and of
-    // the first kind in check order (self, part, scene).
+    // pairs, part samples) must report a contact exactly when testing every link pair (capsule
+    // pairs by an exact segment distance written here), every link against the part and every
+    // moving link against the scene with parry does, and of the first kind in check order
+    // (self, part, scene).
     use mpao::feasibility::ContactKind;
     use rand::{Rng, SeedableRng};
     let obj = door();
@@ -272,18 +328,36 @@ fn the_culled_state_check_equals_a_brute_force_parry_check() {
 
         let poses: Vec<_> = rh.robot.kin.fk_all(&q).iter().map(|p| base * p).collect();
         let frames = &rh.shapes.frames;
-        let self_hit = rh.robot.collision.self_pairs.iter().any(|&(a, b)| {
-            frames[a].iter().any(|(oa, sa)| {
-                frames[b].iter().any(|(ob, sb)| touching(&(poses[a] * oa), sa.as_ref(), &(poses[b] * ob), sb.as_ref()))
+        // Self pairs exactly (parry's capsule intersection test reports pairs up to ~3 mm apart
+        // as touching, so it is no oracle for them); the column's cylinder with parry.
+        let cm = &rh.robot.collision;
+        let capsule_frame = |f: usize| {
+            cm.frames[f].iter().all(|s| {
+                matches!(s.shape, mpao::geometry::Shape::Capsule { .. } | mpao::geometry::Shape::Sphere { .. })
             })
+        };
+        let self_hit = cm.self_pairs.iter().any(|&(a, b)| {
+            if capsule_frame(a) && capsule_frame(b) {
+                let (ca, cb) = (world_capsules(&cm.frames[a], &poses[a]), world_capsules(&cm.frames[b], &poses[b]));
+                ca.iter().any(|&(a0, a1, ra)| cb.iter().any(|&(b0, b1, rb)| segment_distance(a0, a1, b0, b1) < ra + rb))
+            } else {
+                frames[a].iter().any(|(oa, sa)| {
+                    frames[b]
+                        .iter()
+                        .any(|(ob, sb)| touching(&(poses[a] * oa), sa.as_ref(), &(poses[b] * ob), sb.as_ref()))
+                })
+            }
         });
         // The checker tests the part at the nearest of its 64 precomputed openings.
         let (pp, ps) = mpao::collide::part_collider(&art, (opening * 64.0).round() / 64.0, 0.0);
-        let part_hit = frames.iter().enumerate().any(|(fi, shapes)| {
-            shapes.iter().any(|(o, s)| touching(&pp, ps.as_ref(), &(poses[fi] * o), s.as_ref()))
-        });
+        let part_hit = frames
+            .iter()
+            .enumerate()
+            .any(|(fi, shapes)| shapes.iter().any(|(o, s)| touching(&pp, ps.as_ref(), &(poses[fi] * o), s.as_ref())));
         let scene_hit = frames.iter().enumerate().filter(|(fi, _)| !rh.robot.fixed[*fi]).any(|(fi, shapes)| {
-            shapes.iter().any(|(o, s)| touching(&mpao::math::Pose::identity(), &scene.collision, &(poses[fi] * o), s.as_ref()))
+            shapes
+                .iter()
+                .any(|(o, s)| touching(&mpao::math::Pose::identity(), &scene.collision, &(poses[fi] * o), s.as_ref()))
         });
         let expected = if self_hit {
             Some(ContactKind::SelfPair)
@@ -335,4 +409,91 @@ fn a_goal_tolerance_tighter_than_the_ik_fails_goal_error() {
         }
     }
     assert!(goal_errors > 20, "{goal_errors} goal errors");
+}
+
+/// A drawer like `drawer()` with its front from `z0` to `z0 + 0.2`, `depth` deep, pulled `range`.
+fn low_drawer(z0: f64, depth: f64, range: f64) -> ArticulatedObject {
+    let mut d = drawer();
+    for p in d.face.iter_mut() {
+        p.z += z0 - 0.5;
+    }
+    d.handle.point.z += z0 - 0.5;
+    d.thickness = depth;
+    d.range = range;
+    d
+}
+
+/// Re-checks with parry alone that a collision failure is real: at the reported state the
+/// named links touch each other, the part (at that state's opening) or the scene.
+fn recheck_collision(c: &Checker, scene: &Scene, i: usize) -> Failure {
+    let plan = c.decode_full(i);
+    let f = plan.outcome.failure.clone().expect("a failure");
+    let rh = &robots()[plan.candidate.height];
+    let frame = |name: &str| rh.robot.kin.frame_index(name).unwrap();
+    let (step, links): (usize, Vec<&str>) = match &f {
+        Failure::SelfCollision { step, link_a, link_b } => (*step, vec![link_a, link_b]),
+        Failure::PartCollision { step, link, .. } | Failure::SceneCollision { step, link, .. } => (*step, vec![link]),
+        other => panic!("not a collision: {other:?}"),
+    };
+    let st = &plan.steps[step];
+    let poses: Vec<_> = rh.robot.kin.fk_all(&st.q).iter().map(|p| plan.base * p).collect();
+    let shapes = |n: &str| &rh.shapes.frames[frame(n)];
+    let touch_any = |n: &str, pose: &mpao::math::Pose, other: &dyn parry3d::shape::Shape| {
+        shapes(n).iter().any(|(o, s)| touching(&(poses[frame(n)] * o), s.as_ref(), pose, other))
+    };
+    let hit = match &f {
+        Failure::SelfCollision { .. } => {
+            assert!(rh.robot.collision.self_pairs.iter().any(|&(a, b)| {
+                (a, b) == (frame(links[0]), frame(links[1])) || (b, a) == (frame(links[0]), frame(links[1]))
+            }));
+            shapes(links[1]).iter().any(|(o, s)| touch_any(links[0], &(poses[frame(links[1])] * o), s.as_ref()))
+        }
+        Failure::PartCollision { .. } => {
+            let (pp, ps) = mpao::collide::part_collider(&c.art, (st.opening * 64.0).round() / 64.0, 0.0);
+            touch_any(links[0], &pp, ps.as_ref())
+        }
+        _ => touch_any(links[0], &mpao::math::Pose::identity(), &scene.collision),
+    };
+    assert!(hit, "candidate {i}: {f:?} is not confirmed by parry");
+    f
+}
+
+#[test]
+fn a_low_drawer_makes_the_wrist_fold_into_a_self_collision() {
+    // A bottom drawer (handle 0.13 m above the floor): reaching down, the hand folds against
+    // link5 — the most common self-collision of the embedded drawers.
+    let obj = low_drawer(0.05, 0.4, 0.25);
+    let scene = scene_for(&obj, &[]);
+    let (arms, grid) = (arms(), GridSpec::default());
+    let c = checker(&obj, &scene, &arms, &grid);
+    let out = label_all(&c);
+    let selfs: Vec<usize> =
+        (0..out.len()).filter(|&i| matches!(out[i].failure, Some(Failure::SelfCollision { .. }))).collect();
+    assert!(selfs.len() >= 10, "{} self-collisions", selfs.len());
+    for &i in selfs.iter().step_by(selfs.len() / 8 + 1) {
+        recheck_collision(&c, &scene, i);
+    }
+}
+
+#[test]
+fn a_deep_drawer_pulled_far_hits_the_robot_with_the_part() {
+    // A 0.6 m deep drawer pulled 0.6 m out at 0.6–0.8 m: its body sweeps over the first grid
+    // rows, where the column and the lower links stand.
+    let obj = low_drawer(0.6, 0.6, 0.6);
+    let scene = scene_for(&obj, &[]);
+    let (arms, grid) = (arms(), GridSpec::default());
+    let c = checker(&obj, &scene, &arms, &grid);
+    let out = label_all(&c);
+    let parts: Vec<usize> =
+        (0..out.len()).filter(|&i| matches!(out[i].failure, Some(Failure::PartCollision { .. }))).collect();
+    assert!(parts.len() >= 10, "{} part collisions", parts.len());
+    for &i in parts.iter().step_by(parts.len() / 8 + 1) {
+        match recheck_collision(&c, &scene, i) {
+            Failure::PartCollision { point, .. } => {
+                // The contact lies on the pulled-out body, in front of the closed face.
+                assert!(point[1] < 1.0 && point[2] > 0.59 && point[2] < 0.81, "{point:?}");
+            }
+            f => panic!("{f:?}"),
+        }
+    }
 }

@@ -153,13 +153,19 @@ fn package_path_can_come_from_ros_package_path() {
     };
     let without = info(None);
     assert_eq!(without.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&without.stderr).contains("not found"), "{}", String::from_utf8_lossy(&without.stderr));
+    assert!(
+        String::from_utf8_lossy(&without.stderr).contains("not found"),
+        "{}",
+        String::from_utf8_lossy(&without.stderr)
+    );
     let with = info(Some(&share));
     assert!(with.status.success(), "{}", String::from_utf8_lossy(&with.stderr));
     let v: serde_json::Value = serde_json::from_slice(&with.stdout).unwrap();
     let meshes: Vec<&serde_json::Value> =
         v["collision_shapes"].as_array().unwrap().iter().filter(|s| s["shape"] == "mesh").collect();
     assert!(meshes.len() >= 8, "{} collision meshes", meshes.len());
-    assert!(meshes.iter().all(|m| m["file"].as_str().unwrap().starts_with(share.to_str().unwrap())
-        && m["triangles"].as_u64().unwrap() > 50));
+    assert!(
+        meshes.iter().all(|m| m["file"].as_str().unwrap().starts_with(share.to_str().unwrap())
+            && m["triangles"].as_u64().unwrap() > 50)
+    );
 }

@@ -44,7 +44,8 @@ fn joints_of(text: &str) -> Joints {
         let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), rpy[2])
             * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), rpy[1])
             * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), rpy[0]);
-        let axis = floats(j.children().find(|c| c.has_tag_name("axis")).and_then(|a| a.attribute("xyz")), [1.0, 0.0, 0.0]);
+        let axis =
+            floats(j.children().find(|c| c.has_tag_name("axis")).and_then(|a| a.attribute("xyz")), [1.0, 0.0, 0.0]);
         out.insert(
             child.to_string(),
             (
@@ -67,9 +68,10 @@ fn reference_fk(joints: &Joints, base: &str, link: &str, q: &HashMap<String, f64
         let (parent, kind, origin, axis, name) = &joints[&l];
         let v = q.get(name).copied().unwrap_or(0.0);
         let motion = match kind.as_str() {
-            "revolute" | "continuous" => {
-                Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&Unit::new_normalize(*axis), v))
-            }
+            "revolute" | "continuous" => Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&Unit::new_normalize(*axis), v),
+            ),
             "prismatic" => Isometry3::from_parts(Translation3::from(axis.normalize() * v), UnitQuaternion::identity()),
             _ => Pose::identity(),
         };
@@ -82,7 +84,8 @@ fn reference_fk(joints: &Joints, base: &str, link: &str, q: &HashMap<String, f64
 #[test]
 fn kinova_loads_with_collada_meshes_and_fk_equals_the_reference() {
     let (path, share) = urdf();
-    let src = RobotSource { urdf: Some(path.clone()), package_paths: vec![share], visual_meshes: true, ..Default::default() };
+    let src =
+        RobotSource { urdf: Some(path.clone()), package_paths: vec![share], visual_meshes: true, ..Default::default() };
     let (r, warnings) = load_robot(&src).unwrap();
     assert!(warnings.is_empty(), "{warnings:?}");
     assert_eq!(r.kin.dof(), 6, "j2s6s200: six arm joints");

@@ -66,12 +66,15 @@ fn shards_merge_resume_and_stats() {
     let o = mpao(&["label", "--dataset", s(&ds), "--split", "test", "--out", s(&out)]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("labeled 1,"), "{}", String::from_utf8_lossy(&o.stdout));
     // Deterministic: the same labels again (only the timing differs).
-    let strip = |b: &[u8]| {
-        let mut v: serde_json::Value = serde_json::from_slice(b).unwrap();
-        v.as_object_mut().unwrap().remove("seconds");
-        v
+    assert!(first.to_str().unwrap().ends_with(".labels.parquet"), "{}", first.display());
+    let read = |p: &Path| {
+        let mut l = mpao::io::labels::read_labels(p).unwrap();
+        l.seconds = 0.0;
+        l
     };
-    assert!(strip(&std::fs::read(&first).unwrap()) == strip(&full), "labels differ between runs");
+    let again = read(&first);
+    std::fs::write(&first, &full).unwrap();
+    assert!(read(&first) == again, "labels differ between runs");
 
     let st = mpao(&["stats", s(&out)]);
     assert!(st.status.success());
@@ -81,6 +84,98 @@ fn shards_merge_resume_and_stats() {
     let v: serde_json::Value = serde_json::from_slice(&st.stdout).unwrap();
     let total: u64 = v.as_object().unwrap().values().map(|x| x["candidates"].as_u64().unwrap()).sum();
     assert_eq!(total, 7040 * n as u64);
+}
+
+#[test]
+fn parquet_labels_hold_the_json_content_and_bad_files_are_named() {
+    // One object labelled as JSON and as Parquet: the Parquet rows read back to the same labels
+    // (every outcome, reason and failure detail), and its columns are typed.
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let (m, _) = mpao::io::dataset::load_manifest(&root).unwrap();
+    let sc = &m.scenes[0];
+    let (scene, obj) = (root.join(&sc.mesh), root.join(&sc.objects[0]));
+    let (j, p) = (dir.path().join("o.labels.json"), dir.path().join("o.labels.parquet"));
+    for out in [&j, &p] {
+        let o = mpao(&["label", "--scene", s(&scene), "--object", s(&obj), "--out", s(out)]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let text = std::fs::read_to_string(&j).unwrap();
+    assert!(text.starts_with("{\"format\":\"mpao.labels\""), "JSON as before");
+    let (a, b) = (mpao::io::labels::read_labels(&j).unwrap(), mpao::io::labels::read_labels(&p).unwrap());
+    // serde_json parses floats to within an ulp, Parquet stores them bit for bit: compare the
+    // JSON read-back with a relative tolerance, everything else exactly.
+    let close = |x: f64, y: f64| (x - y).abs() <= 1e-14 * x.abs().max(1.0);
+    assert_eq!((a.object.as_str(), &a.counts, a.successes), (b.object.as_str(), &b.counts, b.successes));
+    for (x, y) in a.candidates.iter().zip(&b.candidates) {
+        let (ox, oy) = (&x.outcome, &y.outcome);
+        assert_eq!(
+            (x.index, ox.success, ox.states, ox.reason_name()),
+            (y.index, oy.success, oy.states, oy.reason_name())
+        );
+        for (u, v) in [
+            (ox.max_translation, oy.max_translation),
+            (ox.max_rotation, oy.max_rotation),
+            (ox.progress, oy.progress),
+            (x.base[2], y.base[2]),
+        ] {
+            assert!(close(u, v), "candidate {}: {u} vs {v}", x.index.index);
+        }
+        let (fx, fy) = (serde_json::to_value(&ox.failure).unwrap(), serde_json::to_value(&oy.failure).unwrap());
+        assert_eq!(fx["reason"], fy["reason"]);
+        assert_eq!(fx.get("link"), fy.get("link"));
+        assert_eq!(fx.get("waypoint"), fy.get("waypoint"));
+        assert_eq!(fx.get("step"), fy.get("step"));
+    }
+    assert!(a.candidates.iter().any(|c| c.outcome.failure.is_some()));
+    let kinds: std::collections::BTreeSet<_> = a.candidates.iter().map(|c| c.outcome.reason_name()).collect();
+    assert!(kinds.len() >= 3, "{kinds:?}");
+    let batch = mpao::io::labels::to_record_batch(&a);
+    assert_eq!(batch.num_rows(), 7040);
+    assert_eq!(batch.schema().field_with_name("fail_waypoint").unwrap().data_type(), &arrow_schema::DataType::UInt32);
+    assert!(std::fs::metadata(&p).unwrap().len() * 10 <= std::fs::metadata(&j).unwrap().len(), "Parquet ≥ 10× smaller");
+
+    // Broken files: a truncated one, a foreign Parquet file, another version.
+    let bytes = std::fs::read(&p).unwrap();
+    let cut = dir.path().join("cut.labels.parquet");
+    std::fs::write(&cut, &bytes[..bytes.len() / 3]).unwrap();
+    let e = mpao::io::labels::read_labels(&cut).unwrap_err().to_string();
+    assert!(e.contains("cut.labels.parquet"), "{e}");
+    let v2 = dir.path().join("v2.labels.json");
+    std::fs::write(&v2, text.replacen("\"version\":1", "\"version\":2", 1)).unwrap();
+    let e = mpao::io::labels::read_labels(&v2).unwrap_err().to_string();
+    assert!(e.contains("v2.labels.json") && e.contains("version 2 is not supported"), "{e}");
+    let o = mpao(&["stats", s(dir.path())]);
+    assert_eq!(o.status.code(), Some(1), "stats names the bad file and fails");
+    assert!(String::from_utf8_lossy(&o.stderr).contains(".labels."), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn parquet_labels_round_trip_bit_for_bit() {
+    use mpao::feasibility::{CheckOptions, Checker};
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let (m, _) = mpao::io::dataset::load_manifest(&root).unwrap();
+    let sc = &m.scenes[0];
+    let (scene, _) = mpao::io::scene_mesh::load_scene(&root.join(&sc.mesh), mpao::io::scene_mesh::Up::Z).unwrap();
+    let grid = mpao::candidates::GridSpec::default();
+    let robots = mpao::io::robot::panda_robots(&grid.heights).unwrap();
+    let arms = mpao::candidates::ArmConfigs::embedded().configs;
+    // A drawer (successes and several failure reasons) and a door.
+    for o in [
+        sc.objects.iter().find(|o| o.contains("drawer")).unwrap(),
+        sc.objects.iter().find(|o| o.contains("door")).unwrap(),
+    ] {
+        let obj = mpao::io::object::load_object(&root.join(o)).unwrap();
+        let stat = scene.without_part(&obj).unwrap();
+        let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::default()).unwrap();
+        let l = mpao::labels::label_file(&c, mpao::labels::label_all(&c), 1.25);
+        let p = dir.path().join(format!("{}.labels.parquet", obj.id));
+        mpao::io::labels::write_labels(&p, &l).unwrap();
+        assert!(mpao::io::labels::read_labels(&p).unwrap() == l, "{}: Parquet read-back differs", obj.id);
+        let reasons = mpao::io::labels::read_summary(&p).unwrap().reasons;
+        assert_eq!(reasons, l.candidates.iter().map(|c| c.outcome.reason_name().to_string()).collect::<Vec<_>>());
+    }
 }
 
 #[test]

@@ -4,10 +4,10 @@
 
 use mpao::candidates::{ArmConfigs, GridSpec};
 use mpao::feasibility::{CheckOptions, Checker};
-use mpao::io::robot::panda_robots;
 use mpao::generate::builder::MeshBuilder;
 use mpao::io::dataset::obj_text;
 use mpao::io::object::to_file;
+use mpao::io::robot::panda_robots;
 use mpao::labels::label_all;
 use mpao::object::ArticulatedObject;
 use std::collections::{BTreeMap, BTreeSet};

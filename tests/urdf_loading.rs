@@ -186,7 +186,8 @@ fn the_robot_knows_its_fixed_and_gripper_frames() {
     let loaded = load_urdf_file(&urdf, &opts(&[dir.path().join("ws")])).unwrap();
     let r = Robot::new(loaded.model, None, None, None, &|_| None).unwrap();
     let frames: Vec<&str> = r.kin.frame_names().collect();
-    let pick = |flags: &[bool]| -> Vec<&str> { frames.iter().zip(flags).filter(|(_, f)| **f).map(|(n, _)| *n).collect() };
+    let pick =
+        |flags: &[bool]| -> Vec<&str> { frames.iter().zip(flags).filter(|(_, f)| **f).map(|(n, _)| *n).collect() };
     assert_eq!(pick(&r.fixed), ["base"], "only the base frame never moves");
     let mut gripper = pick(&r.gripper);
     gripper.sort();

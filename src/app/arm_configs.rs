@@ -31,8 +31,7 @@ pub fn run(c: &Config) -> Result<i32> {
     let mut d = Decode { up: c.up, arms: Vec::new(), opts: CheckOptions::default(), grid: Default::default() };
     let robots = d.robots()?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.seed);
-    d.arms =
-        (0..c.samples).map(|_| mpao::robot::ik::random_configuration(&robots[0].robot.kin, &mut rng)).collect();
+    d.arms = (0..c.samples).map(|_| mpao::robot::ik::random_configuration(&robots[0].robot.kin, &mut rng)).collect();
     let mut wins = vec![0usize; c.samples];
     let work: Vec<_> = m.split(&c.split).flat_map(|s| s.objects.iter().map(move |o| (s, o))).collect();
     let work = non_empty(work, &c.split, &c.dataset)?;

@@ -57,8 +57,13 @@ pub fn run(c: &Config) -> Result<i32> {
                 .iter()
                 .enumerate()
                 .map(|(k, p)| {
-                    let title =
-                        format!("{} — case {}: candidate {} ({})", x.obj.id, k + 1, p.candidate.index, p.outcome.reason_name());
+                    let title = format!(
+                        "{} — case {}: candidate {} ({})",
+                        x.obj.id,
+                        k + 1,
+                        p.candidate.index,
+                        p.outcome.reason_name()
+                    );
                     x.tab(k, Some(format!("case {}", k + 1)), format!("case{}/", k + 1), title, &robots, d, None)
                 })
                 .collect();

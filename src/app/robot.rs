@@ -8,11 +8,27 @@ use mpao::{Error, Result, panda};
 use serde_json::json;
 
 pub enum Config {
-    Info { source: RobotSource, json: bool },
+    Info {
+        source: RobotSource,
+        json: bool,
+    },
     /// FK of each (label, configuration), at `frame` (default: the tip).
-    Fk { source: RobotSource, configs: Vec<(String, Vec<f64>)>, frame: Option<String>, json: bool },
-    Ik { source: RobotSource, target: Pose, seed_q: Option<Vec<f64>>, opts: IkOptions, json: bool },
-    Urdf { base_height: f64 },
+    Fk {
+        source: RobotSource,
+        configs: Vec<(String, Vec<f64>)>,
+        frame: Option<String>,
+        json: bool,
+    },
+    Ik {
+        source: RobotSource,
+        target: Pose,
+        seed_q: Option<Vec<f64>>,
+        opts: IkOptions,
+        json: bool,
+    },
+    Urdf {
+        base_height: f64,
+    },
 }
 
 fn check_q(robot: &Robot, q: &[f64], what: &str) -> Result<()> {

@@ -177,7 +177,11 @@ impl<'a> Checker<'a> {
             )));
         }
         if let Some(r) = robots.iter().find(|r| r.robot.kin.dof() != dof) {
-            return Err(Error::usage(format!("robot '{}' has {} joints, not {dof}", r.robot.model.name, r.robot.kin.dof())));
+            return Err(Error::usage(format!(
+                "robot '{}' has {} joints, not {dof}",
+                r.robot.model.name,
+                r.robot.kin.dof()
+            )));
         }
         if let Some((i, a)) = arms.iter().enumerate().find(|(_, a)| a.len() != dof) {
             return Err(Error::usage(format!(
@@ -400,7 +404,11 @@ impl<'a> Checker<'a> {
             None => Ok(seq.solutions),
             Some(t) => {
                 let w = &seq.waypoints[t];
-                let f = Failure::IkFailed { waypoint: t, position_error: w.position_error, rotation_error: w.rotation_error };
+                let f = Failure::IkFailed {
+                    waypoint: t,
+                    position_error: w.position_error,
+                    rotation_error: w.rotation_error,
+                };
                 Err((f, seq.solutions))
             }
         }
@@ -427,16 +435,22 @@ impl<'a> Checker<'a> {
     /// path. Stops at the first deviation unless the recorder keeps every state.
     pub fn tracking<R: Recorder>(&self, height: usize, base: &Pose, states: &[Vec<f64>], rec: &mut R) -> Tracking {
         let kin = &self.robots[height].robot.kin;
-        let mut tr =
-            Tracking { openings: Vec::with_capacity(states.len()), max_translation: 0.0, max_rotation: 0.0, deviation: None };
+        let mut tr = Tracking {
+            openings: Vec::with_capacity(states.len()),
+            max_translation: 0.0,
+            max_rotation: 0.0,
+            deviation: None,
+        };
         for (k, q) in states.iter().enumerate() {
             let d = self.track(&(base * kin.fk_tip(q)));
             tr.max_translation = tr.max_translation.max(d.translation);
             tr.max_rotation = tr.max_rotation.max(d.rotation);
             tr.openings.push(d.s);
-            if tr.deviation.is_none() && (d.translation >= self.opts.path_translation || d.rotation >= self.opts.path_rotation)
+            if tr.deviation.is_none()
+                && (d.translation >= self.opts.path_translation || d.rotation >= self.opts.path_rotation)
             {
-                tr.deviation = Some((k, Failure::Deviation { step: k, translation: d.translation, rotation: d.rotation }));
+                tr.deviation =
+                    Some((k, Failure::Deviation { step: k, translation: d.translation, rotation: d.rotation }));
                 if !R::ALL {
                     return tr;
                 }
@@ -568,7 +582,8 @@ impl<'a> Checker<'a> {
             {
                 continue;
             }
-            let hit = shapes.iter().find_map(|(o, s)| shape_contact(ppose, pshape.as_ref(), &(poses[fi] * o), s.as_ref()));
+            let hit =
+                shapes.iter().find_map(|(o, s)| shape_contact(ppose, pshape.as_ref(), &(poses[fi] * o), s.as_ref()));
             if let Some(p) = hit {
                 out.push(Contact { kind: ContactKind::Part, link: name(fi), other: None, point: p });
                 if !all {
@@ -591,7 +606,6 @@ impl<'a> Checker<'a> {
         out
     }
 }
-
 
 /// Joint-space linear interpolation through `qs` such that no joint moves more than `step` (rad)
 /// between consecutive states; starts with `qs[0]` and ends with the last.

@@ -197,7 +197,8 @@ pub fn to_record_batch(l: &LabelFile) -> RecordBatch {
         waypoint.append_option(d.waypoint.map(|v| v as u32));
         step.append_option(d.step.map(|v| v as u32));
         let p = d.point.map(|p| p.map(Some)).unwrap_or([None; 3]);
-        for (b, v) in f[7..].iter_mut().zip([d.translation, d.rotation, d.position_error, d.rotation_error, p[0], p[1], p[2]])
+        for (b, v) in
+            f[7..].iter_mut().zip([d.translation, d.rotation, d.position_error, d.rotation_error, p[0], p[1], p[2]])
         {
             b.append_option(v);
         }
@@ -320,7 +321,8 @@ pub fn read_labels(path: &Path) -> Result<LabelFile> {
         let u16c = |n| column::<UInt16Array>(path, &b, n);
         let f64c = |n| column::<Float64Array>(path, &b, n);
         let strc = |n| column::<StringArray>(path, &b, n);
-        let (index, states, waypoint, step) = (u32c("index")?, u32c("states")?, u32c("fail_waypoint")?, u32c("fail_step")?);
+        let (index, states, waypoint, step) =
+            (u32c("index")?, u32c("states")?, u32c("fail_waypoint")?, u32c("fail_step")?);
         let (height, arm, row, col) = (u16c("height")?, u16c("arm")?, u16c("row")?, u16c("col")?);
         let success = column::<BooleanArray>(path, &b, "success")?;
         let (reason, link, other) = (strc("reason")?, strc("fail_link")?, strc("fail_other_link")?);

@@ -33,7 +33,10 @@ pub fn load_mesh(path: &Path) -> Result<(TriMesh, MeshRepairs)> {
 
 /// True when `load_mesh` can read files with this path's extension.
 pub fn is_supported(path: &Path) -> bool {
-    matches!(path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(), Some("obj" | "stl" | "dae"))
+    matches!(
+        path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).as_deref(),
+        Some("obj" | "stl" | "dae")
+    )
 }
 
 fn load_obj(path: &Path) -> Result<TriMesh> {
@@ -87,8 +90,12 @@ fn load_obj(path: &Path) -> Result<TriMesh> {
 fn load_with_mesh_loader(path: &Path, ext: &str) -> Result<TriMesh> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let loader = mesh_loader::Loader::default();
-    let scene = if ext == "stl" { loader.load_stl_from_slice(&bytes, path) } else { loader.load_collada_from_slice(&bytes, path) }
-        .map_err(|e| Error::invalid(path, ext, format!("malformed {}: {e}", ext.to_ascii_uppercase())))?;
+    let scene = if ext == "stl" {
+        loader.load_stl_from_slice(&bytes, path)
+    } else {
+        loader.load_collada_from_slice(&bytes, path)
+    }
+    .map_err(|e| Error::invalid(path, ext, format!("malformed {}: {e}", ext.to_ascii_uppercase())))?;
     let mut out = TriMesh::default();
     // COLLADA materials are listed one per mesh; colours are kept only when some mesh has one.
     let per_mesh = scene.materials.len() == scene.meshes.len();

@@ -1,8 +1,8 @@
 //! File formats → core structs. Everything here reports bad input as `Error` naming the file.
 
+pub mod arm_configs;
 pub mod dataset;
 pub mod labels;
-pub mod arm_configs;
 pub mod mesh;
 pub mod object;
 pub mod robot;

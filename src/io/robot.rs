@@ -2,9 +2,9 @@
 //! package search path and chain overrides.
 
 use crate::error::{Error, Result};
+use crate::feasibility::RobotAtHeight;
 use crate::io::urdf::{LoadOptions, PackagePath, load_urdf_file, parse_srdf_disabled};
 use crate::panda;
-use crate::feasibility::RobotAtHeight;
 use crate::robot::{Footprint, Robot};
 use std::path::PathBuf;
 

@@ -377,7 +377,12 @@ fn log_plan(
             .collisions
             .iter()
             .map(|c| {
-                format!("{}: {}{}", c.kind.name(), c.link, c.other.as_ref().map(|o| format!(" / {o}")).unwrap_or_default())
+                format!(
+                    "{}: {}{}",
+                    c.kind.name(),
+                    c.link,
+                    c.other.as_ref().map(|o| format!(" / {o}")).unwrap_or_default()
+                )
             })
             .collect();
         rec.log(

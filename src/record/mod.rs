@@ -29,7 +29,10 @@ fn layout(prefix: &str, name: &str) -> Horizontal {
                 .with_origin(e("heatmaps"))
                 .with_contents([e("heatmaps/success")])
                 .into(),
-            Spatial2DView::new("failure reasons").with_origin(e("heatmaps")).with_contents([e("heatmaps/reasons")]).into(),
+            Spatial2DView::new("failure reasons")
+                .with_origin(e("heatmaps"))
+                .with_contents([e("heatmaps/reasons")])
+                .into(),
             TimeSeriesView::new("deviation along the plan").with_origin(e("plots")).into(),
             TextDocumentView::new("report").with_origin(e("report")).into(),
         ])

@@ -48,7 +48,11 @@ pub fn example_robot_data() -> std::path::PathBuf {
     }
     std::fs::create_dir_all(&root).unwrap();
     let wheel = || {
-        std::fs::read_dir(&root).unwrap().flatten().map(|e| e.path()).find(|p| p.extension().is_some_and(|e| e == "whl"))
+        std::fs::read_dir(&root)
+            .unwrap()
+            .flatten()
+            .map(|e| e.path())
+            .find(|p| p.extension().is_some_and(|e| e == "whl"))
     };
     if wheel().is_none() {
         let dl = Command::new("python3")
