@@ -254,10 +254,8 @@ impl DecodeArgs {
         if self.grid_rows == 0 || self.grid_cols == 0 || heights.is_empty() {
             return Err(Error::usage("the base grid needs at least one row, column and height"));
         }
-        if !(self.grid_spacing.is_finite() && self.grid_spacing > 0.0)
-            || !self.grid_offset.is_finite()
-            || !self.yaw_offset.is_finite()
-        {
+        let finite = self.grid_spacing.is_finite() && self.grid_offset.is_finite() && self.yaw_offset.is_finite();
+        if !(finite && self.grid_spacing > 0.0) {
             return Err(Error::usage("--grid-spacing must be positive; --grid-offset and --yaw-offset finite"));
         }
         Ok(mpao::candidates::GridSpec {

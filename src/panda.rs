@@ -144,7 +144,7 @@ fn link_xml(out: &mut String, name: &str) {
 
 /// Column heights the model supports (m): above the floor gap, at most 3 m.
 pub fn check_mount_height(h: f64) -> Result<()> {
-    if h.is_finite() && h >= 0.05 && h <= 3.0 {
+    if (0.05..=3.0).contains(&h) {
         Ok(())
     } else {
         Err(crate::Error::usage(format!("--base-height {h}: expected a column height in metres, 0.05 to 3")))

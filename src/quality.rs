@@ -136,7 +136,7 @@ pub fn check_object(obj: &ArticulatedObject, scene: &Scene, static_scene: &Scene
         out.push(c);
     } else {
         let standoff = (h - f[0]).dot(&n);
-        let verdict = if standoff < -0.01 || standoff > 0.2 {
+        let verdict = if !(-0.01..=0.2).contains(&standoff) {
             Verdict::Fail
         } else if !(0.0..=0.12).contains(&standoff) {
             Verdict::Warn

@@ -31,7 +31,7 @@ pub fn run(c: &Config) -> Result<i32> {
         println!("{}", serde_json::to_string_pretty(&o).expect("json"));
     } else {
         println!("{} ({}, {}) in {}", obj.id, obj.category.name(), obj.articulation.name(), scene_path.display());
-        println!("{:<20} {:>10} {:<8} {:<7} {:<34} {}", "check", "value", "unit", "verdict", "threshold", "detail");
+        println!("{:<20} {:>10} {:<8} {:<7} {:<34} detail", "check", "value", "unit", "verdict", "threshold");
         for c in &checks {
             let v = match c.verdict {
                 Verdict::Pass => "pass",

@@ -4,7 +4,7 @@
 //! demo needs no files.
 
 use super::Decode;
-use super::inspect::{Inspected, best_candidate, inspect_object};
+use super::inspect::{Inspected, Place, best_candidate, inspect_object};
 use mpao::Result;
 use mpao::candidates::GridSpec;
 use mpao::feasibility::CheckOptions;
@@ -56,7 +56,10 @@ pub fn run(c: &Config) -> Result<i32> {
     }
     let tabs: Vec<_> = shown
         .iter()
-        .map(|(f, x)| x.tab(0, Some(f.clone()), format!("{f}/"), format!("{f}: {}", x.obj.id), &robots, &d, None))
+        .map(|(f, x)| {
+            let place = Place { name: Some(f.clone()), prefix: format!("{f}/"), title: format!("{f}: {}", x.obj.id) };
+            x.tab(0, place, &robots, &d, None)
+        })
         .collect();
     let size = write_recording(&c.out, "mpao-demo", &tabs)?;
     println!("{:<16} {:<34} {:>9} {:<18} {:>6}", "type", "object", "candidate", "result", "steps");

@@ -3,7 +3,7 @@
 //! best attempts), and an index in Markdown and JSON. Resumable: objects whose recording and
 //! summary exist are reused.
 
-use super::inspect::{inspect_object, nearest_failures};
+use super::inspect::{Place, inspect_object, nearest_failures};
 use super::{Decode, SceneCache, non_empty, object_progress};
 use mpao::io::dataset::load_manifest;
 use mpao::io::object::load_object;
@@ -64,7 +64,9 @@ pub fn run(c: &Config) -> Result<i32> {
                         p.candidate.index,
                         p.outcome.reason_name()
                     );
-                    x.tab(k, Some(format!("case {}", k + 1)), format!("case{}/", k + 1), title, &robots, d, None)
+                    let place =
+                        Place { name: Some(format!("case {}", k + 1)), prefix: format!("case{}/", k + 1), title };
+                    x.tab(k, place, &robots, d, None)
                 })
                 .collect();
             write_recording(&file, &x.obj.id, &tabs)?;

@@ -37,19 +37,25 @@ pub struct Inspected<'a> {
     pub plans: Vec<Plan>,
 }
 
+/// Where one plan goes in a recording: tab name (None: no tabs), entity prefix, title.
+pub struct Place {
+    pub name: Option<String>,
+    pub prefix: String,
+    pub title: String,
+}
+
 impl Inspected<'_> {
     /// The recording's view of plan `k`.
     pub fn tab<'b>(
         &'b self,
         k: usize,
-        name: Option<String>,
-        prefix: String,
-        title: String,
+        place: Place,
         robots: &'b [RobotAtHeight],
         d: &'b Decode,
         tiles: Option<(usize, usize)>,
     ) -> Tab<'b> {
         let p = &self.plans[k];
+        let Place { name, prefix, title } = place;
         Tab {
             name,
             prefix,
@@ -122,7 +128,8 @@ pub fn run(c: &Config) -> Result<i32> {
     let (sc, _) = load_scene(&c.scene, d.up)?;
     let robots = d.robots()?;
     let x = inspect_object(obj, &sc, &robots, d, &|l| vec![c.candidate.unwrap_or_else(|| best_candidate(l))])?;
-    let tab = x.tab(0, None, String::new(), x.obj.id.clone(), &robots, d, c.tiles);
+    let place = Place { name: None, prefix: String::new(), title: x.obj.id.clone() };
+    let tab = x.tab(0, place, &robots, d, c.tiles);
     let size = write_recording(&c.out, &x.obj.id, &[tab])?;
     let p = &x.plans[0];
     println!(

@@ -138,20 +138,25 @@ pub struct Checker<'a> {
     /// The part's collision shape at 64 openings, precomputed.
     part_shapes: Vec<(Pose, SharedShape)>,
     /// A bounding sphere (centre, radius) of each of them, to skip links far from the part.
-    part_spheres: Vec<(Point3<f64>, f64)>,
+    part_spheres: Vec<Sphere>,
     /// Per robot height, per frame: a bounding sphere (centre in the frame, radius) of its
     /// collision shapes, to skip self pairs that are far apart.
-    bounds: Vec<Vec<Option<(Point3<f64>, f64)>>>,
+    bounds: Vec<Vec<Option<Sphere>>>,
     /// Per frame: its shapes as capsules (segment in the frame, radius) when all of them are
     /// capsules or spheres, for the closed-form self-collision test.
-    capsules: Vec<Option<Vec<(Point3<f64>, Point3<f64>, f64)>>>,
+    capsules: Vec<Option<Vec<Capsule>>>,
 }
 
 const PART_SAMPLES: usize = 64;
 
+/// A bounding sphere: centre and radius.
+type Sphere = (Point3<f64>, f64);
+/// A capsule: segment end points and radius.
+type Capsule = (Point3<f64>, Point3<f64>, f64);
+
 /// A bounding sphere (centre, radius) of an axis-aligned box, grown a little so that a sphere
 /// test never skips a touching pair.
-fn bounding_sphere((lo, hi): (Point3<f64>, Point3<f64>)) -> (Point3<f64>, f64) {
+fn bounding_sphere((lo, hi): (Point3<f64>, Point3<f64>)) -> Sphere {
     let c = nalgebra::center(&lo, &hi);
     (c, (hi - lo).norm() * 0.5 * 1.001 + 1e-4)
 }
@@ -592,11 +597,11 @@ impl<'a> Checker<'a> {
             }
         }
         // The static scene (frames fixed to the base were checked at placement).
-        for fi in 0..rh.shapes.frames.len() {
+        for (fi, pose) in poses.iter().enumerate().take(rh.shapes.frames.len()) {
             if rh.robot.fixed[fi] {
                 continue;
             }
-            if let Some(p) = rh.shapes.frame_contact(fi, &poses[fi], self.obstacles) {
+            if let Some(p) = rh.shapes.frame_contact(fi, pose, self.obstacles) {
                 out.push(Contact { kind: ContactKind::Scene, link: name(fi), other: None, point: p });
                 if !all {
                     return out;

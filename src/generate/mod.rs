@@ -218,6 +218,8 @@ impl Ctx<'_> {
 
     /// Open-front carcass box: sides, top, bottom, back (run coordinates), depth `d` from the
     /// wall, x0..x1, z0..z1.
+    // Builders take a unit's extents as plain numbers, as the layout code computes them.
+    #[allow(clippy::too_many_arguments)]
     fn carcass(&mut self, run: &Run, x0: f64, x1: f64, z0: f64, z1: f64, d: f64, rgb: [u8; 3]) {
         run.cuboid(self.b, [x0, 0.0, z0], [x0 + PANEL, d, z1], rgb);
         run.cuboid(self.b, [x1 - PANEL, 0.0, z0], [x1, d, z1], rgb);
@@ -299,6 +301,7 @@ impl Ctx<'_> {
         self.doors(run, ix0, ix1, iz0, split - 0.0015 - 0.02, depth, category, true, color);
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn drawers(
         &mut self,
         run: &Run,

@@ -154,5 +154,8 @@ pub fn is_degenerate(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> bool {
     let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
     let area2 = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
     let scale = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).max(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    !(area2 > 1e-7 * scale) || scale == 0.0
+    // Written so that NaN areas count as degenerate.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let degenerate = !(area2 > 1e-7 * scale) || scale == 0.0;
+    degenerate
 }

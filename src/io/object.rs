@@ -104,7 +104,10 @@ pub fn validate(raw: &ObjectFile, path: &Path) -> Result<ArticulatedObject> {
     let u = face[1] - face[0];
     let v = face[3] - face[0];
     let area = u.cross(&v).norm();
-    if !(area > 1e-6) || u.norm() < 1e-3 || v.norm() < 1e-3 {
+    // Written so that a NaN area fails too.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let bad = !(area > 1e-6) || u.norm() < 1e-3 || v.norm() < 1e-3;
+    if bad {
         return Err(Error::invalid(
             path,
             "face",

@@ -414,7 +414,7 @@ impl MeshLoader<'_> {
                     return Ok(None);
                 }
                 let s = scale.map(|s| s.0).unwrap_or([1.0; 3]);
-                if !finite(&s) || s.iter().any(|&x| x == 0.0) {
+                if !finite(&s) || s.contains(&0.0) {
                     return Err(Error::invalid(self.path, format!("{what} mesh"), format!("bad scale {s:?}")));
                 }
                 let key = file.clone();
