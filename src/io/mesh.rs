@@ -53,38 +53,24 @@ fn load_obj(path: &Path) -> Result<TriMesh> {
     };
     // A missing or broken MTL only loses colours.
     let materials = materials.unwrap_or_default();
-    let mut out = TriMesh::default();
     let any_color = models.iter().any(|m| !m.mesh.vertex_color.is_empty() || m.mesh.material_id.is_some());
-    let mut colors: Vec<[u8; 3]> = Vec::new();
+    let mut parts = Parts::new(any_color);
     for m in &models {
         let mesh = &m.mesh;
-        let base = out.positions.len() as u32;
         let nv = mesh.positions.len() / 3;
-        for v in mesh.positions.chunks_exact(3) {
-            out.positions.push([v[0], v[1], v[2]]);
-        }
-        if any_color {
-            let mat = mesh.material_id.and_then(|i| materials.get(i)).and_then(|m| m.diffuse);
-            for k in 0..nv {
-                let c = if mesh.vertex_color.len() == nv * 3 {
-                    [mesh.vertex_color[3 * k], mesh.vertex_color[3 * k + 1], mesh.vertex_color[3 * k + 2]]
-                } else {
-                    mat.unwrap_or([0.7, 0.7, 0.7])
-                };
-                colors.push(c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8));
+        let mat = mesh.material_id.and_then(|i| materials.get(i)).and_then(|m| m.diffuse).unwrap_or([0.7, 0.7, 0.7]);
+        let color = |k: usize| {
+            if mesh.vertex_color.len() == nv * 3 {
+                [mesh.vertex_color[3 * k], mesh.vertex_color[3 * k + 1], mesh.vertex_color[3 * k + 2]]
+            } else {
+                mat
             }
-        }
-        for t in mesh.indices.chunks_exact(3) {
-            if t.iter().any(|&i| i as usize >= nv) {
-                return Err(Error::invalid(path, format!("object '{}'", m.name), "face index out of range"));
-            }
-            out.triangles.push([t[0] + base, t[1] + base, t[2] + base]);
-        }
+        };
+        let positions = mesh.positions.chunks_exact(3).map(|v| [v[0], v[1], v[2]]);
+        let faces = mesh.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]);
+        parts.add(path, &format!("object '{}'", m.name), positions, color, faces)?;
     }
-    if any_color {
-        out.vertex_colors = Some(colors);
-    }
-    Ok(out)
+    Ok(parts.finish())
 }
 
 fn load_with_mesh_loader(path: &Path, ext: &str) -> Result<TriMesh> {
@@ -96,34 +82,62 @@ fn load_with_mesh_loader(path: &Path, ext: &str) -> Result<TriMesh> {
         loader.load_collada_from_slice(&bytes, path)
     }
     .map_err(|e| Error::invalid(path, ext, format!("malformed {}: {e}", ext.to_ascii_uppercase())))?;
-    let mut out = TriMesh::default();
     // COLLADA materials are listed one per mesh; colours are kept only when some mesh has one.
     let per_mesh = scene.materials.len() == scene.meshes.len();
     let color_of = |i: usize| per_mesh.then(|| scene.materials[i].color.diffuse).flatten();
     let any_color = (0..scene.meshes.len()).any(|i| color_of(i).is_some() || !scene.meshes[i].colors[0].is_empty());
-    let mut colors: Vec<[u8; 3]> = Vec::new();
+    let mut parts = Parts::new(any_color);
     for (mi, m) in scene.meshes.iter().enumerate() {
-        let base = out.positions.len() as u32;
-        let nv = m.vertices.len();
-        out.positions.extend_from_slice(&m.vertices);
-        if any_color {
-            let mat = color_of(mi).unwrap_or([0.7, 0.7, 0.7, 1.0]);
-            for k in 0..nv {
-                let c = m.colors[0].get(k).copied().unwrap_or(mat);
-                colors.push([c[0], c[1], c[2]].map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8));
-            }
+        let mat = color_of(mi).unwrap_or([0.7, 0.7, 0.7, 1.0]);
+        let color = |k: usize| {
+            let c = m.colors[0].get(k).copied().unwrap_or(mat);
+            [c[0], c[1], c[2]]
+        };
+        parts.add(path, &format!("mesh '{}'", m.name), m.vertices.iter().copied(), color, m.faces.iter().copied())?;
+    }
+    Ok(parts.finish())
+}
+
+/// Parts of a file (OBJ models, COLLADA meshes) gathered into one mesh: positions appended,
+/// faces re-indexed, per-vertex colours kept when any part has colour.
+struct Parts {
+    out: TriMesh,
+    colors: Option<Vec<[u8; 3]>>,
+}
+
+impl Parts {
+    fn new(any_color: bool) -> Self {
+        Parts { out: TriMesh::default(), colors: any_color.then(Vec::new) }
+    }
+
+    /// `color(k)`: linear RGB in [0, 1] of the part's vertex k.
+    fn add(
+        &mut self,
+        path: &Path,
+        what: &str,
+        positions: impl Iterator<Item = [f32; 3]>,
+        color: impl Fn(usize) -> [f32; 3],
+        faces: impl Iterator<Item = [u32; 3]>,
+    ) -> Result<()> {
+        let base = self.out.positions.len() as u32;
+        self.out.positions.extend(positions);
+        let nv = self.out.positions.len() - base as usize;
+        if let Some(colors) = &mut self.colors {
+            colors.extend((0..nv).map(|k| color(k).map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)));
         }
-        for f in &m.faces {
+        for f in faces {
             if f.iter().any(|&i| i as usize >= nv) {
-                return Err(Error::invalid(path, format!("mesh '{}'", m.name), "face index out of range"));
+                return Err(Error::invalid(path, what, "face index out of range"));
             }
-            out.triangles.push([f[0] + base, f[1] + base, f[2] + base]);
+            self.out.triangles.push(f.map(|i| i + base));
         }
+        Ok(())
     }
-    if any_color {
-        out.vertex_colors = Some(colors);
+
+    fn finish(mut self) -> TriMesh {
+        self.out.vertex_colors = self.colors;
+        self.out
     }
-    Ok(out)
 }
 
 /// Validation for meshes read elsewhere (glTF): the same checks as `load_mesh`.

@@ -48,9 +48,16 @@ fn open(id: &str, root: rerun::blueprint::ContainerLike, tmp: &Path) -> rerun::R
             .with_timeline("step")
             .with_play_state(rerun::blueprint::components::PlayState::Paused),
     );
+    // Chunks are cut by size only, never by the clock, so the same logs give the same chunks
+    // (and recordings that `rerun rrd compare` accepts) however busy the machine is.
+    let batching = rerun::log::ChunkBatcherConfig {
+        flush_tick: std::time::Duration::MAX,
+        ..rerun::log::ChunkBatcherConfig::DEFAULT
+    };
     let rec = rerun::RecordingStreamBuilder::new("mpao")
         .recording_id(id.to_string())
         .send_properties(false)
+        .batcher_config(batching)
         .with_blueprint(bp)
         .save(tmp)?;
     rec.set_log_time_enabled(false);
