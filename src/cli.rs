@@ -287,6 +287,10 @@ pub struct TolArgs {
     /// Largest joint step of the interpolation (rad).
     #[arg(long, default_value_t = 0.01)]
     pub max_joint_step: f64,
+    /// Dense tracking: SeqIK also solves K − 1 targets on the handle's path between
+    /// consecutive waypoints (1: the paper's decoder, the 10 waypoints only).
+    #[arg(long, default_value_t = 1, value_name = "K", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100))]
+    pub substeps: usize,
 }
 
 impl TolArgs {
@@ -308,6 +312,7 @@ impl TolArgs {
             path_translation: self.path_tol_m,
             path_rotation: self.path_tol_rad,
             max_joint_step: self.max_joint_step,
+            substeps: self.substeps,
             ..Default::default()
         })
     }

@@ -81,12 +81,23 @@ fn a_free_standing_drawer_with_reachable_bases_succeeds() {
 
 #[test]
 fn successful_plans_pass_an_independent_recheck() {
-    // Re-interpolate the returned waypoint joints, recompute FK and the distance to the drawer's
-    // straight path with code written here, and recheck collisions with parry directly.
+    recheck_successes(1);
+}
+
+#[test]
+fn successful_dense_plans_pass_an_independent_recheck() {
+    recheck_successes(4);
+}
+
+fn recheck_successes(substeps: usize) {
+    // Re-interpolate the returned joints of every solved target, recompute FK and the distance
+    // to the drawer's straight path with code written here, and recheck collisions with parry
+    // directly.
     let obj = drawer();
     let scene = scene_for(&obj, &[]);
     let (arms, grid) = (arms(), GridSpec::default());
-    let c = checker(&obj, &scene, &arms, &grid);
+    let opts = CheckOptions { substeps, ..CheckOptions::default() };
+    let c = Checker::new(&obj, &scene, robots(), &arms, &grid, opts).unwrap();
     let out = label_all(&c);
     let grasp = Articulation::new(&obj).grasp;
     let start = grasp.translation.vector;
@@ -98,7 +109,9 @@ fn successful_plans_pass_an_independent_recheck() {
         let rh = &robots()[plan.candidate.height];
         let kin = &rh.robot.kin;
         let mut states = 0;
-        for w in plan.waypoint_q.windows(2) {
+        assert_eq!(plan.waypoint_q.len(), 10);
+        assert_eq!(plan.target_q.len(), 9 * substeps + 1);
+        for w in plan.target_q.windows(2) {
             let n = (w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / 0.01).ceil().max(1.0)
                 as usize;
             for k in 0..=n {
@@ -188,6 +201,7 @@ fn a_hinge_opened_the_wrong_way_fails_deviation() {
     let a = wrong.axis.unwrap();
     wrong.axis = Some(Axis { origin: a.origin, direction: Unit::new_unchecked(-a.direction.into_inner()) });
     c.waypoints = wrong.waypoints(10);
+    c.targets = c.waypoints.clone();
     let out = label_all(&c);
     let beyond_ik: Vec<_> = out
         .iter()
@@ -495,5 +509,44 @@ fn a_deep_drawer_pulled_far_hits_the_robot_with_the_part() {
             }
             f => panic!("{f:?}"),
         }
+    }
+}
+
+#[test]
+fn dense_tracking_keeps_hinged_plans_on_the_arc() {
+    // Between waypoints 7.6° apart the paper's decoder interpolates joints far apart and leaves
+    // the door's arc; with 4 substeps the interpolation runs between close solutions. Without
+    // substeps the labels are those of the paper's decoder.
+    let obj = door();
+    let scene = scene_for(&obj, &[]);
+    let (arms, grid) = (arms(), GridSpec::default());
+    let label = |substeps| {
+        let c =
+            Checker::new(&obj, &scene, robots(), &arms, &grid, CheckOptions { substeps, ..CheckOptions::default() });
+        label_all(&c.unwrap())
+    };
+    let count = |o: &[mpao::feasibility::Outcome], f: &dyn Fn(&mpao::feasibility::Outcome) -> bool| {
+        o.iter().filter(|x| f(x)).count()
+    };
+    let (paper, dense) = (label(1), label(4));
+    assert!(paper == label_all(&checker(&obj, &scene, &arms, &grid)), "substeps 1 is the default decoder");
+    let dev = |o: &mpao::feasibility::Outcome| matches!(o.failure, Some(Failure::Deviation { .. }));
+    let ok = |o: &mpao::feasibility::Outcome| o.success;
+    let (d1, d4, s1, s4) = (count(&paper, &dev), count(&dense, &dev), count(&paper, &ok), count(&dense, &ok));
+    println!("door: deviation {d1} -> {d4}, success {s1} -> {s4}");
+    assert!(d4 * 2 < d1, "deviation failures {d1} -> {d4}");
+    // More plans get past the tracking check.
+    let past = |o: &[mpao::feasibility::Outcome]| {
+        count(o, &|x| {
+            !matches!(
+                x.failure,
+                Some(Failure::IkFailed { .. } | Failure::BaseInCollision { .. } | Failure::Deviation { .. })
+            )
+        })
+    };
+    assert!(past(&dense) > 2 * past(&paper), "past tracking: {} -> {}", past(&paper), past(&dense));
+    assert!(s4 >= s1, "successes {s1} -> {s4}");
+    for o in dense.iter().filter(|o| o.success) {
+        assert!(o.max_translation < 0.01 && o.max_rotation < 0.01);
     }
 }

@@ -48,9 +48,10 @@ pub fn run(c: &Config) -> Result<i32> {
             continue;
         }
         let r = (|| -> Result<serde_json::Value> {
-            let sc = scenes.get(&s.name, &root.join(&s.mesh), d.up)?;
+            let mesh = root.join(&s.mesh);
+            let sc = scenes.get(&s.name, &mesh, d.up)?;
             let obj = load_object(&root.join(o))?;
-            let x = inspect_object(obj, sc, &robots, d, &|l| nearest_failures(l, 3))?;
+            let x = inspect_object(obj, sc, &robots, d, &|l| nearest_failures(l, 3)).map_err(|e| e.in_file(&mesh))?;
             let feasible = x.labels.iter().filter(|l| l.success).count();
             let tabs: Vec<_> = x
                 .plans

@@ -84,7 +84,9 @@ pub fn inspect_object<'a>(
     d: &Decode,
     pick: &dyn Fn(&[Outcome]) -> Vec<usize>,
 ) -> Result<Inspected<'a>> {
-    let stat = scene.without_part(&obj).map_err(|e| Error::usage(format!("{}: {e}", obj.id)))?;
+    // A scene that cannot lose the part is bad geometry; callers that know its file name it.
+    let stat =
+        scene.without_part(&obj).map_err(|e| Error::geometry(format!("scene without {}", obj.id), e.to_string()))?;
     let checks = mpao::quality::check_object(&obj, scene, &stat);
     let checker = d.checker(&obj, &stat, robots)?;
     let labels = label_all(&checker);
@@ -127,7 +129,8 @@ pub fn run(c: &Config) -> Result<i32> {
     let obj = load_object(&c.object)?;
     let (sc, _) = load_scene(&c.scene, d.up)?;
     let robots = d.robots()?;
-    let x = inspect_object(obj, &sc, &robots, d, &|l| vec![c.candidate.unwrap_or_else(|| best_candidate(l))])?;
+    let x = inspect_object(obj, &sc, &robots, d, &|l| vec![c.candidate.unwrap_or_else(|| best_candidate(l))])
+        .map_err(|e| e.in_file(&c.scene))?;
     let place = Place { name: None, prefix: String::new(), title: x.obj.id.clone() };
     let tab = x.tab(0, place, &robots, d, c.tiles);
     let size = write_recording(&c.out, &x.obj.id, &[tab])?;

@@ -40,6 +40,8 @@ pub fn run(c: &Config) -> Result<i32> {
         "outcome": p.outcome,
         "waypoints": checker.waypoints.iter().map(matrix_row_major).collect::<Vec<_>>(),
         "waypoint_q": p.waypoint_q,
+        "substeps": c.decode.opts.substeps,
+        "target_q": p.target_q,
         "steps": p.steps,
     });
     write_json(&c.out, &v)?;

@@ -45,6 +45,15 @@ pub struct CheckOptions {
     pub ik_first: IkOptions,
     /// IK of the following waypoints, each warm-started from the previous solution.
     pub ik: IkOptions,
+    /// Dense tracking: SeqIK also solves `substeps − 1` targets on the handle's path between
+    /// consecutive waypoints, so joint-linear interpolation runs between close solutions.
+    /// 1 is the paper's decoder (the 10 waypoints only).
+    #[serde(default = "one")]
+    pub substeps: usize,
+}
+
+fn one() -> usize {
+    1
 }
 
 impl Default for CheckOptions {
@@ -58,6 +67,7 @@ impl Default for CheckOptions {
             max_joint_step: 0.01,
             ik_first: IkOptions { max_iterations: 300, stall_window: 40, restarts: 0, ..IkOptions::default() },
             ik: IkOptions { max_iterations: 100, restarts: 0, ..IkOptions::default() },
+            substeps: 1,
         }
     }
 }
@@ -127,7 +137,11 @@ pub struct Tracking {
 pub struct Checker<'a> {
     pub obj: &'a ArticulatedObject,
     pub art: Articulation,
+    /// The 10 waypoints w_1..w_10.
     pub waypoints: Vec<Pose>,
+    /// What SeqIK solves, in order: the waypoints and, with `substeps` K > 1, K − 1 path
+    /// points between each pair; waypoint t is target `t · K`.
+    pub targets: Vec<Pose>,
     pub obstacles: &'a dyn Obstacles,
     pub robots: &'a [RobotAtHeight],
     pub arms: &'a [Vec<f64>],
@@ -194,8 +208,18 @@ impl<'a> Checker<'a> {
                 a.len()
             )));
         }
+        if opts.substeps == 0 {
+            return Err(Error::usage("substeps must be at least 1"));
+        }
         let art = Articulation::new(obj);
         let waypoints = art.waypoints(NUM_WAYPOINTS);
+        let fractions = Articulation::waypoint_fractions(NUM_WAYPOINTS);
+        let k = opts.substeps;
+        let mut targets = vec![waypoints[0]];
+        for (i, w) in fractions.windows(2).enumerate() {
+            targets.extend((1..k).map(|j| art.path(w[0] + (w[1] - w[0]) * j as f64 / k as f64)));
+            targets.push(waypoints[i + 1]);
+        }
         let lid = obj.articulation == ArticulationType::UpHinge;
         let part_exempt = first.robot.gripper.iter().map(|&g| lid && g).collect();
         let part_shapes: Vec<(Pose, SharedShape)> =
@@ -243,6 +267,7 @@ impl<'a> Checker<'a> {
             obj,
             art,
             waypoints,
+            targets,
             obstacles,
             robots,
             arms,
@@ -274,13 +299,14 @@ impl<'a> Checker<'a> {
         let base = self.grid.base_pose(self.obj, c.row, c.col);
         let mut ws = IkWorkspace::new(self.robots[0].robot.kin.dof());
         let mut steps = Steps::default();
-        let (outcome, waypoint_q) = self.decode_at(c.height, &base, &self.arms[c.arm], &mut ws, &mut steps);
-        Plan { candidate: c, base, outcome, waypoint_q, steps: steps.0 }
+        let (outcome, target_q) = self.decode_at(c.height, &base, &self.arms[c.arm], &mut ws, &mut steps);
+        let waypoint_q = target_q.iter().step_by(self.opts.substeps).cloned().collect();
+        Plan { candidate: c, base, outcome, waypoint_q, target_q, steps: steps.0 }
     }
 
     /// Decodes a strategy — the robot at column height `height` standing at `base`, θ₀ =
     /// `theta0` — through every stage. Returns the outcome and the joint vectors at the
-    /// waypoints solved.
+    /// targets solved (`targets`: the waypoints, and the substeps between them).
     pub fn decode_at<R: Recorder>(
         &self,
         height: usize,
@@ -391,8 +417,9 @@ impl<'a> Checker<'a> {
         Ok(())
     }
 
-    /// Stage 2, Sequential IK through the waypoints (in the base frame) from θ₀. On failure
-    /// also the joint vectors reached, the failing waypoint's best attempt last.
+    /// Stage 2, Sequential IK through the targets (in the base frame) from θ₀. On failure also
+    /// the joint vectors reached, the failing target's best attempt last; the failure names
+    /// the waypoint being approached (a substep between waypoints t − 1 and t counts as t).
     #[allow(clippy::type_complexity)]
     pub fn seq_ik(
         &self,
@@ -403,14 +430,14 @@ impl<'a> Checker<'a> {
     ) -> std::result::Result<Vec<Vec<f64>>, (Failure, Vec<Vec<f64>>)> {
         let kin = &self.robots[height].robot.kin;
         let inv = base.inverse();
-        let targets: Vec<Pose> = self.waypoints.iter().map(|w| inv * w).collect();
+        let targets: Vec<Pose> = self.targets.iter().map(|w| inv * w).collect();
         let seq = seq_ik_with(kin, theta0, &targets, &self.opts.ik_first, &self.opts.ik, ws);
         match seq.first_failure {
             None => Ok(seq.solutions),
             Some(t) => {
                 let w = &seq.waypoints[t];
                 let f = Failure::IkFailed {
-                    waypoint: t,
+                    waypoint: t.div_ceil(self.opts.substeps),
                     position_error: w.position_error,
                     rotation_error: w.rotation_error,
                 };

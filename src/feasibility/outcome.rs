@@ -170,6 +170,9 @@ pub struct Plan {
     pub outcome: Outcome,
     /// Joint vectors at the waypoints solved.
     pub waypoint_q: Vec<Vec<f64>>,
+    /// Joint vectors at every target solved (the waypoints and the substeps between them;
+    /// equal to `waypoint_q` without substeps).
+    pub target_q: Vec<Vec<f64>>,
     /// Every interpolated state (only when asked for: `decode_full`).
     pub steps: Vec<StepState>,
 }
