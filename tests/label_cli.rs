@@ -145,9 +145,14 @@ fn parquet_labels_hold_the_json_content_and_bad_files_are_named() {
     std::fs::write(&v2, text.replacen("\"version\":1", "\"version\":2", 1)).unwrap();
     let e = mpao::io::labels::read_labels(&v2).unwrap_err().to_string();
     assert!(e.contains("v2.labels.json") && e.contains("version 2 is not supported"), "{e}");
-    let o = mpao(&["stats", s(dir.path())]);
-    assert_eq!(o.status.code(), Some(1), "stats names the bad file and fails");
-    assert!(String::from_utf8_lossy(&o.stderr).contains(".labels."), "{}", String::from_utf8_lossy(&o.stderr));
+    // stats names each bad file, counts the good ones and exits 1.
+    let o = mpao(&["stats", s(dir.path()), "--json"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("cut.labels.parquet") && err.contains("v2.labels.json"), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let total: u64 = v.as_object().unwrap().values().map(|x| x["objects"].as_u64().unwrap()).sum();
+    assert_eq!(total, 2, "the JSON and Parquet files of the object still count");
 }
 
 #[test]

@@ -29,8 +29,17 @@ pub fn run(c: &Config) -> Result<i32> {
         return Err(Error::usage(format!("no *.labels.parquet or *.labels.json under {}", c.dir.display())));
     }
     let mut by: BTreeMap<String, Totals> = BTreeMap::new();
+    // A bad file is reported and left out; the others still count (exit code 1 at the end).
+    let mut bad = 0;
     for f in &files {
-        let s = read_summary(f)?;
+        let s = match read_summary(f) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("error: {e}");
+                bad += 1;
+                continue;
+            }
+        };
         let t = by.entry(s.family).or_insert_with(|| Totals {
             reasons: std::iter::once(SUCCESS)
                 .chain(FailureReason::ALL.iter().map(|r| r.name()))
@@ -60,7 +69,7 @@ pub fn run(c: &Config) -> Result<i32> {
             })
             .collect();
         println!("{}", serde_json::to_string_pretty(&v).expect("json"));
-        return Ok(0);
+        return Ok(if bad > 0 { 1 } else { 0 });
     }
     println!(
         "{:<16} {:>7} {:>14} {:>10} {:>9}   failure reasons (share of candidates)",
@@ -83,5 +92,8 @@ pub fn run(c: &Config) -> Result<i32> {
             reasons.join(", ")
         );
     }
-    Ok(0)
+    if bad > 0 {
+        println!("{bad} of {} label files could not be read (see the errors above)", files.len());
+    }
+    Ok(if bad > 0 { 1 } else { 0 })
 }
