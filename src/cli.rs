@@ -128,6 +128,10 @@ pub enum Command {
         dir: PathBuf,
         #[arg(long)]
         json: bool,
+        /// Also read every candidate: the reason of the furthest candidate of each unsolved
+        /// object, and how far deviation failures miss the path.
+        #[arg(long)]
+        detail: bool,
     },
     /// Check that every object of a dataset split has labels in DIR (after sharded runs) and
     /// write DIR/index.json.
@@ -436,7 +440,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Plan { scene, object, candidate, out, decode } => {
             app::plan::run(&app::plan::Config { scene, object, candidate, out, decode: decode.config()? })
         }
-        Command::Stats { dir, json } => app::stats::run(&app::stats::Config { dir, json }),
+        Command::Stats { dir, json, detail } => app::stats::run(&app::stats::Config { dir, json, detail }),
         Command::Merge { dir, dataset, split, format } => {
             app::merge::run(&app::merge::Config { dir, dataset, split, format })
         }

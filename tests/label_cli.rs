@@ -84,6 +84,22 @@ fn shards_merge_resume_and_stats() {
     let v: serde_json::Value = serde_json::from_slice(&st.stdout).unwrap();
     let total: u64 = v.as_object().unwrap().values().map(|x| x["candidates"].as_u64().unwrap()).sum();
     assert_eq!(total, 7040 * n as u64);
+    // --detail reads every candidate: one furthest reason per unsolved object, every deviation
+    // failure measured.
+    let st = mpao(&["stats", s(&out), "--json", "--detail"]);
+    assert!(st.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&st.stdout).unwrap();
+    for (family, t) in v.as_object().unwrap() {
+        let d = &t["detail"];
+        let unsolved = t["objects"].as_u64().unwrap() - t["objects_with_a_feasible_candidate"].as_u64().unwrap();
+        let furthest: u64 =
+            d["unsolved_by_furthest_reason"].as_object().unwrap().values().map(|x| x.as_u64().unwrap()).sum();
+        assert_eq!(furthest, unsolved, "{family}");
+        assert_eq!(d["deviation_failures"], t["reasons"]["deviation"], "{family}");
+        if t["reasons"]["deviation"].as_u64().unwrap() > 0 {
+            assert!(d["deviation_rotation_rad"]["median"].as_f64().unwrap() > 0.0);
+        }
+    }
 }
 
 #[test]

@@ -11,6 +11,47 @@ use std::path::PathBuf;
 pub struct Config {
     pub dir: PathBuf,
     pub json: bool,
+    /// Also read every candidate's details: why unsolved objects fail, how far deviation
+    /// failures miss the path.
+    pub detail: bool,
+}
+
+/// Per articulation type, from full reads (`--detail`).
+#[derive(Default)]
+struct Detail {
+    /// Unsolved objects by the reason of their candidate that got furthest.
+    furthest: BTreeMap<String, usize>,
+    /// Deviation failures: (translation, rotation) at the first state off the path.
+    deviations: Vec<(f64, f64)>,
+}
+
+fn quantile(v: &mut [f64], q: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() { f64::NAN } else { v[((v.len() - 1) as f64 * q).round() as usize] }
+}
+
+impl Detail {
+    fn add(&mut self, l: &mpao::labels::LabelFile) {
+        if l.successes == 0
+            && let Some(best) = l.candidates.iter().max_by(|a, b| {
+                a.outcome.progress.total_cmp(&b.outcome.progress).then(b.index.index.cmp(&a.index.index))
+            })
+        {
+            *self.furthest.entry(best.outcome.reason_name().to_string()).or_default() += 1;
+        }
+        for c in &l.candidates {
+            if let Some(mpao::feasibility::Failure::Deviation { translation, rotation, .. }) = &c.outcome.failure {
+                self.deviations.push((*translation, *rotation));
+            }
+        }
+    }
+
+    fn json(&self) -> serde_json::Value {
+        let (mut t, mut r): (Vec<f64>, Vec<f64>) = self.deviations.iter().copied().unzip();
+        json!({"unsolved_by_furthest_reason": self.furthest, "deviation_failures": self.deviations.len(),
+            "deviation_translation_m": {"median": quantile(&mut t, 0.5), "p90": quantile(&mut t, 0.9)},
+            "deviation_rotation_rad": {"median": quantile(&mut r, 0.5), "p90": quantile(&mut r, 0.9)}})
+    }
 }
 
 /// Per articulation type.
@@ -29,10 +70,20 @@ pub fn run(c: &Config) -> Result<i32> {
         return Err(Error::usage(format!("no *.labels.parquet or *.labels.json under {}", c.dir.display())));
     }
     let mut by: BTreeMap<String, Totals> = BTreeMap::new();
+    let mut details: BTreeMap<String, Detail> = BTreeMap::new();
     // A bad file is reported and left out; the others still count (exit code 1 at the end).
     let mut bad = 0;
     for f in &files {
-        let s = match read_summary(f) {
+        let summary = if c.detail {
+            mpao::io::labels::read_labels(f).map(|l| {
+                details.entry(l.family.clone()).or_default().add(&l);
+                let reasons = l.candidates.iter().map(|c| c.outcome.reason_name().to_string()).collect();
+                mpao::io::labels::LabelSummary { family: l.family, reasons }
+            })
+        } else {
+            read_summary(f)
+        };
+        let s = match summary {
             Ok(s) => s,
             Err(e) => {
                 eprintln!("error: {e}");
@@ -64,7 +115,8 @@ pub fn run(c: &Config) -> Result<i32> {
                     k.clone(),
                     json!({"objects": t.objects, "objects_with_a_feasible_candidate": t.objects_solved,
                         "candidates": t.candidates, "successes": t.successes,
-                        "success_rate": t.successes as f64 / t.candidates as f64, "reasons": t.reasons}),
+                        "success_rate": t.successes as f64 / t.candidates as f64, "reasons": t.reasons,
+                        "detail": details.get(k).map(Detail::json)}),
                 )
             })
             .collect();
@@ -91,6 +143,34 @@ pub fn run(c: &Config) -> Result<i32> {
             100.0 * t.successes as f64 / t.candidates as f64,
             reasons.join(", ")
         );
+    }
+    if c.detail {
+        println!();
+        println!(
+            "{:<16} {:>9} {:>26}   unsolved objects by the reason of their furthest candidate",
+            "type", "deviation", "m / rad at failure (p50, p90)"
+        );
+        for (k, d) in &details {
+            let (mut t, mut r): (Vec<f64>, Vec<f64>) = d.deviations.iter().copied().unzip();
+            let furthest: Vec<String> = d.furthest.iter().map(|(n, v)| format!("{n} {v}")).collect();
+            println!(
+                "{:<16} {:>9} {:>26}   {}",
+                k,
+                d.deviations.len(),
+                if d.deviations.is_empty() {
+                    "-".to_string()
+                } else {
+                    format!(
+                        "{:.4}, {:.4} / {:.4}, {:.4}",
+                        quantile(&mut t, 0.5),
+                        quantile(&mut t, 0.9),
+                        quantile(&mut r, 0.5),
+                        quantile(&mut r, 0.9)
+                    )
+                },
+                furthest.join(", ")
+            );
+        }
     }
     if bad > 0 {
         println!("{bad} of {} label files could not be read (see the errors above)", files.len());
