@@ -2,7 +2,7 @@
 //! keep those with the most SeqIK successes over a split.
 
 use super::label::label_with;
-use super::{Decode, SceneCache, non_empty, object_progress};
+use super::{Decode, SceneCache, object_progress, split_objects};
 use mpao::candidates::{ARM_CONFIGS_FORMAT, ARM_CONFIGS_VERSION, ArmConfigs};
 use mpao::feasibility::CheckOptions;
 use mpao::io::dataset::load_manifest;
@@ -33,8 +33,7 @@ pub fn run(c: &Config) -> Result<i32> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.seed);
     d.arms = (0..c.samples).map(|_| mpao::robot::ik::random_configuration(&robots[0].robot.kin, &mut rng)).collect();
     let mut wins = vec![0usize; c.samples];
-    let work: Vec<_> = m.split(&c.split).flat_map(|s| s.objects.iter().map(move |o| (s, o))).collect();
-    let work = non_empty(work, &c.split, &c.dataset)?;
+    let work = split_objects(&m, &c.split, &c.dataset)?;
     let bar = object_progress(work.len());
     let mut scenes = SceneCache::default();
     for (s, o) in work {

@@ -4,7 +4,7 @@
 //! summary exist are reused.
 
 use super::inspect::{Place, inspect_object, nearest_failures};
-use super::{Decode, SceneCache, non_empty, object_progress};
+use super::{Decode, SceneCache, object_progress, split_objects};
 use mpao::io::dataset::load_manifest;
 use mpao::io::object::load_object;
 use mpao::io::{write_atomic, write_json};
@@ -25,8 +25,7 @@ pub fn run(c: &Config) -> Result<i32> {
     let out = &c.out;
     let (m, root) = load_manifest(&c.dataset)?;
     let robots = d.robots()?;
-    let work: Vec<_> = m.split(&c.split).flat_map(|s| s.objects.iter().map(move |o| (s, o))).collect();
-    let work = non_empty(work, &c.split, &c.dataset)?;
+    let work = split_objects(&m, &c.split, &c.dataset)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let bar = object_progress(work.len());
     let mut index: Vec<serde_json::Value> = Vec::new();

@@ -2,7 +2,7 @@
 //! resumable (finished objects are skipped; files are written atomically so a partial one never
 //! counts), shardable, recording bad objects and going on.
 
-use super::{Decode, SceneCache, non_empty, object_progress, prepare};
+use super::{Decode, SceneCache, object_progress, prepare, split_objects};
 use mpao::feasibility::RobotAtHeight;
 use mpao::io::dataset::load_manifest;
 use mpao::io::labels::{LabelFormat, read_summary, write_labels};
@@ -113,8 +113,7 @@ pub fn is_done(p: &Path) -> bool {
 
 fn label_dataset(c: &Config, dataset: &Path, split: &str, shard: Shard) -> Result<i32> {
     let (m, root) = load_manifest(dataset)?;
-    let work: Vec<_> = m.split(split).flat_map(|s| s.objects.iter().map(move |o| (s, o))).collect();
-    let work = non_empty(work, split, dataset)?;
+    let work = split_objects(&m, split, dataset)?;
     let mine: Vec<_> =
         work.into_iter().enumerate().filter(|(i, _)| i % shard.count == shard.index).map(|(_, w)| w).collect();
     let robots = c.decode.robots()?;

@@ -17,6 +17,7 @@ pub mod stats;
 use indicatif::{ProgressBar, ProgressStyle};
 use mpao::candidates::GridSpec;
 use mpao::feasibility::{CheckOptions, Checker, RobotAtHeight};
+use mpao::io::dataset::{Manifest, SceneEntry};
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::{Up, load_scene};
 use mpao::object::ArticulatedObject;
@@ -83,8 +84,10 @@ impl SceneCache {
     }
 }
 
-/// Checks that a split of a dataset has objects.
-pub fn non_empty<T>(work: Vec<T>, split: &str, dataset: &Path) -> Result<Vec<T>> {
+/// The objects of a split as (scene entry, object path), in manifest order; an error when the
+/// split has none.
+pub fn split_objects<'a>(m: &'a Manifest, split: &str, dataset: &Path) -> Result<Vec<(&'a SceneEntry, &'a String)>> {
+    let work: Vec<_> = m.split(split).flat_map(|s| s.objects.iter().map(move |o| (s, o))).collect();
     if work.is_empty() {
         return Err(Error::usage(format!("split '{split}' of {} has no objects", dataset.display())));
     }
