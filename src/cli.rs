@@ -5,7 +5,7 @@
 use crate::app;
 use clap::{Args, Parser, Subcommand};
 use mpao::io::labels::LabelFormat;
-use mpao::io::robot::RobotSource;
+use mpao::io::robot::{CollisionGeometry, RobotSource};
 use mpao::math::pose_from_xyz_quat;
 use mpao::robot::ik::IkOptions;
 use mpao::{Error, Result, panda};
@@ -204,6 +204,7 @@ impl RobotArgs {
             base_link: self.base_link.clone(),
             tip: tip.map(str::to_string),
             visual_meshes: false,
+            collision: CollisionGeometry::Capsules,
         }
     }
 }
@@ -237,6 +238,10 @@ pub struct DecodeArgs {
     /// Extra base yaw added to facing the object (rad).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub yaw_offset: f64,
+    /// Collision geometry of the Panda: capsules, or Franka's convex collision meshes (with
+    /// the capsules enclosing them as the broad phase).
+    #[arg(long = "collision-model", value_enum, default_value = "capsules")]
+    pub collision: CollisionGeometry,
 }
 
 impl DecodeArgs {
@@ -247,6 +252,7 @@ impl DecodeArgs {
             arms: mpao::io::arm_configs::load_arm_configs(self.arm_configs.as_deref(), panda::LIMITS.len())?,
             opts: self.tol.options()?,
             grid: self.grid()?,
+            collision: self.collision,
         })
     }
 

@@ -126,7 +126,16 @@ pub fn parry_pose(p: &Pose) -> parry3d::math::Pose {
 
 impl ParryModel {
     pub fn new(model: &CollisionModel) -> Self {
-        ParryModel { frames: model.frames.iter().map(|fs| fs.iter().filter_map(to_parry).collect()).collect() }
+        Self::from_frames(&model.frames)
+    }
+
+    /// The exact shapes of a model that has them (`CollisionModel::exact`).
+    pub fn exact(model: &CollisionModel) -> Option<Self> {
+        model.exact.as_deref().map(Self::from_frames)
+    }
+
+    pub fn from_frames(frames: &[Vec<PlacedShape>]) -> Self {
+        ParryModel { frames: frames.iter().map(|fs| fs.iter().filter_map(to_parry).collect()).collect() }
     }
 
     /// Where the shapes of frames `a` and `b` touch (a contact point), given every frame's pose.

@@ -68,6 +68,30 @@ pub const TCP_OFFSET: f64 = 0.1034;
 pub const FINGER_OFFSET: f64 = 0.0584;
 pub const FINGER_TRAVEL: f64 = 0.04;
 
+/// Franka's own collision meshes (franka_description via example-robot-data 6.0.0, Apache-2.0;
+/// `assets/robots/panda/collision/`), per link, in the link frame: the exact shapes of
+/// `--collision-model meshes` (their convex hulls; the capsules enclose them).
+pub const COLLISION_MESHES: &[(&str, &str, &[u8])] = &[
+    ("panda_link0", "link0.stl", include_bytes!("../assets/robots/panda/collision/link0.stl")),
+    ("panda_link1", "link1.stl", include_bytes!("../assets/robots/panda/collision/link1.stl")),
+    ("panda_link2", "link2.stl", include_bytes!("../assets/robots/panda/collision/link2.stl")),
+    ("panda_link3", "link3.stl", include_bytes!("../assets/robots/panda/collision/link3.stl")),
+    ("panda_link4", "link4.stl", include_bytes!("../assets/robots/panda/collision/link4.stl")),
+    ("panda_link5", "link5.stl", include_bytes!("../assets/robots/panda/collision/link5.stl")),
+    ("panda_link6", "link6.stl", include_bytes!("../assets/robots/panda/collision/link6.stl")),
+    ("panda_link7", "link7.stl", include_bytes!("../assets/robots/panda/collision/link7.stl")),
+    ("panda_hand", "hand.stl", include_bytes!("../assets/robots/panda/collision/hand.stl")),
+];
+
+/// Franka's collision boxes of the left finger (franka_description's `panda.urdf`): centre,
+/// roll about x (rad), full size (m). The right finger is the same mirrored in y.
+pub const FINGER_BOXES: &[([f64; 3], f64, [f64; 3])] = &[
+    ([0.0, 18.5e-3, 11e-3], 0.0, [22e-3, 15e-3, 20e-3]),
+    ([0.0, 6.8e-3, 2.2e-3], 0.0, [22e-3, 8.8e-3, 3.8e-3]),
+    ([0.0, 15.9e-3, 28.35e-3], std::f64::consts::FRAC_PI_6, [17.5e-3, 7e-3, 23.5e-3]),
+    ([0.0, 7.58e-3, 45.25e-3], 0.0, [17.5e-3, 15.2e-3, 18.5e-3]),
+];
+
 /// Collision capsules (segment a → b in the link frame, radius), fitted to cover Franka's own
 /// convex collision meshes (franka_description) with a margin; see docs/panda.md.
 pub const CAPSULES: &[(&str, [f64; 3], [f64; 3], f64)] = &[

@@ -169,3 +169,99 @@ fn package_path_can_come_from_ros_package_path() {
             && m["triangles"].as_u64().unwrap() > 50)
     );
 }
+
+#[test]
+fn embedded_collision_meshes_are_frankas() {
+    // The meshes of `--collision-model meshes` are franka_description's files byte for byte, and
+    // the finger boxes are the ones its URDF gives.
+    let dir = share_dir().join("example-robot-data/robots/panda_description/meshes/collision");
+    for (link, file, bytes) in mpao::panda::COLLISION_MESHES {
+        let theirs = std::fs::read(dir.join(file)).unwrap();
+        assert!(theirs == *bytes, "{link}: embedded {file} differs from franka_description's");
+    }
+    let (theirs, _) = franka();
+    let finger = &theirs.model.links[theirs.model.link_index("panda_leftfinger").unwrap()];
+    assert_eq!(finger.collisions.len(), mpao::panda::FINGER_BOXES.len());
+    for (c, (centre, roll, size)) in finger.collisions.iter().zip(mpao::panda::FINGER_BOXES) {
+        let Shape::Cuboid { half_extents } = &c.shape else { panic!("finger collision is not a box: {c:?}") };
+        assert!((half_extents * 2.0 - Vector3::from(*size)).norm() < 1e-12);
+        assert!((c.origin.translation.vector - Vector3::from(*centre)).norm() < 1e-12);
+        assert!((c.origin.rotation.angle() - roll.abs()).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn mesh_collision_model_reports_what_frankas_meshes_report() {
+    // Random in-limit states of the Panda at a grid base in front of a kitchen cabinet door:
+    // the checker with `--collision-model meshes` (capsules as broad phase, meshes confirm) must
+    // find a contact exactly where a brute-force check of franka_description's own collision
+    // geometry (every shape of every link, no broad phase) finds one — self pairs, the door at
+    // its opening, the scene.
+    use mpao::candidates::{ArmConfigs, GridSpec};
+    use mpao::collide::{part_collider, to_parry};
+    use mpao::feasibility::{CheckOptions, Checker};
+    use mpao::io::robot::{CollisionGeometry, robots_for_heights};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset/kitchen_000");
+    let (scene, _) = mpao::io::scene_mesh::load_scene(&root.join("scene.obj"), mpao::io::scene_mesh::Up::Z).unwrap();
+    let obj = mpao::io::object::load_object(&root.join("objects/kitchen_000_03_cabinet_door.json")).unwrap();
+    let grid = GridSpec { heights: vec![0.5], ..GridSpec::default() };
+    let arms = ArmConfigs::embedded().configs;
+    let src = RobotSource { collision: CollisionGeometry::Meshes, ..Default::default() };
+    let robots = robots_for_heights(&src, &grid.heights).unwrap();
+    let checker = Checker::new(&obj, &scene, &robots, &arms, &grid, CheckOptions::default()).unwrap();
+    let (theirs, _) = franka();
+    let ours = &robots[0].robot;
+    let names: Vec<&str> = ours.kin.frame_names().collect();
+    // Per frame of ours: franka's shapes of the same link, else ours (the column).
+    let shapes: Vec<Vec<(Pose, parry3d::shape::SharedShape)>> = names
+        .iter()
+        .enumerate()
+        .map(|(fi, n)| match theirs.model.link_index(n) {
+            Some(l) if !theirs.model.links[l].collisions.is_empty() => {
+                theirs.model.links[l].collisions.iter().filter_map(to_parry).collect()
+            }
+            _ => ours.collision.frames[fi].iter().filter_map(to_parry).collect(),
+        })
+        .collect();
+    let touch =
+        |pa: &Pose, a: &(Pose, parry3d::shape::SharedShape), pb: &Pose, b: &(Pose, parry3d::shape::SharedShape)| {
+            let (x, y) = (mpao::collide::parry_pose(&(pa * a.0)), mpao::collide::parry_pose(&(pb * b.0)));
+            parry3d::query::intersection_test(&x, a.1.as_ref(), &y, b.1.as_ref()).unwrap().intersecting
+        };
+    let base = grid.base_pose(&obj, 5, 8);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let (mut agree, mut colliding, mut capsule_colliding) = (0, 0, 0);
+    let capsules = robots_for_heights(&RobotSource::default(), &grid.heights).unwrap();
+    let capsule_checker = Checker::new(&obj, &scene, &capsules, &arms, &grid, CheckOptions::default()).unwrap();
+    let n = 1500;
+    for k in 0..n {
+        let q = random_configuration(&ours.kin, &mut rng);
+        let opening = (k % 11) as f64 / 10.0;
+        let poses: Vec<Pose> = ours.kin.fk_all(&q).into_iter().map(|p| base * p).collect();
+        let self_hit =
+            ours.collision.self_pairs.iter().any(|&(a, b)| {
+                shapes[a].iter().any(|sa| shapes[b].iter().any(|sb| touch(&poses[a], sa, &poses[b], sb)))
+            });
+        let (ppose, pshape) = part_collider(&checker.art, (opening * 64.0).round() / 64.0, 0.0);
+        let part = (ppose, pshape);
+        let part_hit =
+            (0..names.len()).any(|fi| shapes[fi].iter().any(|s| touch(&poses[fi], s, &Pose::identity(), &part)));
+        let scene_hit = (0..names.len()).filter(|&fi| !ours.fixed[fi]).any(|fi| {
+            shapes[fi].iter().any(|(o, s)| {
+                let p = mpao::collide::parry_pose(&(poses[fi] * o));
+                parry3d::query::intersection_test(&parry3d::math::Pose::IDENTITY, &scene.collision, &p, s.as_ref())
+                    .unwrap()
+                    .intersecting
+            })
+        });
+        let expected = self_hit || part_hit || scene_hit;
+        let got = checker.state_contact(0, &base, &q, opening).is_some();
+        agree += usize::from(got == expected);
+        colliding += usize::from(got);
+        capsule_colliding += usize::from(capsule_checker.state_contact(0, &base, &q, opening).is_some());
+    }
+    println!("colliding states of {n}: meshes {colliding}, capsules {capsule_colliding}");
+    assert_eq!(agree, n, "the mesh model disagrees with franka's meshes on {} of {n} states", n - agree);
+    // The meshes are tighter than the capsules, and something collides at all.
+    assert!(colliding > 50 && colliding < capsule_colliding, "{colliding} vs capsules {capsule_colliding}");
+}

@@ -28,7 +28,13 @@ pub fn run(c: &Config) -> Result<i32> {
         return Err(Error::usage("--keep must be between 1 and --samples"));
     }
     let (m, root) = load_manifest(&c.dataset)?;
-    let mut d = Decode { up: c.up, arms: Vec::new(), opts: CheckOptions::default(), grid: Default::default() };
+    let mut d = Decode {
+        up: c.up,
+        arms: Vec::new(),
+        opts: CheckOptions::default(),
+        grid: Default::default(),
+        collision: Default::default(),
+    };
     let robots = d.robots()?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.seed);
     d.arms = (0..c.samples).map(|_| mpao::robot::ik::random_configuration(&robots[0].robot.kin, &mut rng)).collect();

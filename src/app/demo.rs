@@ -26,6 +26,7 @@ pub fn run(c: &Config) -> Result<i32> {
         arms: mpao::candidates::ArmConfigs::embedded().configs,
         opts: CheckOptions::default(),
         grid: GridSpec::default(),
+        collision: Default::default(),
     };
     let robots = d.robots()?;
     let generated: Vec<_> = (0..mpao::generate::DEFAULT_SCENES)

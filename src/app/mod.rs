@@ -19,6 +19,7 @@ use mpao::candidates::GridSpec;
 use mpao::feasibility::{CheckOptions, Checker, RobotAtHeight};
 use mpao::io::dataset::{Manifest, SceneEntry};
 use mpao::io::object::load_object;
+use mpao::io::robot::{CollisionGeometry, RobotSource};
 use mpao::io::scene_mesh::{Up, load_scene};
 use mpao::object::ArticulatedObject;
 use mpao::scene::Scene;
@@ -33,12 +34,15 @@ pub struct Decode {
     pub arms: Vec<Vec<f64>>,
     pub opts: CheckOptions,
     pub grid: GridSpec,
+    /// Collision geometry of the Panda.
+    pub collision: CollisionGeometry,
 }
 
 impl Decode {
     /// The embedded Panda at every column height of the grid.
     pub fn robots(&self) -> Result<Vec<RobotAtHeight>> {
-        mpao::io::robot::panda_robots(&self.grid.heights)
+        let src = RobotSource { collision: self.collision, ..RobotSource::default() };
+        mpao::io::robot::robots_for_heights(&src, &self.grid.heights)
     }
 
     pub fn checker<'a>(

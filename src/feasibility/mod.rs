@@ -76,12 +76,25 @@ impl Default for CheckOptions {
 pub struct RobotAtHeight {
     pub robot: Robot,
     pub shapes: ParryModel,
+    /// The exact shapes inside `shapes`, when the model has them: they confirm each contact.
+    pub exact: Option<ParryModel>,
 }
 
 impl RobotAtHeight {
     pub fn new(robot: Robot) -> Self {
         let shapes = ParryModel::new(&robot.collision);
-        RobotAtHeight { robot, shapes }
+        let exact = ParryModel::exact(&robot.collision);
+        RobotAtHeight { robot, shapes, exact }
+    }
+
+    /// A contact of frame `fi`'s enclosing shapes with the obstacles, confirmed by its exact
+    /// shapes when there are any.
+    fn frame_contact(&self, fi: usize, pose: &Pose, obstacles: &dyn Obstacles) -> Option<[f64; 3]> {
+        let p = self.shapes.frame_contact(fi, pose, obstacles)?;
+        match &self.exact {
+            Some(ex) => ex.frame_contact(fi, pose, obstacles),
+            None => Some(p),
+        }
     }
 }
 
@@ -410,7 +423,7 @@ impl<'a> Checker<'a> {
         }
         let home = kin.fk_all(&rh.robot.home);
         for (fi, name) in kin.frame_names().enumerate().filter(|(fi, _)| rh.robot.fixed[*fi]) {
-            if let Some(p) = rh.shapes.frame_contact(fi, &(base * home[fi]), self.obstacles) {
+            if let Some(p) = rh.frame_contact(fi, &(base * home[fi]), self.obstacles) {
                 return Err(Failure::BaseInCollision { link: name.to_string(), point: p });
             }
         }
@@ -582,6 +595,10 @@ impl<'a> Checker<'a> {
                         })
                     })
                 });
+                let hit = match (&rh.exact, hit) {
+                    (Some(ex), Some(_)) => ex.pair_contact(a, b, poses),
+                    (_, hit) => hit,
+                };
                 if let Some(p) = hit {
                     out.push(Contact { kind: ContactKind::SelfPair, link: name(a), other: Some(name(b)), point: p });
                     if !all {
@@ -590,7 +607,12 @@ impl<'a> Checker<'a> {
                 }
                 continue;
             }
-            if let Some(p) = rh.shapes.pair_contact(a, b, poses) {
+            let hit = rh.shapes.pair_contact(a, b, poses);
+            let hit = match (&rh.exact, hit) {
+                (Some(ex), Some(_)) => ex.pair_contact(a, b, poses),
+                (_, hit) => hit,
+            };
+            if let Some(p) = hit {
                 out.push(Contact { kind: ContactKind::SelfPair, link: name(a), other: Some(name(b)), point: p });
                 if !all {
                     return out;
@@ -614,8 +636,13 @@ impl<'a> Checker<'a> {
             {
                 continue;
             }
-            let hit =
-                shapes.iter().find_map(|(o, s)| shape_contact(ppose, pshape.as_ref(), &(poses[fi] * o), s.as_ref()));
+            let touch = |shapes: &[(Pose, SharedShape)]| {
+                shapes.iter().find_map(|(o, s)| shape_contact(ppose, pshape.as_ref(), &(poses[fi] * o), s.as_ref()))
+            };
+            let hit = match (&rh.exact, touch(shapes)) {
+                (Some(ex), Some(_)) => touch(&ex.frames[fi]),
+                (_, hit) => hit,
+            };
             if let Some(p) = hit {
                 out.push(Contact { kind: ContactKind::Part, link: name(fi), other: None, point: p });
                 if !all {
@@ -628,7 +655,7 @@ impl<'a> Checker<'a> {
             if rh.robot.fixed[fi] {
                 continue;
             }
-            if let Some(p) = rh.shapes.frame_contact(fi, pose, self.obstacles) {
+            if let Some(p) = rh.frame_contact(fi, pose, self.obstacles) {
                 out.push(Contact { kind: ContactKind::Scene, link: name(fi), other: None, point: p });
                 if !all {
                     return out;

@@ -73,13 +73,23 @@ fn load_obj(path: &Path) -> Result<TriMesh> {
     Ok(parts.finish())
 }
 
+/// Loads STL or COLLADA bytes (`ext` "stl" or "dae") named `path` in errors: meshes embedded in
+/// the binary.
+pub fn load_mesh_bytes(bytes: &[u8], path: &Path, ext: &str) -> Result<(TriMesh, MeshRepairs)> {
+    finish(path, mesh_loader_slice(bytes, path, ext)?)
+}
+
 fn load_with_mesh_loader(path: &Path, ext: &str) -> Result<TriMesh> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    mesh_loader_slice(&bytes, path, ext)
+}
+
+fn mesh_loader_slice(bytes: &[u8], path: &Path, ext: &str) -> Result<TriMesh> {
     let loader = mesh_loader::Loader::default();
     let scene = if ext == "stl" {
-        loader.load_stl_from_slice(&bytes, path)
+        loader.load_stl_from_slice(bytes, path)
     } else {
-        loader.load_collada_from_slice(&bytes, path)
+        loader.load_collada_from_slice(bytes, path)
     }
     .map_err(|e| Error::invalid(path, ext, format!("malformed {}: {e}", ext.to_ascii_uppercase())))?;
     // COLLADA materials are listed one per mesh; colours are kept only when some mesh has one.

@@ -3,10 +3,14 @@
 
 use crate::error::{Error, Result};
 use crate::feasibility::RobotAtHeight;
+use crate::geometry::{PlacedShape, Shape};
+use crate::io::mesh::load_mesh_bytes;
 use crate::io::urdf::{LoadOptions, PackagePath, load_urdf_file, parse_srdf_disabled};
+use crate::math::Pose;
 use crate::panda;
 use crate::robot::{Footprint, Robot};
 use std::path::PathBuf;
+use std::sync::Arc;
 
 #[derive(Debug, Clone, Default)]
 pub struct RobotSource {
@@ -19,6 +23,19 @@ pub struct RobotSource {
     pub base_link: Option<String>,
     pub tip: Option<String>,
     pub visual_meshes: bool,
+    /// Collision geometry of the embedded Panda.
+    pub collision: CollisionGeometry,
+}
+
+/// Which collision geometry the embedded Panda is checked with.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum CollisionGeometry {
+    /// The 17 capsules and the column (docs/panda.md): the paper-era default, fastest.
+    #[default]
+    Capsules,
+    /// Franka's own convex collision meshes (finger boxes), with the capsules that enclose them
+    /// as the broad phase: a capsule contact counts only when the meshes touch too.
+    Meshes,
 }
 
 /// The robot and the non-fatal warnings of loading it.
@@ -43,11 +60,19 @@ pub fn load_robot(src: &RobotSource) -> Result<(Robot, Vec<String>)> {
                     clear_above_mount: panda::LINK1_TOP,
                 });
             }
+            if src.collision == CollisionGeometry::Meshes {
+                robot.collision.exact = Some(panda_exact_shapes(&robot)?);
+            }
             Ok((robot, Vec::new()))
         }
         Some(path) => {
             if src.base_height.is_some() {
                 return Err(Error::usage("--base-height applies to the embedded Panda only (edit your URDF instead)"));
+            }
+            if src.collision != CollisionGeometry::Capsules {
+                return Err(Error::usage(
+                    "--collision-model applies to the embedded Panda only (a URDF robot uses its own collision elements)",
+                ));
             }
             let opts = LoadOptions {
                 package_path: PackagePath::from_env(&src.package_paths),
@@ -92,6 +117,45 @@ pub fn robots_for_heights(src: &RobotSource, heights: &[f64]) -> Result<Vec<Robo
 /// The embedded Panda at every column height of a grid.
 pub fn panda_robots(heights: &[f64]) -> Result<Vec<RobotAtHeight>> {
     robots_for_heights(&RobotSource::default(), heights)
+}
+
+/// Per kinematic frame of the embedded Panda: Franka's collision meshes (links 0–7, hand) and
+/// finger boxes; frames without them (the column) keep their own shapes.
+fn panda_exact_shapes(robot: &Robot) -> Result<Vec<Vec<PlacedShape>>> {
+    use nalgebra::{Translation3, UnitQuaternion, Vector3};
+    let mut meshes = Vec::new();
+    for (link, file, bytes) in panda::COLLISION_MESHES {
+        let path = PathBuf::from(format!("<embedded {file}>"));
+        let (mesh, _) = load_mesh_bytes(bytes, &path, "stl")?;
+        meshes.push((*link, Shape::Mesh { mesh: Arc::new(mesh), source: file.to_string() }));
+    }
+    let finger = |mirror: f64| -> Vec<PlacedShape> {
+        panda::FINGER_BOXES
+            .iter()
+            .map(|&(c, roll, size)| PlacedShape {
+                origin: Pose::from_parts(
+                    Translation3::new(c[0], mirror * c[1], c[2]),
+                    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), mirror * roll),
+                ),
+                shape: Shape::Cuboid { half_extents: Vector3::new(size[0], size[1], size[2]) * 0.5 },
+                rgba: None,
+            })
+            .collect()
+    };
+    let kin = &robot.kin;
+    Ok((0..kin.frame_names().count())
+        .map(|fi| {
+            let name = robot.model.links[kin.frame_link(fi)].name.as_str();
+            if let Some((_, shape)) = meshes.iter().find(|(l, _)| *l == name) {
+                return vec![PlacedShape { origin: Pose::identity(), shape: shape.clone(), rgba: None }];
+            }
+            match name {
+                "panda_leftfinger" => finger(1.0),
+                "panda_rightfinger" => finger(-1.0),
+                _ => robot.collision.frames[fi].clone(),
+            }
+        })
+        .collect())
 }
 
 fn read_srdf(path: &PathBuf, model: &crate::robot::RobotModel) -> Result<Vec<(String, String, String)>> {

@@ -24,6 +24,10 @@ pub struct CollisionModel {
     /// Frame pairs (a < b) checked for self-collision.
     pub self_pairs: Vec<(usize, usize)>,
     pub excluded: Vec<ExcludedPair>,
+    /// Exact shapes per frame that `frames` enclose, when the model has them (the Panda's convex
+    /// meshes inside its capsules): a contact of the enclosing shapes counts only if these
+    /// touch too, so the fast shapes are the broad phase and the exact ones decide.
+    pub exact: Option<Vec<Vec<PlacedShape>>>,
 }
 
 impl CollisionModel {
@@ -60,7 +64,7 @@ impl CollisionModel {
                 }
             }
         }
-        CollisionModel { frames, self_pairs, excluded }
+        CollisionModel { frames, self_pairs, excluded, exact: None }
     }
 
     pub fn num_shapes(&self) -> usize {
