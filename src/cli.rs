@@ -301,6 +301,10 @@ pub struct TolArgs {
     /// consecutive waypoints (1: the paper's decoder, the 10 waypoints only).
     #[arg(long, default_value_t = 1, value_name = "K", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100))]
     pub substeps: usize,
+    /// Adaptive refinement: up to D bisections of a segment between consecutive targets,
+    /// where the solve fails or the joint-linear motion leaves the path (0: off).
+    #[arg(long, default_value_t = 0, value_name = "D", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=8))]
+    pub refine: usize,
 }
 
 impl TolArgs {
@@ -323,6 +327,7 @@ impl TolArgs {
             path_rotation: self.path_tol_rad,
             max_joint_step: self.max_joint_step,
             substeps: self.substeps,
+            refine: self.refine,
             ..Default::default()
         })
     }

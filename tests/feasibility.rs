@@ -81,22 +81,27 @@ fn a_free_standing_drawer_with_reachable_bases_succeeds() {
 
 #[test]
 fn successful_plans_pass_an_independent_recheck() {
-    recheck_successes(1);
+    recheck_successes(1, 0);
 }
 
 #[test]
 fn successful_dense_plans_pass_an_independent_recheck() {
-    recheck_successes(4);
+    recheck_successes(4, 0);
 }
 
-fn recheck_successes(substeps: usize) {
+#[test]
+fn successful_refined_plans_pass_an_independent_recheck() {
+    recheck_successes(2, 3);
+}
+
+fn recheck_successes(substeps: usize, refine: usize) {
     // Re-interpolate the returned joints of every solved target, recompute FK and the distance
     // to the drawer's straight path with code written here, and recheck collisions with parry
     // directly.
     let obj = drawer();
     let scene = scene_for(&obj, &[]);
     let (arms, grid) = (arms(), GridSpec::default());
-    let opts = CheckOptions { substeps, ..CheckOptions::default() };
+    let opts = CheckOptions { substeps, refine, ..CheckOptions::default() };
     let c = Checker::new(&obj, &scene, robots(), &arms, &grid, opts).unwrap();
     let out = label_all(&c);
     let grasp = Articulation::new(&obj).grasp;
@@ -110,7 +115,15 @@ fn recheck_successes(substeps: usize) {
         let kin = &rh.robot.kin;
         let mut states = 0;
         assert_eq!(plan.waypoint_q.len(), 10);
-        assert_eq!(plan.target_q.len(), 9 * substeps + 1);
+        if refine == 0 {
+            assert_eq!(plan.target_q.len(), 9 * substeps + 1);
+        } else {
+            assert!(plan.target_q.len() > 9 * substeps);
+        }
+        // The targets' fractions rise from closed to open; the waypoints are among them.
+        assert_eq!(plan.target_s.len(), plan.target_q.len());
+        assert!(plan.target_s.windows(2).all(|w| w[0] < w[1]) && plan.target_s[0] == 0.0);
+        assert_eq!(*plan.target_s.last().unwrap(), 1.0);
         for w in plan.target_q.windows(2) {
             let n = (w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / 0.01).ceil().max(1.0)
                 as usize;
@@ -548,5 +561,41 @@ fn dense_tracking_keeps_hinged_plans_on_the_arc() {
     assert!(s4 >= s1, "successes {s1} -> {s4}");
     for o in dense.iter().filter(|o| o.success) {
         assert!(o.max_translation < 0.01 && o.max_rotation < 0.01);
+    }
+}
+
+#[test]
+fn adaptive_refinement_keeps_plans_on_the_arc_where_the_joints_move_fast() {
+    // With the paper's 10 waypoints only, refinement halves the segments whose joint-linear
+    // motion leaves the door's arc: most deviation failures go, and no candidate that got past
+    // tracking without it fails tracking with it.
+    let obj = door();
+    let scene = scene_for(&obj, &[]);
+    let (arms, grid) = (arms(), GridSpec::default());
+    let label = |refine| {
+        let opts = CheckOptions { refine, ..CheckOptions::default() };
+        label_all(&Checker::new(&obj, &scene, robots(), &arms, &grid, opts).unwrap())
+    };
+    let (plain, refined) = (label(0), label(4));
+    let dev = |o: &mpao::feasibility::Outcome| matches!(o.failure, Some(Failure::Deviation { .. }));
+    let (d0, d4) = (plain.iter().filter(|o| dev(o)).count(), refined.iter().filter(|o| dev(o)).count());
+    let (s0, s4) = (plain.iter().filter(|o| o.success).count(), refined.iter().filter(|o| o.success).count());
+    println!("door, refine 0 -> 4: deviation {d0} -> {d4}, success {s0} -> {s4}");
+    assert!(d0 > 20 && d4 * 4 < d0, "deviation failures {d0} -> {d4}");
+    let past_tracking = |o: &mpao::feasibility::Outcome| {
+        o.success
+            || matches!(
+                o.failure,
+                Some(Failure::SelfCollision { .. } | Failure::SceneCollision { .. } | Failure::PartCollision { .. })
+            )
+    };
+    let (p0, p4) =
+        (plain.iter().filter(|o| past_tracking(o)).count(), refined.iter().filter(|o| past_tracking(o)).count());
+    println!("past tracking {p0} -> {p4}");
+    assert!(s4 >= s0 && p4 > p0 + 20, "successes {s0} -> {s4}, past tracking {p0} -> {p4}");
+    for (a, b) in plain.iter().zip(&refined) {
+        if past_tracking(a) {
+            assert!(!dev(b), "refinement made a plan leave the path: {a:?} -> {b:?}");
+        }
     }
 }

@@ -26,7 +26,7 @@ use crate::math::Pose;
 use crate::object::articulation::{Articulation, NUM_WAYPOINTS};
 use crate::object::{ArticulatedObject, ArticulationType};
 use crate::robot::Robot;
-use crate::robot::ik::{IkOptions, IkWorkspace, seq_ik_with};
+use crate::robot::ik::{IkOptions, IkWorkspace, solve_in};
 use nalgebra::Point3;
 use parry3d::shape::SharedShape;
 use serde::{Deserialize, Serialize};
@@ -50,6 +50,14 @@ pub struct CheckOptions {
     /// 1 is the paper's decoder (the 10 waypoints only).
     #[serde(default = "one")]
     pub substeps: usize,
+    /// Adaptive refinement, up to this many bisections of a segment between consecutive
+    /// targets (0: off). A segment is halved — a target solved at its middle on the handle's
+    /// path, warm-started from its start — when the solve to its end does not converge, or
+    /// when the middle of the joint-linear motion to the solution misses the path by more
+    /// than half the tracking tolerance. The checks are unchanged: they judge whatever the
+    /// decoder returns.
+    #[serde(default)]
+    pub refine: usize,
 }
 
 fn one() -> usize {
@@ -68,6 +76,7 @@ impl Default for CheckOptions {
             ik_first: IkOptions { max_iterations: 300, stall_window: 40, restarts: 0, ..IkOptions::default() },
             ik: IkOptions { max_iterations: 100, restarts: 0, ..IkOptions::default() },
             substeps: 1,
+            refine: 0,
         }
     }
 }
@@ -135,6 +144,24 @@ impl Recorder for Steps {
     }
 }
 
+/// The joint vectors SeqIK solved, in order, and the opening fraction of the path target each
+/// one reached (waypoint t at exactly `Articulation::waypoint_fractions` [t]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Solved {
+    pub q: Vec<Vec<f64>>,
+    pub s: Vec<f64>,
+}
+
+/// A piece of the handle's path between two targets, at bisection depth `depth`.
+#[derive(Debug, Clone, Copy)]
+struct Segment {
+    sa: f64,
+    sb: f64,
+    /// The path pose at `sb` (world).
+    target: Pose,
+    depth: usize,
+}
+
 /// What the tracking stage measured over the interpolated states.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tracking {
@@ -155,6 +182,8 @@ pub struct Checker<'a> {
     /// What SeqIK solves, in order: the waypoints and, with `substeps` K > 1, K − 1 path
     /// points between each pair; waypoint t is target `t · K`.
     pub targets: Vec<Pose>,
+    /// The opening fraction of each target (waypoint t: `waypoint_fractions[t]`, exactly).
+    pub fractions: Vec<f64>,
     pub obstacles: &'a dyn Obstacles,
     pub robots: &'a [RobotAtHeight],
     pub arms: &'a [Vec<f64>],
@@ -228,11 +257,12 @@ impl<'a> Checker<'a> {
         let waypoints = art.waypoints(NUM_WAYPOINTS);
         let fractions = Articulation::waypoint_fractions(NUM_WAYPOINTS);
         let k = opts.substeps;
-        let mut targets = vec![waypoints[0]];
-        for (i, w) in fractions.windows(2).enumerate() {
-            targets.extend((1..k).map(|j| art.path(w[0] + (w[1] - w[0]) * j as f64 / k as f64)));
-            targets.push(waypoints[i + 1]);
+        let mut target_s = vec![fractions[0]];
+        for w in fractions.windows(2) {
+            target_s.extend((1..k).map(|j| w[0] + (w[1] - w[0]) * j as f64 / k as f64));
+            target_s.push(w[1]);
         }
+        let targets = target_s.iter().map(|&s| art.path(s)).collect();
         let lid = obj.articulation == ArticulationType::UpHinge;
         let part_exempt = first.robot.gripper.iter().map(|&g| lid && g).collect();
         let part_shapes: Vec<(Pose, SharedShape)> =
@@ -281,6 +311,7 @@ impl<'a> Checker<'a> {
             art,
             waypoints,
             targets,
+            fractions: target_s,
             obstacles,
             robots,
             arms,
@@ -312,14 +343,17 @@ impl<'a> Checker<'a> {
         let base = self.grid.base_pose(self.obj, c.row, c.col);
         let mut ws = IkWorkspace::new(self.robots[0].robot.kin.dof());
         let mut steps = Steps::default();
-        let (outcome, target_q) = self.decode_at(c.height, &base, &self.arms[c.arm], &mut ws, &mut steps);
-        let waypoint_q = target_q.iter().step_by(self.opts.substeps).cloned().collect();
-        Plan { candidate: c, base, outcome, waypoint_q, target_q, steps: steps.0 }
+        let (outcome, solved) = self.decode_at(c.height, &base, &self.arms[c.arm], &mut ws, &mut steps);
+        let wf = Articulation::waypoint_fractions(NUM_WAYPOINTS);
+        let waypoint_q =
+            solved.q.iter().zip(&solved.s).filter(|(_, s)| wf.contains(s)).map(|(q, _)| q.clone()).collect();
+        Plan { candidate: c, base, outcome, waypoint_q, target_q: solved.q, target_s: solved.s, steps: steps.0 }
     }
 
     /// Decodes a strategy — the robot at column height `height` standing at `base`, θ₀ =
     /// `theta0` — through every stage. Returns the outcome and the joint vectors at the
-    /// targets solved (`targets`: the waypoints, and the substeps between them).
+    /// targets solved (the waypoints, the substeps and refinements between them) with their
+    /// opening fractions.
     pub fn decode_at<R: Recorder>(
         &self,
         height: usize,
@@ -327,7 +361,7 @@ impl<'a> Checker<'a> {
         theta0: &[f64],
         ws: &mut IkWorkspace,
         rec: &mut R,
-    ) -> (Outcome, Vec<Vec<f64>>) {
+    ) -> (Outcome, Solved) {
         let mut out = Outcome {
             success: false,
             failure: None,
@@ -339,10 +373,10 @@ impl<'a> Checker<'a> {
         };
         if let Err(f) = self.place_base(height, base) {
             out.failure = Some(f);
-            return (out, Vec::new());
+            return (out, Solved::default());
         }
-        let qs = match self.seq_ik(height, base, theta0, ws) {
-            Ok(qs) => qs,
+        let solved = match self.seq_ik(height, base, theta0, ws) {
+            Ok(solved) => solved,
             Err((f, reached)) => {
                 if let Failure::IkFailed { waypoint, .. } = f {
                     out.progress = 0.5 * waypoint as f64 / NUM_WAYPOINTS as f64;
@@ -352,7 +386,7 @@ impl<'a> Checker<'a> {
                 // the failing one (no collision checks; the plan already failed).
                 if R::ALL {
                     let kin = &self.robots[height].robot.kin;
-                    for q in interpolate(&reached, self.opts.max_joint_step) {
+                    for q in interpolate(&reached.q, self.opts.max_joint_step) {
                         let d = self.track(&(base * kin.fk_tip(&q)));
                         rec.state(|| StepState {
                             q,
@@ -366,14 +400,15 @@ impl<'a> Checker<'a> {
                 return (out, reached);
             }
         };
-        if let Err(f) = self.goal(height, base, &qs) {
+        let qs = &solved.q;
+        if let Err(f) = self.goal(height, base, qs) {
             out.failure = Some(f);
             out.progress = 0.5;
-            return (out, qs);
+            return (out, solved);
         }
         out.joint_path_length =
             qs.windows(2).map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).sum::<f64>()).sum();
-        let states = interpolate(&qs, self.opts.max_joint_step);
+        let states = interpolate(qs, self.opts.max_joint_step);
         let tr = self.tracking(height, base, &states, rec);
         out.max_translation = tr.max_translation;
         out.max_rotation = tr.max_rotation;
@@ -383,7 +418,7 @@ impl<'a> Checker<'a> {
             out.progress = at(*k);
             if !R::ALL {
                 out.failure = tr.deviation.map(|(_, f)| f);
-                return (out, qs);
+                return (out, solved);
             }
         }
         let collision = self.collisions(height, base, &states, &tr.openings, rec);
@@ -399,7 +434,7 @@ impl<'a> Checker<'a> {
             out.states = states.len();
             out.progress = 1.0;
         }
-        (out, qs)
+        (out, solved)
     }
 
     /// Stage 1, base placement. Vertical rays go up from the floor at the column's centre and
@@ -430,32 +465,98 @@ impl<'a> Checker<'a> {
         Ok(())
     }
 
-    /// Stage 2, Sequential IK through the targets (in the base frame) from θ₀. On failure also
-    /// the joint vectors reached, the failing target's best attempt last; the failure names
-    /// the waypoint being approached (a substep between waypoints t − 1 and t counts as t).
-    #[allow(clippy::type_complexity)]
+    /// Stage 2, Sequential IK through the targets (in the base frame) from θ₀, with adaptive
+    /// refinement when `refine` > 0. On failure also what was reached, the failing target's
+    /// best attempt last; the failure names the waypoint being approached (a target between
+    /// waypoints t − 1 and t counts as t).
     pub fn seq_ik(
         &self,
         height: usize,
         base: &Pose,
         theta0: &[f64],
         ws: &mut IkWorkspace,
-    ) -> std::result::Result<Vec<Vec<f64>>, (Failure, Vec<Vec<f64>>)> {
+    ) -> std::result::Result<Solved, (Failure, Solved)> {
         let kin = &self.robots[height].robot.kin;
         let inv = base.inverse();
-        let targets: Vec<Pose> = self.targets.iter().map(|w| inv * w).collect();
-        let seq = seq_ik_with(kin, theta0, &targets, &self.opts.ik_first, &self.opts.ik, ws);
-        match seq.first_failure {
-            None => Ok(seq.solutions),
-            Some(t) => {
-                let w = &seq.waypoints[t];
-                let f = Failure::IkFailed {
-                    waypoint: t.div_ceil(self.opts.substeps),
-                    position_error: w.position_error,
-                    rotation_error: w.rotation_error,
-                };
-                Err((f, seq.solutions))
+        let mut out = Solved { q: Vec::with_capacity(self.targets.len()), s: Vec::with_capacity(self.targets.len()) };
+        let failed = |t: usize, e: (f64, f64)| Failure::IkFailed {
+            waypoint: t.div_ceil(self.opts.substeps),
+            position_error: e.0,
+            rotation_error: e.1,
+        };
+        let r = solve_in(kin, &(inv * self.targets[0]), theta0, &self.opts.ik_first, ws);
+        out.q.push(r.q);
+        out.s.push(self.fractions[0]);
+        if !r.converged {
+            return Err((failed(0, (r.position_error, r.rotation_error)), out));
+        }
+        for t in 1..self.targets.len() {
+            let seg = Segment { sa: self.fractions[t - 1], sb: self.fractions[t], target: self.targets[t], depth: 0 };
+            if let Err(e) = self.solve_segment(height, base, &inv, seg, &mut out, ws) {
+                return Err((failed(t, e), out));
             }
+        }
+        Ok(out)
+    }
+
+    /// Solves from the last joint vector of `out` to the segment's end, halving the segment
+    /// while the solve fails or the joint-linear motion's middle misses the path (see
+    /// `CheckOptions::refine`); appends what it solved. On failure the best attempt is
+    /// appended and its remaining errors returned.
+    fn solve_segment(
+        &self,
+        height: usize,
+        base: &Pose,
+        inv: &Pose,
+        seg: Segment,
+        out: &mut Solved,
+        ws: &mut IkWorkspace,
+    ) -> std::result::Result<(), (f64, f64)> {
+        let kin = &self.robots[height].robot.kin;
+        let qa = out.q.last().expect("the first target is solved").clone();
+        let r = solve_in(kin, &(inv * seg.target), &qa, &self.opts.ik, ws);
+        let refine = seg.depth < self.opts.refine;
+        if r.converged {
+            let on_path = !refine || {
+                let mid: Vec<f64> = qa.iter().zip(&r.q).map(|(a, b)| 0.5 * (a + b)).collect();
+                let d = self.track(&(base * kin.fk_tip(&mid)));
+                d.translation <= 0.5 * self.opts.path_translation && d.rotation <= 0.5 * self.opts.path_rotation
+            };
+            if on_path {
+                out.q.push(r.q);
+                out.s.push(seg.sb);
+                return Ok(());
+            }
+        } else if !refine {
+            out.q.push(r.q);
+            out.s.push(seg.sb);
+            return Err((r.position_error, r.rotation_error));
+        }
+        let sm = 0.5 * (seg.sa + seg.sb);
+        let n = out.q.len();
+        let halves = self
+            .solve_segment(
+                height,
+                base,
+                inv,
+                Segment { sb: sm, target: self.art.path(sm), depth: seg.depth + 1, ..seg },
+                out,
+                ws,
+            )
+            .and_then(|()| {
+                self.solve_segment(height, base, inv, Segment { sa: sm, depth: seg.depth + 1, ..seg }, out, ws)
+            });
+        match halves {
+            Ok(()) => Ok(()),
+            // The direct solution converged: keep it and let the tracking stage judge.
+            Err(_) if r.converged => {
+                out.q.truncate(n);
+                out.s.truncate(n);
+                out.q.push(r.q);
+                out.s.push(seg.sb);
+                Ok(())
+            }
+            Err(e) => Err(e),
         }
     }
 

@@ -173,6 +173,8 @@ pub struct Plan {
     /// Joint vectors at every target solved (the waypoints and the substeps between them;
     /// equal to `waypoint_q` without substeps).
     pub target_q: Vec<Vec<f64>>,
+    /// The opening fraction of the path target of each `target_q`.
+    pub target_s: Vec<f64>,
     /// Every interpolated state (only when asked for: `decode_full`).
     pub steps: Vec<StepState>,
 }
