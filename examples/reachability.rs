@@ -22,6 +22,7 @@ fn main() {
     let mut ws = IkWorkspace::new(7);
     let (mut grasp, mut all, mut through, mut through_where_all, mut placed) = (0, 0, 0, 0, 0);
     let mut w0_only = 0;
+    let mut per_target = vec![0usize; 0];
     for h in 0..grid.heights.len() {
         for row in 0..grid.rows {
             for col in 0..grid.cols {
@@ -37,6 +38,10 @@ fn main() {
                     .iter()
                     .map(|t| solve_with_restarts(kin, &(inv * t), &robots[h].robot.home, &cold).converged)
                     .collect();
+                per_target.resize(reach.len(), 0);
+                for (n, &r) in per_target.iter_mut().zip(&reach) {
+                    *n += usize::from(r);
+                }
                 grasp += usize::from(reach[0]);
                 let every = reach.iter().all(|&r| r);
                 all += usize::from(every);
@@ -64,4 +69,5 @@ fn main() {
         "bases placed {placed}, grasp reachable {grasp}, all targets reachable {all}, SeqIK through (any arm) {through} ({through_where_all} of them where all reachable)"
     );
     println!("all reachable but every arm fails at the grasp: {w0_only}");
+    println!("bases reaching each target on its own: {per_target:?}");
 }

@@ -239,9 +239,10 @@ pub struct DecodeArgs {
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub yaw_offset: f64,
     /// Collision geometry of the Panda: capsules, or Franka's convex collision meshes (with
-    /// the capsules enclosing them as the broad phase).
-    #[arg(long = "collision-model", value_enum, default_value = "capsules")]
-    pub collision: CollisionGeometry,
+    /// the capsules enclosing them as the broad phase; default: the decoder's, meshes or
+    /// capsules).
+    #[arg(long = "collision-model", value_enum)]
+    pub collision: Option<CollisionGeometry>,
 }
 
 impl DecodeArgs {
@@ -252,7 +253,7 @@ impl DecodeArgs {
             arms: mpao::io::arm_configs::load_arm_configs(self.arm_configs.as_deref(), panda::LIMITS.len())?,
             opts: self.tol.options()?,
             grid: self.grid()?,
-            collision: self.collision,
+            collision: self.collision.unwrap_or(self.tol.decoder.collision()),
         })
     }
 
@@ -279,6 +280,29 @@ impl DecodeArgs {
     }
 }
 
+/// The decoder presets of `--decoder`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Decoder {
+    Dense,
+    Paper,
+}
+
+impl Decoder {
+    fn options(self) -> mpao::feasibility::CheckOptions {
+        match self {
+            Decoder::Dense => mpao::feasibility::CheckOptions::dense(),
+            Decoder::Paper => mpao::feasibility::CheckOptions::paper(),
+        }
+    }
+
+    fn collision(self) -> CollisionGeometry {
+        match self {
+            Decoder::Dense => CollisionGeometry::Meshes,
+            Decoder::Paper => CollisionGeometry::Capsules,
+        }
+    }
+}
+
 /// Feasibility tolerances (defaults: the paper's).
 #[derive(Args, Debug, Clone)]
 pub struct TolArgs {
@@ -297,14 +321,20 @@ pub struct TolArgs {
     /// Largest joint step of the interpolation (rad).
     #[arg(long, default_value_t = 0.01)]
     pub max_joint_step: f64,
+    /// Decoder and checker preset: dense (SeqIK through 4 substeps per waypoint gap with
+    /// adaptive refinement, Franka's collision meshes) or paper (the 10 waypoints only,
+    /// capsules: the labels of mpao 0.x). --substeps, --refine and --collision-model override.
+    #[arg(long, value_enum, default_value = "dense")]
+    pub decoder: Decoder,
     /// Dense tracking: SeqIK also solves K − 1 targets on the handle's path between
-    /// consecutive waypoints (1: the paper's decoder, the 10 waypoints only).
-    #[arg(long, default_value_t = 1, value_name = "K", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100))]
-    pub substeps: usize,
+    /// consecutive waypoints (1: the 10 waypoints only; default: the decoder's, 4 or 1).
+    #[arg(long, value_name = "K", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100))]
+    pub substeps: Option<usize>,
     /// Adaptive refinement: up to D bisections of a segment between consecutive targets,
-    /// where the solve fails or the joint-linear motion leaves the path (0: off).
-    #[arg(long, default_value_t = 0, value_name = "D", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=8))]
-    pub refine: usize,
+    /// where the solve fails or the joint-linear motion leaves the path (0: off; default: the
+    /// decoder's, 3 or 0).
+    #[arg(long, value_name = "D", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=8))]
+    pub refine: Option<usize>,
 }
 
 impl TolArgs {
@@ -320,15 +350,16 @@ impl TolArgs {
                 return Err(Error::usage(format!("{n} must be a positive number")));
             }
         }
+        let preset = self.decoder.options();
         Ok(mpao::feasibility::CheckOptions {
             goal_translation: self.goal_tol_m,
             goal_rotation: self.goal_tol_rad,
             path_translation: self.path_tol_m,
             path_rotation: self.path_tol_rad,
             max_joint_step: self.max_joint_step,
-            substeps: self.substeps,
-            refine: self.refine,
-            ..Default::default()
+            substeps: self.substeps.unwrap_or(preset.substeps),
+            refine: self.refine.unwrap_or(preset.refine),
+            ..preset
         })
     }
 }

@@ -23,6 +23,10 @@ struct Detail {
     furthest: BTreeMap<String, usize>,
     /// Deviation failures: (translation, rotation) at the first state off the path.
     deviations: Vec<(f64, f64)>,
+    /// Successful plans: their largest (translation, rotation) deviation from the path.
+    successes: Vec<(f64, f64)>,
+    /// Labeling time of each object (s).
+    seconds: Vec<f64>,
 }
 
 fn quantile(v: &mut [f64], q: f64) -> f64 {
@@ -43,14 +47,23 @@ impl Detail {
             if let Some(mpao::feasibility::Failure::Deviation { translation, rotation, .. }) = &c.outcome.failure {
                 self.deviations.push((*translation, *rotation));
             }
+            if c.outcome.success {
+                self.successes.push((c.outcome.max_translation, c.outcome.max_rotation));
+            }
         }
+        self.seconds.push(l.seconds);
     }
 
     fn json(&self) -> serde_json::Value {
         let (mut t, mut r): (Vec<f64>, Vec<f64>) = self.deviations.iter().copied().unzip();
+        let (mut st, mut sr): (Vec<f64>, Vec<f64>) = self.successes.iter().copied().unzip();
+        let mut secs = self.seconds.clone();
         json!({"unsolved_by_furthest_reason": self.furthest, "deviation_failures": self.deviations.len(),
             "deviation_translation_m": {"median": quantile(&mut t, 0.5), "p90": quantile(&mut t, 0.9)},
-            "deviation_rotation_rad": {"median": quantile(&mut r, 0.5), "p90": quantile(&mut r, 0.9)}})
+            "deviation_rotation_rad": {"median": quantile(&mut r, 0.5), "p90": quantile(&mut r, 0.9)},
+            "success_deviation_translation_m": {"median": quantile(&mut st, 0.5), "max": quantile(&mut st, 1.0)},
+            "success_deviation_rotation_rad": {"median": quantile(&mut sr, 0.5), "max": quantile(&mut sr, 1.0)},
+            "seconds_per_object": {"median": quantile(&mut secs, 0.5), "max": quantile(&mut secs, 1.0)}})
     }
 }
 
@@ -170,6 +183,27 @@ pub fn run(c: &Config) -> Result<i32> {
                 },
                 furthest.join(", ")
             );
+        }
+        println!();
+        println!(
+            "{:<16} {:>38}   {}",
+            "type", "successful plans' deviation m / rad (p50, max)", "labeling s per object (p50, max)"
+        );
+        for (k, d) in &details {
+            let (mut t, mut r): (Vec<f64>, Vec<f64>) = d.successes.iter().copied().unzip();
+            let mut secs = d.seconds.clone();
+            let dev = if d.successes.is_empty() {
+                "-".to_string()
+            } else {
+                format!(
+                    "{:.4}, {:.4} / {:.4}, {:.4}",
+                    quantile(&mut t, 0.5),
+                    quantile(&mut t, 1.0),
+                    quantile(&mut r, 0.5),
+                    quantile(&mut r, 1.0)
+                )
+            };
+            println!("{:<16} {:>46}   {:.2}, {:.2}", k, dev, quantile(&mut secs, 0.5), quantile(&mut secs, 1.0));
         }
     }
     if bad > 0 {

@@ -64,8 +64,21 @@ fn one() -> usize {
     1
 }
 
+impl CheckOptions {
+    /// The paper's decoder: SeqIK through the 10 waypoints only (the `Default`).
+    pub fn paper() -> Self {
+        Self::default()
+    }
+
+    /// The tool's default decoder (`--decoder dense`): 4 targets per waypoint gap and up to 3
+    /// adaptive bisections; the same tolerances and checks as `paper`.
+    pub fn dense() -> Self {
+        CheckOptions { substeps: 4, refine: 3, ..Self::default() }
+    }
+}
+
 impl Default for CheckOptions {
-    /// The paper's tolerances: 0.01 m / 0.01 rad, 0.01 rad per joint step.
+    /// The paper's tolerances: 0.01 m / 0.01 rad, 0.01 rad per joint step; the paper's decoder.
     fn default() -> Self {
         CheckOptions {
             goal_translation: 0.01,
