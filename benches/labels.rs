@@ -1,13 +1,14 @@
 //! Labeling speed: full Θ (7040 candidates) of every object of the embedded dataset, median
-//! wall time per articulation type (target ≤ 2 s on the 2-core machine); and the per-state
-//! collision check against a 1M-triangle scene (target median ≤ 5 µs).
+//! wall time per articulation type (target ≤ 2 s on the 2-core machine), with the default
+//! decoder (dense, Franka's meshes) and the paper's (capsules); and the per-state collision
+//! check against a 1M-triangle scene with either collision model (target median ≤ 5 µs).
 //! Run: cargo bench --bench labels
 
 use mpao::candidates::{ArmConfigs, GridSpec};
 use mpao::feasibility::{CheckOptions, Checker};
 use mpao::io::dataset::load_manifest;
 use mpao::io::object::load_object;
-use mpao::io::robot::panda_robots;
+use mpao::io::robot::{CollisionGeometry, RobotSource, robots_for_heights};
 use mpao::io::scene_mesh::{Up, load_scene};
 use mpao::labels::label_all;
 use mpao::math::Pose;
@@ -26,35 +27,45 @@ fn median(v: &mut [f64]) -> f64 {
 fn main() {
     let quick = std::env::args().any(|a| a == "--test"); // `cargo test --benches` runs it once, small
     let grid = GridSpec::default();
-    let robots = panda_robots(&grid.heights).unwrap();
+    let robots_with =
+        |collision| robots_for_heights(&RobotSource { collision, ..Default::default() }, &grid.heights).unwrap();
     let arms = ArmConfigs::embedded().configs;
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
     let (m, root) = load_manifest(&root).unwrap();
-    let mut times: BTreeMap<&'static str, Vec<f64>> = BTreeMap::new();
-    'outer: for s in &m.scenes {
-        let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
-        for o in &s.objects {
-            let obj = load_object(&root.join(o)).unwrap();
-            let t0 = Instant::now();
-            let stat = scene.without_part(&obj).unwrap();
-            let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::default()).unwrap();
-            let out = label_all(&c);
-            times.entry(obj.articulation.family()).or_default().push(t0.elapsed().as_secs_f64());
-            assert_eq!(out.len(), 7040);
-            if quick {
-                break 'outer;
+    for (name, opts, collision) in [
+        ("dense (default)", CheckOptions::dense(), CollisionGeometry::Meshes),
+        ("paper", CheckOptions::paper(), CollisionGeometry::Capsules),
+    ] {
+        let robots = robots_with(collision);
+        let mut times: BTreeMap<&'static str, Vec<f64>> = BTreeMap::new();
+        'outer: for s in &m.scenes {
+            let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
+            for o in &s.objects {
+                let obj = load_object(&root.join(o)).unwrap();
+                let t0 = Instant::now();
+                let stat = scene.without_part(&obj).unwrap();
+                let c = Checker::new(&obj, &stat, &robots, &arms, &grid, opts.clone()).unwrap();
+                let out = label_all(&c);
+                times.entry(obj.articulation.family()).or_default().push(t0.elapsed().as_secs_f64());
+                assert_eq!(out.len(), 7040);
+                if quick {
+                    break 'outer;
+                }
             }
         }
-    }
-    println!(
-        "full Θ labeling, {} threads (wall time per object, incl. removing the part from the scene):",
-        rayon::current_num_threads()
-    );
-    println!("{:<16} {:>7} {:>9} {:>9} {:>9} {:>14}", "type", "objects", "median s", "min s", "max s", "µs/candidate");
-    for (k, v) in times.iter_mut() {
-        let (lo, hi) = (v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(0.0, f64::max));
-        let med = median(v);
-        println!("{:<16} {:>7} {:>9.3} {:>9.3} {:>9.3} {:>14.1}", k, v.len(), med, lo, hi, med * 1e6 / 7040.0);
+        println!(
+            "full Θ labeling, decoder {name}, {} threads (wall time per object, incl. removing the part from the scene):",
+            rayon::current_num_threads()
+        );
+        println!(
+            "{:<16} {:>7} {:>9} {:>9} {:>9} {:>14}",
+            "type", "objects", "median s", "min s", "max s", "µs/candidate"
+        );
+        for (k, v) in times.iter_mut() {
+            let (lo, hi) = (v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(0.0, f64::max));
+            let med = median(v);
+            println!("{:<16} {:>7} {:>9.3} {:>9.3} {:>9.3} {:>14.1}", k, v.len(), med, lo, hi, med * 1e6 / 7040.0);
+        }
     }
 
     // Per-state collision check against a 1M-triangle scene: a wavy floor (707 × 707 quads,
@@ -86,30 +97,33 @@ fn main() {
     let tris = mesh.triangles.len();
     let scene = mpao::scene::Scene::new(mesh).unwrap();
     let obj = load_object(&root.join(&m.scenes[0].objects[0])).unwrap();
-    let c = Checker::new(&obj, &scene, &robots, &arms, &grid, CheckOptions::default()).unwrap();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-    let states: Vec<Vec<f64>> = (0..2000).map(|_| random_configuration(&robots[1].robot.kin, &mut rng)).collect();
-    let base = Pose::translation(0.3, 0.2, 0.0);
-    let mut per_state = Vec::new();
-    let mut free = 0;
-    for q in &states {
-        let t = Instant::now();
-        let hit = c.state_contact(1, &base, q, 0.0);
-        per_state.push(t.elapsed().as_secs_f64() * 1e6);
-        free += hit.is_none() as usize;
+    for (name, collision) in [("capsules", CollisionGeometry::Capsules), ("meshes", CollisionGeometry::Meshes)] {
+        let robots = robots_with(collision);
+        let c = Checker::new(&obj, &scene, &robots, &arms, &grid, CheckOptions::default()).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let states: Vec<Vec<f64>> = (0..2000).map(|_| random_configuration(&robots[1].robot.kin, &mut rng)).collect();
+        let base = Pose::translation(0.3, 0.2, 0.0);
+        let mut per_state = Vec::new();
+        let mut free = 0;
+        for q in &states {
+            let t = Instant::now();
+            let hit = c.state_contact(1, &base, q, 0.0);
+            per_state.push(t.elapsed().as_secs_f64() * 1e6);
+            free += hit.is_none() as usize;
+        }
+        let mut free_times: Vec<f64> = states
+            .iter()
+            .zip(&per_state)
+            .filter(|(q, _)| c.state_contact(1, &base, q, 0.0).is_none())
+            .map(|(_, t)| *t)
+            .collect();
+        println!(
+            "per-state collision check ({name}), {} triangles: median {:.2} µs over {} states ({} collision-free, median {:.2} µs for those)",
+            tris,
+            median(&mut per_state),
+            states.len(),
+            free,
+            median(&mut free_times)
+        );
     }
-    let mut free_times: Vec<f64> = states
-        .iter()
-        .zip(&per_state)
-        .filter(|(q, _)| c.state_contact(1, &base, q, 0.0).is_none())
-        .map(|(_, t)| *t)
-        .collect();
-    println!(
-        "per-state collision check, {} triangles: median {:.2} µs over {} states ({} collision-free, median {:.2} µs for those)",
-        tris,
-        median(&mut per_state),
-        states.len(),
-        free,
-        median(&mut free_times)
-    );
 }

@@ -291,3 +291,41 @@ fn the_grid_is_configurable() {
     let o = mpao(&["label", "--scene", s(&scene), "--object", s(&obj), "--out", s(&out), "--heights", "7"]);
     assert_eq!(o.status.code(), Some(1));
 }
+
+#[test]
+fn decoder_presets_label_as_the_library_options_say() {
+    // `--decoder paper` is mpao 0.x's labeling (the 10 waypoints, capsules); the default is
+    // `dense` (4 substeps, refinement, Franka's meshes). Both must equal labeling through the
+    // library with those options, candidate by candidate.
+    use mpao::feasibility::{CheckOptions, Checker};
+    use mpao::io::robot::{CollisionGeometry, RobotSource, robots_for_heights};
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let (m, _) = mpao::io::dataset::load_manifest(&root).unwrap();
+    let sc = &m.scenes[0];
+    let o = sc.objects.iter().find(|o| o.contains("door")).unwrap();
+    let (scene, _) = mpao::io::scene_mesh::load_scene(&root.join(&sc.mesh), mpao::io::scene_mesh::Up::Z).unwrap();
+    let obj = mpao::io::object::load_object(&root.join(o)).unwrap();
+    let stat = scene.without_part(&obj).unwrap();
+    let grid = mpao::candidates::GridSpec::default();
+    let arms = mpao::candidates::ArmConfigs::embedded().configs;
+    let mut solved = Vec::new();
+    for (flags, opts, collision) in [
+        (vec!["--decoder", "paper"], CheckOptions::paper(), CollisionGeometry::Capsules),
+        (vec![], CheckOptions::dense(), CollisionGeometry::Meshes),
+    ] {
+        let out = dir.path().join("x.labels.json");
+        let mut args =
+            vec!["label", "--scene", s(&root.join(&sc.mesh)), "--object", s(&root.join(o)), "--out", s(&out)];
+        args.extend(flags.iter());
+        let r = mpao(&args);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let cli = mpao::io::labels::read_labels(&out).unwrap();
+        let robots = robots_for_heights(&RobotSource { collision, ..Default::default() }, &grid.heights).unwrap();
+        let c = Checker::new(&obj, &stat, &robots, &arms, &grid, opts).unwrap();
+        let lib = mpao::labels::label_file(&c, mpao::labels::label_all(&c), cli.seconds);
+        assert!(cli == lib, "{flags:?}: CLI labels differ from the library's");
+        solved.push(lib.successes);
+    }
+    assert!(solved[1] > solved[0], "dense {} vs paper {} successes", solved[1], solved[0]);
+}

@@ -107,6 +107,36 @@ fn shipped_default_dataset_is_what_the_generator_makes() {
     for k in ArticulationType::ALL {
         assert!(kinds.contains(&k), "the default dataset lacks {k:?}");
     }
+    // Every type has a real sample: at least 3 toilet lids and 4 down-hinged doors.
+    let count = |k| scenes.iter().flat_map(|s| &s.objects).filter(|o| o.articulation == k).count();
+    assert!(count(ArticulationType::UpHinge) >= 3 && count(ArticulationType::DownHinge) >= 4);
+}
+
+#[test]
+fn down_hinged_doors_open_as_far_as_the_held_hand_clears_the_floor() {
+    // Re-derived with the articulation code, not the generator's formula: at full opening the
+    // point 0.30 m behind the grasp along the approach axis (Franka's hand and wrist) is at
+    // least 5 cm above the floor, and opening 2° further would bring it below that (unless the
+    // door already opens 90°).
+    use mpao::object::articulation::Articulation;
+    let mut seen = 0;
+    for i in 0..12 {
+        for obj in generate_scene(3, i).objects.iter().filter(|o| o.articulation == ArticulationType::DownHinge) {
+            let lowest = |range: f64| {
+                let mut o = obj.clone();
+                o.range = range;
+                let w = Articulation::new(&o).path(1.0);
+                (w * nalgebra::Point3::new(0.0, 0.0, -0.30)).z
+            };
+            assert!(lowest(obj.range) >= 0.05 - 1e-9, "{}: hand {} m above the floor", obj.id, lowest(obj.range));
+            if obj.range < std::f64::consts::FRAC_PI_2 - 1e-9 {
+                assert!(lowest(obj.range + 2f64.to_radians()) < 0.05, "{}: could open further", obj.id);
+            }
+            assert!(obj.range > 1.0, "{}: opens only {:.0}°", obj.id, obj.range.to_degrees());
+            seen += 1;
+        }
+    }
+    assert!(seen >= 8, "{seen} down-hinged doors");
 }
 
 const GOOD: &str = r#"{

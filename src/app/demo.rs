@@ -8,6 +8,7 @@ use super::inspect::{Inspected, Place, best_candidate, inspect_object};
 use mpao::Result;
 use mpao::candidates::GridSpec;
 use mpao::feasibility::CheckOptions;
+use mpao::io::robot::CollisionGeometry;
 use mpao::io::scene_mesh::Up;
 use mpao::object::ArticulatedObject;
 use mpao::record::write_recording;
@@ -24,9 +25,10 @@ pub fn run(c: &Config) -> Result<i32> {
     let d = Decode {
         up: Up::Z,
         arms: mpao::candidates::ArmConfigs::embedded().configs,
-        opts: CheckOptions::default(),
+        // The default decoder, as `label` uses it.
+        opts: CheckOptions::dense(),
         grid: GridSpec::default(),
-        collision: Default::default(),
+        collision: CollisionGeometry::Meshes,
     };
     let robots = d.robots()?;
     let generated: Vec<_> = (0..mpao::generate::DEFAULT_SCENES)

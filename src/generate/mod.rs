@@ -33,7 +33,7 @@ pub struct GeneratedScene {
 
 /// Seed and size of the embedded default dataset (`assets/dataset`).
 pub const DEFAULT_SEED: u64 = 7;
-pub const DEFAULT_SCENES: usize = 3;
+pub const DEFAULT_SCENES: usize = 9;
 
 /// Which split a scene of `n` goes to: about 65 : 17 : 15 like ArtObjSim, every split non-empty
 /// when n >= 3 (test and val take the last scenes).
@@ -171,6 +171,11 @@ impl Ctx<'_> {
         };
         let point = run.w(hx, yf + standoff, hz);
         let axes = [run.along, run.out, Vector3::z()];
+        let range = if articulation == ArticulationType::DownHinge {
+            range.min(held_down_hinge_range(z0, hz - z0, standoff))
+        } else {
+            range
+        };
         match dir {
             Some(d) => {
                 // Bar, and two posts back to the face.
@@ -670,6 +675,24 @@ fn bathroom(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
     }
     let objects = std::mem::take(&mut ctx.objects);
     GeneratedScene { name: name.to_string(), kind: RoomKind::Bathroom, mesh: b.finish(), objects }
+}
+
+/// How far a down-hinged door (oven, dishwasher) opens while a gripper holds its handle: the
+/// handle's face turns towards the floor as the door falls open, and the hand holding it lies
+/// behind the grasp along the face normal — Franka's hand and wrist reach `HAND_DEPTH` behind
+/// the grasp point. The door opens until that hand would come within `FLOOR_CLEARANCE` of the
+/// floor, at most 90°. `hinge_z`: hinge height; `up`: handle height above the hinge; `out`:
+/// the handle's standoff from the face.
+pub fn held_down_hinge_range(hinge_z: f64, up: f64, out: f64) -> f64 {
+    const HAND_DEPTH: f64 = 0.30;
+    const FLOOR_CLEARANCE: f64 = 0.05;
+    let clear = |a: f64| hinge_z + up * a.cos() - (out + HAND_DEPTH) * a.sin() >= FLOOR_CLEARANCE;
+    let step = 0.5f64.to_radians();
+    let mut a = 0.0;
+    while a + step <= std::f64::consts::FRAC_PI_2 + 1e-12 && clear(a + step) {
+        a += step;
+    }
+    a
 }
 
 /// Toilet centred at run-x `x`: tank against the wall, bowl, seat, and the lid (up-hinge).
