@@ -23,7 +23,7 @@ fn main() {
     let (mut grasp, mut all, mut through, mut through_where_all, mut placed) = (0, 0, 0, 0, 0);
     let mut w0_only = 0;
     let mut per_target = vec![0usize; 0];
-    for h in 0..grid.heights.len() {
+    for (h, rh) in robots.iter().enumerate() {
         for row in 0..grid.rows {
             for col in 0..grid.cols {
                 let base = grid.base_pose(&obj, row, col);
@@ -31,12 +31,12 @@ fn main() {
                     continue;
                 }
                 placed += 1;
-                let kin = &robots[h].robot.kin;
+                let kin = &rh.robot.kin;
                 let inv = base.inverse();
                 let reach: Vec<bool> = c
                     .targets
                     .iter()
-                    .map(|t| solve_with_restarts(kin, &(inv * t), &robots[h].robot.home, &cold).converged)
+                    .map(|t| solve_with_restarts(kin, &(inv * t), &rh.robot.home, &cold).converged)
                     .collect();
                 per_target.resize(reach.len(), 0);
                 for (n, &r) in per_target.iter_mut().zip(&reach) {
@@ -47,8 +47,8 @@ fn main() {
                 all += usize::from(every);
                 let mut any = false;
                 let mut first_ok = false;
-                for a in 0..arms.len() {
-                    match c.seq_ik(h, &base, &arms[a], &mut ws) {
+                for arm in &arms {
+                    match c.seq_ik(h, &base, arm, &mut ws) {
                         Ok(_) => any = true,
                         Err((f, _)) => {
                             if f.reason() == FailureReason::IkFailed

@@ -161,6 +161,9 @@ pub enum Command {
         /// Up axis of the scene files (y for HM3D / Habitat / glTF sources).
         #[arg(long, default_value = "z")]
         up: mpao::io::scene_mesh::Up,
+        /// The decoder whose successes rank the sampled configurations (as `label --decoder`).
+        #[arg(long, value_enum, default_value = "dense")]
+        decoder: Decoder,
         #[arg(long)]
         out: PathBuf,
     },
@@ -486,8 +489,19 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Merge { dir, dataset, split, format } => {
             app::merge::run(&app::merge::Config { dir, dataset, split, format })
         }
-        Command::ArmConfigs { dataset, split, seed, samples, keep, up, out } => {
-            app::arm_configs::run(&app::arm_configs::Config { dataset, split, seed, samples, keep, up, out })
+        Command::ArmConfigs { dataset, split, seed, samples, keep, up, decoder, out } => {
+            app::arm_configs::run(&app::arm_configs::Config {
+                dataset,
+                split,
+                seed,
+                samples,
+                keep,
+                up,
+                opts: decoder.options(),
+                collision: decoder.collision(),
+                decoder: format!("{decoder:?}").to_lowercase(),
+                out,
+            })
         }
     }
 }

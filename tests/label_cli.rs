@@ -309,14 +309,14 @@ fn decoder_presets_label_as_the_library_options_say() {
     let stat = scene.without_part(&obj).unwrap();
     let grid = mpao::candidates::GridSpec::default();
     let arms = mpao::candidates::ArmConfigs::embedded().configs;
+    let (mesh, object) = (root.join(&sc.mesh), root.join(o));
     let mut solved = Vec::new();
     for (flags, opts, collision) in [
         (vec!["--decoder", "paper"], CheckOptions::paper(), CollisionGeometry::Capsules),
         (vec![], CheckOptions::dense(), CollisionGeometry::Meshes),
     ] {
-        let out = dir.path().join("x.labels.json");
-        let mut args =
-            vec!["label", "--scene", s(&root.join(&sc.mesh)), "--object", s(&root.join(o)), "--out", s(&out)];
+        let out = dir.path().join("x.labels.parquet");
+        let mut args = vec!["label", "--scene", s(&mesh), "--object", s(&object), "--out", s(&out)];
         args.extend(flags.iter());
         let r = mpao(&args);
         assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
@@ -324,7 +324,17 @@ fn decoder_presets_label_as_the_library_options_say() {
         let robots = robots_for_heights(&RobotSource { collision, ..Default::default() }, &grid.heights).unwrap();
         let c = Checker::new(&obj, &stat, &robots, &arms, &grid, opts).unwrap();
         let lib = mpao::labels::label_file(&c, mpao::labels::label_all(&c), cli.seconds);
-        assert!(cli == lib, "{flags:?}: CLI labels differ from the library's");
+        if cli != lib {
+            let diff = cli.candidates.iter().zip(&lib.candidates).filter(|(a, b)| a != b).count();
+            let first = cli.candidates.iter().zip(&lib.candidates).find(|(a, b)| a != b);
+            panic!(
+                "{flags:?}: CLI labels differ from the library's: {diff} candidates, header equal {}; first {first:?}",
+                cli.grid == lib.grid
+                    && cli.arm_configs == lib.arm_configs
+                    && cli.object == lib.object
+                    && cli.counts == lib.counts
+            );
+        }
         solved.push(lib.successes);
     }
     assert!(solved[1] > solved[0], "dense {} vs paper {} successes", solved[1], solved[0]);

@@ -7,6 +7,7 @@ use mpao::candidates::{ARM_CONFIGS_FORMAT, ARM_CONFIGS_VERSION, ArmConfigs};
 use mpao::feasibility::CheckOptions;
 use mpao::io::dataset::load_manifest;
 use mpao::io::object::load_object;
+use mpao::io::robot::CollisionGeometry;
 use mpao::io::scene_mesh::Up;
 use mpao::io::{create_parent, write_atomic};
 use mpao::{Error, Result};
@@ -20,6 +21,10 @@ pub struct Config {
     pub samples: usize,
     pub keep: usize,
     pub up: Up,
+    /// The decoder whose successes rank the configurations, and its name for the provenance.
+    pub opts: CheckOptions,
+    pub collision: CollisionGeometry,
+    pub decoder: String,
     pub out: PathBuf,
 }
 
@@ -28,13 +33,8 @@ pub fn run(c: &Config) -> Result<i32> {
         return Err(Error::usage("--keep must be between 1 and --samples"));
     }
     let (m, root) = load_manifest(&c.dataset)?;
-    let mut d = Decode {
-        up: c.up,
-        arms: Vec::new(),
-        opts: CheckOptions::default(),
-        grid: Default::default(),
-        collision: Default::default(),
-    };
+    let mut d =
+        Decode { up: c.up, arms: Vec::new(), opts: c.opts.clone(), grid: Default::default(), collision: c.collision };
     let robots = d.robots()?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.seed);
     d.arms = (0..c.samples).map(|_| mpao::robot::ik::random_configuration(&robots[0].robot.kin, &mut rng)).collect();
@@ -61,12 +61,13 @@ pub fn run(c: &Config) -> Result<i32> {
         format: ARM_CONFIGS_FORMAT.into(),
         version: ARM_CONFIGS_VERSION,
         provenance: format!(
-            "mpao arm-configs --dataset {} --split {} --seed {} --samples {} --keep {}; successes of the kept: {:?}",
+            "mpao arm-configs --dataset {} --split {} --seed {} --samples {} --keep {} --decoder {}; successes of the kept: {:?}",
             c.dataset.display(),
             c.split,
             c.seed,
             c.samples,
             c.keep,
+            c.decoder,
             kept.iter().map(|&i| wins[i]).collect::<Vec<_>>()
         ),
         configs: kept.iter().map(|&i| d.arms[i].clone()).collect(),

@@ -41,7 +41,10 @@ pub fn run(c: &Config) -> Result<i32> {
         "waypoints": checker.waypoints.iter().map(matrix_row_major).collect::<Vec<_>>(),
         "waypoint_q": p.waypoint_q,
         "substeps": c.decode.opts.substeps,
+        "refine": c.decode.opts.refine,
+        "collision_model": format!("{:?}", c.decode.collision).to_lowercase(),
         "target_q": p.target_q,
+        "target_s": p.target_s,
         "steps": p.steps,
     });
     write_json(&c.out, &v)?;

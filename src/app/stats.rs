@@ -186,8 +186,8 @@ pub fn run(c: &Config) -> Result<i32> {
         }
         println!();
         println!(
-            "{:<16} {:>38}   {}",
-            "type", "successful plans' deviation m / rad (p50, max)", "labeling s per object (p50, max)"
+            "{:<16} {:>46}   labeling s per object (p50, max)",
+            "type", "successful plans' deviation m / rad (p50, max)"
         );
         for (k, d) in &details {
             let (mut t, mut r): (Vec<f64>, Vec<f64>) = d.successes.iter().copied().unzip();
