@@ -234,26 +234,37 @@ fn mesh_collision_model_reports_what_frankas_meshes_report() {
     let capsules = robots_for_heights(&RobotSource::default(), &grid.heights).unwrap();
     let capsule_checker = Checker::new(&obj, &scene, &capsules, &arms, &grid, CheckOptions::default()).unwrap();
     let n = 1500;
+    // Per kind (self, part, scene): states in contact with (meshes, capsules).
+    let mut per_kind = [(0usize, 0usize); 3];
     for k in 0..n {
         let q = random_configuration(&ours.kin, &mut rng);
         let opening = (k % 11) as f64 / 10.0;
         let poses: Vec<Pose> = ours.kin.fk_all(&q).into_iter().map(|p| base * p).collect();
-        let self_hit =
-            ours.collision.self_pairs.iter().any(|&(a, b)| {
-                shapes[a].iter().any(|sa| shapes[b].iter().any(|sb| touch(&poses[a], sa, &poses[b], sb)))
-            });
         let (ppose, pshape) = part_collider(&checker.art, (opening * 64.0).round() / 64.0, 0.0);
         let part = (ppose, pshape);
-        let part_hit =
-            (0..names.len()).any(|fi| shapes[fi].iter().any(|s| touch(&poses[fi], s, &Pose::identity(), &part)));
-        let scene_hit = (0..names.len()).filter(|&fi| !ours.fixed[fi]).any(|fi| {
-            shapes[fi].iter().any(|(o, s)| {
-                let p = mpao::collide::parry_pose(&(poses[fi] * o));
-                parry3d::query::intersection_test(&parry3d::math::Pose::IDENTITY, &scene.collision, &p, s.as_ref())
-                    .unwrap()
-                    .intersecting
-            })
-        });
+        // Self, part, scene contacts of one shape table.
+        let kinds = |shapes: &[Vec<(Pose, parry3d::shape::SharedShape)>]| {
+            let self_hit = ours.collision.self_pairs.iter().any(|&(a, b)| {
+                shapes[a].iter().any(|sa| shapes[b].iter().any(|sb| touch(&poses[a], sa, &poses[b], sb)))
+            });
+            let part_hit =
+                (0..names.len()).any(|fi| shapes[fi].iter().any(|s| touch(&poses[fi], s, &Pose::identity(), &part)));
+            let scene_hit = (0..names.len()).filter(|&fi| !ours.fixed[fi]).any(|fi| {
+                shapes[fi].iter().any(|(o, s)| {
+                    let p = mpao::collide::parry_pose(&(poses[fi] * o));
+                    parry3d::query::intersection_test(&parry3d::math::Pose::IDENTITY, &scene.collision, &p, s.as_ref())
+                        .unwrap()
+                        .intersecting
+                })
+            });
+            [self_hit, part_hit, scene_hit]
+        };
+        let (mesh_kinds, capsule_kinds) = (kinds(&shapes), kinds(&capsules[0].shapes.frames));
+        for i in 0..3 {
+            per_kind[i].0 += usize::from(mesh_kinds[i]);
+            per_kind[i].1 += usize::from(capsule_kinds[i]);
+        }
+        let [self_hit, part_hit, scene_hit] = mesh_kinds;
         let expected = self_hit || part_hit || scene_hit;
         let got = checker.state_contact(0, &base, &q, opening).is_some();
         agree += usize::from(got == expected);
@@ -261,6 +272,11 @@ fn mesh_collision_model_reports_what_frankas_meshes_report() {
         capsule_colliding += usize::from(capsule_checker.state_contact(0, &base, &q, opening).is_some());
     }
     println!("colliding states of {n}: meshes {colliding}, capsules {capsule_colliding}");
+    for (kind, (m, c)) in ["self", "part", "scene"].iter().zip(per_kind) {
+        println!("  {kind}: meshes {m}, capsules {c}");
+        // The capsules enclose the meshes: never fewer contacts of any kind.
+        assert!(m <= c, "{kind}: meshes {m} > capsules {c}");
+    }
     assert_eq!(agree, n, "the mesh model disagrees with franka's meshes on {} of {n} states", n - agree);
     // The meshes are tighter than the capsules, and something collides at all.
     assert!(colliding > 50 && colliding < capsule_colliding, "{colliding} vs capsules {capsule_colliding}");
