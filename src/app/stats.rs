@@ -34,6 +34,17 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
     if v.is_empty() { f64::NAN } else { v[((v.len() - 1) as f64 * q).round() as usize] }
 }
 
+/// "t50, tq / r50, rq" of (translation, rotation) pairs: medians and the q-quantile; "-" if none.
+fn pair_quantiles(pairs: &[(f64, f64)], q: f64) -> String {
+    if pairs.is_empty() {
+        return "-".to_string();
+    }
+    let (mut t, mut r): (Vec<f64>, Vec<f64>) = pairs.iter().copied().unzip();
+    let (t50, tq) = (quantile(&mut t, 0.5), quantile(&mut t, q));
+    let (r50, rq) = (quantile(&mut r, 0.5), quantile(&mut r, q));
+    format!("{t50:.4}, {tq:.4} / {r50:.4}, {rq:.4}")
+}
+
 impl Detail {
     fn add(&mut self, l: &mpao::labels::LabelFile) {
         if l.successes == 0
@@ -164,25 +175,9 @@ pub fn run(c: &Config) -> Result<i32> {
             "type", "deviation", "m / rad at failure (p50, p90)"
         );
         for (k, d) in &details {
-            let (mut t, mut r): (Vec<f64>, Vec<f64>) = d.deviations.iter().copied().unzip();
             let furthest: Vec<String> = d.furthest.iter().map(|(n, v)| format!("{n} {v}")).collect();
-            println!(
-                "{:<16} {:>9} {:>26}   {}",
-                k,
-                d.deviations.len(),
-                if d.deviations.is_empty() {
-                    "-".to_string()
-                } else {
-                    format!(
-                        "{:.4}, {:.4} / {:.4}, {:.4}",
-                        quantile(&mut t, 0.5),
-                        quantile(&mut t, 0.9),
-                        quantile(&mut r, 0.5),
-                        quantile(&mut r, 0.9)
-                    )
-                },
-                furthest.join(", ")
-            );
+            let dev = pair_quantiles(&d.deviations, 0.9);
+            println!("{:<16} {:>9} {:>26}   {}", k, d.deviations.len(), dev, furthest.join(", "));
         }
         println!();
         println!(
@@ -190,19 +185,8 @@ pub fn run(c: &Config) -> Result<i32> {
             "type", "successful plans' deviation m / rad (p50, max)"
         );
         for (k, d) in &details {
-            let (mut t, mut r): (Vec<f64>, Vec<f64>) = d.successes.iter().copied().unzip();
             let mut secs = d.seconds.clone();
-            let dev = if d.successes.is_empty() {
-                "-".to_string()
-            } else {
-                format!(
-                    "{:.4}, {:.4} / {:.4}, {:.4}",
-                    quantile(&mut t, 0.5),
-                    quantile(&mut t, 1.0),
-                    quantile(&mut r, 0.5),
-                    quantile(&mut r, 1.0)
-                )
-            };
+            let dev = pair_quantiles(&d.successes, 1.0);
             println!("{:<16} {:>46}   {:.2}, {:.2}", k, dev, quantile(&mut secs, 0.5), quantile(&mut secs, 1.0));
         }
     }
