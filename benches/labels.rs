@@ -38,6 +38,7 @@ fn main() {
     ] {
         let robots = robots_with(collision);
         let mut times: BTreeMap<&'static str, Vec<f64>> = BTreeMap::new();
+        let mut solved: BTreeMap<&'static str, usize> = BTreeMap::new();
         'outer: for s in &m.scenes {
             let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
             for o in &s.objects {
@@ -47,6 +48,7 @@ fn main() {
                 let c = Checker::new(&obj, &stat, &robots, &arms, &grid, opts.clone()).unwrap();
                 let out = label_all(&c);
                 times.entry(obj.articulation.family()).or_default().push(t0.elapsed().as_secs_f64());
+                *solved.entry(obj.articulation.family()).or_default() += usize::from(out.iter().any(|o| o.success));
                 assert_eq!(out.len(), 7040);
                 if quick {
                     break 'outer;
@@ -58,13 +60,14 @@ fn main() {
             rayon::current_num_threads()
         );
         println!(
-            "{:<16} {:>7} {:>9} {:>9} {:>9} {:>14}",
-            "type", "objects", "median s", "min s", "max s", "µs/candidate"
+            "{:<16} {:>7} {:>9} {:>9} {:>9} {:>14} {:>7}",
+            "type", "objects", "median s", "min s", "max s", "µs/candidate", "solved"
         );
         for (k, v) in times.iter_mut() {
             let (lo, hi) = (v.iter().cloned().fold(f64::INFINITY, f64::min), v.iter().cloned().fold(0.0, f64::max));
-            let med = median(v);
-            println!("{:<16} {:>7} {:>9.3} {:>9.3} {:>9.3} {:>14.1}", k, v.len(), med, lo, hi, med * 1e6 / 7040.0);
+            let (n, med) = (v.len(), median(v));
+            let us = med * 1e6 / 7040.0;
+            println!("{:<16} {:>7} {:>9.3} {:>9.3} {:>9.3} {:>14.1} {:>7}", k, n, med, lo, hi, us, solved[k]);
         }
     }
 
