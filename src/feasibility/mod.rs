@@ -158,7 +158,7 @@ impl Recorder for Steps {
 }
 
 /// The joint vectors SeqIK solved, in order, and the opening fraction of the path target each
-/// one reached (waypoint t at exactly `Articulation::waypoint_fractions` [t]).
+/// one reached (waypoint t at exactly `Articulation::waypoint_fractions(10)[t]`).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Solved {
     pub q: Vec<Vec<f64>>,
