@@ -172,7 +172,7 @@ fn parquet_labels_hold_the_json_content_and_bad_files_are_named() {
 }
 
 #[test]
-fn parquet_labels_round_trip_bit_for_bit() {
+fn labels_round_trip_bit_for_bit_as_parquet_and_json() {
     use mpao::feasibility::{CheckOptions, Checker};
     let dir = tempfile::tempdir().unwrap();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
@@ -194,6 +194,10 @@ fn parquet_labels_round_trip_bit_for_bit() {
         let p = dir.path().join(format!("{}.labels.parquet", obj.id));
         mpao::io::labels::write_labels(&p, &l).unwrap();
         assert!(mpao::io::labels::read_labels(&p).unwrap() == l, "{}: Parquet read-back differs", obj.id);
+        // JSON too: floats are written shortest-round-trip and parsed back exactly.
+        let j = dir.path().join(format!("{}.labels.json", obj.id));
+        mpao::io::labels::write_labels(&j, &l).unwrap();
+        assert!(mpao::io::labels::read_labels(&j).unwrap() == l, "{}: JSON read-back differs", obj.id);
         let reasons = mpao::io::labels::read_summary(&p).unwrap().reasons;
         assert_eq!(reasons, l.candidates.iter().map(|c| c.outcome.reason_name().to_string()).collect::<Vec<_>>());
     }
