@@ -259,24 +259,10 @@ pub fn seq_ik_in(
     opts: &IkOptions,
     ws: &mut IkWorkspace,
 ) -> SeqIkResult {
-    seq_ik_with(kin, theta0, targets, opts, opts, ws)
-}
-
-/// Sequential IK where the first waypoint, solved from θ₀ (often far away), has its own options
-/// (typically more iterations) and the warm-started rest use `rest`.
-pub fn seq_ik_with(
-    kin: &Kinematics,
-    theta0: &[f64],
-    targets: &[Pose],
-    first: &IkOptions,
-    rest: &IkOptions,
-    ws: &mut IkWorkspace,
-) -> SeqIkResult {
     let mut out =
         SeqIkResult { solutions: Vec::with_capacity(targets.len()), waypoints: Vec::new(), first_failure: None };
     let mut seed = theta0.to_vec();
     for (t, target) in targets.iter().enumerate() {
-        let opts = if t == 0 { first } else { rest };
         let r = local_solve(kin, target, &seed, opts, ws);
         out.solutions.push(ws.best.clone());
         out.waypoints.push(WaypointSolve {
