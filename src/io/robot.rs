@@ -30,7 +30,7 @@ pub struct RobotSource {
 /// Which collision geometry the embedded Panda is checked with.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum CollisionGeometry {
-    /// The 17 capsules and the column (docs/panda.md): the paper-era default, fastest.
+    /// The 17 capsules and the column (docs/panda.md): `--decoder paper`, fastest, conservative.
     #[default]
     Capsules,
     /// Franka's own convex collision meshes (finger boxes), with the capsules that enclose them
