@@ -1,7 +1,7 @@
 //! Label files at dataset scale: size and read time of the same objects' labels as JSON and as
 //! Parquet — what `stats` reads (header and result of every candidate) and a full read.
 //! Targets: Parquet ≥ 10× smaller and `stats` reading ≥ 10× faster than JSON.
-//! Run: cargo bench --bench label_files (`--test`, as `cargo test --benches` passes: 2 objects)
+//! Run: cargo bench --bench label_files (under `cargo test`, without `--bench`: 2 objects)
 
 use mpao::candidates::{ArmConfigs, GridSpec};
 use mpao::feasibility::{CheckOptions, Checker};
@@ -20,7 +20,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    let quick = std::env::args().any(|a| a == "--test");
+    let quick = !std::env::args().any(|a| a == "--bench"); // `cargo bench` passes --bench; `cargo test` runs it small
     let grid = GridSpec::default();
     let robots = panda_robots(&grid.heights).unwrap();
     let arms = ArmConfigs::embedded().configs;

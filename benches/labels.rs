@@ -25,7 +25,7 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 fn main() {
-    let quick = std::env::args().any(|a| a == "--test"); // `cargo test --benches` runs it once, small
+    let quick = !std::env::args().any(|a| a == "--bench"); // `cargo bench` passes --bench; `cargo test` runs it small
     let grid = GridSpec::default();
     let robots_with =
         |collision| robots_for_heights(&RobotSource { collision, ..Default::default() }, &grid.heights).unwrap();
