@@ -526,8 +526,8 @@ impl<'a> Checker<'a> {
         ws: &mut IkWorkspace,
     ) -> std::result::Result<(), (f64, f64)> {
         let kin = &self.robots[height].robot.kin;
-        let qa = out.q.last().expect("the first target is solved").clone();
-        let r = solve_in(kin, &(inv * seg.target), &qa, &self.opts.ik, ws);
+        let qa = out.q.last().expect("the first target is solved");
+        let r = solve_in(kin, &(inv * seg.target), qa, &self.opts.ik, ws);
         let refine = seg.depth < self.opts.refine;
         if r.converged {
             let on_path = !refine || {
@@ -699,8 +699,10 @@ impl<'a> Checker<'a> {
             {
                 continue;
             }
-            if let (Some(ca), Some(cb)) = (seg(a), seg(b)) {
-                let hit = ca.iter().find_map(|(a0, a1, ra)| {
+            // Broad phase: closed form for capsule pairs, parry else; the exact shapes, when
+            // there are any, confirm a contact.
+            let broad = match (seg(a), seg(b)) {
+                (Some(ca), Some(cb)) => ca.iter().find_map(|(a0, a1, ra)| {
                     cb.iter().find_map(|(b0, b1, rb)| {
                         let (p, q) = segment_closest(a0, a1, b0, b1);
                         ((p - q).norm() < ra + rb).then(|| {
@@ -708,21 +710,10 @@ impl<'a> Checker<'a> {
                             [m.x, m.y, m.z]
                         })
                     })
-                });
-                let hit = match (&rh.exact, hit) {
-                    (Some(ex), Some(_)) => ex.pair_contact(a, b, poses),
-                    (_, hit) => hit,
-                };
-                if let Some(p) = hit {
-                    out.push(Contact { kind: ContactKind::SelfPair, link: name(a), other: Some(name(b)), point: p });
-                    if !all {
-                        return out;
-                    }
-                }
-                continue;
-            }
-            let hit = rh.shapes.pair_contact(a, b, poses);
-            let hit = match (&rh.exact, hit) {
+                }),
+                _ => rh.shapes.pair_contact(a, b, poses),
+            };
+            let hit = match (&rh.exact, broad) {
                 (Some(ex), Some(_)) => ex.pair_contact(a, b, poses),
                 (_, hit) => hit,
             };
