@@ -88,15 +88,21 @@ impl GridSpec {
 
     /// The base pose (floor, facing the object) of grid point (row, col).
     pub fn base_pose(&self, obj: &ArticulatedObject, row: usize, col: usize) -> Pose {
+        self.base_pose_at(obj, row as f64, col as f64, 0.0)
+    }
+
+    /// The base pose at fractional grid coordinates, turned `yaw` (rad, counter-clockwise seen
+    /// from above) from facing the object: what `ik-init` solves for between grid points.
+    pub fn base_pose_at(&self, obj: &ArticulatedObject, row: f64, col: f64, yaw: f64) -> Pose {
         let (h, right) = Self::directions(obj);
         let p = obj.handle.point;
         // Distance along h is measured from the face plane through the handle's foot.
         let face_point = obj.face[0];
         let along = (p - face_point).dot(&h);
-        let d = self.offset + row as f64 * self.spacing - along;
-        let lateral = (col as f64 - (self.cols as f64 - 1.0) / 2.0) * self.spacing;
+        let d = self.offset + row * self.spacing - along;
+        let lateral = (col - (self.cols as f64 - 1.0) / 2.0) * self.spacing;
         let pos = Vector3::new(p.x, p.y, 0.0) + h * d + right * lateral;
-        let yaw = (-h.y).atan2(-h.x) + self.yaw_offset;
+        let yaw = (-h.y).atan2(-h.x) + self.yaw_offset + yaw;
         Pose::from_parts(Translation3::from(pos), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw))
     }
 }

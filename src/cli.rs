@@ -167,6 +167,83 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// The paper's "No NN" baseline: each candidate's success rate per articulation type over
+    /// a split's labels.
+    Prior {
+        /// Labels folder (`label --dataset`).
+        #[arg(long)]
+        labels: PathBuf,
+        #[arg(long)]
+        dataset: PathBuf,
+        #[arg(long, default_value = "train")]
+        split: String,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// A scorer's scores of one object's candidates, in index order.
+    Score {
+        #[arg(long)]
+        scene: PathBuf,
+        #[arg(long)]
+        object: PathBuf,
+        /// random[:SEED], prior:FILE, labels.
+        #[arg(long)]
+        scorer: String,
+        /// The object's labels file (input of the labels scorer).
+        #[arg(long)]
+        labels: Option<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        decode: DecodeArgs,
+    },
+    /// Decode one object's candidates in a scorer's order until the first feasible plan.
+    Search {
+        #[arg(long)]
+        scene: PathBuf,
+        #[arg(long)]
+        object: PathBuf,
+        /// random[:SEED], prior:FILE, labels, ik-init[:SEED].
+        #[arg(long)]
+        scorer: String,
+        #[command(flatten)]
+        budget: BudgetArgs,
+        /// The object's labels file: heat maps beside the scorer's (and the labels scorer's input).
+        #[arg(long)]
+        labels: Option<PathBuf>,
+        /// Write the plan found (mpao.plan; if none, the try that got furthest).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write a recording that plays the search back (`try` timeline) and animates the plan.
+        #[arg(short = 'o', long = "recording")]
+        recording: Option<PathBuf>,
+        #[command(flatten)]
+        decode: DecodeArgs,
+    },
+    /// Tries each scorer needs on every object of a split: the paper's table and
+    /// success-vs-tries curves (JSON, CSV, PNG, recording).
+    Eval {
+        #[arg(long)]
+        dataset: PathBuf,
+        #[arg(long, default_value = "test")]
+        split: String,
+        /// Labels folder of the dataset (`label --dataset`).
+        #[arg(long)]
+        labels: PathBuf,
+        /// Scorers to compare (repeatable): random[:SEED], prior:FILE, labels, ik-init[:SEED].
+        #[arg(long, required = true)]
+        scorer: Vec<String>,
+        /// Really search (decode every try, timed) and check that the search agrees with the
+        /// labels exactly.
+        #[arg(long = "decode")]
+        decode_search: bool,
+        #[command(flatten)]
+        budget: BudgetArgs,
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        decode: DecodeArgs,
+    },
     /// Generate a procedural dataset of kitchens and bathrooms.
     Generate {
         #[arg(long)]
@@ -209,6 +286,27 @@ impl RobotArgs {
             visual_meshes: false,
             collision: CollisionGeometry::Capsules,
         }
+    }
+}
+
+/// Limits of a search.
+#[derive(Args, Debug, Clone)]
+pub struct BudgetArgs {
+    /// Candidates decoded at most per object (default: all of Θ, 7040).
+    #[arg(long)]
+    pub max_tries: Option<usize>,
+    /// IK attempts at most per object for ik-init.
+    #[arg(long, default_value_t = 7040)]
+    pub ik_attempts: usize,
+}
+
+impl BudgetArgs {
+    fn budget(&self, d: &app::Decode) -> Result<app::search::Budget> {
+        let max_tries = self.max_tries.unwrap_or(d.grid.count(d.arms.len()));
+        if max_tries == 0 || self.ik_attempts == 0 {
+            return Err(Error::usage("--max-tries and --ik-attempts must be at least 1"));
+        }
+        Ok(app::search::Budget { max_tries, ik_attempts: self.ik_attempts })
     }
 }
 
@@ -488,6 +586,50 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Stats { dir, json, detail } => app::stats::run(&app::stats::Config { dir, json, detail }),
         Command::Merge { dir, dataset, split, format } => {
             app::merge::run(&app::merge::Config { dir, dataset, split, format })
+        }
+        Command::Prior { labels, dataset, split, out } => {
+            app::prior::run(&app::prior::Config { labels, dataset, split, out })
+        }
+        Command::Score { scene, object, scorer, labels, out, decode } => app::score::run(&app::score::Config {
+            scene,
+            object,
+            scorer: app::search::ScorerSpec::parse(&scorer)?,
+            labels,
+            out,
+            decode: decode.config()?,
+        }),
+        Command::Search { scene, object, scorer, budget, labels, out, recording, decode } => {
+            let decode = decode.config()?;
+            app::search::run(&app::search::Config {
+                scene,
+                object,
+                scorer: app::search::ScorerSpec::parse(&scorer)?,
+                budget: budget.budget(&decode)?,
+                labels,
+                plan_out: out,
+                recording,
+                decode,
+            })
+        }
+        Command::Eval { dataset, split, labels, scorer, decode_search, budget, out, decode } => {
+            let decode = decode.config()?;
+            let scorers = scorer.iter().map(|s| app::search::ScorerSpec::parse(s)).collect::<Result<Vec<_>>>()?;
+            let mut names: Vec<String> = scorers.iter().map(|s| s.short()).collect();
+            names.sort();
+            names.dedup();
+            if names.len() != scorers.len() {
+                return Err(Error::usage("give each scorer kind once (random, prior, labels, ik-init)"));
+            }
+            app::eval::run(&app::eval::Config {
+                dataset,
+                split,
+                labels,
+                scorers,
+                out,
+                decode_mode: decode_search,
+                budget: budget.budget(&decode)?,
+                decode,
+            })
         }
         Command::ArmConfigs { dataset, split, seed, samples, keep, up, decoder, out } => {
             app::arm_configs::run(&app::arm_configs::Config {

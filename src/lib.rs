@@ -18,6 +18,8 @@ pub mod feasibility;
 pub mod generate;
 pub mod labels;
 pub mod object;
+pub mod plot;
 pub mod quality;
 pub mod record;
 pub mod scene;
+pub mod search;

@@ -71,6 +71,7 @@ impl Inspected<'_> {
                 plan: Some((p, &robots[p.candidate.height].robot)),
                 tiles,
                 path_tolerance: (d.opts.path_translation, d.opts.path_rotation),
+                search: None,
             },
         }
     }

@@ -5,13 +5,17 @@
 pub mod arm_configs;
 pub mod check;
 pub mod demo;
+pub mod eval;
 pub mod failures;
 pub mod generate;
 pub mod inspect;
 pub mod label;
 pub mod merge;
 pub mod plan;
+pub mod prior;
 pub mod robot;
+pub mod score;
+pub mod search;
 pub mod stats;
 
 use indicatif::{ProgressBar, ProgressStyle};

@@ -2,6 +2,7 @@
 //! deviations, collisions — as an `mpao.plan` v1 file.
 
 use super::{Decode, prepare};
+use mpao::feasibility::{Checker, Plan};
 use mpao::io::write_json;
 use mpao::math::matrix_row_major;
 use mpao::{Error, Result};
@@ -29,24 +30,7 @@ pub fn run(c: &Config) -> Result<i32> {
         )));
     }
     let p = checker.decode_full(c.candidate);
-    let v = json!({
-        "format": "mpao.plan", "version": 1,
-        "object": obj.id,
-        "candidate": p.candidate,
-        "base_pose": matrix_row_major(&p.base),
-        "column_height": c.decode.grid.heights[p.candidate.height],
-        "theta0": c.decode.arms[p.candidate.arm],
-        "success": p.outcome.success,
-        "outcome": p.outcome,
-        "waypoints": checker.waypoints.iter().map(matrix_row_major).collect::<Vec<_>>(),
-        "waypoint_q": p.waypoint_q,
-        "substeps": c.decode.opts.substeps,
-        "refine": c.decode.opts.refine,
-        "collision_model": format!("{:?}", c.decode.collision).to_lowercase(),
-        "target_q": p.target_q,
-        "target_s": p.target_s,
-        "steps": p.steps,
-    });
+    let v = plan_json(&checker, &c.decode, &p, &c.decode.arms[p.candidate.arm], json!({"candidate": p.candidate}));
     write_json(&c.out, &v)?;
     println!(
         "candidate {} {:?}: {}; {} states -> {}",
@@ -57,4 +41,37 @@ pub fn run(c: &Config) -> Result<i32> {
         c.out.display()
     );
     Ok(0)
+}
+
+/// The `mpao.plan` v1 document of a decoded plan; `strategy` names where it came from (a grid
+/// candidate, or a search's off-grid candidate) and is merged in.
+pub fn plan_json(
+    checker: &Checker,
+    d: &Decode,
+    p: &Plan,
+    theta0: &[f64],
+    strategy: serde_json::Value,
+) -> serde_json::Value {
+    let mut v = json!({
+        "format": "mpao.plan", "version": 1,
+        "object": checker.obj.id,
+        "candidate": p.candidate,
+        "base_pose": matrix_row_major(&p.base),
+        "column_height": d.grid.heights[p.candidate.height],
+        "theta0": theta0,
+        "success": p.outcome.success,
+        "outcome": p.outcome,
+        "waypoints": checker.waypoints.iter().map(matrix_row_major).collect::<Vec<_>>(),
+        "waypoint_q": p.waypoint_q,
+        "substeps": d.opts.substeps,
+        "refine": d.opts.refine,
+        "collision_model": format!("{:?}", d.collision).to_lowercase(),
+        "target_q": p.target_q,
+        "target_s": p.target_s,
+        "steps": p.steps,
+    });
+    if let (Some(m), serde_json::Value::Object(extra)) = (v.as_object_mut(), strategy) {
+        m.extend(extra);
+    }
+    v
 }

@@ -18,7 +18,7 @@ mod outcome;
 
 pub use outcome::{Contact, ContactKind, Failure, FailureReason, Outcome, Plan, SUCCESS, StepState, result_name};
 
-use crate::candidates::GridSpec;
+use crate::candidates::{CandidateIndex, GridSpec};
 use crate::collide::{Obstacles, ParryModel, part_collider, shape_bounds, shape_contact};
 use crate::error::{Error, Result};
 use crate::geometry::segment_closest;
@@ -354,13 +354,20 @@ impl<'a> Checker<'a> {
     pub fn decode_full(&self, index: usize) -> Plan {
         let c = self.grid.unpack(self.arms.len(), index);
         let base = self.grid.base_pose(self.obj, c.row, c.col);
+        self.decode_full_at(c, &base, &self.arms[c.arm])
+    }
+
+    /// Decodes a strategy in full (as `decode_full`): the robot at column height
+    /// `c.height` standing at `base` with θ₀ = `theta0`; `c` names it in the plan (for a
+    /// strategy off the grid, the nearest grid point).
+    pub fn decode_full_at(&self, c: CandidateIndex, base: &Pose, theta0: &[f64]) -> Plan {
         let mut ws = IkWorkspace::new(self.robots[0].robot.kin.dof());
         let mut steps = Steps::default();
-        let (outcome, solved) = self.decode_at(c.height, &base, &self.arms[c.arm], &mut ws, &mut steps);
+        let (outcome, solved) = self.decode_at(c.height, base, theta0, &mut ws, &mut steps);
         let wf = Articulation::waypoint_fractions(NUM_WAYPOINTS);
         let waypoint_q =
             solved.q.iter().zip(&solved.s).filter(|(_, s)| wf.contains(s)).map(|(q, _)| q.clone()).collect();
-        Plan { candidate: c, base, outcome, waypoint_q, target_q: solved.q, target_s: solved.s, steps: steps.0 }
+        Plan { candidate: c, base: *base, outcome, waypoint_q, target_q: solved.q, target_s: solved.s, steps: steps.0 }
     }
 
     /// Decodes a strategy — the robot at column height `height` standing at `base`, θ₀ =

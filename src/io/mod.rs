@@ -5,6 +5,7 @@ pub mod dataset;
 pub mod labels;
 pub mod mesh;
 pub mod object;
+pub mod prior;
 pub mod robot;
 pub mod scene_mesh;
 pub mod urdf;

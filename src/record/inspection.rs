@@ -10,6 +10,7 @@ use crate::object::ArticulatedObject;
 use crate::object::articulation::{Articulation, NUM_WAYPOINTS, PartShape};
 use crate::quality::{Check, Verdict};
 use crate::robot::Robot;
+use crate::search::Try;
 use rerun::RecordingStream;
 
 pub type RecResult<T> = Result<T, rerun::RecordingStreamError>;
@@ -30,6 +31,27 @@ pub struct Inspection<'a> {
     pub tiles: Option<(usize, usize)>,
     /// The path tolerance in use (m, rad), drawn beside the deviations.
     pub path_tolerance: (f64, f64),
+    /// A search to play back on the `try` timeline (`mpao search`); `labels` may then be empty.
+    pub search: Option<SearchTrace<'a>>,
+}
+
+/// What a search tried, for playback.
+pub struct SearchTrace<'a> {
+    pub scorer: String,
+    /// The scorer's score per candidate of Θ (None: a scorer that makes its own candidates).
+    pub scores: Option<&'a [f64]>,
+    pub tries: &'a [Try],
+    pub found: Option<usize>,
+    /// The robot at each column height, to draw the arm at θ₀ of each try.
+    pub robots: Vec<&'a Robot>,
+    pub seconds: f64,
+}
+
+/// Scores mapped to [0, 1] (min to max; all 0.5 when they are all equal) for colour maps.
+pub fn normalized(scores: &[f64]) -> Vec<f32> {
+    let finite = scores.iter().copied().filter(|v| v.is_finite());
+    let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    scores.iter().map(|&v| if hi <= lo || !v.is_finite() { 0.5 } else { ((v - lo) / (hi - lo)) as f32 }).collect()
 }
 
 /// Classes of the reason map (class id = index + 1; 0 = separator): success, then each
@@ -185,6 +207,9 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
     }
 
     log_heatmaps(rec, prefix, ins)?;
+    if let Some(sr) = &ins.search {
+        log_search(rec, prefix, ins, sr)?;
+    }
     if let Some((plan, robot)) = ins.plan {
         log_plan(rec, prefix, ins, plan, robot, closed)?;
     }
@@ -192,10 +217,43 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
     Ok(())
 }
 
+/// The 40 maps side by side (heights down, arm configurations across, one-pixel gaps), one
+/// value per candidate: (values, width, height).
+fn mosaic<T: Copy + Default>(g: &GridSpec, arms: usize, value: impl Fn(usize) -> T) -> (Vec<T>, usize, usize) {
+    let (rows, cols, hs) = (g.rows, g.cols, g.heights.len());
+    let (mh, mw) = (hs * (rows + 1) - 1, arms * (cols + 1) - 1);
+    let mut m = vec![T::default(); mh * mw];
+    for h in 0..hs {
+        for a in 0..arms {
+            for r in 0..rows {
+                for c in 0..cols {
+                    let (y, x) = (h * (rows + 1) + r, a * (cols + 1) + c);
+                    m[y * mw + x] = value(g.index(arms, h, a, r, c));
+                }
+            }
+        }
+    }
+    (m, mw, mh)
+}
+
 fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecResult<()> {
     let e = |s: &str| format!("{prefix}{s}");
     let g = ins.grid;
     let (rows, cols, hs, arms) = (g.rows, g.cols, g.heights.len(), ins.arms);
+    if let Some(scores) = ins.search.as_ref().and_then(|s| s.scores) {
+        let n = normalized(scores);
+        let (m, w, h) = mosaic(g, arms, |i| n[i]);
+        let bytes: Vec<u8> = m.iter().flat_map(|v| v.to_le_bytes()).collect();
+        rec.log_static(
+            e("heatmaps/scorer"),
+            &rerun::DepthImage::from_data_type_and_bytes(bytes, [w as u32, h as u32], rerun::ChannelDatatype::F32)
+                .with_colormap(rerun::components::Colormap::Viridis)
+                .with_depth_range([0.0, 1.0]),
+        )?;
+    }
+    if ins.labels.len() != g.count(arms) {
+        return Ok(());
+    }
     // 40 maps of 11 x 16, a tensor to browse, and mosaics (heights down, arm configurations
     // across, one-pixel gaps) for one view each.
     let mut tensor = Vec::with_capacity(hs * arms * rows * cols);
@@ -227,21 +285,8 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
         rerun::TensorBuffer::F32(tensor.into()),
     );
     rec.log_static(e("heatmaps/tensor"), &rerun::Tensor::new(data).with_dim_names(["height_x_arm", "row", "col"]))?;
-    let (mh, mw) = (hs * (rows + 1) - 1, arms * (cols + 1) - 1);
-    let mut mosaic = vec![0.0f32; mh * mw];
-    let mut classes = vec![0u8; mh * mw];
-    for h in 0..hs {
-        for a in 0..arms {
-            for r in 0..rows {
-                for c in 0..cols {
-                    let o = &ins.labels[g.index(arms, h, a, r, c)];
-                    let (y, x) = (h * (rows + 1) + r, a * (cols + 1) + c);
-                    mosaic[y * mw + x] = score(o);
-                    classes[y * mw + x] = reason_class(o);
-                }
-            }
-        }
-    }
+    let (mosaic, mw, mh) = mosaic(g, arms, |i| score(&ins.labels[i]));
+    let (classes, _, _) = mosaic_classes(g, arms, ins.labels);
     let bytes: Vec<u8> = mosaic.iter().flat_map(|v| v.to_le_bytes()).collect();
     rec.log_static(
         e("heatmaps/success"),
@@ -266,6 +311,10 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
     Ok(())
 }
 
+fn mosaic_classes(g: &GridSpec, arms: usize, labels: &[Outcome]) -> (Vec<u8>, usize, usize) {
+    mosaic(g, arms, |i| reason_class(&labels[i]))
+}
+
 fn log_plan(
     rec: &RecordingStream,
     prefix: &str,
@@ -282,6 +331,14 @@ fn log_plan(
     // The base grid for the chosen (default: the plan's) height and arm configuration, and the
     // best over arm configurations at that height.
     let (th, ta) = ins.tiles.unwrap_or((plan.candidate.height, plan.candidate.arm));
+    // Tiles show the labels; without them (a search), the scorer's normalised scores.
+    let scores = ins.search.as_ref().and_then(|s| s.scores).map(normalized);
+    let have_labels = ins.labels.len() == g.count(ins.arms);
+    let value = |i: usize| match (&scores, have_labels) {
+        (_, true) => score(&ins.labels[i]),
+        (Some(n), false) => n[i],
+        (None, false) => 0.5,
+    };
     let mut centers = Vec::new();
     let mut best_centers = Vec::new();
     let mut col_sel = Vec::new();
@@ -289,12 +346,11 @@ fn log_plan(
     for r in 0..g.rows {
         for cc in 0..g.cols {
             let b = g.base_pose(ins.obj, r, cc).translation.vector;
-            let o = &ins.labels[g.index(ins.arms, th, ta, r, cc)];
-            let best =
-                (0..ins.arms).map(|a| score(&ins.labels[g.index(ins.arms, th, a, r, cc)])).fold(0.0f32, f32::max);
+            let sel = value(g.index(ins.arms, th, ta, r, cc));
+            let best = (0..ins.arms).map(|a| value(g.index(ins.arms, th, a, r, cc))).fold(0.0f32, f32::max);
             centers.push([b.x as f32, b.y as f32, 0.004]);
             best_centers.push([b.x as f32, b.y as f32, 0.012]);
-            col_sel.push(color_of(score(o)));
+            col_sel.push(color_of(sel));
             col_best.push(color_of(best));
         }
     }
@@ -434,6 +490,71 @@ fn log_plan(
     Ok(())
 }
 
+/// The search on the `try` timeline: per try, its base tile coloured by outcome, the arm at θ₀
+/// at that base, and a log line with the candidate, its score and its result.
+fn log_search(rec: &RecordingStream, prefix: &str, ins: &Inspection, sr: &SearchTrace) -> RecResult<()> {
+    let e = |s: &str| format!("{prefix}{s}");
+    let g = ins.grid;
+    let half = [(g.spacing * 0.5) as f32, (g.spacing * 0.5) as f32, 0.01];
+    let mut poses = Vec::new();
+    for (k, t) in sr.tries.iter().enumerate() {
+        rec.set_time_sequence("try", k as i64 + 1);
+        let class = reason_class(&t.outcome);
+        let [r, gr, b] = REASON_CLASSES[class as usize - 1].1;
+        let b0 = t.base.translation.vector;
+        rec.log(
+            e("world/try/tile"),
+            &rerun::Boxes3D::from_centers_and_half_sizes([[b0.x as f32, b0.y as f32, 0.02]], [half])
+                .with_colors([[r, gr, b, 255]])
+                .with_fill_mode(rerun::FillMode::Solid),
+        )?;
+        let robot = sr.robots[t.height];
+        robot.kin.fk_all_into(&t.theta0, &mut poses);
+        let (mut a, mut bb, mut rad) = (Vec::new(), Vec::new(), Vec::new());
+        for (fi, shapes) in robot.collision.frames.iter().enumerate() {
+            let w = t.base * poses[fi];
+            for sh in shapes {
+                match &sh.shape {
+                    Shape::Capsule { a: pa, b: pb, radius } => {
+                        a.push(p3(&(w * sh.origin * pa)));
+                        bb.push(p3(&(w * sh.origin * pb)));
+                        rad.push(*radius as f32);
+                    }
+                    Shape::Sphere { radius } => {
+                        let c = w * sh.origin * nalgebra::Point3::origin();
+                        a.push(p3(&c));
+                        bb.push(p3(&c));
+                        rad.push(*radius as f32);
+                    }
+                    _ => {}
+                }
+            }
+        }
+        let n = a.len();
+        rec.log(
+            e("world/try/arm"),
+            &rerun::Capsules3D::from_endpoints_and_radii(a, bb, rad)
+                .with_colors(std::iter::repeat_n([r, gr, b, 200], n)),
+        )?;
+        let what = match (t.index, t.arm) {
+            (Some(i), Some(arm)) => {
+                let c = g.unpack(ins.arms, i);
+                format!("candidate {i} (height {}, arm {arm}, row {}, col {})", c.height, c.row, c.col)
+            }
+            _ => format!("ik-init candidate (height {}, base {:.3}, {:.3})", t.height, b0.x, b0.y),
+        };
+        let level = if t.outcome.success { rerun::TextLogLevel::INFO } else { rerun::TextLogLevel::WARN };
+        rec.log(
+            e("search/log"),
+            &rerun::TextLog::new(format!("try {}: {what}, score {:.4}: {}", k + 1, t.score, t.outcome.reason_name()))
+                .with_level(level),
+        )?;
+        rec.log(e("plots/search/score"), &rerun::Scalars::new([t.score]))?;
+        rec.log(e("plots/search/progress"), &rerun::Scalars::new([t.outcome.progress]))?;
+    }
+    Ok(())
+}
+
 /// Viridis-like ramp for tiles: dark blue (0) to yellow-green (1).
 fn color_of(s: f32) -> [u8; 4] {
     let stops = [
@@ -472,10 +593,25 @@ fn report(ins: &Inspection) -> String {
         };
         s.push_str(&format!("| {} | {:.4} {} | {} | {} | {} |\n", c.name, c.value, c.unit, v, c.threshold, c.detail));
     }
-    let counts = crate::labels::counts(ins.labels);
-    s.push_str(&format!("\n## Candidates ({} total)\n\n| result | count |\n|---|---|\n", ins.labels.len()));
-    for (k, v) in &counts {
-        s.push_str(&format!("| {k} | {v} |\n"));
+    if !ins.labels.is_empty() {
+        let counts = crate::labels::counts(ins.labels);
+        s.push_str(&format!("\n## Candidates ({} total)\n\n| result | count |\n|---|---|\n", ins.labels.len()));
+        for (k, v) in &counts {
+            s.push_str(&format!("| {k} | {v} |\n"));
+        }
+    }
+    if let Some(sr) = &ins.search {
+        let failed: Vec<Outcome> = sr.tries.iter().filter(|t| !t.outcome.success).map(|t| t.outcome.clone()).collect();
+        s.push_str(&format!(
+            "\n## Search\n\nscorer `{}`: {} after {} tries ({:.2} s); step through them on the `try` timeline.\n\n| failed tries | count |\n|---|---|\n",
+            sr.scorer,
+            if sr.found.is_some() { "plan found" } else { "no plan" },
+            sr.tries.len(),
+            sr.seconds
+        ));
+        for (k, v) in crate::labels::counts(&failed).iter().filter(|(k, v)| **v > 0 && k.as_str() != SUCCESS) {
+            s.push_str(&format!("| {k} | {v} |\n"));
+        }
     }
     if let Some((plan, _)) = ins.plan {
         let c = plan.candidate;

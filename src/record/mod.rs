@@ -4,11 +4,14 @@
 
 mod inspection;
 
-pub use inspection::{Inspection, REASON_CLASSES, log_inspection, score};
+pub use inspection::{Inspection, REASON_CLASSES, SearchTrace, log_inspection, normalized, score};
 
 use crate::error::{Error, Result};
+use inspection::RecResult;
 use rerun::RecordingStream;
-use rerun::blueprint::{Horizontal, Spatial2DView, Spatial3DView, Tabs, TextDocumentView, TimeSeriesView, Vertical};
+use rerun::blueprint::{
+    Horizontal, Spatial2DView, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimeSeriesView, Vertical,
+};
 use std::path::Path;
 
 /// One inspection of a recording, under its entity prefix ("" or e.g. "prismatic/").
@@ -19,33 +22,49 @@ pub struct Tab<'a> {
     pub inspection: Inspection<'a>,
 }
 
-/// The default layout for one inspection under `prefix`.
-fn layout(prefix: &str, name: &str) -> Horizontal {
+/// The default layout for one inspection under `prefix`; a search adds its scorer's map, its
+/// log and its plots.
+fn layout(prefix: &str, name: &str, search: Option<&str>) -> Horizontal {
     let e = |s: &str| format!("{prefix}{s}");
+    let mut side: Vec<rerun::blueprint::ContainerLike> = Vec::new();
+    if let Some(scorer) = search {
+        side.push(
+            Spatial2DView::new(format!("scorer {scorer} (heights × arm configurations)"))
+                .with_origin(e("heatmaps"))
+                .with_contents([e("heatmaps/scorer")])
+                .into(),
+        );
+    }
+    side.extend([
+        Spatial2DView::new("success (heights × arm configurations)")
+            .with_origin(e("heatmaps"))
+            .with_contents([e("heatmaps/success")])
+            .into(),
+        Spatial2DView::new("failure reasons").with_origin(e("heatmaps")).with_contents([e("heatmaps/reasons")]).into(),
+    ]);
+    if search.is_some() {
+        side.push(TextLogView::new("tries").with_origin(e("search")).into());
+        side.push(TimeSeriesView::new("score and progress per try").with_origin(e("plots/search")).into());
+    }
+    side.push(TimeSeriesView::new("deviation along the plan").with_origin(e("plots/deviation")).into());
+    side.push(TextDocumentView::new("report").with_origin(e("report")).into());
     Horizontal::new([
         Spatial3DView::new(format!("{name}: 3D")).with_origin(e("world")).into(),
-        Vertical::new([
-            Spatial2DView::new("success (heights × arm configurations)")
-                .with_origin(e("heatmaps"))
-                .with_contents([e("heatmaps/success")])
-                .into(),
-            Spatial2DView::new("failure reasons")
-                .with_origin(e("heatmaps"))
-                .with_contents([e("heatmaps/reasons")])
-                .into(),
-            TimeSeriesView::new("deviation along the plan").with_origin(e("plots")).into(),
-            TextDocumentView::new("report").with_origin(e("report")).into(),
-        ])
-        .into(),
+        Vertical::new(side).into(),
     ])
     .with_column_shares([0.62, 0.38])
 }
 
-/// A headless recording to `tmp` with the blueprint embedded, paused on the `step` timeline.
-fn open(id: &str, root: rerun::blueprint::ContainerLike, tmp: &Path) -> rerun::RecordingStreamResult<RecordingStream> {
+/// A headless recording to `tmp` with the blueprint embedded, paused on `timeline`.
+fn open(
+    id: &str,
+    root: rerun::blueprint::ContainerLike,
+    tmp: &Path,
+    timeline: &str,
+) -> rerun::RecordingStreamResult<RecordingStream> {
     let bp = rerun::blueprint::Blueprint::new(root).with_auto_views(false).with_time_panel(
         rerun::blueprint::TimePanel::new()
-            .with_timeline("step")
+            .with_timeline(timeline)
             .with_play_state(rerun::blueprint::components::PlayState::Paused),
     );
     // Chunks are cut by size only, never by the clock, so the same logs give the same chunks
@@ -64,19 +83,21 @@ fn open(id: &str, root: rerun::blueprint::ContainerLike, tmp: &Path) -> rerun::R
     Ok(rec)
 }
 
+fn scorer<'a>(t: &'a Tab) -> Option<&'a str> {
+    t.inspection.search.as_ref().map(|s| s.scorer.as_str())
+}
+
 /// Writes the inspections to `out` as one recording (id `id`), atomically: log into a
 /// temporary file, drop the stream (which writes the footer), then rename. Returns its size.
 pub fn write_recording(out: &Path, id: &str, tabs: &[Tab]) -> Result<u64> {
-    crate::io::create_parent(out)?;
-    let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = out.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let tmp = tmp_of(out)?;
     let root: rerun::blueprint::ContainerLike = match tabs {
-        [t] if t.name.is_none() => layout(&t.prefix, &t.inspection.obj.id).into(),
+        [t] if t.name.is_none() => layout(&t.prefix, &t.inspection.obj.id, scorer(t)).into(),
         _ => Tabs::new(
             tabs.iter()
                 .map(|t| {
                     let name = t.name.clone().unwrap_or_else(|| t.inspection.obj.id.clone());
-                    layout(&t.prefix, &t.inspection.obj.id).with_name(name).into()
+                    layout(&t.prefix, &t.inspection.obj.id, scorer(t)).with_name(name).into()
                 })
                 .collect::<Vec<rerun::blueprint::ContainerLike>>(),
         )
@@ -84,15 +105,69 @@ pub fn write_recording(out: &Path, id: &str, tabs: &[Tab]) -> Result<u64> {
     };
     let failed = |e: rerun::RecordingStreamError| Error::invalid(&tmp, "recording", e.to_string());
     {
-        let rec = open(id, root, &tmp).map_err(failed)?;
+        let rec = open(id, root, &tmp, "step").map_err(failed)?;
         let logged = tabs.iter().try_for_each(|t| log_inspection(&rec, &t.prefix, &t.inspection));
-        rec.flush_blocking().map_err(|e| Error::invalid(&tmp, "recording", e.to_string()))?;
-        drop(rec);
-        if let Err(e) = logged {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(failed(e));
+        finish(rec, logged, &tmp)?;
+    }
+    rename_into(&tmp, out)
+}
+
+/// Flushes and closes a recording stream (which writes the footer); on a logging error removes
+/// the temporary file.
+fn finish(rec: RecordingStream, logged: RecResult<()>, tmp: &Path) -> Result<()> {
+    rec.flush_blocking().map_err(|e| Error::invalid(tmp, "recording", e.to_string()))?;
+    drop(rec);
+    if let Err(e) = logged {
+        let _ = std::fs::remove_file(tmp);
+        return Err(Error::invalid(tmp, "recording", e.to_string()));
+    }
+    Ok(())
+}
+
+fn rename_into(tmp: &Path, out: &Path) -> Result<u64> {
+    std::fs::rename(tmp, out).map_err(|e| Error::io(out, e))?;
+    Ok(std::fs::metadata(out).map(|m| m.len()).unwrap_or(0))
+}
+
+fn tmp_of(out: &Path) -> Result<std::path::PathBuf> {
+    crate::io::create_parent(out)?;
+    let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    Ok(out.with_file_name(format!(".{name}.{}.tmp", std::process::id())))
+}
+
+/// One success curve of an evaluation: fraction of a type's objects solved within k = 1, 2, …
+/// tries.
+pub struct Curve<'a> {
+    pub family: &'a str,
+    pub scorer: &'a str,
+    pub values: &'a [f64],
+}
+
+/// The evaluation's curves as a recording: entity `curves/<family>/<scorer>`, one time series
+/// per scorer and articulation type on the `tries` timeline, one view per type.
+pub fn write_curves(out: &Path, id: &str, curves: &[Curve]) -> Result<u64> {
+    let tmp = tmp_of(out)?;
+    let mut families: Vec<&str> = Vec::new();
+    for c in curves {
+        if !families.contains(&c.family) {
+            families.push(c.family);
         }
     }
-    std::fs::rename(&tmp, out).map_err(|e| Error::io(out, e))?;
-    Ok(std::fs::metadata(out).map(|m| m.len()).unwrap_or(0))
+    let views: Vec<rerun::blueprint::ContainerLike> = families
+        .iter()
+        .map(|f| TimeSeriesView::new(format!("{f}: objects solved vs tries")).with_origin(format!("curves/{f}")).into())
+        .collect();
+    let root: rerun::blueprint::ContainerLike = rerun::blueprint::Grid::new(views).into();
+    let failed = |e: rerun::RecordingStreamError| Error::invalid(&tmp, "recording", e.to_string());
+    {
+        let rec = open(id, root, &tmp, "tries").map_err(failed)?;
+        let logged = curves.iter().try_for_each(|c| -> RecResult<()> {
+            let path = format!("curves/{}/{}", c.family, c.scorer);
+            rec.log_static(path.clone(), &rerun::SeriesLines::new().with_names([c.scorer]))?;
+            let ks = rerun::TimeColumn::new_sequence("tries", (1..=c.values.len()).map(|k| k as i64));
+            rec.send_columns(path, [ks], rerun::Scalars::new(c.values.iter().copied()).columns_of_unit_batches()?)
+        });
+        finish(rec, logged, &tmp)?;
+    }
+    rename_into(&tmp, out)
 }

@@ -1,0 +1,54 @@
+//! `mpao score`: one scorer's scores of one object's candidates, in index order, as an
+//! `mpao.scores` v1 file.
+
+use super::search::{ScorerSpec, input, read_matching_labels};
+use super::{Decode, prepare};
+use mpao::feasibility::Outcome;
+use mpao::io::write_json;
+use mpao::search::order;
+use mpao::{Error, Result};
+use serde_json::json;
+use std::path::PathBuf;
+
+pub struct Config {
+    pub scene: PathBuf,
+    pub object: PathBuf,
+    pub scorer: ScorerSpec,
+    pub labels: Option<PathBuf>,
+    pub out: PathBuf,
+    pub decode: Decode,
+}
+
+pub fn run(c: &Config) -> Result<i32> {
+    let d = &c.decode;
+    let ScorerSpec::Grid(scorer) = &c.scorer else {
+        return Err(Error::usage(
+            "ik-init does not score Θ: it makes its own candidates by IK (see them with `mpao search --scorer ik-init`)",
+        ));
+    };
+    let (obj, _, stat) = prepare(&c.scene, &c.object, d.up)?;
+    let labels = c.labels.as_deref().map(|p| read_matching_labels(p, d, &obj.id)).transpose()?;
+    let outcomes: Option<Vec<Outcome>> = labels.map(|l| l.candidates.into_iter().map(|c| c.outcome).collect());
+    let robots = d.robots()?;
+    let checker = d.checker(&obj, &stat, &robots)?;
+    let scores = scorer.score(&input(&checker, &stat, outcomes.as_deref()))?;
+    let first: Vec<usize> = order(&scores).into_iter().take(5).collect();
+    write_json(
+        &c.out,
+        &json!({
+            "format": "mpao.scores", "version": 1,
+            "object": obj.id, "scene": obj.scene,
+            "scorer": scorer.name(), "inputs": scorer.inputs(&obj),
+            "grid": d.grid, "arm_configs": d.arms,
+            "scores": scores,
+        }),
+    )?;
+    println!(
+        "{}: {} scores from {} -> {} (tried first: {first:?})",
+        obj.id,
+        scores.len(),
+        scorer.name(),
+        c.out.display()
+    );
+    Ok(0)
+}

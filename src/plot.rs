@@ -1,0 +1,93 @@
+//! The evaluation's success-vs-tries figure as a PNG (plotters, bitmap backend): one panel per
+//! articulation type, one line per scorer, tries on a log axis as in the paper's figure. Text
+//! uses the embedded DejaVu Sans, so no system font is needed. Returns the PNG's bytes.
+
+use crate::error::{Error, Result};
+use plotters::prelude::*;
+
+const FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+
+/// One line: its panel (articulation type), its legend (scorer) and the fraction of the type's
+/// objects solved within k = 1, 2, … tries.
+pub struct Series<'a> {
+    pub panel: &'a str,
+    pub name: &'a str,
+    pub values: &'a [f64],
+}
+
+/// Colours of the scorers, in the order they first appear.
+const COLORS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+fn plot_error(e: impl std::fmt::Display) -> Error {
+    Error::usage(format!("drawing the plot: {e}"))
+}
+
+/// The curves in `panels` order, 2 panels per row, `width` × `height` pixels.
+pub fn success_curves_png(title: &str, panels: &[&str], series: &[Series], width: u32, height: u32) -> Result<Vec<u8>> {
+    use std::sync::Once;
+    static FONT_ONCE: Once = Once::new();
+    FONT_ONCE.call_once(|| {
+        // The bytes are the embedded file, known to parse (tested); a failure leaves text out.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+    let mut names: Vec<&str> = Vec::new();
+    for s in series {
+        if !names.contains(&s.name) {
+            names.push(s.name);
+        }
+    }
+    let kmax = series.iter().map(|s| s.values.len()).max().unwrap_or(1).max(2) as f64;
+    let mut buf = vec![255u8; width as usize * height as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_error)?;
+        let root = root.titled(title, ("sans-serif", 24)).map_err(plot_error)?;
+        let rows = panels.len().div_ceil(2).max(1);
+        let areas = root.split_evenly((rows, 2));
+        for (area, panel) in areas.iter().zip(panels) {
+            let mut chart = ChartBuilder::on(area)
+                .caption(panel.replace('_', " "), ("sans-serif", 20))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(50)
+                .build_cartesian_2d((1f64..kmax).log_scale(), 0f64..1f64)
+                .map_err(plot_error)?;
+            chart
+                .configure_mesh()
+                .x_desc("tries (candidates decoded)")
+                .y_desc("objects solved")
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(plot_error)?;
+            for s in series.iter().filter(|s| s.panel == *panel) {
+                let c = COLORS[names.iter().position(|n| *n == s.name).unwrap_or(0) % COLORS.len()];
+                let pts = s.values.iter().enumerate().map(|(k, &v)| ((k + 1) as f64, v));
+                chart
+                    .draw_series(LineSeries::new(pts, c.stroke_width(3)))
+                    .map_err(plot_error)?
+                    .label(s.name)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 15))
+                .draw()
+                .map_err(plot_error)?;
+        }
+        root.present().map_err(plot_error)?;
+    }
+    let img = image::RgbImage::from_raw(width, height, buf).ok_or_else(|| plot_error("buffer size"))?;
+    let mut png = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).map_err(plot_error)?;
+    Ok(png)
+}

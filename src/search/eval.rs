@@ -1,0 +1,132 @@
+//! The evaluation: per object and scorer, the tries the search needed; per articulation type
+//! (the paper's four) and scorer, the table of its Table 2 and the success-vs-tries curve of its
+//! figure.
+//!
+//! Definitions. An object is *solvable* when at least one candidate of Θ is feasible (its
+//! labels); *solved* when the search found a plan within the budget. Median and mean tries are
+//! over solved objects. "Tries at p %" is the smallest k such that at least p % of the type's
+//! solvable objects are solved within k tries (None when the scorer never gets there). The
+//! curve at k is the fraction of all the type's objects solved within k tries.
+
+use serde::{Deserialize, Serialize};
+
+/// One object under one scorer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectResult {
+    pub object: String,
+    pub scene: String,
+    pub articulation: String,
+    pub family: String,
+    /// At least one feasible candidate in its labels.
+    pub solvable: bool,
+    /// Tries to the first feasible plan (None: not found within the budget).
+    pub tries: Option<usize>,
+    /// Candidates decoded (or, from labels, ranked through) before stopping.
+    pub tried: usize,
+    /// Wall time of the search (only when it really decoded: `--decode`, `ik-init`).
+    pub seconds: Option<f64>,
+    /// IK attempts made (`ik-init` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ik_attempts: Option<usize>,
+}
+
+/// One line of the table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// Articulation family (`prismatic`, `vertical_hinge`, `down_hinge`, `up_hinge`) or `all`.
+    pub family: String,
+    pub scorer: String,
+    pub objects: usize,
+    pub solvable: usize,
+    pub solved: usize,
+    /// solved / objects, in %.
+    pub solved_percent: f64,
+    pub median_tries: Option<f64>,
+    pub mean_tries: Option<f64>,
+    pub tries_at_50: Option<usize>,
+    pub tries_at_90: Option<usize>,
+    /// Over the objects with a measured wall time (s).
+    pub median_seconds: Option<f64>,
+    pub mean_seconds: Option<f64>,
+}
+
+/// The families in the paper's order, then `all`.
+pub const FAMILIES: [&str; 5] = ["prismatic", "vertical_hinge", "down_hinge", "up_hinge", "all"];
+
+pub fn median(v: &[f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let m = s.len() / 2;
+    Some(if s.len() % 2 == 1 { s[m] } else { 0.5 * (s[m - 1] + s[m]) })
+}
+
+fn mean(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// The smallest k with at least `p` of `solvable` objects solved within k tries.
+pub fn tries_at(results: &[&ObjectResult], solvable: usize, p: f64) -> Option<usize> {
+    if solvable == 0 {
+        return None;
+    }
+    let need = (p * solvable as f64).ceil().max(1.0) as usize;
+    let mut t: Vec<usize> = results.iter().filter_map(|r| r.tries).collect();
+    t.sort_unstable();
+    t.get(need - 1).copied()
+}
+
+fn in_family<'a>(results: &'a [ObjectResult], family: &str) -> Vec<&'a ObjectResult> {
+    results.iter().filter(|r| family == "all" || r.family == family).collect()
+}
+
+/// The table rows of one scorer: one per family present, then `all`.
+pub fn rows(scorer: &str, results: &[ObjectResult]) -> Vec<Row> {
+    FAMILIES
+        .iter()
+        .filter_map(|&f| {
+            let rs = in_family(results, f);
+            if rs.is_empty() {
+                return None;
+            }
+            let solvable = rs.iter().filter(|r| r.solvable).count();
+            let tries: Vec<f64> = rs.iter().filter_map(|r| r.tries.map(|t| t as f64)).collect();
+            let secs: Vec<f64> = rs.iter().filter_map(|r| r.seconds).collect();
+            Some(Row {
+                family: f.into(),
+                scorer: scorer.into(),
+                objects: rs.len(),
+                solvable,
+                solved: tries.len(),
+                solved_percent: 100.0 * tries.len() as f64 / rs.len() as f64,
+                median_tries: median(&tries),
+                mean_tries: mean(&tries),
+                tries_at_50: tries_at(&rs, solvable, 0.5),
+                tries_at_90: tries_at(&rs, solvable, 0.9),
+                median_seconds: median(&secs),
+                mean_seconds: mean(&secs),
+            })
+        })
+        .collect()
+}
+
+/// The success curve of one family: at k = 1 ..= `max_k`, the fraction of its objects solved
+/// within k tries.
+pub fn curve(results: &[ObjectResult], family: &str, max_k: usize) -> Vec<f64> {
+    let rs = in_family(results, family);
+    let mut at = vec![0usize; max_k + 1];
+    for t in rs.iter().filter_map(|r| r.tries) {
+        if t <= max_k {
+            at[t] += 1;
+        }
+    }
+    let mut acc = 0;
+    (1..=max_k)
+        .map(|k| {
+            acc += at[k];
+            if rs.is_empty() { 0.0 } else { acc as f64 / rs.len() as f64 }
+        })
+        .collect()
+}

@@ -1,0 +1,203 @@
+//! The MPAO search: a scorer ranks the candidates of Θ, they are decoded in that order, and the
+//! first plan that passes every check is the answer. The evaluation (`eval`) counts the tries
+//! each scorer needs.
+//!
+//! Scorers share one interface ([`Scorer`]: 7040 scores for one object, from a [`ScoreInput`]
+//! that carries the object, its scene and — for checking the evaluation — its labels; a learned
+//! scorer renders its image from the same input). The paper's IK baseline (`ik_init`) does not
+//! rank Θ: it makes its own candidates, so the search has a second entry point for it.
+
+pub mod eval;
+pub mod ik_init;
+pub mod prior;
+
+use crate::candidates::GridSpec;
+use crate::error::{Error, Result};
+use crate::feasibility::{Checker, FirstFailure, Outcome};
+use crate::math::Pose;
+use crate::object::ArticulatedObject;
+use crate::robot::ik::IkWorkspace;
+use crate::scene::Scene;
+pub use prior::Prior;
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// What a scorer may look at for one object.
+pub struct ScoreInput<'a> {
+    pub obj: &'a ArticulatedObject,
+    /// The static scene (without the part), for scorers that look at the object in its scene.
+    pub scene: &'a Scene,
+    pub grid: &'a GridSpec,
+    pub arm_configs: &'a [Vec<f64>],
+    /// The object's ground-truth labels, where known (only the `labels` scorer needs them).
+    pub labels: Option<&'a [Outcome]>,
+}
+
+/// A scorer: one score per candidate of Θ, in index order; higher is tried first.
+pub trait Scorer: Sync {
+    /// Its name as given on the command line (`random:7`, `prior:FILE`, …).
+    fn name(&self) -> String;
+    /// What the scores of this object were made from (recorded in score files).
+    fn inputs(&self, obj: &ArticulatedObject) -> serde_json::Value;
+    fn score(&self, input: &ScoreInput) -> Result<Vec<f64>>;
+}
+
+/// A seeded random order. Each object gets its own permutation, drawn from a generator seeded
+/// with the seed and the object's id (FNV-1a), so objects do not share one lucky order and
+/// every run with the same seed gives the same orders.
+#[derive(Debug, Clone)]
+pub struct RandomScorer {
+    pub seed: u64,
+}
+
+/// FNV-1a of a string: a stable hash (std's is not guaranteed stable across releases).
+pub fn fnv1a(s: &str) -> u64 {
+    s.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+}
+
+impl RandomScorer {
+    /// The generator seed used for one object.
+    pub fn object_seed(&self, obj: &ArticulatedObject) -> u64 {
+        self.seed ^ fnv1a(&obj.id)
+    }
+}
+
+impl Scorer for RandomScorer {
+    fn name(&self) -> String {
+        format!("random:{}", self.seed)
+    }
+    fn inputs(&self, obj: &ArticulatedObject) -> serde_json::Value {
+        serde_json::json!({"seed": self.seed, "object_seed": self.object_seed(obj)})
+    }
+    fn score(&self, input: &ScoreInput) -> Result<Vec<f64>> {
+        let n = input.grid.count(input.arm_configs.len());
+        let mut perm: Vec<usize> = (0..n).collect();
+        perm.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(self.object_seed(input.obj)));
+        // perm[k] is tried k-th: score falls with k.
+        let mut scores = vec![0.0; n];
+        for (k, &i) in perm.iter().enumerate() {
+            scores[i] = (n - k) as f64 / n as f64;
+        }
+        Ok(scores)
+    }
+}
+
+/// The ground truth as a scorer: feasible candidates first (the lower bound of tries).
+#[derive(Debug, Clone)]
+pub struct LabelsScorer;
+
+impl Scorer for LabelsScorer {
+    fn name(&self) -> String {
+        "labels".into()
+    }
+    fn inputs(&self, _: &ArticulatedObject) -> serde_json::Value {
+        serde_json::json!({"labels": "the object's ground-truth labels"})
+    }
+    fn score(&self, input: &ScoreInput) -> Result<Vec<f64>> {
+        let labels = input.labels.ok_or_else(|| {
+            Error::usage(format!("the labels scorer needs the labels of {} (--labels)", input.obj.id))
+        })?;
+        let n = input.grid.count(input.arm_configs.len());
+        if labels.len() != n {
+            return Err(Error::usage(format!(
+                "labels of {} have {} candidates, the grid has {n}",
+                input.obj.id,
+                labels.len()
+            )));
+        }
+        Ok(labels.iter().map(|o| if o.success { 1.0 } else { 0.0 }).collect())
+    }
+}
+
+/// Candidate indices in the order the search tries them: by score, highest first, ties (and
+/// NaN scores, which go last) by index.
+pub fn order(scores: &[f64]) -> Vec<usize> {
+    let key = |s: f64| if s.is_nan() { f64::NEG_INFINITY } else { s };
+    let mut idx: Vec<usize> = (0..scores.len()).collect();
+    idx.sort_by(|&a, &b| key(scores[b]).total_cmp(&key(scores[a])).then(a.cmp(&b)));
+    idx
+}
+
+/// One decoded candidate of a search.
+#[derive(Debug, Clone)]
+pub struct Try {
+    /// Index in Θ (None: a candidate made off the grid, by `ik-init`).
+    pub index: Option<usize>,
+    pub height: usize,
+    /// Arm configuration of Θ (None for `ik-init`, whose θ₀ is its own IK solution).
+    pub arm: Option<usize>,
+    pub base: Pose,
+    pub theta0: Vec<f64>,
+    pub score: f64,
+    pub outcome: Outcome,
+}
+
+/// What a search did.
+#[derive(Debug, Clone)]
+pub struct SearchResult {
+    /// Every decoded candidate, in order; the search stops at the first success.
+    pub tries: Vec<Try>,
+    /// Position in `tries` of the plan found.
+    pub found: Option<usize>,
+    /// IK attempts made to produce the candidates (`ik-init` only; 0 otherwise).
+    pub ik_attempts: usize,
+    pub seconds: f64,
+}
+
+impl SearchResult {
+    /// Tries up to and including the plan found (None: not found within the budget).
+    pub fn tries_to_success(&self) -> Option<usize> {
+        self.found.map(|k| k + 1)
+    }
+}
+
+/// Decodes candidates in score order until the first success or `max_tries`. Candidates are
+/// decoded a few at a time in parallel (one per thread), and the first success in order wins,
+/// so the answer and the tries counted are those of a one-by-one search.
+pub fn search(checker: &Checker, scores: &[f64], max_tries: usize) -> SearchResult {
+    let t = Instant::now();
+    let arms = checker.arms.len();
+    let ord = order(scores);
+    let dof = checker.robots[0].robot.kin.dof();
+    let batch = rayon::current_num_threads().max(1);
+    let mut tries = Vec::new();
+    let mut found = None;
+    for chunk in ord[..max_tries.min(ord.len())].chunks(batch) {
+        let outs: Vec<Outcome> =
+            chunk.par_iter().map_init(|| IkWorkspace::new(dof), |ws, &i| checker.decode(i, ws)).collect();
+        for (&i, outcome) in chunk.iter().zip(outs) {
+            let c = checker.grid.unpack(arms, i);
+            let ok = outcome.success;
+            tries.push(Try {
+                index: Some(i),
+                height: c.height,
+                arm: Some(c.arm),
+                base: checker.grid.base_pose(checker.obj, c.row, c.col),
+                theta0: checker.arms[c.arm].clone(),
+                score: scores[i],
+                outcome,
+            });
+            if ok {
+                found = Some(tries.len() - 1);
+                break;
+            }
+        }
+        if found.is_some() {
+            break;
+        }
+    }
+    SearchResult { tries, found, ik_attempts: 0, seconds: t.elapsed().as_secs_f64() }
+}
+
+/// Decodes one off-grid candidate (fast path).
+pub fn decode_strategy(checker: &Checker, height: usize, base: &Pose, theta0: &[f64], ws: &mut IkWorkspace) -> Outcome {
+    checker.decode_at(height, base, theta0, ws, &mut FirstFailure).0
+}
+
+/// Tries a grid scorer needs on an object whose labels are known, without decoding: one more
+/// than the rank of the first feasible candidate (None: the object has none).
+pub fn tries_from_labels(scores: &[f64], feasible: &[bool]) -> Option<usize> {
+    order(scores).iter().position(|&i| feasible[i]).map(|k| k + 1)
+}

@@ -1,0 +1,153 @@
+//! The paper's "No NN" baseline: each candidate's success rate over the training split, per
+//! articulation type. The base grid lives in the object's frame (rows away from the face,
+//! columns across the handle), so a candidate means the same relative strategy on every object
+//! and its success rate transfers.
+//!
+//! Rates are kept per articulation type of mpao (left and right vertical hinges apart: their
+//! maps are mirror images, and pooling them would blur both). An object whose type the training
+//! split lacks is scored with its family's pooled rates, else with all types pooled.
+
+use super::{ScoreInput, Scorer};
+use crate::candidates::GridSpec;
+use crate::error::{Error, Result};
+use crate::object::{ArticulatedObject, ArticulationType};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+pub const FORMAT: &str = "mpao.prior";
+pub const VERSION: u32 = 1;
+
+/// Success rates of one articulation type.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TypeRates {
+    pub family: String,
+    /// Training objects of this type.
+    pub objects: usize,
+    /// Per candidate (index order, heights × arms × rows × cols): feasible objects / objects.
+    pub rates: Vec<f64>,
+}
+
+/// The prior file (`mpao.prior` v1, docs/formats.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Prior {
+    pub format: String,
+    pub version: u32,
+    /// How it was made (command, labels, dataset, split).
+    pub provenance: String,
+    pub grid: GridSpec,
+    pub arm_configs: Vec<Vec<f64>>,
+    /// Keyed by articulation type name (`prismatic`, `vertical_hinge_left`, …).
+    pub types: BTreeMap<String, TypeRates>,
+}
+
+impl Prior {
+    /// Counts successes per candidate over labelled objects, given as (type, feasible per
+    /// candidate). Fails when an object's labels do not have one entry per candidate.
+    pub fn from_labels<'a>(
+        grid: &GridSpec,
+        arm_configs: &[Vec<f64>],
+        objects: impl IntoIterator<Item = (ArticulationType, &'a [bool])>,
+        provenance: String,
+    ) -> Result<Prior> {
+        let n = grid.count(arm_configs.len());
+        let mut sums: BTreeMap<String, (String, usize, Vec<f64>)> = BTreeMap::new();
+        for (t, feasible) in objects {
+            if feasible.len() != n {
+                return Err(Error::usage(format!(
+                    "labels with {} candidates, the grid and arm configurations make {n}",
+                    feasible.len()
+                )));
+            }
+            let e = sums.entry(t.name().into()).or_insert_with(|| (t.family().into(), 0, vec![0.0; n]));
+            e.1 += 1;
+            for (s, &f) in e.2.iter_mut().zip(feasible) {
+                *s += f as u8 as f64;
+            }
+        }
+        let types = sums
+            .into_iter()
+            .map(|(k, (family, objects, s))| {
+                (k, TypeRates { family, objects, rates: s.into_iter().map(|v| v / objects as f64).collect() })
+            })
+            .collect();
+        Ok(Prior {
+            format: FORMAT.into(),
+            version: VERSION,
+            provenance,
+            grid: grid.clone(),
+            arm_configs: arm_configs.to_vec(),
+            types,
+        })
+    }
+
+    /// The rates an object of type `t` is scored with, and where they come from (its type, its
+    /// family pooled, or all types pooled — weighted by object counts).
+    pub fn rates_for(&self, t: ArticulationType) -> Option<(Vec<f64>, String)> {
+        if let Some(r) = self.types.get(t.name()) {
+            return Some((r.rates.clone(), t.name().into()));
+        }
+        let pool = |keep: &dyn Fn(&TypeRates) -> bool| {
+            let sel: Vec<&TypeRates> = self.types.values().filter(|r| keep(r) && r.objects > 0).collect();
+            let total: usize = sel.iter().map(|r| r.objects).sum();
+            (total > 0).then(|| {
+                let n = sel[0].rates.len();
+                (0..n).map(|i| sel.iter().map(|r| r.rates[i] * r.objects as f64).sum::<f64>() / total as f64).collect()
+            })
+        };
+        if let Some(r) = pool(&|r| r.family == t.family()) {
+            return Some((r, format!("{} pooled", t.family())));
+        }
+        pool(&|_| true).map(|r| (r, "all types pooled".into()))
+    }
+
+    /// Checks the file's own consistency (after reading it).
+    pub fn validate(&self) -> std::result::Result<(), String> {
+        if self.format != FORMAT || self.version != VERSION {
+            return Err(format!("expected {FORMAT} v{VERSION}, found {} v{}", self.format, self.version));
+        }
+        let n = self.grid.count(self.arm_configs.len());
+        for (k, r) in &self.types {
+            if r.rates.len() != n {
+                return Err(format!("type {k}: {} rates, the grid has {n} candidates", r.rates.len()));
+            }
+            if let Some(v) = r.rates.iter().find(|v| !(0.0..=1.0).contains(*v)) {
+                return Err(format!("type {k}: rate {v} outside [0, 1]"));
+            }
+        }
+        if self.types.is_empty() {
+            return Err("no articulation type has rates".into());
+        }
+        Ok(())
+    }
+}
+
+/// A prior as a scorer (`prior:FILE`).
+#[derive(Debug, Clone)]
+pub struct PriorScorer {
+    pub prior: Prior,
+    /// The file it was read from, for names and records.
+    pub file: String,
+}
+
+impl Scorer for PriorScorer {
+    fn name(&self) -> String {
+        format!("prior:{}", self.file)
+    }
+    fn inputs(&self, obj: &ArticulatedObject) -> serde_json::Value {
+        let from = self.prior.rates_for(obj.articulation).map(|(_, f)| f);
+        serde_json::json!({"prior": self.file, "provenance": self.prior.provenance, "rates_of": from})
+    }
+    fn score(&self, input: &ScoreInput) -> Result<Vec<f64>> {
+        if input.grid != &self.prior.grid || input.arm_configs != self.prior.arm_configs.as_slice() {
+            return Err(Error::usage(format!(
+                "prior {} was made for another grid or set of arm configurations than the one decoding {}",
+                self.file, input.obj.id
+            )));
+        }
+        let (rates, _) = self
+            .prior
+            .rates_for(input.obj.articulation)
+            .ok_or_else(|| Error::usage(format!("prior {} has no rates", self.file)))?;
+        Ok(rates)
+    }
+}
