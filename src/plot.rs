@@ -43,7 +43,7 @@ pub fn success_curves_png(title: &str, panels: &[&str], series: &[Series], width
             names.push(s.name);
         }
     }
-    let kmax = series.iter().map(|s| s.values.len()).max().unwrap_or(1).max(2) as f64;
+    let kmax = (series.iter().map(|s| s.values.len()).max().unwrap_or(1) + 1) as f64;
     let mut buf = vec![255u8; width as usize * height as usize * 3];
     {
         let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
@@ -61,14 +61,16 @@ pub fn success_curves_png(title: &str, panels: &[&str], series: &[Series], width
                 .map_err(plot_error)?;
             chart
                 .configure_mesh()
-                .x_desc("tries (candidates decoded)")
-                .y_desc("objects solved")
+                .x_desc("tries (candidates decoded), log scale")
+                .y_desc("fraction of objects solved")
+                .x_label_formatter(&|x| format!("{x:.0}"))
                 .label_style(("sans-serif", 14))
                 .draw()
                 .map_err(plot_error)?;
             for s in series.iter().filter(|s| s.panel == *panel) {
                 let c = COLORS[names.iter().position(|n| *n == s.name).unwrap_or(0) % COLORS.len()];
-                let pts = s.values.iter().enumerate().map(|(k, &v)| ((k + 1) as f64, v));
+                // A step function: solved within k tries holds from k to k + 1.
+                let pts = s.values.iter().enumerate().flat_map(|(k, &v)| [((k + 1) as f64, v), ((k + 2) as f64, v)]);
                 chart
                     .draw_series(LineSeries::new(pts, c.stroke_width(3)))
                     .map_err(plot_error)?
@@ -77,7 +79,7 @@ pub fn success_curves_png(title: &str, panels: &[&str], series: &[Series], width
             }
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
+                .position(SeriesLabelPosition::LowerRight)
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 15))

@@ -22,32 +22,31 @@ pub struct Tab<'a> {
     pub inspection: Inspection<'a>,
 }
 
-/// The default layout for one inspection under `prefix`; a search adds its scorer's map, its
-/// log and its plots.
-fn layout(prefix: &str, name: &str, search: Option<&str>) -> Horizontal {
+/// The default layout for one inspection under `prefix`. A search (with its scorer's name, and
+/// whether it has a map over Θ) adds its map, its log and its plots, grouped into tabs so the
+/// side column stays readable.
+fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>) -> Horizontal {
     let e = |s: &str| format!("{prefix}{s}");
-    let mut side: Vec<rerun::blueprint::ContainerLike> = Vec::new();
-    if let Some(scorer) = search {
-        side.push(
-            Spatial2DView::new(format!("scorer {scorer} (heights × arm configurations)"))
-                .with_origin(e("heatmaps"))
-                .with_contents([e("heatmaps/scorer")])
-                .into(),
-        );
-    }
-    side.extend([
-        Spatial2DView::new("success (heights × arm configurations)")
-            .with_origin(e("heatmaps"))
-            .with_contents([e("heatmaps/success")])
-            .into(),
-        Spatial2DView::new("failure reasons").with_origin(e("heatmaps")).with_contents([e("heatmaps/reasons")]).into(),
-    ]);
-    if search.is_some() {
-        side.push(TextLogView::new("tries").with_origin(e("search")).into());
-        side.push(TimeSeriesView::new("score and progress per try").with_origin(e("plots/search")).into());
-    }
-    side.push(TimeSeriesView::new("deviation along the plan").with_origin(e("plots/deviation")).into());
-    side.push(TextDocumentView::new("report").with_origin(e("report")).into());
+    let map = |title: String, entity: &str| -> rerun::blueprint::ContainerLike {
+        Spatial2DView::new(title).with_origin(e("heatmaps")).with_contents([e(entity)]).into()
+    };
+    let success = map("success (heights × arm configurations)".into(), "heatmaps/success");
+    let reasons = map("failure reasons".into(), "heatmaps/reasons");
+    let deviation = TimeSeriesView::new("deviation along the plan").with_origin(e("plots/deviation")).into();
+    let report = TextDocumentView::new("report").with_origin(e("report")).into();
+    let side: Vec<rerun::blueprint::ContainerLike> = match search {
+        None => vec![success, reasons, deviation, report],
+        Some((scorer, has_map)) => {
+            let mut maps = Vec::new();
+            if has_map {
+                maps.push(map(format!("scorer {scorer}"), "heatmaps/scorer"));
+            }
+            maps.extend([success, reasons]);
+            let tries = TextLogView::new("tries").with_origin(e("search")).into();
+            let per_try = TimeSeriesView::new("score and progress per try").with_origin(e("plots/search")).into();
+            vec![Tabs::new(maps).into(), Tabs::new([tries, per_try, deviation]).into(), report]
+        }
+    };
     Horizontal::new([
         Spatial3DView::new(format!("{name}: 3D")).with_origin(e("world")).into(),
         Vertical::new(side).into(),
@@ -83,8 +82,8 @@ fn open(
     Ok(rec)
 }
 
-fn scorer<'a>(t: &'a Tab) -> Option<&'a str> {
-    t.inspection.search.as_ref().map(|s| s.scorer.as_str())
+fn scorer<'a>(t: &'a Tab) -> Option<(&'a str, bool)> {
+    t.inspection.search.as_ref().map(|s| (s.scorer.as_str(), s.scores.is_some()))
 }
 
 /// Writes the inspections to `out` as one recording (id `id`), atomically: log into a
@@ -105,7 +104,9 @@ pub fn write_recording(out: &Path, id: &str, tabs: &[Tab]) -> Result<u64> {
     };
     let failed = |e: rerun::RecordingStreamError| Error::invalid(&tmp, "recording", e.to_string());
     {
-        let rec = open(id, root, &tmp, "step").map_err(failed)?;
+        // A search opens on its tries; the plan it found animates on `step`.
+        let timeline = if tabs.iter().any(|t| t.inspection.search.is_some()) { "try" } else { "step" };
+        let rec = open(id, root, &tmp, timeline).map_err(failed)?;
         let logged = tabs.iter().try_for_each(|t| log_inspection(&rec, &t.prefix, &t.inspection));
         finish(rec, logged, &tmp)?;
     }

@@ -1,0 +1,220 @@
+//! The search commands on the embedded dataset's test split: `eval --decode` against the labels,
+//! the labels scorer's single try, `prior` against a count by hand, `score`, `search` with
+//! ik-init, and bad input.
+
+use mpao::io::labels::read_labels;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+fn mpao(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn dataset() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset")
+}
+
+fn json(p: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+/// Labels of the embedded test split, made once for all tests of this file.
+fn labels() -> &'static Path {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let d = tempfile::tempdir().unwrap();
+        let o = mpao(&["label", "--dataset", s(&dataset()), "--split", "test", "--out", s(d.path())]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        d
+    })
+    .path()
+}
+
+fn object(name: &str) -> (PathBuf, PathBuf, PathBuf) {
+    let scene = dataset().join("bathroom_008");
+    (
+        scene.join("scene.obj"),
+        scene.join("objects").join(format!("{name}.json")),
+        labels().join("bathroom_008").join(format!("{name}.labels.parquet")),
+    )
+}
+
+fn prior_of_test_split(dir: &Path) -> PathBuf {
+    let p = dir.join("prior.json");
+    let o = mpao(&["prior", "--labels", s(labels()), "--dataset", s(&dataset()), "--split", "test", "--out", s(&p)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    p
+}
+
+#[test]
+fn eval_decode_agrees_with_the_labels_and_the_labels_scorer_needs_one_try() {
+    let dir = tempfile::tempdir().unwrap();
+    let prior = prior_of_test_split(dir.path());
+    let out = dir.path().join("eval");
+    let prior_arg = format!("prior:{}", s(&prior));
+    let ds = dataset();
+    let args = ["eval", "--dataset", s(&ds), "--split", "test", "--labels", s(labels())];
+    let scorers = ["--scorer", "random:5", "--scorer", "labels", "--scorer", &prior_arg];
+    let o = mpao(&[&args[..], &scorers[..], &["--decode", "--out", s(&out)]].concat());
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("search and labels agree on every try of every object"), "{stdout}");
+    let e = json(&out.join("eval.json"));
+    assert_eq!(e["disagreements"].as_array().unwrap().len(), 0);
+    // The same from the labels alone (no decoding) gives the same tries.
+    let quick = dir.path().join("quick");
+    let o = mpao(&[&args[..], &scorers[..], &["--out", s(&quick)]].concat());
+    assert!(o.status.success());
+    let q = json(&quick.join("eval.json"));
+    let tries = |v: &serde_json::Value| -> Vec<serde_json::Value> {
+        v["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|s| s["results"].as_array().unwrap().iter().map(|r| r["tries"].clone()))
+            .collect()
+    };
+    assert_eq!(tries(&e), tries(&q));
+    // The labels scorer: 1 try on each solvable object, none on the others; and solvability is
+    // what the label files say.
+    let per: BTreeMap<String, &serde_json::Value> = e["objects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| (s["scorer"].as_str().unwrap().to_string(), &s["results"]))
+        .collect();
+    let mut solvable = 0;
+    for r in per["labels"].as_array().unwrap() {
+        let name = r["object"].as_str().unwrap();
+        let l = read_labels(&labels().join("bathroom_008").join(format!("{name}.labels.parquet"))).unwrap();
+        assert_eq!(r["solvable"].as_bool().unwrap(), l.successes > 0, "{name}");
+        if l.successes > 0 {
+            solvable += 1;
+            assert_eq!(r["tries"], 1, "{name}");
+        } else {
+            assert!(r["tries"].is_null(), "{name}");
+        }
+    }
+    assert!(solvable >= 2, "the test split has solvable objects");
+    // Outputs: table, per-object and curve CSVs, the curves as JSON, a PNG and a recording.
+    let table = std::fs::read_to_string(out.join("table.csv")).unwrap();
+    assert!(table.starts_with("family,scorer,objects,solvable,solved,solved_percent,median_tries"), "{table}");
+    let curves = std::fs::read_to_string(out.join("curves.csv")).unwrap();
+    let families = e["table"].as_array().unwrap().len() / 3;
+    assert_eq!(curves.lines().count(), 1 + 3 * families * 7040);
+    let png = image::open(out.join("curves.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (1200, 900));
+    assert!(out.join("eval.rrd").is_file());
+}
+
+#[test]
+fn prior_command_is_the_success_rate_counted_by_hand() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = json(&prior_of_test_split(dir.path()));
+    assert_eq!((p["format"].as_str(), p["version"].as_u64()), (Some("mpao.prior"), Some(1)));
+    let mut by_type: BTreeMap<String, (usize, Vec<f64>)> = BTreeMap::new();
+    for e in std::fs::read_dir(labels().join("bathroom_008")).unwrap().flatten() {
+        let l = read_labels(&e.path()).unwrap();
+        let t = by_type.entry(l.articulation.clone()).or_insert_with(|| (0, vec![0.0; 7040]));
+        t.0 += 1;
+        for c in &l.candidates {
+            t.1[c.index.index] += c.outcome.success as u8 as f64;
+        }
+    }
+    assert_eq!(p["types"].as_object().unwrap().len(), by_type.len());
+    for (k, (n, sums)) in by_type {
+        let t = &p["types"][&k];
+        assert_eq!(t["objects"].as_u64().unwrap() as usize, n, "{k}");
+        let rates: Vec<f64> = t["rates"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let want: Vec<f64> = sums.iter().map(|v| v / n as f64).collect();
+        assert_eq!(rates, want, "{k}");
+    }
+}
+
+#[test]
+fn ik_init_finds_a_plan_for_an_embedded_drawer() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, obj, _) = object("bathroom_008_01_drawer");
+    let plan = dir.path().join("plan.json");
+    let o = mpao(&["search", "--scene", s(&scene), "--object", s(&obj), "--scorer", "ik-init", "--out", s(&plan)]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("ik-init:0 found a feasible plan"), "{stdout}");
+    let p = json(&plan);
+    assert_eq!(p["format"], "mpao.plan");
+    assert_eq!(p["success"], true);
+    assert!(p["candidate"].is_null(), "an ik-init base is off the grid");
+    assert_eq!(p["search"]["found"], true);
+    assert!(p["search"]["ik_attempts"].as_u64().unwrap() >= p["search"]["tries"].as_u64().unwrap());
+    assert!(p["steps"].as_array().unwrap().len() > 10);
+}
+
+#[test]
+fn scores_are_written_in_index_order_and_deterministic() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, obj, lab) = object("bathroom_008_03_vanity_door");
+    let score = |scorer: &str, out: &Path, extra: &[&str]| {
+        mpao(
+            &[&["score", "--scene", s(&scene), "--object", s(&obj), "--scorer", scorer, "--out", s(out)][..], extra]
+                .concat(),
+        )
+    };
+    let (a, b) = (dir.path().join("a.json"), dir.path().join("b.json"));
+    assert!(score("random:3", &a, &[]).status.success());
+    assert!(score("random:3", &b, &[]).status.success());
+    let (ja, jb) = (json(&a), json(&b));
+    assert_eq!(ja["scores"], jb["scores"]);
+    assert_eq!((ja["format"].as_str(), ja["scorer"].as_str()), (Some("mpao.scores"), Some("random:3")));
+    assert_eq!(ja["scores"].as_array().unwrap().len(), 7040);
+    assert_eq!(ja["inputs"]["seed"], 3);
+    // The labels scorer: 1 where the label file says feasible, else 0.
+    let o = score("labels", &a, &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("needs the labels"));
+    assert!(score("labels", &a, &["--labels", s(&lab)]).status.success());
+    let l = read_labels(&lab).unwrap();
+    let want: Vec<f64> = l.candidates.iter().map(|c| c.outcome.success as u8 as f64).collect();
+    let got: Vec<f64> = json(&a)["scores"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(got, want);
+    // ik-init makes its own candidates: no scores over Θ.
+    let o = score("ik-init", &a, &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("ik-init does not score"));
+}
+
+#[test]
+fn bad_scorers_and_priors_are_named_and_a_search_without_a_plan_exits_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, obj, _) = object("bathroom_008_00_toilet_lid");
+    let search = |scorer: &str, extra: &[&str]| {
+        mpao(&[&["search", "--scene", s(&scene), "--object", s(&obj), "--scorer", scorer][..], extra].concat())
+    };
+    let err = |o: &Output| String::from_utf8_lossy(&o.stderr).into_owned();
+    let o = search("bogus", &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err(&o).contains("unknown scorer"), "{}", err(&o));
+    let missing = dir.path().join("missing.json");
+    let o = search(&format!("prior:{}", s(&missing)), &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err(&o).contains("missing.json"), "{}", err(&o));
+    // A prior whose rates do not fit the grid.
+    let bad = dir.path().join("bad.json");
+    let p = prior_of_test_split(dir.path());
+    let mut v = json(&p);
+    v["types"]["prismatic"]["rates"] = serde_json::json!([0.5, 0.5]);
+    std::fs::write(&bad, v.to_string()).unwrap();
+    let o = search(&format!("prior:{}", s(&bad)), &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err(&o).contains("bad.json") && err(&o).contains("2 rates"), "{}", err(&o));
+    assert!(!err(&o).contains("panicked"));
+    // The toilet lid has no feasible candidate: the budget runs out, exit code 3.
+    let o = search("random:1", &["--max-tries", "5"]);
+    assert_eq!(o.status.code(), Some(3), "{}", err(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("no feasible plan in 5 tries"));
+}
