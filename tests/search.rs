@@ -192,3 +192,34 @@ fn ik_init_candidates_reach_the_first_waypoint_and_open_the_drawer() {
     assert_eq!(again.found, Some(k));
     assert_eq!(again.tries[k].theta0, r.tries[k].theta0);
 }
+
+#[test]
+fn ik_init_jacobian_matches_finite_differences_of_the_tool_pose() {
+    use mpao::search::ik_init::{BaseArm, base_arm_jacobian, tip_and_arm_jacobian};
+    let obj = common::drawer();
+    let scene = drawer_scene(&obj);
+    let (g, arms) = (GridSpec::default(), ArmConfigs::embedded().configs);
+    let checker = Checker::new(&obj, &scene, robots(), &arms, &g, CheckOptions::dense()).unwrap();
+    let kin = &robots()[1].robot.kin;
+    let s0 = BaseArm { height: 1, row: 3.3, col: 6.7, yaw: 0.2, q: arms[2].clone() };
+    let mut ja = nalgebra::Matrix6xX::zeros(kin.dof());
+    let (base, tip) = tip_and_arm_jacobian(&checker, kin, &s0, &mut ja);
+    let j = base_arm_jacobian(&checker, &base, &tip, &ja);
+    let h = 1e-6;
+    for c in 0..3 + kin.dof() {
+        let mut s = s0.clone();
+        match c {
+            0 => s.row += h,
+            1 => s.col += h,
+            2 => s.yaw += h,
+            _ => s.q[c - 3] += h,
+        }
+        let (_, t2) = tip_and_arm_jacobian(&checker, kin, &s, &mut ja);
+        let lin = (t2.translation.vector - tip.translation.vector) / h;
+        let ang = mpao::math::rotation_vector(&(t2.rotation * tip.rotation.inverse())) / h;
+        for k in 0..3 {
+            assert!((j[(k, c)] - lin[k]).abs() < 1e-4, "column {c}, linear {k}: {} vs {}", j[(k, c)], lin[k]);
+            assert!((j[(k + 3, c)] - ang[k]).abs() < 1e-4, "column {c}, angular {k}: {} vs {}", j[(k + 3, c)], ang[k]);
+        }
+    }
+}

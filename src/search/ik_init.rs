@@ -62,6 +62,49 @@ pub fn seed_of(checker: &Checker, opts: &IkInitOptions, j: usize) -> BaseArm {
     BaseArm { height, row, col, yaw: 0.0, q }
 }
 
+/// The base pose and tool pose (world) of a base + arm state, and the arm's Jacobian in the
+/// base frame.
+pub fn tip_and_arm_jacobian(
+    checker: &Checker,
+    kin: &Kinematics,
+    s: &BaseArm,
+    jac_arm: &mut Matrix6xX<f64>,
+) -> (Pose, Pose) {
+    let base = checker.grid.base_pose_at(checker.obj, s.row, s.col, s.yaw);
+    let tip = base * kin.fk_jacobian(&s.q, jac_arm);
+    (base, tip)
+}
+
+/// The tool's Jacobian over (row, col, yaw, q) in the world frame (rows: linear, angular
+/// velocity): row and col move the base along the grid's directions by one spacing per unit,
+/// yaw turns it about the vertical through its origin, the joints act as in the base frame.
+pub fn base_arm_jacobian(checker: &Checker, base: &Pose, tip: &Pose, jac_arm: &Matrix6xX<f64>) -> DMatrix<f64> {
+    let g = checker.grid;
+    let n = jac_arm.ncols();
+    let (h, right) = crate::candidates::GridSpec::directions(checker.obj);
+    let mut j = DMatrix::<f64>::zeros(6, 3 + n);
+    let r = base.rotation;
+    let z = Vector3::z();
+    let lever = z.cross(&(tip.translation.vector - base.translation.vector));
+    let cols: [(Vector3<f64>, Vector3<f64>); 3] =
+        [(h * g.spacing, Vector3::zeros()), (right * g.spacing, Vector3::zeros()), (lever, z)];
+    for (c, (lin, ang)) in cols.iter().enumerate() {
+        for k in 0..3 {
+            j[(k, c)] = lin[k];
+            j[(k + 3, c)] = ang[k];
+        }
+    }
+    for c in 0..n {
+        let lin = r * Vector3::new(jac_arm[(0, c)], jac_arm[(1, c)], jac_arm[(2, c)]);
+        let ang = r * Vector3::new(jac_arm[(3, c)], jac_arm[(4, c)], jac_arm[(5, c)]);
+        for k in 0..3 {
+            j[(k, 3 + c)] = lin[k];
+            j[(k + 3, 3 + c)] = ang[k];
+        }
+    }
+    j
+}
+
 /// Damped least squares over (row, col, yaw, q) to put the tip on `target`; the base stays in
 /// the grid's rectangle and within `MAX_YAW`. Returns the best state and whether it converged.
 pub fn solve_base_arm(
@@ -78,13 +121,10 @@ pub fn solve_base_arm(
     kin.clamp(&mut s.q);
     let w = ik.rotation_weight;
     let weights = Vector6::new(1.0, 1.0, 1.0, w, w, w);
-    let (h, right) = crate::candidates::GridSpec::directions(checker.obj);
     let mut best = (f64::INFINITY, s.clone());
     let mut stall = 0;
     for _ in 0..=ik.max_iterations {
-        let base = g.base_pose_at(checker.obj, s.row, s.col, s.yaw);
-        let tip_local = kin.fk_jacobian(&s.q, &mut jac_arm);
-        let tip = base * tip_local;
+        let (base, tip) = tip_and_arm_jacobian(checker, kin, &s, &mut jac_arm);
         let e = pose_error(target, &tip);
         let (pe, re) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
         if pe <= ik.tol_position && re <= ik.tol_rotation {
@@ -103,27 +143,7 @@ pub fn solve_base_arm(
                 break;
             }
         }
-        // Columns: row, col, yaw (world frame), then the arm's joints rotated into the world.
-        let mut j = DMatrix::<f64>::zeros(6, 3 + n);
-        let r = base.rotation;
-        let z = Vector3::z();
-        let lever = z.cross(&(tip.translation.vector - base.translation.vector));
-        let cols: [(Vector3<f64>, Vector3<f64>); 3] =
-            [(h * g.spacing, Vector3::zeros()), (right * g.spacing, Vector3::zeros()), (lever, z)];
-        for (c, (lin, ang)) in cols.iter().enumerate() {
-            for k in 0..3 {
-                j[(k, c)] = lin[k];
-                j[(k + 3, c)] = ang[k];
-            }
-        }
-        for c in 0..n {
-            let lin = r * Vector3::new(jac_arm[(0, c)], jac_arm[(1, c)], jac_arm[(2, c)]);
-            let ang = r * Vector3::new(jac_arm[(3, c)], jac_arm[(4, c)], jac_arm[(5, c)]);
-            for k in 0..3 {
-                j[(k, 3 + c)] = lin[k];
-                j[(k + 3, 3 + c)] = ang[k];
-            }
-        }
+        let mut j = base_arm_jacobian(checker, &base, &tip, &jac_arm);
         for rr in 0..6 {
             for c in 0..3 + n {
                 j[(rr, c)] *= weights[rr];
