@@ -263,3 +263,60 @@ fn failures_batch_writes_recordings_and_an_index() {
         assert_eq!(stamp(f), *t, "{} was rewritten", f.display());
     }
 }
+
+#[test]
+fn search_and_eval_recordings_play_back_and_pass_verify() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, obj, _) = fixture(dir.path(), None);
+    let (scene, obj) = (scene.to_str().unwrap(), obj.to_str().unwrap());
+    let labels = dir.path().join("drawer.labels.json");
+    assert!(mpao(&["label", "--scene", scene, "--object", obj, "--out", labels.to_str().unwrap()]).status.success());
+    let rec = dir.path().join("search.rrd");
+    let o = mpao(&[
+        "search",
+        "--scene",
+        scene,
+        "--object",
+        obj,
+        "--scorer",
+        "random:2",
+        "--labels",
+        labels.to_str().unwrap(),
+        "-o",
+        rec.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (ok, out) = rr(&["rrd", "verify", rec.to_str().unwrap()]);
+    assert!(ok, "rrd verify: {out}");
+    let ents = entities(&rec);
+    let has = |path: &str, col: &str| ents.get(path).is_some_and(|(c, _)| c.contains(col));
+    assert!(
+        has("/world/try/tile", "Boxes3D:centers") && has("/world/try/arm", "Capsules3D:radii"),
+        "{:?}",
+        ents.keys()
+    );
+    assert!(has("/search/log", "TextLog:text") && has("/plots/search/score", "Scalars:scalars"));
+    assert!(has("/heatmaps/scorer", "DepthImage:buffer") && has("/heatmaps/success", "DepthImage:buffer"));
+    assert!(has("/world/robot/panda_hand", "Transform3D:translation"), "the plan found animates");
+
+    // The evaluation's curves: one series per scorer and type, 7040 tries long.
+    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let lab = dir.path().join("labels");
+    let o = mpao(&["label", "--dataset", ds.to_str().unwrap(), "--split", "test", "--out", lab.to_str().unwrap()]);
+    assert!(o.status.success());
+    let ev = dir.path().join("eval");
+    let args = ["eval", "--dataset", ds.to_str().unwrap(), "--split", "test", "--labels", lab.to_str().unwrap()];
+    let o = mpao(&[&args[..], &["--scorer", "random", "--scorer", "labels", "--out", ev.to_str().unwrap()]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rec = ev.join("eval.rrd");
+    let (ok, out) = rr(&["rrd", "verify", rec.to_str().unwrap()]);
+    assert!(ok, "rrd verify: {out}");
+    let ents = entities(&rec);
+    for s in ["random", "labels"] {
+        for f in ["prismatic", "all"] {
+            let (cols, rows) = &ents[&format!("/curves/{f}/{s}")];
+            assert!(cols.contains("Scalars:scalars"), "{cols:?}");
+            assert_eq!(*rows, 7040, "/curves/{f}/{s}");
+        }
+    }
+}
