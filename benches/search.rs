@@ -84,9 +84,7 @@ fn main() {
     let (m, root) = load_manifest(&ds).unwrap();
     let split = if quick { "test" } else { "all" };
     if !quick {
-        for s in ["val"] {
-            mpao(&["label", "--dataset", d, "--split", s, "--out", l]);
-        }
+        mpao(&["label", "--dataset", d, "--split", "val", "--out", l]);
     }
     let mut found: BTreeMap<&str, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
     let mut unsolved: BTreeMap<&str, (usize, Vec<f64>)> = BTreeMap::new();

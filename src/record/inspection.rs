@@ -243,13 +243,7 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
     if let Some(scores) = ins.search.as_ref().and_then(|s| s.scores) {
         let n = normalized(scores);
         let (m, w, h) = mosaic(g, arms, |i| n[i]);
-        let bytes: Vec<u8> = m.iter().flat_map(|v| v.to_le_bytes()).collect();
-        rec.log_static(
-            e("heatmaps/scorer"),
-            &rerun::DepthImage::from_data_type_and_bytes(bytes, [w as u32, h as u32], rerun::ChannelDatatype::F32)
-                .with_colormap(rerun::components::Colormap::Viridis)
-                .with_depth_range([0.0, 1.0]),
-        )?;
+        log_unit_map(rec, e("heatmaps/scorer"), &m, w, h)?;
     }
     if ins.labels.len() != g.count(arms) {
         return Ok(());
@@ -285,15 +279,9 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
         rerun::TensorBuffer::F32(tensor.into()),
     );
     rec.log_static(e("heatmaps/tensor"), &rerun::Tensor::new(data).with_dim_names(["height_x_arm", "row", "col"]))?;
-    let (mosaic, mw, mh) = mosaic(g, arms, |i| score(&ins.labels[i]));
-    let (classes, _, _) = mosaic_classes(g, arms, ins.labels);
-    let bytes: Vec<u8> = mosaic.iter().flat_map(|v| v.to_le_bytes()).collect();
-    rec.log_static(
-        e("heatmaps/success"),
-        &rerun::DepthImage::from_data_type_and_bytes(bytes, [mw as u32, mh as u32], rerun::ChannelDatatype::F32)
-            .with_colormap(rerun::components::Colormap::Viridis)
-            .with_depth_range([0.0, 1.0]),
-    )?;
+    let (classes, _, _) = mosaic(g, arms, |i| reason_class(&ins.labels[i]));
+    let (success, mw, mh) = mosaic(g, arms, |i| score(&ins.labels[i]));
+    log_unit_map(rec, e("heatmaps/success"), &success, mw, mh)?;
     let ctx: Vec<rerun::datatypes::ClassDescription> = REASON_CLASSES
         .iter()
         .enumerate()
@@ -311,8 +299,15 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
     Ok(())
 }
 
-fn mosaic_classes(g: &GridSpec, arms: usize, labels: &[Outcome]) -> (Vec<u8>, usize, usize) {
-    mosaic(g, arms, |i| reason_class(&labels[i]))
+/// A `w` × `h` map of values in [0, 1], Viridis-coloured.
+fn log_unit_map(rec: &RecordingStream, path: String, values: &[f32], w: usize, h: usize) -> RecResult<()> {
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    rec.log_static(
+        path,
+        &rerun::DepthImage::from_data_type_and_bytes(bytes, [w as u32, h as u32], rerun::ChannelDatatype::F32)
+            .with_colormap(rerun::components::Colormap::Viridis)
+            .with_depth_range([0.0, 1.0]),
+    )
 }
 
 fn log_plan(
