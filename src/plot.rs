@@ -68,14 +68,17 @@ pub fn success_curves_png(title: &str, panels: &[&str], series: &[Series], width
                 .draw()
                 .map_err(plot_error)?;
             for s in series.iter().filter(|s| s.panel == *panel) {
-                let c = COLORS[names.iter().position(|n| *n == s.name).unwrap_or(0) % COLORS.len()];
+                let k = names.iter().position(|n| *n == s.name).unwrap_or(0);
+                let c = COLORS[k % COLORS.len()];
+                // Earlier scorers drawn wider, so curves that coincide stay visible as nested lines.
+                let width = 2 + 2 * (names.len() - 1 - k) as u32;
                 // A step function: solved within k tries holds from k to k + 1.
                 let pts = s.values.iter().enumerate().flat_map(|(k, &v)| [((k + 1) as f64, v), ((k + 2) as f64, v)]);
                 chart
-                    .draw_series(LineSeries::new(pts, c.stroke_width(3)))
+                    .draw_series(LineSeries::new(pts, c.stroke_width(width)))
                     .map_err(plot_error)?
                     .label(s.name)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3)));
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(width)));
             }
             chart
                 .configure_series_labels()

@@ -255,7 +255,8 @@ fn write_outputs(
     write_atomic(&p, &w.into_inner().map_err(|er| csv_error(&p, er))?)?;
     let series: Vec<mpao::plot::Series> =
         curves.iter().map(|(f, s, v)| mpao::plot::Series { panel: f, name: s, values: v }).collect();
-    let title = format!("{} split of {}: objects solved vs tries", c.split, c.dataset.display());
+    let name = c.dataset.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let title = format!("{} split of {name}: objects solved vs tries", c.split);
     let png = mpao::plot::success_curves_png(&title, &families, &series, 1200, 900)?;
     write_atomic(&e("curves.png"), &png)?;
     let rc: Vec<mpao::record::Curve> =

@@ -5,7 +5,8 @@
 //! Definitions. An object is *solvable* when at least one candidate of Θ is feasible (its
 //! labels); *solved* when the search found a plan within the budget. Median and mean tries are
 //! over solved objects. "Tries at p %" is the smallest k such that at least p % of the type's
-//! solvable objects are solved within k tries (None when the scorer never gets there). The
+//! solvable objects are solved within k tries (None when the scorer never gets there). Seconds:
+//! wall time to the first feasible plan, over solved objects (when the search was timed). The
 //! curve at k is the fraction of all the type's objects solved within k tries.
 
 use serde::{Deserialize, Serialize};
@@ -45,7 +46,7 @@ pub struct Row {
     pub mean_tries: Option<f64>,
     pub tries_at_50: Option<usize>,
     pub tries_at_90: Option<usize>,
-    /// Over the objects with a measured wall time (s).
+    /// Wall time to the first feasible plan (s), over the solved objects whose search was timed.
     pub median_seconds: Option<f64>,
     pub mean_seconds: Option<f64>,
 }
@@ -93,7 +94,7 @@ pub fn rows(scorer: &str, results: &[ObjectResult]) -> Vec<Row> {
             }
             let solvable = rs.iter().filter(|r| r.solvable).count();
             let tries: Vec<f64> = rs.iter().filter_map(|r| r.tries.map(|t| t as f64)).collect();
-            let secs: Vec<f64> = rs.iter().filter_map(|r| r.seconds).collect();
+            let secs: Vec<f64> = rs.iter().filter(|r| r.tries.is_some()).filter_map(|r| r.seconds).collect();
             Some(Row {
                 family: f.into(),
                 scorer: scorer.into(),
