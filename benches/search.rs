@@ -1,8 +1,8 @@
 //! The search's speed. (1) `mpao eval` of the embedded test split with 3 scorers (random, the
 //! training-split prior, ik-init), from its labels: median wall time of the command over 5 runs
-//! (target ≤ 5 s on the 2-core machine). (2) `search` with the prior on every prismatic and
-//! vertical-hinge object of the embedded dataset: wall time to the first feasible plan, median
-//! per type (the paper's anchors: 9.8 s and 434 s per object).
+//! (target ≤ 5 s on the 2-core machine). (2) `search` with the training prior on every
+//! prismatic and vertical-hinge object of the embedded validation and test splits: wall time to
+//! the first feasible plan, median per type (the paper's anchors: 9.8 s and 434 s per object).
 //! Run: cargo bench --bench search (labels the embedded dataset first, ~2 min).
 
 use mpao::candidates::{ArmConfigs, GridSpec};
@@ -82,13 +82,14 @@ fn main() {
             .unwrap();
     let scorer = PriorScorer { prior: read_prior(&prior).unwrap(), file: prior.display().to_string() };
     let (m, root) = load_manifest(&ds).unwrap();
-    let split = if quick { "test" } else { "all" };
+    // Objects the prior did not learn from: validation and test splits (small run: test).
+    let splits: &[&str] = if quick { &["test"] } else { &["val", "test"] };
     if !quick {
         mpao(&["label", "--dataset", d, "--split", "val", "--out", l]);
     }
     let mut found: BTreeMap<&str, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
     let mut unsolved: BTreeMap<&str, (usize, Vec<f64>)> = BTreeMap::new();
-    for s in m.split(split) {
+    for s in m.scenes.iter().filter(|s| splits.contains(&s.split.as_str())) {
         let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
         for o in &s.objects {
             let obj = load_object(&root.join(o)).unwrap();
@@ -121,7 +122,7 @@ fn main() {
         }
     }
     println!(
-        "mpao search --scorer prior ({split} objects, {} threads), incl. removing the part from the scene:",
+        "mpao search --scorer prior ({splits:?} objects, {} threads), incl. removing the part from the scene:",
         rayon::current_num_threads()
     );
     println!(
