@@ -11,7 +11,9 @@ fn main() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let data = root.join("target/bench-data");
     std::fs::create_dir_all(&data).unwrap();
-    let obj_path = data.join("kitchen_1m.obj");
+    // The small run's scene has its own name, so `cargo bench` never reuses it.
+    let name = if quick { "kitchen_small" } else { "kitchen_1m" };
+    let obj_path = data.join(format!("{name}.obj"));
     let (m, ds) = mpao::io::dataset::load_manifest(&root.join("assets/dataset")).unwrap();
     let s = &m.scenes[0];
     let object = ds.join(s.objects.iter().find(|o| o.contains("wall_cabinet")).unwrap_or(&s.objects[0]));
@@ -38,8 +40,8 @@ fn main() {
                 mesh.triangles.push([a, a + n + 1, a + n + 2]);
             }
         }
-        let (obj, mtl) = mpao::io::dataset::obj_text(&mesh, "kitchen_1m.mtl");
-        std::fs::write(data.join("kitchen_1m.mtl"), mtl).unwrap();
+        let (obj, mtl) = mpao::io::dataset::obj_text(&mesh, &format!("{name}.mtl"));
+        std::fs::write(data.join(format!("{name}.mtl")), mtl).unwrap();
         std::fs::write(&obj_path, obj).unwrap();
     }
     let out = data.join("inspect_1m.rrd");

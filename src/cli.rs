@@ -244,6 +244,27 @@ pub enum Command {
         #[command(flatten)]
         decode: DecodeArgs,
     },
+    /// RGB-D views of one object in its scene (closed part in place) with the paper's marker
+    /// on the handle: PNG + depth .npy per view, and a views.json with the cameras.
+    Render {
+        #[arg(long)]
+        scene: PathBuf,
+        #[arg(long)]
+        object: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        /// Image width and height (pixels).
+        #[arg(long, default_value_t = 224, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=4096))]
+        size: u32,
+        /// Views: the first straight in front of the handle, the others jittered (seeded).
+        #[arg(long, default_value_t = 1, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
+        views: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Up axis of the scene file.
+        #[arg(long, default_value = "z")]
+        up: mpao::io::scene_mesh::Up,
+    },
     /// Generate a procedural dataset of kitchens and bathrooms.
     Generate {
         #[arg(long)]
@@ -586,6 +607,9 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Stats { dir, json, detail } => app::stats::run(&app::stats::Config { dir, json, detail }),
         Command::Merge { dir, dataset, split, format } => {
             app::merge::run(&app::merge::Config { dir, dataset, split, format })
+        }
+        Command::Render { scene, object, out, size, views, seed, up } => {
+            app::render::run(&app::render::Config { scene, object, out, size, views, seed, up })
         }
         Command::Prior { labels, dataset, split, out } => {
             app::prior::run(&app::prior::Config { labels, dataset, split, out })

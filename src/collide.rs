@@ -54,18 +54,38 @@ impl Obstacles for Scene {
     /// The normal is the hit triangle's by its winding (counter-clockwise = outward, as OBJ and
     /// glTF meshes are written), not parry's, which faces the ray.
     fn ray_hit(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<(f64, Vector3<f64>)> {
+        self.first_hit(origin, dir, max).map(|(t, _, n)| (t, n))
+    }
+
+    fn ray(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<f64> {
+        self.collision.cast_local_ray(&parry_ray(origin, dir), max as f32, false).map(|t| t as f64)
+    }
+}
+
+impl Scene {
+    /// The first triangle along a ray (unit `dir`) up to `max`: distance, triangle index and its
+    /// unit normal by winding.
+    pub fn first_hit(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<(f64, usize, Vector3<f64>)> {
         let hit = self.collision.cast_local_ray_and_get_normal(&parry_ray(origin, dir), max as f32, false)?;
-        let t = self.mesh.triangles.get(hit.subshape as usize)?;
+        let i = hit.subshape as usize;
+        let t = self.mesh.triangles.get(i)?;
         let p = |i: u32| {
             let v = self.mesh.positions[i as usize];
             Vector3::new(v[0] as f64, v[1] as f64, v[2] as f64)
         };
         let n = (p(t[1]) - p(t[0])).cross(&(p(t[2]) - p(t[0])));
-        Some((hit.time_of_impact as f64, n.normalize()))
+        Some((hit.time_of_impact as f64, i, n.normalize()))
     }
 
-    fn ray(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<f64> {
-        self.collision.cast_local_ray(&parry_ray(origin, dir), max as f32, false).map(|t| t as f64)
+    /// A triangle's colour: the mean of its vertex colours, when the mesh has them.
+    pub fn triangle_color(&self, i: usize) -> Option<[u8; 3]> {
+        let c = self.mesh.vertex_colors.as_ref()?;
+        let t = self.mesh.triangles.get(i)?;
+        let sum = t.iter().fold([0u32; 3], |a, &v| {
+            let x = c[v as usize];
+            [a[0] + x[0] as u32, a[1] + x[1] as u32, a[2] + x[2] as u32]
+        });
+        Some(sum.map(|v| (v / 3) as u8))
     }
 }
 

@@ -21,5 +21,6 @@ pub mod object;
 pub mod plot;
 pub mod quality;
 pub mod record;
+pub mod render;
 pub mod scene;
 pub mod search;

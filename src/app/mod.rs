@@ -13,6 +13,7 @@ pub mod label;
 pub mod merge;
 pub mod plan;
 pub mod prior;
+pub mod render;
 pub mod robot;
 pub mod score;
 pub mod search;

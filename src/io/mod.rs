@@ -4,6 +4,7 @@ pub mod arm_configs;
 pub mod dataset;
 pub mod labels;
 pub mod mesh;
+pub mod npy;
 pub mod object;
 pub mod prior;
 pub mod robot;

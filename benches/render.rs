@@ -1,0 +1,58 @@
+//! One 224 × 224 RGB-D view of a 1M-triangle scene (the first embedded kitchen with a finely
+//! tessellated floor), median over 20 renders (target ≤ 100 ms on the 2-core machine).
+//! Run: cargo bench --bench render
+
+use mpao::io::dataset::load_manifest;
+use mpao::io::object::load_object;
+use mpao::io::scene_mesh::{Up, load_scene_mesh};
+use mpao::render::{marker_point, render, view_spec};
+use std::path::Path;
+use std::time::Instant;
+
+fn main() {
+    let quick = !std::env::args().any(|a| a == "--bench"); // `cargo test` runs it small
+    let (m, ds) = load_manifest(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset")).unwrap();
+    let s = &m.scenes[0];
+    let (mut mesh, _) = load_scene_mesh(&ds.join(&s.mesh), Up::Z).unwrap();
+    let n: u32 = if quick { 50 } else { 707 };
+    let (lo, hi) = mesh.bounds().unwrap();
+    let base = mesh.positions.len() as u32;
+    for i in 0..=n {
+        for j in 0..=n {
+            let x = lo[0] + (hi[0] - lo[0]) * i as f32 / n as f32;
+            let y = lo[1] + (hi[1] - lo[1]) * j as f32 / n as f32;
+            mesh.positions.push([x, y, -0.001]);
+            if let Some(c) = mesh.vertex_colors.as_mut() {
+                c.push([140, 115, 90]);
+            }
+        }
+    }
+    for i in 0..n {
+        for j in 0..n {
+            let a = base + i * (n + 1) + j;
+            mesh.triangles.push([a, a + n + 2, a + 1]);
+            mesh.triangles.push([a, a + n + 1, a + n + 2]);
+        }
+    }
+    let tris = mesh.triangles.len();
+    let scene = mpao::scene::Scene::new(mesh).unwrap();
+    let mut times = Vec::new();
+    let mut seen = 0;
+    for (k, o) in s.objects.iter().cycle().take(if quick { 2 } else { 20 }).enumerate() {
+        let obj = load_object(&ds.join(o)).unwrap();
+        let cam = view_spec(&scene, &obj, k % 4, 1).camera(224);
+        let t = Instant::now();
+        let v = render(&scene, &cam, &marker_point(&obj));
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+        seen = v.depth.iter().filter(|d| **d > 0.0).count();
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "render 224×224 RGB-D, {tris} triangles, {} threads: median {:.1} ms over {} views (min {:.1}, max {:.1}); last view {seen} of 50176 pixels hit",
+        rayon::current_num_threads(),
+        times[times.len() / 2],
+        times.len(),
+        times[0],
+        times[times.len() - 1]
+    );
+}

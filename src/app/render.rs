@@ -1,0 +1,74 @@
+//! `mpao render`: RGB-D views of one object in its scene (closed part in place) with the
+//! paper's marker, and the list of views with their cameras (`mpao.views` v1).
+
+use mpao::io::npy::write_npy_f32;
+use mpao::io::object::load_object;
+use mpao::io::scene_mesh::{Up, load_scene};
+use mpao::io::{write_atomic, write_json};
+use mpao::math::matrix_row_major;
+use mpao::render::{View, marker_point, render, view_spec};
+use mpao::{Error, Result};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+pub struct Config {
+    pub scene: PathBuf,
+    pub object: PathBuf,
+    pub out: PathBuf,
+    pub size: u32,
+    pub views: usize,
+    pub seed: u64,
+    pub up: Up,
+}
+
+/// The RGB image as PNG bytes.
+pub fn png(view: &View, path: &Path) -> Result<Vec<u8>> {
+    let img = image::RgbImage::from_raw(view.camera.width, view.camera.height, view.rgb.clone())
+        .ok_or_else(|| Error::invalid(path, "image", "buffer size"))?;
+    let mut out = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png)
+        .map_err(|e| Error::invalid(path, "png", e.to_string()))?;
+    Ok(out)
+}
+
+pub fn run(c: &Config) -> Result<i32> {
+    let obj = load_object(&c.object)?;
+    let (scene, _) = load_scene(&c.scene, c.up)?;
+    std::fs::create_dir_all(&c.out).map_err(|e| Error::io(&c.out, e))?;
+    let mut list = Vec::new();
+    let t = Instant::now();
+    for k in 0..c.views {
+        let spec = view_spec(&scene, &obj, k, c.seed);
+        let cam = spec.camera(c.size);
+        let v = render(&scene, &cam, &marker_point(&obj));
+        let stem = format!("{}_view{k}", obj.id);
+        let (rgb, depth) = (c.out.join(format!("{stem}.png")), c.out.join(format!("{stem}.depth.npy")));
+        write_atomic(&rgb, &png(&v, &rgb)?)?;
+        write_npy_f32(&depth, &[c.size as u64, c.size as u64], &v.depth)?;
+        let seen = v.depth.iter().filter(|d| **d > 0.0).count();
+        list.push(json!({
+            "index": k, "rgb": format!("{stem}.png"), "depth": format!("{stem}.depth.npy"),
+            "width": cam.width, "height": cam.height, "fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy,
+            "camera_to_world": matrix_row_major(&cam.pose),
+            "eye": spec.eye, "target": spec.target, "hfov_deg": spec.hfov.to_degrees(),
+            "marker_px": v.marker.map(|(u, v)| [u, v]),
+            "pixels_with_depth": seen,
+        }));
+        if v.marker.is_none() {
+            eprintln!("warning: view {k}: the handle is outside the image (no marker)");
+        }
+    }
+    let secs = t.elapsed().as_secs_f64();
+    let index = c.out.join(format!("{}.views.json", obj.id));
+    write_json(
+        &index,
+        &json!({
+            "format": "mpao.views", "version": 1, "object": obj.id, "scene": obj.scene, "seed": c.seed,
+            "conventions": "camera x right, y down, z forward; camera_to_world row-major 4x4; depth: float32 metres along the camera z axis, 0 = no surface; marker: red disc at the handle (lids: the tip)",
+            "views": list,
+        }),
+    )?;
+    println!("{}: {} views of {}×{} in {:.2} s -> {}", obj.id, c.views, c.size, c.size, secs, index.display());
+    Ok(0)
+}

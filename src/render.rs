@@ -1,0 +1,225 @@
+//! RGB-D views of an object in its scene, where a robot's camera would be before approaching:
+//! a pinhole camera in front of the face looking at the handle, rendered by casting one ray per
+//! pixel through the scene's BVH (parry). The scene is the full one, closed part in place.
+//!
+//! Conventions. Camera frame: x right, y down, z forward (OpenCV). `pose` maps camera to
+//! world. Intrinsics fx, fy, cx, cy in pixels; pixel (u, v) (column, row, from the top left)
+//! covers [u, u + 1) × [v, v + 1), its ray goes through its centre. Depth is the z coordinate in
+//! the camera frame (m), not the distance along the ray; 0 where the ray hits nothing within
+//! `MAX_DEPTH`. RGB: the hit triangle's vertex colours (mean), shaded by a headlight
+//! (0.35 + 0.65 |cos|). The marker is the paper's: a red disc at the handle's projection (for a
+//! lid, its tip — the handle point of lids).
+
+use crate::candidates::GridSpec;
+use crate::math::Pose;
+use crate::object::ArticulatedObject;
+use crate::scene::Scene;
+use nalgebra::{Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Rays stop here (m).
+pub const MAX_DEPTH: f64 = 20.0;
+/// Colour of surfaces without vertex colours.
+const DEFAULT_COLOR: [u8; 3] = [180, 180, 180];
+const MARKER: [u8; 3] = [255, 0, 0];
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Camera {
+    pub width: u32,
+    pub height: u32,
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    /// Camera → world.
+    pub pose: Pose,
+}
+
+impl Camera {
+    /// A camera at `eye` looking at `target` with world z up in the image, square pixels and
+    /// horizontal field of view `hfov` (rad).
+    pub fn look_at(eye: Point3<f64>, target: Point3<f64>, width: u32, height: u32, hfov: f64) -> Camera {
+        let f = (target - eye).normalize();
+        // Looking straight up or down: any horizontal right vector will do.
+        let x = {
+            let c = f.cross(&Vector3::z());
+            if c.norm() < 1e-9 { Vector3::x() } else { c.normalize() }
+        };
+        let y = f.cross(&x);
+        let r = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, f]));
+        let fx = width as f64 / 2.0 / (hfov / 2.0).tan();
+        Camera {
+            width,
+            height,
+            fx,
+            fy: fx,
+            cx: width as f64 / 2.0,
+            cy: height as f64 / 2.0,
+            pose: Pose::from_parts(Translation3::from(eye.coords), UnitQuaternion::from_rotation_matrix(&r)),
+        }
+    }
+
+    /// Image coordinates (u, v, continuous) and depth of a world point; None behind the camera.
+    pub fn project(&self, p: &Point3<f64>) -> Option<(f64, f64, f64)> {
+        let c = self.pose.inverse() * p;
+        (c.z > 1e-9).then(|| (self.fx * c.x / c.z + self.cx, self.fy * c.y / c.z + self.cy, c.z))
+    }
+
+    /// The world point at image coordinates (u, v) (continuous) and depth.
+    pub fn back_project(&self, u: f64, v: f64, depth: f64) -> Point3<f64> {
+        self.pose * Point3::new((u - self.cx) / self.fx * depth, (v - self.cy) / self.fy * depth, depth)
+    }
+
+    /// The ray through the centre of pixel (u, v): origin and unit direction (world), and the
+    /// direction's z in the camera frame (depth per metre along the ray).
+    pub fn ray(&self, u: u32, v: u32) -> (Point3<f64>, Vector3<f64>, f64) {
+        let d = Vector3::new((u as f64 + 0.5 - self.cx) / self.fx, (v as f64 + 0.5 - self.cy) / self.fy, 1.0);
+        let n = d.norm();
+        (Point3::from(self.pose.translation.vector), self.pose.rotation * (d / n), 1.0 / n)
+    }
+}
+
+/// One rendered view.
+#[derive(Debug, Clone)]
+pub struct View {
+    pub camera: Camera,
+    /// Row-major, 3 bytes per pixel.
+    pub rgb: Vec<u8>,
+    /// Row-major, metres, 0 = no surface.
+    pub depth: Vec<f32>,
+    /// Where the marker was drawn (continuous image coordinates); None when the handle is
+    /// behind the camera or outside the image.
+    pub marker: Option<(f64, f64)>,
+}
+
+/// The point the marker marks: the handle (lids: the handle point is the tip).
+pub fn marker_point(obj: &ArticulatedObject) -> Point3<f64> {
+    obj.handle.point
+}
+
+/// Renders `scene` (with the part in place) through `camera`, marking `marked`.
+pub fn render(scene: &Scene, camera: &Camera, marked: &Point3<f64>) -> View {
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    let rows: Vec<(Vec<u8>, Vec<f32>)> = (0..h)
+        .into_par_iter()
+        .map(|v| {
+            let mut rgb = Vec::with_capacity(w * 3);
+            let mut depth = Vec::with_capacity(w);
+            for u in 0..w {
+                let (o, d, dz) = camera.ray(u as u32, v as u32);
+                match scene.first_hit(o, d, MAX_DEPTH) {
+                    Some((t, tri, n)) => {
+                        let c = scene.triangle_color(tri).unwrap_or(DEFAULT_COLOR);
+                        let shade = 0.35 + 0.65 * n.dot(&d).abs();
+                        rgb.extend(c.map(|x| (x as f64 * shade).round().min(255.0) as u8));
+                        depth.push((t * dz) as f32);
+                    }
+                    None => {
+                        rgb.extend([0, 0, 0]);
+                        depth.push(0.0);
+                    }
+                }
+            }
+            (rgb, depth)
+        })
+        .collect();
+    let mut rgb = Vec::with_capacity(w * h * 3);
+    let mut depth = Vec::with_capacity(w * h);
+    for (r, d) in rows {
+        rgb.extend(r);
+        depth.extend(d);
+    }
+    let marker = camera.project(marked).filter(|(u, v, _)| *u >= 0.0 && *v >= 0.0 && *u < w as f64 && *v < h as f64);
+    if let Some((mu, mv, _)) = marker {
+        let r = marker_radius(camera);
+        for v in 0..h {
+            for u in 0..w {
+                let (du, dv) = (u as f64 + 0.5 - mu, v as f64 + 0.5 - mv);
+                if du * du + dv * dv <= r * r {
+                    rgb[(v * w + u) * 3..(v * w + u) * 3 + 3].copy_from_slice(&MARKER);
+                }
+            }
+        }
+    }
+    View { camera: camera.clone(), rgb, depth, marker: marker.map(|(u, v, _)| (u, v)) }
+}
+
+/// Radius of the marker disc (pixels): 2 % of the image width, at least 2.
+pub fn marker_radius(camera: &Camera) -> f64 {
+    (camera.width as f64 * 0.02).max(2.0)
+}
+
+/// Where the views of an object are taken from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ViewSpec {
+    pub eye: [f64; 3],
+    pub target: [f64; 3],
+    /// Horizontal field of view (rad).
+    pub hfov: f64,
+}
+
+/// View k of an object. View 0 looks straight at the handle from 1.5 m in front, 1.2 m high,
+/// with an 80° field of view; view k ≥ 1 is drawn from a generator seeded with (seed, k): 1–2 m
+/// in front of the face, up to 0.5 m sideways, 0.8–1.6 m high, the aim up to 0.1 m off the
+/// handle, field of view 70–90°. "In front" is the grid's approach direction (for lids: from
+/// the hinge towards the front edge). A view must see the handle: the line from the handle to
+/// the eye must be clear of the scene (else the draw is repeated, up to 20 times; the last
+/// resort is view 0 moved towards the handle until its line is clear).
+pub fn view_spec(scene: &Scene, obj: &ArticulatedObject, k: usize, seed: u64) -> ViewSpec {
+    let (h, right) = GridSpec::directions(obj);
+    let p = marker_point(obj);
+    let place = |dist: f64, lateral: f64, height: f64, aim: Vector3<f64>, hfov: f64| {
+        // Distance measured from the handle, horizontally.
+        let eye = Point3::new(p.x, p.y, 0.0) + h * dist + right * lateral + Vector3::z() * height;
+        ViewSpec { eye: eye.coords.into(), target: (p + aim).coords.into(), hfov }
+    };
+    let canonical = place(1.5, 0.0, 1.2, Vector3::zeros(), 80f64.to_radians());
+    if k == 0 {
+        return clear_or_closer(scene, &p, canonical);
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    for _ in 0..20 {
+        let aim =
+            Vector3::new(rng.random_range(-0.1..=0.1), rng.random_range(-0.1..=0.1), rng.random_range(-0.1..=0.1));
+        let v = place(
+            rng.random_range(1.0..=2.0),
+            rng.random_range(-0.5..=0.5),
+            rng.random_range(0.8..=1.6),
+            aim,
+            rng.random_range(70f64..=90.0).to_radians(),
+        );
+        if line_blocked(scene, &p, &Point3::from(v.eye)).is_none() {
+            return v;
+        }
+    }
+    clear_or_closer(scene, &p, canonical)
+}
+
+/// Where the line from the handle to the eye first meets the scene (distance from the handle),
+/// skipping the first 3 cm (the handle's own geometry).
+fn line_blocked(scene: &Scene, handle: &Point3<f64>, eye: &Point3<f64>) -> Option<f64> {
+    let d = eye - handle;
+    let len = d.norm();
+    let dir = d / len;
+    let skip = 0.03;
+    scene.first_hit(handle + dir * skip, dir, len - skip).map(|(t, _, _)| t + skip)
+}
+
+/// The view, or, when its line of sight is blocked, the same view moved along that line to
+/// 10 cm before the obstacle.
+fn clear_or_closer(scene: &Scene, handle: &Point3<f64>, mut v: ViewSpec) -> ViewSpec {
+    let eye = Point3::from(v.eye);
+    if let Some(t) = line_blocked(scene, handle, &eye) {
+        let dir = (eye - handle).normalize();
+        v.eye = (handle + dir * (t - 0.1).max(0.2)).coords.into();
+    }
+    v
+}
+
+impl ViewSpec {
+    pub fn camera(&self, size: u32) -> Camera {
+        Camera::look_at(Point3::from(self.eye), Point3::from(self.target), size, size, self.hfov)
+    }
+}
