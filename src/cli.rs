@@ -265,6 +265,29 @@ pub enum Command {
         #[arg(long, default_value = "z")]
         up: mpao::io::scene_mesh::Up,
     },
+    /// Training data for the learned scorer: per object of a split, rendered views as input
+    /// tensors (4 × S × S: RGB + depth) and its labels as a 40 × 11 × 16 target, .npy files with
+    /// a manifest.
+    ExportTraining {
+        #[arg(long)]
+        dataset: PathBuf,
+        /// Labels folder of the dataset (`label --dataset`).
+        #[arg(long)]
+        labels: PathBuf,
+        #[arg(long, default_value = "train")]
+        split: String,
+        #[arg(long, default_value_t = 4, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
+        views: usize,
+        #[arg(long, default_value_t = 224, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=4096))]
+        size: u32,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[arg(long)]
+        out: PathBuf,
+        /// Up axis of the scene files.
+        #[arg(long, default_value = "z")]
+        up: mpao::io::scene_mesh::Up,
+    },
     /// Generate a procedural dataset of kitchens and bathrooms.
     Generate {
         #[arg(long)]
@@ -610,6 +633,18 @@ pub fn run(cli: Cli) -> Result<i32> {
         }
         Command::Render { scene, object, out, size, views, seed, up } => {
             app::render::run(&app::render::Config { scene, object, out, size, views, seed, up })
+        }
+        Command::ExportTraining { dataset, labels, split, views, size, seed, out, up } => {
+            app::export_training::run(&app::export_training::Config {
+                dataset,
+                labels,
+                split,
+                views,
+                size,
+                seed,
+                out,
+                up,
+            })
         }
         Command::Prior { labels, dataset, split, out } => {
             app::prior::run(&app::prior::Config { labels, dataset, split, out })

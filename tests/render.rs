@@ -157,3 +157,70 @@ fn render_command_writes_images_depth_and_cameras() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent.json"));
 }
+
+#[test]
+fn training_export_holds_the_rendered_views_and_the_labels() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let mpao = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap();
+    let labels = dir.path().join("labels");
+    let o = mpao(&["label", "--dataset", ds.to_str().unwrap(), "--split", "test", "--out", labels.to_str().unwrap()]);
+    assert!(o.status.success());
+    let out = dir.path().join("train");
+    let args = ["export-training", "--dataset", ds.to_str().unwrap(), "--labels", labels.to_str().unwrap()];
+    let o = mpao(
+        &[
+            &args[..],
+            &["--split", "test", "--views", "2", "--size", "64", "--seed", "3", "--out", out.to_str().unwrap()],
+        ]
+        .concat(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["format"], "mpao.training");
+    let entries = m["entries"].as_array().unwrap();
+    assert_eq!(entries.len(), 4 * 2);
+    let e = entries.iter().find(|e| e["object"] == "bathroom_008_03_vanity_door" && e["view"] == 1).unwrap();
+    // The target is the labels, candidate by candidate.
+    let (shape, target) = mpao::io::npy::read_npy_f32(&out.join(e["label"].as_str().unwrap())).unwrap();
+    assert_eq!(shape, vec![40, 11, 16]);
+    let l =
+        mpao::io::labels::read_labels(&labels.join("bathroom_008/bathroom_008_03_vanity_door.labels.parquet")).unwrap();
+    assert!(l.successes > 0);
+    for c in &l.candidates {
+        assert_eq!(target[c.index.index], c.outcome.success as u8 as f32);
+    }
+    // The input is what `mpao render` writes for the same view: RGB / 255, depth / 5.
+    let views = dir.path().join("views");
+    let scene = ds.join("bathroom_008/scene.obj");
+    let object = ds.join("bathroom_008/objects/bathroom_008_03_vanity_door.json");
+    let o = mpao(&[
+        "render",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--object",
+        object.to_str().unwrap(),
+        "--views",
+        "2",
+        "--size",
+        "64",
+        "--seed",
+        "3",
+        "--out",
+        views.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let (shape, input) = mpao::io::npy::read_npy_f32(&out.join(e["input"].as_str().unwrap())).unwrap();
+    assert_eq!(shape, vec![4, 64, 64]);
+    let img = image::open(views.join("bathroom_008_03_vanity_door_view1.png")).unwrap().to_rgb8();
+    let (_, depth) = mpao::io::npy::read_npy_f32(&views.join("bathroom_008_03_vanity_door_view1.depth.npy")).unwrap();
+    let n = 64 * 64;
+    for (i, px) in img.pixels().enumerate() {
+        for c in 0..3 {
+            assert_eq!(input[c * n + i], px[c] as f32 / 255.0);
+        }
+        assert_eq!(input[3 * n + i], (depth[i] / 5.0).clamp(0.0, 1.0));
+    }
+    assert!(input[..3 * n].iter().any(|&v| v > 0.0) && input[3 * n..].iter().any(|&v| v > 0.0));
+}

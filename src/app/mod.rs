@@ -6,6 +6,7 @@ pub mod arm_configs;
 pub mod check;
 pub mod demo;
 pub mod eval;
+pub mod export_training;
 pub mod failures;
 pub mod generate;
 pub mod inspect;

@@ -1,0 +1,118 @@
+//! `mpao export-training`: per object of a split, rendered views as input tensors and the labels
+//! as a target tensor, `.npy` files with a manifest (`mpao.training` v1).
+//!
+//! Input, per view: float32 4 × S × S, channels R, G, B (0–1, the rendered image with the
+//! marker) and depth (metres / `DEPTH_SCALE`, clipped to 0–1; 0 = no surface). Target, per
+//! object: float32 (heights × arms) × rows × cols = 40 × 11 × 16, 1 = feasible, in candidate
+//! index order (channel = height · arms + arm).
+
+use super::prior::find_labels;
+use super::{SceneCache, object_progress, split_objects};
+use mpao::io::dataset::load_manifest;
+use mpao::io::labels::read_labels;
+use mpao::io::npy::write_npy_f32;
+use mpao::io::object::load_object;
+use mpao::io::scene_mesh::Up;
+use mpao::io::write_json;
+use mpao::render::{View, marker_point, render, view_spec};
+use mpao::{Error, Result};
+use serde_json::json;
+use std::path::PathBuf;
+
+/// Depth is divided by this (m) in the input tensor.
+pub const DEPTH_SCALE: f32 = 5.0;
+
+pub struct Config {
+    pub dataset: PathBuf,
+    pub labels: PathBuf,
+    pub split: String,
+    pub views: usize,
+    pub size: u32,
+    pub seed: u64,
+    pub out: PathBuf,
+    pub up: Up,
+}
+
+/// The input tensor of a view (4 × S × S, channel-first).
+pub fn input_tensor(v: &View) -> Vec<f32> {
+    let n = v.depth.len();
+    let mut t = vec![0.0f32; 4 * n];
+    for i in 0..n {
+        for c in 0..3 {
+            t[c * n + i] = v.rgb[i * 3 + c] as f32 / 255.0;
+        }
+        t[3 * n + i] = (v.depth[i] / DEPTH_SCALE).clamp(0.0, 1.0);
+    }
+    t
+}
+
+pub fn run(c: &Config) -> Result<i32> {
+    let (m, root) = load_manifest(&c.dataset)?;
+    let work = split_objects(&m, &c.split, &c.dataset)?;
+    let mut scenes = SceneCache::default();
+    let mut entries = Vec::new();
+    let mut failed = Vec::new();
+    let bar = object_progress(work.len());
+    let mut shape: Option<[u64; 3]> = None;
+    for (s, o) in &work {
+        bar.set_message(o.to_string());
+        let one = (|| -> Result<Vec<serde_json::Value>> {
+            let path = find_labels(&c.labels, &s.name, o)
+                .ok_or_else(|| Error::usage(format!("no labels of {o} in {}", c.labels.display())))?;
+            let l = read_labels(&path)?;
+            let (hs, arms) = (l.grid.heights.len() * l.arm_configs.len(), l.grid.rows as u64);
+            let sh = [hs as u64, arms, l.grid.cols as u64];
+            if *shape.get_or_insert(sh) != sh {
+                return Err(Error::invalid(&path, "grid", "labels of this split were made with different grids"));
+            }
+            let obj = load_object(&root.join(o))?;
+            let scene = scenes.get(&s.name, &root.join(&s.mesh), c.up)?;
+            let target: Vec<f32> = l.candidates.iter().map(|c| c.outcome.success as u8 as f32).collect();
+            let label_rel = format!("labels/{}.npy", obj.id);
+            write_npy_f32(&c.out.join(&label_rel), &sh, &target)?;
+            let mut out = Vec::new();
+            for k in 0..c.views {
+                let spec = view_spec(scene, &obj, k, c.seed);
+                let v = render(scene, &spec.camera(c.size), &marker_point(&obj));
+                let rel = format!("inputs/{}_view{k}.npy", obj.id);
+                write_npy_f32(&c.out.join(&rel), &[4, c.size as u64, c.size as u64], &input_tensor(&v))?;
+                out.push(json!({
+                    "object": obj.id, "scene": s.name, "split": s.split, "articulation": obj.articulation.name(),
+                    "family": obj.articulation.family(), "view": k, "input": rel, "label": label_rel,
+                    "positives": l.successes, "marker_px": v.marker.map(|(u, v)| [u, v]),
+                }));
+            }
+            Ok(out)
+        })();
+        match one {
+            Ok(e) => entries.extend(e),
+            Err(e) => {
+                bar.println(format!("error: {o}: {e}"));
+                failed.push(json!({"object": o, "error": e.to_string()}));
+            }
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let [a, r, cc] = shape.unwrap_or([0, 0, 0]);
+    write_json(
+        &c.out.join("manifest.json"),
+        &json!({
+            "format": "mpao.training", "version": 1,
+            "dataset": c.dataset.display().to_string(), "labels": c.labels.display().to_string(),
+            "split": c.split, "views": c.views, "size": c.size, "seed": c.seed,
+            "input": {"shape": [4, c.size, c.size], "dtype": "float32", "channels": ["r", "g", "b", "depth"],
+                      "normalisation": format!("rgb / 255; depth_m / {DEPTH_SCALE} clipped to [0, 1], 0 = no surface")},
+            "label": {"shape": [a, r, cc], "dtype": "float32", "meaning": "1 = feasible candidate; channel = height * arms + arm"},
+            "entries": entries, "failed": failed,
+        }),
+    )?;
+    println!(
+        "{} inputs of {} objects -> {} ({} failed)",
+        entries.len(),
+        work.len() - failed.len(),
+        c.out.display(),
+        failed.len()
+    );
+    Ok(if failed.is_empty() { 0 } else { 1 })
+}
