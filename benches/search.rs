@@ -102,7 +102,7 @@ fn main() {
             let t = Instant::now();
             let stat = scene.without_part(&obj).unwrap();
             let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::dense()).unwrap();
-            let input = ScoreInput { obj: &obj, scene: &stat, grid: &grid, arm_configs: &arms, labels: None };
+            let input = ScoreInput { obj: &obj, scene: &scene, grid: &grid, arm_configs: &arms, labels: None };
             let scores = scorer.score(&input).unwrap();
             let r = search(&c, &scores, 7040);
             let secs = t.elapsed().as_secs_f64();

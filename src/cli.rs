@@ -186,12 +186,15 @@ pub enum Command {
         scene: PathBuf,
         #[arg(long)]
         object: PathBuf,
-        /// random[:SEED], prior:FILE, labels.
+        /// random[:SEED], prior:FILE, labels, learned:MODEL.onnx.
         #[arg(long)]
         scorer: String,
         /// The object's labels file (input of the labels scorer).
         #[arg(long)]
         labels: Option<PathBuf>,
+        /// Also write the exact input tensor an image scorer (learned) is given, as .npy.
+        #[arg(long)]
+        save_input: Option<PathBuf>,
         #[arg(long)]
         out: PathBuf,
         #[command(flatten)]
@@ -203,7 +206,7 @@ pub enum Command {
         scene: PathBuf,
         #[arg(long)]
         object: PathBuf,
-        /// random[:SEED], prior:FILE, labels, ik-init[:SEED].
+        /// random[:SEED], prior:FILE, labels, ik-init[:SEED], learned:MODEL.onnx.
         #[arg(long)]
         scorer: String,
         #[command(flatten)]
@@ -230,7 +233,8 @@ pub enum Command {
         /// Labels folder of the dataset (`label --dataset`).
         #[arg(long)]
         labels: PathBuf,
-        /// Scorers to compare (repeatable): random[:SEED], prior:FILE, labels, ik-init[:SEED].
+        /// Scorers to compare (repeatable): random[:SEED], prior:FILE, labels, ik-init[:SEED],
+        /// learned:MODEL.onnx.
         #[arg(long, required = true)]
         scorer: Vec<String>,
         /// Really search (decode every try, timed) and check that the search agrees with the
@@ -649,14 +653,17 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Prior { labels, dataset, split, out } => {
             app::prior::run(&app::prior::Config { labels, dataset, split, out })
         }
-        Command::Score { scene, object, scorer, labels, out, decode } => app::score::run(&app::score::Config {
-            scene,
-            object,
-            scorer: app::search::ScorerSpec::parse(&scorer)?,
-            labels,
-            out,
-            decode: decode.config()?,
-        }),
+        Command::Score { scene, object, scorer, labels, save_input, out, decode } => {
+            app::score::run(&app::score::Config {
+                scene,
+                object,
+                scorer: app::search::ScorerSpec::parse(&scorer)?,
+                labels,
+                save_input,
+                out,
+                decode: decode.config()?,
+            })
+        }
         Command::Search { scene, object, scorer, budget, labels, out, recording, decode } => {
             let decode = decode.config()?;
             app::search::run(&app::search::Config {

@@ -19,6 +19,9 @@ use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+/// Depth is divided by this (m) in model input tensors.
+pub const DEPTH_SCALE: f32 = 5.0;
+
 /// Rays stop here (m).
 pub const MAX_DEPTH: f64 = 20.0;
 /// Colour of surfaces without vertex colours.
@@ -222,4 +225,18 @@ impl ViewSpec {
     pub fn camera(&self, size: u32) -> Camera {
         Camera::look_at(Point3::from(self.eye), Point3::from(self.target), size, size, self.hfov)
     }
+}
+
+/// A view as a model's input tensor, 4 × H × W channel-first float32: R, G, B (0–1) and depth
+/// (metres / `DEPTH_SCALE`, clipped to 0–1; 0 = no surface).
+pub fn input_tensor(v: &View) -> Vec<f32> {
+    let n = v.depth.len();
+    let mut t = vec![0.0f32; 4 * n];
+    for i in 0..n {
+        for c in 0..3 {
+            t[c * n + i] = v.rgb[i * 3 + c] as f32 / 255.0;
+        }
+        t[3 * n + i] = (v.depth[i] / DEPTH_SCALE).clamp(0.0, 1.0);
+    }
+    t
 }

@@ -75,7 +75,7 @@ pub fn run(c: &Config) -> Result<i32> {
                     ScorerSpec::Grid(scorer) if !c.decode_mode => {
                         let input = ScoreInput {
                             obj: &obj,
-                            scene: &stat,
+                            scene,
                             grid: &d.grid,
                             arm_configs: &d.arms,
                             labels: Some(&outcomes),
@@ -85,7 +85,7 @@ pub fn run(c: &Config) -> Result<i32> {
                         base(t, t.unwrap_or(c.budget.max_tries.min(n)), None, None)
                     }
                     _ => {
-                        let run = run_search(spec, &checker, &stat, Some(&outcomes), c.budget)?;
+                        let run = run_search(spec, &checker, scene, Some(&outcomes), c.budget)?;
                         let r = &run.result;
                         if let Some(scores) = &run.scores {
                             // The search and the labels must agree: every try's outcome is its

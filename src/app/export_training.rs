@@ -14,13 +14,10 @@ use mpao::io::npy::write_npy_f32;
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::Up;
 use mpao::io::write_json;
-use mpao::render::{View, marker_point, render, view_spec};
+use mpao::render::{DEPTH_SCALE, input_tensor, marker_point, render, view_spec};
 use mpao::{Error, Result};
 use serde_json::json;
 use std::path::PathBuf;
-
-/// Depth is divided by this (m) in the input tensor.
-pub const DEPTH_SCALE: f32 = 5.0;
 
 pub struct Config {
     pub dataset: PathBuf,
@@ -31,19 +28,6 @@ pub struct Config {
     pub seed: u64,
     pub out: PathBuf,
     pub up: Up,
-}
-
-/// The input tensor of a view (4 × S × S, channel-first).
-pub fn input_tensor(v: &View) -> Vec<f32> {
-    let n = v.depth.len();
-    let mut t = vec![0.0f32; 4 * n];
-    for i in 0..n {
-        for c in 0..3 {
-            t[c * n + i] = v.rgb[i * 3 + c] as f32 / 255.0;
-        }
-        t[3 * n + i] = (v.depth[i] / DEPTH_SCALE).clamp(0.0, 1.0);
-    }
-    t
 }
 
 pub fn run(c: &Config) -> Result<i32> {

@@ -4,6 +4,7 @@
 use super::search::{ScorerSpec, input, read_matching_labels};
 use super::{Decode, prepare};
 use mpao::feasibility::Outcome;
+use mpao::io::npy::write_npy_f32;
 use mpao::io::write_json;
 use mpao::search::order;
 use mpao::{Error, Result};
@@ -15,6 +16,8 @@ pub struct Config {
     pub object: PathBuf,
     pub scorer: ScorerSpec,
     pub labels: Option<PathBuf>,
+    /// Also write the exact image tensor an image scorer is given (.npy).
+    pub save_input: Option<PathBuf>,
     pub out: PathBuf,
     pub decode: Decode,
 }
@@ -26,12 +29,20 @@ pub fn run(c: &Config) -> Result<i32> {
             "ik-init does not score Θ: it makes its own candidates by IK (see them with `mpao search --scorer ik-init`)",
         ));
     };
-    let (obj, _, stat) = prepare(&c.scene, &c.object, d.up)?;
+    let (obj, scene, stat) = prepare(&c.scene, &c.object, d.up)?;
     let labels = c.labels.as_deref().map(|p| read_matching_labels(p, d, &obj.id)).transpose()?;
     let outcomes: Option<Vec<Outcome>> = labels.map(|l| l.candidates.into_iter().map(|c| c.outcome).collect());
     let robots = d.robots()?;
     let checker = d.checker(&obj, &stat, &robots)?;
-    let scores = scorer.score(&input(&checker, &stat, outcomes.as_deref()))?;
+    let inp = input(&checker, &scene, outcomes.as_deref());
+    let scores = scorer.score(&inp)?;
+    if let Some(p) = &c.save_input {
+        let (shape, x) = scorer
+            .image_input(&inp)
+            .ok_or_else(|| Error::usage(format!("--save-input: {} takes no image", scorer.name())))?;
+        write_npy_f32(p, &shape, &x)?;
+        println!("input tensor {shape:?} -> {}", p.display());
+    }
     let first: Vec<usize> = order(&scores).into_iter().take(5).collect();
     write_json(
         &c.out,

@@ -12,6 +12,7 @@ use mpao::labels::LabelFile;
 use mpao::record::{Inspection, SearchTrace, Tab, write_recording};
 use mpao::scene::Scene;
 use mpao::search::ik_init::{IkInitOptions, search_ik_init};
+use mpao::search::learned::LearnedScorer;
 use mpao::search::prior::PriorScorer;
 use mpao::search::{LabelsScorer, RandomScorer, ScoreInput, Scorer, SearchResult, search};
 use mpao::{Error, Result};
@@ -20,7 +21,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// A scorer as named on the command line: `random[:SEED]`, `prior:FILE`, `labels`,
-/// `ik-init[:SEED]`.
+/// `ik-init[:SEED]`, `learned:MODEL.onnx`.
 pub enum ScorerSpec {
     /// Ranks the candidates of Θ.
     Grid(Box<dyn Scorer>),
@@ -52,9 +53,17 @@ impl ScorerSpec {
                 ScorerSpec::Grid(Box::new(PriorScorer { prior, file: file.to_string() }))
             }
             "ik-init" => ScorerSpec::IkInit { seed: seed("the ik-init")? },
+            "learned" => {
+                let file = arg
+                    .filter(|a| !a.is_empty())
+                    .ok_or_else(|| Error::usage(format!("--scorer {s}: give the model, learned:MODEL.onnx")))?;
+                let bytes = std::fs::read(file).map_err(|e| Error::io(file, e))?;
+                let m = LearnedScorer::from_bytes(&bytes, file).map_err(|e| Error::invalid(file, "onnx model", e))?;
+                ScorerSpec::Grid(Box::new(m))
+            }
             _ => {
                 return Err(Error::usage(format!(
-                    "--scorer {s}: unknown scorer (random[:SEED], prior:FILE, labels, ik-init[:SEED])"
+                    "--scorer {s}: unknown scorer (random[:SEED], prior:FILE, labels, ik-init[:SEED], learned:MODEL.onnx)"
                 )));
             }
         })
@@ -88,16 +97,17 @@ pub struct Budget {
     pub ik_attempts: usize,
 }
 
+/// `scene`: the full scene (closed part in place), what image scorers look at.
 pub fn run_search(
     spec: &ScorerSpec,
     checker: &Checker,
-    stat: &Scene,
+    scene: &Scene,
     labels: Option<&[Outcome]>,
     budget: Budget,
 ) -> Result<SearchRun> {
     match spec {
         ScorerSpec::Grid(s) => {
-            let scores = s.score(&input(checker, stat, labels))?;
+            let scores = s.score(&input(checker, scene, labels))?;
             Ok(SearchRun { result: search(checker, &scores, budget.max_tries), scores: Some(scores) })
         }
         ScorerSpec::IkInit { seed } => {
@@ -107,8 +117,8 @@ pub fn run_search(
     }
 }
 
-pub fn input<'a>(checker: &'a Checker, stat: &'a Scene, labels: Option<&'a [Outcome]>) -> ScoreInput<'a> {
-    ScoreInput { obj: checker.obj, scene: stat, grid: checker.grid, arm_configs: checker.arms, labels }
+pub fn input<'a>(checker: &'a Checker, scene: &'a Scene, labels: Option<&'a [Outcome]>) -> ScoreInput<'a> {
+    ScoreInput { obj: checker.obj, scene, grid: checker.grid, arm_configs: checker.arms, labels }
 }
 
 /// Reads labels for one object and checks that they were made with this grid and these arm
@@ -157,7 +167,7 @@ pub fn run(c: &Config) -> Result<i32> {
     let outcomes: Option<Vec<Outcome>> = labels.map(|l| l.candidates.into_iter().map(|c| c.outcome).collect());
     let robots = d.robots()?;
     let checker = d.checker(&obj, &stat, &robots)?;
-    let run = run_search(&c.scorer, &checker, &stat, outcomes.as_deref(), c.budget)?;
+    let run = run_search(&c.scorer, &checker, &scene, outcomes.as_deref(), c.budget)?;
     let r = &run.result;
     let name = c.scorer.name();
     match r.found {

@@ -9,6 +9,7 @@
 
 pub mod eval;
 pub mod ik_init;
+pub mod learned;
 pub mod prior;
 
 use crate::candidates::GridSpec;
@@ -27,7 +28,8 @@ use std::time::Instant;
 /// What a scorer may look at for one object.
 pub struct ScoreInput<'a> {
     pub obj: &'a ArticulatedObject,
-    /// The static scene (without the part), for scorers that look at the object in its scene.
+    /// The scene as a camera sees it (closed part in place), for scorers that look at the
+    /// object in its scene.
     pub scene: &'a Scene,
     pub grid: &'a GridSpec,
     pub arm_configs: &'a [Vec<f64>],
@@ -42,6 +44,11 @@ pub trait Scorer: Sync {
     /// What the scores of this object were made from (recorded in score files).
     fn inputs(&self, obj: &ArticulatedObject) -> serde_json::Value;
     fn score(&self, input: &ScoreInput) -> Result<Vec<f64>>;
+    /// The exact image tensor (shape, values) the scorer is given, for scorers that take one
+    /// (`score --save-input`).
+    fn image_input(&self, _input: &ScoreInput) -> Option<(Vec<u64>, Vec<f32>)> {
+        None
+    }
 }
 
 /// A seeded random order. Each object gets its own permutation, drawn from a generator seeded

@@ -1,0 +1,102 @@
+//! The learned scorer (`learned:MODEL.onnx`): an ONNX model run by tract on the CPU. It takes
+//! view 0 of the object (`render::view_spec`, the closed part in place, the paper's marker on
+//! the handle) as a 1 × 4 × S × S float32 tensor (`render::input_tensor`: RGB 0–1, depth / 5 m)
+//! and returns 7040 logits — shape 1 × 7040 or 1 × 40 × 11 × 16, in candidate index order —
+//! which are the scores. S is read from the model's input.
+
+use super::{ScoreInput, Scorer};
+use crate::error::{Error, Result};
+use crate::object::ArticulatedObject;
+use crate::render::{input_tensor, marker_point, render, view_spec};
+use tract_onnx::prelude::*;
+use tract_onnx::tract_hir::infer::Factoid;
+
+type Plan = std::sync::Arc<TypedRunnableModel>;
+
+pub struct LearnedScorer {
+    /// The model file, for names and error messages.
+    pub file: String,
+    /// Side of the square input image (pixels).
+    pub size: u32,
+    plan: Plan,
+}
+
+impl std::fmt::Debug for LearnedScorer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LearnedScorer").field("file", &self.file).field("size", &self.size).finish()
+    }
+}
+
+impl LearnedScorer {
+    /// Loads a model from its bytes; `Err` says what is wrong with it (not ONNX, an input that is
+    /// not 1 × 4 × S × S float32, an output without 7040 values, an operator tract lacks).
+    pub fn from_bytes(bytes: &[u8], file: &str) -> std::result::Result<LearnedScorer, String> {
+        let model = tract_onnx::onnx()
+            .model_for_read(&mut &bytes[..])
+            .map_err(|e| format!("not a readable ONNX model: {e}"))?;
+        if model.inputs.len() != 1 || model.outputs.len() != 1 {
+            return Err(format!(
+                "expected 1 input and 1 output, the model has {} and {}",
+                model.inputs.len(),
+                model.outputs.len()
+            ));
+        }
+        let fact = model.input_fact(0).map_err(|e| e.to_string())?;
+        let dims: Option<Vec<i64>> =
+            fact.shape.concretize().and_then(|d| d.iter().map(|x| x.to_i64().ok()).collect::<Option<Vec<i64>>>());
+        let size = match dims.as_deref() {
+            Some([1 | -1, 4, h, w]) if h == w && *h > 0 => *h as u32,
+            Some(d) => return Err(format!("input shape {d:?}: expected [1, 4, S, S] (RGB + depth, square)")),
+            None => return Err("the model's input has no fixed shape: expected [1, 4, S, S]".into()),
+        };
+        let s = size as usize;
+        let plan = model
+            .with_input_fact(0, f32::fact([1, 4, s, s]).into())
+            .and_then(|m| m.into_optimized())
+            .and_then(|m| m.into_runnable())
+            .map_err(|e| format!("tract cannot run it: {e}"))?;
+        let out = plan.model().output_fact(0).map_err(|e| e.to_string())?;
+        let n: Option<usize> = out.shape.as_concrete().map(|d| d.iter().product());
+        if n != Some(7040) {
+            return Err(format!("output shape {:?}: expected 7040 values (1 × 40 × 11 × 16)", out.shape));
+        }
+        Ok(LearnedScorer { file: file.to_string(), size, plan })
+    }
+
+    /// The input the model is given for an object in its scene (view 0).
+    pub fn input(&self, input: &ScoreInput) -> Vec<f32> {
+        let cam = view_spec(input.scene, input.obj, 0, 0).camera(self.size);
+        input_tensor(&render(input.scene, &cam, &marker_point(input.obj)))
+    }
+
+    /// The model's 7040 outputs for an input tensor (1 × 4 × S × S values).
+    pub fn run(&self, x: &[f32]) -> Result<Vec<f32>> {
+        let s = self.size as usize;
+        let failed = |e: TractError| Error::usage(format!("model {}: {e}", self.file));
+        let t = Tensor::from_shape(&[1, 4, s, s], x).map_err(failed)?;
+        let out = self.plan.run(tvec![t.into()]).map_err(failed)?;
+        let v = out[0].to_plain_array_view::<f32>().map_err(failed)?;
+        Ok(v.iter().copied().collect())
+    }
+}
+
+impl Scorer for LearnedScorer {
+    fn name(&self) -> String {
+        format!("learned:{}", self.file)
+    }
+    fn inputs(&self, obj: &ArticulatedObject) -> serde_json::Value {
+        serde_json::json!({"model": self.file, "view": 0, "size": self.size, "object": obj.id,
+                           "input": "render view 0: rgb / 255, depth_m / 5 clipped to [0, 1]"})
+    }
+    fn score(&self, input: &ScoreInput) -> Result<Vec<f64>> {
+        let n = input.grid.count(input.arm_configs.len());
+        if n != 7040 {
+            return Err(Error::usage(format!("model {} scores 7040 candidates, the grid has {n}", self.file)));
+        }
+        Ok(self.run(&self.input(input))?.into_iter().map(f64::from).collect())
+    }
+    fn image_input(&self, input: &ScoreInput) -> Option<(Vec<u64>, Vec<f32>)> {
+        let s = self.size as u64;
+        Some((vec![1, 4, s, s], self.input(input)))
+    }
+}

@@ -1,0 +1,133 @@
+//! The learned scorer against onnxruntime: a small random ONNX model (made by the oracle script
+//! with the `onnx` package) scores rendered inputs in tract exactly as onnxruntime does; bad
+//! models are refused with clear errors. numpy, onnx and onnxruntime are installed by the test
+//! into its own venv under the target directory.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const PACKAGES: [&str; 3] = ["numpy==2.3.5", "onnx==1.19.1", "onnxruntime==1.23.2"];
+
+fn python() -> PathBuf {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _g = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("onnx-oracle-venv");
+    let py = venv.join("bin/python");
+    let ok = |py: &Path| {
+        Command::new(py).args(["-c", "import numpy, onnx, onnxruntime"]).output().is_ok_and(|o| o.status.success())
+    };
+    if ok(&py) {
+        return py;
+    }
+    let _ = std::fs::remove_dir_all(&venv);
+    assert!(Command::new("python3").args(["-m", "venv"]).arg(&venv).status().unwrap().success(), "python3 -m venv");
+    let st = Command::new(venv.join("bin/pip")).args(["install", "-q"]).args(PACKAGES).status().unwrap();
+    assert!(st.success() && ok(&py), "pip install {PACKAGES:?} failed");
+    py
+}
+
+fn oracle(args: &[&str]) -> Output {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracles/onnx_scorer.py");
+    let o = Command::new(python()).arg(script).args(args).output().unwrap();
+    assert!(o.status.success(), "oracle {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
+fn mpao(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap()
+}
+
+fn object(name: &str) -> (String, String) {
+    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let scene = name.split('_').take(2).collect::<Vec<_>>().join("_"); // kitchen_000_02_drawer -> kitchen_000
+    (
+        ds.join(&scene).join("scene.obj").to_str().unwrap().to_string(),
+        ds.join(&scene).join("objects").join(format!("{name}.json")).to_str().unwrap().to_string(),
+    )
+}
+
+#[test]
+fn tract_scores_equal_onnxruntime_on_rendered_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("scorer.onnx");
+    oracle(&["make", model.to_str().unwrap(), "64"]);
+    let scorer = format!("learned:{}", model.display());
+    for name in ["kitchen_000_02_drawer", "bathroom_002_02_vanity_door", "bathroom_002_00_toilet_lid"] {
+        let (scene, obj) = object(name);
+        let (inp, out) = (dir.path().join(format!("{name}.npy")), dir.path().join(format!("{name}.json")));
+        let args = ["score", "--scene", &scene, "--object", &obj, "--scorer", &scorer];
+        let o = mpao(&[&args[..], &["--save-input", inp.to_str().unwrap(), "--out", out.to_str().unwrap()]].concat());
+        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let (shape, x) = mpao::io::npy::read_npy_f32(&inp).unwrap();
+        assert_eq!(shape, vec![1, 4, 64, 64]);
+        assert!(x.iter().any(|&v| v > 0.0), "{name}: the input is an image");
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        let ours: Vec<f64> = v["scores"].as_array().unwrap().iter().map(|s| s.as_f64().unwrap()).collect();
+        let theirs: Vec<f64> =
+            String::from_utf8(oracle(&["run", model.to_str().unwrap(), inp.to_str().unwrap()]).stdout)
+                .unwrap()
+                .lines()
+                .map(|l| l.parse().unwrap())
+                .collect();
+        assert_eq!((ours.len(), theirs.len()), (7040, 7040));
+        let worst = ours.iter().zip(&theirs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(worst <= 1e-4, "{name}: tract and onnxruntime differ by {worst}");
+        assert!(theirs.iter().any(|v| v.abs() > 0.01), "{name}: the outputs are not all zero");
+    }
+    // The scorer drives a search like any other.
+    let (scene, obj) = object("kitchen_000_02_drawer");
+    let o = mpao(&["search", "--scene", &scene, "--object", &obj, "--scorer", &scorer]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("found a feasible plan"));
+}
+
+#[test]
+fn malformed_and_wrong_shape_models_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, obj) = object("kitchen_000_02_drawer");
+    let out = dir.path().join("s.json");
+    let score = |model: &Path| {
+        mpao(&[
+            "score",
+            "--scene",
+            &scene,
+            "--object",
+            &obj,
+            "--scorer",
+            &format!("learned:{}", model.display()),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let err = |o: &Output| String::from_utf8_lossy(&o.stderr).into_owned();
+    let garbage = dir.path().join("garbage.onnx");
+    std::fs::write(&garbage, b"this is not a protobuf").unwrap();
+    let o = score(&garbage);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err(&o).contains("garbage.onnx") && err(&o).contains("not a readable ONNX model"), "{}", err(&o));
+    let o = score(&dir.path().join("missing.onnx"));
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err(&o).contains("missing.onnx"), "{}", err(&o));
+    let bad = dir.path().join("three_channels.onnx");
+    oracle(&["make", bad.to_str().unwrap(), "64", "--bad-input"]);
+    let o = score(&bad);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err(&o).contains("three_channels.onnx") && err(&o).contains("expected [1, 4, S, S]"), "{}", err(&o));
+    assert!(!err(&o).contains("panicked"));
+    // Scorers without an image have no input to save.
+    let o = mpao(&[
+        "score",
+        "--scene",
+        &scene,
+        "--object",
+        &obj,
+        "--scorer",
+        "random",
+        "--save-input",
+        "x.npy",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err(&o).contains("takes no image"));
+}
