@@ -6,6 +6,8 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::Instant;
 
+mod common;
+
 fn main() {
     let quick = !std::env::args().any(|a| a == "--bench"); // `cargo bench` passes --bench; `cargo test` runs it small
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
@@ -21,25 +23,7 @@ fn main() {
         let (mut mesh, _) =
             mpao::io::scene_mesh::load_scene_mesh(&ds.join(&s.mesh), mpao::io::scene_mesh::Up::Z).unwrap();
         let n: u32 = if quick { 50 } else { 707 };
-        let (lo, hi) = mesh.bounds().unwrap();
-        let base = mesh.positions.len() as u32;
-        for i in 0..=n {
-            for j in 0..=n {
-                let x = lo[0] + (hi[0] - lo[0]) * i as f32 / n as f32;
-                let y = lo[1] + (hi[1] - lo[1]) * j as f32 / n as f32;
-                mesh.positions.push([x, y, -0.001]);
-                if let Some(c) = mesh.vertex_colors.as_mut() {
-                    c.push([140, 115, 90]);
-                }
-            }
-        }
-        for i in 0..n {
-            for j in 0..n {
-                let a = base + i * (n + 1) + j;
-                mesh.triangles.push([a, a + n + 2, a + 1]);
-                mesh.triangles.push([a, a + n + 1, a + n + 2]);
-            }
-        }
+        common::add_tessellated_floor(&mut mesh, n);
         let (obj, mtl) = mpao::io::dataset::obj_text(&mesh, &format!("{name}.mtl"));
         std::fs::write(data.join(format!("{name}.mtl")), mtl).unwrap();
         std::fs::write(&obj_path, obj).unwrap();

@@ -9,31 +9,15 @@ use mpao::render::{marker_point, render, view_spec};
 use std::path::Path;
 use std::time::Instant;
 
+mod common;
+
 fn main() {
     let quick = !std::env::args().any(|a| a == "--bench"); // `cargo test` runs it small
     let (m, ds) = load_manifest(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset")).unwrap();
     let s = &m.scenes[0];
     let (mut mesh, _) = load_scene_mesh(&ds.join(&s.mesh), Up::Z).unwrap();
     let n: u32 = if quick { 50 } else { 707 };
-    let (lo, hi) = mesh.bounds().unwrap();
-    let base = mesh.positions.len() as u32;
-    for i in 0..=n {
-        for j in 0..=n {
-            let x = lo[0] + (hi[0] - lo[0]) * i as f32 / n as f32;
-            let y = lo[1] + (hi[1] - lo[1]) * j as f32 / n as f32;
-            mesh.positions.push([x, y, -0.001]);
-            if let Some(c) = mesh.vertex_colors.as_mut() {
-                c.push([140, 115, 90]);
-            }
-        }
-    }
-    for i in 0..n {
-        for j in 0..n {
-            let a = base + i * (n + 1) + j;
-            mesh.triangles.push([a, a + n + 2, a + 1]);
-            mesh.triangles.push([a, a + n + 1, a + n + 2]);
-        }
-    }
+    common::add_tessellated_floor(&mut mesh, n);
     let tris = mesh.triangles.len();
     let scene = mpao::scene::Scene::new(mesh).unwrap();
     let mut times = Vec::new();

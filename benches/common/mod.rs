@@ -1,0 +1,27 @@
+//! What several benchmarks share.
+
+use mpao::geometry::TriMesh;
+
+/// Adds a floor of `n` × `n` quads (2 n² triangles) just under the mesh's bounding box: the way
+/// the benchmarks make a scene of about a million triangles from an embedded kitchen.
+pub fn add_tessellated_floor(mesh: &mut TriMesh, n: u32) {
+    let (lo, hi) = mesh.bounds().unwrap();
+    let base = mesh.positions.len() as u32;
+    for i in 0..=n {
+        for j in 0..=n {
+            let x = lo[0] + (hi[0] - lo[0]) * i as f32 / n as f32;
+            let y = lo[1] + (hi[1] - lo[1]) * j as f32 / n as f32;
+            mesh.positions.push([x, y, -0.001]);
+            if let Some(c) = mesh.vertex_colors.as_mut() {
+                c.push([140, 115, 90]);
+            }
+        }
+    }
+    for i in 0..n {
+        for j in 0..n {
+            let a = base + i * (n + 1) + j;
+            mesh.triangles.push([a, a + n + 2, a + 1]);
+            mesh.triangles.push([a, a + n + 1, a + n + 2]);
+        }
+    }
+}
