@@ -298,6 +298,7 @@ fn search_and_eval_recordings_play_back_and_pass_verify() {
     assert!(has("/search/log", "TextLog:text") && has("/plots/search/score", "Scalars:scalars"));
     assert!(has("/heatmaps/scorer", "DepthImage:buffer") && has("/heatmaps/success", "DepthImage:buffer"));
     assert!(has("/world/robot/panda_hand", "Transform3D:translation"), "the plan found animates");
+    assert!(ents.keys().any(|k| k.contains("__properties")), "the recording has a name: {:?}", ents.keys());
 
     // The evaluation's curves: one series per scorer and type, 7040 tries long.
     let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");

@@ -79,6 +79,9 @@ fn open(
         .with_blueprint(bp)
         .save(tmp)?;
     rec.set_log_time_enabled(false);
+    // The name the viewer lists the recording under (the automatic properties stay off: their
+    // start time would make recordings differ run to run).
+    rec.send_recording_name(id)?;
     Ok(rec)
 }
 
