@@ -135,6 +135,9 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
     assert!(has("/world/waypoints", "Arrows3D:vectors") && has("/world/object/handle", "Points3D:positions"));
     assert!(has("/world/base_grid/selected", "Boxes3D:half_sizes") && has("/world/contacts", "Points3D:positions"));
     assert!(has("/report", "TextDocument:text") && has("/plots/deviation/translation", "Scalars:scalars"));
+    // The rendered view (what an image scorer sees): a camera in the scene with its image.
+    assert!(has("/world/camera", "Pinhole:image_from_camera") && has("/world/camera", "Transform3D:translation"));
+    assert!(has("/world/camera/rgb", "Image:buffer") && has("/view/depth", "DepthImage:buffer"));
     for link in ["panda_link1", "panda_link4", "panda_hand", "panda_leftfinger"] {
         let path = format!("/world/robot/{link}");
         assert!(has(&path, "Capsules3D:radii") && has(&path, "Transform3D:translation"), "{path}");

@@ -35,6 +35,8 @@ pub struct Inspected<'a> {
     pub checks: Vec<Check>,
     pub labels: Vec<Outcome>,
     pub plans: Vec<Plan>,
+    /// View 0 of the object (what the learned scorer sees).
+    pub view: mpao::render::View,
 }
 
 /// Where one plan goes in a recording: tab name (None: no tabs), entity prefix, title.
@@ -72,6 +74,7 @@ impl Inspected<'_> {
                 tiles,
                 path_tolerance: (d.opts.path_translation, d.opts.path_rotation),
                 search: None,
+                view: Some(&self.view),
             },
         }
     }
@@ -94,8 +97,13 @@ pub fn inspect_object<'a>(
     let plans = pick(&labels).into_iter().map(|i| checker.decode_full(i)).collect();
     let art = checker.art.clone();
     drop(checker);
-    Ok(Inspected { obj, scene, art, checks, labels, plans })
+    let cam = mpao::render::view_spec(scene, &obj, 0, 0).camera(VIEW_SIZE);
+    let view = mpao::render::render(scene, &cam, &mpao::render::marker_point(&obj));
+    Ok(Inspected { obj, scene, art, checks, labels, plans, view })
 }
+
+/// Side of the rendered view shown in recordings (pixels): the default of `mpao render`.
+const VIEW_SIZE: u32 = 224;
 
 /// The first feasible candidate, else the failure that got furthest.
 pub fn best_candidate(labels: &[Outcome]) -> usize {

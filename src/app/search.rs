@@ -208,6 +208,11 @@ pub fn run(c: &Config) -> Result<i32> {
     }
     if let Some(out) = &c.recording {
         let checks = mpao::quality::check_object(&obj, &scene, &stat);
+        let view = mpao::render::render(
+            &scene,
+            &mpao::render::view_spec(&scene, &obj, 0, 0).camera(224),
+            &mpao::render::marker_point(&obj),
+        );
         let empty: Vec<Outcome> = Vec::new();
         let trace = SearchTrace {
             scorer: name.clone(),
@@ -231,6 +236,7 @@ pub fn run(c: &Config) -> Result<i32> {
             tiles,
             path_tolerance: (d.opts.path_translation, d.opts.path_rotation),
             search: Some(trace),
+            view: Some(&view),
         };
         let tab = Tab { name: None, prefix: String::new(), inspection };
         let size = write_recording(out, &format!("{}-search", obj.id), &[tab])?;

@@ -33,6 +33,8 @@ pub struct Inspection<'a> {
     pub path_tolerance: (f64, f64),
     /// A search to play back on the `try` timeline (`mpao search`); `labels` may then be empty.
     pub search: Option<SearchTrace<'a>>,
+    /// The rendered view of the object (what an image scorer sees), shown as a camera in 3D.
+    pub view: Option<&'a crate::render::View>,
 }
 
 /// What a search tried, for playback.
@@ -206,6 +208,9 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
         }
     }
 
+    if let Some(v) = ins.view {
+        log_view(rec, prefix, v)?;
+    }
     log_heatmaps(rec, prefix, ins)?;
     if let Some(sr) = &ins.search {
         log_search(rec, prefix, ins, sr)?;
@@ -482,6 +487,34 @@ fn log_plan(
             )?;
         }
     }
+    Ok(())
+}
+
+/// The view as a camera in the scene: its pose, a pinhole (x right, y down, z forward) and the
+/// RGB image with the marker; the depth image (metres) beside it under `view/depth`.
+fn log_view(rec: &RecordingStream, prefix: &str, v: &crate::render::View) -> RecResult<()> {
+    let e = |s: &str| format!("{prefix}{s}");
+    let c = &v.camera;
+    rec.log_static(e("world/camera"), &transform(&c.pose))?;
+    rec.log_static(
+        e("world/camera"),
+        &rerun::Pinhole::from_focal_length_and_resolution(
+            [c.fx as f32, c.fy as f32],
+            [c.width as f32, c.height as f32],
+        )
+        .with_principal_point([c.cx as f32, c.cy as f32])
+        .with_camera_xyz(rerun::components::ViewCoordinates::RDF)
+        .with_image_plane_distance(0.3),
+    )?;
+    rec.log_static(e("world/camera/rgb"), &rerun::Image::from_rgb24(v.rgb.clone(), [c.width, c.height]))?;
+    let bytes: Vec<u8> = v.depth.iter().flat_map(|d| d.to_le_bytes()).collect();
+    // The depth image stays out of the 3D view (under the pinhole it would be drawn as a
+    // point cloud over the scene it was rendered from).
+    rec.log_static(
+        e("view/depth"),
+        &rerun::DepthImage::from_data_type_and_bytes(bytes, [c.width, c.height], rerun::ChannelDatatype::F32)
+            .with_meter(1.0),
+    )?;
     Ok(())
 }
 
