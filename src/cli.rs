@@ -258,7 +258,7 @@ pub enum Command {
         #[arg(long)]
         out: PathBuf,
         /// Image width and height (pixels).
-        #[arg(long, default_value_t = 224, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=4096))]
+        #[arg(long, default_value_t = mpao::render::DEFAULT_SIZE, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=4096))]
         size: u32,
         /// Views: the first straight in front of the handle, the others jittered (seeded).
         #[arg(long, default_value_t = 1, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
@@ -282,7 +282,7 @@ pub enum Command {
         split: String,
         #[arg(long, default_value_t = 4, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
         views: usize,
-        #[arg(long, default_value_t = 224, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=4096))]
+        #[arg(long, default_value_t = mpao::render::DEFAULT_SIZE, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=4096))]
         size: u32,
         #[arg(long, default_value_t = 0)]
         seed: u64,

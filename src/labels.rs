@@ -48,6 +48,13 @@ pub struct LabelFile {
     pub candidates: Vec<CandidateLabel>,
 }
 
+impl LabelFile {
+    /// The outcomes of all candidates, in index order.
+    pub fn into_outcomes(self) -> Vec<Outcome> {
+        self.candidates.into_iter().map(|c| c.outcome).collect()
+    }
+}
+
 pub fn counts(outcomes: &[Outcome]) -> BTreeMap<String, usize> {
     let mut m: BTreeMap<String, usize> = FailureReason::ALL.iter().map(|r| (r.name().to_string(), 0)).collect();
     m.insert(SUCCESS.into(), 0);

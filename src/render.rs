@@ -19,6 +19,9 @@ use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+/// Side of the square views `mpao render` makes and recordings show, unless told otherwise.
+pub const DEFAULT_SIZE: u32 = 224;
+
 /// Depth is divided by this (m) in model input tensors.
 pub const DEPTH_SCALE: f32 = 5.0;
 
@@ -219,6 +222,14 @@ fn clear_or_closer(scene: &Scene, handle: &Point3<f64>, mut v: ViewSpec) -> View
         v.eye = (handle + dir * (t - 0.1).max(0.2)).coords.into();
     }
     v
+}
+
+/// View k of an object (`view_spec`) rendered at `size` × `size` in its scene, marked on the
+/// handle: where it was taken from and what it shows.
+pub fn render_view(scene: &Scene, obj: &ArticulatedObject, k: usize, seed: u64, size: u32) -> (ViewSpec, View) {
+    let spec = view_spec(scene, obj, k, seed);
+    let view = render(scene, &spec.camera(size), &marker_point(obj));
+    (spec, view)
 }
 
 impl ViewSpec {

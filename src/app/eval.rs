@@ -52,7 +52,7 @@ pub fn run(c: &Config) -> Result<i32> {
                 .ok_or_else(|| Error::usage(format!("no labels of {o} in {}", c.labels.display())))?;
             let obj = load_object(&root.join(o))?;
             let l = read_matching_labels(&path, d, &obj.id)?;
-            let outcomes: Vec<Outcome> = l.candidates.into_iter().map(|c| c.outcome).collect();
+            let outcomes: Vec<Outcome> = l.into_outcomes();
             let feasible: Vec<bool> = outcomes.iter().map(|o| o.success).collect();
             let solvable = feasible.iter().any(|&f| f);
             let mesh = root.join(&s.mesh);

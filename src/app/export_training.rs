@@ -14,7 +14,7 @@ use mpao::io::npy::write_npy_f32;
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::Up;
 use mpao::io::write_json;
-use mpao::render::{DEPTH_SCALE, input_tensor, marker_point, render, view_spec};
+use mpao::render::{DEPTH_SCALE, input_tensor, render_view};
 use mpao::{Error, Result};
 use serde_json::json;
 use std::path::PathBuf;
@@ -56,8 +56,7 @@ pub fn run(c: &Config) -> Result<i32> {
             write_npy_f32(&c.out.join(&label_rel), &sh, &target)?;
             let mut out = Vec::new();
             for k in 0..c.views {
-                let spec = view_spec(scene, &obj, k, c.seed);
-                let v = render(scene, &spec.camera(c.size), &marker_point(&obj));
+                let (_, v) = render_view(scene, &obj, k, c.seed, c.size);
                 let rel = format!("inputs/{}_view{k}.npy", obj.id);
                 write_npy_f32(&c.out.join(&rel), &[4, c.size as u64, c.size as u64], &input_tensor(&v))?;
                 out.push(json!({

@@ -97,13 +97,9 @@ pub fn inspect_object<'a>(
     let plans = pick(&labels).into_iter().map(|i| checker.decode_full(i)).collect();
     let art = checker.art.clone();
     drop(checker);
-    let cam = mpao::render::view_spec(scene, &obj, 0, 0).camera(VIEW_SIZE);
-    let view = mpao::render::render(scene, &cam, &mpao::render::marker_point(&obj));
+    let (_, view) = mpao::render::render_view(scene, &obj, 0, 0, mpao::render::DEFAULT_SIZE);
     Ok(Inspected { obj, scene, art, checks, labels, plans, view })
 }
-
-/// Side of the rendered view shown in recordings (pixels): the default of `mpao render`.
-const VIEW_SIZE: u32 = 224;
 
 /// The first feasible candidate, else the failure that got furthest.
 pub fn best_candidate(labels: &[Outcome]) -> usize {

@@ -6,7 +6,7 @@ use mpao::io::object::load_object;
 use mpao::io::scene_mesh::{Up, load_scene};
 use mpao::io::{write_atomic, write_json};
 use mpao::math::matrix_row_major;
-use mpao::render::{View, marker_point, render, view_spec};
+use mpao::render::{View, render_view};
 use mpao::{Error, Result};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -39,9 +39,8 @@ pub fn run(c: &Config) -> Result<i32> {
     let mut list = Vec::new();
     let t = Instant::now();
     for k in 0..c.views {
-        let spec = view_spec(&scene, &obj, k, c.seed);
-        let cam = spec.camera(c.size);
-        let v = render(&scene, &cam, &marker_point(&obj));
+        let (spec, v) = render_view(&scene, &obj, k, c.seed, c.size);
+        let cam = &v.camera;
         let stem = format!("{}_view{k}", obj.id);
         let (rgb, depth) = (c.out.join(format!("{stem}.png")), c.out.join(format!("{stem}.depth.npy")));
         write_atomic(&rgb, &png(&v, &rgb)?)?;

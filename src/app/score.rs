@@ -31,7 +31,7 @@ pub fn run(c: &Config) -> Result<i32> {
     };
     let (obj, scene, stat) = prepare(&c.scene, &c.object, d.up)?;
     let labels = c.labels.as_deref().map(|p| read_matching_labels(p, d, &obj.id)).transpose()?;
-    let outcomes: Option<Vec<Outcome>> = labels.map(|l| l.candidates.into_iter().map(|c| c.outcome).collect());
+    let outcomes: Option<Vec<Outcome>> = labels.map(mpao::labels::LabelFile::into_outcomes);
     let robots = d.robots()?;
     let checker = d.checker(&obj, &stat, &robots)?;
     let inp = input(&checker, &scene, outcomes.as_deref());

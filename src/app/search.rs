@@ -164,7 +164,7 @@ pub fn run(c: &Config) -> Result<i32> {
     let d = &c.decode;
     let (obj, scene, stat) = prepare(&c.scene, &c.object, d.up)?;
     let labels = c.labels.as_deref().map(|p| read_matching_labels(p, d, &obj.id)).transpose()?;
-    let outcomes: Option<Vec<Outcome>> = labels.map(|l| l.candidates.into_iter().map(|c| c.outcome).collect());
+    let outcomes: Option<Vec<Outcome>> = labels.map(LabelFile::into_outcomes);
     let robots = d.robots()?;
     let checker = d.checker(&obj, &stat, &robots)?;
     let run = run_search(&c.scorer, &checker, &scene, outcomes.as_deref(), c.budget)?;
@@ -208,11 +208,7 @@ pub fn run(c: &Config) -> Result<i32> {
     }
     if let Some(out) = &c.recording {
         let checks = mpao::quality::check_object(&obj, &scene, &stat);
-        let view = mpao::render::render(
-            &scene,
-            &mpao::render::view_spec(&scene, &obj, 0, 0).camera(224),
-            &mpao::render::marker_point(&obj),
-        );
+        let (_, view) = mpao::render::render_view(&scene, &obj, 0, 0, mpao::render::DEFAULT_SIZE);
         let empty: Vec<Outcome> = Vec::new();
         let trace = SearchTrace {
             scorer: name.clone(),

@@ -7,7 +7,7 @@
 use super::{ScoreInput, Scorer};
 use crate::error::{Error, Result};
 use crate::object::ArticulatedObject;
-use crate::render::{input_tensor, marker_point, render, view_spec};
+use crate::render::{input_tensor, render_view};
 use tract_onnx::prelude::*;
 use tract_onnx::tract_hir::infer::Factoid;
 
@@ -65,8 +65,7 @@ impl LearnedScorer {
 
     /// The input the model is given for an object in its scene (view 0).
     pub fn input(&self, input: &ScoreInput) -> Vec<f32> {
-        let cam = view_spec(input.scene, input.obj, 0, 0).camera(self.size);
-        input_tensor(&render(input.scene, &cam, &marker_point(input.obj)))
+        input_tensor(&render_view(input.scene, input.obj, 0, 0, self.size).1)
     }
 
     /// The model's 7040 outputs for an input tensor (1 × 4 × S × S values).
