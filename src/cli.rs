@@ -52,6 +52,10 @@ pub enum Command {
         /// e.g. 1,4 (default: the plan's).
         #[arg(long, value_name = "HEIGHT,ARM")]
         tiles: Option<String>,
+        /// Heat maps of this scorer beside the ground truth's: random[:SEED], prior:FILE,
+        /// onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
+        #[arg(long)]
+        scorer: Option<String>,
         #[arg(short, long)]
         out: PathBuf,
         #[command(flatten)]
@@ -186,7 +190,7 @@ pub enum Command {
         scene: PathBuf,
         #[arg(long)]
         object: PathBuf,
-        /// random[:SEED], prior:FILE, labels, learned:MODEL.onnx.
+        /// random[:SEED], prior:FILE, labels, onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
         #[arg(long)]
         scorer: String,
         /// The object's labels file (input of the labels scorer).
@@ -206,7 +210,7 @@ pub enum Command {
         scene: PathBuf,
         #[arg(long)]
         object: PathBuf,
-        /// random[:SEED], prior:FILE, labels, ik-init[:SEED], learned:MODEL.onnx.
+        /// random[:SEED], prior:FILE, labels, ik-init[:SEED], onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
         #[arg(long)]
         scorer: String,
         #[command(flatten)]
@@ -234,7 +238,7 @@ pub enum Command {
         #[arg(long)]
         labels: PathBuf,
         /// Scorers to compare (repeatable): random[:SEED], prior:FILE, labels, ik-init[:SEED],
-        /// learned:MODEL.onnx.
+        /// onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
         #[arg(long, required = true)]
         scorer: Vec<String>,
         /// Really search (decode every try, timed) and check that the search agrees with the
@@ -589,7 +593,7 @@ pub fn run(cli: Cli) -> Result<i32> {
     match cli.command {
         Command::Robot { command } => app::robot::run(&robot_config(command)?),
         Command::Demo { out } => app::demo::run(&app::demo::Config { out }),
-        Command::Inspect { scene, object, candidate, best: _, tiles, out, decode } => {
+        Command::Inspect { scene, object, candidate, best: _, tiles, scorer, out, decode } => {
             let tiles = match tiles {
                 Some(t) => {
                     let bad = || Error::usage(format!("--tiles {t}: expected HEIGHT,ARM indices"));
@@ -602,7 +606,16 @@ pub fn run(cli: Cli) -> Result<i32> {
                 }
                 None => None,
             };
-            app::inspect::run(&app::inspect::Config { scene, object, candidate, tiles, out, decode: decode.config()? })
+            let scorer = scorer.as_deref().map(app::search::ScorerSpec::parse).transpose()?;
+            app::inspect::run(&app::inspect::Config {
+                scene,
+                object,
+                candidate,
+                tiles,
+                out,
+                decode: decode.config()?,
+                scorer,
+            })
         }
         Command::Failures { dataset, split, out, decode } => {
             app::failures::run(&app::failures::Config { dataset, split, out, decode: decode.config()? })

@@ -51,7 +51,7 @@ fn tract_scores_equal_onnxruntime_on_rendered_inputs() {
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("scorer.onnx");
     oracle(&["make", model.to_str().unwrap(), "64"]);
-    let scorer = format!("learned:{}", model.display());
+    let scorer = format!("onnx:{}", model.display());
     for name in ["kitchen_000_02_drawer", "bathroom_002_02_vanity_door", "bathroom_002_00_toilet_lid"] {
         let (scene, obj) = object(name);
         let (inp, out) = (dir.path().join(format!("{name}.npy")), dir.path().join(format!("{name}.json")));
@@ -94,7 +94,7 @@ fn malformed_and_wrong_shape_models_are_refused_by_name() {
             "--object",
             &obj,
             "--scorer",
-            &format!("learned:{}", model.display()),
+            &format!("onnx:{}", model.display()),
             "--out",
             out.to_str().unwrap(),
         ])
@@ -130,4 +130,49 @@ fn malformed_and_wrong_shape_models_are_refused_by_name() {
     ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(err(&o).contains("takes no image"));
+}
+
+/// The shipped model (`onnx` without a file) is the one its card describes, and tract runs it
+/// as onnxruntime does on rendered views of objects of each family.
+#[test]
+fn shipped_model_matches_its_card_and_onnxruntime() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let model = root.join("assets/models/scorer.onnx");
+    let card: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("assets/models/scorer.json")).unwrap()).unwrap();
+    let bytes = std::fs::read(&model).unwrap();
+    assert!(bytes.len() <= 50 << 20, "the shipped model is {} bytes", bytes.len());
+    assert_eq!(card["bytes"].as_u64(), Some(bytes.len() as u64), "card and model differ in size");
+    let sha = Command::new(python())
+        .args(["-c", "import hashlib, sys; print(hashlib.sha256(open(sys.argv[1], 'rb').read()).hexdigest())"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert_eq!(String::from_utf8_lossy(&sha.stdout).trim(), card["sha256"].as_str().unwrap(), "card's sha256");
+    let side = card["input"]["shape"][2].as_u64().unwrap();
+    for k in ["train_loss", "val_loss", "val_ap"] {
+        assert!(card["final"][k].is_f64(), "card lacks final.{k}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["kitchen_000_02_drawer", "bathroom_002_02_vanity_door", "bathroom_002_00_toilet_lid"] {
+        let (scene, obj) = object(name);
+        let (inp, out) = (dir.path().join(format!("{name}.npy")), dir.path().join(format!("{name}.json")));
+        let args = ["score", "--scene", &scene, "--object", &obj, "--scorer", "onnx"];
+        let o = mpao(&[&args[..], &["--save-input", inp.to_str().unwrap(), "--out", out.to_str().unwrap()]].concat());
+        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let (shape, _) = mpao::io::npy::read_npy_f32(&inp).unwrap();
+        assert_eq!(shape, vec![1, 4, side, side], "the input the card names");
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        assert_eq!(v["scorer"], "onnx");
+        let ours: Vec<f64> = v["scores"].as_array().unwrap().iter().map(|s| s.as_f64().unwrap()).collect();
+        let theirs: Vec<f64> =
+            String::from_utf8(oracle(&["run", model.to_str().unwrap(), inp.to_str().unwrap()]).stdout)
+                .unwrap()
+                .lines()
+                .map(|l| l.parse().unwrap())
+                .collect();
+        assert_eq!((ours.len(), theirs.len()), (7040, 7040));
+        let worst = ours.iter().zip(&theirs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(worst <= 1e-4, "{name}: tract and onnxruntime differ by {worst}");
+    }
 }

@@ -148,6 +148,27 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
             assert!(has(&format!("/heatmaps/maps/h{h}/arm{a}"), "DepthImage:buffer"));
         }
     }
+    assert!(!ents.contains_key("/heatmaps/scorer"), "no scorer asked for, no scorer map");
+    // With a scorer (the shipped learned model), its map goes beside the ground truth's.
+    let scored = dir.path().join("out/scored.rrd");
+    let o = mpao(&[
+        "inspect",
+        "--scene",
+        scene_p.to_str().unwrap(),
+        "--object",
+        obj_p.to_str().unwrap(),
+        "--scorer",
+        "onnx",
+        "-o",
+        scored.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let se = entities(&scored);
+    for e in ["/heatmaps/scorer", "/heatmaps/success"] {
+        assert!(se.get(e).is_some_and(|(c, _)| c.contains("DepthImage:buffer")), "{e}: {:?}", se.keys());
+    }
+    let (_, bp) = rr(&["rrd", "print", "-vvv", scored.to_str().unwrap()]);
+    assert!(bp.contains("scorer onnx"), "the blueprint names the scorer's map");
 
     // Values: heat maps are 11 x 16, and the colliding links are red exactly at the steps
     // where the plan says they collide.

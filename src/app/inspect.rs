@@ -25,6 +25,8 @@ pub struct Config {
     pub tiles: Option<(usize, usize)>,
     pub out: PathBuf,
     pub decode: Decode,
+    /// A scorer whose heat maps go beside the ground truth's (`--scorer`).
+    pub scorer: Option<super::search::ScorerSpec>,
 }
 
 /// One object's inspection data: labels, checks and chosen plans, ready to record.
@@ -75,6 +77,7 @@ impl Inspected<'_> {
                 path_tolerance: (d.opts.path_translation, d.opts.path_rotation),
                 search: None,
                 view: Some(&self.view),
+                scorer: None,
             },
         }
     }
@@ -136,8 +139,25 @@ pub fn run(c: &Config) -> Result<i32> {
     let robots = d.robots()?;
     let x = inspect_object(obj, &sc, &robots, d, &|l| vec![c.candidate.unwrap_or_else(|| best_candidate(l))])
         .map_err(|e| e.in_file(&c.scene))?;
+    let scored = match &c.scorer {
+        Some(super::search::ScorerSpec::Grid(s)) => {
+            let input = mpao::search::ScoreInput {
+                obj: &x.obj,
+                scene: x.scene,
+                grid: &d.grid,
+                arm_configs: &d.arms,
+                labels: Some(&x.labels),
+            };
+            Some((s.name(), s.score(&input)?))
+        }
+        Some(super::search::ScorerSpec::IkInit { .. }) => {
+            return Err(Error::usage("--scorer ik-init makes its own candidates: it has no map over the grid"));
+        }
+        None => None,
+    };
     let place = Place { name: None, prefix: String::new(), title: x.obj.id.clone() };
-    let tab = x.tab(0, place, &robots, d, c.tiles);
+    let mut tab = x.tab(0, place, &robots, d, c.tiles);
+    tab.inspection.scorer = scored.as_ref().map(|(n, s)| (n.as_str(), s.as_slice()));
     let size = write_recording(&c.out, &x.obj.id, &[tab])?;
     let p = &x.plans[0];
     println!(

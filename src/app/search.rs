@@ -21,7 +21,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// A scorer as named on the command line: `random[:SEED]`, `prior:FILE`, `labels`,
-/// `ik-init[:SEED]`, `learned:MODEL.onnx`.
+/// `ik-init[:SEED]`, `onnx[:MODEL.onnx]` (default: the shipped model).
 pub enum ScorerSpec {
     /// Ranks the candidates of Θ.
     Grid(Box<dyn Scorer>),
@@ -53,17 +53,19 @@ impl ScorerSpec {
                 ScorerSpec::Grid(Box::new(PriorScorer { prior, file: file.to_string() }))
             }
             "ik-init" => ScorerSpec::IkInit { seed: seed("the ik-init")? },
-            "learned" => {
-                let file = arg
-                    .filter(|a| !a.is_empty())
-                    .ok_or_else(|| Error::usage(format!("--scorer {s}: give the model, learned:MODEL.onnx")))?;
-                let bytes = std::fs::read(file).map_err(|e| Error::io(file, e))?;
-                let m = LearnedScorer::from_bytes(&bytes, file).map_err(|e| Error::invalid(file, "onnx model", e))?;
+            "onnx" => {
+                let m = match arg {
+                    None | Some("") => LearnedScorer::shipped()?,
+                    Some(file) => {
+                        let bytes = std::fs::read(file).map_err(|e| Error::io(file, e))?;
+                        LearnedScorer::from_bytes(&bytes, file).map_err(|e| Error::invalid(file, "onnx model", e))?
+                    }
+                };
                 ScorerSpec::Grid(Box::new(m))
             }
             _ => {
                 return Err(Error::usage(format!(
-                    "--scorer {s}: unknown scorer (random[:SEED], prior:FILE, labels, ik-init[:SEED], learned:MODEL.onnx)"
+                    "--scorer {s}: unknown scorer (random[:SEED], prior:FILE, labels, ik-init[:SEED], onnx[:MODEL.onnx])"
                 )));
             }
         })
@@ -233,6 +235,7 @@ pub fn run(c: &Config) -> Result<i32> {
             path_tolerance: (d.opts.path_translation, d.opts.path_rotation),
             search: Some(trace),
             view: Some(&view),
+            scorer: None,
         };
         let tab = Tab { name: None, prefix: String::new(), inspection };
         let size = write_recording(out, &format!("{}-search", obj.id), &[tab])?;

@@ -25,7 +25,7 @@ pub struct Tab<'a> {
 /// The default layout for one inspection under `prefix`. A search (with its scorer's name, and
 /// whether it has a map over Θ) adds its map, its log and its plots, grouped into tabs so the
 /// side column stays readable.
-fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>) -> Horizontal {
+fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>, scorer: Option<&str>) -> Horizontal {
     let e = |s: &str| format!("{prefix}{s}");
     let map = |title: String, entity: &str| -> rerun::blueprint::ContainerLike {
         Spatial2DView::new(title).with_origin(e("heatmaps")).with_contents([e(entity)]).into()
@@ -34,9 +34,14 @@ fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>) -> Horizontal 
     let reasons = map("failure reasons".into(), "heatmaps/reasons");
     let deviation = TimeSeriesView::new("deviation along the plan").with_origin(e("plots/deviation")).into();
     let report = TextDocumentView::new("report").with_origin(e("report")).into();
-    let side: Vec<rerun::blueprint::ContainerLike> = match search {
-        None => vec![success, reasons, deviation, report],
-        Some((scorer, has_map)) => {
+    let side: Vec<rerun::blueprint::ContainerLike> = match (search, scorer) {
+        // The scorer's map right above the ground truth's (the same mosaic, full width); the
+        // rest in tabs below.
+        (None, Some(s)) => {
+            vec![map(format!("scorer {s}"), "heatmaps/scorer"), success, Tabs::new([reasons, deviation, report]).into()]
+        }
+        (None, None) => vec![success, reasons, deviation, report],
+        (Some((scorer, has_map)), _) => {
             let mut maps = Vec::new();
             if has_map {
                 maps.push(map(format!("scorer {scorer}"), "heatmaps/scorer"));
@@ -85,8 +90,12 @@ fn open(
     Ok(rec)
 }
 
-fn scorer<'a>(t: &'a Tab) -> Option<(&'a str, bool)> {
+fn search<'a>(t: &'a Tab) -> Option<(&'a str, bool)> {
     t.inspection.search.as_ref().map(|s| (s.scorer.as_str(), s.scores.is_some()))
+}
+
+fn layout_of(t: &Tab) -> Horizontal {
+    layout(&t.prefix, &t.inspection.obj.id, search(t), t.inspection.scorer.map(|s| s.0))
 }
 
 /// Writes the inspections to `out` as one recording (id `id`), atomically: log into a
@@ -94,12 +103,12 @@ fn scorer<'a>(t: &'a Tab) -> Option<(&'a str, bool)> {
 pub fn write_recording(out: &Path, id: &str, tabs: &[Tab]) -> Result<u64> {
     let tmp = tmp_of(out)?;
     let root: rerun::blueprint::ContainerLike = match tabs {
-        [t] if t.name.is_none() => layout(&t.prefix, &t.inspection.obj.id, scorer(t)).into(),
+        [t] if t.name.is_none() => layout_of(t).into(),
         _ => Tabs::new(
             tabs.iter()
                 .map(|t| {
                     let name = t.name.clone().unwrap_or_else(|| t.inspection.obj.id.clone());
-                    layout(&t.prefix, &t.inspection.obj.id, scorer(t)).with_name(name).into()
+                    layout_of(t).with_name(name).into()
                 })
                 .collect::<Vec<rerun::blueprint::ContainerLike>>(),
         )

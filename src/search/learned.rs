@@ -1,8 +1,10 @@
-//! The learned scorer (`learned:MODEL.onnx`): an ONNX model run by tract on the CPU. It takes
+//! The learned scorer (`onnx[:MODEL.onnx]`): an ONNX model run by tract on the CPU. It takes
 //! view 0 of the object (`render::view_spec`, the closed part in place, the paper's marker on
 //! the handle) as a 1 × 4 × S × S float32 tensor (`render::input_tensor`: RGB 0–1, depth / 5 m)
 //! and returns 7040 logits — shape 1 × 7040 or 1 × 40 × 11 × 16, in candidate index order —
-//! which are the scores. S is read from the model's input.
+//! which are the scores. S is read from the model's input. Without a file it is the model
+//! shipped in `assets/models/scorer.onnx` (embedded; trained by `train/train.py`, its card in
+//! `assets/models/scorer.json`).
 
 use super::{ScoreInput, Scorer};
 use crate::error::{Error, Result};
@@ -13,11 +15,17 @@ use tract_onnx::tract_hir::infer::Factoid;
 
 type Plan = std::sync::Arc<TypedRunnableModel>;
 
+/// The shipped model's bytes and the name it is known by.
+pub const SHIPPED: &[u8] = include_bytes!("../../assets/models/scorer.onnx");
+pub const SHIPPED_NAME: &str = "assets/models/scorer.onnx";
+
 pub struct LearnedScorer {
     /// The model file, for names and error messages.
     pub file: String,
     /// Side of the square input image (pixels).
     pub size: u32,
+    /// The model embedded in the binary (named `onnx`, not `onnx:FILE`).
+    pub shipped: bool,
     plan: Plan,
 }
 
@@ -60,7 +68,15 @@ impl LearnedScorer {
         if n != Some(7040) {
             return Err(format!("output shape {:?}: expected 7040 values (1 × 40 × 11 × 16)", out.shape));
         }
-        Ok(LearnedScorer { file: file.to_string(), size, plan })
+        Ok(LearnedScorer { file: file.to_string(), size, shipped: false, plan })
+    }
+
+    /// The shipped model (`onnx` without a file).
+    pub fn shipped() -> Result<LearnedScorer> {
+        let mut m = LearnedScorer::from_bytes(SHIPPED, SHIPPED_NAME)
+            .map_err(|e| Error::usage(format!("the shipped model {SHIPPED_NAME}: {e}")))?;
+        m.shipped = true;
+        Ok(m)
     }
 
     /// The input the model is given for an object in its scene (view 0).
@@ -81,7 +97,7 @@ impl LearnedScorer {
 
 impl Scorer for LearnedScorer {
     fn name(&self) -> String {
-        format!("learned:{}", self.file)
+        if self.shipped { "onnx".into() } else { format!("onnx:{}", self.file) }
     }
     fn inputs(&self, obj: &ArticulatedObject) -> serde_json::Value {
         serde_json::json!({"model": self.file, "view": 0, "size": self.size, "object": obj.id,
