@@ -2,7 +2,8 @@
 //! training-split prior, ik-init), from its labels: median wall time of the command over 5 runs
 //! (target ≤ 5 s on the 2-core machine). (2) `search` with the training prior on every
 //! prismatic and vertical-hinge object of the embedded validation and test splits: wall time to
-//! the first feasible plan, median per type (the paper's anchors: 9.8 s and 434 s per object).
+//! the first feasible plan, median per type (the paper's anchors: 9.8 s and 434 s per object);
+//! the same with the shipped learned scorer (`onnx`: rendering and inference included).
 //! Run: cargo bench --bench search (labels the embedded dataset first, ~2 min).
 
 use mpao::candidates::{ArmConfigs, GridSpec};
@@ -13,6 +14,7 @@ use mpao::io::object::load_object;
 use mpao::io::prior::read_prior;
 use mpao::io::robot::{CollisionGeometry, RobotSource, robots_for_heights};
 use mpao::io::scene_mesh::{Up, load_scene};
+use mpao::search::learned::LearnedScorer;
 use mpao::search::prior::PriorScorer;
 use mpao::search::{ScoreInput, Scorer, search};
 use std::collections::BTreeMap;
@@ -80,15 +82,17 @@ fn main() {
     let robots =
         robots_for_heights(&RobotSource { collision: CollisionGeometry::Meshes, ..Default::default() }, &grid.heights)
             .unwrap();
-    let scorer = PriorScorer { prior: read_prior(&prior).unwrap(), file: prior.display().to_string() };
+    let prior_scorer = PriorScorer { prior: read_prior(&prior).unwrap(), file: prior.display().to_string() };
+    let learned = LearnedScorer::shipped().unwrap();
+    let scorers: [(&str, &dyn Scorer); 2] = [("prior", &prior_scorer), ("onnx", &learned)];
     let (m, root) = load_manifest(&ds).unwrap();
     // Objects the prior did not learn from: validation and test splits (small run: test).
     let splits: &[&str] = if quick { &["test"] } else { &["val", "test"] };
     if !quick {
         mpao(&["label", "--dataset", d, "--split", "val", "--out", l]);
     }
-    let mut found: BTreeMap<&str, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
-    let mut unsolved: BTreeMap<&str, (usize, Vec<f64>)> = BTreeMap::new();
+    let mut found: BTreeMap<(&str, &str), (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    let mut unsolved: BTreeMap<(&str, &str), (usize, Vec<f64>)> = BTreeMap::new();
     for s in m.scenes.iter().filter(|s| splits.contains(&s.split.as_str())) {
         let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
         for o in &s.objects {
@@ -99,40 +103,44 @@ fn main() {
             }
             let stem = Path::new(o).file_stem().unwrap().to_str().unwrap();
             let lab = read_labels(&labels.join(&s.name).join(format!("{stem}.labels.parquet"))).unwrap();
-            let t = Instant::now();
-            let stat = scene.without_part(&obj).unwrap();
-            let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::dense()).unwrap();
-            let input = ScoreInput { obj: &obj, scene: &scene, grid: &grid, arm_configs: &arms, labels: None };
-            let scores = scorer.score(&input).unwrap();
-            let r = search(&c, &scores, 7040);
-            let secs = t.elapsed().as_secs_f64();
-            assert_eq!(r.found.is_some(), lab.successes > 0, "{o}: search and labels disagree");
-            match r.tries_to_success() {
-                Some(k) => {
-                    let e = found.entry(fam).or_default();
-                    e.0.push(secs);
-                    e.1.push(k as f64);
-                }
-                None => {
-                    let e = unsolved.entry(fam).or_default();
-                    e.0 += 1;
-                    e.1.push(secs);
+            for (name, scorer) in scorers {
+                let t = Instant::now();
+                let stat = scene.without_part(&obj).unwrap();
+                let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::dense()).unwrap();
+                let input = ScoreInput { obj: &obj, scene: &scene, grid: &grid, arm_configs: &arms, labels: None };
+                let scores = scorer.score(&input).unwrap();
+                let r = search(&c, &scores, 7040);
+                let secs = t.elapsed().as_secs_f64();
+                assert_eq!(r.found.is_some(), lab.successes > 0, "{o}: search and labels disagree");
+                match r.tries_to_success() {
+                    Some(k) => {
+                        let e = found.entry((name, fam)).or_default();
+                        e.0.push(secs);
+                        e.1.push(k as f64);
+                    }
+                    None => {
+                        let e = unsolved.entry((name, fam)).or_default();
+                        e.0 += 1;
+                        e.1.push(secs);
+                    }
                 }
             }
         }
     }
     println!(
-        "mpao search --scorer prior ({splits:?} objects, {} threads), incl. removing the part from the scene:",
+        "mpao search ({splits:?} objects, {} threads), incl. removing the part from the scene and scoring:",
         rayon::current_num_threads()
     );
     println!(
-        "{:<16} {:>7} {:>22} {:>13} {:>24}",
-        "type", "solved", "median s to first plan", "median tries", "unsolved: median s to give up"
+        "{:<7} {:<16} {:>7} {:>22} {:>13} {:>24}",
+        "scorer", "type", "solved", "median s to first plan", "median tries", "unsolved: median s to give up"
     );
-    for (f, (secs, tries)) in found.iter_mut() {
+    for ((name, f), (secs, tries)) in found.iter_mut() {
         let (n, s, k) = (secs.len(), median(secs), median(tries));
-        let un =
-            unsolved.get_mut(f).map(|(n, v)| format!("{n} objects, {:.2}", median(v))).unwrap_or_else(|| "-".into());
-        println!("{f:<16} {n:>7} {s:>22.3} {k:>13.1} {un:>24}");
+        let un = unsolved
+            .get_mut(&(*name, *f))
+            .map(|(n, v)| format!("{n} objects, {:.2}", median(v)))
+            .unwrap_or_else(|| "-".into());
+        println!("{name:<7} {f:<16} {n:>7} {s:>22.3} {k:>13.1} {un:>24}");
     }
 }

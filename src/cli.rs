@@ -32,8 +32,11 @@ pub enum Command {
     /// The demo: one object of each articulation type from the embedded dataset, labeled and
     /// inspected, in one recording (recordings/demo.rrd).
     Demo {
-        #[arg(short, long, default_value = "recordings/demo.rrd")]
-        out: PathBuf,
+        /// The recording file (default recordings/demo.rrd, unless streamed live).
+        #[arg(short, long, visible_alias = "save")]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        live: LiveArgs,
     },
     /// A Rerun recording of one object: scene, object, quality report, heat maps of all
     /// candidates and an animated plan (the chosen candidate, or the best).
@@ -56,8 +59,11 @@ pub enum Command {
         /// onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
         #[arg(long)]
         scorer: Option<String>,
-        #[arg(short, long)]
-        out: PathBuf,
+        /// The recording file (or stream it live: --connect, --spawn, --stdout).
+        #[arg(short, long, visible_alias = "save")]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        live: LiveArgs,
         #[command(flatten)]
         decode: DecodeArgs,
     },
@@ -222,8 +228,10 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Write a recording that plays the search back (`try` timeline) and animates the plan.
-        #[arg(short = 'o', long = "recording")]
+        #[arg(short = 'o', long = "recording", visible_alias = "save")]
         recording: Option<PathBuf>,
+        #[command(flatten)]
+        live: LiveArgs,
         #[command(flatten)]
         decode: DecodeArgs,
     },
@@ -359,6 +367,40 @@ impl BudgetArgs {
             return Err(Error::usage("--max-tries and --ik-attempts must be at least 1"));
         }
         Ok(app::search::Budget { max_tries, ik_attempts: self.ik_attempts })
+    }
+}
+
+/// Live sinks of a recording, as in Rerun's examples (a file is the command's `-o FILE`).
+#[derive(Args, Debug, Clone)]
+pub struct LiveArgs {
+    /// Stream the recording to a running viewer (default: the address `rerun` listens on).
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = mpao::record::DEFAULT_CONNECT_URL)]
+    pub connect: Option<String>,
+    /// Start a viewer (`rerun` from PATH) and stream the recording to it.
+    #[arg(long)]
+    pub spawn: bool,
+    /// Write the recording's .rrd bytes to stdout (e.g. `| rerun -`); reports go to stderr.
+    #[arg(long)]
+    pub stdout: bool,
+}
+
+impl LiveArgs {
+    /// The one sink asked for with `file` (the command's `-o`), or None.
+    pub fn sink(&self, file: Option<PathBuf>) -> Result<Option<mpao::record::Sink>> {
+        use mpao::record::Sink;
+        let mut all: Vec<Sink> = Vec::new();
+        all.extend(file.map(Sink::File));
+        all.extend(self.connect.clone().map(Sink::Connect));
+        if self.spawn {
+            all.push(Sink::Spawn);
+        }
+        if self.stdout {
+            all.push(Sink::Stdout);
+        }
+        match all.len() {
+            0 | 1 => Ok(all.pop()),
+            _ => Err(Error::usage("give one of -o FILE, --connect [URL], --spawn, --stdout")),
+        }
     }
 }
 
@@ -592,8 +634,14 @@ pub enum RobotCommand {
 pub fn run(cli: Cli) -> Result<i32> {
     match cli.command {
         Command::Robot { command } => app::robot::run(&robot_config(command)?),
-        Command::Demo { out } => app::demo::run(&app::demo::Config { out }),
-        Command::Inspect { scene, object, candidate, best: _, tiles, scorer, out, decode } => {
+        Command::Demo { out, live } => {
+            let sink = live.sink(out)?.unwrap_or_else(|| mpao::record::Sink::File("recordings/demo.rrd".into()));
+            app::demo::run(&app::demo::Config { sink })
+        }
+        Command::Inspect { scene, object, candidate, best: _, tiles, scorer, out, live, decode } => {
+            let sink = live
+                .sink(out)?
+                .ok_or_else(|| Error::usage("inspect: give -o FILE, --connect [URL], --spawn or --stdout"))?;
             let tiles = match tiles {
                 Some(t) => {
                     let bad = || Error::usage(format!("--tiles {t}: expected HEIGHT,ARM indices"));
@@ -612,7 +660,7 @@ pub fn run(cli: Cli) -> Result<i32> {
                 object,
                 candidate,
                 tiles,
-                out,
+                sink,
                 decode: decode.config()?,
                 scorer,
             })
@@ -677,7 +725,8 @@ pub fn run(cli: Cli) -> Result<i32> {
                 decode: decode.config()?,
             })
         }
-        Command::Search { scene, object, scorer, budget, labels, out, recording, decode } => {
+        Command::Search { scene, object, scorer, budget, labels, out, recording, live, decode } => {
+            let recording = live.sink(recording)?;
             let decode = decode.config()?;
             app::search::run(&app::search::Config {
                 scene,

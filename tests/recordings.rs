@@ -345,3 +345,73 @@ fn search_and_eval_recordings_play_back_and_pass_verify() {
         }
     }
 }
+
+/// Entity paths of a recording (blueprint included, its random view and container ids as
+/// `*`), from `rerun rrd print`.
+fn entity_paths(rec: &Path) -> BTreeSet<String> {
+    let uuid = |s: &str| s.len() == 36 && s.matches('-').count() == 4;
+    entities(rec)
+        .into_keys()
+        .map(|p| p.split('/').map(|s| if uuid(s) { "*" } else { s }).collect::<Vec<_>>().join("/"))
+        .collect()
+}
+
+/// The live sinks deliver what the file sink writes: `--stdout` bytes are a valid recording
+/// (the report goes to stderr), and `--connect` streams it to a gRPC server of the official CLI
+/// (`rerun --port P --save F`, no viewer), which receives every entity.
+#[test]
+fn stdout_and_connect_sinks_deliver_the_file_recording() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, obj, _) = fixture(dir.path(), None);
+    let base = ["inspect", "--scene", scene.to_str().unwrap(), "--object", obj.to_str().unwrap()];
+    let file = dir.path().join("file.rrd");
+    assert!(mpao(&[&base[..], &["-o", file.to_str().unwrap()]].concat()).status.success());
+    let expected = entity_paths(&file);
+    assert!(expected.contains("/world/robot/panda_hand") && expected.contains("/heatmaps/success"));
+
+    let o = mpao(&[&base[..], &["--stdout"]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("recording sent to stdout"));
+    let piped = dir.path().join("stdout.rrd");
+    std::fs::write(&piped, &o.stdout).unwrap();
+    let (ok, out) = rr(&["rrd", "verify", piped.to_str().unwrap()]);
+    assert!(ok, "stdout bytes: {out}");
+    assert_eq!(entity_paths(&piped), expected);
+
+    // Two sinks at once is a usage error.
+    let o = mpao(&[&base[..], &["--stdout", "-o", file.to_str().unwrap()]].concat());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("give one of -o FILE, --connect"));
+
+    let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let received = dir.path().join("received.rrd");
+    let mut server = Command::new(rerun())
+        .args(["--port", &port.to_string(), "--save", received.to_str().unwrap()])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(start.elapsed().as_secs() < 30, "the gRPC server did not start");
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let o = mpao(&[&base[..], &["--connect", &url]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains(&url));
+    // The server writes what it receives as it comes; wait (bounded) until all of it is there.
+    let mut got = BTreeSet::new();
+    while start.elapsed().as_secs() < 60 {
+        if received.is_file() {
+            got = entity_paths(&received);
+            if got == expected {
+                break;
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(300));
+    }
+    let _ = server.kill();
+    let _ = server.wait();
+    assert_eq!(got, expected, "entities received over gRPC");
+}

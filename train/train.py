@@ -147,6 +147,12 @@ def main():
     with torch.no_grad():
         model.head[-1].bias.copy_(torch.from_numpy(np.log(rate / (1 - rate))))
     params = sum(p.numel() for p in model.parameters())
+    # What the net must beat: every val object ranked by the train split's success rates alone.
+    flat_v = yv[ov].reshape(len(ov), -1)
+    solvable = [i for i in range(len(flat_v)) if flat_v[i].any()]
+    baseline = {"val_ap": average_precision(np.tile(rate, len(flat_v)), flat_v.reshape(-1)),
+                "val_median_tries": float(np.median([first_hit(rate, flat_v[i]) for i in solvable])) if solvable else None}
+    print(f"baseline (train success rate per candidate): {json.dumps(baseline)}", flush=True)
     opt = torch.optim.AdamW(model.parameters(), lr=a.lr, weight_decay=1e-4)
     steps = a.epochs * math.ceil(len(xt) / a.batch)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=a.lr, total_steps=steps, pct_start=0.15)
@@ -214,6 +220,7 @@ def main():
             "minutes": round((time.time() - t0) / 60, 1),
         },
         "final": {k: row[k] for k in ("train_loss", "val_loss", "val_ap", "val_median_tries")},
+        "baseline": dict(baseline, ranking="train split's success rate per candidate, the same for every object"),
         "history": history,
     }
     json.dump(card, open(a.card, "w"), indent=1)

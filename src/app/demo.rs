@@ -11,13 +11,13 @@ use mpao::feasibility::CheckOptions;
 use mpao::io::robot::CollisionGeometry;
 use mpao::io::scene_mesh::Up;
 use mpao::object::ArticulatedObject;
-use mpao::record::write_recording;
+use mpao::record::{Sink, send_recording};
 use mpao::scene::Scene;
-use std::path::PathBuf;
+use std::io::Write;
 use std::time::Instant;
 
 pub struct Config {
-    pub out: PathBuf,
+    pub sink: Sink,
 }
 
 pub fn run(c: &Config) -> Result<i32> {
@@ -64,11 +64,13 @@ pub fn run(c: &Config) -> Result<i32> {
             x.tab(0, place, &robots, &d, None)
         })
         .collect();
-    let size = write_recording(&c.out, "mpao-demo", &tabs)?;
-    println!("{:<16} {:<34} {:>9} {:<18} {:>6}", "type", "object", "candidate", "result", "steps");
+    let size = send_recording(&c.sink, "mpao-demo", &tabs)?;
+    let mut say = super::report_stream(&c.sink);
+    let _ = writeln!(say, "{:<16} {:<34} {:>9} {:<18} {:>6}", "type", "object", "candidate", "result", "steps");
     for (f, x) in &shown {
         let p = &x.plans[0];
-        println!(
+        let _ = writeln!(
+            say,
             "{:<16} {:<34} {:>9} {:<18} {:>6}",
             f,
             x.obj.id,
@@ -77,12 +79,6 @@ pub fn run(c: &Config) -> Result<i32> {
             p.steps.len()
         );
     }
-    println!(
-        "wrote {} ({:.1} MiB) in {:.1} s; open it with: rerun {}",
-        c.out.display(),
-        size as f64 / (1 << 20) as f64,
-        t.elapsed().as_secs_f64(),
-        c.out.display()
-    );
+    let _ = writeln!(say, "{} in {:.1} s", super::sent(&c.sink, size), t.elapsed().as_secs_f64());
     Ok(0)
 }

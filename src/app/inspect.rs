@@ -10,9 +10,10 @@ use mpao::labels::label_all;
 use mpao::object::ArticulatedObject;
 use mpao::object::articulation::Articulation;
 use mpao::quality::Check;
-use mpao::record::{Inspection, Tab, write_recording};
+use mpao::record::{Inspection, Sink, Tab, send_recording};
 use mpao::scene::Scene;
 use mpao::{Error, Result};
+use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -23,7 +24,7 @@ pub struct Config {
     pub candidate: Option<usize>,
     /// (height, arm configuration) whose scores colour the base-grid tiles (None: the plan's).
     pub tiles: Option<(usize, usize)>,
-    pub out: PathBuf,
+    pub sink: Sink,
     pub decode: Decode,
     /// A scorer whose heat maps go beside the ground truth's (`--scorer`).
     pub scorer: Option<super::search::ScorerSpec>,
@@ -158,20 +159,19 @@ pub fn run(c: &Config) -> Result<i32> {
     let place = Place { name: None, prefix: String::new(), title: x.obj.id.clone() };
     let mut tab = x.tab(0, place, &robots, d, c.tiles);
     tab.inspection.scorer = scored.as_ref().map(|(n, s)| (n.as_str(), s.as_slice()));
-    let size = write_recording(&c.out, &x.obj.id, &[tab])?;
+    let size = send_recording(&c.sink, &x.obj.id, &[tab])?;
     let p = &x.plans[0];
-    println!(
-        "{}: candidate {} {} ({} steps, {} of {} candidates feasible) -> {} ({:.1} MiB, {:.1} s)",
+    let _ = writeln!(
+        super::report_stream(&c.sink),
+        "{}: candidate {} {} ({} steps, {} of {} candidates feasible) in {:.1} s; {}",
         x.obj.id,
         p.candidate.index,
         p.outcome.reason_name(),
         p.steps.len(),
         x.labels.iter().filter(|o| o.success).count(),
         x.labels.len(),
-        c.out.display(),
-        size as f64 / (1 << 20) as f64,
-        t.elapsed().as_secs_f64()
+        t.elapsed().as_secs_f64(),
+        super::sent(&c.sink, size)
     );
-    println!("open it with: rerun {}", c.out.display());
     Ok(0)
 }

@@ -32,6 +32,26 @@ use mpao::scene::Scene;
 use mpao::{Error, Result};
 use std::path::Path;
 
+/// Where a command's report goes: stdout, unless the recording itself goes there.
+pub fn report_stream(sink: &mpao::record::Sink) -> Box<dyn std::io::Write> {
+    if sink.is_stdout() { Box::new(std::io::stderr()) } else { Box::new(std::io::stdout()) }
+}
+
+/// One line saying where a recording went (`size`: of a file).
+pub fn sent(sink: &mpao::record::Sink, size: Option<u64>) -> String {
+    match (sink, size) {
+        (mpao::record::Sink::File(p), Some(n)) => {
+            format!(
+                "recording -> {} ({:.1} MiB); open it with: rerun {}",
+                p.display(),
+                n as f64 / 1048576.0,
+                p.display()
+            )
+        }
+        _ => format!("recording sent to {sink}"),
+    }
+}
+
 /// How candidates are decoded and checked: shared by label, plan, inspect, failures.
 #[derive(Debug, Clone)]
 pub struct Decode {

@@ -9,7 +9,7 @@ use mpao::feasibility::{Checker, Outcome};
 use mpao::io::labels::read_labels;
 use mpao::io::write_json;
 use mpao::labels::LabelFile;
-use mpao::record::{Inspection, SearchTrace, Tab, write_recording};
+use mpao::record::{Inspection, SearchTrace, Tab, send_recording};
 use mpao::scene::Scene;
 use mpao::search::ik_init::{IkInitOptions, search_ik_init};
 use mpao::search::learned::LearnedScorer;
@@ -18,6 +18,7 @@ use mpao::search::{LabelsScorer, RandomScorer, ScoreInput, Scorer, SearchResult,
 use mpao::{Error, Result};
 use serde_json::json;
 use std::collections::BTreeMap;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// A scorer as named on the command line: `random[:SEED]`, `prior:FILE`, `labels`,
@@ -158,7 +159,7 @@ pub struct Config {
     /// scorer's in the recording.
     pub labels: Option<PathBuf>,
     pub plan_out: Option<PathBuf>,
-    pub recording: Option<PathBuf>,
+    pub recording: Option<mpao::record::Sink>,
     pub decode: Decode,
 }
 
@@ -172,19 +173,32 @@ pub fn run(c: &Config) -> Result<i32> {
     let run = run_search(&c.scorer, &checker, &scene, outcomes.as_deref(), c.budget)?;
     let r = &run.result;
     let name = c.scorer.name();
+    let mut say = match &c.recording {
+        Some(sink) => super::report_stream(sink),
+        None => Box::new(std::io::stdout()),
+    };
     match r.found {
         Some(k) => {
             let t = &r.tries[k];
             let what = t.index.map(|i| format!("candidate {i}")).unwrap_or_else(|| "an ik-init candidate".into());
-            println!("{}: {name} found a feasible plan ({what}) after {} tries in {:.2} s", obj.id, k + 1, r.seconds);
+            let _ = writeln!(
+                say,
+                "{}: {name} found a feasible plan ({what}) after {} tries in {:.2} s",
+                obj.id,
+                k + 1,
+                r.seconds
+            );
         }
-        None => println!("{}: {name}: no feasible plan in {} tries ({:.2} s)", obj.id, r.tries.len(), r.seconds),
+        None => {
+            let _ =
+                writeln!(say, "{}: {name}: no feasible plan in {} tries ({:.2} s)", obj.id, r.tries.len(), r.seconds);
+        }
     }
     if r.ik_attempts > 0 {
-        println!("  {} IK attempts made the {} candidates", r.ik_attempts, r.tries.len());
+        let _ = writeln!(say, "  {} IK attempts made the {} candidates", r.ik_attempts, r.tries.len());
     }
     for (k, v) in reason_counts(r) {
-        println!("  failed tries: {k:<18} {v}");
+        let _ = writeln!(say, "  failed tries: {k:<18} {v}");
     }
     // The plan shown and written: the one found, else the try that got furthest.
     let shown = r.found.or_else(|| {
@@ -206,7 +220,7 @@ pub fn run(c: &Config) -> Result<i32> {
                        "seconds": r.seconds, "ik_attempts": r.ik_attempts},
         });
         write_json(out, &plan_json(&checker, d, p, &t.theta0, strategy))?;
-        println!("plan -> {}", out.display());
+        let _ = writeln!(say, "plan -> {}", out.display());
     }
     if let Some(out) = &c.recording {
         let checks = mpao::quality::check_object(&obj, &scene, &stat);
@@ -238,8 +252,8 @@ pub fn run(c: &Config) -> Result<i32> {
             scorer: None,
         };
         let tab = Tab { name: None, prefix: String::new(), inspection };
-        let size = write_recording(out, &format!("{}-search", obj.id), &[tab])?;
-        println!("recording -> {} ({:.1} MiB)", out.display(), size as f64 / (1 << 20) as f64);
+        let size = send_recording(out, &format!("{}-search", obj.id), &[tab])?;
+        let _ = writeln!(say, "{}", super::sent(out, size));
     }
     Ok(if r.found.is_some() { 0 } else { 3 })
 }

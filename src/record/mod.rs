@@ -12,7 +12,8 @@ use rerun::RecordingStream;
 use rerun::blueprint::{
     Horizontal, Spatial2DView, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimeSeriesView, Vertical,
 };
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 /// One inspection of a recording, under its entity prefix ("" or e.g. "prismatic/").
 pub struct Tab<'a> {
@@ -59,12 +60,50 @@ fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>, scorer: Option
     .with_column_shares([0.62, 0.38])
 }
 
-/// A headless recording to `tmp` with the blueprint embedded, paused on `timeline`.
+/// Where a recording goes — the sinks of Rerun's own examples.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Sink {
+    /// An `.rrd` file, written atomically (a temporary file renamed when complete).
+    File(PathBuf),
+    /// `.rrd` bytes on stdout, for `| rerun -`.
+    Stdout,
+    /// A running viewer (or any Rerun gRPC server) at this URL.
+    Connect(String),
+    /// A viewer started from PATH (`rerun`), then streamed to.
+    Spawn,
+}
+
+/// The address a viewer started with `rerun` listens on.
+pub const DEFAULT_CONNECT_URL: &str = rerun::DEFAULT_CONNECT_URL;
+
+/// How long a live sink may take to accept the whole recording.
+const LIVE_FLUSH: Duration = Duration::from_secs(60);
+
+impl std::fmt::Display for Sink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Sink::File(p) => write!(f, "{}", p.display()),
+            Sink::Stdout => write!(f, "stdout"),
+            Sink::Connect(url) => write!(f, "the viewer at {url}"),
+            Sink::Spawn => write!(f, "a spawned viewer"),
+        }
+    }
+}
+
+impl Sink {
+    /// Whether the recording's bytes go to stdout (then a command reports on stderr).
+    pub fn is_stdout(&self) -> bool {
+        *self == Sink::Stdout
+    }
+}
+
+/// A headless recording stream with the blueprint embedded, paused on `timeline`, opened by
+/// `sink` on the builder.
 fn open(
     id: &str,
     root: rerun::blueprint::ContainerLike,
-    tmp: &Path,
     timeline: &str,
+    sink: impl FnOnce(rerun::RecordingStreamBuilder) -> rerun::RecordingStreamResult<RecordingStream>,
 ) -> rerun::RecordingStreamResult<RecordingStream> {
     let bp = rerun::blueprint::Blueprint::new(root).with_auto_views(false).with_time_panel(
         rerun::blueprint::TimePanel::new()
@@ -77,12 +116,13 @@ fn open(
         flush_tick: std::time::Duration::MAX,
         ..rerun::log::ChunkBatcherConfig::DEFAULT
     };
-    let rec = rerun::RecordingStreamBuilder::new("mpao")
-        .recording_id(id.to_string())
-        .send_properties(false)
-        .batcher_config(batching)
-        .with_blueprint(bp)
-        .save(tmp)?;
+    let rec = sink(
+        rerun::RecordingStreamBuilder::new("mpao")
+            .recording_id(id.to_string())
+            .send_properties(false)
+            .batcher_config(batching)
+            .with_blueprint(bp),
+    )?;
     rec.set_log_time_enabled(false);
     // The name the viewer lists the recording under (the automatic properties stay off: their
     // start time would make recordings differ run to run).
@@ -98,10 +138,13 @@ fn layout_of(t: &Tab) -> Horizontal {
     layout(&t.prefix, &t.inspection.obj.id, search(t), t.inspection.scorer.map(|s| s.0))
 }
 
-/// Writes the inspections to `out` as one recording (id `id`), atomically: log into a
-/// temporary file, drop the stream (which writes the footer), then rename. Returns its size.
+/// Writes the inspections to `out` as one recording (id `id`), atomically. Returns its size.
 pub fn write_recording(out: &Path, id: &str, tabs: &[Tab]) -> Result<u64> {
-    let tmp = tmp_of(out)?;
+    Ok(send_recording(&Sink::File(out.to_path_buf()), id, tabs)?.unwrap_or(0))
+}
+
+/// Sends the inspections as one recording (id `id`) to `sink`. Returns the size of a file.
+pub fn send_recording(sink: &Sink, id: &str, tabs: &[Tab]) -> Result<Option<u64>> {
     let root: rerun::blueprint::ContainerLike = match tabs {
         [t] if t.name.is_none() => layout_of(t).into(),
         _ => Tabs::new(
@@ -114,27 +157,49 @@ pub fn write_recording(out: &Path, id: &str, tabs: &[Tab]) -> Result<u64> {
         )
         .into(),
     };
-    let failed = |e: rerun::RecordingStreamError| Error::invalid(&tmp, "recording", e.to_string());
-    {
-        // A search opens on its tries; the plan it found animates on `step`.
-        let timeline = if tabs.iter().any(|t| t.inspection.search.is_some()) { "try" } else { "step" };
-        let rec = open(id, root, &tmp, timeline).map_err(failed)?;
-        let logged = tabs.iter().try_for_each(|t| log_inspection(&rec, &t.prefix, &t.inspection));
-        finish(rec, logged, &tmp)?;
-    }
-    rename_into(&tmp, out)
+    // A search opens on its tries; the plan it found animates on `step`.
+    let timeline = if tabs.iter().any(|t| t.inspection.search.is_some()) { "try" } else { "step" };
+    deliver(sink, id, root, timeline, |rec| tabs.iter().try_for_each(|t| log_inspection(rec, &t.prefix, &t.inspection)))
 }
 
-/// Flushes and closes a recording stream (which writes the footer); on a logging error removes
-/// the temporary file.
-fn finish(rec: RecordingStream, logged: RecResult<()>, tmp: &Path) -> Result<()> {
-    rec.flush_blocking().map_err(|e| Error::invalid(tmp, "recording", e.to_string()))?;
-    drop(rec);
-    if let Err(e) = logged {
-        let _ = std::fs::remove_file(tmp);
-        return Err(Error::invalid(tmp, "recording", e.to_string()));
+/// Opens `sink`, logs, flushes and closes (which writes the footer). A file is logged into a
+/// temporary file that is renamed when complete (removed on an error), so a reader never sees
+/// half a recording; its size is returned.
+fn deliver(
+    sink: &Sink,
+    id: &str,
+    root: rerun::blueprint::ContainerLike,
+    timeline: &str,
+    log: impl FnOnce(&RecordingStream) -> RecResult<()>,
+) -> Result<Option<u64>> {
+    if let Sink::File(out) = sink {
+        let tmp = tmp_of(out)?;
+        let failed = |e: String| {
+            let _ = std::fs::remove_file(&tmp);
+            Error::invalid(&tmp, "recording", e)
+        };
+        let rec = open(id, root, timeline, |b| b.save(&tmp)).map_err(|e| failed(e.to_string()))?;
+        let logged = log(&rec);
+        let flushed = rec.flush_blocking();
+        drop(rec);
+        logged.map_err(|e| failed(e.to_string()))?;
+        flushed.map_err(|e| failed(e.to_string()))?;
+        return rename_into(&tmp, out).map(Some);
     }
-    Ok(())
+    let failed = |e: String| Error::usage(format!("recording to {sink}: {e}"));
+    let rec = open(id, root, timeline, |b| match sink {
+        Sink::Stdout => b.stdout(),
+        Sink::Connect(url) => b.connect_grpc_opts(url.clone()),
+        _ => b.spawn(),
+    })
+    .map_err(|e| failed(e.to_string()))?;
+    let logged = log(&rec);
+    // A viewer that never answers must not hang the command.
+    let flushed = rec.flush_with_timeout(LIVE_FLUSH);
+    drop(rec);
+    logged.map_err(|e| failed(e.to_string()))?;
+    flushed.map_err(|e| failed(format!("{e} (is a viewer listening?)")))?;
+    Ok(None)
 }
 
 fn rename_into(tmp: &Path, out: &Path) -> Result<u64> {
@@ -159,7 +224,6 @@ pub struct Curve<'a> {
 /// The evaluation's curves as a recording: entity `curves/<family>/<scorer>`, one time series
 /// per scorer and articulation type on the `tries` timeline, one view per type.
 pub fn write_curves(out: &Path, id: &str, curves: &[Curve]) -> Result<u64> {
-    let tmp = tmp_of(out)?;
     let mut families: Vec<&str> = Vec::new();
     for c in curves {
         if !families.contains(&c.family) {
@@ -171,16 +235,13 @@ pub fn write_curves(out: &Path, id: &str, curves: &[Curve]) -> Result<u64> {
         .map(|f| TimeSeriesView::new(format!("{f}: objects solved vs tries")).with_origin(format!("curves/{f}")).into())
         .collect();
     let root: rerun::blueprint::ContainerLike = rerun::blueprint::Grid::new(views).into();
-    let failed = |e: rerun::RecordingStreamError| Error::invalid(&tmp, "recording", e.to_string());
-    {
-        let rec = open(id, root, &tmp, "tries").map_err(failed)?;
-        let logged = curves.iter().try_for_each(|c| -> RecResult<()> {
+    let sent = deliver(&Sink::File(out.to_path_buf()), id, root, "tries", |rec| {
+        curves.iter().try_for_each(|c| -> RecResult<()> {
             let path = format!("curves/{}/{}", c.family, c.scorer);
             rec.log_static(path.clone(), &rerun::SeriesLines::new().with_names([c.scorer]))?;
             let ks = rerun::TimeColumn::new_sequence("tries", (1..=c.values.len()).map(|k| k as i64));
             rec.send_columns(path, [ks], rerun::Scalars::new(c.values.iter().copied()).columns_of_unit_batches()?)
-        });
-        finish(rec, logged, &tmp)?;
-    }
-    rename_into(&tmp, out)
+        })
+    })?;
+    Ok(sent.unwrap_or(0))
 }
