@@ -384,6 +384,15 @@ fn stdout_and_connect_sinks_deliver_the_file_recording() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("give one of -o FILE, --connect"));
 
     let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    // Nobody listens there yet: a clear error, not a hang.
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let o = mpao(&[&base[..], &["--connect", &url]].concat());
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("nothing listens at"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let received = dir.path().join("received.rrd");
     let mut server = Command::new(rerun())
         .args(["--port", &port.to_string(), "--save", received.to_str().unwrap()])
@@ -396,7 +405,6 @@ fn stdout_and_connect_sinks_deliver_the_file_recording() {
         assert!(start.elapsed().as_secs() < 30, "the gRPC server did not start");
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
-    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
     let o = mpao(&[&base[..], &["--connect", &url]].concat());
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains(&url));

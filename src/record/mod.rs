@@ -187,6 +187,21 @@ fn deliver(
         return rename_into(&tmp, out).map(Some);
     }
     let failed = |e: String| Error::usage(format!("recording to {sink}: {e}"));
+    // The SDK waits for a viewer that is not there; ask the port first.
+    if let Sink::Connect(url) = sink
+        && let Some(addr) = host_port(url)
+    {
+        use std::net::ToSocketAddrs;
+        let reachable = addr
+            .to_socket_addrs()
+            .ok()
+            .into_iter()
+            .flatten()
+            .any(|a| std::net::TcpStream::connect_timeout(&a, Duration::from_secs(3)).is_ok());
+        if !reachable {
+            return Err(failed(format!("nothing listens at {addr} (start a viewer with `rerun`)")));
+        }
+    }
     let rec = open(id, root, timeline, |b| match sink {
         Sink::Stdout => b.stdout(),
         Sink::Connect(url) => b.connect_grpc_opts(url.clone()),
@@ -200,6 +215,13 @@ fn deliver(
     logged.map_err(|e| failed(e.to_string()))?;
     flushed.map_err(|e| failed(format!("{e} (is a viewer listening?)")))?;
     Ok(None)
+}
+
+/// `host:port` of a Rerun gRPC URL (`rerun+http://127.0.0.1:9876/proxy`), where it names a port.
+fn host_port(url: &str) -> Option<String> {
+    let rest = url.split_once("://").map_or(url, |(_, r)| r);
+    let authority = rest.split('/').next()?;
+    authority.rsplit_once(':').filter(|(_, p)| p.parse::<u16>().is_ok()).map(|_| authority.to_string())
 }
 
 fn rename_into(tmp: &Path, out: &Path) -> Result<u64> {
