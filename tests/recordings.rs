@@ -149,6 +149,16 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
         }
     }
     assert!(!ents.contains_key("/heatmaps/scorer"), "no scorer asked for, no scorer map");
+    // The 3D view's eye is set in the blueprint, on the 3D view's own property entity.
+    let eyes: Vec<&String> = ents.keys().filter(|k| k.ends_with("/EyeControls3D")).collect();
+    assert_eq!(eyes.len(), 1, "{:?}", ents.keys());
+    assert!(
+        ents[eyes[0]].0.is_superset(&["EyeControls3D:position", "EyeControls3D:look_target"].map(String::from).into())
+    );
+    let view = eyes[0].trim_end_matches("/EyeControls3D");
+    let (_, bp) = rr(&["rrd", "print", "-vvv", rec.to_str().unwrap()]);
+    let view_chunk = bp.split("Chunk(").find(|b| b.contains(&format!("- {view} -"))).expect("the eye's view");
+    assert!(view_chunk.contains("drawer: 3D"), "the eye belongs to the 3D view");
     // With a scorer (the shipped learned model), its map goes beside the ground truth's.
     let scored = dir.path().join("out/scored.rrd");
     let o = mpao(&[

@@ -13,6 +13,8 @@ use crate::robot::Robot;
 use crate::search::Try;
 use rerun::RecordingStream;
 
+pub use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
+
 pub type RecResult<T> = Result<T, rerun::RecordingStreamError>;
 
 /// Everything one inspection shows.
@@ -104,6 +106,22 @@ fn transform(p: &Pose) -> rerun::Transform3D {
 
 const WHITE: [u8; 4] = [235, 235, 235, 255];
 const RED: [u8; 4] = [230, 30, 30, 255];
+
+/// Where the 3D view's eye starts: behind the base grid, raised and to one side, looking past
+/// the robot's place at the object's handle, so robot, handle and part are in view without
+/// touching the mouse.
+pub fn eye_of(ins: &Inspection) -> EyeControls3D {
+    let (h, right) = GridSpec::directions(ins.obj);
+    let c0 = ins.obj.handle.point.coords;
+    let far = ins.grid.offset + ins.grid.spacing * (ins.grid.rows as f64 - 1.0);
+    let eye = c0 + h * (far + 1.4) + right * 1.3;
+    let target = c0 + h * 0.45;
+    EyeControls3D::new()
+        .with_kind(rerun::blueprint::components::Eye3DKind::Orbital)
+        .with_position([eye.x as f32, eye.y as f32, 1.9])
+        .with_look_target([target.x as f32, target.y as f32, (c0.z as f32 * 0.6).max(0.4)])
+        .with_eye_up([0.0, 0.0, 1.0])
+}
 
 /// Logs one inspection under `prefix` ("" or e.g. "prismatic/").
 pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecResult<()> {

@@ -4,7 +4,9 @@
 
 mod inspection;
 
-pub use inspection::{Inspection, REASON_CLASSES, SearchTrace, log_inspection, normalized, score};
+pub use inspection::{
+    EyeControls3D, Inspection, REASON_CLASSES, SearchTrace, eye_of, log_inspection, normalized, score,
+};
 
 use crate::error::{Error, Result};
 use inspection::RecResult;
@@ -14,6 +16,8 @@ use rerun::blueprint::{
 };
 use std::path::{Path, PathBuf};
 use std::time::Duration;
+
+use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg};
 
 /// One inspection of a recording, under its entity prefix ("" or e.g. "prismatic/").
 pub struct Tab<'a> {
@@ -26,7 +30,8 @@ pub struct Tab<'a> {
 /// The default layout for one inspection under `prefix`. A search (with its scorer's name, and
 /// whether it has a map over Θ) adds its map, its log and its plots, grouped into tabs so the
 /// side column stays readable.
-fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>, scorer: Option<&str>) -> Horizontal {
+/// Also returns the 3D view's blueprint id, for its eye.
+fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>, scorer: Option<&str>) -> (Horizontal, String) {
     let e = |s: &str| format!("{prefix}{s}");
     let map = |title: String, entity: &str| -> rerun::blueprint::ContainerLike {
         Spatial2DView::new(title).with_origin(e("heatmaps")).with_contents([e(entity)]).into()
@@ -53,11 +58,49 @@ fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>, scorer: Option
             vec![Tabs::new(maps).into(), Tabs::new([tries, per_try, deviation]).into(), report]
         }
     };
-    Horizontal::new([
-        Spatial3DView::new(format!("{name}: 3D")).with_origin(e("world")).into(),
-        Vertical::new(side).into(),
-    ])
-    .with_column_shares([0.62, 0.38])
+    let view3d: rerun::blueprint::ContainerLike =
+        Spatial3DView::new(format!("{name}: 3D")).with_origin(e("world")).into();
+    // The view's blueprint entity (`view/<id>`): where its properties go.
+    let path = match &view3d {
+        rerun::blueprint::ContainerLike::View(v) => v.blueprint_path().to_string(),
+        _ => String::new(),
+    };
+    (Horizontal::new([view3d, Vertical::new(side).into()]).with_column_shares([0.62, 0.38]), path)
+}
+
+/// The blueprint's messages, with each 3D view's eye (`EyeControls3D`) logged to the view's
+/// property entity `view/<id>/EyeControls3D` of the same blueprint store — where the viewer
+/// reads view properties, and where the Python SDK logs them.
+fn blueprint_msgs(
+    bp: rerun::blueprint::Blueprint,
+    eyes: &[Eye],
+) -> rerun::RecordingStreamResult<Option<(Vec<LogMsg>, BlueprintActivationCommand)>> {
+    let (collector, storage) = rerun::RecordingStreamBuilder::new("mpao").blueprint().memory()?;
+    bp.send(&collector, rerun::blueprint::BlueprintActivation { make_active: true, make_default: true })?;
+    let _ = collector.flush_blocking();
+    let mut cmd = None;
+    let mut msgs = Vec::new();
+    for m in storage.take() {
+        match m {
+            LogMsg::BlueprintActivationCommand(c) => cmd = Some(c),
+            m => msgs.push(m),
+        }
+    }
+    let Some(cmd) = cmd else { return Ok(None) };
+    // Only the blueprint's own store (the collector announces one of its own).
+    msgs.retain(|m| *m.store_id() == cmd.blueprint_id);
+    let (eye_rec, eye_storage) = rerun::RecordingStreamBuilder::new("mpao")
+        .recording_id(cmd.blueprint_id.recording_id().clone())
+        .blueprint()
+        .memory()?;
+    eye_rec.set_log_time_enabled(false);
+    eye_rec.set_time_sequence("blueprint", 0);
+    for (view, eye) in eyes.iter().filter(|(v, _)| !v.is_empty()) {
+        eye_rec.log(format!("{view}/EyeControls3D"), eye)?;
+    }
+    let _ = eye_rec.flush_blocking();
+    msgs.extend(eye_storage.take().into_iter().filter(|m| matches!(m, LogMsg::ArrowMsg(..))));
+    Ok(Some((msgs, cmd)))
 }
 
 /// Where a recording goes — the sinks of Rerun's own examples.
@@ -102,6 +145,7 @@ impl Sink {
 fn open(
     id: &str,
     root: rerun::blueprint::ContainerLike,
+    eyes: &[Eye],
     timeline: &str,
     sink: impl FnOnce(rerun::RecordingStreamBuilder) -> rerun::RecordingStreamResult<RecordingStream>,
 ) -> rerun::RecordingStreamResult<RecordingStream> {
@@ -120,9 +164,11 @@ fn open(
         rerun::RecordingStreamBuilder::new("mpao")
             .recording_id(id.to_string())
             .send_properties(false)
-            .batcher_config(batching)
-            .with_blueprint(bp),
+            .batcher_config(batching),
     )?;
+    if let Some((msgs, cmd)) = blueprint_msgs(bp, eyes)? {
+        rec.send_blueprint(msgs, cmd);
+    }
     rec.set_log_time_enabled(false);
     // The name the viewer lists the recording under (the automatic properties stay off: their
     // start time would make recordings differ run to run).
@@ -134,8 +180,13 @@ fn search<'a>(t: &'a Tab) -> Option<(&'a str, bool)> {
     t.inspection.search.as_ref().map(|s| (s.scorer.as_str(), s.scores.is_some()))
 }
 
-fn layout_of(t: &Tab) -> Horizontal {
-    layout(&t.prefix, &t.inspection.obj.id, search(t), t.inspection.scorer.map(|s| s.0))
+/// A 3D view's blueprint id and where its eye starts.
+type Eye = (String, EyeControls3D);
+
+fn layout_of(t: &Tab, eyes: &mut Vec<Eye>) -> Horizontal {
+    let (h, id) = layout(&t.prefix, &t.inspection.obj.id, search(t), t.inspection.scorer.map(|s| s.0));
+    eyes.push((id, eye_of(&t.inspection)));
+    h
 }
 
 /// Writes the inspections to `out` as one recording (id `id`), atomically. Returns its size.
@@ -145,13 +196,14 @@ pub fn write_recording(out: &Path, id: &str, tabs: &[Tab]) -> Result<u64> {
 
 /// Sends the inspections as one recording (id `id`) to `sink`. Returns the size of a file.
 pub fn send_recording(sink: &Sink, id: &str, tabs: &[Tab]) -> Result<Option<u64>> {
+    let mut eyes = Vec::new();
     let root: rerun::blueprint::ContainerLike = match tabs {
-        [t] if t.name.is_none() => layout_of(t).into(),
+        [t] if t.name.is_none() => layout_of(t, &mut eyes).into(),
         _ => Tabs::new(
             tabs.iter()
                 .map(|t| {
                     let name = t.name.clone().unwrap_or_else(|| t.inspection.obj.id.clone());
-                    layout_of(t).with_name(name).into()
+                    layout_of(t, &mut eyes).with_name(name).into()
                 })
                 .collect::<Vec<rerun::blueprint::ContainerLike>>(),
         )
@@ -159,7 +211,9 @@ pub fn send_recording(sink: &Sink, id: &str, tabs: &[Tab]) -> Result<Option<u64>
     };
     // A search opens on its tries; the plan it found animates on `step`.
     let timeline = if tabs.iter().any(|t| t.inspection.search.is_some()) { "try" } else { "step" };
-    deliver(sink, id, root, timeline, |rec| tabs.iter().try_for_each(|t| log_inspection(rec, &t.prefix, &t.inspection)))
+    deliver(sink, id, root, &eyes, timeline, |rec| {
+        tabs.iter().try_for_each(|t| log_inspection(rec, &t.prefix, &t.inspection))
+    })
 }
 
 /// Opens `sink`, logs, flushes and closes (which writes the footer). A file is logged into a
@@ -169,6 +223,7 @@ fn deliver(
     sink: &Sink,
     id: &str,
     root: rerun::blueprint::ContainerLike,
+    eyes: &[Eye],
     timeline: &str,
     log: impl FnOnce(&RecordingStream) -> RecResult<()>,
 ) -> Result<Option<u64>> {
@@ -178,7 +233,7 @@ fn deliver(
             let _ = std::fs::remove_file(&tmp);
             Error::invalid(&tmp, "recording", e)
         };
-        let rec = open(id, root, timeline, |b| b.save(&tmp)).map_err(|e| failed(e.to_string()))?;
+        let rec = open(id, root, eyes, timeline, |b| b.save(&tmp)).map_err(|e| failed(e.to_string()))?;
         let logged = log(&rec);
         let flushed = rec.flush_blocking();
         drop(rec);
@@ -202,7 +257,7 @@ fn deliver(
             return Err(failed(format!("nothing listens at {addr} (start a viewer with `rerun`)")));
         }
     }
-    let rec = open(id, root, timeline, |b| match sink {
+    let rec = open(id, root, eyes, timeline, |b| match sink {
         Sink::Stdout => b.stdout(),
         Sink::Connect(url) => b.connect_grpc_opts(url.clone()),
         _ => b.spawn(),
@@ -257,7 +312,7 @@ pub fn write_curves(out: &Path, id: &str, curves: &[Curve]) -> Result<u64> {
         .map(|f| TimeSeriesView::new(format!("{f}: objects solved vs tries")).with_origin(format!("curves/{f}")).into())
         .collect();
     let root: rerun::blueprint::ContainerLike = rerun::blueprint::Grid::new(views).into();
-    let sent = deliver(&Sink::File(out.to_path_buf()), id, root, "tries", |rec| {
+    let sent = deliver(&Sink::File(out.to_path_buf()), id, root, &[], "tries", |rec| {
         curves.iter().try_for_each(|c| -> RecResult<()> {
             let path = format!("curves/{}/{}", c.family, c.scorer);
             rec.log_static(path.clone(), &rerun::SeriesLines::new().with_names([c.scorer]))?;
