@@ -214,6 +214,7 @@ def main():
                      "views_per_object": man["views"], "train_views": int(len(xt)), "train_objects": int(len(yt)),
                      "val_objects": int(len(yv))},
             "command": " ".join(["python"] + sys.argv),
+            "reproduce": "train/reproduce.sh (dataset, labels, export, this training)",
             "torch": torch.__version__, "seed": a.seed, "threads": a.threads, "epochs_run": len(history),
             "epoch_chosen": row["epoch"], "selection": "best val average precision (view 0)",
             "loss": "binary cross-entropy with logits", "optimizer": f"AdamW lr {a.lr} one-cycle, batch {a.batch}",
