@@ -179,6 +179,11 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
     }
     let (_, bp) = rr(&["rrd", "print", "-vvv", scored.to_str().unwrap()]);
     assert!(bp.contains("scorer onnx"), "the blueprint names the scorer's map");
+    // ... and its search plays back on the `try` timeline.
+    for (e, col) in [("/world/try/tile", "Boxes3D:centers"), ("/search/log", "TextLog:text")] {
+        assert!(se.get(e).is_some_and(|(c, _)| c.contains(col)), "{e}: {:?}", se.keys());
+    }
+    assert!(String::from_utf8_lossy(&o.stdout).contains("search with onnx"));
 
     // Values: heat maps are 11 x 16, and the colliding links are red exactly at the steps
     // where the plan says they collide.

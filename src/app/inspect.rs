@@ -10,7 +10,7 @@ use mpao::labels::label_all;
 use mpao::object::ArticulatedObject;
 use mpao::object::articulation::Articulation;
 use mpao::quality::Check;
-use mpao::record::{Inspection, Sink, Tab, send_recording};
+use mpao::record::{Inspection, SearchTrace, Sink, Tab, send_recording};
 use mpao::scene::Scene;
 use mpao::{Error, Result};
 use std::io::Write;
@@ -138,7 +138,7 @@ pub fn run(c: &Config) -> Result<i32> {
     let obj = load_object(&c.object)?;
     let (sc, _) = load_scene(&c.scene, d.up)?;
     let robots = d.robots()?;
-    let x = inspect_object(obj, &sc, &robots, d, &|l| vec![c.candidate.unwrap_or_else(|| best_candidate(l))])
+    let mut x = inspect_object(obj, &sc, &robots, d, &|l| vec![c.candidate.unwrap_or_else(|| best_candidate(l))])
         .map_err(|e| e.in_file(&c.scene))?;
     let scored = match &c.scorer {
         Some(super::search::ScorerSpec::Grid(s)) => {
@@ -156,9 +156,42 @@ pub fn run(c: &Config) -> Result<i32> {
         }
         None => None,
     };
+    // With a scorer, its search plays back on the `try` timeline, and the plan it found is the
+    // one shown (unless --candidate names another).
+    let searched = match &scored {
+        Some((_, scores)) => {
+            let stat =
+                x.scene.without_part(&x.obj).map_err(|e| Error::geometry("scene without the part", e.to_string()))?;
+            let checker = d.checker(&x.obj, &stat, &robots)?;
+            let r = mpao::search::search(&checker, scores, scores.len());
+            let found = r.found.and_then(|k| r.tries[k].index).filter(|_| c.candidate.is_none());
+            let plan = found.map(|i| checker.decode_full(i));
+            drop(checker);
+            if let Some(p) = plan {
+                x.plans[0] = p;
+            }
+            Some(r)
+        }
+        None => None,
+    };
     let place = Place { name: None, prefix: String::new(), title: x.obj.id.clone() };
     let mut tab = x.tab(0, place, &robots, d, c.tiles);
-    tab.inspection.scorer = scored.as_ref().map(|(n, s)| (n.as_str(), s.as_slice()));
+    if let (Some((name, scores)), Some(r)) = (&scored, &searched) {
+        tab.inspection.search = Some(SearchTrace {
+            scorer: name.clone(),
+            scores: Some(scores),
+            tries: &r.tries,
+            found: r.found,
+            robots: robots.iter().map(|rh| &rh.robot).collect(),
+            seconds: r.seconds,
+        });
+        let what = match r.tries_to_success() {
+            Some(k) => format!("found a feasible plan after {k} tries"),
+            None => format!("no feasible plan in {} tries", r.tries.len()),
+        };
+        let _ =
+            writeln!(super::report_stream(&c.sink), "{}: search with {name}: {what} ({:.2} s)", x.obj.id, r.seconds);
+    }
     let size = send_recording(&c.sink, &x.obj.id, &[tab])?;
     let p = &x.plans[0];
     let _ = writeln!(

@@ -27,10 +27,10 @@ pub struct Tab<'a> {
     pub inspection: Inspection<'a>,
 }
 
-/// The default layout for one inspection under `prefix`. A search (with its scorer's name, and
-/// whether it has a map over Θ) adds its map, its log and its plots, grouped into tabs so the
-/// side column stays readable.
-/// Also returns the 3D view's blueprint id, for its eye.
+/// The default layout for one inspection under `prefix`. A scorer's map (`scorer`, or a
+/// search's: its scorer's name and whether it has a map over Θ) goes above the ground truth's;
+/// a search adds its log and plots, in tabs so the side column stays readable. Also returns the
+/// 3D view's blueprint id, for its eye.
 fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>, scorer: Option<&str>) -> (Horizontal, String) {
     let e = |s: &str| format!("{prefix}{s}");
     let map = |title: String, entity: &str| -> rerun::blueprint::ContainerLike {
@@ -40,22 +40,22 @@ fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>, scorer: Option
     let reasons = map("failure reasons".into(), "heatmaps/reasons");
     let deviation = TimeSeriesView::new("deviation along the plan").with_origin(e("plots/deviation")).into();
     let report = TextDocumentView::new("report").with_origin(e("report")).into();
+    // A scorer's map right above the ground truth's (the same mosaic, full width); the rest in
+    // tabs below, a search's log and plots first.
+    let scorer = scorer.or(search.and_then(|(s, has_map)| has_map.then_some(s)));
     let side: Vec<rerun::blueprint::ContainerLike> = match (search, scorer) {
-        // The scorer's map right above the ground truth's (the same mosaic, full width); the
-        // rest in tabs below.
+        (None, None) => vec![success, reasons, deviation, report],
         (None, Some(s)) => {
             vec![map(format!("scorer {s}"), "heatmaps/scorer"), success, Tabs::new([reasons, deviation, report]).into()]
         }
-        (None, None) => vec![success, reasons, deviation, report],
-        (Some((scorer, has_map)), _) => {
-            let mut maps = Vec::new();
-            if has_map {
-                maps.push(map(format!("scorer {scorer}"), "heatmaps/scorer"));
-            }
-            maps.extend([success, reasons]);
+        (Some(_), s) => {
             let tries = TextLogView::new("tries").with_origin(e("search")).into();
             let per_try = TimeSeriesView::new("score and progress per try").with_origin(e("plots/search")).into();
-            vec![Tabs::new(maps).into(), Tabs::new([tries, per_try, deviation]).into(), report]
+            let rest = Tabs::new([tries, per_try, reasons, deviation, report]).into();
+            match s {
+                Some(s) => vec![map(format!("scorer {s}"), "heatmaps/scorer"), success, rest],
+                None => vec![success, rest],
+            }
         }
     };
     let view3d: rerun::blueprint::ContainerLike =
