@@ -78,7 +78,6 @@ impl Inspected<'_> {
                 path_tolerance: (d.opts.path_translation, d.opts.path_rotation),
                 search: None,
                 view: Some(&self.view),
-                scorer: None,
             },
         }
     }

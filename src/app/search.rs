@@ -249,7 +249,6 @@ pub fn run(c: &Config) -> Result<i32> {
             path_tolerance: (d.opts.path_translation, d.opts.path_rotation),
             search: Some(trace),
             view: Some(&view),
-            scorer: None,
         };
         let tab = Tab { name: None, prefix: String::new(), inspection };
         let size = send_recording(out, &format!("{}-search", obj.id), &[tab])?;

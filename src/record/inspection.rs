@@ -37,9 +37,6 @@ pub struct Inspection<'a> {
     pub search: Option<SearchTrace<'a>>,
     /// The rendered view of the object (what an image scorer sees), shown as a camera in 3D.
     pub view: Option<&'a crate::render::View>,
-    /// A scorer's name and its scores over Θ, mapped beside the ground truth (`inspect
-    /// --scorer`; a search brings its own in `search`).
-    pub scorer: Option<(&'a str, &'a [f64])>,
 }
 
 /// What a search tried, for playback.
@@ -266,7 +263,7 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
     let e = |s: &str| format!("{prefix}{s}");
     let g = ins.grid;
     let (rows, cols, hs, arms) = (g.rows, g.cols, g.heights.len(), ins.arms);
-    if let Some(scores) = ins.scorer.map(|s| s.1).or_else(|| ins.search.as_ref().and_then(|s| s.scores)) {
+    if let Some(scores) = ins.search.as_ref().and_then(|s| s.scores) {
         let n = normalized(scores);
         let (m, w, h) = mosaic(g, arms, |i| n[i]);
         log_unit_map(rec, e("heatmaps/scorer"), &m, w, h)?;

@@ -27,11 +27,11 @@ pub struct Tab<'a> {
     pub inspection: Inspection<'a>,
 }
 
-/// The default layout for one inspection under `prefix`. A scorer's map (`scorer`, or a
-/// search's: its scorer's name and whether it has a map over Θ) goes above the ground truth's;
-/// a search adds its log and plots, in tabs so the side column stays readable. Also returns the
-/// 3D view's blueprint id, for its eye.
-fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>, scorer: Option<&str>) -> (Horizontal, String) {
+/// The default layout for one inspection under `prefix`. A search (its scorer's name, and
+/// whether it has a map over Θ) puts its scorer's map above the ground truth's and adds its log
+/// and plots, in tabs so the side column stays readable. Also returns the 3D view's blueprint
+/// id, for its eye.
+fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>) -> (Horizontal, String) {
     let e = |s: &str| format!("{prefix}{s}");
     let map = |title: String, entity: &str| -> rerun::blueprint::ContainerLike {
         Spatial2DView::new(title).with_origin(e("heatmaps")).with_contents([e(entity)]).into()
@@ -41,20 +41,16 @@ fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>, scorer: Option
     let deviation = TimeSeriesView::new("deviation along the plan").with_origin(e("plots/deviation")).into();
     let report = TextDocumentView::new("report").with_origin(e("report")).into();
     // A scorer's map right above the ground truth's (the same mosaic, full width); the rest in
-    // tabs below, a search's log and plots first.
-    let scorer = scorer.or(search.and_then(|(s, has_map)| has_map.then_some(s)));
-    let side: Vec<rerun::blueprint::ContainerLike> = match (search, scorer) {
-        (None, None) => vec![success, reasons, deviation, report],
-        (None, Some(s)) => {
-            vec![map(format!("scorer {s}"), "heatmaps/scorer"), success, Tabs::new([reasons, deviation, report]).into()]
-        }
-        (Some(_), s) => {
+    // tabs below, the search's log and plots first.
+    let side: Vec<rerun::blueprint::ContainerLike> = match search {
+        None => vec![success, reasons, deviation, report],
+        Some((scorer, has_map)) => {
             let tries = TextLogView::new("tries").with_origin(e("search")).into();
             let per_try = TimeSeriesView::new("score and progress per try").with_origin(e("plots/search")).into();
             let rest = Tabs::new([tries, per_try, reasons, deviation, report]).into();
-            match s {
-                Some(s) => vec![map(format!("scorer {s}"), "heatmaps/scorer"), success, rest],
-                None => vec![success, rest],
+            match has_map {
+                true => vec![map(format!("scorer {scorer}"), "heatmaps/scorer"), success, rest],
+                false => vec![success, rest],
             }
         }
     };
@@ -184,7 +180,7 @@ fn search<'a>(t: &'a Tab) -> Option<(&'a str, bool)> {
 type Eye = (String, EyeControls3D);
 
 fn layout_of(t: &Tab, eyes: &mut Vec<Eye>) -> Horizontal {
-    let (h, id) = layout(&t.prefix, &t.inspection.obj.id, search(t), t.inspection.scorer.map(|s| s.0));
+    let (h, id) = layout(&t.prefix, &t.inspection.obj.id, search(t));
     eyes.push((id, eye_of(&t.inspection)));
     h
 }
