@@ -67,6 +67,26 @@ pub enum Command {
         #[command(flatten)]
         decode: DecodeArgs,
     },
+    /// A whole dataset in one recording: every scene side by side, objects coloured by state
+    /// (solved, unsolved, unlabelled; red: a quality check failed), per-type bar charts and a
+    /// table of quality-check failures.
+    Overview {
+        #[arg(long)]
+        dataset: PathBuf,
+        #[arg(long, default_value = "all")]
+        split: String,
+        /// Labels folder of the dataset (`label --dataset`): objects solved or not.
+        #[arg(long)]
+        labels: Option<PathBuf>,
+        /// The recording file (or stream it live: --connect, --spawn, --stdout).
+        #[arg(short, long, visible_alias = "save")]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        live: LiveArgs,
+        /// Up axis of the scene files.
+        #[arg(long, default_value = "z")]
+        up: mpao::io::scene_mesh::Up,
+    },
     /// Recordings of failure cases of a dataset split for review, with an index.
     Failures {
         #[arg(long)]
@@ -664,6 +684,12 @@ pub fn run(cli: Cli) -> Result<i32> {
                 decode: decode.config()?,
                 scorer,
             })
+        }
+        Command::Overview { dataset, split, labels, out, live, up } => {
+            let sink = live
+                .sink(out)?
+                .ok_or_else(|| Error::usage("overview: give -o FILE, --connect [URL], --spawn or --stdout"))?;
+            app::overview::run(&app::overview::Config { dataset, split, labels, sink, up })
         }
         Command::Failures { dataset, split, out, decode } => {
             app::failures::run(&app::failures::Config { dataset, split, out, decode: decode.config()? })

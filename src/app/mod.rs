@@ -12,6 +12,7 @@ pub mod generate;
 pub mod inspect;
 pub mod label;
 pub mod merge;
+pub mod overview;
 pub mod plan;
 pub mod prior;
 pub mod render;

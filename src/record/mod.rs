@@ -3,10 +3,12 @@
 //! blueprint, and writes `.rrd` files atomically. See the entity layout in README.
 
 mod inspection;
+mod overview;
 
 pub use inspection::{
     EyeControls3D, Inspection, REASON_CLASSES, SearchTrace, eye_of, log_inspection, normalized, score,
 };
+pub use overview::{ObjectState, OverviewObject, OverviewScene, state_color};
 
 use crate::error::{Error, Result};
 use inspection::RecResult;
@@ -284,6 +286,13 @@ fn tmp_of(out: &Path) -> Result<std::path::PathBuf> {
     crate::io::create_parent(out)?;
     let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     Ok(out.with_file_name(format!(".{name}.{}.tmp", std::process::id())))
+}
+
+/// A dataset's overview (`mpao overview`) to `sink`. Returns the size of a file.
+pub fn send_overview(sink: &Sink, id: &str, scenes: &[OverviewScene]) -> Result<Option<u64>> {
+    let (root, eye) = overview::overview_layout(scenes);
+    let eyes: Vec<Eye> = eye.into_iter().collect();
+    deliver(sink, id, root, &eyes, "step", |rec| overview::log_overview(rec, scenes))
 }
 
 /// One success curve of an evaluation: fraction of a type's objects solved within k = 1, 2, …
