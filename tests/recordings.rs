@@ -438,3 +438,73 @@ fn stdout_and_connect_sinks_deliver_the_file_recording() {
     let _ = server.wait();
     assert_eq!(got, expected, "entities received over gRPC");
 }
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            copy_dir(&p, &to.join(e.file_name()));
+        } else {
+            std::fs::copy(&p, to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+/// The dataset overview: every scene, objects coloured by state (a bad annotation red, with its
+/// marker and a row in the quality table), per-type charts; a broken scene is reported and the
+/// rest still recorded.
+#[test]
+fn overview_shows_every_scene_state_charts_and_quality_failures() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = dir.path().join("ds");
+    copy_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset"), &ds);
+    // A handle half a metre off its door: the handle_offset check fails.
+    let bad = ds.join("bathroom_002/objects/bathroom_002_02_vanity_door.json");
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&bad).unwrap()).unwrap();
+    let y = v["handle"]["point"][1].as_f64().unwrap();
+    v["handle"]["point"][1] = serde_json::json!(y - 0.5);
+    std::fs::write(&bad, v.to_string()).unwrap();
+    let labels = dir.path().join("labels");
+    let (d, l) = (ds.to_str().unwrap(), labels.to_str().unwrap());
+    assert!(mpao(&["label", "--dataset", d, "--split", "test", "--out", l]).status.success());
+    let rec = dir.path().join("overview.rrd");
+    let o = mpao(&["overview", "--dataset", d, "--labels", l, "-o", rec.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("9 scenes, 144 objects") && out.contains("1 with a failed quality check"), "{out}");
+    let (ok, v) = rr(&["rrd", "verify", rec.to_str().unwrap()]);
+    assert!(ok, "{v}");
+    let ents = entities(&rec);
+    let has = |path: &str, col: &str| ents.get(path).is_some_and(|(c, _)| c.contains(col));
+    let (m, _) = mpao::io::dataset::load_manifest(&ds).unwrap();
+    for s in &m.scenes {
+        assert!(has(&format!("/scenes/{}/mesh", s.name), "Mesh3D:vertex_positions"), "{}", s.name);
+        assert!(has(&format!("/scenes/{}", s.name), "Transform3D:translation"), "{}: placed", s.name);
+    }
+    let obj = "/scenes/bathroom_002/objects/bathroom_002_02_vanity_door";
+    assert!(has(&format!("{obj}/face"), "LineStrips3D:strips") && has(&format!("{obj}/handle"), "Points3D:positions"));
+    assert!(has(&format!("{obj}/quality/handle_offset"), "Points3D:positions"), "the failed check's marker");
+    assert!(has("/charts/objects/prismatic", "BarChart:values") && has("/charts/reasons/prismatic", "BarChart:values"));
+    assert!(has("/quality", "TextDocument:text"));
+    let (_, full) = rr(&["rrd", "print", "-vvv", rec.to_str().unwrap()]);
+    let blocks: Vec<&str> = full.split("Chunk(").collect();
+    // (`rrd print` cuts long text cells: the table's rows are not readable here; its marker is.)
+    let table = blocks.iter().find(|b| b.contains("- /quality -")).unwrap();
+    assert!(table.contains("Quality-check failures"), "the quality table");
+    let marker = blocks.iter().find(|b| b.contains(&format!("- {obj}/quality/handle_offset -"))).unwrap();
+    assert!(marker.contains("handle_offset"), "the marker is labelled with its check");
+    let red = u32::from_be_bytes([230, 30, 30, 255]).to_string();
+    let face = blocks.iter().find(|b| b.contains(&format!("- {obj}/face -"))).unwrap();
+    assert!(face.contains(&red), "a failed quality check colours the object red");
+    let good =
+        blocks.iter().find(|b| b.contains("- /scenes/kitchen_000/objects/kitchen_000_02_drawer/face -")).unwrap();
+    assert!(!good.contains(&red));
+
+    // A broken scene: named, left out, exit 1; the others are still recorded.
+    std::fs::write(ds.join("bathroom_005/scene.obj"), "v 0 0 nan\nf 1 2 3\n").unwrap();
+    let o = mpao(&["overview", "--dataset", d, "-o", rec.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("error: scene bathroom_005") && out.contains("8 scenes"), "{out}");
+}
