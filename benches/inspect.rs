@@ -1,6 +1,8 @@
 //! `mpao inspect` on a 1M-triangle scene (target ≤ 5 s on the 2-core machine) and the size of
 //! the recording. The scene is the first embedded kitchen with a finely tessellated floor
-//! (1M triangles in all), written once into the target directory. Runs the real binary.
+//! (1M triangles in all), written once into the target directory. Also `mpao overview` of the
+//! embedded dataset with the labels of all its objects (target ≤ 10 s) and its size. Runs the
+//! real binary.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -58,5 +60,32 @@ fn main() {
         times[0],
         times[times.len() - 1],
         std::fs::metadata(&out).unwrap().len() as f64 / (1 << 20) as f64
+    );
+
+    // The dataset overview (small run: without labels).
+    let tmp = tempfile::tempdir().unwrap();
+    let (dsd, labels, ov) = (root.join("assets/dataset"), tmp.path().join("labels"), tmp.path().join("overview.rrd"));
+    let mut args = vec!["overview", "--dataset", dsd.to_str().unwrap(), "-o", ov.to_str().unwrap()];
+    if !quick {
+        let o = Command::new(env!("CARGO_BIN_EXE_mpao"))
+            .args(["label", "--dataset", dsd.to_str().unwrap(), "--out", labels.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        args.extend(["--labels", labels.to_str().unwrap()]);
+    }
+    let mut times = Vec::new();
+    for _ in 0..runs {
+        let t = Instant::now();
+        let o = Command::new(env!("CARGO_BIN_EXE_mpao")).args(&args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        times.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "overview of the embedded dataset ({}labels): median {:.2} s over {runs} runs; recording {:.1} MiB",
+        if quick { "no " } else { "all " },
+        times[times.len() / 2],
+        std::fs::metadata(&ov).unwrap().len() as f64 / (1 << 20) as f64
     );
 }
