@@ -275,8 +275,12 @@ pub enum Command {
         decode_search: bool,
         #[command(flatten)]
         budget: BudgetArgs,
+        /// Folder of the results (eval.json, tables, curves, eval.rrd).
         #[arg(long)]
         out: PathBuf,
+        /// Also stream the curves' recording live (--connect [URL] or --spawn).
+        #[command(flatten)]
+        live: LiveArgs,
         #[command(flatten)]
         decode: DecodeArgs,
     },
@@ -765,14 +769,20 @@ pub fn run(cli: Cli) -> Result<i32> {
                 decode,
             })
         }
-        Command::Eval { dataset, split, labels, scorer, decode_search, budget, out, decode } => {
+        Command::Eval { dataset, split, labels, scorer, decode_search, budget, out, live, decode } => {
             let decode = decode.config()?;
+            let live = live.sink(None)?;
+            if live.as_ref().is_some_and(|s| s.is_stdout()) {
+                return Err(Error::usage(
+                    "eval prints its table on stdout: stream the curves with --connect or --spawn",
+                ));
+            }
             let scorers = scorer.iter().map(|s| app::search::ScorerSpec::parse(s)).collect::<Result<Vec<_>>>()?;
             let mut names: Vec<String> = scorers.iter().map(|s| s.short()).collect();
             names.sort();
             names.dedup();
             if names.len() != scorers.len() {
-                return Err(Error::usage("give each scorer kind once (random, prior, labels, ik-init)"));
+                return Err(Error::usage("give each scorer kind once (random, prior, labels, ik-init, onnx)"));
             }
             app::eval::run(&app::eval::Config {
                 dataset,
@@ -783,6 +793,7 @@ pub fn run(cli: Cli) -> Result<i32> {
                 decode_mode: decode_search,
                 budget: budget.budget(&decode)?,
                 decode,
+                live,
             })
         }
         Command::ArmConfigs { dataset, split, seed, samples, keep, up, decoder, out } => {

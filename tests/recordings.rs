@@ -434,9 +434,24 @@ fn stdout_and_connect_sinks_deliver_the_file_recording() {
         }
         std::thread::sleep(std::time::Duration::from_millis(300));
     }
+    assert_eq!(got, expected, "entities received over gRPC");
+    // eval streams its curves too (beside its files).
+    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let lab = dir.path().join("labels");
+    let (d, l) = (ds.to_str().unwrap(), lab.to_str().unwrap());
+    assert!(mpao(&["label", "--dataset", d, "--split", "test", "--out", l]).status.success());
+    let ev = dir.path().join("eval");
+    let args = ["eval", "--dataset", d, "--split", "test", "--labels", l, "--scorer", "random"];
+    let o = mpao(&[&args[..], &["--out", ev.to_str().unwrap(), "--connect", &url]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(ev.join("eval.rrd").is_file());
+    let curve = "/curves/prismatic/random".to_string();
+    while start.elapsed().as_secs() < 90 && !entity_paths(&received).contains(&curve) {
+        std::thread::sleep(std::time::Duration::from_millis(300));
+    }
     let _ = server.kill();
     let _ = server.wait();
-    assert_eq!(got, expected, "entities received over gRPC");
+    assert!(entity_paths(&received).contains(&curve), "eval's curves received over gRPC");
 }
 
 fn copy_dir(from: &Path, to: &Path) {

@@ -26,6 +26,8 @@ pub struct Config {
     pub decode_mode: bool,
     pub budget: Budget,
     pub decode: Decode,
+    /// A live sink that also gets the curves' recording.
+    pub live: Option<mpao::record::Sink>,
 }
 
 /// What went wrong with one object (recorded; the evaluation goes on).
@@ -262,6 +264,10 @@ fn write_outputs(
     let rc: Vec<mpao::record::Curve> =
         curves.iter().map(|(f, s, v)| mpao::record::Curve { family: f, scorer: s, values: v }).collect();
     mpao::record::write_curves(&e("eval.rrd"), "mpao-eval", &rc)?;
+    if let Some(live) = &c.live {
+        mpao::record::send_curves(live, "mpao-eval", &rc)?;
+        println!("{}", super::sent(live, None));
+    }
     println!("-> {} (eval.json, table.csv, objects.csv, curves.csv/json/png, eval.rrd)", c.out.display());
     Ok(())
 }

@@ -306,6 +306,11 @@ pub struct Curve<'a> {
 /// The evaluation's curves as a recording: entity `curves/<family>/<scorer>`, one time series
 /// per scorer and articulation type on the `tries` timeline, one view per type.
 pub fn write_curves(out: &Path, id: &str, curves: &[Curve]) -> Result<u64> {
+    Ok(send_curves(&Sink::File(out.to_path_buf()), id, curves)?.unwrap_or(0))
+}
+
+/// The evaluation's curves to `sink` (see `write_curves`). Returns the size of a file.
+pub fn send_curves(sink: &Sink, id: &str, curves: &[Curve]) -> Result<Option<u64>> {
     let mut families: Vec<&str> = Vec::new();
     for c in curves {
         if !families.contains(&c.family) {
@@ -317,13 +322,12 @@ pub fn write_curves(out: &Path, id: &str, curves: &[Curve]) -> Result<u64> {
         .map(|f| TimeSeriesView::new(format!("{f}: objects solved vs tries")).with_origin(format!("curves/{f}")).into())
         .collect();
     let root: rerun::blueprint::ContainerLike = rerun::blueprint::Grid::new(views).into();
-    let sent = deliver(&Sink::File(out.to_path_buf()), id, root, &[], "tries", |rec| {
+    deliver(sink, id, root, &[], "tries", |rec| {
         curves.iter().try_for_each(|c| -> RecResult<()> {
             let path = format!("curves/{}/{}", c.family, c.scorer);
             rec.log_static(path.clone(), &rerun::SeriesLines::new().with_names([c.scorer]))?;
             let ks = rerun::TimeColumn::new_sequence("tries", (1..=c.values.len()).map(|k| k as i64));
             rec.send_columns(path, [ks], rerun::Scalars::new(c.values.iter().copied()).columns_of_unit_batches()?)
         })
-    })?;
-    Ok(sent.unwrap_or(0))
+    })
 }
