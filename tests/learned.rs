@@ -46,22 +46,23 @@ fn object(name: &str) -> (String, String) {
     )
 }
 
-#[test]
-fn tract_scores_equal_onnxruntime_on_rendered_inputs() {
-    let dir = tempfile::tempdir().unwrap();
-    let model = dir.path().join("scorer.onnx");
-    oracle(&["make", model.to_str().unwrap(), "64"]);
-    let scorer = format!("onnx:{}", model.display());
+/// Scores three rendered objects (one per family) with `mpao score --scorer SCORER`, runs the
+/// same saved inputs through onnxruntime, and checks they agree to 1e-4. Returns the input side,
+/// the scorer name in the score files and every output.
+fn compare_with_onnxruntime(dir: &Path, scorer: &str, model: &Path) -> (Vec<u64>, Vec<String>, Vec<Vec<f64>>) {
+    let (mut shapes, mut names, mut outs) = (Vec::new(), Vec::new(), Vec::new());
     for name in ["kitchen_000_02_drawer", "bathroom_002_02_vanity_door", "bathroom_002_00_toilet_lid"] {
         let (scene, obj) = object(name);
-        let (inp, out) = (dir.path().join(format!("{name}.npy")), dir.path().join(format!("{name}.json")));
-        let args = ["score", "--scene", &scene, "--object", &obj, "--scorer", &scorer];
+        let (inp, out) = (dir.join(format!("{name}.npy")), dir.join(format!("{name}.json")));
+        let args = ["score", "--scene", &scene, "--object", &obj, "--scorer", scorer];
         let o = mpao(&[&args[..], &["--save-input", inp.to_str().unwrap(), "--out", out.to_str().unwrap()]].concat());
         assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
         let (shape, x) = mpao::io::npy::read_npy_f32(&inp).unwrap();
-        assert_eq!(shape, vec![1, 4, 64, 64]);
         assert!(x.iter().any(|&v| v > 0.0), "{name}: the input is an image");
+        assert_eq!(shape[..2], [1, 4], "{name}");
+        shapes.push(shape[2]);
         let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        names.push(v["scorer"].as_str().unwrap().to_string());
         let ours: Vec<f64> = v["scores"].as_array().unwrap().iter().map(|s| s.as_f64().unwrap()).collect();
         let theirs: Vec<f64> =
             String::from_utf8(oracle(&["run", model.to_str().unwrap(), inp.to_str().unwrap()]).stdout)
@@ -72,8 +73,20 @@ fn tract_scores_equal_onnxruntime_on_rendered_inputs() {
         assert_eq!((ours.len(), theirs.len()), (7040, 7040));
         let worst = ours.iter().zip(&theirs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(worst <= 1e-4, "{name}: tract and onnxruntime differ by {worst}");
-        assert!(theirs.iter().any(|v| v.abs() > 0.01), "{name}: the outputs are not all zero");
+        outs.push(theirs);
     }
+    (shapes, names, outs)
+}
+
+#[test]
+fn tract_scores_equal_onnxruntime_on_rendered_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("scorer.onnx");
+    oracle(&["make", model.to_str().unwrap(), "64"]);
+    let scorer = format!("onnx:{}", model.display());
+    let (sides, _, outs) = compare_with_onnxruntime(dir.path(), &scorer, &model);
+    assert_eq!(sides, [64, 64, 64]);
+    assert!(outs.iter().all(|o| o.iter().any(|v| v.abs() > 0.01)), "the outputs are not all zero");
     // The scorer drives a search like any other.
     let (scene, obj) = object("kitchen_000_02_drawer");
     let o = mpao(&["search", "--scene", &scene, "--object", &obj, "--scorer", &scorer]);
@@ -154,25 +167,7 @@ fn shipped_model_matches_its_card_and_onnxruntime() {
         assert!(card["final"][k].is_f64(), "card lacks final.{k}");
     }
     let dir = tempfile::tempdir().unwrap();
-    for name in ["kitchen_000_02_drawer", "bathroom_002_02_vanity_door", "bathroom_002_00_toilet_lid"] {
-        let (scene, obj) = object(name);
-        let (inp, out) = (dir.path().join(format!("{name}.npy")), dir.path().join(format!("{name}.json")));
-        let args = ["score", "--scene", &scene, "--object", &obj, "--scorer", "onnx"];
-        let o = mpao(&[&args[..], &["--save-input", inp.to_str().unwrap(), "--out", out.to_str().unwrap()]].concat());
-        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
-        let (shape, _) = mpao::io::npy::read_npy_f32(&inp).unwrap();
-        assert_eq!(shape, vec![1, 4, side, side], "the input the card names");
-        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
-        assert_eq!(v["scorer"], "onnx");
-        let ours: Vec<f64> = v["scores"].as_array().unwrap().iter().map(|s| s.as_f64().unwrap()).collect();
-        let theirs: Vec<f64> =
-            String::from_utf8(oracle(&["run", model.to_str().unwrap(), inp.to_str().unwrap()]).stdout)
-                .unwrap()
-                .lines()
-                .map(|l| l.parse().unwrap())
-                .collect();
-        assert_eq!((ours.len(), theirs.len()), (7040, 7040));
-        let worst = ours.iter().zip(&theirs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        assert!(worst <= 1e-4, "{name}: tract and onnxruntime differ by {worst}");
-    }
+    let (sides, names, _) = compare_with_onnxruntime(dir.path(), "onnx", &model);
+    assert_eq!(sides, [side; 3], "the input the card names");
+    assert!(names.iter().all(|n| n == "onnx"), "{names:?}");
 }
