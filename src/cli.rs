@@ -95,6 +95,9 @@ pub enum Command {
         split: String,
         #[arg(long)]
         out: PathBuf,
+        /// Also stream each new object's recording live (--connect [URL] or --spawn).
+        #[command(flatten)]
+        live: LiveArgs,
         #[command(flatten)]
         decode: DecodeArgs,
     },
@@ -339,8 +342,9 @@ pub enum Command {
     },
 }
 
+/// The robot's description files: the same options for `robot` and every command that decodes.
 #[derive(Args, Debug, Clone, Default)]
-pub struct RobotArgs {
+pub struct RobotFileArgs {
     /// URDF file (default: the embedded Franka Panda on its column).
     #[arg(long)]
     pub urdf: Option<PathBuf>,
@@ -353,6 +357,26 @@ pub struct RobotArgs {
     /// Base link of the chain (default: the URDF's root link).
     #[arg(long)]
     pub base_link: Option<String>,
+}
+
+impl RobotFileArgs {
+    fn source(&self) -> RobotSource {
+        RobotSource {
+            urdf: self.urdf.clone(),
+            srdf: self.srdf.clone(),
+            package_paths: self.package_path.clone(),
+            base_link: self.base_link.clone(),
+            // A user's description is drawn as it looks (the embedded Panda has no meshes).
+            visual_meshes: self.urdf.is_some(),
+            ..RobotSource::default()
+        }
+    }
+}
+
+#[derive(Args, Debug, Clone, Default)]
+pub struct RobotArgs {
+    #[command(flatten)]
+    pub files: RobotFileArgs,
     /// Column height of the embedded Panda in metres (default 0.5).
     #[arg(long)]
     pub base_height: Option<f64>,
@@ -361,14 +385,11 @@ pub struct RobotArgs {
 impl RobotArgs {
     fn source(&self, tip: Option<&str>) -> RobotSource {
         RobotSource {
-            urdf: self.urdf.clone(),
-            srdf: self.srdf.clone(),
-            package_paths: self.package_path.clone(),
             base_height: self.base_height,
-            base_link: self.base_link.clone(),
             tip: tip.map(str::to_string),
             visual_meshes: false,
             collision: CollisionGeometry::Capsules,
+            ..self.files.source()
         }
     }
 }
@@ -451,34 +472,58 @@ pub struct DecodeArgs {
     /// Distance of the first grid row from the face plane (m).
     #[arg(long, default_value_t = 0.3)]
     pub grid_offset: f64,
-    /// Column heights (m), comma-separated.
-    #[arg(long, default_value = "0.25,0.5,1.0,1.5")]
-    pub heights: String,
+    /// Column heights (m), comma-separated (default 0.25,0.5,1.0,1.5; a URDF robot stands
+    /// as its file says: one placeholder value, default 0).
+    #[arg(long)]
+    pub heights: Option<String>,
     /// Extra base yaw added to facing the object (rad).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub yaw_offset: f64,
     /// Collision geometry of the Panda: capsules, or Franka's convex collision meshes (with
     /// the capsules enclosing them as the broad phase; default: the decoder's, meshes or
-    /// capsules).
+    /// capsules; a URDF robot: its own collision elements).
     #[arg(long = "collision-model", value_enum)]
     pub collision: Option<CollisionGeometry>,
+    #[command(flatten)]
+    pub robot: RobotFileArgs,
 }
 
 impl DecodeArgs {
-    /// The checked decode settings (arm configurations for the embedded Panda's 7 joints).
+    /// The checked decode settings: the robot, and arm configurations for its joints.
     fn config(&self) -> Result<app::Decode> {
+        let urdf = self.robot.urdf.is_some();
+        let collision = match (urdf, self.collision) {
+            (_, Some(c)) => c,
+            (false, None) => self.tol.decoder.collision(),
+            (true, None) => CollisionGeometry::Capsules,
+        };
+        let robot = RobotSource { collision, ..self.robot.source() };
+        let dof = match urdf {
+            false => panda::LIMITS.len(),
+            true => mpao::io::robot::load_robot(&robot)?.0.kin.dof(),
+        };
+        if urdf && self.arm_configs.is_none() && dof != panda::LIMITS.len() {
+            return Err(Error::usage(format!(
+                "the shipped arm configurations are the Panda's ({} joints); this URDF's chain has {dof}: give --arm-configs FILE (`mpao arm-configs` makes one)",
+                panda::LIMITS.len()
+            )));
+        }
         Ok(app::Decode {
             up: self.up,
-            arms: mpao::io::arm_configs::load_arm_configs(self.arm_configs.as_deref(), panda::LIMITS.len())?,
+            arms: mpao::io::arm_configs::load_arm_configs(self.arm_configs.as_deref(), dof)?,
             opts: self.tol.options()?,
             grid: self.grid()?,
-            collision: self.collision.unwrap_or(self.tol.decoder.collision()),
+            collision,
+            robot,
         })
     }
 
     fn grid(&self) -> Result<mpao::candidates::GridSpec> {
-        let heights = parse_floats(&self.heights, "--heights")?;
-        for &h in &heights {
+        let urdf = self.robot.urdf.is_some();
+        let text = self.heights.as_deref().unwrap_or(if urdf { "0" } else { "0.25,0.5,1.0,1.5" });
+        let heights = parse_floats(text, "--heights")?;
+        // A URDF's mount is its own: its one "height" only names the grid's layer.
+        for &h in heights.iter().filter(|_| !urdf) {
             panda::check_mount_height(h)?;
         }
         if self.grid_rows == 0 || self.grid_cols == 0 || heights.is_empty() {
@@ -695,8 +740,14 @@ pub fn run(cli: Cli) -> Result<i32> {
                 .ok_or_else(|| Error::usage("overview: give -o FILE, --connect [URL], --spawn or --stdout"))?;
             app::overview::run(&app::overview::Config { dataset, split, labels, sink, up })
         }
-        Command::Failures { dataset, split, out, decode } => {
-            app::failures::run(&app::failures::Config { dataset, split, out, decode: decode.config()? })
+        Command::Failures { dataset, split, out, live, decode } => {
+            let live = live.sink(None)?;
+            if live.as_ref().is_some_and(|s| s.is_stdout()) {
+                return Err(Error::usage(
+                    "failures writes one recording per object: stream them with --connect or --spawn",
+                ));
+            }
+            app::failures::run(&app::failures::Config { dataset, split, out, live, decode: decode.config()? })
         }
         Command::Check { scene, object, up, json } => app::check::run(&app::check::Config { scene, object, up, json }),
         Command::Generate { out, scenes, seed } => app::generate::run(&app::generate::Config { out, scenes, seed }),

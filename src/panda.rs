@@ -128,6 +128,24 @@ fn capsule_xml(out: &mut String, tag: &str, a: [f64; 3], b: [f64; 3], r: f64, ma
         })
     };
     let (r0, p0, y0) = rot.euler_angles();
+    let material = if material { "\n      <material name=\"panda_white\"/>" } else { "" };
+    let sphere = |out: &mut String, c: Vector3<f64>| {
+        let _ = writeln!(
+            out,
+            "    <{tag}>\n      <origin xyz=\"{} {} {}\"/>\n      <geometry><sphere radius=\"{}\"/></geometry>{material}\n    </{tag}>",
+            f(c.x),
+            f(c.y),
+            f(c.z),
+            f(r)
+        );
+    };
+    if len < 1e-12 {
+        sphere(out, mid);
+        return;
+    }
+    // URDF 1.0 has no capsule (ROS's urdfdom and pinocchio reject it): a cylinder between the
+    // sphere centres and a sphere at each end, the same solid, which mpao reads back as one
+    // capsule (io::urdf).
     let _ = writeln!(out, "    <{tag}>");
     let _ = writeln!(
         out,
@@ -139,15 +157,10 @@ fn capsule_xml(out: &mut String, tag: &str, a: [f64; 3], b: [f64; 3], r: f64, ma
         f(p0),
         f(y0)
     );
-    if len < 1e-12 {
-        let _ = writeln!(out, "      <geometry><sphere radius=\"{}\"/></geometry>", f(r));
-    } else {
-        let _ = writeln!(out, "      <geometry><capsule radius=\"{}\" length=\"{}\"/></geometry>", f(r), f(len));
-    }
-    if material {
-        let _ = writeln!(out, "      <material name=\"panda_white\"/>");
-    }
+    let _ = writeln!(out, "      <geometry><cylinder radius=\"{}\" length=\"{}\"/></geometry>{material}", f(r), f(len));
     let _ = writeln!(out, "    </{tag}>");
+    sphere(out, a);
+    sphere(out, b);
 }
 
 /// Numbers printed with enough digits to round-trip, without noise like 0.30000000000000004.
@@ -186,7 +199,8 @@ pub fn urdf(mount_height: f64) -> String {
         f(h),
         f(h)
     );
-    let _ = writeln!(s, "     from Franka's published modified-DH parameters; collision model: capsules. -->");
+    let _ = writeln!(s, "     from Franka's published modified-DH parameters; collision model: capsules, each written as a");
+    let _ = writeln!(s, "     cylinder and two end spheres (standard URDF 1.0 geometry). -->");
     let _ = writeln!(s, "<robot name=\"panda_column\">");
     let _ = writeln!(s, "  <material name=\"panda_white\"><color rgba=\"0.92 0.92 0.92 1\"/></material>");
     let _ = writeln!(s, "  <material name=\"column_grey\"><color rgba=\"0.35 0.35 0.38 1\"/></material>");

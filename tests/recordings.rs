@@ -142,7 +142,10 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
         let path = format!("/world/robot/{link}");
         assert!(has(&path, "Capsules3D:radii") && has(&path, "Transform3D:translation"), "{path}");
         assert!(ents[&path].1 > 10, "{path}: per-step transforms");
+        assert!(has(&path, "Capsules3D:fill_mode"), "{path}: drawn solid");
     }
+    // The embedded Panda has no meshes: its primitives on one layer, no second one.
+    assert!(!ents.keys().any(|k| k.starts_with("/world/robot_collision") || k.contains("/visual")));
     for h in 0..4 {
         for a in 0..10 {
             assert!(has(&format!("/heatmaps/maps/h{h}/arm{a}"), "DepthImage:buffer"));
@@ -174,11 +177,19 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let se = entities(&scored);
-    for e in ["/heatmaps/scorer", "/heatmaps/success"] {
+    // ... with their difference, and a colour bar under each (one scale for scores, one for
+    // the signed difference).
+    for e in ["/heatmaps/scorer", "/heatmaps/success", "/heatmaps/difference", "/heatmaps/legend/unit/bar"] {
         assert!(se.get(e).is_some_and(|(c, _)| c.contains("DepthImage:buffer")), "{e}: {:?}", se.keys());
+    }
+    for e in ["/heatmaps/legend/unit/ticks", "/heatmaps/legend/signed/ticks", "/heatmaps/legend/reasons"] {
+        assert!(se.get(e).is_some_and(|(c, _)| c.contains("Points2D:labels")), "{e}: {:?}", se.keys());
     }
     let (_, bp) = rr(&["rrd", "print", "-vvv", scored.to_str().unwrap()]);
     assert!(bp.contains("scorer onnx"), "the blueprint names the scorer's map");
+    assert!(bp.contains("onnx − ground truth"), "the blueprint shows the difference map");
+    let diff = bp.split("Chunk(").find(|b| b.contains("- /heatmaps/difference -")).unwrap();
+    assert!(diff.contains("CyanToYellow") || diff.contains("7"), "a diverging colour map for the difference");
     // ... and its search plays back on the `try` timeline.
     for (e, col) in [("/world/try/tile", "Boxes3D:centers"), ("/search/log", "TextLog:text")] {
         assert!(se.get(e).is_some_and(|(c, _)| c.contains(col)), "{e}: {:?}", se.keys());
@@ -449,9 +460,62 @@ fn stdout_and_connect_sinks_deliver_the_file_recording() {
     while start.elapsed().as_secs() < 90 && !entity_paths(&received).contains(&curve) {
         std::thread::sleep(std::time::Duration::from_millis(300));
     }
+    // failures streams each object's recording beside its file.
+    let fo = dir.path().join("failures");
+    let o = mpao(&["failures", "--dataset", d, "--split", "test", "--out", fo.to_str().unwrap(), "--connect", &url]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let case = "/case1/world/robot/panda_hand".to_string();
+    while start.elapsed().as_secs() < 150 && !entity_paths(&received).contains(&case) {
+        std::thread::sleep(std::time::Duration::from_millis(300));
+    }
     let _ = server.kill();
     let _ = server.wait();
-    assert!(entity_paths(&received).contains(&curve), "eval's curves received over gRPC");
+    let got = entity_paths(&received);
+    assert!(got.contains(&curve), "eval's curves received over gRPC");
+    assert!(got.contains(&case), "failure recordings received over gRPC");
+    assert!(std::fs::read_dir(&fo).unwrap().flatten().any(|e| e.path().extension().is_some_and(|x| x == "rrd")));
+}
+
+/// A user's own robot description is what gets decoded and drawn: franka_description's Panda
+/// (from example-robot-data) with its COLLADA visual meshes per link, posed per step, and its
+/// STL collision meshes as a second, translucent layer.
+#[test]
+fn recording_with_franka_description_draws_its_link_meshes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, obj, _) = fixture(dir.path(), None);
+    let share = common::example_robot_data();
+    let urdf = share.join("example-robot-data/robots/panda_description/urdf/panda.urdf");
+    let rec = dir.path().join("franka.rrd");
+    let o = mpao(&[
+        "inspect",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--object",
+        obj.to_str().unwrap(),
+        "--urdf",
+        urdf.to_str().unwrap(),
+        "--package-path",
+        share.to_str().unwrap(),
+        "--base-link",
+        "panda_link0",
+        "-o",
+        rec.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (ok, out) = rr(&["rrd", "verify", rec.to_str().unwrap()]);
+    assert!(ok, "{out}");
+    let ents = entities(&rec);
+    let has = |path: &str, col: &str| ents.get(path).is_some_and(|(c, _)| c.contains(col));
+    for link in ["panda_link0", "panda_link3", "panda_link7", "panda_hand", "panda_leftfinger"] {
+        let vis = format!("/world/robot/{link}/visual0");
+        assert!(has(&vis, "Mesh3D:vertex_positions") && has(&vis, "Mesh3D:triangle_indices"), "{vis}: {:?}", ents.get(&vis));
+        assert!(ents[&vis].1 > 10, "{vis}: colours per step");
+        let frame = format!("/world/robot/{link}");
+        assert!(has(&frame, "Transform3D:translation") && ents[&frame].1 > 10, "{frame}: per-step transforms");
+        let col = format!("/world/robot_collision/{link}");
+        assert!(has(&col, "Transform3D:translation"), "{col}");
+        assert!(ents.keys().any(|k| k.starts_with(&format!("{col}/shape")) && has(k, "Mesh3D:vertex_positions")), "{col}");
+    }
 }
 
 fn copy_dir(from: &Path, to: &Path) {

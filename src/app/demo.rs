@@ -8,7 +8,7 @@ use super::inspect::{Inspected, Place, best_candidate, inspect_object};
 use mpao::Result;
 use mpao::candidates::GridSpec;
 use mpao::feasibility::CheckOptions;
-use mpao::io::robot::CollisionGeometry;
+use mpao::io::robot::{CollisionGeometry, RobotSource};
 use mpao::io::scene_mesh::Up;
 use mpao::object::ArticulatedObject;
 use mpao::record::{Sink, send_recording};
@@ -29,6 +29,7 @@ pub fn run(c: &Config) -> Result<i32> {
         opts: CheckOptions::dense(),
         grid: GridSpec::default(),
         collision: CollisionGeometry::Meshes,
+        robot: RobotSource { collision: CollisionGeometry::Meshes, ..RobotSource::default() },
     };
     let robots = d.robots()?;
     let generated: Vec<_> = (0..mpao::generate::DEFAULT_SCENES)

@@ -1,14 +1,15 @@
 //! `mpao failures`: failure cases of a dataset split for review — per object a recording of
 //! up to 3 failed candidates nearest to success (or, with no feasible candidate at all, of its
 //! best attempts), and an index in Markdown and JSON. Resumable: objects whose recording and
-//! summary exist are reused.
+//! summary exist are reused. With a live sink, each new object's recording is also streamed
+//! (reused ones are not: their files are there).
 
 use super::inspect::{Place, inspect_object, nearest_failures};
 use super::{Decode, SceneCache, object_progress, split_objects};
 use mpao::io::dataset::load_manifest;
 use mpao::io::object::load_object;
 use mpao::io::{write_atomic, write_json};
-use mpao::record::write_recording;
+use mpao::record::{Sink, send_recording, write_recording};
 use mpao::{Error, Result};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -17,6 +18,8 @@ pub struct Config {
     pub dataset: PathBuf,
     pub split: String,
     pub out: PathBuf,
+    /// A viewer to stream each new object's recording to, beside its file.
+    pub live: Option<Sink>,
     pub decode: Decode,
 }
 
@@ -32,6 +35,8 @@ pub fn run(c: &Config) -> Result<i32> {
     let mut errors = Vec::new();
     let mut scenes = SceneCache::default();
     let mut reused = 0;
+    // A viewer that goes away stops the run (the index of what is done is still written).
+    let mut live_failed = None;
     for (s, o) in work {
         let stem = Path::new(o).file_stem().and_then(|x| x.to_str()).unwrap_or("object").to_string();
         let file = out.join(format!("{stem}.rrd"));
@@ -70,6 +75,9 @@ pub fn run(c: &Config) -> Result<i32> {
                 })
                 .collect();
             write_recording(&file, &x.obj.id, &tabs)?;
+            if let Some(live) = &c.live {
+                live_failed = send_recording(live, &x.obj.id, &tabs).err();
+            }
             let cases: Vec<serde_json::Value> = x.plans.iter().map(|p| json!({"candidate": p.candidate.index, "reason": p.outcome.failure.as_ref().map(|f| f.reason().name()), "failure": p.outcome.failure, "progress": p.outcome.progress})).collect();
             let v = json!({"object": x.obj.id, "scene": s.name, "articulation": x.obj.articulation.name(), "feasible_candidates": feasible, "no_feasible_candidate": feasible == 0, "cases": cases, "file": file.file_name().map(|n| n.to_string_lossy().into_owned())});
             write_atomic(&meta, v.to_string().as_bytes())?;
@@ -83,6 +91,9 @@ pub fn run(c: &Config) -> Result<i32> {
             }
         }
         bar.inc(1);
+        if live_failed.is_some() {
+            break;
+        }
     }
     bar.finish_and_clear();
     let mut md = String::from(
@@ -120,5 +131,8 @@ pub fn run(c: &Config) -> Result<i32> {
         errors.len(),
         out.join("index.md").display()
     );
+    if let Some(e) = live_failed {
+        return Err(e);
+    }
     Ok(if errors.is_empty() { 0 } else { 1 })
 }

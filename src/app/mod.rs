@@ -63,13 +63,14 @@ pub struct Decode {
     pub grid: GridSpec,
     /// Collision geometry of the Panda.
     pub collision: CollisionGeometry,
+    /// The robot (default: the embedded Panda), with `collision` set.
+    pub robot: RobotSource,
 }
 
 impl Decode {
-    /// The embedded Panda at every column height of the grid.
+    /// The robot at every column height of the grid (a URDF robot: as mounted, one height).
     pub fn robots(&self) -> Result<Vec<RobotAtHeight>> {
-        let src = RobotSource { collision: self.collision, ..RobotSource::default() };
-        mpao::io::robot::robots_for_heights(&src, &self.grid.heights)
+        mpao::io::robot::robots_for_heights(&self.robot, &self.grid.heights)
     }
 
     pub fn checker<'a>(

@@ -78,6 +78,43 @@ pub struct LoadedRobot {
     pub warnings: Vec<String>,
 }
 
+/// A cylinder with a sphere of its radius centred on each end cap is a capsule: the form in
+/// which a URDF 1.0 (no `<capsule>` in ROS's urdfdom or pinocchio) writes one, as the shipped
+/// Panda's does. Merged back into one capsule (the same solid, one closed-form distance test
+/// instead of three shapes); anything else is left as it is.
+fn merge_capsules(shapes: &mut Vec<PlacedShape>) {
+    const TOL: f64 = 1e-7; // m: far above the printed digits' rounding, far below any link's size
+    let mut used = vec![false; shapes.len()];
+    let mut merged = Vec::new();
+    for k in 0..shapes.len() {
+        let Shape::Cylinder { radius, half_length } = shapes[k].shape else { continue };
+        if half_length < TOL {
+            continue;
+        }
+        let (a, b) = (Point3::new(0.0, 0.0, -half_length), Point3::new(0.0, 0.0, half_length));
+        let sphere_at = |c: Point3<f64>, used: &[bool]| {
+            (0..shapes.len()).find(|&i| {
+                !used[i]
+                    && matches!(shapes[i].shape, Shape::Sphere { radius: r } if (r - radius).abs() < TOL)
+                    && (shapes[i].origin.translation.vector - c.coords).norm() < TOL
+            })
+        };
+        let Some(i) = sphere_at(shapes[k].origin * a, &used) else { continue };
+        used[i] = true;
+        let Some(j) = sphere_at(shapes[k].origin * b, &used) else {
+            used[i] = false;
+            continue;
+        };
+        used[j] = true;
+        merged.push((k, Shape::Capsule { a, b, radius }));
+    }
+    for (k, shape) in merged {
+        shapes[k].shape = shape;
+    }
+    let mut used = used.into_iter();
+    shapes.retain(|_| !used.next().unwrap_or(false));
+}
+
 pub fn load_urdf_file(path: &Path, opts: &LoadOptions) -> Result<LoadedRobot> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
@@ -117,6 +154,8 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
                 visuals.push(PlacedShape { origin, shape, rgba });
             }
         }
+        merge_capsules(&mut collisions);
+        merge_capsules(&mut visuals);
         links.push(Link { name: l.name.clone(), visuals, collisions });
     }
     let warnings = std::mem::take(&mut loader.warnings);

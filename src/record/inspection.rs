@@ -12,6 +12,7 @@ use crate::quality::{Check, Verdict};
 use crate::robot::Robot;
 use crate::search::Try;
 use rerun::RecordingStream;
+use rerun::components::Colormap;
 
 pub use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
 
@@ -263,13 +264,22 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
     let e = |s: &str| format!("{prefix}{s}");
     let g = ins.grid;
     let (rows, cols, hs, arms) = (g.rows, g.cols, g.heights.len(), ins.arms);
-    if let Some(scores) = ins.search.as_ref().and_then(|s| s.scores) {
-        let n = normalized(scores);
+    let scorer = ins.search.as_ref().and_then(|s| s.scores).map(normalized);
+    let (_, mw, mh) = mosaic(g, arms, |_| 0u8);
+    if let Some(n) = &scorer {
         let (m, w, h) = mosaic(g, arms, |i| n[i]);
         log_unit_map(rec, e("heatmaps/scorer"), &m, w, h)?;
+        log_legend(rec, e("heatmaps/legend/unit"), mw, mh, Colormap::Viridis, [0.0, 1.0], &UNIT_TICKS)?;
     }
     if ins.labels.len() != g.count(arms) {
         return Ok(());
+    }
+    if let Some(n) = &scorer {
+        // Where the ranking goes wrong: + a high score for an infeasible candidate (a wasted
+        // try), − a low score for a feasible one (a plan found late).
+        let (d, w, h) = mosaic(g, arms, |i| n[i] - if ins.labels[i].success { 1.0 } else { 0.0 });
+        log_map(rec, e("heatmaps/difference"), &d, w, h, Colormap::CyanToYellow, [-1.0, 1.0])?;
+        log_legend(rec, e("heatmaps/legend/signed"), mw, mh, Colormap::CyanToYellow, [-1.0, 1.0], &SIGNED_TICKS)?;
     }
     // 40 maps of 11 x 16, a tensor to browse, and mosaics (heights down, arm configurations
     // across, one-pixel gaps) for one view each.
@@ -303,8 +313,9 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
     );
     rec.log_static(e("heatmaps/tensor"), &rerun::Tensor::new(data).with_dim_names(["height_x_arm", "row", "col"]))?;
     let (classes, _, _) = mosaic(g, arms, |i| reason_class(&ins.labels[i]));
-    let (success, mw, mh) = mosaic(g, arms, |i| score(&ins.labels[i]));
+    let (success, _, _) = mosaic(g, arms, |i| score(&ins.labels[i]));
     log_unit_map(rec, e("heatmaps/success"), &success, mw, mh)?;
+    log_legend(rec, e("heatmaps/legend/unit"), mw, mh, Colormap::Viridis, [0.0, 1.0], &UNIT_TICKS)?;
     let ctx: Vec<rerun::datatypes::ClassDescription> = REASON_CLASSES
         .iter()
         .enumerate()
@@ -319,18 +330,171 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
             rerun::datatypes::ImageFormat::segmentation([mw as u32, mh as u32], rerun::ChannelDatatype::U8),
         ),
     )?;
+    // The classes' colours, named, in two rows under the mosaic.
+    let per_row = REASON_CLASSES.len().div_ceil(2);
+    let step = mw as f32 / per_row as f32;
+    let at = |k: usize| [step * ((k % per_row) as f32 + 0.1), mh as f32 + 2.0 + 3.0 * (k / per_row) as f32];
+    rec.log_static(
+        e("heatmaps/legend/reasons"),
+        &rerun::Points2D::new((0..REASON_CLASSES.len()).map(at))
+            .with_radii([1.0])
+            .with_colors(REASON_CLASSES.iter().map(|(_, c)| rerun::Color::from_rgb(c[0], c[1], c[2])))
+            .with_labels(REASON_CLASSES.iter().map(|(n, _)| class_name(*n)))
+            .with_show_labels(true),
+    )?;
     Ok(())
 }
 
-/// A `w` × `h` map of values in [0, 1], Viridis-coloured.
+/// Tick labels of the shared score scale and of the difference's.
+const UNIT_TICKS: [(f32, &str); 4] = [(0.0, "0 failed at once"), (0.5, "0.5"), (0.9, "0.9 got furthest"), (1.0, "1")];
+const SIGNED_TICKS: [(f32, &str); 3] =
+    [(-1.0, "-1 feasible, scored low"), (0.0, "0 agrees"), (1.0, "+1 infeasible, scored high")];
+
+/// A colour bar under a `w` × `h` mosaic: `range` through `cmap` across the mosaic's width,
+/// with labelled ticks (a viewer has no colour bar for images; this one shares the map's 2D
+/// space, so it is in every view that shows the map).
+fn log_legend(
+    rec: &RecordingStream,
+    path: String,
+    w: usize,
+    h: usize,
+    cmap: Colormap,
+    range: [f32; 2],
+    ticks: &[(f32, &str)],
+) -> RecResult<()> {
+    let n = w.max(2);
+    let (lo, span) = (range[0], range[1] - range[0]);
+    let ramp: Vec<f32> = (0..2 * n).map(|i| lo + span * (i % n) as f32 / (n - 1) as f32).collect();
+    rec.log_static(path.clone(), &rerun::Transform3D::from_translation([0.0, h as f32 + 1.0, 0.0]))?;
+    log_map(rec, format!("{path}/bar"), &ramp, n, 2, cmap, range)?;
+    let x = |v: f32| (v - lo) / span * (n - 1) as f32 + 0.5;
+    rec.log_static(
+        format!("{path}/ticks"),
+        &rerun::Points2D::new(ticks.iter().map(|(v, _)| [x(*v), 2.5]))
+            .with_radii([0.5])
+            .with_colors([rerun::Color::from_rgb(230, 230, 230)])
+            .with_labels(ticks.iter().map(|(_, l)| *l))
+            .with_show_labels(true),
+    )
+}
+
+/// A `w` × `h` map of values in [0, 1], Viridis-coloured: the one scale of the ground truth's
+/// and every scorer's map.
 fn log_unit_map(rec: &RecordingStream, path: String, values: &[f32], w: usize, h: usize) -> RecResult<()> {
+    log_map(rec, path, values, w, h, Colormap::Viridis, [0.0, 1.0])
+}
+
+fn log_map(
+    rec: &RecordingStream,
+    path: String,
+    values: &[f32],
+    w: usize,
+    h: usize,
+    cmap: Colormap,
+    range: [f32; 2],
+) -> RecResult<()> {
     let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
     rec.log_static(
         path,
         &rerun::DepthImage::from_data_type_and_bytes(bytes, [w as u32, h as u32], rerun::ChannelDatatype::F32)
-            .with_colormap(rerun::components::Colormap::Viridis)
-            .with_depth_range([0.0, 1.0]),
+            .with_colormap(cmap)
+            .with_depth_range([range[0] as f64, range[1] as f64]),
     )
+}
+
+/// How a robot is drawn: with its visual meshes, where its description has them (e.g.
+/// franka_description's), and its collision geometry as a translucent second layer under
+/// `world/robot_collision` (one click hides it); else its collision primitives alone under
+/// `world/robot`, opaque in the description's colours (the embedded Panda).
+struct RobotLayers {
+    meshes: bool,
+    collision: &'static str,
+}
+
+impl RobotLayers {
+    fn of(robot: &Robot) -> Self {
+        let meshes =
+            robot.model.links.iter().any(|l| l.visuals.iter().any(|v| matches!(v.shape, Shape::Mesh { .. })));
+        RobotLayers { meshes, collision: if meshes { "world/robot_collision" } else { "world/robot" } }
+    }
+
+    /// A collision shape's colour in this layer.
+    fn color(&self, c: [u8; 4]) -> [u8; 4] {
+        if self.meshes { [c[0], c[1], c[2], if c == RED { 200 } else { 70 }] } else { c }
+    }
+}
+
+/// Light grey: visuals whose description gives no colour.
+const VISUAL_GREY: [u8; 4] = [200, 200, 205, 255];
+
+fn rgba8(c: Option<[f32; 4]>, default: [u8; 4]) -> [u8; 4] {
+    c.map(|c| c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)).unwrap_or(default)
+}
+
+/// The capsules (spheres as capsules of length 0) among `shapes`, placed by `at`.
+fn capsules_of(shapes: &[crate::geometry::PlacedShape], at: &Pose) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<f32>) {
+    let (mut a, mut b, mut r) = (Vec::new(), Vec::new(), Vec::new());
+    for s in shapes {
+        let (pa, pb, radius) = match &s.shape {
+            Shape::Capsule { a, b, radius } => (*a, *b, *radius),
+            Shape::Sphere { radius } => (nalgebra::Point3::origin(), nalgebra::Point3::origin(), *radius),
+            _ => continue,
+        };
+        a.push(p3(&(at * s.origin * pa)));
+        b.push(p3(&(at * s.origin * pb)));
+        r.push(radius as f32);
+    }
+    (a, b, r)
+}
+
+/// One placed shape (a link's visual, or a collision shape other than a capsule) as its own
+/// entity: its origin as a static transform, its geometry solid in `color`.
+fn log_placed(rec: &RecordingStream, path: String, s: &crate::geometry::PlacedShape, color: [u8; 4]) -> RecResult<()> {
+    rec.log_static(path.clone(), &transform(&s.origin))?;
+    let solid = rerun::FillMode::Solid;
+    match &s.shape {
+        Shape::Mesh { mesh, .. } => {
+            let mut m = rerun::Mesh3D::new(mesh.positions.iter().copied())
+                .with_triangle_indices(mesh.triangles.iter().copied().map(rerun::TriangleIndices::from));
+            if let Some(c) = &mesh.vertex_colors {
+                m = m.with_vertex_colors(c.iter().map(|c| rerun::Color::from_rgb(c[0], c[1], c[2])));
+            }
+            rec.log_static(path, &m.with_albedo_factor(rerun::Rgba32::from_unmultiplied_rgba(color[0], color[1], color[2], color[3])))
+        }
+        Shape::Cuboid { half_extents: h } => {
+            rec.log_static(path, &rerun::Boxes3D::from_half_sizes([v3(h)]).with_colors([color]).with_fill_mode(solid))
+        }
+        Shape::Cylinder { radius, half_length } => rec.log_static(
+            path,
+            &rerun::Cylinders3D::from_lengths_and_radii([(2.0 * half_length) as f32], [*radius as f32])
+                .with_colors([color])
+                .with_fill_mode(solid),
+        ),
+        Shape::Sphere { radius } => rec.log_static(
+            path,
+            &rerun::Ellipsoids3D::from_radii([*radius as f32]).with_colors([color]).with_fill_mode(solid),
+        ),
+        Shape::Capsule { a, b, radius } => rec.log_static(
+            path,
+            &rerun::Capsules3D::from_endpoints_and_radii([p3(a)], [p3(b)], [*radius as f32])
+                .with_colors([color])
+                .with_fill_mode(solid),
+        ),
+    }
+}
+
+/// A step's colour of a shape logged by `log_placed` (red where its link collides).
+fn recolor(rec: &RecordingStream, path: String, s: &crate::geometry::PlacedShape, c: [u8; 4]) -> RecResult<()> {
+    match &s.shape {
+        Shape::Mesh { .. } => rec.log(
+            path,
+            &rerun::Mesh3D::update_fields().with_albedo_factor(rerun::Rgba32::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])),
+        ),
+        Shape::Cuboid { .. } => rec.log(path, &rerun::Boxes3D::update_fields().with_colors([c])),
+        Shape::Cylinder { .. } => rec.log(path, &rerun::Cylinders3D::update_fields().with_colors([c])),
+        Shape::Sphere { .. } => rec.log(path, &rerun::Ellipsoids3D::update_fields().with_colors([c])),
+        Shape::Capsule { .. } => rec.log(path, &rerun::Capsules3D::update_fields().with_colors([c])),
+    }
 }
 
 fn log_plan(
@@ -392,35 +556,29 @@ fn log_plan(
     rec.log_static(e("world/robot/base"), &rerun::TransformAxes3D::new(0.25))?;
 
     // Link geometry, static, in each link's frame.
+    let layers = RobotLayers::of(robot);
     for (fi, shapes) in robot.collision.frames.iter().enumerate() {
-        let path = e(&format!("world/robot/{}", names[fi]));
-        let (mut a, mut b, mut r) = (Vec::new(), Vec::new(), Vec::new());
-        for s in shapes {
+        let link = robot.model.link_index(&names[fi]).map(|i| &robot.model.links[i]);
+        if layers.meshes {
+            for (k, v) in link.map(|l| l.visuals.as_slice()).unwrap_or_default().iter().enumerate() {
+                log_placed(rec, e(&format!("world/robot/{}/visual{k}", names[fi])), v, rgba8(v.rgba, VISUAL_GREY))?;
+            }
+        }
+        let path = e(&format!("{}/{}", layers.collision, names[fi]));
+        // The description's own colour (the embedded Panda: Franka's white, the column grey).
+        let tint = link.and_then(|l| l.visuals.iter().find_map(|v| v.rgba)).map(|c| rgba8(Some(c), WHITE));
+        let (a, b, r) = capsules_of(shapes, &nalgebra::Isometry3::identity());
+        for (k, s) in shapes.iter().enumerate() {
             match &s.shape {
-                Shape::Capsule { a: pa, b: pb, radius } => {
-                    a.push(p3(&(s.origin * pa)));
-                    b.push(p3(&(s.origin * pb)));
-                    r.push(*radius as f32);
-                }
-                Shape::Sphere { radius } => {
-                    let c = s.origin * nalgebra::Point3::origin();
-                    a.push(p3(&c));
-                    b.push(p3(&c));
-                    r.push(*radius as f32);
-                }
-                Shape::Cylinder { radius, half_length } => {
-                    rec.log_static(
-                        format!("{path}/cylinder"),
-                        &rerun::Cylinders3D::from_lengths_and_radii([(2.0 * half_length) as f32], [*radius as f32])
-                            .with_centers([v3(&s.origin.translation.vector)])
-                            .with_colors([[110, 110, 120]]),
-                    )?;
-                }
-                _ => {}
+                Shape::Capsule { .. } | Shape::Sphere { .. } => {}
+                _ => log_placed(rec, format!("{path}/shape{k}"), s, layers.color(tint.unwrap_or(WHITE)))?,
             }
         }
         if !a.is_empty() {
-            rec.log_static(path.clone(), &rerun::Capsules3D::from_endpoints_and_radii(a, b, r))?;
+            rec.log_static(
+                path.clone(),
+                &rerun::Capsules3D::from_endpoints_and_radii(a, b, r).with_fill_mode(rerun::FillMode::Solid),
+            )?;
         }
     }
 
@@ -434,14 +592,30 @@ fn log_plan(
         let colliding: Vec<&str> =
             st.collisions.iter().flat_map(|c| std::iter::once(c.link.as_str()).chain(c.other.as_deref())).collect();
         for (fi, shapes) in robot.collision.frames.iter().enumerate() {
-            let path = e(&format!("world/robot/{}", names[fi]));
-            let world = plan.base * poses[fi];
-            rec.log(path.clone(), &transform(&world))?;
+            let name = &names[fi];
+            let world = transform(&(plan.base * poses[fi]));
+            let hit = colliding.contains(&name.as_str());
+            let link = robot.model.link_index(name).map(|i| &robot.model.links[i]);
+            rec.log(e(&format!("world/robot/{name}")), &world)?;
+            if layers.meshes {
+                let path = e(&format!("{}/{name}", layers.collision));
+                rec.log(path, &world)?;
+                for (k, v) in link.map(|l| l.visuals.as_slice()).unwrap_or_default().iter().enumerate() {
+                    let col = if hit { RED } else { rgba8(v.rgba, VISUAL_GREY) };
+                    recolor(rec, e(&format!("world/robot/{name}/visual{k}")), v, col)?;
+                }
+            }
+            let path = e(&format!("{}/{name}", layers.collision));
+            let tint = link.and_then(|l| l.visuals.iter().find_map(|v| v.rgba)).map(|c| rgba8(Some(c), WHITE));
+            let col = if hit { layers.color(RED) } else { layers.color(tint.unwrap_or(WHITE)) };
             let n_caps =
                 shapes.iter().filter(|s| matches!(s.shape, Shape::Capsule { .. } | Shape::Sphere { .. })).count();
             if n_caps > 0 {
-                let col = if colliding.contains(&names[fi].as_str()) { RED } else { WHITE };
-                rec.log(path, &rerun::Capsules3D::update_fields().with_colors(std::iter::repeat_n(col, n_caps)))?;
+                rec.log(path.clone(), &rerun::Capsules3D::update_fields().with_colors(std::iter::repeat_n(col, n_caps)))?;
+            }
+            let other = |s: &&crate::geometry::PlacedShape| !matches!(s.shape, Shape::Capsule { .. } | Shape::Sphere { .. });
+            for (k, s) in shapes.iter().enumerate().filter(|(_, s)| other(s)) {
+                recolor(rec, format!("{path}/shape{k}"), s, col)?;
             }
         }
         ee.push(v3(&(plan.base * poses[tcp]).translation.vector));

@@ -29,33 +29,55 @@ pub struct Tab<'a> {
     pub inspection: Inspection<'a>,
 }
 
-/// The default layout for one inspection under `prefix`. A search (its scorer's name, and
-/// whether it has a map over Θ) puts its scorer's map above the ground truth's and adds its log
-/// and plots, in tabs so the side column stays readable. Also returns the 3D view's blueprint
-/// id, for its eye.
-fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>) -> (Horizontal, String) {
+/// What a tab's layout depends on besides its prefix and name.
+struct Shown<'a> {
+    /// A search: its scorer's name and whether it has a map over Θ.
+    search: Option<(&'a str, bool)>,
+    /// Whether the ground truth's maps are there (all of Θ labelled).
+    labels: bool,
+}
+
+/// The default layout for one inspection under `prefix`: the 3D view, and beside it the heat
+/// maps, each with its colour bar, large enough to read, the rest in tabs below. A search's
+/// scorer map goes above the ground truth's, their difference below it, and its log and plots
+/// first among the tabs. Also returns the 3D view's blueprint id, for its eye.
+fn layout(prefix: &str, name: &str, shown: Shown) -> (Horizontal, String) {
     let e = |s: &str| format!("{prefix}{s}");
-    let map = |title: String, entity: &str| -> rerun::blueprint::ContainerLike {
-        Spatial2DView::new(title).with_origin(e("heatmaps")).with_contents([e(entity)]).into()
+    let map = |title: String, entity: &str, legend: &str| -> rerun::blueprint::ContainerLike {
+        Spatial2DView::new(title)
+            .with_origin(e("heatmaps"))
+            .with_contents([e(entity), e(&format!("heatmaps/legend/{legend}/**"))])
+            .into()
     };
-    let success = map("success (heights × arm configurations)".into(), "heatmaps/success");
-    let reasons = map("failure reasons".into(), "heatmaps/reasons");
+    let success = || map("success (heights × arm configurations)".into(), "heatmaps/success", "unit");
+    let reasons = map("failure reasons".into(), "heatmaps/reasons", "reasons");
     let deviation = TimeSeriesView::new("deviation along the plan").with_origin(e("plots/deviation")).into();
     let report = TextDocumentView::new("report").with_origin(e("report")).into();
-    // A scorer's map right above the ground truth's (the same mosaic, full width); the rest in
-    // tabs below, the search's log and plots first.
-    let side: Vec<rerun::blueprint::ContainerLike> = match search {
-        None => vec![success, reasons, deviation, report],
+    let mut maps: Vec<rerun::blueprint::ContainerLike> = Vec::new();
+    let mut rest: Vec<rerun::blueprint::ContainerLike> = Vec::new();
+    match shown.search {
+        None if shown.labels => maps.extend([success(), reasons]),
+        None => {}
         Some((scorer, has_map)) => {
-            let tries = TextLogView::new("tries").with_origin(e("search")).into();
-            let per_try = TimeSeriesView::new("score and progress per try").with_origin(e("plots/search")).into();
-            let rest = Tabs::new([tries, per_try, reasons, deviation, report]).into();
-            match has_map {
-                true => vec![map(format!("scorer {scorer}"), "heatmaps/scorer"), success, rest],
-                false => vec![success, rest],
+            if has_map {
+                maps.push(map(format!("scorer {scorer}"), "heatmaps/scorer", "unit"));
             }
+            if shown.labels {
+                maps.push(success());
+                if has_map {
+                    maps.push(map(format!("{scorer} − ground truth"), "heatmaps/difference", "signed"));
+                }
+            }
+            rest.push(TextLogView::new("tries").with_origin(e("search")).into());
+            rest.push(TimeSeriesView::new("score and progress per try").with_origin(e("plots/search")).into());
+            rest.push(reasons);
         }
-    };
+    }
+    rest.extend([deviation, report]);
+    let n = maps.len() as f32;
+    let mut side = maps;
+    side.push(Tabs::new(rest).into());
+    let shares: Vec<f32> = (0..side.len()).map(|k| if (k as f32) < n { 0.7 / n.max(1.0) } else { 0.3 }).collect();
     let view3d: rerun::blueprint::ContainerLike =
         Spatial3DView::new(format!("{name}: 3D")).with_origin(e("world")).into();
     // The view's blueprint entity (`view/<id>`): where its properties go.
@@ -63,7 +85,8 @@ fn layout(prefix: &str, name: &str, search: Option<(&str, bool)>) -> (Horizontal
         rerun::blueprint::ContainerLike::View(v) => v.blueprint_path().to_string(),
         _ => String::new(),
     };
-    (Horizontal::new([view3d, Vertical::new(side).into()]).with_column_shares([0.62, 0.38]), path)
+    let side = Vertical::new(side).with_row_shares(shares);
+    (Horizontal::new([view3d, side.into()]).with_column_shares([0.55, 0.45]), path)
 }
 
 /// The blueprint's messages, with each 3D view's eye (`EyeControls3D`) logged to the view's
@@ -147,11 +170,18 @@ fn open(
     timeline: &str,
     sink: impl FnOnce(rerun::RecordingStreamBuilder) -> rerun::RecordingStreamResult<RecordingStream>,
 ) -> rerun::RecordingStreamResult<RecordingStream> {
-    let bp = rerun::blueprint::Blueprint::new(root).with_auto_views(false).with_time_panel(
-        rerun::blueprint::TimePanel::new()
-            .with_timeline(timeline)
-            .with_play_state(rerun::blueprint::components::PlayState::Paused),
-    );
+    // The side panels start collapsed (a click opens them), so the views get the window.
+    use rerun::blueprint::{BlueprintPanel, SelectionPanel, TimePanel, components::PanelState};
+    let bp = rerun::blueprint::Blueprint::new(root)
+        .with_auto_views(false)
+        .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
+        .with_time_panel(
+            TimePanel::new()
+                .with_state(PanelState::Collapsed)
+                .with_timeline(timeline)
+                .with_play_state(rerun::blueprint::components::PlayState::Paused),
+        );
     // Chunks are cut by size only, never by the clock, so the same logs give the same chunks
     // (and recordings that `rerun rrd compare` accepts) however busy the machine is.
     let batching = rerun::log::ChunkBatcherConfig {
@@ -174,15 +204,19 @@ fn open(
     Ok(rec)
 }
 
-fn search<'a>(t: &'a Tab) -> Option<(&'a str, bool)> {
-    t.inspection.search.as_ref().map(|s| (s.scorer.as_str(), s.scores.is_some()))
+fn shown<'a>(t: &'a Tab) -> Shown<'a> {
+    let i = &t.inspection;
+    Shown {
+        search: i.search.as_ref().map(|s| (s.scorer.as_str(), s.scores.is_some())),
+        labels: i.labels.len() == i.grid.count(i.arms),
+    }
 }
 
 /// A 3D view's blueprint id and where its eye starts.
 type Eye = (String, EyeControls3D);
 
 fn layout_of(t: &Tab, eyes: &mut Vec<Eye>) -> Horizontal {
-    let (h, id) = layout(&t.prefix, &t.inspection.obj.id, search(t));
+    let (h, id) = layout(&t.prefix, &t.inspection.obj.id, shown(t));
     eyes.push((id, eye_of(&t.inspection)));
     h
 }
