@@ -377,7 +377,8 @@ impl RobotFileArgs {
 pub struct RobotArgs {
     #[command(flatten)]
     pub files: RobotFileArgs,
-    /// Column height of the embedded Panda in metres (default 0.5).
+    /// Column height of the embedded Panda in metres (default 0.5); a URDF robot's root is
+    /// raised this high (default: as its file says).
     #[arg(long)]
     pub base_height: Option<f64>,
 }
@@ -472,8 +473,8 @@ pub struct DecodeArgs {
     /// Distance of the first grid row from the face plane (m).
     #[arg(long, default_value_t = 0.3)]
     pub grid_offset: f64,
-    /// Column heights (m), comma-separated (default 0.25,0.5,1.0,1.5; a URDF robot stands
-    /// as its file says: one placeholder value, default 0).
+    /// Column heights (m), comma-separated (default 0.25,0.5,1.0,1.5; a URDF robot: heights of
+    /// its root above the floor, default 0, as its file says).
     #[arg(long)]
     pub heights: Option<String>,
     /// Extra base yaw added to facing the object (rad).
@@ -522,7 +523,7 @@ impl DecodeArgs {
         let urdf = self.robot.urdf.is_some();
         let text = self.heights.as_deref().unwrap_or(if urdf { "0" } else { "0.25,0.5,1.0,1.5" });
         let heights = parse_floats(text, "--heights")?;
-        // A URDF's mount is its own: its one "height" only names the grid's layer.
+        // A URDF robot's heights are checked where it is mounted (io::robot).
         for &h in heights.iter().filter(|_| !urdf) {
             panda::check_mount_height(h)?;
         }

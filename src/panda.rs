@@ -199,7 +199,10 @@ pub fn urdf(mount_height: f64) -> String {
         f(h),
         f(h)
     );
-    let _ = writeln!(s, "     from Franka's published modified-DH parameters; collision model: capsules, each written as a");
+    let _ = writeln!(
+        s,
+        "     from Franka's published modified-DH parameters; collision model: capsules, each written as a"
+    );
     let _ = writeln!(s, "     cylinder and two end spheres (standard URDF 1.0 geometry). -->");
     let _ = writeln!(s, "<robot name=\"panda_column\">");
     let _ = writeln!(s, "  <material name=\"panda_white\"><color rgba=\"0.92 0.92 0.92 1\"/></material>");

@@ -508,13 +508,20 @@ fn recording_with_franka_description_draws_its_link_meshes() {
     let has = |path: &str, col: &str| ents.get(path).is_some_and(|(c, _)| c.contains(col));
     for link in ["panda_link0", "panda_link3", "panda_link7", "panda_hand", "panda_leftfinger"] {
         let vis = format!("/world/robot/{link}/visual0");
-        assert!(has(&vis, "Mesh3D:vertex_positions") && has(&vis, "Mesh3D:triangle_indices"), "{vis}: {:?}", ents.get(&vis));
+        assert!(
+            has(&vis, "Mesh3D:vertex_positions") && has(&vis, "Mesh3D:triangle_indices"),
+            "{vis}: {:?}",
+            ents.get(&vis)
+        );
         assert!(ents[&vis].1 > 10, "{vis}: colours per step");
         let frame = format!("/world/robot/{link}");
         assert!(has(&frame, "Transform3D:translation") && ents[&frame].1 > 10, "{frame}: per-step transforms");
         let col = format!("/world/robot_collision/{link}");
         assert!(has(&col, "Transform3D:translation"), "{col}");
-        assert!(ents.keys().any(|k| k.starts_with(&format!("{col}/shape")) && has(k, "Mesh3D:vertex_positions")), "{col}");
+        assert!(
+            ents.keys().any(|k| k.starts_with(&format!("{col}/shape")) && has(k, "Mesh3D:vertex_positions")),
+            "{col}"
+        );
     }
 }
 

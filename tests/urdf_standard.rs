@@ -80,7 +80,13 @@ fn pinocchio_geometry(urdf: &Path, q: &[(String, f64)]) -> Vec<serde_json::Value
 }
 
 fn pose_of(v: &serde_json::Value) -> Matrix4<f64> {
-    let rows: Vec<f64> = v["pose"].as_array().unwrap().iter().flat_map(|r| r.as_array().unwrap().clone()).map(|x| x.as_f64().unwrap()).collect();
+    let rows: Vec<f64> = v["pose"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| r.as_array().unwrap().clone())
+        .map(|x| x.as_f64().unwrap())
+        .collect();
     Matrix4::from_row_slice(&rows)
 }
 
@@ -94,25 +100,27 @@ fn pinocchio_reads_the_collision_primitives_mpao_uses() {
         let (robot, _) = load_robot(&src).unwrap();
         // A configuration away from zero, so that every joint's frame matters.
         let q: Vec<f64> = robot.kin.joints().iter().map(|j| 0.3 * j.lower + 0.6 * j.upper).collect();
-        let named: Vec<(String, f64)> = robot.kin.joints().iter().map(|j| j.name.clone()).zip(q.iter().copied()).collect();
+        let named: Vec<(String, f64)> =
+            robot.kin.joints().iter().map(|j| j.name.clone()).zip(q.iter().copied()).collect();
         let theirs = pinocchio_geometry(&urdf, &named);
         let mut poses = Vec::new();
         robot.kin.fk_all_into(&q, &mut poses);
         let names: Vec<&str> = robot.kin.frame_names().collect();
         let near = |a: Vector3<f64>, b: Vector3<f64>| (a - b).norm() < 1e-9;
         let mut matched = vec![false; theirs.len()];
-        let mut take = |link: &str, kind: &str, radius: f64, test: &dyn Fn(&Matrix4<f64>, &serde_json::Value) -> bool| {
-            let i = (0..theirs.len()).find(|&i| {
-                let t = &theirs[i];
-                !matched[i]
-                    && t["link"] == link
-                    && t["kind"] == kind
-                    && (t["radius"].as_f64().unwrap() - radius).abs() < 1e-12
-                    && test(&pose_of(t), t)
-            });
-            let i = i.unwrap_or_else(|| panic!("{link}: no {kind} of radius {radius} in pinocchio's model"));
-            matched[i] = true;
-        };
+        let mut take =
+            |link: &str, kind: &str, radius: f64, test: &dyn Fn(&Matrix4<f64>, &serde_json::Value) -> bool| {
+                let i = (0..theirs.len()).find(|&i| {
+                    let t = &theirs[i];
+                    !matched[i]
+                        && t["link"] == link
+                        && t["kind"] == kind
+                        && (t["radius"].as_f64().unwrap() - radius).abs() < 1e-12
+                        && test(&pose_of(t), t)
+                });
+                let i = i.unwrap_or_else(|| panic!("{link}: no {kind} of radius {radius} in pinocchio's model"));
+                matched[i] = true;
+            };
         let mut shapes = 0;
         for (fi, placed) in robot.collision.frames.iter().enumerate() {
             let link = names[fi];
@@ -133,7 +141,9 @@ fn pinocchio_reads_the_collision_primitives_mpao_uses() {
                                 && (t["half_length"].as_f64().unwrap() - half).abs() < 1e-9
                         });
                         for end in [wa, wb] {
-                            take(link, "Sphere", *radius, &|m, _| near(Vector3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]), end));
+                            take(link, "Sphere", *radius, &|m, _| {
+                                near(Vector3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]), end)
+                            });
                         }
                     }
                     Shape::Cylinder { radius, half_length } => {
@@ -152,7 +162,8 @@ fn pinocchio_reads_the_collision_primitives_mpao_uses() {
             }
         }
         assert_eq!(shapes, 18, "17 capsules and the column");
-        let extra: Vec<&serde_json::Value> = theirs.iter().zip(&matched).filter(|(_, m)| !**m).map(|(t, _)| t).collect();
+        let extra: Vec<&serde_json::Value> =
+            theirs.iter().zip(&matched).filter(|(_, m)| !**m).map(|(t, _)| t).collect();
         assert!(extra.is_empty(), "pinocchio has primitives mpao does not: {extra:?}");
     }
 }

@@ -34,8 +34,14 @@ pub fn run(c: &Config) -> Result<i32> {
     }
     let (m, root) = load_manifest(&c.dataset)?;
     let robot = mpao::io::robot::RobotSource { collision: c.collision, ..Default::default() };
-    let mut d =
-        Decode { up: c.up, arms: Vec::new(), opts: c.opts.clone(), grid: Default::default(), collision: c.collision, robot };
+    let mut d = Decode {
+        up: c.up,
+        arms: Vec::new(),
+        opts: c.opts.clone(),
+        grid: Default::default(),
+        collision: c.collision,
+        robot,
+    };
     let robots = d.robots()?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.seed);
     d.arms = (0..c.samples).map(|_| mpao::robot::ik::random_configuration(&robots[0].robot.kin, &mut rng)).collect();

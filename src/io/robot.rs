@@ -18,7 +18,8 @@ pub struct RobotSource {
     pub urdf: Option<PathBuf>,
     pub srdf: Option<PathBuf>,
     pub package_paths: Vec<PathBuf>,
-    /// Column height of the embedded Panda (m); None: `panda::DEFAULT_MOUNT_HEIGHT`.
+    /// Column height of the embedded Panda (m; None: `panda::DEFAULT_MOUNT_HEIGHT`); of a URDF
+    /// robot, the height of its root above the floor (None: as the file says).
     pub base_height: Option<f64>,
     pub base_link: Option<String>,
     pub tip: Option<String>,
@@ -66,9 +67,6 @@ pub fn load_robot(src: &RobotSource) -> Result<(Robot, Vec<String>)> {
             Ok((robot, Vec::new()))
         }
         Some(path) => {
-            if src.base_height.is_some() {
-                return Err(Error::usage("--base-height applies to the embedded Panda only (edit your URDF instead)"));
-            }
             if src.collision != CollisionGeometry::Capsules {
                 return Err(Error::usage(
                     "--collision-model applies to the embedded Panda only (a URDF robot uses its own collision elements)",
@@ -85,26 +83,33 @@ pub fn load_robot(src: &RobotSource) -> Result<(Robot, Vec<String>)> {
             }
             // A Panda description (same joint names) starts cold IK from Franka's ready pose.
             let home = (model.joint_index("panda_joint1").is_some()).then(|| panda::READY.to_vec());
-            let robot = Robot::new(model, src.base_link.as_deref(), src.tip.as_deref(), home, &no_held)?;
+            let mut base = src.base_link.clone();
+            if let Some(h) = src.base_height {
+                if !h.is_finite() || !(0.0..=3.0).contains(&h) {
+                    return Err(Error::usage(format!("height {h}: expected a mount height in metres, 0 to 3")));
+                }
+            }
+            // On a pedestal the URDF does not model: the chain starts on the floor under it.
+            if let Some(h) = src.base_height.filter(|h| *h > 0.0) {
+                let root = model.links[model.root].name.clone();
+                if base.as_ref().is_some_and(|b| *b != root) {
+                    return Err(Error::usage(format!(
+                        "a mount height puts the URDF's root '{root}' on a pedestal: the chain then starts at its root, not --base-link {}",
+                        base.unwrap_or_default()
+                    )));
+                }
+                model = model.mounted(h);
+                base = Some(crate::robot::model::MOUNT_LINK.to_string());
+            }
+            let robot = Robot::new(model, base.as_deref(), src.tip.as_deref(), home, &no_held)?;
             Ok((robot, loaded.warnings))
         }
     }
 }
 
 /// The robots a candidate grid is decoded with, one per column height: the embedded Panda on
-/// each of `heights`. A URDF robot stands as its file says, so it takes exactly one "height"
-/// (a placeholder for its fixed mount).
+/// a column of each height, a URDF robot with its root raised that high (0: as its file says).
 pub fn robots_for_heights(src: &RobotSource, heights: &[f64]) -> Result<Vec<RobotAtHeight>> {
-    if src.urdf.is_some() {
-        if heights.len() != 1 {
-            return Err(Error::usage(format!(
-                "a URDF robot has one fixed mount: give one --heights value, not {}",
-                heights.len()
-            )));
-        }
-        let (robot, _) = load_robot(src)?;
-        return Ok(vec![RobotAtHeight::new(robot)]);
-    }
     heights
         .iter()
         .map(|&h| {

@@ -52,11 +52,13 @@ pub struct SearchTrace<'a> {
     pub seconds: f64,
 }
 
-/// Scores mapped to [0, 1] (min to max; all 0.5 when they are all equal) for colour maps.
-pub fn normalized(scores: &[f64]) -> Vec<f32> {
-    let finite = scores.iter().copied().filter(|v| v.is_finite());
-    let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
-    scores.iter().map(|&v| if hi <= lo || !v.is_finite() { 0.5 } else { ((v - lo) / (hi - lo)) as f32 }).collect()
+/// Scores on the ground truth's scale [0, 1], for maps: scores already in [0, 1] (success
+/// rates, probabilities, random ranks) as they are, others (a learned model's logits) through
+/// the logistic function, so a scorer's 0.8 means what the labels' would; NaN as 0.
+pub fn unit_scores(scores: &[f64]) -> Vec<f32> {
+    let unit = scores.iter().filter(|v| v.is_finite()).all(|v| (0.0..=1.0).contains(v));
+    let map = |v: f64| if unit { v } else { 1.0 / (1.0 + (-v).exp()) };
+    scores.iter().map(|&v| if v.is_nan() { 0.0 } else { map(v) as f32 }).collect()
 }
 
 /// Classes of the reason map (class id = index + 1; 0 = separator): success, then each
@@ -264,7 +266,7 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
     let e = |s: &str| format!("{prefix}{s}");
     let g = ins.grid;
     let (rows, cols, hs, arms) = (g.rows, g.cols, g.heights.len(), ins.arms);
-    let scorer = ins.search.as_ref().and_then(|s| s.scores).map(normalized);
+    let scorer = ins.search.as_ref().and_then(|s| s.scores).map(unit_scores);
     let (_, mw, mh) = mosaic(g, arms, |_| 0u8);
     if let Some(n) = &scorer {
         let (m, w, h) = mosaic(g, arms, |i| n[i]);
@@ -333,7 +335,8 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
     // The classes' colours, named, in two rows under the mosaic.
     let per_row = REASON_CLASSES.len().div_ceil(2);
     let step = mw as f32 / per_row as f32;
-    let at = |k: usize| [step * ((k % per_row) as f32 + 0.1), mh as f32 + 2.0 + 3.0 * (k / per_row) as f32];
+    // Rows 8 pixels apart: a label's height where the mosaic fills its view's width.
+    let at = |k: usize| [step * ((k % per_row) as f32 + 0.1), mh as f32 + 2.0 + 8.0 * (k / per_row) as f32];
     rec.log_static(
         e("heatmaps/legend/reasons"),
         &rerun::Points2D::new((0..REASON_CLASSES.len()).map(at))
@@ -342,13 +345,14 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
             .with_labels(REASON_CLASSES.iter().map(|(n, _)| class_name(*n)))
             .with_show_labels(true),
     )?;
+    log_margin(rec, e("heatmaps/legend/reasons_margin"), mh as f32 + 17.0)?;
     Ok(())
 }
 
 /// Tick labels of the shared score scale and of the difference's.
-const UNIT_TICKS: [(f32, &str); 4] = [(0.0, "0 failed at once"), (0.5, "0.5"), (0.9, "0.9 got furthest"), (1.0, "1")];
+const UNIT_TICKS: [(f32, &str); 3] = [(0.0, "0: failed at once"), (0.5, "0.5"), (1.0, "1: feasible")];
 const SIGNED_TICKS: [(f32, &str); 3] =
-    [(-1.0, "-1 feasible, scored low"), (0.0, "0 agrees"), (1.0, "+1 infeasible, scored high")];
+    [(-1.0, "−1: feasible, scored low"), (0.0, "0: agree"), (1.0, "+1: infeasible, scored high")];
 
 /// A colour bar under a `w` × `h` mosaic: `range` through `cmap` across the mosaic's width,
 /// with labelled ticks (a viewer has no colour bar for images; this one shares the map's 2D
@@ -375,6 +379,18 @@ fn log_legend(
             .with_colors([rerun::Color::from_rgb(230, 230, 230)])
             .with_labels(ticks.iter().map(|(_, l)| *l))
             .with_show_labels(true),
+    )?;
+    log_margin(rec, format!("{path}/margin"), 9.0)
+}
+
+/// An invisible point `y` pixels down: the view's extent then holds the labels above it,
+/// which the viewer draws below their points but leaves out of its bounds.
+fn log_margin(rec: &RecordingStream, path: String, y: f32) -> RecResult<()> {
+    rec.log_static(
+        path,
+        &rerun::Points2D::new([[0.0, y]])
+            .with_radii([0.01])
+            .with_colors([rerun::Color::from_unmultiplied_rgba(0, 0, 0, 0)]),
     )
 }
 
@@ -413,8 +429,7 @@ struct RobotLayers {
 
 impl RobotLayers {
     fn of(robot: &Robot) -> Self {
-        let meshes =
-            robot.model.links.iter().any(|l| l.visuals.iter().any(|v| matches!(v.shape, Shape::Mesh { .. })));
+        let meshes = robot.model.links.iter().any(|l| l.visuals.iter().any(|v| matches!(v.shape, Shape::Mesh { .. })));
         RobotLayers { meshes, collision: if meshes { "world/robot_collision" } else { "world/robot" } }
     }
 
@@ -459,7 +474,10 @@ fn log_placed(rec: &RecordingStream, path: String, s: &crate::geometry::PlacedSh
             if let Some(c) = &mesh.vertex_colors {
                 m = m.with_vertex_colors(c.iter().map(|c| rerun::Color::from_rgb(c[0], c[1], c[2])));
             }
-            rec.log_static(path, &m.with_albedo_factor(rerun::Rgba32::from_unmultiplied_rgba(color[0], color[1], color[2], color[3])))
+            rec.log_static(
+                path,
+                &m.with_albedo_factor(rerun::Rgba32::from_unmultiplied_rgba(color[0], color[1], color[2], color[3])),
+            )
         }
         Shape::Cuboid { half_extents: h } => {
             rec.log_static(path, &rerun::Boxes3D::from_half_sizes([v3(h)]).with_colors([color]).with_fill_mode(solid))
@@ -488,7 +506,8 @@ fn recolor(rec: &RecordingStream, path: String, s: &crate::geometry::PlacedShape
     match &s.shape {
         Shape::Mesh { .. } => rec.log(
             path,
-            &rerun::Mesh3D::update_fields().with_albedo_factor(rerun::Rgba32::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])),
+            &rerun::Mesh3D::update_fields()
+                .with_albedo_factor(rerun::Rgba32::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])),
         ),
         Shape::Cuboid { .. } => rec.log(path, &rerun::Boxes3D::update_fields().with_colors([c])),
         Shape::Cylinder { .. } => rec.log(path, &rerun::Cylinders3D::update_fields().with_colors([c])),
@@ -514,7 +533,7 @@ fn log_plan(
     // best over arm configurations at that height.
     let (th, ta) = ins.tiles.unwrap_or((plan.candidate.height, plan.candidate.arm));
     // Tiles show the labels; without them (a search), the scorer's normalised scores.
-    let scores = ins.search.as_ref().and_then(|s| s.scores).map(normalized);
+    let scores = ins.search.as_ref().and_then(|s| s.scores).map(unit_scores);
     let have_labels = ins.labels.len() == g.count(ins.arms);
     let value = |i: usize| match (&scores, have_labels) {
         (_, true) => score(&ins.labels[i]),
@@ -611,9 +630,13 @@ fn log_plan(
             let n_caps =
                 shapes.iter().filter(|s| matches!(s.shape, Shape::Capsule { .. } | Shape::Sphere { .. })).count();
             if n_caps > 0 {
-                rec.log(path.clone(), &rerun::Capsules3D::update_fields().with_colors(std::iter::repeat_n(col, n_caps)))?;
+                rec.log(
+                    path.clone(),
+                    &rerun::Capsules3D::update_fields().with_colors(std::iter::repeat_n(col, n_caps)),
+                )?;
             }
-            let other = |s: &&crate::geometry::PlacedShape| !matches!(s.shape, Shape::Capsule { .. } | Shape::Sphere { .. });
+            let other =
+                |s: &&crate::geometry::PlacedShape| !matches!(s.shape, Shape::Capsule { .. } | Shape::Sphere { .. });
             for (k, s) in shapes.iter().enumerate().filter(|(_, s)| other(s)) {
                 recolor(rec, format!("{path}/shape{k}"), s, col)?;
             }

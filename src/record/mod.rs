@@ -6,7 +6,7 @@ mod inspection;
 mod overview;
 
 pub use inspection::{
-    EyeControls3D, Inspection, REASON_CLASSES, SearchTrace, eye_of, log_inspection, normalized, score,
+    EyeControls3D, Inspection, REASON_CLASSES, SearchTrace, eye_of, log_inspection, score, unit_scores,
 };
 pub use overview::{ObjectState, OverviewObject, OverviewScene, state_color};
 
@@ -46,10 +46,15 @@ fn layout(prefix: &str, name: &str, shown: Shown) -> (Horizontal, String) {
     let map = |title: String, entity: &str, legend: &str| -> rerun::blueprint::ContainerLike {
         Spatial2DView::new(title)
             .with_origin(e("heatmaps"))
-            .with_contents([e(entity), e(&format!("heatmaps/legend/{legend}/**"))])
+            .with_contents([
+                e(entity),
+                e(&format!("heatmaps/legend/{legend}/**")),
+                e(&format!("heatmaps/legend/{legend}_margin")),
+            ])
             .into()
     };
-    let success = || map("success (heights × arm configurations)".into(), "heatmaps/success", "unit");
+    let success =
+        || map("success (heights × arm configurations; failures: how far they got)".into(), "heatmaps/success", "unit");
     let reasons = map("failure reasons".into(), "heatmaps/reasons", "reasons");
     let deviation = TimeSeriesView::new("deviation along the plan").with_origin(e("plots/deviation")).into();
     let report = TextDocumentView::new("report").with_origin(e("report")).into();

@@ -70,7 +70,29 @@ pub struct RobotModel {
     pub disabled_collisions: Vec<(String, String, String)>,
 }
 
+/// Name of the link `RobotModel::mounted` adds under a robot's root.
+pub const MOUNT_LINK: &str = "mpao_mount";
+
 impl RobotModel {
+    /// The robot with its root `height` m above a new root link on the floor (`MOUNT_LINK`,
+    /// without geometry: the pedestal of a URDF that does not model its own).
+    pub fn mounted(mut self, height: f64) -> Self {
+        let child = self.root;
+        self.links.push(Link { name: MOUNT_LINK.into(), visuals: Vec::new(), collisions: Vec::new() });
+        self.root = self.links.len() - 1;
+        self.joints.push(Joint {
+            name: format!("{MOUNT_LINK}_joint"),
+            kind: JointKind::Fixed,
+            parent: self.root,
+            child,
+            origin: Pose::translation(0.0, 0.0, height),
+            axis: Vector3::z_axis(),
+            limits: (0.0, 0.0),
+            mimic: None,
+        });
+        self
+    }
+
     pub fn link_index(&self, name: &str) -> Option<usize> {
         self.links.iter().position(|l| l.name == name)
     }
