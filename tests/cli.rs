@@ -108,6 +108,15 @@ fn urdf_command_writes_the_shipped_file_and_heights_differ() {
         serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()["translation"][2].as_f64().unwrap()
     };
     assert!((z(&hi) - z(&lo) - 1.25).abs() < 1e-12);
+    // A URDF robot's root raised onto a pedestal: the same chain, 0.3 m higher.
+    let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/robots/panda/panda.urdf");
+    let flat = mpao(&["robot", "fk", "--urdf", urdf, "--q", "0,0,0,-1,0,1,0", "--json"]);
+    let raised = mpao(&["robot", "fk", "--urdf", urdf, "--base-height", "0.3", "--q", "0,0,0,-1,0,1,0", "--json"]);
+    assert!(raised.status.success(), "{}", stderr(&raised));
+    assert!((z(&raised) - z(&flat) - 0.3).abs() < 1e-12);
+    let o = mpao(&["robot", "fk", "--urdf", urdf, "--base-height", "-1", "--q", "0,0,0,-1,0,1,0"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("mount height"), "{}", stderr(&o));
 }
 
 #[test]
@@ -120,6 +129,6 @@ fn demo_writes_its_recording() {
     for family in ["prismatic", "vertical_hinge", "down_hinge", "up_hinge"] {
         assert!(s.contains(family), "{s}");
     }
-    assert!(s.contains("wrote") && s.contains("rerun "), "{s}");
+    assert!(s.contains("recording ->") && s.contains("rerun "), "{s}");
     assert!(std::fs::metadata(&out).unwrap().len() > 100_000);
 }

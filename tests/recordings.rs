@@ -189,7 +189,8 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
     assert!(bp.contains("scorer onnx"), "the blueprint names the scorer's map");
     assert!(bp.contains("onnx − ground truth"), "the blueprint shows the difference map");
     let diff = bp.split("Chunk(").find(|b| b.contains("- /heatmaps/difference -")).unwrap();
-    assert!(diff.contains("CyanToYellow") || diff.contains("7"), "a diverging colour map for the difference");
+    // Colormap 7 (CyanToYellow, diverging) over [-1, 1].
+    assert!(diff.contains("┆ [7]") && diff.contains("[[-1"), "a signed colour map for the difference");
     // ... and its search plays back on the `try` timeline.
     for (e, col) in [("/world/try/tile", "Boxes3D:centers"), ("/search/log", "TextLog:text")] {
         assert!(se.get(e).is_some_and(|(c, _)| c.contains(col)), "{e}: {:?}", se.keys());
@@ -494,14 +495,19 @@ fn recording_with_franka_description_draws_its_link_meshes() {
         obj.to_str().unwrap(),
         "--urdf",
         urdf.to_str().unwrap(),
+        "--srdf",
+        share.join("example-robot-data/robots/panda_description/srdf/panda.srdf").to_str().unwrap(),
         "--package-path",
         share.to_str().unwrap(),
-        "--base-link",
-        "panda_link0",
+        "--heights",
+        "0.5",
         "-o",
         rec.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // On a 0.5 m pedestal, with Franka's SRDF, it opens the drawer (a plan is drawn).
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.contains("candidate") && said.contains(" success ") && !said.contains(" 0 of 1760"), "{said}");
     let (ok, out) = rr(&["rrd", "verify", rec.to_str().unwrap()]);
     assert!(ok, "{out}");
     let ents = entities(&rec);
