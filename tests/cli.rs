@@ -114,7 +114,7 @@ fn urdf_command_writes_the_shipped_file_and_heights_differ() {
     let raised = mpao(&["robot", "fk", "--urdf", urdf, "--base-height", "0.3", "--q", "0,0,0,-1,0,1,0", "--json"]);
     assert!(raised.status.success(), "{}", stderr(&raised));
     assert!((z(&raised) - z(&flat) - 0.3).abs() < 1e-12);
-    let o = mpao(&["robot", "fk", "--urdf", urdf, "--base-height", "-1", "--q", "0,0,0,-1,0,1,0"]);
+    let o = mpao(&["robot", "fk", "--urdf", urdf, "--base-height=-1", "--q", "0,0,0,-1,0,1,0"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("mount height"), "{}", stderr(&o));
 }

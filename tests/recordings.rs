@@ -525,7 +525,10 @@ fn recording_with_franka_description_draws_its_link_meshes() {
         let col = format!("/world/robot_collision/{link}");
         assert!(has(&col, "Transform3D:translation"), "{col}");
         assert!(
-            ents.keys().any(|k| k.starts_with(&format!("{col}/shape")) && has(k, "Mesh3D:vertex_positions")),
+            // Its STL meshes (the fingers: boxes), recoloured per step.
+            ents.keys().any(|k| k.starts_with(&format!("{col}/shape"))
+                && (has(k, "Mesh3D:vertex_positions") || has(k, "Boxes3D:half_sizes"))
+                && ents[k].1 > 10),
             "{col}"
         );
     }
