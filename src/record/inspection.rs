@@ -335,8 +335,8 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
     // The classes' colours, named, in two rows under the mosaic.
     let per_row = REASON_CLASSES.len().div_ceil(2);
     let step = mw as f32 / per_row as f32;
-    // Rows 6 pixels apart: a label's height where the mosaic fills its view's width.
-    let at = |k: usize| [step * ((k % per_row) as f32 + 0.1), mh as f32 + 2.0 + 6.0 * (k / per_row) as f32];
+    // Rows 8 pixels apart: a label's height where the mosaic fills its view's width.
+    let at = |k: usize| [step * ((k % per_row) as f32 + 0.1), mh as f32 + 2.0 + 8.0 * (k / per_row) as f32];
     rec.log_static(
         e("heatmaps/legend/reasons"),
         &rerun::Points2D::new((0..REASON_CLASSES.len()).map(at))
@@ -345,7 +345,7 @@ fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecRes
             .with_labels(REASON_CLASSES.iter().map(|(n, _)| class_name(*n)))
             .with_show_labels(true),
     )?;
-    log_margin(rec, e("heatmaps/legend/reasons_margin"), mh as f32 + 13.0)?;
+    log_margin(rec, e("heatmaps/legend/reasons_margin"), mh as f32 + 17.0)?;
     Ok(())
 }
 
