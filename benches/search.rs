@@ -91,7 +91,9 @@ fn main() {
     if !quick {
         mpao(&["label", "--dataset", d, "--split", "val", "--out", l]);
     }
-    let mut found: BTreeMap<(&str, &str), (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    // (scorer, type) -> (seconds, tries) of the objects solved.
+    type Solved<'a> = BTreeMap<(&'a str, &'a str), (Vec<f64>, Vec<f64>)>;
+    let mut found: Solved = BTreeMap::new();
     let mut unsolved: BTreeMap<(&str, &str), (usize, Vec<f64>)> = BTreeMap::new();
     for s in m.scenes.iter().filter(|s| splits.contains(&s.split.as_str())) {
         let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();

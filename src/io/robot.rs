@@ -84,10 +84,10 @@ pub fn load_robot(src: &RobotSource) -> Result<(Robot, Vec<String>)> {
             // A Panda description (same joint names) starts cold IK from Franka's ready pose.
             let home = (model.joint_index("panda_joint1").is_some()).then(|| panda::READY.to_vec());
             let mut base = src.base_link.clone();
-            if let Some(h) = src.base_height {
-                if !h.is_finite() || !(0.0..=3.0).contains(&h) {
-                    return Err(Error::usage(format!("height {h}: expected a mount height in metres, 0 to 3")));
-                }
+            if let Some(h) = src.base_height
+                && (!h.is_finite() || !(0.0..=3.0).contains(&h))
+            {
+                return Err(Error::usage(format!("height {h}: expected a mount height in metres, 0 to 3")));
             }
             // On a pedestal the URDF does not model: the chain starts on the floor under it.
             if let Some(h) = src.base_height.filter(|h| *h > 0.0) {
