@@ -58,7 +58,7 @@ pub struct SearchTrace<'a> {
 pub fn unit_scores(scores: &[f64]) -> Vec<f32> {
     let unit = scores.iter().filter(|v| v.is_finite()).all(|v| (0.0..=1.0).contains(v));
     let map = |v: f64| if unit { v } else { 1.0 / (1.0 + (-v).exp()) };
-    scores.iter().map(|&v| if v.is_nan() { 0.0 } else { map(v) as f32 }).collect()
+    scores.iter().map(|&v| if v.is_nan() { 0.0 } else { map(v).clamp(0.0, 1.0) as f32 }).collect()
 }
 
 /// Classes of the reason map (class id = index + 1; 0 = separator): success, then each
@@ -880,4 +880,17 @@ fn report(ins: &Inspection) -> String {
         ins.grid.cols
     ));
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::unit_scores;
+
+    #[test]
+    fn rates_stay_and_logits_become_probabilities() {
+        assert_eq!(unit_scores(&[0.0, 0.25, 1.0, f64::NAN]), vec![0.0, 0.25, 1.0, 0.0]);
+        let p = unit_scores(&[0.0, 2.0, -2.0, f64::INFINITY]);
+        assert_eq!(p[0], 0.5);
+        assert!((p[1] - 0.880797).abs() < 1e-6 && (p[2] - 0.119203).abs() < 1e-6 && p[3] == 1.0, "{p:?}");
+    }
 }

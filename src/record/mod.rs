@@ -75,7 +75,9 @@ fn layout(prefix: &str, name: &str, shown: Shown) -> (Horizontal, String) {
             }
             rest.push(TextLogView::new("tries").with_origin(e("search")).into());
             rest.push(TimeSeriesView::new("score and progress per try").with_origin(e("plots/search")).into());
-            rest.push(reasons);
+            if shown.labels {
+                rest.push(reasons);
+            }
         }
     }
     rest.extend([deviation, report]);
