@@ -6,24 +6,18 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod common;
+
 const PACKAGES: [&str; 3] = ["numpy==2.3.5", "onnx==1.19.1", "onnxruntime==1.23.2"];
 
 fn python() -> PathBuf {
-    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    let _g = LOCK.lock().unwrap_or_else(|e| e.into_inner());
-    let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("onnx-oracle-venv");
-    let py = venv.join("bin/python");
-    let ok = |py: &Path| {
-        Command::new(py).args(["-c", "import numpy, onnx, onnxruntime"]).output().is_ok_and(|o| o.status.success())
+    let ok = |v: &Path| {
+        Command::new(v.join("bin/python"))
+            .args(["-c", "import numpy, onnx, onnxruntime"])
+            .output()
+            .is_ok_and(|o| o.status.success())
     };
-    if ok(&py) {
-        return py;
-    }
-    let _ = std::fs::remove_dir_all(&venv);
-    assert!(Command::new("python3").args(["-m", "venv"]).arg(&venv).status().unwrap().success(), "python3 -m venv");
-    let st = Command::new(venv.join("bin/pip")).args(["install", "-q"]).args(PACKAGES).status().unwrap();
-    assert!(st.success() && ok(&py), "pip install {PACKAGES:?} failed");
-    py
+    common::venv("onnx-oracle-venv", &PACKAGES, ok).join("bin/python")
 }
 
 fn oracle(args: &[&str]) -> Output {

@@ -20,23 +20,9 @@ const RERUN_VERSION: &str = "0.36.3";
 
 /// The official `rerun` CLI, installed once into a venv under the target directory.
 fn rerun() -> PathBuf {
-    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    let _g = LOCK.lock().unwrap_or_else(|e| e.into_inner());
-    let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("rerun-sdk-{RERUN_VERSION}"));
-    let bin = venv.join("bin/rerun");
-    // A venv that does not run (e.g. moved with its target directory) is made again.
-    if Command::new(&bin).arg("--version").output().is_ok_and(|o| o.status.success()) {
-        return bin;
-    }
-    let _ = std::fs::remove_dir_all(&venv);
-    let ok = Command::new("python3").args(["-m", "venv"]).arg(&venv).status().expect("python3 -m venv");
-    assert!(ok.success(), "python3 -m venv failed");
-    let ok = Command::new(venv.join("bin/pip"))
-        .args(["install", "-q", &format!("rerun-sdk=={RERUN_VERSION}")])
-        .status()
-        .unwrap();
-    assert!(ok.success() && bin.is_file(), "pip install rerun-sdk=={RERUN_VERSION} failed");
-    bin
+    let runs = |v: &Path| Command::new(v.join("bin/rerun")).arg("--version").output().is_ok_and(|o| o.status.success());
+    common::venv(&format!("rerun-sdk-{RERUN_VERSION}"), &[&format!("rerun-sdk=={RERUN_VERSION}")], runs)
+        .join("bin/rerun")
 }
 
 fn rr(args: &[&str]) -> (bool, String) {

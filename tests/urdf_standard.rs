@@ -12,25 +12,17 @@ use nalgebra::{Matrix4, Point3, Vector3};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+
 const PACKAGES: [&str; 1] = ["pin==4.1.0"];
 
 /// A venv with pinocchio (and urdfdom's tools), made once.
 fn venv() -> PathBuf {
-    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    let _g = LOCK.lock().unwrap_or_else(|e| e.into_inner());
-    let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("urdf-oracle-venv");
     let ok = |v: &Path| {
         Command::new(v.join("bin/python")).args(["-c", "import pinocchio"]).output().is_ok_and(|o| o.status.success())
             && v.join("bin/check_urdf").is_file()
     };
-    if ok(&venv) {
-        return venv;
-    }
-    let _ = std::fs::remove_dir_all(&venv);
-    assert!(Command::new("python3").args(["-m", "venv"]).arg(&venv).status().unwrap().success(), "python3 -m venv");
-    let st = Command::new(venv.join("bin/pip")).args(["install", "-q"]).args(PACKAGES).status().unwrap();
-    assert!(st.success() && ok(&venv), "pip install {PACKAGES:?} failed");
-    venv
+    common::venv("urdf-oracle-venv", &PACKAGES, ok)
 }
 
 /// Debian's `check_urdf` where installed, else urdfdom's from the venv.

@@ -446,6 +446,12 @@ fn rgba8(c: Option<[f32; 4]>, default: [u8; 4]) -> [u8; 4] {
     c.map(|c| c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)).unwrap_or(default)
 }
 
+/// Drawn as one of a link's capsules (a sphere: a capsule of length 0); other shapes are
+/// entities of their own.
+fn is_capsule(s: &crate::geometry::PlacedShape) -> bool {
+    matches!(s.shape, Shape::Capsule { .. } | Shape::Sphere { .. })
+}
+
 /// The capsules (spheres as capsules of length 0) among `shapes`, placed by `at`.
 fn capsules_of(shapes: &[crate::geometry::PlacedShape], at: &Pose) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<f32>) {
     let (mut a, mut b, mut r) = (Vec::new(), Vec::new(), Vec::new());
@@ -576,22 +582,24 @@ fn log_plan(
 
     // Link geometry, static, in each link's frame.
     let layers = RobotLayers::of(robot);
+    // Per frame: its link's visuals, and the description's own colour for its collision shapes
+    // (the embedded Panda: Franka's white, the column's grey).
+    let visuals: Vec<&[crate::geometry::PlacedShape]> = names
+        .iter()
+        .map(|n| robot.model.link_index(n).map(|i| robot.model.links[i].visuals.as_slice()).unwrap_or_default())
+        .collect();
+    let tints: Vec<[u8; 4]> =
+        visuals.iter().map(|v| v.iter().find_map(|v| v.rgba).map_or(WHITE, |c| rgba8(Some(c), WHITE))).collect();
     for (fi, shapes) in robot.collision.frames.iter().enumerate() {
-        let link = robot.model.link_index(&names[fi]).map(|i| &robot.model.links[i]);
         if layers.meshes {
-            for (k, v) in link.map(|l| l.visuals.as_slice()).unwrap_or_default().iter().enumerate() {
+            for (k, v) in visuals[fi].iter().enumerate() {
                 log_placed(rec, e(&format!("world/robot/{}/visual{k}", names[fi])), v, rgba8(v.rgba, VISUAL_GREY))?;
             }
         }
         let path = e(&format!("{}/{}", layers.collision, names[fi]));
-        // The description's own colour (the embedded Panda: Franka's white, the column grey).
-        let tint = link.and_then(|l| l.visuals.iter().find_map(|v| v.rgba)).map(|c| rgba8(Some(c), WHITE));
         let (a, b, r) = capsules_of(shapes, &nalgebra::Isometry3::identity());
-        for (k, s) in shapes.iter().enumerate() {
-            match &s.shape {
-                Shape::Capsule { .. } | Shape::Sphere { .. } => {}
-                _ => log_placed(rec, format!("{path}/shape{k}"), s, layers.color(tint.unwrap_or(WHITE)))?,
-            }
+        for (k, s) in shapes.iter().enumerate().filter(|(_, s)| !is_capsule(s)) {
+            log_placed(rec, format!("{path}/shape{k}"), s, layers.color(tints[fi]))?;
         }
         if !a.is_empty() {
             rec.log_static(
@@ -614,30 +622,24 @@ fn log_plan(
             let name = &names[fi];
             let world = transform(&(plan.base * poses[fi]));
             let hit = colliding.contains(&name.as_str());
-            let link = robot.model.link_index(name).map(|i| &robot.model.links[i]);
             rec.log(e(&format!("world/robot/{name}")), &world)?;
+            let path = e(&format!("{}/{name}", layers.collision));
             if layers.meshes {
-                let path = e(&format!("{}/{name}", layers.collision));
-                rec.log(path, &world)?;
-                for (k, v) in link.map(|l| l.visuals.as_slice()).unwrap_or_default().iter().enumerate() {
+                rec.log(path.clone(), &world)?;
+                for (k, v) in visuals[fi].iter().enumerate() {
                     let col = if hit { RED } else { rgba8(v.rgba, VISUAL_GREY) };
                     recolor(rec, e(&format!("world/robot/{name}/visual{k}")), v, col)?;
                 }
             }
-            let path = e(&format!("{}/{name}", layers.collision));
-            let tint = link.and_then(|l| l.visuals.iter().find_map(|v| v.rgba)).map(|c| rgba8(Some(c), WHITE));
-            let col = if hit { layers.color(RED) } else { layers.color(tint.unwrap_or(WHITE)) };
-            let n_caps =
-                shapes.iter().filter(|s| matches!(s.shape, Shape::Capsule { .. } | Shape::Sphere { .. })).count();
+            let col = layers.color(if hit { RED } else { tints[fi] });
+            let n_caps = shapes.iter().filter(|s| is_capsule(s)).count();
             if n_caps > 0 {
                 rec.log(
                     path.clone(),
                     &rerun::Capsules3D::update_fields().with_colors(std::iter::repeat_n(col, n_caps)),
                 )?;
             }
-            let other =
-                |s: &&crate::geometry::PlacedShape| !matches!(s.shape, Shape::Capsule { .. } | Shape::Sphere { .. });
-            for (k, s) in shapes.iter().enumerate().filter(|(_, s)| other(s)) {
+            for (k, s) in shapes.iter().enumerate().filter(|(_, s)| !is_capsule(s)) {
                 recolor(rec, format!("{path}/shape{k}"), s, col)?;
             }
         }

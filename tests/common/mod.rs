@@ -69,3 +69,22 @@ pub fn example_robot_data() -> std::path::PathBuf {
     assert!(ok.success() && wanted.iter().all(|w| robots.join(w).is_file()), "could not unpack {}", wheel.display());
     share
 }
+
+/// A Python venv `name` under the target directory with `packages` (pip, the package
+/// registry), made once: an existing one is kept when `ready` accepts it, else (absent, or one
+/// that no longer runs, e.g. moved with its target directory) it is made again.
+pub fn venv(name: &str, packages: &[&str], ready: impl Fn(&std::path::Path) -> bool) -> std::path::PathBuf {
+    use std::process::Command;
+    // Tests run in parallel: one install at a time.
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _g = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let venv = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    if ready(&venv) {
+        return venv;
+    }
+    let _ = std::fs::remove_dir_all(&venv);
+    assert!(Command::new("python3").args(["-m", "venv"]).arg(&venv).status().unwrap().success(), "python3 -m venv");
+    let st = Command::new(venv.join("bin/pip")).args(["install", "-q"]).args(packages).status().unwrap();
+    assert!(st.success() && ready(&venv), "pip install {packages:?} into {} failed", venv.display());
+    venv
+}
