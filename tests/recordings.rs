@@ -34,6 +34,11 @@ fn mpao(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap()
 }
 
+/// `mpao inspect` of `obj` in `scene`, with `extra` arguments.
+fn inspect(scene: &Path, obj: &Path, extra: &[&str]) -> std::process::Output {
+    mpao(&[&["inspect", "--scene", scene.to_str().unwrap(), "--object", obj.to_str().unwrap()][..], extra].concat())
+}
+
 /// Entity path -> (columns, rows) from the chunk summary lines of `rerun rrd print`.
 fn entities(rec: &Path) -> BTreeMap<String, (BTreeSet<String>, usize)> {
     let (ok, out) = rr(&["rrd", "print", rec.to_str().unwrap()]);
@@ -91,17 +96,7 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
     std::fs::create_dir_all(&blocked).unwrap();
     let (scene_p, obj_p, _) = fixture(&blocked, Some(base_y + 0.12));
     let rec = dir.path().join("out/drawer.rrd");
-    let o = mpao(&[
-        "inspect",
-        "--scene",
-        scene_p.to_str().unwrap(),
-        "--object",
-        obj_p.to_str().unwrap(),
-        "--candidate",
-        &i.to_string(),
-        "-o",
-        rec.to_str().unwrap(),
-    ]);
+    let o = inspect(&scene_p, &obj_p, &["--candidate", &i.to_string(), "-o", rec.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let leftovers: Vec<_> = std::fs::read_dir(rec.parent().unwrap())
         .unwrap()
@@ -150,17 +145,7 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
     assert!(view_chunk.contains("drawer: 3D"), "the eye belongs to the 3D view");
     // With a scorer (the shipped learned model), its map goes beside the ground truth's.
     let scored = dir.path().join("out/scored.rrd");
-    let o = mpao(&[
-        "inspect",
-        "--scene",
-        scene_p.to_str().unwrap(),
-        "--object",
-        obj_p.to_str().unwrap(),
-        "--scorer",
-        "onnx",
-        "-o",
-        scored.to_str().unwrap(),
-    ]);
+    let o = inspect(&scene_p, &obj_p, &["--scorer", "onnx", "-o", scored.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let se = entities(&scored);
     // ... with their difference, and a colour bar under each (one scale for scores, one for
@@ -376,13 +361,12 @@ fn entity_paths(rec: &Path) -> BTreeSet<String> {
 fn stdout_and_connect_sinks_deliver_the_file_recording() {
     let dir = tempfile::tempdir().unwrap();
     let (scene, obj, _) = fixture(dir.path(), None);
-    let base = ["inspect", "--scene", scene.to_str().unwrap(), "--object", obj.to_str().unwrap()];
     let file = dir.path().join("file.rrd");
-    assert!(mpao(&[&base[..], &["-o", file.to_str().unwrap()]].concat()).status.success());
+    assert!(inspect(&scene, &obj, &["-o", file.to_str().unwrap()]).status.success());
     let expected = entity_paths(&file);
     assert!(expected.contains("/world/robot/panda_hand") && expected.contains("/heatmaps/success"));
 
-    let o = mpao(&[&base[..], &["--stdout"]].concat());
+    let o = inspect(&scene, &obj, &["--stdout"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stderr).contains("recording sent to stdout"));
     let piped = dir.path().join("stdout.rrd");
@@ -392,14 +376,14 @@ fn stdout_and_connect_sinks_deliver_the_file_recording() {
     assert_eq!(entity_paths(&piped), expected);
 
     // Two sinks at once is a usage error.
-    let o = mpao(&[&base[..], &["--stdout", "-o", file.to_str().unwrap()]].concat());
+    let o = inspect(&scene, &obj, &["--stdout", "-o", file.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("give one of -o FILE, --connect"));
 
     let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
     // Nobody listens there yet: a clear error, not a hang.
     let url = format!("rerun+http://127.0.0.1:{port}/proxy");
-    let o = mpao(&[&base[..], &["--connect", &url]].concat());
+    let o = inspect(&scene, &obj, &["--connect", &url]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("nothing listens at"),
@@ -418,7 +402,7 @@ fn stdout_and_connect_sinks_deliver_the_file_recording() {
         assert!(start.elapsed().as_secs() < 30, "the gRPC server did not start");
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
-    let o = mpao(&[&base[..], &["--connect", &url]].concat());
+    let o = inspect(&scene, &obj, &["--connect", &url]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains(&url));
     // The server writes what it receives as it comes; wait (bounded) until all of it is there.
@@ -473,23 +457,23 @@ fn recording_with_franka_description_draws_its_link_meshes() {
     let share = common::example_robot_data();
     let urdf = share.join("example-robot-data/robots/panda_description/urdf/panda.urdf");
     let rec = dir.path().join("franka.rrd");
-    let o = mpao(&[
-        "inspect",
-        "--scene",
-        scene.to_str().unwrap(),
-        "--object",
-        obj.to_str().unwrap(),
-        "--urdf",
-        urdf.to_str().unwrap(),
-        "--srdf",
-        share.join("example-robot-data/robots/panda_description/srdf/panda.srdf").to_str().unwrap(),
-        "--package-path",
-        share.to_str().unwrap(),
-        "--heights",
-        "0.5",
-        "-o",
-        rec.to_str().unwrap(),
-    ]);
+    let srdf = share.join("example-robot-data/robots/panda_description/srdf/panda.srdf");
+    let o = inspect(
+        &scene,
+        &obj,
+        &[
+            "--urdf",
+            urdf.to_str().unwrap(),
+            "--srdf",
+            srdf.to_str().unwrap(),
+            "--package-path",
+            share.to_str().unwrap(),
+            "--heights",
+            "0.5",
+            "-o",
+            rec.to_str().unwrap(),
+        ],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // On a 0.5 m pedestal, with Franka's SRDF, it opens the drawer (a plan is drawn).
     let said = String::from_utf8_lossy(&o.stdout);
