@@ -258,6 +258,31 @@ pub enum Command {
         #[command(flatten)]
         decode: DecodeArgs,
     },
+    /// Two label folders of a split compared candidate by candidate (e.g. `label --obstacles
+    /// depth` against full-scene labels): per type false feasible / false infeasible candidates,
+    /// objects solved, and each scorer's search on `--labels` re-checked against `--reference`.
+    Compare {
+        #[arg(long)]
+        dataset: PathBuf,
+        #[arg(long, default_value = "test")]
+        split: String,
+        /// The labels taken as the truth (e.g. checked against the full scene).
+        #[arg(long)]
+        reference: PathBuf,
+        /// The labels under test (e.g. checked against depth obstacles).
+        #[arg(long)]
+        labels: PathBuf,
+        /// Scorers whose searches are re-checked (repeatable; as for eval, not ik-init).
+        #[arg(long)]
+        scorer: Vec<String>,
+        #[command(flatten)]
+        budget: BudgetArgs,
+        /// The comparison as JSON (per type and per object).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        decode: DecodeArgs,
+    },
     /// Tries each scorer needs on every object of a split: the paper's table and
     /// success-vs-tries curves (JSON, CSV, PNG, recording).
     Eval {
@@ -487,6 +512,37 @@ pub struct DecodeArgs {
     pub collision: Option<CollisionGeometry>,
     #[command(flatten)]
     pub robot: RobotFileArgs,
+    /// What the plan is checked against: `full` (the scene without the part) or `depth[:K+K..]`:
+    /// only what the depth images of views K (default 0, the view straight at the handle; as
+    /// `render` draws them with seed 0) show, voxelised (the paper's test-time setting).
+    #[arg(long, default_value = "full")]
+    pub obstacles: String,
+    /// Depth obstacles: image side (pixels) and voxel side (m).
+    #[arg(long, default_value_t = mpao::render::DEFAULT_SIZE, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=4096))]
+    pub depth_size: u32,
+    #[arg(long, default_value_t = mpao::depth::DEFAULT_VOXEL)]
+    pub voxel: f64,
+}
+
+/// `full`, `depth`, `depth:K` or `depth:K+K+…` (view indices).
+fn parse_obstacles(text: &str, size: u32, voxel: f64) -> Result<app::ObstacleSource> {
+    let bad = || Error::usage(format!("--obstacles {text}: expected full, depth or depth:K[+K...] (view indices)"));
+    let views = match text.split_once(':') {
+        None if text == "full" => return Ok(app::ObstacleSource::Full),
+        None if text == "depth" => vec![0],
+        Some(("depth", list)) => {
+            let v: Vec<usize> = list.split('+').map(|k| k.trim().parse().map_err(|_| bad())).collect::<Result<_>>()?;
+            if v.is_empty() || v.iter().any(|&k| k > 1000) {
+                return Err(bad());
+            }
+            v
+        }
+        _ => return Err(bad()),
+    };
+    if !(voxel.is_finite() && (0.002..=0.2).contains(&voxel)) {
+        return Err(Error::usage(format!("--voxel {voxel}: expected 0.002 to 0.2 m")));
+    }
+    Ok(app::ObstacleSource::Depth(mpao::depth::DepthSpec { views, size, seed: 0, voxel }))
 }
 
 impl DecodeArgs {
@@ -516,6 +572,7 @@ impl DecodeArgs {
             grid: self.grid()?,
             collision,
             robot,
+            obstacles: parse_obstacles(&self.obstacles, self.depth_size, self.voxel)?,
         })
     }
 
@@ -818,6 +875,21 @@ pub fn run(cli: Cli) -> Result<i32> {
                 labels,
                 plan_out: out,
                 recording,
+                decode,
+            })
+        }
+        Command::Compare { dataset, split, reference, labels, scorer, budget, out, decode } => {
+            let decode = decode.config()?;
+            let scorers = scorer.iter().map(|s| app::search::ScorerSpec::parse(s)).collect::<Result<Vec<_>>>()?;
+            let max_tries = budget.budget(&decode)?.max_tries;
+            app::compare::run(&app::compare::Config {
+                dataset,
+                split,
+                reference,
+                labels,
+                scorers,
+                max_tries,
+                out,
                 decode,
             })
         }

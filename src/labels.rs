@@ -45,7 +45,18 @@ pub struct LabelFile {
     /// Candidates per failure reason (and "success").
     pub counts: BTreeMap<String, usize>,
     pub seconds: f64,
+    /// What plans were checked against (`full`, or `depth:…`); files without it are `full`.
+    #[serde(default = "full_obstacles", skip_serializing_if = "is_full")]
+    pub obstacles: String,
     pub candidates: Vec<CandidateLabel>,
+}
+
+pub(crate) fn full_obstacles() -> String {
+    "full".into()
+}
+
+pub(crate) fn is_full(s: &String) -> bool {
+    s == "full"
 }
 
 impl LabelFile {
@@ -91,6 +102,7 @@ pub fn label_file(checker: &Checker, outcomes: Vec<Outcome>, seconds: f64) -> La
         successes: counts[SUCCESS],
         counts,
         seconds,
+        obstacles: full_obstacles(),
         candidates,
     }
 }

@@ -14,6 +14,7 @@ pub mod robot;
 pub use error::{Error, Result};
 pub mod candidates;
 pub mod collide;
+pub mod depth;
 pub mod feasibility;
 pub mod generate;
 pub mod labels;

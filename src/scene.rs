@@ -33,17 +33,11 @@ impl Scene {
     /// front), grown by `PART_REGION_MARGIN`, is dropped. The part's own face and body go; neighbouring fronts, carcass sides behind a
     /// gap and the wall behind stay.
     pub fn without_part(&self, obj: &ArticulatedObject) -> Result<Scene> {
-        let frame = face_frame(obj);
-        let inv = frame.inverse();
-        let (hw, hh) = (obj.width() / 2.0 + PART_REGION_MARGIN, obj.height() / 2.0 + PART_REGION_MARGIN);
-        // In front, the region reaches past the handle (it moves with the part).
-        let standoff = (obj.handle.point - obj.face[0]).dot(&obj.normal());
-        let (z_lo, z_hi) = (-obj.thickness - PART_REGION_MARGIN, PART_REGION_MARGIN.max(standoff + 0.03));
+        let inside = part_region(obj);
         let p = &self.mesh.positions;
         let keep = |t: &[u32; 3]| {
             let c = [0, 1, 2].map(|k| (p[t[0] as usize][k] + p[t[1] as usize][k] + p[t[2] as usize][k]) as f64 / 3.0);
-            let l = inv * Point3::new(c[0], c[1], c[2]);
-            !(l.x.abs() <= hw && l.y.abs() <= hh && l.z >= z_lo && l.z <= z_hi)
+            !inside(&Point3::new(c[0], c[1], c[2]))
         };
         let mesh = TriMesh {
             positions: self.mesh.positions.clone(),
@@ -51,5 +45,20 @@ impl Scene {
             vertex_colors: self.mesh.vertex_colors.clone(),
         };
         Scene::new(mesh)
+    }
+}
+
+/// Whether a world point lies in the closed part's region: the face rectangle × the part's
+/// thickness behind it, reaching 3 cm past the handle in front, grown by `PART_REGION_MARGIN`.
+/// What `Scene::without_part` drops, and what depth obstacles drop from their points.
+pub fn part_region(obj: &ArticulatedObject) -> impl Fn(&Point3<f64>) -> bool + use<> {
+    let inv = face_frame(obj).inverse();
+    let (hw, hh) = (obj.width() / 2.0 + PART_REGION_MARGIN, obj.height() / 2.0 + PART_REGION_MARGIN);
+    // In front, the region reaches past the handle (it moves with the part).
+    let standoff = (obj.handle.point - obj.face[0]).dot(&obj.normal());
+    let (z_lo, z_hi) = (-obj.thickness - PART_REGION_MARGIN, PART_REGION_MARGIN.max(standoff + 0.03));
+    move |p: &Point3<f64>| {
+        let l = inv * p;
+        l.x.abs() <= hw && l.y.abs() <= hh && l.z >= z_lo && l.z <= z_hi
     }
 }

@@ -41,6 +41,7 @@ pub fn run(c: &Config) -> Result<i32> {
         grid: Default::default(),
         collision: c.collision,
         robot,
+        obstacles: super::ObstacleSource::Full,
     };
     let robots = d.robots()?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.seed);
@@ -54,7 +55,7 @@ pub fn run(c: &Config) -> Result<i32> {
         let scene = scenes.get(&s.name, &mesh, c.up)?;
         let obj = load_object(&root.join(o))?;
         let stat = scene.without_part(&obj).map_err(|e| e.in_file(&mesh))?;
-        let l = label_with(&obj, &stat, &robots, &d)?;
+        let l = label_with(&obj, scene, &stat, &robots, &d)?;
         for cand in &l.candidates {
             wins[cand.index.arm] += cand.outcome.success as usize;
         }

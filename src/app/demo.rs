@@ -30,6 +30,7 @@ pub fn run(c: &Config) -> Result<i32> {
         grid: GridSpec::default(),
         collision: CollisionGeometry::Meshes,
         robot: RobotSource { collision: CollisionGeometry::Meshes, ..RobotSource::default() },
+        obstacles: super::ObstacleSource::Full,
     };
     let robots = d.robots()?;
     let generated: Vec<_> = (0..mpao::generate::DEFAULT_SCENES)

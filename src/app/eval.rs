@@ -60,7 +60,8 @@ pub fn run(c: &Config) -> Result<i32> {
             let mesh = root.join(&s.mesh);
             let scene = scenes.get(&s.name, &mesh, d.up)?;
             let stat = scene.without_part(&obj).map_err(|e| e.in_file(&mesh))?;
-            let checker = d.checker(&obj, &stat, &robots)?;
+            let obstacles = d.obstacles(scene, &stat, &obj)?;
+            let checker = d.checker(&obj, &obstacles, &robots)?;
             let base = |tries: Option<usize>, tried: usize, seconds: Option<f64>, ik: Option<usize>| ObjectResult {
                 object: obj.id.clone(),
                 scene: s.name.clone(),

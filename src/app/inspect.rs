@@ -40,6 +40,8 @@ pub struct Inspected<'a> {
     pub plans: Vec<Plan>,
     /// View 0 of the object (what the learned scorer sees).
     pub view: mpao::render::View,
+    /// Depth obstacles (voxel centres, side) when plans were checked against them.
+    pub depth: Option<(Vec<nalgebra::Point3<f64>>, f64)>,
 }
 
 /// Where one plan goes in a recording: tab name (None: no tabs), entity prefix, title.
@@ -78,6 +80,7 @@ impl Inspected<'_> {
                 path_tolerance: (d.opts.path_translation, d.opts.path_rotation),
                 search: None,
                 view: Some(&self.view),
+                obstacles: self.depth.as_ref().map(|(c, v)| (c.as_slice(), *v)),
             },
         }
     }
@@ -95,13 +98,16 @@ pub fn inspect_object<'a>(
     let stat =
         scene.without_part(&obj).map_err(|e| Error::geometry(format!("scene without {}", obj.id), e.to_string()))?;
     let checks = mpao::quality::check_object(&obj, scene, &stat);
-    let checker = d.checker(&obj, &stat, robots)?;
+    let obstacles = d.obstacles(scene, &stat, &obj)?;
+    let depth = obstacles.depth_centres();
+    let checker = d.checker(&obj, &obstacles, robots)?;
     let labels = label_all(&checker);
     let plans = pick(&labels).into_iter().map(|i| checker.decode_full(i)).collect();
     let art = checker.art.clone();
     drop(checker);
     let (_, view) = mpao::render::render_view(scene, &obj, 0, 0, mpao::render::DEFAULT_SIZE);
-    Ok(Inspected { obj, scene, art, checks, labels, plans, view })
+    drop(obstacles);
+    Ok(Inspected { obj, scene, art, checks, labels, plans, view, depth })
 }
 
 /// The first feasible candidate, else the failure that got furthest.
@@ -161,7 +167,8 @@ pub fn run(c: &Config) -> Result<i32> {
         Some((_, scores)) => {
             let stat =
                 x.scene.without_part(&x.obj).map_err(|e| Error::geometry("scene without the part", e.to_string()))?;
-            let checker = d.checker(&x.obj, &stat, &robots)?;
+            let obstacles = d.obstacles(x.scene, &stat, &x.obj)?;
+            let checker = d.checker(&x.obj, &obstacles, &robots)?;
             let r = mpao::search::search(&checker, scores, scores.len());
             let found = r.found.and_then(|k| r.tries[k].index).filter(|_| c.candidate.is_none());
             let plan = found.map(|i| checker.decode_full(i));

@@ -61,11 +61,22 @@ pub fn run(c: &Config) -> Result<i32> {
 }
 
 /// Labels one object against its static scene.
-pub fn label_with(obj: &ArticulatedObject, stat: &Scene, robots: &[RobotAtHeight], d: &Decode) -> Result<LabelFile> {
-    let checker = d.checker(obj, stat, robots)?;
+/// Labels one object against its static obstacles (`Decode::obstacles`: the scene without the
+/// part, or depth voxels of views of `full`).
+pub fn label_with(
+    obj: &ArticulatedObject,
+    full: &Scene,
+    stat: &Scene,
+    robots: &[RobotAtHeight],
+    d: &Decode,
+) -> Result<LabelFile> {
+    let obstacles = d.obstacles(full, stat, obj)?;
+    let checker = d.checker(obj, &obstacles, robots)?;
     let t = Instant::now();
     let outcomes = label_all(&checker);
-    Ok(label_file(&checker, outcomes, t.elapsed().as_secs_f64()))
+    let mut l = label_file(&checker, outcomes, t.elapsed().as_secs_f64());
+    l.obstacles = d.obstacles.name();
+    Ok(l)
 }
 
 fn print_counts(l: &LabelFile) {
@@ -84,9 +95,9 @@ fn print_counts(l: &LabelFile) {
 }
 
 fn label_one(c: &Config, scene: &Path, object: &Path) -> Result<i32> {
-    let (obj, _, stat) = prepare(scene, object, c.decode.up)?;
+    let (obj, full, stat) = prepare(scene, object, c.decode.up)?;
     let robots = c.decode.robots()?;
-    let l = label_with(&obj, &stat, &robots, &c.decode)?;
+    let l = label_with(&obj, &full, &stat, &robots, &c.decode)?;
     write_labels(&c.out, &l)?;
     println!(
         "{} ({}): {} of {} candidates feasible -> {}",
@@ -133,7 +144,7 @@ fn label_dataset(c: &Config, dataset: &Path, split: &str, shard: Shard) -> Resul
             let scene = scenes.get(&s.name, &mesh, c.decode.up)?;
             let obj = load_object(&root.join(o))?;
             let stat = scene.without_part(&obj).map_err(|e| e.in_file(&mesh))?;
-            let l = label_with(&obj, &stat, &robots, &c.decode)?;
+            let l = label_with(&obj, scene, &stat, &robots, &c.decode)?;
             write_labels(&target, &l)
         })();
         match result {

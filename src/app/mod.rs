@@ -4,6 +4,7 @@
 
 pub mod arm_configs;
 pub mod check;
+pub mod compare;
 pub mod demo;
 pub mod eval;
 pub mod export_training;
@@ -23,6 +24,7 @@ pub mod stats;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use mpao::candidates::GridSpec;
+use mpao::collide::Obstacles;
 use mpao::feasibility::{CheckOptions, Checker, RobotAtHeight};
 use mpao::io::dataset::{Manifest, SceneEntry};
 use mpao::io::object::load_object;
@@ -65,6 +67,51 @@ pub struct Decode {
     pub collision: CollisionGeometry,
     /// The robot (default: the embedded Panda), with `collision` set.
     pub robot: RobotSource,
+    /// What plans are checked against.
+    pub obstacles: ObstacleSource,
+}
+
+/// What plans are checked against: the full static scene, or what depth images show.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ObstacleSource {
+    Full,
+    Depth(mpao::depth::DepthSpec),
+}
+
+impl ObstacleSource {
+    /// The name label files record: `full`, or `depth:K+K@SIZEpx/VOXELm`.
+    pub fn name(&self) -> String {
+        match self {
+            ObstacleSource::Full => "full".into(),
+            ObstacleSource::Depth(d) => {
+                let v: Vec<String> = d.views.iter().map(|k| k.to_string()).collect();
+                format!("depth:{}@{}px/{}m", v.join("+"), d.size, d.voxel)
+            }
+        }
+    }
+}
+
+/// The static obstacles of one object: the scene without the part, or depth voxels.
+pub enum Static<'s> {
+    Full(&'s Scene),
+    Depth(mpao::depth::DepthObstacles),
+}
+
+impl Static<'_> {
+    pub fn as_dyn(&self) -> &dyn Obstacles {
+        match self {
+            Static::Full(s) => *s,
+            Static::Depth(d) => d,
+        }
+    }
+
+    /// Depth obstacles as the recordings draw them: voxel centres and the voxel side.
+    pub fn depth_centres(&self) -> Option<(Vec<nalgebra::Point3<f64>>, f64)> {
+        match self {
+            Static::Full(_) => None,
+            Static::Depth(d) => Some((d.occupied_centres(), d.voxel())),
+        }
+    }
 }
 
 impl Decode {
@@ -76,10 +123,24 @@ impl Decode {
     pub fn checker<'a>(
         &'a self,
         obj: &'a ArticulatedObject,
-        stat: &'a Scene,
+        obstacles: &'a Static<'a>,
         robots: &'a [RobotAtHeight],
     ) -> Result<Checker<'a>> {
-        Checker::new(obj, stat, robots, &self.arms, &self.grid, self.opts.clone())
+        Checker::new(obj, obstacles.as_dyn(), robots, &self.arms, &self.grid, self.opts.clone())
+    }
+
+    /// The obstacles plans of `obj` are checked against: `stat` (the scene without the part)
+    /// or the depth voxels of views rendered in `full`.
+    pub fn obstacles<'s>(&self, full: &Scene, stat: &'s Scene, obj: &ArticulatedObject) -> Result<Static<'s>> {
+        match &self.obstacles {
+            ObstacleSource::Full => Ok(Static::Full(stat)),
+            ObstacleSource::Depth(spec) => spec.obstacles(full, obj, &self.grid).map(Static::Depth).ok_or_else(|| {
+                Error::geometry(
+                    format!("depth views of {}", obj.id),
+                    "no depth pixel inside the robot's workspace outside the part".to_string(),
+                )
+            }),
+        }
     }
 }
 

@@ -18,9 +18,10 @@ pub struct Config {
 }
 
 pub fn run(c: &Config) -> Result<i32> {
-    let (obj, _, stat) = prepare(&c.scene, &c.object, c.decode.up)?;
+    let (obj, full, stat) = prepare(&c.scene, &c.object, c.decode.up)?;
     let robots = c.decode.robots()?;
-    let checker = c.decode.checker(&obj, &stat, &robots)?;
+    let obstacles = c.decode.obstacles(&full, &stat, &obj)?;
+    let checker = c.decode.checker(&obj, &obstacles, &robots)?;
     if c.candidate >= checker.count() {
         return Err(Error::usage(format!(
             "--candidate {}: there are {} candidates (0..{})",

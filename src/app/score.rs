@@ -33,7 +33,8 @@ pub fn run(c: &Config) -> Result<i32> {
     let labels = c.labels.as_deref().map(|p| read_matching_labels(p, d, &obj.id)).transpose()?;
     let outcomes: Option<Vec<Outcome>> = labels.map(mpao::labels::LabelFile::into_outcomes);
     let robots = d.robots()?;
-    let checker = d.checker(&obj, &stat, &robots)?;
+    let obstacles = d.obstacles(&scene, &stat, &obj)?;
+    let checker = d.checker(&obj, &obstacles, &robots)?;
     let inp = input(&checker, &scene, outcomes.as_deref());
     let scores = scorer.score(&inp)?;
     if let Some(p) = &c.save_input {

@@ -138,6 +138,14 @@ pub fn read_matching_labels(path: &Path, d: &Decode, object: &str) -> Result<Lab
             "labels made with another base grid or other arm configurations than this decoding",
         ));
     }
+    let want = d.obstacles.name();
+    if l.obstacles != want {
+        return Err(Error::invalid(
+            path,
+            "obstacles",
+            format!("labels checked against '{}', this decoding against '{want}'", l.obstacles),
+        ));
+    }
     Ok(l)
 }
 
@@ -169,7 +177,9 @@ pub fn run(c: &Config) -> Result<i32> {
     let labels = c.labels.as_deref().map(|p| read_matching_labels(p, d, &obj.id)).transpose()?;
     let outcomes: Option<Vec<Outcome>> = labels.map(LabelFile::into_outcomes);
     let robots = d.robots()?;
-    let checker = d.checker(&obj, &stat, &robots)?;
+    let obstacles = d.obstacles(&scene, &stat, &obj)?;
+    let depth = obstacles.depth_centres();
+    let checker = d.checker(&obj, &obstacles, &robots)?;
     let run = run_search(&c.scorer, &checker, &scene, outcomes.as_deref(), c.budget)?;
     let r = &run.result;
     let name = c.scorer.name();
@@ -249,6 +259,7 @@ pub fn run(c: &Config) -> Result<i32> {
             path_tolerance: (d.opts.path_translation, d.opts.path_rotation),
             search: Some(trace),
             view: Some(&view),
+            obstacles: depth.as_ref().map(|(c, v)| (c.as_slice(), *v)),
         };
         let tab = Tab { name: None, prefix: String::new(), inspection };
         let size = send_recording(out, &format!("{}-search", obj.id), &[tab])?;

@@ -71,6 +71,8 @@ struct Header {
     successes: usize,
     counts: std::collections::BTreeMap<String, usize>,
     seconds: f64,
+    #[serde(default = "crate::labels::full_obstacles", skip_serializing_if = "crate::labels::is_full")]
+    obstacles: String,
 }
 
 /// The row columns, in order; `fail_*` columns are null where the failure has no such field.
@@ -159,6 +161,7 @@ fn header_of(l: &LabelFile) -> Header {
         successes: l.successes,
         counts: l.counts.clone(),
         seconds: l.seconds,
+        obstacles: l.obstacles.clone(),
     }
 }
 
@@ -431,6 +434,7 @@ pub fn read_labels(path: &Path) -> Result<LabelFile> {
         successes: h.successes,
         counts: h.counts,
         seconds: h.seconds,
+        obstacles: h.obstacles,
         candidates,
     })
 }

@@ -38,6 +38,9 @@ pub struct Inspection<'a> {
     pub search: Option<SearchTrace<'a>>,
     /// The rendered view of the object (what an image scorer sees), shown as a camera in 3D.
     pub view: Option<&'a crate::render::View>,
+    /// Depth obstacles the plans were checked against: occupied voxel centres and the voxel
+    /// side (m); None: the full scene.
+    pub obstacles: Option<(&'a [nalgebra::Point3<f64>], f64)>,
 }
 
 /// What a search tried, for playback.
@@ -231,6 +234,15 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
 
     if let Some(v) = ins.view {
         log_view(rec, prefix, v)?;
+    }
+    // What the depth images show, as the checker sees it: one point per occupied voxel.
+    if let Some((centres, voxel)) = ins.obstacles {
+        rec.log_static(
+            e("world/depth_obstacles"),
+            &rerun::Points3D::new(centres.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]))
+                .with_radii([voxel as f32 / 2.0])
+                .with_colors([rerun::Color::from_rgb(255, 150, 40)]),
+        )?;
     }
     log_heatmaps(rec, prefix, ins)?;
     if let Some(sr) = &ins.search {

@@ -9,6 +9,7 @@
 //! wall time to the first feasible plan, over solved objects (when the search was timed). The
 //! curve at k is the fraction of all the type's objects solved within k tries.
 
+use crate::feasibility::Outcome;
 use serde::{Deserialize, Serialize};
 
 /// One object under one scorer.
@@ -130,4 +131,69 @@ pub fn curve(results: &[ObjectResult], family: &str, max_k: usize) -> Vec<f64> {
             if rs.is_empty() { 0.0 } else { acc as f64 / rs.len() as f64 }
         })
         .collect()
+}
+
+/// Two labellings of one object's Θ compared candidate by candidate: `reference` (e.g. checked
+/// against the full scene) and `test` (e.g. against depth obstacles only).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct LabelDiff {
+    pub candidates: usize,
+    pub reference_feasible: usize,
+    pub test_feasible: usize,
+    /// Feasible in `test`, infeasible in `reference`: the dangerous kind.
+    pub false_feasible: usize,
+    /// Infeasible in `test`, feasible in `reference`.
+    pub false_infeasible: usize,
+    /// Reference failure reasons of the false feasible candidates.
+    pub false_feasible_reasons: std::collections::BTreeMap<String, usize>,
+}
+
+impl LabelDiff {
+    pub fn new(reference: &[Outcome], test: &[Outcome]) -> LabelDiff {
+        let mut d = LabelDiff { candidates: reference.len(), ..Default::default() };
+        for (r, t) in reference.iter().zip(test) {
+            d.reference_feasible += r.success as usize;
+            d.test_feasible += t.success as usize;
+            if t.success && !r.success {
+                d.false_feasible += 1;
+                *d.false_feasible_reasons.entry(r.reason_name().to_string()).or_default() += 1;
+            }
+            d.false_infeasible += (r.success && !t.success) as usize;
+        }
+        d
+    }
+
+    pub fn add(&mut self, o: &LabelDiff) {
+        self.candidates += o.candidates;
+        self.reference_feasible += o.reference_feasible;
+        self.test_feasible += o.test_feasible;
+        self.false_feasible += o.false_feasible;
+        self.false_infeasible += o.false_infeasible;
+        for (k, v) in &o.false_feasible_reasons {
+            *self.false_feasible_reasons.entry(k.clone()).or_default() += v;
+        }
+    }
+}
+
+/// A search that trusts the `test` labels, re-checked against the `reference`: the candidate it
+/// stops at (the first `test`-feasible one in score order, within `max_tries`), and whether
+/// that plan is feasible in the reference.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Rechecked {
+    /// Tries to the plan the search returns.
+    pub tries: Option<usize>,
+    /// That plan passes the reference check.
+    pub valid: bool,
+    /// Tries a search with the reference labels needs.
+    pub reference_tries: Option<usize>,
+}
+
+pub fn recheck(scores: &[f64], reference: &[bool], test: &[bool], max_tries: usize) -> Rechecked {
+    let ord = crate::search::order(scores);
+    let found = ord.iter().take(max_tries).position(|&i| test[i]);
+    Rechecked {
+        tries: found.map(|k| k + 1),
+        valid: found.is_some_and(|k| reference[ord[k]]),
+        reference_tries: ord.iter().take(max_tries).position(|&i| reference[i]).map(|k| k + 1),
+    }
 }

@@ -1,0 +1,86 @@
+//! Depth obstacles (`--obstacles depth`): building them from a 224 × 224 depth image of an
+//! embedded object, and the per-state collision check against them with either collision model
+//! (target median ≤ 5 µs), beside the same check against the full scene without the part.
+//! Run: cargo bench --bench depth
+
+use mpao::candidates::{ArmConfigs, GridSpec};
+use mpao::depth::{DEFAULT_VOXEL, DepthSpec};
+use mpao::feasibility::{CheckOptions, Checker};
+use mpao::io::dataset::load_manifest;
+use mpao::io::object::load_object;
+use mpao::io::robot::{CollisionGeometry, RobotSource, robots_for_heights};
+use mpao::io::scene_mesh::{Up, load_scene};
+use mpao::labels::label_all;
+use mpao::robot::ik::random_configuration;
+use rand::SeedableRng;
+use std::path::Path;
+use std::time::Instant;
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+}
+
+fn main() {
+    let quick = !std::env::args().any(|a| a == "--bench");
+    let grid = GridSpec::default();
+    let arms = ArmConfigs::embedded().configs;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let (m, root) = load_manifest(&root).unwrap();
+    let s = &m.scenes[0];
+    let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
+    let obj = load_object(&root.join(&s.objects[0])).unwrap();
+    let stat = scene.without_part(&obj).unwrap();
+    let spec = DepthSpec { views: vec![0], size: mpao::render::DEFAULT_SIZE, seed: 0, voxel: DEFAULT_VOXEL };
+    let mut build = Vec::new();
+    let mut depth = None;
+    for _ in 0..if quick { 1 } else { 5 } {
+        let t = Instant::now();
+        depth = spec.obstacles(&scene, &obj, &grid);
+        build.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    let depth = depth.expect("the view sees the kitchen");
+    println!(
+        "{}: depth obstacles from view 0 at 224 px: {} points, {} voxels of {} m; built (render incl.) in {:.1} ms median",
+        obj.id,
+        depth.points,
+        depth.occupied(),
+        DEFAULT_VOXEL,
+        median(&mut build)
+    );
+    for (name, collision) in [("capsules", CollisionGeometry::Capsules), ("meshes", CollisionGeometry::Meshes)] {
+        let robots = robots_for_heights(&RobotSource { collision, ..Default::default() }, &grid.heights).unwrap();
+        for (what, obstacles) in
+            [("depth", &depth as &dyn mpao::collide::Obstacles), ("full scene", &stat as &dyn mpao::collide::Obstacles)]
+        {
+            let c = Checker::new(&obj, obstacles, &robots, &arms, &grid, CheckOptions::default()).unwrap();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+            let n = if quick { 200 } else { 5000 };
+            let states: Vec<Vec<f64>> = (0..n).map(|_| random_configuration(&robots[1].robot.kin, &mut rng)).collect();
+            // A base of the grid in front of the object (row 3, middle column).
+            let base = grid.base_pose(&obj, 3, grid.cols / 2);
+            let mut per_state = Vec::with_capacity(n);
+            let mut hits = 0;
+            for q in &states {
+                let t = Instant::now();
+                let hit = c.state_contact(1, &base, q, 0.0);
+                per_state.push(t.elapsed().as_secs_f64() * 1e6);
+                hits += hit.is_some() as usize;
+            }
+            println!(
+                "per-state check ({name}) against {what}: median {:.2} µs over {n} states ({hits} in contact)",
+                median(&mut per_state)
+            );
+            if what == "depth" && !quick {
+                let t = Instant::now();
+                let out = label_all(&c);
+                println!(
+                    "  full Θ against depth ({name}): {:.2} s, {} feasible",
+                    t.elapsed().as_secs_f64(),
+                    out.iter().filter(|o| o.success).count()
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,155 @@
+//! `mpao compare`: two label folders of the same split compared candidate by candidate — e.g.
+//! labels checked against depth obstacles (`--labels`) against full-scene labels
+//! (`--reference`) — per articulation type: false feasible and false infeasible candidates,
+//! objects solved, and for each scorer a search that trusts `--labels`, its plan re-checked
+//! against `--reference`.
+
+use super::prior::find_labels;
+use super::search::ScorerSpec;
+use super::{Decode, SceneCache, object_progress, split_objects};
+use mpao::io::dataset::load_manifest;
+use mpao::io::labels::read_labels;
+use mpao::io::object::load_object;
+use mpao::io::write_json;
+use mpao::search::ScoreInput;
+use mpao::search::eval::{FAMILIES, LabelDiff, Rechecked, recheck};
+use mpao::{Error, Result};
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+pub struct Config {
+    pub dataset: PathBuf,
+    pub split: String,
+    pub reference: PathBuf,
+    pub labels: PathBuf,
+    pub scorers: Vec<ScorerSpec>,
+    pub max_tries: usize,
+    pub out: Option<PathBuf>,
+    pub decode: Decode,
+}
+
+/// Per type: the candidate comparison, objects (reference solved, test solved), and per scorer
+/// the re-checked searches.
+#[derive(Default)]
+struct Tally {
+    diff: LabelDiff,
+    objects: usize,
+    reference_solved: usize,
+    test_solved: usize,
+    searches: Vec<Vec<Rechecked>>,
+}
+
+pub fn run(c: &Config) -> Result<i32> {
+    let d = &c.decode;
+    let (m, root) = load_manifest(&c.dataset)?;
+    let work = split_objects(&m, &c.split, &c.dataset)?;
+    let mut by_type: BTreeMap<&'static str, Tally> = BTreeMap::new();
+    let mut per_object = Vec::new();
+    let mut skipped = Vec::new();
+    let mut scenes = SceneCache::default();
+    let bar = object_progress(work.len());
+    for (s, o) in &work {
+        bar.set_message(o.to_string());
+        let one = (|| -> Result<()> {
+            let find = |dir: &PathBuf| {
+                find_labels(dir, &s.name, o)
+                    .ok_or_else(|| Error::usage(format!("no labels of {o} in {}", dir.display())))
+            };
+            let (rp, tp) = (find(&c.reference)?, find(&c.labels)?);
+            let (r, t) = (read_labels(&rp)?, read_labels(&tp)?);
+            if r.object != t.object || r.grid != t.grid || r.arm_configs != t.arm_configs {
+                return Err(Error::invalid(&tp, "grid", format!("not the same object and Θ as {}", rp.display())));
+            }
+            let obj = load_object(&root.join(o))?;
+            let (ro, to) = (r.into_outcomes(), t.into_outcomes());
+            let diff = LabelDiff::new(&ro, &to);
+            let (rf, tf): (Vec<bool>, Vec<bool>) =
+                (ro.iter().map(|x| x.success).collect(), to.iter().map(|x| x.success).collect());
+            let scene = scenes.get(&s.name, &root.join(&s.mesh), d.up)?;
+            let mut searches = Vec::new();
+            for spec in &c.scorers {
+                let ScorerSpec::Grid(scorer) = spec else {
+                    return Err(Error::usage("compare ranks Θ: ik-init makes its own candidates"));
+                };
+                let input = ScoreInput { obj: &obj, scene, grid: &d.grid, arm_configs: &d.arms, labels: Some(&to) };
+                searches.push(recheck(&scorer.score(&input)?, &rf, &tf, c.max_tries));
+            }
+            for fam in [obj.articulation.family(), "all"] {
+                let e = by_type.entry(fam).or_default();
+                e.diff.add(&diff);
+                e.objects += 1;
+                e.reference_solved += (diff.reference_feasible > 0) as usize;
+                e.test_solved += (diff.test_feasible > 0) as usize;
+                e.searches.resize(c.scorers.len(), Vec::new());
+                for (k, r) in searches.iter().enumerate() {
+                    e.searches[k].push(*r);
+                }
+            }
+            per_object.push(
+                json!({"object": obj.id, "articulation": obj.articulation.name(), "diff": diff, "searches": searches}),
+            );
+            Ok(())
+        })();
+        if let Err(e) = one {
+            bar.println(format!("error: {o}: {e}"));
+            skipped.push(json!({"object": o, "error": e.to_string()}));
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let names: Vec<String> = c.scorers.iter().map(|s| s.short()).collect();
+    let pct = |a: usize, b: usize| if b == 0 { 0.0 } else { 100.0 * a as f64 / b as f64 };
+    println!(
+        "{:<15} {:>4} {:>9} {:>9} {:>9} {:>9} {:>7} {:>7}",
+        "type", "objs", "ref feas", "test feas", "false +", "false -", "ref ok", "test ok"
+    );
+    let mut summary = Vec::new();
+    for fam in FAMILIES {
+        let Some(t) = by_type.get(fam) else { continue };
+        println!(
+            "{:<15} {:>4} {:>9} {:>9} {:>9} {:>9} {:>6.1}% {:>6.1}%",
+            fam,
+            t.objects,
+            t.diff.reference_feasible,
+            t.diff.test_feasible,
+            t.diff.false_feasible,
+            t.diff.false_infeasible,
+            pct(t.reference_solved, t.objects),
+            pct(t.test_solved, t.objects)
+        );
+        let mut scorers = Vec::new();
+        for (k, nm) in names.iter().enumerate() {
+            let s = &t.searches[k];
+            let found = s.iter().filter(|r| r.tries.is_some()).count();
+            let valid = s.iter().filter(|r| r.valid).count();
+            let reference = s.iter().filter(|r| r.reference_tries.is_some()).count();
+            println!(
+                "    {nm:<10} search on test labels: plan found {:>5.1}%, valid in the reference {:>5.1}% (reference search {:>5.1}%)",
+                pct(found, t.objects),
+                pct(valid, t.objects),
+                pct(reference, t.objects)
+            );
+            scorers.push(json!({"scorer": nm, "found": found, "valid": valid, "reference_found": reference}));
+        }
+        summary.push(json!({
+            "type": fam, "objects": t.objects, "reference_solved": t.reference_solved, "test_solved": t.test_solved,
+            "candidates": t.diff, "scorers": scorers,
+        }));
+    }
+    if let Some(out) = &c.out {
+        write_json(
+            out,
+            &json!({
+                "format": "mpao.compare", "version": 1, "split": c.split, "max_tries": c.max_tries,
+                "reference": c.reference, "labels": c.labels,
+                "types": summary, "objects": per_object, "skipped": skipped,
+            }),
+        )?;
+        println!("-> {}", out.display());
+    }
+    if !skipped.is_empty() {
+        eprintln!("{} objects skipped (see above)", skipped.len());
+    }
+    Ok(if skipped.is_empty() { 0 } else { 1 })
+}

@@ -1,0 +1,566 @@
+//! Obstacles seen by a depth camera (the paper's test-time setting): the static geometry a plan
+//! is checked against is only what one or more depth images show, not the full scene.
+//!
+//! Representation. Every valid depth pixel is back-projected to a world point; points inside
+//! the closed part's region are dropped (the part is simulated from its annotation) and so are
+//! points outside the robot's workspace. The rest mark voxels of a regular grid (side
+//! `voxel`, `DEFAULT_VOXEL` = 2 cm, aligned so that z = 0 is a layer of voxel centres: a floor
+//! at z = 0 fills [−1, 1] cm, below the column's 2 cm floor gap). **An obstacle is an occupied
+//! voxel's cube.** Cubes close the gaps between neighbouring pixels' points (a pixel covers
+//! ≤ 2 cm up to 3 m away at 224 px and 80°), so a thin link cannot slip between samples of a
+//! seen surface. **Unseen space is free**, as the paper implies: behind a seen surface, outside
+//! every view, and the carcass behind the closed part.
+//!
+//! Query. A Euclidean distance transform (Felzenszwalb–Huttenlocher, exact, on voxel centres)
+//! gives every voxel the distance to the nearest occupied centre. A capsule is free when, at
+//! samples along its segment, that distance minus the offsets of the sample from its cell
+//! centre, of a cube's half diagonal and of half the sample spacing still exceeds its radius — a
+//! few memory reads per capsule. Otherwise (near a surface) the occupied cubes inside the shape's
+//! bounds are tested exactly with parry. Other shapes use their bounding sphere for the quick
+//! test. Rays walk the grid cell by cell (Amanatides–Woo); the normal of a hit is the mean of
+//! its points' surface normals, turned towards the camera that saw them.
+
+use crate::candidates::GridSpec;
+use crate::collide::{Obstacles, parry_pose};
+use crate::math::Pose;
+use crate::object::ArticulatedObject;
+use crate::render::{View, render_view};
+use crate::scene::{Scene, part_region};
+use nalgebra::{Point3, Vector3};
+use parry3d::math::Vector as PV;
+use parry3d::shape::{Cuboid, Shape};
+use std::collections::HashMap;
+
+/// Voxel side (m) unless told otherwise.
+pub const DEFAULT_VOXEL: f64 = 0.02;
+
+/// Distance of an empty grid line in the transform (voxels²): effectively infinite.
+const FAR: f64 = 1e12;
+
+/// A world point seen in a depth image and the surface normal there (unit, towards the camera).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfacePoint {
+    pub point: Point3<f64>,
+    pub normal: Vector3<f64>,
+}
+
+/// The world points of a view's valid depth pixels (pixel centres) with their normals: the
+/// cross product of the steps to the right and down neighbours where both lie on the same
+/// surface (depth within 5 cm + 3 % of the pixel's), else the direction back to the camera.
+pub fn surface_points(view: &View) -> Vec<SurfacePoint> {
+    let cam = &view.camera;
+    let (w, h) = (cam.width as usize, cam.height as usize);
+    let eye = Point3::from(cam.pose.translation.vector);
+    let at = |u: usize, v: usize| -> Option<Point3<f64>> {
+        let d = *view.depth.get(v * w + u)? as f64;
+        (d > 0.0 && d.is_finite()).then(|| cam.back_project(u as f64 + 0.5, v as f64 + 0.5, d))
+    };
+    let mut out = Vec::with_capacity(w * h);
+    for v in 0..h {
+        for u in 0..w {
+            let Some(p) = at(u, v) else { continue };
+            let depth = view.depth[v * w + u] as f64;
+            let same = |q: Option<Point3<f64>>, qd: Option<f32>| match (q, qd) {
+                (Some(q), Some(qd)) if ((qd as f64) - depth).abs() < 0.05 + 0.03 * depth => Some(q),
+                _ => None,
+            };
+            let right = if u + 1 < w { same(at(u + 1, v), view.depth.get(v * w + u + 1).copied()) } else { None };
+            let down = if v + 1 < h { same(at(u, v + 1), view.depth.get((v + 1) * w + u).copied()) } else { None };
+            let to_eye = (eye - p).normalize();
+            let n = match (right, down) {
+                (Some(r), Some(d)) => {
+                    let n = (r - p).cross(&(d - p));
+                    if n.norm() > 1e-12 { n.normalize() } else { to_eye }
+                }
+                _ => to_eye,
+            };
+            let normal = if n.dot(&to_eye) < 0.0 { -n } else { n };
+            out.push(SurfacePoint { point: p, normal });
+        }
+    }
+    out
+}
+
+/// How far (m) from a base of the grid, horizontally, and above the highest column the robot can
+/// reach: a Panda reaches 0.855 m from its shoulder, plus the hand (0.21 m) and its collision
+/// radii; 1.4 m leaves room for larger arms.
+pub const REACH: f64 = 1.4;
+
+/// The box the robot can touch from any base of the grid: points outside it are dropped.
+pub fn workspace(grid: &GridSpec, obj: &ArticulatedObject) -> (Point3<f64>, Point3<f64>) {
+    let (mut lo, mut hi) =
+        (Point3::new(f64::INFINITY, f64::INFINITY, 0.0), Point3::new(f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0));
+    for (r, c) in [
+        (0, 0),
+        (grid.rows.saturating_sub(1), 0),
+        (0, grid.cols.saturating_sub(1)),
+        (grid.rows.saturating_sub(1), grid.cols.saturating_sub(1)),
+    ] {
+        let b = grid.base_pose(obj, r, c).translation.vector;
+        lo = lo.inf(&Point3::new(b.x, b.y, 0.0));
+        hi = hi.sup(&Point3::new(b.x, b.y, 0.0));
+    }
+    let top = grid.heights.iter().copied().fold(0.0, f64::max) + REACH;
+    (Point3::new(lo.x - REACH, lo.y - REACH, -0.1), Point3::new(hi.x + REACH, hi.y + REACH, top))
+}
+
+/// Where depth obstacles come from: views `views` of the object (`render::view_spec` with
+/// `seed`) at `size` × `size`, voxels of `voxel` m.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DepthSpec {
+    pub views: Vec<usize>,
+    pub size: u32,
+    pub seed: u64,
+    pub voxel: f64,
+}
+
+impl DepthSpec {
+    /// Renders the views in the full scene (closed part in place, as a camera sees it) and keeps
+    /// what the robot could touch outside the part. None when nothing is left.
+    pub fn obstacles(&self, full: &Scene, obj: &ArticulatedObject, grid: &GridSpec) -> Option<DepthObstacles> {
+        let mut points = Vec::new();
+        for &k in &self.views {
+            let (_, view) = render_view(full, obj, k, self.seed, self.size);
+            points.extend(surface_points(&view));
+        }
+        let inside = part_region(obj);
+        DepthObstacles::new(&points, workspace(grid, obj), &inside, self.voxel)
+    }
+}
+
+/// The occupied voxels of depth images, with their distance transform.
+pub struct DepthObstacles {
+    voxel: f64,
+    /// Centre of voxel (0, 0, 0): a multiple of `voxel` on every axis.
+    origin: Point3<f64>,
+    dims: [usize; 3],
+    /// Per voxel (x fastest): distance (m) from its centre to the nearest occupied centre; 0 =
+    /// occupied.
+    dist: Vec<f32>,
+    /// Per occupied voxel: the mean normal of its points.
+    normals: HashMap<usize, Vector3<f64>>,
+    /// Points that marked a voxel.
+    pub points: usize,
+}
+
+impl std::fmt::Debug for DepthObstacles {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "DepthObstacles({} points, {} voxels of {} m)", self.points, self.occupied(), self.voxel)
+    }
+}
+
+impl DepthObstacles {
+    /// Voxelises `points` that lie inside `bounds` (min, max corners, world) and are not
+    /// excluded. None when no point is left (nothing seen: no obstacle at all is not an error of
+    /// the geometry, but callers should say so).
+    pub fn new(
+        points: &[SurfacePoint],
+        bounds: (Point3<f64>, Point3<f64>),
+        exclude: &dyn Fn(&Point3<f64>) -> bool,
+        voxel: f64,
+    ) -> Option<Self> {
+        let (blo, bhi) = bounds;
+        let kept: Vec<&SurfacePoint> = points
+            .iter()
+            .filter(|s| {
+                let p = &s.point;
+                (0..3).all(|k| p[k] >= blo[k] && p[k] <= bhi[k]) && !exclude(p)
+            })
+            .collect();
+        let first = kept.first()?;
+        let cell = |p: &Point3<f64>| p.coords.map(|x| (x / voxel).round());
+        let (mut lo, mut hi) = (cell(&first.point), cell(&first.point));
+        for s in &kept {
+            let c = cell(&s.point);
+            lo = lo.inf(&c);
+            hi = hi.sup(&c);
+        }
+        let origin = Point3::from(lo * voxel);
+        let dims = [0, 1, 2].map(|k| (hi[k] - lo[k]) as usize + 1);
+        let n = dims[0] * dims[1] * dims[2];
+        let mut sq = vec![FAR; n];
+        let mut normals: HashMap<usize, Vector3<f64>> = HashMap::new();
+        for s in &kept {
+            let c = cell(&s.point) - lo;
+            let i = (c.z as usize * dims[1] + c.y as usize) * dims[0] + c.x as usize;
+            sq[i] = 0.0;
+            *normals.entry(i).or_insert_with(Vector3::zeros) += s.normal;
+        }
+        for v in normals.values_mut() {
+            *v = v.try_normalize(1e-12).unwrap_or_else(Vector3::z);
+        }
+        edt_3d(&mut sq, dims);
+        let dist = sq.iter().map(|&d| (d.sqrt() * voxel) as f32).collect();
+        Some(DepthObstacles { voxel, origin, dims, dist, normals, points: kept.len() })
+    }
+
+    /// Occupied voxels.
+    pub fn occupied(&self) -> usize {
+        self.normals.len()
+    }
+
+    pub fn voxel(&self) -> f64 {
+        self.voxel
+    }
+
+    /// Centres of the occupied voxels (world), in grid order.
+    pub fn occupied_centres(&self) -> Vec<Point3<f64>> {
+        let mut idx: Vec<usize> = self.normals.keys().copied().collect();
+        idx.sort_unstable();
+        idx.into_iter().map(|i| self.centre_of(i)).collect()
+    }
+
+    fn centre_of(&self, i: usize) -> Point3<f64> {
+        let [nx, ny, _] = self.dims;
+        let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
+        self.origin + Vector3::new(x as f64, y as f64, z as f64) * self.voxel
+    }
+
+    fn index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+
+    /// The cell whose centre is nearest to `p`, clamped into the grid.
+    fn nearest_cell(&self, p: &Point3<f64>) -> [usize; 3] {
+        [0, 1, 2].map(|k| (((p[k] - self.origin[k]) / self.voxel).round().max(0.0) as usize).min(self.dims[k] - 1))
+    }
+
+    /// A lower bound of the distance from `p` to every occupied cube.
+    fn clearance(&self, p: &Point3<f64>) -> f64 {
+        let c = self.nearest_cell(p);
+        let centre = self.origin + Vector3::new(c[0] as f64, c[1] as f64, c[2] as f64) * self.voxel;
+        self.dist[self.index(c)] as f64 - (p - centre).norm() - self.voxel * 0.5 * 3f64.sqrt()
+    }
+
+    /// Quick test: the capsule (segment a–b, radius r) certainly touches no occupied cube.
+    fn capsule_clear(&self, a: &Point3<f64>, b: &Point3<f64>, r: f64) -> bool {
+        let len = (b - a).norm();
+        let h = self.voxel;
+        let n = (len / h).ceil().max(1.0) as usize;
+        let half = len / n as f64 / 2.0;
+        (0..=n).all(|j| self.clearance(&(a + (b - a) * (j as f64 / n as f64))) > r + half)
+    }
+
+    /// Exact test: the first occupied cube that `shape` at `pose` intersects, by its centre.
+    /// Cubes are screened by their centre's distance to the shape's core (a capsule's segment,
+    /// else its bounding sphere's centre): beyond the radius plus the cube's half diagonal they
+    /// cannot touch; a capsule containing the centre certainly touches; parry decides the rest.
+    fn exact_contact(&self, pose: &Pose, shape: &dyn Shape) -> Option<Point3<f64>> {
+        let pp = parry_pose(pose);
+        let hd = self.voxel * 0.5 * 3f64.sqrt();
+        let p = |v: PV| Point3::new(v.x as f64, v.y as f64, v.z as f64);
+        let core: (Point3<f64>, Point3<f64>, f64, bool) = match shape.as_capsule() {
+            Some(c) => (pose * p(c.segment.a), pose * p(c.segment.b), c.radius as f64, true),
+            None => {
+                let s = shape.compute_bounding_sphere(&pp);
+                (p(s.center), p(s.center), s.radius as f64, shape.as_ball().is_some())
+            }
+        };
+        let (a, b, r, solid_core) = core;
+        let ab = b - a;
+        let len2 = ab.norm_squared();
+        let seg_dist = |c: &Point3<f64>| {
+            let t = if len2 > 0.0 { ((c - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+            (c - (a + ab * t)).norm()
+        };
+        let aabb = shape.compute_aabb(&pp);
+        let half = self.voxel / 2.0;
+        let range = |k: usize| {
+            let lo = ((aabb.mins[k] as f64 - half - self.origin[k]) / self.voxel).ceil().max(0.0) as usize;
+            let hi = ((aabb.maxs[k] as f64 + half - self.origin[k]) / self.voxel).floor();
+            if hi < 0.0 { (1, 0) } else { (lo, (hi as usize).min(self.dims[k] - 1)) }
+        };
+        let (rx, ry, rz) = (range(0), range(1), range(2));
+        let h = half as f32;
+        let cube = Cuboid::new(PV::new(h, h, h));
+        for z in rz.0..=rz.1 {
+            for y in ry.0..=ry.1 {
+                for x in rx.0..=rx.1 {
+                    let i = self.index([x, y, z]);
+                    if self.dist[i] != 0.0 {
+                        continue;
+                    }
+                    let c = self.centre_of(i);
+                    let dc = seg_dist(&c);
+                    if dc > r + hd {
+                        continue;
+                    }
+                    if solid_core && dc <= r {
+                        return Some(c);
+                    }
+                    let cp = parry3d::math::Pose::from_translation(PV::new(c.x as f32, c.y as f32, c.z as f32));
+                    if parry3d::query::intersection_test(&pp, shape, &cp, &cube).is_ok_and(|r| r.intersecting) {
+                        return Some(c);
+                    }
+                }
+            }
+        }
+        None
+    }
+}
+
+impl Obstacles for DepthObstacles {
+    fn contact(&self, pose: &Pose, shape: &dyn Shape) -> Option<Point3<f64>> {
+        let clear = match shape.as_capsule() {
+            Some(c) => {
+                let p = |v: PV| pose * Point3::new(v.x as f64, v.y as f64, v.z as f64);
+                self.capsule_clear(&p(c.segment.a), &p(c.segment.b), c.radius as f64)
+            }
+            None => {
+                let s = shape.compute_bounding_sphere(&parry_pose(pose));
+                let c = s.center;
+                self.clearance(&Point3::new(c.x as f64, c.y as f64, c.z as f64)) > s.radius as f64
+            }
+        };
+        if clear { None } else { self.exact_contact(pose, shape) }
+    }
+
+    fn ray_hit(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<(f64, Vector3<f64>)> {
+        let half = self.voxel / 2.0;
+        // Clip the ray to the grid's box of cubes.
+        let (mut t0, mut t1) = (0.0f64, max);
+        for k in 0..3 {
+            let lo = self.origin[k] - half;
+            let hi = self.origin[k] + (self.dims[k] - 1) as f64 * self.voxel + half;
+            if dir[k].abs() < 1e-12 {
+                if origin[k] < lo || origin[k] > hi {
+                    return None;
+                }
+            } else {
+                let (a, b) = ((lo - origin[k]) / dir[k], (hi - origin[k]) / dir[k]);
+                t0 = t0.max(a.min(b));
+                t1 = t1.min(a.max(b));
+            }
+        }
+        if t0 > t1 {
+            return None;
+        }
+        let p = origin + dir * t0;
+        let mut cell = self.nearest_cell(&p).map(|c| c as i64);
+        let mut t_next = [0.0; 3];
+        let mut delta = [f64::INFINITY; 3];
+        let mut step = [0i64; 3];
+        for k in 0..3 {
+            let centre = self.origin[k] + cell[k] as f64 * self.voxel;
+            if dir[k] > 1e-12 {
+                step[k] = 1;
+                delta[k] = self.voxel / dir[k];
+                t_next[k] = t0 + (centre + half - p[k]) / dir[k];
+            } else if dir[k] < -1e-12 {
+                step[k] = -1;
+                delta[k] = -self.voxel / dir[k];
+                t_next[k] = t0 + (centre - half - p[k]) / dir[k];
+            } else {
+                t_next[k] = f64::INFINITY;
+            }
+        }
+        let mut t = t0;
+        loop {
+            let c = cell.map(|c| c as usize);
+            let i = self.index(c);
+            if self.dist[i] == 0.0 {
+                return Some((t, self.normals.get(&i).copied().unwrap_or_else(Vector3::z)));
+            }
+            let k = if t_next[0] <= t_next[1] && t_next[0] <= t_next[2] {
+                0
+            } else if t_next[1] <= t_next[2] {
+                1
+            } else {
+                2
+            };
+            t = t_next[k];
+            if t > t1 {
+                return None;
+            }
+            cell[k] += step[k];
+            if cell[k] < 0 || cell[k] >= self.dims[k] as i64 {
+                return None;
+            }
+            t_next[k] += delta[k];
+        }
+    }
+}
+
+/// Squared Euclidean distance transform in place (voxel units): `f` holds 0 at occupied cells
+/// and `FAR` elsewhere; afterwards every cell holds its squared distance to the nearest
+/// occupied cell centre. Separable: one exact 1D pass per axis.
+fn edt_3d(f: &mut [f64], dims: [usize; 3]) {
+    let [nx, ny, nz] = dims;
+    let longest = nx.max(ny).max(nz);
+    let (mut line, mut out) = (vec![0.0; longest], vec![0.0; longest]);
+    let mut pass = |f: &mut [f64], n: usize, lines: Vec<usize>, stride: usize| {
+        for start in lines {
+            for q in 0..n {
+                line[q] = f[start + q * stride];
+            }
+            edt_1d(&line[..n], &mut out[..n]);
+            for q in 0..n {
+                f[start + q * stride] = out[q];
+            }
+        }
+    };
+    let xs: Vec<usize> = (0..ny * nz).map(|l| l * nx).collect();
+    pass(f, nx, xs, 1);
+    let ys: Vec<usize> = (0..nz).flat_map(|z| (0..nx).map(move |x| z * nx * ny + x)).collect();
+    pass(f, ny, ys, nx);
+    let zs: Vec<usize> = (0..nx * ny).collect();
+    pass(f, nz, zs, nx * ny);
+}
+
+/// The 1D squared distance transform of a sampled function (lower envelope of parabolas rooted
+/// at the finite samples); all `FAR` when no sample is finite.
+fn edt_1d(f: &[f64], d: &mut [f64]) {
+    let n = f.len();
+    let mut v: Vec<usize> = Vec::with_capacity(n);
+    let mut z: Vec<f64> = Vec::with_capacity(n + 1);
+    for q in 0..n {
+        if f[q] >= FAR {
+            continue;
+        }
+        let qf = q as f64;
+        loop {
+            match v.last() {
+                None => {
+                    v.push(q);
+                    z.clear();
+                    z.push(f64::NEG_INFINITY);
+                    break;
+                }
+                Some(&p) => {
+                    let pf = p as f64;
+                    let s = ((f[q] + qf * qf) - (f[p] + pf * pf)) / (2.0 * (qf - pf));
+                    if s <= *z.last().expect("one boundary per parabola") {
+                        v.pop();
+                        z.pop();
+                        continue;
+                    }
+                    v.push(q);
+                    z.push(s);
+                    break;
+                }
+            }
+        }
+    }
+    if v.is_empty() {
+        d.iter_mut().for_each(|x| *x = FAR);
+        return;
+    }
+    let mut k = 0;
+    for (q, dq) in d.iter_mut().enumerate() {
+        let qf = q as f64;
+        while k + 1 < v.len() && z[k + 1] < qf {
+            k += 1;
+        }
+        let p = v[k];
+        *dq = (qf - p as f64).powi(2) + f[p];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parry3d::shape::{Ball, Capsule};
+    use rand::{Rng, SeedableRng};
+
+    /// A random cloud: a wall (x = 1), a floor patch and a box's top, with normals.
+    fn cloud() -> Vec<SurfacePoint> {
+        let mut pts = Vec::new();
+        let sp = |x, y, z, n: [f64; 3]| SurfacePoint { point: Point3::new(x, y, z), normal: Vector3::from(n) };
+        for i in 0..60 {
+            for j in 0..60 {
+                let (a, b) = (i as f64 * 0.013, j as f64 * 0.013);
+                pts.push(sp(1.0, a - 0.4, b, [-1.0, 0.0, 0.0]));
+                pts.push(sp(a - 0.2, b - 0.4, 0.0, [0.0, 0.0, 1.0]));
+                if i < 20 && j < 20 {
+                    pts.push(sp(0.3 + a, b - 0.1, 0.5, [0.0, 0.0, 1.0]));
+                }
+            }
+        }
+        pts
+    }
+
+    fn obstacles() -> DepthObstacles {
+        let all = (Point3::new(-10.0, -10.0, -10.0), Point3::new(10.0, 10.0, 10.0));
+        DepthObstacles::new(&cloud(), all, &|_| false, DEFAULT_VOXEL).unwrap()
+    }
+
+    /// Every occupied cube tested, no quick test: the reference.
+    fn brute(o: &DepthObstacles, pose: &Pose, shape: &dyn Shape) -> bool {
+        let h = (o.voxel / 2.0) as f32;
+        let cube = Cuboid::new(PV::new(h, h, h));
+        o.occupied_centres().iter().any(|c| {
+            let cp = parry3d::math::Pose::from_translation(PV::new(c.x as f32, c.y as f32, c.z as f32));
+            parry3d::query::intersection_test(&parry_pose(pose), shape, &cp, &cube).is_ok_and(|r| r.intersecting)
+        })
+    }
+
+    #[test]
+    fn quick_test_never_misses_a_contact() {
+        let o = obstacles();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let (mut hits, mut n) = (0, 0);
+        for _ in 0..600 {
+            let t = Vector3::new(rng.random_range(-0.4..1.2), rng.random_range(-0.6..0.6), rng.random_range(-0.1..0.8));
+            let r = nalgebra::UnitQuaternion::from_scaled_axis(Vector3::new(
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+            ));
+            let pose = Pose::from_parts(t.into(), r);
+            let rad = rng.random_range(0.005..0.08) as f32;
+            let cap = Capsule::new(PV::new(0.0, 0.0, -0.1), PV::new(0.0, 0.0, 0.12), rad);
+            let ball = Ball::new(rad);
+            for shape in [&cap as &dyn Shape, &ball] {
+                let want = brute(&o, &pose, shape);
+                assert_eq!(o.contact(&pose, shape).is_some(), want, "at {t:?} radius {rad}");
+                hits += want as usize;
+                n += 1;
+            }
+        }
+        // Both kinds of answer occur.
+        assert!(hits > n / 10 && hits < n * 9 / 10, "{hits} of {n} touch");
+    }
+
+    #[test]
+    fn rays_stop_at_the_first_cube_with_its_normal() {
+        let o = obstacles();
+        // Up from the floor patch to the box top at z = 0.5 (its cubes start 1 cm lower).
+        let (t, n) = o.ray_hit(Point3::new(0.4, 0.0, 0.03), Vector3::z(), 3.0).unwrap();
+        assert!((t - (0.5 - 0.01 - 0.03)).abs() < 1e-6, "{t}");
+        assert_eq!(n, Vector3::z());
+        // Sideways into the wall.
+        let (t, n) = o.ray_hit(Point3::new(0.0, 0.1, 0.3), Vector3::x(), 3.0).unwrap();
+        assert!((t - 0.99).abs() < 1e-6, "{t}");
+        assert_eq!(n, -Vector3::x());
+        // Up outside the box: nothing; too short: nothing.
+        assert!(o.ray_hit(Point3::new(-0.1, 0.0, 0.03), Vector3::z(), 3.0).is_none());
+        assert!(o.ray_hit(Point3::new(0.0, 0.1, 0.3), Vector3::x(), 0.9).is_none());
+    }
+
+    #[test]
+    fn edt_matches_brute_force() {
+        let dims = [7, 5, 6];
+        let n = dims[0] * dims[1] * dims[2];
+        let occ = [(1, 1, 1), (5, 3, 4), (0, 4, 5), (6, 0, 0)];
+        let mut f = vec![FAR; n];
+        for &(x, y, z) in &occ {
+            f[(z * dims[1] + y) * dims[0] + x] = 0.0;
+        }
+        edt_3d(&mut f, dims);
+        for z in 0..dims[2] {
+            for y in 0..dims[1] {
+                for x in 0..dims[0] {
+                    let want = occ
+                        .iter()
+                        .map(|&(a, b, c)| {
+                            (x as f64 - a as f64).powi(2)
+                                + (y as f64 - b as f64).powi(2)
+                                + (z as f64 - c as f64).powi(2)
+                        })
+                        .fold(f64::INFINITY, f64::min);
+                    assert_eq!(f[(z * dims[1] + y) * dims[0] + x], want, "cell {x} {y} {z}");
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,157 @@
+//! Depth-image obstacles (`--obstacles depth`): what they hold against the scene they were
+//! rendered from, labels that say what they were checked against, and `mpao compare`.
+
+use mpao::candidates::GridSpec;
+use mpao::collide::Obstacles;
+use mpao::depth::{DEFAULT_VOXEL, DepthSpec};
+use mpao::io::object::load_object;
+use mpao::io::scene_mesh::{Up, load_scene};
+use mpao::math::Pose;
+use nalgebra::{Point3, Vector3};
+use parry3d::query::PointQuery;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn mpao(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn embedded() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset")
+}
+
+#[test]
+fn voxels_lie_on_the_seen_surfaces_and_not_on_the_part() {
+    let root = embedded();
+    let (scene, _) = load_scene(&root.join("kitchen_000/scene.obj"), Up::Z).unwrap();
+    let obj = load_object(&root.join("kitchen_000/objects/kitchen_000_03_cabinet_door.json")).unwrap();
+    let grid = GridSpec::default();
+    let spec = DepthSpec { views: vec![0], size: 96, seed: 0, voxel: DEFAULT_VOXEL };
+    let d = spec.obstacles(&scene, &obj, &grid).unwrap();
+    assert!(d.occupied() > 500, "{d:?}");
+    // Every occupied voxel holds a point of the scene's surface: its centre is within half a
+    // cube diagonal of a triangle (parry's projection, independent of the depth code).
+    let hd = DEFAULT_VOXEL * 0.5 * 3f64.sqrt() + 1e-4;
+    for c in d.occupied_centres() {
+        let p = parry3d::math::Vector::new(c.x as f32, c.y as f32, c.z as f32);
+        let proj = scene.collision.project_local_point(p, false);
+        assert!((proj.point - p).length() as f64 <= hd, "voxel at {c:?} is off the surface");
+    }
+    // The part is not an obstacle (it is simulated): the face centre and the handle are free.
+    let ball = parry3d::shape::Ball::new(0.005);
+    for p in [obj.center(), obj.handle.point] {
+        assert!(d.contact(&Pose::translation(p.x, p.y, p.z), &ball).is_none(), "{p:?}");
+    }
+    // A wall point beside the part that the camera sees is one.
+    let (toward, right) = GridSpec::directions(&obj);
+    let beside = obj.center() + right * (obj.width() / 2.0 + 0.15);
+    let hit = scene.first_hit(beside + toward * 0.5, -toward, 1.0).map(|(t, _, _)| beside + toward * (0.5 - t));
+    let wall = hit.expect("something beside the door");
+    let b = parry3d::shape::Ball::new(0.01);
+    assert!(d.contact(&Pose::translation(wall.x, wall.y, wall.z), &b).is_some(), "{wall:?}");
+    // The upward rays of base placement see the floor from above as facing up.
+    let (t, n) = d.ray_hit(Point3::new(beside.x, beside.y, 0.3) + toward * 0.8, -Vector3::z(), 1.0).unwrap();
+    assert!((t - 0.29).abs() < 0.011, "{t}");
+    assert!(n.z > 0.9, "{n:?}");
+}
+
+/// A one-scene dataset with two of the embedded kitchen's objects, split "test".
+fn tiny_dataset(dir: &Path) -> PathBuf {
+    let ds = dir.join("ds");
+    let src = embedded();
+    for o in ["kitchen_000_02_drawer", "kitchen_000_03_cabinet_door"] {
+        std::fs::create_dir_all(ds.join("kitchen_000/objects")).unwrap();
+        let rel = format!("kitchen_000/objects/{o}.json");
+        std::fs::copy(src.join(&rel), ds.join(&rel)).unwrap();
+    }
+    for f in ["scene.obj", "scene.mtl"] {
+        std::fs::copy(src.join("kitchen_000").join(f), ds.join("kitchen_000").join(f)).unwrap();
+    }
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(src.join("dataset.json")).unwrap()).unwrap();
+    let mut scene = m["scenes"][0].clone();
+    scene["split"] = "test".into();
+    scene["objects"] = serde_json::json!([
+        "kitchen_000/objects/kitchen_000_02_drawer.json",
+        "kitchen_000/objects/kitchen_000_03_cabinet_door.json"
+    ]);
+    m["scenes"] = serde_json::json!([scene]);
+    std::fs::write(ds.join("dataset.json"), serde_json::to_string_pretty(&m).unwrap()).unwrap();
+    ds
+}
+
+fn json(p: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+#[test]
+fn depth_labels_say_what_they_were_checked_against_and_compare_counts_the_differences() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = tiny_dataset(dir.path());
+    let grid = ["--grid-rows", "6", "--grid-cols", "8", "--heights", "0.5,1.0"];
+    let (full, depth) = (dir.path().join("full"), dir.path().join("depth"));
+    for (out, extra) in [(&full, None), (&depth, Some("depth"))] {
+        let mut a = vec!["label", "--dataset", s(&ds), "--split", "test", "--format", "json", "--out", s(out)];
+        a.extend(grid);
+        if let Some(x) = extra {
+            a.extend(["--obstacles", x]);
+        }
+        let o = mpao(&a);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let lf = |dir: &Path, o: &str| json(&dir.join("kitchen_000").join(format!("{o}.labels.json")));
+    let (door_full, door_depth) = (lf(&full, "kitchen_000_03_cabinet_door"), lf(&depth, "kitchen_000_03_cabinet_door"));
+    assert!(door_full.get("obstacles").is_none(), "full-scene labels keep the old format");
+    assert_eq!(door_depth["obstacles"], "depth:0@224px/0.02m");
+
+    // The comparison, re-counted here from the two label files.
+    let cmp = dir.path().join("cmp.json");
+    let mut a = vec!["compare", "--dataset", s(&ds), "--reference", s(&full), "--labels", s(&depth)];
+    a.extend(["--scorer", "random", "--out", s(&cmp), "--obstacles", "depth"]);
+    a.extend(grid);
+    let o = mpao(&a);
+    assert!(o.status.success(), "{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    let c = json(&cmp);
+    let (mut fp, mut fn_) = (0u64, 0u64);
+    for obj in ["kitchen_000_02_drawer", "kitchen_000_03_cabinet_door"] {
+        let (r, t) = (lf(&full, obj), lf(&depth, obj));
+        let ok = |l: &serde_json::Value| -> Vec<bool> {
+            l["candidates"].as_array().unwrap().iter().map(|c| c["success"].as_bool().unwrap()).collect()
+        };
+        let (r, t) = (ok(&r), ok(&t));
+        assert_eq!(r.len(), 6 * 8 * 2 * 10);
+        let this_fp = r.iter().zip(&t).filter(|(r, t)| **t && !**r).count() as u64;
+        let this_fn = r.iter().zip(&t).filter(|(r, t)| !**t && **r).count() as u64;
+        let rec = c["objects"].as_array().unwrap().iter().find(|x| x["object"] == obj).unwrap();
+        assert_eq!(rec["diff"]["false_feasible"], this_fp, "{obj}");
+        assert_eq!(rec["diff"]["false_infeasible"], this_fn, "{obj}");
+        assert_eq!(rec["diff"]["test_feasible"], t.iter().filter(|x| **x).count() as u64, "{obj}");
+        fp += this_fp;
+        fn_ += this_fn;
+    }
+    let all = c["types"].as_array().unwrap().iter().find(|t| t["type"] == "all").unwrap();
+    assert_eq!(all["candidates"]["false_feasible"], fp);
+    assert_eq!(all["candidates"]["false_infeasible"], fn_);
+    assert_eq!(all["objects"], 2);
+
+    // A search against depth obstacles refuses full-scene labels, naming both settings.
+    let scene = ds.join("kitchen_000/scene.obj");
+    let object = ds.join("kitchen_000/objects/kitchen_000_03_cabinet_door.json");
+    let labels = full.join("kitchen_000/kitchen_000_03_cabinet_door.labels.json");
+    let mut a = vec!["search", "--scene", s(&scene), "--object", s(&object), "--scorer", "labels"];
+    a.extend(["--labels", s(&labels), "--obstacles", "depth"]);
+    a.extend(grid);
+    let o = mpao(&a);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("'full'") && err.contains("depth:0"), "{err}");
+    // Malformed settings are usage errors.
+    for bad in ["depth:", "depth:x", "voxels", "depth:0+"] {
+        let o = mpao(&["label", "--scene", s(&scene), "--object", s(&object), "--out", "x.json", "--obstacles", bad]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.code() == Some(1) && err.contains("--obstacles"), "{bad}: {err}");
+    }
+}
