@@ -258,6 +258,49 @@ pub enum Command {
         #[command(flatten)]
         decode: DecodeArgs,
     },
+    /// Lift a 2D annotation (face polygon + handle line, `mpao.annotation`) to an `mpao.object`
+    /// file with the image's camera and depth image.
+    Lift {
+        /// The camera: a `mpao.views` file (`mpao render`; view --index) or one camera object.
+        #[arg(long)]
+        view: PathBuf,
+        #[arg(long, default_value_t = 0)]
+        index: usize,
+        /// Depth image (.npy, float32 metres, rows × columns); default: the one the view names.
+        #[arg(long)]
+        depth: Option<PathBuf>,
+        #[arg(long)]
+        annotation: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        /// The lift's report (fit residual, reprojection errors) as JSON.
+        #[arg(long)]
+        report: Option<PathBuf>,
+    },
+    /// The annotation round trip on a split: true corners and handle projected into view 0 with
+    /// pixel noise, lifted, compared with the truth (median errors per type and noise level);
+    /// with --decode, drawers decoded from the lift and re-checked against the true drawer.
+    LiftEval {
+        #[arg(long)]
+        dataset: PathBuf,
+        #[arg(long, default_value = "test")]
+        split: String,
+        /// Image side (px) of the rendered view.
+        #[arg(long, default_value_t = 960, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(32..=4096))]
+        size: u32,
+        /// Pixel noise levels (each coordinate moved by up to this much, uniform), comma-separated.
+        #[arg(long, default_value = "1.5")]
+        noise: String,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Also decode drawers from the lifted annotation and re-check against the truth.
+        #[arg(long = "decode")]
+        decode_drawers: bool,
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        decode: DecodeArgs,
+    },
     /// Two label folders of a split compared candidate by candidate (e.g. `label --obstacles
     /// depth` against full-scene labels): per type false feasible / false infeasible candidates,
     /// objects solved, and each scorer's search on `--labels` re-checked against `--reference`.
@@ -876,6 +919,28 @@ pub fn run(cli: Cli) -> Result<i32> {
                 plan_out: out,
                 recording,
                 decode,
+            })
+        }
+        Command::Lift { view, index, depth, annotation, out, report } => {
+            app::lift::run(&app::lift::Config { view, index, depth, annotation, out, report })
+        }
+        Command::LiftEval { dataset, split, size, noise, seed, decode_drawers, out, decode } => {
+            let noise = parse_floats(&noise, "--noise")?;
+            if noise.iter().any(|n| *n < 0.0) {
+                return Err(Error::usage("--noise: pixel noise levels must be non-negative"));
+            }
+            let decode = decode.config()?;
+            if decode.obstacles != app::ObstacleSource::Full {
+                return Err(Error::usage("lift-eval re-checks against the full scene: leave --obstacles full"));
+            }
+            app::lift_eval::run(&app::lift_eval::Config {
+                dataset,
+                split,
+                size,
+                noise,
+                seed,
+                decode: decode_drawers.then_some(decode),
+                out,
             })
         }
         Command::Compare { dataset, split, reference, labels, scorer, budget, out, decode } => {

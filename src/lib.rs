@@ -18,6 +18,7 @@ pub mod depth;
 pub mod feasibility;
 pub mod generate;
 pub mod labels;
+pub mod lift;
 pub mod object;
 pub mod plot;
 pub mod quality;

@@ -12,6 +12,8 @@ pub mod failures;
 pub mod generate;
 pub mod inspect;
 pub mod label;
+pub mod lift;
+pub mod lift_eval;
 pub mod merge;
 pub mod overview;
 pub mod plan;

@@ -420,11 +420,26 @@ impl<'a> Checker<'a> {
                 return (out, reached);
             }
         };
-        let qs = &solved.q;
+        let out = self.check_trajectory(height, base, &solved.q, rec);
+        (out, solved)
+    }
+
+    /// Stages 3–5 on a solved trajectory (joint vectors at the targets, θ₀'s solve first): the
+    /// goal, the path tracking and the collisions of its interpolated states. Also re-checks a
+    /// trajectory decoded for another annotation of this part against this one.
+    pub fn check_trajectory<R: Recorder>(&self, height: usize, base: &Pose, qs: &[Vec<f64>], rec: &mut R) -> Outcome {
+        let mut out = Outcome {
+            success: false,
+            failure: None,
+            max_translation: 0.0,
+            max_rotation: 0.0,
+            joint_path_length: 0.0,
+            states: 0,
+            progress: 0.5,
+        };
         if let Err(f) = self.goal(height, base, qs) {
             out.failure = Some(f);
-            out.progress = 0.5;
-            return (out, solved);
+            return out;
         }
         out.joint_path_length =
             qs.windows(2).map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).sum::<f64>()).sum();
@@ -438,7 +453,7 @@ impl<'a> Checker<'a> {
             out.progress = at(*k);
             if !R::ALL {
                 out.failure = tr.deviation.map(|(_, f)| f);
-                return (out, solved);
+                return out;
             }
         }
         let collision = self.collisions(height, base, &states, &tr.openings, rec);
@@ -454,7 +469,7 @@ impl<'a> Checker<'a> {
             out.states = states.len();
             out.progress = 1.0;
         }
-        (out, solved)
+        out
     }
 
     /// Stage 1, base placement. Vertical rays go up from the floor at the column's centre and

@@ -1,5 +1,6 @@
 //! File formats → core structs. Everything here reports bad input as `Error` naming the file.
 
+pub mod annotation;
 pub mod arm_configs;
 pub mod dataset;
 pub mod labels;

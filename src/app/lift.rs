@@ -1,0 +1,64 @@
+//! `mpao lift`: one 2D annotation (face polygon + handle line on an image) lifted to an
+//! `mpao.object` file with the image's camera and depth (`mpao::lift` documents the steps).
+
+use mpao::io::annotation::{load_annotation, load_camera};
+use mpao::io::npy::read_npy_f32;
+use mpao::io::object::to_file;
+use mpao::io::write_json;
+use mpao::{Error, Result};
+use std::path::PathBuf;
+
+pub struct Config {
+    pub view: PathBuf,
+    pub index: usize,
+    pub depth: Option<PathBuf>,
+    pub annotation: PathBuf,
+    pub out: PathBuf,
+    pub report: Option<PathBuf>,
+}
+
+pub fn run(c: &Config) -> Result<i32> {
+    let (cam, named_depth) = load_camera(&c.view, c.index)?;
+    let depth_path = c.depth.clone().or(named_depth).ok_or_else(|| {
+        Error::usage(format!("{} names no depth image: give --depth D.npy", c.view.display()))
+    })?;
+    let (shape, depth) = read_npy_f32(&depth_path)?;
+    if shape != [cam.height as u64, cam.width as u64] {
+        return Err(Error::invalid(
+            &depth_path,
+            "shape",
+            format!("{shape:?}, the camera is {} × {} (rows × columns expected)", cam.height, cam.width),
+        ));
+    }
+    let a = load_annotation(&c.annotation)?;
+    if (a.width, a.height) != (cam.width, cam.height) {
+        return Err(Error::invalid(
+            &c.annotation,
+            "width",
+            format!("annotated on {} × {} px, the camera is {} × {}", a.width, a.height, cam.width, cam.height),
+        ));
+    }
+    let (obj, report) = mpao::lift::lift(&cam, &depth, &a.part).map_err(|e| e.in_file(&c.annotation))?;
+    // What lift made must pass the object format's own validation.
+    let file = to_file(&obj);
+    mpao::io::object::validate(&file, &c.out)?;
+    write_json(&c.out, &file)?;
+    if let Some(r) = &c.report {
+        write_json(r, &report)?;
+    }
+    println!(
+        "{} ({}{}): face {:.3} × {:.3} m, plane fit {:.1} mm RMS over {} of {} pixels, reprojection corners {:.2} px, handle {:.2} px -> {}",
+        obj.id,
+        obj.articulation.name(),
+        if report.guessed_type { ", guessed" } else { "" },
+        obj.width(),
+        obj.height(),
+        report.fit_residual * 1e3,
+        report.inliers,
+        report.face_pixels,
+        report.corner_reprojection,
+        report.handle_reprojection,
+        c.out.display()
+    );
+    Ok(0)
+}

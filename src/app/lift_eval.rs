@@ -1,0 +1,196 @@
+//! `mpao lift-eval`: the annotation round trip on a split — each object's view 0 rendered, its
+//! true corners and handle projected into the image with pixel noise, lifted (`mpao lift`'s
+//! code) and compared with the truth; per type and noise level the median errors. With
+//! `--decode`, drawers are also decoded from the lifted annotation (full Θ) and the plan a
+//! search finds (first feasible in the random scorer's order) is re-checked against the true
+//! drawer, at the method's 0.01 m path tolerance and at 0.05 m (the paper's two figures).
+
+use super::{Decode, SceneCache, object_progress, split_objects};
+use mpao::feasibility::{CheckOptions, Checker, FirstFailure};
+use mpao::robot::ik::IkWorkspace;
+use mpao::io::dataset::load_manifest;
+use mpao::io::object::load_object;
+use mpao::io::write_json;
+use mpao::lift::round_trip;
+use mpao::object::ArticulationType;
+use mpao::search::eval::{FAMILIES, median};
+use mpao::search::{RandomScorer, ScoreInput, Scorer, order};
+use mpao::{Error, Result};
+use rand::SeedableRng;
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+pub struct Config {
+    pub dataset: PathBuf,
+    pub split: String,
+    pub size: u32,
+    pub noise: Vec<f64>,
+    pub seed: u64,
+    /// Decode drawers from their lifted annotation and re-check against the truth.
+    pub decode: Option<Decode>,
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Default)]
+struct Cell {
+    corner: Vec<f64>,
+    handle: Vec<f64>,
+    normal: Vec<f64>,
+    failed: usize,
+    decoded: usize,
+    found: usize,
+    valid: usize,
+    valid_loose: usize,
+}
+
+pub fn run(c: &Config) -> Result<i32> {
+    let (m, root) = load_manifest(&c.dataset)?;
+    let work = split_objects(&m, &c.split, &c.dataset)?;
+    let robots = c.decode.as_ref().map(|d| d.robots()).transpose()?;
+    let mut cells: BTreeMap<(usize, &'static str), Cell> = BTreeMap::new();
+    let mut objects = Vec::new();
+    let mut scenes = SceneCache::default();
+    let bar = object_progress(work.len());
+    for (s, o) in &work {
+        bar.set_message(o.to_string());
+        let one = (|| -> Result<()> {
+            let mesh = root.join(&s.mesh);
+            let up = c.decode.as_ref().map(|d| d.up).unwrap_or(mpao::io::scene_mesh::Up::Z);
+            let scene = scenes.get(&s.name, &mesh, up)?;
+            let truth = load_object(&root.join(o))?;
+            let (_, view) = mpao::render::render_view(scene, &truth, 0, 0, c.size);
+            let stat = scene.without_part(&truth).map_err(|e| e.in_file(&mesh))?;
+            for (k, &noise) in c.noise.iter().enumerate() {
+                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.seed ^ mpao::search::fnv1a(&truth.id) ^ k as u64);
+                let fam = truth.articulation.family();
+                let r = round_trip(&view.camera, &view.depth, &truth, noise, &mut rng);
+                let mut rec = json!({"object": truth.id, "noise_px": noise});
+                for key in [fam, "all"] {
+                    let cell = cells.entry((k, key)).or_default();
+                    match &r {
+                        Ok((_, _, e)) => {
+                            cell.corner.push(e.corner);
+                            cell.handle.push(e.handle);
+                            cell.normal.push(e.normal);
+                        }
+                        Err(_) => cell.failed += 1,
+                    }
+                }
+                match &r {
+                    Ok((_, rep, e)) => {
+                        rec["error"] = json!(e);
+                        rec["report"] = json!(rep);
+                    }
+                    Err(e) => rec["failed"] = json!(e.to_string()),
+                }
+                if let (Some(d), Some(robots), Ok((lifted, _, _))) = (&c.decode, &robots, &r)
+                    && truth.articulation == ArticulationType::Prismatic
+                {
+                    let v = decode_and_recheck(d, robots, scene, &stat, lifted, &truth)?;
+                    rec["decode"] = json!({"found": v.0, "valid": v.1, "valid_5cm": v.2});
+                    for key in [fam, "all"] {
+                        let cell = cells.entry((k, key)).or_default();
+                        cell.decoded += 1;
+                        cell.found += v.0 as usize;
+                        cell.valid += v.1 as usize;
+                        cell.valid_loose += v.2 as usize;
+                    }
+                }
+                objects.push(rec);
+            }
+            Ok(())
+        })();
+        if let Err(e) = one {
+            bar.println(format!("error: {o}: {e}"));
+            objects.push(json!({"object": o, "failed": e.to_string()}));
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let med = |v: &[f64]| median(v).unwrap_or(f64::NAN);
+    let max = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::max);
+    println!("round trip at {} px, view 0 (1 px ≈ {:.1} mm at 1.5 m):", c.size, 1.5 * 2.0 * 40f64.to_radians().tan() / c.size as f64 * 1e3);
+    println!(
+        "{:>6} {:<15} {:>4} {:>6} {:>12} {:>12} {:>12} {:>10}",
+        "noise", "type", "n", "failed", "corner mm", "handle mm", "normal °", "max corner"
+    );
+    let mut table = Vec::new();
+    for (k, &noise) in c.noise.iter().enumerate() {
+        for fam in FAMILIES {
+            let Some(x) = cells.get(&(k, fam)) else { continue };
+            println!(
+                "{:>6.1} {:<15} {:>4} {:>6} {:>12.1} {:>12.1} {:>12.2} {:>10.1}",
+                noise,
+                fam,
+                x.corner.len() + x.failed,
+                x.failed,
+                med(&x.corner) * 1e3,
+                med(&x.handle) * 1e3,
+                med(&x.normal).to_degrees(),
+                max(&x.corner) * 1e3
+            );
+            let mut row = json!({
+                "noise_px": noise, "type": fam, "objects": x.corner.len() + x.failed, "failed": x.failed,
+                "median_corner_m": med(&x.corner), "median_handle_m": med(&x.handle),
+                "median_normal_deg": med(&x.normal).to_degrees(), "max_corner_m": max(&x.corner),
+            });
+            if x.decoded > 0 {
+                println!(
+                    "{:>6} {:<15} drawers decoded from the lift: plan found {}/{}, valid on the true drawer within 0.01 m {} ({:.0} %), within 0.05 m {} ({:.0} %)",
+                    "",
+                    "",
+                    x.found,
+                    x.decoded,
+                    x.valid,
+                    100.0 * x.valid as f64 / x.decoded as f64,
+                    x.valid_loose,
+                    100.0 * x.valid_loose as f64 / x.decoded as f64
+                );
+                row["drawers"] = json!({"decoded": x.decoded, "found": x.found, "valid": x.valid, "valid_5cm": x.valid_loose});
+            }
+            table.push(row);
+        }
+    }
+    if let Some(out) = &c.out {
+        write_json(
+            out,
+            &json!({"format": "mpao.lift_eval", "version": 1, "size": c.size, "seed": c.seed, "table": table, "objects": objects}),
+        )?;
+        println!("-> {}", out.display());
+    }
+    Ok(0)
+}
+
+/// Full Θ decoded with the lifted drawer (base grid anchored on it, the scene without the true
+/// part as obstacles); the first feasible candidate in the random scorer's order is the plan
+/// found; its trajectory re-checked against the true drawer at 0.01 m and 0.05 m.
+fn decode_and_recheck(
+    d: &Decode,
+    robots: &[mpao::feasibility::RobotAtHeight],
+    scene: &mpao::scene::Scene,
+    stat: &mpao::scene::Scene,
+    lifted: &mpao::object::ArticulatedObject,
+    truth: &mpao::object::ArticulatedObject,
+) -> Result<(bool, bool, bool)> {
+    let checker = Checker::new(lifted, stat, robots, &d.arms, &d.grid, d.opts.clone())?;
+    let outcomes = mpao::labels::label_all(&checker);
+    let input = ScoreInput { obj: lifted, scene, grid: &d.grid, arm_configs: &d.arms, labels: None };
+    let scores = RandomScorer { seed: 0 }.score(&input)?;
+    let Some(&i) = order(&scores).iter().find(|&&i| outcomes[i].success) else {
+        return Ok((false, false, false));
+    };
+    let cand = d.grid.unpack(d.arms.len(), i);
+    let base = d.grid.base_pose(lifted, cand.row, cand.col);
+    let mut ws = IkWorkspace::new(robots[0].robot.kin.dof());
+    let (_, solved) = checker.decode_at(cand.height, &base, &d.arms[cand.arm], &mut ws, &mut FirstFailure);
+    let strict = Checker::new(truth, stat, robots, &d.arms, &d.grid, d.opts.clone())?;
+    let ok = strict.check_trajectory(cand.height, &base, &solved.q, &mut FirstFailure).success;
+    let loose_opts = CheckOptions { path_translation: 0.05, ..d.opts.clone() };
+    let loose = Checker::new(truth, stat, robots, &d.arms, &d.grid, loose_opts)?;
+    let ok_loose = loose.check_trajectory(cand.height, &base, &solved.q, &mut FirstFailure).success;
+    if ok && !ok_loose {
+        return Err(Error::usage("a plan valid at 0.01 m failed at 0.05 m (the loose check must be looser)"));
+    }
+    Ok((true, ok, ok_loose))
+}

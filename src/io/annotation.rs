@@ -1,0 +1,121 @@
+//! 2D annotations (`mpao.annotation` v1, the input of `mpao lift`) and cameras: one view entry
+//! of a `mpao.views` file (`mpao render`) or a bare camera object with the same fields.
+
+use crate::error::{Error, Result};
+use crate::lift::Annotation2d;
+use crate::math::Pose;
+use crate::render::Camera;
+use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+pub const FORMAT: &str = "mpao.annotation";
+pub const VERSION: u32 = 1;
+
+/// One annotated part of one image.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnnotationFile {
+    pub format: String,
+    pub version: u32,
+    /// The image clicked on (for the record; lifting uses the camera and depth).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub image: Option<String>,
+    /// Image size (px) the coordinates refer to.
+    pub width: u32,
+    pub height: u32,
+    #[serde(flatten)]
+    pub part: Annotation2d,
+}
+
+pub fn load_annotation(path: &Path) -> Result<AnnotationFile> {
+    let a: AnnotationFile = super::read_json(path)?;
+    super::check_format(path, &a.format, a.version, FORMAT, VERSION)?;
+    if a.width == 0 || a.height == 0 {
+        return Err(Error::invalid(path, "width", "the image size must be positive"));
+    }
+    let pts = a.part.face.iter().chain(&a.part.handle);
+    for (i, p) in pts.enumerate() {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return Err(Error::invalid(path, if i < 4 { "face" } else { "handle" }, "coordinates must be finite"));
+        }
+    }
+    Ok(a)
+}
+
+/// A camera as `mpao render` writes it (one entry of `views`): intrinsics in pixels and the
+/// camera → world transform (OpenCV axes: x right, y down, z forward), row-major 4 × 4.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CameraFile {
+    pub width: u32,
+    pub height: u32,
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    pub camera_to_world: [[f64; 4]; 4],
+    /// The view's depth image (.npy), relative to the file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub depth: Option<String>,
+}
+
+impl CameraFile {
+    pub fn of(cam: &Camera) -> CameraFile {
+        CameraFile {
+            width: cam.width,
+            height: cam.height,
+            fx: cam.fx,
+            fy: cam.fy,
+            cx: cam.cx,
+            cy: cam.cy,
+            camera_to_world: crate::math::matrix_row_major(&cam.pose),
+            depth: None,
+        }
+    }
+
+    /// Checked: positive size and focal lengths, a rotation matrix (orthonormal, det 1 within
+    /// 1e-4), last row 0 0 0 1.
+    pub fn camera(&self, path: &Path) -> Result<Camera> {
+        let m = &self.camera_to_world;
+        let finite = m.iter().flatten().chain([&self.fx, &self.fy, &self.cx, &self.cy]).all(|v| v.is_finite());
+        if !finite || self.width == 0 || self.height == 0 || self.fx <= 0.0 || self.fy <= 0.0 {
+            return Err(Error::invalid(path, "camera", "size and focal lengths must be positive and finite"));
+        }
+        let r = Matrix3::from_fn(|i, j| m[i][j]);
+        if (r * r.transpose() - Matrix3::identity()).abs().max() > 1e-4
+            || (r.determinant() - 1.0).abs() > 1e-4
+            || m[3] != [0.0, 0.0, 0.0, 1.0]
+        {
+            return Err(Error::invalid(path, "camera_to_world", "not a rigid transform (rotation and translation)"));
+        }
+        let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
+        Ok(Camera {
+            width: self.width,
+            height: self.height,
+            fx: self.fx,
+            fy: self.fy,
+            cx: self.cx,
+            cy: self.cy,
+            pose: Pose::from_parts(Translation3::new(m[0][3], m[1][3], m[2][3]), rot),
+        })
+    }
+}
+
+/// The camera of `path`: a `mpao.views` file (view `index`) or one camera object. Also the
+/// depth file it names, resolved against the file's folder.
+pub fn load_camera(path: &Path, index: usize) -> Result<(Camera, Option<PathBuf>)> {
+    let v: serde_json::Value = super::read_json(path)?;
+    let entry = match v.get("views") {
+        Some(list) => {
+            let list = list.as_array().ok_or_else(|| Error::invalid(path, "views", "expected a list"))?;
+            list.get(index)
+                .cloned()
+                .ok_or_else(|| Error::invalid(path, "views", format!("no view {index} ({} views)", list.len())))?
+        }
+        None => v,
+    };
+    let c: CameraFile =
+        serde_json::from_value(entry).map_err(|e| Error::invalid(path, "camera", e.to_string()))?;
+    let depth = c.depth.as_ref().map(|d| path.parent().unwrap_or(Path::new(".")).join(d));
+    Ok((c.camera(path)?, depth))
+}

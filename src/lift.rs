@@ -1,0 +1,506 @@
+//! 2D → 3D lifting of an annotation (a face polygon and a handle line clicked on an image) with
+//! the image's depth and camera, into an articulated object — the way the paper's dataset was
+//! made, and the path from a detector's output (face mask, handle key points) to waypoints.
+//!
+//! Steps (`lift`):
+//! 1. The 4 clicked corners are put in order around their centroid (clicks come in any order).
+//!    Face pixels: pixel centres inside that quadrilateral, with depth, farther than 4 px from
+//!    the handle line (the handle stands off the face).
+//! 2. Their back-projected points get a total-least-squares plane (smallest eigenvector of the
+//!    covariance), refitted 3 times on the points within 1 cm of it (inliers).
+//! 3. A normal within 15° of horizontal is made horizontal (fronts are vertical), one within 15°
+//!    of vertical is made vertical (lids), and it is turned towards the camera.
+//! 4. Corners: each clicked corner's camera ray meets the plane (no step inwards: the plane
+//!    comes from the interior pixels, the corner ray from the click itself).
+//! 5. Made rectangular: in-plane axes "up" (world z in the plane; for a horizontal face, away
+//!    from the camera, turned to the quadrilateral's edges) and "right" = up × normal; centre =
+//!    the corners' mean, half extents = the mean distance of the corners from it along each
+//!    axis; corners written bottom-left, bottom-right, top-right, top-left (`object` module).
+//! 6. Type, when the annotation lacks it: width / height > 1.1 → drawer (prismatic); < 0.9 →
+//!    door (vertical hinge on the side farther from the handle); in between by the handle: off
+//!    centre sideways by more than a quarter of the width → door, else drawer.
+//! 7. Handle: its standoff is the median height above the plane of the depth points at 25, 50
+//!    and 75 % along the line (those at least 3 mm in front of the face; 3 cm when none is);
+//!    the end rays meet the plane moved out by it; point = their midpoint, direction and length
+//!    from them (shorter than 4 cm: a knob). Lids: the tip — the line's midpoint on the top,
+//!    half the lid's thickness down.
+//! 8. Hinge axis: for doors and down-hinges the face edge (implied); lids: the back edge.
+//!
+//! The report gives the plane's fit residual (RMS over inliers) and the reprojection error of
+//! the rectangle's corners and of the handle's ends against the clicks (RMS, px).
+
+use crate::error::{Error, Result};
+use crate::io::object::default_thickness;
+use crate::object::{ArticulatedObject, ArticulationType, Axis, Category, Handle, HandleKind};
+use crate::render::Camera;
+use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// One part as clicked on an image (pixel coordinates, continuous: x right, y down from the
+/// top-left corner of the image).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Annotation2d {
+    pub id: String,
+    pub scene: String,
+    /// The face polygon's 4 corners, in any order.
+    pub face: [[f64; 2]; 4],
+    /// The handle line's two ends.
+    pub handle: [[f64; 2]; 2],
+    /// Articulation type and hinge side (2D annotations lack them; guessed when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub articulation: Option<ArticulationType>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub category: Option<Category>,
+}
+
+/// How well the lift went.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LiftReport {
+    /// Face pixels with depth, and how many of their points the plane kept (within 1 cm).
+    pub face_pixels: usize,
+    pub inliers: usize,
+    /// RMS distance of the inliers from the plane (m).
+    pub fit_residual: f64,
+    /// RMS image distance between the rectangle's corners and the clicked ones (px).
+    pub corner_reprojection: f64,
+    /// RMS image distance between the lifted handle's ends and the clicked ones (px).
+    pub handle_reprojection: f64,
+    /// Width / height of the rectangle.
+    pub aspect: f64,
+    /// The articulation type was guessed (not given).
+    pub guessed_type: bool,
+    /// Handle standoff used (m) and whether it was measured (else the 3 cm default).
+    pub handle_standoff: f64,
+    pub standoff_measured: bool,
+}
+
+/// Inlier distance of the plane fit (m).
+pub const INLIER: f64 = 0.01;
+/// Face pixels this close to the handle line (px) are left out of the fit.
+const HANDLE_MARGIN_PX: f64 = 4.0;
+/// Depth points at least this far in front of the face (m) are on the handle.
+const ON_HANDLE: f64 = 0.003;
+const DEFAULT_STANDOFF: f64 = 0.03;
+
+fn bad(what: &str, msg: impl Into<String>) -> Error {
+    Error::geometry(format!("annotation {what}"), msg.into())
+}
+
+/// The corners in order around their centroid (image angle), starting anywhere.
+pub fn order_quad(q: &[[f64; 2]; 4]) -> [[f64; 2]; 4] {
+    let c = q.iter().fold([0.0, 0.0], |a, p| [a[0] + p[0] / 4.0, a[1] + p[1] / 4.0]);
+    let mut v = *q;
+    v.sort_by(|a, b| (a[1] - c[1]).atan2(a[0] - c[0]).total_cmp(&(b[1] - c[1]).atan2(b[0] - c[0])));
+    v
+}
+
+fn inside(poly: &[[f64; 2]; 4], x: f64, y: f64) -> bool {
+    let mut c = false;
+    for i in 0..4 {
+        let (a, b) = (poly[i], poly[(i + 1) % 4]);
+        if (a[1] > y) != (b[1] > y) && x < (b[0] - a[0]) * (y - a[1]) / (b[1] - a[1]) + a[0] {
+            c = !c;
+        }
+    }
+    c
+}
+
+fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let l2 = dx * dx + dy * dy;
+    let t = if l2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    ((p[0] - a[0] - t * dx).powi(2) + (p[1] - a[1] - t * dy).powi(2)).sqrt()
+}
+
+/// A plane: unit normal and offset (n · x = d).
+#[derive(Debug, Clone, Copy)]
+struct Plane {
+    n: Vector3<f64>,
+    d: f64,
+}
+
+impl Plane {
+    fn dist(&self, p: &Point3<f64>) -> f64 {
+        self.n.dot(&p.coords) - self.d
+    }
+
+    /// Where the ray (origin, direction) meets the plane, if in front.
+    fn hit(&self, o: &Point3<f64>, dir: &Vector3<f64>) -> Option<Point3<f64>> {
+        let den = self.n.dot(dir);
+        if den.abs() < 1e-9 {
+            return None;
+        }
+        let t = (self.d - self.n.dot(&o.coords)) / den;
+        (t > 0.0).then(|| o + dir * t)
+    }
+}
+
+/// Total least squares plane of points.
+fn fit(points: &[Point3<f64>]) -> Plane {
+    let c = points.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / points.len() as f64;
+    let mut m = Matrix3::zeros();
+    for p in points {
+        let d = p.coords - c;
+        m += d * d.transpose();
+    }
+    let e = SymmetricEigen::new(m);
+    let k = e.eigenvalues.imin();
+    let n = e.eigenvectors.column(k).into_owned().normalize();
+    Plane { n, d: n.dot(&c) }
+}
+
+/// The ray of image point (u, v) (continuous): eye and unit direction.
+fn ray(cam: &Camera, u: f64, v: f64) -> (Point3<f64>, Vector3<f64>) {
+    let eye = Point3::from(cam.pose.translation.vector);
+    (eye, (cam.back_project(u, v, 1.0) - eye).normalize())
+}
+
+/// The handle's width across its line (m): at 25, 50 and 75 % along it, the extent of the
+/// pixels on either side (0.5 px steps, up to 20 px) whose points stand at least `ON_HANDLE` off
+/// the face, measured between their points; the median. 0 when none is found.
+fn handle_width(cam: &Camera, depth: &[f32], plane: &Plane, line: &[[f64; 2]; 2]) -> f64 {
+    let (w, h) = (cam.width as usize, cam.height as usize);
+    let (p, q) = (line[0], line[1]);
+    let len = ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)).sqrt();
+    if len < 1e-9 {
+        return 0.0;
+    }
+    let perp = [-(q[1] - p[1]) / len, (q[0] - p[0]) / len];
+    let point = |x: f64, y: f64| -> Option<Point3<f64>> {
+        if x < 0.0 || y < 0.0 {
+            return None;
+        }
+        let (u, v) = (x.floor() as usize, y.floor() as usize);
+        if u >= w || v >= h {
+            return None;
+        }
+        let d = depth[v * w + u] as f64;
+        let pt = cam.back_project(u as f64 + 0.5, v as f64 + 0.5, d);
+        (d > 0.0 && plane.dist(&pt) >= ON_HANDLE && plane.dist(&pt) < 0.2).then_some(pt)
+    };
+    let mut widths: Vec<f64> = [0.25, 0.5, 0.75]
+        .iter()
+        .filter_map(|t| {
+            let (x, y) = (p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t);
+            point(x, y)?;
+            let walk = |sign: f64| {
+                let mut last = None;
+                for k in 0..=40 {
+                    let s = sign * k as f64 * 0.5;
+                    match point(x + perp[0] * s, y + perp[1] * s) {
+                        Some(pt) => last = Some(pt),
+                        None => break,
+                    }
+                }
+                last
+            };
+            let (a, b) = (walk(-1.0)?, walk(1.0)?);
+            let d = b - a;
+            // Across the bar, in the face plane; plus one pixel's footprint (the pixels at the
+            // two edges are counted from their centres).
+            let across = (d - plane.n * plane.n.dot(&d)).norm();
+            let pixel = (cam.pose.inverse() * a).z / cam.fx;
+            Some(across + pixel)
+        })
+        .collect();
+    if widths.is_empty() {
+        return 0.0;
+    }
+    widths.sort_by(f64::total_cmp);
+    widths[widths.len() / 2]
+}
+
+/// Lifts one annotated part. `depth`: row-major metres along the camera z axis, 0 = none.
+pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(ArticulatedObject, LiftReport)> {
+    let (w, h) = (cam.width as usize, cam.height as usize);
+    if depth.len() != w * h {
+        return Err(bad("depth", format!("{} values for a {w} × {h} camera", depth.len())));
+    }
+    let all: Vec<[f64; 2]> = a.face.iter().chain(&a.handle).copied().collect();
+    for p in &all {
+        if !(p[0].is_finite() && p[1].is_finite()) || p[0] < 0.0 || p[1] < 0.0 || p[0] > w as f64 || p[1] > h as f64 {
+            return Err(bad(&a.id, format!("point ({}, {}) outside the {w} × {h} image", p[0], p[1])));
+        }
+    }
+    let quad = order_quad(&a.face);
+    let area = 0.5
+        * (0..4).map(|i| quad[i][0] * quad[(i + 1) % 4][1] - quad[(i + 1) % 4][0] * quad[i][1]).sum::<f64>().abs();
+    if area < 16.0 {
+        return Err(bad(&a.id, format!("face polygon of {area:.1} px² (degenerate)")));
+    }
+    // 1. Face pixels.
+    let (lo, hi) = quad.iter().fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), p| {
+        ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
+    });
+    let mut pts = Vec::new();
+    for v in (lo[1].floor().max(0.0) as usize)..(hi[1].ceil() as usize).min(h) {
+        for u in (lo[0].floor().max(0.0) as usize)..(hi[0].ceil() as usize).min(w) {
+            let (x, y) = (u as f64 + 0.5, v as f64 + 0.5);
+            let d = depth[v * w + u] as f64;
+            if d > 0.0
+                && d.is_finite()
+                && inside(&quad, x, y)
+                && seg_dist([x, y], a.handle[0], a.handle[1]) > HANDLE_MARGIN_PX
+            {
+                pts.push(cam.back_project(x, y, d));
+            }
+        }
+    }
+    if pts.len() < 10 {
+        return Err(bad(&a.id, format!("only {} face pixels with depth (at least 10 needed)", pts.len())));
+    }
+    // 2. Robust plane.
+    let mut plane = fit(&pts);
+    let mut inl: Vec<Point3<f64>> = pts.clone();
+    for _ in 0..3 {
+        inl = pts.iter().filter(|p| plane.dist(p).abs() <= INLIER).copied().collect();
+        if inl.len() < 10 {
+            return Err(bad(&a.id, format!("the face pixels are not planar ({} within 1 cm of a plane)", inl.len())));
+        }
+        plane = fit(&inl);
+    }
+    // 3. Snap and orient.
+    let eye = Point3::from(cam.pose.translation.vector);
+    let centroid = Point3::from(inl.iter().fold(Vector3::zeros(), |s, p| s + p.coords) / inl.len() as f64);
+    let mut n = plane.n;
+    let horizontal_face = n.z.abs() > 15f64.to_radians().cos();
+    if n.z.abs() < 15f64.to_radians().sin() {
+        n.z = 0.0;
+        n = n.normalize();
+    } else if horizontal_face {
+        n = Vector3::z() * n.z.signum();
+    }
+    if n.dot(&(eye - centroid)) < 0.0 {
+        n = -n;
+    }
+    plane = Plane { n, d: n.dot(&centroid.coords) };
+    let fit_residual = (inl.iter().map(|p| plane.dist(p).powi(2)).sum::<f64>() / inl.len() as f64).sqrt();
+    // 4. Corners on the plane.
+    let mut corners = Vec::with_capacity(4);
+    for c in &quad {
+        let (o, d) = ray(cam, c[0], c[1]);
+        corners.push(plane.hit(&o, &d).ok_or_else(|| bad(&a.id, "a corner's ray misses the face plane"))?);
+    }
+    // 5. Rectangle.
+    let centre = Point3::from(corners.iter().fold(Vector3::zeros(), |s, p| s + p.coords) / 4.0);
+    let up = if horizontal_face {
+        let away = centre - eye;
+        let away = (away - n * n.dot(&away)).try_normalize(1e-9).unwrap_or_else(|| n.cross(&Vector3::x()).normalize());
+        // Turn to the quadrilateral's edges: the mean edge angle modulo 90°.
+        let right0 = away.cross(&n);
+        let (mut s4, mut c4) = (0.0, 0.0);
+        for i in 0..4 {
+            let e = corners[(i + 1) % 4] - corners[i];
+            let ang = e.dot(&right0).atan2(e.dot(&away));
+            s4 += (4.0 * ang).sin() * e.norm();
+            c4 += (4.0 * ang).cos() * e.norm();
+        }
+        let t = s4.atan2(c4) / 4.0;
+        (away * t.cos() + right0 * t.sin()).normalize()
+    } else {
+        let z = Vector3::z();
+        (z - n * n.dot(&z)).normalize()
+    };
+    let right = up.cross(&n);
+    let hw = corners.iter().map(|c| (c - centre).dot(&right).abs()).sum::<f64>() / 4.0;
+    let hh = corners.iter().map(|c| (c - centre).dot(&up).abs()).sum::<f64>() / 4.0;
+    if hw < 0.01 || hh < 0.01 {
+        return Err(bad(&a.id, format!("face of {:.3} × {:.3} m (degenerate)", 2.0 * hw, 2.0 * hh)));
+    }
+    let face = [
+        centre - right * hw - up * hh,
+        centre + right * hw - up * hh,
+        centre + right * hw + up * hh,
+        centre - right * hw + up * hh,
+    ];
+    let aspect = hw / hh;
+    // 7 (first): the handle's ends, needed for the type guess.
+    let on_handle: Vec<f64> = [0.25, 0.5, 0.75]
+        .iter()
+        .filter_map(|t| {
+            let (p, q) = (a.handle[0], a.handle[1]);
+            let (x, y) = (p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t);
+            let (u, v) = ((x.floor() as usize).min(w - 1), (y.floor() as usize).min(h - 1));
+            let d = depth[v * w + u] as f64;
+            (d > 0.0).then(|| plane.dist(&cam.back_project(x, y, d))).filter(|s| *s >= ON_HANDLE && *s < 0.2)
+        })
+        .collect();
+    // A lid's "handle" is its front edge, on the top itself.
+    let lid = a.articulation == Some(ArticulationType::UpHinge);
+    let standoff_measured = !on_handle.is_empty() && !lid;
+    let standoff = if lid {
+        0.0
+    } else if standoff_measured {
+        let mut s = on_handle.clone();
+        s.sort_by(f64::total_cmp);
+        s[s.len() / 2]
+    } else {
+        DEFAULT_STANDOFF
+    };
+    // The depth sees the handle's front; its centre line lies half its thickness behind,
+    // taken as its width across the line in the image (a round or square bar).
+    let half_thickness = if standoff_measured { handle_width(cam, depth, &plane, &a.handle) / 2.0 } else { 0.0 };
+    let standoff = (standoff - half_thickness).max(0.0);
+    let out = Plane { n, d: plane.d + standoff };
+    let mut ends = Vec::with_capacity(2);
+    for e in &a.handle {
+        let (o, d) = ray(cam, e[0], e[1]);
+        ends.push(out.hit(&o, &d).ok_or_else(|| bad(&a.id, "a handle end's ray misses the face"))?);
+    }
+    let mid = Point3::from((ends[0].coords + ends[1].coords) / 2.0);
+    // 6. Type.
+    let side = (mid - centre).dot(&right);
+    let guessed_type = a.articulation.is_none();
+    let articulation = a.articulation.unwrap_or({
+        let door = aspect < 0.9 || (aspect <= 1.1 && side.abs() > hw / 2.0);
+        match (door, side < 0.0) {
+            (false, _) => ArticulationType::Prismatic,
+            // Handle on the left: hinge on the right.
+            (true, true) => ArticulationType::VerticalHingeRight,
+            (true, false) => ArticulationType::VerticalHingeLeft,
+        }
+    });
+    let category = a.category.unwrap_or(match articulation {
+        ArticulationType::Prismatic => Category::Drawer,
+        ArticulationType::VerticalHingeLeft | ArticulationType::VerticalHingeRight => Category::CabinetDoor,
+        ArticulationType::DownHinge => Category::Oven,
+        ArticulationType::UpHinge => Category::ToiletLid,
+    });
+    let thickness = default_thickness(articulation);
+    // 7. Handle.
+    let handle = if articulation == ArticulationType::UpHinge {
+        let top = ends.iter().map(|e| e - n * standoff).fold(Vector3::zeros(), |s, p| s + p.coords) / 2.0;
+        Handle { point: Point3::from(top) - n * (thickness / 2.0), kind: HandleKind::Knob, direction: None, length: 0.0 }
+    } else {
+        let d = ends[1] - ends[0];
+        let d = d - n * n.dot(&d);
+        let length = d.norm();
+        if length < 0.04 {
+            Handle { point: mid, kind: HandleKind::Knob, direction: None, length: 0.0 }
+        } else {
+            Handle { point: mid, kind: HandleKind::Bar, direction: Some(Unit::new_normalize(d)), length }
+        }
+    };
+    // 8. Axis.
+    let axis = (articulation == ArticulationType::UpHinge)
+        .then(|| Axis { origin: face[3], direction: Unit::new_normalize(face[2] - face[3]) });
+    let obj = ArticulatedObject {
+        id: a.id.clone(),
+        scene: a.scene.clone(),
+        category,
+        articulation,
+        face,
+        handle,
+        axis,
+        range: articulation.default_range(),
+        thickness,
+    };
+    // Reprojection against the clicks (each click to the nearest lifted corner).
+    let px = |p: &Point3<f64>| cam.project(p).map(|(u, v, _)| [u, v]);
+    let mut sq = 0.0;
+    for c in &quad {
+        let best = face
+            .iter()
+            .filter_map(px)
+            .map(|q| (q[0] - c[0]).powi(2) + (q[1] - c[1]).powi(2))
+            .fold(f64::INFINITY, f64::min);
+        sq += best;
+    }
+    let corner_reprojection = (sq / 4.0).sqrt();
+    let mut hs = 0.0;
+    for (e, c) in ends.iter().zip(&a.handle) {
+        let q = px(e).unwrap_or([f64::INFINITY; 2]);
+        hs += (q[0] - c[0]).powi(2) + (q[1] - c[1]).powi(2);
+    }
+    let report = LiftReport {
+        face_pixels: pts.len(),
+        inliers: inl.len(),
+        fit_residual,
+        corner_reprojection,
+        handle_reprojection: (hs / 2.0).sqrt(),
+        aspect,
+        guessed_type,
+        handle_standoff: standoff,
+        standoff_measured,
+    };
+    Ok((obj, report))
+}
+
+/// The image points of an object's annotation as a camera sees them: the 4 face corners (in
+/// the face's order) and the handle's ends (a knob's or lid tip's: the point twice). None when
+/// a point is behind the camera.
+pub fn project_annotation(cam: &Camera, obj: &ArticulatedObject) -> Option<([[f64; 2]; 4], [[f64; 2]; 2])> {
+    let px = |p: &Point3<f64>| cam.project(p).map(|(u, v, _)| [u, v]);
+    let face = [px(&obj.face[0])?, px(&obj.face[1])?, px(&obj.face[2])?, px(&obj.face[3])?];
+    let (a, b) = match (obj.handle.direction, obj.articulation) {
+        (Some(d), t) if t != ArticulationType::UpHinge => {
+            let h = d.into_inner() * (obj.handle.length / 2.0);
+            (obj.handle.point - h, obj.handle.point + h)
+        }
+        _ => {
+            // A lid's tip: the edge point above it, on the top; a knob: its centre.
+            let p = if obj.articulation == ArticulationType::UpHinge {
+                obj.handle.point + obj.normal().into_inner() * (obj.thickness / 2.0)
+            } else {
+                obj.handle.point
+            };
+            let s = obj.u().normalize() * 0.01;
+            (p - s, p + s)
+        }
+    };
+    Some((face, [px(&a)?, px(&b)?]))
+}
+
+/// How far a lifted object is from the truth: mean corner distance (corners compared in the
+/// face's order, so a wrongly ordered face counts), handle point distance (m), angle between
+/// the normals (rad).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LiftError {
+    pub corner: f64,
+    pub handle: f64,
+    pub normal: f64,
+}
+
+pub fn lift_error(lifted: &ArticulatedObject, truth: &ArticulatedObject) -> LiftError {
+    let corner = lifted.face.iter().zip(&truth.face).map(|(a, b)| (a - b).norm()).sum::<f64>() / 4.0;
+    LiftError {
+        corner,
+        handle: (lifted.handle.point - truth.handle.point).norm(),
+        normal: lifted.normal().dot(&truth.normal()).clamp(-1.0, 1.0).acos(),
+    }
+}
+
+/// The round trip of the paper's annotation process on a rendered view: the true corners and
+/// handle projected into the image, each coordinate moved by up to `noise` px (uniform, from
+/// `rng`), lifted with the given type (the annotation tool asks for it), compared with the
+/// truth. Corners are passed in a rotated order, as clicks come in any order.
+pub fn round_trip(
+    cam: &Camera,
+    depth: &[f32],
+    truth: &ArticulatedObject,
+    noise: f64,
+    rng: &mut impl rand::Rng,
+) -> Result<(ArticulatedObject, LiftReport, LiftError)> {
+    let (face, handle) =
+        project_annotation(cam, truth).ok_or_else(|| bad(&truth.id, "a point is behind the camera"))?;
+    let mut jitter = |p: [f64; 2]| {
+        let n = |x: f64, rng: &mut dyn rand::RngCore| {
+            let r = if noise > 0.0 { rand::Rng::random_range(rng, -noise..=noise) } else { 0.0 };
+            x + r
+        };
+        [n(p[0], rng), n(p[1], rng)]
+    };
+    let face = [jitter(face[2]), jitter(face[3]), jitter(face[0]), jitter(face[1])];
+    let handle = [jitter(handle[0]), jitter(handle[1])];
+    let a = Annotation2d {
+        id: truth.id.clone(),
+        scene: truth.scene.clone(),
+        face,
+        handle,
+        articulation: Some(truth.articulation),
+        category: Some(truth.category),
+    };
+    let (obj, report) = lift(cam, depth, &a)?;
+    let err = lift_error(&obj, truth);
+    Ok((obj, report, err))
+}
