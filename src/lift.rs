@@ -36,6 +36,11 @@ use crate::render::Camera;
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
 use serde::{Deserialize, Serialize};
 
+/// 4 image points (px).
+pub type Quad = [[f64; 2]; 4];
+/// 2 image points (px).
+pub type Line = [[f64; 2]; 2];
+
 /// One part as clicked on an image (pixel coordinates, continuous: x right, y down from the
 /// top-left corner of the image).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -429,7 +434,7 @@ pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(Articulate
 /// The image points of an object's annotation as a camera sees them: the 4 face corners (in
 /// the face's order) and the handle's ends (a knob's or lid tip's: the point twice). None when
 /// a point is behind the camera.
-pub fn project_annotation(cam: &Camera, obj: &ArticulatedObject) -> Option<([[f64; 2]; 4], [[f64; 2]; 2])> {
+pub fn project_annotation(cam: &Camera, obj: &ArticulatedObject) -> Option<(Quad, Line)> {
     let px = |p: &Point3<f64>| cam.project(p).map(|(u, v, _)| [u, v]);
     let face = [px(&obj.face[0])?, px(&obj.face[1])?, px(&obj.face[2])?, px(&obj.face[3])?];
     let (a, b) = match (obj.handle.direction, obj.articulation) {

@@ -29,7 +29,18 @@ pub struct AnnotationFile {
 }
 
 pub fn load_annotation(path: &Path) -> Result<AnnotationFile> {
-    let a: AnnotationFile = super::read_json(path)?;
+    let v: serde_json::Value = super::read_json(path)?;
+    // Say which polygon is short (serde would only say "invalid length").
+    for (key, n, what) in [("face", 4, "corners"), ("handle", 2, "ends")] {
+        match v.get(key).and_then(|x| x.as_array()) {
+            Some(list) if list.len() == n => {}
+            Some(list) => {
+                return Err(Error::invalid(path, key, format!("expected {n} {what}, got {}", list.len())));
+            }
+            None => return Err(Error::invalid(path, key, format!("missing: a list of {n} [x, y] {what}"))),
+        }
+    }
+    let a: AnnotationFile = serde_json::from_value(v).map_err(|e| Error::invalid(path, "annotation", e.to_string()))?;
     super::check_format(path, &a.format, a.version, FORMAT, VERSION)?;
     if a.width == 0 || a.height == 0 {
         return Err(Error::invalid(path, "width", "the image size must be positive"));
