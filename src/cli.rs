@@ -277,6 +277,23 @@ pub enum Command {
         #[arg(long)]
         report: Option<PathBuf>,
     },
+    /// Import the paper's Scale annotation files: one `mpao.annotation` per face with a handle
+    /// (handles matched to faces by containment), a summary, and with --cameras the lifted
+    /// objects.
+    ImportScale {
+        /// A Scale task list (`scale_annotations_*.json`).
+        file: PathBuf,
+        /// Cameras and depth images per image file name (`mpao.cameras`, see docs/formats.md).
+        #[arg(long)]
+        cameras: Option<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+        /// Image size the annotations were made on (px; the release's renders are 1920 × 1920).
+        #[arg(long, default_value_t = 1920)]
+        width: u32,
+        #[arg(long, default_value_t = 1920)]
+        height: u32,
+    },
     /// The annotation round trip on a split: true corners and handle projected into view 0 with
     /// pixel noise, lifted, compared with the truth (median errors per type and noise level);
     /// with --decode, drawers decoded from the lift and re-checked against the true drawer.
@@ -923,6 +940,12 @@ pub fn run(cli: Cli) -> Result<i32> {
         }
         Command::Lift { view, index, depth, annotation, out, report } => {
             app::lift::run(&app::lift::Config { view, index, depth, annotation, out, report })
+        }
+        Command::ImportScale { file, cameras, out, width, height } => {
+            if width == 0 || height == 0 {
+                return Err(Error::usage("--width and --height must be positive"));
+            }
+            app::import_scale::run(&app::import_scale::Config { file, cameras, out, width, height })
         }
         Command::LiftEval { dataset, split, size, noise, seed, decode_drawers, out, decode } => {
             let noise = parse_floats(&noise, "--noise")?;

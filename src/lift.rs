@@ -228,8 +228,8 @@ pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(Articulate
         }
     }
     let quad = order_quad(&a.face);
-    let area = 0.5
-        * (0..4).map(|i| quad[i][0] * quad[(i + 1) % 4][1] - quad[(i + 1) % 4][0] * quad[i][1]).sum::<f64>().abs();
+    let area =
+        0.5 * (0..4).map(|i| quad[i][0] * quad[(i + 1) % 4][1] - quad[(i + 1) % 4][0] * quad[i][1]).sum::<f64>().abs();
     if area < 16.0 {
         return Err(bad(&a.id, format!("face polygon of {area:.1} px² (degenerate)")));
     }
@@ -375,7 +375,12 @@ pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(Articulate
     // 7. Handle.
     let handle = if articulation == ArticulationType::UpHinge {
         let top = ends.iter().map(|e| e - n * standoff).fold(Vector3::zeros(), |s, p| s + p.coords) / 2.0;
-        Handle { point: Point3::from(top) - n * (thickness / 2.0), kind: HandleKind::Knob, direction: None, length: 0.0 }
+        Handle {
+            point: Point3::from(top) - n * (thickness / 2.0),
+            kind: HandleKind::Knob,
+            direction: None,
+            length: 0.0,
+        }
     } else {
         let d = ends[1] - ends[0];
         let d = d - n * n.dot(&d);

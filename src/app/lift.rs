@@ -19,9 +19,11 @@ pub struct Config {
 
 pub fn run(c: &Config) -> Result<i32> {
     let (cam, named_depth) = load_camera(&c.view, c.index)?;
-    let depth_path = c.depth.clone().or(named_depth).ok_or_else(|| {
-        Error::usage(format!("{} names no depth image: give --depth D.npy", c.view.display()))
-    })?;
+    let depth_path = c
+        .depth
+        .clone()
+        .or(named_depth)
+        .ok_or_else(|| Error::usage(format!("{} names no depth image: give --depth D.npy", c.view.display())))?;
     let (shape, depth) = read_npy_f32(&depth_path)?;
     if shape != [cam.height as u64, cam.width as u64] {
         return Err(Error::invalid(

@@ -7,12 +7,12 @@
 
 use super::{Decode, SceneCache, object_progress, split_objects};
 use mpao::feasibility::{CheckOptions, Checker, FirstFailure};
-use mpao::robot::ik::IkWorkspace;
 use mpao::io::dataset::load_manifest;
 use mpao::io::object::load_object;
 use mpao::io::write_json;
 use mpao::lift::round_trip;
 use mpao::object::ArticulationType;
+use mpao::robot::ik::IkWorkspace;
 use mpao::search::eval::{FAMILIES, median};
 use mpao::search::{RandomScorer, ScoreInput, Scorer, order};
 use mpao::{Error, Result};
@@ -62,7 +62,8 @@ pub fn run(c: &Config) -> Result<i32> {
             let (_, view) = mpao::render::render_view(scene, &truth, 0, 0, c.size);
             let stat = scene.without_part(&truth).map_err(|e| e.in_file(&mesh))?;
             for (k, &noise) in c.noise.iter().enumerate() {
-                let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.seed ^ mpao::search::fnv1a(&truth.id) ^ k as u64);
+                let mut rng =
+                    rand_chacha::ChaCha8Rng::seed_from_u64(c.seed ^ mpao::search::fnv1a(&truth.id) ^ k as u64);
                 let fam = truth.articulation.family();
                 let r = round_trip(&view.camera, &view.depth, &truth, noise, &mut rng);
                 let mut rec = json!({"object": truth.id, "noise_px": noise});
@@ -110,7 +111,11 @@ pub fn run(c: &Config) -> Result<i32> {
     bar.finish_and_clear();
     let med = |v: &[f64]| median(v).unwrap_or(f64::NAN);
     let max = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::max);
-    println!("round trip at {} px, view 0 (1 px ≈ {:.1} mm at 1.5 m):", c.size, 1.5 * 2.0 * 40f64.to_radians().tan() / c.size as f64 * 1e3);
+    println!(
+        "round trip at {} px, view 0 (1 px ≈ {:.1} mm at 1.5 m):",
+        c.size,
+        1.5 * 2.0 * 40f64.to_radians().tan() / c.size as f64 * 1e3
+    );
     println!(
         "{:>6} {:<15} {:>4} {:>6} {:>12} {:>12} {:>12} {:>10}",
         "noise", "type", "n", "failed", "corner mm", "handle mm", "normal °", "max corner"
@@ -147,7 +152,8 @@ pub fn run(c: &Config) -> Result<i32> {
                     x.valid_loose,
                     100.0 * x.valid_loose as f64 / x.decoded as f64
                 );
-                row["drawers"] = json!({"decoded": x.decoded, "found": x.found, "valid": x.valid, "valid_5cm": x.valid_loose});
+                row["drawers"] =
+                    json!({"decoded": x.decoded, "found": x.found, "valid": x.valid, "valid_5cm": x.valid_loose});
             }
             table.push(row);
         }

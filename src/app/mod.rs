@@ -10,6 +10,7 @@ pub mod eval;
 pub mod export_training;
 pub mod failures;
 pub mod generate;
+pub mod import_scale;
 pub mod inspect;
 pub mod label;
 pub mod lift;

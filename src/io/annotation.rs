@@ -125,8 +125,7 @@ pub fn load_camera(path: &Path, index: usize) -> Result<(Camera, Option<PathBuf>
         }
         None => v,
     };
-    let c: CameraFile =
-        serde_json::from_value(entry).map_err(|e| Error::invalid(path, "camera", e.to_string()))?;
+    let c: CameraFile = serde_json::from_value(entry).map_err(|e| Error::invalid(path, "camera", e.to_string()))?;
     let depth = c.depth.as_ref().map(|d| path.parent().unwrap_or(Path::new(".")).join(d));
     Ok((c.camera(path)?, depth))
 }

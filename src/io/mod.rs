@@ -9,6 +9,7 @@ pub mod npy;
 pub mod object;
 pub mod prior;
 pub mod robot;
+pub mod scale;
 pub mod scene_mesh;
 pub mod urdf;
 
