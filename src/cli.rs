@@ -114,6 +114,18 @@ pub enum Command {
         up: mpao::io::scene_mesh::Up,
         #[arg(long)]
         json: bool,
+        /// A view of the object (`mpao.views` file, view --index, or one camera): adds the
+        /// checks against its depth image (face plane fit, corners on the depth surface).
+        #[arg(long)]
+        view: Option<PathBuf>,
+        #[arg(long, default_value_t = 0, requires = "view")]
+        index: usize,
+        /// The view's depth image (default: the one the view names).
+        #[arg(long, requires = "view")]
+        depth: Option<PathBuf>,
+        /// The 2D annotation the object was lifted from: adds the reprojection checks.
+        #[arg(long, requires = "view")]
+        annotation: Option<PathBuf>,
     },
     /// Ground-truth labels of all 7040 candidates of one object, or of a dataset split.
     Label {
@@ -867,7 +879,9 @@ pub fn run(cli: Cli) -> Result<i32> {
             }
             app::failures::run(&app::failures::Config { dataset, split, out, live, decode: decode.config()? })
         }
-        Command::Check { scene, object, up, json } => app::check::run(&app::check::Config { scene, object, up, json }),
+        Command::Check { scene, object, up, json, view, index, depth, annotation } => {
+            app::check::run(&app::check::Config { scene, object, up, json, view, index, depth, annotation })
+        }
         Command::Generate { out, scenes, seed } => app::generate::run(&app::generate::Config { out, scenes, seed }),
         Command::Label { scene, object, dataset, split, shard, out, threads, format, decode } => {
             let target = match (dataset, scene, object) {

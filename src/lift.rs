@@ -99,6 +99,17 @@ pub fn order_quad(q: &[[f64; 2]; 4]) -> [[f64; 2]; 4] {
     v
 }
 
+/// Area (px²) of a quadrilateral whose corners are in order around it (`order_quad`).
+pub fn quad_area(q: &Quad) -> f64 {
+    0.5 * (0..4).map(|i| q[i][0] * q[(i + 1) % 4][1] - q[(i + 1) % 4][0] * q[i][1]).sum::<f64>().abs()
+}
+
+/// Whether an image point lies inside a quadrilateral whose corners are in order around it
+/// (`order_quad`).
+pub fn point_in_quad(poly: &Quad, p: [f64; 2]) -> bool {
+    inside(poly, p[0], p[1])
+}
+
 fn inside(poly: &[[f64; 2]; 4], x: f64, y: f64) -> bool {
     let mut c = false;
     for i in 0..4 {
@@ -228,8 +239,7 @@ pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(Articulate
         }
     }
     let quad = order_quad(&a.face);
-    let area =
-        0.5 * (0..4).map(|i| quad[i][0] * quad[(i + 1) % 4][1] - quad[(i + 1) % 4][0] * quad[i][1]).sum::<f64>().abs();
+    let area = quad_area(&quad);
     if area < 16.0 {
         return Err(bad(&a.id, format!("face polygon of {area:.1} px² (degenerate)")));
     }

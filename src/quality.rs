@@ -274,3 +274,110 @@ fn segment_distance(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
     let (q, _) = crate::geometry::segment_closest(a, b, p, p);
     (p - q).norm()
 }
+
+/// Checks of an object against a depth image of it (a lifted annotation, or any object with a
+/// view): how far the depth points inside its projected face lie from its face plane (median
+/// |distance|), how far the depth surface is at its corners (3 px in from each towards the
+/// face's centre), and, given the 2D annotation, the reprojection of its corners and handle
+/// ends onto the clicks (RMS px).
+pub fn check_lifted(
+    obj: &ArticulatedObject,
+    cam: &crate::render::Camera,
+    depth: &[f32],
+    annotation: Option<&crate::lift::Annotation2d>,
+) -> Vec<Check> {
+    let mut out = Vec::new();
+    let (w, h) = (cam.width as usize, cam.height as usize);
+    let n = obj.normal().into_inner();
+    let plane_dist = |p: &Point3<f64>| (p - obj.face[0]).dot(&n);
+    let at = |u: f64, v: f64| -> Option<Point3<f64>> {
+        if u < 0.0 || v < 0.0 || u >= w as f64 || v >= h as f64 {
+            return None;
+        }
+        let (iu, iv) = (u.floor() as usize, v.floor() as usize);
+        let d = *depth.get(iv * w + iu)? as f64;
+        (d > 0.0).then(|| cam.back_project(iu as f64 + 0.5, iv as f64 + 0.5, d))
+    };
+    let Some(quad) = obj.face.iter().map(|c| cam.project(c).map(|(u, v, _)| [u, v])).collect::<Option<Vec<_>>>() else {
+        out.push(judge("view_sees_face", f64::INFINITY, "", 0.0, 0.0, "a corner is behind the camera".into()));
+        return out;
+    };
+    let quad: crate::lift::Quad = [quad[0], quad[1], quad[2], quad[3]];
+    // Face points: pixel centres inside the projected face, away from the handle.
+    let (lo, hi) = quad.iter().fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), p| {
+        ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
+    });
+    let mut dists = Vec::new();
+    let ordered = crate::lift::order_quad(&quad);
+    for v in (lo[1].max(0.0) as usize)..(hi[1].min(h as f64).max(0.0) as usize) {
+        for u in (lo[0].max(0.0) as usize)..(hi[0].min(w as f64).max(0.0) as usize) {
+            let (x, y) = (u as f64 + 0.5, v as f64 + 0.5);
+            if !crate::lift::point_in_quad(&ordered, [x, y]) {
+                continue;
+            }
+            if let Some(p) = at(x, y) {
+                let near_handle = (p - obj.handle.point).norm() < obj.handle.length / 2.0 + 0.03;
+                if !near_handle {
+                    dists.push(plane_dist(&p).abs());
+                }
+            }
+        }
+    }
+    dists.sort_by(f64::total_cmp);
+    let med = dists.get(dists.len() / 2).copied().unwrap_or(f64::INFINITY);
+    out.push(judge(
+        "depth_fit",
+        med,
+        "m",
+        0.005,
+        0.02,
+        format!("median distance of {} depth points on the face from its plane", dists.len()),
+    ));
+    // Corners on the depth surface.
+    let c = quad.iter().fold([0.0, 0.0], |a, p| [a[0] + p[0] / 4.0, a[1] + p[1] / 4.0]);
+    let mut worst = (f64::NEG_INFINITY, 0usize);
+    for (i, q) in quad.iter().enumerate() {
+        let (dx, dy) = (c[0] - q[0], c[1] - q[1]);
+        let l = (dx * dx + dy * dy).sqrt().max(1e-9);
+        let d = at(q[0] + dx / l * 3.0, q[1] + dy / l * 3.0).map(|p| plane_dist(&p).abs()).unwrap_or(f64::INFINITY);
+        if d > worst.0 {
+            worst = (d, i);
+        }
+    }
+    let mut ch = judge(
+        "corners_on_depth",
+        worst.0,
+        "m",
+        0.01,
+        0.03,
+        format!("worst corner c{}: depth surface 3 px inside it vs the face plane", worst.1),
+    );
+    ch.location = Some(obj.face[worst.1].coords.into());
+    out.push(ch);
+    if let Some(a) = annotation {
+        let clicks = crate::lift::order_quad(&a.face);
+        let sq: f64 = clicks
+            .iter()
+            .map(|k| quad.iter().map(|q| (q[0] - k[0]).powi(2) + (q[1] - k[1]).powi(2)).fold(f64::INFINITY, f64::min))
+            .sum();
+        out.push(judge(
+            "reprojection",
+            (sq / 4.0).sqrt(),
+            "px",
+            3.0,
+            10.0,
+            "RMS image distance of the face corners from the clicked ones".into(),
+        ));
+        let mid = [(a.handle[0][0] + a.handle[1][0]) / 2.0, (a.handle[0][1] + a.handle[1][1]) / 2.0];
+        let hp = cam.project(&obj.handle.point).map(|(u, v, _)| ((u - mid[0]).powi(2) + (v - mid[1]).powi(2)).sqrt());
+        out.push(judge(
+            "handle_reprojection",
+            hp.unwrap_or(f64::INFINITY),
+            "px",
+            5.0,
+            15.0,
+            "image distance of the handle point from the clicked line's midpoint".into(),
+        ));
+    }
+    out
+}

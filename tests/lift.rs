@@ -86,6 +86,49 @@ fn lift_command_reads_a_rendered_view_and_names_bad_annotations() {
     assert!(r["fit_residual"].as_f64().unwrap() < 0.002 && r["corner_reprojection"].as_f64().unwrap() < 0.5, "{r}");
     assert_eq!(r["guessed_type"], true);
 
+    // `check` with the view: the lifted object passes the depth and reprojection checks; the
+    // same object moved 5 cm off the face fails them.
+    let check = |obj: &Path| {
+        mpao(&[
+            "check",
+            "--scene",
+            &s(&scene),
+            "--object",
+            &s(obj),
+            "--view",
+            &s(&index),
+            "--annotation",
+            &s(&good),
+            "--json",
+        ])
+    };
+    let o = check(&out);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let names: Vec<&str> = v["checks"].as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).collect();
+    for n in ["depth_fit", "corners_on_depth", "reprojection", "handle_reprojection"] {
+        let c = v["checks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["name"] == n)
+            .unwrap_or_else(|| panic!("{n} in {names:?}"));
+        assert_eq!(c["verdict"], "pass", "{c}");
+    }
+    let mut moved: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let n = truth.normal();
+    for k in 0..4 {
+        for (i, d) in [n.x, n.y, n.z].iter().enumerate() {
+            let x = moved["face"][k][i].as_f64().unwrap();
+            moved["face"][k][i] = (x + 0.05 * d).into();
+        }
+    }
+    let moved_path = write("moved.json", &moved);
+    let o = check(&moved_path);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(o.status.code(), Some(4), "{v}");
+    let fit = v["checks"].as_array().unwrap().iter().find(|c| c["name"] == "depth_fit").unwrap();
+    assert_eq!(fit["verdict"], "fail", "{fit}");
+
     // Bad input: named, exit 1, nothing written.
     let three = write("three.json", &ann(serde_json::json!([face[0], face[1], face[2]]), None));
     let outside = write("outside.json", &ann(serde_json::json!([face[0], face[1], face[2], [700.0, 10.0]]), None));

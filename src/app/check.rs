@@ -10,6 +10,11 @@ pub struct Config {
     pub object: PathBuf,
     pub up: Up,
     pub json: bool,
+    /// A view of the object: the checks against its depth image (and the annotation's clicks).
+    pub view: Option<PathBuf>,
+    pub index: usize,
+    pub depth: Option<PathBuf>,
+    pub annotation: Option<PathBuf>,
 }
 
 pub fn run(c: &Config) -> Result<i32> {
@@ -18,7 +23,12 @@ pub fn run(c: &Config) -> Result<i32> {
     let obj = mpao::io::object::load_object(object_path)?;
     let (scene, rep) = mpao::io::scene_mesh::load_scene(scene_path, up)?;
     let static_scene = scene.without_part(&obj).map_err(|e| e.in_file(scene_path))?;
-    let checks = check_object(&obj, &scene, &static_scene);
+    let mut checks = check_object(&obj, &scene, &static_scene);
+    if let Some(view) = &c.view {
+        let (cam, depth) = super::lift::load_view_depth(view, c.index, c.depth.as_deref())?;
+        let ann = c.annotation.as_deref().map(mpao::io::annotation::load_annotation).transpose()?;
+        checks.extend(mpao::quality::check_lifted(&obj, &cam, &depth, ann.as_ref().map(|a| &a.part)));
+    }
     let verdict = overall(&checks);
     if json {
         let o = json!({

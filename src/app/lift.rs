@@ -5,8 +5,9 @@ use mpao::io::annotation::{load_annotation, load_camera};
 use mpao::io::npy::read_npy_f32;
 use mpao::io::object::to_file;
 use mpao::io::write_json;
+use mpao::render::Camera;
 use mpao::{Error, Result};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 pub struct Config {
     pub view: PathBuf,
@@ -17,13 +18,13 @@ pub struct Config {
     pub report: Option<PathBuf>,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
-    let (cam, named_depth) = load_camera(&c.view, c.index)?;
-    let depth_path = c
-        .depth
-        .clone()
+/// A view's camera and depth image (`depth`, else the file the view names), checked to match.
+pub fn load_view_depth(view: &Path, index: usize, depth: Option<&Path>) -> Result<(Camera, Vec<f32>)> {
+    let (cam, named_depth) = load_camera(view, index)?;
+    let depth_path = depth
+        .map(Path::to_path_buf)
         .or(named_depth)
-        .ok_or_else(|| Error::usage(format!("{} names no depth image: give --depth D.npy", c.view.display())))?;
+        .ok_or_else(|| Error::usage(format!("{} names no depth image: give --depth D.npy", view.display())))?;
     let (shape, depth) = read_npy_f32(&depth_path)?;
     if shape != [cam.height as u64, cam.width as u64] {
         return Err(Error::invalid(
@@ -32,6 +33,11 @@ pub fn run(c: &Config) -> Result<i32> {
             format!("{shape:?}, the camera is {} × {} (rows × columns expected)", cam.height, cam.width),
         ));
     }
+    Ok((cam, depth))
+}
+
+pub fn run(c: &Config) -> Result<i32> {
+    let (cam, depth) = load_view_depth(&c.view, c.index, c.depth.as_deref())?;
     let a = load_annotation(&c.annotation)?;
     if (a.width, a.height) != (cam.width, cam.height) {
         return Err(Error::invalid(

@@ -118,20 +118,11 @@ pub fn scene_of(filename: &str) -> String {
 }
 
 fn inside(poly: &Quad, p: [f64; 2]) -> bool {
-    let poly = crate::lift::order_quad(poly);
-    let mut c = false;
-    for i in 0..4 {
-        let (a, b) = (poly[i], poly[(i + 1) % 4]);
-        if (a[1] > p[1]) != (b[1] > p[1]) && p[0] < (b[0] - a[0]) * (p[1] - a[1]) / (b[1] - a[1]) + a[0] {
-            c = !c;
-        }
-    }
-    c
+    crate::lift::point_in_quad(&crate::lift::order_quad(poly), p)
 }
 
 fn area(q: &Quad) -> f64 {
-    let q = crate::lift::order_quad(q);
-    0.5 * (0..4).map(|i| q[i][0] * q[(i + 1) % 4][1] - q[(i + 1) % 4][0] * q[i][1]).sum::<f64>().abs()
+    crate::lift::quad_area(&crate::lift::order_quad(q))
 }
 
 /// Handle k → the face it belongs to: the face whose polygon contains both ends, else one
