@@ -64,6 +64,15 @@ pub enum Command {
         out: Option<PathBuf>,
         #[command(flatten)]
         live: LiveArgs,
+        /// Show this camera's view (a `mpao.views` file, view --view-index, or one camera)
+        /// instead of view 0.
+        #[arg(long)]
+        view: Option<PathBuf>,
+        #[arg(long, default_value_t = 0, requires = "view")]
+        view_index: usize,
+        /// A 2D annotation (`mpao.annotation`) drawn on the view with the object projected back.
+        #[arg(long)]
+        annotation: Option<PathBuf>,
         #[command(flatten)]
         decode: DecodeArgs,
     },
@@ -837,7 +846,20 @@ pub fn run(cli: Cli) -> Result<i32> {
             let sink = live.sink(out)?.unwrap_or_else(|| mpao::record::Sink::File("recordings/demo.rrd".into()));
             app::demo::run(&app::demo::Config { sink })
         }
-        Command::Inspect { scene, object, candidate, best: _, tiles, scorer, out, live, decode } => {
+        Command::Inspect {
+            scene,
+            object,
+            candidate,
+            best: _,
+            tiles,
+            scorer,
+            out,
+            live,
+            view,
+            view_index,
+            annotation,
+            decode,
+        } => {
             let sink = live
                 .sink(out)?
                 .ok_or_else(|| Error::usage("inspect: give -o FILE, --connect [URL], --spawn or --stdout"))?;
@@ -862,6 +884,8 @@ pub fn run(cli: Cli) -> Result<i32> {
                 sink,
                 decode: decode.config()?,
                 scorer,
+                view: view.map(|v| (v, view_index)),
+                annotation,
             })
         }
         Command::Overview { dataset, split, labels, out, live, up } => {

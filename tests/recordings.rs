@@ -573,3 +573,60 @@ fn overview_shows_every_scene_state_charts_and_quality_failures() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("error: scene bathroom_005") && out.contains("8 scenes"), "{out}");
 }
+
+#[test]
+fn depth_obstacles_and_a_2d_annotation_are_drawn() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, object, obj) = fixture(dir.path(), None);
+    let views = dir.path().join("views");
+    let o = mpao(&[
+        "render",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--object",
+        object.to_str().unwrap(),
+        "--out",
+        views.to_str().unwrap(),
+        "--size",
+        "320",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let index = views.join(format!("{}.views.json", obj.id));
+    let (cam, _) = mpao::io::annotation::load_camera(&index, 0).unwrap();
+    let (face, handle) = mpao::lift::project_annotation(&cam, &obj).unwrap();
+    let ann = dir.path().join("ann.json");
+    let a = serde_json::json!({"format": "mpao.annotation", "version": 1, "width": 320, "height": 320,
+        "id": "d", "scene": "s", "face": face, "handle": handle});
+    std::fs::write(&ann, a.to_string()).unwrap();
+    let rec = dir.path().join("x.rrd");
+    let o = inspect(
+        &scene,
+        &object,
+        &[
+            "--obstacles",
+            "depth",
+            "--view",
+            index.to_str().unwrap(),
+            "--annotation",
+            ann.to_str().unwrap(),
+            "-o",
+            rec.to_str().unwrap(),
+            "--grid-rows",
+            "3",
+            "--grid-cols",
+            "4",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let e = entities(&rec);
+    let has = |path: &str, col: &str| e.get(path).is_some_and(|(c, _)| c.iter().any(|x| x.contains(col)));
+    assert!(has("/world/depth_obstacles", "Points3D:positions"), "{:?}", e.keys());
+    assert!(has("/world/camera/annotation/clicked", "LineStrips2D:strips"), "{:?}", e.keys());
+    assert!(has("/world/camera/annotation/reprojected", "LineStrips2D:strips"), "{:?}", e.keys());
+    let (ok, out) = rr(&["rrd", "verify", rec.to_str().unwrap()]);
+    assert!(ok, "{out}");
+    // Without depth obstacles, none are drawn.
+    let o = inspect(&scene, &object, &["-o", rec.to_str().unwrap(), "--grid-rows", "3", "--grid-cols", "4"]);
+    assert!(o.status.success());
+    assert!(!entities(&rec).contains_key("/world/depth_obstacles"));
+}

@@ -28,6 +28,10 @@ pub struct Config {
     pub decode: Decode,
     /// A scorer whose heat maps go beside the ground truth's (`--scorer`).
     pub scorer: Option<super::search::ScorerSpec>,
+    /// A camera (views file, index) whose view replaces view 0, and a 2D annotation drawn on it
+    /// with the object's reprojection.
+    pub view: Option<(PathBuf, usize)>,
+    pub annotation: Option<PathBuf>,
 }
 
 /// One object's inspection data: labels, checks and chosen plans, ready to record.
@@ -81,6 +85,7 @@ impl Inspected<'_> {
                 search: None,
                 view: Some(&self.view),
                 obstacles: self.depth.as_ref().map(|(c, v)| (c.as_slice(), *v)),
+                annotation: None,
             },
         }
     }
@@ -180,8 +185,31 @@ pub fn run(c: &Config) -> Result<i32> {
         }
         None => None,
     };
+    if let Some((file, index)) = &c.view {
+        let (cam, _) = mpao::io::annotation::load_camera(file, *index)?;
+        x.view = mpao::render::render(x.scene, &cam, &mpao::render::marker_point(&x.obj));
+    }
+    let overlay = match &c.annotation {
+        Some(p) => {
+            let a = mpao::io::annotation::load_annotation(p)?;
+            let cam = &x.view.camera;
+            if (a.width, a.height) != (cam.width, cam.height) {
+                return Err(Error::invalid(
+                    p,
+                    "width",
+                    format!("annotated on {} × {} px, the view is {} × {}", a.width, a.height, cam.width, cam.height),
+                ));
+            }
+            Some(mpao::record::AnnotationOverlay {
+                clicked: (a.part.face, a.part.handle),
+                reprojected: mpao::lift::project_annotation(cam, &x.obj),
+            })
+        }
+        None => None,
+    };
     let place = Place { name: None, prefix: String::new(), title: x.obj.id.clone() };
     let mut tab = x.tab(0, place, &robots, d, c.tiles);
+    tab.inspection.annotation = overlay;
     if let (Some((name, scores)), Some(r)) = (&scored, &searched) {
         tab.inspection.search = Some(SearchTrace {
             scorer: name.clone(),

@@ -260,6 +260,7 @@ pub fn run(c: &Config) -> Result<i32> {
             search: Some(trace),
             view: Some(&view),
             obstacles: depth.as_ref().map(|(c, v)| (c.as_slice(), *v)),
+            annotation: None,
         };
         let tab = Tab { name: None, prefix: String::new(), inspection };
         let size = send_recording(out, &format!("{}-search", obj.id), &[tab])?;

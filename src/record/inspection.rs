@@ -41,6 +41,16 @@ pub struct Inspection<'a> {
     /// Depth obstacles the plans were checked against: occupied voxel centres and the voxel
     /// side (m); None: the full scene.
     pub obstacles: Option<(&'a [nalgebra::Point3<f64>], f64)>,
+    /// A 2D annotation on `view`'s image: the clicks, and the object's corners and handle
+    /// projected back (None: not on the image).
+    pub annotation: Option<AnnotationOverlay>,
+}
+
+/// A 2D annotation and the object's reprojection, drawn on the view's image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnnotationOverlay {
+    pub clicked: (crate::lift::Quad, crate::lift::Line),
+    pub reprojected: Option<(crate::lift::Quad, crate::lift::Line)>,
 }
 
 /// What a search tried, for playback.
@@ -234,6 +244,9 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
 
     if let Some(v) = ins.view {
         log_view(rec, prefix, v)?;
+        if let Some(a) = &ins.annotation {
+            log_annotation(rec, prefix, a)?;
+        }
     }
     // What the depth images show, as the checker sees it: one point per occupied voxel.
     if let Some((centres, voxel)) = ins.obstacles {
@@ -721,6 +734,34 @@ fn log_plan(
 
 /// The view as a camera in the scene: its pose, a pinhole (x right, y down, z forward) and the
 /// RGB image with the marker; the depth image (metres) beside it under `view/depth`.
+/// The annotation under the camera (its 2D space is the image): clicks yellow, the object's
+/// projection cyan; the face polygon closed, the handle a segment.
+fn log_annotation(rec: &RecordingStream, prefix: &str, a: &AnnotationOverlay) -> RecResult<()> {
+    let strips = |(q, l): &(crate::lift::Quad, crate::lift::Line)| {
+        let q = crate::lift::order_quad(q);
+        let mut face: Vec<[f32; 2]> = q.iter().map(|p| [p[0] as f32, p[1] as f32]).collect();
+        face.push(face[0]);
+        vec![face, l.iter().map(|p| [p[0] as f32, p[1] as f32]).collect()]
+    };
+    rec.log_static(
+        format!("{prefix}world/camera/annotation/clicked"),
+        &rerun::LineStrips2D::new(strips(&a.clicked))
+            .with_colors([rerun::Color::from_rgb(255, 220, 0)])
+            .with_radii([rerun::Radius::new_ui_points(1.5)])
+            .with_labels(["face (clicked)", "handle (clicked)"]),
+    )?;
+    if let Some(r) = &a.reprojected {
+        rec.log_static(
+            format!("{prefix}world/camera/annotation/reprojected"),
+            &rerun::LineStrips2D::new(strips(r))
+                .with_colors([rerun::Color::from_rgb(0, 230, 255)])
+                .with_radii([rerun::Radius::new_ui_points(1.0)])
+                .with_labels(["face (object)", "handle (object)"]),
+        )?;
+    }
+    Ok(())
+}
+
 fn log_view(rec: &RecordingStream, prefix: &str, v: &crate::render::View) -> RecResult<()> {
     let e = |s: &str| format!("{prefix}{s}");
     let c = &v.camera;

@@ -6,7 +6,8 @@ mod inspection;
 mod overview;
 
 pub use inspection::{
-    EyeControls3D, Inspection, REASON_CLASSES, SearchTrace, eye_of, log_inspection, score, unit_scores,
+    AnnotationOverlay, EyeControls3D, Inspection, REASON_CLASSES, SearchTrace, eye_of, log_inspection, score,
+    unit_scores,
 };
 pub use overview::{ObjectState, OverviewObject, OverviewScene, state_color};
 
