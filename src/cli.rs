@@ -336,6 +336,9 @@ pub enum Command {
         decode_drawers: bool,
         #[arg(long)]
         out: Option<PathBuf>,
+        /// The drawers' curve (valid plans vs noise, needs --decode) as a PNG.
+        #[arg(long, requires = "decode_drawers")]
+        plot: Option<PathBuf>,
         #[command(flatten)]
         decode: DecodeArgs,
     },
@@ -985,7 +988,7 @@ pub fn run(cli: Cli) -> Result<i32> {
             }
             app::import_scale::run(&app::import_scale::Config { file, cameras, out, width, height })
         }
-        Command::LiftEval { dataset, split, size, noise, seed, decode_drawers, out, decode } => {
+        Command::LiftEval { dataset, split, size, noise, seed, decode_drawers, out, plot, decode } => {
             let noise = parse_floats(&noise, "--noise")?;
             if noise.iter().any(|n| *n < 0.0) {
                 return Err(Error::usage("--noise: pixel noise levels must be non-negative"));
@@ -1002,6 +1005,7 @@ pub fn run(cli: Cli) -> Result<i32> {
                 seed,
                 decode: decode_drawers.then_some(decode),
                 out,
+                plot,
             })
         }
         Command::Compare { dataset, split, reference, labels, scorer, budget, out, decode } => {

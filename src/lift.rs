@@ -493,7 +493,8 @@ pub fn lift_error(lifted: &ArticulatedObject, truth: &ArticulatedObject) -> Lift
 /// The round trip of the paper's annotation process on a rendered view: the true corners and
 /// handle projected into the image, each coordinate moved by up to `noise` px (uniform, from
 /// `rng`), lifted with the given type (the annotation tool asks for it), compared with the
-/// truth. Corners are passed in a rotated order, as clicks come in any order.
+/// truth. Corners are passed in a rotated order, as clicks come in any order. The opening range
+/// and thickness, which no image shows, are the truth's (the dataset adds them, as the type).
 pub fn round_trip(
     cam: &Camera,
     depth: &[f32],
@@ -520,7 +521,9 @@ pub fn round_trip(
         articulation: Some(truth.articulation),
         category: Some(truth.category),
     };
-    let (obj, report) = lift(cam, depth, &a)?;
+    let (mut obj, report) = lift(cam, depth, &a)?;
+    obj.range = truth.range;
+    obj.thickness = truth.thickness;
     let err = lift_error(&obj, truth);
     Ok((obj, report, err))
 }

@@ -31,12 +31,8 @@ fn plot_error(e: impl std::fmt::Display) -> Error {
 
 /// The curves in `panels` order, 2 panels per row, `width` × `height` pixels.
 pub fn success_curves_png(title: &str, panels: &[&str], series: &[Series], width: u32, height: u32) -> Result<Vec<u8>> {
-    use std::sync::Once;
-    static FONT_ONCE: Once = Once::new();
-    FONT_ONCE.call_once(|| {
-        // The bytes are the embedded file, known to parse (tested); a failure leaves text out.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    });
+    // The bytes are the embedded file, known to parse (tested); a failure leaves text out.
+    register_font();
     let mut names: Vec<&str> = Vec::new();
     for s in series {
         if !names.contains(&s.name) {
@@ -91,8 +87,72 @@ pub fn success_curves_png(title: &str, panels: &[&str], series: &[Series], width
         }
         root.present().map_err(plot_error)?;
     }
+    encode_png(buf, width, height)
+}
+
+fn register_font() {
+    use std::sync::Once;
+    static FONT_ONCE: Once = Once::new();
+    FONT_ONCE.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+fn encode_png(buf: Vec<u8>, width: u32, height: u32) -> Result<Vec<u8>> {
     let img = image::RgbImage::from_raw(width, height, buf).ok_or_else(|| plot_error("buffer size"))?;
     let mut png = Vec::new();
     img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).map_err(plot_error)?;
     Ok(png)
+}
+
+/// Lines of y (a fraction, 0–1) over x, with markers: e.g. drawers solved vs annotation noise.
+pub fn fraction_lines_png(
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    lines: &[(&str, Vec<(f64, f64)>)],
+    width: u32,
+    height: u32,
+) -> Result<Vec<u8>> {
+    register_font();
+    let xmax = lines.iter().flat_map(|(_, p)| p.iter().map(|q| q.0)).fold(1.0, f64::max);
+    let mut buf = vec![255u8; width as usize * height as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_error)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(14)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0f64..xmax * 1.02, 0f64..1.02f64)
+            .map_err(plot_error)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc(y_desc)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(plot_error)?;
+        for (k, (name, pts)) in lines.iter().enumerate() {
+            let c = COLORS[k % COLORS.len()];
+            let w = 2 + 2 * (lines.len() - 1 - k) as u32;
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(w)))
+                .map_err(plot_error)?
+                .label(*name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(w)));
+            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled()))).map_err(plot_error)?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .draw()
+            .map_err(plot_error)?;
+        root.present().map_err(plot_error)?;
+    }
+    encode_png(buf, width, height)
 }

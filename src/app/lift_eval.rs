@@ -3,7 +3,8 @@
 //! code) and compared with the truth; per type and noise level the median errors. With
 //! `--decode`, drawers are also decoded from the lifted annotation (full Θ) and the plan a
 //! search finds (first feasible in the random scorer's order) is re-checked against the true
-//! drawer, at the method's 0.01 m path tolerance and at 0.05 m (the paper's two figures).
+//! drawer, at the method's 0.01 m tolerances and with the path and goal within 0.05 m (the
+//! paper's two figures).
 
 use super::{Decode, SceneCache, object_progress, split_objects};
 use mpao::feasibility::{CheckOptions, Checker, FirstFailure};
@@ -30,6 +31,8 @@ pub struct Config {
     /// Decode drawers from their lifted annotation and re-check against the truth.
     pub decode: Option<Decode>,
     pub out: Option<PathBuf>,
+    /// The drawers' curve (valid plans vs noise) as a PNG.
+    pub plot: Option<PathBuf>,
 }
 
 #[derive(Default)]
@@ -89,7 +92,7 @@ pub fn run(c: &Config) -> Result<i32> {
                     && truth.articulation == ArticulationType::Prismatic
                 {
                     let v = decode_and_recheck(d, robots, scene, &stat, lifted, &truth)?;
-                    rec["decode"] = json!({"found": v.0, "valid": v.1, "valid_5cm": v.2});
+                    rec["decode"] = json!({"found": v.0, "valid": v.1, "valid_5cm": v.2, "recheck": v.3});
                     for key in [fam, "all"] {
                         let cell = cells.entry((k, key)).or_default();
                         cell.decoded += 1;
@@ -158,6 +161,41 @@ pub fn run(c: &Config) -> Result<i32> {
             table.push(row);
         }
     }
+    if let Some(png) = &c.plot {
+        let line = |pick: fn(&Cell) -> usize| -> Vec<(f64, f64)> {
+            c.noise
+                .iter()
+                .enumerate()
+                .filter_map(|(k, &n)| {
+                    cells
+                        .get(&(k, "prismatic"))
+                        .filter(|x| x.decoded > 0)
+                        .map(|x| (n, pick(x) as f64 / x.decoded as f64))
+                })
+                .collect()
+        };
+        let lines = [
+            ("plan valid within 0.01 m (the method's tolerances)", line(|x| x.valid)),
+            ("within 0.05 m (path and goal)", line(|x| x.valid_loose)),
+        ];
+        if lines[0].1.is_empty() {
+            return Err(Error::usage("--plot needs --decode and drawers in the split"));
+        }
+        let bytes = mpao::plot::fraction_lines_png(
+            &format!(
+                "Drawers decoded from lifted annotations ({} px view, {} drawers)",
+                c.size,
+                lines[0].1.len().max(1)
+            ),
+            "annotation noise (px, each coordinate)",
+            "fraction of drawers with a valid plan",
+            &lines,
+            900,
+            560,
+        )?;
+        mpao::io::write_atomic(png, &bytes)?;
+        println!("-> {}", png.display());
+    }
     if let Some(out) = &c.out {
         write_json(
             out,
@@ -170,7 +208,8 @@ pub fn run(c: &Config) -> Result<i32> {
 
 /// Full Θ decoded with the lifted drawer (base grid anchored on it, the scene without the true
 /// part as obstacles); the first feasible candidate in the random scorer's order is the plan
-/// found; its trajectory re-checked against the true drawer at 0.01 m and 0.05 m.
+/// found; its trajectory re-checked against the true drawer at 0.01 m and, path and goal, at
+/// 0.05 m.
 fn decode_and_recheck(
     d: &Decode,
     robots: &[mpao::feasibility::RobotAtHeight],
@@ -178,25 +217,26 @@ fn decode_and_recheck(
     stat: &mpao::scene::Scene,
     lifted: &mpao::object::ArticulatedObject,
     truth: &mpao::object::ArticulatedObject,
-) -> Result<(bool, bool, bool)> {
+) -> Result<(bool, bool, bool, &'static str)> {
     let checker = Checker::new(lifted, stat, robots, &d.arms, &d.grid, d.opts.clone())?;
     let outcomes = mpao::labels::label_all(&checker);
     let input = ScoreInput { obj: lifted, scene, grid: &d.grid, arm_configs: &d.arms, labels: None };
     let scores = RandomScorer { seed: 0 }.score(&input)?;
     let Some(&i) = order(&scores).iter().find(|&&i| outcomes[i].success) else {
-        return Ok((false, false, false));
+        return Ok((false, false, false, "no plan"));
     };
     let cand = d.grid.unpack(d.arms.len(), i);
     let base = d.grid.base_pose(lifted, cand.row, cand.col);
     let mut ws = IkWorkspace::new(robots[0].robot.kin.dof());
     let (_, solved) = checker.decode_at(cand.height, &base, &d.arms[cand.arm], &mut ws, &mut FirstFailure);
     let strict = Checker::new(truth, stat, robots, &d.arms, &d.grid, d.opts.clone())?;
-    let ok = strict.check_trajectory(cand.height, &base, &solved.q, &mut FirstFailure).success;
-    let loose_opts = CheckOptions { path_translation: 0.05, ..d.opts.clone() };
+    let strict_out = strict.check_trajectory(cand.height, &base, &solved.q, &mut FirstFailure);
+    let ok = strict_out.success;
+    let loose_opts = CheckOptions { path_translation: 0.05, goal_translation: 0.05, ..d.opts.clone() };
     let loose = Checker::new(truth, stat, robots, &d.arms, &d.grid, loose_opts)?;
     let ok_loose = loose.check_trajectory(cand.height, &base, &solved.q, &mut FirstFailure).success;
     if ok && !ok_loose {
         return Err(Error::usage("a plan valid at 0.01 m failed at 0.05 m (the loose check must be looser)"));
     }
-    Ok((true, ok, ok_loose))
+    Ok((true, ok, ok_loose, strict_out.reason_name()))
 }
