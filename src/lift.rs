@@ -22,8 +22,9 @@
 //! 7. Handle: its standoff is the median height above the plane of the depth points at 25, 50
 //!    and 75 % along the line (those at least 3 mm in front of the face; 3 cm when none is);
 //!    the end rays meet the plane moved out by it; point = their midpoint, direction and length
-//!    from them (shorter than 4 cm: a knob). Lids: the tip — the line's midpoint on the top,
-//!    half the lid's thickness down.
+//!    from them (shorter than 4 cm: a knob; within 10° of the face's horizontal or vertical:
+//!    made parallel to it). Lids: the tip — the line's midpoint on the top, half the lid's
+//!    thickness down.
 //! 8. Hinge axis: for doors and down-hinges the face edge (implied); lids: the back edge.
 //!
 //! The report gives the plane's fit residual (RMS over inliers) and the reprojection error of
@@ -395,6 +396,13 @@ pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(Articulate
         let d = ends[1] - ends[0];
         let d = d - n * n.dot(&d);
         let length = d.norm();
+        // Bars run along the face's edges (horizontal or vertical on fronts): within 10° of
+        // one, the bar is made parallel to it, as the normal is made horizontal.
+        let d = [right, up]
+            .iter()
+            .find(|a| d.normalize().dot(a).abs() > 10f64.to_radians().cos())
+            .map(|a| *a * d.dot(a).signum() * length)
+            .unwrap_or(d);
         if length < 0.04 {
             Handle { point: mid, kind: HandleKind::Knob, direction: None, length: 0.0 }
         } else {

@@ -382,15 +382,7 @@ impl<'a> Checker<'a> {
         ws: &mut IkWorkspace,
         rec: &mut R,
     ) -> (Outcome, Solved) {
-        let mut out = Outcome {
-            success: false,
-            failure: None,
-            max_translation: 0.0,
-            max_rotation: 0.0,
-            joint_path_length: 0.0,
-            states: 0,
-            progress: 0.0,
-        };
+        let mut out = Outcome::unfinished(0.0);
         if let Err(f) = self.place_base(height, base) {
             out.failure = Some(f);
             return (out, Solved::default());
@@ -428,15 +420,7 @@ impl<'a> Checker<'a> {
     /// goal, the path tracking and the collisions of its interpolated states. Also re-checks a
     /// trajectory decoded for another annotation of this part against this one.
     pub fn check_trajectory<R: Recorder>(&self, height: usize, base: &Pose, qs: &[Vec<f64>], rec: &mut R) -> Outcome {
-        let mut out = Outcome {
-            success: false,
-            failure: None,
-            max_translation: 0.0,
-            max_rotation: 0.0,
-            joint_path_length: 0.0,
-            states: 0,
-            progress: 0.5,
-        };
+        let mut out = Outcome::unfinished(0.5);
         if let Err(f) = self.goal(height, base, qs) {
             out.failure = Some(f);
             return out;

@@ -113,6 +113,19 @@ pub struct Outcome {
 }
 
 impl Outcome {
+    /// Not (yet) a success, no failure named, nothing measured; `progress` so far.
+    pub fn unfinished(progress: f64) -> Outcome {
+        Outcome {
+            success: false,
+            failure: None,
+            max_translation: 0.0,
+            max_rotation: 0.0,
+            joint_path_length: 0.0,
+            states: 0,
+            progress,
+        }
+    }
+
     pub fn reason_name(&self) -> &'static str {
         result_name(self.failure.as_ref())
     }

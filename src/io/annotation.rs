@@ -71,19 +71,6 @@ pub struct CameraFile {
 }
 
 impl CameraFile {
-    pub fn of(cam: &Camera) -> CameraFile {
-        CameraFile {
-            width: cam.width,
-            height: cam.height,
-            fx: cam.fx,
-            fy: cam.fy,
-            cx: cam.cx,
-            cy: cam.cy,
-            camera_to_world: crate::math::matrix_row_major(&cam.pose),
-            depth: None,
-        }
-    }
-
     /// Checked: positive size and focal lengths, a rotation matrix (orthonormal, det 1 within
     /// 1e-4), last row 0 0 0 1.
     pub fn camera(&self, path: &Path) -> Result<Camera> {
