@@ -50,6 +50,9 @@ fn handles_go_to_the_faces_containing_them_and_bad_tasks_are_reported() {
                 line("h_big", [600.0, 800.0], [700.0, 800.0]),    // both in big only
                 line("h_side", [1350.0, 500.0], [1450.0, 500.0]), // one end in side
                 line("h_none", [10.0, 1900.0], [50.0, 1900.0]),   // in no face
+                face("wide", 100.0, 1000.0, 900.0, 1400.0),
+                face("notch", 150.0, 1050.0, 300.0, 1200.0), // smaller, inside "wide"
+                line("h_wide", [200.0, 1100.0], [600.0, 1100.0]), // both ends in wide, one in notch
                 poly("Shelf", "polygon", "other", &[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]), // ignored label
             ]
         ),
@@ -76,10 +79,10 @@ fn handles_go_to_the_faces_containing_them_and_bad_tasks_are_reported() {
     let s = read(&out.join("summary.json"));
     assert_eq!(s["tasks"], 2, "{s}");
     assert_eq!(s["images"], 2);
-    assert_eq!(s["faces"], 5); // big small side bare | ok
-    assert_eq!(s["handles"], 5);
-    assert_eq!(s["annotations_written"], 4);
-    assert_eq!(s["faces_without_handle"], 1);
+    assert_eq!(s["faces"], 7); // big small side bare wide notch | ok
+    assert_eq!(s["handles"], 6);
+    assert_eq!(s["annotations_written"], 5);
+    assert_eq!(s["faces_without_handle"], 2);
     assert_eq!(s["unmatched_handles"], 1);
     assert_eq!(s["lifted"], 0);
     let problems: Vec<String> = s["problems"].as_array().unwrap().iter().map(|p| p.to_string()).collect();
@@ -93,6 +96,8 @@ fn handles_go_to_the_faces_containing_them_and_bad_tasks_are_reported() {
     assert_eq!(ann("sceneA_cent_2", 0)["handle"], json!([[600.0, 800.0], [700.0, 800.0]]));
     assert_eq!(ann("sceneA_cent_2", 1)["handle"], json!([[250.0, 300.0], [350.0, 300.0]]));
     assert_eq!(ann("sceneA_cent_2", 2)["handle"], json!([[1350.0, 500.0], [1450.0, 500.0]]));
+    // Both ends inside beats one end inside a smaller face.
+    assert_eq!(ann("sceneA_cent_2", 4)["handle"], json!([[200.0, 1100.0], [600.0, 1100.0]]));
     let a = ann("sceneB_top_0", 0);
     assert_eq!(
         (a["scene"].as_str(), a["width"].as_u64(), a["image"].as_str()),
