@@ -185,7 +185,7 @@ pub fn run(c: &Config) -> Result<i32> {
             &format!(
                 "Drawers decoded from lifted annotations ({} px view, {} drawers)",
                 c.size,
-                lines[0].1.len().max(1)
+                cells.get(&(0, "prismatic")).map_or(0, |x| x.decoded)
             ),
             "annotation noise (px, each coordinate)",
             "fraction of drawers with a valid plan",
