@@ -22,7 +22,7 @@ pub struct Task {
     /// Position in the file's list.
     pub index: usize,
     pub filename: String,
-    /// Faces with their uuids (or "face<k>" when there is none).
+    /// Faces with their uuids (or `#k`, the annotation's position in the task, when there is none).
     pub faces: Vec<(String, Quad)>,
     pub handles: Vec<(String, Line)>,
 }
