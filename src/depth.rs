@@ -232,20 +232,40 @@ impl DepthObstacles {
         self.dist[self.index(c)] as f64 - (p - centre).norm() - self.voxel * 0.5 * 3f64.sqrt()
     }
 
-    /// Quick test: the capsule (segment a–b, radius r) certainly touches no occupied cube.
-    fn capsule_clear(&self, a: &Point3<f64>, b: &Point3<f64>, r: f64) -> bool {
+    /// Quick test of the capsule (segment a–b, radius r): None when it certainly touches no
+    /// occupied cube, else the box (world) that holds every cube it could touch — around the
+    /// samples whose clearance does not rule a contact out (a touching cube lies within r plus
+    /// half the sample spacing of some sample, its centre within a half diagonal more).
+    fn capsule_suspects(&self, a: &Point3<f64>, b: &Point3<f64>, r: f64) -> Option<(Point3<f64>, Point3<f64>)> {
         let len = (b - a).norm();
         let h = self.voxel;
         let n = (len / h).ceil().max(1.0) as usize;
         let half = len / n as f64 / 2.0;
-        (0..=n).all(|j| self.clearance(&(a + (b - a) * (j as f64 / n as f64))) > r + half)
+        let grow = Vector3::repeat(r + half + self.voxel * 0.5 * 3f64.sqrt());
+        let mut bx: Option<(Point3<f64>, Point3<f64>)> = None;
+        for j in 0..=n {
+            let s = a + (b - a) * (j as f64 / n as f64);
+            if self.clearance(&s) <= r + half {
+                let (lo, hi) = (s - grow, s + grow);
+                bx = Some(match bx {
+                    None => (lo, hi),
+                    Some((l, u)) => (l.inf(&lo), u.sup(&hi)),
+                });
+            }
+        }
+        bx
     }
 
     /// Exact test: the first occupied cube that `shape` at `pose` intersects, by its centre.
     /// Cubes are screened by their centre's distance to the shape's core (a capsule's segment,
     /// else its bounding sphere's centre): beyond the radius plus the cube's half diagonal they
     /// cannot touch; a capsule containing the centre certainly touches; parry decides the rest.
-    fn exact_contact(&self, pose: &Pose, shape: &dyn Shape) -> Option<Point3<f64>> {
+    fn exact_contact(
+        &self,
+        pose: &Pose,
+        shape: &dyn Shape,
+        within: Option<(Point3<f64>, Point3<f64>)>,
+    ) -> Option<Point3<f64>> {
         let pp = parry_pose(pose);
         let hd = self.voxel * 0.5 * 3f64.sqrt();
         let p = |v: PV| Point3::new(v.x as f64, v.y as f64, v.z as f64);
@@ -266,8 +286,13 @@ impl DepthObstacles {
         let aabb = shape.compute_aabb(&pp);
         let half = self.voxel / 2.0;
         let range = |k: usize| {
-            let lo = ((aabb.mins[k] as f64 - half - self.origin[k]) / self.voxel).ceil().max(0.0) as usize;
-            let hi = ((aabb.maxs[k] as f64 + half - self.origin[k]) / self.voxel).floor();
+            let (mut lo, mut hi) = (aabb.mins[k] as f64 - half, aabb.maxs[k] as f64 + half);
+            if let Some((wl, wh)) = within {
+                lo = lo.max(wl[k]);
+                hi = hi.min(wh[k]);
+            }
+            let lo = ((lo - self.origin[k]) / self.voxel).ceil().max(0.0) as usize;
+            let hi = ((hi - self.origin[k]) / self.voxel).floor();
             if hi < 0.0 { (1, 0) } else { (lo, (hi as usize).min(self.dims[k] - 1)) }
         };
         let (rx, ry, rz) = (range(0), range(1), range(2));
@@ -301,18 +326,21 @@ impl DepthObstacles {
 
 impl Obstacles for DepthObstacles {
     fn contact(&self, pose: &Pose, shape: &dyn Shape) -> Option<Point3<f64>> {
-        let clear = match shape.as_capsule() {
+        match shape.as_capsule() {
             Some(c) => {
                 let p = |v: PV| pose * Point3::new(v.x as f64, v.y as f64, v.z as f64);
-                self.capsule_clear(&p(c.segment.a), &p(c.segment.b), c.radius as f64)
+                let within = self.capsule_suspects(&p(c.segment.a), &p(c.segment.b), c.radius as f64)?;
+                self.exact_contact(pose, shape, Some(within))
             }
             None => {
                 let s = shape.compute_bounding_sphere(&parry_pose(pose));
                 let c = s.center;
-                self.clearance(&Point3::new(c.x as f64, c.y as f64, c.z as f64)) > s.radius as f64
+                if self.clearance(&Point3::new(c.x as f64, c.y as f64, c.z as f64)) > s.radius as f64 {
+                    return None;
+                }
+                self.exact_contact(pose, shape, None)
             }
-        };
-        if clear { None } else { self.exact_contact(pose, shape) }
+        }
     }
 
     fn ray_hit(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<(f64, Vector3<f64>)> {
