@@ -100,6 +100,13 @@ pub fn order_quad(q: &[[f64; 2]; 4]) -> [[f64; 2]; 4] {
     v
 }
 
+/// The image box (min, max corners) of a quadrilateral.
+pub fn quad_bounds(q: &Quad) -> ([f64; 2], [f64; 2]) {
+    q.iter().fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), p| {
+        ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
+    })
+}
+
 /// Area (px²) of a quadrilateral whose corners are in order around it (`order_quad`).
 pub fn quad_area(q: &Quad) -> f64 {
     0.5 * (0..4).map(|i| q[i][0] * q[(i + 1) % 4][1] - q[(i + 1) % 4][0] * q[i][1]).sum::<f64>().abs()
@@ -245,9 +252,7 @@ pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(Articulate
         return Err(bad(&a.id, format!("face polygon of {area:.1} px² (degenerate)")));
     }
     // 1. Face pixels.
-    let (lo, hi) = quad.iter().fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), p| {
-        ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
-    });
+    let (lo, hi) = quad_bounds(&quad);
     let mut pts = Vec::new();
     for v in (lo[1].floor().max(0.0) as usize)..(hi[1].ceil() as usize).min(h) {
         for u in (lo[0].floor().max(0.0) as usize)..(hi[0].ceil() as usize).min(w) {

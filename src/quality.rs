@@ -304,9 +304,7 @@ pub fn check_lifted(
     };
     let quad: crate::lift::Quad = [quad[0], quad[1], quad[2], quad[3]];
     // Face points: pixel centres inside the projected face, away from the handle.
-    let (lo, hi) = quad.iter().fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), p| {
-        ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
-    });
+    let (lo, hi) = crate::lift::quad_bounds(&quad);
     let mut dists = Vec::new();
     let ordered = crate::lift::order_quad(&quad);
     for v in (lo[1].max(0.0) as usize)..(hi[1].min(h as f64).max(0.0) as usize) {
