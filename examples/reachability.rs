@@ -1,7 +1,7 @@
 //! Per base of one object's grid: is every SeqIK target reachable on its own (cold IK with
 //! random restarts, joint limits), and does SeqIK from the arm configurations get through?
 //! Separates what the workspace forbids from what the decoder misses.
-//! Run: cargo run --release --example reachability SCENE.obj OBJECT.json [SUBSTEPS]
+//! Run: cargo run --release --example reachability SCENE.obj OBJECT.json [SUBSTEPS [GRID_OFFSET]]
 
 use mpao::candidates::{ArmConfigs, GridSpec};
 use mpao::feasibility::{CheckOptions, Checker, FailureReason};
@@ -13,7 +13,11 @@ fn main() {
     let (scene, _) = mpao::io::scene_mesh::load_scene(args[1].as_ref(), mpao::io::scene_mesh::Up::Z).unwrap();
     let obj = mpao::io::object::load_object(args[2].as_ref()).unwrap();
     let k: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1);
-    let grid = GridSpec::default();
+    // Optional: the grid's first-row offset (m), to see what standing closer would reach.
+    let grid = match args.get(4).and_then(|s| s.parse().ok()) {
+        Some(offset) => GridSpec { offset, lid_offset: Some(offset), ..GridSpec::default() },
+        None => GridSpec::default(),
+    };
     let arms = ArmConfigs::embedded().configs;
     let robots = panda_robots(&grid.heights).unwrap();
     let opts = CheckOptions { substeps: k, ..CheckOptions::default() };
@@ -44,6 +48,9 @@ fn main() {
                 }
                 grasp += usize::from(reach[0]);
                 let every = reach.iter().all(|&r| r);
+                if every {
+                    println!("all reachable: height {h} row {row} col {col}");
+                }
                 all += usize::from(every);
                 let mut any = false;
                 let mut first_ok = false;

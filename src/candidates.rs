@@ -4,7 +4,7 @@
 //! Grid: `rows` × `cols` points, `spacing` apart. Rows run away from the face along the
 //! horizontal approach direction h (the face normal made horizontal; for a toilet lid, the
 //! direction from its hinge to its front edge): row r lies `offset + r · spacing` in front of
-//! the face plane. Columns run sideways, centred on the handle: column c lies
+//! the face plane (default 0.3 + 0.1 r m; toilet lids 0.2 + 0.1 r m, see [`LID_OFFSET`]). Columns run sideways, centred on the handle: column c lies
 //! `(c − (cols − 1)/2) · spacing` to the right of it (seen from the robot). Bases stand on the
 //! floor (z = 0) and face the object (base x axis along −h).
 //!
@@ -23,16 +23,36 @@ pub struct GridSpec {
     pub spacing: f64,
     /// Distance of the first row from the face plane (m).
     pub offset: f64,
+    /// The first row's distance for toilet lids (up-hinges); None: `offset`, as in mpao 0.x
+    /// (`--decoder paper`), whose label files have no such field.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lid_offset: Option<f64>,
     /// Column heights (m).
     pub heights: Vec<f64>,
     /// Extra yaw added to "facing the object" (rad).
     pub yaw_offset: f64,
 }
 
+/// Distance of a toilet lid's first row from its front edge (m), by default. A lid's tip moves
+/// away from the robot by the lid's length (0.42–0.48 m) as it opens, and from 0.3 m no base of
+/// the grid reaches the opened tip (README, "What the labels say"); a door's or drawer's handle
+/// comes towards the robot instead. At 0.2 m the column (radius 0.1 m; its footprint is checked
+/// against the scene) still stands clear of the toilet.
+pub const LID_OFFSET: f64 = 0.2;
+
 impl Default for GridSpec {
-    /// The paper's grid: 1.0 m × 1.5 m at 0.1 m (11 × 16), heights 0.25, 0.5, 1.0, 1.5 m.
+    /// The paper's grid: 1.0 m × 1.5 m at 0.1 m (11 × 16), heights 0.25, 0.5, 1.0, 1.5 m; its
+    /// first row 0.3 m in front of the face, [`LID_OFFSET`] for toilet lids.
     fn default() -> Self {
-        GridSpec { rows: 11, cols: 16, spacing: 0.1, offset: 0.3, heights: vec![0.25, 0.5, 1.0, 1.5], yaw_offset: 0.0 }
+        GridSpec {
+            rows: 11,
+            cols: 16,
+            spacing: 0.1,
+            offset: 0.3,
+            lid_offset: Some(LID_OFFSET),
+            heights: vec![0.25, 0.5, 1.0, 1.5],
+            yaw_offset: 0.0,
+        }
     }
 }
 
@@ -86,6 +106,14 @@ impl GridSpec {
         (h, right)
     }
 
+    /// Distance of the first row from the face plane for this object (m).
+    pub fn first_row(&self, obj: &ArticulatedObject) -> f64 {
+        match (obj.articulation, self.lid_offset) {
+            (ArticulationType::UpHinge, Some(d)) => d,
+            _ => self.offset,
+        }
+    }
+
     /// The base pose (floor, facing the object) of grid point (row, col).
     pub fn base_pose(&self, obj: &ArticulatedObject, row: usize, col: usize) -> Pose {
         self.base_pose_at(obj, row as f64, col as f64, 0.0)
@@ -99,7 +127,7 @@ impl GridSpec {
         // Distance along h is measured from the face plane through the handle's foot.
         let face_point = obj.face[0];
         let along = (p - face_point).dot(&h);
-        let d = self.offset + row * self.spacing - along;
+        let d = self.first_row(obj) + row * self.spacing - along;
         let lateral = (col - (self.cols as f64 - 1.0) / 2.0) * self.spacing;
         let pos = Vector3::new(p.x, p.y, 0.0) + h * d + right * lateral;
         let yaw = (-h.y).atan2(-h.x) + self.yaw_offset + yaw;

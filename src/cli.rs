@@ -580,8 +580,12 @@ pub struct DecodeArgs {
     #[arg(long, default_value_t = 0.1)]
     pub grid_spacing: f64,
     /// Distance of the first grid row from the face plane (m).
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 0.3, allow_hyphen_values = true)]
     pub grid_offset: f64,
+    /// Distance of a toilet lid's first grid row from its front edge (m; default: the
+    /// decoder's, 0.2, or for `paper` mpao 0.x's: --grid-offset).
+    #[arg(long, allow_hyphen_values = true)]
+    pub lid_grid_offset: Option<f64>,
     /// Column heights (m), comma-separated (default 0.25,0.5,1.0,1.5; a URDF robot: heights of
     /// its root above the floor, default 0, as its file says).
     #[arg(long)]
@@ -671,15 +675,21 @@ impl DecodeArgs {
         if self.grid_rows == 0 || self.grid_cols == 0 || heights.is_empty() {
             return Err(Error::usage("the base grid needs at least one row, column and height"));
         }
-        let finite = self.grid_spacing.is_finite() && self.grid_offset.is_finite() && self.yaw_offset.is_finite();
+        let lid_offset = self.lid_grid_offset.or(self.tol.decoder.lid_grid_offset());
+        let finite = [self.grid_spacing, self.grid_offset, self.yaw_offset, lid_offset.unwrap_or(0.0)]
+            .iter()
+            .all(|v| v.is_finite());
         if !(finite && self.grid_spacing > 0.0) {
-            return Err(Error::usage("--grid-spacing must be positive; --grid-offset and --yaw-offset finite"));
+            return Err(Error::usage(
+                "--grid-spacing must be positive; --grid-offset, --lid-grid-offset and --yaw-offset finite",
+            ));
         }
         Ok(mpao::candidates::GridSpec {
             rows: self.grid_rows,
             cols: self.grid_cols,
             spacing: self.grid_spacing,
             offset: self.grid_offset,
+            lid_offset,
             heights,
             yaw_offset: self.yaw_offset,
         })
@@ -698,6 +708,15 @@ impl Decoder {
         match self {
             Decoder::Dense => mpao::feasibility::CheckOptions::dense(),
             Decoder::Paper => mpao::feasibility::CheckOptions::paper(),
+        }
+    }
+
+    /// A toilet lid's first grid row: for `paper` as any other part's, so its labels stay
+    /// those of mpao 0.x.
+    fn lid_grid_offset(self) -> Option<f64> {
+        match self {
+            Decoder::Dense => Some(mpao::candidates::LID_OFFSET),
+            Decoder::Paper => None,
         }
     }
 
@@ -729,7 +748,8 @@ pub struct TolArgs {
     pub max_joint_step: f64,
     /// Decoder and checker preset: dense (SeqIK through 4 substeps per waypoint gap with
     /// adaptive refinement, Franka's collision meshes) or paper (the 10 waypoints only,
-    /// capsules: the labels of mpao 0.x). --substeps, --refine and --collision-model override.
+    /// capsules, toilet lids' grid as far as the others': the labels of mpao 0.x). --substeps,
+    /// --refine, --collision-model and --lid-grid-offset override.
     #[arg(long, value_enum, default_value = "dense")]
     pub decoder: Decoder,
     /// Dense tracking: SeqIK also solves K − 1 targets on the handle's path between
@@ -1060,6 +1080,7 @@ pub fn run(cli: Cli) -> Result<i32> {
                 up,
                 opts: decoder.options(),
                 collision: decoder.collision(),
+                lid_grid_offset: decoder.lid_grid_offset(),
                 decoder: format!("{decoder:?}").to_lowercase(),
                 out,
             })

@@ -126,8 +126,10 @@ fn demo_writes_its_recording() {
     let o = mpao(&["demo", "-o", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     let s = stdout(&o);
+    // A successful plan of every articulation type (the embedded dataset has one of each).
     for family in ["prismatic", "vertical_hinge", "down_hinge", "up_hinge"] {
-        assert!(s.contains(family), "{s}");
+        let line = s.lines().find(|l| l.starts_with(family)).unwrap_or_else(|| panic!("no {family} in {s}"));
+        assert!(line.split_whitespace().any(|w| w == "success"), "{line}");
     }
     assert!(s.contains("recording ->") && s.contains("rerun "), "{s}");
     assert!(std::fs::metadata(&out).unwrap().len() > 100_000);

@@ -599,3 +599,85 @@ fn adaptive_refinement_keeps_plans_on_the_arc_where_the_joints_move_fast() {
         }
     }
 }
+
+#[test]
+fn successful_lid_plans_pass_an_independent_recheck() {
+    // The default decoder (dense, Franka's meshes) on an embedded toilet lid: every feasible
+    // candidate's plan, re-interpolated here, stays on the lid tip's arc (rotation about the
+    // annotated axis, derived here with nalgebra) and clear of the scene and of the lid plate
+    // at its opening (parry directly; the gripper pinches the lid and is exempt from it).
+    use mpao::io::robot::{CollisionGeometry, RobotSource, robots_for_heights};
+    use nalgebra::UnitQuaternion;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let (m, _) = mpao::io::dataset::load_manifest(&root).unwrap();
+    let (sc, o) = m
+        .scenes
+        .iter()
+        .find_map(|sc| sc.objects.iter().find(|o| o.contains("toilet_lid")).map(|o| (sc, o)))
+        .expect("an embedded toilet lid");
+    let (scene, _) = mpao::io::scene_mesh::load_scene(&root.join(&sc.mesh), mpao::io::scene_mesh::Up::Z).unwrap();
+    let obj = mpao::io::object::load_object(&root.join(o)).unwrap();
+    let stat = scene.without_part(&obj).unwrap();
+    let (arms, grid) = (arms(), GridSpec::default());
+    let robots = robots_for_heights(&RobotSource { collision: CollisionGeometry::Meshes, ..Default::default() }, &grid.heights)
+        .unwrap();
+    let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::dense()).unwrap();
+    let out = label_all(&c);
+    let axis = obj.axis.clone().unwrap();
+    let (origin, mut a) = (axis.origin, axis.direction.into_inner());
+    let grasp = Articulation::new(&obj).grasp;
+    // Opening lifts the tip: pick the axis sign that raises it.
+    let lift = |a: &Vector3<f64>| (UnitQuaternion::from_scaled_axis(a * 0.1) * (obj.handle.point - origin)).z;
+    if lift(&-a) > lift(&a) {
+        a = -a;
+    }
+    let unit_a = Unit::new_normalize(a);
+    let n = obj.normal().into_inner();
+    let plate: Vec<Point3<f64>> = obj.face.iter().flat_map(|p| [*p, p - n * obj.thickness]).collect();
+    let mut checked = 0;
+    for (i, _) in out.iter().enumerate().filter(|(_, o)| o.success) {
+        let plan = c.decode_full(i);
+        assert!(plan.outcome.success);
+        let rh = &robots[plan.candidate.height];
+        let (kin, exact) = (&rh.robot.kin, rh.exact.as_ref().expect("the mesh model's exact shapes"));
+        for w in plan.target_q.windows(2) {
+            let steps = (w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / 0.01)
+                .ceil()
+                .max(1.0) as usize;
+            for k in 0..=steps {
+                let t = k as f64 / steps as f64;
+                let q: Vec<f64> = w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * t).collect();
+                let tip = plan.base * kin.fk_tip(&q);
+                // The lid's angle whose tip position is nearest: the angle about the axis.
+                let perp = |v: Vector3<f64>| v - a * a.dot(&v);
+                let (g, r) = (perp(grasp.translation.vector - origin.coords), perp(tip.translation.vector - origin.coords));
+                let phi = g.cross(&r).dot(&a).atan2(g.dot(&r)).clamp(0.0, obj.range);
+                let turn = UnitQuaternion::from_axis_angle(&unit_a, phi);
+                let expected = origin + turn * (grasp.translation.vector - origin.coords);
+                let off = (tip.translation.vector - expected.coords).norm();
+                let rot = tip.rotation.angle_to(&(turn * grasp.rotation));
+                assert!(off < 0.01 && rot < 0.01 + 1e-6, "candidate {i}: {off} m, {rot} rad at {phi} rad");
+                let lid_points: Vec<_> = plate.iter().map(|p| origin + turn * (p - origin)).collect();
+                let lid = parry3d::shape::ConvexPolyhedron::from_convex_hull(
+                    &lid_points.iter().map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32)).collect::<Vec<_>>(),
+                )
+                .unwrap();
+                let poses = kin.fk_all(&q);
+                for (fi, shapes) in exact.frames.iter().enumerate() {
+                    for (o, shape) in shapes {
+                        let p = mpao::collide::parry_pose(&(plan.base * poses[fi] * o));
+                        let id = parry3d::math::Pose::IDENTITY;
+                        let hit = parry3d::query::intersection_test(&id, &stat.collision, &p, shape.as_ref()).unwrap();
+                        assert!(!hit.intersecting, "candidate {i}: frame {fi} touches the scene");
+                        if !rh.robot.gripper[fi] {
+                            let hit = parry3d::query::intersection_test(&id, &lid, &p, shape.as_ref()).unwrap();
+                            assert!(!hit.intersecting, "candidate {i}: frame {fi} touches the lid at {phi} rad");
+                        }
+                    }
+                }
+            }
+        }
+        checked += 1;
+    }
+    assert!(checked >= 3, "{checked} feasible candidates for {}", obj.id);
+}

@@ -311,13 +311,14 @@ fn decoder_presets_label_as_the_library_options_say() {
     let (scene, _) = mpao::io::scene_mesh::load_scene(&root.join(&sc.mesh), mpao::io::scene_mesh::Up::Z).unwrap();
     let obj = mpao::io::object::load_object(&root.join(o)).unwrap();
     let stat = scene.without_part(&obj).unwrap();
-    let grid = mpao::candidates::GridSpec::default();
     let arms = mpao::candidates::ArmConfigs::embedded().configs;
     let (mesh, object) = (root.join(&sc.mesh), root.join(o));
     let mut solved = Vec::new();
-    for (flags, opts, collision) in [
-        (vec!["--decoder", "paper"], CheckOptions::paper(), CollisionGeometry::Capsules),
-        (vec![], CheckOptions::dense(), CollisionGeometry::Meshes),
+    // mpao 0.x's grid had no separate first row for toilet lids.
+    let paper_grid = mpao::candidates::GridSpec { lid_offset: None, ..Default::default() };
+    for (flags, opts, collision, grid) in [
+        (vec!["--decoder", "paper"], CheckOptions::paper(), CollisionGeometry::Capsules, paper_grid),
+        (vec![], CheckOptions::dense(), CollisionGeometry::Meshes, mpao::candidates::GridSpec::default()),
     ] {
         let out = dir.path().join("x.labels.parquet");
         let mut args = vec!["label", "--scene", s(&mesh), "--object", s(&object), "--out", s(&out)];
@@ -342,4 +343,35 @@ fn decoder_presets_label_as_the_library_options_say() {
         solved.push(lib.successes);
     }
     assert!(solved[1] > solved[0], "dense {} vs paper {} successes", solved[1], solved[0]);
+}
+
+#[test]
+fn toilet_lids_stand_closer_by_default_and_as_in_mpao_0x_with_the_paper_decoder() {
+    // The default grid's first row lies 0.2 m in front of a lid's front edge (its opened tip is
+    // out of reach from 0.3 m); `--decoder paper` keeps mpao 0.x's 0.3 m, and a drawer's grid
+    // is the same with either.
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let (m, _) = mpao::io::dataset::load_manifest(&root).unwrap();
+    let find = |kind: &str| {
+        m.scenes.iter().find_map(|sc| sc.objects.iter().find(|o| o.contains(kind)).map(|o| (root.join(&sc.mesh), root.join(o))))
+    };
+    for (kind, want) in [("toilet_lid", [0.2, 0.3]), ("drawer", [0.3, 0.3])] {
+        let (mesh, object) = find(kind).unwrap();
+        let obj = mpao::io::object::load_object(&object).unwrap();
+        let (h, _) = mpao::candidates::GridSpec::directions(&obj);
+        let face = obj.face[0].coords;
+        for (flags, want) in [(vec![], want[0]), (vec!["--decoder", "paper"], want[1])] {
+            let out = dir.path().join("x.labels.json");
+            let mut args = vec!["label", "--scene", s(&mesh), "--object", s(&object), "--out", s(&out)];
+            args.extend(flags.iter());
+            let r = mpao(&args);
+            assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+            let l = mpao::io::labels::read_labels(&out).unwrap();
+            // Row 0's distance from the face plane along the approach direction, from the file.
+            let c = l.candidates.iter().find(|c| c.index.row == 0).unwrap();
+            let d = (nalgebra::Vector3::new(c.base[0], c.base[1], 0.0) - nalgebra::Vector3::new(face.x, face.y, 0.0)).dot(&h);
+            assert!((d - want).abs() < 1e-9, "{kind} {flags:?}: row 0 at {d} m");
+        }
+    }
 }

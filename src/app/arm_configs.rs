@@ -24,6 +24,8 @@ pub struct Config {
     /// The decoder whose successes rank the configurations, and its name for the provenance.
     pub opts: CheckOptions,
     pub collision: CollisionGeometry,
+    /// A toilet lid's first grid row (the decoder's).
+    pub lid_grid_offset: Option<f64>,
     pub decoder: String,
     pub out: PathBuf,
 }
@@ -38,7 +40,7 @@ pub fn run(c: &Config) -> Result<i32> {
         up: c.up,
         arms: Vec::new(),
         opts: c.opts.clone(),
-        grid: Default::default(),
+        grid: mpao::candidates::GridSpec { lid_offset: c.lid_grid_offset, ..Default::default() },
         collision: c.collision,
         robot,
         obstacles: super::ObstacleSource::Full,

@@ -702,12 +702,15 @@ fn toilet(ctx: &mut Ctx, run: &Run, x: f64) {
     let lid_d = ctx.rng.random_range(0.42..0.48);
     let gap = 0.05; // hinge axis in front of the tank
     let (lid_t, seat_top) = (0.02, ctx.rng.random_range(0.39..0.43));
+    // The lid overhangs the seat ring at the front, the lip one lifts it by; a pinch at the tip
+    // needs it: Franka's finger pads reach 1.9 cm under the lid's edge (TCP 1 cm in).
+    let overhang = 0.025;
     run.cuboid(ctx.b, [x - 0.2, 0.0, 0.42], [x + 0.2, tank_d, 0.8], CERAMIC);
     run.cuboid(ctx.b, [x - 0.13, tank_d, 0.0], [x + 0.13, tank_d + lid_d - 0.05, seat_top - 0.05], CERAMIC);
     run.cuboid(
         ctx.b,
         [x - lid_w / 2.0, tank_d + 0.02, seat_top - 0.05],
-        [x + lid_w / 2.0, tank_d + gap + lid_d, seat_top - 0.002],
+        [x + lid_w / 2.0, tank_d + gap + lid_d - overhang, seat_top - 0.002],
         CERAMIC,
     );
     // The lid: face = its top, c0 c1 at the front (away from the wall), normal up.
