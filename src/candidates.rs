@@ -16,7 +16,7 @@ use crate::object::{ArticulatedObject, ArticulationType};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct GridSpec {
     pub rows: usize,
     pub cols: usize,
@@ -31,6 +31,24 @@ pub struct GridSpec {
     pub heights: Vec<f64>,
     /// Extra yaw added to "facing the object" (rad).
     pub yaw_offset: f64,
+}
+
+/// Equal when they place the same bases: a lid offset of None is `offset` (files of mpao 0.x
+/// match `--lid-grid-offset` equal to their `--grid-offset`).
+///
+/// ```
+/// use mpao::candidates::GridSpec;
+/// let old = GridSpec { lid_offset: None, ..GridSpec::default() };
+/// assert_eq!(old, GridSpec { lid_offset: Some(0.3), ..GridSpec::default() });
+/// assert_ne!(old, GridSpec::default()); // lids 0.2 m from the front
+/// assert_ne!(old, GridSpec { offset: 0.2, ..old.clone() });
+/// ```
+impl PartialEq for GridSpec {
+    fn eq(&self, o: &Self) -> bool {
+        (self.rows, self.cols, self.spacing, self.offset, &self.heights, self.yaw_offset)
+            == (o.rows, o.cols, o.spacing, o.offset, &o.heights, o.yaw_offset)
+            && self.lid_offset.unwrap_or(self.offset) == o.lid_offset.unwrap_or(o.offset)
+    }
 }
 
 /// Distance of a toilet lid's first row from its front edge (m), by default. A lid's tip moves
