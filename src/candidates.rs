@@ -4,8 +4,9 @@
 //! Grid: `rows` × `cols` points, `spacing` apart. Rows run away from the face along the
 //! horizontal approach direction h (the face normal made horizontal; for a toilet lid, the
 //! direction from its hinge to its front edge): row r lies `offset + r · spacing` in front of
-//! the face plane (default 0.3 + 0.1 r m; toilet lids 0.2 + 0.1 r m, see [`LID_OFFSET`]). Columns run sideways, centred on the handle: column c lies
-//! `(c − (cols − 1)/2) · spacing` to the right of it (seen from the robot). Bases stand on the
+//! the face plane (default 0.3 + 0.1 r m; toilet lids 0.2 + 0.1 r m, see [`LID_OFFSET`]).
+//! Columns run sideways, centred on the handle: column c lies `(c − (cols − 1)/2) · spacing`
+//! to the right of it (seen from the robot). Bases stand on the
 //! floor (z = 0) and face the object (base x axis along −h).
 //!
 //! Index ↔ (height, arm, row, col): `index = ((height · arms + arm) · rows + row) · cols + col`;

@@ -619,11 +619,12 @@ fn successful_lid_plans_pass_an_independent_recheck() {
     let obj = mpao::io::object::load_object(&root.join(o)).unwrap();
     let stat = scene.without_part(&obj).unwrap();
     let (arms, grid) = (arms(), GridSpec::default());
-    let robots = robots_for_heights(&RobotSource { collision: CollisionGeometry::Meshes, ..Default::default() }, &grid.heights)
-        .unwrap();
+    let robots =
+        robots_for_heights(&RobotSource { collision: CollisionGeometry::Meshes, ..Default::default() }, &grid.heights)
+            .unwrap();
     let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::dense()).unwrap();
     let out = label_all(&c);
-    let axis = obj.axis.clone().unwrap();
+    let axis = obj.axis.unwrap();
     let (origin, mut a) = (axis.origin, axis.direction.into_inner());
     let grasp = Articulation::new(&obj).grasp;
     // Opening lifts the tip: pick the axis sign that raises it.
@@ -641,16 +642,16 @@ fn successful_lid_plans_pass_an_independent_recheck() {
         let rh = &robots[plan.candidate.height];
         let (kin, exact) = (&rh.robot.kin, rh.exact.as_ref().expect("the mesh model's exact shapes"));
         for w in plan.target_q.windows(2) {
-            let steps = (w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / 0.01)
-                .ceil()
-                .max(1.0) as usize;
+            let steps = (w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / 0.01).ceil().max(1.0)
+                as usize;
             for k in 0..=steps {
                 let t = k as f64 / steps as f64;
                 let q: Vec<f64> = w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * t).collect();
                 let tip = plan.base * kin.fk_tip(&q);
                 // The lid's angle whose tip position is nearest: the angle about the axis.
                 let perp = |v: Vector3<f64>| v - a * a.dot(&v);
-                let (g, r) = (perp(grasp.translation.vector - origin.coords), perp(tip.translation.vector - origin.coords));
+                let (g, r) =
+                    (perp(grasp.translation.vector - origin.coords), perp(tip.translation.vector - origin.coords));
                 let phi = g.cross(&r).dot(&a).atan2(g.dot(&r)).clamp(0.0, obj.range);
                 let turn = UnitQuaternion::from_axis_angle(&unit_a, phi);
                 let expected = origin + turn * (grasp.translation.vector - origin.coords);
@@ -659,7 +660,10 @@ fn successful_lid_plans_pass_an_independent_recheck() {
                 assert!(off < 0.01 && rot < 0.01 + 1e-6, "candidate {i}: {off} m, {rot} rad at {phi} rad");
                 let lid_points: Vec<_> = plate.iter().map(|p| origin + turn * (p - origin)).collect();
                 let lid = parry3d::shape::ConvexPolyhedron::from_convex_hull(
-                    &lid_points.iter().map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32)).collect::<Vec<_>>(),
+                    &lid_points
+                        .iter()
+                        .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
+                        .collect::<Vec<_>>(),
                 )
                 .unwrap();
                 let poses = kin.fk_all(&q);

@@ -294,6 +294,9 @@ fn the_grid_is_configurable() {
     assert_eq!((last["height"].as_u64(), last["row"].as_u64(), last["col"].as_u64()), (Some(1), Some(2), Some(3)));
     let o = mpao(&["label", "--scene", s(&scene), "--object", s(&obj), "--out", s(&out), "--heights", "7"]);
     assert_eq!(o.status.code(), Some(1));
+    let o = mpao(&["label", "--scene", s(&scene), "--object", s(&obj), "--out", s(&out), "--lid-grid-offset", "nan"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--lid-grid-offset"));
 }
 
 #[test]
@@ -354,7 +357,9 @@ fn toilet_lids_stand_closer_by_default_and_as_in_mpao_0x_with_the_paper_decoder(
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
     let (m, _) = mpao::io::dataset::load_manifest(&root).unwrap();
     let find = |kind: &str| {
-        m.scenes.iter().find_map(|sc| sc.objects.iter().find(|o| o.contains(kind)).map(|o| (root.join(&sc.mesh), root.join(o))))
+        m.scenes
+            .iter()
+            .find_map(|sc| sc.objects.iter().find(|o| o.contains(kind)).map(|o| (root.join(&sc.mesh), root.join(o))))
     };
     for (kind, want) in [("toilet_lid", [0.2, 0.3]), ("drawer", [0.3, 0.3])] {
         let (mesh, object) = find(kind).unwrap();
@@ -370,7 +375,8 @@ fn toilet_lids_stand_closer_by_default_and_as_in_mpao_0x_with_the_paper_decoder(
             let l = mpao::io::labels::read_labels(&out).unwrap();
             // Row 0's distance from the face plane along the approach direction, from the file.
             let c = l.candidates.iter().find(|c| c.index.row == 0).unwrap();
-            let d = (nalgebra::Vector3::new(c.base[0], c.base[1], 0.0) - nalgebra::Vector3::new(face.x, face.y, 0.0)).dot(&h);
+            let d = (nalgebra::Vector3::new(c.base[0], c.base[1], 0.0) - nalgebra::Vector3::new(face.x, face.y, 0.0))
+                .dot(&h);
             assert!((d - want).abs() < 1e-9, "{kind} {flags:?}: row 0 at {d} m");
         }
     }
