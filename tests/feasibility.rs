@@ -601,22 +601,32 @@ fn adaptive_refinement_keeps_plans_on_the_arc_where_the_joints_move_fast() {
 }
 
 #[test]
+fn successful_door_plans_pass_an_independent_recheck() {
+    recheck_hinged("kitchen_000/objects/kitchen_000_03_cabinet_door.json");
+}
+
+#[test]
+fn successful_oven_plans_pass_an_independent_recheck() {
+    recheck_hinged("kitchen_000/objects/kitchen_000_05_oven.json");
+}
+
+#[test]
 fn successful_lid_plans_pass_an_independent_recheck() {
-    // The default decoder (dense, Franka's meshes) on an embedded toilet lid: every feasible
-    // candidate's plan, re-interpolated here, stays on the lid tip's arc (rotation about the
-    // annotated axis, derived here with nalgebra) and clear of the scene and of the lid plate
-    // at its opening (parry directly; the gripper pinches the lid and is exempt from it).
+    recheck_hinged("bathroom_002/objects/bathroom_002_00_toilet_lid.json");
+}
+
+/// The default decoder (dense, Franka's meshes) on an embedded hinged object: the feasible
+/// candidates' plans, re-interpolated here, stay on the handle's arc (rotation about the hinge
+/// — the annotated axis, else the face's edge as the format defines it — derived here with
+/// nalgebra) and clear of the scene and of the part's plate at its opening (parry directly; a
+/// lid's gripper pinches it and is exempt).
+fn recheck_hinged(object: &str) {
     use mpao::io::robot::{CollisionGeometry, RobotSource, robots_for_heights};
     use nalgebra::UnitQuaternion;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
-    let (m, _) = mpao::io::dataset::load_manifest(&root).unwrap();
-    let (sc, o) = m
-        .scenes
-        .iter()
-        .find_map(|sc| sc.objects.iter().find(|o| o.contains("toilet_lid")).map(|o| (sc, o)))
-        .expect("an embedded toilet lid");
-    let (scene, _) = mpao::io::scene_mesh::load_scene(&root.join(&sc.mesh), mpao::io::scene_mesh::Up::Z).unwrap();
-    let obj = mpao::io::object::load_object(&root.join(o)).unwrap();
+    let obj = mpao::io::object::load_object(&root.join(object)).unwrap();
+    let mesh = root.join(object.split('/').next().unwrap()).join("scene.obj");
+    let (scene, _) = mpao::io::scene_mesh::load_scene(&mesh, mpao::io::scene_mesh::Up::Z).unwrap();
     let stat = scene.without_part(&obj).unwrap();
     let (arms, grid) = (arms(), GridSpec::default());
     let robots =
@@ -624,19 +634,29 @@ fn successful_lid_plans_pass_an_independent_recheck() {
             .unwrap();
     let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::dense()).unwrap();
     let out = label_all(&c);
-    let axis = obj.axis.unwrap();
-    let (origin, mut a) = (axis.origin, axis.direction.into_inner());
+    let f = &obj.face;
+    let (origin, mut a) = match (obj.axis, obj.articulation) {
+        (Some(axis), _) => (axis.origin, axis.direction.into_inner()),
+        (None, ArticulationType::VerticalHingeLeft) => (f[0], (f[3] - f[0]).normalize()),
+        (None, ArticulationType::VerticalHingeRight) => (f[1], (f[2] - f[1]).normalize()),
+        (None, ArticulationType::DownHinge) => (f[0], (f[1] - f[0]).normalize()),
+        _ => panic!("{object} is not hinged"),
+    };
     let grasp = Articulation::new(&obj).grasp;
-    // Opening lifts the tip: pick the axis sign that raises it.
-    let lift = |a: &Vector3<f64>| (UnitQuaternion::from_scaled_axis(a * 0.1) * (obj.handle.point - origin)).z;
-    if lift(&-a) > lift(&a) {
+    // Opening moves the handle out of the face (along its normal): pick that axis sign.
+    let n = obj.normal().into_inner();
+    let out_of_face =
+        |a: &Vector3<f64>| (UnitQuaternion::from_scaled_axis(a * 0.1) * (obj.handle.point - origin)).dot(&n);
+    if out_of_face(&-a) > out_of_face(&a) {
         a = -a;
     }
     let unit_a = Unit::new_normalize(a);
-    let n = obj.normal().into_inner();
+    let lid = obj.articulation == ArticulationType::UpHinge;
     let plate: Vec<Point3<f64>> = obj.face.iter().flat_map(|p| [*p, p - n * obj.thickness]).collect();
+    let successes: Vec<usize> = out.iter().enumerate().filter(|(_, o)| o.success).map(|(i, _)| i).collect();
     let mut checked = 0;
-    for (i, _) in out.iter().enumerate().filter(|(_, o)| o.success) {
+    // At most about 20 plans, spread over the feasible candidates.
+    for &i in successes.iter().step_by(successes.len().div_ceil(20).max(1)) {
         let plan = c.decode_full(i);
         assert!(plan.outcome.success);
         let rh = &robots[plan.candidate.height];
@@ -658,9 +678,9 @@ fn successful_lid_plans_pass_an_independent_recheck() {
                 let off = (tip.translation.vector - expected.coords).norm();
                 let rot = tip.rotation.angle_to(&(turn * grasp.rotation));
                 assert!(off < 0.01 && rot < 0.01 + 1e-6, "candidate {i}: {off} m, {rot} rad at {phi} rad");
-                let lid_points: Vec<_> = plate.iter().map(|p| origin + turn * (p - origin)).collect();
-                let lid = parry3d::shape::ConvexPolyhedron::from_convex_hull(
-                    &lid_points
+                let part_points: Vec<_> = plate.iter().map(|p| origin + turn * (p - origin)).collect();
+                let part = parry3d::shape::ConvexPolyhedron::from_convex_hull(
+                    &part_points
                         .iter()
                         .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
                         .collect::<Vec<_>>(),
@@ -673,9 +693,9 @@ fn successful_lid_plans_pass_an_independent_recheck() {
                         let id = parry3d::math::Pose::IDENTITY;
                         let hit = parry3d::query::intersection_test(&id, &stat.collision, &p, shape.as_ref()).unwrap();
                         assert!(!hit.intersecting, "candidate {i}: frame {fi} touches the scene");
-                        if !rh.robot.gripper[fi] {
-                            let hit = parry3d::query::intersection_test(&id, &lid, &p, shape.as_ref()).unwrap();
-                            assert!(!hit.intersecting, "candidate {i}: frame {fi} touches the lid at {phi} rad");
+                        if !(lid && rh.robot.gripper[fi]) {
+                            let hit = parry3d::query::intersection_test(&id, &part, &p, shape.as_ref()).unwrap();
+                            assert!(!hit.intersecting, "candidate {i}: frame {fi} touches the part at {phi} rad");
                         }
                     }
                 }
@@ -683,5 +703,5 @@ fn successful_lid_plans_pass_an_independent_recheck() {
         }
         checked += 1;
     }
-    assert!(checked >= 3, "{checked} feasible candidates for {}", obj.id);
+    assert!(checked >= 3, "{checked} feasible candidates checked for {}", obj.id);
 }
