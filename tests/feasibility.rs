@@ -94,6 +94,21 @@ fn successful_refined_plans_pass_an_independent_recheck() {
     recheck_successes(2, 3);
 }
 
+/// Every state of the joint-linear interpolation between consecutive solved targets, at most
+/// 0.01 rad per joint step (written here, not the checker's).
+fn interpolated(targets: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let mut states = Vec::new();
+    for w in targets.windows(2) {
+        let n =
+            (w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / 0.01).ceil().max(1.0) as usize;
+        for k in 0..=n {
+            let t = k as f64 / n as f64;
+            states.push(w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * t).collect());
+        }
+    }
+    states
+}
+
 fn recheck_successes(substeps: usize, refine: usize) {
     // Re-interpolate the returned joints of every solved target, recompute FK and the distance
     // to the drawer's straight path with code written here, and recheck collisions with parry
@@ -124,36 +139,30 @@ fn recheck_successes(substeps: usize, refine: usize) {
         assert_eq!(plan.target_s.len(), plan.target_q.len());
         assert!(plan.target_s.windows(2).all(|w| w[0] < w[1]) && plan.target_s[0] == 0.0);
         assert_eq!(*plan.target_s.last().unwrap(), 1.0);
-        for w in plan.target_q.windows(2) {
-            let n = (w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / 0.01).ceil().max(1.0)
-                as usize;
-            for k in 0..=n {
-                let t = k as f64 / n as f64;
-                let q: Vec<f64> = w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * t).collect();
-                let tip = plan.base * kin.fk_tip(&q);
-                let d = tip.translation.vector - start;
-                let along = d.dot(&dir).clamp(0.0, obj.range);
-                let off = (d - dir * along).norm();
-                let rot = tip.rotation.angle_to(&grasp.rotation);
-                assert!(off < 0.01 && rot < 0.01 + 1e-6, "candidate {i}: {off} m, {rot} rad");
-                // Collisions: every link shape against the scene, with parry directly.
-                let poses = kin.fk_all(&q);
-                for (fi, shapes) in rh.shapes.frames.iter().enumerate() {
-                    for (origin, shape) in shapes {
-                        let p = mpao::collide::parry_pose(&(plan.base * poses[fi] * origin));
-                        let hit = parry3d::query::intersection_test(
-                            &parry3d::math::Pose::IDENTITY,
-                            &scene.collision,
-                            &p,
-                            shape.as_ref(),
-                        )
-                        .unwrap()
-                        .intersecting;
-                        assert!(!hit, "candidate {i}: link {fi} touches the scene");
-                    }
+        for q in interpolated(&plan.target_q) {
+            let tip = plan.base * kin.fk_tip(&q);
+            let d = tip.translation.vector - start;
+            let along = d.dot(&dir).clamp(0.0, obj.range);
+            let off = (d - dir * along).norm();
+            let rot = tip.rotation.angle_to(&grasp.rotation);
+            assert!(off < 0.01 && rot < 0.01 + 1e-6, "candidate {i}: {off} m, {rot} rad");
+            // Collisions: every link shape against the scene, with parry directly.
+            let poses = kin.fk_all(&q);
+            for (fi, shapes) in rh.shapes.frames.iter().enumerate() {
+                for (origin, shape) in shapes {
+                    let p = mpao::collide::parry_pose(&(plan.base * poses[fi] * origin));
+                    let hit = parry3d::query::intersection_test(
+                        &parry3d::math::Pose::IDENTITY,
+                        &scene.collision,
+                        &p,
+                        shape.as_ref(),
+                    )
+                    .unwrap()
+                    .intersecting;
+                    assert!(!hit, "candidate {i}: link {fi} touches the scene");
                 }
-                states += 1;
             }
+            states += 1;
         }
         assert!(states >= o.states);
         checked += 1;
@@ -661,42 +670,35 @@ fn recheck_hinged(object: &str) {
         assert!(plan.outcome.success);
         let rh = &robots[plan.candidate.height];
         let (kin, exact) = (&rh.robot.kin, rh.exact.as_ref().expect("the mesh model's exact shapes"));
-        for w in plan.target_q.windows(2) {
-            let steps = (w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / 0.01).ceil().max(1.0)
-                as usize;
-            for k in 0..=steps {
-                let t = k as f64 / steps as f64;
-                let q: Vec<f64> = w[0].iter().zip(&w[1]).map(|(a, b)| a + (b - a) * t).collect();
-                let tip = plan.base * kin.fk_tip(&q);
-                // The lid's angle whose tip position is nearest: the angle about the axis.
-                let perp = |v: Vector3<f64>| v - a * a.dot(&v);
-                let (g, r) =
-                    (perp(grasp.translation.vector - origin.coords), perp(tip.translation.vector - origin.coords));
-                let phi = g.cross(&r).dot(&a).atan2(g.dot(&r)).clamp(0.0, obj.range);
-                let turn = UnitQuaternion::from_axis_angle(&unit_a, phi);
-                let expected = origin + turn * (grasp.translation.vector - origin.coords);
-                let off = (tip.translation.vector - expected.coords).norm();
-                let rot = tip.rotation.angle_to(&(turn * grasp.rotation));
-                assert!(off < 0.01 && rot < 0.01 + 1e-6, "candidate {i}: {off} m, {rot} rad at {phi} rad");
-                let part_points: Vec<_> = plate.iter().map(|p| origin + turn * (p - origin)).collect();
-                let part = parry3d::shape::ConvexPolyhedron::from_convex_hull(
-                    &part_points
-                        .iter()
-                        .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
-                        .collect::<Vec<_>>(),
-                )
-                .unwrap();
-                let poses = kin.fk_all(&q);
-                for (fi, shapes) in exact.frames.iter().enumerate() {
-                    for (o, shape) in shapes {
-                        let p = mpao::collide::parry_pose(&(plan.base * poses[fi] * o));
-                        let id = parry3d::math::Pose::IDENTITY;
-                        let hit = parry3d::query::intersection_test(&id, &stat.collision, &p, shape.as_ref()).unwrap();
-                        assert!(!hit.intersecting, "candidate {i}: frame {fi} touches the scene");
-                        if !(lid && rh.robot.gripper[fi]) {
-                            let hit = parry3d::query::intersection_test(&id, &part, &p, shape.as_ref()).unwrap();
-                            assert!(!hit.intersecting, "candidate {i}: frame {fi} touches the part at {phi} rad");
-                        }
+        for q in interpolated(&plan.target_q) {
+            let tip = plan.base * kin.fk_tip(&q);
+            // The part's angle whose handle position is nearest: the angle about the axis.
+            let perp = |v: Vector3<f64>| v - a * a.dot(&v);
+            let (g, r) = (perp(grasp.translation.vector - origin.coords), perp(tip.translation.vector - origin.coords));
+            let phi = g.cross(&r).dot(&a).atan2(g.dot(&r)).clamp(0.0, obj.range);
+            let turn = UnitQuaternion::from_axis_angle(&unit_a, phi);
+            let expected = origin + turn * (grasp.translation.vector - origin.coords);
+            let off = (tip.translation.vector - expected.coords).norm();
+            let rot = tip.rotation.angle_to(&(turn * grasp.rotation));
+            assert!(off < 0.01 && rot < 0.01 + 1e-6, "candidate {i}: {off} m, {rot} rad at {phi} rad");
+            let part_points: Vec<_> = plate.iter().map(|p| origin + turn * (p - origin)).collect();
+            let part = parry3d::shape::ConvexPolyhedron::from_convex_hull(
+                &part_points
+                    .iter()
+                    .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
+                    .collect::<Vec<_>>(),
+            )
+            .unwrap();
+            let poses = kin.fk_all(&q);
+            for (fi, shapes) in exact.frames.iter().enumerate() {
+                for (o, shape) in shapes {
+                    let p = mpao::collide::parry_pose(&(plan.base * poses[fi] * o));
+                    let id = parry3d::math::Pose::IDENTITY;
+                    let hit = parry3d::query::intersection_test(&id, &stat.collision, &p, shape.as_ref()).unwrap();
+                    assert!(!hit.intersecting, "candidate {i}: frame {fi} touches the scene");
+                    if !(lid && rh.robot.gripper[fi]) {
+                        let hit = parry3d::query::intersection_test(&id, &part, &p, shape.as_ref()).unwrap();
+                        assert!(!hit.intersecting, "candidate {i}: frame {fi} touches the part at {phi} rad");
                     }
                 }
             }
