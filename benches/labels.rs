@@ -32,9 +32,11 @@ fn main() {
     let arms = ArmConfigs::embedded().configs;
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
     let (m, root) = load_manifest(&root).unwrap();
-    for (name, opts, collision) in [
-        ("dense (default)", CheckOptions::dense(), CollisionGeometry::Meshes),
-        ("paper", CheckOptions::paper(), CollisionGeometry::Capsules),
+    // `--decoder paper` keeps mpao 0.x's grid for toilet lids too.
+    let paper_grid = GridSpec { lid_offset: None, ..grid.clone() };
+    for (name, opts, collision, grid) in [
+        ("dense (default)", CheckOptions::dense(), CollisionGeometry::Meshes, &grid),
+        ("paper", CheckOptions::paper(), CollisionGeometry::Capsules, &paper_grid),
     ] {
         let robots = robots_with(collision);
         let mut times: BTreeMap<&'static str, Vec<f64>> = BTreeMap::new();
@@ -45,7 +47,7 @@ fn main() {
                 let obj = load_object(&root.join(o)).unwrap();
                 let t0 = Instant::now();
                 let stat = scene.without_part(&obj).unwrap();
-                let c = Checker::new(&obj, &stat, &robots, &arms, &grid, opts.clone()).unwrap();
+                let c = Checker::new(&obj, &stat, &robots, &arms, grid, opts.clone()).unwrap();
                 let out = label_all(&c);
                 times.entry(obj.articulation.family()).or_default().push(t0.elapsed().as_secs_f64());
                 *solved.entry(obj.articulation.family()).or_default() += usize::from(out.iter().any(|o| o.success));
