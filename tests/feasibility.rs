@@ -150,15 +150,8 @@ fn recheck_successes(substeps: usize, refine: usize) {
             let poses = kin.fk_all(&q);
             for (fi, shapes) in rh.shapes.frames.iter().enumerate() {
                 for (origin, shape) in shapes {
-                    let p = mpao::collide::parry_pose(&(plan.base * poses[fi] * origin));
-                    let hit = parry3d::query::intersection_test(
-                        &parry3d::math::Pose::IDENTITY,
-                        &scene.collision,
-                        &p,
-                        shape.as_ref(),
-                    )
-                    .unwrap()
-                    .intersecting;
+                    let p = plan.base * poses[fi] * origin;
+                    let hit = touching(&mpao::math::Pose::identity(), &scene.collision, &p, shape.as_ref());
                     assert!(!hit, "candidate {i}: link {fi} touches the scene");
                 }
             }
@@ -661,7 +654,15 @@ fn recheck_hinged(object: &str) {
     }
     let unit_a = Unit::new_normalize(a);
     let lid = obj.articulation == ArticulationType::UpHinge;
-    let plate: Vec<Point3<f64>> = obj.face.iter().flat_map(|p| [*p, p - n * obj.thickness]).collect();
+    // The closed part's plate (face and thickness behind it), moved by each state's opening.
+    let plate: Vec<_> = obj
+        .face
+        .iter()
+        .flat_map(|p| [*p, p - n * obj.thickness])
+        .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
+        .collect();
+    let plate = parry3d::shape::ConvexPolyhedron::from_convex_hull(&plate).unwrap();
+    let perp = |v: Vector3<f64>| v - a * a.dot(&v);
     let successes: Vec<usize> = out.iter().enumerate().filter(|(_, o)| o.success).map(|(i, _)| i).collect();
     let mut checked = 0;
     // At most about 20 plans, spread over the feasible candidates.
@@ -673,7 +674,6 @@ fn recheck_hinged(object: &str) {
         for q in interpolated(&plan.target_q) {
             let tip = plan.base * kin.fk_tip(&q);
             // The part's angle whose handle position is nearest: the angle about the axis.
-            let perp = |v: Vector3<f64>| v - a * a.dot(&v);
             let (g, r) = (perp(grasp.translation.vector - origin.coords), perp(tip.translation.vector - origin.coords));
             let phi = g.cross(&r).dot(&a).atan2(g.dot(&r)).clamp(0.0, obj.range);
             let turn = UnitQuaternion::from_axis_angle(&unit_a, phi);
@@ -681,24 +681,19 @@ fn recheck_hinged(object: &str) {
             let off = (tip.translation.vector - expected.coords).norm();
             let rot = tip.rotation.angle_to(&(turn * grasp.rotation));
             assert!(off < 0.01 && rot < 0.01 + 1e-6, "candidate {i}: {off} m, {rot} rad at {phi} rad");
-            let part_points: Vec<_> = plate.iter().map(|p| origin + turn * (p - origin)).collect();
-            let part = parry3d::shape::ConvexPolyhedron::from_convex_hull(
-                &part_points
-                    .iter()
-                    .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
-                    .collect::<Vec<_>>(),
-            )
-            .unwrap();
+            let opened = mpao::math::Pose::from_parts((origin.coords - turn * origin.coords).into(), turn);
             let poses = kin.fk_all(&q);
             for (fi, shapes) in exact.frames.iter().enumerate() {
                 for (o, shape) in shapes {
-                    let p = mpao::collide::parry_pose(&(plan.base * poses[fi] * o));
-                    let id = parry3d::math::Pose::IDENTITY;
-                    let hit = parry3d::query::intersection_test(&id, &stat.collision, &p, shape.as_ref()).unwrap();
-                    assert!(!hit.intersecting, "candidate {i}: frame {fi} touches the scene");
+                    let p = plan.base * poses[fi] * o;
+                    let id = mpao::math::Pose::identity();
+                    assert!(
+                        !touching(&id, &stat.collision, &p, shape.as_ref()),
+                        "candidate {i}: frame {fi} touches the scene"
+                    );
                     if !(lid && rh.robot.gripper[fi]) {
-                        let hit = parry3d::query::intersection_test(&id, &part, &p, shape.as_ref()).unwrap();
-                        assert!(!hit.intersecting, "candidate {i}: frame {fi} touches the part at {phi} rad");
+                        let hit = touching(&opened, &plate, &p, shape.as_ref());
+                        assert!(!hit, "candidate {i}: frame {fi} touches the part at {phi} rad");
                     }
                 }
             }
