@@ -39,8 +39,8 @@ fn main() {
         ("paper", CheckOptions::paper(), CollisionGeometry::Capsules, &paper_grid),
     ] {
         let robots = robots_with(collision);
-        let mut times: BTreeMap<&'static str, Vec<f64>> = BTreeMap::new();
-        let mut solved: BTreeMap<&'static str, usize> = BTreeMap::new();
+        let mut times: BTreeMap<mpao::object::Family, Vec<f64>> = BTreeMap::new();
+        let mut solved: BTreeMap<mpao::object::Family, usize> = BTreeMap::new();
         'outer: for s in &m.scenes {
             let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
             for o in &s.objects {

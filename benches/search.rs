@@ -14,9 +14,11 @@ use mpao::io::object::load_object;
 use mpao::io::prior::read_prior;
 use mpao::io::robot::{CollisionGeometry, RobotSource, robots_for_heights};
 use mpao::io::scene_mesh::{Up, load_scene};
+use mpao::object::Family;
 use mpao::search::learned::LearnedScorer;
 use mpao::search::prior::PriorScorer;
 use mpao::search::{ScoreInput, Scorer, search};
+use mpao::split::Split;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
@@ -87,20 +89,20 @@ fn main() {
     let scorers: [(&str, &dyn Scorer); 2] = [("prior", &prior_scorer), ("onnx", &learned)];
     let (m, root) = load_manifest(&ds).unwrap();
     // Objects the prior did not learn from: validation and test splits (small run: test).
-    let splits: &[&str] = if quick { &["test"] } else { &["val", "test"] };
+    let splits: &[Split] = if quick { &[Split::Test] } else { &[Split::Val, Split::Test] };
     if !quick {
         mpao(&["label", "--dataset", d, "--split", "val", "--out", l]);
     }
     // (scorer, type) -> (seconds, tries) of the objects solved.
-    type Solved<'a> = BTreeMap<(&'a str, &'a str), (Vec<f64>, Vec<f64>)>;
+    type Solved<'a> = BTreeMap<(&'a str, Family), (Vec<f64>, Vec<f64>)>;
     let mut found: Solved = BTreeMap::new();
-    let mut unsolved: BTreeMap<(&str, &str), (usize, Vec<f64>)> = BTreeMap::new();
-    for s in m.scenes.iter().filter(|s| splits.contains(&s.split.as_str())) {
+    let mut unsolved: BTreeMap<(&str, Family), (usize, Vec<f64>)> = BTreeMap::new();
+    for s in m.scenes.iter().filter(|s| splits.contains(&s.split)) {
         let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
         for o in &s.objects {
             let obj = load_object(&root.join(o)).unwrap();
             let fam = obj.articulation.family();
-            if !matches!(fam, "prismatic" | "vertical_hinge") {
+            if !matches!(fam, Family::Prismatic | Family::VerticalHinge) {
                 continue;
             }
             let stem = Path::new(o).file_stem().unwrap().to_str().unwrap();

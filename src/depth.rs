@@ -104,6 +104,89 @@ pub fn workspace(grid: &GridSpec, obj: &ArticulatedObject) -> (Point3<f64>, Poin
     (Point3::new(lo.x - REACH, lo.y - REACH, -0.1), Point3::new(hi.x + REACH, hi.y + REACH, top))
 }
 
+/// What plans are checked against: the full static scene (the scene without the part), or only
+/// what depth images of the object show (the paper's test-time setting).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum ObstacleSource {
+    #[default]
+    Full,
+    Depth(DepthSpec),
+}
+
+impl ObstacleSource {
+    /// The command line's form: `full`, `depth` (view 0) or `depth:K+K+…` (view indices), with
+    /// the image side and voxel size of the depth obstacles.
+    pub fn from_flag(text: &str, size: u32, voxel: f64) -> Result<ObstacleSource, String> {
+        let bad = || format!("'{text}': expected full, depth or depth:K[+K...] (view indices)");
+        let views = match text.split_once(':') {
+            None if text == "full" => return Ok(ObstacleSource::Full),
+            None if text == "depth" => vec![0],
+            Some(("depth", list)) => {
+                let v: Vec<usize> =
+                    list.split('+').map(|k| k.trim().parse().map_err(|_| bad())).collect::<Result<_, _>>()?;
+                if v.is_empty() || v.iter().any(|&k| k > 1000) {
+                    return Err(bad());
+                }
+                v
+            }
+            _ => return Err(bad()),
+        };
+        if !(voxel.is_finite() && (0.002..=0.2).contains(&voxel)) {
+            return Err(format!("voxel {voxel}: expected 0.002 to 0.2 m"));
+        }
+        Ok(ObstacleSource::Depth(DepthSpec { views, size, seed: 0, voxel }))
+    }
+
+    /// The name label files record: `full`, or `depth:K+K@SIZEpx/VOXELm`.
+    pub fn name(&self) -> String {
+        match self {
+            ObstacleSource::Full => "full".into(),
+            ObstacleSource::Depth(d) => {
+                let v: Vec<String> = d.views.iter().map(|k| k.to_string()).collect();
+                format!("depth:{}@{}px/{}m", v.join("+"), d.size, d.voxel)
+            }
+        }
+    }
+
+    /// Reads back what `name` writes.
+    pub fn from_name(name: &str) -> Option<ObstacleSource> {
+        if name == "full" {
+            return Some(ObstacleSource::Full);
+        }
+        let rest = name.strip_prefix("depth:")?;
+        let (views, rest) = rest.split_once('@')?;
+        let (size, voxel) = rest.split_once("px/")?;
+        let views = views.split('+').map(|k| k.parse().ok()).collect::<Option<Vec<usize>>>()?;
+        let voxel: f64 = voxel.strip_suffix('m')?.parse().ok()?;
+        Some(ObstacleSource::Depth(DepthSpec { views, size: size.parse().ok()?, seed: 0, voxel }))
+    }
+
+    pub fn is_full(&self) -> bool {
+        *self == ObstacleSource::Full
+    }
+}
+
+impl std::fmt::Display for ObstacleSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(&self.name())
+    }
+}
+
+impl serde::Serialize for ObstacleSource {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(&self.name())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for ObstacleSource {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        ObstacleSource::from_name(&s).ok_or_else(|| {
+            serde::de::Error::custom(format!("obstacles '{s}': expected full or depth:K[+K...]@SIZEpx/VOXELm"))
+        })
+    }
+}
+
 /// Where depth obstacles come from: views `views` of the object (`render::view_spec` with
 /// `seed`) at `size` × `size`, voxels of `voxel` m.
 #[derive(Debug, Clone, PartialEq)]

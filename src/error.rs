@@ -21,6 +21,11 @@ pub enum Error {
     /// A request that does not fit the loaded data (unknown frame, wrong joint count, ...).
     #[error("{0}")]
     Usage(String),
+
+    /// A mistake on the command line itself (a malformed or contradictory flag): exit code 2,
+    /// like the ones clap finds.
+    #[error("{0}")]
+    Flag(String),
 }
 
 impl Error {
@@ -46,6 +51,18 @@ impl Error {
 
     pub fn usage(msg: impl Into<String>) -> Self {
         Error::Usage(msg.into())
+    }
+
+    pub fn flag(msg: impl Into<String>) -> Self {
+        Error::Flag(msg.into())
+    }
+
+    /// The process exit code of this error: 2 for a command-line mistake, 1 for the rest.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::Flag(_) => 2,
+            _ => 1,
+        }
     }
 }
 

@@ -3,7 +3,9 @@
 //! deterministically, so labels do not depend on the thread count.
 
 use crate::candidates::{CandidateIndex, GridSpec};
+use crate::depth::ObstacleSource;
 use crate::feasibility::{Checker, FailureReason, Outcome, SUCCESS};
+use crate::object::{ArticulationType, Category, Family};
 use crate::robot::ik::IkWorkspace;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -36,9 +38,9 @@ pub struct LabelFile {
     pub version: u32,
     pub object: String,
     pub scene: String,
-    pub category: String,
-    pub articulation: String,
-    pub family: String,
+    pub category: Category,
+    pub articulation: ArticulationType,
+    pub family: Family,
     pub grid: GridSpec,
     pub arm_configs: Vec<Vec<f64>>,
     pub successes: usize,
@@ -46,17 +48,9 @@ pub struct LabelFile {
     pub counts: BTreeMap<String, usize>,
     pub seconds: f64,
     /// What plans were checked against (`full`, or `depth:…`); files without it are `full`.
-    #[serde(default = "full_obstacles", skip_serializing_if = "is_full")]
-    pub obstacles: String,
+    #[serde(default, skip_serializing_if = "ObstacleSource::is_full")]
+    pub obstacles: ObstacleSource,
     pub candidates: Vec<CandidateLabel>,
-}
-
-pub(crate) fn full_obstacles() -> String {
-    "full".into()
-}
-
-pub(crate) fn is_full(s: &String) -> bool {
-    s == "full"
 }
 
 impl LabelFile {
@@ -94,15 +88,15 @@ pub fn label_file(checker: &Checker, outcomes: Vec<Outcome>, seconds: f64) -> La
         version: VERSION,
         object: checker.obj.id.clone(),
         scene: checker.obj.scene.clone(),
-        category: checker.obj.category.name().into(),
-        articulation: checker.obj.articulation.name().into(),
-        family: checker.obj.articulation.family().into(),
+        category: checker.obj.category,
+        articulation: checker.obj.articulation,
+        family: checker.obj.articulation.family(),
         grid: checker.grid.clone(),
         arm_configs: checker.arms.to_vec(),
         successes: counts[SUCCESS],
         counts,
         seconds,
-        obstacles: full_obstacles(),
+        obstacles: ObstacleSource::Full,
         candidates,
     }
 }

@@ -31,7 +31,6 @@
 //! the rectangle's corners and of the handle's ends against the clicks (RMS, px).
 
 use crate::error::{Error, Result};
-use crate::io::object::default_thickness;
 use crate::object::{ArticulatedObject, ArticulationType, Axis, Category, Handle, HandleKind};
 use crate::render::Camera;
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
@@ -387,7 +386,7 @@ pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(Articulate
         ArticulationType::DownHinge => Category::Oven,
         ArticulationType::UpHinge => Category::ToiletLid,
     });
-    let thickness = default_thickness(articulation);
+    let thickness = articulation.default_thickness();
     // 7. Handle.
     let handle = if articulation == ArticulationType::UpHinge {
         let top = ends.iter().map(|e| e - n * standoff).fold(Vector3::zeros(), |s, p| s + p.coords) / 2.0;

@@ -1,10 +1,9 @@
 //! The `mpao robot` commands as a user runs them: outputs, JSON shapes and exit codes.
 
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn mpao(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().expect("run mpao")
-}
+mod common;
+use common::mpao;
 
 fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
@@ -74,14 +73,10 @@ fn ik_round_trip_and_failure_exit_code() {
 
 #[test]
 fn bad_input_gives_a_message_and_exit_code_1() {
+    // Values that do not fit the robot: 1.
     let o = mpao(&["robot", "fk", "--q", "1,2,3"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("3 values given, the chain has 7 joints"), "{}", stderr(&o));
-    let o = mpao(&["robot", "fk", "--q", "0,0,0,-1,0,1,nan"]);
-    assert_eq!(o.status.code(), Some(1));
-    let o = mpao(&["robot", "ik", "--target", "0.4,0,0.8,0,0,0,0"]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("quaternion"), "{}", stderr(&o));
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("broken.urdf");
     std::fs::write(&bad, "<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/>").unwrap();
@@ -92,8 +87,67 @@ fn bad_input_gives_a_message_and_exit_code_1() {
     let o = mpao(&["robot", "fk", "--q", "0,0,0,-1,0,1,0", "--frame", "nope"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("'nope'"));
-    let o = mpao(&["robot", "info", "--base-height", "0.01"]);
-    assert_eq!(o.status.code(), Some(1));
+}
+
+/// Every mistake on the command line itself exits 2 with one line naming the flag, whether
+/// clap or the command's own checks find it.
+#[test]
+fn command_line_mistakes_exit_2() {
+    let obj = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/dataset/kitchen_000/objects/kitchen_000_04_drawer.json");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/dataset/kitchen_000/scene.obj");
+    let decode = |extra: &[&str]| {
+        let mut a = vec!["plan", "--scene", scene, "--object", obj, "--out", "/nonexistent/p.json"];
+        if !extra.contains(&"--candidate") {
+            a.extend(["--candidate", "0"]);
+        }
+        a.extend_from_slice(extra);
+        mpao(&a)
+    };
+    let cases: Vec<(Output, &str)> = vec![
+        (mpao(&["robot", "fk", "--q", "0,0,0,-1,0,1,nan"]), "not a finite number"),
+        (mpao(&["robot", "ik", "--target", "0.4,0,0.8,0,0,0,0"]), "quaternion"),
+        (mpao(&["robot", "ik", "--target", "0.4,0,0.8"]), "7 values"),
+        (mpao(&["robot", "info", "--base-height", "0.01"]), "column height"),
+        (decode(&["--obstacles", "bogus"]), "--obstacles"),
+        (decode(&["--decoder", "bogus"]), "--decoder"),
+        (decode(&["--lid-grid-offset", "nan"]), "--lid-grid-offset"),
+        (decode(&["--grid-spacing", "0"]), "--grid-spacing"),
+        (decode(&["--heights", "0.25,x"]), "--heights"),
+        (decode(&["--heights", "0.01"]), "--heights 0.01"),
+        (decode(&["--goal-tol-m=-1"]), "--goal-tol-m"),
+        (decode(&["--candidate", "7040"]), "--candidate 7040"),
+        (decode(&["--best"]), "--best"),
+        (mpao(&["search", "--scene", scene, "--object", obj, "--scorer", "bogus"]), "unknown scorer"),
+        (mpao(&["search", "--scene", scene, "--object", obj, "--scorer", "random", "--max-tries", "0"]), "--max-tries"),
+        (mpao(&["label", "--dataset", "/x", "--split", "tset", "--out", "/y"]), "--split"),
+        (mpao(&["label", "--dataset", "/x", "--shard", "3/2", "--out", "/y"]), "--shard"),
+        (mpao(&["inspect", "--scene", scene, "--object", obj]), "-o FILE"),
+        (mpao(&["inspect", "--scene", scene, "--object", obj, "-o", "/tmp/x.rrd", "--tiles", "9,0"]), "--tiles"),
+        (
+            mpao(&[
+                "eval",
+                "--dataset",
+                "/x",
+                "--labels",
+                "/y",
+                "--out",
+                "/z",
+                "--scorer",
+                "random",
+                "--scorer",
+                "random:2",
+            ]),
+            "each scorer",
+        ),
+        (mpao(&["arm-configs", "--dataset", "/x", "--keep", "30", "--out", "/y"]), "--keep"),
+        (mpao(&["lift-eval", "--dataset", "/x", "--noise=-1"]), "--noise"),
+        (mpao(&["generate", "--out", "/x", "--scenes", "0"]), "--scenes"),
+    ];
+    for (k, (o, want)) in cases.iter().enumerate() {
+        let e = stderr(o);
+        assert_eq!(o.status.code(), Some(2), "case {k}: {e}");
+        assert!(e.contains(want) && !e.contains("panicked"), "case {k}: wanted '{want}' in: {e}");
+    }
 }
 
 #[test]
@@ -115,7 +169,7 @@ fn urdf_command_writes_the_shipped_file_and_heights_differ() {
     assert!(raised.status.success(), "{}", stderr(&raised));
     assert!((z(&raised) - z(&flat) - 0.3).abs() < 1e-12);
     let o = mpao(&["robot", "fk", "--urdf", urdf, "--base-height=-1", "--q", "0,0,0,-1,0,1,0"]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("mount height"), "{}", stderr(&o));
 }
 

@@ -10,19 +10,9 @@ use mpao::math::Pose;
 use nalgebra::{Point3, Vector3};
 use parry3d::query::PointQuery;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn mpao(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn embedded() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset")
-}
+mod common;
+use common::{embedded, mpao, s};
 
 #[test]
 fn voxels_lie_on_the_seen_surfaces_and_not_on_the_part() {
@@ -148,10 +138,10 @@ fn depth_labels_say_what_they_were_checked_against_and_compare_counts_the_differ
     let o = mpao(&a);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && err.contains("'full'") && err.contains("depth:0"), "{err}");
-    // Malformed settings are usage errors.
+    // Malformed settings are command-line mistakes.
     for bad in ["depth:", "depth:x", "voxels", "depth:0+"] {
         let o = mpao(&["label", "--scene", s(&scene), "--object", s(&object), "--out", "x.json", "--obstacles", bad]);
         let err = String::from_utf8_lossy(&o.stderr);
-        assert!(o.status.code() == Some(1) && err.contains("--obstacles"), "{bad}: {err}");
+        assert!(o.status.code() == Some(2) && err.contains("--obstacles"), "{bad}: {err}");
     }
 }

@@ -51,14 +51,14 @@ fn franka_description_loads_with_stl_collision_meshes() {
     }
     // Joint limits as published.
     let lims: Vec<_> = r.kin.joints().iter().map(|j| (j.lower, j.upper)).collect();
-    assert_eq!(lims, mpao::panda::LIMITS.to_vec());
+    assert_eq!(lims, mpao::robot::panda::LIMITS.to_vec());
 }
 
 #[test]
 fn franka_description_kinematics_equal_ours() {
     let (theirs, _) = franka();
     let (ours, _) = load_robot(&RobotSource::default()).unwrap();
-    let column = Pose::translation(0.0, 0.0, mpao::panda::DEFAULT_MOUNT_HEIGHT);
+    let column = Pose::translation(0.0, 0.0, mpao::robot::panda::DEFAULT_MOUNT_HEIGHT);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     for _ in 0..500 {
         let q = random_configuration(&ours.kin, &mut rng);
@@ -175,14 +175,14 @@ fn embedded_collision_meshes_are_frankas() {
     // The meshes of `--collision-model meshes` are franka_description's files byte for byte, and
     // the finger boxes are the ones its URDF gives.
     let dir = share_dir().join("example-robot-data/robots/panda_description/meshes/collision");
-    for (link, file, bytes) in mpao::panda::COLLISION_MESHES {
+    for (link, file, bytes) in mpao::robot::panda::COLLISION_MESHES {
         let theirs = std::fs::read(dir.join(file)).unwrap();
         assert!(theirs == *bytes, "{link}: embedded {file} differs from franka_description's");
     }
     let (theirs, _) = franka();
     let finger = &theirs.model.links[theirs.model.link_index("panda_leftfinger").unwrap()];
-    assert_eq!(finger.collisions.len(), mpao::panda::FINGER_BOXES.len());
-    for (c, (centre, roll, size)) in finger.collisions.iter().zip(mpao::panda::FINGER_BOXES) {
+    assert_eq!(finger.collisions.len(), mpao::robot::panda::FINGER_BOXES.len());
+    for (c, (centre, roll, size)) in finger.collisions.iter().zip(mpao::robot::panda::FINGER_BOXES) {
         let Shape::Cuboid { half_extents } = &c.shape else { panic!("finger collision is not a box: {c:?}") };
         assert!((half_extents * 2.0 - Vector3::from(*size)).norm() < 1e-12);
         assert!((c.origin.translation.vector - Vector3::from(*centre)).norm() < 1e-12);

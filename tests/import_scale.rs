@@ -6,11 +6,9 @@ use mpao::io::object::load_object;
 use mpao::lift::{lift_error, project_annotation};
 use serde_json::{Value, json};
 use std::path::Path;
-use std::process::Command;
 
-fn mpao(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap()
-}
+mod common;
+use common::mpao;
 
 fn poly(label: &str, kind: &str, uuid: &str, pts: &[[f64; 2]]) -> Value {
     let v: Vec<Value> = pts.iter().map(|p| json!({"x": p[0], "y": p[1]})).collect();
@@ -77,8 +75,11 @@ fn handles_go_to_the_faces_containing_them_and_bad_tasks_are_reported() {
     let o = mpao(&["import-scale", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = read(&out.join("summary.json"));
-    assert_eq!(s["tasks"], 2, "{s}");
+    // Four tasks listed, two of them unreadable (counted, not dropped).
+    assert_eq!((s["tasks"].as_u64(), s["unreadable_tasks"].as_u64()), (Some(4), Some(2)), "{s}");
     assert_eq!(s["images"], 2);
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.starts_with("4 tasks (2 unreadable; 2 images)"), "{said}");
     assert_eq!(s["faces"], 7); // big small side bare wide notch | ok
     assert_eq!(s["handles"], 6);
     assert_eq!(s["annotations_written"], 5);

@@ -1,15 +1,9 @@
 //! Dataset-scale labeling through the CLI: shards, merge, resume, bad objects, stats, plan.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn mpao(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+mod common;
+use common::{copy_dir, mpao, s};
 
 /// A copy of the embedded dataset (so tests may break files in it).
 fn dataset_copy(dir: &Path) -> PathBuf {
@@ -17,19 +11,6 @@ fn dataset_copy(dir: &Path) -> PathBuf {
     let dst = dir.join("ds");
     copy_dir(&src, &dst);
     dst
-}
-
-fn copy_dir(src: &Path, dst: &Path) {
-    std::fs::create_dir_all(dst).unwrap();
-    for e in std::fs::read_dir(src).unwrap().flatten() {
-        let p = e.path();
-        let t = dst.join(e.file_name());
-        if p.is_dir() {
-            copy_dir(&p, &t)
-        } else {
-            std::fs::copy(&p, &t).unwrap();
-        }
-    }
 }
 
 #[test]
@@ -208,7 +189,7 @@ fn a_bad_object_is_recorded_and_the_batch_goes_on() {
     let dir = tempfile::tempdir().unwrap();
     let ds = dataset_copy(dir.path());
     let (m, _) = mpao::io::dataset::load_manifest(&ds).unwrap();
-    let test_scene = m.scenes.iter().find(|x| x.split == "test").unwrap();
+    let test_scene = m.scenes.iter().find(|x| x.split == mpao::split::Split::Test).unwrap();
     let bad = ds.join(&test_scene.objects[0]);
     std::fs::write(&bad, "{ not json").unwrap();
     let out = dir.path().join("labels");
@@ -254,7 +235,7 @@ fn single_object_label_and_plan() {
     assert!(steps.len() > 10 && steps.iter().all(|st| st["collisions"].as_array().unwrap().is_empty()));
     assert_eq!(plan["base_pose"].as_array().unwrap().len(), 4);
     let o = mpao(&["plan", "--scene", s(&scene), "--object", s(&obj), "--candidate", "99999", "--out", s(&p)]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
 }
 
 #[test]
@@ -293,9 +274,9 @@ fn the_grid_is_configurable() {
     let last = &l["candidates"][2 * 10 * 3 * 4 - 1];
     assert_eq!((last["height"].as_u64(), last["row"].as_u64(), last["col"].as_u64()), (Some(1), Some(2), Some(3)));
     let o = mpao(&["label", "--scene", s(&scene), "--object", s(&obj), "--out", s(&out), "--heights", "7"]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     let o = mpao(&["label", "--scene", s(&scene), "--object", s(&obj), "--out", s(&out), "--lid-grid-offset", "nan"]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--lid-grid-offset"));
 }
 

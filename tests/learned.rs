@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 mod common;
+use common::mpao;
 
 const PACKAGES: [&str; 3] = ["numpy==2.3.5", "onnx==1.19.1", "onnxruntime==1.23.2"];
 
@@ -25,10 +26,6 @@ fn oracle(args: &[&str]) -> Output {
     let o = Command::new(python()).arg(script).args(args).output().unwrap();
     assert!(o.status.success(), "oracle {args:?}: {}", String::from_utf8_lossy(&o.stderr));
     o
-}
-
-fn mpao(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap()
 }
 
 fn object(name: &str) -> (String, String) {

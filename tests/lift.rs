@@ -11,17 +11,16 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
 
-fn embedded() -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset")
-}
+mod common;
+use common::embedded;
 
 #[test]
 fn round_trip_within_a_centimetre_and_two_degrees() {
     let (m, root) = load_manifest(&embedded()).unwrap();
-    let mut errs: BTreeMap<&str, Vec<(f64, f64, f64)>> = BTreeMap::new();
+    let mut errs: BTreeMap<mpao::object::Family, Vec<(f64, f64, f64)>> = BTreeMap::new();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     // The val and test splits: every articulation type.
-    for s in m.scenes.iter().filter(|s| s.split != "train") {
+    for s in m.scenes.iter().filter(|s| s.split != mpao::split::Split::Train) {
         let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
         for o in &s.objects {
             let truth = load_object(&root.join(o)).unwrap();

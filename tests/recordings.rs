@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 mod common;
+use common::{copy_dir, mpao};
 
 const RERUN_VERSION: &str = "0.36.3";
 
@@ -28,10 +29,6 @@ fn rerun() -> PathBuf {
 fn rr(args: &[&str]) -> (bool, String) {
     let o = Command::new(rerun()).args(args).output().unwrap();
     (o.status.success(), String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr))
-}
-
-fn mpao(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap()
 }
 
 /// `mpao inspect` of `obj` in `scene`, with `extra` arguments.
@@ -375,9 +372,9 @@ fn stdout_and_connect_sinks_deliver_the_file_recording() {
     assert!(ok, "stdout bytes: {out}");
     assert_eq!(entity_paths(&piped), expected);
 
-    // Two sinks at once is a usage error.
+    // Two sinks at once is a command-line mistake.
     let o = inspect(&scene, &obj, &["--stdout", "-o", file.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("give one of -o FILE, --connect"));
 
     let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
@@ -501,18 +498,6 @@ fn recording_with_franka_description_draws_its_link_meshes() {
                 && ents[k].1 > 10),
             "{col}"
         );
-    }
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap().flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            copy_dir(&p, &to.join(e.file_name()));
-        } else {
-            std::fs::copy(&p, to.join(e.file_name())).unwrap();
-        }
     }
 }
 

@@ -8,11 +8,9 @@ use mpao::object::{ArticulationType, Category};
 use mpao::quality::{Verdict, check_object};
 use std::collections::BTreeSet;
 use std::path::Path;
-use std::process::Command;
 
-fn mpao(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap()
-}
+mod common;
+use common::mpao;
 
 #[test]
 fn generator_is_deterministic_and_every_object_passes_its_checks() {
@@ -32,7 +30,7 @@ fn generator_is_deterministic_and_every_object_passes_its_checks() {
     }
     let (m, root) = load_manifest(&a).unwrap();
     assert_eq!(m.scenes.len(), 6);
-    let splits: BTreeSet<_> = m.scenes.iter().map(|s| s.split.as_str()).collect();
+    let splits: BTreeSet<_> = m.scenes.iter().map(|s| s.split.name()).collect();
     assert_eq!(splits, BTreeSet::from(["test", "train", "val"]));
     let mut types = BTreeSet::new();
     let mut cats = BTreeSet::new();
@@ -66,7 +64,8 @@ fn proportions_follow_the_paper_dataset() {
             *count.entry(o.articulation.family()).or_insert(0) += 1;
         }
     }
-    let (v, p, d, u) = (count["vertical_hinge"], count["prismatic"], count["down_hinge"], count["up_hinge"]);
+    use mpao::object::Family as F;
+    let (v, p, d, u) = (count[&F::VerticalHinge], count[&F::Prismatic], count[&F::DownHinge], count[&F::UpHinge]);
     assert!(v > p && p > d && p > u && d > 0 && u > 0, "{count:?}");
 }
 

@@ -7,7 +7,7 @@ use mpao::feasibility::{CheckOptions, Checker, RobotAtHeight};
 use mpao::generate::builder::MeshBuilder;
 use mpao::io::robot::panda_robots;
 use mpao::labels::label_all;
-use mpao::object::ArticulationType;
+use mpao::object::{ArticulationType, Family, Group};
 use mpao::scene::Scene;
 use mpao::search::eval::{ObjectResult, curve, rows, tries_at};
 use mpao::search::ik_init::{IkInitOptions, search_ik_init};
@@ -60,12 +60,12 @@ fn prior_is_the_per_type_success_rate_computed_by_hand() {
     assert!(Prior::from_labels(&g, &arms, [(ArticulationType::Prismatic, &short[..])], String::new()).is_err());
 }
 
-fn res(family: &str, solvable: bool, tries: Option<usize>) -> ObjectResult {
+fn res(articulation: ArticulationType, solvable: bool, tries: Option<usize>) -> ObjectResult {
     ObjectResult {
-        object: format!("{family}-{tries:?}"),
+        object: format!("{articulation}-{tries:?}"),
         scene: "s".into(),
-        articulation: family.into(),
-        family: family.into(),
+        articulation,
+        family: articulation.family(),
         solvable,
         tries,
         tried: tries.unwrap_or(10),
@@ -78,30 +78,30 @@ fn res(family: &str, solvable: bool, tries: Option<usize>) -> ObjectResult {
 fn eval_table_of_a_constructed_case_is_what_hand_counting_gives() {
     // Prismatic: 4 objects, 3 solvable, solved in 1, 4 and 10 tries; one hinge solved in 7.
     let rs = vec![
-        res("prismatic", true, Some(4)),
-        res("prismatic", true, Some(1)),
-        res("prismatic", false, None),
-        res("prismatic", true, Some(10)),
-        res("vertical_hinge", true, Some(7)),
+        res(ArticulationType::Prismatic, true, Some(4)),
+        res(ArticulationType::Prismatic, true, Some(1)),
+        res(ArticulationType::Prismatic, false, None),
+        res(ArticulationType::Prismatic, true, Some(10)),
+        res(ArticulationType::VerticalHingeLeft, true, Some(7)),
     ];
     let t = rows("prior", &rs);
     assert_eq!(t.len(), 3, "prismatic, vertical_hinge, all");
     let p = &t[0];
-    assert_eq!((p.family.as_str(), p.objects, p.solvable, p.solved), ("prismatic", 4, 3, 3));
+    assert_eq!((p.family.name(), p.objects, p.solvable, p.solved), ("prismatic", 4, 3, 3));
     assert_eq!(p.solved_percent, 75.0);
     assert_eq!(p.median_tries, Some(4.0));
     assert_eq!(p.mean_tries, Some(5.0));
     // 50 % of 3 solvable = 2 objects: within 4 tries; 90 % = 3 objects: within 10.
     assert_eq!((p.tries_at_50, p.tries_at_90), (Some(4), Some(10)));
     let all = &t[2];
-    assert_eq!((all.family.as_str(), all.objects, all.solved), ("all", 5, 4));
+    assert_eq!((all.family.name(), all.objects, all.solved), ("all", 5, 4));
     assert_eq!(all.median_tries, Some(5.5), "tries 1, 4, 7, 10");
     // Curve: fraction of the 4 prismatic objects solved within k tries.
-    let c = curve(&rs, "prismatic", 12);
+    let c = curve(&rs, Group::Family(Family::Prismatic), 12);
     assert_eq!(c.len(), 12);
     assert_eq!((c[0], c[2], c[3], c[8], c[9], c[11]), (0.25, 0.25, 0.5, 0.5, 0.75, 0.75));
     // A scorer that never gets to 90 %: None.
-    let few = [res("x", true, Some(3)), res("x", true, None)];
+    let few = [res(ArticulationType::UpHinge, true, Some(3)), res(ArticulationType::UpHinge, true, None)];
     let refs: Vec<&ObjectResult> = few.iter().collect();
     assert_eq!((tries_at(&refs, 2, 0.5), tries_at(&refs, 2, 0.9)), (Some(3), None));
 }

@@ -5,20 +5,11 @@
 use mpao::io::labels::read_labels;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::OnceLock;
 
-fn mpao(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn dataset() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset")
-}
+mod common;
+use common::{embedded, mpao, s};
 
 fn json(p: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
@@ -29,7 +20,7 @@ fn labels() -> &'static Path {
     static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
     DIR.get_or_init(|| {
         let d = tempfile::tempdir().unwrap();
-        let o = mpao(&["label", "--dataset", s(&dataset()), "--split", "test", "--out", s(d.path())]);
+        let o = mpao(&["label", "--dataset", s(&embedded()), "--split", "test", "--out", s(d.path())]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         d
     })
@@ -37,7 +28,7 @@ fn labels() -> &'static Path {
 }
 
 fn object(name: &str) -> (PathBuf, PathBuf, PathBuf) {
-    let scene = dataset().join("bathroom_008");
+    let scene = embedded().join("bathroom_008");
     (
         scene.join("scene.obj"),
         scene.join("objects").join(format!("{name}.json")),
@@ -47,7 +38,7 @@ fn object(name: &str) -> (PathBuf, PathBuf, PathBuf) {
 
 fn prior_of_test_split(dir: &Path) -> PathBuf {
     let p = dir.join("prior.json");
-    let o = mpao(&["prior", "--labels", s(labels()), "--dataset", s(&dataset()), "--split", "test", "--out", s(&p)]);
+    let o = mpao(&["prior", "--labels", s(labels()), "--dataset", s(&embedded()), "--split", "test", "--out", s(&p)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     p
 }
@@ -58,7 +49,7 @@ fn eval_decode_agrees_with_the_labels_and_the_labels_scorer_needs_one_try() {
     let prior = prior_of_test_split(dir.path());
     let out = dir.path().join("eval");
     let prior_arg = format!("prior:{}", s(&prior));
-    let ds = dataset();
+    let ds = embedded();
     let args = ["eval", "--dataset", s(&ds), "--split", "test", "--labels", s(labels())];
     let scorers = ["--scorer", "random:5", "--scorer", "labels", "--scorer", &prior_arg];
     let o = mpao(&[&args[..], &scorers[..], &["--decode", "--out", s(&out)]].concat());
@@ -121,7 +112,7 @@ fn prior_command_is_the_success_rate_counted_by_hand() {
     let mut by_type: BTreeMap<String, (usize, Vec<f64>)> = BTreeMap::new();
     for e in std::fs::read_dir(labels().join("bathroom_008")).unwrap().flatten() {
         let l = read_labels(&e.path()).unwrap();
-        let t = by_type.entry(l.articulation.clone()).or_insert_with(|| (0, vec![0.0; 7040]));
+        let t = by_type.entry(l.articulation.name().to_string()).or_insert_with(|| (0, vec![0.0; 7040]));
         t.0 += 1;
         for c in &l.candidates {
             t.1[c.index.index] += c.outcome.success as u8 as f64;
@@ -184,7 +175,7 @@ fn scores_are_written_in_index_order_and_deterministic() {
     assert_eq!(got, want);
     // ik-init makes its own candidates: no scores over Θ.
     let o = score("ik-init", &a, &[]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("ik-init does not score"));
 }
 
@@ -197,7 +188,7 @@ fn bad_scorers_and_priors_are_named_and_a_search_without_a_plan_exits_3() {
     };
     let err = |o: &Output| String::from_utf8_lossy(&o.stderr).into_owned();
     let o = search("bogus", &[]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(err(&o).contains("unknown scorer"), "{}", err(&o));
     let missing = dir.path().join("missing.json");
     let o = search(&format!("prior:{}", s(&missing)), &[]);

@@ -290,7 +290,7 @@ fn shipped_panda_urdf_matches_the_generator() {
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/robots/panda/panda.urdf")).unwrap();
     assert_eq!(
         shipped,
-        mpao::panda::urdf(mpao::panda::DEFAULT_MOUNT_HEIGHT),
+        mpao::robot::panda::urdf(mpao::robot::panda::DEFAULT_MOUNT_HEIGHT),
         "regenerate with `mpao robot urdf > assets/robots/panda/panda.urdf`"
     );
     // And it loads as a file like any third-party URDF, with the same kinematics.

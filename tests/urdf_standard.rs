@@ -42,7 +42,7 @@ fn shipped_urdf_passes_ros_check_urdf_at_every_column_height() {
     let mut files = vec![committed];
     for h in GridSpec::default().heights {
         let p = dir.path().join(format!("panda_{h}.urdf"));
-        std::fs::write(&p, mpao::panda::urdf(h)).unwrap();
+        std::fs::write(&p, mpao::robot::panda::urdf(h)).unwrap();
         files.push(p);
     }
     for f in &files {
@@ -87,7 +87,7 @@ fn pinocchio_reads_the_collision_primitives_mpao_uses() {
     let dir = tempfile::tempdir().unwrap();
     for h in [0.25, 1.5] {
         let urdf = dir.path().join(format!("panda_{h}.urdf"));
-        std::fs::write(&urdf, mpao::panda::urdf(h)).unwrap();
+        std::fs::write(&urdf, mpao::robot::panda::urdf(h)).unwrap();
         let src = RobotSource { base_height: Some(h), collision: CollisionGeometry::Capsules, ..Default::default() };
         let (robot, _) = load_robot(&src).unwrap();
         // A configuration away from zero, so that every joint's frame matters.

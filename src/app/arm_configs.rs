@@ -1,63 +1,73 @@
 //! `mpao arm-configs`: the arm configurations as in the paper — sample random joint vectors,
 //! keep those with the most SeqIK successes over a split.
 
-use super::label::label_with;
-use super::{Decode, SceneCache, object_progress, split_objects};
+use super::object_progress;
 use mpao::candidates::{ARM_CONFIGS_FORMAT, ARM_CONFIGS_VERSION, ArmConfigs};
-use mpao::feasibility::CheckOptions;
-use mpao::io::dataset::load_manifest;
-use mpao::io::object::load_object;
-use mpao::io::robot::CollisionGeometry;
 use mpao::io::scene_mesh::Up;
 use mpao::io::{create_parent, write_atomic};
+use mpao::pipeline::{Dataset, Decode, Decoder, SceneCache};
+use mpao::split::Splits;
 use mpao::{Error, Result};
 use rand::SeedableRng;
 use std::path::PathBuf;
 
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[arg(long)]
+    dataset: PathBuf,
+    #[arg(long, default_value = "train")]
+    split: Splits,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    #[arg(long, default_value_t = 20, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    samples: usize,
+    #[arg(long, default_value_t = 10, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    keep: usize,
+    /// Up axis of the scene files (y for HM3D / Habitat / glTF sources).
+    #[arg(long, default_value = "z")]
+    up: Up,
+    /// The decoder whose successes rank the sampled configurations (as `label --decoder`).
+    #[arg(long, value_enum, default_value_t = Decoder::default())]
+    decoder: Decoder,
+    #[arg(long)]
+    out: PathBuf,
+}
+
+impl Args {
+    pub fn config(self) -> Result<Config> {
+        if self.keep > self.samples {
+            return Err(Error::flag("--keep must be between 1 and --samples"));
+        }
+        let Args { dataset, split, seed, samples, keep, up, decoder, out } = self;
+        Ok(Config { dataset, split, seed, samples, keep, up, decoder, out })
+    }
+}
+
 pub struct Config {
     pub dataset: PathBuf,
-    pub split: String,
+    pub split: Splits,
     pub seed: u64,
     pub samples: usize,
     pub keep: usize,
     pub up: Up,
-    /// The decoder whose successes rank the configurations, and its name for the provenance.
-    pub opts: CheckOptions,
-    pub collision: CollisionGeometry,
-    /// A toilet lid's first grid row (the decoder's).
-    pub lid_grid_offset: Option<f64>,
-    pub decoder: String,
+    /// The decoder whose successes rank the configurations.
+    pub decoder: Decoder,
     pub out: PathBuf,
 }
 
 pub fn run(c: &Config) -> Result<i32> {
-    if c.keep == 0 || c.keep > c.samples {
-        return Err(Error::usage("--keep must be between 1 and --samples"));
-    }
-    let (m, root) = load_manifest(&c.dataset)?;
-    let robot = mpao::io::robot::RobotSource { collision: c.collision, ..Default::default() };
-    let mut d = Decode {
-        up: c.up,
-        arms: Vec::new(),
-        opts: c.opts.clone(),
-        grid: mpao::candidates::GridSpec { lid_offset: c.lid_grid_offset, ..Default::default() },
-        collision: c.collision,
-        robot,
-        obstacles: super::ObstacleSource::Full,
-    };
+    let ds = Dataset::open(&c.dataset)?;
+    let mut d = Decode { up: c.up, ..Decode::preset(c.decoder) };
     let robots = d.robots()?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.seed);
     d.arms = (0..c.samples).map(|_| mpao::robot::ik::random_configuration(&robots[0].robot.kin, &mut rng)).collect();
     let mut wins = vec![0usize; c.samples];
-    let work = split_objects(&m, &c.split, &c.dataset)?;
+    let work = ds.objects(c.split)?;
     let bar = object_progress(work.len());
-    let mut scenes = SceneCache::default();
-    for (s, o) in work {
-        let mesh = root.join(&s.mesh);
-        let scene = scenes.get(&s.name, &mesh, c.up)?;
-        let obj = load_object(&root.join(o))?;
-        let stat = scene.without_part(&obj).map_err(|e| e.in_file(&mesh))?;
-        let l = label_with(&obj, scene, &stat, &robots, &d)?;
+    let mut scenes = SceneCache::new(c.up);
+    for item in work {
+        let (obj, scene, stat) = scenes.prepare(&ds, item)?;
+        let l = d.label(&obj, scene, &stat, &robots)?;
         for cand in &l.candidates {
             wins[cand.index.arm] += cand.outcome.success as usize;
         }

@@ -5,15 +5,31 @@ use mpao::io::scene_mesh::Up;
 use serde_json::json;
 use std::path::PathBuf;
 
+/// The command's flags; they need no check beyond clap's, so they are its config.
+#[derive(clap::Args, Debug)]
 pub struct Config {
+    /// Scene mesh (OBJ, STL, GLB/glTF).
+    #[arg(long)]
     pub scene: PathBuf,
+    /// Object JSON (mpao.object).
+    #[arg(long)]
     pub object: PathBuf,
+    /// Up axis of the scene file (y for HM3D / Habitat / glTF sources).
+    #[arg(long, default_value = "z")]
     pub up: Up,
+    #[arg(long)]
     pub json: bool,
-    /// A view of the object: the checks against its depth image (and the annotation's clicks).
+    /// A view of the object (`mpao.views` file, view --index, or one camera): adds the
+    /// checks against its depth image (face plane fit, corners on the depth surface).
+    #[arg(long)]
     pub view: Option<PathBuf>,
+    #[arg(long, default_value_t = 0, requires = "view")]
     pub index: usize,
+    /// The view's depth image (default: the one the view names).
+    #[arg(long, requires = "view")]
     pub depth: Option<PathBuf>,
+    /// The 2D annotation the object was lifted from: adds the reprojection checks.
+    #[arg(long, requires = "view")]
     pub annotation: Option<PathBuf>,
 }
 

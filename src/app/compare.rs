@@ -4,26 +4,75 @@
 //! objects solved, and for each scorer a search that trusts `--labels`, its plan re-checked
 //! against `--reference`.
 
-use super::prior::find_labels;
-use super::search::ScorerSpec;
-use super::{Decode, SceneCache, object_progress, split_objects};
-use mpao::io::dataset::load_manifest;
-use mpao::io::labels::read_labels;
-use mpao::io::object::load_object;
+use super::args::{BudgetArgs, DecodeArgs};
+use super::object_progress;
+use mpao::io::labels::{find_labels, read_labels};
 use mpao::io::write_json;
-use mpao::search::ScoreInput;
-use mpao::search::eval::{FAMILIES, LabelDiff, Rechecked, recheck};
+use mpao::object::Group;
+use mpao::pipeline::{Dataset, Decode, SceneCache, check_labels_present};
+use mpao::search::eval::{LabelDiff, Rechecked, recheck};
+use mpao::search::{ScoreInput, Scorer, ScorerSpec};
+use mpao::split::Splits;
 use mpao::{Error, Result};
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[arg(long)]
+    dataset: PathBuf,
+    #[arg(long, default_value = "test")]
+    split: Splits,
+    /// The labels taken as the truth (e.g. checked against the full scene).
+    #[arg(long)]
+    reference: PathBuf,
+    /// The labels under test (e.g. checked against depth obstacles).
+    #[arg(long)]
+    labels: PathBuf,
+    /// Scorers whose searches are re-checked (repeatable; as for eval, not ik-init).
+    #[arg(long)]
+    scorer: Vec<String>,
+    #[command(flatten)]
+    budget: BudgetArgs,
+    /// The comparison as JSON (per type and per object).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    decode: DecodeArgs,
+}
+
+impl Args {
+    pub fn config(self) -> Result<Config> {
+        let decode = self.decode.config()?;
+        let mut scorers = Vec::new();
+        for s in &self.scorer {
+            match mpao::io::scorer::parse_scorer(s)? {
+                ScorerSpec::Grid(g) => scorers.push(g),
+                ScorerSpec::IkInit { .. } => {
+                    return Err(Error::flag("compare ranks Θ: ik-init makes its own candidates"));
+                }
+            }
+        }
+        Ok(Config {
+            dataset: self.dataset,
+            split: self.split,
+            reference: self.reference,
+            labels: self.labels,
+            scorers,
+            max_tries: self.budget.budget(&decode).max_tries,
+            out: self.out,
+            decode,
+        })
+    }
+}
+
 pub struct Config {
     pub dataset: PathBuf,
-    pub split: String,
+    pub split: Splits,
     pub reference: PathBuf,
     pub labels: PathBuf,
-    pub scorers: Vec<ScorerSpec>,
+    pub scorers: Vec<Box<dyn Scorer>>,
     pub max_tries: usize,
     pub out: Option<PathBuf>,
     pub decode: Decode,
@@ -42,14 +91,17 @@ struct Tally {
 
 pub fn run(c: &Config) -> Result<i32> {
     let d = &c.decode;
-    let (m, root) = load_manifest(&c.dataset)?;
-    let work = split_objects(&m, &c.split, &c.dataset)?;
-    let mut by_type: BTreeMap<&'static str, Tally> = BTreeMap::new();
+    let ds = Dataset::open(&c.dataset)?;
+    let work = ds.objects(c.split)?;
+    check_labels_present(&c.reference, &work)?;
+    check_labels_present(&c.labels, &work)?;
+    let mut by_type: BTreeMap<Group, Tally> = BTreeMap::new();
     let mut per_object = Vec::new();
     let mut skipped = Vec::new();
-    let mut scenes = SceneCache::default();
+    let mut scenes = SceneCache::new(d.up);
     let bar = object_progress(work.len());
-    for (s, o) in &work {
+    for &item in &work {
+        let (s, o) = (item.scene, item.object);
         bar.set_message(o.to_string());
         let one = (|| -> Result<()> {
             let find = |dir: &PathBuf| {
@@ -61,21 +113,18 @@ pub fn run(c: &Config) -> Result<i32> {
             if r.object != t.object || r.grid != t.grid || r.arm_configs != t.arm_configs {
                 return Err(Error::invalid(&tp, "grid", format!("not the same object and Θ as {}", rp.display())));
             }
-            let obj = load_object(&root.join(o))?;
+            let obj = ds.load_object(item)?;
             let (ro, to) = (r.into_outcomes(), t.into_outcomes());
             let diff = LabelDiff::new(&ro, &to);
             let (rf, tf): (Vec<bool>, Vec<bool>) =
                 (ro.iter().map(|x| x.success).collect(), to.iter().map(|x| x.success).collect());
-            let scene = scenes.get(&s.name, &root.join(&s.mesh), d.up)?;
+            let scene = scenes.scene(&ds, s)?;
             let mut searches = Vec::new();
-            for spec in &c.scorers {
-                let ScorerSpec::Grid(scorer) = spec else {
-                    return Err(Error::usage("compare ranks Θ: ik-init makes its own candidates"));
-                };
+            for scorer in &c.scorers {
                 let input = ScoreInput { obj: &obj, scene, grid: &d.grid, arm_configs: &d.arms, labels: Some(&to) };
                 searches.push(recheck(&scorer.score(&input)?, &rf, &tf, c.max_tries));
             }
-            for fam in [obj.articulation.family(), "all"] {
+            for fam in Group::of(obj.articulation.family()) {
                 let e = by_type.entry(fam).or_default();
                 e.diff.add(&diff);
                 e.objects += 1;
@@ -105,11 +154,11 @@ pub fn run(c: &Config) -> Result<i32> {
         "type", "objs", "ref feas", "test feas", "false +", "false -", "ref ok", "test ok"
     );
     let mut summary = Vec::new();
-    for fam in FAMILIES {
-        let Some(t) = by_type.get(fam) else { continue };
+    for fam in Group::ALL {
+        let Some(t) = by_type.get(&fam) else { continue };
         println!(
             "{:<15} {:>4} {:>9} {:>9} {:>9} {:>9} {:>6.1}% {:>6.1}%",
-            fam,
+            fam.name(),
             t.objects,
             t.diff.reference_feasible,
             t.diff.test_feasible,

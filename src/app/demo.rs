@@ -3,18 +3,32 @@
 //! embedded dataset is regenerated in memory (it equals `assets/dataset`, see the tests), so the
 //! demo needs no files.
 
-use super::Decode;
+use super::args::LiveArgs;
 use super::inspect::{Inspected, Place, best_candidate, inspect_object};
 use mpao::Result;
-use mpao::candidates::GridSpec;
-use mpao::feasibility::CheckOptions;
-use mpao::io::robot::{CollisionGeometry, RobotSource};
-use mpao::io::scene_mesh::Up;
-use mpao::object::ArticulatedObject;
+use mpao::object::{ArticulatedObject, Family};
+use mpao::pipeline::{Decode, Decoder};
 use mpao::record::{Sink, send_recording};
 use mpao::scene::Scene;
 use std::io::Write;
+use std::path::PathBuf;
 use std::time::Instant;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The recording file (default recordings/demo.rrd, unless streamed live).
+    #[arg(short, long, visible_alias = "save")]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    live: LiveArgs,
+}
+
+impl Args {
+    pub fn config(self) -> Result<Config> {
+        let sink = self.live.sink(self.out)?.unwrap_or_else(|| Sink::File("recordings/demo.rrd".into()));
+        Ok(Config { sink })
+    }
+}
 
 pub struct Config {
     pub sink: Sink,
@@ -22,16 +36,8 @@ pub struct Config {
 
 pub fn run(c: &Config) -> Result<i32> {
     let t = Instant::now();
-    let d = Decode {
-        up: Up::Z,
-        arms: mpao::candidates::ArmConfigs::embedded().configs,
-        // The default decoder, as `label` uses it.
-        opts: CheckOptions::dense(),
-        grid: GridSpec::default(),
-        collision: CollisionGeometry::Meshes,
-        robot: RobotSource { collision: CollisionGeometry::Meshes, ..RobotSource::default() },
-        obstacles: super::ObstacleSource::Full,
-    };
+    // The default decoder, as `label` uses it.
+    let d = Decode::preset(Decoder::default());
     let robots = d.robots()?;
     let generated: Vec<_> = (0..mpao::generate::DEFAULT_SCENES)
         .map(|i| mpao::generate::generate_scene(mpao::generate::DEFAULT_SEED, i))
@@ -40,7 +46,7 @@ pub fn run(c: &Config) -> Result<i32> {
     let scenes: Vec<(Scene, &[ArticulatedObject])> =
         generated.iter().map(|g| Ok((Scene::new(g.mesh.clone())?, g.objects.as_slice()))).collect::<Result<_>>()?;
     let mut shown: Vec<(String, Inspected)> = Vec::new();
-    for family in ["vertical_hinge", "prismatic", "down_hinge", "up_hinge"] {
+    for family in [Family::VerticalHinge, Family::Prismatic, Family::DownHinge, Family::UpHinge] {
         let mut first: Option<Inspected> = None;
         let mut chosen = None;
         'scan: for (sc, objects) in &scenes {
@@ -56,7 +62,7 @@ pub fn run(c: &Config) -> Result<i32> {
             }
         }
         if let Some(x) = chosen.or(first) {
-            shown.push((family.to_string(), x));
+            shown.push((family.name().to_string(), x));
         }
     }
     let tabs: Vec<_> = shown

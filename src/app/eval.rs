@@ -3,22 +3,77 @@
 //! the labels) — and the paper's table and success-vs-tries curves, written as JSON, CSV, a PNG
 //! plot and a Rerun recording.
 
-use super::prior::find_labels;
-use super::search::{Budget, ScorerSpec, read_matching_labels, run_search};
-use super::{Decode, SceneCache, object_progress, split_objects};
-use mpao::feasibility::Outcome;
-use mpao::io::dataset::load_manifest;
-use mpao::io::object::load_object;
+use super::args::{BudgetArgs, DecodeArgs, LiveArgs};
+use super::object_progress;
+use mpao::feasibility::{Outcome, RobotAtHeight};
+use mpao::io::labels::find_labels;
 use mpao::io::{write_atomic, write_json};
-use mpao::search::eval::{FAMILIES, ObjectResult, Row, curve, rows};
-use mpao::search::{ScoreInput, tries_from_labels};
+use mpao::object::Group;
+use mpao::pipeline::{Dataset, Decode, Item, SceneCache, check_labels_present};
+use mpao::search::eval::{ObjectResult, Row, curve, rows};
+use mpao::search::{Budget, ScoreInput, ScorerSpec, run_search, tries_from_labels};
+use mpao::split::Splits;
 use mpao::{Error, Result};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[arg(long)]
+    dataset: PathBuf,
+    #[arg(long, default_value = "test")]
+    split: Splits,
+    /// Labels folder of the dataset (`label --dataset`).
+    #[arg(long)]
+    labels: PathBuf,
+    /// Scorers to compare (repeatable): random[:SEED], prior:FILE, labels, ik-init[:SEED],
+    /// onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
+    #[arg(long, required = true)]
+    scorer: Vec<String>,
+    /// Really search (decode every try, timed) and check that the search agrees with the
+    /// labels exactly.
+    #[arg(long = "decode")]
+    decode_search: bool,
+    #[command(flatten)]
+    budget: BudgetArgs,
+    /// Folder of the results (eval.json, tables, curves, eval.rrd).
+    #[arg(long)]
+    out: PathBuf,
+    /// Also stream the curves' recording live (--connect [URL] or --spawn).
+    #[command(flatten)]
+    live: LiveArgs,
+    #[command(flatten)]
+    decode: DecodeArgs,
+}
+
+impl Args {
+    pub fn config(self) -> Result<Config> {
+        let live = self.live.viewer("eval prints its table on stdout")?;
+        let decode = self.decode.config()?;
+        let scorers = self.scorer.iter().map(|s| mpao::io::scorer::parse_scorer(s)).collect::<Result<Vec<_>>>()?;
+        let mut names: Vec<String> = scorers.iter().map(|s| s.short()).collect();
+        names.sort();
+        names.dedup();
+        if names.len() != scorers.len() {
+            return Err(Error::flag("give each scorer kind once (random, prior, labels, ik-init, onnx)"));
+        }
+        Ok(Config {
+            dataset: self.dataset,
+            split: self.split,
+            labels: self.labels,
+            scorers,
+            out: self.out,
+            decode_mode: self.decode_search,
+            budget: self.budget.budget(&decode),
+            decode,
+            live,
+        })
+    }
+}
+
 pub struct Config {
     pub dataset: PathBuf,
-    pub split: String,
+    pub split: Splits,
     pub labels: PathBuf,
     pub scorers: Vec<ScorerSpec>,
     pub out: PathBuf,
@@ -38,94 +93,27 @@ struct Skipped {
 
 pub fn run(c: &Config) -> Result<i32> {
     let d = &c.decode;
-    let (m, root) = load_manifest(&c.dataset)?;
-    let work = split_objects(&m, &c.split, &c.dataset)?;
+    let ds = Dataset::open(&c.dataset)?;
+    let work = ds.objects(c.split)?;
+    check_labels_present(&c.labels, &work)?;
     let robots = d.robots()?;
-    let n = d.grid.count(d.arms.len());
     let mut results: Vec<Vec<ObjectResult>> = c.scorers.iter().map(|_| Vec::new()).collect();
     let mut skipped: Vec<Skipped> = Vec::new();
     let mut disagreements: Vec<String> = Vec::new();
-    let mut scenes = SceneCache::default();
+    let mut scenes = SceneCache::new(d.up);
     let bar = object_progress(work.len());
-    for (s, o) in &work {
-        bar.set_message(o.to_string());
-        let one = (|| -> Result<()> {
-            let path = find_labels(&c.labels, &s.name, o)
-                .ok_or_else(|| Error::usage(format!("no labels of {o} in {}", c.labels.display())))?;
-            let obj = load_object(&root.join(o))?;
-            let l = read_matching_labels(&path, d, &obj.id)?;
-            let outcomes: Vec<Outcome> = l.into_outcomes();
-            let feasible: Vec<bool> = outcomes.iter().map(|o| o.success).collect();
-            let solvable = feasible.iter().any(|&f| f);
-            let mesh = root.join(&s.mesh);
-            let scene = scenes.get(&s.name, &mesh, d.up)?;
-            let stat = scene.without_part(&obj).map_err(|e| e.in_file(&mesh))?;
-            let obstacles = d.obstacles(scene, &stat, &obj)?;
-            let checker = d.checker(&obj, &obstacles, &robots)?;
-            let base = |tries: Option<usize>, tried: usize, seconds: Option<f64>, ik: Option<usize>| ObjectResult {
-                object: obj.id.clone(),
-                scene: s.name.clone(),
-                articulation: obj.articulation.name().into(),
-                family: obj.articulation.family().into(),
-                solvable,
-                tries,
-                tried,
-                seconds,
-                ik_attempts: ik,
-            };
-            for (k, spec) in c.scorers.iter().enumerate() {
-                let r = match spec {
-                    ScorerSpec::Grid(scorer) if !c.decode_mode => {
-                        let input = ScoreInput {
-                            obj: &obj,
-                            scene,
-                            grid: &d.grid,
-                            arm_configs: &d.arms,
-                            labels: Some(&outcomes),
-                        };
-                        let scores = scorer.score(&input)?;
-                        let t = tries_from_labels(&scores, &feasible).filter(|&t| t <= c.budget.max_tries);
-                        base(t, t.unwrap_or(c.budget.max_tries.min(n)), None, None)
-                    }
-                    _ => {
-                        let run = run_search(spec, &checker, scene, Some(&outcomes), c.budget)?;
-                        let r = &run.result;
-                        if let Some(scores) = &run.scores {
-                            // The search and the labels must agree: every try's outcome is its
-                            // label, and the tries counted are those the labels predict.
-                            for t in &r.tries {
-                                let i = t.index.expect("grid scorers try grid candidates");
-                                if t.outcome != outcomes[i] {
-                                    disagreements.push(format!(
-                                        "{} {}: candidate {i} decoded {} but labelled {}",
-                                        obj.id,
-                                        spec.short(),
-                                        t.outcome.reason_name(),
-                                        outcomes[i].reason_name()
-                                    ));
-                                }
-                            }
-                            let expect = tries_from_labels(scores, &feasible).filter(|&t| t <= c.budget.max_tries);
-                            if expect != r.tries_to_success() {
-                                disagreements.push(format!(
-                                    "{} {}: search needed {:?} tries, labels say {expect:?}",
-                                    obj.id,
-                                    spec.short(),
-                                    r.tries_to_success()
-                                ));
-                            }
-                        }
-                        let ik = matches!(spec, ScorerSpec::IkInit { .. }).then_some(r.ik_attempts);
-                        base(r.tries_to_success(), r.tries.len(), Some(r.seconds), ik)
-                    }
-                };
-                results[k].push(r);
+    for &item in &work {
+        bar.set_message(item.object.to_string());
+        match evaluate(c, &ds, &mut scenes, item, &robots, &mut disagreements) {
+            Ok(per_scorer) => {
+                for (k, r) in per_scorer.into_iter().enumerate() {
+                    results[k].push(r);
+                }
             }
-            Ok(())
-        })();
-        if let Err(e) = one {
-            bar.println(format!("error: {o}: {e}"));
-            skipped.push(Skipped { object: o.to_string(), error: e.to_string() });
+            Err(e) => {
+                bar.println(format!("error: {}: {e}", item.object));
+                skipped.push(Skipped { object: item.object.to_string(), error: e.to_string() });
+            }
         }
         bar.inc(1);
     }
@@ -147,6 +135,86 @@ pub fn run(c: &Config) -> Result<i32> {
     Ok(if skipped.is_empty() { 0 } else { 1 })
 }
 
+/// One object under every scorer: tries from its labels, or (`--decode`, `ik-init`) from a
+/// real search, whose every try must agree with the labels.
+fn evaluate(
+    c: &Config,
+    ds: &Dataset,
+    scenes: &mut SceneCache,
+    item: Item,
+    robots: &[RobotAtHeight],
+    disagreements: &mut Vec<String>,
+) -> Result<Vec<ObjectResult>> {
+    let d = &c.decode;
+    let o = item.object;
+    let path = find_labels(&c.labels, &item.scene.name, o)
+        .ok_or_else(|| Error::usage(format!("no labels of {o} in {}", c.labels.display())))?;
+    let (obj, scene, stat) = scenes.prepare(ds, item)?;
+    let l = d.read_labels(&path, &obj.id)?;
+    let outcomes: Vec<Outcome> = l.into_outcomes();
+    let feasible: Vec<bool> = outcomes.iter().map(|o| o.success).collect();
+    let solvable = feasible.iter().any(|&f| f);
+    let obstacles = d.obstacles(scene, &stat, &obj)?;
+    let checker = d.checker(&obj, &obstacles, robots)?;
+    let n = d.grid.count(d.arms.len());
+    let base = |tries: Option<usize>, tried: usize, seconds: Option<f64>, ik: Option<usize>| ObjectResult {
+        object: obj.id.clone(),
+        scene: item.scene.name.clone(),
+        articulation: obj.articulation,
+        family: obj.articulation.family(),
+        solvable,
+        tries,
+        tried,
+        seconds,
+        ik_attempts: ik,
+    };
+    let mut out = Vec::new();
+    for spec in &c.scorers {
+        let r = match spec {
+            ScorerSpec::Grid(scorer) if !c.decode_mode => {
+                let input =
+                    ScoreInput { obj: &obj, scene, grid: &d.grid, arm_configs: &d.arms, labels: Some(&outcomes) };
+                let scores = scorer.score(&input)?;
+                let t = tries_from_labels(&scores, &feasible).filter(|&t| t <= c.budget.max_tries);
+                base(t, t.unwrap_or(c.budget.max_tries.min(n)), None, None)
+            }
+            _ => {
+                let run = run_search(spec, &checker, scene, Some(&outcomes), c.budget)?;
+                let r = &run.result;
+                if let Some(scores) = &run.scores {
+                    // The search and the labels must agree: every try's outcome is its
+                    // label, and the tries counted are those the labels predict.
+                    for t in &r.tries {
+                        let i = t.index.expect("grid scorers try grid candidates");
+                        if t.outcome != outcomes[i] {
+                            disagreements.push(format!(
+                                "{} {}: candidate {i} decoded {} but labelled {}",
+                                obj.id,
+                                spec.short(),
+                                t.outcome.reason_name(),
+                                outcomes[i].reason_name()
+                            ));
+                        }
+                    }
+                    let expect = tries_from_labels(scores, &feasible).filter(|&t| t <= c.budget.max_tries);
+                    if expect != r.tries_to_success() {
+                        disagreements.push(format!(
+                            "{} {}: search needed {:?} tries, labels say {expect:?}",
+                            obj.id,
+                            spec.short(),
+                            r.tries_to_success()
+                        ));
+                    }
+                }
+                let ik = matches!(spec, ScorerSpec::IkInit { .. }).then_some(r.ik_attempts);
+                base(r.tries_to_success(), r.tries.len(), Some(r.seconds), ik)
+            }
+        };
+        out.push(r);
+    }
+    Ok(out)
+}
+
 fn opt<T: std::fmt::Display>(v: Option<T>, prec: usize) -> String {
     v.map(|x| format!("{x:.prec$}")).unwrap_or_else(|| "-".into())
 }
@@ -160,7 +228,7 @@ fn print_table(table: &[Row], seconds: bool) {
     for r in table {
         print!(
             "{:<15} {:<8} {:>7} {:>8} {:>7} {:>7.1}% {:>9} {:>9} {:>8} {:>8}",
-            r.family,
+            r.family.name(),
             r.scorer,
             r.objects,
             r.solvable,
@@ -205,12 +273,14 @@ fn write_outputs(
 ) -> Result<()> {
     std::fs::create_dir_all(&c.out).map_err(|e| Error::io(&c.out, e))?;
     let kmax = c.budget.max_tries.min(c.decode.grid.count(c.decode.arms.len())).max(1);
-    let families: Vec<&str> =
-        FAMILIES.iter().copied().filter(|f| *f == "all" || results.iter().flatten().any(|r| r.family == *f)).collect();
+    let families: Vec<Group> = Group::ALL
+        .into_iter()
+        .filter(|&f| f == Group::All || results.iter().flatten().any(|r| f.contains(r.family)))
+        .collect();
     let curves: Vec<(String, String, Vec<f64>)> = names
         .iter()
         .zip(results)
-        .flat_map(|(nm, r)| families.iter().map(move |f| (f.to_string(), nm.clone(), curve(r, f, kmax))))
+        .flat_map(|(nm, r)| families.iter().map(move |&f| (f.to_string(), nm.clone(), curve(r, f, kmax))))
         .collect();
     let e = |p: &str| c.out.join(p);
     write_json(
@@ -256,11 +326,12 @@ fn write_outputs(
         }
     }
     write_atomic(&p, &w.into_inner().map_err(|er| csv_error(&p, er))?)?;
-    let series: Vec<mpao::plot::Series> =
-        curves.iter().map(|(f, s, v)| mpao::plot::Series { panel: f, name: s, values: v }).collect();
+    let series: Vec<mpao::io::plot::Series> =
+        curves.iter().map(|(f, s, v)| mpao::io::plot::Series { panel: f, name: s, values: v }).collect();
     let name = c.dataset.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let title = format!("{} split of {name}: objects solved vs tries", c.split);
-    let png = mpao::plot::success_curves_png(&title, &families, &series, 1200, 900)?;
+    let panels: Vec<&str> = families.iter().map(|f| f.name()).collect();
+    let png = mpao::io::plot::success_curves_png(&title, &panels, &series, 1200, 900)?;
     write_atomic(&e("curves.png"), &png)?;
     let rc: Vec<mpao::record::Curve> =
         curves.iter().map(|(f, s, v)| mpao::record::Curve { family: f, scorer: s, values: v }).collect();

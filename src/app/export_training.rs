@@ -6,39 +6,52 @@
 //! object: float32 (heights × arms) × rows × cols = 40 × 11 × 16, 1 = feasible, in candidate
 //! index order (channel = height · arms + arm).
 
-use super::prior::find_labels;
-use super::{SceneCache, object_progress, split_objects};
-use mpao::io::dataset::load_manifest;
-use mpao::io::labels::read_labels;
+use super::object_progress;
+use mpao::io::labels::{find_labels, read_labels};
 use mpao::io::npy::write_npy_f32;
-use mpao::io::object::load_object;
 use mpao::io::scene_mesh::Up;
 use mpao::io::write_json;
+use mpao::pipeline::{Dataset, SceneCache, check_labels_present};
 use mpao::render::{DEPTH_SCALE, input_tensor, render_view};
+use mpao::split::Splits;
 use mpao::{Error, Result};
 use serde_json::json;
 use std::path::PathBuf;
 
+/// The command's flags; they need no check beyond clap's, so they are its config.
+#[derive(clap::Args, Debug)]
 pub struct Config {
+    #[arg(long)]
     pub dataset: PathBuf,
+    /// Labels folder of the dataset (`label --dataset`).
+    #[arg(long)]
     pub labels: PathBuf,
-    pub split: String,
+    #[arg(long, default_value = "train")]
+    pub split: Splits,
+    #[arg(long, default_value_t = 4, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
     pub views: usize,
+    #[arg(long, default_value_t = mpao::render::DEFAULT_SIZE, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=4096))]
     pub size: u32,
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    #[arg(long)]
     pub out: PathBuf,
+    /// Up axis of the scene files.
+    #[arg(long, default_value = "z")]
     pub up: Up,
 }
 
 pub fn run(c: &Config) -> Result<i32> {
-    let (m, root) = load_manifest(&c.dataset)?;
-    let work = split_objects(&m, &c.split, &c.dataset)?;
-    let mut scenes = SceneCache::default();
+    let ds = Dataset::open(&c.dataset)?;
+    let work = ds.objects(c.split)?;
+    check_labels_present(&c.labels, &work)?;
+    let mut scenes = SceneCache::new(c.up);
     let mut entries = Vec::new();
     let mut failed = Vec::new();
     let bar = object_progress(work.len());
     let mut shape: Option<[u64; 3]> = None;
-    for (s, o) in &work {
+    for &item in &work {
+        let (s, o) = (item.scene, item.object);
         bar.set_message(o.to_string());
         let one = (|| -> Result<Vec<serde_json::Value>> {
             let path = find_labels(&c.labels, &s.name, o)
@@ -49,8 +62,8 @@ pub fn run(c: &Config) -> Result<i32> {
             if *shape.get_or_insert(sh) != sh {
                 return Err(Error::invalid(&path, "grid", "labels of this split were made with different grids"));
             }
-            let obj = load_object(&root.join(o))?;
-            let scene = scenes.get(&s.name, &root.join(&s.mesh), c.up)?;
+            let obj = ds.load_object(item)?;
+            let scene = scenes.scene(&ds, s)?;
             let target: Vec<f32> = l.candidates.iter().map(|c| c.outcome.success as u8 as f32).collect();
             let label_rel = format!("labels/{}.npy", obj.id);
             write_npy_f32(&c.out.join(&label_rel), &sh, &target)?;

@@ -4,19 +4,43 @@
 //! summary exist are reused. With a live sink, each new object's recording is also streamed
 //! (reused ones are not: their files are there).
 
-use super::inspect::{Place, inspect_object, nearest_failures};
-use super::{Decode, SceneCache, object_progress, split_objects};
-use mpao::io::dataset::load_manifest;
-use mpao::io::object::load_object;
+use super::args::{DecodeArgs, LiveArgs};
+use super::inspect::{Inspected, Place, inspect_object, nearest_failures};
+use super::object_progress;
+use mpao::feasibility::RobotAtHeight;
 use mpao::io::{write_atomic, write_json};
+use mpao::pipeline::{Dataset, Decode, Item, SceneCache};
 use mpao::record::{Sink, send_recording, write_recording};
+use mpao::split::Splits;
 use mpao::{Error, Result};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[arg(long)]
+    dataset: PathBuf,
+    #[arg(long, default_value = "all")]
+    split: Splits,
+    #[arg(long)]
+    out: PathBuf,
+    /// Also stream each new object's recording live (--connect [URL] or --spawn).
+    #[command(flatten)]
+    live: LiveArgs,
+    #[command(flatten)]
+    decode: DecodeArgs,
+}
+
+impl Args {
+    pub fn config(self) -> Result<Config> {
+        let live = self.live.viewer("failures writes one recording per object")?;
+        Ok(Config { dataset: self.dataset, split: self.split, out: self.out, live, decode: self.decode.config()? })
+    }
+}
+
 pub struct Config {
     pub dataset: PathBuf,
-    pub split: String,
+    pub split: Splits,
     pub out: PathBuf,
     /// A viewer to stream each new object's recording to, beside its file.
     pub live: Option<Sink>,
@@ -26,18 +50,19 @@ pub struct Config {
 pub fn run(c: &Config) -> Result<i32> {
     let d = &c.decode;
     let out = &c.out;
-    let (m, root) = load_manifest(&c.dataset)?;
+    let ds = Dataset::open(&c.dataset)?;
     let robots = d.robots()?;
-    let work = split_objects(&m, &c.split, &c.dataset)?;
+    let work = ds.objects(c.split)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let bar = object_progress(work.len());
     let mut index: Vec<serde_json::Value> = Vec::new();
     let mut errors = Vec::new();
-    let mut scenes = SceneCache::default();
+    let mut scenes = SceneCache::new(d.up);
     let mut reused = 0;
     // A viewer that goes away stops the run (the index of what is done is still written).
     let mut live_failed = None;
-    for (s, o) in work {
+    for item in work {
+        let (s, o) = (item.scene, item.object);
         let stem = Path::new(o).file_stem().and_then(|x| x.to_str()).unwrap_or("object").to_string();
         let file = out.join(format!("{stem}.rrd"));
         let meta = out.join(format!(".{stem}.json"));
@@ -52,32 +77,13 @@ pub fn run(c: &Config) -> Result<i32> {
             continue;
         }
         let r = (|| -> Result<serde_json::Value> {
-            let mesh = root.join(&s.mesh);
-            let sc = scenes.get(&s.name, &mesh, d.up)?;
-            let obj = load_object(&root.join(o))?;
-            let x = inspect_object(obj, sc, &robots, d, &|l| nearest_failures(l, 3)).map_err(|e| e.in_file(&mesh))?;
-            let feasible = x.labels.iter().filter(|l| l.success).count();
-            let tabs: Vec<_> = x
-                .plans
-                .iter()
-                .enumerate()
-                .map(|(k, p)| {
-                    let title = format!(
-                        "{} — case {}: candidate {} ({})",
-                        x.obj.id,
-                        k + 1,
-                        p.candidate.index,
-                        p.outcome.reason_name()
-                    );
-                    let place =
-                        Place { name: Some(format!("case {}", k + 1)), prefix: format!("case{}/", k + 1), title };
-                    x.tab(k, place, &robots, d, None)
-                })
-                .collect();
+            let x = review(&ds, &mut scenes, item, &robots, d)?;
+            let tabs = case_tabs(&x, &robots, d);
             write_recording(&file, &x.obj.id, &tabs)?;
             if let Some(live) = &c.live {
                 live_failed = send_recording(live, &x.obj.id, &tabs).err();
             }
+            let feasible = x.labels.iter().filter(|l| l.success).count();
             let cases: Vec<serde_json::Value> = x.plans.iter().map(|p| json!({"candidate": p.candidate.index, "reason": p.outcome.failure.as_ref().map(|f| f.reason().name()), "failure": p.outcome.failure, "progress": p.outcome.progress})).collect();
             let v = json!({"object": x.obj.id, "scene": s.name, "articulation": x.obj.articulation.name(), "feasible_candidates": feasible, "no_feasible_candidate": feasible == 0, "cases": cases, "file": file.file_name().map(|n| n.to_string_lossy().into_owned())});
             write_atomic(&meta, v.to_string().as_bytes())?;
@@ -96,10 +102,53 @@ pub fn run(c: &Config) -> Result<i32> {
         }
     }
     bar.finish_and_clear();
+    write_index(c, &index, &errors)?;
+    println!(
+        "{} objects reviewed ({reused} already done, reused), {} errors -> {}",
+        index.len(),
+        errors.len(),
+        out.join("index.md").display()
+    );
+    if let Some(e) = live_failed {
+        return Err(e);
+    }
+    Ok(if errors.is_empty() { 0 } else { 1 })
+}
+
+/// One object labelled, with its 3 failed candidates nearest to success decoded.
+fn review<'s>(
+    ds: &Dataset,
+    scenes: &'s mut SceneCache,
+    item: Item,
+    robots: &[RobotAtHeight],
+    d: &Decode,
+) -> Result<Inspected<'s>> {
+    let obj = ds.load_object(item)?;
+    let sc = scenes.scene(ds, item.scene)?;
+    inspect_object(obj, sc, robots, d, &|l| nearest_failures(l, 3)).map_err(|e| e.in_file(ds.mesh_path(item.scene)))
+}
+
+/// A tab per reviewed case.
+fn case_tabs<'a>(x: &'a Inspected, robots: &'a [RobotAtHeight], d: &'a Decode) -> Vec<mpao::record::Tab<'a>> {
+    x.plans
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let title =
+                format!("{} — case {}: candidate {} ({})", x.obj.id, k + 1, p.candidate.index, p.outcome.reason_name());
+            let place = Place { name: Some(format!("case {}", k + 1)), prefix: format!("case{}/", k + 1), title };
+            x.tab(k, place, robots, d, None)
+        })
+        .collect()
+}
+
+/// `index.md` (a table of the cases, then the objects that failed) and `index.json`.
+fn write_index(c: &Config, index: &[serde_json::Value], errors: &[serde_json::Value]) -> Result<()> {
+    let out = &c.out;
     let mut md = String::from(
         "# Failure cases\n\n| object | type | feasible candidates | case | candidate | reason | progress | file |\n|---|---|---|---|---|---|---|---|\n",
     );
-    for v in &index {
+    for v in index {
         for (k, c) in v["cases"].as_array().into_iter().flatten().enumerate() {
             md.push_str(&format!(
                 "| {} | {} | {} | {} | {} | {} | {:.2} | {} |\n",
@@ -116,7 +165,7 @@ pub fn run(c: &Config) -> Result<i32> {
     }
     if !errors.is_empty() {
         md.push_str("\n## Objects that could not be processed\n\n");
-        for e in &errors {
+        for e in errors {
             md.push_str(&format!("- {}: {}\n", e["object"].as_str().unwrap_or(""), e["error"].as_str().unwrap_or("")));
         }
     }
@@ -124,15 +173,5 @@ pub fn run(c: &Config) -> Result<i32> {
     write_json(
         &out.join("index.json"),
         &json!({"format": "mpao.failures_index", "version": 1, "split": c.split, "objects": index, "errors": errors}),
-    )?;
-    println!(
-        "{} objects reviewed ({reused} already done, reused), {} errors -> {}",
-        index.len(),
-        errors.len(),
-        out.join("index.md").display()
-    );
-    if let Some(e) = live_failed {
-        return Err(e);
-    }
-    Ok(if errors.is_empty() { 0 } else { 1 })
+    )
 }

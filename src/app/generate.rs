@@ -1,19 +1,21 @@
 //! `mpao generate`: a procedural dataset of kitchens and bathrooms.
 
-use mpao::{Error, Result};
+use mpao::Result;
 use std::path::PathBuf;
 
+/// The command's flags; they need no check beyond clap's, so they are its config.
+#[derive(clap::Args, Debug)]
 pub struct Config {
+    #[arg(long)]
     pub out: PathBuf,
+    #[arg(long, default_value_t = 4, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     pub scenes: usize,
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
 }
 
 pub fn run(c: &Config) -> Result<i32> {
     let (out, scenes, seed) = (&c.out, c.scenes, c.seed);
-    if scenes == 0 {
-        return Err(Error::usage("--scenes must be at least 1"));
-    }
     let generated: Vec<_> = (0..scenes).map(|i| mpao::generate::generate_scene(seed, i)).collect();
     let m =
         mpao::io::dataset::write_dataset(out, &generated, &format!("mpao generate --scenes {scenes} --seed {seed}"))?;

@@ -14,11 +14,20 @@ use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// The command's flags; they need no check beyond clap's, so they are its config.
+#[derive(clap::Args, Debug)]
 pub struct Config {
+    /// A Scale task list (`scale_annotations_*.json`).
     pub file: PathBuf,
+    /// Cameras and depth images per image file name (`mpao.cameras`, see docs/formats.md).
+    #[arg(long)]
     pub cameras: Option<PathBuf>,
+    #[arg(long)]
     pub out: PathBuf,
+    /// Image size the annotations were made on (px; the release's renders are 1920 × 1920).
+    #[arg(long, default_value_t = 1920, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(1..))]
     pub width: u32,
+    #[arg(long, default_value_t = 1920, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(1..))]
     pub height: u32,
 }
 
@@ -32,7 +41,8 @@ struct CamerasFile {
 }
 
 pub fn run(c: &Config) -> Result<i32> {
-    let (tasks, problems) = parse_scale(&c.file, c.width as f64, c.height as f64)?;
+    let parsed = parse_scale(&c.file, c.width as f64, c.height as f64)?;
+    let (tasks, problems) = (&parsed.tasks, &parsed.problems);
     let cameras = match &c.cameras {
         Some(p) => {
             let f: CamerasFile = read_json(p)?;
@@ -50,7 +60,7 @@ pub fn run(c: &Config) -> Result<i32> {
     let mut without_handle = Vec::new();
     let mut unmatched = Vec::new();
     let mut images = std::collections::BTreeSet::new();
-    for t in &tasks {
+    for t in tasks {
         images.insert(t.filename.clone());
         faces += t.faces.len();
         handles += t.handles.len();
@@ -127,15 +137,16 @@ pub fn run(c: &Config) -> Result<i32> {
     }
     let summary = json!({
         "format": "mpao.scale_import", "version": 1, "source": c.file,
-        "tasks": tasks.len(), "images": images.len(), "faces": faces, "handles": handles,
+        "tasks": parsed.listed, "unreadable_tasks": parsed.unreadable(), "images": images.len(), "faces": faces, "handles": handles,
         "annotations_written": written, "faces_without_handle": without_handle.len(),
         "unmatched_handles": unmatched.len(), "lifted": lifted,
         "problems": problems, "without_handle": without_handle, "unmatched": unmatched,
     });
     write_json(&c.out.join("summary.json"), &summary)?;
     println!(
-        "{} tasks ({} images): {faces} faces, {handles} handles; {written} annotations written, {} faces without handle, {} handles matching no face; {lifted} lifted; {} problems -> {}",
-        tasks.len(),
+        "{} tasks ({} unreadable; {} images): {faces} faces, {handles} handles; {written} annotations written, {} faces without handle, {} handles matching no face; {lifted} lifted; {} problems -> {}",
+        parsed.listed,
+        parsed.unreadable(),
         images.len(),
         without_handle.len(),
         unmatched.len(),

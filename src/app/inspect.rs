@@ -2,20 +2,102 @@
 //! candidates and an animated plan (the chosen candidate, or the best). Also the shared step of
 //! `demo` and `failures`: label an object and decode the candidates worth showing.
 
-use super::Decode;
+use super::args::{DecodeArgs, LiveArgs};
 use mpao::feasibility::{Outcome, Plan, RobotAtHeight};
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::load_scene;
 use mpao::labels::label_all;
 use mpao::object::ArticulatedObject;
 use mpao::object::articulation::Articulation;
+use mpao::pipeline::Decode;
 use mpao::quality::Check;
-use mpao::record::{Inspection, SearchTrace, Sink, Tab, send_recording};
+use mpao::record::{AnnotationOverlay, Inspection, SearchTrace, Sink, Tab, send_recording};
 use mpao::scene::Scene;
+use mpao::search::{Scorer, SearchResult};
 use mpao::{Error, Result};
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[arg(long)]
+    scene: PathBuf,
+    #[arg(long)]
+    object: PathBuf,
+    /// Candidate to animate (default: the first feasible, else the failure nearest to success).
+    #[arg(long)]
+    candidate: Option<usize>,
+    /// Colour the base-grid tiles for this column-height index and arm configuration,
+    /// e.g. 1,4 (default: the plan's).
+    #[arg(long, value_name = "HEIGHT,ARM")]
+    tiles: Option<String>,
+    /// Heat maps of this scorer beside the ground truth's: random[:SEED], prior:FILE,
+    /// onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
+    #[arg(long)]
+    scorer: Option<String>,
+    /// The recording file (or stream it live: --connect, --spawn, --stdout).
+    #[arg(short, long, visible_alias = "save")]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    live: LiveArgs,
+    /// Show this camera's view (a `mpao.views` file, view --view-index, or one camera)
+    /// instead of view 0.
+    #[arg(long)]
+    view: Option<PathBuf>,
+    #[arg(long, default_value_t = 0, requires = "view")]
+    view_index: usize,
+    /// A 2D annotation (`mpao.annotation`) drawn on the view with the object projected back.
+    #[arg(long)]
+    annotation: Option<PathBuf>,
+    #[command(flatten)]
+    decode: DecodeArgs,
+}
+
+impl Args {
+    pub fn config(self) -> Result<Config> {
+        let sink = self.live.required(self.out, "inspect")?;
+        let decode = self.decode.config()?;
+        let tiles = match &self.tiles {
+            Some(t) => {
+                let bad = || Error::flag(format!("--tiles {t}: expected HEIGHT,ARM indices"));
+                let v: Vec<usize> = t.split(',').map(|x| x.trim().parse().map_err(|_| bad())).collect::<Result<_>>()?;
+                let [h, a] = v[..] else { return Err(bad()) };
+                if h >= decode.grid.heights.len() || a >= decode.arms.len() {
+                    return Err(Error::flag(format!(
+                        "--tiles {h},{a}: height index 0..{} and arm configuration 0..{}",
+                        decode.grid.heights.len() - 1,
+                        decode.arms.len() - 1
+                    )));
+                }
+                Some((h, a))
+            }
+            None => None,
+        };
+        let n = decode.grid.count(decode.arms.len());
+        if let Some(k) = self.candidate.filter(|&k| k >= n) {
+            return Err(Error::flag(format!("--candidate {k}: there are {n} candidates")));
+        }
+        let scorer = match self.scorer.as_deref().map(mpao::io::scorer::parse_scorer).transpose()? {
+            Some(mpao::search::ScorerSpec::Grid(s)) => Some(s),
+            Some(mpao::search::ScorerSpec::IkInit { .. }) => {
+                return Err(Error::flag("--scorer ik-init makes its own candidates: it has no map over the grid"));
+            }
+            None => None,
+        };
+        Ok(Config {
+            scene: self.scene,
+            object: self.object,
+            candidate: self.candidate,
+            tiles,
+            sink,
+            decode,
+            scorer,
+            view: self.view.map(|v| (v, self.view_index)),
+            annotation: self.annotation,
+        })
+    }
+}
 
 pub struct Config {
     pub scene: PathBuf,
@@ -26,8 +108,8 @@ pub struct Config {
     pub tiles: Option<(usize, usize)>,
     pub sink: Sink,
     pub decode: Decode,
-    /// A scorer whose heat maps go beside the ground truth's (`--scorer`).
-    pub scorer: Option<super::search::ScorerSpec>,
+    /// A scorer of Θ whose heat maps go beside the ground truth's (`--scorer`).
+    pub scorer: Option<Box<dyn Scorer>>,
     /// A camera (views file, index) whose view replaces view 0, and a 2D annotation drawn on it
     /// with the object's reprojection.
     pub view: Option<(PathBuf, usize)>,
@@ -131,86 +213,26 @@ pub fn nearest_failures(labels: &[Outcome], n: usize) -> Vec<usize> {
 pub fn run(c: &Config) -> Result<i32> {
     let t = Instant::now();
     let d = &c.decode;
-    if let Some((h, a)) = c.tiles
-        && (h >= d.grid.heights.len() || a >= d.arms.len())
-    {
-        return Err(Error::usage(format!(
-            "--tiles {h},{a}: height index 0..{} and arm configuration 0..{}",
-            d.grid.heights.len() - 1,
-            d.arms.len() - 1
-        )));
-    }
-    if let Some(k) = c.candidate
-        && k >= d.grid.count(d.arms.len())
-    {
-        return Err(Error::usage(format!("--candidate {k}: there are {} candidates", d.grid.count(d.arms.len()))));
-    }
     let obj = load_object(&c.object)?;
     let (sc, _) = load_scene(&c.scene, d.up)?;
     let robots = d.robots()?;
     let mut x = inspect_object(obj, &sc, &robots, d, &|l| vec![c.candidate.unwrap_or_else(|| best_candidate(l))])
         .map_err(|e| e.in_file(&c.scene))?;
-    let scored = match &c.scorer {
-        Some(super::search::ScorerSpec::Grid(s)) => {
-            let input = mpao::search::ScoreInput {
-                obj: &x.obj,
-                scene: x.scene,
-                grid: &d.grid,
-                arm_configs: &d.arms,
-                labels: Some(&x.labels),
-            };
-            Some((s.name(), s.score(&input)?))
-        }
-        Some(super::search::ScorerSpec::IkInit { .. }) => {
-            return Err(Error::usage("--scorer ik-init makes its own candidates: it has no map over the grid"));
-        }
-        None => None,
-    };
     // With a scorer, its search plays back on the `try` timeline, and the plan it found is the
     // one shown (unless --candidate names another).
-    let searched = match &scored {
-        Some((_, scores)) => {
-            let stat =
-                x.scene.without_part(&x.obj).map_err(|e| Error::geometry("scene without the part", e.to_string()))?;
-            let obstacles = d.obstacles(x.scene, &stat, &x.obj)?;
-            let checker = d.checker(&x.obj, &obstacles, &robots)?;
-            let r = mpao::search::search(&checker, scores, scores.len());
-            let found = r.found.and_then(|k| r.tries[k].index).filter(|_| c.candidate.is_none());
-            let plan = found.map(|i| checker.decode_full(i));
-            drop(checker);
-            if let Some(p) = plan {
-                x.plans[0] = p;
-            }
-            Some(r)
-        }
+    let searched = match &c.scorer {
+        Some(s) => Some(scorer_search(&mut x, s.as_ref(), &robots, d, c.candidate.is_none())?),
         None => None,
     };
     if let Some((file, index)) = &c.view {
         let (cam, _) = mpao::io::annotation::load_camera(file, *index)?;
         x.view = mpao::render::render(x.scene, &cam, &mpao::render::marker_point(&x.obj));
     }
-    let overlay = match &c.annotation {
-        Some(p) => {
-            let a = mpao::io::annotation::load_annotation(p)?;
-            let cam = &x.view.camera;
-            if (a.width, a.height) != (cam.width, cam.height) {
-                return Err(Error::invalid(
-                    p,
-                    "width",
-                    format!("annotated on {} × {} px, the view is {} × {}", a.width, a.height, cam.width, cam.height),
-                ));
-            }
-            Some(mpao::record::AnnotationOverlay {
-                clicked: (a.part.face, a.part.handle),
-                reprojected: mpao::lift::project_annotation(cam, &x.obj),
-            })
-        }
-        None => None,
-    };
+    let overlay = c.annotation.as_deref().map(|p| annotation_overlay(p, &x)).transpose()?;
     let place = Place { name: None, prefix: String::new(), title: x.obj.id.clone() };
     let mut tab = x.tab(0, place, &robots, d, c.tiles);
     tab.inspection.annotation = overlay;
-    if let (Some((name, scores)), Some(r)) = (&scored, &searched) {
+    if let Some((name, scores, r)) = &searched {
         tab.inspection.search = Some(SearchTrace {
             scorer: name.clone(),
             scores: Some(scores),
@@ -241,4 +263,51 @@ pub fn run(c: &Config) -> Result<i32> {
         super::sent(&c.sink, size)
     );
     Ok(0)
+}
+
+/// The scorer's scores of the inspected object and its search through them; the plan it found
+/// replaces the one shown when `show_found`.
+fn scorer_search(
+    x: &mut Inspected,
+    s: &dyn Scorer,
+    robots: &[RobotAtHeight],
+    d: &Decode,
+    show_found: bool,
+) -> Result<(String, Vec<f64>, SearchResult)> {
+    let input = mpao::search::ScoreInput {
+        obj: &x.obj,
+        scene: x.scene,
+        grid: &d.grid,
+        arm_configs: &d.arms,
+        labels: Some(&x.labels),
+    };
+    let scores = s.score(&input)?;
+    let stat = x.scene.without_part(&x.obj).map_err(|e| Error::geometry("scene without the part", e.to_string()))?;
+    let obstacles = d.obstacles(x.scene, &stat, &x.obj)?;
+    let checker = d.checker(&x.obj, &obstacles, robots)?;
+    let r = mpao::search::search(&checker, &scores, scores.len());
+    let found = r.found.and_then(|k| r.tries[k].index).filter(|_| show_found);
+    let plan = found.map(|i| checker.decode_full(i));
+    drop(checker);
+    if let Some(p) = plan {
+        x.plans[0] = p;
+    }
+    Ok((s.name(), scores, r))
+}
+
+/// A 2D annotation drawn on the inspected view, with the object projected back into it.
+fn annotation_overlay(p: &Path, x: &Inspected) -> Result<AnnotationOverlay> {
+    let a = mpao::io::annotation::load_annotation(p)?;
+    let cam = &x.view.camera;
+    if (a.width, a.height) != (cam.width, cam.height) {
+        return Err(Error::invalid(
+            p,
+            "width",
+            format!("annotated on {} × {} px, the view is {} × {}", a.width, a.height, cam.width, cam.height),
+        ));
+    }
+    Ok(AnnotationOverlay {
+        clicked: (a.part.face, a.part.handle),
+        reprojected: mpao::lift::project_annotation(cam, &x.obj),
+    })
 }

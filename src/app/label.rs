@@ -2,24 +2,62 @@
 //! resumable (finished objects are skipped; files are written atomically so a partial one never
 //! counts), shardable, recording bad objects and going on.
 
-use super::{Decode, SceneCache, object_progress, prepare, split_objects};
-use mpao::feasibility::RobotAtHeight;
-use mpao::io::dataset::load_manifest;
-use mpao::io::labels::{LabelFormat, read_summary, write_labels};
-use mpao::io::object::load_object;
+use super::args::DecodeArgs;
+use super::object_progress;
+use mpao::io::labels::{LabelFormat, is_done, labels_path, write_labels};
 use mpao::io::write_json;
-use mpao::labels::{LabelFile, label_all, label_file};
-use mpao::object::ArticulatedObject;
-use mpao::scene::Scene;
+use mpao::labels::LabelFile;
+use mpao::pipeline::{Dataset, Decode, SceneCache, prepare};
+use mpao::split::Splits;
 use mpao::{Error, Result};
 use serde_json::json;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[arg(long, required_unless_present = "dataset")]
+    scene: Option<PathBuf>,
+    #[arg(long, required_unless_present = "dataset")]
+    object: Option<PathBuf>,
+    /// Dataset folder (or its dataset.json): label every object of --split into --out DIR.
+    #[arg(long, conflicts_with_all = ["scene", "object"])]
+    dataset: Option<PathBuf>,
+    #[arg(long, default_value = "all")]
+    split: Splits,
+    /// Work on part i of n (1-based), for cluster job arrays.
+    #[arg(long, requires = "dataset")]
+    shard: Option<Shard>,
+    /// Labels file (one object) or folder (dataset).
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1024))]
+    threads: Option<usize>,
+    /// Storage of the labels written into a dataset folder: parquet (one row per
+    /// candidate) or json. One object's file takes the format its name ends with
+    /// (.labels.parquet or .labels.json).
+    #[arg(long, value_enum, default_value = "parquet")]
+    format: LabelFormat,
+    #[command(flatten)]
+    decode: DecodeArgs,
+}
+
+impl Args {
+    pub fn config(self) -> Result<Config> {
+        let target = match (self.dataset, self.scene, self.object) {
+            (Some(dataset), _, _) => {
+                Target::Dataset { dataset, split: self.split, shard: self.shard.unwrap_or(Shard::ALL) }
+            }
+            (None, Some(scene), Some(object)) => Target::Object { scene, object },
+            _ => return Err(Error::flag("give --scene and --object, or --dataset")),
+        };
+        Ok(Config { target, out: self.out, format: self.format, threads: self.threads, decode: self.decode.config()? })
+    }
+}
 
 /// What to label.
 pub enum Target {
     Object { scene: PathBuf, object: PathBuf },
-    Dataset { dataset: PathBuf, split: String, shard: Shard },
+    Dataset { dataset: PathBuf, split: Splits, shard: Shard },
 }
 
 /// Part `index` (0-based) of `count`, for cluster job arrays.
@@ -31,10 +69,13 @@ pub struct Shard {
 
 impl Shard {
     pub const ALL: Shard = Shard { index: 0, count: 1 };
+}
 
+impl std::str::FromStr for Shard {
+    type Err = String;
     /// "i/n" with 1 <= i <= n.
-    pub fn parse(s: &str) -> Result<Shard> {
-        let bad = || Error::usage(format!("--shard {s}: expected i/n with 1 <= i <= n"));
+    fn from_str(s: &str) -> std::result::Result<Shard, String> {
+        let bad = || format!("'{s}': expected i/n with 1 <= i <= n");
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
         if i == 0 || i > n {
@@ -50,33 +91,19 @@ pub struct Config {
     pub out: PathBuf,
     /// Storage of the files written into a dataset folder (one object: by `out`'s name).
     pub format: LabelFormat,
+    /// Worker threads (default: one per core).
+    pub threads: Option<usize>,
     pub decode: Decode,
 }
 
 pub fn run(c: &Config) -> Result<i32> {
+    if let Some(n) = c.threads {
+        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().map_err(|e| Error::usage(e.to_string()))?;
+    }
     match &c.target {
         Target::Object { scene, object } => label_one(c, scene, object),
-        Target::Dataset { dataset, split, shard } => label_dataset(c, dataset, split, *shard),
+        Target::Dataset { dataset, split, shard } => label_dataset(c, dataset, *split, *shard),
     }
-}
-
-/// Labels one object against its static scene.
-/// Labels one object against its static obstacles (`Decode::obstacles`: the scene without the
-/// part, or depth voxels of views of `full`).
-pub fn label_with(
-    obj: &ArticulatedObject,
-    full: &Scene,
-    stat: &Scene,
-    robots: &[RobotAtHeight],
-    d: &Decode,
-) -> Result<LabelFile> {
-    let obstacles = d.obstacles(full, stat, obj)?;
-    let checker = d.checker(obj, &obstacles, robots)?;
-    let t = Instant::now();
-    let outcomes = label_all(&checker);
-    let mut l = label_file(&checker, outcomes, t.elapsed().as_secs_f64());
-    l.obstacles = d.obstacles.name();
-    Ok(l)
 }
 
 fn print_counts(l: &LabelFile) {
@@ -95,9 +122,9 @@ fn print_counts(l: &LabelFile) {
 }
 
 fn label_one(c: &Config, scene: &Path, object: &Path) -> Result<i32> {
-    let (obj, full, stat) = prepare(scene, object, c.decode.up)?;
+    let p = prepare(scene, object, c.decode.up)?;
     let robots = c.decode.robots()?;
-    let l = label_with(&obj, &full, &stat, &robots, &c.decode)?;
+    let l = c.decode.label(&p.obj, &p.scene, &p.stat, &robots)?;
     write_labels(&c.out, &l)?;
     println!(
         "{} ({}): {} of {} candidates feasible -> {}",
@@ -111,40 +138,27 @@ fn label_one(c: &Config, scene: &Path, object: &Path) -> Result<i32> {
     Ok(0)
 }
 
-/// `DIR/<scene>/<object file stem>.labels.parquet` (or `.labels.json`).
-pub fn labels_path(out: &Path, scene: &str, object_rel: &str, format: LabelFormat) -> PathBuf {
-    let stem = Path::new(object_rel).file_stem().and_then(|s| s.to_str()).unwrap_or("object");
-    out.join(scene).join(format!("{stem}.{}", format.extension()))
-}
-
-/// A labels file that reads completely counts as done.
-pub fn is_done(p: &Path) -> bool {
-    p.is_file() && read_summary(p).is_ok()
-}
-
-fn label_dataset(c: &Config, dataset: &Path, split: &str, shard: Shard) -> Result<i32> {
-    let (m, root) = load_manifest(dataset)?;
-    let work = split_objects(&m, split, dataset)?;
+fn label_dataset(c: &Config, dataset: &Path, split: Splits, shard: Shard) -> Result<i32> {
+    let ds = Dataset::open(dataset)?;
+    let work = ds.objects(split)?;
     let mine: Vec<_> =
         work.into_iter().enumerate().filter(|(i, _)| i % shard.count == shard.index).map(|(_, w)| w).collect();
     let robots = c.decode.robots()?;
     let bar = object_progress(mine.len());
-    let mut scenes = SceneCache::default();
+    let mut scenes = SceneCache::new(c.decode.up);
     let (mut done, mut skipped, mut failed) = (0, 0, Vec::new());
-    for (s, o) in mine {
+    for item in mine {
+        let (s, o) = (item.scene, item.object);
         let target = labels_path(&c.out, &s.name, o, c.format);
-        bar.set_message(o.clone());
+        bar.set_message(o.to_string());
         if is_done(&target) {
             skipped += 1;
             bar.inc(1);
             continue;
         }
         let result = (|| -> Result<()> {
-            let mesh = root.join(&s.mesh);
-            let scene = scenes.get(&s.name, &mesh, c.decode.up)?;
-            let obj = load_object(&root.join(o))?;
-            let stat = scene.without_part(&obj).map_err(|e| e.in_file(&mesh))?;
-            let l = label_with(&obj, scene, &stat, &robots, &c.decode)?;
+            let (obj, scene, stat) = scenes.prepare(&ds, item)?;
+            let l = c.decode.label(&obj, scene, &stat, &robots)?;
             write_labels(&target, &l)
         })();
         match result {

@@ -9,12 +9,23 @@ use mpao::render::Camera;
 use mpao::{Error, Result};
 use std::path::{Path, PathBuf};
 
+/// The command's flags; they need no check beyond clap's, so they are its config.
+#[derive(clap::Args, Debug)]
 pub struct Config {
+    /// The camera: a `mpao.views` file (`mpao render`; view --index) or one camera object.
+    #[arg(long)]
     pub view: PathBuf,
+    #[arg(long, default_value_t = 0)]
     pub index: usize,
+    /// Depth image (.npy, float32 metres, rows × columns); default: the one the view names.
+    #[arg(long)]
     pub depth: Option<PathBuf>,
+    #[arg(long)]
     pub annotation: PathBuf,
+    #[arg(long)]
     pub out: PathBuf,
+    /// The lift's report (fit residual, reprojection errors) as JSON.
+    #[arg(long)]
     pub report: Option<PathBuf>,
 }
 

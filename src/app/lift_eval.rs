@@ -6,28 +6,81 @@
 //! drawer, at the method's 0.01 m tolerances and with the path and goal within 0.05 m (the
 //! paper's two figures).
 
-use super::{Decode, SceneCache, object_progress, split_objects};
-use mpao::feasibility::{CheckOptions, Checker, FirstFailure};
-use mpao::io::dataset::load_manifest;
-use mpao::io::object::load_object;
+use super::args::{DecodeArgs, Floats};
+use super::object_progress;
+use mpao::feasibility::{CheckOptions, Checker, FirstFailure, RobotAtHeight};
 use mpao::io::write_json;
 use mpao::lift::round_trip;
-use mpao::object::ArticulationType;
+use mpao::object::{ArticulatedObject, ArticulationType, Family, Group};
+use mpao::pipeline::{Dataset, Decode, Item, SceneCache};
 use mpao::robot::ik::IkWorkspace;
-use mpao::search::eval::{FAMILIES, median};
+use mpao::scene::Scene;
+use mpao::search::eval::median;
 use mpao::search::{RandomScorer, ScoreInput, Scorer, order};
+use mpao::split::Splits;
 use mpao::{Error, Result};
 use rand::SeedableRng;
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[arg(long)]
+    dataset: PathBuf,
+    #[arg(long, default_value = "test")]
+    split: Splits,
+    /// Image side (px) of the rendered view.
+    #[arg(long, default_value_t = 960, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(32..=4096))]
+    size: u32,
+    /// Pixel noise levels (each coordinate moved by up to this much, uniform), comma-separated.
+    #[arg(long, default_value = "1.5")]
+    noise: Floats,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Also decode drawers from the lifted annotation and re-check against the truth.
+    #[arg(long = "decode")]
+    decode_drawers: bool,
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// The drawers' curve (valid plans vs noise, needs --decode) as a PNG.
+    #[arg(long, requires = "decode_drawers")]
+    plot: Option<PathBuf>,
+    #[command(flatten)]
+    decode: DecodeArgs,
+}
+
+impl Args {
+    pub fn config(self) -> Result<Config> {
+        if self.noise.0.iter().any(|n| *n < 0.0) {
+            return Err(Error::flag("--noise: pixel noise levels must be non-negative"));
+        }
+        let decode = self.decode.config()?;
+        if !decode.obstacles.is_full() {
+            return Err(Error::flag("lift-eval re-checks against the full scene: leave --obstacles full"));
+        }
+        Ok(Config {
+            dataset: self.dataset,
+            split: self.split,
+            size: self.size,
+            noise: self.noise.0,
+            seed: self.seed,
+            up: decode.up,
+            decode: self.decode_drawers.then_some(decode),
+            out: self.out,
+            plot: self.plot,
+        })
+    }
+}
+
 pub struct Config {
     pub dataset: PathBuf,
-    pub split: String,
+    pub split: Splits,
     pub size: u32,
     pub noise: Vec<f64>,
     pub seed: u64,
+    /// Up axis of the scene files.
+    pub up: mpao::io::scene_mesh::Up,
     /// Decode drawers from their lifted annotation and re-check against the truth.
     pub decode: Option<Decode>,
     pub out: Option<PathBuf>,
@@ -47,71 +100,98 @@ struct Cell {
     valid_loose: usize,
 }
 
+/// Per noise level (its index) and table row.
+type Cells = BTreeMap<(usize, Group), Cell>;
+
+const DRAWERS: Group = Group::Family(Family::Prismatic);
+
 pub fn run(c: &Config) -> Result<i32> {
-    let (m, root) = load_manifest(&c.dataset)?;
-    let work = split_objects(&m, &c.split, &c.dataset)?;
+    let ds = Dataset::open(&c.dataset)?;
+    let work = ds.objects(c.split)?;
     let robots = c.decode.as_ref().map(|d| d.robots()).transpose()?;
-    let mut cells: BTreeMap<(usize, &'static str), Cell> = BTreeMap::new();
+    let mut cells = Cells::new();
     let mut objects = Vec::new();
-    let mut scenes = SceneCache::default();
+    let mut scenes = SceneCache::new(c.up);
     let bar = object_progress(work.len());
-    for (s, o) in &work {
-        bar.set_message(o.to_string());
-        let one = (|| -> Result<()> {
-            let mesh = root.join(&s.mesh);
-            let up = c.decode.as_ref().map(|d| d.up).unwrap_or(mpao::io::scene_mesh::Up::Z);
-            let scene = scenes.get(&s.name, &mesh, up)?;
-            let truth = load_object(&root.join(o))?;
-            let (_, view) = mpao::render::render_view(scene, &truth, 0, 0, c.size);
-            let stat = scene.without_part(&truth).map_err(|e| e.in_file(&mesh))?;
-            for (k, &noise) in c.noise.iter().enumerate() {
-                let mut rng =
-                    rand_chacha::ChaCha8Rng::seed_from_u64(c.seed ^ mpao::search::fnv1a(&truth.id) ^ k as u64);
-                let fam = truth.articulation.family();
-                let r = round_trip(&view.camera, &view.depth, &truth, noise, &mut rng);
-                let mut rec = json!({"object": truth.id, "noise_px": noise});
-                for key in [fam, "all"] {
-                    let cell = cells.entry((k, key)).or_default();
-                    match &r {
-                        Ok((_, _, e)) => {
-                            cell.corner.push(e.corner);
-                            cell.handle.push(e.handle);
-                            cell.normal.push(e.normal);
-                        }
-                        Err(_) => cell.failed += 1,
-                    }
-                }
-                match &r {
-                    Ok((_, rep, e)) => {
-                        rec["error"] = json!(e);
-                        rec["report"] = json!(rep);
-                    }
-                    Err(e) => rec["failed"] = json!(e.to_string()),
-                }
-                if let (Some(d), Some(robots), Ok((lifted, _, _))) = (&c.decode, &robots, &r)
-                    && truth.articulation == ArticulationType::Prismatic
-                {
-                    let v = decode_and_recheck(d, robots, scene, &stat, lifted, &truth)?;
-                    rec["decode"] = json!({"found": v.0, "valid": v.1, "valid_5cm": v.2, "recheck": v.3});
-                    for key in [fam, "all"] {
-                        let cell = cells.entry((k, key)).or_default();
-                        cell.decoded += 1;
-                        cell.found += v.0 as usize;
-                        cell.valid += v.1 as usize;
-                        cell.valid_loose += v.2 as usize;
-                    }
-                }
-                objects.push(rec);
-            }
-            Ok(())
-        })();
-        if let Err(e) = one {
-            bar.println(format!("error: {o}: {e}"));
-            objects.push(json!({"object": o, "failed": e.to_string()}));
+    for &item in &work {
+        bar.set_message(item.object.to_string());
+        if let Err(e) = round_trips(c, &ds, &mut scenes, item, robots.as_deref(), &mut cells, &mut objects) {
+            bar.println(format!("error: {}: {e}", item.object));
+            objects.push(json!({"object": item.object, "failed": e.to_string()}));
         }
         bar.inc(1);
     }
     bar.finish_and_clear();
+    let table = print_table(c, &cells);
+    if let Some(png) = &c.plot {
+        plot(c, &cells, png)?;
+        println!("-> {}", png.display());
+    }
+    if let Some(out) = &c.out {
+        write_json(
+            out,
+            &json!({"format": "mpao.lift_eval", "version": 1, "size": c.size, "seed": c.seed, "table": table, "objects": objects}),
+        )?;
+        println!("-> {}", out.display());
+    }
+    Ok(0)
+}
+
+/// One object's round trips at every noise level, counted into `cells`, one record each.
+fn round_trips(
+    c: &Config,
+    ds: &Dataset,
+    scenes: &mut SceneCache,
+    item: Item,
+    robots: Option<&[RobotAtHeight]>,
+    cells: &mut Cells,
+    objects: &mut Vec<serde_json::Value>,
+) -> Result<()> {
+    let (truth, scene, stat) = scenes.prepare(ds, item)?;
+    let (_, view) = mpao::render::render_view(scene, &truth, 0, 0, c.size);
+    for (k, &noise) in c.noise.iter().enumerate() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.seed ^ mpao::search::fnv1a(&truth.id) ^ k as u64);
+        let rows = Group::of(truth.articulation.family());
+        let r = round_trip(&view.camera, &view.depth, &truth, noise, &mut rng);
+        let mut rec = json!({"object": truth.id, "noise_px": noise});
+        for key in rows {
+            let cell = cells.entry((k, key)).or_default();
+            match &r {
+                Ok((_, _, e)) => {
+                    cell.corner.push(e.corner);
+                    cell.handle.push(e.handle);
+                    cell.normal.push(e.normal);
+                }
+                Err(_) => cell.failed += 1,
+            }
+        }
+        match &r {
+            Ok((_, rep, e)) => {
+                rec["error"] = json!(e);
+                rec["report"] = json!(rep);
+            }
+            Err(e) => rec["failed"] = json!(e.to_string()),
+        }
+        if let (Some(d), Some(robots), Ok((lifted, _, _))) = (&c.decode, robots, &r)
+            && truth.articulation == ArticulationType::Prismatic
+        {
+            let v = decode_and_recheck(d, robots, scene, &stat, lifted, &truth)?;
+            rec["decode"] = json!({"found": v.0, "valid": v.1, "valid_5cm": v.2, "recheck": v.3});
+            for key in rows {
+                let cell = cells.entry((k, key)).or_default();
+                cell.decoded += 1;
+                cell.found += v.0 as usize;
+                cell.valid += v.1 as usize;
+                cell.valid_loose += v.2 as usize;
+            }
+        }
+        objects.push(rec);
+    }
+    Ok(())
+}
+
+/// Prints the table per noise level and type; returns its rows.
+fn print_table(c: &Config, cells: &Cells) -> Vec<serde_json::Value> {
     let med = |v: &[f64]| median(v).unwrap_or(f64::NAN);
     let max = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::max);
     println!(
@@ -125,12 +205,12 @@ pub fn run(c: &Config) -> Result<i32> {
     );
     let mut table = Vec::new();
     for (k, &noise) in c.noise.iter().enumerate() {
-        for fam in FAMILIES {
+        for fam in Group::ALL {
             let Some(x) = cells.get(&(k, fam)) else { continue };
             println!(
                 "{:>6.1} {:<15} {:>4} {:>6} {:>12.1} {:>12.1} {:>12.2} {:>10.1}",
                 noise,
-                fam,
+                fam.name(),
                 x.corner.len() + x.failed,
                 x.failed,
                 med(&x.corner) * 1e3,
@@ -161,49 +241,40 @@ pub fn run(c: &Config) -> Result<i32> {
             table.push(row);
         }
     }
-    if let Some(png) = &c.plot {
-        let line = |pick: fn(&Cell) -> usize| -> Vec<(f64, f64)> {
-            c.noise
-                .iter()
-                .enumerate()
-                .filter_map(|(k, &n)| {
-                    cells
-                        .get(&(k, "prismatic"))
-                        .filter(|x| x.decoded > 0)
-                        .map(|x| (n, pick(x) as f64 / x.decoded as f64))
-                })
-                .collect()
-        };
-        let lines = [
-            ("plan valid within 0.01 m (the method's tolerances)", line(|x| x.valid)),
-            ("within 0.05 m (path and goal)", line(|x| x.valid_loose)),
-        ];
-        if lines[0].1.is_empty() {
-            return Err(Error::usage("--plot needs --decode and drawers in the split"));
-        }
-        let bytes = mpao::plot::fraction_lines_png(
-            &format!(
-                "Drawers decoded from lifted annotations ({} px view, {} drawers)",
-                c.size,
-                cells.get(&(0, "prismatic")).map_or(0, |x| x.decoded)
-            ),
-            "annotation noise (px, each coordinate)",
-            "fraction of drawers with a valid plan",
-            &lines,
-            900,
-            560,
-        )?;
-        mpao::io::write_atomic(png, &bytes)?;
-        println!("-> {}", png.display());
+    table
+}
+
+/// The drawers' valid plans against the noise, as a PNG.
+fn plot(c: &Config, cells: &Cells, png: &std::path::Path) -> Result<()> {
+    let line = |pick: fn(&Cell) -> usize| -> Vec<(f64, f64)> {
+        c.noise
+            .iter()
+            .enumerate()
+            .filter_map(|(k, &n)| {
+                cells.get(&(k, DRAWERS)).filter(|x| x.decoded > 0).map(|x| (n, pick(x) as f64 / x.decoded as f64))
+            })
+            .collect()
+    };
+    let lines = [
+        ("plan valid within 0.01 m (the method's tolerances)", line(|x| x.valid)),
+        ("within 0.05 m (path and goal)", line(|x| x.valid_loose)),
+    ];
+    if lines[0].1.is_empty() {
+        return Err(Error::usage("--plot needs --decode and drawers in the split"));
     }
-    if let Some(out) = &c.out {
-        write_json(
-            out,
-            &json!({"format": "mpao.lift_eval", "version": 1, "size": c.size, "seed": c.seed, "table": table, "objects": objects}),
-        )?;
-        println!("-> {}", out.display());
-    }
-    Ok(0)
+    let bytes = mpao::io::plot::fraction_lines_png(
+        &format!(
+            "Drawers decoded from lifted annotations ({} px view, {} drawers)",
+            c.size,
+            cells.get(&(0, DRAWERS)).map_or(0, |x| x.decoded)
+        ),
+        "annotation noise (px, each coordinate)",
+        "fraction of drawers with a valid plan",
+        &lines,
+        900,
+        560,
+    )?;
+    mpao::io::write_atomic(png, &bytes)
 }
 
 /// Full Θ decoded with the lifted drawer (base grid anchored on it, the scene without the true
@@ -212,11 +283,11 @@ pub fn run(c: &Config) -> Result<i32> {
 /// 0.05 m.
 fn decode_and_recheck(
     d: &Decode,
-    robots: &[mpao::feasibility::RobotAtHeight],
-    scene: &mpao::scene::Scene,
-    stat: &mpao::scene::Scene,
-    lifted: &mpao::object::ArticulatedObject,
-    truth: &mpao::object::ArticulatedObject,
+    robots: &[RobotAtHeight],
+    scene: &Scene,
+    stat: &Scene,
+    lifted: &ArticulatedObject,
+    truth: &ArticulatedObject,
 ) -> Result<(bool, bool, bool, &'static str)> {
     let checker = Checker::new(lifted, stat, robots, &d.arms, &d.grid, d.opts.clone())?;
     let outcomes = mpao::labels::label_all(&checker);

@@ -1,18 +1,24 @@
 //! `mpao merge`: after sharded runs, checks that every object of a split has labels and writes
 //! `DIR/index.json`.
 
-use super::label::{is_done, labels_path};
 use mpao::Result;
 use mpao::io::dataset::load_manifest;
-use mpao::io::labels::LabelFormat;
+use mpao::io::labels::{LabelFormat, is_done, labels_path};
 use mpao::io::write_json;
+use mpao::split::Splits;
 use serde_json::json;
 use std::path::PathBuf;
 
+/// The command's flags; they need no check beyond clap's, so they are its config.
+#[derive(clap::Args, Debug)]
 pub struct Config {
     pub dir: PathBuf,
+    #[arg(long)]
     pub dataset: PathBuf,
-    pub split: String,
+    #[arg(long, default_value = "all")]
+    pub split: Splits,
+    /// Format of the labels to look for (as `label --format`).
+    #[arg(long, value_enum, default_value = "parquet")]
     pub format: LabelFormat,
 }
 
@@ -20,7 +26,7 @@ pub fn run(c: &Config) -> Result<i32> {
     let (m, _) = load_manifest(&c.dataset)?;
     let mut present = Vec::new();
     let mut missing = Vec::new();
-    for s in m.split(&c.split) {
+    for s in m.scenes_of(c.split) {
         for o in &s.objects {
             let p = labels_path(&c.dir, &s.name, o, c.format);
             if is_done(&p) {

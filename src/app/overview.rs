@@ -3,23 +3,50 @@
 //! charts per articulation type, and the table of quality-check failures — so annotation
 //! problems can be found at dataset scale.
 
-use super::prior::find_labels;
+use super::args::LiveArgs;
 use mpao::io::dataset::load_manifest;
-use mpao::io::labels::read_summary;
+use mpao::io::labels::{find_labels, read_summary};
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::{Up, load_scene};
 use mpao::object::ArticulatedObject;
 use mpao::record::{ObjectState, OverviewObject, OverviewScene, Sink, send_overview};
 use mpao::scene::Scene;
+use mpao::split::Splits;
 use mpao::{Error, Result};
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[arg(long)]
+    dataset: PathBuf,
+    #[arg(long, default_value = "all")]
+    split: Splits,
+    /// Labels folder of the dataset (`label --dataset`): objects solved or not.
+    #[arg(long)]
+    labels: Option<PathBuf>,
+    /// The recording file (or stream it live: --connect, --spawn, --stdout).
+    #[arg(short, long, visible_alias = "save")]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    live: LiveArgs,
+    /// Up axis of the scene files.
+    #[arg(long, default_value = "z")]
+    up: Up,
+}
+
+impl Args {
+    pub fn config(self) -> Result<Config> {
+        let sink = self.live.required(self.out, "overview")?;
+        Ok(Config { dataset: self.dataset, split: self.split, labels: self.labels, sink, up: self.up })
+    }
+}
+
 pub struct Config {
     pub dataset: PathBuf,
-    pub split: String,
+    pub split: Splits,
     pub labels: Option<PathBuf>,
     pub sink: Sink,
     pub up: Up,
@@ -28,7 +55,7 @@ pub struct Config {
 pub fn run(c: &Config) -> Result<i32> {
     let t = Instant::now();
     let (m, root) = load_manifest(&c.dataset)?;
-    let entries: Vec<_> = m.split(&c.split).collect();
+    let entries: Vec<_> = m.scenes_of(c.split).collect();
     if entries.is_empty() {
         return Err(Error::usage(format!("split '{}' of {} has no scenes", c.split, c.dataset.display())));
     }

@@ -1,13 +1,43 @@
 //! `mpao plan`: one candidate decoded in full — base pose, waypoint and interpolated joints,
 //! deviations, collisions — as an `mpao.plan` v1 file.
 
-use super::{Decode, prepare};
+use super::args::DecodeArgs;
 use mpao::feasibility::{Checker, Plan};
 use mpao::io::write_json;
 use mpao::math::matrix_row_major;
+use mpao::pipeline::{Decode, prepare};
 use mpao::{Error, Result};
 use serde_json::json;
 use std::path::PathBuf;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[arg(long)]
+    scene: PathBuf,
+    #[arg(long)]
+    object: PathBuf,
+    #[arg(long)]
+    candidate: usize,
+    #[arg(long)]
+    out: PathBuf,
+    #[command(flatten)]
+    decode: DecodeArgs,
+}
+
+impl Args {
+    pub fn config(self) -> Result<Config> {
+        let decode = self.decode.config()?;
+        let n = decode.grid.count(decode.arms.len());
+        if self.candidate >= n {
+            return Err(Error::flag(format!(
+                "--candidate {}: there are {n} candidates (0..{})",
+                self.candidate,
+                n - 1
+            )));
+        }
+        Ok(Config { scene: self.scene, object: self.object, candidate: self.candidate, out: self.out, decode })
+    }
+}
 
 pub struct Config {
     pub scene: PathBuf,
@@ -18,18 +48,10 @@ pub struct Config {
 }
 
 pub fn run(c: &Config) -> Result<i32> {
-    let (obj, full, stat) = prepare(&c.scene, &c.object, c.decode.up)?;
+    let p = prepare(&c.scene, &c.object, c.decode.up)?;
     let robots = c.decode.robots()?;
-    let obstacles = c.decode.obstacles(&full, &stat, &obj)?;
-    let checker = c.decode.checker(&obj, &obstacles, &robots)?;
-    if c.candidate >= checker.count() {
-        return Err(Error::usage(format!(
-            "--candidate {}: there are {} candidates (0..{})",
-            c.candidate,
-            checker.count(),
-            checker.count() - 1
-        )));
-    }
+    let obstacles = c.decode.obstacles(&p.scene, &p.stat, &p.obj)?;
+    let checker = c.decode.checker(&p.obj, &obstacles, &robots)?;
     let p = checker.decode_full(c.candidate);
     let v = plan_json(&checker, &c.decode, &p, &c.decode.arms[p.candidate.arm], json!({"candidate": p.candidate}));
     write_json(&c.out, &v)?;
@@ -66,7 +88,7 @@ pub fn plan_json(
         "waypoint_q": p.waypoint_q,
         "substeps": d.opts.substeps,
         "refine": d.opts.refine,
-        "collision_model": format!("{:?}", d.collision).to_lowercase(),
+        "collision_model": format!("{:?}", d.collision()).to_lowercase(),
         "target_q": p.target_q,
         "target_s": p.target_s,
         "steps": p.steps,

@@ -1,44 +1,44 @@
 //! `mpao prior`: the paper's "No NN" baseline — per articulation type, each candidate's success
 //! rate over a split's labels — as an `mpao.prior` v1 file.
 
-use super::split_objects;
-use mpao::io::dataset::load_manifest;
-use mpao::io::labels::LabelFormat;
+use mpao::io::labels::find_labels;
 use mpao::io::write_json;
-use mpao::object::ArticulationType;
+use mpao::pipeline::{Dataset, check_labels_present};
 use mpao::search::Prior;
+use mpao::split::Splits;
 use mpao::{Error, Result};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
+/// The command's flags; they need no check beyond clap's, so they are its config.
+#[derive(clap::Args, Debug)]
 pub struct Config {
+    /// Labels folder (`label --dataset`).
+    #[arg(long)]
     pub labels: PathBuf,
+    #[arg(long)]
     pub dataset: PathBuf,
-    pub split: String,
+    #[arg(long, default_value = "train")]
+    pub split: Splits,
+    #[arg(long)]
     pub out: PathBuf,
 }
 
-/// The labels file of an object in a labels folder: Parquet, else JSON.
-pub fn find_labels(dir: &Path, scene: &str, object_rel: &str) -> Option<PathBuf> {
-    [LabelFormat::Parquet, LabelFormat::Json]
-        .into_iter()
-        .map(|f| super::label::labels_path(dir, scene, object_rel, f))
-        .find(|p| p.is_file())
-}
-
 pub fn run(c: &Config) -> Result<i32> {
-    let (m, _) = load_manifest(&c.dataset)?;
-    let work = split_objects(&m, &c.split, &c.dataset)?;
-    let mut objects: Vec<(ArticulationType, Vec<bool>)> = Vec::new();
+    let ds = Dataset::open(&c.dataset)?;
+    let work = ds.objects(c.split)?;
+    check_labels_present(&c.labels, &work)?;
+    let mut objects: Vec<(mpao::object::ArticulationType, Vec<bool>)> = Vec::new();
     let mut first: Option<(mpao::candidates::GridSpec, Vec<Vec<f64>>)> = None;
-    for (s, o) in &work {
-        let path = find_labels(&c.labels, &s.name, o).ok_or_else(|| {
-            Error::usage(format!("no labels of {o} in {} (run `mpao label --dataset` first)", c.labels.display()))
+    for w in &work {
+        let path = find_labels(&c.labels, &w.scene.name, w.object).ok_or_else(|| {
+            Error::usage(format!(
+                "no labels of {} in {} (run `mpao label --dataset` first)",
+                w.object,
+                c.labels.display()
+            ))
         })?;
         let l = mpao::io::labels::read_labels(&path)?;
-        let t = ArticulationType::ALL
-            .into_iter()
-            .find(|t| t.name() == l.articulation)
-            .ok_or_else(|| Error::invalid(&path, "articulation", format!("unknown type '{}'", l.articulation)))?;
+        let t = l.articulation;
         match &first {
             None => first = Some((l.grid.clone(), l.arm_configs.clone())),
             Some((g, a)) if *g != l.grid || *a != l.arm_configs => {
@@ -52,7 +52,7 @@ pub fn run(c: &Config) -> Result<i32> {
         }
         objects.push((t, l.candidates.iter().map(|c| c.outcome.success).collect()));
     }
-    let (grid, arms) = first.expect("split_objects returns at least one object");
+    let (grid, arms) = first.expect("Dataset::objects returns at least one object");
     let provenance = format!(
         "mpao {} prior --labels {} --dataset {} --split {}",
         env!("CARGO_PKG_VERSION"),

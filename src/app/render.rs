@@ -12,13 +12,25 @@ use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// The command's flags; they need no check beyond clap's, so they are its config.
+#[derive(clap::Args, Debug)]
 pub struct Config {
+    #[arg(long)]
     pub scene: PathBuf,
+    #[arg(long)]
     pub object: PathBuf,
+    #[arg(long)]
     pub out: PathBuf,
+    /// Image width and height (pixels).
+    #[arg(long, default_value_t = mpao::render::DEFAULT_SIZE, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=4096))]
     pub size: u32,
+    /// Views: the first straight in front of the handle, the others jittered (seeded).
+    #[arg(long, default_value_t = 1, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
     pub views: usize,
+    #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Up axis of the scene file.
+    #[arg(long, default_value = "z")]
     pub up: Up,
 }
 

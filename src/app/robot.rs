@@ -1,11 +1,170 @@
 //! `mpao robot`: description, FK and IK of the embedded Panda or any URDF.
 
-use mpao::io::robot::{RobotSource, load_robot};
-use mpao::math::{Pose, matrix_row_major, pose_distance, quat_xyzw};
+use super::args::{Floats, RobotFileArgs, parse_floats, positive};
+use clap::Subcommand;
+use mpao::io::robot::{CollisionGeometry, RobotSource, load_robot};
+use mpao::math::{Pose, matrix_row_major, pose_distance, pose_from_xyz_quat, quat_xyzw};
 use mpao::robot::Robot;
 use mpao::robot::ik::{IkOptions, solve_with_restarts};
-use mpao::{Error, Result, panda};
+use mpao::robot::panda;
+use mpao::{Error, Result};
 use serde_json::json;
+use std::path::PathBuf;
+
+/// The robot of a `robot` command: its files and the column height.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct RobotArgs {
+    #[command(flatten)]
+    pub files: RobotFileArgs,
+    /// Column height of the embedded Panda in metres (default 0.5); a URDF robot's root is
+    /// raised this high (default: as its file says).
+    #[arg(long, allow_hyphen_values = true, value_parser = super::args::finite)]
+    pub base_height: Option<f64>,
+}
+
+impl RobotArgs {
+    /// The robot's source; a column height out of the robot's range is a command-line mistake.
+    fn source(&self, tip: Option<&str>) -> Result<RobotSource> {
+        if let Some(h) = self.base_height {
+            let ok = match self.files.urdf {
+                None => panda::check_mount_height(h),
+                Some(_) => mpao::io::robot::check_urdf_mount_height(h),
+            };
+            ok.map_err(|e| Error::flag(e.to_string()))?;
+        }
+        Ok(RobotSource {
+            base_height: self.base_height,
+            tip: tip.map(str::to_string),
+            visual_meshes: false,
+            collision: CollisionGeometry::Capsules,
+            ..self.files.source()
+        })
+    }
+}
+
+#[derive(Subcommand, Debug)]
+pub enum RobotCommand {
+    /// Joints in chain order with limits, links, frames and collision primitives.
+    Info {
+        #[command(flatten)]
+        robot: RobotArgs,
+        /// Tip frame of the chain (default: the robot's tool frame).
+        #[arg(long)]
+        tip: Option<String>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Forward kinematics of one or many configurations.
+    Fk {
+        #[command(flatten)]
+        robot: RobotArgs,
+        /// Joint values in chain order (see `robot info`), comma-separated, radians / metres.
+        #[arg(long, allow_hyphen_values = true, conflicts_with = "q_file", required_unless_present = "q_file")]
+        q: Option<Floats>,
+        /// File with one comma-separated configuration per line (# comments allowed).
+        #[arg(long)]
+        q_file: Option<PathBuf>,
+        /// Frame to report (default: the tip).
+        #[arg(long)]
+        frame: Option<String>,
+        /// Tip frame of the chain (default: the robot's tool frame).
+        #[arg(long)]
+        tip: Option<String>,
+        /// One JSON object per configuration, one per line.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Inverse kinematics for a 6-D target pose.
+    Ik {
+        #[command(flatten)]
+        robot: RobotArgs,
+        /// Target pose x,y,z,qx,qy,qz,qw in the base frame (m; unit quaternion).
+        #[arg(long, allow_hyphen_values = true)]
+        target: Floats,
+        /// Frame to place at the target (default: the tip).
+        #[arg(long)]
+        frame: Option<String>,
+        /// Initial configuration (default: the robot's home / ready pose).
+        #[arg(long, allow_hyphen_values = true)]
+        seed_q: Option<Floats>,
+        /// Random restarts after the seed fails.
+        #[arg(long, default_value_t = IkOptions::default().restarts)]
+        restarts: usize,
+        /// Seed of the random restarts.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Position tolerance (m).
+        #[arg(long, default_value_t = IkOptions::default().tol_position, value_parser = positive)]
+        tol_pos: f64,
+        /// Orientation tolerance (rad).
+        #[arg(long, default_value_t = IkOptions::default().tol_rotation, value_parser = positive)]
+        tol_rot: f64,
+        /// Iteration cap per attempt.
+        #[arg(long, default_value_t = IkOptions::default().max_iterations)]
+        max_iters: usize,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print the embedded Panda's URDF for a column height.
+    Urdf {
+        /// Column height (m).
+        #[arg(long, default_value_t = panda::DEFAULT_MOUNT_HEIGHT, value_parser = super::args::finite)]
+        base_height: f64,
+    },
+}
+
+impl RobotCommand {
+    pub fn config(self) -> Result<Config> {
+        Ok(match self {
+            RobotCommand::Info { robot, tip, json } => Config::Info { source: robot.source(tip.as_deref())?, json },
+            RobotCommand::Fk { robot, q, q_file, frame, tip, json } => {
+                let configs = match (q, q_file) {
+                    (Some(q), _) => vec![("--q".to_string(), q.0)],
+                    (None, Some(f)) => read_q_file(&f)?,
+                    (None, None) => return Err(Error::flag("give --q or --q-file")),
+                };
+                Config::Fk { source: robot.source(tip.as_deref())?, configs, frame, json }
+            }
+            RobotCommand::Ik { robot, target, frame, seed_q, restarts, seed, tol_pos, tol_rot, max_iters, json } => {
+                let v = target.0;
+                if v.len() != 7 {
+                    return Err(Error::flag(format!(
+                        "--target: expected x,y,z,qx,qy,qz,qw (7 values), got {}",
+                        v.len()
+                    )));
+                }
+                let target = pose_from_xyz_quat([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]])
+                    .ok_or_else(|| Error::flag("--target: the quaternion must be non-zero"))?;
+                let opts = IkOptions {
+                    tol_position: tol_pos,
+                    tol_rotation: tol_rot,
+                    max_iterations: max_iters,
+                    restarts,
+                    seed,
+                    ..Default::default()
+                };
+                let source = robot.source(frame.as_deref())?;
+                Config::Ik { source, target, seed_q: seed_q.map(|s| s.0), opts, json }
+            }
+            RobotCommand::Urdf { base_height } => Config::Urdf { base_height },
+        })
+    }
+}
+
+/// One configuration per line, `#` comments; each named by its file and line.
+fn read_q_file(f: &std::path::Path) -> Result<Vec<(String, Vec<f64>)>> {
+    let text = std::fs::read_to_string(f).map_err(|e| Error::io(f, e))?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let q = parse_floats(line).map_err(|e| Error::invalid(f, format!("line {}", i + 1), e))?;
+        out.push((format!("{}: line {}", f.display(), i + 1), q));
+    }
+    Ok(out)
+}
 
 pub enum Config {
     Info {

@@ -1,20 +1,60 @@
 //! `mpao score`: one scorer's scores of one object's candidates, in index order, as an
 //! `mpao.scores` v1 file.
 
-use super::search::{ScorerSpec, input, read_matching_labels};
-use super::{Decode, prepare};
+use super::args::DecodeArgs;
 use mpao::feasibility::Outcome;
 use mpao::io::npy::write_npy_f32;
 use mpao::io::write_json;
-use mpao::search::order;
+use mpao::pipeline::{Decode, prepare};
+use mpao::search::{Scorer, ScorerSpec, order, score_input};
 use mpao::{Error, Result};
 use serde_json::json;
 use std::path::PathBuf;
 
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[arg(long)]
+    scene: PathBuf,
+    #[arg(long)]
+    object: PathBuf,
+    /// random[:SEED], prior:FILE, labels, onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
+    #[arg(long)]
+    scorer: String,
+    /// The object's labels file (input of the labels scorer).
+    #[arg(long)]
+    labels: Option<PathBuf>,
+    /// Also write the exact input tensor an image scorer (learned) is given, as .npy.
+    #[arg(long)]
+    save_input: Option<PathBuf>,
+    #[arg(long)]
+    out: PathBuf,
+    #[command(flatten)]
+    decode: DecodeArgs,
+}
+
+impl Args {
+    pub fn config(self) -> Result<Config> {
+        let ScorerSpec::Grid(scorer) = mpao::io::scorer::parse_scorer(&self.scorer)? else {
+            return Err(Error::flag(
+                "ik-init does not score Θ: it makes its own candidates by IK (see them with `mpao search --scorer ik-init`)",
+            ));
+        };
+        Ok(Config {
+            scene: self.scene,
+            object: self.object,
+            scorer,
+            labels: self.labels,
+            save_input: self.save_input,
+            out: self.out,
+            decode: self.decode.config()?,
+        })
+    }
+}
+
 pub struct Config {
     pub scene: PathBuf,
     pub object: PathBuf,
-    pub scorer: ScorerSpec,
+    pub scorer: Box<dyn Scorer>,
     pub labels: Option<PathBuf>,
     /// Also write the exact image tensor an image scorer is given (.npy).
     pub save_input: Option<PathBuf>,
@@ -24,18 +64,15 @@ pub struct Config {
 
 pub fn run(c: &Config) -> Result<i32> {
     let d = &c.decode;
-    let ScorerSpec::Grid(scorer) = &c.scorer else {
-        return Err(Error::usage(
-            "ik-init does not score Θ: it makes its own candidates by IK (see them with `mpao search --scorer ik-init`)",
-        ));
-    };
-    let (obj, scene, stat) = prepare(&c.scene, &c.object, d.up)?;
-    let labels = c.labels.as_deref().map(|p| read_matching_labels(p, d, &obj.id)).transpose()?;
+    let scorer = &c.scorer;
+    let p = prepare(&c.scene, &c.object, d.up)?;
+    let (obj, scene) = (&p.obj, &p.scene);
+    let labels = c.labels.as_deref().map(|l| d.read_labels(l, &obj.id)).transpose()?;
     let outcomes: Option<Vec<Outcome>> = labels.map(mpao::labels::LabelFile::into_outcomes);
     let robots = d.robots()?;
-    let obstacles = d.obstacles(&scene, &stat, &obj)?;
-    let checker = d.checker(&obj, &obstacles, &robots)?;
-    let inp = input(&checker, &scene, outcomes.as_deref());
+    let obstacles = d.obstacles(scene, &p.stat, obj)?;
+    let checker = d.checker(obj, &obstacles, &robots)?;
+    let inp = score_input(&checker, scene, outcomes.as_deref());
     let scores = scorer.score(&inp)?;
     if let Some(p) = &c.save_input {
         let (shape, x) = scorer
@@ -50,7 +87,7 @@ pub fn run(c: &Config) -> Result<i32> {
         &json!({
             "format": "mpao.scores", "version": 1,
             "object": obj.id, "scene": obj.scene,
-            "scorer": scorer.name(), "inputs": scorer.inputs(&obj),
+            "scorer": scorer.name(), "inputs": scorer.inputs(obj),
             "grid": d.grid, "arm_configs": d.arms,
             "scores": scores,
         }),

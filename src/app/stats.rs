@@ -3,16 +3,21 @@
 
 use mpao::feasibility::{FailureReason, SUCCESS};
 use mpao::io::labels::{find_label_files, read_summary};
+use mpao::object::Family;
 use mpao::{Error, Result};
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
+/// The command's flags; they need no check beyond clap's, so they are its config.
+#[derive(clap::Args, Debug)]
 pub struct Config {
     pub dir: PathBuf,
+    #[arg(long)]
     pub json: bool,
-    /// Also read every candidate's details: why unsolved objects fail, how far deviation
-    /// failures miss the path.
+    /// Also read every candidate: the reason of the furthest candidate of each unsolved
+    /// object, and how far deviation failures miss the path.
+    #[arg(long)]
     pub detail: bool,
 }
 
@@ -93,14 +98,15 @@ pub fn run(c: &Config) -> Result<i32> {
     if files.is_empty() {
         return Err(Error::usage(format!("no *.labels.parquet or *.labels.json under {}", c.dir.display())));
     }
-    let mut by: BTreeMap<String, Totals> = BTreeMap::new();
-    let mut details: BTreeMap<String, Detail> = BTreeMap::new();
+    // Rows in the paper's order of the types.
+    let mut by: BTreeMap<Family, Totals> = BTreeMap::new();
+    let mut details: BTreeMap<Family, Detail> = BTreeMap::new();
     // A bad file is reported and left out; the others still count (exit code 1 at the end).
     let mut bad = 0;
     for f in &files {
         let summary = if c.detail {
             mpao::io::labels::read_labels(f).map(|l| {
-                details.entry(l.family.clone()).or_default().add(&l);
+                details.entry(l.family).or_default().add(&l);
                 let reasons = l.candidates.iter().map(|c| c.outcome.reason_name().to_string()).collect();
                 mpao::io::labels::LabelSummary { family: l.family, reasons }
             })
@@ -136,7 +142,7 @@ pub fn run(c: &Config) -> Result<i32> {
             .iter()
             .map(|(k, t)| {
                 (
-                    k.clone(),
+                    k.to_string(),
                     json!({"objects": t.objects, "objects_with_a_feasible_candidate": t.objects_solved,
                         "candidates": t.candidates, "successes": t.successes,
                         "success_rate": t.successes as f64 / t.candidates as f64, "reasons": t.reasons,

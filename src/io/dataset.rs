@@ -7,6 +7,7 @@ use crate::generate::{GeneratedScene, RoomKind};
 use crate::geometry::TriMesh;
 use crate::io::object::to_file;
 use crate::io::write_atomic;
+pub use crate::split::{Split, Splits};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -33,16 +34,16 @@ pub struct SceneEntry {
     pub name: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kind: Option<RoomKind>,
-    /// "train", "val" or "test".
-    pub split: String,
+    pub split: Split,
     /// Paths relative to the manifest's folder.
     pub mesh: String,
     pub objects: Vec<String>,
 }
 
 impl Manifest {
-    pub fn split(&self, split: &str) -> impl Iterator<Item = &SceneEntry> {
-        self.scenes.iter().filter(move |s| split == "all" || s.split == split)
+    /// The scenes of `splits`, in manifest order.
+    pub fn scenes_of(&self, splits: Splits) -> impl Iterator<Item = &SceneEntry> {
+        self.scenes.iter().filter(move |s| splits.contains(s.split))
     }
 }
 
@@ -59,15 +60,6 @@ pub fn load_manifest(dir_or_file: &Path) -> Result<(Manifest, PathBuf)> {
             "version",
             format!("version {} is not supported (this mpao reads {VERSION})", m.version),
         ));
-    }
-    for s in &m.scenes {
-        if !matches!(s.split.as_str(), "train" | "val" | "test") {
-            return Err(Error::invalid(
-                &file,
-                format!("scenes '{}' split", s.name),
-                format!("'{}' is not train, val or test", s.split),
-            ));
-        }
     }
     let root = file.parent().map(Path::to_path_buf).unwrap_or_default();
     Ok((m, root))
@@ -126,7 +118,7 @@ pub fn write_dataset(out: &Path, scenes: &[GeneratedScene], generator: &str) -> 
         entries.push(SceneEntry {
             name: s.name.clone(),
             kind: Some(s.kind),
-            split: crate::generate::split_of(i, n).to_string(),
+            split: crate::generate::split_of(i, n),
             mesh: format!("{}/scene.obj", s.name),
             objects,
         });

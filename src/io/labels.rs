@@ -7,10 +7,12 @@
 //! directly. One object can also be written as JSON (`--format json`), the same content as one
 //! document.
 
+use crate::depth::ObstacleSource;
 use crate::error::{Error, Result};
 use crate::feasibility::{Failure, FailureReason, Outcome, SUCCESS};
 use crate::io::{check_format, create_parent, read_json, write_atomic, write_json};
 use crate::labels::{CandidateLabel, FORMAT, LabelFile, VERSION};
+use crate::object::{ArticulationType, Category, Family};
 use arrow_array::builder::{BooleanBuilder, Float64Builder, StringBuilder, UInt16Builder, UInt32Builder};
 use arrow_array::{Array, ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt16Array, UInt32Array};
 use arrow_schema::{DataType, Field, Schema};
@@ -63,16 +65,16 @@ struct Header {
     version: u32,
     object: String,
     scene: String,
-    category: String,
-    articulation: String,
-    family: String,
+    category: Category,
+    articulation: ArticulationType,
+    family: Family,
     grid: crate::candidates::GridSpec,
     arm_configs: Vec<Vec<f64>>,
     successes: usize,
     counts: std::collections::BTreeMap<String, usize>,
     seconds: f64,
-    #[serde(default = "crate::labels::full_obstacles", skip_serializing_if = "crate::labels::is_full")]
-    obstacles: String,
+    #[serde(default, skip_serializing_if = "ObstacleSource::is_full")]
+    obstacles: ObstacleSource,
 }
 
 /// The row columns, in order; `fail_*` columns are null where the failure has no such field.
@@ -153,9 +155,9 @@ fn header_of(l: &LabelFile) -> Header {
         version: l.version,
         object: l.object.clone(),
         scene: l.scene.clone(),
-        category: l.category.clone(),
-        articulation: l.articulation.clone(),
-        family: l.family.clone(),
+        category: l.category,
+        articulation: l.articulation,
+        family: l.family,
         grid: l.grid.clone(),
         arm_configs: l.arm_configs.clone(),
         successes: l.successes,
@@ -441,7 +443,7 @@ pub fn read_labels(path: &Path) -> Result<LabelFile> {
 
 /// What `stats` needs of one object: its type and each candidate's result name.
 pub struct LabelSummary {
-    pub family: String,
+    pub family: Family,
     pub reasons: Vec<String>,
 }
 
@@ -483,4 +485,55 @@ pub fn find_label_files(dir: &Path) -> Vec<PathBuf> {
     }
     out.sort();
     out
+}
+
+/// `DIR/<scene>/<object file stem>.labels.parquet` (or `.labels.json`): where `label --dataset`
+/// writes an object's labels.
+pub fn labels_path(dir: &Path, scene: &str, object_rel: &str, format: LabelFormat) -> PathBuf {
+    let stem = Path::new(object_rel).file_stem().and_then(|s| s.to_str()).unwrap_or("object");
+    dir.join(scene).join(format!("{stem}.{}", format.extension()))
+}
+
+/// The labels file of an object in a labels folder: Parquet, else JSON.
+pub fn find_labels(dir: &Path, scene: &str, object_rel: &str) -> Option<PathBuf> {
+    [LabelFormat::Parquet, LabelFormat::Json]
+        .into_iter()
+        .map(|f| labels_path(dir, scene, object_rel, f))
+        .find(|p| p.is_file())
+}
+
+/// A labels file that reads completely counts as done (an interrupted write never does: files
+/// are written atomically).
+pub fn is_done(p: &Path) -> bool {
+    p.is_file() && read_summary(p).is_ok()
+}
+
+/// Reads one object's labels and checks that they describe the candidates being decoded: the
+/// object, the base grid, the arm configurations and the obstacles they were checked against.
+pub fn read_matching_labels(
+    path: &Path,
+    object: &str,
+    grid: &crate::candidates::GridSpec,
+    arms: &[Vec<f64>],
+    obstacles: &ObstacleSource,
+) -> Result<LabelFile> {
+    let l = read_labels(path)?;
+    if l.object != object {
+        return Err(Error::invalid(path, "object", format!("labels of '{}', not of '{object}'", l.object)));
+    }
+    if l.grid != *grid || l.arm_configs != arms {
+        return Err(Error::invalid(
+            path,
+            "grid",
+            "labels made with another base grid or other arm configurations than this decoding",
+        ));
+    }
+    if l.obstacles != *obstacles {
+        return Err(Error::invalid(
+            path,
+            "obstacles",
+            format!("labels checked against '{}', this decoding against '{obstacles}'", l.obstacles),
+        ));
+    }
+    Ok(l)
 }

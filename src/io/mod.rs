@@ -7,10 +7,12 @@ pub mod labels;
 pub mod mesh;
 pub mod npy;
 pub mod object;
+pub mod plot;
 pub mod prior;
 pub mod robot;
 pub mod scale;
 pub mod scene_mesh;
+pub mod scorer;
 pub mod urdf;
 
 use crate::error::{Error, Result};

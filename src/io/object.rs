@@ -49,14 +49,6 @@ pub struct AxisFile {
     pub direction: [f64; 3],
 }
 
-/// Default thickness (m): drawer box depth, door / lid thickness.
-pub fn default_thickness(a: ArticulationType) -> f64 {
-    match a {
-        ArticulationType::Prismatic => 0.4,
-        _ => 0.02,
-    }
-}
-
 pub fn load_object(path: &Path) -> Result<ArticulatedObject> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     parse_object(&text, path)
@@ -149,7 +141,7 @@ pub fn validate(raw: &ObjectFile, path: &Path) -> Result<ArticulatedObject> {
         let unit = if raw.articulation.is_hinge() { "rad" } else { "m" };
         return Err(Error::invalid(path, "range", format!("must be in (0, {max:.3}] {unit}, got {range}")));
     }
-    let thickness = raw.thickness.unwrap_or(default_thickness(raw.articulation));
+    let thickness = raw.thickness.unwrap_or(raw.articulation.default_thickness());
     if !(thickness.is_finite() && thickness > 0.0 && thickness < 3.0) {
         return Err(Error::invalid(path, "thickness", format!("must be a positive length in metres, got {thickness}")));
     }

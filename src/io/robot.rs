@@ -7,7 +7,7 @@ use crate::geometry::{PlacedShape, Shape};
 use crate::io::mesh::load_mesh_bytes;
 use crate::io::urdf::{LoadOptions, PackagePath, load_urdf_file, parse_srdf_disabled};
 use crate::math::Pose;
-use crate::panda;
+use crate::robot::panda;
 use crate::robot::{Footprint, Robot};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -37,6 +37,15 @@ pub enum CollisionGeometry {
     /// Franka's own convex collision meshes (finger boxes), with the capsules that enclose them
     /// as the broad phase: a capsule contact counts only when the meshes touch too.
     Meshes,
+}
+
+/// Heights a URDF robot's root may be raised to (m): 0 (as its file says) to 3.
+pub fn check_urdf_mount_height(h: f64) -> Result<()> {
+    if h.is_finite() && (0.0..=3.0).contains(&h) {
+        Ok(())
+    } else {
+        Err(Error::usage(format!("height {h}: expected a mount height in metres, 0 to 3")))
+    }
 }
 
 /// The robot and the non-fatal warnings of loading it.
@@ -84,10 +93,8 @@ pub fn load_robot(src: &RobotSource) -> Result<(Robot, Vec<String>)> {
             // A Panda description (same joint names) starts cold IK from Franka's ready pose.
             let home = (model.joint_index("panda_joint1").is_some()).then(|| panda::READY.to_vec());
             let mut base = src.base_link.clone();
-            if let Some(h) = src.base_height
-                && (!h.is_finite() || !(0.0..=3.0).contains(&h))
-            {
-                return Err(Error::usage(format!("height {h}: expected a mount height in metres, 0 to 3")));
+            if let Some(h) = src.base_height {
+                check_urdf_mount_height(h)?;
             }
             // On a pedestal the URDF does not model: the chain starts on the floor under it.
             if let Some(h) = src.base_height.filter(|h| *h > 0.0) {

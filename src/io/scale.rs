@@ -36,9 +36,25 @@ pub struct Problem {
     pub message: String,
 }
 
+/// What a Scale file holds: the tasks that could be read, the problems met, and how many tasks
+/// the file lists (read or not).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScaleFile {
+    pub tasks: Vec<Task>,
+    pub problems: Vec<Problem>,
+    pub listed: usize,
+}
+
+impl ScaleFile {
+    /// Tasks the file lists that could not be read at all (no file name or no annotations).
+    pub fn unreadable(&self) -> usize {
+        self.listed - self.tasks.len()
+    }
+}
+
 /// Every task of a Scale file, and the problems met. Fails only when the file is not a JSON
 /// list.
-pub fn parse_scale(path: &Path, width: f64, height: f64) -> Result<(Vec<Task>, Vec<Problem>)> {
+pub fn parse_scale(path: &Path, width: f64, height: f64) -> Result<ScaleFile> {
     let v: Value = super::read_json(path)?;
     let list = v.as_array().ok_or_else(|| Error::invalid(path, "tasks", "expected a JSON list of Scale tasks"))?;
     let mut tasks = Vec::new();
@@ -103,7 +119,7 @@ pub fn parse_scale(path: &Path, width: f64, height: f64) -> Result<(Vec<Task>, V
         }
         tasks.push(task);
     }
-    Ok((tasks, problems))
+    Ok(ScaleFile { tasks, problems, listed: list.len() })
 }
 
 /// The scene of an image name `<scene>_<band>_<k>.png` (band top, cent or bot); the stem when

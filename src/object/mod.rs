@@ -102,12 +102,20 @@ impl ArticulationType {
     }
 
     /// The paper's four types (left and right vertical hinges are one type there).
-    pub fn family(self) -> &'static str {
+    pub fn family(self) -> Family {
         match self {
-            ArticulationType::Prismatic => "prismatic",
-            ArticulationType::VerticalHingeLeft | ArticulationType::VerticalHingeRight => "vertical_hinge",
-            ArticulationType::DownHinge => "down_hinge",
-            ArticulationType::UpHinge => "up_hinge",
+            ArticulationType::Prismatic => Family::Prismatic,
+            ArticulationType::VerticalHingeLeft | ArticulationType::VerticalHingeRight => Family::VerticalHinge,
+            ArticulationType::DownHinge => Family::DownHinge,
+            ArticulationType::UpHinge => Family::UpHinge,
+        }
+    }
+
+    /// Thickness of a door or lid, depth of a drawer (m), where an annotation gives none.
+    pub fn default_thickness(self) -> f64 {
+        match self {
+            ArticulationType::Prismatic => 0.4,
+            _ => 0.02,
         }
     }
 
@@ -123,6 +131,115 @@ impl ArticulationType {
             ArticulationType::DownHinge => std::f64::consts::FRAC_PI_2,
             ArticulationType::UpHinge => 1.6,
         }
+    }
+}
+
+impl std::fmt::Display for ArticulationType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+impl std::fmt::Display for Category {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+/// The paper's four articulation types, the rows of its Table 2: left and right vertical hinges
+/// are one type there.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum Family {
+    Prismatic,
+    VerticalHinge,
+    DownHinge,
+    UpHinge,
+}
+
+impl Family {
+    /// In the paper's order.
+    pub const ALL: [Family; 4] = [Family::Prismatic, Family::VerticalHinge, Family::DownHinge, Family::UpHinge];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::Prismatic => "prismatic",
+            Family::VerticalHinge => "vertical_hinge",
+            Family::DownHinge => "down_hinge",
+            Family::UpHinge => "up_hinge",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Family> {
+        Family::ALL.into_iter().find(|f| f.name() == name)
+    }
+}
+
+impl std::fmt::Display for Family {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+/// A row of a per-type table: one family, or every object.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Group {
+    Family(Family),
+    All,
+}
+
+impl Group {
+    /// The families in the paper's order, then all.
+    pub const ALL: [Group; 5] = [
+        Group::Family(Family::Prismatic),
+        Group::Family(Family::VerticalHinge),
+        Group::Family(Family::DownHinge),
+        Group::Family(Family::UpHinge),
+        Group::All,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Group::Family(f) => f.name(),
+            Group::All => "all",
+        }
+    }
+
+    /// Whether an object of `family` belongs to this row.
+    pub fn contains(self, family: Family) -> bool {
+        match self {
+            Group::Family(f) => f == family,
+            Group::All => true,
+        }
+    }
+
+    /// The rows an object of `family` is counted in: its family's and all.
+    pub fn of(family: Family) -> [Group; 2] {
+        [Group::Family(family), Group::All]
+    }
+}
+
+impl std::fmt::Display for Group {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+// Tables and files write a row by its name ("prismatic", …, "all").
+impl Serialize for Group {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for Group {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        Group::ALL.into_iter().find(|g| g.name() == s).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "unknown type '{s}' (prismatic, vertical_hinge, down_hinge, up_hinge, all)"
+            ))
+        })
     }
 }
 

@@ -53,7 +53,6 @@ pub struct OverviewScene<'a> {
     pub objects: Vec<OverviewObject<'a>>,
 }
 
-const FAMILIES: [&str; 4] = ["prismatic", "vertical_hinge", "down_hinge", "up_hinge"];
 const SOLVED: [u8; 4] = [40, 200, 80, 255];
 const UNSOLVED: [u8; 4] = [230, 140, 30, 255];
 const UNLABELLED: [u8; 4] = [150, 150, 150, 255];
@@ -160,7 +159,7 @@ pub(super) fn log_overview(rec: &RecordingStream, scenes: &[OverviewScene]) -> R
         &rerun::TextDocument::new("objects: bar 0 solved, 1 unsolved, 2 unlabelled; results: see each type's legend"),
     )?;
     let all: Vec<&OverviewObject> = scenes.iter().flat_map(|s| &s.objects).collect();
-    for f in FAMILIES {
+    for f in crate::object::Family::ALL {
         let of: Vec<&&OverviewObject> = all.iter().filter(|o| o.obj.articulation.family() == f).collect();
         if of.is_empty() {
             continue;
@@ -196,7 +195,7 @@ pub(super) fn log_overview(rec: &RecordingStream, scenes: &[OverviewScene]) -> R
 /// the quality table.
 pub(super) fn overview_layout(scenes: &[OverviewScene]) -> (rerun::blueprint::ContainerLike, Option<super::Eye>) {
     use rerun::blueprint::{BarChartView, Horizontal, Spatial3DView, Tabs, TextDocumentView, Vertical};
-    let present: Vec<&str> = FAMILIES
+    let present: Vec<crate::object::Family> = crate::object::Family::ALL
         .into_iter()
         .filter(|f| scenes.iter().flat_map(|s| &s.objects).any(|o| o.obj.articulation.family() == *f))
         .collect();

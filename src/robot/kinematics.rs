@@ -322,7 +322,7 @@ impl Kinematics {
     /// ```
     /// use mpao::io::robot::{RobotSource, load_robot};
     /// let (panda, _) = load_robot(&RobotSource::default()).unwrap();
-    /// let tcp = panda.kin.fk_tip(&mpao::panda::READY);
+    /// let tcp = panda.kin.fk_tip(&mpao::robot::panda::READY);
     /// let p = tcp.translation.vector;
     /// assert!((p.x - 0.307).abs() < 1e-3 && p.y.abs() < 1e-9 && (p.z - (0.5 + 0.487)).abs() < 1e-3, "{p:?}");
     /// let down = tcp.rotation * nalgebra::Vector3::z();

@@ -5,6 +5,7 @@ pub mod collision;
 pub mod ik;
 pub mod kinematics;
 pub mod model;
+pub mod panda;
 
 pub use kinematics::{ChainJoint, Kinematics};
 pub use model::RobotModel;

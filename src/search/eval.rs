@@ -10,6 +10,7 @@
 //! curve at k is the fraction of all the type's objects solved within k tries.
 
 use crate::feasibility::Outcome;
+use crate::object::{ArticulationType, Family, Group};
 use serde::{Deserialize, Serialize};
 
 /// One object under one scorer.
@@ -17,8 +18,8 @@ use serde::{Deserialize, Serialize};
 pub struct ObjectResult {
     pub object: String,
     pub scene: String,
-    pub articulation: String,
-    pub family: String,
+    pub articulation: ArticulationType,
+    pub family: Family,
     /// At least one feasible candidate in its labels.
     pub solvable: bool,
     /// Tries to the first feasible plan (None: not found within the budget).
@@ -36,7 +37,7 @@ pub struct ObjectResult {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Row {
     /// Articulation family (`prismatic`, `vertical_hinge`, `down_hinge`, `up_hinge`) or `all`.
-    pub family: String,
+    pub family: Group,
     pub scorer: String,
     pub objects: usize,
     pub solvable: usize,
@@ -51,9 +52,6 @@ pub struct Row {
     pub median_seconds: Option<f64>,
     pub mean_seconds: Option<f64>,
 }
-
-/// The families in the paper's order, then `all`.
-pub const FAMILIES: [&str; 5] = ["prismatic", "vertical_hinge", "down_hinge", "up_hinge", "all"];
 
 pub fn median(v: &[f64]) -> Option<f64> {
     if v.is_empty() {
@@ -80,16 +78,16 @@ pub fn tries_at(results: &[&ObjectResult], solvable: usize, p: f64) -> Option<us
     t.get(need - 1).copied()
 }
 
-fn in_family<'a>(results: &'a [ObjectResult], family: &str) -> Vec<&'a ObjectResult> {
-    results.iter().filter(|r| family == "all" || r.family == family).collect()
+fn in_group(results: &[ObjectResult], group: Group) -> Vec<&ObjectResult> {
+    results.iter().filter(|r| group.contains(r.family)).collect()
 }
 
 /// The table rows of one scorer: one per family present, then `all`.
 pub fn rows(scorer: &str, results: &[ObjectResult]) -> Vec<Row> {
-    FAMILIES
-        .iter()
-        .filter_map(|&f| {
-            let rs = in_family(results, f);
+    Group::ALL
+        .into_iter()
+        .filter_map(|f| {
+            let rs = in_group(results, f);
             if rs.is_empty() {
                 return None;
             }
@@ -97,7 +95,7 @@ pub fn rows(scorer: &str, results: &[ObjectResult]) -> Vec<Row> {
             let tries: Vec<f64> = rs.iter().filter_map(|r| r.tries.map(|t| t as f64)).collect();
             let secs: Vec<f64> = rs.iter().filter(|r| r.tries.is_some()).filter_map(|r| r.seconds).collect();
             Some(Row {
-                family: f.into(),
+                family: f,
                 scorer: scorer.into(),
                 objects: rs.len(),
                 solvable,
@@ -114,10 +112,10 @@ pub fn rows(scorer: &str, results: &[ObjectResult]) -> Vec<Row> {
         .collect()
 }
 
-/// The success curve of one family: at k = 1 ..= `max_k`, the fraction of its objects solved
+/// The success curve of one row: at k = 1 ..= `max_k`, the fraction of its objects solved
 /// within k tries.
-pub fn curve(results: &[ObjectResult], family: &str, max_k: usize) -> Vec<f64> {
-    let rs = in_family(results, family);
+pub fn curve(results: &[ObjectResult], group: Group, max_k: usize) -> Vec<f64> {
+    let rs = in_group(results, group);
     let mut at = vec![0usize; max_k + 1];
     for t in rs.iter().filter_map(|r| r.tries) {
         if t <= max_k {

@@ -11,6 +11,7 @@ pub mod eval;
 pub mod ik_init;
 pub mod learned;
 pub mod prior;
+pub mod spec;
 
 use crate::candidates::GridSpec;
 use crate::error::{Error, Result};
@@ -23,6 +24,7 @@ pub use prior::Prior;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
+pub use spec::{Budget, ScorerSpec, SearchRun, reason_counts, run_search, score_input};
 use std::time::Instant;
 
 /// What a scorer may look at for one object.
@@ -41,6 +43,10 @@ pub struct ScoreInput<'a> {
 pub trait Scorer: Sync {
     /// Its name as given on the command line (`random:7`, `prior:FILE`, …).
     fn name(&self) -> String;
+    /// The kind alone, for tables and file names (`random`, `prior`, …).
+    fn short(&self) -> String {
+        self.name().split(':').next().unwrap_or_default().to_string()
+    }
     /// What the scores of this object were made from (recorded in score files).
     fn inputs(&self, obj: &ArticulatedObject) -> serde_json::Value;
     fn score(&self, input: &ScoreInput) -> Result<Vec<f64>>;

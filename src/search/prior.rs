@@ -10,7 +10,7 @@
 use super::{ScoreInput, Scorer};
 use crate::candidates::GridSpec;
 use crate::error::{Error, Result};
-use crate::object::{ArticulatedObject, ArticulationType};
+use crate::object::{ArticulatedObject, ArticulationType, Family};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -20,7 +20,7 @@ pub const VERSION: u32 = 1;
 /// Success rates of one articulation type.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TypeRates {
-    pub family: String,
+    pub family: Family,
     /// Training objects of this type.
     pub objects: usize,
     /// Per candidate (index order, heights × arms × rows × cols): feasible objects / objects.
@@ -50,7 +50,7 @@ impl Prior {
         provenance: String,
     ) -> Result<Prior> {
         let n = grid.count(arm_configs.len());
-        let mut sums: BTreeMap<String, (String, usize, Vec<f64>)> = BTreeMap::new();
+        let mut sums: BTreeMap<String, (Family, usize, Vec<f64>)> = BTreeMap::new();
         for (t, feasible) in objects {
             if feasible.len() != n {
                 return Err(Error::usage(format!(
@@ -58,7 +58,7 @@ impl Prior {
                     feasible.len()
                 )));
             }
-            let e = sums.entry(t.name().into()).or_insert_with(|| (t.family().into(), 0, vec![0.0; n]));
+            let e = sums.entry(t.name().into()).or_insert_with(|| (t.family(), 0, vec![0.0; n]));
             e.1 += 1;
             for (s, &f) in e.2.iter_mut().zip(feasible) {
                 *s += f as u8 as f64;

@@ -3,6 +3,36 @@
 
 use mpao::object::{ArticulatedObject, ArticulationType, Category, Handle, HandleKind};
 use nalgebra::{Point3, Vector3};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// Runs the `mpao` binary of this build.
+pub fn mpao(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().expect("run mpao")
+}
+
+/// A path as a command-line argument.
+pub fn s(p: &Path) -> &str {
+    p.to_str().expect("a UTF-8 path")
+}
+
+/// The embedded dataset, `assets/dataset`.
+pub fn embedded() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset")
+}
+
+/// A recursive copy of a folder (so tests may break files in the copy).
+pub fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            copy_dir(&p, &to.join(e.file_name()));
+        } else {
+            std::fs::copy(&p, to.join(e.file_name())).unwrap();
+        }
+    }
+}
 
 /// A free-standing drawer: front 0.4 m × 0.2 m at y = 1.0 facing -y, handle bar at 0.63 m,
 /// 0.4 m deep, 0.25 m travel.

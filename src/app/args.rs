@@ -1,0 +1,335 @@
+//! Flag groups several commands share (clap `Args`, flattened into each command's own struct),
+//! each with the check that turns it into the library's value. Defaults come from the library's
+//! constants. A mistake found here is `Error::Flag`: exit code 2, like the ones clap finds.
+
+use clap::Args;
+use mpao::candidates::GridSpec;
+use mpao::depth::ObstacleSource;
+use mpao::feasibility::CheckOptions;
+use mpao::io::robot::{CollisionGeometry, RobotSource};
+use mpao::io::scene_mesh::Up;
+use mpao::pipeline::{Decode, Decoder};
+use mpao::record::Sink;
+use mpao::robot::panda;
+use mpao::search::Budget;
+use mpao::{Error, Result};
+use std::path::PathBuf;
+
+/// Comma-separated finite numbers (`--heights 0.25,0.5`, `--q 0,1,...`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Floats(pub Vec<f64>);
+
+impl std::str::FromStr for Floats {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Floats, String> {
+        parse_floats(s).map(Floats)
+    }
+}
+
+/// Comma-separated finite numbers; the message names the bad one.
+pub fn parse_floats(s: &str) -> std::result::Result<Vec<f64>, String> {
+    s.split(',')
+        .map(|t| {
+            let t = t.trim();
+            match t.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(format!("'{t}' is not a finite number")),
+            }
+        })
+        .collect()
+}
+
+/// A finite number (clap's f64 parser takes NaN and infinities).
+pub fn finite(s: &str) -> std::result::Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("'{s}' is not a finite number")),
+    }
+}
+
+/// A positive finite number.
+pub fn positive(s: &str) -> std::result::Result<f64, String> {
+    finite(s).and_then(|v| if v > 0.0 { Ok(v) } else { Err(format!("'{s}' must be positive")) })
+}
+
+/// The robot's description files: the same options for `robot` and every command that decodes.
+#[derive(Args, Debug, Clone, Default)]
+pub struct RobotFileArgs {
+    /// URDF file (default: the embedded Franka Panda on its column).
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// SRDF whose <disable_collisions> pairs are excluded from self-collision.
+    #[arg(long)]
+    pub srdf: Option<PathBuf>,
+    /// Directory searched for package://NAME/... (repeatable; ROS_PACKAGE_PATH is searched after).
+    #[arg(long = "package-path", value_name = "DIR")]
+    pub package_path: Vec<PathBuf>,
+    /// Base link of the chain (default: the URDF's root link).
+    #[arg(long)]
+    pub base_link: Option<String>,
+}
+
+impl RobotFileArgs {
+    pub fn source(&self) -> RobotSource {
+        RobotSource {
+            urdf: self.urdf.clone(),
+            srdf: self.srdf.clone(),
+            package_paths: self.package_path.clone(),
+            base_link: self.base_link.clone(),
+            // A user's description is drawn as it looks (the embedded Panda has no meshes).
+            visual_meshes: self.urdf.is_some(),
+            ..RobotSource::default()
+        }
+    }
+}
+
+/// Limits of a search.
+#[derive(Args, Debug, Clone)]
+pub struct BudgetArgs {
+    /// Candidates decoded at most per object (default: all of Θ, 7040).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_tries: Option<u64>,
+    /// IK attempts at most per object for ik-init.
+    #[arg(long, default_value_t = 7040, value_parser = clap::value_parser!(u64).range(1..))]
+    pub ik_attempts: u64,
+}
+
+impl BudgetArgs {
+    pub fn budget(&self, d: &Decode) -> Budget {
+        let max_tries = self.max_tries.map(|v| v as usize).unwrap_or(d.grid.count(d.arms.len()));
+        Budget { max_tries, ik_attempts: self.ik_attempts as usize }
+    }
+}
+
+/// Live sinks of a recording, as in Rerun's examples (a file is the command's `-o FILE`).
+#[derive(Args, Debug, Clone)]
+pub struct LiveArgs {
+    /// Stream the recording to a running viewer (default: the address `rerun` listens on).
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = mpao::record::DEFAULT_CONNECT_URL)]
+    pub connect: Option<String>,
+    /// Start a viewer (`rerun` from PATH) and stream the recording to it.
+    #[arg(long)]
+    pub spawn: bool,
+    /// Write the recording's .rrd bytes to stdout (e.g. `| rerun -`); reports go to stderr.
+    #[arg(long)]
+    pub stdout: bool,
+}
+
+impl LiveArgs {
+    /// The one sink asked for with `file` (the command's `-o`), or None.
+    pub fn sink(&self, file: Option<PathBuf>) -> Result<Option<Sink>> {
+        let mut all: Vec<Sink> = Vec::new();
+        all.extend(file.map(Sink::File));
+        all.extend(self.connect.clone().map(Sink::Connect));
+        if self.spawn {
+            all.push(Sink::Spawn);
+        }
+        if self.stdout {
+            all.push(Sink::Stdout);
+        }
+        match all.len() {
+            0 | 1 => Ok(all.pop()),
+            _ => Err(Error::flag("give one of -o FILE, --connect [URL], --spawn, --stdout")),
+        }
+    }
+
+    /// The sink of a command that must record somewhere.
+    pub fn required(&self, file: Option<PathBuf>, command: &str) -> Result<Sink> {
+        self.sink(file)?
+            .ok_or_else(|| Error::flag(format!("{command}: give -o FILE, --connect [URL], --spawn or --stdout")))
+    }
+
+    /// A viewer to stream to beside files a command writes anyway (not stdout, which carries
+    /// the command's report).
+    pub fn viewer(&self, why: &str) -> Result<Option<Sink>> {
+        let live = self.sink(None)?;
+        if live.as_ref().is_some_and(|s| s.is_stdout()) {
+            return Err(Error::flag(format!("{why}: stream with --connect or --spawn")));
+        }
+        Ok(live)
+    }
+}
+
+/// Feasibility tolerances (defaults: the paper's, `CheckOptions::default()`) and the decoder.
+#[derive(Args, Debug, Clone)]
+pub struct TolArgs {
+    /// Goal tolerance, translation (m).
+    #[arg(long, default_value_t = CheckOptions::default().goal_translation, value_parser = positive)]
+    pub goal_tol_m: f64,
+    /// Goal tolerance, rotation (rad).
+    #[arg(long, default_value_t = CheckOptions::default().goal_rotation, value_parser = positive)]
+    pub goal_tol_rad: f64,
+    /// Path tracking tolerance at every interpolated state, translation (m).
+    #[arg(long, default_value_t = CheckOptions::default().path_translation, value_parser = positive)]
+    pub path_tol_m: f64,
+    /// Path tracking tolerance at every interpolated state, rotation (rad).
+    #[arg(long, default_value_t = CheckOptions::default().path_rotation, value_parser = positive)]
+    pub path_tol_rad: f64,
+    /// Largest joint step of the interpolation (rad).
+    #[arg(long, default_value_t = CheckOptions::default().max_joint_step, value_parser = positive)]
+    pub max_joint_step: f64,
+    /// Decoder and checker preset: dense (SeqIK through 4 substeps per waypoint gap with
+    /// adaptive refinement, Franka's collision meshes) or paper (the 10 waypoints only,
+    /// capsules, toilet lids' grid as far as the others': the labels of mpao 0.x). --substeps,
+    /// --refine, --collision-model and --lid-grid-offset override.
+    #[arg(long, value_enum, default_value_t = Decoder::default())]
+    pub decoder: Decoder,
+    /// Dense tracking: SeqIK also solves K − 1 targets on the handle's path between
+    /// consecutive waypoints (1: the 10 waypoints only; default: the decoder's, 4 or 1).
+    #[arg(long, value_name = "K", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=100))]
+    pub substeps: Option<usize>,
+    /// Adaptive refinement: up to D bisections of a segment between consecutive targets,
+    /// where the solve fails or the joint-linear motion leaves the path (0: off; default: the
+    /// decoder's, 3 or 0).
+    #[arg(long, value_name = "D", value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(0..=8))]
+    pub refine: Option<usize>,
+}
+
+impl TolArgs {
+    pub fn options(&self) -> CheckOptions {
+        let preset = self.decoder.options();
+        CheckOptions {
+            goal_translation: self.goal_tol_m,
+            goal_rotation: self.goal_tol_rad,
+            path_translation: self.path_tol_m,
+            path_rotation: self.path_tol_rad,
+            max_joint_step: self.max_joint_step,
+            substeps: self.substeps.unwrap_or(preset.substeps),
+            refine: self.refine.unwrap_or(preset.refine),
+            ..preset
+        }
+    }
+}
+
+/// The base grid Θ is laid on (defaults: the paper's, `GridSpec::default()`).
+#[derive(Args, Debug, Clone)]
+pub struct GridArgs {
+    /// Base grid: rows (away from the face).
+    #[arg(long, default_value_t = GridSpec::default().rows, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    pub grid_rows: usize,
+    /// Base grid: columns (sideways, centred on the handle).
+    #[arg(long, default_value_t = GridSpec::default().cols, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
+    pub grid_cols: usize,
+    /// Base grid spacing (m).
+    #[arg(long, default_value_t = GridSpec::default().spacing, value_parser = positive)]
+    pub grid_spacing: f64,
+    /// Distance of the first grid row from the face plane (m).
+    #[arg(long, default_value_t = GridSpec::default().offset, allow_hyphen_values = true, value_parser = finite)]
+    pub grid_offset: f64,
+    /// Distance of a toilet lid's first grid row from its front edge (m; default: the
+    /// decoder's, 0.2, or for `paper` mpao 0.x's: --grid-offset).
+    #[arg(long, allow_hyphen_values = true, value_parser = finite)]
+    pub lid_grid_offset: Option<f64>,
+    /// Column heights (m), comma-separated (default 0.25,0.5,1.0,1.5; a URDF robot: heights of
+    /// its root above the floor, default 0, as its file says).
+    #[arg(long)]
+    pub heights: Option<Floats>,
+    /// Extra base yaw added to facing the object (rad).
+    #[arg(long, default_value_t = GridSpec::default().yaw_offset, allow_hyphen_values = true, value_parser = finite)]
+    pub yaw_offset: f64,
+}
+
+impl GridArgs {
+    /// The grid for a robot (`urdf`: a URDF robot's heights are its root's above the floor) and
+    /// a decoder (its lid row).
+    pub fn grid(&self, urdf: bool, decoder: Decoder) -> Result<GridSpec> {
+        let heights = match (&self.heights, urdf) {
+            (Some(h), _) => h.0.clone(),
+            (None, false) => GridSpec::default().heights,
+            (None, true) => vec![0.0],
+        };
+        // A URDF robot's heights are checked where it is mounted (io::robot).
+        for &h in heights.iter().filter(|_| !urdf) {
+            panda::check_mount_height(h)
+                .map_err(|_| Error::flag(format!("--heights {h}: expected column heights in metres, 0.05 to 3")))?;
+        }
+        Ok(GridSpec {
+            rows: self.grid_rows,
+            cols: self.grid_cols,
+            spacing: self.grid_spacing,
+            offset: self.grid_offset,
+            lid_offset: self.lid_grid_offset.or(decoder.lid_grid_offset()),
+            heights,
+            yaw_offset: self.yaw_offset,
+        })
+    }
+}
+
+/// What plans are checked against.
+#[derive(Args, Debug, Clone)]
+pub struct ObstacleArgs {
+    /// What the plan is checked against: `full` (the scene without the part) or `depth[:K+K..]`:
+    /// only what the depth images of views K (default 0, the view straight at the handle; as
+    /// `render` draws them with seed 0) show, voxelised (the paper's test-time setting).
+    #[arg(long, default_value = "full")]
+    pub obstacles: String,
+    /// Depth obstacles: image side (pixels) and voxel side (m).
+    #[arg(long, default_value_t = mpao::render::DEFAULT_SIZE, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=4096))]
+    pub depth_size: u32,
+    #[arg(long, default_value_t = mpao::depth::DEFAULT_VOXEL, value_parser = positive)]
+    pub voxel: f64,
+}
+
+impl ObstacleArgs {
+    pub fn source(&self) -> Result<ObstacleSource> {
+        ObstacleSource::from_flag(&self.obstacles, self.depth_size, self.voxel)
+            .map_err(|e| Error::flag(format!("--obstacles {e}")))
+    }
+}
+
+/// How candidates are decoded: scene up axis, arm configurations, tolerances, grid, robot,
+/// obstacles.
+#[derive(Args, Debug, Clone)]
+pub struct DecodeArgs {
+    /// Up axis of the scene file (y for HM3D / Habitat / glTF sources).
+    #[arg(long, default_value = "z")]
+    pub up: Up,
+    /// Arm configurations file (default: the shipped assets/arm_configs.json).
+    #[arg(long)]
+    pub arm_configs: Option<PathBuf>,
+    #[command(flatten)]
+    pub tol: TolArgs,
+    #[command(flatten)]
+    pub grid: GridArgs,
+    /// Collision geometry of the Panda: capsules, or Franka's convex collision meshes (with
+    /// the capsules enclosing them as the broad phase; default: the decoder's, meshes or
+    /// capsules; a URDF robot: its own collision elements).
+    #[arg(long = "collision-model", value_enum)]
+    pub collision: Option<CollisionGeometry>,
+    #[command(flatten)]
+    pub robot: RobotFileArgs,
+    #[command(flatten)]
+    pub obstacles: ObstacleArgs,
+}
+
+impl DecodeArgs {
+    /// The checked decode settings: the robot, and arm configurations for its joints.
+    pub fn config(&self) -> Result<Decode> {
+        let urdf = self.robot.urdf.is_some();
+        let decoder = self.tol.decoder;
+        let collision = match (urdf, self.collision) {
+            (_, Some(c)) => c,
+            (false, None) => decoder.collision(),
+            (true, None) => CollisionGeometry::Capsules,
+        };
+        let robot = RobotSource { collision, ..self.robot.source() };
+        let dof = match urdf {
+            false => panda::LIMITS.len(),
+            true => mpao::io::robot::load_robot(&robot)?.0.kin.dof(),
+        };
+        if urdf && self.arm_configs.is_none() && dof != panda::LIMITS.len() {
+            return Err(Error::flag(format!(
+                "the shipped arm configurations are the Panda's ({} joints); this URDF's chain has {dof}: give --arm-configs FILE (`mpao arm-configs` makes one)",
+                panda::LIMITS.len()
+            )));
+        }
+        Ok(Decode {
+            up: self.up,
+            arms: mpao::io::arm_configs::load_arm_configs(self.arm_configs.as_deref(), dof)?,
+            opts: self.tol.options(),
+            grid: self.grid.grid(urdf, decoder)?,
+            robot,
+            obstacles: self.obstacles.source()?,
+        })
+    }
+}

@@ -1,0 +1,48 @@
+//! Scorers by name, as the command line gives them: `random[:SEED]`, `prior:FILE`, `labels`,
+//! `ik-init[:SEED]`, `onnx[:MODEL.onnx]` (default: the shipped model). Reads the files they name.
+
+use crate::error::{Error, Result};
+use crate::search::learned::LearnedScorer;
+use crate::search::prior::PriorScorer;
+use crate::search::{LabelsScorer, RandomScorer, ScorerSpec};
+use std::path::Path;
+
+/// The names `parse_scorer` takes, for messages.
+pub const SCORER_NAMES: &str = "random[:SEED], prior:FILE, labels, ik-init[:SEED], onnx[:MODEL.onnx]";
+
+/// A scorer from its name. A malformed name is an `Error::Flag` (a command-line mistake); a
+/// file it names that cannot be read is an error naming the file.
+pub fn parse_scorer(s: &str) -> Result<ScorerSpec> {
+    let (name, arg) = match s.split_once(':') {
+        Some((n, a)) => (n, Some(a)),
+        None => (s, None),
+    };
+    let seed = |what: &str| -> Result<u64> {
+        arg.map(|a| a.parse::<u64>().map_err(|_| Error::flag(format!("--scorer {s}: {what} seed must be an integer"))))
+            .transpose()
+            .map(|v| v.unwrap_or(0))
+    };
+    Ok(match name {
+        "random" => ScorerSpec::Grid(Box::new(RandomScorer { seed: seed("the random")? })),
+        "labels" if arg.is_none() => ScorerSpec::Grid(Box::new(LabelsScorer)),
+        "prior" => {
+            let file = arg.filter(|a| !a.is_empty()).ok_or_else(|| {
+                Error::flag(format!("--scorer {s}: give the prior file, prior:FILE (made by `mpao prior`)"))
+            })?;
+            let prior = crate::io::prior::read_prior(Path::new(file))?;
+            ScorerSpec::Grid(Box::new(PriorScorer { prior, file: file.to_string() }))
+        }
+        "ik-init" => ScorerSpec::IkInit { seed: seed("the ik-init")? },
+        "onnx" => {
+            let m = match arg {
+                None | Some("") => LearnedScorer::shipped()?,
+                Some(file) => {
+                    let bytes = std::fs::read(file).map_err(|e| Error::io(file, e))?;
+                    LearnedScorer::from_bytes(&bytes, file).map_err(|e| Error::invalid(file, "onnx model", e))?
+                }
+            };
+            ScorerSpec::Grid(Box::new(m))
+        }
+        _ => return Err(Error::flag(format!("--scorer {s}: unknown scorer ({SCORER_NAMES})"))),
+    })
+}

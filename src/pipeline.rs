@@ -1,0 +1,294 @@
+//! The pipeline between files and the core: what every command, test, bench (and a Python
+//! layer) does to get from a scene and an object on disk to a `Checker` — the decode settings
+//! (`Decode`, with the decoder presets), the obstacles plans are checked against, an object
+//! prepared in its scene, and a dataset walked object by object with each scene loaded once.
+//!
+//! It reads files (through `io`) and calls the core; it prints nothing and knows no Rerun.
+
+use crate::candidates::{ArmConfigs, GridSpec, LID_OFFSET};
+use crate::collide::Obstacles;
+use crate::depth::{DepthObstacles, ObstacleSource};
+use crate::error::{Error, Result};
+use crate::feasibility::{CheckOptions, Checker, RobotAtHeight};
+use crate::io::dataset::{Manifest, SceneEntry, load_manifest};
+use crate::io::labels::read_matching_labels;
+use crate::io::object::load_object;
+use crate::io::robot::{CollisionGeometry, RobotSource};
+use crate::io::scene_mesh::{Up, load_scene};
+use crate::labels::{LabelFile, label_all, label_file};
+use crate::object::ArticulatedObject;
+use crate::scene::Scene;
+use crate::split::Splits;
+use nalgebra::Point3;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The decoder and checker presets (`--decoder`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Decoder {
+    /// SeqIK through 4 targets per waypoint gap with adaptive refinement, Franka's collision
+    /// meshes, toilet lids' grid 0.2 m from their front: the default.
+    #[default]
+    Dense,
+    /// The 10 waypoints only, capsules, lids' grid as far as the others': mpao 0.x's labels.
+    Paper,
+}
+
+impl Decoder {
+    pub fn name(self) -> &'static str {
+        match self {
+            Decoder::Dense => "dense",
+            Decoder::Paper => "paper",
+        }
+    }
+
+    pub fn options(self) -> CheckOptions {
+        match self {
+            Decoder::Dense => CheckOptions::dense(),
+            Decoder::Paper => CheckOptions::paper(),
+        }
+    }
+
+    /// A toilet lid's first grid row: for `paper` as any other part's, so its labels stay
+    /// those of mpao 0.x.
+    pub fn lid_grid_offset(self) -> Option<f64> {
+        match self {
+            Decoder::Dense => Some(LID_OFFSET),
+            Decoder::Paper => None,
+        }
+    }
+
+    /// The embedded Panda's collision geometry.
+    pub fn collision(self) -> CollisionGeometry {
+        match self {
+            Decoder::Dense => CollisionGeometry::Meshes,
+            Decoder::Paper => CollisionGeometry::Capsules,
+        }
+    }
+
+    /// The paper's base grid with this decoder's lid row.
+    pub fn grid(self) -> GridSpec {
+        GridSpec { lid_offset: self.lid_grid_offset(), ..GridSpec::default() }
+    }
+}
+
+impl std::fmt::Display for Decoder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+/// How candidates are decoded and checked: everything a command that decodes plans shares.
+#[derive(Debug, Clone)]
+pub struct Decode {
+    /// Up axis of the scene files.
+    pub up: Up,
+    pub arms: Vec<Vec<f64>>,
+    pub opts: CheckOptions,
+    pub grid: GridSpec,
+    /// The robot (default: the embedded Panda), with its collision geometry.
+    pub robot: RobotSource,
+    /// What plans are checked against.
+    pub obstacles: ObstacleSource,
+}
+
+impl Decode {
+    /// A preset as `label` uses it with no flags: the embedded Panda, the shipped arm
+    /// configurations, the paper's grid, the full scene, z up.
+    pub fn preset(decoder: Decoder) -> Decode {
+        let collision = decoder.collision();
+        Decode {
+            up: Up::Z,
+            arms: ArmConfigs::embedded().configs,
+            opts: decoder.options(),
+            grid: decoder.grid(),
+            robot: RobotSource { collision, ..RobotSource::default() },
+            obstacles: ObstacleSource::Full,
+        }
+    }
+
+    /// The robot's collision geometry (the embedded Panda's; a URDF robot's own elements are
+    /// checked as its file gives them).
+    pub fn collision(&self) -> CollisionGeometry {
+        self.robot.collision
+    }
+
+    /// The robot at every column height of the grid (a URDF robot: as mounted, one height).
+    pub fn robots(&self) -> Result<Vec<RobotAtHeight>> {
+        crate::io::robot::robots_for_heights(&self.robot, &self.grid.heights)
+    }
+
+    pub fn checker<'a>(
+        &'a self,
+        obj: &'a ArticulatedObject,
+        obstacles: &'a Static<'a>,
+        robots: &'a [RobotAtHeight],
+    ) -> Result<Checker<'a>> {
+        Checker::new(obj, obstacles.as_dyn(), robots, &self.arms, &self.grid, self.opts.clone())
+    }
+
+    /// The obstacles plans of `obj` are checked against: `stat` (the scene without the part)
+    /// or the depth voxels of views rendered in `full`.
+    pub fn obstacles<'s>(&self, full: &Scene, stat: &'s Scene, obj: &ArticulatedObject) -> Result<Static<'s>> {
+        match &self.obstacles {
+            ObstacleSource::Full => Ok(Static::Full(stat)),
+            ObstacleSource::Depth(spec) => spec.obstacles(full, obj, &self.grid).map(Static::Depth).ok_or_else(|| {
+                Error::geometry(
+                    format!("depth views of {}", obj.id),
+                    "no depth pixel inside the robot's workspace outside the part".to_string(),
+                )
+            }),
+        }
+    }
+
+    /// One object's labels file, checked to describe this decoding's candidates.
+    pub fn read_labels(&self, path: &Path, object: &str) -> Result<LabelFile> {
+        read_matching_labels(path, object, &self.grid, &self.arms, &self.obstacles)
+    }
+
+    /// Labels of every candidate of `obj`, checked against this decoding's obstacles (the scene
+    /// without the part, `stat`, or depth voxels of views of `full`).
+    pub fn label(
+        &self,
+        obj: &ArticulatedObject,
+        full: &Scene,
+        stat: &Scene,
+        robots: &[RobotAtHeight],
+    ) -> Result<LabelFile> {
+        let obstacles = self.obstacles(full, stat, obj)?;
+        let checker = self.checker(obj, &obstacles, robots)?;
+        let t = Instant::now();
+        let outcomes = label_all(&checker);
+        let mut l = label_file(&checker, outcomes, t.elapsed().as_secs_f64());
+        l.obstacles = self.obstacles.clone();
+        Ok(l)
+    }
+}
+
+/// The static obstacles of one object: the scene without the part, or depth voxels.
+pub enum Static<'s> {
+    Full(&'s Scene),
+    Depth(DepthObstacles),
+}
+
+impl Static<'_> {
+    pub fn as_dyn(&self) -> &dyn Obstacles {
+        match self {
+            Static::Full(s) => *s,
+            Static::Depth(d) => d,
+        }
+    }
+
+    /// Depth obstacles as the recordings draw them: voxel centres and the voxel side.
+    pub fn depth_centres(&self) -> Option<(Vec<Point3<f64>>, f64)> {
+        match self {
+            Static::Full(_) => None,
+            Static::Depth(d) => Some((d.occupied_centres(), d.voxel())),
+        }
+    }
+}
+
+/// An object in its scene: the object, the full scene (closed part in place, what a camera
+/// sees) and the static scene without the part (what plans collide with).
+pub struct Prepared {
+    pub obj: ArticulatedObject,
+    pub scene: Scene,
+    pub stat: Scene,
+}
+
+/// Loads an object and its scene, and takes the part out of the scene.
+pub fn prepare(scene_path: &Path, object_path: &Path, up: Up) -> Result<Prepared> {
+    let obj = load_object(object_path)?;
+    let (scene, _) = load_scene(scene_path, up)?;
+    let stat = scene.without_part(&obj).map_err(|e| e.in_file(scene_path))?;
+    Ok(Prepared { obj, scene, stat })
+}
+
+/// A dataset on disk: its manifest and the folder its paths are relative to.
+#[derive(Debug, Clone)]
+pub struct Dataset {
+    pub manifest: Manifest,
+    pub root: PathBuf,
+    /// As the user named it (folder or `dataset.json`), for messages.
+    pub path: PathBuf,
+}
+
+/// One object of a dataset: its scene entry and its file (relative to the dataset's root).
+#[derive(Debug, Clone, Copy)]
+pub struct Item<'a> {
+    pub scene: &'a SceneEntry,
+    pub object: &'a str,
+}
+
+impl Dataset {
+    pub fn open(path: &Path) -> Result<Dataset> {
+        let (manifest, root) = load_manifest(path)?;
+        Ok(Dataset { manifest, root, path: path.to_path_buf() })
+    }
+
+    /// The objects of `splits`, in manifest order; an error when there are none.
+    pub fn objects(&self, splits: Splits) -> Result<Vec<Item<'_>>> {
+        let work: Vec<Item> = self
+            .manifest
+            .scenes_of(splits)
+            .flat_map(|s| s.objects.iter().map(move |o| Item { scene: s, object: o.as_str() }))
+            .collect();
+        if work.is_empty() {
+            return Err(Error::usage(format!("split '{splits}' of {} has no objects", self.path.display())));
+        }
+        Ok(work)
+    }
+
+    pub fn mesh_path(&self, scene: &SceneEntry) -> PathBuf {
+        self.root.join(&scene.mesh)
+    }
+
+    pub fn load_object(&self, item: Item) -> Result<ArticulatedObject> {
+        load_object(&self.root.join(item.object))
+    }
+}
+
+/// A dataset's scenes loaded one at a time as batch runs walk its objects (objects of a scene
+/// are listed together, so each scene is loaded once).
+pub struct SceneCache {
+    up: Up,
+    loaded: Option<(String, Scene)>,
+}
+
+impl SceneCache {
+    pub fn new(up: Up) -> SceneCache {
+        SceneCache { up, loaded: None }
+    }
+
+    /// The scene of a dataset entry.
+    pub fn scene(&mut self, ds: &Dataset, entry: &SceneEntry) -> Result<&Scene> {
+        if self.loaded.as_ref().is_none_or(|(n, _)| *n != entry.name) {
+            self.loaded = Some((entry.name.clone(), load_scene(&ds.mesh_path(entry), self.up)?.0));
+        }
+        Ok(&self.loaded.as_ref().expect("loaded").1)
+    }
+
+    /// An object of the dataset with its full scene and the static scene without its part.
+    pub fn prepare(&mut self, ds: &Dataset, item: Item) -> Result<(ArticulatedObject, &Scene, Scene)> {
+        let obj = ds.load_object(item)?;
+        let scene = self.scene(ds, item.scene)?;
+        let stat = scene.without_part(&obj).map_err(|e| e.in_file(ds.mesh_path(item.scene)))?;
+        Ok((obj, scene, stat))
+    }
+}
+
+/// Where labels of a split are missing: an error naming the labels folder, so that a wrong
+/// `--labels` says so in one line instead of failing object by object.
+pub fn check_labels_present(labels: &Path, work: &[Item]) -> Result<()> {
+    let any = work.iter().any(|w| crate::io::labels::find_labels(labels, &w.scene.name, w.object).is_some());
+    if any {
+        Ok(())
+    } else {
+        Err(Error::usage(format!(
+            "{} has no labels of this split's {} objects (run `mpao label --dataset` into it first)",
+            labels.display(),
+            work.len()
+        )))
+    }
+}

@@ -1,0 +1,98 @@
+//! A scorer as a search uses it: one that ranks Θ, or the IK baseline that makes its own
+//! candidates; the limits of a search; and one object's search with either. `io::scorer` reads
+//! the names the command line gives (`random:7`, `prior:FILE`, …) into a `ScorerSpec`.
+
+use super::ik_init::{IkInitOptions, search_ik_init};
+use super::{ScoreInput, Scorer, SearchResult, search};
+use crate::error::Result;
+use crate::feasibility::{Checker, Outcome};
+use crate::scene::Scene;
+use std::collections::BTreeMap;
+
+/// A scorer of a search.
+pub enum ScorerSpec {
+    /// Ranks the candidates of Θ.
+    Grid(Box<dyn Scorer>),
+    /// The paper's IK baseline: makes its own candidates (`ik-init[:SEED]`).
+    IkInit { seed: u64 },
+}
+
+impl std::fmt::Debug for ScorerSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "ScorerSpec({})", self.name())
+    }
+}
+
+impl ScorerSpec {
+    pub fn name(&self) -> String {
+        match self {
+            ScorerSpec::Grid(s) => s.name(),
+            ScorerSpec::IkInit { seed } => format!("ik-init:{seed}"),
+        }
+    }
+
+    /// A short name for tables and file names (`random`, `prior`, `labels`, `ik-init`, `onnx`).
+    pub fn short(&self) -> String {
+        self.name().split(':').next().unwrap_or_default().to_string()
+    }
+
+    /// The scorer that ranks Θ, if this is one.
+    pub fn grid(&self) -> Option<&dyn Scorer> {
+        match self {
+            ScorerSpec::Grid(s) => Some(s.as_ref()),
+            ScorerSpec::IkInit { .. } => None,
+        }
+    }
+}
+
+/// Limits of one search.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Budget {
+    /// Candidates decoded at most.
+    pub max_tries: usize,
+    /// IK attempts at most (`ik-init`).
+    pub ik_attempts: usize,
+}
+
+/// One object's search: the result and, for scorers of Θ, the scores it followed.
+#[derive(Debug)]
+pub struct SearchRun {
+    pub result: SearchResult,
+    pub scores: Option<Vec<f64>>,
+}
+
+/// What a scorer of the checker's object is given: `scene` is the full scene (closed part in
+/// place), what image scorers look at; `labels` the ground truth, for the `labels` scorer.
+pub fn score_input<'a>(checker: &'a Checker, scene: &'a Scene, labels: Option<&'a [Outcome]>) -> ScoreInput<'a> {
+    ScoreInput { obj: checker.obj, scene, grid: checker.grid, arm_configs: checker.arms, labels }
+}
+
+/// Searches the checker's object with `spec`: candidates decoded in score order (or made by
+/// IK) until the first feasible plan or the budget.
+pub fn run_search(
+    spec: &ScorerSpec,
+    checker: &Checker,
+    scene: &Scene,
+    labels: Option<&[Outcome]>,
+    budget: Budget,
+) -> Result<SearchRun> {
+    match spec {
+        ScorerSpec::Grid(s) => {
+            let scores = s.score(&score_input(checker, scene, labels))?;
+            Ok(SearchRun { result: search(checker, &scores, budget.max_tries), scores: Some(scores) })
+        }
+        ScorerSpec::IkInit { seed } => {
+            let opts = IkInitOptions::new(budget.ik_attempts, *seed, checker.opts.ik_first.clone());
+            Ok(SearchRun { result: search_ik_init(checker, &opts, budget.max_tries), scores: None })
+        }
+    }
+}
+
+/// Failure reasons of a search's failed tries, with counts.
+pub fn reason_counts(r: &SearchResult) -> BTreeMap<&'static str, usize> {
+    let mut m = BTreeMap::new();
+    for t in r.tries.iter().filter(|t| !t.outcome.success) {
+        *m.entry(t.outcome.reason_name()).or_default() += 1;
+    }
+    m
+}
