@@ -268,18 +268,18 @@ fn deliver(
     log: impl FnOnce(&RecordingStream) -> RecResult<()>,
 ) -> Result<Option<u64>> {
     if let Sink::File(out) = sink {
-        let tmp = tmp_of(out)?;
-        let failed = |e: String| {
-            let _ = std::fs::remove_file(&tmp);
-            Error::invalid(&tmp, "recording", e)
-        };
+        // Removed on any failure (dropped); renamed over `out` once the footer is written.
+        crate::io::create_parent(out)?;
+        let tmp = crate::io::temp_beside(out)?.into_temp_path();
+        let failed = |e: String| Error::invalid(&tmp, "recording", e);
         let rec = open(id, root, eyes, timeline, |b| b.save(&tmp)).map_err(|e| failed(e.to_string()))?;
         let logged = log(&rec);
         let flushed = rec.flush_blocking();
         drop(rec);
         logged.map_err(|e| failed(e.to_string()))?;
         flushed.map_err(|e| failed(e.to_string()))?;
-        return rename_into(&tmp, out).map(Some);
+        tmp.persist(out).map_err(|e| Error::io(out, e.error))?;
+        return Ok(Some(std::fs::metadata(out).map(|m| m.len()).unwrap_or(0)));
     }
     let failed = |e: String| Error::usage(format!("recording to {sink}: {e}"));
     // The SDK waits for a viewer that is not there; ask the port first.
@@ -317,17 +317,6 @@ fn host_port(url: &str) -> Option<String> {
     let rest = url.split_once("://").map_or(url, |(_, r)| r);
     let authority = rest.split('/').next()?;
     authority.rsplit_once(':').filter(|(_, p)| p.parse::<u16>().is_ok()).map(|_| authority.to_string())
-}
-
-fn rename_into(tmp: &Path, out: &Path) -> Result<u64> {
-    std::fs::rename(tmp, out).map_err(|e| Error::io(out, e))?;
-    Ok(std::fs::metadata(out).map(|m| m.len()).unwrap_or(0))
-}
-
-fn tmp_of(out: &Path) -> Result<std::path::PathBuf> {
-    crate::io::create_parent(out)?;
-    let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    Ok(out.with_file_name(format!(".{name}.{}.tmp", std::process::id())))
 }
 
 /// A dataset's overview (`mpao overview`) to `sink`. Returns the size of a file.
