@@ -14,19 +14,21 @@
 //! or lid plate), except that for a toilet lid the gripper pinches the lid itself, so its
 //! frames are not checked against it.
 
+mod contacts;
 mod outcome;
+mod seqik;
 
 pub use outcome::{Contact, ContactKind, Failure, FailureReason, Outcome, Plan, SUCCESS, StepState, result_name};
+pub use seqik::Solved;
 
 use crate::candidates::{CandidateIndex, GridSpec};
-use crate::collide::{Obstacles, ParryModel, part_collider, shape_bounds, shape_contact};
+use crate::collide::{Obstacles, ParryModel, part_collider, shape_bounds};
 use crate::error::{Error, Result};
-use crate::geometry::segment_closest;
 use crate::math::Pose;
 use crate::object::articulation::{Articulation, NUM_WAYPOINTS};
 use crate::object::{ArticulatedObject, ArticulationType};
 use crate::robot::Robot;
-use crate::robot::ik::{IkOptions, IkWorkspace, solve_in};
+use crate::robot::ik::{IkOptions, IkWorkspace};
 use nalgebra::Point3;
 use parry3d::shape::SharedShape;
 use serde::{Deserialize, Serialize};
@@ -157,24 +159,6 @@ impl Recorder for Steps {
     }
 }
 
-/// The joint vectors SeqIK solved, in order, and the opening fraction of the path target each
-/// one reached (waypoint t at exactly `Articulation::waypoint_fractions(10)[t]`).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Solved {
-    pub q: Vec<Vec<f64>>,
-    pub s: Vec<f64>,
-}
-
-/// A piece of the handle's path between two targets, at bisection depth `depth`.
-#[derive(Debug, Clone, Copy)]
-struct Segment {
-    sa: f64,
-    sb: f64,
-    /// The path pose at `sb` (world).
-    target: Pose,
-    depth: usize,
-}
-
 /// What the tracking stage measured over the interpolated states.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tracking {
@@ -216,7 +200,7 @@ pub struct Checker<'a> {
     capsules: Vec<Option<Vec<Capsule>>>,
 }
 
-const PART_SAMPLES: usize = 64;
+pub(super) const PART_SAMPLES: usize = 64;
 
 /// A bounding sphere: centre and radius.
 type Sphere = (Point3<f64>, f64);
@@ -484,101 +468,6 @@ impl<'a> Checker<'a> {
         Ok(())
     }
 
-    /// Stage 2, Sequential IK through the targets (in the base frame) from θ₀, with adaptive
-    /// refinement when `refine` > 0. On failure also what was reached, the failing target's
-    /// best attempt last; the failure names the waypoint being approached (a target between
-    /// waypoints t − 1 and t counts as t).
-    pub fn seq_ik(
-        &self,
-        height: usize,
-        base: &Pose,
-        theta0: &[f64],
-        ws: &mut IkWorkspace,
-    ) -> std::result::Result<Solved, (Failure, Solved)> {
-        let kin = &self.robots[height].robot.kin;
-        let inv = base.inverse();
-        let mut out = Solved { q: Vec::with_capacity(self.targets.len()), s: Vec::with_capacity(self.targets.len()) };
-        let failed = |t: usize, e: (f64, f64)| Failure::IkFailed {
-            waypoint: t.div_ceil(self.opts.substeps),
-            position_error: e.0,
-            rotation_error: e.1,
-        };
-        let r = solve_in(kin, &(inv * self.targets[0]), theta0, &self.opts.ik_first, ws);
-        out.q.push(r.q);
-        out.s.push(self.fractions[0]);
-        if !r.converged {
-            return Err((failed(0, (r.position_error, r.rotation_error)), out));
-        }
-        for t in 1..self.targets.len() {
-            let seg = Segment { sa: self.fractions[t - 1], sb: self.fractions[t], target: self.targets[t], depth: 0 };
-            if let Err(e) = self.solve_segment(height, base, &inv, seg, &mut out, ws) {
-                return Err((failed(t, e), out));
-            }
-        }
-        Ok(out)
-    }
-
-    /// Solves from the last joint vector of `out` to the segment's end, halving the segment
-    /// while the solve fails or the joint-linear motion's middle misses the path (see
-    /// `CheckOptions::refine`); appends what it solved. On failure the best attempt is
-    /// appended and its remaining errors returned.
-    fn solve_segment(
-        &self,
-        height: usize,
-        base: &Pose,
-        inv: &Pose,
-        seg: Segment,
-        out: &mut Solved,
-        ws: &mut IkWorkspace,
-    ) -> std::result::Result<(), (f64, f64)> {
-        let kin = &self.robots[height].robot.kin;
-        let qa = out.q.last().expect("the first target is solved");
-        let r = solve_in(kin, &(inv * seg.target), qa, &self.opts.ik, ws);
-        let refine = seg.depth < self.opts.refine;
-        if r.converged {
-            let on_path = !refine || {
-                let mid: Vec<f64> = qa.iter().zip(&r.q).map(|(a, b)| 0.5 * (a + b)).collect();
-                let d = self.track(&(base * kin.fk_tip(&mid)));
-                d.translation <= 0.5 * self.opts.path_translation && d.rotation <= 0.5 * self.opts.path_rotation
-            };
-            if on_path {
-                out.q.push(r.q);
-                out.s.push(seg.sb);
-                return Ok(());
-            }
-        } else if !refine {
-            out.q.push(r.q);
-            out.s.push(seg.sb);
-            return Err((r.position_error, r.rotation_error));
-        }
-        let sm = 0.5 * (seg.sa + seg.sb);
-        let n = out.q.len();
-        let halves = self
-            .solve_segment(
-                height,
-                base,
-                inv,
-                Segment { sb: sm, target: self.art.path(sm), depth: seg.depth + 1, ..seg },
-                out,
-                ws,
-            )
-            .and_then(|()| {
-                self.solve_segment(height, base, inv, Segment { sa: sm, depth: seg.depth + 1, ..seg }, out, ws)
-            });
-        match halves {
-            Ok(()) => Ok(()),
-            // The direct solution converged: keep it and let the tracking stage judge.
-            Err(_) if r.converged => {
-                out.q.truncate(n);
-                out.s.truncate(n);
-                out.q.push(r.q);
-                out.s.push(seg.sb);
-                Ok(())
-            }
-            Err(e) => Err(e),
-        }
-    }
-
     /// Stage 3, the last waypoint's joint vector reaches the goal within the goal tolerance.
     pub fn goal(&self, height: usize, base: &Pose, qs: &[Vec<f64>]) -> std::result::Result<(), Failure> {
         let kin = &self.robots[height].robot.kin;
@@ -629,151 +518,6 @@ impl<'a> Checker<'a> {
             });
         }
         tr
-    }
-
-    /// Stage 5, collisions state by state (self, the part at its opening, the obstacles): the
-    /// first state in contact and its failure. Stops there unless the recorder keeps every
-    /// state.
-    pub fn collisions<R: Recorder>(
-        &self,
-        height: usize,
-        base: &Pose,
-        states: &[Vec<f64>],
-        openings: &[f64],
-        rec: &mut R,
-    ) -> Option<(usize, Failure)> {
-        let kin = &self.robots[height].robot.kin;
-        let mut poses = Vec::new();
-        let mut first = None;
-        for (k, q) in states.iter().enumerate() {
-            kin.fk_all_into(q, &mut poses);
-            for p in poses.iter_mut() {
-                *p = base * *p;
-            }
-            let contacts = self.state_contacts(height, &poses, openings[k], R::ALL);
-            if first.is_none()
-                && let Some(c0) = contacts.first()
-            {
-                first = Some((k, Failure::from_contact(k, c0)));
-                if !R::ALL {
-                    return first;
-                }
-            }
-            rec.contacts(k, contacts);
-        }
-        first
-    }
-
-    /// The first contact of one robot state (self, part at `opening`, scene), if any: the
-    /// per-state collision check of the plan checker, for benchmarks and tools.
-    pub fn state_contact(&self, height: usize, base: &Pose, q: &[f64], opening: f64) -> Option<Contact> {
-        let rh = &self.robots[height];
-        let mut poses = rh.robot.kin.fk_all(q);
-        for p in poses.iter_mut() {
-            *p = base * *p;
-        }
-        self.state_contacts(height, &poses, opening, false).into_iter().next()
-    }
-
-    /// Contacts at one state: self pairs, the part at `opening`, the static scene. With `all`
-    /// false it stops at the first.
-    fn state_contacts(&self, height: usize, poses: &[Pose], opening: f64, all: bool) -> Vec<Contact> {
-        let rh = &self.robots[height];
-        let kin = &rh.robot.kin;
-        let names: Vec<&str> = if all { kin.frame_names().collect() } else { Vec::new() };
-        let name = |i: usize| -> String {
-            if all { names[i].to_string() } else { kin.frame_names().nth(i).unwrap_or("").to_string() }
-        };
-        let mut out = Vec::new();
-        // Self: closed form for capsule pairs (segment distance against the radii), parry else.
-        // World capsules of every frame in one buffer (one allocation per state).
-        let mut flat: Vec<(Point3<f64>, Point3<f64>, f64)> = Vec::with_capacity(32);
-        let mut ranges = [None::<(usize, usize)>; 32];
-        for (fi, caps) in self.capsules.iter().enumerate().take(32) {
-            if let Some(caps) = caps {
-                let start = flat.len();
-                flat.extend(caps.iter().map(|(a, b, r)| (poses[fi] * a, poses[fi] * b, *r)));
-                ranges[fi] = Some((start, flat.len()));
-            }
-        }
-        let seg = |fi: usize| ranges.get(fi).copied().flatten().map(|(a, b)| &flat[a..b]);
-        let bounds = &self.bounds[height];
-        for &(a, b) in &rh.robot.collision.self_pairs {
-            // Bounding spheres apart: no contact possible.
-            if let (Some((ca, ra)), Some((cb, rb))) = (bounds[a], bounds[b])
-                && (poses[a] * ca - poses[b] * cb).norm() > ra + rb
-            {
-                continue;
-            }
-            // Broad phase: closed form for capsule pairs, parry else; the exact shapes, when
-            // there are any, confirm a contact.
-            let broad = match (seg(a), seg(b)) {
-                (Some(ca), Some(cb)) => ca.iter().find_map(|(a0, a1, ra)| {
-                    cb.iter().find_map(|(b0, b1, rb)| {
-                        let (p, q) = segment_closest(a0, a1, b0, b1);
-                        ((p - q).norm() < ra + rb).then(|| {
-                            let m = p + (q - p) * (ra / (ra + rb));
-                            [m.x, m.y, m.z]
-                        })
-                    })
-                }),
-                _ => rh.shapes.pair_contact(a, b, poses),
-            };
-            let hit = match (&rh.exact, broad) {
-                (Some(ex), Some(_)) => ex.pair_contact(a, b, poses),
-                (_, hit) => hit,
-            };
-            if let Some(p) = hit {
-                out.push(Contact { kind: ContactKind::SelfPair, link: name(a), other: Some(name(b)), point: p });
-                if !all {
-                    return out;
-                }
-            }
-        }
-        // The part at its opening (nearest precomputed sample); links whose capsules all lie
-        // outside the part's bounding sphere are skipped.
-        let sample = (opening.clamp(0.0, 1.0) * PART_SAMPLES as f64).round() as usize;
-        let (ppose, pshape) = &self.part_shapes[sample];
-        let (pc, pr) = self.part_spheres[sample];
-        for (fi, shapes) in rh.shapes.frames.iter().enumerate() {
-            if self.part_exempt[fi] {
-                continue;
-            }
-            if let Some(caps) = seg(fi)
-                && caps.iter().all(|(a, b, r)| {
-                    let (q, _) = segment_closest(a, b, &pc, &pc);
-                    (q - pc).norm() > pr + r
-                })
-            {
-                continue;
-            }
-            let touch = |shapes: &[(Pose, SharedShape)]| {
-                shapes.iter().find_map(|(o, s)| shape_contact(ppose, pshape.as_ref(), &(poses[fi] * o), s.as_ref()))
-            };
-            let hit = match (&rh.exact, touch(shapes)) {
-                (Some(ex), Some(_)) => touch(&ex.frames[fi]),
-                (_, hit) => hit,
-            };
-            if let Some(p) = hit {
-                out.push(Contact { kind: ContactKind::Part, link: name(fi), other: None, point: p });
-                if !all {
-                    return out;
-                }
-            }
-        }
-        // The static scene (frames fixed to the base were checked at placement).
-        for (fi, pose) in poses.iter().enumerate().take(rh.shapes.frames.len()) {
-            if rh.robot.fixed[fi] {
-                continue;
-            }
-            if let Some(p) = rh.frame_contact(fi, pose, self.obstacles) {
-                out.push(Contact { kind: ContactKind::Scene, link: name(fi), other: None, point: p });
-                if !all {
-                    return out;
-                }
-            }
-        }
-        out
     }
 }
 

@@ -12,8 +12,9 @@ use crate::quality::{Check, Verdict};
 use crate::robot::Robot;
 use crate::search::Try;
 use rerun::RecordingStream;
-use rerun::components::Colormap;
 
+use super::heatmaps::log_heatmaps;
+use super::plan::log_plan;
 pub use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
 
 pub type RecResult<T> = Result<T, rerun::RecordingStreamError>;
@@ -87,12 +88,12 @@ pub const REASON_CLASSES: [(Option<FailureReason>, [u8; 3]); 8] = [
     (Some(FailureReason::PartCollision), [240, 110, 20]),
 ];
 
-fn reason_class(o: &Outcome) -> u8 {
+pub(super) fn reason_class(o: &Outcome) -> u8 {
     let r = o.failure.as_ref().map(|f| f.reason());
     REASON_CLASSES.iter().position(|(c, _)| *c == r).map(|i| i as u8 + 1).unwrap_or(0)
 }
 
-fn class_name(c: Option<FailureReason>) -> &'static str {
+pub(super) fn class_name(c: Option<FailureReason>) -> &'static str {
     c.map(FailureReason::name).unwrap_or(SUCCESS)
 }
 
@@ -101,15 +102,15 @@ pub fn score(o: &Outcome) -> f32 {
     if o.success { 1.0 } else { (0.05 + 0.85 * o.progress) as f32 }
 }
 
-fn p3(p: &nalgebra::Point3<f64>) -> [f32; 3] {
+pub(super) fn p3(p: &nalgebra::Point3<f64>) -> [f32; 3] {
     [p.x as f32, p.y as f32, p.z as f32]
 }
 
-fn v3(v: &nalgebra::Vector3<f64>) -> [f32; 3] {
+pub(super) fn v3(v: &nalgebra::Vector3<f64>) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
 
-fn transform(p: &Pose) -> rerun::Transform3D {
+pub(super) fn transform(p: &Pose) -> rerun::Transform3D {
     let q = p.rotation.quaternion();
     rerun::Transform3D::from_translation_rotation(
         v3(&p.translation.vector),
@@ -117,8 +118,8 @@ fn transform(p: &Pose) -> rerun::Transform3D {
     )
 }
 
-const WHITE: [u8; 4] = [235, 235, 235, 255];
-const RED: [u8; 4] = [230, 30, 30, 255];
+pub(super) const WHITE: [u8; 4] = [235, 235, 235, 255];
+pub(super) const RED: [u8; 4] = [230, 30, 30, 255];
 
 /// Where the 3D view's eye starts: behind the base grid, raised and to one side, looking past
 /// the robot's place at the object's handle, so robot, handle and part are in view without
@@ -268,472 +269,6 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
     Ok(())
 }
 
-/// The 40 maps side by side (heights down, arm configurations across, one-pixel gaps), one
-/// value per candidate: (values, width, height).
-fn mosaic<T: Copy + Default>(g: &GridSpec, arms: usize, value: impl Fn(usize) -> T) -> (Vec<T>, usize, usize) {
-    let (rows, cols, hs) = (g.rows, g.cols, g.heights.len());
-    let (mh, mw) = (hs * (rows + 1) - 1, arms * (cols + 1) - 1);
-    let mut m = vec![T::default(); mh * mw];
-    for h in 0..hs {
-        for a in 0..arms {
-            for r in 0..rows {
-                for c in 0..cols {
-                    let (y, x) = (h * (rows + 1) + r, a * (cols + 1) + c);
-                    m[y * mw + x] = value(g.index(arms, h, a, r, c));
-                }
-            }
-        }
-    }
-    (m, mw, mh)
-}
-
-fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> RecResult<()> {
-    let e = |s: &str| format!("{prefix}{s}");
-    let g = ins.grid;
-    let (rows, cols, hs, arms) = (g.rows, g.cols, g.heights.len(), ins.arms);
-    let scorer = ins.search.as_ref().and_then(|s| s.scores).map(unit_scores);
-    let (_, mw, mh) = mosaic(g, arms, |_| 0u8);
-    if let Some(n) = &scorer {
-        let (m, w, h) = mosaic(g, arms, |i| n[i]);
-        log_unit_map(rec, e("heatmaps/scorer"), &m, w, h)?;
-        log_legend(rec, e("heatmaps/legend/unit"), mw, mh, Colormap::Viridis, [0.0, 1.0], &UNIT_TICKS)?;
-    }
-    if ins.labels.len() != g.count(arms) {
-        return Ok(());
-    }
-    if let Some(n) = &scorer {
-        // Where the ranking goes wrong: + a high score for an infeasible candidate (a wasted
-        // try), − a low score for a feasible one (a plan found late).
-        let (d, w, h) = mosaic(g, arms, |i| n[i] - if ins.labels[i].success { 1.0 } else { 0.0 });
-        log_map(rec, e("heatmaps/difference"), &d, w, h, Colormap::CyanToYellow, [-1.0, 1.0])?;
-        log_legend(rec, e("heatmaps/legend/signed"), mw, mh, Colormap::CyanToYellow, [-1.0, 1.0], &SIGNED_TICKS)?;
-    }
-    // 40 maps of 11 x 16, a tensor to browse, and mosaics (heights down, arm configurations
-    // across, one-pixel gaps) for one view each.
-    let mut tensor = Vec::with_capacity(hs * arms * rows * cols);
-    for h in 0..hs {
-        for a in 0..arms {
-            let mut map = Vec::with_capacity(rows * cols);
-            for r in 0..rows {
-                for c in 0..cols {
-                    let s = score(&ins.labels[g.index(arms, h, a, r, c)]);
-                    map.push(s);
-                    tensor.push(s);
-                }
-            }
-            let bytes: Vec<u8> = map.iter().flat_map(|v| v.to_le_bytes()).collect();
-            rec.log_static(
-                e(&format!("heatmaps/maps/h{h}/arm{a}")),
-                &rerun::DepthImage::from_data_type_and_bytes(
-                    bytes,
-                    [cols as u32, rows as u32],
-                    rerun::ChannelDatatype::F32,
-                )
-                .with_colormap(rerun::components::Colormap::Viridis)
-                .with_depth_range([0.0, 1.0]),
-            )?;
-        }
-    }
-    let data = rerun::TensorData::new(
-        vec![(hs * arms) as u64, rows as u64, cols as u64],
-        rerun::TensorBuffer::F32(tensor.into()),
-    );
-    rec.log_static(e("heatmaps/tensor"), &rerun::Tensor::new(data).with_dim_names(["height_x_arm", "row", "col"]))?;
-    let (classes, _, _) = mosaic(g, arms, |i| reason_class(&ins.labels[i]));
-    let (success, _, _) = mosaic(g, arms, |i| score(&ins.labels[i]));
-    log_unit_map(rec, e("heatmaps/success"), &success, mw, mh)?;
-    log_legend(rec, e("heatmaps/legend/unit"), mw, mh, Colormap::Viridis, [0.0, 1.0], &UNIT_TICKS)?;
-    let ctx: Vec<rerun::datatypes::ClassDescription> = REASON_CLASSES
-        .iter()
-        .enumerate()
-        .map(|(i, (n, c))| (i as u16 + 1, class_name(*n), rerun::datatypes::Rgba32::from_rgb(c[0], c[1], c[2])).into())
-        .chain(std::iter::once((0u16, "gap", rerun::datatypes::Rgba32::from_unmultiplied_rgba(0, 0, 0, 0)).into()))
-        .collect();
-    rec.log_static(e("heatmaps/reasons"), &rerun::AnnotationContext::new(ctx))?;
-    rec.log_static(
-        e("heatmaps/reasons"),
-        &rerun::SegmentationImage::new(
-            classes,
-            rerun::datatypes::ImageFormat::segmentation([mw as u32, mh as u32], rerun::ChannelDatatype::U8),
-        ),
-    )?;
-    // The classes' colours, named, in two rows under the mosaic.
-    let per_row = REASON_CLASSES.len().div_ceil(2);
-    let step = mw as f32 / per_row as f32;
-    // Rows 8 pixels apart: a label's height where the mosaic fills its view's width.
-    let at = |k: usize| [step * ((k % per_row) as f32 + 0.1), mh as f32 + 2.0 + 8.0 * (k / per_row) as f32];
-    rec.log_static(
-        e("heatmaps/legend/reasons"),
-        &rerun::Points2D::new((0..REASON_CLASSES.len()).map(at))
-            .with_radii([1.0])
-            .with_colors(REASON_CLASSES.iter().map(|(_, c)| rerun::Color::from_rgb(c[0], c[1], c[2])))
-            .with_labels(REASON_CLASSES.iter().map(|(n, _)| class_name(*n)))
-            .with_show_labels(true),
-    )?;
-    log_margin(rec, e("heatmaps/legend/reasons_margin"), mh as f32 + 17.0)?;
-    Ok(())
-}
-
-/// Tick labels of the shared score scale and of the difference's.
-const UNIT_TICKS: [(f32, &str); 3] = [(0.0, "0: failed at once"), (0.5, "0.5"), (1.0, "1: feasible")];
-const SIGNED_TICKS: [(f32, &str); 3] =
-    [(-1.0, "−1: feasible, scored low"), (0.0, "0: agree"), (1.0, "+1: infeasible, scored high")];
-
-/// A colour bar under a `w` × `h` mosaic: `range` through `cmap` across the mosaic's width,
-/// with labelled ticks (a viewer has no colour bar for images; this one shares the map's 2D
-/// space, so it is in every view that shows the map).
-fn log_legend(
-    rec: &RecordingStream,
-    path: String,
-    w: usize,
-    h: usize,
-    cmap: Colormap,
-    range: [f32; 2],
-    ticks: &[(f32, &str)],
-) -> RecResult<()> {
-    let n = w.max(2);
-    let (lo, span) = (range[0], range[1] - range[0]);
-    let ramp: Vec<f32> = (0..2 * n).map(|i| lo + span * (i % n) as f32 / (n - 1) as f32).collect();
-    rec.log_static(path.clone(), &rerun::Transform3D::from_translation([0.0, h as f32 + 1.0, 0.0]))?;
-    log_map(rec, format!("{path}/bar"), &ramp, n, 2, cmap, range)?;
-    let x = |v: f32| (v - lo) / span * (n - 1) as f32 + 0.5;
-    rec.log_static(
-        format!("{path}/ticks"),
-        &rerun::Points2D::new(ticks.iter().map(|(v, _)| [x(*v), 2.5]))
-            .with_radii([0.5])
-            .with_colors([rerun::Color::from_rgb(230, 230, 230)])
-            .with_labels(ticks.iter().map(|(_, l)| *l))
-            .with_show_labels(true),
-    )?;
-    log_margin(rec, format!("{path}/margin"), 9.0)
-}
-
-/// An invisible point `y` pixels down: the view's extent then holds the labels above it,
-/// which the viewer draws below their points but leaves out of its bounds.
-fn log_margin(rec: &RecordingStream, path: String, y: f32) -> RecResult<()> {
-    rec.log_static(
-        path,
-        &rerun::Points2D::new([[0.0, y]])
-            .with_radii([0.01])
-            .with_colors([rerun::Color::from_unmultiplied_rgba(0, 0, 0, 0)]),
-    )
-}
-
-/// A `w` × `h` map of values in [0, 1], Viridis-coloured: the one scale of the ground truth's
-/// and every scorer's map.
-fn log_unit_map(rec: &RecordingStream, path: String, values: &[f32], w: usize, h: usize) -> RecResult<()> {
-    log_map(rec, path, values, w, h, Colormap::Viridis, [0.0, 1.0])
-}
-
-fn log_map(
-    rec: &RecordingStream,
-    path: String,
-    values: &[f32],
-    w: usize,
-    h: usize,
-    cmap: Colormap,
-    range: [f32; 2],
-) -> RecResult<()> {
-    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-    rec.log_static(
-        path,
-        &rerun::DepthImage::from_data_type_and_bytes(bytes, [w as u32, h as u32], rerun::ChannelDatatype::F32)
-            .with_colormap(cmap)
-            .with_depth_range([range[0] as f64, range[1] as f64]),
-    )
-}
-
-/// How a robot is drawn: with its visual meshes, where its description has them (e.g.
-/// franka_description's), and its collision geometry as a translucent second layer under
-/// `world/robot_collision` (one click hides it); else its collision primitives alone under
-/// `world/robot`, opaque in the description's colours (the embedded Panda).
-struct RobotLayers {
-    meshes: bool,
-    collision: &'static str,
-}
-
-impl RobotLayers {
-    fn of(robot: &Robot) -> Self {
-        let meshes = robot.model.links.iter().any(|l| l.visuals.iter().any(|v| matches!(v.shape, Shape::Mesh { .. })));
-        RobotLayers { meshes, collision: if meshes { "world/robot_collision" } else { "world/robot" } }
-    }
-
-    /// A collision shape's colour in this layer.
-    fn color(&self, c: [u8; 4]) -> [u8; 4] {
-        if self.meshes { [c[0], c[1], c[2], if c == RED { 200 } else { 70 }] } else { c }
-    }
-}
-
-/// Light grey: visuals whose description gives no colour.
-const VISUAL_GREY: [u8; 4] = [200, 200, 205, 255];
-
-fn rgba8(c: Option<[f32; 4]>, default: [u8; 4]) -> [u8; 4] {
-    c.map(|c| c.map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8)).unwrap_or(default)
-}
-
-/// Drawn as one of a link's capsules (a sphere: a capsule of length 0); other shapes are
-/// entities of their own.
-fn is_capsule(s: &crate::geometry::PlacedShape) -> bool {
-    matches!(s.shape, Shape::Capsule { .. } | Shape::Sphere { .. })
-}
-
-/// The capsules (spheres as capsules of length 0) among `shapes`, placed by `at`.
-fn capsules_of(shapes: &[crate::geometry::PlacedShape], at: &Pose) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<f32>) {
-    let (mut a, mut b, mut r) = (Vec::new(), Vec::new(), Vec::new());
-    for s in shapes {
-        let (pa, pb, radius) = match &s.shape {
-            Shape::Capsule { a, b, radius } => (*a, *b, *radius),
-            Shape::Sphere { radius } => (nalgebra::Point3::origin(), nalgebra::Point3::origin(), *radius),
-            _ => continue,
-        };
-        a.push(p3(&(at * s.origin * pa)));
-        b.push(p3(&(at * s.origin * pb)));
-        r.push(radius as f32);
-    }
-    (a, b, r)
-}
-
-/// One placed shape (a link's visual, or a collision shape other than a capsule) as its own
-/// entity: its origin as a static transform, its geometry solid in `color`.
-fn log_placed(rec: &RecordingStream, path: String, s: &crate::geometry::PlacedShape, color: [u8; 4]) -> RecResult<()> {
-    rec.log_static(path.clone(), &transform(&s.origin))?;
-    let solid = rerun::FillMode::Solid;
-    match &s.shape {
-        Shape::Mesh { mesh, .. } => {
-            let mut m = rerun::Mesh3D::new(mesh.positions.iter().copied())
-                .with_triangle_indices(mesh.triangles.iter().copied().map(rerun::TriangleIndices::from));
-            if let Some(c) = &mesh.vertex_colors {
-                m = m.with_vertex_colors(c.iter().map(|c| rerun::Color::from_rgb(c[0], c[1], c[2])));
-            }
-            rec.log_static(
-                path,
-                &m.with_albedo_factor(rerun::Rgba32::from_unmultiplied_rgba(color[0], color[1], color[2], color[3])),
-            )
-        }
-        Shape::Cuboid { half_extents: h } => {
-            rec.log_static(path, &rerun::Boxes3D::from_half_sizes([v3(h)]).with_colors([color]).with_fill_mode(solid))
-        }
-        Shape::Cylinder { radius, half_length } => rec.log_static(
-            path,
-            &rerun::Cylinders3D::from_lengths_and_radii([(2.0 * half_length) as f32], [*radius as f32])
-                .with_colors([color])
-                .with_fill_mode(solid),
-        ),
-        Shape::Sphere { radius } => rec.log_static(
-            path,
-            &rerun::Ellipsoids3D::from_radii([*radius as f32]).with_colors([color]).with_fill_mode(solid),
-        ),
-        Shape::Capsule { a, b, radius } => rec.log_static(
-            path,
-            &rerun::Capsules3D::from_endpoints_and_radii([p3(a)], [p3(b)], [*radius as f32])
-                .with_colors([color])
-                .with_fill_mode(solid),
-        ),
-    }
-}
-
-/// A step's colour of a shape logged by `log_placed` (red where its link collides).
-fn recolor(rec: &RecordingStream, path: String, s: &crate::geometry::PlacedShape, c: [u8; 4]) -> RecResult<()> {
-    match &s.shape {
-        Shape::Mesh { .. } => rec.log(
-            path,
-            &rerun::Mesh3D::update_fields()
-                .with_albedo_factor(rerun::Rgba32::from_unmultiplied_rgba(c[0], c[1], c[2], c[3])),
-        ),
-        Shape::Cuboid { .. } => rec.log(path, &rerun::Boxes3D::update_fields().with_colors([c])),
-        Shape::Cylinder { .. } => rec.log(path, &rerun::Cylinders3D::update_fields().with_colors([c])),
-        Shape::Sphere { .. } => rec.log(path, &rerun::Ellipsoids3D::update_fields().with_colors([c])),
-        Shape::Capsule { .. } => rec.log(path, &rerun::Capsules3D::update_fields().with_colors([c])),
-    }
-}
-
-fn log_plan(
-    rec: &RecordingStream,
-    prefix: &str,
-    ins: &Inspection,
-    plan: &Plan,
-    robot: &Robot,
-    part_closed: Pose,
-) -> RecResult<()> {
-    let e = |s: &str| format!("{prefix}{s}");
-    let g = ins.grid;
-    let kin = &robot.kin;
-    let names: Vec<String> = kin.frame_names().map(str::to_string).collect();
-
-    // The base grid for the chosen (default: the plan's) height and arm configuration, and the
-    // best over arm configurations at that height.
-    let (th, ta) = ins.tiles.unwrap_or((plan.candidate.height, plan.candidate.arm));
-    // Tiles show the labels; without them (a search), the scorer's normalised scores.
-    let scores = ins.search.as_ref().and_then(|s| s.scores).map(unit_scores);
-    let have_labels = ins.labels.len() == g.count(ins.arms);
-    let value = |i: usize| match (&scores, have_labels) {
-        (_, true) => score(&ins.labels[i]),
-        (Some(n), false) => n[i],
-        (None, false) => 0.5,
-    };
-    let mut centers = Vec::new();
-    let mut best_centers = Vec::new();
-    let mut col_sel = Vec::new();
-    let mut col_best = Vec::new();
-    for r in 0..g.rows {
-        for cc in 0..g.cols {
-            let b = g.base_pose(ins.obj, r, cc).translation.vector;
-            let sel = value(g.index(ins.arms, th, ta, r, cc));
-            let best = (0..ins.arms).map(|a| value(g.index(ins.arms, th, a, r, cc))).fold(0.0f32, f32::max);
-            centers.push([b.x as f32, b.y as f32, 0.004]);
-            best_centers.push([b.x as f32, b.y as f32, 0.012]);
-            col_sel.push(color_of(sel));
-            col_best.push(color_of(best));
-        }
-    }
-    let half = [(g.spacing * 0.45) as f32, (g.spacing * 0.45) as f32, 0.003];
-    rec.log_static(
-        e("world/base_grid/selected"),
-        &rerun::Boxes3D::from_centers_and_half_sizes(centers, std::iter::repeat_n(half, g.rows * g.cols))
-            .with_colors(col_sel)
-            .with_fill_mode(rerun::FillMode::Solid),
-    )?;
-    rec.log_static(
-        e("world/base_grid/best_over_arms"),
-        &rerun::Boxes3D::from_centers_and_half_sizes(
-            best_centers,
-            std::iter::repeat_n([half[0] * 0.5, half[1] * 0.5, 0.003], g.rows * g.cols),
-        )
-        .with_colors(col_best)
-        .with_fill_mode(rerun::FillMode::Solid),
-    )?;
-    rec.log_static(e("world/robot/base"), &transform(&plan.base))?;
-    rec.log_static(e("world/robot/base"), &rerun::TransformAxes3D::new(0.25))?;
-
-    // Link geometry, static, in each link's frame.
-    let layers = RobotLayers::of(robot);
-    // Per frame: its link's visuals, and the description's own colour for its collision shapes
-    // (the embedded Panda: Franka's white, the column's grey).
-    let visuals: Vec<&[crate::geometry::PlacedShape]> = names
-        .iter()
-        .map(|n| robot.model.link_index(n).map(|i| robot.model.links[i].visuals.as_slice()).unwrap_or_default())
-        .collect();
-    let tints: Vec<[u8; 4]> =
-        visuals.iter().map(|v| v.iter().find_map(|v| v.rgba).map_or(WHITE, |c| rgba8(Some(c), WHITE))).collect();
-    for (fi, shapes) in robot.collision.frames.iter().enumerate() {
-        if layers.meshes {
-            for (k, v) in visuals[fi].iter().enumerate() {
-                log_placed(rec, e(&format!("world/robot/{}/visual{k}", names[fi])), v, rgba8(v.rgba, VISUAL_GREY))?;
-            }
-        }
-        let path = e(&format!("{}/{}", layers.collision, names[fi]));
-        let (a, b, r) = capsules_of(shapes, &nalgebra::Isometry3::identity());
-        for (k, s) in shapes.iter().enumerate().filter(|(_, s)| !is_capsule(s)) {
-            log_placed(rec, format!("{path}/shape{k}"), s, layers.color(tints[fi]))?;
-        }
-        if !a.is_empty() {
-            rec.log_static(
-                path.clone(),
-                &rerun::Capsules3D::from_endpoints_and_radii(a, b, r).with_fill_mode(rerun::FillMode::Solid),
-            )?;
-        }
-    }
-
-    // The trajectory: per step, link transforms, highlight colours, contacts, the part, plots.
-    let mut poses = Vec::new();
-    let mut ee = Vec::with_capacity(plan.steps.len());
-    let tcp = kin.frame_index(kin.tip_name()).unwrap_or(0);
-    for (k, st) in plan.steps.iter().enumerate() {
-        rec.set_time_sequence("step", k as i64);
-        kin.fk_all_into(&st.q, &mut poses);
-        let colliding: Vec<&str> =
-            st.collisions.iter().flat_map(|c| std::iter::once(c.link.as_str()).chain(c.other.as_deref())).collect();
-        for (fi, shapes) in robot.collision.frames.iter().enumerate() {
-            let name = &names[fi];
-            let world = transform(&(plan.base * poses[fi]));
-            let hit = colliding.contains(&name.as_str());
-            rec.log(e(&format!("world/robot/{name}")), &world)?;
-            let path = e(&format!("{}/{name}", layers.collision));
-            if layers.meshes {
-                rec.log(path.clone(), &world)?;
-                for (k, v) in visuals[fi].iter().enumerate() {
-                    let col = if hit { RED } else { rgba8(v.rgba, VISUAL_GREY) };
-                    recolor(rec, e(&format!("world/robot/{name}/visual{k}")), v, col)?;
-                }
-            }
-            let col = layers.color(if hit { RED } else { tints[fi] });
-            let n_caps = shapes.iter().filter(|s| is_capsule(s)).count();
-            if n_caps > 0 {
-                rec.log(
-                    path.clone(),
-                    &rerun::Capsules3D::update_fields().with_colors(std::iter::repeat_n(col, n_caps)),
-                )?;
-            }
-            for (k, s) in shapes.iter().enumerate().filter(|(_, s)| !is_capsule(s)) {
-                recolor(rec, format!("{path}/shape{k}"), s, col)?;
-            }
-        }
-        ee.push(v3(&(plan.base * poses[tcp]).translation.vector));
-        let pts: Vec<[f32; 3]> =
-            st.collisions.iter().map(|c| [c.point[0] as f32, c.point[1] as f32, c.point[2] as f32]).collect();
-        let labels: Vec<String> = st
-            .collisions
-            .iter()
-            .map(|c| {
-                format!(
-                    "{}: {}{}",
-                    c.kind.name(),
-                    c.link,
-                    c.other.as_ref().map(|o| format!(" / {o}")).unwrap_or_default()
-                )
-            })
-            .collect();
-        rec.log(
-            e("world/contacts"),
-            &rerun::Points3D::new(pts).with_radii([0.02]).with_colors([[255, 0, 0]]).with_labels(labels),
-        )?;
-        rec.log(e("world/object/part"), &transform(&(ins.art.motion(st.opening) * part_closed)))?;
-        rec.log(e("plots/deviation/translation"), &rerun::Scalars::new([st.translation]))?;
-        rec.log(e("plots/deviation/rotation"), &rerun::Scalars::new([st.rotation]))?;
-        rec.log(e("plots/deviation/limit_m"), &rerun::Scalars::new([ins.path_tolerance.0]))?;
-        rec.log(e("plots/deviation/limit_rad"), &rerun::Scalars::new([ins.path_tolerance.1]))?;
-    }
-    rec.log_static(
-        e("world/ee_path"),
-        &rerun::LineStrips3D::new([ee]).with_colors([[255, 80, 200]]).with_radii([0.004]),
-    )?;
-
-    // A snapshot of the colliding links at the first colliding step, shown whatever step the
-    // viewer is at, so a failure is visible at a glance.
-    if let Some((k, st)) = plan.steps.iter().enumerate().find(|(_, st)| !st.collisions.is_empty()) {
-        kin.fk_all_into(&st.q, &mut poses);
-        let colliding: Vec<&str> =
-            st.collisions.iter().flat_map(|c| std::iter::once(c.link.as_str()).chain(c.other.as_deref())).collect();
-        let (mut a, mut b, mut r) = (Vec::new(), Vec::new(), Vec::new());
-        for (fi, shapes) in robot.collision.frames.iter().enumerate() {
-            if !colliding.contains(&names[fi].as_str()) {
-                continue;
-            }
-            let w = plan.base * poses[fi];
-            for sh in shapes {
-                if let Shape::Capsule { a: pa, b: pb, radius } = &sh.shape {
-                    a.push(p3(&(w * sh.origin * pa)));
-                    b.push(p3(&(w * sh.origin * pb)));
-                    r.push(*radius as f32);
-                }
-            }
-        }
-        if !a.is_empty() {
-            let n = a.len();
-            let label = format!("first collision, step {k}: {}", colliding.join(", "));
-            rec.log_static(
-                e("world/collision_snapshot"),
-                &rerun::Capsules3D::from_endpoints_and_radii(a, b, r)
-                    .with_colors(std::iter::repeat_n([230u8, 30, 30, 110], n))
-                    .with_labels(std::iter::once(label).chain(std::iter::repeat_n(String::new(), n - 1))),
-            )?;
-        }
-    }
-    Ok(())
-}
-
-/// The view as a camera in the scene: its pose, a pinhole (x right, y down, z forward) and the
-/// RGB image with the marker; the depth image (metres) beside it under `view/depth`.
 /// The annotation under the camera (its 2D space is the image): clicks yellow, the object's
 /// projection cyan; the face polygon closed, the handle a segment.
 fn log_annotation(rec: &RecordingStream, prefix: &str, a: &AnnotationOverlay) -> RecResult<()> {
@@ -762,6 +297,8 @@ fn log_annotation(rec: &RecordingStream, prefix: &str, a: &AnnotationOverlay) ->
     Ok(())
 }
 
+/// The view as a camera in the scene: its pose, a pinhole (x right, y down, z forward) and the
+/// RGB image with the marker; the depth image (metres) beside it under `view/depth`.
 fn log_view(rec: &RecordingStream, prefix: &str, v: &crate::render::View) -> RecResult<()> {
     let e = |s: &str| format!("{prefix}{s}");
     let c = &v.camera;
@@ -854,7 +391,7 @@ fn log_search(rec: &RecordingStream, prefix: &str, ins: &Inspection, sr: &Search
 }
 
 /// Viridis-like ramp for tiles: dark blue (0) to yellow-green (1).
-fn color_of(s: f32) -> [u8; 4] {
+pub(super) fn color_of(s: f32) -> [u8; 4] {
     let stops = [
         (0.0, [68, 1, 84]),
         (0.33, [59, 82, 139]),

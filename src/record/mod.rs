@@ -2,8 +2,10 @@
 //! (`inspection`: scene, object, quality report, heat maps, an animated plan), lays out the
 //! blueprint, and writes `.rrd` files atomically. See the entity layout in README.
 
+mod heatmaps;
 mod inspection;
 mod overview;
+mod plan;
 
 pub use inspection::{
     AnnotationOverlay, EyeControls3D, Inspection, REASON_CLASSES, SearchTrace, eye_of, log_inspection, score,
