@@ -188,3 +188,26 @@ fn demo_writes_its_recording() {
     assert!(s.contains("recording ->") && s.contains("rerun "), "{s}");
     assert!(std::fs::metadata(&out).unwrap().len() > 100_000);
 }
+
+/// A labels folder with nothing for the split: one line naming the folder, exit 1 (not an
+/// empty table).
+#[test]
+fn a_labels_folder_without_the_splits_labels_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/dataset");
+    let none = dir.path().join("no-labels");
+    let out = dir.path().join("out");
+    let (none, out) = (none.to_str().unwrap(), out.to_str().unwrap());
+    let runs = [
+        mpao(&["eval", "--dataset", ds, "--split", "val", "--labels", none, "--scorer", "random", "--out", out]),
+        mpao(&["export-training", "--dataset", ds, "--split", "val", "--labels", none, "--out", out]),
+        mpao(&["compare", "--dataset", ds, "--split", "val", "--reference", none, "--labels", none]),
+        mpao(&["prior", "--dataset", ds, "--split", "val", "--labels", none, "--out", out]),
+    ];
+    for o in &runs {
+        let e = stderr(o);
+        assert_eq!(o.status.code(), Some(1), "{e}");
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(e.contains(none) && e.contains("has no labels of this split's 45 objects"), "{e}");
+    }
+}

@@ -86,12 +86,14 @@ pub fn example_robot_data() -> std::path::PathBuf {
     };
     if wheel().is_none() {
         let dl = Command::new("python3")
-            .args(["-m", "pip", "download", "--no-deps", "-q", "-d"])
+            .args(["-m", "pip", "download", "--no-deps", "-q", "--retries", "2", "--timeout", "30", "-d"])
             .arg(&root)
             .arg(WHEEL)
-            .status()
+            .output()
             .expect("python3 -m pip must be available to fetch the third-party URDFs");
-        assert!(dl.success(), "pip download {WHEEL} failed");
+        if !dl.status.success() {
+            panic!("{}", install_failure(WHEEL, &dl));
+        }
     }
     let wheel = wheel().expect("wheel downloaded");
     let script = "import sys, zipfile\nz = zipfile.ZipFile(sys.argv[1])\nz.extractall(sys.argv[2], [n for n in z.namelist() if 'panda_description' in n or 'kinova_description' in n])";
@@ -114,7 +116,23 @@ pub fn venv(name: &str, packages: &[&str], ready: impl Fn(&std::path::Path) -> b
     }
     let _ = std::fs::remove_dir_all(&venv);
     assert!(Command::new("python3").args(["-m", "venv"]).arg(&venv).status().unwrap().success(), "python3 -m venv");
-    let st = Command::new(venv.join("bin/pip")).args(["install", "-q"]).args(packages).status().unwrap();
-    assert!(st.success() && ready(&venv), "pip install {packages:?} into {} failed", venv.display());
+    let o = Command::new(venv.join("bin/pip"))
+        .args(["install", "-q", "--retries", "2", "--timeout", "30"])
+        .args(packages)
+        .output()
+        .unwrap();
+    if !(o.status.success() && ready(&venv)) {
+        panic!("{}", install_failure(&packages.join(" "), &o));
+    }
     venv
+}
+
+/// One line saying which package could not be had from PyPI, and pip's last word on why (its
+/// full output, often a long trace when the registry is unreachable, is left out).
+pub fn install_failure(packages: &str, o: &std::process::Output) -> String {
+    let err = String::from_utf8_lossy(&o.stderr);
+    let last = err.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("no output").trim();
+    format!(
+        "this test's oracle could not be installed: pip could not get {packages} from the package registry (PyPI): {last}"
+    )
 }
