@@ -64,6 +64,10 @@ pub enum Command {
     /// (handles matched to faces by containment), a summary, and with --cameras the lifted
     /// objects.
     ImportScale(app::import_scale::Config),
+    /// An articulated environment described as URDF (a lab kitchen, a simulator export) as a
+    /// one-scene dataset: the scene at the joints' zero, one object with the part's own meshes
+    /// per movable joint whose links carry a handle, and import.json with what was left out.
+    ImportUrdf(app::import_urdf::Args),
     /// The annotation round trip on a split: true corners and handle projected into view 0 with
     /// pixel noise, lifted, compared with the truth (median errors per type and noise level);
     /// with --decode, drawers decoded from the lift and re-checked against the true drawer.
@@ -105,6 +109,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Search(a) => app::search::run(&a.config()?),
         Command::Lift(a) => app::lift::run(&a),
         Command::ImportScale(a) => app::import_scale::run(&a),
+        Command::ImportUrdf(a) => app::import_urdf::run(&a.config()?),
         Command::LiftEval(a) => app::lift_eval::run(&a.config()?),
         Command::Compare(a) => app::compare::run(&a.config()?),
         Command::Eval(a) => app::eval::run(&a.config()?),

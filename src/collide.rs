@@ -181,11 +181,47 @@ impl ParryModel {
     }
 }
 
+/// The part's collision geometry at each opening of `openings` (one shape, placed at each).
+/// A mesh body's collision structure is built once and shared by every placement.
+pub fn part_colliders(art: &Articulation, openings: &[f64], shrink: f64) -> Vec<(Pose, SharedShape)> {
+    match &art.shape {
+        PartShape::Mesh { pose, part } => {
+            let shape = mesh_collider(&part.body, shrink);
+            openings.iter().map(|&s| (art.motion(s) * pose, shape.clone())).collect()
+        }
+        _ => openings.iter().map(|&s| part_collider(art, s, shrink)).collect(),
+    }
+}
+
+/// A body mesh as a parry triangle mesh; `shrink` moves every vertex that far towards the
+/// mesh's centre (an inset that keeps its shape). A body without triangles (which loading
+/// refuses) would be a point.
+fn mesh_collider(mesh: &crate::geometry::TriMesh, shrink: f64) -> SharedShape {
+    let n = mesh.positions.len().max(1) as f64;
+    let c =
+        mesh.positions.iter().fold(Vector3::zeros(), |a, p| a + Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64))
+            / n;
+    let pts: Vec<PV> = mesh
+        .positions
+        .iter()
+        .map(|p| {
+            let d = Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64) - c;
+            let l = d.norm();
+            let q = if shrink > 0.0 && l > shrink { c + d * ((l - shrink) / l) } else { c + d };
+            PV::new(q.x as f32, q.y as f32, q.z as f32)
+        })
+        .collect();
+    parry3d::shape::TriMesh::new(pts, mesh.triangles.clone())
+        .map(SharedShape::new)
+        .unwrap_or_else(|_| SharedShape::ball(1e-6))
+}
+
 /// The part's collision geometry at opening `s` as a parry shape and its pose; `shrink` (m)
 /// makes it smaller on every side (used for the swept-volume check, where touching the gap's
 /// neighbours is not a collision).
 pub fn part_collider(art: &Articulation, s: f64, shrink: f64) -> (Pose, SharedShape) {
     match art.shape_at(s) {
+        PartShape::Mesh { pose, part } => (pose, mesh_collider(&part.body, shrink)),
         PartShape::Slab { pose, half_extents } => {
             let h = half_extents.map(|x| (x - shrink).max(1e-4));
             (pose, SharedShape::new(Cuboid::new(PV::new(h.x as f32, h.y as f32, h.z as f32))))

@@ -33,6 +33,29 @@ impl TriMesh {
         Some((lo, hi))
     }
 
+    /// Appends `other`'s triangles (its vertices after this mesh's). Colours are kept where
+    /// either mesh has them (grey for the other's vertices).
+    pub fn append(&mut self, other: &TriMesh) {
+        let base = self.positions.len() as u32;
+        if self.vertex_colors.is_some() || other.vertex_colors.is_some() {
+            const GREY: [u8; 3] = [180, 180, 180];
+            let mut c = self.vertex_colors.take().unwrap_or_else(|| vec![GREY; self.positions.len()]);
+            c.extend(other.vertex_colors.clone().unwrap_or_else(|| vec![GREY; other.positions.len()]));
+            self.vertex_colors = Some(c);
+        }
+        self.positions.extend_from_slice(&other.positions);
+        self.triangles.extend(other.triangles.iter().map(|t| t.map(|i| i + base)));
+    }
+
+    /// The mesh moved by `pose` (positions in the pose's parent frame).
+    pub fn transformed(mut self, pose: &Pose) -> Self {
+        for p in &mut self.positions {
+            let q = pose * Point3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+            *p = [q.x as f32, q.y as f32, q.z as f32];
+        }
+        self
+    }
+
     /// Scales every vertex component-wise (URDF `<mesh scale>`).
     pub fn scaled(mut self, s: [f64; 3]) -> Self {
         for p in &mut self.positions {
@@ -73,6 +96,98 @@ pub enum Shape {
 }
 
 impl Shape {
+    /// The shape as triangles in its own frame (curved surfaces in 24 segments): what a scene
+    /// mesh is built from. A mesh is itself.
+    pub fn triangles(&self) -> TriMesh {
+        const SEG: usize = 24;
+        let ring = |r: f64, z: f64| -> Vec<[f32; 3]> {
+            (0..SEG)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * k as f64 / SEG as f64;
+                    [(r * a.cos()) as f32, (r * a.sin()) as f32, z as f32]
+                })
+                .collect()
+        };
+        // Rings of (radius, z) from bottom to top, closed by a point below and above.
+        let lathe = |rings: &[(f64, f64)], bottom: f64, top: f64| -> TriMesh {
+            let mut m = TriMesh::default();
+            m.positions.push([0.0, 0.0, bottom as f32]);
+            for &(r, z) in rings {
+                m.positions.extend(ring(r, z));
+            }
+            m.positions.push([0.0, 0.0, top as f32]);
+            let at = |ri: usize, k: usize| (1 + ri * SEG + k % SEG) as u32;
+            let last = m.positions.len() as u32 - 1;
+            for k in 0..SEG {
+                m.triangles.push([0, at(0, k + 1), at(0, k)]);
+                for ri in 0..rings.len() - 1 {
+                    m.triangles.push([at(ri, k), at(ri, k + 1), at(ri + 1, k + 1)]);
+                    m.triangles.push([at(ri, k), at(ri + 1, k + 1), at(ri + 1, k)]);
+                }
+                let top_ring = rings.len() - 1;
+                m.triangles.push([at(top_ring, k), at(top_ring, k + 1), last]);
+            }
+            m
+        };
+        let sphere_rings = |r: f64, z0: f64, z1: f64| -> Vec<(f64, f64)> {
+            // Lower cap around z0, upper cap around z1 (a sphere when z0 = z1).
+            let n = 6;
+            let mut v = Vec::new();
+            for i in 1..n {
+                let a = std::f64::consts::FRAC_PI_2 * (i as f64 / n as f64);
+                v.push((r * a.sin(), z0 - r * a.cos()));
+            }
+            v.push((r, z0));
+            v.push((r, z1));
+            for i in (1..n).rev() {
+                let a = std::f64::consts::FRAC_PI_2 * (i as f64 / n as f64);
+                v.push((r * a.sin(), z1 + r * a.cos()));
+            }
+            v
+        };
+        match self {
+            Shape::Mesh { mesh, .. } => (**mesh).clone(),
+            Shape::Cuboid { half_extents: h } => {
+                let mut m = TriMesh::default();
+                for i in 0..8 {
+                    let s = |b: usize, v: f64| if i >> b & 1 == 1 { v } else { -v };
+                    m.positions.push([s(0, h.x) as f32, s(1, h.y) as f32, s(2, h.z) as f32]);
+                }
+                // Two outward triangles per face (vertex i has bit 0 = +x, 1 = +y, 2 = +z).
+                m.triangles = vec![
+                    [0, 2, 3],
+                    [0, 3, 1],
+                    [4, 5, 7],
+                    [4, 7, 6],
+                    [0, 1, 5],
+                    [0, 5, 4],
+                    [2, 6, 7],
+                    [2, 7, 3],
+                    [0, 4, 6],
+                    [0, 6, 2],
+                    [1, 3, 7],
+                    [1, 7, 5],
+                ];
+                m
+            }
+            Shape::Cylinder { radius, half_length } => {
+                lathe(&[(*radius, -half_length), (*radius, *half_length)], -half_length, *half_length)
+            }
+            Shape::Sphere { radius } => lathe(&sphere_rings(*radius, 0.0, 0.0), -radius, *radius),
+            Shape::Capsule { a, b, radius } => {
+                // Along z from 0 to |b − a|, then turned onto a → b.
+                let d = b - a;
+                let len = d.norm();
+                let m = lathe(&sphere_rings(*radius, 0.0, len), -radius, len + radius);
+                let rot = nalgebra::UnitQuaternion::rotation_between(&Vector3::z(), &d).unwrap_or_else(|| {
+                    nalgebra::UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+                });
+                let rot = if len < 1e-12 { nalgebra::UnitQuaternion::identity() } else { rot };
+                m.transformed(&Pose::from_parts(nalgebra::Translation3::from(a.coords), rot))
+            }
+        }
+    }
+
     pub fn kind(&self) -> &'static str {
         match self {
             Shape::Sphere { .. } => "sphere",

@@ -14,6 +14,7 @@ pub use error::{Error, Result};
 pub mod candidates;
 pub mod collide;
 pub mod depth;
+pub mod environment;
 pub mod feasibility;
 pub mod generate;
 pub mod labels;

@@ -426,6 +426,7 @@ pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(Articulate
         axis,
         range: articulation.default_range(),
         thickness,
+        part: None,
     };
     // Reprojection against the clicks (each click to the nearest lifted corner).
     let px = |p: &Point3<f64>| cam.project(p).map(|(u, v, _)| [u, v]);

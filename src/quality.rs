@@ -49,6 +49,36 @@ pub const SWEEP_STEPS: usize = 24;
 
 /// All checks. `scene` is the full scene (with the closed part), `static_scene` the scene
 /// without it (see `Scene::without_part`).
+/// The static scene without the triangles the closed part (inset by `SWEEP_SHRINK`) touches.
+fn without_touching(static_scene: &Scene, art: &Articulation) -> Option<Scene> {
+    let (pose, shape) = part_collider(art, 0.0, SWEEP_SHRINK);
+    let (lo, hi) = crate::collide::shape_bounds(&pose, shape.as_ref());
+    let p = &static_scene.mesh.positions;
+    let pt = |i: u32| {
+        let v = p[i as usize];
+        parry3d::math::Vector::new(v[0], v[1], v[2])
+    };
+    let near = |t: &[u32; 3]| {
+        t.iter().any(|&i| {
+            (0..3).all(|k| (p[i as usize][k] as f64) >= lo[k] - 0.05 && (p[i as usize][k] as f64) <= hi[k] + 0.05)
+        })
+    };
+    let keep: Vec<[u32; 3]> = static_scene
+        .mesh
+        .triangles
+        .iter()
+        .filter(|t| {
+            !near(t) || {
+                let tri = parry3d::shape::Triangle::new(pt(t[0]), pt(t[1]), pt(t[2]));
+                crate::collide::shape_contact(&pose, shape.as_ref(), &crate::math::Pose::identity(), &tri).is_none()
+            }
+        })
+        .copied()
+        .collect();
+    let mesh = crate::geometry::TriMesh { triangles: keep, ..static_scene.mesh.clone() };
+    Scene::new(mesh).ok()
+}
+
 pub fn check_object(obj: &ArticulatedObject, scene: &Scene, static_scene: &Scene) -> Vec<Check> {
     let mut out = Vec::new();
     let n = obj.normal().into_inner();
@@ -232,12 +262,22 @@ pub fn check_object(obj: &ArticulatedObject, scene: &Scene, static_scene: &Scene
         location: None,
     });
 
-    // Swept volume against the static scene.
+    // Swept volume against the static scene. A part with its own meshes (an imported
+    // environment) is often fitted tight in its carcass, rails and guides touching it when
+    // closed: what it touches closed is its guide, and only what it did not touch counts.
+    let guided;
+    let swept_against = match &obj.part {
+        Some(_) => {
+            guided = without_touching(static_scene, &art);
+            guided.as_ref().unwrap_or(static_scene)
+        }
+        None => static_scene,
+    };
     let mut hit = None;
     for k in 1..=SWEEP_STEPS {
         let s = k as f64 / SWEEP_STEPS as f64;
         let (pose, shape) = part_collider(&art, s, SWEEP_SHRINK);
-        if let Some(p) = static_scene.contact(&pose, shape.as_ref()) {
+        if let Some(p) = swept_against.contact(&pose, shape.as_ref()) {
             hit = Some((s, p));
             break;
         }

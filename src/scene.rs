@@ -32,7 +32,14 @@ impl Scene {
     /// closed box (face rectangle × thickness behind it, reaching 3 cm past the handle in
     /// front), grown by `PART_REGION_MARGIN`, is dropped. The part's own face and body go; neighbouring fronts, carcass sides behind a
     /// gap and the wall behind stay.
+    ///
+    /// A part whose own geometry is known (`ArticulatedObject::part`) is taken out exactly: every
+    /// triangle whose three vertices are vertices of its body or handle (the scene and the part
+    /// files are written from the same geometry, so they share positions bit for bit).
     pub fn without_part(&self, obj: &ArticulatedObject) -> Result<Scene> {
+        if let Some(part) = &obj.part {
+            return self.without_geometry(&[&part.body, &part.handle]);
+        }
         let inside = part_region(obj);
         let p = &self.mesh.positions;
         let keep = |t: &[u32; 3]| {
@@ -48,17 +55,47 @@ impl Scene {
     }
 }
 
+impl Scene {
+    /// The scene without every triangle all of whose vertices are vertices of `meshes`.
+    fn without_geometry(&self, meshes: &[&TriMesh]) -> Result<Scene> {
+        let key = |p: &[f32; 3]| p.map(f32::to_bits);
+        let part: std::collections::HashSet<[u32; 3]> =
+            meshes.iter().flat_map(|m| m.positions.iter().map(key)).collect();
+        let p = &self.mesh.positions;
+        let keep = |t: &[u32; 3]| !t.iter().all(|&i| part.contains(&key(&p[i as usize])));
+        let mesh = TriMesh {
+            positions: self.mesh.positions.clone(),
+            triangles: self.mesh.triangles.iter().filter(|t| keep(t)).copied().collect(),
+            vertex_colors: self.mesh.vertex_colors.clone(),
+        };
+        Scene::new(mesh)
+    }
+}
+
 /// Whether a world point lies in the closed part's region: the face rectangle × the part's
 /// thickness behind it, reaching 3 cm past the handle in front, grown by `PART_REGION_MARGIN`.
 /// What `Scene::without_part` drops, and what depth obstacles drop from their points.
-pub fn part_region(obj: &ArticulatedObject) -> impl Fn(&Point3<f64>) -> bool + use<> {
+pub fn part_region(obj: &ArticulatedObject) -> Box<dyn Fn(&Point3<f64>) -> bool + Send + Sync> {
+    if let Some(part) = &obj.part {
+        // Its own geometry: within the margin of its body or handle surface.
+        let mut all = part.body.clone();
+        all.append(&part.handle);
+        let verts: Vec<PV> = all.positions.iter().map(|p| PV::new(p[0], p[1], p[2])).collect();
+        if let Ok(mesh) = parry3d::shape::TriMesh::new(verts, all.triangles) {
+            use parry3d::query::PointQuery;
+            return Box::new(move |p: &Point3<f64>| {
+                let q = PV::new(p.x as f32, p.y as f32, p.z as f32);
+                (mesh.distance_to_local_point(q, false) as f64) <= PART_REGION_MARGIN
+            });
+        }
+    }
     let inv = face_frame(obj).inverse();
     let (hw, hh) = (obj.width() / 2.0 + PART_REGION_MARGIN, obj.height() / 2.0 + PART_REGION_MARGIN);
     // In front, the region reaches past the handle (it moves with the part).
     let standoff = (obj.handle.point - obj.face[0]).dot(&obj.normal());
     let (z_lo, z_hi) = (-obj.thickness - PART_REGION_MARGIN, PART_REGION_MARGIN.max(standoff + 0.03));
-    move |p: &Point3<f64>| {
+    Box::new(move |p: &Point3<f64>| {
         let l = inv * p;
         l.x.abs() <= hw && l.y.abs() <= hh && l.z >= z_lo && l.z <= z_hi
-    }
+    })
 }

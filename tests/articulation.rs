@@ -28,6 +28,7 @@ fn front(kind: ArticulationType) -> ArticulatedObject {
         axis: None,
         range: if kind == ArticulationType::Prismatic { 0.3 } else { std::f64::consts::FRAC_PI_2 },
         thickness: 0.02,
+        part: None,
     }
 }
 
@@ -164,6 +165,7 @@ fn lids_turn_up_about_their_annotated_axis() {
         axis: Some(Axis { origin: Point3::new(-0.2, 0.95, 0.43), direction: Unit::new_normalize(-Vector3::x()) }),
         range: std::f64::consts::FRAC_PI_2,
         thickness: 0.02,
+        part: None,
     };
     let a = Articulation::new(&obj);
     // The given axis direction is flipped if needed so the tip goes up.

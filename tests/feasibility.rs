@@ -46,6 +46,7 @@ fn door() -> ArticulatedObject {
         axis: None,
         range: 1.2,
         thickness: 0.02,
+        part: None,
     }
 }
 

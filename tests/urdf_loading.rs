@@ -93,7 +93,7 @@ const DEMO: &str = r#"<?xml version="1.0"?>
 "#;
 
 fn opts(dirs: &[PathBuf]) -> LoadOptions {
-    LoadOptions { package_path: PackagePath::new(dirs, None), visual_meshes: true }
+    LoadOptions { package_path: PackagePath::new(dirs, None), visual_meshes: true, ..Default::default() }
 }
 
 #[test]
@@ -163,12 +163,12 @@ fn ros_package_path_is_searched() {
     let urdf = dir.path().join("elsewhere/demo.urdf");
     std::fs::create_dir_all(urdf.parent().unwrap()).unwrap();
     std::fs::copy(&in_pkg, &urdf).unwrap();
-    let none = LoadOptions { package_path: PackagePath::new(&[], None), visual_meshes: false };
+    let none = LoadOptions { package_path: PackagePath::new(&[], None), ..Default::default() };
     let e = load_urdf_file(&urdf, &none).expect_err("no search path: the package is not found").to_string();
     assert!(e.contains("package 'demo_robot' not found"), "{e}");
     // ROS_PACKAGE_PATH syntax: ':'-separated, entries that do not exist are passed over.
     let env = format!("/nonexistent:{}", dir.path().join("ws/src").display());
-    let o = LoadOptions { package_path: PackagePath::new(&[], Some(&env)), visual_meshes: false };
+    let o = LoadOptions { package_path: PackagePath::new(&[], Some(&env)), ..Default::default() };
     let m = load_urdf_file(&urdf, &o).unwrap().model;
     let base = &m.links[m.link_index("base").unwrap()];
     match &base.collisions[0].shape {

@@ -13,6 +13,7 @@ pub mod export_training;
 pub mod failures;
 pub mod generate;
 pub mod import_scale;
+pub mod import_urdf;
 pub mod inspect;
 pub mod label;
 pub mod lift;

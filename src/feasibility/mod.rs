@@ -22,7 +22,7 @@ pub use outcome::{Contact, ContactKind, Failure, FailureReason, Outcome, Plan, S
 pub use seqik::Solved;
 
 use crate::candidates::{CandidateIndex, GridSpec};
-use crate::collide::{Obstacles, ParryModel, part_collider, shape_bounds};
+use crate::collide::{Obstacles, ParryModel, part_colliders, shape_bounds};
 use crate::error::{Error, Result};
 use crate::math::Pose;
 use crate::object::articulation::{Articulation, NUM_WAYPOINTS};
@@ -262,8 +262,8 @@ impl<'a> Checker<'a> {
         let targets = target_s.iter().map(|&s| art.path(s)).collect();
         let lid = obj.articulation == ArticulationType::UpHinge;
         let part_exempt = first.robot.gripper.iter().map(|&g| lid && g).collect();
-        let part_shapes: Vec<(Pose, SharedShape)> =
-            (0..=PART_SAMPLES).map(|k| part_collider(&art, k as f64 / PART_SAMPLES as f64, 0.0)).collect();
+        let samples: Vec<f64> = (0..=PART_SAMPLES).map(|k| k as f64 / PART_SAMPLES as f64).collect();
+        let part_shapes: Vec<(Pose, SharedShape)> = part_colliders(&art, &samples, 0.0);
         let part_spheres =
             part_shapes.iter().map(|(pose, shape)| bounding_sphere(shape_bounds(pose, shape.as_ref()))).collect();
         let bounds = robots

@@ -97,5 +97,6 @@ fn toilet(ctx: &mut Ctx, run: &Run, x: f64) {
         axis: Some(Axis { origin: run.w(x - lid_w / 2.0, yb, zt), direction: Unit::new_normalize(run.along) }),
         range: 1.6,
         thickness: lid_t,
+        part: None,
     });
 }

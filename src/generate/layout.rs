@@ -181,6 +181,7 @@ impl Ctx<'_> {
             axis: None,
             range,
             thickness: f.thickness,
+            part: None,
         });
     }
 

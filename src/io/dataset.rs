@@ -128,3 +128,62 @@ pub fn write_dataset(out: &Path, scenes: &[GeneratedScene], generator: &str) -> 
     write_atomic(&out.join(MANIFEST), text.as_bytes())?;
     Ok(m)
 }
+
+/// OBJ text of a mesh without materials, at the precision of `obj_text` (so a part's file and
+/// the scene's share positions bit for bit when read back).
+pub fn plain_obj_text(mesh: &TriMesh) -> String {
+    let mut obj = String::with_capacity(mesh.positions.len() * 32 + mesh.triangles.len() * 24);
+    let _ = writeln!(obj, "# written by mpao");
+    for p in &mesh.positions {
+        let _ = writeln!(obj, "v {:.4} {:.4} {:.4}", p[0], p[1], p[2]);
+    }
+    for t in &mesh.triangles {
+        let _ = writeln!(obj, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    obj
+}
+
+/// One scene with its objects, each with its own part meshes beside its file (`mpao.object`
+/// v2), as a one-scene dataset in `out`: `<scene>/scene.obj`, `<scene>/objects/<id>.json`,
+/// `<id>.body.obj`, `<id>.handle.obj`, then the manifest (last: a complete manifest means a
+/// complete dataset).
+pub fn write_scene_with_parts(
+    out: &Path,
+    scene: &str,
+    split: crate::split::Split,
+    mesh: &TriMesh,
+    objects: &[crate::object::ArticulatedObject],
+    generator: &str,
+) -> Result<Manifest> {
+    let dir = out.join(scene);
+    std::fs::create_dir_all(dir.join("objects")).map_err(|e| Error::io(&dir, e))?;
+    let (obj, mtl) = obj_text(mesh, "scene.mtl");
+    write_atomic(&dir.join("scene.mtl"), mtl.as_bytes())?;
+    write_atomic(&dir.join("scene.obj"), obj.as_bytes())?;
+    let mut rels = Vec::new();
+    for o in objects {
+        let objects_dir = dir.join("objects");
+        let (body, handle) = (format!("{}.body.obj", o.id), format!("{}.handle.obj", o.id));
+        let file = match &o.part {
+            Some(p) => {
+                write_atomic(&objects_dir.join(&body), plain_obj_text(&p.body).as_bytes())?;
+                let with_handle = !p.handle.triangles.is_empty();
+                if with_handle {
+                    write_atomic(&objects_dir.join(&handle), plain_obj_text(&p.handle).as_bytes())?;
+                }
+                crate::io::object::to_file_with_part(o, &body, with_handle.then_some(handle.as_str()))
+            }
+            None => to_file(o),
+        };
+        let rel = format!("{scene}/objects/{}.json", o.id);
+        let text = serde_json::to_string_pretty(&file).expect("object json") + "\n";
+        write_atomic(&out.join(&rel), text.as_bytes())?;
+        rels.push(rel);
+    }
+    let entry =
+        SceneEntry { name: scene.to_string(), kind: None, split, mesh: format!("{scene}/scene.obj"), objects: rels };
+    let m = Manifest { format: FORMAT.into(), version: VERSION, generator: generator.into(), scenes: vec![entry] };
+    let text = serde_json::to_string_pretty(&m).expect("manifest json") + "\n";
+    write_atomic(&out.join(MANIFEST), text.as_bytes())?;
+    Ok(m)
+}

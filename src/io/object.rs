@@ -1,15 +1,22 @@
-//! The articulated-object JSON format, version 1 (documented in docs/formats.md), and its
-//! validation into `ArticulatedObject`. Unusable input is an error naming the file and field;
-//! suspicious-but-usable input is left to the quality checks (`quality`).
+//! The articulated-object JSON format (documented in docs/formats.md), and its validation into
+//! `ArticulatedObject`. Version 1: the annotation (face, handle, axis, range, thickness).
+//! Version 2 adds the part's own geometry (`part`: body and handle meshes, OBJ files beside the
+//! object file), which imported environments have; version-1 files still read, and files
+//! without a part are written as version 1. Unusable input is an error naming the file and
+//! field; suspicious-but-usable input is left to the quality checks (`quality`).
 
 use crate::error::{Error, Result};
-use crate::object::{ArticulatedObject, ArticulationType, Axis, Category, Handle, HandleKind};
+use crate::geometry::TriMesh;
+use crate::object::{ArticulatedObject, ArticulationType, Axis, Category, Handle, HandleKind, PartGeometry};
 use nalgebra::{Point3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 pub const FORMAT: &str = "mpao.object";
+/// The version written for an object without its own geometry (the annotation alone).
 pub const VERSION: u32 = 1;
+/// The version with the part's own geometry (`part`).
+pub const VERSION_PART: u32 = 2;
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -29,6 +36,19 @@ pub struct ObjectFile {
     pub range: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thickness: Option<f64>,
+    /// Version 2: the part's own geometry.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub part: Option<PartFile>,
+}
+
+/// The part's own meshes (closed, world coordinates, metres), paths relative to the object
+/// file: its body (what the arm must clear, moved by the articulation) and its handle.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PartFile {
+    pub body: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub handle: Option<String>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -51,12 +71,35 @@ pub struct AxisFile {
 
 pub fn load_object(path: &Path) -> Result<ArticulatedObject> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    parse_object(&text, path)
+    let raw: ObjectFile = serde_json::from_str(&text).map_err(|e| Error::invalid(path, "json", e.to_string()))?;
+    let mut obj = validate(&raw, path)?;
+    if let Some(p) = &raw.part {
+        obj.part = Some(std::sync::Arc::new(load_part(path, p)?));
+    }
+    Ok(obj)
 }
 
+/// Parses an object file's text; a version-2 file's part meshes are not read (`load_object`
+/// reads them).
 pub fn parse_object(text: &str, path: &Path) -> Result<ArticulatedObject> {
     let raw: ObjectFile = serde_json::from_str(text).map_err(|e| Error::invalid(path, "json", e.to_string()))?;
     validate(&raw, path)
+}
+
+/// The part's meshes named by an object file (relative to its folder).
+fn load_part(path: &Path, p: &PartFile) -> Result<PartGeometry> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let read = |rel: &str, what: &str| -> Result<TriMesh> {
+        crate::io::mesh::load_mesh(&dir.join(rel))
+            .map(|(m, _)| m)
+            .map_err(|e| Error::invalid(path, format!("part.{what}"), e.to_string()))
+    };
+    let body = read(&p.body, "body")?;
+    let handle = match &p.handle {
+        Some(h) => read(h, "handle")?,
+        None => TriMesh::default(),
+    };
+    Ok(PartGeometry { body, handle })
 }
 
 fn finite3(path: &Path, field: &str, v: [f64; 3]) -> Result<Vector3<f64>> {
@@ -79,12 +122,15 @@ pub fn validate(raw: &ObjectFile, path: &Path) -> Result<ArticulatedObject> {
     if raw.format != FORMAT {
         return Err(Error::invalid(path, "format", format!("expected \"{FORMAT}\", got \"{}\"", raw.format)));
     }
-    if raw.version != VERSION {
+    if raw.version != VERSION && raw.version != VERSION_PART {
         return Err(Error::invalid(
             path,
             "version",
-            format!("version {} is not supported (this mpao reads {VERSION})", raw.version),
+            format!("version {} is not supported (this mpao reads {VERSION} and {VERSION_PART})", raw.version),
         ));
+    }
+    if raw.part.is_some() && raw.version < VERSION_PART {
+        return Err(Error::invalid(path, "part", format!("the part's geometry needs version {VERSION_PART}")));
     }
     if raw.id.trim().is_empty() {
         return Err(Error::invalid(path, "id", "must not be empty"));
@@ -155,6 +201,7 @@ pub fn validate(raw: &ObjectFile, path: &Path) -> Result<ArticulatedObject> {
         axis,
         range,
         thickness,
+        part: None,
     };
     // A hinge whose handle sits on its own axis cannot be opened by pulling the handle.
     if let Some(a) = obj.axis.or_else(|| obj.edge_axis()) {
@@ -193,5 +240,16 @@ pub fn to_file(obj: &ArticulatedObject) -> ObjectFile {
             .map(|a| AxisFile { origin: p(&a.origin), direction: [a.direction.x, a.direction.y, a.direction.z] }),
         range: Some(obj.range),
         thickness: Some(obj.thickness),
+        part: None,
+    }
+}
+
+/// The file form of an object whose part meshes are written beside it as `body` (and
+/// `handle`): version 2.
+pub fn to_file_with_part(obj: &ArticulatedObject, body: &str, handle: Option<&str>) -> ObjectFile {
+    ObjectFile {
+        version: VERSION_PART,
+        part: Some(PartFile { body: body.to_string(), handle: handle.map(str::to_string) }),
+        ..to_file(obj)
     }
 }

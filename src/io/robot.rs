@@ -84,6 +84,7 @@ pub fn load_robot(src: &RobotSource) -> Result<(Robot, Vec<String>)> {
             let opts = LoadOptions {
                 package_path: PackagePath::from_env(&src.package_paths),
                 visual_meshes: src.visual_meshes,
+                ..LoadOptions::default()
             };
             let loaded = load_urdf_file(path, &opts)?;
             let mut model = loaded.model;

@@ -69,6 +69,12 @@ pub struct LoadOptions {
     pub package_path: PackagePath,
     /// Load visual meshes (collision meshes are always loaded).
     pub visual_meshes: bool,
+    /// Load the visual meshes of links without collision elements (their only geometry), even
+    /// when `visual_meshes` is off.
+    pub visuals_without_collision: bool,
+    /// A mesh that cannot be found or read is left out and named in `LoadedRobot::skipped`
+    /// instead of failing the load (an environment stays usable without one cupboard's mesh).
+    pub skip_unreadable_meshes: bool,
 }
 
 /// A loaded robot and what was noticed but not fatal (e.g. visual meshes in formats not read).
@@ -76,6 +82,8 @@ pub struct LoadOptions {
 pub struct LoadedRobot {
     pub model: RobotModel,
     pub warnings: Vec<String>,
+    /// Meshes left out (`LoadOptions::skip_unreadable_meshes`): the element and why.
+    pub skipped: Vec<(String, String)>,
 }
 
 /// A cylinder with a sphere of its radius centred on each end cap is a capsule: the form in
@@ -125,7 +133,7 @@ pub fn load_urdf_file(path: &Path, opts: &LoadOptions) -> Result<LoadedRobot> {
 pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<LoadedRobot> {
     precheck(text, path)?;
     let urdf = urdf_rs::read_from_string(text).map_err(|e| Error::invalid(path, "urdf", e.to_string()))?;
-    let mut loader = MeshLoader { path, dir, opts, cache: HashMap::new(), warnings: Vec::new() };
+    let mut loader = MeshLoader { path, dir, opts, cache: HashMap::new(), warnings: Vec::new(), skipped: Vec::new() };
 
     let mut links = Vec::with_capacity(urdf.links.len());
     let mut index = HashMap::new();
@@ -138,19 +146,20 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
         for (i, c) in l.collision.iter().enumerate() {
             let w = what("collision", i);
             let origin = pose(path, &w, &c.origin)?;
-            if let Some(shape) = loader.shape(&w, &c.geometry, true)? {
+            if let Some(shape) = loader.shape_or_skip(&w, &c.geometry, true)? {
                 collisions.push(PlacedShape { origin, shape, rgba: None });
             }
         }
         let mut visuals = Vec::new();
+        let visual_meshes = opts.visual_meshes || (opts.visuals_without_collision && l.collision.is_empty());
         for (i, v) in l.visual.iter().enumerate() {
             let w = what("visual", i);
             let origin = pose(path, &w, &v.origin)?;
-            if !opts.visual_meshes && matches!(v.geometry, urdf_rs::Geometry::Mesh { .. }) {
+            if !visual_meshes && matches!(v.geometry, urdf_rs::Geometry::Mesh { .. }) {
                 continue;
             }
             let rgba = v.material.as_ref().and_then(|m| m.color.as_ref()).map(|c| c.rgba.0.map(|x| x as f32));
-            if let Some(shape) = loader.shape(&w, &v.geometry, false)? {
+            if let Some(shape) = loader.shape_or_skip(&w, &v.geometry, false)? {
                 visuals.push(PlacedShape { origin, shape, rgba });
             }
         }
@@ -159,6 +168,7 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
         links.push(Link { name: l.name.clone(), visuals, collisions });
     }
     let warnings = std::mem::take(&mut loader.warnings);
+    let skipped = std::mem::take(&mut loader.skipped);
 
     let mut joints = Vec::with_capacity(urdf.joints.len());
     let mut joint_names = HashMap::new();
@@ -297,6 +307,7 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
     Ok(LoadedRobot {
         model: RobotModel { name: urdf.name, links, joints, root, disabled_collisions: Vec::new() },
         warnings,
+        skipped,
     })
 }
 
@@ -402,9 +413,22 @@ struct MeshLoader<'a> {
     opts: &'a LoadOptions,
     cache: HashMap<PathBuf, Arc<TriMesh>>,
     warnings: Vec<String>,
+    skipped: Vec<(String, String)>,
 }
 
 impl MeshLoader<'_> {
+    /// `shape`, where a mesh that cannot be found or read is skipped (and named) when the
+    /// options say so.
+    fn shape_or_skip(&mut self, what: &str, g: &urdf_rs::Geometry, required: bool) -> Result<Option<Shape>> {
+        match self.shape(what, g, required) {
+            Err(e) if self.opts.skip_unreadable_meshes && matches!(g, urdf_rs::Geometry::Mesh { .. }) => {
+                self.skipped.push((what.to_string(), e.to_string()));
+                Ok(None)
+            }
+            r => r,
+        }
+    }
+
     fn shape(&mut self, what: &str, g: &urdf_rs::Geometry, required: bool) -> Result<Option<Shape>> {
         let positive = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {

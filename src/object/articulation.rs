@@ -21,6 +21,8 @@ pub enum PartShape {
     Slab { pose: Pose, half_extents: Vector3<f64> },
     /// A convex plate given by its corner points (a toilet lid: straight back, rounded front).
     Plate { points: Vec<Point3<f64>> },
+    /// The part's own body mesh (world coordinates when closed), placed by `pose`.
+    Mesh { pose: Pose, part: std::sync::Arc<super::PartGeometry> },
 }
 
 /// Motion of a part, ready to evaluate: closed geometry, grasp pose, and the rigid motion.
@@ -104,6 +106,7 @@ impl Articulation {
     ///     axis: None,
     ///     range: 0.25,
     ///     thickness: 0.4,
+    ///     part: None,
     /// };
     /// let art = Articulation::new(&drawer);
     /// let (w0, w1) = (art.path(0.0), art.path(1.0));
@@ -218,6 +221,7 @@ impl Articulation {
         match &self.shape {
             PartShape::Slab { pose, half_extents } => PartShape::Slab { pose: m * pose, half_extents: *half_extents },
             PartShape::Plate { points } => PartShape::Plate { points: points.iter().map(|p| m * p).collect() },
+            PartShape::Mesh { pose, part } => PartShape::Mesh { pose: m * pose, part: part.clone() },
         }
     }
 }
@@ -264,8 +268,12 @@ pub fn grasp_pose(obj: &ArticulatedObject) -> Pose {
     Pose::from_parts(Translation3::from(obj.handle.point.coords), UnitQuaternion::from_rotation_matrix(&rot))
 }
 
-/// Closed-state collision geometry: a slab (doors, drawer boxes) behind the face, or a lid plate.
+/// Closed-state collision geometry: the part's own body where it is known, else a slab (doors,
+/// drawer boxes) behind the face, or a lid plate.
 pub fn part_shape(obj: &ArticulatedObject) -> PartShape {
+    if let Some(part) = &obj.part {
+        return PartShape::Mesh { pose: Pose::identity(), part: part.clone() };
+    }
     let frame = face_frame(obj);
     let t = obj.thickness;
     if obj.articulation == ArticulationType::UpHinge {

@@ -8,6 +8,7 @@
 
 pub mod articulation;
 
+use crate::geometry::TriMesh;
 use nalgebra::{Point3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -24,10 +25,12 @@ pub enum Category {
     Microwave,
     VanityDoor,
     ToiletLid,
+    /// A part whose kind is not known (an imported environment's part with an unspoken name).
+    Other,
 }
 
 impl Category {
-    pub const ALL: [Category; 10] = [
+    pub const ALL: [Category; 11] = [
         Category::Drawer,
         Category::CabinetDoor,
         Category::WallCabinet,
@@ -38,6 +41,7 @@ impl Category {
         Category::Microwave,
         Category::VanityDoor,
         Category::ToiletLid,
+        Category::Other,
     ];
 
     pub fn name(self) -> &'static str {
@@ -52,6 +56,7 @@ impl Category {
             Category::Microwave => "microwave",
             Category::VanityDoor => "vanity_door",
             Category::ToiletLid => "toilet_lid",
+            Category::Other => "other",
         }
     }
 
@@ -63,6 +68,7 @@ impl Category {
             Category::Fridge | Category::Freezer => (0.3, 2.0),
             Category::Oven | Category::Dishwasher | Category::Microwave => (0.2, 1.0),
             Category::ToiletLid => (0.25, 0.6),
+            Category::Other => (0.05, 2.5),
         }
     }
 }
@@ -269,6 +275,15 @@ pub struct Axis {
     pub direction: Unit<Vector3<f64>>,
 }
 
+/// A part's own geometry, closed, in world coordinates (a real environment's moving links):
+/// its body, which the arm must clear and which the articulation moves, and its handle, which
+/// the fingers touch. Both are in the scene mesh too (closed), as a camera sees them.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PartGeometry {
+    pub body: TriMesh,
+    pub handle: TriMesh,
+}
+
 /// One articulated part of a scene, validated (see `io::object`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArticulatedObject {
@@ -284,6 +299,9 @@ pub struct ArticulatedObject {
     pub range: f64,
     /// Thickness of a door or lid, depth of a drawer (m): the part extends this far behind the face.
     pub thickness: f64,
+    /// The part's own geometry, when known (imported environments); else its body is the slab
+    /// (or a lid's plate) behind the face.
+    pub part: Option<std::sync::Arc<PartGeometry>>,
 }
 
 impl ArticulatedObject {

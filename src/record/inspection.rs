@@ -191,21 +191,36 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
             .with_labels(["handle"]),
     )?;
     let (half, closed) = match &ins.art.shape {
-        PartShape::Slab { pose, half_extents } => (*half_extents, *pose),
+        PartShape::Slab { pose, half_extents } => (Some(*half_extents), *pose),
         PartShape::Plate { .. } => {
             let frame = crate::object::articulation::face_frame(obj);
             (
-                nalgebra::Vector3::new(obj.width() / 2.0, obj.height() / 2.0, obj.thickness / 2.0),
+                Some(nalgebra::Vector3::new(obj.width() / 2.0, obj.height() / 2.0, obj.thickness / 2.0)),
                 frame * nalgebra::Translation3::new(0.0, 0.0, -obj.thickness / 2.0),
             )
         }
+        // Its own meshes, in world coordinates when closed.
+        PartShape::Mesh { pose, .. } => (None, *pose),
     };
-    rec.log_static(
-        e("world/object/part"),
-        &rerun::Boxes3D::from_half_sizes([v3(&half)])
-            .with_colors([[255, 200, 60, 160]])
-            .with_fill_mode(rerun::FillMode::Solid),
-    )?;
+    match (half, &obj.part) {
+        (Some(half), _) => rec.log_static(
+            e("world/object/part"),
+            &rerun::Boxes3D::from_half_sizes([v3(&half)])
+                .with_colors([[255, 200, 60, 160]])
+                .with_fill_mode(rerun::FillMode::Solid),
+        )?,
+        (None, Some(part)) => {
+            let mut m = part.body.clone();
+            m.append(&part.handle);
+            rec.log_static(
+                e("world/object/part"),
+                &rerun::Mesh3D::new(m.positions.iter().copied())
+                    .with_triangle_indices(m.triangles.iter().copied().map(rerun::TriangleIndices::from))
+                    .with_albedo_factor(rerun::Rgba32::from_unmultiplied_rgba(255, 200, 60, 200)),
+            )?
+        }
+        (None, None) => {}
+    }
     let wps = ins.art.waypoints(NUM_WAYPOINTS);
     let mut origins = Vec::new();
     let mut vectors = Vec::new();

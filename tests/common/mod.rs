@@ -57,6 +57,7 @@ pub fn drawer() -> ArticulatedObject {
         axis: None,
         range: 0.25,
         thickness: 0.4,
+        part: None,
     }
 }
 
