@@ -31,8 +31,7 @@ pub struct ImportOptions {
 }
 
 /// Why a movable joint did not become an object.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum SkipReason {
     /// No link moved by it matches the handle pattern.
     NoHandle,
@@ -62,6 +61,12 @@ impl SkipReason {
             SkipReason::NoMotion => "no_motion_allowed",
             SkipReason::HandleBehind => "handle_behind_the_opening_side",
         }
+    }
+}
+
+impl serde::Serialize for SkipReason {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
     }
 }
 

@@ -14,16 +14,7 @@ use std::process::Command;
 
 mod common;
 
-const PACKAGES: [&str; 1] = ["pin==4.1.0"];
-
-/// A venv with pinocchio (and urdfdom's tools), made once.
-fn venv() -> PathBuf {
-    let ok = |v: &Path| {
-        Command::new(v.join("bin/python")).args(["-c", "import pinocchio"]).output().is_ok_and(|o| o.status.success())
-            && v.join("bin/check_urdf").is_file()
-    };
-    common::venv("urdf-oracle-venv", &PACKAGES, ok)
-}
+use common::pinocchio_venv as venv;
 
 /// Debian's `check_urdf` where installed, else urdfdom's from the venv.
 fn check_urdf() -> PathBuf {

@@ -137,3 +137,13 @@ pub fn install_failure(packages: &str, o: &std::process::Output) -> String {
         "this test's oracle could not be installed: pip could not get {packages} from the package registry (PyPI): {last}"
     )
 }
+
+/// A venv with pinocchio (`pin`, which brings urdfdom's tools: `check_urdf`), made once.
+pub fn pinocchio_venv() -> PathBuf {
+    const PACKAGES: [&str; 1] = ["pin==4.1.0"];
+    let ok = |v: &Path| {
+        Command::new(v.join("bin/python")).args(["-c", "import pinocchio"]).output().is_ok_and(|o| o.status.success())
+            && v.join("bin/check_urdf").is_file()
+    };
+    venv("urdf-oracle-venv", &PACKAGES, ok)
+}
