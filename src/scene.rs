@@ -72,10 +72,13 @@ impl Scene {
     }
 }
 
+/// A test of world points: inside a region or not.
+pub type Region = Box<dyn Fn(&Point3<f64>) -> bool + Send + Sync>;
+
 /// Whether a world point lies in the closed part's region: the face rectangle × the part's
 /// thickness behind it, reaching 3 cm past the handle in front, grown by `PART_REGION_MARGIN`.
 /// What `Scene::without_part` drops, and what depth obstacles drop from their points.
-pub fn part_region(obj: &ArticulatedObject) -> Box<dyn Fn(&Point3<f64>) -> bool + Send + Sync> {
+pub fn part_region(obj: &ArticulatedObject) -> Region {
     if let Some(part) = &obj.part {
         // Its own geometry: within the margin of its body or handle surface.
         let mut all = part.body.clone();
