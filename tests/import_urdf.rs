@@ -204,10 +204,20 @@ fn bad_environments_are_named_and_never_panic() {
         let o = mpao(&a);
         (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned())
     };
-    // A good one imports; its drawer pulls out along +x.
+    // A good one imports; its drawer pulls out along +x, its handle 3 cm in front of its box.
     let good = env_urdf(dir.path(), "good", CABINET);
     let (code, err) = run(&good, &[]);
     assert_eq!(code, Some(0), "{err}");
+    let drawer = || read(&dir.path().join("out/good/objects/good_00_drawer_joint.json"));
+    let d = drawer();
+    let h: [f64; 3] = serde_json::from_value(d["handle"]["point"].clone()).unwrap();
+    assert!((h[0] - 0.34).abs() < 1e-6 && h[1].abs() < 1e-6 && (h[2] - 0.65).abs() < 1e-6, "{d}");
+    assert_eq!((d["articulation"].as_str(), d["range"].as_f64()), (Some("prismatic"), Some(0.4)));
+    // --pose places the base link: turned a quarter about z, then moved.
+    let (code, err) = run(&good, &["--pose", "1,2,0,1.5707963267948966"]);
+    assert_eq!(code, Some(0), "{err}");
+    let h2: [f64; 3] = serde_json::from_value(drawer()["handle"]["point"].clone()).unwrap();
+    assert!((h2[0] - 1.0).abs() < 1e-6 && (h2[1] - 2.34).abs() < 1e-6 && (h2[2] - 0.65).abs() < 1e-6, "{h2:?}");
     // Broken structure: an error naming the file and the element.
     let cases: Vec<(String, &str)> = vec![
         (
@@ -259,4 +269,48 @@ fn bad_environments_are_named_and_never_panic() {
     assert_eq!(code, Some(1));
     let r = read(&dir.path().join("out/import.json"));
     assert_eq!(r["skipped"][0]["reason"], "knob_sized_part", "{r}");
+}
+
+/// The whole pipeline reads an imported environment: labels of every object, stats, a prior,
+/// an evaluation (checked against a real search), a search, a render, the overview.
+#[test]
+fn every_command_reads_an_imported_environment() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = import(dir.path());
+    let labels = dir.path().join("labels");
+    let ok = |args: &[&str]| {
+        let o = mpao(args);
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    ok(&["label", "--dataset", s(&out), "--out", s(&labels), "--decoder", "paper"]);
+    let stats = ok(&["stats", s(&labels), "--json"]);
+    let v: Value = serde_json::from_str(&stats).unwrap();
+    assert_eq!(v["prismatic"]["objects"], 3, "{v}");
+    let prior = dir.path().join("prior.json");
+    ok(&["prior", "--labels", s(&labels), "--dataset", s(&out), "--split", "test", "--out", s(&prior)]);
+    let eval = dir.path().join("eval");
+    let said = ok(&[
+        "eval",
+        "--dataset",
+        s(&out),
+        "--labels",
+        s(&labels),
+        "--scorer",
+        "random",
+        "--scorer",
+        &format!("prior:{}", s(&prior)),
+        "--decode",
+        "--decoder",
+        "paper",
+        "--out",
+        s(&eval),
+    ]);
+    assert!(said.contains("search and labels agree on every try of every object"), "{said}");
+    let first = out.join("iai_cabinets/objects/iai_cabinets_01_cabinet1_drawer_middle_joint.json");
+    let scene = out.join("iai_cabinets/scene.obj");
+    let o = mpao(&["search", "--scene", s(&scene), "--object", s(&first), "--scorer", "random", "--decoder", "paper"]);
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(&["render", "--scene", s(&scene), "--object", s(&first), "--out", s(&dir.path().join("views"))]);
+    ok(&["overview", "--dataset", s(&out), "--labels", s(&labels), "-o", s(&dir.path().join("overview.rrd"))]);
 }

@@ -615,3 +615,34 @@ fn depth_obstacles_and_a_2d_annotation_are_drawn() {
     assert!(o.status.success());
     assert!(!entities(&rec).contains_key("/world/depth_obstacles"));
 }
+
+/// An imported real drawer (the vendored IAI kitchen): its own mesh is the part the recording
+/// draws and moves along the plan; the file passes `rerun rrd verify`.
+#[test]
+fn an_imported_part_is_drawn_with_its_own_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/iai_cabinets");
+    let urdf = fixture.join("iai_apartment/urdf/cabinets.urdf");
+    let ds = dir.path().join("iai");
+    let o = mpao(&[
+        "import-urdf",
+        urdf.to_str().unwrap(),
+        "--package-path",
+        fixture.to_str().unwrap(),
+        "--out",
+        ds.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rec = dir.path().join("drawer.rrd");
+    let scene = ds.join("iai_cabinets/scene.obj");
+    let obj = ds.join("iai_cabinets/objects/iai_cabinets_01_cabinet1_drawer_middle_joint.json");
+    let o = inspect(&scene, &obj, &["-o", rec.to_str().unwrap(), "--decoder", "paper", "--candidate", "0"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (ok, out) = rr(&["rrd", "verify", rec.to_str().unwrap()]);
+    assert!(ok, "{out}");
+    let ents = entities(&rec);
+    let has = |path: &str, col: &str| ents.get(path).is_some_and(|(c, _)| c.contains(col));
+    assert!(has("/world/object/part", "Mesh3D:vertex_positions"), "{:?}", ents.keys().collect::<Vec<_>>());
+    assert!(!has("/world/object/part", "Boxes3D:half_sizes"), "a real part is not a box");
+    assert!(has("/world/object/part", "Transform3D:translation"), "the part moves along the plan");
+}
