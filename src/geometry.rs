@@ -67,6 +67,23 @@ impl TriMesh {
     }
 }
 
+/// The 12 outward triangles of a box whose 8 corners are numbered by bits: bit 0 set = +x, bit
+/// 1 = +y, bit 2 = +z.
+pub const BOX_TRIANGLES: [[u32; 3]; 12] = [
+    [0, 2, 3],
+    [0, 3, 1],
+    [4, 5, 7],
+    [4, 7, 6],
+    [0, 1, 5],
+    [0, 5, 4],
+    [2, 6, 7],
+    [2, 7, 3],
+    [1, 3, 7],
+    [1, 7, 5],
+    [0, 4, 6],
+    [0, 6, 2],
+];
+
 /// A collision or visual shape in its own local frame.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Shape {
@@ -153,21 +170,7 @@ impl Shape {
                     let s = |b: usize, v: f64| if i >> b & 1 == 1 { v } else { -v };
                     m.positions.push([s(0, h.x) as f32, s(1, h.y) as f32, s(2, h.z) as f32]);
                 }
-                // Two outward triangles per face (vertex i has bit 0 = +x, 1 = +y, 2 = +z).
-                m.triangles = vec![
-                    [0, 2, 3],
-                    [0, 3, 1],
-                    [4, 5, 7],
-                    [4, 7, 6],
-                    [0, 1, 5],
-                    [0, 5, 4],
-                    [2, 6, 7],
-                    [2, 7, 3],
-                    [0, 4, 6],
-                    [0, 6, 2],
-                    [1, 3, 7],
-                    [1, 7, 5],
-                ];
+                m.triangles = BOX_TRIANGLES.to_vec();
                 m
             }
             Shape::Cylinder { radius, half_length } => {

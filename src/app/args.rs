@@ -52,6 +52,17 @@ pub fn positive(s: &str) -> std::result::Result<f64, String> {
     finite(s).and_then(|v| if v > 0.0 { Ok(v) } else { Err(format!("'{s}' must be positive")) })
 }
 
+/// One object in its scene: the flags of every command about one object.
+#[derive(Args, Debug, Clone)]
+pub struct ObjectFiles {
+    /// Scene mesh (OBJ, STL, GLB/glTF).
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// Object file (`mpao.object`).
+    #[arg(long)]
+    pub object: PathBuf,
+}
+
 /// The robot's description files: the same options for `robot` and every command that decodes.
 #[derive(Args, Debug, Clone, Default)]
 pub struct RobotFileArgs {

@@ -2,7 +2,7 @@
 //! candidates and an animated plan (the chosen candidate, or the best). Also the shared step of
 //! `demo` and `failures`: label an object and decode the candidates worth showing.
 
-use super::args::{DecodeArgs, LiveArgs};
+use super::args::{DecodeArgs, LiveArgs, ObjectFiles};
 use mpao::feasibility::{Outcome, Plan, RobotAtHeight};
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::load_scene;
@@ -21,10 +21,8 @@ use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    #[arg(long)]
-    scene: PathBuf,
-    #[arg(long)]
-    object: PathBuf,
+    #[command(flatten)]
+    files: ObjectFiles,
     /// Candidate to animate (default: the first feasible, else the failure nearest to success).
     #[arg(long)]
     candidate: Option<usize>,
@@ -86,8 +84,8 @@ impl Args {
             None => None,
         };
         Ok(Config {
-            scene: self.scene,
-            object: self.object,
+            scene: self.files.scene,
+            object: self.files.object,
             candidate: self.candidate,
             tiles,
             sink,

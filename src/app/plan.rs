@@ -1,7 +1,7 @@
 //! `mpao plan`: one candidate decoded in full — base pose, waypoint and interpolated joints,
 //! deviations, collisions — as an `mpao.plan` v1 file.
 
-use super::args::DecodeArgs;
+use super::args::{DecodeArgs, ObjectFiles};
 use mpao::feasibility::{Checker, Plan};
 use mpao::io::write_json;
 use mpao::math::matrix_row_major;
@@ -12,10 +12,8 @@ use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    #[arg(long)]
-    scene: PathBuf,
-    #[arg(long)]
-    object: PathBuf,
+    #[command(flatten)]
+    files: ObjectFiles,
     #[arg(long)]
     candidate: usize,
     #[arg(long)]
@@ -35,7 +33,13 @@ impl Args {
                 n - 1
             )));
         }
-        Ok(Config { scene: self.scene, object: self.object, candidate: self.candidate, out: self.out, decode })
+        Ok(Config {
+            scene: self.files.scene,
+            object: self.files.object,
+            candidate: self.candidate,
+            out: self.out,
+            decode,
+        })
     }
 }
 

@@ -1,7 +1,7 @@
 //! `mpao score`: one scorer's scores of one object's candidates, in index order, as an
 //! `mpao.scores` v1 file.
 
-use super::args::DecodeArgs;
+use super::args::{DecodeArgs, ObjectFiles};
 use mpao::feasibility::Outcome;
 use mpao::io::npy::write_npy_f32;
 use mpao::io::write_json;
@@ -13,10 +13,8 @@ use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    #[arg(long)]
-    scene: PathBuf,
-    #[arg(long)]
-    object: PathBuf,
+    #[command(flatten)]
+    files: ObjectFiles,
     /// random[:SEED], prior:FILE, labels, onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
     #[arg(long)]
     scorer: String,
@@ -40,8 +38,8 @@ impl Args {
             ));
         };
         Ok(Config {
-            scene: self.scene,
-            object: self.object,
+            scene: self.files.scene,
+            object: self.files.object,
             scorer,
             labels: self.labels,
             save_input: self.save_input,

@@ -1,7 +1,7 @@
 //! `mpao search`: decode one object's candidates in a scorer's order until the first feasible
 //! plan; print the tries, write the plan and a recording that plays the search back.
 
-use super::args::{BudgetArgs, DecodeArgs, LiveArgs};
+use super::args::{BudgetArgs, DecodeArgs, LiveArgs, ObjectFiles};
 use super::plan::plan_json;
 use mpao::Result;
 use mpao::candidates::CandidateIndex;
@@ -17,10 +17,8 @@ use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    #[arg(long)]
-    scene: PathBuf,
-    #[arg(long)]
-    object: PathBuf,
+    #[command(flatten)]
+    files: ObjectFiles,
     /// random[:SEED], prior:FILE, labels, ik-init[:SEED], onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
     #[arg(long)]
     scorer: String,
@@ -46,8 +44,8 @@ impl Args {
         let recording = self.live.sink(self.recording)?;
         let decode = self.decode.config()?;
         Ok(Config {
-            scene: self.scene,
-            object: self.object,
+            scene: self.files.scene,
+            object: self.files.object,
             scorer: mpao::io::scorer::parse_scorer(&self.scorer)?,
             budget: self.budget.budget(&decode),
             labels: self.labels,

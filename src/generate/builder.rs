@@ -62,21 +62,7 @@ impl MeshBuilder {
             self.mesh.positions.push([p.x as f32, p.y as f32, p.z as f32]);
             self.colors.push(rgb);
         }
-        const F: [[u32; 3]; 12] = [
-            [0, 2, 3],
-            [0, 3, 1],
-            [4, 5, 7],
-            [4, 7, 6],
-            [0, 1, 5],
-            [0, 5, 4],
-            [2, 6, 7],
-            [2, 7, 3],
-            [1, 3, 7],
-            [1, 7, 5],
-            [0, 4, 6],
-            [0, 6, 2],
-        ];
-        for t in F {
+        for t in crate::geometry::BOX_TRIANGLES {
             self.mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
         }
     }
