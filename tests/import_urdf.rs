@@ -314,3 +314,27 @@ fn every_command_reads_an_imported_environment() {
     ok(&["render", "--scene", s(&scene), "--object", s(&first), "--out", s(&dir.path().join("views"))]);
     ok(&["overview", "--dataset", s(&out), "--labels", s(&labels), "-o", s(&dir.path().join("overview.rrd"))]);
 }
+
+/// Version 2 object files: the part's meshes are read with the object; a missing mesh, or a
+/// part in a version-1 file, is an error naming the file.
+#[test]
+fn object_files_with_a_part_are_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = import(dir.path());
+    let file = out.join("iai_cabinets/objects/iai_cabinets_01_cabinet1_drawer_middle_joint.json");
+    let mut v = read(&file);
+    let obj = mpao::io::object::load_object(&file).unwrap();
+    assert!(obj.part.as_ref().is_some_and(|p| !p.body.triangles.is_empty()));
+    let write = |v: &Value| {
+        let p = dir.path().join("iai/iai_cabinets/objects/edited.json");
+        std::fs::write(&p, v.to_string()).unwrap();
+        mpao::io::object::load_object(&p).map(|_| ()).map_err(|e| e.to_string())
+    };
+    v["part"]["body"] = "missing.body.obj".into();
+    let e = write(&v).unwrap_err();
+    assert!(e.contains("edited.json") && e.contains("part.body") && e.contains("missing.body.obj"), "{e}");
+    let mut v1 = read(&file);
+    v1["version"] = 1.into();
+    let e = write(&v1).unwrap_err();
+    assert!(e.contains("edited.json") && e.contains("version 2"), "{e}");
+}
