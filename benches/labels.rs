@@ -6,13 +6,11 @@
 
 use mpao::candidates::{ArmConfigs, GridSpec};
 use mpao::feasibility::{CheckOptions, Checker};
-use mpao::io::dataset::load_manifest;
-use mpao::io::object::load_object;
 use mpao::io::robot::{CollisionGeometry, RobotSource, robots_for_heights};
-use mpao::io::scene_mesh::{Up, load_scene};
-use mpao::labels::label_all;
 use mpao::math::Pose;
+use mpao::pipeline::{Dataset, Decode, Decoder, SceneCache};
 use mpao::robot::ik::random_configuration;
+use mpao::split::Splits;
 use rand::SeedableRng;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -27,34 +25,26 @@ fn median(v: &mut [f64]) -> f64 {
 fn main() {
     let quick = !std::env::args().any(|a| a == "--bench"); // `cargo bench` passes --bench; `cargo test` runs it small
     let grid = GridSpec::default();
-    let robots_with =
-        |collision| robots_for_heights(&RobotSource { collision, ..Default::default() }, &grid.heights).unwrap();
     let arms = ArmConfigs::embedded().configs;
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
-    let (m, root) = load_manifest(&root).unwrap();
-    // `--decoder paper` keeps mpao 0.x's grid for toilet lids too.
-    let paper_grid = GridSpec { lid_offset: None, ..grid.clone() };
-    for (name, opts, collision, grid) in [
-        ("dense (default)", CheckOptions::dense(), CollisionGeometry::Meshes, &grid),
-        ("paper", CheckOptions::paper(), CollisionGeometry::Capsules, &paper_grid),
-    ] {
-        let robots = robots_with(collision);
+    let ds = Dataset::open(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset")).unwrap();
+    // What `mpao label` does with each `--decoder`, objects walked as `label --dataset` walks them.
+    for (name, decoder) in [("dense (default)", Decoder::Dense), ("paper", Decoder::Paper)] {
+        let d = Decode::preset(decoder);
+        let robots = d.robots().unwrap();
         let mut times: BTreeMap<mpao::object::Family, Vec<f64>> = BTreeMap::new();
         let mut solved: BTreeMap<mpao::object::Family, usize> = BTreeMap::new();
-        'outer: for s in &m.scenes {
-            let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
-            for o in &s.objects {
-                let obj = load_object(&root.join(o)).unwrap();
-                let t0 = Instant::now();
-                let stat = scene.without_part(&obj).unwrap();
-                let c = Checker::new(&obj, &stat, &robots, &arms, grid, opts.clone()).unwrap();
-                let out = label_all(&c);
-                times.entry(obj.articulation.family()).or_default().push(t0.elapsed().as_secs_f64());
-                *solved.entry(obj.articulation.family()).or_default() += usize::from(out.iter().any(|o| o.success));
-                assert_eq!(out.len(), 7040);
-                if quick {
-                    break 'outer;
-                }
+        let mut scenes = SceneCache::new(d.up);
+        for item in ds.objects(Splits::All).unwrap() {
+            let obj = ds.load_object(item).unwrap();
+            let scene = scenes.scene(&ds, item.scene).unwrap();
+            let t0 = Instant::now();
+            let stat = scene.without_part(&obj).unwrap();
+            let l = d.label(&obj, scene, &stat, &robots).unwrap();
+            times.entry(obj.articulation.family()).or_default().push(t0.elapsed().as_secs_f64());
+            *solved.entry(obj.articulation.family()).or_default() += usize::from(l.successes > 0);
+            assert_eq!(l.candidates.len(), 7040);
+            if quick {
+                break;
             }
         }
         println!(
@@ -101,9 +91,9 @@ fn main() {
     }
     let tris = mesh.triangles.len();
     let scene = mpao::scene::Scene::new(mesh).unwrap();
-    let obj = load_object(&root.join(&m.scenes[0].objects[0])).unwrap();
+    let obj = ds.load_object(ds.objects(Splits::All).unwrap()[0]).unwrap();
     for (name, collision) in [("capsules", CollisionGeometry::Capsules), ("meshes", CollisionGeometry::Meshes)] {
-        let robots = robots_with(collision);
+        let robots = robots_for_heights(&RobotSource { collision, ..Default::default() }, &grid.heights).unwrap();
         let c = Checker::new(&obj, &scene, &robots, &arms, &grid, CheckOptions::default()).unwrap();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let states: Vec<Vec<f64>> = (0..2000).map(|_| random_configuration(&robots[1].robot.kin, &mut rng)).collect();
