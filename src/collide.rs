@@ -193,25 +193,25 @@ pub fn part_colliders(art: &Articulation, openings: &[f64], shrink: f64) -> Vec<
     }
 }
 
-/// A body mesh as a parry triangle mesh; `shrink` moves every vertex that far towards the
-/// mesh's centre (an inset that keeps its shape). A body without triangles (which loading
-/// refuses) would be a point.
-fn mesh_collider(mesh: &crate::geometry::TriMesh, shrink: f64) -> SharedShape {
-    let n = mesh.positions.len().max(1) as f64;
-    let c =
-        mesh.positions.iter().fold(Vector3::zeros(), |a, p| a + Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64))
-            / n;
-    let pts: Vec<PV> = mesh
-        .positions
-        .iter()
+/// Points moved `shrink` (m) towards their centre (a point nearer than that to it: onto it), as
+/// parry's f32: the inset of a part's shape that keeps its form.
+fn inset(points: impl ExactSizeIterator<Item = Point3<f64>> + Clone, shrink: f64) -> Vec<PV> {
+    let c = points.clone().fold(Vector3::zeros(), |a, p| a + p.coords) / points.len().max(1) as f64;
+    points
         .map(|p| {
-            let d = Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64) - c;
-            let l = d.norm();
-            let q = if shrink > 0.0 && l > shrink { c + d * ((l - shrink) / l) } else { c + d };
+            let d = p.coords - c;
+            let n = d.norm();
+            let q = if n > shrink { c + d * ((n - shrink) / n) } else { c };
             PV::new(q.x as f32, q.y as f32, q.z as f32)
         })
-        .collect();
-    parry3d::shape::TriMesh::new(pts, mesh.triangles.clone())
+        .collect()
+}
+
+/// A body mesh as a parry triangle mesh, inset by `shrink`. A body without triangles (which
+/// loading refuses) would be a point.
+fn mesh_collider(mesh: &crate::geometry::TriMesh, shrink: f64) -> SharedShape {
+    let points = mesh.positions.iter().map(|p| Point3::new(p[0] as f64, p[1] as f64, p[2] as f64));
+    parry3d::shape::TriMesh::new(inset(points, shrink), mesh.triangles.clone())
         .map(SharedShape::new)
         .unwrap_or_else(|_| SharedShape::ball(1e-6))
 }
@@ -227,17 +227,8 @@ pub fn part_collider(art: &Articulation, s: f64, shrink: f64) -> (Pose, SharedSh
             (pose, SharedShape::new(Cuboid::new(PV::new(h.x as f32, h.y as f32, h.z as f32))))
         }
         PartShape::Plate { points } => {
-            let c = points.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / points.len() as f64;
-            let pts: Vec<PV> = points
-                .iter()
-                .map(|p| {
-                    let d = p.coords - c;
-                    let n = d.norm();
-                    let q = if n > shrink { c + d * ((n - shrink) / n) } else { c };
-                    PV::new(q.x as f32, q.y as f32, q.z as f32)
-                })
-                .collect();
-            let hull = ConvexPolyhedron::from_convex_hull(&pts).expect("a lid plate has volume");
+            let hull = ConvexPolyhedron::from_convex_hull(&inset(points.iter().copied(), shrink))
+                .expect("a lid plate has volume");
             (Pose::identity(), SharedShape::new(hull))
         }
     }

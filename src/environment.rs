@@ -210,7 +210,7 @@ pub fn import(model: &RobotModel, opts: &ImportOptions) -> Result<Imported, Stri
             ));
             continue;
         }
-        match object_of(model, ji, handle, &below, &meshes, &poses, opts, objects.len()) {
+        match object_of(model, ji, handle, &below, &meshes, &poses, opts, &is_handle, objects.len()) {
             Ok(o) => objects.push(o),
             Err((reason, detail)) => skipped.push(skip(reason, detail)),
         }
@@ -297,6 +297,7 @@ fn object_of(
     meshes: &[TriMesh],
     poses: &[Pose],
     opts: &ImportOptions,
+    is_handle: &dyn Fn(usize) -> bool,
     k: usize,
 ) -> Result<ImportedObject, (SkipReason, String)> {
     let j = &model.joints[ji];
@@ -312,7 +313,6 @@ fn object_of(
         _ => return Err((SkipReason::NoMotion, format!("limits [{lo}, {hi}] allow no motion from zero"))),
     };
     // The part: the links it moves but the handle links (those are the handle).
-    let is_handle = |l: usize| opts.handle.is_match(&model.links[l].name);
     let mut body = TriMesh::default();
     let mut grip = TriMesh::default();
     for &(l, _) in below {
@@ -325,13 +325,14 @@ fn object_of(
     if body.triangles.is_empty() {
         return Err((SkipReason::KnobSized, "the part has no geometry but its handle".into()));
     }
-    let handle_geometry = meshes[handle].clone();
-    let hp = if handle_geometry.positions.is_empty() {
+    let hp = if meshes[handle].positions.is_empty() {
         vec![Point3::from(poses[handle].translation.vector)]
     } else {
-        points(&handle_geometry)
+        points(&meshes[handle])
     };
     let (hc, haxes, hext) = principal(&hp);
+    // The axis point nearest the handle: which side of it the handle is.
+    let foot = origin + axis.into_inner() * axis.dot(&(hc - origin));
     // The face normal: where the handle starts to go.
     let n = match j.kind {
         JointKind::Prismatic => axis.into_inner() * sign,
@@ -347,8 +348,6 @@ fn object_of(
         JointKind::Prismatic => ArticulationType::Prismatic,
         _ => {
             let tilt = axis.dot(&Vector3::z()).abs().clamp(0.0, 1.0).acos().to_degrees();
-            // The axis point nearest the handle: which side of it the handle is.
-            let foot = origin + axis.into_inner() * axis.dot(&(hc - origin));
             if tilt <= AXIS_TOLERANCE_DEG {
                 // Left hinge: the axis on the left of the handle, seen from the front.
                 let u = Vector3::z().cross(&n);
@@ -367,7 +366,6 @@ fn object_of(
     // Face frame: n out, v up (a lid: towards its hinge), u = v × n to the right.
     let v = match articulation {
         ArticulationType::UpHinge => {
-            let foot = origin + axis.into_inner() * axis.dot(&(hc - origin));
             let d = foot - hc;
             d - n * n.dot(&d)
         }

@@ -40,16 +40,9 @@ pub struct Args {
     name: Option<String>,
     /// The split the scene is put in (an imported environment is usually evaluated, not trained on).
     #[arg(long, value_enum, default_value = "test")]
-    split: SplitArg,
+    split: Split,
     #[arg(long)]
     out: PathBuf,
-}
-
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-enum SplitArg {
-    Train,
-    Val,
-    Test,
 }
 
 impl Args {
@@ -72,11 +65,6 @@ impl Args {
         {
             return Err(Error::flag(format!("--name '{n}': a scene name is a plain file name")));
         }
-        let split = match self.split {
-            SplitArg::Train => Split::Train,
-            SplitArg::Val => Split::Val,
-            SplitArg::Test => Split::Test,
-        };
         Ok(Config {
             urdf: self.urdf,
             package_paths: self.package_path,
@@ -84,7 +72,7 @@ impl Args {
             pose,
             handle,
             name: self.name,
-            split,
+            split: self.split,
             out: self.out,
         })
     }

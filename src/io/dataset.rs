@@ -103,18 +103,7 @@ pub fn write_dataset(out: &Path, scenes: &[GeneratedScene], generator: &str) -> 
     let n = scenes.len();
     let mut entries = Vec::new();
     for (i, s) in scenes.iter().enumerate() {
-        let dir = out.join(&s.name);
-        std::fs::create_dir_all(dir.join("objects")).map_err(|e| Error::io(&dir, e))?;
-        let (obj, mtl) = obj_text(&s.mesh, "scene.mtl");
-        write_atomic(&dir.join("scene.mtl"), mtl.as_bytes())?;
-        write_atomic(&dir.join("scene.obj"), obj.as_bytes())?;
-        let mut objects = Vec::new();
-        for o in &s.objects {
-            let rel = format!("{}/objects/{}.json", s.name, o.id);
-            let text = serde_json::to_string_pretty(&to_file(o)).expect("object json") + "\n";
-            write_atomic(&out.join(&rel), text.as_bytes())?;
-            objects.push(rel);
-        }
+        let objects = write_scene(out, &s.name, &s.mesh, &s.objects)?;
         entries.push(SceneEntry {
             name: s.name.clone(),
             kind: Some(s.kind),
@@ -123,7 +112,49 @@ pub fn write_dataset(out: &Path, scenes: &[GeneratedScene], generator: &str) -> 
             objects,
         });
     }
-    let m = Manifest { format: FORMAT.into(), version: VERSION, generator: generator.into(), scenes: entries };
+    write_manifest(out, generator, entries)
+}
+
+/// One scene's files in `out`: `<name>/scene.obj` with its `scene.mtl`, and each object's file
+/// `<name>/objects/<id>.json` — version 2 with its part's meshes beside it (`<id>.body.obj`,
+/// `<id>.handle.obj`) when it has them. Returns the objects' paths relative to `out`.
+fn write_scene(
+    out: &Path,
+    name: &str,
+    mesh: &TriMesh,
+    objects: &[crate::object::ArticulatedObject],
+) -> Result<Vec<String>> {
+    let dir = out.join(name);
+    let objects_dir = dir.join("objects");
+    std::fs::create_dir_all(&objects_dir).map_err(|e| Error::io(&dir, e))?;
+    let (obj, mtl) = obj_text(mesh, "scene.mtl");
+    write_atomic(&dir.join("scene.mtl"), mtl.as_bytes())?;
+    write_atomic(&dir.join("scene.obj"), obj.as_bytes())?;
+    let mut rels = Vec::new();
+    for o in objects {
+        let file = match &o.part {
+            Some(p) => {
+                let (body, handle) = (format!("{}.body.obj", o.id), format!("{}.handle.obj", o.id));
+                write_atomic(&objects_dir.join(&body), plain_obj_text(&p.body).as_bytes())?;
+                let with_handle = !p.handle.triangles.is_empty();
+                if with_handle {
+                    write_atomic(&objects_dir.join(&handle), plain_obj_text(&p.handle).as_bytes())?;
+                }
+                crate::io::object::to_file_with_part(o, &body, with_handle.then_some(handle.as_str()))
+            }
+            None => to_file(o),
+        };
+        let rel = format!("{name}/objects/{}.json", o.id);
+        let text = serde_json::to_string_pretty(&file).expect("object json") + "\n";
+        write_atomic(&out.join(&rel), text.as_bytes())?;
+        rels.push(rel);
+    }
+    Ok(rels)
+}
+
+/// The manifest, written last: a complete manifest means a complete dataset.
+fn write_manifest(out: &Path, generator: &str, scenes: Vec<SceneEntry>) -> Result<Manifest> {
+    let m = Manifest { format: FORMAT.into(), version: VERSION, generator: generator.into(), scenes };
     let text = serde_json::to_string_pretty(&m).expect("manifest json") + "\n";
     write_atomic(&out.join(MANIFEST), text.as_bytes())?;
     Ok(m)
@@ -155,35 +186,8 @@ pub fn write_scene_with_parts(
     objects: &[crate::object::ArticulatedObject],
     generator: &str,
 ) -> Result<Manifest> {
-    let dir = out.join(scene);
-    std::fs::create_dir_all(dir.join("objects")).map_err(|e| Error::io(&dir, e))?;
-    let (obj, mtl) = obj_text(mesh, "scene.mtl");
-    write_atomic(&dir.join("scene.mtl"), mtl.as_bytes())?;
-    write_atomic(&dir.join("scene.obj"), obj.as_bytes())?;
-    let mut rels = Vec::new();
-    for o in objects {
-        let objects_dir = dir.join("objects");
-        let (body, handle) = (format!("{}.body.obj", o.id), format!("{}.handle.obj", o.id));
-        let file = match &o.part {
-            Some(p) => {
-                write_atomic(&objects_dir.join(&body), plain_obj_text(&p.body).as_bytes())?;
-                let with_handle = !p.handle.triangles.is_empty();
-                if with_handle {
-                    write_atomic(&objects_dir.join(&handle), plain_obj_text(&p.handle).as_bytes())?;
-                }
-                crate::io::object::to_file_with_part(o, &body, with_handle.then_some(handle.as_str()))
-            }
-            None => to_file(o),
-        };
-        let rel = format!("{scene}/objects/{}.json", o.id);
-        let text = serde_json::to_string_pretty(&file).expect("object json") + "\n";
-        write_atomic(&out.join(&rel), text.as_bytes())?;
-        rels.push(rel);
-    }
-    let entry =
-        SceneEntry { name: scene.to_string(), kind: None, split, mesh: format!("{scene}/scene.obj"), objects: rels };
-    let m = Manifest { format: FORMAT.into(), version: VERSION, generator: generator.into(), scenes: vec![entry] };
-    let text = serde_json::to_string_pretty(&m).expect("manifest json") + "\n";
-    write_atomic(&out.join(MANIFEST), text.as_bytes())?;
-    Ok(m)
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let objects = write_scene(out, scene, mesh, objects)?;
+    let entry = SceneEntry { name: scene.to_string(), kind: None, split, mesh: format!("{scene}/scene.obj"), objects };
+    write_manifest(out, generator, vec![entry])
 }

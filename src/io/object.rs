@@ -71,7 +71,7 @@ pub struct AxisFile {
 
 pub fn load_object(path: &Path) -> Result<ArticulatedObject> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let raw: ObjectFile = serde_json::from_str(&text).map_err(|e| Error::invalid(path, "json", e.to_string()))?;
+    let raw = read_raw(&text, path)?;
     let mut obj = validate(&raw, path)?;
     if let Some(p) = &raw.part {
         obj.part = Some(std::sync::Arc::new(load_part(path, p)?));
@@ -82,8 +82,11 @@ pub fn load_object(path: &Path) -> Result<ArticulatedObject> {
 /// Parses an object file's text; a version-2 file's part meshes are not read (`load_object`
 /// reads them).
 pub fn parse_object(text: &str, path: &Path) -> Result<ArticulatedObject> {
-    let raw: ObjectFile = serde_json::from_str(text).map_err(|e| Error::invalid(path, "json", e.to_string()))?;
-    validate(&raw, path)
+    validate(&read_raw(text, path)?, path)
+}
+
+fn read_raw(text: &str, path: &Path) -> Result<ObjectFile> {
+    serde_json::from_str(text).map_err(|e| Error::invalid(path, "json", e.to_string()))
 }
 
 /// The part's meshes named by an object file (relative to its folder).

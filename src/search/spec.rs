@@ -33,7 +33,10 @@ impl ScorerSpec {
 
     /// A short name for tables and file names (`random`, `prior`, `labels`, `ik-init`, `onnx`).
     pub fn short(&self) -> String {
-        self.name().split(':').next().unwrap_or_default().to_string()
+        match self {
+            ScorerSpec::Grid(s) => s.short(),
+            ScorerSpec::IkInit { .. } => "ik-init".into(),
+        }
     }
 
     /// The scorer that ranks Θ, if this is one.
