@@ -1,7 +1,8 @@
 //! docs/cluster: the Slurm scripts' shard loop, run locally with 2 shards, gives the labels of
 //! an unsharded run; the finishing script merges, builds the prior and evaluates.
 
-use mpao::io::labels::read_labels;
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -36,21 +37,7 @@ fn sharded_labels_merge_to_the_unsharded_run_and_finish_evaluates() {
     assert!(runs.iter().all(|l| !l.starts_with("labeled 0,")), "{out}");
     let o = script("label.sbatch", &[("DATASET", &ds), ("LABELS", &whole)], &[("SPLIT", "test"), ("SHARDS", "1")]);
     assert!(o.status.success());
-    let files = |d: &Path| -> Vec<PathBuf> {
-        let mut v: Vec<PathBuf> = mpao::io::labels::find_label_files(d)
-            .into_iter()
-            .map(|p| p.strip_prefix(d).unwrap().to_path_buf())
-            .collect();
-        v.sort();
-        v
-    };
-    assert_eq!(files(&sharded), files(&whole));
-    assert_eq!(files(&whole).len(), 4);
-    for f in files(&whole) {
-        let (mut a, b) = (read_labels(&sharded.join(&f)).unwrap(), read_labels(&whole.join(&f)).unwrap());
-        a.seconds = b.seconds;
-        assert!(a == b, "{} differs between the sharded and the unsharded run", f.display());
-    }
+    assert_eq!(common::assert_same_labels(&sharded, &whole), 4);
     // Merge, prior and eval after the array (prior and eval on the test split to stay small).
     let eval = dir.path().join("eval");
     let o = script(

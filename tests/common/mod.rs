@@ -147,3 +147,25 @@ pub fn pinocchio_venv() -> PathBuf {
     };
     venv("urdf-oracle-venv", &PACKAGES, ok)
 }
+
+/// Label files under a labels folder, relative to it, sorted.
+pub fn label_files(d: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> =
+        mpao::io::labels::find_label_files(d).into_iter().map(|p| p.strip_prefix(d).unwrap().to_path_buf()).collect();
+    v.sort();
+    v
+}
+
+/// Two labels folders hold the same objects with the same labels, every candidate's outcome bit
+/// for bit (only the measured labelling time may differ); the number of files compared.
+pub fn assert_same_labels(a: &Path, b: &Path) -> usize {
+    let files = label_files(b);
+    assert_eq!(label_files(a), files, "{} and {} label other objects", a.display(), b.display());
+    for f in &files {
+        let read = |d: &Path| mpao::io::labels::read_labels(&d.join(f)).unwrap();
+        let (mut x, y) = (read(a), read(b));
+        x.seconds = y.seconds;
+        assert!(x == y, "{} differs between {} and {}", f.display(), a.display(), b.display());
+    }
+    files.len()
+}
