@@ -11,12 +11,14 @@ pub mod math;
 pub mod robot;
 
 pub use error::{Error, Result};
+pub mod args;
 pub mod candidates;
 pub mod collide;
 pub mod depth;
 pub mod environment;
 pub mod feasibility;
 pub mod generate;
+pub mod inspect;
 pub mod labels;
 pub mod lift;
 pub mod object;

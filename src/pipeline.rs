@@ -5,21 +5,24 @@
 //!
 //! It reads files (through `io`) and calls the core; it prints nothing and knows no Rerun.
 
-use crate::candidates::{ArmConfigs, GridSpec, LID_OFFSET};
+use crate::candidates::{ArmConfigs, CandidateIndex, GridSpec, LID_OFFSET};
 use crate::collide::Obstacles;
 use crate::depth::{DepthObstacles, ObstacleSource};
 use crate::error::{Error, Result};
-use crate::feasibility::{CheckOptions, Checker, RobotAtHeight};
+use crate::feasibility::{CheckOptions, Checker, Plan, RobotAtHeight};
 use crate::io::dataset::{Manifest, SceneEntry, load_manifest};
 use crate::io::labels::read_matching_labels;
 use crate::io::object::load_object;
 use crate::io::robot::{CollisionGeometry, RobotSource};
 use crate::io::scene_mesh::{Up, load_scene};
 use crate::labels::{LabelFile, label_all, label_file};
+use crate::math::matrix_row_major;
 use crate::object::ArticulatedObject;
 use crate::scene::Scene;
+use crate::search::{SearchResult, Try};
 use crate::split::Splits;
 use nalgebra::Point3;
+use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -291,4 +294,88 @@ pub fn check_labels_present(labels: &Path, work: &[Item]) -> Result<()> {
             work.len()
         )))
     }
+}
+
+/// The `mpao.plan` v1 document of a decoded plan; `strategy` names where it came from (a grid
+/// candidate, or a search's off-grid candidate) and is merged in.
+pub fn plan_json(
+    checker: &Checker,
+    d: &Decode,
+    p: &Plan,
+    theta0: &[f64],
+    strategy: serde_json::Value,
+) -> serde_json::Value {
+    let mut v = json!({
+        "format": "mpao.plan", "version": 1,
+        "object": checker.obj.id,
+        "candidate": p.candidate,
+        "base_pose": matrix_row_major(&p.base),
+        "column_height": d.grid.heights[p.candidate.height],
+        "theta0": theta0,
+        "success": p.outcome.success,
+        "outcome": p.outcome,
+        "waypoints": checker.waypoints.iter().map(matrix_row_major).collect::<Vec<_>>(),
+        "waypoint_q": p.waypoint_q,
+        "substeps": d.opts.substeps,
+        "refine": d.opts.refine,
+        "collision_model": format!("{:?}", d.collision()).to_lowercase(),
+        "target_q": p.target_q,
+        "target_s": p.target_s,
+        "steps": p.steps,
+    });
+    if let (Some(m), serde_json::Value::Object(extra)) = (v.as_object_mut(), strategy) {
+        m.extend(extra);
+    }
+    v
+}
+
+/// The plan a search shows and writes: the one found, else the try that got furthest (an
+/// off-grid `ik-init` try named by its nearest grid cell), decoded in full; with its try.
+pub fn shown_plan(checker: &Checker, r: &SearchResult) -> Option<(usize, Plan)> {
+    let shown = r.found.or_else(|| {
+        (0..r.tries.len()).max_by(|&a, &b| r.tries[a].outcome.progress.total_cmp(&r.tries[b].outcome.progress))
+    });
+    shown.map(|k| {
+        let t = &r.tries[k];
+        let cand = match t.index {
+            Some(i) => checker.grid.unpack(checker.arms.len(), i),
+            None => nearest_cell(checker, t),
+        };
+        (k, checker.decode_full_at(cand, &t.base, &t.theta0))
+    })
+}
+
+/// The `mpao.plan` document of a search's plan `plan` (try `k` of `r`, by scorer `name`).
+pub fn search_plan_json(
+    checker: &Checker,
+    d: &Decode,
+    name: &str,
+    r: &SearchResult,
+    k: usize,
+    plan: &Plan,
+) -> serde_json::Value {
+    let t = &r.tries[k];
+    let strategy = json!({
+        "candidate": if t.index.is_some() { json!(plan.candidate) } else { serde_json::Value::Null },
+        "search": {"scorer": name, "try": k + 1, "tries": r.tries.len(), "found": r.found.is_some(),
+                   "seconds": r.seconds, "ik_attempts": r.ik_attempts},
+    });
+    plan_json(checker, d, plan, &t.theta0, strategy)
+}
+
+/// The grid point nearest an off-grid base (for naming an `ik-init` plan and its tiles).
+pub fn nearest_cell(checker: &Checker, t: &Try) -> CandidateIndex {
+    let g = checker.grid;
+    let p = t.base.translation.vector;
+    let mut best = (f64::INFINITY, 0, 0);
+    for r in 0..g.rows {
+        for c in 0..g.cols {
+            let d = (g.base_pose(checker.obj, r, c).translation.vector - p).norm();
+            if d < best.0 {
+                best = (d, r, c);
+            }
+        }
+    }
+    let index = g.index(checker.arms.len(), t.height, 0, best.1, best.2);
+    CandidateIndex { index, height: t.height, arm: 0, row: best.1, col: best.2 }
 }

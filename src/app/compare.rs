@@ -4,8 +4,8 @@
 //! objects solved, and for each scorer a search that trusts `--labels`, its plan re-checked
 //! against `--reference`.
 
-use super::args::{BudgetArgs, DecodeArgs};
 use super::object_progress;
+use mpao::args::{BudgetArgs, DecodeArgs};
 use mpao::io::labels::{find_labels, read_labels};
 use mpao::io::write_json;
 use mpao::object::Group;

@@ -3,9 +3,9 @@
 //! embedded dataset is regenerated in memory (it equals `assets/dataset`, see the tests), so the
 //! demo needs no files.
 
-use super::args::LiveArgs;
-use super::inspect::{Inspected, Place, best_candidate, inspect_object};
 use mpao::Result;
+use mpao::args::LiveArgs;
+use mpao::inspect::{Inspected, Place, best_candidate, inspect_object};
 use mpao::object::{ArticulatedObject, Family};
 use mpao::pipeline::{Decode, Decoder};
 use mpao::record::{Sink, send_recording};

@@ -3,8 +3,8 @@
 //! the labels) — and the paper's table and success-vs-tries curves, written as JSON, CSV, a PNG
 //! plot and a Rerun recording.
 
-use super::args::{BudgetArgs, DecodeArgs, LiveArgs};
 use super::object_progress;
+use mpao::args::{BudgetArgs, DecodeArgs, LiveArgs};
 use mpao::feasibility::{Outcome, RobotAtHeight};
 use mpao::io::labels::find_labels;
 use mpao::io::{write_atomic, write_json};

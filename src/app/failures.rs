@@ -4,10 +4,10 @@
 //! summary exist are reused. With a live sink, each new object's recording is also streamed
 //! (reused ones are not: their files are there).
 
-use super::args::{DecodeArgs, LiveArgs};
-use super::inspect::{Inspected, Place, inspect_object, nearest_failures};
 use super::object_progress;
+use mpao::args::{DecodeArgs, LiveArgs};
 use mpao::feasibility::RobotAtHeight;
+use mpao::inspect::{Inspected, Place, inspect_object, nearest_failures};
 use mpao::io::{write_atomic, write_json};
 use mpao::pipeline::{Dataset, Decode, Item, SceneCache};
 use mpao::record::{Sink, send_recording, write_recording};

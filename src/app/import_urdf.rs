@@ -4,7 +4,7 @@
 //! moving links carry a handle, and `import.json` listing what was imported and everything left
 //! out with its reason.
 
-use super::args::Floats;
+use mpao::args::Floats;
 use mpao::environment::{ImportOptions, import};
 use mpao::io::urdf::{LoadOptions, PackagePath, load_urdf_file};
 use mpao::io::write_json;

@@ -1,22 +1,16 @@
 //! `mpao inspect`: a recording of one object — scene, object, quality report, heat maps of all
-//! candidates and an animated plan (the chosen candidate, or the best). Also the shared step of
-//! `demo` and `failures`: label an object and decode the candidates worth showing.
+//! candidates and an animated plan (the chosen candidate, or the best); `mpao::inspect` does
+//! the work.
 
-use super::args::{DecodeArgs, LiveArgs, ObjectFiles};
-use mpao::feasibility::{Outcome, Plan, RobotAtHeight};
+use mpao::args::{DecodeArgs, LiveArgs, ObjectFiles};
+use mpao::inspect::{InspectOptions, record_inspection};
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::load_scene;
-use mpao::labels::label_all;
-use mpao::object::ArticulatedObject;
-use mpao::object::articulation::Articulation;
 use mpao::pipeline::Decode;
-use mpao::quality::Check;
-use mpao::record::{AnnotationOverlay, Inspection, SearchTrace, Sink, Tab, send_recording};
-use mpao::scene::Scene;
-use mpao::search::{Scorer, SearchResult};
+use mpao::record::Sink;
 use mpao::{Error, Result};
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
@@ -56,26 +50,7 @@ impl Args {
     pub fn config(self) -> Result<Config> {
         let sink = self.live.required(self.out, "inspect")?;
         let decode = self.decode.config()?;
-        let tiles = match &self.tiles {
-            Some(t) => {
-                let bad = || Error::flag(format!("--tiles {t}: expected HEIGHT,ARM indices"));
-                let v: Vec<usize> = t.split(',').map(|x| x.trim().parse().map_err(|_| bad())).collect::<Result<_>>()?;
-                let [h, a] = v[..] else { return Err(bad()) };
-                if h >= decode.grid.heights.len() || a >= decode.arms.len() {
-                    return Err(Error::flag(format!(
-                        "--tiles {h},{a}: height index 0..{} and arm configuration 0..{}",
-                        decode.grid.heights.len() - 1,
-                        decode.arms.len() - 1
-                    )));
-                }
-                Some((h, a))
-            }
-            None => None,
-        };
-        let n = decode.grid.count(decode.arms.len());
-        if let Some(k) = self.candidate.filter(|&k| k >= n) {
-            return Err(Error::flag(format!("--candidate {k}: there are {n} candidates")));
-        }
+        let tiles = self.tiles.as_deref().map(mpao::inspect::parse_tiles).transpose()?;
         let scorer = match self.scorer.as_deref().map(mpao::io::scorer::parse_scorer).transpose()? {
             Some(mpao::search::ScorerSpec::Grid(s)) => Some(s),
             Some(mpao::search::ScorerSpec::IkInit { .. }) => {
@@ -83,229 +58,50 @@ impl Args {
             }
             None => None,
         };
-        Ok(Config {
-            scene: self.files.scene,
-            object: self.files.object,
+        let options = InspectOptions {
             candidate: self.candidate,
             tiles,
-            sink,
-            decode,
             scorer,
             view: self.view.map(|v| (v, self.view_index)),
             annotation: self.annotation,
-        })
+        };
+        options.check(&decode)?;
+        Ok(Config { scene: self.files.scene, object: self.files.object, sink, decode, options })
     }
 }
 
 pub struct Config {
     pub scene: PathBuf,
     pub object: PathBuf,
-    /// Candidate to animate (None: the best).
-    pub candidate: Option<usize>,
-    /// (height, arm configuration) whose scores colour the base-grid tiles (None: the plan's).
-    pub tiles: Option<(usize, usize)>,
     pub sink: Sink,
     pub decode: Decode,
-    /// A scorer of Θ whose heat maps go beside the ground truth's (`--scorer`).
-    pub scorer: Option<Box<dyn Scorer>>,
-    /// A camera (views file, index) whose view replaces view 0, and a 2D annotation drawn on it
-    /// with the object's reprojection.
-    pub view: Option<(PathBuf, usize)>,
-    pub annotation: Option<PathBuf>,
-}
-
-/// One object's inspection data: labels, checks and chosen plans, ready to record.
-pub struct Inspected<'a> {
-    pub obj: ArticulatedObject,
-    pub scene: &'a Scene,
-    pub art: Articulation,
-    pub checks: Vec<Check>,
-    pub labels: Vec<Outcome>,
-    pub plans: Vec<Plan>,
-    /// View 0 of the object (what the learned scorer sees).
-    pub view: mpao::render::View,
-    /// Depth obstacles (voxel centres, side) when plans were checked against them.
-    pub depth: Option<(Vec<nalgebra::Point3<f64>>, f64)>,
-}
-
-/// Where one plan goes in a recording: tab name (None: no tabs), entity prefix, title.
-pub struct Place {
-    pub name: Option<String>,
-    pub prefix: String,
-    pub title: String,
-}
-
-impl Inspected<'_> {
-    /// The recording's view of plan `k`.
-    pub fn tab<'b>(
-        &'b self,
-        k: usize,
-        place: Place,
-        robots: &'b [RobotAtHeight],
-        d: &'b Decode,
-        tiles: Option<(usize, usize)>,
-    ) -> Tab<'b> {
-        let p = &self.plans[k];
-        let Place { name, prefix, title } = place;
-        Tab {
-            name,
-            prefix,
-            inspection: Inspection {
-                title,
-                scene: &self.scene.mesh,
-                obj: &self.obj,
-                art: &self.art,
-                checks: &self.checks,
-                grid: &d.grid,
-                arms: d.arms.len(),
-                labels: &self.labels,
-                plan: Some((p, &robots[p.candidate.height].robot)),
-                tiles,
-                path_tolerance: (d.opts.path_translation, d.opts.path_rotation),
-                search: None,
-                view: Some(&self.view),
-                obstacles: self.depth.as_ref().map(|(c, v)| (c.as_slice(), *v)),
-                annotation: None,
-            },
-        }
-    }
-}
-
-/// Labels an object and decodes the candidates `pick` chooses from the labels.
-pub fn inspect_object<'a>(
-    obj: ArticulatedObject,
-    scene: &'a Scene,
-    robots: &[RobotAtHeight],
-    d: &Decode,
-    pick: &dyn Fn(&[Outcome]) -> Vec<usize>,
-) -> Result<Inspected<'a>> {
-    // A scene that cannot lose the part is bad geometry; callers that know its file name it.
-    let stat =
-        scene.without_part(&obj).map_err(|e| Error::geometry(format!("scene without {}", obj.id), e.to_string()))?;
-    let checks = mpao::quality::check_object(&obj, scene, &stat);
-    let obstacles = d.obstacles(scene, &stat, &obj)?;
-    let depth = obstacles.depth_centres();
-    let checker = d.checker(&obj, &obstacles, robots)?;
-    let labels = label_all(&checker);
-    let plans = pick(&labels).into_iter().map(|i| checker.decode_full(i)).collect();
-    let art = checker.art.clone();
-    drop(checker);
-    let (_, view) = mpao::render::render_view(scene, &obj, 0, 0, mpao::render::DEFAULT_SIZE);
-    drop(obstacles);
-    Ok(Inspected { obj, scene, art, checks, labels, plans, view, depth })
-}
-
-/// The first feasible candidate, else the failure that got furthest.
-pub fn best_candidate(labels: &[Outcome]) -> usize {
-    labels.iter().position(|o| o.success).unwrap_or_else(|| nearest_failures(labels, 1)[0])
-}
-
-/// Failed candidates that got furthest (largest part of the trajectory done), best first.
-pub fn nearest_failures(labels: &[Outcome], n: usize) -> Vec<usize> {
-    let mut idx: Vec<usize> = (0..labels.len()).filter(|&i| !labels[i].success).collect();
-    idx.sort_by(|&a, &b| labels[b].progress.total_cmp(&labels[a].progress).then(a.cmp(&b)));
-    idx.truncate(n);
-    idx
+    pub options: InspectOptions,
 }
 
 pub fn run(c: &Config) -> Result<i32> {
     let t = Instant::now();
-    let d = &c.decode;
     let obj = load_object(&c.object)?;
-    let (sc, _) = load_scene(&c.scene, d.up)?;
-    let robots = d.robots()?;
-    let mut x = inspect_object(obj, &sc, &robots, d, &|l| vec![c.candidate.unwrap_or_else(|| best_candidate(l))])
-        .map_err(|e| e.in_file(&c.scene))?;
-    // With a scorer, its search plays back on the `try` timeline, and the plan it found is the
-    // one shown (unless --candidate names another).
-    let searched = match &c.scorer {
-        Some(s) => Some(scorer_search(&mut x, s.as_ref(), &robots, d, c.candidate.is_none())?),
-        None => None,
-    };
-    if let Some((file, index)) = &c.view {
-        let (cam, _) = mpao::io::annotation::load_camera(file, *index)?;
-        x.view = mpao::render::render(x.scene, &cam, &mpao::render::marker_point(&x.obj));
-    }
-    let overlay = c.annotation.as_deref().map(|p| annotation_overlay(p, &x)).transpose()?;
-    let place = Place { name: None, prefix: String::new(), title: x.obj.id.clone() };
-    let mut tab = x.tab(0, place, &robots, d, c.tiles);
-    tab.inspection.annotation = overlay;
-    if let Some((name, scores, r)) = &searched {
-        tab.inspection.search = Some(SearchTrace {
-            scorer: name.clone(),
-            scores: Some(scores),
-            tries: &r.tries,
-            found: r.found,
-            robots: robots.iter().map(|rh| &rh.robot).collect(),
-            seconds: r.seconds,
-        });
-        let what = match r.tries_to_success() {
+    let (sc, _) = load_scene(&c.scene, c.decode.up)?;
+    let r = record_inspection(obj, &sc, &c.scene, &c.decode, &c.options, &c.sink)?;
+    let mut say = super::report_stream(&c.sink);
+    if let Some((name, found, tries, secs)) = &r.search {
+        let what = match found {
             Some(k) => format!("found a feasible plan after {k} tries"),
-            None => format!("no feasible plan in {} tries", r.tries.len()),
+            None => format!("no feasible plan in {tries} tries"),
         };
-        let _ =
-            writeln!(super::report_stream(&c.sink), "{}: search with {name}: {what} ({:.2} s)", x.obj.id, r.seconds);
+        let _ = writeln!(say, "{}: search with {name}: {what} ({secs:.2} s)", r.object);
     }
-    let size = send_recording(&c.sink, &x.obj.id, &[tab])?;
-    let p = &x.plans[0];
     let _ = writeln!(
-        super::report_stream(&c.sink),
+        say,
         "{}: candidate {} {} ({} steps, {} of {} candidates feasible) in {:.1} s; {}",
-        x.obj.id,
-        p.candidate.index,
-        p.outcome.reason_name(),
-        p.steps.len(),
-        x.labels.iter().filter(|o| o.success).count(),
-        x.labels.len(),
+        r.object,
+        r.candidate,
+        r.reason,
+        r.steps,
+        r.feasible,
+        r.candidates,
         t.elapsed().as_secs_f64(),
-        super::sent(&c.sink, size)
+        super::sent(&c.sink, r.size)
     );
     Ok(0)
-}
-
-/// The scorer's scores of the inspected object and its search through them; the plan it found
-/// replaces the one shown when `show_found`.
-fn scorer_search(
-    x: &mut Inspected,
-    s: &dyn Scorer,
-    robots: &[RobotAtHeight],
-    d: &Decode,
-    show_found: bool,
-) -> Result<(String, Vec<f64>, SearchResult)> {
-    let input = mpao::search::ScoreInput {
-        obj: &x.obj,
-        scene: x.scene,
-        grid: &d.grid,
-        arm_configs: &d.arms,
-        labels: Some(&x.labels),
-    };
-    let scores = s.score(&input)?;
-    let stat = x.scene.without_part(&x.obj).map_err(|e| Error::geometry("scene without the part", e.to_string()))?;
-    let obstacles = d.obstacles(x.scene, &stat, &x.obj)?;
-    let checker = d.checker(&x.obj, &obstacles, robots)?;
-    let r = mpao::search::search(&checker, &scores, scores.len());
-    let found = r.found.and_then(|k| r.tries[k].index).filter(|_| show_found);
-    let plan = found.map(|i| checker.decode_full(i));
-    drop(checker);
-    if let Some(p) = plan {
-        x.plans[0] = p;
-    }
-    Ok((s.name(), scores, r))
-}
-
-/// A 2D annotation drawn on the inspected view, with the object projected back into it.
-fn annotation_overlay(p: &Path, x: &Inspected) -> Result<AnnotationOverlay> {
-    let a = mpao::io::annotation::load_annotation(p)?;
-    let cam = &x.view.camera;
-    if (a.width, a.height) != (cam.width, cam.height) {
-        return Err(Error::invalid(
-            p,
-            "width",
-            format!("annotated on {} × {} px, the view is {} × {}", a.width, a.height, cam.width, cam.height),
-        ));
-    }
-    Ok(AnnotationOverlay {
-        clicked: (a.part.face, a.part.handle),
-        reprojected: mpao::lift::project_annotation(cam, &x.obj),
-    })
 }

@@ -2,8 +2,8 @@
 //! resumable (finished objects are skipped; files are written atomically so a partial one never
 //! counts), shardable, recording bad objects and going on.
 
-use super::args::DecodeArgs;
 use super::object_progress;
+use mpao::args::DecodeArgs;
 use mpao::io::labels::{LabelFormat, is_done, labels_path, write_labels};
 use mpao::io::write_json;
 use mpao::labels::LabelFile;

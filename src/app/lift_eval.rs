@@ -6,8 +6,8 @@
 //! drawer, at the method's 0.01 m tolerances and with the path and goal within 0.05 m (the
 //! paper's two figures).
 
-use super::args::{DecodeArgs, Floats};
 use super::object_progress;
+use mpao::args::{DecodeArgs, Floats};
 use mpao::feasibility::{CheckOptions, Checker, FirstFailure, RobotAtHeight};
 use mpao::io::write_json;
 use mpao::lift::round_trip;

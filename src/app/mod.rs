@@ -1,9 +1,9 @@
 //! The commands, one file each: its flags (`Args`, clap), the checked `Config` they become
 //! (`Args::config`), and `run`: library calls and the report. `cli.rs` only dispatches. What
 //! several commands share lives in the library (`mpao::pipeline`, `mpao::search`, `mpao::io`);
-//! here are only the shared flag groups (`args`) and the terminal output helpers below.
+//! the shared flag groups are `mpao::args` (the Python module parses its keyword arguments with
+//! them too); here are only the terminal output helpers below.
 
-pub mod args;
 pub mod arm_configs;
 pub mod check;
 pub mod compare;

@@ -3,7 +3,7 @@
 //! charts per articulation type, and the table of quality-check failures — so annotation
 //! problems can be found at dataset scale.
 
-use super::args::LiveArgs;
+use mpao::args::LiveArgs;
 use mpao::io::dataset::load_manifest;
 use mpao::io::labels::{find_labels, read_summary};
 use mpao::io::object::load_object;

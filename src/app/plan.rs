@@ -1,11 +1,9 @@
 //! `mpao plan`: one candidate decoded in full — base pose, waypoint and interpolated joints,
 //! deviations, collisions — as an `mpao.plan` v1 file.
 
-use super::args::{DecodeArgs, ObjectFiles};
-use mpao::feasibility::{Checker, Plan};
+use mpao::args::{DecodeArgs, ObjectFiles};
 use mpao::io::write_json;
-use mpao::math::matrix_row_major;
-use mpao::pipeline::{Decode, prepare};
+use mpao::pipeline::{Decode, plan_json, prepare};
 use mpao::{Error, Result};
 use serde_json::json;
 use std::path::PathBuf;
@@ -68,37 +66,4 @@ pub fn run(c: &Config) -> Result<i32> {
         c.out.display()
     );
     Ok(0)
-}
-
-/// The `mpao.plan` v1 document of a decoded plan; `strategy` names where it came from (a grid
-/// candidate, or a search's off-grid candidate) and is merged in.
-pub fn plan_json(
-    checker: &Checker,
-    d: &Decode,
-    p: &Plan,
-    theta0: &[f64],
-    strategy: serde_json::Value,
-) -> serde_json::Value {
-    let mut v = json!({
-        "format": "mpao.plan", "version": 1,
-        "object": checker.obj.id,
-        "candidate": p.candidate,
-        "base_pose": matrix_row_major(&p.base),
-        "column_height": d.grid.heights[p.candidate.height],
-        "theta0": theta0,
-        "success": p.outcome.success,
-        "outcome": p.outcome,
-        "waypoints": checker.waypoints.iter().map(matrix_row_major).collect::<Vec<_>>(),
-        "waypoint_q": p.waypoint_q,
-        "substeps": d.opts.substeps,
-        "refine": d.opts.refine,
-        "collision_model": format!("{:?}", d.collision()).to_lowercase(),
-        "target_q": p.target_q,
-        "target_s": p.target_s,
-        "steps": p.steps,
-    });
-    if let (Some(m), serde_json::Value::Object(extra)) = (v.as_object_mut(), strategy) {
-        m.extend(extra);
-    }
-    v
 }

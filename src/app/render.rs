@@ -1,11 +1,11 @@
 //! `mpao render`: RGB-D views of one object in its scene (closed part in place) with the
 //! paper's marker, and the list of views with their cameras (`mpao.views` v1).
 
+use mpao::io::annotation::view_entry;
 use mpao::io::npy::write_npy_f32;
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::{Up, load_scene};
 use mpao::io::{write_atomic, write_json};
-use mpao::math::matrix_row_major;
 use mpao::render::{View, render_view};
 use mpao::{Error, Result};
 use serde_json::json;
@@ -52,20 +52,11 @@ pub fn run(c: &Config) -> Result<i32> {
     let t = Instant::now();
     for k in 0..c.views {
         let (spec, v) = render_view(&scene, &obj, k, c.seed, c.size);
-        let cam = &v.camera;
         let stem = format!("{}_view{k}", obj.id);
         let (rgb, depth) = (c.out.join(format!("{stem}.png")), c.out.join(format!("{stem}.depth.npy")));
         write_atomic(&rgb, &png(&v, &rgb)?)?;
         write_npy_f32(&depth, &[c.size as u64, c.size as u64], &v.depth)?;
-        let seen = v.depth.iter().filter(|d| **d > 0.0).count();
-        list.push(json!({
-            "index": k, "rgb": format!("{stem}.png"), "depth": format!("{stem}.depth.npy"),
-            "width": cam.width, "height": cam.height, "fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy,
-            "camera_to_world": matrix_row_major(&cam.pose),
-            "eye": spec.eye, "target": spec.target, "hfov_deg": spec.hfov.to_degrees(),
-            "marker_px": v.marker.map(|(u, v)| [u, v]),
-            "pixels_with_depth": seen,
-        }));
+        list.push(view_entry(k, &spec, &v, &format!("{stem}.png"), &format!("{stem}.depth.npy")));
         if v.marker.is_none() {
             eprintln!("warning: view {k}: the handle is outside the image (no marker)");
         }

@@ -1,7 +1,7 @@
 //! `mpao robot`: description, FK and IK of the embedded Panda or any URDF.
 
-use super::args::{Floats, RobotFileArgs, parse_floats, positive};
 use clap::Subcommand;
+use mpao::args::{Floats, RobotFileArgs, parse_floats, positive};
 use mpao::io::robot::{CollisionGeometry, RobotSource, load_robot};
 use mpao::math::{Pose, matrix_row_major, pose_distance, pose_from_xyz_quat, quat_xyzw};
 use mpao::robot::Robot;
@@ -18,7 +18,7 @@ pub struct RobotArgs {
     pub files: RobotFileArgs,
     /// Column height of the embedded Panda in metres (default 0.5); a URDF robot's root is
     /// raised this high (default: as its file says).
-    #[arg(long, allow_hyphen_values = true, value_parser = super::args::finite)]
+    #[arg(long, allow_hyphen_values = true, value_parser = mpao::args::finite)]
     pub base_height: Option<f64>,
 }
 
@@ -108,7 +108,7 @@ pub enum RobotCommand {
     /// Print the embedded Panda's URDF for a column height.
     Urdf {
         /// Column height (m).
-        #[arg(long, default_value_t = panda::DEFAULT_MOUNT_HEIGHT, value_parser = super::args::finite)]
+        #[arg(long, default_value_t = panda::DEFAULT_MOUNT_HEIGHT, value_parser = mpao::args::finite)]
         base_height: f64,
     },
 }

@@ -1,7 +1,7 @@
 //! `mpao score`: one scorer's scores of one object's candidates, in index order, as an
 //! `mpao.scores` v1 file.
 
-use super::args::{DecodeArgs, ObjectFiles};
+use mpao::args::{DecodeArgs, ObjectFiles};
 use mpao::feasibility::Outcome;
 use mpao::io::npy::write_npy_f32;
 use mpao::io::write_json;

@@ -1,17 +1,14 @@
 //! `mpao search`: decode one object's candidates in a scorer's order until the first feasible
 //! plan; print the tries, write the plan and a recording that plays the search back.
 
-use super::args::{BudgetArgs, DecodeArgs, LiveArgs, ObjectFiles};
-use super::plan::plan_json;
 use mpao::Result;
-use mpao::candidates::CandidateIndex;
+use mpao::args::{BudgetArgs, DecodeArgs, LiveArgs, ObjectFiles};
 use mpao::feasibility::{Checker, Outcome, Plan, RobotAtHeight};
 use mpao::io::write_json;
 use mpao::labels::LabelFile;
-use mpao::pipeline::{Decode, Prepared, Static, prepare};
+use mpao::pipeline::{Decode, Prepared, Static, prepare, search_plan_json, shown_plan};
 use mpao::record::{Inspection, SearchTrace, Tab, send_recording};
 use mpao::search::{Budget, ScorerSpec, SearchRun, reason_counts, run_search};
-use serde_json::json;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -88,26 +85,9 @@ pub fn run(c: &Config) -> Result<i32> {
     for (k, v) in reason_counts(r) {
         let _ = writeln!(say, "  failed tries: {k:<18} {v}");
     }
-    // The plan shown and written: the one found, else the try that got furthest.
-    let shown = r.found.or_else(|| {
-        (0..r.tries.len()).max_by(|&a, &b| r.tries[a].outcome.progress.total_cmp(&r.tries[b].outcome.progress))
-    });
-    let plan = shown.map(|k| {
-        let t = &r.tries[k];
-        let cand = match t.index {
-            Some(i) => checker.grid.unpack(checker.arms.len(), i),
-            None => nearest_cell(&checker, t),
-        };
-        (k, checker.decode_full_at(cand, &t.base, &t.theta0))
-    });
+    let plan = shown_plan(&checker, r);
     if let (Some(out), Some((k, plan))) = (&c.plan_out, &plan) {
-        let t = &r.tries[*k];
-        let strategy = json!({
-            "candidate": if t.index.is_some() { json!(plan.candidate) } else { serde_json::Value::Null },
-            "search": {"scorer": name, "try": k + 1, "tries": r.tries.len(), "found": r.found.is_some(),
-                       "seconds": r.seconds, "ik_attempts": r.ik_attempts},
-        });
-        write_json(out, &plan_json(&checker, d, plan, &t.theta0, strategy))?;
+        write_json(out, &search_plan_json(&checker, d, &name, r, *k, plan))?;
         let _ = writeln!(say, "plan -> {}", out.display());
     }
     if let Some(out) = &c.recording {
@@ -185,21 +165,4 @@ fn record(
     };
     let tab = Tab { name: None, prefix: String::new(), inspection };
     send_recording(out, &format!("{}-search", obj.id), &[tab])
-}
-
-/// The grid point nearest an off-grid base (for naming an `ik-init` plan and its tiles).
-pub fn nearest_cell(checker: &Checker, t: &mpao::search::Try) -> CandidateIndex {
-    let g = checker.grid;
-    let p = t.base.translation.vector;
-    let mut best = (f64::INFINITY, 0, 0);
-    for r in 0..g.rows {
-        for c in 0..g.cols {
-            let d = (g.base_pose(checker.obj, r, c).translation.vector - p).norm();
-            if d < best.0 {
-                best = (d, r, c);
-            }
-        }
-    }
-    let index = g.index(checker.arms.len(), t.height, 0, best.1, best.2);
-    CandidateIndex { index, height: t.height, arm: 0, row: best.1, col: best.2 }
 }

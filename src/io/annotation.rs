@@ -99,6 +99,26 @@ impl CameraFile {
     }
 }
 
+/// One view's entry of a `mpao.views` file (as `mpao render` writes it; `load_camera` reads it
+/// back): its files, camera intrinsics and pose, how it was drawn, the marker.
+pub fn view_entry(
+    index: usize,
+    spec: &crate::render::ViewSpec,
+    v: &crate::render::View,
+    rgb: &str,
+    depth: &str,
+) -> serde_json::Value {
+    let cam = &v.camera;
+    serde_json::json!({
+        "index": index, "rgb": rgb, "depth": depth,
+        "width": cam.width, "height": cam.height, "fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy,
+        "camera_to_world": crate::math::matrix_row_major(&cam.pose),
+        "eye": spec.eye, "target": spec.target, "hfov_deg": spec.hfov.to_degrees(),
+        "marker_px": v.marker.map(|(u, v)| [u, v]),
+        "pixels_with_depth": v.depth.iter().filter(|d| **d > 0.0).count(),
+    })
+}
+
 /// The camera of `path`: a `mpao.views` file (view `index`) or one camera object. Also the
 /// depth file it names, resolved against the file's folder.
 pub fn load_camera(path: &Path, index: usize) -> Result<(Camera, Option<PathBuf>)> {

@@ -1,18 +1,20 @@
 //! Flag groups several commands share (clap `Args`, flattened into each command's own struct),
 //! each with the check that turns it into the library's value. Defaults come from the library's
-//! constants. A mistake found here is `Error::Flag`: exit code 2, like the ones clap finds.
+//! constants. A mistake found here is `Error::Flag`: exit code 2, like the ones clap finds. The
+//! Python module parses its keyword arguments with the same groups, so both check them alike
+//! and say so in the same words.
 
+use crate::candidates::GridSpec;
+use crate::depth::ObstacleSource;
+use crate::feasibility::CheckOptions;
+use crate::io::robot::{CollisionGeometry, RobotSource};
+use crate::io::scene_mesh::Up;
+use crate::pipeline::{Decode, Decoder};
+use crate::record::Sink;
+use crate::robot::panda;
+use crate::search::Budget;
+use crate::{Error, Result};
 use clap::Args;
-use mpao::candidates::GridSpec;
-use mpao::depth::ObstacleSource;
-use mpao::feasibility::CheckOptions;
-use mpao::io::robot::{CollisionGeometry, RobotSource};
-use mpao::io::scene_mesh::Up;
-use mpao::pipeline::{Decode, Decoder};
-use mpao::record::Sink;
-use mpao::robot::panda;
-use mpao::search::Budget;
-use mpao::{Error, Result};
 use std::path::PathBuf;
 
 /// Comma-separated finite numbers (`--heights 0.25,0.5`, `--q 0,1,...`).
@@ -116,7 +118,7 @@ impl BudgetArgs {
 #[derive(Args, Debug, Clone)]
 pub struct LiveArgs {
     /// Stream the recording to a running viewer (default: the address `rerun` listens on).
-    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = mpao::record::DEFAULT_CONNECT_URL)]
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = crate::record::DEFAULT_CONNECT_URL)]
     pub connect: Option<String>,
     /// Start a viewer (`rerun` from PATH) and stream the recording to it.
     #[arg(long)]
@@ -275,9 +277,9 @@ pub struct ObstacleArgs {
     #[arg(long, default_value = "full")]
     pub obstacles: String,
     /// Depth obstacles: image side (pixels) and voxel side (m).
-    #[arg(long, default_value_t = mpao::render::DEFAULT_SIZE, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=4096))]
+    #[arg(long, default_value_t = crate::render::DEFAULT_SIZE, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=4096))]
     pub depth_size: u32,
-    #[arg(long, default_value_t = mpao::depth::DEFAULT_VOXEL, value_parser = positive)]
+    #[arg(long, default_value_t = crate::depth::DEFAULT_VOXEL, value_parser = positive)]
     pub voxel: f64,
 }
 
@@ -326,7 +328,7 @@ impl DecodeArgs {
         let robot = RobotSource { collision, ..self.robot.source() };
         let dof = match urdf {
             false => panda::LIMITS.len(),
-            true => mpao::io::robot::load_robot(&robot)?.0.kin.dof(),
+            true => crate::io::robot::load_robot(&robot)?.0.kin.dof(),
         };
         if urdf && self.arm_configs.is_none() && dof != panda::LIMITS.len() {
             return Err(Error::flag(format!(
@@ -336,7 +338,7 @@ impl DecodeArgs {
         }
         Ok(Decode {
             up: self.up,
-            arms: mpao::io::arm_configs::load_arm_configs(self.arm_configs.as_deref(), dof)?,
+            arms: crate::io::arm_configs::load_arm_configs(self.arm_configs.as_deref(), dof)?,
             opts: self.tol.options(),
             grid: self.grid.grid(urdf, decoder)?,
             robot,
