@@ -1,0 +1,281 @@
+"""The Python module against the command line built from the same sources: labels, plans,
+views, scores, searches and recordings must be the CLI's, errors its messages.
+
+Needs the `mpao` binary (MPAO_BIN, default target/release/mpao) and, for the recording test,
+Rerun's CLI (`rerun` from rerun-sdk 0.36.3, on PATH or RERUN_BIN); `.ci/run` installs both.
+"""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from PIL import Image
+
+import mpao
+
+ROOT = Path(__file__).resolve().parents[2]
+DATASET = ROOT / "assets" / "dataset"
+MPAO = os.environ.get("MPAO_BIN", str(ROOT / "target" / "release" / "mpao"))
+
+
+def cli(*args, check=True):
+    r = subprocess.run([MPAO, *map(str, args)], capture_output=True, text=True)
+    if check:
+        assert r.returncode == 0, r.stderr
+    return r
+
+
+def embedded(name):
+    """(scene, object, scene path, object path) of an embedded object whose id contains name."""
+    for _, mesh, obj in mpao.Dataset(DATASET).objects("all"):
+        if name in obj.name:
+            return mpao.Scene(mesh), mpao.Object(obj), mesh, obj
+    raise AssertionError(f"no embedded object {name}")
+
+
+@pytest.fixture(scope="module")
+def drawer():
+    # The first prismatic object of the embedded test split.
+    for _, mesh, path in mpao.Dataset(DATASET).objects("test"):
+        o = mpao.Object(path)
+        if o.family == "prismatic":
+            return mpao.Scene(mesh), o, mesh, path
+    raise AssertionError("no drawer in the test split")
+
+
+def test_dataset_lists_the_manifest_objects():
+    ds = mpao.Dataset(DATASET)
+    manifest = json.loads((DATASET / "dataset.json").read_text())
+    n = sum(len(s["objects"]) for s in manifest["scenes"])
+    assert len(ds.objects("all")) == n
+    assert 0 < len(ds.objects("test")) < n
+    with pytest.raises(mpao.MpaoError):
+        ds.objects("nonsense")
+
+
+def test_labels_equal_the_cli_candidate_by_candidate(drawer, tmp_path):
+    scene, obj, mesh, path = drawer
+    table = mpao.label(scene, obj, threads=2)
+    out = tmp_path / "d.labels.parquet"
+    cli("label", "--scene", mesh, "--object", path, "--out", out)
+    ref = pq.read_table(out)
+    assert table.num_rows == ref.num_rows == 7040
+    assert table.schema.names == ref.schema.names
+    for name in ref.schema.names:
+        assert table.column(name).equals(ref.column(name)), name
+    assert sum(table.column("success").to_pylist()) > 0
+    # The file's metadata too, but the measured time.
+    meta = {k: v for k, v in (table.schema.metadata or {}).items()}
+    refm = {k: v for k, v in (ref.schema.metadata or {}).items()}
+    assert meta.keys() == refm.keys()
+    for k in meta:
+        a, b = json.loads(meta[k]), json.loads(refm[k])
+        if isinstance(a, dict):
+            a.pop("seconds", None)
+            b.pop("seconds", None)
+        assert a == b, k
+
+
+def test_labels_take_the_cli_flags(drawer):
+    scene, obj, _, _ = drawer
+    dense = mpao.label(scene, obj)
+    paper = mpao.label(scene, obj, decoder="paper", heights=[0.5, 1.0])
+    assert paper.num_rows * 2 == dense.num_rows  # 2 of the 4 column heights
+
+
+def test_a_plan_equals_mpao_plan(drawer, tmp_path):
+    scene, obj, mesh, path = drawer
+    table = mpao.label(scene, obj)
+    ok = table.column("success").to_pylist()
+    k = len(ok) - 1 - ok[::-1].index(True)  # the last feasible candidate
+    p = mpao.plan(scene, obj, k)
+    assert p["candidate"]["index"] == k
+    out = tmp_path / "plan.json"
+    cli("plan", "--scene", mesh, "--object", path, "--candidate", k, "--out", out)
+    ref = json.loads(out.read_text())
+    assert p["success"] and ref["success"]
+    np.testing.assert_array_equal(p["waypoint_q"], np.array(ref["waypoint_q"]))
+    np.testing.assert_array_equal(p["base_pose"], np.array(ref["base_pose"]))
+    np.testing.assert_array_equal(p["states"]["q"], np.array([s["q"] for s in ref["steps"]]))
+    assert p["states"]["q"].shape[1] == 7
+    assert p["outcome"] == ref["outcome"]
+
+
+def test_render_equals_mpao_render(drawer, tmp_path):
+    scene, obj, mesh, path = drawer
+    cli("render", "--scene", mesh, "--object", path, "--out", tmp_path, "--views", 2, "--seed", 3)
+    views = json.loads((tmp_path / f"{obj.id}.views.json").read_text())["views"]
+    for k in range(2):
+        v = mpao.render(scene, obj, view=k, seed=3)
+        rgb = np.asarray(Image.open(tmp_path / views[k]["rgb"]).convert("RGB"))
+        depth = np.load(tmp_path / views[k]["depth"])
+        np.testing.assert_array_equal(v["rgb"], rgb)
+        np.testing.assert_array_equal(v["depth"], depth)
+        assert v["view"] == views[k]
+        assert v["camera_to_world"].shape == (4, 4) and v["K"][0, 0] == views[k]["fx"]
+    assert (v["depth"] > 0).sum() == views[1]["pixels_with_depth"]
+
+
+def test_scores_equal_mpao_score(drawer, tmp_path):
+    scene, obj, mesh, path = drawer
+    for scorer in ["random:5", "onnx"]:
+        out = tmp_path / "s.json"
+        cli("score", "--scene", mesh, "--object", path, "--scorer", scorer, "--out", out)
+        ref = json.loads(out.read_text())["scores"]
+        np.testing.assert_array_equal(mpao.score(scene, obj, scorer), np.array(ref))
+
+
+def test_a_search_equals_mpao_search(drawer, tmp_path):
+    scene, obj, mesh, path = drawer
+    out = tmp_path / "plan.json"
+    r = cli("search", "--scene", mesh, "--object", path, "--scorer", "random:3", "--out", out)
+    ref = json.loads(out.read_text())
+    s = mpao.search(scene, obj, "random:3")
+    assert s["tries_to_success"] == ref["search"]["try"]
+    assert f"after {s['tries_to_success']} tries" in r.stdout
+    np.testing.assert_array_equal(s["plan"]["waypoint_q"], np.array(ref["waypoint_q"]))
+
+
+def test_a_python_scorer_drives_a_search(drawer):
+    scene, obj, _, _ = drawer
+    labels = mpao.label(scene, obj)
+    ok = np.array(labels.column("success").to_pylist())
+    target = int(np.flatnonzero(ok)[-1])  # the last feasible candidate
+    seen = {}
+
+    def last_feasible_first(sc, o, cands):
+        seen["n"] = len(cands["index"])
+        seen["columns"] = sorted(cands)
+        s = np.zeros(len(cands["index"]))
+        s[target] = 1.0
+        # Then the farthest rows first: a deterministic order of the rest.
+        return s + cands["row"] * 1e-3
+
+    r = mpao.search(scene, obj, last_feasible_first)
+    assert seen["n"] == 7040 and "base_x" in seen["columns"]
+    assert r["found"] == 0 and r["tries"][0]["index"] == target
+    assert r["plan"]["candidate"]["index"] == target and r["plan"]["success"]
+    # An array of scores is a scorer too; an infeasible-first order takes more tries.
+    worst = np.where(ok, 0.0, 1.0)
+    r = mpao.search(scene, obj, worst, max_tries=50)
+    assert r["found"] is None and len(r["tries"]) == 50
+    assert not any(t["success"] for t in r["tries"])
+    with pytest.raises(mpao.MpaoError, match="scores given"):
+        mpao.search(scene, obj, np.zeros(5))
+    with pytest.raises(mpao.MpaoError, match="NaN"):
+        mpao.search(scene, obj, np.full(7040, np.nan))
+
+
+def _rerun():
+    beside = Path(sys.executable).parent / "rerun"  # installed into this venv
+    return os.environ.get("RERUN_BIN") or (str(beside) if beside.exists() else shutil.which("rerun"))
+
+
+@pytest.mark.skipif(_rerun() is None, reason="Rerun's CLI (rerun-sdk 0.36.3) is not installed")
+def test_record_writes_the_recording_of_mpao_inspect(drawer, tmp_path):
+    scene, obj, mesh, path = drawer
+    a, b = tmp_path / "py.rrd", tmp_path / "cli.rrd"
+    info = mpao.record(scene, obj, a, candidate=12, tiles=(1, 2))
+    cli("inspect", "--scene", mesh, "--object", path, "--candidate", 12, "--tiles", "1,2", "-o", b)
+    assert info["candidate"] == 12 and info["bytes"] == a.stat().st_size
+    rr = _rerun()
+    v = subprocess.run([rr, "rrd", "verify", str(a)], capture_output=True, text=True)
+    assert v.returncode == 0, v.stderr
+    c = subprocess.run([rr, "rrd", "compare", "--unordered", str(a), str(b)], capture_output=True, text=True)
+    assert c.returncode == 0, c.stdout + c.stderr
+    # A recording of another plan differs (the comparison can fail).
+    other = tmp_path / "other.rrd"
+    mpao.record(scene, obj, other, candidate=13, tiles=(1, 2))
+    c = subprocess.run([rr, "rrd", "compare", "--unordered", str(other), str(b)], capture_output=True, text=True)
+    assert c.returncode != 0
+
+
+def test_bad_input_raises_the_cli_message(drawer, tmp_path):
+    scene, obj, mesh, path = drawer
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": "mpao.object", "version": 1, "id": 3')
+    with pytest.raises(mpao.MpaoError) as e:
+        mpao.Object(bad)
+    r = cli("plan", "--scene", mesh, "--object", bad, "--candidate", 0, "--out", tmp_path / "p.json", check=False)
+    assert r.returncode == e.value.exit_code == 1
+    assert r.stderr.strip() == f"error: {e.value}"
+    with pytest.raises(mpao.MpaoError) as e:
+        mpao.Scene(tmp_path / "missing.obj")
+    assert "missing.obj" in str(e.value)
+    # Flags: the same checks, exit code 2.
+    with pytest.raises(mpao.MpaoError, match="--heights 0.01") as e:
+        mpao.label(scene, obj, heights=[0.01])
+    assert e.value.exit_code == 2
+    r = cli("label", "--scene", mesh, "--object", path, "--out", tmp_path / "l.parquet", "--heights", "0.01", check=False)
+    assert r.returncode == 2 and f"error: {e.value}" in r.stderr
+    with pytest.raises(mpao.MpaoError, match="invalid value 'bogus'"):
+        mpao.plan(scene, obj, 0, decoder="bogus")
+    with pytest.raises(mpao.MpaoError, match="there are 7040 candidates"):
+        mpao.plan(scene, obj, 7040)
+    with pytest.raises(mpao.MpaoError, match="unexpected argument"):
+        mpao.label(scene, obj, no_such_flag=1)
+
+
+def test_long_calls_release_the_gil(drawer):
+    scene, obj, _, _ = drawer
+    ticks = []
+    t = threading.Thread(target=lambda: mpao.label(scene, obj, threads=1))
+    start = time.perf_counter()
+    t.start()
+    while t.is_alive():
+        ticks.append(time.perf_counter())
+        time.sleep(0.005)
+    t.join()
+    took = time.perf_counter() - start
+    # The main thread kept running while the labels were computed (with the GIL held it
+    # would tick once or twice).
+    assert took > 0.2 and len(ticks) > 0.5 * took / 0.005 * 0.5, (took, len(ticks))
+
+
+def test_robot_and_generate(tmp_path):
+    panda = mpao.Robot()
+    assert panda.dof == 7 and panda.tip_link
+    lo, hi = panda.limits
+    q = (lo + hi) / 2
+    assert panda.fk(q).shape == (4, 4)
+    with pytest.raises(mpao.MpaoError):
+        panda.fk([0.0])
+    with pytest.raises(mpao.MpaoError):
+        mpao.Robot(urdf=tmp_path / "none.urdf")
+    ds = mpao.generate(tmp_path / "ds", scenes=1, seed=5)
+    cli("generate", "--out", tmp_path / "ref", "--scenes", 1, "--seed", 5)
+    assert [o[0] for o in ds.objects()] == [o[0] for o in mpao.Dataset(tmp_path / "ref").objects()]
+    first = ds.objects()[0][2]
+    ref = tmp_path / "ref" / first.relative_to(ds.root)
+    assert first.read_text() == ref.read_text()
+
+
+def test_the_type_stubs_name_what_the_extension_module_has():
+    import ast
+
+    from mpao import _mpao
+
+    tree = ast.parse((Path(mpao.__file__).parent / "_mpao.pyi").read_text())
+    stub = {}
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef):
+            stub[node.name] = None
+        elif isinstance(node, ast.ClassDef):
+            stub[node.name] = {n.name for n in node.body if isinstance(n, ast.FunctionDef) and not n.name.startswith("_")}
+        elif isinstance(node, ast.AnnAssign):
+            stub[node.target.id] = None
+    public = {n for n in dir(_mpao) if not n.startswith("_")}
+    assert set(stub) == public
+    for name, members in stub.items():
+        if isinstance(members, set) and name != "MpaoError":
+            have = {m for m in dir(getattr(_mpao, name)) if not m.startswith("_")}
+            assert members == have, name
+    assert (Path(mpao.__file__).parent / "py.typed").exists()
