@@ -14,3 +14,8 @@ $MPAO label --dataset "$WORK/ds" --out "$WORK/labels" --threads 2
 $MPAO export-training --dataset "$WORK/ds" --labels "$WORK/labels" --split all --views 4 --size 128 --out "$WORK/tensors"
 "$WORK/venv/bin/python" train/train.py --data "$WORK/tensors" --onnx assets/models/scorer.onnx \
   --card assets/models/scorer.json --log "$WORK/scorer.log.jsonl" --epochs 16 --threads 2 --seed 0
+# The exported model as mpao runs it (tract, through the Python module) against onnxruntime on
+# the held-out split.
+"$WORK/venv/bin/pip" install . onnxruntime==1.23.2
+"$WORK/venv/bin/python" train/check_scorer.py --data "$WORK/tensors" --onnx assets/models/scorer.onnx \
+  --split test --out "$WORK/check_scorer.json"

@@ -279,3 +279,25 @@ def test_the_type_stubs_name_what_the_extension_module_has():
             have = {m for m in dir(getattr(_mpao, name)) if not m.startswith("_")}
             assert members == have, name
     assert (Path(mpao.__file__).parent / "py.typed").exists()
+
+
+def test_train_check_scorer_runs_the_shipped_model_through_the_module(tmp_path):
+    # train/check_scorer.py: tract (mpao.score) against onnxruntime on export-training's inputs.
+    pytest.importorskip("onnxruntime")
+    labels, tensors = tmp_path / "labels", tmp_path / "t"
+    cli("label", "--dataset", DATASET, "--split", "test", "--out", labels)
+    cli("export-training", "--dataset", DATASET, "--labels", labels, "--split", "test", "--views", "1",
+        "--size", "128", "--out", tensors)
+    model = ROOT / "assets" / "models" / "scorer.onnx"
+    report = tmp_path / "check.json"
+    script = ROOT / "train" / "check_scorer.py"
+    r = subprocess.run([sys.executable, str(script), "--data", str(tensors), "--onnx", str(model),
+                        "--out", str(report)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    rep = json.loads(report.read_text())
+    assert rep["objects"] == len(mpao.Dataset(DATASET).objects("test"))
+    assert rep["max_abs_diff"] < 1e-3 and rep["same_first_hits"]
+    # A tolerance below what float32 inference can give fails it.
+    r = subprocess.run([sys.executable, str(script), "--data", str(tensors), "--onnx", str(model),
+                        "--tolerance", "0"], capture_output=True, text=True)
+    assert r.returncode == 1 and "differ" in r.stderr
