@@ -42,6 +42,9 @@ pub enum Command {
     /// One candidate decoded in full: base pose, waypoint and interpolated joints, deviations,
     /// collisions.
     Plan(app::plan::Args),
+    /// Check any joint trajectory (a planner's, a network's, a plan file) with the method's
+    /// criteria: goal error, deviation from the handle's path, collisions.
+    CheckTrajectory(app::check_trajectory::Args),
     /// Success rates over Θ per articulation type and failure reason, from a labels folder.
     Stats(app::stats::Config),
     /// Check that every object of a dataset split has labels in DIR (after sharded runs) and
@@ -101,6 +104,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Check(a) => app::check::run(&a),
         Command::Label(a) => app::label::run(&a.config()?),
         Command::Plan(a) => app::plan::run(&a.config()?),
+        Command::CheckTrajectory(a) => app::check_trajectory::run(&a.config()?),
         Command::Stats(a) => app::stats::run(&a),
         Command::Merge(a) => app::merge::run(&a),
         Command::ArmConfigs(a) => app::arm_configs::run(&a.config()?),

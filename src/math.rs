@@ -43,6 +43,20 @@ pub fn matrix_row_major(p: &Pose) -> [[f64; 4]; 4] {
     out
 }
 
+/// The pose of a row-major 4x4 matrix, when it is a rigid transform: finite, an orthonormal
+/// rotation with determinant 1 (within 1e-4), last row 0 0 0 1.
+pub fn pose_from_rows(m: &[[f64; 4]; 4]) -> Option<Pose> {
+    let r = nalgebra::Matrix3::from_fn(|i, j| m[i][j]);
+    let rigid = m.iter().flatten().all(|v| v.is_finite())
+        && (r * r.transpose() - nalgebra::Matrix3::identity()).abs().max() <= 1e-4
+        && (r.determinant() - 1.0).abs() <= 1e-4
+        && m[3] == [0.0, 0.0, 0.0, 1.0];
+    rigid.then(|| {
+        let rot = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(r));
+        Pose::from_parts(Translation3::new(m[0][3], m[1][3], m[2][3]), rot)
+    })
+}
+
 /// Error twist that moves `current` onto `target`, both in the world frame:
 /// (translation difference, rotation vector of target * current^-1).
 pub fn pose_error(target: &Pose, current: &Pose) -> Vector6<f64> {

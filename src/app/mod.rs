@@ -6,6 +6,7 @@
 
 pub mod arm_configs;
 pub mod check;
+pub mod check_trajectory;
 pub mod compare;
 pub mod demo;
 pub mod eval;

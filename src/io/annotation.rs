@@ -3,9 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::lift::Annotation2d;
-use crate::math::Pose;
 use crate::render::Camera;
-use nalgebra::{Matrix3, Rotation3, Translation3, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -79,23 +77,10 @@ impl CameraFile {
         if !finite || self.width == 0 || self.height == 0 || self.fx <= 0.0 || self.fy <= 0.0 {
             return Err(Error::invalid(path, "camera", "size and focal lengths must be positive and finite"));
         }
-        let r = Matrix3::from_fn(|i, j| m[i][j]);
-        if (r * r.transpose() - Matrix3::identity()).abs().max() > 1e-4
-            || (r.determinant() - 1.0).abs() > 1e-4
-            || m[3] != [0.0, 0.0, 0.0, 1.0]
-        {
-            return Err(Error::invalid(path, "camera_to_world", "not a rigid transform (rotation and translation)"));
-        }
-        let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
-        Ok(Camera {
-            width: self.width,
-            height: self.height,
-            fx: self.fx,
-            fy: self.fy,
-            cx: self.cx,
-            cy: self.cy,
-            pose: Pose::from_parts(Translation3::new(m[0][3], m[1][3], m[2][3]), rot),
-        })
+        let pose = crate::math::pose_from_rows(m).ok_or_else(|| {
+            Error::invalid(path, "camera_to_world", "not a rigid transform (rotation and translation)")
+        })?;
+        Ok(Camera { width: self.width, height: self.height, fx: self.fx, fy: self.fy, cx: self.cx, cy: self.cy, pose })
     }
 }
 

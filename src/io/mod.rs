@@ -13,6 +13,7 @@ pub mod robot;
 pub mod scale;
 pub mod scene_mesh;
 pub mod scorer;
+pub mod trajectory;
 pub mod urdf;
 
 use crate::error::{Error, Result};
