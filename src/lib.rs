@@ -29,3 +29,4 @@ pub mod render;
 pub mod scene;
 pub mod search;
 pub mod split;
+pub mod table2;

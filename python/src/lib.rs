@@ -193,7 +193,7 @@ impl PyDataset {
         self.ds.root.clone()
     }
 
-    /// The objects of a split ("train", "val", "test", "all", or a "+"-joined list), in
+    /// The objects of a split ("train", "val", "test" or "all"), in
     /// manifest order: (scene name, scene mesh path, object file path).
     #[pyo3(signature = (split = "all"))]
     fn objects(&self, split: &str) -> Res<Vec<(String, PathBuf, PathBuf)>> {

@@ -19,6 +19,13 @@ pub struct Config {
     /// object, and how far deviation failures miss the path.
     #[arg(long)]
     pub detail: bool,
+    /// The paper's Table 2 from the labels (success rate, deviations of successful plans,
+    /// initializations and time of a random order) beside the paper's figures, as Markdown.
+    #[arg(long)]
+    pub table2: bool,
+    /// With --table2: also write table2.md and table2.csv into this folder.
+    #[arg(long, requires = "table2")]
+    pub out: Option<PathBuf>,
 }
 
 /// Per articulation type, from full reads (`--detail`).
@@ -101,12 +108,14 @@ pub fn run(c: &Config) -> Result<i32> {
     // Rows in the paper's order of the types.
     let mut by: BTreeMap<Family, Totals> = BTreeMap::new();
     let mut details: BTreeMap<Family, Detail> = BTreeMap::new();
+    let mut table2 = mpao::table2::Table2::default();
     // A bad file is reported and left out; the others still count (exit code 1 at the end).
     let mut bad = 0;
     for f in &files {
-        let summary = if c.detail {
+        let summary = if c.detail || c.table2 {
             mpao::io::labels::read_labels(f).map(|l| {
                 details.entry(l.family).or_default().add(&l);
+                table2.add(&l);
                 let reasons = l.candidates.iter().map(|c| c.outcome.reason_name().to_string()).collect();
                 mpao::io::labels::LabelSummary { family: l.family, reasons }
             })
@@ -136,6 +145,9 @@ pub fn run(c: &Config) -> Result<i32> {
         for r in s.reasons {
             *t.reasons.entry(r).or_default() += 1;
         }
+    }
+    if c.table2 {
+        return write_table2(c, &table2.rows(), bad, files.len());
     }
     if c.json {
         let v: serde_json::Map<_, _> = by
@@ -198,6 +210,31 @@ pub fn run(c: &Config) -> Result<i32> {
     }
     if bad > 0 {
         println!("{bad} of {} label files could not be read (see the errors above)", files.len());
+    }
+    Ok(if bad > 0 { 1 } else { 0 })
+}
+
+/// `--table2`: the table as Markdown on stdout (JSON with --json), and into --out.
+fn write_table2(c: &Config, rows: &[mpao::table2::Row], bad: usize, files: usize) -> Result<i32> {
+    let md = mpao::table2::markdown(rows, &format!("the labels in {}", c.dir.display()));
+    if c.json {
+        println!("{}", serde_json::to_string_pretty(rows).expect("json"));
+    } else {
+        print!("{md}");
+    }
+    if let Some(out) = &c.out {
+        std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+        mpao::io::write_atomic(&out.join("table2.md"), md.as_bytes())?;
+        let mut w = csv::Writer::from_writer(Vec::new());
+        for r in mpao::table2::csv_records(rows) {
+            w.write_record(&r).map_err(|e| Error::usage(e.to_string()))?;
+        }
+        let bytes = w.into_inner().map_err(|e| Error::usage(e.to_string()))?;
+        mpao::io::write_atomic(&out.join("table2.csv"), &bytes)?;
+        eprintln!("table 2 -> {} (table2.md, table2.csv)", out.display());
+    }
+    if bad > 0 {
+        eprintln!("{bad} of {files} label files could not be read (see the errors above)");
     }
     Ok(if bad > 0 { 1 } else { 0 })
 }
