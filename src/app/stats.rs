@@ -23,8 +23,13 @@ pub struct Config {
     /// initializations and time of a random order) beside the paper's figures, as Markdown.
     #[arg(long)]
     pub table2: bool,
-    /// With --table2: also write table2.md and table2.csv into this folder.
-    #[arg(long, requires = "table2")]
+    /// The paper's Fig. 5 from the labels: for the plans that get through IK and collisions,
+    /// the share within each deviation tolerance, 0.001 to 0.1 m and rad, per type.
+    #[arg(long)]
+    pub fig5: bool,
+    /// With --table2 / --fig5: also write table2.md and table2.csv / fig5.csv and fig5.png
+    /// into this folder.
+    #[arg(long)]
     pub out: Option<PathBuf>,
 }
 
@@ -108,14 +113,16 @@ pub fn run(c: &Config) -> Result<i32> {
     // Rows in the paper's order of the types.
     let mut by: BTreeMap<Family, Totals> = BTreeMap::new();
     let mut details: BTreeMap<Family, Detail> = BTreeMap::new();
-    let mut table2 = mpao::table2::Table2::default();
+    let mut table2 = mpao::paper::Table2::default();
+    let mut fig5 = mpao::paper::Fig5::default();
     // A bad file is reported and left out; the others still count (exit code 1 at the end).
     let mut bad = 0;
     for f in &files {
-        let summary = if c.detail || c.table2 {
+        let summary = if c.detail || c.table2 || c.fig5 {
             mpao::io::labels::read_labels(f).map(|l| {
                 details.entry(l.family).or_default().add(&l);
                 table2.add(&l);
+                fig5.add(&l);
                 let reasons = l.candidates.iter().map(|c| c.outcome.reason_name().to_string()).collect();
                 mpao::io::labels::LabelSummary { family: l.family, reasons }
             })
@@ -146,8 +153,17 @@ pub fn run(c: &Config) -> Result<i32> {
             *t.reasons.entry(r).or_default() += 1;
         }
     }
-    if c.table2 {
-        return write_table2(c, &table2.rows(), bad, files.len());
+    if c.table2 || c.fig5 {
+        if c.table2 {
+            write_table2(c, &table2.rows())?;
+        }
+        if c.fig5 {
+            write_fig5(c, &fig5)?;
+        }
+        if bad > 0 {
+            eprintln!("{bad} of {} label files could not be read (see the errors above)", files.len());
+        }
+        return Ok(if bad > 0 { 1 } else { 0 });
     }
     if c.json {
         let v: serde_json::Map<_, _> = by
@@ -214,9 +230,18 @@ pub fn run(c: &Config) -> Result<i32> {
     Ok(if bad > 0 { 1 } else { 0 })
 }
 
+/// Rows as CSV bytes.
+fn csv_bytes(records: Vec<Vec<String>>) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in records {
+        w.write_record(&r).map_err(|e| Error::usage(e.to_string()))?;
+    }
+    w.into_inner().map_err(|e| Error::usage(e.to_string()))
+}
+
 /// `--table2`: the table as Markdown on stdout (JSON with --json), and into --out.
-fn write_table2(c: &Config, rows: &[mpao::table2::Row], bad: usize, files: usize) -> Result<i32> {
-    let md = mpao::table2::markdown(rows, &format!("the labels in {}", c.dir.display()));
+fn write_table2(c: &Config, rows: &[mpao::paper::Row]) -> Result<()> {
+    let md = mpao::paper::markdown(rows, &format!("the labels in {}", c.dir.display()));
     if c.json {
         println!("{}", serde_json::to_string_pretty(rows).expect("json"));
     } else {
@@ -225,16 +250,96 @@ fn write_table2(c: &Config, rows: &[mpao::table2::Row], bad: usize, files: usize
     if let Some(out) = &c.out {
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
         mpao::io::write_atomic(&out.join("table2.md"), md.as_bytes())?;
-        let mut w = csv::Writer::from_writer(Vec::new());
-        for r in mpao::table2::csv_records(rows) {
-            w.write_record(&r).map_err(|e| Error::usage(e.to_string()))?;
-        }
-        let bytes = w.into_inner().map_err(|e| Error::usage(e.to_string()))?;
-        mpao::io::write_atomic(&out.join("table2.csv"), &bytes)?;
+        mpao::io::write_atomic(&out.join("table2.csv"), &csv_bytes(mpao::paper::csv_records(rows))?)?;
         eprintln!("table 2 -> {} (table2.md, table2.csv)", out.display());
     }
-    if bad > 0 {
-        eprintln!("{bad} of {files} label files could not be read (see the errors above)");
+    Ok(())
+}
+
+/// `--fig5`: the shares per tolerance on stdout (a table at the decades), and into --out as
+/// CSV and PNG.
+fn write_fig5(c: &Config, fig: &mpao::paper::Fig5) -> Result<()> {
+    let points = fig.points();
+    if fig.unmeasured > 0 {
+        eprintln!(
+            "warning: {} deviation failures carry no whole-path measurement (labelled before it was recorded) and are left out; label again for a complete figure",
+            fig.unmeasured
+        );
     }
-    Ok(if bad > 0 { 1 } else { 0 })
+    if c.json {
+        println!("{}", serde_json::to_string_pretty(&points).expect("json"));
+    } else {
+        println!(
+            "Fig. 5: plans through IK and collisions within a deviation tolerance (translation m / rotation rad / both; objects solved)"
+        );
+        println!("{:<16} {:>6} {:>30} {:>30} {:>30}", "type", "plans", "0.001", "0.01", "0.1");
+        let mut fams: Vec<Family> = points.iter().map(|p| p.family).collect();
+        fams.dedup();
+        for f in fams {
+            let at = |t: f64| {
+                points
+                    .iter()
+                    .find(|p| p.family == f && (p.tolerance - t).abs() < 1e-12 * t.max(1.0) + 1e-12)
+                    .map(|p| {
+                        let v = |x: f64| if x.is_finite() { format!("{x:.2}") } else { "—".into() };
+                        format!("{} / {} / {}; {}", v(p.translation), v(p.rotation), v(p.both), v(p.objects_solved))
+                    })
+                    .unwrap_or_default()
+            };
+            let plans = points.iter().find(|p| p.family == f).map(|p| p.plans).unwrap_or(0);
+            let ts = mpao::paper::fig5_tolerances();
+            println!("{:<16} {:>6} {:>30} {:>30} {:>30}", f, plans, at(ts[0]), at(ts[10]), at(ts[20]));
+        }
+    }
+    if let Some(out) = &c.out {
+        std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+        let mut rows = vec![
+            ["type", "tolerance", "plans", "share_translation", "share_rotation", "share_both", "objects_solved"]
+                .map(String::from)
+                .to_vec(),
+        ];
+        for p in &points {
+            rows.push(vec![
+                p.family.to_string(),
+                p.tolerance.to_string(),
+                p.plans.to_string(),
+                p.translation.to_string(),
+                p.rotation.to_string(),
+                p.both.to_string(),
+                p.objects_solved.to_string(),
+            ]);
+        }
+        mpao::io::write_atomic(&out.join("fig5.csv"), &csv_bytes(rows)?)?;
+        let mut fams: Vec<Family> = points.iter().map(|p| p.family).collect();
+        fams.dedup();
+        let panels: Vec<mpao::io::plot::Panel> = fams
+            .iter()
+            .map(|f| {
+                let mine: Vec<&mpao::paper::Fig5Point> = points.iter().filter(|p| p.family == *f).collect();
+                let line = |g: fn(&mpao::paper::Fig5Point) -> f64| mine.iter().map(|p| (p.tolerance, g(p))).collect();
+                mpao::io::plot::Panel {
+                    title: format!("{} ({} plans)", f.to_string().replace('_', " "), mine[0].plans),
+                    lines: vec![
+                        ("plans, translation (m)", line(|p| p.translation)),
+                        ("plans, rotation (rad)", line(|p| p.rotation)),
+                        ("plans, both", line(|p| p.both)),
+                        ("objects solved", line(|p| p.objects_solved)),
+                    ],
+                }
+            })
+            .collect();
+        let png = mpao::io::plot::log_x_panels_png(
+            &format!("Success vs deviation tolerance (plans through IK and collisions), {}", c.dir.display()),
+            "deviation tolerance (m, rad), log scale",
+            "share",
+            (0.001, 0.1),
+            Some(0.01),
+            &panels,
+            1200,
+            900,
+        )?;
+        mpao::io::write_atomic(&out.join("fig5.png"), &png)?;
+        eprintln!("fig. 5 -> {} (fig5.csv, fig5.png)", out.display());
+    }
+    Ok(())
 }

@@ -18,7 +18,9 @@ mod contacts;
 mod outcome;
 mod seqik;
 
-pub use outcome::{Contact, ContactKind, Failure, FailureReason, Outcome, Plan, SUCCESS, StepState, result_name};
+pub use outcome::{
+    Contact, ContactKind, Failure, FailureReason, Outcome, Plan, SUCCESS, StepState, WholePath, result_name,
+};
 pub use seqik::Solved;
 
 use crate::candidates::{CandidateIndex, GridSpec};
@@ -420,7 +422,10 @@ impl<'a> Checker<'a> {
             out.states = k + 1;
             out.progress = at(*k);
             if !R::ALL {
-                out.failure = tr.deviation.map(|(_, f)| f);
+                // The outcome is the first state off the path; the rest of the plan is measured
+                // for looser tolerances (Fig. 5), without changing any of the outcome's fields.
+                let whole = self.whole_path(height, base, &states);
+                out.failure = tr.deviation.map(|(_, f)| f.with_whole(whole));
                 return out;
             }
         }
@@ -431,13 +436,34 @@ impl<'a> Checker<'a> {
             out.states = k + 1;
             out.progress = at(*k);
         }
-        out.failure = tr.deviation.map(|(_, f)| f).or(collision.map(|(_, f)| f));
+        let whole = WholePath {
+            max_translation: tr.max_translation,
+            max_rotation: tr.max_rotation,
+            collision_free: collision.is_none(),
+        };
+        out.failure = tr.deviation.map(|(_, f)| f.with_whole(whole)).or(collision.map(|(_, f)| f));
         out.success = out.failure.is_none();
         if out.success {
             out.states = states.len();
             out.progress = 1.0;
         }
         out
+    }
+
+    /// A plan off the path measured to its end: its largest deviation over every state and
+    /// whether it is free of collisions.
+    fn whole_path(&self, height: usize, base: &Pose, states: &[Vec<f64>]) -> WholePath {
+        let kin = &self.robots[height].robot.kin;
+        let (mut max_translation, mut max_rotation) = (0.0f64, 0.0f64);
+        let mut openings = Vec::with_capacity(states.len());
+        for q in states {
+            let d = self.track(&(base * kin.fk_tip(q)));
+            max_translation = max_translation.max(d.translation);
+            max_rotation = max_rotation.max(d.rotation);
+            openings.push(d.s);
+        }
+        let collision_free = self.collisions(height, base, states, &openings, &mut FirstFailure).is_none();
+        WholePath { max_translation, max_rotation, collision_free }
     }
 
     /// Stage 1, base placement. Vertical rays go up from the floor at the column's centre and
@@ -503,8 +529,10 @@ impl<'a> Checker<'a> {
             if tr.deviation.is_none()
                 && (d.translation >= self.opts.path_translation || d.rotation >= self.opts.path_rotation)
             {
-                tr.deviation =
-                    Some((k, Failure::Deviation { step: k, translation: d.translation, rotation: d.rotation }));
+                tr.deviation = Some((
+                    k,
+                    Failure::Deviation { step: k, translation: d.translation, rotation: d.rotation, whole: None },
+                ));
                 if !R::ALL {
                     return tr;
                 }

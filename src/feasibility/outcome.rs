@@ -61,13 +61,52 @@ pub fn result_name(failure: Option<&Failure>) -> &'static str {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "reason", rename_all = "snake_case")]
 pub enum Failure {
-    BaseInCollision { link: String, point: [f64; 3] },
-    IkFailed { waypoint: usize, position_error: f64, rotation_error: f64 },
-    GoalError { translation: f64, rotation: f64 },
-    Deviation { step: usize, translation: f64, rotation: f64 },
-    SelfCollision { step: usize, link_a: String, link_b: String },
-    SceneCollision { step: usize, link: String, point: [f64; 3] },
-    PartCollision { step: usize, link: String, point: [f64; 3] },
+    BaseInCollision {
+        link: String,
+        point: [f64; 3],
+    },
+    IkFailed {
+        waypoint: usize,
+        position_error: f64,
+        rotation_error: f64,
+    },
+    GoalError {
+        translation: f64,
+        rotation: f64,
+    },
+    Deviation {
+        step: usize,
+        translation: f64,
+        rotation: f64,
+        /// The whole plan, measured past its first state off the path: what a looser path
+        /// tolerance would accept (`stats --fig5`). None in labels made before it was recorded.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        whole: Option<WholePath>,
+    },
+    SelfCollision {
+        step: usize,
+        link_a: String,
+        link_b: String,
+    },
+    SceneCollision {
+        step: usize,
+        link: String,
+        point: [f64; 3],
+    },
+    PartCollision {
+        step: usize,
+        link: String,
+        point: [f64; 3],
+    },
+}
+
+/// A plan that left the path, measured to its end: its largest deviation over every state and
+/// whether any state collides (self, scene, part).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WholePath {
+    pub max_translation: f64,
+    pub max_rotation: f64,
+    pub collision_free: bool,
 }
 
 impl Failure {
@@ -80,6 +119,16 @@ impl Failure {
             Failure::SelfCollision { .. } => FailureReason::SelfCollision,
             Failure::SceneCollision { .. } => FailureReason::SceneCollision,
             Failure::PartCollision { .. } => FailureReason::PartCollision,
+        }
+    }
+
+    /// A deviation with the whole plan's measurement; any other failure as it is.
+    pub fn with_whole(self, w: WholePath) -> Failure {
+        match self {
+            Failure::Deviation { step, translation, rotation, .. } => {
+                Failure::Deviation { step, translation, rotation, whole: Some(w) }
+            }
+            f => f,
         }
     }
 

@@ -107,8 +107,15 @@ fn schema() -> Schema {
         f("fail_point_x", DataType::Float64, true),
         f("fail_point_y", DataType::Float64, true),
         f("fail_point_z", DataType::Float64, true),
+        f("fail_whole_translation", DataType::Float64, true),
+        f("fail_whole_rotation", DataType::Float64, true),
+        f("fail_whole_collision_free", DataType::Boolean, true),
     ])
 }
+
+/// Columns files written before they existed lack (a deviation's whole-path measurement):
+/// read as null.
+const OPTIONAL_COLUMNS: [&str; 3] = ["fail_whole_translation", "fail_whole_rotation", "fail_whole_collision_free"];
 
 /// The failure's detail fields, as the `fail_*` columns hold them.
 #[derive(Default)]
@@ -122,6 +129,7 @@ struct Details<'a> {
     link: Option<&'a str>,
     other: Option<&'a str>,
     point: Option<[f64; 3]>,
+    whole: Option<crate::feasibility::WholePath>,
 }
 
 fn details(f: &Failure) -> Details<'_> {
@@ -137,9 +145,13 @@ fn details(f: &Failure) -> Details<'_> {
         Failure::GoalError { translation, rotation } => {
             Details { translation: Some(*translation), rotation: Some(*rotation), ..d }
         }
-        Failure::Deviation { step, translation, rotation } => {
-            Details { step: Some(*step), translation: Some(*translation), rotation: Some(*rotation), ..d }
-        }
+        Failure::Deviation { step, translation, rotation, whole } => Details {
+            step: Some(*step),
+            translation: Some(*translation),
+            rotation: Some(*rotation),
+            whole: *whole,
+            ..d
+        },
         Failure::SelfCollision { step, link_a, link_b } => {
             Details { step: Some(*step), link: Some(link_a), other: Some(link_b), ..d }
         }
@@ -174,6 +186,8 @@ pub fn to_record_batch(l: &LabelFile) -> RecordBatch {
         (UInt32Builder::with_capacity(n), UInt32Builder::with_capacity(n), UInt32Builder::new(), UInt32Builder::new());
     let mut grid: [UInt16Builder; 4] = std::array::from_fn(|_| UInt16Builder::with_capacity(n));
     let mut success = BooleanBuilder::with_capacity(n);
+    let (mut whole_t, mut whole_r, mut whole_free) =
+        (Float64Builder::new(), Float64Builder::new(), BooleanBuilder::new());
     let (mut reason, mut link, mut other) = (StringBuilder::new(), StringBuilder::new(), StringBuilder::new());
     // base_x, base_y, base_yaw, max_translation, max_rotation, joint_path_length, progress,
     // then the nullable translation, rotation, position_error, rotation_error, point x, y, z.
@@ -209,6 +223,9 @@ pub fn to_record_batch(l: &LabelFile) -> RecordBatch {
         }
         link.append_option(d.link);
         other.append_option(d.other);
+        whole_t.append_option(d.whole.map(|w| w.max_translation));
+        whole_r.append_option(d.whole.map(|w| w.max_rotation));
+        whole_free.append_option(d.whole.map(|w| w.collision_free));
     }
     let mut fl = f.map(|mut b| Arc::new(b.finish()) as ArrayRef).into_iter();
     let mut g = grid.map(|mut b| Arc::new(b.finish()) as ArrayRef).into_iter();
@@ -240,6 +257,9 @@ pub fn to_record_batch(l: &LabelFile) -> RecordBatch {
         next(&mut fl),
         next(&mut fl),
         next(&mut fl),
+        Arc::new(whole_t.finish()),
+        Arc::new(whole_r.finish()),
+        Arc::new(whole_free.finish()),
     ];
     RecordBatch::try_new(Arc::new(schema()), columns).expect("columns match the schema")
 }
@@ -294,6 +314,7 @@ fn open_parquet(path: &Path) -> Result<(std::fs::File, ArrowReaderMetadata, Head
                     format!("type {} (expected {})", g.data_type(), f.data_type()),
                 ));
             }
+            Err(_) if OPTIONAL_COLUMNS.contains(&f.name().as_str()) => {}
             Err(_) => return Err(Error::invalid(path, format!("column '{}'", f.name()), "missing")),
         }
     }
@@ -330,6 +351,13 @@ pub fn read_labels(path: &Path) -> Result<LabelFile> {
             (u32c("index")?, u32c("states")?, u32c("fail_waypoint")?, u32c("fail_step")?);
         let (height, arm, row, col) = (u16c("height")?, u16c("arm")?, u16c("row")?, u16c("col")?);
         let success = column::<BooleanArray>(path, &b, "success")?;
+        // Absent in older files: no whole-path measurement.
+        let optional = |n: &str| b.column_by_name(n).map(|_| column::<Float64Array>(path, &b, n)).transpose();
+        let (whole_t, whole_r) = (optional("fail_whole_translation")?, optional("fail_whole_rotation")?);
+        let whole_free = b
+            .column_by_name("fail_whole_collision_free")
+            .map(|_| column::<BooleanArray>(path, &b, "fail_whole_collision_free"))
+            .transpose()?;
         let (reason, link, other) = (strc("reason")?, strc("fail_link")?, strc("fail_other_link")?);
         let fl: Vec<&Float64Array> = [
             "base_x",
@@ -384,6 +412,19 @@ pub fn read_labels(path: &Path) -> Result<LabelFile> {
                         step: need_u(step, "fail_step")?,
                         translation: need_f(fl[7], "fail_translation")?,
                         rotation: need_f(fl[8], "fail_rotation")?,
+                        whole: match (whole_t, whole_r, whole_free) {
+                            (Some(t), Some(r), Some(c)) if !t.is_null(i) => {
+                                if r.is_null(i) || c.is_null(i) {
+                                    return Err(bad("a whole-path measurement is incomplete"));
+                                }
+                                Some(crate::feasibility::WholePath {
+                                    max_translation: t.value(i),
+                                    max_rotation: r.value(i),
+                                    collision_free: c.value(i),
+                                })
+                            }
+                            _ => None,
+                        },
                     },
                     FailureReason::SelfCollision => Failure::SelfCollision {
                         step: need_u(step, "fail_step")?,

@@ -156,3 +156,74 @@ pub fn fraction_lines_png(
     }
     encode_png(buf, width, height)
 }
+
+/// One panel of lines over a log-scaled x range (e.g. shares over deviation tolerances), with
+/// markers, and the x value `mark` drawn as a grey vertical line (the method's tolerance).
+pub struct Panel<'a> {
+    pub title: String,
+    pub lines: Vec<(&'a str, Vec<(f64, f64)>)>,
+}
+
+/// Panels of fractions (0–1) over a log x axis from `x0` to `x1`, 2 panels per row.
+pub fn log_x_panels_png(
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    (x0, x1): (f64, f64),
+    mark: Option<f64>,
+    panels: &[Panel],
+    width: u32,
+    height: u32,
+) -> Result<Vec<u8>> {
+    register_font();
+    let mut buf = vec![255u8; width as usize * height as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_error)?;
+        let root = root.titled(title, ("sans-serif", 22)).map_err(plot_error)?;
+        let rows = panels.len().div_ceil(2).max(1);
+        for (area, panel) in root.split_evenly((rows, 2)).iter().zip(panels) {
+            let mut chart = ChartBuilder::on(area)
+                .caption(&panel.title, ("sans-serif", 18))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(50)
+                .build_cartesian_2d((x0..x1).log_scale(), 0f64..1.02f64)
+                .map_err(plot_error)?;
+            chart
+                .configure_mesh()
+                .x_desc(x_desc)
+                .y_desc(y_desc)
+                .x_label_formatter(&|x| format!("{x}"))
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(plot_error)?;
+            if let Some(m) = mark {
+                chart
+                    .draw_series(LineSeries::new([(m, 0.0), (m, 1.02)], RGBColor(170, 170, 170).stroke_width(1)))
+                    .map_err(plot_error)?;
+            }
+            for (k, (name, pts)) in panel.lines.iter().enumerate() {
+                let c = COLORS[k % COLORS.len()];
+                let w = 2 + (panel.lines.len() - 1 - k) as u32;
+                let pts: Vec<(f64, f64)> = pts.iter().copied().filter(|p| p.1.is_finite()).collect();
+                chart
+                    .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(w)))
+                    .map_err(plot_error)?
+                    .label(*name)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(w)));
+                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled()))).map_err(plot_error)?;
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()
+                .map_err(plot_error)?;
+        }
+        root.present().map_err(plot_error)?;
+    }
+    encode_png(buf, width, height)
+}

@@ -1,6 +1,9 @@
-//! The paper's Table 2 from labels: per articulation type, the share of objects with a feasible
-//! plan, the deviation of the successful plans, the number of initializations a random order
-//! needs, and the time — beside the paper's own figures.
+//! The paper's Table 2 and Fig. 5 from labels (`mpao stats --table2`, `--fig5`).
+//!
+//! Table 2: per articulation type, the share of objects with a feasible plan, the deviation of
+//! the successful plans, the number of initializations a random order needs, and the time —
+//! beside the paper's own figures. Fig. 5: for the plans that get through IK and collisions,
+//! the share within each deviation tolerance.
 //!
 //! From labels alone (no second decode): the tries of a uniformly random order are its exact
 //! expectation, (N + 1) / (k + 1) for k feasible of N candidates (the first success of a random
@@ -206,6 +209,80 @@ pub fn csv_records(rows: &[Row]) -> Vec<Vec<String>> {
         ]);
     }
     out
+}
+
+/// Fig. 5's tolerances: 21 steps, evenly on a log scale from 0.001 to 0.1 (m for translation,
+/// rad for rotation); the method's 0.01 is the middle one.
+pub fn fig5_tolerances() -> Vec<f64> {
+    (0..=20).map(|i| 10f64.powf(-3.0 + 0.1 * i as f64)).collect()
+}
+
+/// One type's plans that get through IK, the goal and collisions: each plan's largest deviation
+/// over its whole path (m, rad), grouped by object.
+#[derive(Debug, Default, Clone)]
+pub struct Fig5 {
+    /// Per type: objects, and per object its plans' (translation, rotation).
+    by: BTreeMap<Family, Vec<Vec<(f64, f64)>>>,
+    /// Deviation failures in files made before the whole path was recorded (left out).
+    pub unmeasured: usize,
+}
+
+/// One point of a type's curves.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Fig5Point {
+    pub family: Family,
+    pub tolerance: f64,
+    /// Plans through IK, goal and collisions, over all objects of the type.
+    pub plans: usize,
+    /// Shares of those plans within the tolerance: in translation, in rotation, in both.
+    pub translation: f64,
+    pub rotation: f64,
+    pub both: f64,
+    /// Share of the type's objects with a plan within the tolerance in both.
+    pub objects_solved: f64,
+}
+
+impl Fig5 {
+    pub fn add(&mut self, l: &LabelFile) {
+        let mut plans = Vec::new();
+        for c in &l.candidates {
+            match &c.outcome.failure {
+                // A success's deviation is measured over every state.
+                None => plans.push((c.outcome.max_translation, c.outcome.max_rotation)),
+                Some(crate::feasibility::Failure::Deviation { whole, .. }) => match whole {
+                    Some(w) if w.collision_free => plans.push((w.max_translation, w.max_rotation)),
+                    Some(_) => {}
+                    None => self.unmeasured += 1,
+                },
+                Some(_) => {}
+            }
+        }
+        self.by.entry(l.family).or_default().push(plans);
+    }
+
+    pub fn points(&self) -> Vec<Fig5Point> {
+        let mut out = Vec::new();
+        for (f, objects) in &self.by {
+            let all: Vec<(f64, f64)> = objects.iter().flatten().copied().collect();
+            let share = |ok: &dyn Fn(&(f64, f64)) -> bool| {
+                if all.is_empty() { f64::NAN } else { all.iter().filter(|p| ok(p)).count() as f64 / all.len() as f64 }
+            };
+            for t in fig5_tolerances() {
+                // Within the tolerance as the checker counts it: strictly below.
+                let solved = objects.iter().filter(|o| o.iter().any(|p| p.0 < t && p.1 < t)).count();
+                out.push(Fig5Point {
+                    family: *f,
+                    tolerance: t,
+                    plans: all.len(),
+                    translation: share(&|p| p.0 < t),
+                    rotation: share(&|p| p.1 < t),
+                    both: share(&|p| p.0 < t && p.1 < t),
+                    objects_solved: solved as f64 / objects.len() as f64,
+                });
+            }
+        }
+        out
+    }
 }
 
 #[cfg(test)]
