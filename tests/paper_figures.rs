@@ -180,8 +180,8 @@ fn fig5_shares_follow_from_the_labels_and_older_files_are_named_incomplete() {
         }
         // Shares never fall as the tolerance grows.
         for w in mine.windows(2) {
-            for k in 3..7 {
-                let (a, b): (f64, f64) = (w[0][k].parse().unwrap(), w[1][k].parse().unwrap());
+            for (k, (a, b)) in w[0].iter().zip(w[1].iter()).enumerate().skip(3) {
+                let (a, b): (f64, f64) = (a.parse().unwrap(), b.parse().unwrap());
                 assert!(a.is_nan() || b >= a, "{fam}: column {k} falls");
             }
         }

@@ -328,16 +328,15 @@ fn write_fig5(c: &Config, fig: &mpao::paper::Fig5) -> Result<()> {
                 }
             })
             .collect();
-        let png = mpao::io::plot::log_x_panels_png(
-            &format!("Success vs deviation tolerance (plans through IK and collisions), {}", c.dir.display()),
-            "deviation tolerance (m, rad), log scale",
-            "share",
-            (0.001, 0.1),
-            Some(0.01),
-            &panels,
-            1200,
-            900,
-        )?;
+        let title = format!("Success vs deviation tolerance (plans through IK and collisions), {}", c.dir.display());
+        let axes = mpao::io::plot::LogAxes {
+            title: &title,
+            x_desc: "deviation tolerance (m, rad), log scale",
+            y_desc: "share",
+            range: (0.001, 0.1),
+            mark: Some(0.01),
+        };
+        let png = mpao::io::plot::log_x_panels_png(&axes, &panels, (1200, 900))?;
         mpao::io::write_atomic(&out.join("fig5.png"), &png)?;
         eprintln!("fig. 5 -> {} (fig5.csv, fig5.png)", out.display());
     }

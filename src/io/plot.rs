@@ -157,24 +157,25 @@ pub fn fraction_lines_png(
     encode_png(buf, width, height)
 }
 
-/// One panel of lines over a log-scaled x range (e.g. shares over deviation tolerances), with
-/// markers, and the x value `mark` drawn as a grey vertical line (the method's tolerance).
+/// One panel of `log_x_panels_png`: its title and lines (legend, points), drawn with markers.
 pub struct Panel<'a> {
     pub title: String,
     pub lines: Vec<(&'a str, Vec<(f64, f64)>)>,
 }
 
-/// Panels of fractions (0–1) over a log x axis from `x0` to `x1`, 2 panels per row.
-pub fn log_x_panels_png(
-    title: &str,
-    x_desc: &str,
-    y_desc: &str,
-    (x0, x1): (f64, f64),
-    mark: Option<f64>,
-    panels: &[Panel],
-    width: u32,
-    height: u32,
-) -> Result<Vec<u8>> {
+/// The axes of `log_x_panels_png`: the figure's title, the axis names, the x range (log
+/// scale) and an x value drawn as a grey vertical line (e.g. the method's tolerance).
+pub struct LogAxes<'a> {
+    pub title: &'a str,
+    pub x_desc: &'a str,
+    pub y_desc: &'a str,
+    pub range: (f64, f64),
+    pub mark: Option<f64>,
+}
+
+/// Panels of fractions (0–1) over a log x axis, 2 panels per row, `width` × `height` pixels.
+pub fn log_x_panels_png(axes: &LogAxes, panels: &[Panel], (width, height): (u32, u32)) -> Result<Vec<u8>> {
+    let LogAxes { title, x_desc, y_desc, range: (x0, x1), mark } = *axes;
     register_font();
     let mut buf = vec![255u8; width as usize * height as usize * 3];
     {
