@@ -45,6 +45,9 @@ pub enum Command {
     /// Check any joint trajectory (a planner's, a network's, a plan file) with the method's
     /// criteria: goal error, deviation from the handle's path, collisions.
     CheckTrajectory(app::check_trajectory::Args),
+    /// The classical baseline: RRT-Connect between each object's waypoint IK solutions, its
+    /// paths checked with the method's criteria, per type.
+    Rrt(app::rrt::Args),
     /// Success rates over Θ per articulation type and failure reason, from a labels folder.
     Stats(app::stats::Config),
     /// Check that every object of a dataset split has labels in DIR (after sharded runs) and
@@ -105,6 +108,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Label(a) => app::label::run(&a.config()?),
         Command::Plan(a) => app::plan::run(&a.config()?),
         Command::CheckTrajectory(a) => app::check_trajectory::run(&a.config()?),
+        Command::Rrt(a) => app::rrt::run(&a.config()?),
         Command::Stats(a) => app::stats::run(&a),
         Command::Merge(a) => app::merge::run(&a),
         Command::ArmConfigs(a) => app::arm_configs::run(&a.config()?),

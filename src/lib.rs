@@ -24,6 +24,7 @@ pub mod lift;
 pub mod object;
 pub mod paper;
 pub mod pipeline;
+pub mod planners;
 pub mod quality;
 pub mod record;
 pub mod render;

@@ -25,6 +25,7 @@ pub mod plan;
 pub mod prior;
 pub mod render;
 pub mod robot;
+pub mod rrt;
 pub mod score;
 pub mod search;
 pub mod stats;

@@ -1,0 +1,103 @@
+//! Classical planners the paper compares with: RRT-Connect (the `rrt` crate's dual tree) in the
+//! robot's joint space, between IK solutions of the waypoints, with mpao's collision checks. Its
+//! paths are then checked as any trajectory is (`Checker::check_given`): the paper finds that
+//! RRT-Connect always finds a path but never tracks the handle.
+//!
+//! A state is free when it is within the joint limits and has no contact (self, scene, and the
+//! part at the opening of the path point nearest the hand). The tree's nodes are `extend` apart
+//! (rad, Euclidean over the joints; the crate's path leaves out the two nodes where the trees
+//! met, so there two nodes are up to 3 × extend apart); the path found is checked again at the
+//! method's 0.01 rad, every interpolated state for collisions too.
+
+use crate::feasibility::{Checker, TrajectoryReport};
+use crate::math::Pose;
+use rand::{Rng, SeedableRng};
+use std::cell::RefCell;
+use std::time::Instant;
+
+/// Which configurations RRT-Connect joins.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Connect {
+    /// Each waypoint's IK solution to the next (9 plans, concatenated).
+    Waypoints,
+    /// The first waypoint's solution to the last only.
+    Ends,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct RrtOptions {
+    /// Seed of the random samples (one generator per object and segment).
+    pub seed: u64,
+    /// Node spacing (rad, Euclidean over the joints).
+    pub extend: f64,
+    /// Samples per segment before giving up.
+    pub max_samples: usize,
+}
+
+impl Default for RrtOptions {
+    fn default() -> Self {
+        RrtOptions { seed: 0, extend: 0.05, max_samples: 20_000 }
+    }
+}
+
+/// What one RRT-Connect run gave.
+#[derive(Debug, Clone)]
+pub struct RrtResult {
+    /// The configurations of the path found (None: a segment was not connected).
+    pub path: Option<Vec<Vec<f64>>>,
+    /// Segments connected, of those tried.
+    pub segments: (usize, usize),
+    pub seconds: f64,
+    /// The path checked with the method's criteria.
+    pub report: Option<TrajectoryReport>,
+}
+
+/// RRT-Connect from configuration to configuration of `targets` (the waypoints' IK solutions,
+/// in order) for the robot at column height `height` standing at `base`.
+pub fn rrt_connect(
+    checker: &Checker,
+    height: usize,
+    base: &Pose,
+    targets: &[Vec<f64>],
+    connect: Connect,
+    opts: &RrtOptions,
+) -> RrtResult {
+    let t = Instant::now();
+    let kin = &checker.robots[height].robot.kin;
+    let (lo, hi) = (kin.lower(), kin.upper());
+    let is_free = |q: &[f64]| {
+        if q.iter().zip(lo.iter().zip(&hi)).any(|(v, (l, h))| v < l || v > h) {
+            return false;
+        }
+        let tip = base * kin.fk_tip(q);
+        let opening = checker.art.tracking(&tip, checker.opts.path_translation, checker.opts.path_rotation).s;
+        checker.state_contact(height, base, q, opening).is_none()
+    };
+    let ends: Vec<&Vec<f64>> = match connect {
+        Connect::Waypoints => targets.iter().collect(),
+        Connect::Ends => targets.first().into_iter().chain(targets.last()).collect(),
+    };
+    let mut path: Vec<Vec<f64>> = ends.first().map(|q| vec![(*q).clone()]).unwrap_or_default();
+    let tried = ends.len().saturating_sub(1);
+    let mut connected = 0;
+    for (k, w) in ends.windows(2).enumerate() {
+        let rng = RefCell::new(rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed ^ ((k as u64 + 1) << 32)));
+        let sample = || lo.iter().zip(&hi).map(|(l, h)| rng.borrow_mut().random_range(*l..=*h)).collect::<Vec<f64>>();
+        // The crate takes both ends as given; a segment from or to a state in contact is none.
+        if !is_free(w[0]) || !is_free(w[1]) {
+            break;
+        }
+        match rrt::dual_rrt_connect(w[0], w[1], is_free, sample, opts.extend, opts.max_samples) {
+            Ok(seg) => {
+                connected += 1;
+                // The segment starts at w[0], already in the path.
+                path.extend(seg.into_iter().skip(1));
+            }
+            Err(_) => break,
+        }
+    }
+    let ok = connected == tried && !path.is_empty();
+    let report = ok.then(|| checker.check_given(height, base, &path));
+    RrtResult { path: ok.then_some(path), segments: (connected, tried), seconds: t.elapsed().as_secs_f64(), report }
+}
