@@ -379,3 +379,27 @@ pub fn nearest_cell(checker: &Checker, t: &Try) -> CandidateIndex {
     let index = g.index(checker.arms.len(), t.height, 0, best.1, best.2);
     CandidateIndex { index, height: t.height, arm: 0, row: best.1, col: best.2 }
 }
+
+/// A trajectory checked with the method's criteria against `obj` in its scene (`full`, and
+/// `stat` without the part), as `check-trajectory` checks it; `source` names it in errors (its
+/// file, or what handed it over).
+pub fn check_trajectory(
+    d: &Decode,
+    obj: &ArticulatedObject,
+    full: &Scene,
+    stat: &Scene,
+    t: &crate::io::trajectory::Trajectory,
+    source: &Path,
+) -> Result<crate::feasibility::TrajectoryReport> {
+    let robots = d.robots()?;
+    let height = d.grid.heights.iter().position(|h| (h - t.column_height).abs() < 1e-9).ok_or_else(|| {
+        Error::invalid(
+            source,
+            "column_height",
+            format!("{}: not one of the column heights {:?} (--heights)", t.column_height, d.grid.heights),
+        )
+    })?;
+    let obstacles = d.obstacles(full, stat, obj)?;
+    let checker = d.checker(obj, &obstacles, &robots)?;
+    Ok(checker.check_given(height, &t.base, &t.q))
+}

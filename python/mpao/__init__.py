@@ -39,6 +39,7 @@ __all__ = [
     "Robot",
     "Scene",
     "candidates",
+    "check_trajectory",
     "generate",
     "label",
     "load",
@@ -171,6 +172,20 @@ def plan(scene: Scene, obj: Object, candidate: int, robot: Optional[Robot] = Non
     waypoints and along the interpolation, deviations and contacts. The ``mpao.plan`` document
     as a dict, matrices and joints as numpy arrays, the steps also stacked in ``states``."""
     return _plan_arrays(json.loads(_mpao.plan(scene, obj, int(candidate), _flags(robot, decode))))
+
+
+def check_trajectory(scene: Scene, obj: Object, q: Sequence[Sequence[float]], base_pose: Any,
+                     column_height: float, robot: Optional[Robot] = None, **decode: Any) -> Dict[str, Any]:
+    """Checks a joint trajectory — a planner's, a network's — with the method's criteria, as
+    ``mpao check-trajectory`` does: ``q`` the configurations (n × dof), ``base_pose`` the robot's
+    base in the world (4 × 4), ``column_height`` one of the grid's heights. Returns the
+    ``mpao.trajectory_check`` report (``success``, ``reason``, ``goal``, ``deviation``,
+    ``collisions``, ``outside_limits``, ``steps``; the steps' fields stacked in ``states``)."""
+    doc = {"format": "mpao.trajectory", "version": 1, "object": obj.id,
+           "base_pose": np.asarray(base_pose, dtype=float).tolist(), "column_height": float(column_height),
+           "q": np.asarray(q, dtype=float).tolist()}
+    r = json.loads(_mpao.check_trajectory(scene, obj, json.dumps(doc), _flags(robot, decode)))
+    return _plan_arrays(r)
 
 
 def render(scene: Scene, obj: Object, view: int = 0, seed: int = 0, size: int = _mpao.DEFAULT_SIZE) -> Dict[str, Any]:

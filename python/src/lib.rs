@@ -407,6 +407,23 @@ fn scorer_spec(scorer: Option<&str>, scores: Option<Vec<f64>>, name: &str) -> Re
     }
 }
 
+/// A joint trajectory (an `mpao.trajectory` or `mpao.plan` document, JSON text) checked with the
+/// method's criteria, as `mpao check-trajectory` checks it: its `mpao.trajectory_check` report.
+#[pyfunction]
+fn check_trajectory(py: Python<'_>, scene: &PyScene, obj: &PyObj, trajectory: &str, flags: Vec<String>) -> Res<String> {
+    let (d, _) = self::flags(&flags)?;
+    let source = std::path::Path::new("<trajectory>");
+    let v: serde_json::Value =
+        serde_json::from_str(trajectory).map_err(|e| err(mpao::Error::invalid(source, "json", e.to_string())))?;
+    ok(py.detach(|| {
+        let dof = d.robots()?[0].robot.kin.dof();
+        let t = mpao::io::trajectory::trajectory_from_value(&v, source, dof)?;
+        let stat = scene.scene.without_part(&obj.obj).map_err(|e| e.in_file(&scene.path))?;
+        let r = mpao::pipeline::check_trajectory(&d, &obj.obj, &scene.scene, &stat, &t, source)?;
+        Ok(mpao::io::trajectory::report_json(&obj.obj.id, "<trajectory>", &t, &r, &d.opts).to_string())
+    }))
+}
+
 /// One scorer's scores of the candidates, in index order (as `mpao score`).
 #[pyfunction]
 #[pyo3(signature = (scene, obj, scorer, flags, labels = None))]
@@ -567,6 +584,7 @@ fn _mpao(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;
     m.add_function(wrap_pyfunction!(candidates, m)?)?;
+    m.add_function(wrap_pyfunction!(check_trajectory, m)?)?;
     m.add_function(wrap_pyfunction!(score, m)?)?;
     m.add_function(wrap_pyfunction!(search, m)?)?;
     m.add_function(wrap_pyfunction!(record, m)?)?;

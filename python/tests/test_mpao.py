@@ -301,3 +301,29 @@ def test_train_check_scorer_runs_the_shipped_model_through_the_module(tmp_path):
     r = subprocess.run([sys.executable, str(script), "--data", str(tensors), "--onnx", str(model),
                         "--tolerance", "0"], capture_output=True, text=True)
     assert r.returncode == 1 and "differ" in r.stderr
+
+
+def test_check_trajectory_judges_a_plan_as_the_cli_does(drawer, tmp_path):
+    scene, obj, mesh, path = drawer
+    p = mpao.plan(scene, obj, 0)
+    assert p["success"]
+    ok = mpao.check_trajectory(scene, obj, p["target_q"], p["base_pose"], p["column_height"])
+    assert ok["success"] and ok["outcome"] == p["outcome"]
+    # 2 cm aside: off the path at every state, as mpao check-trajectory says.
+    moved = p["base_pose"].copy()
+    moved[0, 3] += 0.02
+    off = mpao.check_trajectory(scene, obj, p["target_q"], moved, p["column_height"])
+    traj = tmp_path / "t.json"
+    traj.write_text(json.dumps({"format": "mpao.trajectory", "version": 1, "base_pose": moved.tolist(),
+                                "column_height": p["column_height"], "q": p["target_q"].tolist()}))
+    r = cli("check-trajectory", "--scene", mesh, "--object", path, "--trajectory", traj,
+            "--out", tmp_path / "r.json", check=False)
+    assert r.returncode == 3 and not off["success"]
+    ref = json.loads((tmp_path / "r.json").read_text())
+    for k in ("outcome", "goal", "deviation", "collisions", "outside_limits"):
+        assert off[k] == ref[k], k
+    np.testing.assert_array_equal(off["states"]["translation"], [s["translation"] for s in ref["steps"]])
+    with pytest.raises(mpao.MpaoError, match="configuration 0 has 2 values"):
+        mpao.check_trajectory(scene, obj, [[0.0, 1.0]], p["base_pose"], p["column_height"])
+    with pytest.raises(mpao.MpaoError, match="not one of the column heights"):
+        mpao.check_trajectory(scene, obj, p["target_q"], p["base_pose"], 0.7)

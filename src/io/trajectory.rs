@@ -20,6 +20,12 @@ pub struct Trajectory {
 /// column height, at least one configuration, each of `dof` finite values.
 pub fn load_trajectory(path: &Path, dof: usize) -> Result<Trajectory> {
     let v: serde_json::Value = super::read_json(path)?;
+    trajectory_from_value(&v, path, dof)
+}
+
+/// A trajectory document (`mpao.trajectory` or `mpao.plan`) checked as `load_trajectory` checks
+/// a file; `path` names it in errors.
+pub fn trajectory_from_value(v: &serde_json::Value, path: &Path, dof: usize) -> Result<Trajectory> {
     let field = |k: &str| v.get(k).ok_or_else(|| Error::invalid(path, k, "missing"));
     let format = v.get("format").and_then(|f| f.as_str()).unwrap_or_default();
     let q_key = match format {
@@ -59,6 +65,43 @@ pub fn load_trajectory(path: &Path, dof: usize) -> Result<Trajectory> {
     }
     let object = v.get("object").and_then(|o| o.as_str()).map(String::from);
     Ok(Trajectory { base, column_height, q, object })
+}
+
+/// The `mpao.trajectory_check` v1 report of a checked trajectory (`check-trajectory --out`).
+pub fn report_json(
+    object: &str,
+    source: &str,
+    t: &Trajectory,
+    r: &crate::feasibility::TrajectoryReport,
+    opts: &crate::feasibility::CheckOptions,
+) -> serde_json::Value {
+    let (max_t, max_r) = r.max_deviation();
+    let off_path: Vec<usize> = (0..r.steps.len())
+        .filter(|&k| r.steps[k].translation >= opts.path_translation || r.steps[k].rotation >= opts.path_rotation)
+        .collect();
+    let colliding: Vec<usize> = (0..r.steps.len()).filter(|&k| !r.steps[k].collisions.is_empty()).collect();
+    // Each touching pair once: kind, link, other link.
+    let pairs: std::collections::BTreeSet<(&str, &str, Option<&str>)> = r
+        .steps
+        .iter()
+        .flat_map(|s| &s.collisions)
+        .map(|c| (c.kind.name(), c.link.as_str(), c.other.as_deref()))
+        .collect();
+    serde_json::json!({
+        "format": "mpao.trajectory_check", "version": 1,
+        "object": object, "trajectory": source,
+        "success": r.success(), "outcome": r.outcome, "reason": r.outcome.reason_name(),
+        "configurations": t.q.len(), "states": r.steps.len(),
+        "goal": {"translation": r.goal_translation, "rotation": r.goal_rotation,
+                 "tolerance": [opts.goal_translation, opts.goal_rotation]},
+        "deviation": {"max_translation": max_t, "max_rotation": max_r,
+                      "tolerance": [opts.path_translation, opts.path_rotation],
+                      "states_off_path": off_path.len(), "first_off_path": off_path.first()},
+        "collisions": {"states": colliding.len(), "first": colliding.first(),
+                       "pairs": pairs.iter().map(|(k, l, o)| serde_json::json!({"kind": k, "link": l, "other": o})).collect::<Vec<_>>()},
+        "outside_limits": r.outside_limits.iter().map(|(i, j, v)| serde_json::json!({"configuration": i, "joint": j, "value": v})).collect::<Vec<_>>(),
+        "steps": r.steps,
+    })
 }
 
 /// The `mpao.trajectory` v1 document of a trajectory.
