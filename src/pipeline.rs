@@ -330,7 +330,8 @@ pub fn plan_json(
 }
 
 /// The plan a search shows and writes: the one found, else the try that got furthest (an
-/// off-grid `ik-init` try named by its nearest grid cell), decoded in full; with its try.
+/// off-grid try named by its nearest grid cell), decoded in full — or, for a trajectory
+/// checked as given (`imitation`), that trajectory with its checked states; with its try.
 pub fn shown_plan(checker: &Checker, r: &SearchResult) -> Option<(usize, Plan)> {
     let shown = r.found.or_else(|| {
         (0..r.tries.len()).max_by(|&a, &b| r.tries[a].outcome.progress.total_cmp(&r.tries[b].outcome.progress))
@@ -341,8 +342,32 @@ pub fn shown_plan(checker: &Checker, r: &SearchResult) -> Option<(usize, Plan)> 
             Some(i) => checker.grid.unpack(checker.arms.len(), i),
             None => nearest_cell(checker, t),
         };
-        (k, checker.decode_full_at(cand, &t.base, &t.theta0))
+        match &t.given {
+            Some(qs) => (k, given_plan(checker, cand, t, qs)),
+            None => (k, checker.decode_full_at(cand, &t.base, &t.theta0)),
+        }
     })
+}
+
+/// A trajectory checked as given, as a plan: its configurations are the targets (each at the
+/// opening of the path point nearest its tip), its states those the check interpolated.
+fn given_plan(checker: &Checker, candidate: CandidateIndex, t: &Try, qs: &[Vec<f64>]) -> Plan {
+    let r = checker.check_given(t.height, &t.base, qs);
+    let kin = &checker.robots[t.height].robot.kin;
+    let o = &checker.opts;
+    let target_s = qs
+        .iter()
+        .map(|q| checker.art.tracking(&(t.base * kin.fk_tip(q)), o.path_translation, o.path_rotation).s)
+        .collect();
+    Plan {
+        candidate,
+        base: t.base,
+        outcome: r.outcome,
+        waypoint_q: qs.to_vec(),
+        target_q: qs.to_vec(),
+        target_s,
+        steps: r.steps,
+    }
 }
 
 /// The `mpao.plan` document of a search's plan `plan` (try `k` of `r`, by scorer `name`).

@@ -176,7 +176,7 @@ fn scores_are_written_in_index_order_and_deterministic() {
     // ik-init makes its own candidates: no scores over Θ.
     let o = score("ik-init", &a, &[]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("ik-init does not score"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("ik-init makes its own candidates: it does not score"));
 }
 
 #[test]

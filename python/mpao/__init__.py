@@ -38,6 +38,7 @@ __all__ = [
     "Object",
     "Robot",
     "Scene",
+    "StateChecker",
     "candidates",
     "check_trajectory",
     "generate",
@@ -186,6 +187,43 @@ def check_trajectory(scene: Scene, obj: Object, q: Sequence[Sequence[float]], ba
            "q": np.asarray(q, dtype=float).tolist()}
     r = json.loads(_mpao.check_trajectory(scene, obj, json.dumps(doc), _flags(robot, decode)))
     return _plan_arrays(r)
+
+
+class StateChecker:
+    """The method's per-state checks of one object for the robot at column height index
+    ``height`` standing at ``base_pose`` (4 × 4, world): what a planner outside mpao (OMPL,
+    ``baselines/constrained_planner.py``) calls for each state it samples. Built once per
+    object and placement; each call is one forward kinematics and one collision query."""
+
+    def __init__(self, scene: Scene, obj: Object, height: int, base_pose: Any, robot: Optional[Robot] = None,
+                 **decode: Any) -> None:
+        base = np.asarray(base_pose, dtype=float).tolist()
+        self._c = _mpao.StateChecker(scene, obj, int(height), base, _flags(robot, decode))
+
+    def tip(self, q: Sequence[float]) -> np.ndarray:
+        """The tip's pose in the world at joints ``q`` (4 × 4)."""
+        return np.array(self._c.tip([float(v) for v in q]))
+
+    def path(self, s: float) -> np.ndarray:
+        """The grasp pose on the handle's path at opening fraction ``s`` in [0, 1] (4 × 4)."""
+        return np.array(self._c.path(float(s)))
+
+    def tracking(self, q: Sequence[float]) -> Tuple[float, float, float]:
+        """``(s, translation, rotation)``: the path point nearest the tip at ``q`` and the tip's
+        deviation from it (m, rad), as the method measures a state."""
+        return self._c.tracking([float(v) for v in q])
+
+    def constraint(self, x: Sequence[float]) -> Tuple[np.ndarray, np.ndarray]:
+        """At ``x = (q, s)``: ``F`` (6: tip position minus the path point's at opening ``s``,
+        then the rotation vector from the path's orientation to the tip's) and its Jacobian
+        (6 × (dof + 1)) — the constraint "the hand holds the handle" of a constrained planner."""
+        f, j = self._c.constraint([float(v) for v in x])
+        return np.array(f), np.array(j)
+
+    def free(self, q: Sequence[float], s: Optional[float] = None) -> bool:
+        """Within the joint limits and touching nothing — itself, the scene, the part at opening
+        ``s`` (default: that of the path point nearest the tip)."""
+        return self._c.free([float(v) for v in q], None if s is None else float(s))
 
 
 def render(scene: Scene, obj: Object, view: int = 0, seed: int = 0, size: int = _mpao.DEFAULT_SIZE) -> Dict[str, Any]:

@@ -9,11 +9,12 @@
 
 use clap::Parser;
 use mpao::args::{BudgetArgs, DecodeArgs};
+use mpao::feasibility::Checker;
 use mpao::feasibility::Outcome;
 use mpao::inspect::{InspectOptions, parse_tiles, record_inspection};
 use mpao::io::scene_mesh::{Up, load_scene};
 use mpao::object::ArticulatedObject;
-use mpao::pipeline::{Dataset, Decode, plan_json, search_plan_json, shown_plan};
+use mpao::pipeline::{Dataset, Decode, Static, plan_json, search_plan_json, shown_plan};
 use mpao::record::Sink;
 use mpao::scene::Scene;
 use mpao::search::{ScoreInput, Scorer, ScorerSpec, run_search, score_input};
@@ -424,6 +425,201 @@ fn check_trajectory(py: Python<'_>, scene: &PyScene, obj: &PyObj, trajectory: &s
     }))
 }
 
+/// What a `StateChecker` owns: the object, its scene without the part, the robots and the
+/// robot's placement.
+struct Owned {
+    obj: ArticulatedObject,
+    stat: Scene,
+    robots: Vec<mpao::feasibility::RobotAtHeight>,
+    decode: Decode,
+    height: usize,
+    base: mpao::math::Pose,
+}
+
+self_cell::self_cell!(
+    struct WithObstacles {
+        owner: Owned,
+        #[covariant]
+        dependent: Static,
+    }
+);
+
+self_cell::self_cell!(
+    struct CheckerCell {
+        owner: WithObstacles,
+        #[not_covariant]
+        dependent: Checker,
+    }
+);
+
+/// The inverse right and left Jacobians of SO(3) at rotation vector `e`: how `log` changes
+/// under a turn applied on the right (body) or on the left.
+fn so3_inverse_jacobians(e: &nalgebra::Vector3<f64>) -> (nalgebra::Matrix3<f64>, nalgebra::Matrix3<f64>) {
+    let t = e.norm();
+    let k = e.cross_matrix();
+    let i = nalgebra::Matrix3::identity();
+    // (1/θ² − (1 + cos θ)/(2θ sin θ)), → 1/12 as θ → 0.
+    let c = if t < 1e-6 { 1.0 / 12.0 } else { 1.0 / (t * t) - (1.0 + t.cos()) / (2.0 * t * t.sin()) };
+    (i + 0.5 * k + c * k * k, i - 0.5 * k + c * k * k)
+}
+
+/// The method's per-state checks for one object, the robot standing at one base: what a
+/// planner outside mpao (e.g. OMPL, `baselines/constrained_planner.py`) calls for every state
+/// it samples. Built once (the part's collision shapes, the depth voxels with `--obstacles
+/// depth`); each call is one forward kinematics and one collision query.
+#[pyclass(frozen, name = "StateChecker", module = "mpao")]
+struct PyStateChecker {
+    cell: CheckerCell,
+}
+
+fn pose_arg(m: [[f64; 4]; 4], what: &str) -> Res<mpao::math::Pose> {
+    mpao::math::pose_from_rows(&m)
+        .ok_or_else(|| err(mpao::Error::flag(format!("{what}: not a rigid 4 × 4 transform (rows)"))))
+}
+
+impl PyStateChecker {
+    fn with<T>(&self, f: impl FnOnce(&Owned, &Checker) -> T) -> T {
+        self.cell.with_dependent(|w, checker| f(w.borrow_owner(), checker))
+    }
+
+    fn joints(&self, q: &[f64]) -> Res<()> {
+        let n = self.with(|o, _| o.robots[o.height].robot.kin.dof());
+        if q.len() != n || q.iter().any(|v| !v.is_finite()) {
+            return Err(err(mpao::Error::usage(format!("q: expected {n} finite joint values, got {}", q.len()))));
+        }
+        Ok(())
+    }
+}
+
+#[pymethods]
+impl PyStateChecker {
+    /// The checks of `obj` in `scene` (decode flags as the commands', e.g. `--obstacles depth`)
+    /// for the robot at column height index `height` standing at `base` (4 × 4, world).
+    #[new]
+    fn new(
+        py: Python<'_>,
+        scene: &PyScene,
+        obj: &PyObj,
+        height: usize,
+        base: [[f64; 4]; 4],
+        flags: Vec<String>,
+    ) -> Res<Self> {
+        let (decode, _) = self::flags(&flags)?;
+        let base = pose_arg(base, "base")?;
+        if height >= decode.grid.heights.len() {
+            return Err(err(mpao::Error::flag(format!(
+                "height {height}: the grid has {} column heights",
+                decode.grid.heights.len()
+            ))));
+        }
+        ok(py.detach(|| {
+            let stat = scene.scene.without_part(&obj.obj).map_err(|e| e.in_file(&scene.path))?;
+            let robots = decode.robots()?;
+            let owned = Owned { obj: obj.obj.clone(), stat, robots, decode, height, base };
+            let w = WithObstacles::try_new(owned, |o| o.decode.obstacles(&scene.scene, &o.stat, &o.obj))?;
+            // The checker borrows what `w` owns, for as long as `w` lives.
+            let cell = CheckerCell::try_new(w, |w| {
+                let o = w.borrow_owner();
+                o.decode.checker(&o.obj, w.borrow_dependent(), &o.robots)
+            })?;
+            Ok(PyStateChecker { cell })
+        }))
+    }
+
+    /// The tip's pose in the world at joints `q` (4 × 4, rows).
+    fn tip(&self, q: Vec<f64>) -> Res<[[f64; 4]; 4]> {
+        self.joints(&q)?;
+        Ok(self.with(|o, _| mpao::math::matrix_row_major(&(o.base * o.robots[o.height].robot.kin.fk_tip(&q)))))
+    }
+
+    /// The grasp pose on the handle's path at opening fraction `s` (0 closed, 1 open): where
+    /// the tip must be (4 × 4, rows).
+    fn path(&self, s: f64) -> Res<[[f64; 4]; 4]> {
+        if !(0.0..=1.0).contains(&s) {
+            return Err(err(mpao::Error::usage(format!("s = {s}: expected an opening fraction in [0, 1]"))));
+        }
+        Ok(self.with(|_, c| mpao::math::matrix_row_major(&c.art.path(s))))
+    }
+
+    /// The tip's tracking of the path at `q`: (s of the nearest path point, translation m,
+    /// rotation rad), as the method measures a state's deviation.
+    fn tracking(&self, q: Vec<f64>) -> Res<(f64, f64, f64)> {
+        self.joints(&q)?;
+        Ok(self.with(|o, c| {
+            let tip = o.base * o.robots[o.height].robot.kin.fk_tip(&q);
+            let d = c.art.tracking(&tip, c.opts.path_translation, c.opts.path_rotation);
+            (d.s, d.translation, d.rotation)
+        }))
+    }
+
+    /// The constraint "the tip holds the handle at opening s" at x = (q, s), as a planner on the
+    /// constraint's manifold needs it: F(x) (6: the tip's position minus the path point's, in
+    /// the world; the rotation vector from the path's orientation to the tip's, in the path's
+    /// frame) and its Jacobian (6 × (dof + 1); the joints' columns from the robot's geometric
+    /// Jacobian, the last from the path's derivative in s).
+    fn constraint(&self, x: Vec<f64>) -> Res<(Vec<f64>, Vec<Vec<f64>>)> {
+        let n = self.with(|o, _| o.robots[o.height].robot.kin.dof());
+        if x.len() != n + 1 || x.iter().any(|v| !v.is_finite()) {
+            return Err(err(mpao::Error::usage(format!(
+                "x: expected {} finite values (joints, s), got {}",
+                n + 1,
+                x.len()
+            ))));
+        }
+        Ok(self.with(|o, c| {
+            let kin = &o.robots[o.height].robot.kin;
+            let (q, s) = (&x[..n], x[n].clamp(0.0, 1.0));
+            let mut jb = nalgebra::Matrix6xX::zeros(n);
+            let tip = o.base * kin.fk_jacobian(q, &mut jb);
+            let target = c.art.path(s);
+            let rb = o.base.rotation.to_rotation_matrix();
+            let dp = tip.translation.vector - target.translation.vector;
+            let e = (target.rotation.inverse() * tip.rotation).scaled_axis();
+            // d log(E) for E = R_path^T R_tip: a turn ω of the tip (world) is E·exp(R_tip^T ω),
+            // a turn η of the path point (its frame) is exp(-η)·E; the inverse right and left
+            // Jacobians of SO(3) at e map them onto e.
+            let (jr_inv, jl_inv) = so3_inverse_jacobians(&e);
+            let tip_inv = tip.rotation.inverse().to_rotation_matrix();
+            let mut j = nalgebra::DMatrix::<f64>::zeros(6, n + 1);
+            for k in 0..n {
+                let v = rb * jb.fixed_view::<3, 1>(0, k).into_owned();
+                let w = jr_inv * (tip_inv * (rb * jb.fixed_view::<3, 1>(3, k).into_owned()));
+                j.fixed_view_mut::<3, 1>(0, k).copy_from(&v);
+                j.fixed_view_mut::<3, 1>(3, k).copy_from(&w);
+            }
+            // d/ds by central differences of the path, inside [0, 1].
+            let h = 1e-5;
+            let (a, b) = ((s - h).max(0.0), (s + h).min(1.0));
+            let (pa, pb) = (c.art.path(a), c.art.path(b));
+            let dv = (pb.translation.vector - pa.translation.vector) / (b - a);
+            let eta = (pa.rotation.inverse() * pb.rotation).scaled_axis() / (b - a);
+            let dw = jl_inv * (-eta);
+            j.fixed_view_mut::<3, 1>(0, n).copy_from(&(-dv));
+            j.fixed_view_mut::<3, 1>(3, n).copy_from(&dw);
+            let rows = (0..6).map(|r| j.row(r).iter().copied().collect()).collect();
+            (vec![dp.x, dp.y, dp.z, e.x, e.y, e.z], rows)
+        }))
+    }
+
+    /// Whether `q` is within the joint limits and touches nothing: itself, the scene, and the
+    /// part at opening `s` (default: the opening of the path point nearest the tip).
+    #[pyo3(signature = (q, s = None))]
+    fn free(&self, q: Vec<f64>, s: Option<f64>) -> Res<bool> {
+        self.joints(&q)?;
+        Ok(self.with(|o, c| {
+            let kin = &o.robots[o.height].robot.kin;
+            let (lo, hi) = (kin.lower(), kin.upper());
+            if q.iter().zip(lo.iter().zip(&hi)).any(|(v, (l, h))| v < l || v > h) {
+                return false;
+            }
+            let opening = s.unwrap_or_else(|| {
+                c.art.tracking(&(o.base * kin.fk_tip(&q)), c.opts.path_translation, c.opts.path_rotation).s
+            });
+            c.state_contact(o.height, &o.base, &q, opening.clamp(0.0, 1.0)).is_none()
+        }))
+    }
+}
+
 /// One scorer's scores of the candidates, in index order (as `mpao score`).
 #[pyfunction]
 #[pyo3(signature = (scene, obj, scorer, flags, labels = None))]
@@ -436,11 +632,8 @@ fn score(
     labels: Option<PathBuf>,
 ) -> Res<Vec<f64>> {
     let (d, _) = self::flags(&flags)?;
-    let ScorerSpec::Grid(s) = ok(mpao::io::scorer::parse_scorer(scorer))? else {
-        return Err(err(mpao::Error::flag(
-            "ik-init does not score Θ: it makes its own candidates by IK (see them with `search` and scorer ik-init)",
-        )));
-    };
+    let s = ok(mpao::io::scorer::parse_scorer(scorer)
+        .and_then(|spec| spec.into_grid("it does not score Θ (see its tries with `search`)")))?;
     ok(py.detach(|| {
         let outcomes = labels_of(&d, labels.as_deref(), &obj.obj)?;
         let stat = scene.scene.without_part(&obj.obj).map_err(|e| e.in_file(&scene.path))?;
@@ -525,12 +718,7 @@ fn record(
 ) -> Res<String> {
     let (d, _) = self::flags(&flags)?;
     let scorer = match scorer.map(mpao::io::scorer::parse_scorer).transpose().map_err(err)? {
-        Some(ScorerSpec::Grid(s)) => Some(s),
-        Some(ScorerSpec::IkInit { .. }) => {
-            return Err(err(mpao::Error::flag(
-                "--scorer ik-init makes its own candidates: it has no map over the grid",
-            )));
-        }
+        Some(spec) => Some(spec.into_grid("it has no map over the grid").map_err(err)?),
         None => None,
     };
     let options = InspectOptions {
@@ -580,6 +768,7 @@ fn _mpao(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyObj>()?;
     m.add_class::<PyDataset>()?;
     m.add_class::<PyRobot>()?;
+    m.add_class::<PyStateChecker>()?;
     m.add_function(wrap_pyfunction!(label, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;

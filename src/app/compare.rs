@@ -11,7 +11,7 @@ use mpao::io::write_json;
 use mpao::object::Group;
 use mpao::pipeline::{Dataset, Decode, SceneCache, check_labels_present};
 use mpao::search::eval::{LabelDiff, Rechecked, recheck};
-use mpao::search::{ScoreInput, Scorer, ScorerSpec};
+use mpao::search::{ScoreInput, Scorer};
 use mpao::split::Splits;
 use mpao::{Error, Result};
 use serde_json::json;
@@ -47,12 +47,7 @@ impl Args {
         let decode = self.decode.config()?;
         let mut scorers = Vec::new();
         for s in &self.scorer {
-            match mpao::io::scorer::parse_scorer(s)? {
-                ScorerSpec::Grid(g) => scorers.push(g),
-                ScorerSpec::IkInit { .. } => {
-                    return Err(Error::flag("compare ranks Θ: ik-init makes its own candidates"));
-                }
-            }
+            scorers.push(mpao::io::scorer::parse_scorer(s)?.into_grid("compare ranks Θ")?);
         }
         Ok(Config {
             dataset: self.dataset,

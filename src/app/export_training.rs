@@ -5,14 +5,22 @@
 //! marker) and depth (metres / `DEPTH_SCALE`, clipped to 0–1; 0 = no surface). Target, per
 //! object: float32 (heights × arms) × rows × cols = 40 × 11 × 16, 1 = feasible, in candidate
 //! index order (channel = height · arms + arm).
+//!
+//! With `--trajectories N`, also what the imitation baseline (`train/imitation.py`) learns
+//! from: per view the 10 waypoints in that view's camera frame (float32 10 × 9,
+//! `search::imitation::waypoint_tensor`), and per object up to N of its feasible plans (float32
+//! M × (3 + 10 · dof): base grid row and column, column height in m, the configurations at the 10
+//! waypoints), decoded again from the labels' feasible candidates — evenly spread over them in
+//! index order, so every base and height they cover is represented.
 
 use super::object_progress;
+use mpao::args::DecodeArgs;
 use mpao::io::labels::{find_labels, read_labels};
 use mpao::io::npy::write_npy_f32;
-use mpao::io::scene_mesh::Up;
 use mpao::io::write_json;
 use mpao::pipeline::{Dataset, SceneCache, check_labels_present};
 use mpao::render::{DEPTH_SCALE, input_tensor, render_view};
+use mpao::search::imitation::waypoint_tensor;
 use mpao::split::Splits;
 use mpao::{Error, Result};
 use serde_json::json;
@@ -36,16 +44,30 @@ pub struct Config {
     pub seed: u64,
     #[arg(long)]
     pub out: PathBuf,
-    /// Up axis of the scene files.
-    #[arg(long, default_value = "z")]
-    pub up: Up,
+    /// Also export up to N feasible plans per object and the waypoints per view (the imitation
+    /// baseline's training data); 0: none.
+    #[arg(long, default_value_t = 0)]
+    pub trajectories: usize,
+    /// How the labels were made (for `--trajectories`, which decodes their feasible candidates).
+    #[command(flatten)]
+    pub decode: DecodeArgs,
+}
+
+/// Up to `n` of `feasible` (candidate indices, in order), evenly spread.
+fn spread(feasible: &[usize], n: usize) -> Vec<usize> {
+    if feasible.len() <= n {
+        return feasible.to_vec();
+    }
+    (0..n).map(|k| feasible[k * feasible.len() / n]).collect()
 }
 
 pub fn run(c: &Config) -> Result<i32> {
+    let d = c.decode.config()?;
+    let robots = if c.trajectories > 0 { d.robots()? } else { Vec::new() };
     let ds = Dataset::open(&c.dataset)?;
     let work = ds.objects(c.split)?;
     check_labels_present(&c.labels, &work)?;
-    let mut scenes = SceneCache::new(c.up);
+    let mut scenes = SceneCache::new(d.up);
     let mut entries = Vec::new();
     let mut failed = Vec::new();
     let bar = object_progress(work.len());
@@ -62,21 +84,57 @@ pub fn run(c: &Config) -> Result<i32> {
             if *shape.get_or_insert(sh) != sh {
                 return Err(Error::invalid(&path, "grid", "labels of this split were made with different grids"));
             }
-            let obj = ds.load_object(item)?;
-            let scene = scenes.scene(&ds, s)?;
+            let (obj, scene, stat) = scenes.prepare(&ds, item)?;
             let target: Vec<f32> = l.candidates.iter().map(|c| c.outcome.success as u8 as f32).collect();
             let label_rel = format!("labels/{}.npy", obj.id);
             write_npy_f32(&c.out.join(&label_rel), &sh, &target)?;
+            // The imitation data: the object's feasible plans, and (below) its waypoints.
+            let mut waypoints = None;
+            let mut traj_rel = None;
+            if c.trajectories > 0 {
+                let obstacles = d.obstacles(scene, &stat, &obj)?;
+                let checker = d.checker(&obj, &obstacles, &robots)?;
+                let feasible: Vec<usize> =
+                    l.candidates.iter().filter(|c| c.outcome.success).map(|c| c.index.index).collect();
+                let mut rows = Vec::new();
+                let mut m = 0u64;
+                for i in spread(&feasible, c.trajectories) {
+                    let plan = checker.decode_full(i);
+                    if !plan.outcome.success || plan.waypoint_q.len() != checker.waypoints.len() {
+                        return Err(Error::usage(format!(
+                            "candidate {i} of {} is labelled feasible but decodes {} (were the labels made with other settings?)",
+                            obj.id,
+                            plan.outcome.reason_name()
+                        )));
+                    }
+                    let cand = plan.candidate;
+                    rows.extend([cand.row as f32, cand.col as f32, checker.grid.heights[cand.height] as f32]);
+                    rows.extend(plan.waypoint_q.iter().flatten().map(|&v| v as f32));
+                    m += 1;
+                }
+                let width = 3 + checker.waypoints.len() * robots[0].robot.kin.dof();
+                let rel = format!("trajectories/{}.npy", obj.id);
+                write_npy_f32(&c.out.join(&rel), &[m, width as u64], &rows)?;
+                traj_rel = Some(rel);
+                waypoints = Some(checker.waypoints.clone());
+            }
             let mut out = Vec::new();
             for k in 0..c.views {
                 let (_, v) = render_view(scene, &obj, k, c.seed, c.size);
                 let rel = format!("inputs/{}_view{k}.npy", obj.id);
                 write_npy_f32(&c.out.join(&rel), &[4, c.size as u64, c.size as u64], &input_tensor(&v))?;
-                out.push(json!({
+                let mut e = json!({
                     "object": obj.id, "scene": s.name, "split": s.split, "articulation": obj.articulation.name(),
                     "family": obj.articulation.family(), "view": k, "input": rel, "label": label_rel,
                     "positives": l.successes, "marker_px": v.marker.map(|(u, v)| [u, v]),
-                }));
+                });
+                if let Some(w) = &waypoints {
+                    let wrel = format!("waypoints/{}_view{k}.npy", obj.id);
+                    write_npy_f32(&c.out.join(&wrel), &[w.len() as u64, 9], &waypoint_tensor(&v.camera, w))?;
+                    e["waypoints"] = json!(wrel);
+                    e["trajectories"] = json!(traj_rel);
+                }
+                out.push(e);
             }
             Ok(out)
         })();
@@ -96,10 +154,12 @@ pub fn run(c: &Config) -> Result<i32> {
         &json!({
             "format": "mpao.training", "version": 1,
             "dataset": c.dataset.display().to_string(), "labels": c.labels.display().to_string(),
-            "split": c.split, "views": c.views, "size": c.size, "seed": c.seed,
+            "split": c.split, "views": c.views, "size": c.size, "seed": c.seed, "trajectories": c.trajectories,
             "input": {"shape": [4, c.size, c.size], "dtype": "float32", "channels": ["r", "g", "b", "depth"],
                       "normalisation": format!("rgb / 255; depth_m / {DEPTH_SCALE} clipped to [0, 1], 0 = no surface")},
             "label": {"shape": [a, r, cc], "dtype": "float32", "meaning": "1 = feasible candidate; channel = height * arms + arm"},
+            "waypoints": {"shape": [10, 9], "dtype": "float32", "meaning": "per view: each waypoint in the camera frame, position (m) then the first two columns of its rotation"},
+            "trajectory": {"dtype": "float32", "meaning": "per object, M x (3 + 10 * dof): base grid row, column (fractional), column height (m), the configurations at the 10 waypoints (rad)"},
             "entries": entries, "failed": failed,
         }),
     )?;

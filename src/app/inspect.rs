@@ -2,13 +2,13 @@
 //! candidates and an animated plan (the chosen candidate, or the best); `mpao::inspect` does
 //! the work.
 
+use mpao::Result;
 use mpao::args::{DecodeArgs, LiveArgs, ObjectFiles};
 use mpao::inspect::{InspectOptions, record_inspection};
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::load_scene;
 use mpao::pipeline::Decode;
 use mpao::record::Sink;
-use mpao::{Error, Result};
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -52,10 +52,7 @@ impl Args {
         let decode = self.decode.config()?;
         let tiles = self.tiles.as_deref().map(mpao::inspect::parse_tiles).transpose()?;
         let scorer = match self.scorer.as_deref().map(mpao::io::scorer::parse_scorer).transpose()? {
-            Some(mpao::search::ScorerSpec::Grid(s)) => Some(s),
-            Some(mpao::search::ScorerSpec::IkInit { .. }) => {
-                return Err(Error::flag("--scorer ik-init makes its own candidates: it has no map over the grid"));
-            }
+            Some(spec) => Some(spec.into_grid("it has no map over the grid")?),
             None => None,
         };
         let options = InspectOptions {

@@ -6,7 +6,7 @@ use mpao::feasibility::Outcome;
 use mpao::io::npy::write_npy_f32;
 use mpao::io::write_json;
 use mpao::pipeline::{Decode, prepare};
-use mpao::search::{Scorer, ScorerSpec, order, score_input};
+use mpao::search::{Scorer, order, score_input};
 use mpao::{Error, Result};
 use serde_json::json;
 use std::path::PathBuf;
@@ -32,11 +32,8 @@ pub struct Args {
 
 impl Args {
     pub fn config(self) -> Result<Config> {
-        let ScorerSpec::Grid(scorer) = mpao::io::scorer::parse_scorer(&self.scorer)? else {
-            return Err(Error::flag(
-                "ik-init does not score Θ: it makes its own candidates by IK (see them with `mpao search --scorer ik-init`)",
-            ));
-        };
+        let scorer = mpao::io::scorer::parse_scorer(&self.scorer)?
+            .into_grid("it does not score Θ (see its tries with `mpao search`)")?;
         Ok(Config {
             scene: self.files.scene,
             object: self.files.object,

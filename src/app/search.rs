@@ -103,7 +103,7 @@ fn summary(id: &str, name: &str, r: &mpao::search::SearchResult) -> String {
     let mut s = match r.found {
         Some(k) => {
             let t = &r.tries[k];
-            let what = t.index.map(|i| format!("candidate {i}")).unwrap_or_else(|| "an ik-init candidate".into());
+            let what = t.index.map(|i| format!("candidate {i}")).unwrap_or_else(|| "a candidate off the grid".into());
             format!("{id}: {name} found a feasible plan ({what}) after {} tries in {:.2} s", k + 1, r.seconds)
         }
         None => format!("{id}: {name}: no feasible plan in {} tries ({:.2} s)", r.tries.len(), r.seconds),

@@ -1,14 +1,17 @@
 //! Scorers by name, as the command line gives them: `random[:SEED]`, `prior:FILE`, `labels`,
-//! `ik-init[:SEED]`, `onnx[:MODEL.onnx]` (default: the shipped model). Reads the files they name.
+//! `ik-init[:SEED]`, `onnx[:MODEL.onnx]` (default: the shipped model), `imitation[:MODEL.onnx]`
+//! (the pure-learning baseline; default: its shipped model). Reads the files they name.
 
 use crate::error::{Error, Result};
+use crate::search::imitation::ImitationModel;
 use crate::search::learned::LearnedScorer;
 use crate::search::prior::PriorScorer;
 use crate::search::{LabelsScorer, RandomScorer, ScorerSpec};
 use std::path::Path;
 
 /// The names `parse_scorer` takes, for messages.
-pub const SCORER_NAMES: &str = "random[:SEED], prior:FILE, labels, ik-init[:SEED], onnx[:MODEL.onnx]";
+pub const SCORER_NAMES: &str =
+    "random[:SEED], prior:FILE, labels, ik-init[:SEED], onnx[:MODEL.onnx], imitation[:MODEL.onnx]";
 
 /// A scorer from its name. A malformed name is an `Error::Flag` (a command-line mistake); a
 /// file it names that cannot be read is an error naming the file.
@@ -42,6 +45,16 @@ pub fn parse_scorer(s: &str) -> Result<ScorerSpec> {
                 }
             };
             ScorerSpec::Grid(Box::new(m))
+        }
+        "imitation" => {
+            let m = match arg {
+                None | Some("") => ImitationModel::shipped()?,
+                Some(file) => {
+                    let bytes = std::fs::read(file).map_err(|e| Error::io(file, e))?;
+                    ImitationModel::from_bytes(&bytes, file).map_err(|e| Error::invalid(file, "onnx model", e))?
+                }
+            };
+            ScorerSpec::Imitation(Box::new(m))
         }
         _ => return Err(Error::flag(format!("--scorer {s}: unknown scorer ({SCORER_NAMES})"))),
     })

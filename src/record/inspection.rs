@@ -391,7 +391,7 @@ fn log_search(rec: &RecordingStream, prefix: &str, ins: &Inspection, sr: &Search
                 let c = g.unpack(ins.arms, i);
                 format!("candidate {i} (height {}, arm {arm}, row {}, col {})", c.height, c.row, c.col)
             }
-            _ => format!("ik-init candidate (height {}, base {:.3}, {:.3})", t.height, b0.x, b0.y),
+            _ => format!("off-grid candidate (height {}, base {:.3}, {:.3})", t.height, b0.x, b0.y),
         };
         let level = if t.outcome.success { rerun::TextLogLevel::INFO } else { rerun::TextLogLevel::WARN };
         rec.log(

@@ -207,6 +207,7 @@ pub fn search_ik_init(checker: &Checker, opts: &IkInitOptions, max_tries: usize)
                 theta0: sol.q,
                 score: 1.0,
                 outcome,
+                given: None,
             });
             if ok {
                 found = Some(tries.len() - 1);

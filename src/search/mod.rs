@@ -9,6 +9,7 @@
 
 pub mod eval;
 pub mod ik_init;
+pub mod imitation;
 pub mod learned;
 pub mod prior;
 pub mod spec;
@@ -145,6 +146,8 @@ pub struct Try {
     pub theta0: Vec<f64>,
     pub score: f64,
     pub outcome: Outcome,
+    /// The configurations checked as given, not decoded (`imitation`'s trajectories).
+    pub given: Option<Vec<Vec<f64>>>,
 }
 
 /// What a search did.
@@ -191,6 +194,7 @@ pub fn search(checker: &Checker, scores: &[f64], max_tries: usize) -> SearchResu
                 theta0: checker.arms[c.arm].clone(),
                 score: scores[i],
                 outcome,
+                given: None,
             });
             if ok {
                 found = Some(tries.len() - 1);

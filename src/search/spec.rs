@@ -3,6 +3,7 @@
 //! the names the command line gives (`random:7`, `prior:FILE`, …) into a `ScorerSpec`.
 
 use super::ik_init::{IkInitOptions, search_ik_init};
+use super::imitation::{ImitationModel, search_imitation};
 use super::{ScoreInput, Scorer, SearchResult, search};
 use crate::error::Result;
 use crate::feasibility::{Checker, Outcome};
@@ -15,6 +16,8 @@ pub enum ScorerSpec {
     Grid(Box<dyn Scorer>),
     /// The paper's IK baseline: makes its own candidates (`ik-init[:SEED]`).
     IkInit { seed: u64 },
+    /// The pure-learning baseline: a network's own trajectories (`imitation[:MODEL]`).
+    Imitation(Box<ImitationModel>),
 }
 
 impl std::fmt::Debug for ScorerSpec {
@@ -28,14 +31,28 @@ impl ScorerSpec {
         match self {
             ScorerSpec::Grid(s) => s.name(),
             ScorerSpec::IkInit { seed } => format!("ik-init:{seed}"),
+            ScorerSpec::Imitation(m) => m.name(),
         }
     }
 
-    /// A short name for tables and file names (`random`, `prior`, `labels`, `ik-init`, `onnx`).
+    /// A short name for tables and file names (`random`, `prior`, `labels`, `ik-init`, `onnx`,
+    /// `imitation`).
     pub fn short(&self) -> String {
         match self {
             ScorerSpec::Grid(s) => s.short(),
             ScorerSpec::IkInit { .. } => "ik-init".into(),
+            ScorerSpec::Imitation(_) => "imitation".into(),
+        }
+    }
+
+    /// The scorer that ranks Θ; for one that makes its own candidates (`ik-init`,
+    /// `imitation`), a flag error saying so and `why` it is needed here.
+    pub fn into_grid(self, why: &str) -> Result<Box<dyn Scorer>> {
+        match self {
+            ScorerSpec::Grid(s) => Ok(s),
+            other => {
+                Err(crate::error::Error::flag(format!("--scorer {} makes its own candidates: {why}", other.short())))
+            }
         }
     }
 
@@ -43,7 +60,7 @@ impl ScorerSpec {
     pub fn grid(&self) -> Option<&dyn Scorer> {
         match self {
             ScorerSpec::Grid(s) => Some(s.as_ref()),
-            ScorerSpec::IkInit { .. } => None,
+            ScorerSpec::IkInit { .. } | ScorerSpec::Imitation(_) => None,
         }
     }
 }
@@ -87,6 +104,9 @@ pub fn run_search(
         ScorerSpec::IkInit { seed } => {
             let opts = IkInitOptions::new(budget.ik_attempts, *seed, checker.opts.ik_first.clone());
             Ok(SearchRun { result: search_ik_init(checker, &opts, budget.max_tries), scores: None })
+        }
+        ScorerSpec::Imitation(m) => {
+            Ok(SearchRun { result: search_imitation(checker, m, scene, budget.max_tries)?, scores: None })
         }
     }
 }
