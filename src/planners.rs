@@ -66,14 +66,7 @@ pub fn rrt_connect(
     let t = Instant::now();
     let kin = &checker.robots[height].robot.kin;
     let (lo, hi) = (kin.lower(), kin.upper());
-    let is_free = |q: &[f64]| {
-        if q.iter().zip(lo.iter().zip(&hi)).any(|(v, (l, h))| v < l || v > h) {
-            return false;
-        }
-        let tip = base * kin.fk_tip(q);
-        let opening = checker.art.tracking(&tip, checker.opts.path_translation, checker.opts.path_rotation).s;
-        checker.state_contact(height, base, q, opening).is_none()
-    };
+    let is_free = |q: &[f64]| checker.state_free(height, base, q, None);
     let ends: Vec<&Vec<f64>> = match connect {
         Connect::Waypoints => targets.iter().collect(),
         Connect::Ends => targets.first().into_iter().chain(targets.last()).collect(),

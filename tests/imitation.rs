@@ -13,17 +13,8 @@ use std::process::{Command, Output};
 mod common;
 use common::{mpao, s};
 
-const PACKAGES: [&str; 3] = ["numpy==2.3.5", "onnx==1.19.1", "onnxruntime==1.23.2"];
-
 fn python() -> PathBuf {
-    let ok = |v: &Path| {
-        Command::new(v.join("bin/python"))
-            .args(["-c", "import numpy, onnx, onnxruntime"])
-            .output()
-            .is_ok_and(|o| o.status.success())
-    };
-    // The same venv as tests/learned.rs (same packages).
-    common::venv("onnx-oracle-venv", &PACKAGES, ok).join("bin/python")
+    common::onnx_python()
 }
 
 fn oracle(args: &[&str]) -> Output {

@@ -9,16 +9,8 @@ use std::process::{Command, Output};
 mod common;
 use common::mpao;
 
-const PACKAGES: [&str; 3] = ["numpy==2.3.5", "onnx==1.19.1", "onnxruntime==1.23.2"];
-
 fn python() -> PathBuf {
-    let ok = |v: &Path| {
-        Command::new(v.join("bin/python"))
-            .args(["-c", "import numpy, onnx, onnxruntime"])
-            .output()
-            .is_ok_and(|o| o.status.success())
-    };
-    common::venv("onnx-oracle-venv", &PACKAGES, ok).join("bin/python")
+    common::onnx_python()
 }
 
 fn oracle(args: &[&str]) -> Output {

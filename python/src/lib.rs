@@ -606,17 +606,7 @@ impl PyStateChecker {
     #[pyo3(signature = (q, s = None))]
     fn free(&self, q: Vec<f64>, s: Option<f64>) -> Res<bool> {
         self.joints(&q)?;
-        Ok(self.with(|o, c| {
-            let kin = &o.robots[o.height].robot.kin;
-            let (lo, hi) = (kin.lower(), kin.upper());
-            if q.iter().zip(lo.iter().zip(&hi)).any(|(v, (l, h))| v < l || v > h) {
-                return false;
-            }
-            let opening = s.unwrap_or_else(|| {
-                c.art.tracking(&(o.base * kin.fk_tip(&q)), c.opts.path_translation, c.opts.path_rotation).s
-            });
-            c.state_contact(o.height, &o.base, &q, opening.clamp(0.0, 1.0)).is_none()
-        }))
+        Ok(self.with(|o, c| c.state_free(o.height, &o.base, &q, s)))
     }
 }
 

@@ -53,6 +53,20 @@ impl Checker<'_> {
         self.state_contacts(height, &poses, opening, false).into_iter().next()
     }
 
+    /// A state a planner may use: within the joint limits and touching nothing — itself, the
+    /// scene, the part at `opening` (None: the opening of the path point nearest the tip).
+    pub fn state_free(&self, height: usize, base: &Pose, q: &[f64], opening: Option<f64>) -> bool {
+        let kin = &self.robots[height].robot.kin;
+        let (lo, hi) = (kin.lower(), kin.upper());
+        if q.iter().zip(lo.iter().zip(&hi)).any(|(v, (l, h))| v < l || v > h) {
+            return false;
+        }
+        let s = opening.unwrap_or_else(|| {
+            self.art.tracking(&(base * kin.fk_tip(q)), self.opts.path_translation, self.opts.path_rotation).s
+        });
+        self.state_contact(height, base, q, s.clamp(0.0, 1.0)).is_none()
+    }
+
     /// Contacts at one state: self pairs, the part at `opening`, the static scene. With `all`
     /// false it stops at the first.
     fn state_contacts(&self, height: usize, poses: &[Pose], opening: f64, all: bool) -> Vec<Contact> {

@@ -169,3 +169,16 @@ pub fn assert_same_labels(a: &Path, b: &Path) -> usize {
     }
     files.len()
 }
+
+/// The Python of the ONNX oracles' venv (numpy, onnx, onnxruntime: the learned scorer's and the
+/// imitation baseline's tests share it).
+pub fn onnx_python() -> PathBuf {
+    const PACKAGES: [&str; 3] = ["numpy==2.3.5", "onnx==1.19.1", "onnxruntime==1.23.2"];
+    let ok = |v: &Path| {
+        Command::new(v.join("bin/python"))
+            .args(["-c", "import numpy, onnx, onnxruntime"])
+            .output()
+            .is_ok_and(|o| o.status.success())
+    };
+    venv("onnx-oracle-venv", &PACKAGES, ok).join("bin/python")
+}
