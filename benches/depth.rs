@@ -32,7 +32,13 @@ fn main() {
     let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
     let obj = load_object(&root.join(&s.objects[0])).unwrap();
     let stat = scene.without_part(&obj).unwrap();
-    let spec = DepthSpec { views: vec![0], size: mpao::render::DEFAULT_SIZE, seed: 0, voxel: DEFAULT_VOXEL };
+    let spec = DepthSpec {
+        views: vec![0],
+        size: mpao::render::DEFAULT_SIZE,
+        seed: 0,
+        voxel: DEFAULT_VOXEL,
+        unseen: mpao::depth::Unseen::Free,
+    };
     let mut build = Vec::new();
     let mut depth = None;
     for _ in 0..if quick { 1 } else { 5 } {

@@ -42,7 +42,14 @@ fn main() {
             if !seen.insert(obj.articulation.family()) {
                 continue;
             }
-            let input = ScoreInput { obj: &obj, scene: &scene, grid: &grid, arm_configs: &arms, labels: None };
+            let input = ScoreInput {
+                obj: &obj,
+                scene: &scene,
+                grid: &grid,
+                arm_configs: &arms,
+                labels: None,
+                view: Default::default(),
+            };
             let x = m.input(&input);
             m.run(&x).unwrap(); // warm-up
             for _ in 0..runs {

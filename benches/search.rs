@@ -111,7 +111,14 @@ fn main() {
                 let t = Instant::now();
                 let stat = scene.without_part(&obj).unwrap();
                 let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::dense()).unwrap();
-                let input = ScoreInput { obj: &obj, scene: &scene, grid: &grid, arm_configs: &arms, labels: None };
+                let input = ScoreInput {
+                    obj: &obj,
+                    scene: &scene,
+                    grid: &grid,
+                    arm_configs: &arms,
+                    labels: None,
+                    view: Default::default(),
+                };
                 let scores = scorer.score(&input).unwrap();
                 let r = search(&c, &scores, 7040);
                 let secs = t.elapsed().as_secs_f64();

@@ -65,6 +65,24 @@ pub struct ObjectFiles {
     pub object: PathBuf,
 }
 
+/// The image a robot's camera took, for image scorers (`--view VIEWS.json [--view-index K]`:
+/// an entry of a `mpao.views` file, or a bare camera, naming its `rgb` PNG and `depth` .npy).
+#[derive(Args, Debug, Clone, Default)]
+pub struct GivenViewArgs {
+    /// The image image scorers (onnx, imitation) look at instead of rendering view 0.
+    #[arg(long)]
+    pub view: Option<PathBuf>,
+    #[arg(long, default_value_t = 0, requires = "view")]
+    pub view_index: usize,
+}
+
+impl GivenViewArgs {
+    /// The image, read and checked (None: the scorers render view 0).
+    pub fn load(&self) -> Result<Option<crate::render::View>> {
+        self.view.as_deref().map(|p| crate::io::annotation::load_view(p, self.view_index)).transpose()
+    }
+}
+
 /// The robot's description files: the same options for `robot` and every command that decodes.
 #[derive(Args, Debug, Clone, Default)]
 pub struct RobotFileArgs {
@@ -281,11 +299,20 @@ pub struct ObstacleArgs {
     pub depth_size: u32,
     #[arg(long, default_value_t = crate::depth::DEFAULT_VOXEL, value_parser = positive)]
     pub voxel: f64,
+    /// Depth obstacles: what space no view saw free is taken to be — `occluded`: the space
+    /// behind seen surfaces inside the views is occupied, outside them free; `unknown`: all of
+    /// it is occupied; `free`: only seen surfaces are obstacles (the paper).
+    #[arg(long, default_value = "occluded", value_parser = unseen)]
+    pub unseen: crate::depth::Unseen,
+}
+
+fn unseen(text: &str) -> std::result::Result<crate::depth::Unseen, String> {
+    crate::depth::Unseen::from_name(text).ok_or_else(|| format!("'{text}': expected free, occluded or unknown"))
 }
 
 impl ObstacleArgs {
     pub fn source(&self) -> Result<ObstacleSource> {
-        ObstacleSource::from_flag(&self.obstacles, self.depth_size, self.voxel)
+        ObstacleSource::from_flag(&self.obstacles, self.depth_size, self.voxel, self.unseen)
             .map_err(|e| Error::flag(format!("--obstacles {e}")))
     }
 }

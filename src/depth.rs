@@ -8,8 +8,14 @@
 //! at z = 0 fills [−1, 1] cm, below the column's 2 cm floor gap). **An obstacle is an occupied
 //! voxel's cube.** Cubes close the gaps between neighbouring pixels' points (a pixel covers
 //! ≤ 2 cm up to 3 m away at 224 px and 80°), so a thin link cannot slip between samples of a
-//! seen surface. **Unseen space is free**, as the paper implies: behind a seen surface, outside
-//! every view, and the carcass behind the closed part.
+//! seen surface — except where the surface is seen at a grazing angle: a side wall 10 cm beside
+//! the camera is sampled every ~14 cm in depth near the handle, and a hand slipped through such
+//! gaps (seed 31, three doors next to a room's side wall). So by default (`Unseen::Occluded`)
+//! **the space behind the seen surfaces is occupied too**: every voxel of the workspace whose
+//! centre lies inside some view's image at or beyond the depth its pixel sees, unless another
+//! view saw it free; the part's region stays free (it is simulated). Space outside every view,
+//! and along rays that meet no surface, is free (`Unseen::Unknown` makes it occupied as well;
+//! `Unseen::Free`, the paper's reading, keeps only the seen surfaces).
 //!
 //! Query. A Euclidean distance transform (Felzenszwalb–Huttenlocher, exact, on voxel centres)
 //! gives every voxel the distance to the nearest occupied centre. A capsule is free when, at
@@ -25,7 +31,7 @@ use crate::collide::{Obstacles, parry_pose};
 use crate::math::Pose;
 use crate::object::ArticulatedObject;
 use crate::render::{View, render_view};
-use crate::scene::{Scene, part_region};
+use crate::scene::{Scene, part_region, part_region_bounds};
 use nalgebra::{Point3, Vector3};
 use parry3d::math::Vector as PV;
 use parry3d::shape::{Cuboid, Shape};
@@ -36,6 +42,35 @@ pub const DEFAULT_VOXEL: f64 = 0.02;
 
 /// Distance of an empty grid line in the transform (voxels²): effectively infinite.
 const FAR: f64 = 1e12;
+
+/// What depth obstacles assume about space no view saw free (`--unseen`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Unseen {
+    /// Only the seen surfaces are obstacles (the paper's setting).
+    Free,
+    /// Also the space behind the seen surfaces, inside some view's image, within the robot's
+    /// workspace; space outside every view is free.
+    #[default]
+    Occluded,
+    /// Only what some view saw free is free: behind surfaces and outside every view occupied.
+    Unknown,
+}
+
+impl Unseen {
+    pub const ALL: [Unseen; 3] = [Unseen::Free, Unseen::Occluded, Unseen::Unknown];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Unseen::Free => "free",
+            Unseen::Occluded => "occluded",
+            Unseen::Unknown => "unknown",
+        }
+    }
+
+    pub fn from_name(text: &str) -> Option<Unseen> {
+        Unseen::ALL.into_iter().find(|u| u.name() == text)
+    }
+}
 
 /// A world point seen in a depth image and the surface normal there (unit, towards the camera).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -116,7 +151,7 @@ pub enum ObstacleSource {
 impl ObstacleSource {
     /// The command line's form: `full`, `depth` (view 0) or `depth:K+K+…` (view indices), with
     /// the image side and voxel size of the depth obstacles.
-    pub fn from_flag(text: &str, size: u32, voxel: f64) -> Result<ObstacleSource, String> {
+    pub fn from_flag(text: &str, size: u32, voxel: f64, unseen: Unseen) -> Result<ObstacleSource, String> {
         let bad = || format!("'{text}': expected full, depth or depth:K[+K...] (view indices)");
         let views = match text.split_once(':') {
             None if text == "full" => return Ok(ObstacleSource::Full),
@@ -134,16 +169,21 @@ impl ObstacleSource {
         if !(voxel.is_finite() && (0.002..=0.2).contains(&voxel)) {
             return Err(format!("voxel {voxel}: expected 0.002 to 0.2 m"));
         }
-        Ok(ObstacleSource::Depth(DepthSpec { views, size, seed: 0, voxel }))
+        Ok(ObstacleSource::Depth(DepthSpec { views, size, seed: 0, voxel, unseen }))
     }
 
-    /// The name label files record: `full`, or `depth:K+K@SIZEpx/VOXELm`.
+    /// The name label files record: `full`, or `depth:K+K@SIZEpx/VOXELm`, followed by
+    /// `/occluded` or `/unknown` unless unseen space is free (the names of older files).
     pub fn name(&self) -> String {
         match self {
             ObstacleSource::Full => "full".into(),
             ObstacleSource::Depth(d) => {
                 let v: Vec<String> = d.views.iter().map(|k| k.to_string()).collect();
-                format!("depth:{}@{}px/{}m", v.join("+"), d.size, d.voxel)
+                let unseen = match d.unseen {
+                    Unseen::Free => String::new(),
+                    u => format!("/{}", u.name()),
+                };
+                format!("depth:{}@{}px/{}m{unseen}", v.join("+"), d.size, d.voxel)
             }
         }
     }
@@ -157,8 +197,12 @@ impl ObstacleSource {
         let (views, rest) = rest.split_once('@')?;
         let (size, voxel) = rest.split_once("px/")?;
         let views = views.split('+').map(|k| k.parse().ok()).collect::<Option<Vec<usize>>>()?;
+        let (voxel, unseen) = match voxel.split_once('/') {
+            None => (voxel, Unseen::Free),
+            Some((v, u)) => (v, Unseen::from_name(u).filter(|&u| u != Unseen::Free)?),
+        };
         let voxel: f64 = voxel.strip_suffix('m')?.parse().ok()?;
-        Some(ObstacleSource::Depth(DepthSpec { views, size: size.parse().ok()?, seed: 0, voxel }))
+        Some(ObstacleSource::Depth(DepthSpec { views, size: size.parse().ok()?, seed: 0, voxel, unseen }))
     }
 
     pub fn is_full(&self) -> bool {
@@ -182,32 +226,30 @@ impl<'de> serde::Deserialize<'de> for ObstacleSource {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
         let s = String::deserialize(d)?;
         ObstacleSource::from_name(&s).ok_or_else(|| {
-            serde::de::Error::custom(format!("obstacles '{s}': expected full or depth:K[+K...]@SIZEpx/VOXELm"))
+            serde::de::Error::custom(format!(
+                "obstacles '{s}': expected full or depth:K[+K...]@SIZEpx/VOXELm[/occluded|/unknown]"
+            ))
         })
     }
 }
 
 /// Where depth obstacles come from: views `views` of the object (`render::view_spec` with
-/// `seed`) at `size` × `size`, voxels of `voxel` m.
+/// `seed`) at `size` × `size`, voxels of `voxel` m, and what unseen space is taken to be.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DepthSpec {
     pub views: Vec<usize>,
     pub size: u32,
     pub seed: u64,
     pub voxel: f64,
+    pub unseen: Unseen,
 }
 
 impl DepthSpec {
     /// Renders the views in the full scene (closed part in place, as a camera sees it) and keeps
     /// what the robot could touch outside the part. None when nothing is left.
     pub fn obstacles(&self, full: &Scene, obj: &ArticulatedObject, grid: &GridSpec) -> Option<DepthObstacles> {
-        let mut points = Vec::new();
-        for &k in &self.views {
-            let (_, view) = render_view(full, obj, k, self.seed, self.size);
-            points.extend(surface_points(&view));
-        }
-        let inside = part_region(obj);
-        DepthObstacles::new(&points, workspace(grid, obj), &inside, self.voxel)
+        let views: Vec<View> = self.views.iter().map(|&k| render_view(full, obj, k, self.seed, self.size).1).collect();
+        DepthObstacles::from_views(&views, workspace(grid, obj), obj, self.voxel, self.unseen)
     }
 }
 
@@ -224,11 +266,23 @@ pub struct DepthObstacles {
     normals: HashMap<usize, Vector3<f64>>,
     /// Points that marked a voxel.
     pub points: usize,
+    /// Occupied voxels that hold no point: unseen space taken as occupied (`Unseen`). A ray
+    /// that meets one first sees it facing up: base placement's upward rays then say the
+    /// column stands inside a solid (a column rising from under a counter's overhang meets the
+    /// counter's occluded inside before anything else).
+    pub unseen: usize,
 }
 
 impl std::fmt::Debug for DepthObstacles {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "DepthObstacles({} points, {} voxels of {} m)", self.points, self.occupied(), self.voxel)
+        write!(
+            f,
+            "DepthObstacles({} points, {} voxels of {} m, {} of them unseen)",
+            self.points,
+            self.occupied(),
+            self.voxel,
+            self.unseen
+        )
     }
 }
 
@@ -239,8 +293,53 @@ impl DepthObstacles {
     pub fn new(
         points: &[SurfacePoint],
         bounds: (Point3<f64>, Point3<f64>),
-        exclude: &dyn Fn(&Point3<f64>) -> bool,
+        exclude: &(dyn Fn(&Point3<f64>) -> bool + Sync),
         voxel: f64,
+    ) -> Option<Self> {
+        Self::build(points, bounds, exclude, voxel, None)
+    }
+
+    /// The obstacles that `views` show of `obj`'s surroundings within `bounds`: their surface
+    /// points outside the part's region and, unless `unseen` is free, the voxels of `bounds`
+    /// outside the part's region that no view saw free (`Unseen`). None when no point is left.
+    pub fn from_views(
+        views: &[View],
+        bounds: (Point3<f64>, Point3<f64>),
+        obj: &ArticulatedObject,
+        voxel: f64,
+        unseen: Unseen,
+    ) -> Option<Self> {
+        let points: Vec<SurfacePoint> = views.iter().flat_map(surface_points).collect();
+        let inside = part_region(obj);
+        if unseen == Unseen::Free {
+            return Self::new(&points, bounds, &inside, voxel);
+        }
+        // The region's own test may query a mesh: its box first, for millions of voxels.
+        let (plo, phi) = part_region_bounds(obj);
+        let in_part = |p: &Point3<f64>| (0..3).all(|k| p[k] >= plo[k] && p[k] <= phi[k]) && inside(p);
+        let sights: Vec<Sight> = views.iter().map(Sight::new).collect();
+        let occupy = |c: &Point3<f64>| {
+            let mut behind = false;
+            for s in &sights {
+                match s.classify(c) {
+                    Seen::Free => return false,
+                    Seen::Behind => behind = true,
+                    Seen::Outside => {}
+                }
+            }
+            unseen == Unseen::Unknown || behind
+        };
+        Self::build(&points, bounds, &in_part, voxel, Some(&occupy))
+    }
+
+    /// The grid: the points' voxels and, with `occupy`, every other voxel of `bounds` outside
+    /// the excluded region whose centre it calls occupied; then the distance transform.
+    fn build(
+        points: &[SurfacePoint],
+        bounds: (Point3<f64>, Point3<f64>),
+        exclude: &(dyn Fn(&Point3<f64>) -> bool + Sync),
+        voxel: f64,
+        occupy: Option<&(dyn Fn(&Point3<f64>) -> bool + Sync)>,
     ) -> Option<Self> {
         let (blo, bhi) = bounds;
         let kept: Vec<&SurfacePoint> = points
@@ -253,6 +352,10 @@ impl DepthObstacles {
         let first = kept.first()?;
         let cell = |p: &Point3<f64>| p.coords.map(|x| (x / voxel).round());
         let (mut lo, mut hi) = (cell(&first.point), cell(&first.point));
+        if occupy.is_some() {
+            // Unseen space fills the bounds: the grid spans them (rounding keeps every point's cell).
+            (lo, hi) = (cell(&blo), cell(&bhi));
+        }
         for s in &kept {
             let c = cell(&s.point);
             lo = lo.inf(&c);
@@ -272,14 +375,35 @@ impl DepthObstacles {
         for v in normals.values_mut() {
             *v = v.try_normalize(1e-12).unwrap_or_else(Vector3::z);
         }
+        let mut unseen = 0;
+        if let Some(occupy) = occupy {
+            use rayon::prelude::*;
+            let layer = dims[0] * dims[1];
+            unseen = sq
+                .par_chunks_mut(layer)
+                .enumerate()
+                .map(|(z, cells)| {
+                    let mut marked = 0;
+                    for (j, d) in cells.iter_mut().enumerate() {
+                        let (x, y) = (j % dims[0], j / dims[0]);
+                        let c = origin + Vector3::new(x as f64, y as f64, z as f64) * voxel;
+                        if *d != 0.0 && !exclude(&c) && occupy(&c) {
+                            *d = 0.0;
+                            marked += 1;
+                        }
+                    }
+                    marked
+                })
+                .sum();
+        }
         edt_3d(&mut sq, dims);
         let dist = sq.iter().map(|&d| (d.sqrt() * voxel) as f32).collect();
-        Some(DepthObstacles { voxel, origin, dims, dist, normals, points: kept.len() })
+        Some(DepthObstacles { voxel, origin, dims, dist, normals, points: kept.len(), unseen })
     }
 
     /// Occupied voxels.
     pub fn occupied(&self) -> usize {
-        self.normals.len()
+        self.normals.len() + self.unseen
     }
 
     pub fn voxel(&self) -> f64 {
@@ -288,9 +412,30 @@ impl DepthObstacles {
 
     /// Centres of the occupied voxels (world), in grid order.
     pub fn occupied_centres(&self) -> Vec<Point3<f64>> {
-        let mut idx: Vec<usize> = self.normals.keys().copied().collect();
-        idx.sort_unstable();
-        idx.into_iter().map(|i| self.centre_of(i)).collect()
+        (0..self.dist.len()).filter(|&i| self.dist[i] == 0.0).map(|i| self.centre_of(i)).collect()
+    }
+
+    /// Centres of the voxels a viewer needs to draw: all occupied ones when every one holds a
+    /// point, else (millions of unseen ones) those with a free neighbour across a face.
+    pub fn drawn_centres(&self) -> Vec<Point3<f64>> {
+        if self.unseen == 0 {
+            return self.occupied_centres();
+        }
+        let [nx, ny, nz] = self.dims;
+        let free = |x: usize, y: usize, z: usize| self.dist[self.index([x, y, z])] != 0.0;
+        (0..self.dist.len())
+            .filter(|&i| {
+                let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
+                self.dist[i] == 0.0
+                    && ((x > 0 && free(x - 1, y, z))
+                        || (x + 1 < nx && free(x + 1, y, z))
+                        || (y > 0 && free(x, y - 1, z))
+                        || (y + 1 < ny && free(x, y + 1, z))
+                        || (z > 0 && free(x, y, z - 1))
+                        || (z + 1 < nz && free(x, y, z + 1)))
+            })
+            .map(|i| self.centre_of(i))
+            .collect()
     }
 
     fn centre_of(&self, i: usize) -> Point3<f64> {
@@ -492,6 +637,52 @@ impl Obstacles for DepthObstacles {
     }
 }
 
+/// How one view saw a voxel centre.
+enum Seen {
+    /// In its image, in front of the surface its pixel sees (or on a ray that met none).
+    Free,
+    /// In its image, at or behind that surface.
+    Behind,
+    /// Outside its image, or closer than 5 cm to the camera.
+    Outside,
+}
+
+/// A view ready to classify voxel centres.
+struct Sight<'a> {
+    view: &'a View,
+    world_to_camera: Pose,
+}
+
+impl<'a> Sight<'a> {
+    fn new(view: &'a View) -> Self {
+        Sight { view, world_to_camera: view.camera.pose.inverse() }
+    }
+
+    /// The voxel centre `c`, compared with the depth of the pixel it falls in. (Comparing with
+    /// the nearest depth over the cube's whole image instead thickens every surface seen at a
+    /// grazing angle by a voxel towards the camera: the floor then touches the robot's column.)
+    fn classify(&self, c: &Point3<f64>) -> Seen {
+        let cam = &self.view.camera;
+        let q = self.world_to_camera * c;
+        if q.z <= 0.05 {
+            return Seen::Outside;
+        }
+        let (u, v) = (cam.fx * q.x / q.z + cam.cx, cam.fy * q.y / q.z + cam.cy);
+        let (w, h) = (cam.width as usize, cam.height as usize);
+        if !(u >= 0.0 && v >= 0.0 && u < w as f64 && v < h as f64) {
+            return Seen::Outside;
+        }
+        let d = self.view.depth[v as usize * w + u as usize];
+        if d == 0.0 || (d as f64) > q.z {
+            // 0: the rendered ray met no surface within `render::MAX_DEPTH` (the rooms have no
+            // ceiling), so everything along it is free.
+            Seen::Free
+        } else {
+            Seen::Behind
+        }
+    }
+}
+
 /// Squared Euclidean distance transform in place (voxel units): `f` holds 0 at occupied cells
 /// and `FAR` elsewhere; afterwards every cell holds its squared distance to the nearest
 /// occupied cell centre. Separable: one exact 1D pass per axis.
@@ -646,6 +837,25 @@ mod tests {
         // Up outside the box: nothing; too short: nothing.
         assert!(o.ray_hit(Point3::new(-0.1, 0.0, 0.03), Vector3::z(), 3.0).is_none());
         assert!(o.ray_hit(Point3::new(0.0, 0.1, 0.3), Vector3::x(), 0.9).is_none());
+    }
+
+    #[test]
+    fn obstacle_names_round_trip_and_older_names_mean_unseen_space_free() {
+        for unseen in Unseen::ALL {
+            for views in [vec![0], vec![0, 2, 5]] {
+                let s = ObstacleSource::Depth(DepthSpec { views, size: 96, seed: 0, voxel: 0.01, unseen });
+                assert_eq!(ObstacleSource::from_name(&s.name()), Some(s.clone()), "{}", s.name());
+            }
+        }
+        let old = ObstacleSource::from_name("depth:0@224px/0.02m").unwrap();
+        assert!(matches!(old, ObstacleSource::Depth(DepthSpec { unseen: Unseen::Free, .. })));
+        assert_eq!(
+            ObstacleSource::from_flag("depth", 224, 0.02, Unseen::Occluded).unwrap().name(),
+            "depth:0@224px/0.02m/occluded"
+        );
+        for bad in ["depth:0@224px/0.02m/free", "depth:0@224px/0.02m/x", "depth:0@224px/0.02m/"] {
+            assert_eq!(ObstacleSource::from_name(bad), None, "{bad}");
+        }
     }
 
     #[test]

@@ -118,8 +118,9 @@ pub struct InspectOptions {
     /// A scorer of Θ whose heat maps go beside the ground truth's; its search plays back on the
     /// `try` timeline.
     pub scorer: Option<Box<dyn Scorer>>,
-    /// A camera (views file, index) whose view replaces view 0, and a 2D annotation drawn on it
-    /// with the object's reprojection.
+    /// A camera (views file, index) whose view replaces view 0 — the image it names, else the
+    /// scene rendered through it — and is what image scorers look at; and a 2D annotation drawn
+    /// on it with the object's reprojection.
     pub view: Option<(PathBuf, usize)>,
     pub annotation: Option<PathBuf>,
 }
@@ -182,14 +183,20 @@ pub fn record_inspection(
         .map_err(|e| e.in_file(scene_file))?;
     // With a scorer, its search plays back on the `try` timeline, and the plan it found is the
     // one shown (unless a candidate is named).
+    // A given view is shown, and image scorers look at it: the image it names, else the scene
+    // rendered through its camera.
+    if let Some((file, index)) = &o.view {
+        x.view = if crate::io::annotation::names_image(file, *index)? {
+            crate::io::annotation::load_view(file, *index)?
+        } else {
+            let (cam, _) = crate::io::annotation::load_camera(file, *index)?;
+            crate::render::render(x.scene, &cam, &crate::render::marker_point(&x.obj))
+        };
+    }
     let searched = match &o.scorer {
-        Some(s) => Some(scorer_search(&mut x, s.as_ref(), &robots, d, o.candidate.is_none())?),
+        Some(s) => Some(scorer_search(&mut x, s.as_ref(), &robots, d, o.candidate.is_none(), o.view.is_some())?),
         None => None,
     };
-    if let Some((file, index)) = &o.view {
-        let (cam, _) = crate::io::annotation::load_camera(file, *index)?;
-        x.view = crate::render::render(x.scene, &cam, &crate::render::marker_point(&x.obj));
-    }
     let overlay = o.annotation.as_deref().map(|p| annotation_overlay(p, &x)).transpose()?;
     let place = Place { name: None, prefix: String::new(), title: x.obj.id.clone() };
     let mut tab = x.tab(0, place, &robots, d, o.tiles);
@@ -219,13 +226,15 @@ pub fn record_inspection(
 }
 
 /// The scorer's scores of the inspected object and its search through them; the plan it found
-/// replaces the one shown when `show_found`.
+/// replaces the one shown when `show_found`. Image scorers look at the view shown when
+/// `given_view`, else at view 0.
 fn scorer_search(
     x: &mut Inspected,
     s: &dyn Scorer,
     robots: &[RobotAtHeight],
     d: &Decode,
     show_found: bool,
+    given_view: bool,
 ) -> Result<(String, Vec<f64>, SearchResult)> {
     let input = crate::search::ScoreInput {
         obj: &x.obj,
@@ -233,6 +242,7 @@ fn scorer_search(
         grid: &d.grid,
         arm_configs: &d.arms,
         labels: Some(&x.labels),
+        view: if given_view { crate::render::ImageSource::Given(&x.view) } else { Default::default() },
     };
     let scores = s.score(&input)?;
     let stat = x.scene.without_part(&x.obj).map_err(|e| Error::geometry("scene without the part", e.to_string()))?;

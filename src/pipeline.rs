@@ -187,7 +187,7 @@ impl Static<'_> {
     pub fn depth_centres(&self) -> Option<(Vec<Point3<f64>>, f64)> {
         match self {
             Static::Full(_) => None,
-            Static::Depth(d) => Some((d.occupied_centres(), d.voxel())),
+            Static::Depth(d) => Some((d.drawn_centres(), d.voxel())),
         }
     }
 }

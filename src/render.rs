@@ -251,3 +251,73 @@ pub fn input_tensor(v: &View) -> Vec<f32> {
     }
     t
 }
+
+/// The image an image scorer looks at: view k of the object as `render` draws it (seed 0), or
+/// an image a robot took (`io::annotation::load_view`).
+#[derive(Debug, Clone, Copy)]
+pub enum ImageSource<'a> {
+    Rendered(usize),
+    Given(&'a View),
+}
+
+impl Default for ImageSource<'_> {
+    fn default() -> Self {
+        ImageSource::Rendered(0)
+    }
+}
+
+impl ImageSource<'_> {
+    /// The image at `size` × `size`: rendered at that size, or the given image fitted to it
+    /// (`fit_view`).
+    pub fn view(&self, scene: &Scene, obj: &ArticulatedObject, size: u32) -> View {
+        match self {
+            ImageSource::Rendered(k) => render_view(scene, obj, *k, 0, size).1,
+            ImageSource::Given(v) => fit_view(v, size),
+        }
+    }
+
+    /// How scorers' inputs describe it: `view K`, or `given W×H image`.
+    pub fn describe(&self) -> String {
+        match self {
+            ImageSource::Rendered(k) => format!("view {k}"),
+            ImageSource::Given(v) => format!("given {}×{} image", v.camera.width, v.camera.height),
+        }
+    }
+}
+
+/// A view as a square `size` × `size` one: its centred square (the models see square images)
+/// resampled — RGB by a triangle filter (the `image` crate), depth by the nearest pixel (an
+/// average would invent depths between a front and what lies behind it) — with the camera's
+/// intrinsics changed to match. The marker stays where the image drew it.
+pub fn fit_view(v: &View, size: u32) -> View {
+    let (w, h) = (v.camera.width, v.camera.height);
+    if (w, h) == (size, size) {
+        return v.clone();
+    }
+    let side = w.min(h);
+    let (ox, oy) = ((w - side) / 2, (h - side) / 2);
+    let rgb = image::RgbImage::from_raw(w, h, v.rgb.clone()).expect("a view holds width × height RGB pixels");
+    let square = image::imageops::crop_imm(&rgb, ox, oy, side, side).to_image();
+    let resized = image::imageops::resize(&square, size, size, image::imageops::FilterType::Triangle);
+    let scale = size as f64 / side as f64;
+    let mut depth = Vec::with_capacity((size * size) as usize);
+    for y in 0..size {
+        let sy = oy + (((y as f64 + 0.5) / scale) as u32).min(side - 1);
+        for x in 0..size {
+            let sx = ox + (((x as f64 + 0.5) / scale) as u32).min(side - 1);
+            depth.push(v.depth[(sy * w + sx) as usize]);
+        }
+    }
+    let c = &v.camera;
+    let camera = Camera {
+        width: size,
+        height: size,
+        fx: c.fx * scale,
+        fy: c.fy * scale,
+        cx: (c.cx - ox as f64) * scale,
+        cy: (c.cy - oy as f64) * scale,
+        pose: c.pose,
+    };
+    let marker = v.marker.map(|(u, m)| ((u - ox as f64) * scale, (m - oy as f64) * scale));
+    View { camera, rgb: resized.into_raw(), depth, marker }
+}

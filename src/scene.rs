@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::geometry::TriMesh;
 use crate::object::ArticulatedObject;
 use crate::object::articulation::face_frame;
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 use parry3d::math::Vector as PV;
 
 pub struct Scene {
@@ -70,6 +70,23 @@ impl Scene {
         };
         Scene::new(mesh)
     }
+}
+
+/// A box (min, max corners, world) that holds all of `part_region(obj)`: a cheap test before
+/// the region's own (which may query a mesh).
+pub fn part_region_bounds(obj: &ArticulatedObject) -> (Point3<f64>, Point3<f64>) {
+    // The face's slab (the region without part geometry), joined with the part's vertices.
+    let n = obj.normal().into_inner();
+    let standoff = (obj.handle.point - obj.face[0]).dot(&n);
+    let (back, front) = (obj.thickness, standoff.max(0.0) + 0.03);
+    let slab = obj.face.iter().flat_map(|c| [c - n * back, c + n * front]);
+    let part = obj.part.iter().flat_map(|p| p.body.positions.iter().chain(&p.handle.positions));
+    let part = part.map(|p| Point3::new(p[0] as f64, p[1] as f64, p[2] as f64));
+    let far = Point3::from(Vector3::repeat(f64::INFINITY));
+    let near = Point3::from(Vector3::repeat(f64::NEG_INFINITY));
+    let (lo, hi) = slab.chain(part).fold((far, near), |(l, h), p| (l.inf(&p), h.sup(&p)));
+    let m = Vector3::repeat(PART_REGION_MARGIN + 1e-3);
+    (lo - m, hi + m)
 }
 
 /// A test of world points: inside a region or not.

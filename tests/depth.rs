@@ -20,7 +20,7 @@ fn voxels_lie_on_the_seen_surfaces_and_not_on_the_part() {
     let (scene, _) = load_scene(&root.join("kitchen_000/scene.obj"), Up::Z).unwrap();
     let obj = load_object(&root.join("kitchen_000/objects/kitchen_000_03_cabinet_door.json")).unwrap();
     let grid = GridSpec::default();
-    let spec = DepthSpec { views: vec![0], size: 96, seed: 0, voxel: DEFAULT_VOXEL };
+    let spec = DepthSpec { views: vec![0], size: 96, seed: 0, voxel: DEFAULT_VOXEL, unseen: mpao::depth::Unseen::Free };
     let d = spec.obstacles(&scene, &obj, &grid).unwrap();
     assert!(d.occupied() > 500, "{d:?}");
     // Every occupied voxel holds a point of the scene's surface: its centre is within half a
@@ -49,29 +49,96 @@ fn voxels_lie_on_the_seen_surfaces_and_not_on_the_part() {
     assert!(n.z > 0.9, "{n:?}");
 }
 
+/// What the modes of `Unseen` make of space the camera did not see, against the scene's own ray
+/// caster (parry, not the depth image): random points of the workspace at least 6 cm from every
+/// surface and from the part are classified by rays from the eye through a 5 cm ring around
+/// them — all clear: seen free; all blocked 6 cm before them: occluded — or by their
+/// projection: 5 cm outside the image. (A clear ray that meets no surface at all, for want of a
+/// ceiling, is free along its length.)
+#[test]
+fn unseen_space_is_what_the_mode_says_it_is() {
+    use mpao::depth::{Unseen, workspace};
+    use rand::{Rng, SeedableRng};
+    let root = embedded();
+    let (scene, _) = load_scene(&root.join("kitchen_000/scene.obj"), Up::Z).unwrap();
+    let obj = load_object(&root.join("kitchen_000/objects/kitchen_000_03_cabinet_door.json")).unwrap();
+    let grid = GridSpec::default();
+    let size = 224;
+    let make = |unseen| {
+        let spec = DepthSpec { views: vec![0], size, seed: 0, voxel: DEFAULT_VOXEL, unseen };
+        spec.obstacles(&scene, &obj, &grid).unwrap()
+    };
+    let modes = [make(Unseen::Free), make(Unseen::Occluded), make(Unseen::Unknown)];
+    assert_eq!(modes[0].unseen, 0);
+    assert!(modes[1].unseen > 10_000 && modes[2].unseen > modes[1].unseen, "{modes:?}");
+    // The part is simulated, in every mode: its handle and face centre are free.
+    let ball = parry3d::shape::Ball::new(0.005);
+    for o in &modes {
+        for p in [obj.center(), obj.handle.point] {
+            assert!(o.contact(&Pose::translation(p.x, p.y, p.z), &ball).is_none(), "{p:?} in {o:?}");
+        }
+    }
+    let cam = mpao::render::render_view(&scene, &obj, 0, 0, size).1.camera;
+    let eye = Point3::from(cam.pose.translation.vector);
+    let (lo, hi) = workspace(&grid, &obj);
+    let (plo, phi) = mpao::scene::part_region_bounds(&obj);
+    let ball = parry3d::shape::Ball::new(0.002);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let mut seen = [0usize; 3]; // free, occluded, outside
+    for _ in 0..20_000 {
+        let p = Point3::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y), rng.random_range(0.0..hi.z));
+        let near_part = (0..3).all(|k| p[k] > plo[k] - 0.06 && p[k] < phi[k] + 0.06);
+        let q = parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32);
+        if near_part || (scene.collision.distance_to_local_point(q, true) as f64) < 0.06 {
+            continue;
+        }
+        let to = p - eye;
+        let (a, b) = (to.cross(&Vector3::z()).normalize(), to.cross(&to.cross(&Vector3::z())).normalize());
+        let ring: Vec<Point3<f64>> = (0..8)
+            .map(|k| k as f64 * std::f64::consts::FRAC_PI_4)
+            .map(|t| p + (a * t.cos() + b * t.sin()) * 0.05)
+            .collect();
+        let blocked = |t: &Point3<f64>, before: f64| {
+            let d = t - eye;
+            scene.first_hit(eye, d.normalize(), d.norm() - before).is_some()
+        };
+        let (w, h) = (cam.width as f64, cam.height as f64);
+        let outside = match cam.project(&p) {
+            None => true,
+            Some((u, v, z)) => {
+                let m = cam.fx * 0.05 / z + 1.0;
+                u < -m || v < -m || u > w + m || v > h + m
+            }
+        };
+        let inside = cam.project(&p).is_some_and(|(u, v, z)| {
+            let m = cam.fx * 0.05 / z + 1.0;
+            z > 0.3 && u > m && v > m && u < w - m && v < h - m
+        });
+        let class = if outside {
+            2
+        } else if inside && ring.iter().chain([&p]).all(|t| !blocked(t, 0.0)) {
+            0
+        } else if inside && ring.iter().chain([&p]).all(|t| blocked(t, 0.06)) {
+            1
+        } else {
+            continue;
+        };
+        seen[class] += 1;
+        let touch: Vec<bool> =
+            modes.iter().map(|o| o.contact(&Pose::translation(p.x, p.y, p.z), &ball).is_some()).collect();
+        let want = match class {
+            0 => [false, false, false],
+            1 => [false, true, true],
+            _ => [false, false, true],
+        };
+        assert_eq!(touch, want, "point {p:?} (class {class}; free, occluded, unknown)");
+    }
+    assert!(seen.iter().all(|&n| n > 200), "{seen:?}");
+}
+
 /// A one-scene dataset with two of the embedded kitchen's objects, split "test".
 fn tiny_dataset(dir: &Path) -> PathBuf {
-    let ds = dir.join("ds");
-    let src = embedded();
-    for o in ["kitchen_000_02_drawer", "kitchen_000_03_cabinet_door"] {
-        std::fs::create_dir_all(ds.join("kitchen_000/objects")).unwrap();
-        let rel = format!("kitchen_000/objects/{o}.json");
-        std::fs::copy(src.join(&rel), ds.join(&rel)).unwrap();
-    }
-    for f in ["scene.obj", "scene.mtl"] {
-        std::fs::copy(src.join("kitchen_000").join(f), ds.join("kitchen_000").join(f)).unwrap();
-    }
-    let mut m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(src.join("dataset.json")).unwrap()).unwrap();
-    let mut scene = m["scenes"][0].clone();
-    scene["split"] = "test".into();
-    scene["objects"] = serde_json::json!([
-        "kitchen_000/objects/kitchen_000_02_drawer.json",
-        "kitchen_000/objects/kitchen_000_03_cabinet_door.json"
-    ]);
-    m["scenes"] = serde_json::json!([scene]);
-    std::fs::write(ds.join("dataset.json"), serde_json::to_string_pretty(&m).unwrap()).unwrap();
-    ds
+    common::kitchen_000_dataset(dir, &["kitchen_000_02_drawer", "kitchen_000_03_cabinet_door"])
 }
 
 fn json(p: &Path) -> serde_json::Value {
@@ -96,7 +163,7 @@ fn depth_labels_say_what_they_were_checked_against_and_compare_counts_the_differ
     let lf = |dir: &Path, o: &str| json(&dir.join("kitchen_000").join(format!("{o}.labels.json")));
     let (door_full, door_depth) = (lf(&full, "kitchen_000_03_cabinet_door"), lf(&depth, "kitchen_000_03_cabinet_door"));
     assert!(door_full.get("obstacles").is_none(), "full-scene labels keep the old format");
-    assert_eq!(door_depth["obstacles"], "depth:0@224px/0.02m");
+    assert_eq!(door_depth["obstacles"], "depth:0@224px/0.02m/occluded");
 
     // The comparison, re-counted here from the two label files.
     let cmp = dir.path().join("cmp.json");

@@ -42,7 +42,7 @@ fn the_shipped_model_runs_in_tract_as_in_onnxruntime_and_matches_its_card() {
         let p = prepare(&sp, &op, Up::Z).unwrap();
         let obstacles = d.obstacles(&p.scene, &p.stat, &p.obj).unwrap();
         let checker = d.checker(&p.obj, &obstacles, &robots).unwrap();
-        let (image, wp) = m.inputs(&checker, &p.scene).unwrap();
+        let (image, wp) = m.inputs(&checker, &p.scene, Default::default()).unwrap();
         assert_eq!(wp.len(), WAYPOINTS * 9);
         let (ip, wpp) = (dir.path().join(format!("{name}.image.npy")), dir.path().join(format!("{name}.wp.npy")));
         let sz = m.size as u64;
@@ -128,7 +128,7 @@ fn given_trajectories_are_tried_lowest_loss_first_placed_on_the_grid_and_checked
     // The bad trajectory predicted better: tried first, fails; the plan second, feasible.
     let m = load(&make([0.1, 0.5], "bad_first.onnx"));
     assert_eq!((m.k, m.size), (2, 32));
-    let r = search_imitation(&checker, &m, &p.scene, 10).unwrap();
+    let r = search_imitation(&checker, &m, &p.scene, Default::default(), 10).unwrap();
     assert_eq!(r.tries.len(), 2);
     assert!(!r.tries[0].outcome.success);
     assert_eq!(r.found, Some(1));
@@ -144,8 +144,8 @@ fn given_trajectories_are_tried_lowest_loss_first_placed_on_the_grid_and_checked
     assert_eq!(t.given.as_ref().map(Vec::len), Some(10));
     // Predicted better, the plan is the first try; a budget of 1 stops after the bad one.
     let m2 = load(&make([0.5, 0.1], "good_first.onnx"));
-    assert_eq!(search_imitation(&checker, &m2, &p.scene, 10).unwrap().found, Some(0));
-    let r1 = search_imitation(&checker, &m, &p.scene, 1).unwrap();
+    assert_eq!(search_imitation(&checker, &m2, &p.scene, Default::default(), 10).unwrap().found, Some(0));
+    let r1 = search_imitation(&checker, &m, &p.scene, Default::default(), 1).unwrap();
     assert_eq!((r1.tries.len(), r1.found), (1, None));
     // The command line names it `imitation:FILE` and finds the plan at try 2.
     let mf = dir.path().join("bad_first.onnx");

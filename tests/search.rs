@@ -126,7 +126,8 @@ fn random_scorer_is_a_permutation_fixed_by_seed_and_object() {
     let obj = common::drawer();
     let scene = drawer_scene(&obj);
     let (g, arms) = (GridSpec::default(), ArmConfigs::embedded().configs);
-    let input = ScoreInput { obj: &obj, scene: &scene, grid: &g, arm_configs: &arms, labels: None };
+    let input =
+        ScoreInput { obj: &obj, scene: &scene, grid: &g, arm_configs: &arms, labels: None, view: Default::default() };
     let a = RandomScorer { seed: 7 }.score(&input).unwrap();
     assert_eq!(a, RandomScorer { seed: 7 }.score(&input).unwrap(), "same seed, same scores");
     let mut ranks: Vec<usize> = a.iter().map(|s| (s * 7040.0).round() as usize).collect();
@@ -150,7 +151,14 @@ fn search_stops_at_the_first_feasible_candidate_the_labels_predict() {
     let checker = Checker::new(&obj, &scene, robots(), &arms, &g, CheckOptions::dense()).unwrap();
     let labels = label_all(&checker);
     let feasible: Vec<bool> = labels.iter().map(|o| o.success).collect();
-    let input = ScoreInput { obj: &obj, scene: &scene, grid: &g, arm_configs: &arms, labels: Some(&labels) };
+    let input = ScoreInput {
+        obj: &obj,
+        scene: &scene,
+        grid: &g,
+        arm_configs: &arms,
+        labels: Some(&labels),
+        view: Default::default(),
+    };
     for seed in [1, 2, 3] {
         let scores = RandomScorer { seed }.score(&input).unwrap();
         let want = tries_from_labels(&scores, &feasible).unwrap();

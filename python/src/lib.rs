@@ -630,7 +630,7 @@ fn score(
         let robots = d.robots()?;
         let obstacles = d.obstacles(&scene.scene, &stat, &obj.obj)?;
         let checker = d.checker(&obj.obj, &obstacles, &robots)?;
-        s.score(&score_input(&checker, &scene.scene, outcomes.as_deref()))
+        s.score(&score_input(&checker, &scene.scene, outcomes.as_deref(), Default::default()))
     }))
 }
 
@@ -666,7 +666,7 @@ fn search(
         let robots = d.robots()?;
         let obstacles = d.obstacles(&scene.scene, &stat, &obj.obj)?;
         let checker = d.checker(&obj.obj, &obstacles, &robots)?;
-        let run = run_search(&spec, &checker, &scene.scene, outcomes.as_deref(), budget)?;
+        let run = run_search(&spec, &checker, &scene.scene, outcomes.as_deref(), Default::default(), budget)?;
         let r = &run.result;
         let name = spec.name();
         let plan = shown_plan(&checker, r).map(|(k, p)| search_plan_json(&checker, &d, &name, r, k, &p));

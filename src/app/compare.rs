@@ -116,7 +116,14 @@ pub fn run(c: &Config) -> Result<i32> {
             let scene = scenes.scene(&ds, s)?;
             let mut searches = Vec::new();
             for scorer in &c.scorers {
-                let input = ScoreInput { obj: &obj, scene, grid: &d.grid, arm_configs: &d.arms, labels: Some(&to) };
+                let input = ScoreInput {
+                    obj: &obj,
+                    scene,
+                    grid: &d.grid,
+                    arm_configs: &d.arms,
+                    labels: Some(&to),
+                    view: Default::default(),
+                };
                 searches.push(recheck(&scorer.score(&input)?, &rf, &tf, c.max_tries));
             }
             for fam in Group::of(obj.articulation.family()) {

@@ -10,6 +10,7 @@ use mpao::io::labels::find_labels;
 use mpao::io::{write_atomic, write_json};
 use mpao::object::Group;
 use mpao::pipeline::{Dataset, Decode, Item, SceneCache, check_labels_present};
+use mpao::render::ImageSource;
 use mpao::search::eval::{ObjectResult, Row, curve, rows};
 use mpao::search::{Budget, ScoreInput, ScorerSpec, run_search, tries_from_labels};
 use mpao::split::Splits;
@@ -30,6 +31,10 @@ pub struct Args {
     /// onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
     #[arg(long, required = true)]
     scorer: Vec<String>,
+    /// The views image scorers (onnx, imitation) look at, each evaluated on its own (rows
+    /// `onnx@v1`, …; `render`'s views with seed 0): e.g. `--scorer-views 0,1,2,3`.
+    #[arg(long, value_delimiter = ',', num_args = 1.., default_value = "0")]
+    scorer_views: Vec<usize>,
     /// Really search (decode every try, timed) and check that the search agrees with the
     /// labels exactly.
     #[arg(long = "decode")]
@@ -57,11 +62,18 @@ impl Args {
         if names.len() != scorers.len() {
             return Err(Error::flag("give each scorer kind once (random, prior, labels, ik-init, onnx)"));
         }
+        let mut views = self.scorer_views.clone();
+        views.sort_unstable();
+        views.dedup();
+        if views.len() != self.scorer_views.len() {
+            return Err(Error::flag("--scorer-views: give each view once"));
+        }
         Ok(Config {
             dataset: self.dataset,
             split: self.split,
             labels: self.labels,
             scorers,
+            scorer_views: self.scorer_views,
             out: self.out,
             decode_mode: self.decode_search,
             budget: self.budget.budget(&decode),
@@ -76,6 +88,8 @@ pub struct Config {
     pub split: Splits,
     pub labels: PathBuf,
     pub scorers: Vec<ScorerSpec>,
+    /// Views image scorers look at, each evaluated on its own.
+    pub scorer_views: Vec<usize>,
     pub out: PathBuf,
     /// Really search (decode each try) instead of reading the labels.
     pub decode_mode: bool,
@@ -97,14 +111,15 @@ pub fn run(c: &Config) -> Result<i32> {
     let work = ds.objects(c.split)?;
     check_labels_present(&c.labels, &work)?;
     let robots = d.robots()?;
-    let mut results: Vec<Vec<ObjectResult>> = c.scorers.iter().map(|_| Vec::new()).collect();
+    let entries = entries(c);
+    let mut results: Vec<Vec<ObjectResult>> = entries.iter().map(|_| Vec::new()).collect();
     let mut skipped: Vec<Skipped> = Vec::new();
     let mut disagreements: Vec<String> = Vec::new();
     let mut scenes = SceneCache::new(d.up);
     let bar = object_progress(work.len());
     for &item in &work {
         bar.set_message(item.object.to_string());
-        match evaluate(c, &ds, &mut scenes, item, &robots, &mut disagreements) {
+        match evaluate(c, &entries, &ds, &mut scenes, item, &robots, &mut disagreements) {
             Ok(per_scorer) => {
                 for (k, r) in per_scorer.into_iter().enumerate() {
                     results[k].push(r);
@@ -118,7 +133,7 @@ pub fn run(c: &Config) -> Result<i32> {
         bar.inc(1);
     }
     bar.finish_and_clear();
-    let names: Vec<String> = c.scorers.iter().map(|s| s.short()).collect();
+    let names: Vec<String> = entries.iter().map(|e| e.name.clone()).collect();
     let table: Vec<Row> = names.iter().zip(&results).flat_map(|(nm, r)| rows(nm, r)).collect();
     print_table(&table, c.decode_mode || c.scorers.iter().any(|s| matches!(s, ScorerSpec::IkInit { .. })));
     write_outputs(c, &names, &results, &table, &skipped, &disagreements)?;
@@ -135,10 +150,37 @@ pub fn run(c: &Config) -> Result<i32> {
     Ok(if skipped.is_empty() { 0 } else { 1 })
 }
 
-/// One object under every scorer: tries from its labels, or (`--decode`, `ik-init`) from a
+/// One row group of the evaluation: a scorer, and the view it looks at if it looks at one.
+struct Entry {
+    scorer: usize,
+    view: usize,
+    name: String,
+}
+
+/// Every scorer once; with `--scorer-views` other than `0`, image scorers once per view
+/// (`onnx@v1`, …).
+fn entries(c: &Config) -> Vec<Entry> {
+    let several = c.scorer_views != [0];
+    let mut out = Vec::new();
+    for (i, s) in c.scorers.iter().enumerate() {
+        if s.looks_at_image() && several {
+            out.extend(c.scorer_views.iter().map(|&k| Entry {
+                scorer: i,
+                view: k,
+                name: format!("{}@v{k}", s.short()),
+            }));
+        } else {
+            out.push(Entry { scorer: i, view: c.scorer_views[0], name: s.short() });
+        }
+    }
+    out
+}
+
+/// One object under every entry: tries from its labels, or (`--decode`, `ik-init`) from a
 /// real search, whose every try must agree with the labels.
 fn evaluate(
     c: &Config,
+    entries: &[Entry],
     ds: &Dataset,
     scenes: &mut SceneCache,
     item: Item,
@@ -169,17 +211,18 @@ fn evaluate(
         ik_attempts: ik,
     };
     let mut out = Vec::new();
-    for spec in &c.scorers {
+    for e in entries {
+        let (spec, view) = (&c.scorers[e.scorer], ImageSource::Rendered(e.view));
         let r = match spec {
             ScorerSpec::Grid(scorer) if !c.decode_mode => {
                 let input =
-                    ScoreInput { obj: &obj, scene, grid: &d.grid, arm_configs: &d.arms, labels: Some(&outcomes) };
+                    ScoreInput { obj: &obj, scene, grid: &d.grid, arm_configs: &d.arms, labels: Some(&outcomes), view };
                 let scores = scorer.score(&input)?;
                 let t = tries_from_labels(&scores, &feasible).filter(|&t| t <= c.budget.max_tries);
                 base(t, t.unwrap_or(c.budget.max_tries.min(n)), None, None)
             }
             _ => {
-                let run = run_search(spec, &checker, scene, Some(&outcomes), c.budget)?;
+                let run = run_search(spec, &checker, scene, Some(&outcomes), view, c.budget)?;
                 let r = &run.result;
                 if let Some(scores) = &run.scores {
                     // The search and the labels must agree: every try's outcome is its
@@ -190,7 +233,7 @@ fn evaluate(
                             disagreements.push(format!(
                                 "{} {}: candidate {i} decoded {} but labelled {}",
                                 obj.id,
-                                spec.short(),
+                                e.name,
                                 t.outcome.reason_name(),
                                 outcomes[i].reason_name()
                             ));
@@ -201,7 +244,7 @@ fn evaluate(
                         disagreements.push(format!(
                             "{} {}: search needed {:?} tries, labels say {expect:?}",
                             obj.id,
-                            spec.short(),
+                            e.name,
                             r.tries_to_success()
                         ));
                     }
@@ -290,6 +333,7 @@ fn write_outputs(
             "dataset": c.dataset.display().to_string(), "split": c.split,
             "labels": c.labels.display().to_string(),
             "scorers": c.scorers.iter().map(|s| s.name()).collect::<Vec<_>>(),
+            "scorer_views": c.scorer_views,
             "decode": c.decode_mode, "max_tries": c.budget.max_tries, "ik_attempts": c.budget.ik_attempts,
             "table": table,
             "objects": names.iter().zip(results).map(|(n, r)| json!({"scorer": n, "results": r})).collect::<Vec<_>>(),

@@ -34,7 +34,8 @@ pub struct Args {
     #[command(flatten)]
     live: LiveArgs,
     /// Show this camera's view (a `mpao.views` file, view --view-index, or one camera)
-    /// instead of view 0.
+    /// instead of view 0: the image it names (rgb + depth), else the scene rendered through
+    /// it; image scorers (--scorer onnx) look at it too.
     #[arg(long)]
     view: Option<PathBuf>,
     #[arg(long, default_value_t = 0, requires = "view")]

@@ -291,7 +291,8 @@ fn decode_and_recheck(
 ) -> Result<(bool, bool, bool, &'static str)> {
     let checker = Checker::new(lifted, stat, robots, &d.arms, &d.grid, d.opts.clone())?;
     let outcomes = mpao::labels::label_all(&checker);
-    let input = ScoreInput { obj: lifted, scene, grid: &d.grid, arm_configs: &d.arms, labels: None };
+    let input =
+        ScoreInput { obj: lifted, scene, grid: &d.grid, arm_configs: &d.arms, labels: None, view: Default::default() };
     let scores = RandomScorer { seed: 0 }.score(&input)?;
     let Some(&i) = order(&scores).iter().find(|&&i| outcomes[i].success) else {
         return Ok((false, false, false, "no plan"));

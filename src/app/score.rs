@@ -1,7 +1,7 @@
 //! `mpao score`: one scorer's scores of one object's candidates, in index order, as an
 //! `mpao.scores` v1 file.
 
-use mpao::args::{DecodeArgs, ObjectFiles};
+use mpao::args::{DecodeArgs, GivenViewArgs, ObjectFiles};
 use mpao::feasibility::Outcome;
 use mpao::io::npy::write_npy_f32;
 use mpao::io::write_json;
@@ -27,6 +27,8 @@ pub struct Args {
     #[arg(long)]
     out: PathBuf,
     #[command(flatten)]
+    view: GivenViewArgs,
+    #[command(flatten)]
     decode: DecodeArgs,
 }
 
@@ -41,6 +43,7 @@ impl Args {
             labels: self.labels,
             save_input: self.save_input,
             out: self.out,
+            view: self.view.load()?,
             decode: self.decode.config()?,
         })
     }
@@ -54,6 +57,8 @@ pub struct Config {
     /// Also write the exact image tensor an image scorer is given (.npy).
     pub save_input: Option<PathBuf>,
     pub out: PathBuf,
+    /// The image image scorers look at (None: view 0 rendered).
+    pub view: Option<mpao::render::View>,
     pub decode: Decode,
 }
 
@@ -67,7 +72,8 @@ pub fn run(c: &Config) -> Result<i32> {
     let robots = d.robots()?;
     let obstacles = d.obstacles(scene, &p.stat, obj)?;
     let checker = d.checker(obj, &obstacles, &robots)?;
-    let inp = score_input(&checker, scene, outcomes.as_deref());
+    let image = c.view.as_ref().map_or_else(Default::default, mpao::render::ImageSource::Given);
+    let inp = score_input(&checker, scene, outcomes.as_deref(), image);
     let scores = scorer.score(&inp)?;
     if let Some(p) = &c.save_input {
         let (shape, x) = scorer

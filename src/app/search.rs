@@ -2,7 +2,7 @@
 //! plan; print the tries, write the plan and a recording that plays the search back.
 
 use mpao::Result;
-use mpao::args::{BudgetArgs, DecodeArgs, LiveArgs, ObjectFiles};
+use mpao::args::{BudgetArgs, DecodeArgs, GivenViewArgs, LiveArgs, ObjectFiles};
 use mpao::feasibility::{Checker, Outcome, Plan, RobotAtHeight};
 use mpao::io::write_json;
 use mpao::labels::LabelFile;
@@ -33,6 +33,8 @@ pub struct Args {
     #[command(flatten)]
     live: LiveArgs,
     #[command(flatten)]
+    view: GivenViewArgs,
+    #[command(flatten)]
     decode: DecodeArgs,
 }
 
@@ -48,6 +50,7 @@ impl Args {
             labels: self.labels,
             plan_out: self.out,
             recording,
+            view: self.view.load()?,
             decode,
         })
     }
@@ -63,6 +66,8 @@ pub struct Config {
     pub labels: Option<PathBuf>,
     pub plan_out: Option<PathBuf>,
     pub recording: Option<mpao::record::Sink>,
+    /// The image image scorers look at (None: view 0 rendered).
+    pub view: Option<mpao::render::View>,
     pub decode: Decode,
 }
 
@@ -74,7 +79,8 @@ pub fn run(c: &Config) -> Result<i32> {
     let robots = d.robots()?;
     let obstacles = d.obstacles(&p.scene, &p.stat, &p.obj)?;
     let checker = d.checker(&p.obj, &obstacles, &robots)?;
-    let run = run_search(&c.scorer, &checker, &p.scene, outcomes.as_deref(), c.budget)?;
+    let image = c.view.as_ref().map_or_else(Default::default, mpao::render::ImageSource::Given);
+    let run = run_search(&c.scorer, &checker, &p.scene, outcomes.as_deref(), image, c.budget)?;
     let r = &run.result;
     let name = c.scorer.name();
     let mut say = match &c.recording {
@@ -92,7 +98,8 @@ pub fn run(c: &Config) -> Result<i32> {
     }
     if let Some(out) = &c.recording {
         let shown = Shown { p: &p, checker: &checker, obstacles: &obstacles, robots: &robots };
-        let size = record(out, d, &shown, &name, &run, outcomes.as_deref(), plan.as_ref().map(|(_, p)| p))?;
+        let size =
+            record(out, d, &shown, &name, &run, outcomes.as_deref(), plan.as_ref().map(|(_, p)| p), c.view.as_ref())?;
         let _ = writeln!(say, "{}", super::sent(out, size));
     }
     Ok(if r.found.is_some() { 0 } else { 3 })
@@ -123,7 +130,8 @@ struct Shown<'a> {
 }
 
 /// The recording of a search: the `try` timeline steps through the tries, `step` animates the
-/// plan shown.
+/// plan shown; the view shown is the one the scorer was given (default view 0).
+#[allow(clippy::too_many_arguments)]
 fn record(
     out: &mpao::record::Sink,
     d: &Decode,
@@ -132,11 +140,13 @@ fn record(
     run: &SearchRun,
     labels: Option<&[Outcome]>,
     plan: Option<&Plan>,
+    given: Option<&mpao::render::View>,
 ) -> Result<Option<u64>> {
     let (obj, scene) = (&x.p.obj, &x.p.scene);
     let r = &run.result;
     let checks = mpao::quality::check_object(obj, scene, &x.p.stat);
-    let (_, view) = mpao::render::render_view(scene, obj, 0, 0, mpao::render::DEFAULT_SIZE);
+    let view =
+        given.cloned().unwrap_or_else(|| mpao::render::render_view(scene, obj, 0, 0, mpao::render::DEFAULT_SIZE).1);
     let depth = x.obstacles.depth_centres();
     let trace = SearchTrace {
         scorer: name.to_string(),

@@ -66,6 +66,9 @@ pub struct CameraFile {
     /// The view's depth image (.npy), relative to the file.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub depth: Option<String>,
+    /// The view's colour image (PNG), relative to the file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rgb: Option<String>,
 }
 
 impl CameraFile {
@@ -120,4 +123,40 @@ pub fn load_camera(path: &Path, index: usize) -> Result<(Camera, Option<PathBuf>
     let c: CameraFile = serde_json::from_value(entry).map_err(|e| Error::invalid(path, "camera", e.to_string()))?;
     let depth = c.depth.as_ref().map(|d| path.parent().unwrap_or(Path::new(".")).join(d));
     Ok((c.camera(path)?, depth))
+}
+
+/// Whether view `index` of `path` names a colour image (then `load_view` can read it).
+pub fn names_image(path: &Path, index: usize) -> Result<bool> {
+    let v: serde_json::Value = super::read_json(path)?;
+    let entry = v.get("views").and_then(|l| l.get(index)).unwrap_or(&v);
+    Ok(entry.get("rgb").is_some_and(|r| r.is_string()))
+}
+
+/// The image a camera took: view `index` of a `mpao.views` file (or a bare camera) with the
+/// colour PNG and depth `.npy` it names, both checked to have the camera's size.
+pub fn load_view(path: &Path, index: usize) -> Result<crate::render::View> {
+    let (camera, depth_file) = load_camera(path, index)?;
+    let v: serde_json::Value = super::read_json(path)?;
+    let entry = v.get("views").and_then(|l| l.get(index)).unwrap_or(&v);
+    let named = |key: &str| {
+        entry.get(key).and_then(|r| r.as_str()).map(|r| path.parent().unwrap_or(Path::new(".")).join(r)).ok_or_else(
+            || Error::invalid(path, key, format!("view {index} names no {key} image (the image scorers need one)")),
+        )
+    };
+    let (rgb_file, depth_file) = (named("rgb")?, depth_file.map_or_else(|| named("depth"), Ok)?);
+    let (w, h) = (camera.width, camera.height);
+    let img = image::open(&rgb_file).map_err(|e| Error::invalid(&rgb_file, "image", e.to_string()))?.to_rgb8();
+    if img.dimensions() != (w, h) {
+        let (iw, ih) = img.dimensions();
+        return Err(Error::invalid(&rgb_file, "size", format!("{iw} × {ih} px, the camera is {w} × {h}")));
+    }
+    let (shape, depth) = super::npy::read_npy_f32(&depth_file)?;
+    if shape != [h as u64, w as u64] {
+        return Err(Error::invalid(&depth_file, "shape", format!("{shape:?}, the camera is {h} rows × {w} columns")));
+    }
+    if depth.iter().any(|d| !d.is_finite() || *d < 0.0) {
+        return Err(Error::invalid(&depth_file, "depth", "depths must be finite and ≥ 0 (0 = none)"));
+    }
+    let marker = entry.get("marker_px").and_then(|m| Some((m.get(0)?.as_f64()?, m.get(1)?.as_f64()?)));
+    Ok(crate::render::View { camera, rgb: img.into_raw(), depth, marker })
 }

@@ -22,7 +22,7 @@ use super::{SearchResult, Try};
 use crate::error::{Error, Result};
 use crate::feasibility::Checker;
 use crate::math::Pose;
-use crate::render::{Camera, input_tensor, render_view};
+use crate::render::{Camera, ImageSource, input_tensor};
 use crate::scene::Scene;
 use std::time::Instant;
 use tract_onnx::prelude::*;
@@ -147,8 +147,9 @@ impl ImitationModel {
         Ok((t, l))
     }
 
-    /// The model's inputs for the checker's object in `scene` (view 0, closed part in place).
-    pub fn inputs(&self, checker: &Checker, scene: &Scene) -> Result<(Vec<f32>, Vec<f32>)> {
+    /// The model's inputs for the checker's object in `scene` (closed part in place): the image
+    /// (view 0 unless given) and the waypoints in its camera's frame.
+    pub fn inputs(&self, checker: &Checker, scene: &Scene, image: ImageSource) -> Result<(Vec<f32>, Vec<f32>)> {
         if checker.waypoints.len() != WAYPOINTS {
             return Err(Error::usage(format!(
                 "model {} takes {WAYPOINTS} waypoints, {} has {}",
@@ -157,18 +158,18 @@ impl ImitationModel {
                 checker.waypoints.len()
             )));
         }
-        let (_, view) = render_view(scene, checker.obj, 0, 0, self.size);
+        let view = image.view(scene, checker.obj, self.size);
         Ok((input_tensor(&view), waypoint_tensor(&view.camera, &checker.waypoints)))
     }
 
     /// The K trajectories the model predicts, in its output order.
-    pub fn predict(&self, checker: &Checker, scene: &Scene) -> Result<Vec<Predicted>> {
+    pub fn predict(&self, checker: &Checker, scene: &Scene, image: ImageSource) -> Result<Vec<Predicted>> {
         let dof = checker.robots[0].robot.kin.dof();
         if dof != self.dof {
             return Err(Error::usage(format!("model {} predicts {} joints, the robot has {dof}", self.file, self.dof)));
         }
-        let (image, wp) = self.inputs(checker, scene)?;
-        let (t, l) = self.run(&image, &wp)?;
+        let (x, wp) = self.inputs(checker, scene, image)?;
+        let (t, l) = self.run(&x, &wp)?;
         let width = 3 + WAYPOINTS * dof;
         Ok(t.chunks(width)
             .zip(l)
@@ -221,10 +222,11 @@ pub fn search_imitation(
     checker: &Checker,
     model: &ImitationModel,
     scene: &Scene,
+    image: ImageSource,
     max_tries: usize,
 ) -> Result<SearchResult> {
     let t = Instant::now();
-    let preds = model.predict(checker, scene)?;
+    let preds = model.predict(checker, scene, image)?;
     let mut ord: Vec<usize> = (0..preds.len()).collect();
     let key = |i: usize| if preds[i].loss.is_nan() { f64::INFINITY } else { preds[i].loss };
     ord.sort_by(|&a, &b| key(a).total_cmp(&key(b)).then(a.cmp(&b)));

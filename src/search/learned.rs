@@ -9,7 +9,7 @@
 use super::{ScoreInput, Scorer};
 use crate::error::{Error, Result};
 use crate::object::ArticulatedObject;
-use crate::render::{input_tensor, render_view};
+use crate::render::input_tensor;
 use tract_onnx::prelude::*;
 use tract_onnx::tract_hir::infer::Factoid;
 
@@ -79,9 +79,10 @@ impl LearnedScorer {
         Ok(m)
     }
 
-    /// The input the model is given for an object in its scene (view 0).
+    /// The input the model is given for an object: its image (view 0 rendered in its scene
+    /// unless another is given) at the model's size.
     pub fn input(&self, input: &ScoreInput) -> Vec<f32> {
-        input_tensor(&render_view(input.scene, input.obj, 0, 0, self.size).1)
+        input_tensor(&input.view.view(input.scene, input.obj, self.size))
     }
 
     /// The model's 7040 outputs for an input tensor (1 × 4 × S × S values).
@@ -100,8 +101,8 @@ impl Scorer for LearnedScorer {
         if self.shipped { "onnx".into() } else { format!("onnx:{}", self.file) }
     }
     fn inputs(&self, obj: &ArticulatedObject) -> serde_json::Value {
-        serde_json::json!({"model": self.file, "view": 0, "size": self.size, "object": obj.id,
-                           "input": "render view 0: rgb / 255, depth_m / 5 clipped to [0, 1]"})
+        serde_json::json!({"model": self.file, "size": self.size, "object": obj.id,
+                           "input": "the image (view 0 unless given, its centred square at the model's size): rgb / 255, depth_m / 5 clipped to [0, 1]"})
     }
     fn score(&self, input: &ScoreInput) -> Result<Vec<f64>> {
         let n = input.grid.count(input.arm_configs.len());
@@ -109,6 +110,9 @@ impl Scorer for LearnedScorer {
             return Err(Error::usage(format!("model {} scores 7040 candidates, the grid has {n}", self.file)));
         }
         Ok(self.run(&self.input(input))?.into_iter().map(f64::from).collect())
+    }
+    fn looks_at_image(&self) -> bool {
+        true
     }
     fn image_input(&self, input: &ScoreInput) -> Option<(Vec<u64>, Vec<f32>)> {
         let s = self.size as u64;

@@ -38,6 +38,8 @@ pub struct ScoreInput<'a> {
     pub arm_configs: &'a [Vec<f64>],
     /// The object's ground-truth labels, where known (only the `labels` scorer needs them).
     pub labels: Option<&'a [Outcome]>,
+    /// The image image scorers look at (default: view 0 rendered in `scene`).
+    pub view: crate::render::ImageSource<'a>,
 }
 
 /// A scorer: one score per candidate of Θ, in index order; higher is tried first.
@@ -55,6 +57,10 @@ pub trait Scorer: Sync {
     /// (`score --save-input`).
     fn image_input(&self, _input: &ScoreInput) -> Option<(Vec<u64>, Vec<f32>)> {
         None
+    }
+    /// Whether its scores depend on the image (`ScoreInput::view`).
+    fn looks_at_image(&self) -> bool {
+        false
     }
 }
 

@@ -7,6 +7,7 @@ use super::imitation::{ImitationModel, search_imitation};
 use super::{ScoreInput, Scorer, SearchResult, search};
 use crate::error::Result;
 use crate::feasibility::{Checker, Outcome};
+use crate::render::ImageSource;
 use crate::scene::Scene;
 use std::collections::BTreeMap;
 
@@ -56,6 +57,15 @@ impl ScorerSpec {
         }
     }
 
+    /// Whether it looks at the object's image (the learned scorer, imitation).
+    pub fn looks_at_image(&self) -> bool {
+        match self {
+            ScorerSpec::Grid(s) => s.looks_at_image(),
+            ScorerSpec::IkInit { .. } => false,
+            ScorerSpec::Imitation(_) => true,
+        }
+    }
+
     /// The scorer that ranks Θ, if this is one.
     pub fn grid(&self) -> Option<&dyn Scorer> {
         match self {
@@ -82,23 +92,30 @@ pub struct SearchRun {
 }
 
 /// What a scorer of the checker's object is given: `scene` is the full scene (closed part in
-/// place), what image scorers look at; `labels` the ground truth, for the `labels` scorer.
-pub fn score_input<'a>(checker: &'a Checker, scene: &'a Scene, labels: Option<&'a [Outcome]>) -> ScoreInput<'a> {
-    ScoreInput { obj: checker.obj, scene, grid: checker.grid, arm_configs: checker.arms, labels }
+/// place), where image scorers' views are rendered unless `view` is an image given; `labels`
+/// the ground truth, for the `labels` scorer.
+pub fn score_input<'a>(
+    checker: &'a Checker,
+    scene: &'a Scene,
+    labels: Option<&'a [Outcome]>,
+    view: ImageSource<'a>,
+) -> ScoreInput<'a> {
+    ScoreInput { obj: checker.obj, scene, grid: checker.grid, arm_configs: checker.arms, labels, view }
 }
 
 /// Searches the checker's object with `spec`: candidates decoded in score order (or made by
-/// IK) until the first feasible plan or the budget.
+/// IK) until the first feasible plan or the budget; image scorers look at `view`.
 pub fn run_search(
     spec: &ScorerSpec,
     checker: &Checker,
     scene: &Scene,
     labels: Option<&[Outcome]>,
+    view: ImageSource,
     budget: Budget,
 ) -> Result<SearchRun> {
     match spec {
         ScorerSpec::Grid(s) => {
-            let scores = s.score(&score_input(checker, scene, labels))?;
+            let scores = s.score(&score_input(checker, scene, labels, view))?;
             Ok(SearchRun { result: search(checker, &scores, budget.max_tries), scores: Some(scores) })
         }
         ScorerSpec::IkInit { seed } => {
@@ -106,7 +123,7 @@ pub fn run_search(
             Ok(SearchRun { result: search_ik_init(checker, &opts, budget.max_tries), scores: None })
         }
         ScorerSpec::Imitation(m) => {
-            Ok(SearchRun { result: search_imitation(checker, m, scene, budget.max_tries)?, scores: None })
+            Ok(SearchRun { result: search_imitation(checker, m, scene, view, budget.max_tries)?, scores: None })
         }
     }
 }

@@ -182,3 +182,28 @@ pub fn onnx_python() -> PathBuf {
     };
     venv("onnx-oracle-venv", &PACKAGES, ok).join("bin/python")
 }
+
+/// A dataset in `dir/ds` of the embedded `kitchen_000` with only the objects named, split
+/// "test".
+pub fn kitchen_000_dataset(dir: &Path, objects: &[&str]) -> PathBuf {
+    let ds = dir.join("ds");
+    let src = embedded();
+    std::fs::create_dir_all(ds.join("kitchen_000/objects")).unwrap();
+    for o in objects {
+        let rel = format!("kitchen_000/objects/{o}.json");
+        std::fs::copy(src.join(&rel), ds.join(&rel)).unwrap();
+    }
+    for f in ["scene.obj", "scene.mtl"] {
+        std::fs::copy(src.join("kitchen_000").join(f), ds.join("kitchen_000").join(f)).unwrap();
+    }
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(src.join("dataset.json")).unwrap()).unwrap();
+    let mut scene = m["scenes"][0].clone();
+    assert_eq!(scene["name"], "kitchen_000");
+    scene["split"] = "test".into();
+    let rels: Vec<String> = objects.iter().map(|o| format!("kitchen_000/objects/{o}.json")).collect();
+    scene["objects"] = serde_json::json!(rels);
+    m["scenes"] = serde_json::json!([scene]);
+    std::fs::write(ds.join("dataset.json"), serde_json::to_string_pretty(&m).unwrap()).unwrap();
+    ds
+}

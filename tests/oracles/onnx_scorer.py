@@ -1,7 +1,10 @@
 """ONNX oracle for tests/learned.rs (numpy, onnx, onnxruntime in the test's own venv).
 
-make MODEL S [--bad-input]   write a small random scorer: 1 x 4 x S x S -> 1 x 40 x 11 x 16
-                             (Conv, Relu, MaxPool, Conv, Relu, Flatten, Gemm, Reshape; opset 13)
+make MODEL S [--bad-input] [--no-bias]
+                             write a small random scorer: 1 x 4 x S x S -> 1 x 40 x 11 x 16
+                             (Conv, Relu, MaxPool, Conv, Relu, Flatten, Gemm, Reshape; opset 13);
+                             --no-bias: the last layer without its bias, so that the ranking
+                             follows the image rather than a fixed order
 run MODEL INPUT.npy          print the model's 7040 outputs (onnxruntime), one per line
 """
 import sys
@@ -9,7 +12,7 @@ import sys
 import numpy as np
 
 
-def make(path, s, bad_input=False):
+def make(path, s, bad_input=False, no_bias=False):
     import onnx
     from onnx import TensorProto, helper, numpy_helper
 
@@ -23,6 +26,8 @@ def make(path, s, bad_input=False):
     feat = 8 * side * side
     wf = rng.normal(0, 0.2, (7040, feat)).astype(np.float32)
     bf = rng.normal(0, 0.1, 7040).astype(np.float32)
+    if no_bias:
+        bf[:] = 0.0
     shape = np.array([1, 40, 11, 16], dtype=np.int64)
     inits = [numpy_helper.from_array(a, n) for a, n in
              [(w1, "w1"), (b1, "b1"), (w2, "w2"), (b2, "b2"), (wf, "wf"), (bf, "bf"), (shape, "shape")]]
@@ -60,6 +65,6 @@ def run(path, inp):
 
 if __name__ == "__main__":
     if sys.argv[1] == "make":
-        make(sys.argv[2], int(sys.argv[3]), "--bad-input" in sys.argv)
+        make(sys.argv[2], int(sys.argv[3]), "--bad-input" in sys.argv, "--no-bias" in sys.argv)
     else:
         run(sys.argv[2], sys.argv[3])
