@@ -299,10 +299,11 @@ pub struct ObstacleArgs {
     pub depth_size: u32,
     #[arg(long, default_value_t = crate::depth::DEFAULT_VOXEL, value_parser = positive)]
     pub voxel: f64,
-    /// Depth obstacles: what space no view saw free is taken to be — `occluded`: the space
-    /// behind seen surfaces inside the views is occupied, outside them free; `unknown`: all of
-    /// it is occupied; `free`: only seen surfaces are obstacles (the paper).
-    #[arg(long, default_value = "occluded", value_parser = unseen)]
+    /// Depth obstacles: what space no view saw free is taken to be — `unknown`: all of it is
+    /// occupied (behind seen surfaces and outside every view); `occluded`: the space behind
+    /// seen surfaces inside the views is occupied, outside them free; `free`: only seen surfaces
+    /// are obstacles (the paper).
+    #[arg(long, default_value = "unknown", value_parser = unseen)]
     pub unseen: crate::depth::Unseen,
 }
 

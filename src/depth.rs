@@ -10,12 +10,14 @@
 //! ≤ 2 cm up to 3 m away at 224 px and 80°), so a thin link cannot slip between samples of a
 //! seen surface — except where the surface is seen at a grazing angle: a side wall 10 cm beside
 //! the camera is sampled every ~14 cm in depth near the handle, and a hand slipped through such
-//! gaps (seed 31, three doors next to a room's side wall). So by default (`Unseen::Occluded`)
-//! **the space behind the seen surfaces is occupied too**: every voxel of the workspace whose
-//! centre lies inside some view's image at or beyond the depth its pixel sees, unless another
-//! view saw it free; the part's region stays free (it is simulated). Space outside every view,
-//! and along rays that meet no surface, is free (`Unseen::Unknown` makes it occupied as well;
-//! `Unseen::Free`, the paper's reading, keeps only the seen surfaces).
+//! gaps (seed 31, three doors next to a room's side wall). So **the space behind the seen
+//! surfaces is occupied too** (`Unseen::Occluded`): every voxel of the workspace whose centre
+//! lies inside some view's image at or beyond the depth its pixel sees, unless another view saw
+//! it free; the part's region stays free (it is simulated). And by default (`Unseen::Unknown`)
+//! so is the space outside every view: below view 0 of a wall cabinet the robot's column met a
+//! low drawer handle no image showed (seed 47). Rays that meet no surface (the rooms have no
+//! ceiling) are free along their length. `Unseen::Free`, the paper's reading, keeps only the
+//! seen surfaces.
 //!
 //! Query. A Euclidean distance transform (Felzenszwalb–Huttenlocher, exact, on voxel centres)
 //! gives every voxel the distance to the nearest occupied centre. A capsule is free when, at
@@ -43,6 +45,9 @@ pub const DEFAULT_VOXEL: f64 = 0.02;
 /// Distance of an empty grid line in the transform (voxels²): effectively infinite.
 const FAR: f64 = 1e12;
 
+/// A test of world points (shared by the voxelising threads).
+pub type PointTest<'a> = dyn Fn(&Point3<f64>) -> bool + Sync + 'a;
+
 /// What depth obstacles assume about space no view saw free (`--unseen`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Unseen {
@@ -50,9 +55,11 @@ pub enum Unseen {
     Free,
     /// Also the space behind the seen surfaces, inside some view's image, within the robot's
     /// workspace; space outside every view is free.
-    #[default]
     Occluded,
     /// Only what some view saw free is free: behind surfaces and outside every view occupied.
+    /// The default: the only setting with no false feasible candidate on the datasets measured
+    /// (README, "Partial information").
+    #[default]
     Unknown,
 }
 
@@ -267,9 +274,11 @@ pub struct DepthObstacles {
     /// Points that marked a voxel.
     pub points: usize,
     /// Occupied voxels that hold no point: unseen space taken as occupied (`Unseen`). A ray
-    /// that meets one first sees it facing up: base placement's upward rays then say the
-    /// column stands inside a solid (a column rising from under a counter's overhang meets the
-    /// counter's occluded inside before anything else).
+    /// that meets one first sees it facing against the ray: for base placement's upward rays an
+    /// overhang, which fails a base only when low. (Facing up, the column would stand "inside a
+    /// solid" under every unseen voxel high above it: with `Unseen::Unknown` every base failed;
+    /// a solid the column really stands in has its inside occupied too, and the column's own
+    /// shape meets it.)
     pub unseen: usize,
 }
 
@@ -293,7 +302,7 @@ impl DepthObstacles {
     pub fn new(
         points: &[SurfacePoint],
         bounds: (Point3<f64>, Point3<f64>),
-        exclude: &(dyn Fn(&Point3<f64>) -> bool + Sync),
+        exclude: &PointTest<'_>,
         voxel: f64,
     ) -> Option<Self> {
         Self::build(points, bounds, exclude, voxel, None)
@@ -337,9 +346,9 @@ impl DepthObstacles {
     fn build(
         points: &[SurfacePoint],
         bounds: (Point3<f64>, Point3<f64>),
-        exclude: &(dyn Fn(&Point3<f64>) -> bool + Sync),
+        exclude: &PointTest<'_>,
         voxel: f64,
-        occupy: Option<&(dyn Fn(&Point3<f64>) -> bool + Sync)>,
+        occupy: Option<&PointTest<'_>>,
     ) -> Option<Self> {
         let (blo, bhi) = bounds;
         let kept: Vec<&SurfacePoint> = points
@@ -415,27 +424,28 @@ impl DepthObstacles {
         (0..self.dist.len()).filter(|&i| self.dist[i] == 0.0).map(|i| self.centre_of(i)).collect()
     }
 
-    /// Centres of the voxels a viewer needs to draw: all occupied ones when every one holds a
-    /// point, else (millions of unseen ones) those with a free neighbour across a face.
-    pub fn drawn_centres(&self) -> Vec<Point3<f64>> {
-        if self.unseen == 0 {
-            return self.occupied_centres();
-        }
+    /// Centres of the voxels a viewer draws: those holding seen points, and the unseen ones
+    /// that face free space across a face (the surface of the unseen space; the millions inside
+    /// it, and those on the grid's own boundary, would hide the scene).
+    pub fn drawn_centres(&self) -> (Vec<Point3<f64>>, Vec<Point3<f64>>) {
+        let mut seen: Vec<usize> = self.normals.keys().copied().collect();
+        seen.sort_unstable();
         let [nx, ny, nz] = self.dims;
         let free = |x: usize, y: usize, z: usize| self.dist[self.index([x, y, z])] != 0.0;
-        (0..self.dist.len())
-            .filter(|&i| {
-                let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
-                self.dist[i] == 0.0
-                    && ((x > 0 && free(x - 1, y, z))
-                        || (x + 1 < nx && free(x + 1, y, z))
-                        || (y > 0 && free(x, y - 1, z))
-                        || (y + 1 < ny && free(x, y + 1, z))
-                        || (z > 0 && free(x, y, z - 1))
-                        || (z + 1 < nz && free(x, y, z + 1)))
-            })
-            .map(|i| self.centre_of(i))
-            .collect()
+        let shell = (0..self.dist.len()).filter(|&i| {
+            let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
+            self.dist[i] == 0.0
+                && !self.normals.contains_key(&i)
+                && ((x > 0 && free(x - 1, y, z))
+                    || (x + 1 < nx && free(x + 1, y, z))
+                    || (y > 0 && free(x, y - 1, z))
+                    || (y + 1 < ny && free(x, y + 1, z))
+                    || (z > 0 && free(x, y, z - 1))
+                    || (z + 1 < nz && free(x, y, z + 1)))
+        });
+        let shell: Vec<Point3<f64>> =
+            if self.unseen == 0 { Vec::new() } else { shell.map(|i| self.centre_of(i)).collect() };
+        (seen.into_iter().map(|i| self.centre_of(i)).collect(), shell)
     }
 
     fn centre_of(&self, i: usize) -> Point3<f64> {
@@ -615,7 +625,7 @@ impl Obstacles for DepthObstacles {
             let c = cell.map(|c| c as usize);
             let i = self.index(c);
             if self.dist[i] == 0.0 {
-                return Some((t, self.normals.get(&i).copied().unwrap_or_else(Vector3::z)));
+                return Some((t, self.normals.get(&i).copied().unwrap_or(-dir)));
             }
             let k = if t_next[0] <= t_next[1] && t_next[0] <= t_next[2] {
                 0

@@ -25,7 +25,7 @@ pub struct Inspected<'a> {
     /// View 0 of the object (what the learned scorer sees).
     pub view: crate::render::View,
     /// Depth obstacles (voxel centres, side) when plans were checked against them.
-    pub depth: Option<(Vec<nalgebra::Point3<f64>>, f64)>,
+    pub depth: Option<crate::pipeline::DepthDrawing>,
 }
 
 /// Where one plan goes in a recording: tab name (None: no tabs), entity prefix, title.
@@ -64,7 +64,7 @@ impl Inspected<'_> {
                 path_tolerance: (d.opts.path_translation, d.opts.path_rotation),
                 search: None,
                 view: Some(&self.view),
-                obstacles: self.depth.as_ref().map(|(c, v)| (c.as_slice(), *v)),
+                obstacles: self.depth.as_ref(),
                 annotation: None,
             },
         }

@@ -169,6 +169,15 @@ impl Decode {
     }
 }
 
+/// Depth obstacles as recordings draw them: centres of the voxels holding seen points and of
+/// the surface of the unseen space taken as occupied, and the voxel side.
+#[derive(Debug, Clone, Default)]
+pub struct DepthDrawing {
+    pub seen: Vec<Point3<f64>>,
+    pub unseen: Vec<Point3<f64>>,
+    pub voxel: f64,
+}
+
 /// The static obstacles of one object: the scene without the part, or depth voxels.
 pub enum Static<'s> {
     Full(&'s Scene),
@@ -183,11 +192,14 @@ impl Static<'_> {
         }
     }
 
-    /// Depth obstacles as the recordings draw them: voxel centres and the voxel side.
-    pub fn depth_centres(&self) -> Option<(Vec<Point3<f64>>, f64)> {
+    /// Depth obstacles as the recordings draw them (`DepthObstacles::drawn_centres`).
+    pub fn depth_centres(&self) -> Option<DepthDrawing> {
         match self {
             Static::Full(_) => None,
-            Static::Depth(d) => Some((d.drawn_centres(), d.voxel())),
+            Static::Depth(d) => {
+                let (seen, unseen) = d.drawn_centres();
+                Some(DepthDrawing { seen, unseen, voxel: d.voxel() })
+            }
         }
     }
 }

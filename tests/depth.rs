@@ -163,7 +163,7 @@ fn depth_labels_say_what_they_were_checked_against_and_compare_counts_the_differ
     let lf = |dir: &Path, o: &str| json(&dir.join("kitchen_000").join(format!("{o}.labels.json")));
     let (door_full, door_depth) = (lf(&full, "kitchen_000_03_cabinet_door"), lf(&depth, "kitchen_000_03_cabinet_door"));
     assert!(door_full.get("obstacles").is_none(), "full-scene labels keep the old format");
-    assert_eq!(door_depth["obstacles"], "depth:0@224px/0.02m/occluded");
+    assert_eq!(door_depth["obstacles"], "depth:0@224px/0.02m/unknown");
 
     // The comparison, re-counted here from the two label files.
     let cmp = dir.path().join("cmp.json");

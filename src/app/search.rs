@@ -170,7 +170,7 @@ fn record(
         path_tolerance: (d.opts.path_translation, d.opts.path_rotation),
         search: Some(trace),
         view: Some(&view),
-        obstacles: depth.as_ref().map(|(c, v)| (c.as_slice(), *v)),
+        obstacles: depth.as_ref(),
         annotation: None,
     };
     let tab = Tab { name: None, prefix: String::new(), inspection };

@@ -39,9 +39,9 @@ pub struct Inspection<'a> {
     pub search: Option<SearchTrace<'a>>,
     /// The rendered view of the object (what an image scorer sees), shown as a camera in 3D.
     pub view: Option<&'a crate::render::View>,
-    /// Depth obstacles the plans were checked against: occupied voxel centres and the voxel
-    /// side (m); None: the full scene.
-    pub obstacles: Option<(&'a [nalgebra::Point3<f64>], f64)>,
+    /// Depth obstacles the plans were checked against (seen voxels, the surface of unseen space
+    /// taken as occupied); None: the full scene.
+    pub obstacles: Option<&'a crate::pipeline::DepthDrawing>,
     /// A 2D annotation on `view`'s image: the clicks, and the object's corners and handle
     /// projected back (None: not on the image).
     pub annotation: Option<AnnotationOverlay>,
@@ -264,14 +264,24 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
             log_annotation(rec, prefix, a)?;
         }
     }
-    // What the depth images show, as the checker sees it: one point per occupied voxel.
-    if let Some((centres, voxel)) = ins.obstacles {
+    // What the depth images show, as the checker sees it: one point per voxel holding seen
+    // points (orange), and the surface of the unseen space taken as occupied (grey, its own
+    // entity so that a viewer can hide it).
+    if let Some(d) = ins.obstacles {
+        let points = |c: &[nalgebra::Point3<f64>]| {
+            rerun::Points3D::new(c.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]))
+                .with_radii([d.voxel as f32 / 2.0])
+        };
         rec.log_static(
             e("world/depth_obstacles"),
-            &rerun::Points3D::new(centres.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]))
-                .with_radii([voxel as f32 / 2.0])
-                .with_colors([rerun::Color::from_rgb(255, 150, 40)]),
+            &points(&d.seen).with_colors([rerun::Color::from_rgb(255, 150, 40)]),
         )?;
+        if !d.unseen.is_empty() {
+            rec.log_static(
+                e("world/depth_unseen"),
+                &points(&d.unseen).with_colors([rerun::Color::from_unmultiplied_rgba(150, 150, 160, 90)]),
+            )?;
+        }
     }
     log_heatmaps(rec, prefix, ins)?;
     if let Some(sr) = &ins.search {
