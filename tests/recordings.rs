@@ -606,6 +606,8 @@ fn depth_obstacles_and_a_2d_annotation_are_drawn() {
     let e = entities(&rec);
     let has = |path: &str, col: &str| e.get(path).is_some_and(|(c, _)| c.iter().any(|x| x.contains(col)));
     assert!(has("/world/depth_obstacles", "Points3D:positions"), "{:?}", e.keys());
+    // The default takes unseen space as occupied: its surface is drawn apart.
+    assert!(has("/world/depth_unseen", "Points3D:positions"), "{:?}", e.keys());
     assert!(has("/world/camera/annotation/clicked", "LineStrips2D:strips"), "{:?}", e.keys());
     assert!(has("/world/camera/annotation/reprojected", "LineStrips2D:strips"), "{:?}", e.keys());
     let (ok, out) = rr(&["rrd", "verify", rec.to_str().unwrap()]);
@@ -614,6 +616,7 @@ fn depth_obstacles_and_a_2d_annotation_are_drawn() {
     let o = inspect(&scene, &object, &["-o", rec.to_str().unwrap(), "--grid-rows", "3", "--grid-cols", "4"]);
     assert!(o.status.success());
     assert!(!entities(&rec).contains_key("/world/depth_obstacles"));
+    assert!(!entities(&rec).contains_key("/world/depth_unseen"));
 }
 
 /// An imported real drawer (the vendored IAI kitchen): its own mesh is the part the recording
