@@ -321,3 +321,41 @@ pub fn fit_view(v: &View, size: u32) -> View {
     let marker = v.marker.map(|(u, m)| ((u - ox as f64) * scale, (m - oy as f64) * scale));
     View { camera, rgb: resized.into_raw(), depth, marker }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 12 × 6 view with depth = 10 · column + row (m) and a camera looking along +x.
+    fn wide() -> View {
+        let (w, h) = (12u32, 6u32);
+        let camera = Camera::look_at(Point3::new(0.0, 0.0, 1.0), Point3::new(2.0, 0.3, 0.8), w, h, 1.2);
+        let depth = (0..h).flat_map(|v| (0..w).map(move |u| (10 * u + v) as f32)).collect();
+        let rgb = (0..w * h).flat_map(|i| [(i % 256) as u8, 7, 9]).collect();
+        View { camera, rgb, depth, marker: Some((7.5, 2.5)) }
+    }
+
+    #[test]
+    fn a_wide_view_is_fitted_by_its_centred_square() {
+        let v = wide();
+        let f = fit_view(&v, 3);
+        assert_eq!((f.camera.width, f.camera.height, f.depth.len(), f.rgb.len()), (3, 3, 9, 27));
+        // The centred 6 × 6 square starts at column 3; each output pixel takes the source pixel
+        // under its centre: columns 3 + 1, 3 + 3, 3 + 5 and rows 1, 3, 5.
+        for (y, sy) in [1u32, 3, 5].into_iter().enumerate() {
+            for (x, sx) in [4u32, 6, 8].into_iter().enumerate() {
+                assert_eq!(f.depth[y * 3 + x], (10 * sx + sy) as f32, "pixel {x},{y}");
+            }
+        }
+        // The fitted camera sees the world where the crop put it: u' = (u − 3) / 2, v' = v / 2.
+        for p in [Point3::new(2.0, 0.5, 1.1), Point3::new(3.0, -0.4, 0.6), Point3::new(1.5, 0.1, 1.4)] {
+            let (u, w, d) = v.camera.project(&p).unwrap();
+            let (u2, w2, d2) = f.camera.project(&p).unwrap();
+            assert!((u2 - (u - 3.0) / 2.0).abs() < 1e-9 && (w2 - w / 2.0).abs() < 1e-9 && (d2 - d).abs() < 1e-12);
+        }
+        assert_eq!(f.marker, Some((2.25, 1.25)));
+        // A view of the right size comes back as it is.
+        let g = fit_view(&f, 3);
+        assert_eq!((g.depth, g.rgb), (f.depth, f.rgb));
+    }
+}
