@@ -290,8 +290,9 @@ impl GridArgs {
 #[derive(Args, Debug, Clone)]
 pub struct ObstacleArgs {
     /// What the plan is checked against: `full` (the scene without the part) or `depth[:K+K..]`:
-    /// only what the depth images of views K (default 0, the view straight at the handle; as
-    /// `render` draws them with seed 0) show, voxelised (the paper's test-time setting).
+    /// only what the depth images of views K show, voxelised (the paper's test-time setting):
+    /// `render`'s views with seed 0, or `floor` (from view 0's eye down at the floor where the
+    /// robot stands); default `0+floor`; `depth:0` is the paper's single image.
     #[arg(long, default_value = "full")]
     pub obstacles: String,
     /// Depth obstacles: image side (pixels) and voxel side (m).

@@ -17,7 +17,9 @@
 //! so is the space outside every view: below view 0 of a wall cabinet the robot's column met a
 //! low drawer handle no image showed (seed 47). Rays that meet no surface (the rooms have no
 //! ceiling) are free along their length. `Unseen::Free`, the paper's reading, keeps only the
-//! seen surfaces.
+//! seen surfaces. With view 0 alone `Unseen::Unknown` loses half the doors (the column's foot
+//! is below the image), so the default views are 0 and `render::FLOOR_VIEW`, down at the floor
+//! where the robot will stand.
 //!
 //! Query. A Euclidean distance transform (Felzenszwalb–Huttenlocher, exact, on voxel centres)
 //! gives every voxel the distance to the nearest occupied centre. A capsule is free when, at
@@ -146,6 +148,19 @@ pub fn workspace(grid: &GridSpec, obj: &ArticulatedObject) -> (Point3<f64>, Poin
     (Point3::new(lo.x - REACH, lo.y - REACH, -0.1), Point3::new(hi.x + REACH, hi.y + REACH, top))
 }
 
+/// A view of the obstacle setting's list: an index of `render::view_spec` (0 to 1000), or
+/// `floor` (`render::FLOOR_VIEW`).
+fn view_index(text: &str) -> Option<usize> {
+    match text {
+        "floor" => Some(crate::render::FLOOR_VIEW),
+        _ => text.parse().ok().filter(|&k| k <= 1000),
+    }
+}
+
+fn view_name(k: usize) -> String {
+    if k == crate::render::FLOOR_VIEW { "floor".into() } else { k.to_string() }
+}
+
 /// What plans are checked against: the full static scene (the scene without the part), or only
 /// what depth images of the object show (the paper's test-time setting).
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -156,17 +171,20 @@ pub enum ObstacleSource {
 }
 
 impl ObstacleSource {
-    /// The command line's form: `full`, `depth` (view 0) or `depth:K+K+…` (view indices), with
-    /// the image side and voxel size of the depth obstacles.
+    /// The command line's form: `full`, `depth` (views 0 and floor) or `depth:K+K+…` (view
+    /// indices, `floor` for `render::FLOOR_VIEW`), with the image side and voxel size of the
+    /// depth obstacles.
     pub fn from_flag(text: &str, size: u32, voxel: f64, unseen: Unseen) -> Result<ObstacleSource, String> {
-        let bad = || format!("'{text}': expected full, depth or depth:K[+K...] (view indices)");
+        let bad = || format!("'{text}': expected full, depth or depth:K[+K...] (view indices 0-1000, or floor)");
         let views = match text.split_once(':') {
             None if text == "full" => return Ok(ObstacleSource::Full),
-            None if text == "depth" => vec![0],
+            // View 0 and the floor where the robot will stand: one image cannot say whether the
+            // base is free below it (README, "Partial information").
+            None if text == "depth" => vec![0, crate::render::FLOOR_VIEW],
             Some(("depth", list)) => {
                 let v: Vec<usize> =
-                    list.split('+').map(|k| k.trim().parse().map_err(|_| bad())).collect::<Result<_, _>>()?;
-                if v.is_empty() || v.iter().any(|&k| k > 1000) {
+                    list.split('+').map(|k| view_index(k.trim()).ok_or_else(bad)).collect::<Result<_, _>>()?;
+                if v.is_empty() {
                     return Err(bad());
                 }
                 v
@@ -185,7 +203,7 @@ impl ObstacleSource {
         match self {
             ObstacleSource::Full => "full".into(),
             ObstacleSource::Depth(d) => {
-                let v: Vec<String> = d.views.iter().map(|k| k.to_string()).collect();
+                let v: Vec<String> = d.views.iter().map(|&k| view_name(k)).collect();
                 let unseen = match d.unseen {
                     Unseen::Free => String::new(),
                     u => format!("/{}", u.name()),
@@ -203,7 +221,7 @@ impl ObstacleSource {
         let rest = name.strip_prefix("depth:")?;
         let (views, rest) = rest.split_once('@')?;
         let (size, voxel) = rest.split_once("px/")?;
-        let views = views.split('+').map(|k| k.parse().ok()).collect::<Option<Vec<usize>>>()?;
+        let views = views.split('+').map(view_index).collect::<Option<Vec<usize>>>()?;
         let (voxel, unseen) = match voxel.split_once('/') {
             None => (voxel, Unseen::Free),
             Some((v, u)) => (v, Unseen::from_name(u).filter(|&u| u != Unseen::Free)?),
@@ -852,7 +870,7 @@ mod tests {
     #[test]
     fn obstacle_names_round_trip_and_older_names_mean_unseen_space_free() {
         for unseen in Unseen::ALL {
-            for views in [vec![0], vec![0, 2, 5]] {
+            for views in [vec![0], vec![0, 2, 5], vec![0, crate::render::FLOOR_VIEW]] {
                 let s = ObstacleSource::Depth(DepthSpec { views, size: 96, seed: 0, voxel: 0.01, unseen });
                 assert_eq!(ObstacleSource::from_name(&s.name()), Some(s.clone()), "{}", s.name());
             }
@@ -861,8 +879,15 @@ mod tests {
         assert!(matches!(old, ObstacleSource::Depth(DepthSpec { unseen: Unseen::Free, .. })));
         assert_eq!(
             ObstacleSource::from_flag("depth", 224, 0.02, Unseen::Occluded).unwrap().name(),
-            "depth:0@224px/0.02m/occluded"
+            "depth:0+floor@224px/0.02m/occluded"
         );
+        assert_eq!(
+            ObstacleSource::from_flag("depth:3+floor+0", 224, 0.02, Unseen::Unknown).unwrap().name(),
+            "depth:3+floor+0@224px/0.02m/unknown"
+        );
+        for bad in ["depth:1001", "depth:flor", "depth:0+"] {
+            assert!(ObstacleSource::from_flag(bad, 224, 0.02, Unseen::Unknown).is_err(), "{bad}");
+        }
         for bad in ["depth:0@224px/0.02m/free", "depth:0@224px/0.02m/x", "depth:0@224px/0.02m/"] {
             assert_eq!(ObstacleSource::from_name(bad), None, "{bad}");
         }

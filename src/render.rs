@@ -173,6 +173,11 @@ pub struct ViewSpec {
 /// the hinge towards the front edge). A view must see the handle: the line from the handle to
 /// the eye must be clear of the scene (else the draw is repeated, up to 20 times; the last
 /// resort is view 0 moved towards the handle until its line is clear).
+/// The index of the floor view: from view 0's eye, looking down at the floor 0.8 m in front of
+/// the face (the middle of the paper's base grid), where the robot will stand — what a depth
+/// obstacle check needs to know about the robot's base (`--obstacles depth:0+floor`).
+pub const FLOOR_VIEW: usize = usize::MAX;
+
 pub fn view_spec(scene: &Scene, obj: &ArticulatedObject, k: usize, seed: u64) -> ViewSpec {
     let (h, right) = GridSpec::directions(obj);
     let p = marker_point(obj);
@@ -184,6 +189,11 @@ pub fn view_spec(scene: &Scene, obj: &ArticulatedObject, k: usize, seed: u64) ->
     let canonical = place(1.5, 0.0, 1.2, Vector3::zeros(), 80f64.to_radians());
     if k == 0 {
         return clear_or_closer(scene, &p, canonical);
+    }
+    if k == FLOOR_VIEW {
+        let mut v = clear_or_closer(scene, &p, canonical);
+        v.target = (Point3::new(p.x, p.y, 0.0) + h * 0.8).coords.into();
+        return v;
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ (k as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
     for _ in 0..20 {

@@ -78,6 +78,16 @@ fn unseen_space_is_what_the_mode_says_it_is() {
             assert!(o.contact(&Pose::translation(p.x, p.y, p.z), &ball).is_none(), "{p:?} in {o:?}");
         }
     }
+    // The floor view looks from view 0's eye down at the floor 0.8 m in front of the handle.
+    let (v0, fl) = (
+        mpao::render::view_spec(&scene, &obj, 0, 0),
+        mpao::render::view_spec(&scene, &obj, mpao::render::FLOOR_VIEW, 0),
+    );
+    assert_eq!(v0.eye, fl.eye);
+    let t = Point3::from(fl.target);
+    let under = Point3::new(obj.handle.point.x, obj.handle.point.y, 0.0);
+    assert!(t.z.abs() < 1e-12 && ((t - under).norm() - 0.8).abs() < 1e-9, "{t:?}");
+    assert!((t - under).dot(&obj.normal()) > 0.79, "in front of the face: {t:?}");
     let cam = mpao::render::render_view(&scene, &obj, 0, 0, size).1.camera;
     let eye = Point3::from(cam.pose.translation.vector);
     let (lo, hi) = workspace(&grid, &obj);
@@ -163,7 +173,7 @@ fn depth_labels_say_what_they_were_checked_against_and_compare_counts_the_differ
     let lf = |dir: &Path, o: &str| json(&dir.join("kitchen_000").join(format!("{o}.labels.json")));
     let (door_full, door_depth) = (lf(&full, "kitchen_000_03_cabinet_door"), lf(&depth, "kitchen_000_03_cabinet_door"));
     assert!(door_full.get("obstacles").is_none(), "full-scene labels keep the old format");
-    assert_eq!(door_depth["obstacles"], "depth:0@224px/0.02m/unknown");
+    assert_eq!(door_depth["obstacles"], "depth:0+floor@224px/0.02m/unknown");
 
     // The comparison, re-counted here from the two label files.
     let cmp = dir.path().join("cmp.json");
