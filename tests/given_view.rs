@@ -119,13 +119,7 @@ fn eval_scores_each_view_on_its_own() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let model = d.join("random.onnx");
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracles/onnx_scorer.py");
-    let o = std::process::Command::new(common::onnx_python())
-        .arg(script)
-        .args(["make", s(&model), "64", "--no-bias"])
-        .output()
-        .unwrap();
-    ok(&o);
+    common::onnx_oracle("onnx_scorer.py", &["make", s(&model), "64", "--no-bias"]);
     let scorer = format!("onnx:{}", model.display());
     let ds = common::kitchen_000_dataset(d, &[DOOR]);
     let labels = d.join("labels");

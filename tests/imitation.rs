@@ -18,10 +18,7 @@ fn python() -> PathBuf {
 }
 
 fn oracle(args: &[&str]) -> Output {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracles/onnx_imitation.py");
-    let o = Command::new(python()).arg(script).args(args).output().unwrap();
-    assert!(o.status.success(), "oracle {args:?}: {}", String::from_utf8_lossy(&o.stderr));
-    o
+    common::onnx_oracle("onnx_imitation.py", args)
 }
 
 fn files(name: &str) -> (PathBuf, PathBuf) {

@@ -14,10 +14,7 @@ fn python() -> PathBuf {
 }
 
 fn oracle(args: &[&str]) -> Output {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracles/onnx_scorer.py");
-    let o = Command::new(python()).arg(script).args(args).output().unwrap();
-    assert!(o.status.success(), "oracle {args:?}: {}", String::from_utf8_lossy(&o.stderr));
-    o
+    common::onnx_oracle("onnx_scorer.py", args)
 }
 
 fn object(name: &str) -> (String, String) {

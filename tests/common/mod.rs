@@ -183,6 +183,15 @@ pub fn onnx_python() -> PathBuf {
     venv("onnx-oracle-venv", &PACKAGES, ok).join("bin/python")
 }
 
+/// Runs the oracle script `tests/oracles/SCRIPT` with the ONNX oracle venv's Python and checks
+/// that it succeeded.
+pub fn onnx_oracle(script: &str, args: &[&str]) -> Output {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracles").join(script);
+    let o = Command::new(onnx_python()).arg(path).args(args).output().unwrap();
+    assert!(o.status.success(), "oracle {script} {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    o
+}
+
 /// A dataset in `dir/ds` of the embedded `kitchen_000` with only the objects named, split
 /// "test".
 pub fn kitchen_000_dataset(dir: &Path, objects: &[&str]) -> PathBuf {
