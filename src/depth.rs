@@ -675,7 +675,8 @@ enum Seen {
     Outside,
 }
 
-/// A view ready to classify voxel centres.
+/// A view ready to classify voxel centres: its camera's inverse pose computed once
+/// (`Camera::project` inverts it per call, and this runs for millions of voxels).
 struct Sight<'a> {
     view: &'a View,
     world_to_camera: Pose,

@@ -186,11 +186,9 @@ pub fn record_inspection(
     // A given view is shown, and image scorers look at it: the image it names, else the scene
     // rendered through its camera.
     if let Some((file, index)) = &o.view {
-        x.view = if crate::io::annotation::names_image(file, *index)? {
-            crate::io::annotation::load_view(file, *index)?
-        } else {
-            let (cam, _) = crate::io::annotation::load_camera(file, *index)?;
-            crate::render::render(x.scene, &cam, &crate::render::marker_point(&x.obj))
+        x.view = match crate::io::annotation::load_image(file, *index)? {
+            (_, Some(image)) => image,
+            (cam, None) => crate::render::render(x.scene, &cam, &crate::render::marker_point(&x.obj)),
         };
     }
     let searched = match &o.scorer {

@@ -285,14 +285,6 @@ impl ImageSource<'_> {
             ImageSource::Given(v) => fit_view(v, size),
         }
     }
-
-    /// How scorers' inputs describe it: `view K`, or `given W×H image`.
-    pub fn describe(&self) -> String {
-        match self {
-            ImageSource::Rendered(k) => format!("view {k}"),
-            ImageSource::Given(v) => format!("given {}×{} image", v.camera.width, v.camera.height),
-        }
-    }
 }
 
 /// A view as a square `size` × `size` one: its centred square (the models see square images)

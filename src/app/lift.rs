@@ -2,7 +2,6 @@
 //! `mpao.object` file with the image's camera and depth (`mpao::lift` documents the steps).
 
 use mpao::io::annotation::{load_annotation, load_camera};
-use mpao::io::npy::read_npy_f32;
 use mpao::io::object::to_file;
 use mpao::io::write_json;
 use mpao::render::Camera;
@@ -36,14 +35,7 @@ pub fn load_view_depth(view: &Path, index: usize, depth: Option<&Path>) -> Resul
         .map(Path::to_path_buf)
         .or(named_depth)
         .ok_or_else(|| Error::usage(format!("{} names no depth image: give --depth D.npy", view.display())))?;
-    let (shape, depth) = read_npy_f32(&depth_path)?;
-    if shape != [cam.height as u64, cam.width as u64] {
-        return Err(Error::invalid(
-            &depth_path,
-            "shape",
-            format!("{shape:?}, the camera is {} × {} (rows × columns expected)", cam.height, cam.width),
-        ));
-    }
+    let depth = mpao::io::annotation::read_depth(&depth_path, &cam)?;
     Ok((cam, depth))
 }
 

@@ -97,9 +97,8 @@ pub fn run(c: &Config) -> Result<i32> {
         let _ = writeln!(say, "plan -> {}", out.display());
     }
     if let Some(out) = &c.recording {
-        let shown = Shown { p: &p, checker: &checker, obstacles: &obstacles, robots: &robots };
-        let size =
-            record(out, d, &shown, &name, &run, outcomes.as_deref(), plan.as_ref().map(|(_, p)| p), c.view.as_ref())?;
+        let shown = Shown { p: &p, checker: &checker, obstacles: &obstacles, robots: &robots, view: c.view.as_ref() };
+        let size = record(out, d, &shown, &name, &run, outcomes.as_deref(), plan.as_ref().map(|(_, p)| p))?;
         let _ = writeln!(say, "{}", super::sent(out, size));
     }
     Ok(if r.found.is_some() { 0 } else { 3 })
@@ -127,11 +126,12 @@ struct Shown<'a> {
     checker: &'a Checker<'a>,
     obstacles: &'a Static<'a>,
     robots: &'a [RobotAtHeight],
+    /// The image the scorer was given (None: view 0 rendered).
+    view: Option<&'a mpao::render::View>,
 }
 
 /// The recording of a search: the `try` timeline steps through the tries, `step` animates the
 /// plan shown; the view shown is the one the scorer was given (default view 0).
-#[allow(clippy::too_many_arguments)]
 fn record(
     out: &mpao::record::Sink,
     d: &Decode,
@@ -140,13 +140,12 @@ fn record(
     run: &SearchRun,
     labels: Option<&[Outcome]>,
     plan: Option<&Plan>,
-    given: Option<&mpao::render::View>,
 ) -> Result<Option<u64>> {
     let (obj, scene) = (&x.p.obj, &x.p.scene);
     let r = &run.result;
     let checks = mpao::quality::check_object(obj, scene, &x.p.stat);
     let view =
-        given.cloned().unwrap_or_else(|| mpao::render::render_view(scene, obj, 0, 0, mpao::render::DEFAULT_SIZE).1);
+        x.view.cloned().unwrap_or_else(|| mpao::render::render_view(scene, obj, 0, 0, mpao::render::DEFAULT_SIZE).1);
     let depth = x.obstacles.depth_centres();
     let trace = SearchTrace {
         scorer: name.to_string(),

@@ -69,6 +69,9 @@ pub struct CameraFile {
     /// The view's colour image (PNG), relative to the file.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rgb: Option<String>,
+    /// Where the marker was drawn in it (pixels), as `mpao render` writes it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub marker_px: Option<[f64; 2]>,
 }
 
 impl CameraFile {
@@ -107,9 +110,8 @@ pub fn view_entry(
     })
 }
 
-/// The camera of `path`: a `mpao.views` file (view `index`) or one camera object. Also the
-/// depth file it names, resolved against the file's folder.
-pub fn load_camera(path: &Path, index: usize) -> Result<(Camera, Option<PathBuf>)> {
+/// Entry `index` of a `mpao.views` file, or the file itself when it is one camera object.
+fn camera_entry(path: &Path, index: usize) -> Result<CameraFile> {
     let v: serde_json::Value = super::read_json(path)?;
     let entry = match v.get("views") {
         Some(list) => {
@@ -120,43 +122,63 @@ pub fn load_camera(path: &Path, index: usize) -> Result<(Camera, Option<PathBuf>
         }
         None => v,
     };
-    let c: CameraFile = serde_json::from_value(entry).map_err(|e| Error::invalid(path, "camera", e.to_string()))?;
-    let depth = c.depth.as_ref().map(|d| path.parent().unwrap_or(Path::new(".")).join(d));
+    serde_json::from_value(entry).map_err(|e| Error::invalid(path, "camera", e.to_string()))
+}
+
+/// A file an entry names, resolved against the folder of the file that names it.
+fn beside(path: &Path, name: &str) -> PathBuf {
+    path.parent().unwrap_or(Path::new(".")).join(name)
+}
+
+/// The camera of `path`: a `mpao.views` file (view `index`) or one camera object. Also the
+/// depth file it names, resolved against the file's folder.
+pub fn load_camera(path: &Path, index: usize) -> Result<(Camera, Option<PathBuf>)> {
+    let c = camera_entry(path, index)?;
+    let depth = c.depth.as_ref().map(|d| beside(path, d));
     Ok((c.camera(path)?, depth))
 }
 
-/// Whether view `index` of `path` names a colour image (then `load_view` can read it).
-pub fn names_image(path: &Path, index: usize) -> Result<bool> {
-    let v: serde_json::Value = super::read_json(path)?;
-    let entry = v.get("views").and_then(|l| l.get(index)).unwrap_or(&v);
-    Ok(entry.get("rgb").is_some_and(|r| r.is_string()))
+/// A depth image (.npy, float32 metres) checked to be `camera`'s size, rows × columns.
+pub fn read_depth(file: &Path, camera: &Camera) -> Result<Vec<f32>> {
+    let (shape, depth) = super::npy::read_npy_f32(file)?;
+    if shape != [camera.height as u64, camera.width as u64] {
+        return Err(Error::invalid(
+            file,
+            "shape",
+            format!("{shape:?}, the camera is {} × {} (rows × columns expected)", camera.height, camera.width),
+        ));
+    }
+    Ok(depth)
 }
 
-/// The image a camera took: view `index` of a `mpao.views` file (or a bare camera) with the
-/// colour PNG and depth `.npy` it names, both checked to have the camera's size.
-pub fn load_view(path: &Path, index: usize) -> Result<crate::render::View> {
-    let (camera, depth_file) = load_camera(path, index)?;
-    let v: serde_json::Value = super::read_json(path)?;
-    let entry = v.get("views").and_then(|l| l.get(index)).unwrap_or(&v);
-    let named = |key: &str| {
-        entry.get(key).and_then(|r| r.as_str()).map(|r| path.parent().unwrap_or(Path::new(".")).join(r)).ok_or_else(
-            || Error::invalid(path, key, format!("view {index} names no {key} image (the image scorers need one)")),
-        )
-    };
-    let (rgb_file, depth_file) = (named("rgb")?, depth_file.map_or_else(|| named("depth"), Ok)?);
+/// The camera of view `index` of `path` (as `load_camera`) and, when the entry names a colour
+/// PNG, the image it took: that PNG and the depth `.npy` it names, both checked to have the
+/// camera's size, depths finite and ≥ 0.
+pub fn load_image(path: &Path, index: usize) -> Result<(Camera, Option<crate::render::View>)> {
+    let c = camera_entry(path, index)?;
+    let camera = c.camera(path)?;
+    let Some(rgb) = &c.rgb else { return Ok((camera, None)) };
+    let depth = c.depth.as_ref().ok_or_else(|| {
+        Error::invalid(path, "depth", format!("view {index} names a colour image but no depth image"))
+    })?;
+    let (rgb_file, depth_file) = (beside(path, rgb), beside(path, depth));
     let (w, h) = (camera.width, camera.height);
     let img = image::open(&rgb_file).map_err(|e| Error::invalid(&rgb_file, "image", e.to_string()))?.to_rgb8();
     if img.dimensions() != (w, h) {
         let (iw, ih) = img.dimensions();
         return Err(Error::invalid(&rgb_file, "size", format!("{iw} × {ih} px, the camera is {w} × {h}")));
     }
-    let (shape, depth) = super::npy::read_npy_f32(&depth_file)?;
-    if shape != [h as u64, w as u64] {
-        return Err(Error::invalid(&depth_file, "shape", format!("{shape:?}, the camera is {h} rows × {w} columns")));
-    }
+    let depth = read_depth(&depth_file, &camera)?;
     if depth.iter().any(|d| !d.is_finite() || *d < 0.0) {
         return Err(Error::invalid(&depth_file, "depth", "depths must be finite and ≥ 0 (0 = none)"));
     }
-    let marker = entry.get("marker_px").and_then(|m| Some((m.get(0)?.as_f64()?, m.get(1)?.as_f64()?)));
-    Ok(crate::render::View { camera, rgb: img.into_raw(), depth, marker })
+    let marker = c.marker_px.map(|[u, v]| (u, v));
+    Ok((camera.clone(), Some(crate::render::View { camera, rgb: img.into_raw(), depth, marker })))
+}
+
+/// The image a camera took (`load_image`); an entry that names no colour image is an error.
+pub fn load_view(path: &Path, index: usize) -> Result<crate::render::View> {
+    load_image(path, index)?.1.ok_or_else(|| {
+        Error::invalid(path, "rgb", format!("view {index} names no rgb image (the image scorers need one)"))
+    })
 }
