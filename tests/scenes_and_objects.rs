@@ -56,6 +56,56 @@ fn generator_is_deterministic_and_every_object_passes_its_checks() {
     assert!(cats.len() >= 8, "{cats:?}");
 }
 
+/// What `--variety` promises: varied and shifted scenes pass every annotation check, their
+/// counters, lids and clutter lie in their own ranges (shifted outside varied's), and two runs
+/// give the same files.
+#[test]
+fn varied_and_shifted_scenes_pass_every_check_in_their_own_ranges() {
+    use mpao::generate::{Variety, generate_scene_with};
+    let dir = tempfile::tempdir().unwrap();
+    let mut tops = std::collections::BTreeMap::<&str, Vec<f64>>::new();
+    let mut lids = std::collections::BTreeMap::<&str, Vec<f64>>::new();
+    for variety in [Variety::Varied, Variety::Shifted] {
+        let scenes: Vec<_> = (0..9).map(|i| generate_scene_with(41, i, variety)).collect();
+        let again: Vec<_> = (0..9).map(|i| generate_scene_with(41, i, variety)).collect();
+        let classic: Vec<_> = (0..9).map(|i| generate_scene(41, i)).collect();
+        let root = dir.path().join(variety.name());
+        write_dataset(&root, &scenes, "test").unwrap();
+        let (m, root) = load_manifest(&root).unwrap();
+        for (k, s) in m.scenes.iter().enumerate() {
+            assert_eq!(scenes[k].mesh.positions, again[k].mesh.positions, "{}: deterministic", s.name);
+            assert_ne!(scenes[k].mesh.positions, classic[k].mesh.positions, "{}: not the classic scene", s.name);
+            let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
+            let mut top = f64::MIN;
+            for o in &s.objects {
+                let obj = load_object(&root.join(o)).unwrap();
+                let stat = scene.without_part(&obj).unwrap();
+                let bad: Vec<_> =
+                    check_object(&obj, &scene, &stat).into_iter().filter(|c| c.verdict != Verdict::Pass).collect();
+                assert!(bad.is_empty(), "{} {o}: {bad:#?}", variety.name());
+                if obj.category == Category::Drawer {
+                    // The top drawer's face ends a reveal and a panel below the carcass top.
+                    top = top.max(obj.face.iter().map(|p| p.z).fold(f64::MIN, f64::max) + 0.03);
+                }
+                if obj.category == Category::ToiletLid {
+                    lids.entry(variety.name()).or_default().push(obj.thickness);
+                }
+            }
+            if s.name.starts_with("kitchen") && top > 0.5 {
+                tops.entry(variety.name()).or_default().push(top);
+            }
+        }
+    }
+    let span = |v: &[f64]| (v.iter().copied().fold(f64::MAX, f64::min), v.iter().copied().fold(f64::MIN, f64::max));
+    let (vt, st) = (span(&tops["varied"]), span(&tops["shifted"]));
+    assert!(vt.0 >= 0.80 - 1e-9 && vt.1 <= 0.92 + 1e-9 && vt.1 - vt.0 > 0.02, "varied counter tops {vt:?}");
+    assert!(st.0 >= 0.95 - 1e-9 && st.1 <= 1.0 + 1e-9, "shifted counter tops {st:?}");
+    let (vl, sl) = (span(&lids["varied"]), span(&lids["shifted"]));
+    assert!(vl.0 >= 0.015 - 1e-9 && vl.1 <= 0.03 + 1e-9 && sl.0 >= 0.035 - 1e-9, "lid thickness {vl:?} {sl:?}");
+    // The classic generator is untouched by the others (also: the embedded dataset's test).
+    assert_eq!(generate_scene(41, 0).mesh.positions, generate_scene_with(41, 0, Variety::Classic).mesh.positions);
+}
+
 #[test]
 fn proportions_follow_the_paper_dataset() {
     let mut count = std::collections::BTreeMap::new();

@@ -12,13 +12,21 @@ pub struct Config {
     pub scenes: usize,
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// How much the scenes vary beyond their layout: classic (as always; the embedded
+    /// dataset), varied (wider sizes, heights, handles, clutter, colours: training data),
+    /// shifted (outside varied's ranges: evaluation on settings a model was not trained on).
+    #[arg(long, value_enum, default_value_t = mpao::generate::Variety::Classic)]
+    pub variety: mpao::generate::Variety,
 }
 
 pub fn run(c: &Config) -> Result<i32> {
-    let (out, scenes, seed) = (&c.out, c.scenes, c.seed);
-    let generated: Vec<_> = (0..scenes).map(|i| mpao::generate::generate_scene(seed, i)).collect();
-    let m =
-        mpao::io::dataset::write_dataset(out, &generated, &format!("mpao generate --scenes {scenes} --seed {seed}"))?;
+    let (out, scenes, seed, variety) = (&c.out, c.scenes, c.seed, c.variety);
+    let generated: Vec<_> = (0..scenes).map(|i| mpao::generate::generate_scene_with(seed, i, variety)).collect();
+    let mut how = format!("mpao generate --scenes {scenes} --seed {seed}");
+    if variety != mpao::generate::Variety::Classic {
+        how += &format!(" --variety {}", variety.name());
+    }
+    let m = mpao::io::dataset::write_dataset(out, &generated, &how)?;
     let mut counts = std::collections::BTreeMap::new();
     for s in &generated {
         for o in &s.objects {
@@ -26,7 +34,13 @@ pub fn run(c: &Config) -> Result<i32> {
         }
     }
     let total: usize = counts.values().sum();
-    println!("wrote {} scenes ({} objects) to {} (seed {seed})", m.scenes.len(), total, out.display());
+    println!(
+        "wrote {} scenes ({} objects) to {} (seed {seed}, {} variety)",
+        m.scenes.len(),
+        total,
+        out.display(),
+        variety.name()
+    );
     for (k, v) in counts {
         println!("  {k:<16} {v}");
     }

@@ -3,19 +3,19 @@
 
 use super::builder::MeshBuilder;
 use super::layout::{Ctx, Fronts, Rect, Run, WORLD, room_shell};
-use super::{CARCASS, CERAMIC, DARK, GeneratedScene, RoomKind, STEEL, WOOD};
+use super::{CERAMIC, DARK, GeneratedScene, RoomKind, STEEL, Style, WOOD, tinted};
 use crate::object::{ArticulatedObject, ArticulationType, Axis, Category, Handle, HandleKind};
 use nalgebra::{Point3, Unit, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-pub(super) fn bathroom(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
+pub(super) fn bathroom(name: &str, rng: &mut ChaCha8Rng, style: &Style) -> GeneratedScene {
     let l = rng.random_range(2.6..3.4);
     let d = rng.random_range(2.8..3.4);
     let mut b = MeshBuilder::new();
-    room_shell(&mut b, l, d);
-    let color = WOOD[rng.random_range(0..WOOD.len())];
-    let mut ctx = Ctx { b: &mut b, rng, scene: name.to_string(), objects: Vec::new() };
+    room_shell(&mut b, l, d, style);
+    let color = tinted(WOOD[rng.random_range(0..WOOD.len())], style.front_tint);
+    let mut ctx = Ctx::new(&mut b, rng, style, name);
     let back = Run::new(Point3::new(0.0, d, 0.0), -Vector3::y());
     let toilet_left = ctx.rng.random_bool(0.5);
     let vw = *[0.6, 0.8, 0.9, 1.0].get(ctx.rng.random_range(0..4)).unwrap();
@@ -23,9 +23,10 @@ pub(super) fn bathroom(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
     toilet(&mut ctx, &back, tx);
 
     // Vanity: carcass, doors (and a drawer on wide ones), counter with a basin.
-    let (vd, zb, zt) = (0.5, 0.1, 0.82);
+    let (vd, zb, zt) = (0.5, 0.1, style.vanity_top);
     let vx1 = vx0 + vw;
-    ctx.carcass(&back, Rect::new(vx0, vx1, zb, zt), vd, CARCASS);
+    let carcass = ctx.carcass_color();
+    ctx.carcass(&back, Rect::new(vx0, vx1, zb, zt), vd, carcass);
     back.cuboid(ctx.b, [vx0, 0.0, 0.0], [vx1, vd - 0.06, zb], DARK);
     let outline = Rect::new(vx0, vx1, zb, zt);
     let fronts = Fronts { yf: vd, color };
@@ -56,10 +57,11 @@ pub(super) fn bathroom(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
 /// Toilet centred at run-x `x`: tank against the wall, bowl, seat, and the lid (up-hinge).
 fn toilet(ctx: &mut Ctx, run: &Run, x: f64) {
     let tank_d = 0.18;
-    let lid_w = ctx.rng.random_range(0.36..0.42);
-    let lid_d = ctx.rng.random_range(0.42..0.48);
+    let s = ctx.style;
+    let lid_w = ctx.rng.random_range(s.lid_w.0..s.lid_w.1);
+    let lid_d = ctx.rng.random_range(s.lid_d.0..s.lid_d.1);
     let gap = 0.05; // hinge axis in front of the tank
-    let (lid_t, seat_top) = (0.02, ctx.rng.random_range(0.39..0.43));
+    let (lid_t, seat_top) = (s.lid_t, ctx.rng.random_range(s.seat.0..s.seat.1));
     // The lid overhangs the seat ring at the front, the lip one lifts it by; a pinch at the tip
     // needs it: Franka's finger pads reach 1.9 cm under the lid's edge (TCP 1 cm in).
     let overhang = 0.025;

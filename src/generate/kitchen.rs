@@ -7,7 +7,7 @@
 
 use super::builder::MeshBuilder;
 use super::layout::{Ctx, Front, Fronts, HandleStyle, PANEL, Rect, Run, WORLD, room_shell};
-use super::{CARCASS, CERAMIC, COUNTER, DARK, GeneratedScene, RoomKind, STEEL, WOOD};
+use super::{CERAMIC, COUNTER, DARK, GeneratedScene, RoomKind, STEEL, Style, WOOD, tinted};
 use crate::object::{ArticulationType, Category};
 use nalgebra::{Point3, Vector3};
 use rand::Rng;
@@ -25,18 +25,16 @@ enum UnitKind {
 /// A base unit: x0..x1 along the back run.
 type Unit = (f64, f64, UnitKind);
 
-/// Base units stand 0.6 m deep, on a 0.1 m plinth, 0.87 m tall; the counter on them is 4 cm.
-const DEPTH: f64 = 0.6;
-const PLINTH: f64 = 0.1;
-const TOP: f64 = 0.87;
-
-pub(super) fn kitchen(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
+/// Base units stand `style.depth` deep (classic 0.6 m), on a `style.plinth` plinth (0.1 m),
+/// `style.top` tall (0.87 m); the counter on them is 4 cm.
+pub(super) fn kitchen(name: &str, rng: &mut ChaCha8Rng, style: &Style) -> GeneratedScene {
     let l = rng.random_range(3.6..5.4);
     let d = rng.random_range(3.8..4.8);
     let mut b = MeshBuilder::new();
-    room_shell(&mut b, l, d);
-    let front_color = WOOD[rng.random_range(0..WOOD.len())];
-    let mut ctx = Ctx { b: &mut b, rng, scene: name.to_string(), objects: Vec::new() };
+    room_shell(&mut b, l, d, style);
+    let front_color = tinted(WOOD[rng.random_range(0..WOOD.len())], style.front_tint);
+    let mut ctx = Ctx::new(&mut b, rng, style, name);
+    let (top, depth) = (style.top, style.depth);
     let back = Run::new(Point3::new(0.0, d, 0.0), -Vector3::y());
 
     // Fridge at one end of the back run.
@@ -52,9 +50,9 @@ pub(super) fn kitchen(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
         base_unit(&mut ctx, &back, unit, front_color);
     }
     if let (Some(first), Some(last)) = (units.first(), units.last()) {
-        back.cuboid(ctx.b, [first.0, 0.0, TOP], [last.1, DEPTH + 0.03, TOP + 0.04], COUNTER);
+        back.cuboid(ctx.b, [first.0, 0.0, top], [last.1, depth + 0.03, top + 0.04], tinted(COUNTER, style.room_tint));
     }
-    let counter_z = TOP + 0.04;
+    let counter_z = top + 0.04;
 
     // Microwave on the counter, over a door or drawer unit.
     let mut keep_clear: Vec<(f64, f64)> = Vec::new();
@@ -67,7 +65,8 @@ pub(super) fn kitchen(name: &str, rng: &mut ChaCha8Rng) -> GeneratedScene {
     counter_clutter(&mut ctx, &back, &units, counter_z, &mut keep_clear);
     side_run(&mut ctx, d, front_color);
     // Floor clutter: a bin or a box somewhere in the room.
-    for _ in 0..ctx.rng.random_range(0..=2) {
+    let (f0, f1) = style.floor_clutter;
+    for _ in 0..ctx.rng.random_range(f0..=f1) {
         // Clear of the side run's opening drawers (x < 1.0) and of the back run's swings.
         let (x, y) = (ctx.rng.random_range(1.3..l - 0.3), ctx.rng.random_range(0.3..d - 1.6));
         ctx.clutter(&WORLD, x, y, 0.0);
@@ -116,11 +115,13 @@ fn base_units(ctx: &mut Ctx, run_x0: f64, run_x1: f64) -> Vec<Unit> {
 /// One base unit: carcass, plinth and its fronts.
 fn base_unit(ctx: &mut Ctx, back: &Run, (x0, x1, kind): Unit, front_color: [u8; 3]) {
     let dark = kind == UnitKind::Oven;
-    let outline = Rect::new(x0, x1, PLINTH, TOP);
-    ctx.carcass(back, outline, DEPTH, if dark { DARK } else { CARCASS });
-    back.cuboid(ctx.b, [x0, 0.0, 0.0], [x1, DEPTH - 0.06, PLINTH], DARK); // plinth
+    let (depth, plinth) = (ctx.style.depth, ctx.style.plinth);
+    let outline = Rect::new(x0, x1, plinth, ctx.style.top);
+    let carcass = ctx.carcass_color();
+    ctx.carcass(back, outline, depth, if dark { DARK } else { carcass });
+    back.cuboid(ctx.b, [x0, 0.0, 0.0], [x1, depth - 0.06, plinth], DARK); // plinth
     let inner = outline.inner();
-    let fronts = Fronts { yf: DEPTH, color: front_color };
+    let fronts = Fronts { yf: depth, color: front_color };
     match kind {
         UnitKind::Drawers => {
             let n = ctx.rng.random_range(3..=4);
@@ -128,21 +129,22 @@ fn base_unit(ctx: &mut Ctx, back: &Run, (x0, x1, kind): Unit, front_color: [u8; 
         }
         UnitKind::Door => {
             // A shelf, set back behind the door.
-            back.cuboid(ctx.b, [x0 + PANEL, PANEL, 0.45], [x1 - PANEL, DEPTH - 0.06, 0.468], CARCASS);
+            let z = 0.45 + (ctx.style.top - 0.87) * 0.5;
+            back.cuboid(ctx.b, [x0 + PANEL, PANEL, z], [x1 - PANEL, depth - 0.06, z + 0.018], carcass);
             ctx.doors(back, inner, fronts, Category::CabinetDoor, true);
         }
         UnitKind::DoorAndDrawer => {
             ctx.drawer_over_doors(back, (outline, inner), fronts, (0.16, 0.45), Category::CabinetDoor);
         }
         UnitKind::Oven => {
-            let split = 0.3;
-            let dark = Fronts { yf: DEPTH, color: DARK };
+            let split = 0.3 + (ctx.style.plinth - 0.1);
+            let dark = Fronts { yf: depth, color: DARK };
             ctx.drawers(back, Rect { z1: split, ..inner }, dark, 1, 0.45);
-            back.cuboid(ctx.b, [x0 + PANEL, PANEL, split + 0.002], [x1 - PANEL, DEPTH - 0.07, split + 0.02], DARK);
+            back.cuboid(ctx.b, [x0 + PANEL, PANEL, split + 0.002], [x1 - PANEL, depth - 0.07, split + 0.02], DARK);
             ctx.front(back, &down_hinged(Rect { z0: split + 0.024, ..inner }, dark, Category::Oven));
         }
         UnitKind::Dishwasher => {
-            ctx.front(back, &down_hinged(inner, Fronts { yf: DEPTH, color: STEEL }, Category::Dishwasher));
+            ctx.front(back, &down_hinged(inner, Fronts { yf: depth, color: STEEL }, Category::Dishwasher));
         }
     }
 }
@@ -166,15 +168,17 @@ fn wall_cabinets(ctx: &mut Ctx, back: &Run, units: &[Unit], front_color: [u8; 3]
         if kind == UnitKind::Oven || !ctx.rng.random_bool(0.75) {
             continue;
         }
-        let (z0, z1) = (1.45, 1.45 + ctx.rng.random_range(0.6..0.75));
-        let wd = 0.35;
+        let z0 = ctx.style.wall_z0;
+        let z1 = z0 + ctx.rng.random_range(0.6..0.75);
+        let wd = ctx.style.wall_depth;
         let outline = Rect::new(x0, x1, z0, z1);
-        ctx.carcass(back, outline, wd, CARCASS);
+        let carcass = ctx.carcass_color();
+        ctx.carcass(back, outline, wd, carcass);
         back.cuboid(
             ctx.b,
             [x0 + PANEL, PANEL, (z0 + z1) / 2.0],
             [x1 - PANEL, wd - 0.06, (z0 + z1) / 2.0 + 0.018],
-            CARCASS,
+            carcass,
         );
         ctx.doors(back, outline.inner(), Fronts { yf: wd, color: front_color }, Category::WallCabinet, false);
     }
@@ -182,7 +186,8 @@ fn wall_cabinets(ctx: &mut Ctx, back: &Run, units: &[Unit], front_color: [u8; 3]
 
 /// Counter clutter near the wall, away from the microwave and from each other.
 fn counter_clutter(ctx: &mut Ctx, back: &Run, units: &[Unit], counter_z: f64, keep_clear: &mut Vec<(f64, f64)>) {
-    let n_clutter = ctx.rng.random_range(2..=5);
+    let (c0, c1) = ctx.style.counter_clutter;
+    let n_clutter = ctx.rng.random_range(c0.max(1)..=c1.max(1));
     if let (Some(first), Some(last)) = (units.first().copied(), units.last().copied()) {
         for _ in 0..n_clutter * 3 {
             let cx = ctx.rng.random_range(first.0 + 0.12..last.1 - 0.12);
@@ -211,18 +216,20 @@ fn side_run(ctx: &mut Ctx, d: f64, front_color: [u8; 3]) {
     }
     let side = Run::new(Point3::new(0.0, d - 1.6 - len, 0.0), Vector3::x());
     let mid = len / 2.0;
-    let fronts = Fronts { yf: DEPTH, color: front_color };
+    let (top, depth, plinth) = (ctx.style.top, ctx.style.depth, ctx.style.plinth);
+    let fronts = Fronts { yf: depth, color: front_color };
     for (x0, x1, drawers) in [(0.0, mid, true), (mid, len, false)] {
-        let outline = Rect::new(x0, x1, PLINTH, TOP);
-        ctx.carcass(&side, outline, DEPTH, CARCASS);
-        side.cuboid(ctx.b, [x0, 0.0, 0.0], [x1, DEPTH - 0.06, PLINTH], DARK);
+        let outline = Rect::new(x0, x1, plinth, top);
+        let carcass = ctx.carcass_color();
+        ctx.carcass(&side, outline, depth, carcass);
+        side.cuboid(ctx.b, [x0, 0.0, 0.0], [x1, depth - 0.06, plinth], DARK);
         if drawers {
             ctx.drawers(&side, outline.inner(), fronts, 3, 0.45);
         } else {
             ctx.doors(&side, outline.inner(), fronts, Category::CabinetDoor, true);
         }
     }
-    side.cuboid(ctx.b, [0.0, 0.0, TOP], [len, DEPTH + 0.03, TOP + 0.04], COUNTER);
+    side.cuboid(ctx.b, [0.0, 0.0, top], [len, depth + 0.03, top + 0.04], tinted(COUNTER, ctx.style.room_tint));
 }
 
 fn fridge(ctx: &mut Ctx, run: &Run, x0: f64, x1: f64) {

@@ -4,7 +4,7 @@
 //! colour `Fronts`.
 
 use super::builder::MeshBuilder;
-use super::{CARCASS, FLOOR, HANDLE, WALL, held_down_hinge_range};
+use super::{CARCASS, FLOOR, HANDLE, Style, WALL, held_down_hinge_range, tinted};
 use crate::object::{ArticulatedObject, ArticulationType, Category, Handle, HandleKind};
 use nalgebra::{Point3, Unit, Vector3};
 use rand::Rng;
@@ -104,27 +104,43 @@ pub(super) struct Front {
 pub(super) struct Ctx<'a> {
     pub b: &'a mut MeshBuilder,
     pub rng: &'a mut ChaCha8Rng,
+    pub style: &'a Style,
+    /// The panels' shades, drawn apart from `rng` so that they leave the layout as it is.
+    shade: ChaCha8Rng,
     pub scene: String,
     pub objects: Vec<ArticulatedObject>,
 }
 
-impl Ctx<'_> {
+impl<'a> Ctx<'a> {
+    pub(super) fn new(b: &'a mut MeshBuilder, rng: &'a mut ChaCha8Rng, style: &'a Style, scene: &str) -> Self {
+        use rand::SeedableRng;
+        let shade = ChaCha8Rng::seed_from_u64(style.shade_seed);
+        Ctx { b, rng, style, shade, scene: scene.to_string(), objects: Vec::new() }
+    }
+
+    pub(super) fn carcass_color(&self) -> [u8; 3] {
+        tinted(CARCASS, self.style.room_tint)
+    }
+
     /// A front panel with its handle and its annotation.
     pub(super) fn front(&mut self, run: &Run, f: &Front) {
         let Rect { x0, x1, z0, z1 } = f.rect;
         let (yf, articulation, style) = (f.fronts.yf, f.articulation, f.style);
-        run.cuboid(self.b, [x0, yf - f.thickness, z0], [x1, yf, z1], f.fronts.color);
+        let r = self.style.panel_shade;
+        let color = if r == 0 { f.fronts.color } else { tinted(f.fronts.color, [self.shade.random_range(-r..=r); 3]) };
+        run.cuboid(self.b, [x0, yf - f.thickness, z0], [x1, yf, z1], color);
         let (w, h) = (x1 - x0, z1 - z0);
         let standoff = if matches!(style, HandleStyle::Knob) { 0.03 } else { self.rng.random_range(0.03..0.045) };
         // Handle position near the free edge (hinges) or centred (drawers, down-hinges).
+        let edge = self.style.edge;
         let free_x = match articulation {
-            ArticulationType::VerticalHingeLeft => x1 - 0.05,
-            ArticulationType::VerticalHingeRight => x0 + 0.05,
+            ArticulationType::VerticalHingeLeft => x1 - edge,
+            ArticulationType::VerticalHingeRight => x0 + edge,
             _ => (x0 + x1) / 2.0,
         };
         let (hx, hz, dir, len) = match style {
             HandleStyle::VerticalBar { at_top } => {
-                let len = (h * 0.35).clamp(0.1, 0.45);
+                let len = (h * self.style.bar_share).clamp(0.1, 0.45);
                 let hz = if at_top { z1 - 0.06 - len / 2.0 } else { z0 + 0.06 + len / 2.0 };
                 (free_x, hz.clamp(z0 + len / 2.0 + 0.02, z1 - len / 2.0 - 0.02), Some(Vector3::z()), len)
             }
@@ -186,7 +202,11 @@ impl Ctx<'_> {
     }
 
     pub(super) fn door_style(&mut self, vertical_at_top: bool) -> HandleStyle {
-        if self.rng.random_bool(0.2) { HandleStyle::Knob } else { HandleStyle::VerticalBar { at_top: vertical_at_top } }
+        if self.rng.random_bool(self.style.knob) {
+            HandleStyle::Knob
+        } else {
+            HandleStyle::VerticalBar { at_top: vertical_at_top }
+        }
     }
 
     /// 80 to 90 degrees: past 90 a door beside a tall unit or a wall swings back onto it.
@@ -262,7 +282,7 @@ impl Ctx<'_> {
     pub(super) fn drawers(&mut self, run: &Run, opening: Rect, fronts: Fronts, n: usize, depth: f64) {
         let Rect { x0, x1, z0, z1 } = opening;
         let h = (z1 - z0 - 0.003 * (n as f64 - 1.0)) / n as f64;
-        let knobs = self.rng.random_bool(0.2);
+        let knobs = self.rng.random_bool(self.style.knob);
         for k in 0..n {
             let zb = z0 + k as f64 * (h + 0.003);
             let travel = (depth * self.rng.random_range(0.6..0.8)).min(0.4);
@@ -299,10 +319,11 @@ impl Ctx<'_> {
 }
 
 /// Floor, four walls (outside the room), 2.6 m high.
-pub(super) fn room_shell(b: &mut MeshBuilder, l: f64, d: f64) {
-    b.cuboid([-0.1, -0.1, -0.05], [l + 0.1, d + 0.1, 0.0], FLOOR);
-    b.cuboid([-0.1, d, 0.0], [l + 0.1, d + 0.1, 2.6], WALL);
-    b.cuboid([-0.1, -0.1, 0.0], [l + 0.1, 0.0, 2.6], WALL);
-    b.cuboid([-0.1, 0.0, 0.0], [0.0, d, 2.6], WALL);
-    b.cuboid([l, 0.0, 0.0], [l + 0.1, d, 2.6], WALL);
+pub(super) fn room_shell(b: &mut MeshBuilder, l: f64, d: f64, style: &Style) {
+    let (floor, wall) = (tinted(FLOOR, style.room_tint), tinted(WALL, style.room_tint.map(|t| -t)));
+    b.cuboid([-0.1, -0.1, -0.05], [l + 0.1, d + 0.1, 0.0], floor);
+    b.cuboid([-0.1, d, 0.0], [l + 0.1, d + 0.1, 2.6], wall);
+    b.cuboid([-0.1, -0.1, 0.0], [l + 0.1, 0.0, 2.6], wall);
+    b.cuboid([-0.1, 0.0, 0.0], [0.0, d, 2.6], wall);
+    b.cuboid([l, 0.0, 0.0], [l + 0.1, d, 2.6], wall);
 }

@@ -54,14 +54,165 @@ pub fn split_of(i: usize, n: usize) -> Split {
     }
 }
 
-/// Scene `i` of a dataset with `seed`: every third scene is a bathroom, the rest kitchens.
+/// Scene `i` of a dataset with `seed` in the classic style: every third scene is a bathroom,
+/// the rest kitchens.
 pub fn generate_scene(seed: u64, i: usize) -> GeneratedScene {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1)));
+    generate_scene_with(seed, i, Variety::Classic)
+}
+
+/// Scene `i` of a dataset with `seed` and `variety`.
+pub fn generate_scene_with(seed: u64, i: usize, variety: Variety) -> GeneratedScene {
+    let key = seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1));
+    let mut rng = ChaCha8Rng::seed_from_u64(key);
+    let style = Style::draw(variety, &mut ChaCha8Rng::seed_from_u64(key ^ 0x5354_594C_4521_u64));
     if i % 3 == 2 {
-        bathroom::bathroom(&format!("bathroom_{i:03}"), &mut rng)
+        bathroom::bathroom(&format!("bathroom_{i:03}"), &mut rng, &style)
     } else {
-        kitchen::kitchen(&format!("kitchen_{i:03}"), &mut rng)
+        kitchen::kitchen(&format!("kitchen_{i:03}"), &mut rng, &style)
     }
+}
+
+/// How much a dataset varies beyond its layout (`mpao generate --variety`). `Classic` is the
+/// generator as it always was (the embedded dataset, every earlier seed reproduces); `Varied`
+/// draws per scene sizes, heights, handles, clutter and colours from wider ranges (the learned
+/// scorer's training data); `Shifted` draws them outside `Varied`'s ranges — taller counters,
+/// higher wall cabinets, denser clutter, more knobs, higher seats — to evaluate a model on
+/// settings it was not trained on. The style's draws come from their own random stream, so a
+/// classic scene is what it always was.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Variety {
+    #[default]
+    Classic,
+    Varied,
+    Shifted,
+}
+
+impl Variety {
+    pub fn name(self) -> &'static str {
+        match self {
+            Variety::Classic => "classic",
+            Variety::Varied => "varied",
+            Variety::Shifted => "shifted",
+        }
+    }
+}
+
+/// One scene's dimensions and looks, drawn from its `Variety`.
+#[derive(Debug, Clone)]
+pub(crate) struct Style {
+    /// Base units: top of the carcass (the counter lies on it, 4 cm), depth, plinth height (m).
+    pub top: f64,
+    pub depth: f64,
+    pub plinth: f64,
+    /// Wall cabinets: bottom height and depth (m).
+    pub wall_z0: f64,
+    pub wall_depth: f64,
+    /// Chance that a door or a drawer stack has knobs instead of bars.
+    pub knob: f64,
+    /// A vertical bar's length as a share of its front's height; the handle's distance from a
+    /// door's free edge (m).
+    pub bar_share: f64,
+    pub edge: f64,
+    /// Counter and floor clutter counts, inclusive.
+    pub counter_clutter: (usize, usize),
+    pub floor_clutter: (usize, usize),
+    /// Vanity top (m); toilet seat height range, lid width and depth ranges, lid thickness (m).
+    pub vanity_top: f64,
+    pub seat: (f64, f64),
+    pub lid_w: (f64, f64),
+    pub lid_d: (f64, f64),
+    pub lid_t: f64,
+    /// Colours: added to each front's, and to the room's surfaces' (per channel, per scene).
+    pub front_tint: [i16; 3],
+    pub room_tint: [i16; 3],
+    /// Each front panel's own shade offset is drawn within ± this, from a stream of this seed.
+    pub panel_shade: i16,
+    pub shade_seed: u64,
+}
+
+impl Style {
+    /// The generator's fixed values: the classic style draws nothing.
+    pub(crate) fn classic() -> Style {
+        Style {
+            top: 0.87,
+            depth: 0.6,
+            plinth: 0.1,
+            wall_z0: 1.45,
+            wall_depth: 0.35,
+            knob: 0.2,
+            bar_share: 0.35,
+            edge: 0.05,
+            counter_clutter: (2, 5),
+            floor_clutter: (0, 2),
+            vanity_top: 0.82,
+            seat: (0.39, 0.43),
+            lid_w: (0.36, 0.42),
+            lid_d: (0.42, 0.48),
+            lid_t: 0.02,
+            front_tint: [0; 3],
+            room_tint: [0; 3],
+            panel_shade: 0,
+            shade_seed: 0,
+        }
+    }
+
+    pub(crate) fn draw(variety: Variety, rng: &mut ChaCha8Rng) -> Style {
+        use rand::Rng;
+        let mut tint = |r: i16| [0; 3].map(|_: i16| rng.random_range(-r..=r));
+        let (front_tint, room_tint) = match variety {
+            Variety::Classic => return Style::classic(),
+            _ => (tint(45), tint(30)),
+        };
+        let shifted = variety == Variety::Shifted;
+        // Varied ranges, and the shifted ones beside them (never overlapping).
+        let pick = |rng: &mut ChaCha8Rng, varied: (f64, f64), shift: (f64, f64)| {
+            let (a, b) = if shifted { shift } else { varied };
+            rng.random_range(a..=b)
+        };
+        let top = pick(rng, (0.80, 0.92), (0.95, 1.0));
+        let depth = pick(rng, (0.55, 0.65), (0.66, 0.70));
+        let plinth = pick(rng, (0.08, 0.14), (0.15, 0.18));
+        let wall_z0 = pick(rng, (1.35, 1.55), (1.60, 1.70));
+        let wall_depth = pick(rng, (0.30, 0.40), (0.41, 0.45));
+        let knob = pick(rng, (0.0, 0.4), (0.5, 0.8));
+        let bar_share = pick(rng, (0.25, 0.45), (0.5, 0.6));
+        let edge = pick(rng, (0.035, 0.08), (0.09, 0.11));
+        // Varied: up to a per-scene maximum of 2-5 counter items (at least one) and 0-2 floor items.
+        let counter_clutter = if shifted { (6, 9) } else { (0, rng.random_range(2..=5)) };
+        let floor_clutter = if shifted { (3, 4) } else { (0, rng.random_range(0..=2)) };
+        let vanity_top = pick(rng, (0.76, 0.88), (0.90, 0.95));
+        let seat_lo = pick(rng, (0.37, 0.43), (0.46, 0.48));
+        let lid_w_lo = pick(rng, (0.34, 0.40), (0.42, 0.44));
+        let lid_d_lo = pick(rng, (0.40, 0.46), (0.49, 0.51));
+        let lid_t = pick(rng, (0.015, 0.03), (0.035, 0.04));
+        let panel_shade = if shifted { 25 } else { 12 };
+        Style {
+            top,
+            depth,
+            plinth,
+            wall_z0,
+            wall_depth,
+            knob,
+            bar_share,
+            edge,
+            counter_clutter,
+            floor_clutter,
+            vanity_top,
+            seat: (seat_lo, seat_lo + 0.02),
+            lid_w: (lid_w_lo, lid_w_lo + 0.04),
+            lid_d: (lid_d_lo, lid_d_lo + 0.04),
+            lid_t,
+            front_tint,
+            room_tint,
+            panel_shade,
+            shade_seed: rng.random(),
+        }
+    }
+}
+
+/// `c` moved by `d` per channel, kept in 0..=255.
+pub(crate) fn tinted(c: [u8; 3], d: [i16; 3]) -> [u8; 3] {
+    [0, 1, 2].map(|k| (c[k] as i16 + d[k]).clamp(0, 255) as u8)
 }
 
 const WOOD: [[u8; 3]; 4] = [[205, 180, 140], [240, 238, 230], [120, 140, 160], [90, 110, 90]];
