@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Reproduces the shipped learned scorer (assets/models/scorer.onnx + scorer.json) from scratch:
-# dataset, labels, training tensors, training. On the 2-core dev machine: labels ~55 min,
-# export ~3 min, training ~40 min. WORK (default ./work-train) holds the data (~4 GB).
+# dataset, labels, training tensors, training, and the check of the written model. On the 2-core
+# dev machine: labels ~85 min, export ~4 min, training ~20 min. WORK (default ./work-train)
+# holds the data (~4 GB). The evaluations README reports: train/evaluate.sh WORK.
 #   train/reproduce.sh [WORK]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -9,7 +10,8 @@ WORK=${1:-work-train}
 MPAO=target/release/mpao
 cargo build --release --bin mpao
 [ -d "$WORK/venv" ] || { python3 -m venv "$WORK/venv" && "$WORK/venv/bin/pip" install -r train/requirements.txt; }
-$MPAO generate --out "$WORK/ds" --scenes 200 --seed 2026
+# 186 scenes, 3035 objects; `varied` draws sizes, heights, handles, clutter and colours per scene.
+$MPAO generate --out "$WORK/ds" --scenes 186 --seed 2027 --variety varied
 $MPAO label --dataset "$WORK/ds" --out "$WORK/labels" --threads 2
 $MPAO export-training --dataset "$WORK/ds" --labels "$WORK/labels" --split all --views 4 --size 128 --out "$WORK/tensors"
 "$WORK/venv/bin/python" train/train.py --data "$WORK/tensors" --onnx assets/models/scorer.onnx \

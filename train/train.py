@@ -5,6 +5,10 @@ Input: the folder written by `mpao export-training --split all` (manifest `mpao.
 float32 4 x S x S views (RGB 0-1, depth / 5 m) and float32 40 x 11 x 16 labels (1 = feasible).
 Trains on the dataset's train split (every exported view), selects the epoch by the val split's
 average precision on view 0 (the view the Rust scorer renders), never looks at the test split.
+Each epoch draws its views with weights that lift the rare types (a type's share grows from
+n_t / N to about sqrt(n_t) / sum sqrt(n): toilet lids are 2 % of the objects), and varies the
+lighting of every RGB image it trains on (a brightness gain 0.7-1.3 and a colour cast 0.9-1.1
+per channel, seeded) — the renderer's shading is a fixed headlight.
 Writes the ONNX model (fixed input 1 x 4 x S x S, output 1 x 40 x 11 x 16 logits), its model
 card (JSON) and a per-epoch log (JSON lines). Seeded; CPU only.
 
@@ -95,7 +99,7 @@ def load(data, split, views):
     return man, x, obj, labels, [types[o] for o in objects]
 
 
-def evaluate(model, x, obj, labels, batch):
+def evaluate(model, x, obj, labels, batch, families=None):
     model.eval()
     out = []
     with torch.no_grad():
@@ -109,7 +113,12 @@ def evaluate(model, x, obj, labels, batch):
     ap = average_precision(s.reshape(-1), yy.reshape(-1))
     solvable = [i for i in range(len(s)) if yy[i].any()]
     tries = [first_hit(s[i], yy[i]) for i in solvable]
-    return {"loss": loss, "ap": ap, "median_tries": float(np.median(tries)) if tries else None}, s
+    per_type = {}
+    for f in sorted(set(families or [])):
+        t = [first_hit(s[i], yy[i]) for i in solvable if families[obj[i]] == f]
+        per_type[f] = float(np.mean(t)) if t else None
+    return {"loss": loss, "ap": ap, "median_tries": float(np.median(tries)) if tries else None,
+            "mean_tries_per_type": per_type}, s
 
 
 def main():
@@ -133,8 +142,8 @@ def main():
     torch.use_deterministic_algorithms(True, warn_only=True)
     t0 = time.time()
 
-    man, xt, ot, yt, _ = load(a.data, "train", set(range(man_views(a.data))))
-    _, xv, ov, yv, _ = load(a.data, "val", {0})
+    man, xt, ot, yt, ft = load(a.data, "train", set(range(man_views(a.data))))
+    _, xv, ov, yv, fv = load(a.data, "val", {0})
     size = man["size"]
     out_shape = man["label"]["shape"]
     print(f"train: {len(xt)} views of {len(yt)} objects; val: {len(xv)} views (view 0); "
@@ -160,16 +169,26 @@ def main():
     os.makedirs(os.path.dirname(os.path.abspath(log_path)), exist_ok=True)
     log = open(log_path, "w")
     rng = np.random.default_rng(a.seed)
+    # Per-view draw weights: each type's total weight proportional to sqrt(its object count).
+    fam = np.array([ft[o] for o in ot])
+    counts = {f: int((fam == f).sum()) for f in set(fam)}
+    w = np.array([math.sqrt(counts[f]) / counts[f] for f in fam])
+    w /= w.sum()
+    print("draw share per type: " + json.dumps({f: round(float(w[fam == f].sum()), 3) for f in sorted(counts)}),
+          flush=True)
     best = None
     history = []
     for epoch in range(1, a.epochs + 1):
         te = time.time()
         model.train()
-        perm = rng.permutation(len(xt))
+        perm = rng.choice(len(xt), size=len(xt), replace=True, p=w)
         total, n = 0.0, 0
         for i in range(0, len(perm), a.batch):
             b = perm[i : i + a.batch]
-            x = torch.from_numpy(xt[b].astype(np.float32))
+            x = xt[b].astype(np.float32)
+            gain = rng.uniform(0.7, 1.3, (len(b), 1, 1, 1)) * rng.uniform(0.9, 1.1, (len(b), 3, 1, 1))
+            x[:, :3] = np.clip(x[:, :3] * gain, 0.0, 1.0)
+            x = torch.from_numpy(x)
             y = torch.from_numpy(yt[ot[b]])
             loss = nn.functional.binary_cross_entropy_with_logits(model(x), y)
             opt.zero_grad()
@@ -178,9 +197,10 @@ def main():
             sched.step()
             total += loss.item() * len(b)
             n += len(b)
-        val, _ = evaluate(model, xv, ov, yv, 128)
+        val, _ = evaluate(model, xv, ov, yv, 128, fv)
         row = {"epoch": epoch, "train_loss": total / n, "val_loss": val["loss"], "val_ap": val["ap"],
-               "val_median_tries": val["median_tries"], "seconds": time.time() - te}
+               "val_median_tries": val["median_tries"], "val_mean_tries_per_type": val["mean_tries_per_type"],
+               "seconds": time.time() - te}
         history.append(row)
         print(json.dumps(row), flush=True)
         log.write(json.dumps(row) + "\n")
@@ -218,6 +238,8 @@ def main():
             "torch": torch.__version__, "seed": a.seed, "threads": a.threads, "epochs_run": len(history),
             "epoch_chosen": row["epoch"], "selection": "best val average precision (view 0)",
             "loss": "binary cross-entropy with logits", "optimizer": f"AdamW lr {a.lr} one-cycle, batch {a.batch}",
+            "sampling": "views drawn with replacement, each type's share proportional to sqrt(its object count)",
+            "augmentation": "RGB brightness gain U(0.7, 1.3) times per-channel U(0.9, 1.1), clipped to [0, 1]",
             "minutes": round((time.time() - t0) / 60, 1),
         },
         "final": {k: row[k] for k in ("train_loss", "val_loss", "val_ap", "val_median_tries")},

@@ -182,8 +182,8 @@ impl Style {
         let floor_clutter = if shifted { (3, 4) } else { (0, rng.random_range(0..=2)) };
         let vanity_top = pick(rng, (0.76, 0.88), (0.90, 0.95));
         let seat_lo = pick(rng, (0.37, 0.43), (0.46, 0.48));
-        let lid_w_lo = pick(rng, (0.34, 0.40), (0.42, 0.44));
-        let lid_d_lo = pick(rng, (0.40, 0.46), (0.49, 0.51));
+        let lid_w_lo = pick(rng, (0.34, 0.40), (0.45, 0.46));
+        let lid_d_lo = pick(rng, (0.40, 0.46), (0.51, 0.52));
         let lid_t = pick(rng, (0.015, 0.03), (0.035, 0.04));
         let panel_shade = if shifted { 25 } else { 12 };
         Style {
