@@ -730,16 +730,17 @@ fn record(
 }
 
 /// A procedural dataset of kitchens and bathrooms written to `out` (as `mpao generate`; the
-/// embedded dataset is scenes 9, seed 7).
+/// embedded dataset is scenes 9, seed 7; `variety` "classic", "varied" or "shifted").
 #[pyfunction]
-#[pyo3(signature = (out, scenes = 4, seed = 0))]
-fn generate(py: Python<'_>, out: PathBuf, scenes: usize, seed: u64) -> Res<PyDataset> {
+#[pyo3(signature = (out, scenes = 4, seed = 0, variety = "classic"))]
+fn generate(py: Python<'_>, out: PathBuf, scenes: usize, seed: u64, variety: &str) -> Res<PyDataset> {
     if scenes == 0 {
         return Err(err(mpao::Error::flag("--scenes 0: expected at least 1")));
     }
+    let variety: mpao::generate::Variety = variety.parse().map_err(err)?;
     ok(py.detach(|| {
-        let generated: Vec<_> = (0..scenes).map(|i| mpao::generate::generate_scene(seed, i)).collect();
-        mpao::io::dataset::write_dataset(&out, &generated, &format!("mpao generate --scenes {scenes} --seed {seed}"))?;
+        let (generated, how) = mpao::generate::generate_dataset(scenes, seed, variety);
+        mpao::io::dataset::write_dataset(&out, &generated, &how)?;
         Ok(PyDataset { ds: Dataset::open(&out)? })
     }))
 }

@@ -256,6 +256,13 @@ def test_robot_and_generate(tmp_path):
     first = ds.objects()[0][2]
     ref = tmp_path / "ref" / first.relative_to(ds.root)
     assert first.read_text() == ref.read_text()
+    # The same with --variety: the module's scene equals the binary's, and differs from classic.
+    mpao.generate(tmp_path / "vds", scenes=1, seed=5, variety="shifted")
+    cli("generate", "--out", tmp_path / "vref", "--scenes", 1, "--seed", 5, "--variety", "shifted")
+    mesh = lambda d: (d / first.relative_to(ds.root).parts[0] / "scene.obj").read_text()
+    assert mesh(tmp_path / "vds") == mesh(tmp_path / "vref") != mesh(tmp_path / "ref")
+    with pytest.raises(mpao.MpaoError, match="variety"):
+        mpao.generate(tmp_path / "bad", scenes=1, variety="wild")
 
 
 def test_the_type_stubs_name_what_the_extension_module_has():

@@ -21,11 +21,7 @@ pub struct Config {
 
 pub fn run(c: &Config) -> Result<i32> {
     let (out, scenes, seed, variety) = (&c.out, c.scenes, c.seed, c.variety);
-    let generated: Vec<_> = (0..scenes).map(|i| mpao::generate::generate_scene_with(seed, i, variety)).collect();
-    let mut how = format!("mpao generate --scenes {scenes} --seed {seed}");
-    if variety != mpao::generate::Variety::Classic {
-        how += &format!(" --variety {}", variety.name());
-    }
+    let (generated, how) = mpao::generate::generate_dataset(scenes, seed, variety);
     let m = mpao::io::dataset::write_dataset(out, &generated, &how)?;
     let mut counts = std::collections::BTreeMap::new();
     for s in &generated {

@@ -60,6 +60,26 @@ pub fn generate_scene(seed: u64, i: usize) -> GeneratedScene {
     generate_scene_with(seed, i, Variety::Classic)
 }
 
+/// A dataset's scenes 0..n with `seed` and `variety`, and the command that makes them (the
+/// manifest's `generator`).
+pub fn generate_dataset(scenes: usize, seed: u64, variety: Variety) -> (Vec<GeneratedScene>, String) {
+    let generated = (0..scenes).map(|i| generate_scene_with(seed, i, variety)).collect();
+    let mut how = format!("mpao generate --scenes {scenes} --seed {seed}");
+    if variety != Variety::Classic {
+        how += &format!(" --variety {}", variety.name());
+    }
+    (generated, how)
+}
+
+impl std::str::FromStr for Variety {
+    type Err = crate::Error;
+    fn from_str(s: &str) -> crate::Result<Variety> {
+        use clap::ValueEnum;
+        <Variety as ValueEnum>::from_str(s, true)
+            .map_err(|_| crate::Error::flag(format!("--variety {s}: expected classic, varied or shifted")))
+    }
+}
+
 /// Scene `i` of a dataset with `seed` and `variety`.
 pub fn generate_scene_with(seed: u64, i: usize, variety: Variety) -> GeneratedScene {
     let key = seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1));
