@@ -225,7 +225,7 @@ def main():
         "model": os.path.basename(a.onnx), "sha256": hashlib.sha256(blob).hexdigest(), "bytes": len(blob),
         "input": {"name": "image", "shape": [1, 4, size, size], "dtype": "float32",
                   "channels": man["input"]["channels"], "normalisation": man["input"]["normalisation"],
-                  "view": "render view 0 (seed 0) of the object, closed part in place, red marker on the handle"},
+                  "view": "render view 0 (seed 0) of the object, closed part in place, red marker on the handle; trained on views 0-3"},
         "output": {"name": "scores", "shape": [1] + list(out_shape),
                    "meaning": "logit of feasibility per candidate, candidate index order (channel = height * arms + arm)"},
         "architecture": f"CNN, 7 conv layers (width {a.width}), flatten, dense 256, dense 7040; {params} parameters",
