@@ -132,10 +132,11 @@ def load(scene: PathLike, obj: PathLike, up: str = "z") -> Tuple[Scene, Object]:
     return Scene(scene, up), Object(obj)
 
 
-def generate(out: PathLike, scenes: int = 4, seed: int = 0) -> Dataset:
+def generate(out: PathLike, scenes: int = 4, seed: int = 0, variety: str = "classic") -> Dataset:
     """A procedural dataset written to ``out`` (as ``mpao generate``; the embedded dataset is
-    ``scenes=9, seed=7``)."""
-    return _mpao.generate(out, scenes, seed)
+    ``scenes=9, seed=7``); ``variety`` is ``"classic"``, ``"varied"`` or ``"shifted"`` (as
+    ``--variety``)."""
+    return _mpao.generate(out, scenes, seed, variety)
 
 
 def label(scene: Scene, obj: Object, robot: Optional[Robot] = None, threads: Optional[int] = None,
