@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Reproduces the shipped learned scorer (assets/models/scorer.onnx + scorer.json) from scratch:
 # dataset, labels, training tensors, training, and the check of the written model. On the 2-core
-# dev machine: labels ~85 min, export ~4 min, training ~20 min. WORK (default ./work-train)
+# dev machine: labels 93 min, export 1 min, training 26 min (2026-12-17). WORK (default ./work-train)
 # holds the data (~4 GB). The evaluations README reports: train/evaluate.sh WORK.
 #   train/reproduce.sh [WORK]
 set -euo pipefail
