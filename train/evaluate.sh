@@ -6,7 +6,7 @@
 #   WORK/eval-shifted  the test split of `generate --scenes 24 --seed 91 --variety shifted`:
 #                      counters, wall cabinets, seats and clutter outside the training ranges
 #   WORK/eval-classic  the test split of `generate --scenes 24 --seed 31` (the classic style)
-# On the 2-core dev machine about 25 min in all.
+# On the 2-core dev machine 5 min with the labels there (2026-12-17), plus ~2 min per test split to label.
 #   train/evaluate.sh [WORK] [MODEL]
 set -euo pipefail
 cd "$(dirname "$0")/.."
