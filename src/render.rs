@@ -166,18 +166,19 @@ pub struct ViewSpec {
     pub hfov: f64,
 }
 
+/// The index of the floor view: from view 0's eye, looking down at the floor 0.8 m in front of
+/// the face (the middle of the paper's base grid), where the robot will stand — what a depth
+/// obstacle check needs to know about the robot's base (`--obstacles depth:0+floor`).
+pub const FLOOR_VIEW: usize = usize::MAX;
+
 /// View k of an object. View 0 looks straight at the handle from 1.5 m in front, 1.2 m high,
 /// with an 80° field of view; view k ≥ 1 is drawn from a generator seeded with (seed, k): 1–2 m
 /// in front of the face, up to 0.5 m sideways, 0.8–1.6 m high, the aim up to 0.1 m off the
 /// handle, field of view 70–90°. "In front" is the grid's approach direction (for lids: from
 /// the hinge towards the front edge). A view must see the handle: the line from the handle to
 /// the eye must be clear of the scene (else the draw is repeated, up to 20 times; the last
-/// resort is view 0 moved towards the handle until its line is clear).
-/// The index of the floor view: from view 0's eye, looking down at the floor 0.8 m in front of
-/// the face (the middle of the paper's base grid), where the robot will stand — what a depth
-/// obstacle check needs to know about the robot's base (`--obstacles depth:0+floor`).
-pub const FLOOR_VIEW: usize = usize::MAX;
-
+/// resort is view 0 moved towards the handle until its line is clear). `FLOOR_VIEW` is view 0
+/// aimed down at the floor.
 pub fn view_spec(scene: &Scene, obj: &ArticulatedObject, k: usize, seed: u64) -> ViewSpec {
     let (h, right) = GridSpec::directions(obj);
     let p = marker_point(obj);
