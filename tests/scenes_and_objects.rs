@@ -57,8 +57,8 @@ fn generator_is_deterministic_and_every_object_passes_its_checks() {
 }
 
 /// What `--variety` promises: varied and shifted scenes pass every annotation check, their
-/// counters, lids and clutter lie in their own ranges (shifted outside varied's), and two runs
-/// give the same files.
+/// counter tops and lid thicknesses lie in their own ranges (shifted outside varied's), differ
+/// from the classic scene, and two runs give the same meshes.
 #[test]
 fn varied_and_shifted_scenes_pass_every_check_in_their_own_ranges() {
     use mpao::generate::{Variety, generate_scene_with};

@@ -112,10 +112,11 @@ def evaluate(model, x, obj, labels, batch, families=None):
     yy = y.numpy()
     ap = average_precision(s.reshape(-1), yy.reshape(-1))
     solvable = [i for i in range(len(s)) if yy[i].any()]
-    tries = [first_hit(s[i], yy[i]) for i in solvable]
+    hits = {i: first_hit(s[i], yy[i]) for i in solvable}
+    tries = list(hits.values())
     per_type = {}
     for f in sorted(set(families or [])):
-        t = [first_hit(s[i], yy[i]) for i in solvable if families[obj[i]] == f]
+        t = [hits[i] for i in solvable if families[obj[i]] == f]
         per_type[f] = float(np.mean(t)) if t else None
     return {"loss": loss, "ap": ap, "median_tries": float(np.median(tries)) if tries else None,
             "mean_tries_per_type": per_type}, s
@@ -225,7 +226,8 @@ def main():
         "model": os.path.basename(a.onnx), "sha256": hashlib.sha256(blob).hexdigest(), "bytes": len(blob),
         "input": {"name": "image", "shape": [1, 4, size, size], "dtype": "float32",
                   "channels": man["input"]["channels"], "normalisation": man["input"]["normalisation"],
-                  "view": "render view 0 (seed 0) of the object, closed part in place, red marker on the handle; trained on views 0-3"},
+                  "view": "render view 0 (seed 0) of the object, closed part in place, red marker on the handle; trained on views "
+                          f"0-{man['views'] - 1}"},
         "output": {"name": "scores", "shape": [1] + list(out_shape),
                    "meaning": "logit of feasibility per candidate, candidate index order (channel = height * arms + arm)"},
         "architecture": f"CNN, 7 conv layers (width {a.width}), flatten, dense 256, dense 7040; {params} parameters",

@@ -187,7 +187,7 @@ fn wall_cabinets(ctx: &mut Ctx, back: &Run, units: &[Unit], front_color: [u8; 3]
 /// Counter clutter near the wall, away from the microwave and from each other.
 fn counter_clutter(ctx: &mut Ctx, back: &Run, units: &[Unit], counter_z: f64, keep_clear: &mut Vec<(f64, f64)>) {
     let (c0, c1) = ctx.style.counter_clutter;
-    let n_clutter = ctx.rng.random_range(c0.max(1)..=c1.max(1));
+    let n_clutter = ctx.rng.random_range(c0..=c1);
     if let (Some(first), Some(last)) = (units.first().copied(), units.last().copied()) {
         for _ in 0..n_clutter * 3 {
             let cx = ctx.rng.random_range(first.0 + 0.12..last.1 - 0.12);

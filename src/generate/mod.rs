@@ -197,8 +197,8 @@ impl Style {
         let knob = pick(rng, (0.0, 0.4), (0.5, 0.8));
         let bar_share = pick(rng, (0.25, 0.45), (0.5, 0.6));
         let edge = pick(rng, (0.035, 0.08), (0.09, 0.11));
-        // Varied: up to a per-scene maximum of 2-5 counter items (at least one) and 0-2 floor items.
-        let counter_clutter = if shifted { (6, 9) } else { (0, rng.random_range(2..=5)) };
+        // Varied: 1 to a per-scene maximum of 2-5 counter items and 0 to 0-2 floor items.
+        let counter_clutter = if shifted { (6, 9) } else { (1, rng.random_range(2..=5)) };
         let floor_clutter = if shifted { (3, 4) } else { (0, rng.random_range(0..=2)) };
         let vanity_top = pick(rng, (0.76, 0.88), (0.90, 0.95));
         let seat_lo = pick(rng, (0.37, 0.43), (0.46, 0.48));
