@@ -230,3 +230,45 @@ fn ready_pose_is_free_of_self_collision() {
     let named: Vec<_> = hits.iter().map(|&(a, b)| (names[a], names[b])).collect();
     assert!(named.is_empty(), "{named:?}");
 }
+
+/// The reach bound against Franka's DH table, written out here: the shoulder is where joints 1
+/// and 2 meet (0.333 m above the mount), the wrist on joint 7's axis, and the chain between them
+/// is the two arm links with their 0.0825 m offsets plus the 0.088 m wrist offset.
+#[test]
+fn reach_bound_matches_the_dh_table_and_holds_everywhere() {
+    let h = 0.5;
+    let r = panda(h);
+    let reach = r.kin.reach().expect("the Panda is all revolute");
+    let expected = (0.316f64.hypot(0.0825)) + (0.384f64.hypot(0.0825)) + 0.088;
+    assert!((reach.length - expected).abs() < 1e-4, "length {} vs the DH table's {expected}", reach.length);
+    let s = reach.shoulder;
+    assert!(s.x.abs() < 1e-6 && s.y.abs() < 1e-6 && (s.z - (h + 0.333)).abs() < 1e-6, "shoulder {s:?}");
+    // Any configuration, limits ignored (the bound does not use them), by the independent FK.
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut longest = 0.0f64;
+    for _ in 0..20000 {
+        let q: Vec<f64> = (0..7).map(|_| rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)).collect();
+        let tip = dh_fk(&q, h);
+        let w = tip * reach.wrist.to_homogeneous();
+        let d = (Vector3::new(w.x, w.y, w.z) - s.coords).norm();
+        assert!(d <= reach.length + 1e-12, "wrist {d} m from the shoulder, bound {}", reach.length);
+        longest = longest.max(d);
+    }
+    assert!(longest > reach.length - 0.01, "bound {} far above the longest sampled {longest}", reach.length);
+    // Targets just beyond it: cold IK with 50 restarts never converges; their excess is positive.
+    let opts = IkOptions::default();
+    for (i, q) in random_qs(&r, 200, 5).iter().enumerate() {
+        let tip = r.kin.fk_tip(q);
+        let dir = (tip * reach.wrist - s).normalize();
+        let d = (tip * reach.wrist - s).norm();
+        let push = reach.length - d + 1e-3;
+        let target = Pose::from_parts(Translation3::from(tip.translation.vector + dir * push), tip.rotation);
+        assert!(reach.excess(&target, opts.tol_position, opts.tol_rotation) > 0.0);
+        let sol = solve_with_restarts(&r.kin, &target, &r.home, &IkOptions { seed: i as u64, ..opts.clone() });
+        assert!(!sol.converged, "converged on a target beyond the bound");
+    }
+    // Reachable targets are never beyond it.
+    for q in random_qs(&r, 2000, 6) {
+        assert!(reach.excess(&r.kin.fk_tip(&q), opts.tol_position, opts.tol_rotation) < 0.0);
+    }
+}

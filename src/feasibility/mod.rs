@@ -31,6 +31,7 @@ use crate::object::articulation::{Articulation, NUM_WAYPOINTS};
 use crate::object::{ArticulatedObject, ArticulationType};
 use crate::robot::Robot;
 use crate::robot::ik::{IkOptions, IkWorkspace};
+use crate::robot::reach::Reach;
 use nalgebra::Point3;
 use parry3d::shape::SharedShape;
 use serde::{Deserialize, Serialize};
@@ -104,13 +105,16 @@ pub struct RobotAtHeight {
     pub shapes: ParryModel,
     /// The exact shapes inside `shapes`, when the model has them: they confirm each contact.
     pub exact: Option<ParryModel>,
+    /// The arm's reach bound, to skip first solves that cannot converge (None: no bound).
+    pub reach: Option<Reach>,
 }
 
 impl RobotAtHeight {
     pub fn new(robot: Robot) -> Self {
         let shapes = ParryModel::new(&robot.collision);
         let exact = ParryModel::exact(&robot.collision);
-        RobotAtHeight { robot, shapes, exact }
+        let reach = robot.kin.reach();
+        RobotAtHeight { robot, shapes, exact, reach }
     }
 
     /// A contact of frame `fi`'s enclosing shapes with the obstacles, confirmed by its exact

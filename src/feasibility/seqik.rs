@@ -44,7 +44,18 @@ impl Checker<'_> {
             position_error: e.0,
             rotation_error: e.1,
         };
-        let r = solve_in(kin, &(inv * self.targets[0]), theta0, &self.opts.ik_first, ws);
+        let first = inv * self.targets[0];
+        // A first target beyond the arm's reach fails whatever the solve does (robot::reach):
+        // its error is the bound's, how far the target's wrist point lies beyond the reach.
+        let o = &self.opts.ik_first;
+        if let Some(excess) = self.robots[height].reach.map(|r| r.excess(&first, o.tol_position, o.tol_rotation))
+            && excess > 0.0
+        {
+            out.q.push(theta0.to_vec());
+            out.s.push(self.fractions[0]);
+            return Err((failed(0, (excess, 0.0)), out));
+        }
+        let r = solve_in(kin, &first, theta0, o, ws);
         out.q.push(r.q);
         out.s.push(self.fractions[0]);
         if !r.converged {

@@ -64,11 +64,12 @@ pub struct IkWorkspace {
     jac: Matrix6xX<f64>,
     q: Vec<f64>,
     best: Vec<f64>,
+    dq: Vec<f64>,
 }
 
 impl IkWorkspace {
     pub fn new(dof: usize) -> Self {
-        IkWorkspace { jac: Matrix6xX::zeros(dof), q: vec![0.0; dof], best: vec![0.0; dof] }
+        IkWorkspace { jac: Matrix6xX::zeros(dof), q: vec![0.0; dof], best: vec![0.0; dof], dq: vec![0.0; dof] }
     }
 }
 
@@ -118,14 +119,15 @@ fn local_solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, 
             }
         }
         let lambda = cost + opts.min_damping;
-        let mut a: Matrix6<f64> = &ws.jac * ws.jac.transpose();
+        let mut a = jjt(&ws.jac);
         for d in 0..6 {
             a[(d, d)] += lambda;
         }
         let Some(ch) = a.cholesky() else {
             return Local { converged: false, position_error: best.1, rotation_error: best.2, iterations: it };
         };
-        let mut dq = ws.jac.transpose() * ch.solve(&we);
+        jt_mul(&ws.jac, &ch.solve(&we), &mut ws.dq);
+        let dq = &mut ws.dq;
         // Joints resting on a limit that the step pushes further out are frozen for this step
         // and the step is re-solved without them, so the other joints take up the motion
         // (a plain clamp would stall here).
@@ -138,12 +140,12 @@ fn local_solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, 
             }
         }
         if frozen {
-            let mut a: Matrix6<f64> = &ws.jac * ws.jac.transpose();
+            let mut a = jjt(&ws.jac);
             for d in 0..6 {
                 a[(d, d)] += lambda;
             }
             if let Some(ch) = a.cholesky() {
-                dq = ws.jac.transpose() * ch.solve(&we);
+                jt_mul(&ws.jac, &ch.solve(&we), dq);
             }
         }
         for (k, v) in ws.q.iter_mut().enumerate() {
@@ -152,6 +154,63 @@ fn local_solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, 
         kin.clamp(&mut ws.q);
     }
     unreachable!("the loop returns at it == max_iterations")
+}
+
+/// J Jᵀ, bit for bit what nalgebra's product gives, without its allocation and packing: a
+/// dynamic-width product goes through matrixmultiply, whose kernel on x86-64 with FMA and AVX2
+/// (not AVX-512) sums each entry as fused multiply-adds over the columns in order from zero.
+/// On any other CPU nalgebra's product itself runs, so every machine keeps its own results.
+/// Tested against nalgebra's product in this module's tests.
+pub fn jjt(j: &Matrix6xX<f64>) -> Matrix6<f64> {
+    #[cfg(target_arch = "x86_64")]
+    if fma_kernel() {
+        // SAFETY: `jjt_fma` needs the FMA instructions, and `fma_kernel` found them on this CPU.
+        #[allow(unsafe_code)]
+        return unsafe { jjt_fma(j) };
+    }
+    j * j.transpose()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+fn jjt_fma(j: &Matrix6xX<f64>) -> Matrix6<f64> {
+    let n = j.ncols();
+    let mut out = Matrix6::zeros();
+    for r in 0..6 {
+        for c in r..6 {
+            let mut acc = 0.0f64;
+            for l in 0..n {
+                // One fused multiply-add instruction (the target feature), exactly rounded.
+                acc = j[(r, l)].mul_add(j[(c, l)], acc);
+            }
+            out[(r, c)] = acc;
+            out[(c, r)] = acc;
+        }
+    }
+    out
+}
+
+/// Whether matrixmultiply runs its FMA + AVX2 kernel on this CPU (its own selection rule).
+#[cfg(target_arch = "x86_64")]
+fn fma_kernel() -> bool {
+    use std::sync::OnceLock;
+    static FMA: OnceLock<bool> = OnceLock::new();
+    *FMA.get_or_init(|| {
+        is_x86_feature_detected!("fma") && is_x86_feature_detected!("avx2") && !is_x86_feature_detected!("avx512f")
+    })
+}
+
+/// `out` = Jᵀ y, bit for bit nalgebra's `j.transpose() * y` (its matrix–vector product sums
+/// column by column: entry i is ((Jᵀ_i0 y_0 + Jᵀ_i1 y_1) + …), plain multiplies and adds), without
+/// allocating the transpose.
+pub fn jt_mul(j: &Matrix6xX<f64>, y: &Vector6<f64>, out: &mut [f64]) {
+    for (c, o) in out.iter_mut().enumerate() {
+        let mut acc = j[(0, c)] * y[0];
+        for r in 1..6 {
+            acc += j[(r, c)] * y[r];
+        }
+        *o = acc;
+    }
 }
 
 /// One local solve from `seed` (a warm start). Deterministic.
@@ -278,4 +337,28 @@ pub fn seq_ik_in(
         seed.copy_from_slice(&ws.best);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The hand-written products must be nalgebra's bit for bit, or labels would change.
+    #[test]
+    fn products_are_nalgebras_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for n in [1, 6, 7, 9] {
+            for _ in 0..20000 {
+                let scale = 10f64.powi(rng.random_range(-6..3));
+                let j = Matrix6xX::from_fn(n, |_, _| rng.random_range(-1.0..1.0) * scale);
+                let y = Vector6::from_fn(|_, _| rng.random_range(-1.0..1.0));
+                let (a, b) = (jjt(&j), &j * j.transpose());
+                assert!(a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "J Jᵀ differs:\n{a}\n{b}");
+                let mut dq = vec![0.0; n];
+                jt_mul(&j, &y, &mut dq);
+                let want = j.transpose() * y;
+                assert!(dq.iter().zip(want.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "Jᵀ y differs");
+            }
+        }
+    }
 }

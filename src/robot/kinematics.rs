@@ -388,6 +388,20 @@ impl Kinematics {
         tip
     }
 
+    /// The chain's reach bound (`reach::Reach`): None when a joint on it slides (a prismatic
+    /// joint has no fixed point to chain through).
+    pub fn reach(&self) -> Option<super::reach::Reach> {
+        let steps = self
+            .path
+            .iter()
+            .map(|s| match s.motion {
+                Motion::Rotate(a, _) => Some((s.origin, a.into_inner())),
+                Motion::Slide(..) | Motion::Fixed => None,
+            })
+            .collect::<Option<Vec<_>>>()?;
+        super::reach::Reach::of_revolute_chain(&steps, &self.tip_offset)
+    }
+
     pub fn jacobian(&self, q: &[f64]) -> Matrix6xX<f64> {
         let mut j = Matrix6xX::zeros(self.dof());
         self.fk_jacobian(q, &mut j);

@@ -6,6 +6,7 @@ pub mod ik;
 pub mod kinematics;
 pub mod model;
 pub mod panda;
+pub mod reach;
 
 pub use kinematics::{ChainJoint, Kinematics};
 pub use model::RobotModel;
