@@ -185,34 +185,41 @@ impl Articulation {
         }
         .max(1e-9);
         let half = (2.0 * tol_t / speed).min(0.5);
-        let f = |s: f64| {
-            let (t, r) = self.distance_at(pose, s);
-            (t / tol_t).max(r / tol_r)
+        // A prismatic path keeps the grasp's orientation at every s (the motion's rotation is
+        // the identity, whatever s), so its rotation error is one value: computed once, the
+        // same bits distance_at gives at any s.
+        let fixed_rotation = self.axis.is_none().then(|| pose_distance(pose, &self.path(near.s)).1);
+        let at = |s: f64| -> (f64, f64, f64) {
+            let (t, r) = match fixed_rotation {
+                Some(r) => ((pose.translation.vector - self.path(s).translation.vector).norm(), r),
+                None => self.distance_at(pose, s),
+            };
+            ((t / tol_t).max(r / tol_r), t, r)
         };
-        // Golden-section search on [s* - half, s* + half] within [0, 1].
+        // Golden-section search on [s* - half, s* + half] within [0, 1]; each point's
+        // distances are kept, not evaluated again.
         let (mut lo, mut hi) = ((near.s - half).max(0.0), (near.s + half).min(1.0));
         let g = 0.618_033_988_749_895;
         let (mut x1, mut x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
-        let (mut f1, mut f2) = (f(x1), f(x2));
+        let (mut f1, mut f2) = (at(x1), at(x2));
         for _ in 0..30 {
-            if f1 <= f2 {
+            if f1.0 <= f2.0 {
                 hi = x2;
                 x2 = x1;
                 f2 = f1;
                 x1 = hi - g * (hi - lo);
-                f1 = f(x1);
+                f1 = at(x1);
             } else {
                 lo = x1;
                 x1 = x2;
                 f1 = f2;
                 x2 = lo + g * (hi - lo);
-                f2 = f(x2);
+                f2 = at(x2);
             }
         }
-        let s_best = if f1 <= f2 { x1 } else { x2 };
-        let best = if f(s_best) < f(near.s) { s_best } else { near.s };
-        let (t, r) = self.distance_at(pose, best);
-        PathDistance { s: best, translation: t, rotation: r }
+        let (s_best, f_best) = if f1.0 <= f2.0 { (x1, f1) } else { (x2, f2) };
+        let f_near = (near.translation / tol_t).max(near.rotation / tol_r);
+        if f_best.0 < f_near { PathDistance { s: s_best, translation: f_best.1, rotation: f_best.2 } } else { near }
     }
 
     /// The part's shape moved to opening `s`.
