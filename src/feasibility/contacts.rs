@@ -5,8 +5,19 @@ use super::{Checker, Contact, ContactKind, Failure, PART_SAMPLES, Recorder};
 use crate::collide::shape_contact;
 use crate::geometry::segment_closest;
 use crate::math::Pose;
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 use parry3d::shape::SharedShape;
+
+/// The margin of the slab test in `state_contacts` (m).
+const BOX_MARGIN: f64 = 1e-3;
+
+/// The largest gap, along the box's three face normals, between a segment (world) and a box
+/// centred at `inv`'s inverse with half extents `h`: a lower bound of their distance (≤ 0 when
+/// the segment's extent overlaps the box's on every axis).
+fn box_gap(inv: &Pose, h: &Vector3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
+    let (a, b) = (inv * a, inv * b);
+    (0..3).map(|i| (a[i].min(b[i]) - h[i]).max(-h[i] - a[i].max(b[i]))).fold(f64::NEG_INFINITY, f64::max)
+}
 
 impl Checker<'_> {
     /// Stage 5, collisions state by state (self, the part at its opening, the obstacles): the
@@ -127,6 +138,14 @@ impl Checker<'_> {
         let sample = (opening.clamp(0.0, 1.0) * PART_SAMPLES as f64).round() as usize;
         let (ppose, pshape) = &self.part_shapes[sample];
         let (pc, pr) = self.part_spheres[sample];
+        // A slab part (a box): a capsule whose segment lies beyond one of the box's faces by
+        // more than its radius and a margin cannot touch it (the gap along a face normal is a
+        // lower bound of the distance). The margin, 1 mm, is far above parry's f32 rounding, so
+        // a skipped pair is one parry would find apart too.
+        let slab = pshape.as_cuboid().map(|c| {
+            let h = c.half_extents;
+            (ppose.inverse(), Vector3::new(h.x as f64, h.y as f64, h.z as f64))
+        });
         for (fi, shapes) in rh.shapes.frames.iter().enumerate() {
             if self.part_exempt[fi] {
                 continue;
@@ -135,6 +154,7 @@ impl Checker<'_> {
                 && caps.iter().all(|(a, b, r)| {
                     let (q, _) = segment_closest(a, b, &pc, &pc);
                     (q - pc).norm() > pr + r
+                        || slab.as_ref().is_some_and(|(inv, h)| box_gap(inv, h, a, b) > r + BOX_MARGIN)
                 })
             {
                 continue;
