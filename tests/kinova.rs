@@ -130,4 +130,18 @@ fn kinova_loads_with_collada_meshes_and_fk_equals_the_reference() {
             assert!(dp < 1e-9 && dr < 1e-9, "{f} at {q:?}: {dp:e} m, {dr:e} rad");
         }
     }
+
+    // The reach bound of a chain whose axes do not meet (robot::reach) holds over the
+    // reference FK's tip at any joint values, and is not loose by more than a few cm.
+    let reach = r.kin.reach().expect("all revolute");
+    let tip = r.kin.tip_name().to_string();
+    let mut longest = 0.0f64;
+    for _ in 0..20000 {
+        let q: Vec<f64> = names.iter().map(|_| rng.random_range(-3.2..3.2)).collect();
+        let by_name: HashMap<String, f64> = names.iter().cloned().zip(q.iter().copied()).collect();
+        let d = (reference_fk(&joints, &base, &tip, &by_name) * reach.wrist - reach.shoulder).norm();
+        assert!(d <= reach.length + 1e-12, "wrist {d} m from the shoulder, bound {}", reach.length);
+        longest = longest.max(d);
+    }
+    assert!(longest > reach.length - 0.03, "bound {} vs longest sampled {longest}", reach.length);
 }
