@@ -12,19 +12,11 @@
 
 use mpao::feasibility::Failure;
 use mpao::io::labels::{find_label_files, read_labels};
+use mpao::search::eval::median;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n == 0 {
-        return f64::NAN;
-    }
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
-}
 
 fn label(bin: &Path, dataset: &Path, out: &Path) -> f64 {
     let _ = std::fs::remove_dir_all(out);
@@ -89,8 +81,8 @@ fn main() {
         old_wall / new_wall
     );
     println!("{:<16} {:>7} {:>12} {:>12} {:>7}", "type", "objects", "old median s", "new median s", "speed-up");
-    for (k, (a, b)) in times.iter_mut() {
-        let (ma, mb) = (median(a), median(b));
+    for (k, (a, b)) in &times {
+        let (ma, mb) = (median(a).unwrap_or(f64::NAN), median(b).unwrap_or(f64::NAN));
         println!("{:<16} {:>7} {:>12.3} {:>12.3} {:>7.2}×", k, a.len(), ma, mb, ma / mb);
     }
     println!(

@@ -142,10 +142,7 @@ impl Checker<'_> {
         // more than its radius and a margin cannot touch it (the gap along a face normal is a
         // lower bound of the distance). The margin, 1 mm, is far above parry's f32 rounding, so
         // a skipped pair is one parry would find apart too.
-        let slab = pshape.as_cuboid().map(|c| {
-            let h = c.half_extents;
-            (ppose.inverse(), Vector3::new(h.x as f64, h.y as f64, h.z as f64))
-        });
+        let slab = &self.part_slabs[sample];
         for (fi, shapes) in rh.shapes.frames.iter().enumerate() {
             if self.part_exempt[fi] {
                 continue;

@@ -32,7 +32,7 @@ use crate::object::{ArticulatedObject, ArticulationType};
 use crate::robot::Robot;
 use crate::robot::ik::{IkOptions, IkWorkspace};
 use crate::robot::reach::Reach;
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 use parry3d::shape::SharedShape;
 use serde::{Deserialize, Serialize};
 
@@ -198,6 +198,9 @@ pub struct Checker<'a> {
     part_shapes: Vec<(Pose, SharedShape)>,
     /// A bounding sphere (centre, radius) of each of them, to skip links far from the part.
     part_spheres: Vec<Sphere>,
+    /// For a slab part (a box), at each of them: the inverse of its pose and its half extents,
+    /// for the face test of `state_contacts`; None for other part shapes.
+    part_slabs: Vec<Option<(Pose, Vector3<f64>)>>,
     /// Per robot height, per frame: a bounding sphere (centre in the frame, radius) of its
     /// collision shapes, to skip self pairs that are far apart.
     bounds: Vec<Vec<Option<Sphere>>>,
@@ -272,6 +275,15 @@ impl<'a> Checker<'a> {
         let part_shapes: Vec<(Pose, SharedShape)> = part_colliders(&art, &samples, 0.0);
         let part_spheres =
             part_shapes.iter().map(|(pose, shape)| bounding_sphere(shape_bounds(pose, shape.as_ref()))).collect();
+        let part_slabs = part_shapes
+            .iter()
+            .map(|(pose, shape)| {
+                shape.as_cuboid().map(|c| {
+                    let h = c.half_extents;
+                    (pose.inverse(), Vector3::new(h.x as f64, h.y as f64, h.z as f64))
+                })
+            })
+            .collect();
         let bounds = robots
             .iter()
             .map(|rh| {
@@ -323,6 +335,7 @@ impl<'a> Checker<'a> {
             part_exempt,
             part_shapes,
             part_spheres,
+            part_slabs,
             bounds,
             capsules,
         })

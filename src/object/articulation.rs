@@ -186,9 +186,9 @@ impl Articulation {
         .max(1e-9);
         let half = (2.0 * tol_t / speed).min(0.5);
         // A prismatic path keeps the grasp's orientation at every s (the motion's rotation is
-        // the identity, whatever s), so its rotation error is one value: computed once, the
-        // same bits distance_at gives at any s.
-        let fixed_rotation = self.axis.is_none().then(|| pose_distance(pose, &self.path(near.s)).1);
+        // the identity, whatever s), so its rotation error is one value: the nearest point's,
+        // the same bits distance_at gives at any s.
+        let fixed_rotation = self.axis.is_none().then_some(near.rotation);
         let at = |s: f64| -> (f64, f64, f64) {
             let (t, r) = match fixed_rotation {
                 Some(r) => ((pose.translation.vector - self.path(s).translation.vector).norm(), r),
