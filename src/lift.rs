@@ -6,8 +6,13 @@
 //! 1. The 4 clicked corners are put in order around their centroid (clicks come in any order).
 //!    Face pixels: pixel centres inside that quadrilateral, with depth, farther than 4 px from
 //!    the handle line (the handle stands off the face).
-//! 2. Their back-projected points get a total-least-squares plane (smallest eigenvector of the
-//!    covariance), refitted 3 times on the points within 1 cm of it (inliers).
+//! 2. Their back-projected points get a plane: the one through three of them that most points lie
+//!    within 1 cm of (RANSAC, 400 draws, seeded by the point count), among planes of the
+//!    annotation's orientation (fronts within 25° of vertical, lids of horizontal; without a type
+//!    a vertical one unless another has twice its support); then a total-least-squares fit
+//!    (smallest eigenvector of the covariance) refitted 3 times on the points within 1 cm
+//!    (inliers). A least-squares fit of all points would average the face with what stands in
+//!    front of it (an island's top, a wall's side) into a plane of neither.
 //! 3. A normal within 15° of horizontal is made horizontal (fronts are vertical), one within 15°
 //!    of vertical is made vertical (lids), and it is turned towards the camera.
 //! 4. Corners: each clicked corner's camera ray meets the plane (no step inwards: the plane
@@ -27,8 +32,11 @@
 //!    thickness down.
 //! 8. Hinge axis: for doors and down-hinges the face edge (implied); lids: the back edge.
 //!
-//! The report gives the plane's fit residual (RMS over inliers) and the reprojection error of
-//! the rectangle's corners and of the handle's ends against the clicks (RMS, px).
+//! The report gives the plane's fit residual (RMS over inliers), the face pixels in front of and
+//! behind the plane, and the reprojection error of the rectangle's corners and of the handle's
+//! ends against the clicks (RMS, px); and refuses the lift (`Refusal`) when those numbers show
+//! it went wrong: the face mostly hidden, the depth seeing through the plane, or the rectangle
+//! not reprojecting onto the clicks.
 
 use crate::error::{Error, Result};
 use crate::object::{ArticulatedObject, ArticulationType, Axis, Category, Handle, HandleKind};
@@ -66,6 +74,14 @@ pub struct LiftReport {
     pub inliers: usize,
     /// RMS distance of the inliers from the plane (m).
     pub fit_residual: f64,
+    /// Face pixels whose points lie more than 2 cm in front of the plane (towards the camera):
+    /// something stands between the camera and the face.
+    pub in_front: usize,
+    /// Face pixels whose points lie more than 2 cm behind the plane: the depth sees past the
+    /// face there (a polygon spilling over the face's edge, or a plane that is not the face's).
+    pub behind: usize,
+    /// Angle between the fitted normal and the one used (made horizontal or vertical), deg.
+    pub snap_deg: f64,
     /// RMS image distance between the rectangle's corners and the clicked ones (px).
     pub corner_reprojection: f64,
     /// RMS image distance between the lifted handle's ends and the clicked ones (px).
@@ -77,6 +93,79 @@ pub struct LiftReport {
     /// Handle standoff used (m) and whether it was measured (else the 3 cm default).
     pub handle_standoff: f64,
     pub standoff_measured: bool,
+    /// Why the lift must not be used (`Refusal`), when it must not; the object is still made,
+    /// for inspection, but `mpao lift` does not write it and the importers and `lift-eval`
+    /// count it as failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub refused: Option<Refusal>,
+}
+
+/// A lift that went wrong in a way its own numbers show. Thresholds from the round trip on
+/// generated datasets (`lift-eval --split all --noise 0,2,5,10`, seeds 31 and 47, 3020 lifts,
+/// 960 px): lifts within 5 cm of the truth had ≥ 44 % of their face pixels on the plane, ≤ 13 %
+/// behind it and corner reprojection ≤ 9.9 px (at 10 px click noise); each threshold is about
+/// twice the worst of those.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "reason")]
+pub enum Refusal {
+    /// Under `MIN_VISIBLE` of the face pixels lie on the plane: the face is mostly hidden (or
+    /// not planar), and the plane rests on a sliver.
+    Hidden { visible: f64 },
+    /// Over `MAX_BEHIND` of the face pixels lie more than 2 cm behind the plane: the depth sees
+    /// through it, so the plane is something in front of the face (an occluder's).
+    SeenThrough { behind: f64 },
+    /// The rectangle's corners reproject more than `MAX_REPROJECTION` of the image's side from
+    /// the clicks: the plane is tilted against the face (a face seen on the wrong plane is no
+    /// rectangle).
+    Misprojected { rms_px: f64, limit_px: f64 },
+}
+
+impl std::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Refusal::Hidden { visible } => write!(
+                f,
+                "hidden: only {:.0} % of the face's pixels lie on its plane (at least {:.0} % needed)",
+                visible * 100.0,
+                MIN_VISIBLE * 100.0
+            ),
+            Refusal::SeenThrough { behind } => write!(
+                f,
+                "seen_through: {:.0} % of the face's pixels lie more than 2 cm behind its plane (at most {:.0} %): the plane is something in front of the face",
+                behind * 100.0,
+                MAX_BEHIND * 100.0
+            ),
+            Refusal::Misprojected { rms_px, limit_px } => write!(
+                f,
+                "misprojected: the face's corners reproject {rms_px:.1} px RMS from the clicks (at most {limit_px:.1} px): its plane is tilted against the face"
+            ),
+        }
+    }
+}
+
+/// Refusal thresholds (see `Refusal`).
+pub const MIN_VISIBLE: f64 = 0.2;
+pub const MAX_BEHIND: f64 = 0.25;
+/// As a fraction of the image's larger side (19 px at 960 px, 38 px at 1920 px).
+pub const MAX_REPROJECTION: f64 = 0.02;
+
+impl LiftReport {
+    /// The refusal these numbers call for, if any (first: hidden, seen through, misprojected).
+    pub fn judge(&self, image_side: u32) -> Option<Refusal> {
+        let n = self.face_pixels.max(1) as f64;
+        let visible = self.inliers as f64 / n;
+        let behind = self.behind as f64 / n;
+        let limit_px = MAX_REPROJECTION * image_side as f64;
+        if visible < MIN_VISIBLE {
+            Some(Refusal::Hidden { visible })
+        } else if behind > MAX_BEHIND {
+            Some(Refusal::SeenThrough { behind })
+        } else if self.corner_reprojection > limit_px {
+            Some(Refusal::Misprojected { rms_px: self.corner_reprojection, limit_px })
+        } else {
+            None
+        }
+    }
 }
 
 /// Inlier distance of the plane fit (m).
@@ -86,6 +175,9 @@ const HANDLE_MARGIN_PX: f64 = 4.0;
 /// Depth points at least this far in front of the face (m) are on the handle.
 const ON_HANDLE: f64 = 0.003;
 const DEFAULT_STANDOFF: f64 = 0.03;
+/// Face points this far in front of (behind) the plane, m, belong to something hiding the face
+/// (something seen past it).
+pub const IN_FRONT: f64 = 0.02;
 
 fn bad(what: &str, msg: impl Into<String>) -> Error {
     Error::geometry(format!("annotation {what}"), msg.into())
@@ -156,6 +248,77 @@ impl Plane {
         let t = (self.d - self.n.dot(&o.coords)) / den;
         (t > 0.0).then(|| o + dir * t)
     }
+}
+
+/// The orientation a face's plane must have, from the annotation's type: fronts (drawers,
+/// doors, down-hinges) are vertical, lids horizontal; without a type, any.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Facing {
+    Front,
+    Top,
+    Any,
+}
+
+impl Facing {
+    fn of(t: Option<ArticulationType>) -> Self {
+        match t {
+            None => Facing::Any,
+            Some(ArticulationType::UpHinge) => Facing::Top,
+            Some(_) => Facing::Front,
+        }
+    }
+
+    /// Whether a unit normal is within `RANSAC_ORIENTATION` of this facing.
+    fn admits(self, n: &Vector3<f64>) -> bool {
+        let lim = RANSAC_ORIENTATION.to_radians();
+        match self {
+            Facing::Front => n.z.abs() <= lim.sin(),
+            Facing::Top => n.z.abs() >= lim.cos(),
+            Facing::Any => true,
+        }
+    }
+
+    fn describe(self) -> &'static str {
+        match self {
+            Facing::Front => "of a vertical front",
+            Facing::Top => "of a horizontal lid",
+            Facing::Any => "at all",
+        }
+    }
+}
+
+/// Plane hypotheses RANSAC draws, the points each is scored on, and how far from the facing's
+/// orientation (deg) a hypothesis may lie — beyond the 15° the normal is later snapped within,
+/// so that depth noise on three points does not reject the face's plane.
+const RANSAC_HYPOTHESES: usize = 400;
+const RANSAC_SCORED: usize = 4000;
+const RANSAC_ORIENTATION: f64 = 25.0;
+
+/// Per facing, the plane through three face points with the most points within `INLIER` among
+/// an even subsample, of that facing's orientation, and its support. One set of draws serves
+/// every facing (each hypothesis is scored once). Seeded by the point count: the same pixels
+/// give the same planes.
+fn ransac<const N: usize>(points: &[Point3<f64>], facings: [Facing; N]) -> [Option<(usize, Plane)>; N] {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(points.len() as u64);
+    let stride = points.len().div_ceil(RANSAC_SCORED).max(1);
+    let scored: Vec<Point3<f64>> = points.iter().step_by(stride).copied().collect();
+    let mut best: [Option<(usize, Plane)>; N] = [None; N];
+    for _ in 0..RANSAC_HYPOTHESES {
+        let [a, b, c] = [0; 3].map(|_| points[rng.random_range(0..points.len())]);
+        let Some(n) = (b - a).cross(&(c - a)).try_normalize(1e-12) else { continue };
+        if !facings.iter().any(|f| f.admits(&n)) {
+            continue;
+        }
+        let p = Plane { n, d: n.dot(&a.coords) };
+        let support = scored.iter().filter(|q| p.dist(q).abs() <= INLIER).count();
+        for (f, b) in facings.iter().zip(best.iter_mut()) {
+            if f.admits(&n) && b.as_ref().is_none_or(|(s, _)| support > *s) {
+                *b = Some((support, p));
+            }
+        }
+    }
+    best
 }
 
 /// Total least squares plane of points.
@@ -269,8 +432,24 @@ pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(Articulate
     if pts.len() < 10 {
         return Err(bad(&a.id, format!("only {} face pixels with depth (at least 10 needed)", pts.len())));
     }
-    // 2. Robust plane.
-    let mut plane = fit(&pts);
+    // 2. Robust plane: the best-supported plane of the face's orientation (RANSAC), then the
+    // least-squares refits on its inliers. A plain fit of all points averages the face with
+    // what stands in front of it (an island top, a wall's side) into a plane of neither.
+    let facing = Facing::of(a.articulation);
+    let plane = match facing {
+        Facing::Any => {
+            // Without a type: a vertical plane unless another has more than twice its support
+            // (the guess below only ever makes fronts; a lid seen from above keeps its top).
+            match ransac(&pts, [Facing::Front, Facing::Any]) {
+                [Some(f), Some(a)] if 2 * f.0 >= a.0 => Some(f),
+                [_, a] => a,
+            }
+        }
+        facing => ransac(&pts, [facing])[0],
+    };
+    let mut plane = plane
+        .map(|(_, p)| p)
+        .ok_or_else(|| bad(&a.id, format!("no plane {} among the {} face pixels", facing.describe(), pts.len())))?;
     let mut inl: Vec<Point3<f64>> = pts.clone();
     for _ in 0..3 {
         inl = pts.iter().filter(|p| plane.dist(p).abs() <= INLIER).copied().collect();
@@ -293,7 +472,10 @@ pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(Articulate
     if n.dot(&(eye - centroid)) < 0.0 {
         n = -n;
     }
+    let snap_deg = n.dot(&plane.n).abs().clamp(0.0, 1.0).acos().to_degrees();
     plane = Plane { n, d: n.dot(&centroid.coords) };
+    let in_front = pts.iter().filter(|p| plane.dist(p) > IN_FRONT).count();
+    let behind = pts.iter().filter(|p| plane.dist(p) < -IN_FRONT).count();
     let fit_residual = (inl.iter().map(|p| plane.dist(p).powi(2)).sum::<f64>() / inl.len() as f64).sqrt();
     // 4. Corners on the plane.
     let mut corners = Vec::with_capacity(4);
@@ -445,17 +627,22 @@ pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(Articulate
         let q = px(e).unwrap_or([f64::INFINITY; 2]);
         hs += (q[0] - c[0]).powi(2) + (q[1] - c[1]).powi(2);
     }
-    let report = LiftReport {
+    let mut report = LiftReport {
         face_pixels: pts.len(),
         inliers: inl.len(),
         fit_residual,
+        in_front,
+        behind,
+        snap_deg,
         corner_reprojection,
         handle_reprojection: (hs / 2.0).sqrt(),
         aspect,
         guessed_type,
         handle_standoff: standoff,
         standoff_measured,
+        refused: None,
     };
+    report.refused = report.judge(cam.width.max(cam.height));
     Ok((obj, report))
 }
 
@@ -484,6 +671,21 @@ pub fn project_annotation(cam: &Camera, obj: &ArticulatedObject) -> Option<(Quad
     Some((face, [px(&a)?, px(&b)?]))
 }
 
+/// The annotation a perfect annotator clicks for an object on a camera's image: its projected
+/// corners (in the face's order) and handle ends (`project_annotation`), with the object's type
+/// and category when `typed` (an image alone lacks them). None when a point is behind the camera.
+pub fn true_annotation(cam: &Camera, truth: &ArticulatedObject, typed: bool) -> Option<Annotation2d> {
+    let (face, handle) = project_annotation(cam, truth)?;
+    Some(Annotation2d {
+        id: truth.id.clone(),
+        scene: truth.scene.clone(),
+        face,
+        handle,
+        articulation: typed.then_some(truth.articulation),
+        category: typed.then_some(truth.category),
+    })
+}
+
 /// How far a lifted object is from the truth: mean corner distance (corners compared in the
 /// face's order, so a wrongly ordered face counts), handle point distance (m), angle between
 /// the normals (rad).
@@ -507,16 +709,17 @@ pub fn lift_error(lifted: &ArticulatedObject, truth: &ArticulatedObject) -> Lift
 /// handle projected into the image, each coordinate moved by up to `noise` px (uniform, from
 /// `rng`), lifted with the given type (the annotation tool asks for it), compared with the
 /// truth. Corners are passed in a rotated order, as clicks come in any order. The opening range
-/// and thickness, which no image shows, are the truth's (the dataset adds them, as the type).
+/// and thickness, which no image shows, are the truth's (the dataset adds them, as the type);
+/// with `typed` false the annotation carries no type and `lift` guesses it.
 pub fn round_trip(
     cam: &Camera,
     depth: &[f32],
     truth: &ArticulatedObject,
     noise: f64,
+    typed: bool,
     rng: &mut impl rand::Rng,
 ) -> Result<(ArticulatedObject, LiftReport, LiftError)> {
-    let (face, handle) =
-        project_annotation(cam, truth).ok_or_else(|| bad(&truth.id, "a point is behind the camera"))?;
+    let mut a = true_annotation(cam, truth, typed).ok_or_else(|| bad(&truth.id, "a point is behind the camera"))?;
     let mut jitter = |p: [f64; 2]| {
         let n = |x: f64, rng: &mut dyn rand::RngCore| {
             let r = if noise > 0.0 { rand::Rng::random_range(rng, -noise..=noise) } else { 0.0 };
@@ -524,17 +727,13 @@ pub fn round_trip(
         };
         [n(p[0], rng), n(p[1], rng)]
     };
-    let face = [jitter(face[2]), jitter(face[3]), jitter(face[0]), jitter(face[1])];
-    let handle = [jitter(handle[0]), jitter(handle[1])];
-    let a = Annotation2d {
-        id: truth.id.clone(),
-        scene: truth.scene.clone(),
-        face,
-        handle,
-        articulation: Some(truth.articulation),
-        category: Some(truth.category),
-    };
+    let (face, handle) = (a.face, a.handle);
+    a.face = [jitter(face[2]), jitter(face[3]), jitter(face[0]), jitter(face[1])];
+    a.handle = [jitter(handle[0]), jitter(handle[1])];
     let (mut obj, report) = lift(cam, depth, &a)?;
+    if let Some(r) = report.refused {
+        return Err(bad(&truth.id, format!("lift refused: {r}")));
+    }
     obj.range = truth.range;
     obj.thickness = truth.thickness;
     let err = lift_error(&obj, truth);

@@ -317,7 +317,9 @@ fn segment_distance(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
 
 /// Checks of an object against a depth image of it (a lifted annotation, or any object with a
 /// view): how far the depth points inside its projected face lie from its face plane (median
-/// |distance|), how far the depth surface is at its corners (3 px in from each towards the
+/// |distance| of those not hidden by something in front), what share lies on the plane and what
+/// share behind it (the view sees through the face: the lift's refusal thresholds), how far the
+/// depth surface is at its corners (3 px in from each towards the
 /// face's centre), and, given the 2D annotation, the reprojection of its corners and handle
 /// ends onto the clicks (RMS px).
 pub fn check_lifted(
@@ -346,6 +348,7 @@ pub fn check_lifted(
     // Face points: pixel centres inside the projected face, away from the handle.
     let (lo, hi) = crate::lift::quad_bounds(&quad);
     let mut dists = Vec::new();
+    let (mut in_front, mut behind, mut on_plane) = (0usize, 0usize, 0usize);
     let ordered = crate::lift::order_quad(&quad);
     for v in (lo[1].max(0.0) as usize)..(hi[1].min(h as f64).max(0.0) as usize) {
         for u in (lo[0].max(0.0) as usize)..(hi[0].min(w as f64).max(0.0) as usize) {
@@ -356,11 +359,20 @@ pub fn check_lifted(
             if let Some(p) = at(x, y) {
                 let near_handle = (p - obj.handle.point).norm() < obj.handle.length / 2.0 + 0.03;
                 if !near_handle {
-                    dists.push(plane_dist(&p).abs());
+                    let d = plane_dist(&p);
+                    on_plane += (d.abs() <= crate::lift::INLIER) as usize;
+                    // Something in front of the face hides it there: not the face's depth.
+                    if d > crate::lift::IN_FRONT {
+                        in_front += 1;
+                        continue;
+                    }
+                    behind += (d < -crate::lift::IN_FRONT) as usize;
+                    dists.push(d.abs());
                 }
             }
         }
     }
+    let seen = dists.len() + in_front;
     dists.sort_by(f64::total_cmp);
     let med = dists.get(dists.len() / 2).copied().unwrap_or(f64::INFINITY);
     out.push(judge(
@@ -369,27 +381,59 @@ pub fn check_lifted(
         "m",
         0.005,
         0.02,
-        format!("median distance of {} depth points on the face from its plane", dists.len()),
+        format!(
+            "median distance from its plane of {} depth points on the face ({in_front} more stand in front of it, hiding it)",
+            dists.len()
+        ),
     ));
-    // Corners on the depth surface.
+    // The lift's own refusal thresholds (`lift::Refusal`), on the object as it is.
+    let frac = |k: usize| if seen == 0 { 0.0 } else { k as f64 / seen as f64 };
+    let visible = frac(on_plane);
+    out.push(Check {
+        name: "face_visible",
+        value: visible,
+        unit: "fraction",
+        threshold: format!("fail < {}", crate::lift::MIN_VISIBLE),
+        verdict: if visible < crate::lift::MIN_VISIBLE { Verdict::Fail } else { Verdict::Pass },
+        detail: format!("of {seen} depth points inside the face, the share within 1 cm of its plane"),
+        location: None,
+    });
+    out.push(judge(
+        "depth_behind",
+        frac(behind),
+        "fraction",
+        crate::lift::MAX_BEHIND / 2.0,
+        crate::lift::MAX_BEHIND,
+        format!(
+            "of {seen} depth points inside the face, the share more than 2 cm behind it (the view sees through it)"
+        ),
+    ));
+    // Corners on the depth surface; a corner hidden by something in front says nothing.
     let c = quad.iter().fold([0.0, 0.0], |a, p| [a[0] + p[0] / 4.0, a[1] + p[1] / 4.0]);
     let mut worst = (f64::NEG_INFINITY, 0usize);
+    let mut hidden = 0;
     for (i, q) in quad.iter().enumerate() {
         let (dx, dy) = (c[0] - q[0], c[1] - q[1]);
         let l = (dx * dx + dy * dy).sqrt().max(1e-9);
-        let d = at(q[0] + dx / l * 3.0, q[1] + dy / l * 3.0).map(|p| plane_dist(&p).abs()).unwrap_or(f64::INFINITY);
-        if d > worst.0 {
-            worst = (d, i);
+        let d = at(q[0] + dx / l * 3.0, q[1] + dy / l * 3.0).map(|p| plane_dist(&p)).unwrap_or(f64::INFINITY);
+        if d > crate::lift::IN_FRONT && d.is_finite() {
+            hidden += 1;
+            continue;
+        }
+        if d.abs() > worst.0 {
+            worst = (d.abs(), i);
         }
     }
-    let mut ch = judge(
-        "corners_on_depth",
-        worst.0,
-        "m",
-        0.01,
-        0.03,
-        format!("worst corner c{}: depth surface 3 px inside it vs the face plane", worst.1),
-    );
+    let detail = if hidden == 4 {
+        worst.0 = 0.0;
+        "all 4 corners hidden by something in front of them".to_string()
+    } else {
+        format!(
+            "worst corner c{}: depth surface 3 px inside it vs the face plane ({hidden} hidden by something in front)",
+            worst.1
+        )
+    };
+    let mut ch = judge("corners_on_depth", worst.0, "m", 0.01, 0.03, detail);
     ch.location = Some(obj.face[worst.1].coords.into());
     out.push(ch);
     if let Some(a) = annotation {

@@ -50,13 +50,17 @@ pub fn run(c: &Config) -> Result<i32> {
         ));
     }
     let (obj, report) = mpao::lift::lift(&cam, &depth, &a.part).map_err(|e| e.in_file(&c.annotation))?;
+    if let Some(r) = &c.report {
+        write_json(r, &report)?;
+    }
+    if let Some(why) = report.refused {
+        eprintln!("error: {}: lift refused, {why}; nothing written to {}", c.annotation.display(), c.out.display());
+        return Ok(4);
+    }
     // What lift made must pass the object format's own validation.
     let file = to_file(&obj);
     mpao::io::object::validate(&file, &c.out)?;
     write_json(&c.out, &file)?;
-    if let Some(r) = &c.report {
-        write_json(r, &report)?;
-    }
     println!(
         "{} ({}{}): face {:.3} × {:.3} m, plane fit {:.1} mm RMS over {} of {} pixels, reprojection corners {:.2} px, handle {:.2} px -> {}",
         obj.id,

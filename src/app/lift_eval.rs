@@ -41,6 +41,10 @@ pub struct Args {
     /// Also decode drawers from the lifted annotation and re-check against the truth.
     #[arg(long = "decode")]
     decode_drawers: bool,
+    /// Annotations without their type, as a person clicking on an image gives them: lift
+    /// guesses it (and fits the face's plane in any orientation); the table counts wrong guesses.
+    #[arg(long)]
+    guess_type: bool,
     #[arg(long)]
     out: Option<PathBuf>,
     /// The drawers' curve (valid plans vs noise, needs --decode) as a PNG.
@@ -65,6 +69,7 @@ impl Args {
             size: self.size,
             noise: self.noise.0,
             seed: self.seed,
+            guess_type: self.guess_type,
             up: decode.up,
             decode: self.decode_drawers.then_some(decode),
             out: self.out,
@@ -79,6 +84,8 @@ pub struct Config {
     pub size: u32,
     pub noise: Vec<f64>,
     pub seed: u64,
+    /// Annotations without their type (lift guesses it).
+    pub guess_type: bool,
     /// Up axis of the scene files.
     pub up: mpao::io::scene_mesh::Up,
     /// Decode drawers from their lifted annotation and re-check against the truth.
@@ -94,6 +101,8 @@ struct Cell {
     handle: Vec<f64>,
     normal: Vec<f64>,
     failed: usize,
+    /// Lifts whose guessed type is not the truth's (`--guess-type`).
+    wrong_type: usize,
     decoded: usize,
     found: usize,
     valid: usize,
@@ -152,12 +161,13 @@ fn round_trips(
     for (k, &noise) in c.noise.iter().enumerate() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.seed ^ mpao::search::fnv1a(&truth.id) ^ k as u64);
         let rows = Group::of(truth.articulation.family());
-        let r = round_trip(&view.camera, &view.depth, &truth, noise, &mut rng);
+        let r = round_trip(&view.camera, &view.depth, &truth, noise, !c.guess_type, &mut rng);
         let mut rec = json!({"object": truth.id, "noise_px": noise});
         for key in rows {
             let cell = cells.entry((k, key)).or_default();
             match &r {
-                Ok((_, _, e)) => {
+                Ok((lifted, _, e)) => {
+                    cell.wrong_type += (lifted.articulation != truth.articulation) as usize;
                     cell.corner.push(e.corner);
                     cell.handle.push(e.handle);
                     cell.normal.push(e.normal);
@@ -166,8 +176,9 @@ fn round_trips(
             }
         }
         match &r {
-            Ok((_, rep, e)) => {
+            Ok((lifted, rep, e)) => {
                 rec["error"] = json!(e);
+                rec["articulation"] = json!(lifted.articulation);
                 rec["report"] = json!(rep);
             }
             Err(e) => rec["failed"] = json!(e.to_string()),
@@ -199,30 +210,36 @@ fn print_table(c: &Config, cells: &Cells) -> Vec<serde_json::Value> {
         c.size,
         1.5 * 2.0 * 40f64.to_radians().tan() / c.size as f64 * 1e3
     );
+    println!("errors: median / max over the lifts that did not fail");
     println!(
-        "{:>6} {:<15} {:>4} {:>6} {:>12} {:>12} {:>12} {:>10}",
-        "noise", "type", "n", "failed", "corner mm", "handle mm", "normal °", "max corner"
+        "{:>6} {:<15} {:>4} {:>6} {:>6} {:>16} {:>16} {:>14}",
+        "noise", "type", "n", "failed", "w.type", "corner mm", "handle mm", "normal °"
     );
     let mut table = Vec::new();
     for (k, &noise) in c.noise.iter().enumerate() {
         for fam in Group::ALL {
             let Some(x) = cells.get(&(k, fam)) else { continue };
+            let pair = |v: &[f64], scale: f64| format!("{:.1} / {:.1}", med(v) * scale, max(v) * scale);
             println!(
-                "{:>6.1} {:<15} {:>4} {:>6} {:>12.1} {:>12.1} {:>12.2} {:>10.1}",
+                "{:>6.1} {:<15} {:>4} {:>6} {:>6} {:>16} {:>16} {:>14}",
                 noise,
                 fam.name(),
                 x.corner.len() + x.failed,
                 x.failed,
-                med(&x.corner) * 1e3,
-                med(&x.handle) * 1e3,
-                med(&x.normal).to_degrees(),
-                max(&x.corner) * 1e3
+                if c.guess_type { x.wrong_type.to_string() } else { "-".into() },
+                pair(&x.corner, 1e3),
+                pair(&x.handle, 1e3),
+                pair(&x.normal, 180.0 / std::f64::consts::PI),
             );
             let mut row = json!({
                 "noise_px": noise, "type": fam, "objects": x.corner.len() + x.failed, "failed": x.failed,
                 "median_corner_m": med(&x.corner), "median_handle_m": med(&x.handle),
                 "median_normal_deg": med(&x.normal).to_degrees(), "max_corner_m": max(&x.corner),
+                "max_handle_m": max(&x.handle), "max_normal_deg": max(&x.normal).to_degrees(),
             });
+            if c.guess_type {
+                row["wrong_type"] = json!(x.wrong_type);
+            }
             if x.decoded > 0 {
                 println!(
                     "{:>6} {:<15} drawers decoded from the lift: plan found {}/{}, valid on the true drawer within 0.01 m {} ({:.0} %), within 0.05 m {} ({:.0} %)",
