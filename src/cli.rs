@@ -67,9 +67,10 @@ pub enum Command {
     /// file with the image's camera and depth image.
     Lift(app::lift::Config),
     /// Import the paper's Scale annotation files: one `mpao.annotation` per face with a handle
-    /// (handles matched to faces by containment), a summary, and with --cameras the lifted
-    /// objects.
-    ImportScale(app::import_scale::Config),
+    /// (handles matched to faces by containment), a summary; with --cameras the lifted objects;
+    /// with --scenes-dict and --scene-dir (the release's camera poses and the HM3D meshes) every
+    /// image rendered, every face lifted, parts merged and split: an `mpao.dataset`.
+    ImportScale(app::import_scale::Args),
     /// An articulated environment described as URDF (a lab kitchen, a simulator export) as a
     /// one-scene dataset: the scene at the joints' zero, one object with the part's own meshes
     /// per movable joint whose links carry a handle, and import.json with what was left out.
@@ -116,7 +117,7 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Score(a) => app::score::run(&a.config()?),
         Command::Search(a) => app::search::run(&a.config()?),
         Command::Lift(a) => app::lift::run(&a),
-        Command::ImportScale(a) => app::import_scale::run(&a),
+        Command::ImportScale(a) => app::import_scale::run(&a.config()?),
         Command::ImportUrdf(a) => app::import_urdf::run(&a.config()?),
         Command::LiftEval(a) => app::lift_eval::run(&a.config()?),
         Command::Compare(a) => app::compare::run(&a.config()?),

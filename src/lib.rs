@@ -27,6 +27,7 @@ pub mod pipeline;
 pub mod planners;
 pub mod quality;
 pub mod record;
+pub mod release;
 pub mod render;
 pub mod scene;
 pub mod search;

@@ -279,7 +279,7 @@ impl SceneCache {
     /// The scene of a dataset entry.
     pub fn scene(&mut self, ds: &Dataset, entry: &SceneEntry) -> Result<&Scene> {
         if self.loaded.as_ref().is_none_or(|(n, _)| *n != entry.name) {
-            self.loaded = Some((entry.name.clone(), load_scene(&ds.mesh_path(entry), self.up)?.0));
+            self.loaded = Some((entry.name.clone(), load_scene(&ds.mesh_path(entry), entry.up.unwrap_or(self.up))?.0));
         }
         Ok(&self.loaded.as_ref().expect("loaded").1)
     }

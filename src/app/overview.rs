@@ -65,7 +65,7 @@ pub fn run(c: &Config) -> Result<i32> {
     let mut failed = 0;
     for s in &entries {
         let one = (|| -> Result<(Scene, Vec<ArticulatedObject>)> {
-            let (scene, _) = load_scene(&root.join(&s.mesh), c.up)?;
+            let (scene, _) = load_scene(&root.join(&s.mesh), s.up.unwrap_or(c.up))?;
             let objects = s.objects.iter().map(|o| load_object(&root.join(o))).collect::<Result<Vec<_>>>()?;
             Ok((scene, objects))
         })();

@@ -37,6 +37,10 @@ pub struct SceneEntry {
     pub split: Split,
     /// Paths relative to the manifest's folder.
     pub mesh: String,
+    /// Up axis of the mesh file when it is not z (`y`: HM3D / Habitat scenes imported by
+    /// `mpao import-scale`); commands read it instead of their `--up`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub up: Option<crate::io::scene_mesh::Up>,
     pub objects: Vec<String>,
 }
 
@@ -109,6 +113,7 @@ pub fn write_dataset(out: &Path, scenes: &[GeneratedScene], generator: &str) -> 
             kind: Some(s.kind),
             split: crate::generate::split_of(i, n),
             mesh: format!("{}/scene.obj", s.name),
+            up: None,
             objects,
         });
     }
@@ -153,7 +158,7 @@ fn write_scene(
 }
 
 /// The manifest, written last: a complete manifest means a complete dataset.
-fn write_manifest(out: &Path, generator: &str, scenes: Vec<SceneEntry>) -> Result<Manifest> {
+pub fn write_manifest(out: &Path, generator: &str, scenes: Vec<SceneEntry>) -> Result<Manifest> {
     let m = Manifest { format: FORMAT.into(), version: VERSION, generator: generator.into(), scenes };
     let text = serde_json::to_string_pretty(&m).expect("manifest json") + "\n";
     write_atomic(&out.join(MANIFEST), text.as_bytes())?;
@@ -188,6 +193,13 @@ pub fn write_scene_with_parts(
 ) -> Result<Manifest> {
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let objects = write_scene(out, scene, mesh, objects)?;
-    let entry = SceneEntry { name: scene.to_string(), kind: None, split, mesh: format!("{scene}/scene.obj"), objects };
+    let entry = SceneEntry {
+        name: scene.to_string(),
+        kind: None,
+        split,
+        mesh: format!("{scene}/scene.obj"),
+        up: None,
+        objects,
+    };
     write_manifest(out, generator, vec![entry])
 }

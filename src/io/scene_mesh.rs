@@ -9,7 +9,8 @@ use crate::io::mesh::{self, MeshRepairs};
 use nalgebra::{Matrix4, Point3};
 use std::path::Path;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Up {
     #[default]
     Z,
@@ -41,10 +42,36 @@ pub fn load_scene_mesh(path: &Path, up: Up) -> Result<(TriMesh, MeshRepairs)> {
     Ok((m, rep))
 }
 
+/// Required glTF extensions that only change how textures are stored: a scene's geometry reads
+/// the same without them.
+const TEXTURE_ONLY_EXTENSIONS: &[&str] =
+    &["KHR_texture_basisu", "EXT_texture_webp", "EXT_texture_avif", "GOOGLE_texture_basis", "KHR_materials_unlit"];
+
 fn load_gltf(path: &Path) -> Result<TriMesh> {
     let bad = |msg: String| Error::invalid(path, "gltf", msg);
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| bad(format!("malformed glTF: {e}")))?;
+    let gltf = match gltf::Gltf::from_slice(&bytes) {
+        Ok(g) => g,
+        // Scans (HM3D's `.basis.glb`) may require texture extensions the gltf crate does not
+        // know; geometry is all mpao reads, so those are let through. Geometry extensions
+        // (compressed or quantized vertices) are not: their positions would not be read.
+        Err(gltf::Error::Validation(errs))
+            if errs.iter().all(|(p, e)| {
+                *e == gltf::json::validation::Error::Unsupported && p.as_str().starts_with("extensionsRequired")
+            }) =>
+        {
+            let g =
+                gltf::Gltf::from_slice_without_validation(&bytes).map_err(|e| bad(format!("malformed glTF: {e}")))?;
+            let required = &g.document.as_json().extensions_required;
+            if let Some(x) = required.iter().find(|x| !TEXTURE_ONLY_EXTENSIONS.contains(&x.as_str())) {
+                return Err(bad(format!(
+                    "requires the glTF extension {x}, which mpao cannot read (decompress the file first)"
+                )));
+            }
+            g
+        }
+        Err(e) => return Err(bad(format!("malformed glTF: {e}"))),
+    };
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut buffers = Vec::new();
     for b in gltf.buffers() {
