@@ -93,6 +93,12 @@ pub enum Command {
     /// tensors (4 × S × S: RGB + depth) and its labels as a 40 × 11 × 16 target, .npy files with
     /// a manifest.
     ExportTraining(app::export_training::Config),
+    /// The face and handle detector's training data: rendered views of a split's objects and
+    /// the true faces and handles each view shows.
+    ExportDetection(app::export_detection::Config),
+    /// Faces and handles found in a view by the learned detector: one `mpao.annotation` per
+    /// face (with --marker: the one under the paper's marker), ready for `lift`.
+    Detect(app::detect::Args),
     /// Generate a procedural dataset of kitchens and bathrooms.
     Generate(app::generate::Config),
 }
@@ -124,6 +130,8 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Eval(a) => app::eval::run(&a.config()?),
         Command::Render(a) => app::render::run(&a),
         Command::ExportTraining(a) => app::export_training::run(&a),
+        Command::ExportDetection(a) => app::export_detection::run(&a),
+        Command::Detect(a) => app::detect::run(&a.config()?),
         Command::Generate(a) => app::generate::run(&a),
     }
 }

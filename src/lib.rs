@@ -15,6 +15,7 @@ pub mod args;
 pub mod candidates;
 pub mod collide;
 pub mod depth;
+pub mod detect;
 pub mod environment;
 pub mod feasibility;
 pub mod generate;

@@ -688,20 +688,29 @@ pub fn true_annotation(cam: &Camera, truth: &ArticulatedObject, typed: bool) -> 
 
 /// How far a lifted object is from the truth: mean corner distance (corners compared in the
 /// face's order, so a wrongly ordered face counts), handle point distance (m), angle between
-/// the normals (rad).
+/// the normals (rad), and the mean distance of the `NUM_WAYPOINTS` waypoints (the grasp's path
+/// from closed to open, the lifted object's range its own: a lift keeps the truth's) — the
+/// paper's "waypoint error".
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct LiftError {
     pub corner: f64,
     pub handle: f64,
     pub normal: f64,
+    pub waypoint: f64,
 }
 
 pub fn lift_error(lifted: &ArticulatedObject, truth: &ArticulatedObject) -> LiftError {
+    use crate::object::articulation::{Articulation, NUM_WAYPOINTS};
     let corner = lifted.face.iter().zip(&truth.face).map(|(a, b)| (a - b).norm()).sum::<f64>() / 4.0;
+    let (a, b) =
+        (Articulation::new(lifted).waypoints(NUM_WAYPOINTS), Articulation::new(truth).waypoints(NUM_WAYPOINTS));
+    let waypoint = a.iter().zip(&b).map(|(p, q)| (p.translation.vector - q.translation.vector).norm()).sum::<f64>()
+        / NUM_WAYPOINTS as f64;
     LiftError {
         corner,
         handle: (lifted.handle.point - truth.handle.point).norm(),
         normal: lifted.normal().dot(&truth.normal()).clamp(-1.0, 1.0).acos(),
+        waypoint,
     }
 }
 

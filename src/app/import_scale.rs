@@ -278,6 +278,7 @@ fn annotations(
             width: c.width,
             height: c.height,
             part: ann.clone(),
+            detection: None,
         };
         let dir = c.out.join(&stem);
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;

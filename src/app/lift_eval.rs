@@ -8,11 +8,13 @@
 
 use super::object_progress;
 use mpao::args::{DecodeArgs, Floats};
+use mpao::detect::{Detection, Detector, Matches, marked, matches, targets};
 use mpao::feasibility::{CheckOptions, Checker, FirstFailure, RobotAtHeight};
 use mpao::io::write_json;
-use mpao::lift::round_trip;
+use mpao::lift::{lift, lift_error, round_trip};
 use mpao::object::{ArticulatedObject, ArticulationType, Family, Group};
 use mpao::pipeline::{Dataset, Decode, Item, SceneCache};
+use mpao::render::View;
 use mpao::robot::ik::IkWorkspace;
 use mpao::scene::Scene;
 use mpao::search::eval::median;
@@ -36,6 +38,10 @@ pub struct Args {
     /// Pixel noise levels (each coordinate moved by up to this much, uniform), comma-separated.
     #[arg(long, default_value = "1.5")]
     noise: Floats,
+    /// Annotations from the learned detector instead of projected clicks: `onnx` (the shipped
+    /// model) or `onnx:MODEL.onnx`; the face under the marker is lifted with the detected type.
+    #[arg(long, conflicts_with_all = ["noise", "guess_type"])]
+    detector: Option<String>,
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Also decode drawers from the lifted annotation and re-check against the truth.
@@ -63,8 +69,17 @@ impl Args {
         if !decode.obstacles.is_full() {
             return Err(Error::flag("lift-eval re-checks against the full scene: leave --obstacles full"));
         }
+        let detector = match self.detector.as_deref() {
+            None => None,
+            Some("onnx") => Some(None),
+            Some(d) => match d.strip_prefix("onnx:") {
+                Some(f) if !f.is_empty() => Some(Some(PathBuf::from(f))),
+                _ => return Err(Error::flag(format!("--detector {d}: expected onnx or onnx:MODEL.onnx"))),
+            },
+        };
         Ok(Config {
             dataset: self.dataset,
+            detector,
             split: self.split,
             size: self.size,
             noise: self.noise.0,
@@ -80,6 +95,8 @@ impl Args {
 
 pub struct Config {
     pub dataset: PathBuf,
+    /// Annotations from the detector (`Some(None)`: the shipped one) instead of noisy clicks.
+    pub detector: Option<Option<PathBuf>>,
     pub split: Splits,
     pub size: u32,
     pub noise: Vec<f64>,
@@ -100,7 +117,15 @@ struct Cell {
     corner: Vec<f64>,
     handle: Vec<f64>,
     normal: Vec<f64>,
+    waypoint: Vec<f64>,
     failed: usize,
+    /// No face detected under the marker (`--detector`; also counted in `failed`).
+    missed: usize,
+    /// The detector's matches with the true parts of the views (`--detector`).
+    matches: Matches,
+    /// Views where the marked detection was compared with the marked part, and it was right.
+    marker_checked: usize,
+    marker_hits: usize,
     /// Lifts whose guessed type is not the truth's (`--guess-type`).
     wrong_type: usize,
     decoded: usize,
@@ -118,13 +143,22 @@ pub fn run(c: &Config) -> Result<i32> {
     let ds = Dataset::open(&c.dataset)?;
     let work = ds.objects(c.split)?;
     let robots = c.decode.as_ref().map(|d| d.robots()).transpose()?;
+    let detector = c.detector.as_ref().map(|m| super::detect::load_detector(m.as_deref())).transpose()?;
     let mut cells = Cells::new();
     let mut objects = Vec::new();
     let mut scenes = SceneCache::new(c.up);
     let bar = object_progress(work.len());
     for &item in &work {
         bar.set_message(item.object.to_string());
-        if let Err(e) = round_trips(c, &ds, &mut scenes, item, robots.as_deref(), &mut cells, &mut objects) {
+        if let Err(e) = round_trips(
+            c,
+            &ds,
+            &mut scenes,
+            item,
+            Tools { robots: robots.as_deref(), detector: detector.as_ref() },
+            &mut cells,
+            &mut objects,
+        ) {
             bar.println(format!("error: {}: {e}", item.object));
             objects.push(json!({"object": item.object, "failed": e.to_string()}));
         }
@@ -139,11 +173,18 @@ pub fn run(c: &Config) -> Result<i32> {
     if let Some(out) = &c.out {
         write_json(
             out,
-            &json!({"format": "mpao.lift_eval", "version": 1, "size": c.size, "seed": c.seed, "table": table, "objects": objects}),
+            &json!({"format": "mpao.lift_eval", "version": 2, "size": c.size, "seed": c.seed, "table": table, "objects": objects}),
         )?;
         println!("-> {}", out.display());
     }
     Ok(0)
+}
+
+/// What the round trips use beyond the dataset: the robots (`--decode`) and the detector.
+#[derive(Clone, Copy)]
+struct Tools<'a> {
+    robots: Option<&'a [RobotAtHeight]>,
+    detector: Option<&'a Detector>,
 }
 
 /// One object's round trips at every noise level, counted into `cells`, one record each.
@@ -152,17 +193,53 @@ fn round_trips(
     ds: &Dataset,
     scenes: &mut SceneCache,
     item: Item,
-    robots: Option<&[RobotAtHeight]>,
+    tools: Tools,
     cells: &mut Cells,
     objects: &mut Vec<serde_json::Value>,
 ) -> Result<()> {
+    let Tools { robots, detector } = tools;
     let (truth, scene, stat) = scenes.prepare(ds, item)?;
     let (_, view) = mpao::render::render_view(scene, &truth, 0, 0, c.size);
-    for (k, &noise) in c.noise.iter().enumerate() {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.seed ^ mpao::search::fnv1a(&truth.id) ^ k as u64);
+    for (k, &noise) in levels(c).iter().enumerate() {
         let rows = Group::of(truth.articulation.family());
-        let r = round_trip(&view.camera, &view.depth, &truth, noise, !c.guess_type, &mut rng);
-        let mut rec = json!({"object": truth.id, "noise_px": noise});
+        let mut rec = json!({"object": truth.id});
+        let r = if let Some(det) = detector {
+            let all = det.detect(&view, mpao::detect::CENTRE_THRESHOLD)?;
+            let found = marked(&all).cloned();
+            let in_scene: Vec<ArticulatedObject> = item
+                .scene
+                .objects
+                .iter()
+                .map(|o| ds.load_object(Item { scene: item.scene, object: o }))
+                .collect::<Result<_>>()?;
+            let m = matches(&all, &targets(&view.camera, &view.depth, &in_scene, &truth.id));
+            for key in rows {
+                let x = &mut cells.entry((k, key)).or_default();
+                x.matches.parts += m.parts;
+                x.matches.found += m.found;
+                x.matches.detections += m.detections;
+                x.matches.on_part += m.on_part;
+                if let Some(right) = m.marker_right {
+                    x.marker_checked += 1;
+                    x.marker_hits += right as usize;
+                }
+            }
+            rec["detection"] = json!(found);
+            rec["matches"] = json!(m);
+            match found {
+                Some(d) => lift_detected(&view, &d, &truth),
+                None => {
+                    for key in rows {
+                        cells.entry((k, key)).or_default().missed += 1;
+                    }
+                    Err(Error::usage(format!("{}: no face detected", truth.id)))
+                }
+            }
+        } else {
+            rec["noise_px"] = json!(noise);
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.seed ^ mpao::search::fnv1a(&truth.id) ^ k as u64);
+            round_trip(&view.camera, &view.depth, &truth, noise, !c.guess_type, &mut rng)
+        };
         for key in rows {
             let cell = cells.entry((k, key)).or_default();
             match &r {
@@ -171,6 +248,7 @@ fn round_trips(
                     cell.corner.push(e.corner);
                     cell.handle.push(e.handle);
                     cell.normal.push(e.normal);
+                    cell.waypoint.push(e.waypoint);
                 }
                 Err(_) => cell.failed += 1,
             }
@@ -201,42 +279,110 @@ fn round_trips(
     Ok(())
 }
 
+/// The levels of the table: the noise levels, or one (NaN) for the detector.
+fn levels(c: &Config) -> Vec<f64> {
+    if c.detector.is_some() { vec![f64::NAN] } else { c.noise.clone() }
+}
+
+/// A detection lifted with the view's depth and compared with the truth (range and thickness,
+/// which no image shows, the truth's); a refused lift is an error.
+fn lift_detected(
+    view: &View,
+    d: &Detection,
+    truth: &ArticulatedObject,
+) -> Result<(ArticulatedObject, mpao::lift::LiftReport, mpao::lift::LiftError)> {
+    let a = d.annotation(&truth.id, &truth.scene);
+    let (mut obj, report) = lift(&view.camera, &view.depth, &a)?;
+    if let Some(r) = report.refused {
+        return Err(Error::usage(format!("{}: lift refused: {r}", truth.id)));
+    }
+    obj.range = truth.range;
+    obj.thickness = truth.thickness;
+    let e = lift_error(&obj, truth);
+    Ok((obj, report, e))
+}
+
 /// Prints the table per noise level and type; returns its rows.
 fn print_table(c: &Config, cells: &Cells) -> Vec<serde_json::Value> {
     let med = |v: &[f64]| median(v).unwrap_or(f64::NAN);
     let max = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::max);
     println!(
-        "round trip at {} px, view 0 (1 px ≈ {:.1} mm at 1.5 m):",
+        "round trip at {} px, view 0 (1 px ≈ {:.1} mm at 1.5 m){}:",
         c.size,
-        1.5 * 2.0 * 40f64.to_radians().tan() / c.size as f64 * 1e3
+        1.5 * 2.0 * 40f64.to_radians().tan() / c.size as f64 * 1e3,
+        if c.detector.is_some() { ", annotations from the detector (face under the marker)" } else { "" }
     );
     println!("errors: median / max over the lifts that did not fail");
     println!(
-        "{:>6} {:<15} {:>4} {:>6} {:>6} {:>16} {:>16} {:>14}",
-        "noise", "type", "n", "failed", "w.type", "corner mm", "handle mm", "normal °"
+        "{:>6} {:<15} {:>4} {:>6} {:>6} {:>16} {:>16} {:>16} {:>14}",
+        "noise",
+        "type",
+        "n",
+        "failed",
+        if c.detector.is_some() { "missed" } else { "w.type" },
+        "corner mm",
+        "handle mm",
+        "waypoint mm",
+        "normal °"
     );
     let mut table = Vec::new();
-    for (k, &noise) in c.noise.iter().enumerate() {
+    for (k, &noise) in levels(c).iter().enumerate() {
         for fam in Group::ALL {
             let Some(x) = cells.get(&(k, fam)) else { continue };
             let pair = |v: &[f64], scale: f64| format!("{:.1} / {:.1}", med(v) * scale, max(v) * scale);
             println!(
-                "{:>6.1} {:<15} {:>4} {:>6} {:>6} {:>16} {:>16} {:>14}",
-                noise,
+                "{:>6} {:<15} {:>4} {:>6} {:>6} {:>16} {:>16} {:>16} {:>14}",
+                if c.detector.is_some() { "det".into() } else { format!("{noise:.1}") },
                 fam.name(),
                 x.corner.len() + x.failed,
                 x.failed,
-                if c.guess_type { x.wrong_type.to_string() } else { "-".into() },
+                if c.detector.is_some() {
+                    x.missed.to_string()
+                } else if c.guess_type {
+                    x.wrong_type.to_string()
+                } else {
+                    "-".into()
+                },
                 pair(&x.corner, 1e3),
                 pair(&x.handle, 1e3),
+                pair(&x.waypoint, 1e3),
                 pair(&x.normal, 180.0 / std::f64::consts::PI),
             );
             let mut row = json!({
-                "noise_px": noise, "type": fam, "objects": x.corner.len() + x.failed, "failed": x.failed,
+                "type": fam, "objects": x.corner.len() + x.failed, "failed": x.failed,
                 "median_corner_m": med(&x.corner), "median_handle_m": med(&x.handle),
+                "median_waypoint_m": med(&x.waypoint),
                 "median_normal_deg": med(&x.normal).to_degrees(), "max_corner_m": max(&x.corner),
-                "max_handle_m": max(&x.handle), "max_normal_deg": max(&x.normal).to_degrees(),
+                "max_handle_m": max(&x.handle), "max_waypoint_m": max(&x.waypoint), "max_normal_deg": max(&x.normal).to_degrees(),
             });
+            if c.detector.is_some() {
+                let m = &x.matches;
+                println!(
+                    "{:>6} {:<15} parts in view 0 found {}/{} ({:.0} %), detections on a part {}/{} ({:.0} %), marker on the right face {}/{}, wrong type {}",
+                    "",
+                    "",
+                    m.found,
+                    m.parts,
+                    100.0 * m.found as f64 / m.parts.max(1) as f64,
+                    m.on_part,
+                    m.detections,
+                    100.0 * m.on_part as f64 / m.detections.max(1) as f64,
+                    x.marker_hits,
+                    x.marker_checked,
+                    x.wrong_type
+                );
+                row["source"] = json!("detector");
+                row["missed"] = json!(x.missed);
+                row["wrong_type"] = json!(x.wrong_type);
+                row["parts_in_view"] = json!(m.parts);
+                row["parts_found"] = json!(m.found);
+                row["detections"] = json!(m.detections);
+                row["detections_on_a_part"] = json!(m.on_part);
+                row["marker_checked"] = json!(x.marker_checked);
+                row["marker_right"] = json!(x.marker_hits);
+            } else {
+                row["noise_px"] = json!(noise);
+            }
             if c.guess_type {
                 row["wrong_type"] = json!(x.wrong_type);
             }
@@ -263,6 +409,9 @@ fn print_table(c: &Config, cells: &Cells) -> Vec<serde_json::Value> {
 
 /// The drawers' valid plans against the noise, as a PNG.
 fn plot(c: &Config, cells: &Cells, png: &std::path::Path) -> Result<()> {
+    if c.detector.is_some() {
+        return Err(Error::usage("--plot draws the drawers against the noise: leave out --detector"));
+    }
     let line = |pick: fn(&Cell) -> usize| -> Vec<(f64, f64)> {
         c.noise
             .iter()

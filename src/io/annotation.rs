@@ -24,6 +24,20 @@ pub struct AnnotationFile {
     pub height: u32,
     #[serde(flatten)]
     pub part: Annotation2d,
+    /// Where a detector (`mpao detect`) made the annotation: its scores and the model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detection: Option<DetectionInfo>,
+}
+
+/// A detected annotation's provenance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DetectionInfo {
+    /// The face centre's probability (0–1).
+    pub score: f64,
+    /// Probability that the paper's marker is on this part's handle.
+    pub marked: f64,
+    pub model: String,
 }
 
 pub fn load_annotation(path: &Path) -> Result<AnnotationFile> {
