@@ -340,9 +340,13 @@ pub fn matches(dets: &[Detection], truth: &[Detection]) -> Matches {
     }
 }
 
-/// The detection the marker is on: the most likely marked one (none when there is none).
+/// Marker probability a detection needs to be the face under the marker.
+pub const MARKED_THRESHOLD: f64 = 0.5;
+
+/// The detection the marker is on: the most likely marked one, when it is likely
+/// (`MARKED_THRESHOLD`); none otherwise — a face the marker is not on must not stand in for it.
 pub fn marked(dets: &[Detection]) -> Option<&Detection> {
-    dets.iter().max_by(|a, b| a.marked.total_cmp(&b.marked))
+    dets.iter().max_by(|a, b| a.marked.total_cmp(&b.marked)).filter(|d| d.marked >= MARKED_THRESHOLD)
 }
 
 #[cfg(test)]

@@ -187,6 +187,8 @@ def main():
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--holdout", type=float, default=0.1, help="share of the scenes held out")
+    p.add_argument("--oversample", action="append", default=[], metavar="FAMILY=K",
+                   help="views whose marked part is of FAMILY are seen K times per epoch (rare families: lids)")
     p.add_argument("--log")
     a = p.parse_args()
     torch.manual_seed(a.seed)
@@ -198,7 +200,10 @@ def main():
     held = set(rng.choice(scenes, max(1, int(len(scenes) * a.holdout)), replace=False).tolist())
     val = np.array([i for i in range(len(x)) if scene_of[i] in held])
     train = np.array([i for i in range(len(x)) if scene_of[i] not in held])
-    print(f"{len(train)} training views, {len(val)} held out ({len(held)} scenes), {size} px")
+    repeat = {f: int(k) for f, k in (o.split("=") for o in a.oversample)}
+    marked_family = [next((q["family"] for q in v if q["marked"]), None) for v in parts]
+    train = np.concatenate([np.repeat(i, repeat.get(marked_family[i], 1)) for i in train])
+    print(f"{len(train)} training views (with repeats {repeat}), {len(val)} held out ({len(held)} scenes), {size} px")
     model = Net()
     params = sum(q.numel() for q in model.parameters())
     opt = torch.optim.AdamW(model.parameters(), lr=a.lr, weight_decay=1e-4)
@@ -259,6 +264,7 @@ def main():
                      "held_out_views": int(len(val)), "held_out_scenes": len(held)},
             "loss": "focal (heat maps) + 10 L1 (offsets from centre) + BCE (marked) + L1 (sub-cell); train/val columns in that order",
             "augmentation": "left-right mirror (p = 0.5)",
+            "oversampling": {f: k for f, k in repeat.items()},
             "optimiser": f"AdamW lr {a.lr} one-cycle, weight decay 1e-4, batch {a.batch}, {a.epochs} epochs",
             "torch": torch.__version__, "seed": a.seed, "threads": a.threads, "seconds": round(time.time() - t0, 1),
             "history": history,

@@ -20,7 +20,8 @@ pub struct Args {
     /// An ONNX detector (default: the shipped `assets/models/detector.onnx`).
     #[arg(long)]
     model: Option<PathBuf>,
-    /// Keep only the face the paper's marker is on.
+    /// Keep only the face the paper's marker is on (its marker probability at least 0.5; exit 3
+    /// when there is none).
     #[arg(long)]
     marker: bool,
     /// Faces whose centre probability is below this are not reported.
@@ -72,7 +73,13 @@ pub fn run(c: &Config) -> Result<i32> {
     let all = det.detect(&view, c.min_score)?;
     let kept: Vec<&Detection> = if c.marker { marked(&all).into_iter().collect() } else { all.iter().collect() };
     if kept.is_empty() {
-        eprintln!("error: {}: view {}: no face detected (score ≥ {})", c.view.display(), c.view_index, c.min_score);
+        let what = if c.marker { " under the marker" } else { "" };
+        eprintln!(
+            "error: {}: view {}: no face detected{what} (score ≥ {})",
+            c.view.display(),
+            c.view_index,
+            c.min_score
+        );
         return Ok(3);
     }
     std::fs::create_dir_all(&c.out).map_err(|e| Error::io(&c.out, e))?;
