@@ -4,7 +4,9 @@
 //! `--decode`, drawers are also decoded from the lifted annotation (full Θ) and the plan a
 //! search finds (first feasible in the random scorer's order) is re-checked against the true
 //! drawer, at the method's 0.01 m tolerances and with the path and goal within 0.05 m (the
-//! paper's two figures).
+//! paper's two figures). With `--detector`, the annotation is the learned detector's face under
+//! the marker instead of the projected clicks (`mpao::detect`), and the table also counts the
+//! objects whose face it missed and how its detections match the view's true parts.
 
 use super::object_progress;
 use mpao::args::{DecodeArgs, Floats};
