@@ -62,9 +62,9 @@ fn shipped_detector_matches_its_card_and_onnxruntime() {
 }
 
 /// `mpao render` → `mpao detect --marker` → `mpao lift`: the lifted part is the marked object,
-/// its handle within 5 cm of the truth, for a drawer, a door and a down-hinge. A lid the shipped
-/// model does not find (README, "A learned detector"): then no other face may stand in for it —
-/// `detect --marker` exits 3.
+/// its handle within 5 cm of the truth, for one object of each family. A lid is the hardest (a model
+/// trained without lid oversampling found none): where no face is under the marker, no other
+/// face may stand in for it — `detect --marker` exits 3.
 #[test]
 fn detected_faces_lift_to_the_marked_objects() {
     let dir = tempfile::tempdir().unwrap();

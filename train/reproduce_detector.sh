@@ -17,7 +17,7 @@ $MPAO export-detection --dataset "$WORK/varied" --split train --views 2 --size 2
 $MPAO export-detection --dataset "$WORK/plain" --split train --views 2 --size 256 --render 512 --out "$WORK/det-plain"
 "$WORK/venv/bin/python" train/detector.py --data "$WORK/det-varied" --data "$WORK/det-plain" \
   --onnx assets/models/detector.onnx --card assets/models/detector.json --log "$WORK/detector.log.jsonl" \
-  --epochs 8 --threads 2 --seed 0
+  --epochs 8 --threads 2 --seed 0 --oversample up_hinge=6 --oversample down_hinge=2
 cargo build --release --bin mpao   # embeds the new model
 # Test splits never seen in training: the varied dataset's own, and two other seeds'.
 for s in 31 58; do
