@@ -25,9 +25,8 @@ use crate::error::{Error, Result};
 use crate::lift::{Annotation2d, Line, Quad, order_quad, project_annotation};
 use crate::object::{ArticulatedObject, ArticulationType, Family};
 use crate::render::{Camera, View, fit_view, input_tensor};
+use crate::search::learned::{Plan, image_model, run_image};
 use serde::Serialize;
-use tract_onnx::prelude::*;
-use tract_onnx::tract_hir::infer::Factoid;
 
 pub const STRIDE: usize = 4;
 pub const FAMILIES: [Family; 4] = [Family::Prismatic, Family::VerticalHinge, Family::DownHinge, Family::UpHinge];
@@ -221,8 +220,6 @@ impl Detection {
     }
 }
 
-type Plan = std::sync::Arc<TypedRunnableModel>;
-
 pub struct Detector {
     /// The model file, for names and error messages.
     pub file: String,
@@ -242,34 +239,8 @@ impl Detector {
     /// not 1 × 4 × S × S float32 with S a multiple of `STRIDE`, an output that is not 1 ×
     /// `CHANNELS` × S/`STRIDE` × S/`STRIDE`, an operator tract lacks).
     pub fn from_bytes(bytes: &[u8], file: &str) -> std::result::Result<Detector, String> {
-        let model = tract_onnx::onnx()
-            .model_for_read(&mut &bytes[..])
-            .map_err(|e| format!("not a readable ONNX model: {e}"))?;
-        if model.inputs.len() != 1 || model.outputs.len() != 1 {
-            return Err(format!(
-                "expected 1 input and 1 output, the model has {} and {}",
-                model.inputs.len(),
-                model.outputs.len()
-            ));
-        }
-        let fact = model.input_fact(0).map_err(|e| e.to_string())?;
-        let dims: Option<Vec<i64>> =
-            fact.shape.concretize().and_then(|d| d.iter().map(|x| x.to_i64().ok()).collect::<Option<Vec<i64>>>());
-        let size = match dims.as_deref() {
-            Some([1 | -1, 4, h, w]) if h == w && *h > 0 && (*h as usize).is_multiple_of(STRIDE) => *h as u32,
-            Some(d) => {
-                return Err(format!(
-                    "input shape {d:?}: expected [1, 4, S, S] (RGB + depth, square, S a multiple of {STRIDE})"
-                ));
-            }
-            None => return Err("the model's input has no fixed shape: expected [1, 4, S, S]".into()),
-        };
+        let (size, plan) = image_model(bytes, STRIDE)?;
         let s = size as usize;
-        let plan = model
-            .with_input_fact(0, f32::fact([1, 4, s, s]).into())
-            .and_then(|m| m.into_optimized())
-            .and_then(|m| m.into_runnable())
-            .map_err(|e| format!("tract cannot run it: {e}"))?;
         let out = plan.model().output_fact(0).map_err(|e| e.to_string())?;
         let want = [1, CHANNELS, s / STRIDE, s / STRIDE];
         if out.shape.as_concrete() != Some(&want[..]) {
@@ -286,12 +257,7 @@ impl Detector {
 
     /// The model's raw output for an input tensor (1 × 4 × S × S values).
     pub fn run(&self, x: &[f32]) -> Result<Vec<f32>> {
-        let s = self.size as usize;
-        let failed = |e: TractError| Error::usage(format!("model {}: {e}", self.file));
-        let t = Tensor::from_shape(&[1, 4, s, s], x).map_err(failed)?;
-        let out = self.plan.run(tvec![t.into()]).map_err(failed)?;
-        let v = out[0].to_plain_array_view::<f32>().map_err(failed)?;
-        Ok(v.iter().copied().collect())
+        run_image(&self.plan, self.size, &self.file, x)
     }
 
     /// The parts a view shows, in the view's own pixels, best first. The model sees the view's
