@@ -157,10 +157,11 @@ fn local_solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, 
 }
 
 /// J Jᵀ, bit for bit what nalgebra's product gives, without its allocation and packing: a
-/// dynamic-width product goes through matrixmultiply, whose kernel on x86-64 with FMA and AVX2
-/// (not AVX-512) sums each entry as fused multiply-adds over the columns in order from zero.
-/// On any other CPU nalgebra's product itself runs, so every machine keeps its own results.
-/// Tested against nalgebra's product in this module's tests.
+/// dynamic-width product goes through matrixmultiply, whose x86-64 kernels with FMA (AVX2's
+/// 8×4 and AVX-512's 8×8 tiles alike) sum each entry as fused multiply-adds over the columns in
+/// order from zero, then scale by α = 1 and store it as it is (β = 0: a partial tile is copied,
+/// not added). On any other CPU nalgebra's product itself runs, so every machine keeps its own
+/// results. Tested against nalgebra's product in this module's tests.
 pub fn jjt(j: &Matrix6xX<f64>) -> Matrix6<f64> {
     #[cfg(target_arch = "x86_64")]
     if fma_kernel() {
@@ -190,13 +191,15 @@ fn jjt_fma(j: &Matrix6xX<f64>) -> Matrix6<f64> {
     out
 }
 
-/// Whether matrixmultiply runs its FMA + AVX2 kernel on this CPU (its own selection rule).
+/// Whether matrixmultiply runs one of its fused multiply-add kernels on this CPU (its own
+/// selection rule: AVX-512F first, then FMA with AVX2; plain AVX and the fallback multiply and
+/// add apart, so they keep nalgebra's product).
 #[cfg(target_arch = "x86_64")]
 fn fma_kernel() -> bool {
     use std::sync::OnceLock;
     static FMA: OnceLock<bool> = OnceLock::new();
     *FMA.get_or_init(|| {
-        is_x86_feature_detected!("fma") && is_x86_feature_detected!("avx2") && !is_x86_feature_detected!("avx512f")
+        is_x86_feature_detected!("fma") && (is_x86_feature_detected!("avx512f") || is_x86_feature_detected!("avx2"))
     })
 }
 
@@ -350,10 +353,23 @@ mod tests {
         for n in [1, 6, 7, 9] {
             for _ in 0..20000 {
                 let scale = 10f64.powi(rng.random_range(-6..3));
-                let j = Matrix6xX::from_fn(n, |_, _| rng.random_range(-1.0..1.0) * scale);
+                let mut j = Matrix6xX::from_fn(n, |_, _| rng.random_range(-1.0..1.0) * scale);
+                // Frozen joints' columns are zeroed in the solver: products with zeros too.
+                if rng.random_bool(0.3) {
+                    j.column_mut(rng.random_range(0..n)).fill(0.0);
+                }
                 let y = Vector6::from_fn(|_, _| rng.random_range(-1.0..1.0));
                 let (a, b) = (jjt(&j), &j * j.transpose());
                 assert!(a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "J Jᵀ differs:\n{a}\n{b}");
+                // The hand-written kernel itself, where this CPU runs it (jjt above may be
+                // nalgebra's own product here).
+                #[cfg(target_arch = "x86_64")]
+                if fma_kernel() {
+                    // SAFETY: fma_kernel found the FMA instructions on this CPU.
+                    #[allow(unsafe_code)]
+                    let f = unsafe { jjt_fma(&j) };
+                    assert!(f.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "FMA J Jᵀ differs");
+                }
                 let mut dq = vec![0.0; n];
                 jt_mul(&j, &y, &mut dq);
                 let want = j.transpose() * y;
