@@ -26,6 +26,13 @@ pub trait Obstacles: Sync {
     fn ray(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<f64> {
         self.ray_hit(origin, dir, max).map(|(t, _)| t)
     }
+
+    /// Whether the capsule around segment `a`–`b` (world) with `radius` certainly touches
+    /// nothing, so that `contact` finds no shape inside it in contact: a cheaper query the
+    /// plan checker uses to skip states. `false` means not known (the default: no shortcut).
+    fn capsule_clear(&self, _a: &Point3<f64>, _b: &Point3<f64>, _radius: f64) -> bool {
+        false
+    }
 }
 
 fn parry_ray(origin: Point3<f64>, dir: Vector3<f64>) -> parry3d::query::Ray {
@@ -59,6 +66,15 @@ impl Obstacles for Scene {
 
     fn ray(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<f64> {
         self.collision.cast_local_ray(&parry_ray(origin, dir), max as f32, false).map(|t| t as f64)
+    }
+
+    /// parry's intersection test of the capsule with the mesh; `contact` starts with the same
+    /// test on the shapes inside it. Callers keep a margin to f32 rounding (feasibility).
+    fn capsule_clear(&self, a: &Point3<f64>, b: &Point3<f64>, radius: f64) -> bool {
+        let p = |x: &Point3<f64>| PV::new(x.x as f32, x.y as f32, x.z as f32);
+        let capsule = parry3d::shape::Capsule::new(p(a), p(b), radius as f32);
+        let id = parry3d::math::Pose::IDENTITY;
+        parry3d::query::intersection_test(&id, &self.collision, &id, &capsule).is_ok_and(|r| !r.intersecting)
     }
 }
 

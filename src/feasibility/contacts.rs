@@ -6,6 +6,9 @@ use crate::collide::shape_contact;
 use crate::geometry::segment_closest;
 use crate::math::Pose;
 use nalgebra::{Point3, Vector3};
+
+/// A capsule in the world: segment end points and radius.
+type Capsule = (Point3<f64>, Point3<f64>, f64);
 use parry3d::shape::SharedShape;
 
 /// The margin of the slab test in `state_contacts` (m).
@@ -17,6 +20,70 @@ const BOX_MARGIN: f64 = 1e-3;
 fn box_gap(inv: &Pose, h: &Vector3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
     let (a, b) = (inv * a, inv * b);
     (0..3).map(|i| (a[i].min(b[i]) - h[i]).max(-h[i] - a[i].max(b[i]))).fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// First inflation of a clearance certificate (m), and its bounds: doubled after each clear
+/// test, halved after each failed one.
+const CLEAR_START: f64 = 0.02;
+const CLEAR_MAX: f64 = 0.08;
+const CLEAR_MIN: f64 = 0.005;
+/// States a capsule waits, after a failed inflated test, before the next one.
+const CLEAR_WAIT: u8 = 3;
+
+/// Clearance certificates of the moving links' capsules against the static obstacles, carried
+/// from state to state of one trajectory. A capsule inflated by `d` (plus the f32 margin) that
+/// the obstacles clear certifies every later position of it whose segment ends each lie within
+/// `d` of the certified ones: such a capsule lies inside the inflated one (each point of its
+/// segment is the same mix of its ends, so within `d` of the certified segment's point). A
+/// frame whose capsules are all certified cannot touch the obstacles and skips its test; every
+/// other test runs as before, so contacts (and their points) are the same.
+#[derive(Default)]
+pub(super) struct Clearance {
+    /// Per capsule (index into a state's flat capsule buffer).
+    slots: Vec<Slot>,
+}
+
+#[derive(Clone, Copy)]
+struct Slot {
+    /// The certified segment and its inflation.
+    seg: Option<(Point3<f64>, Point3<f64>, f64)>,
+    /// The inflation of the next test.
+    d: f64,
+    /// States to wait before the next test.
+    wait: u8,
+}
+
+impl Clearance {
+    /// Whether capsules `caps` (world), at slots from `start` on, are all certified clear of
+    /// `obstacles`, testing inflated capsules where a certificate is missing or outgrown.
+    fn frame_clear(&mut self, start: usize, caps: &[Capsule], obstacles: &dyn super::Obstacles) -> bool {
+        let fresh = Slot { seg: None, d: CLEAR_START, wait: 0 };
+        if self.slots.len() < start + caps.len() {
+            self.slots.resize(start + caps.len(), fresh);
+        }
+        for ((a, b, r), s) in caps.iter().zip(&mut self.slots[start..]) {
+            if let Some((sa, sb, d)) = s.seg
+                && (a - sa).norm() <= d
+                && (b - sb).norm() <= d
+            {
+                continue;
+            }
+            s.seg = None;
+            if s.wait > 0 {
+                s.wait -= 1;
+                return false;
+            }
+            if obstacles.capsule_clear(a, b, r + s.d + BOX_MARGIN) {
+                s.seg = Some((*a, *b, s.d));
+                s.d = (2.0 * s.d).min(CLEAR_MAX);
+            } else {
+                s.d = (0.5 * s.d).max(CLEAR_MIN);
+                s.wait = CLEAR_WAIT;
+                return false;
+            }
+        }
+        true
+    }
 }
 
 impl Checker<'_> {
@@ -34,12 +101,13 @@ impl Checker<'_> {
         let kin = &self.robots[height].robot.kin;
         let mut poses = Vec::new();
         let mut first = None;
+        let mut clear = Clearance::default();
         for (k, q) in states.iter().enumerate() {
             kin.fk_all_into(q, &mut poses);
             for p in poses.iter_mut() {
                 *p = base * *p;
             }
-            let contacts = self.state_contacts(height, &poses, openings[k], R::ALL);
+            let contacts = self.state_contacts(height, &poses, openings[k], R::ALL, Some(&mut clear));
             if first.is_none()
                 && let Some(c0) = contacts.first()
             {
@@ -61,7 +129,7 @@ impl Checker<'_> {
         for p in poses.iter_mut() {
             *p = base * *p;
         }
-        self.state_contacts(height, &poses, opening, false).into_iter().next()
+        self.state_contacts(height, &poses, opening, false, None).into_iter().next()
     }
 
     /// A state a planner may use: within the joint limits and touching nothing — itself, the
@@ -79,8 +147,16 @@ impl Checker<'_> {
     }
 
     /// Contacts at one state: self pairs, the part at `opening`, the static scene. With `all`
-    /// false it stops at the first.
-    fn state_contacts(&self, height: usize, poses: &[Pose], opening: f64, all: bool) -> Vec<Contact> {
+    /// false it stops at the first. `clear` carries clearance certificates from the states
+    /// before (a trajectory's), to skip scene tests that cannot find a contact.
+    fn state_contacts(
+        &self,
+        height: usize,
+        poses: &[Pose],
+        opening: f64,
+        all: bool,
+        mut clear: Option<&mut Clearance>,
+    ) -> Vec<Contact> {
         let rh = &self.robots[height];
         let kin = &rh.robot.kin;
         let names: Vec<&str> = if all { kin.frame_names().collect() } else { Vec::new() };
@@ -89,17 +165,21 @@ impl Checker<'_> {
         };
         let mut out = Vec::new();
         // Self: closed form for capsule pairs (segment distance against the radii), parry else.
-        // World capsules of every frame in one buffer (one allocation per state).
+        // World capsules (enclosing ones for cylinders) of every frame in one buffer (one
+        // allocation per state).
         let mut flat: Vec<(Point3<f64>, Point3<f64>, f64)> = Vec::with_capacity(32);
         let mut ranges = [None::<(usize, usize)>; 32];
-        for (fi, caps) in self.capsules.iter().enumerate().take(32) {
+        for (fi, caps) in self.enclosing[height].iter().enumerate().take(32) {
             if let Some(caps) = caps {
                 let start = flat.len();
                 flat.extend(caps.iter().map(|(a, b, r)| (poses[fi] * a, poses[fi] * b, *r)));
                 ranges[fi] = Some((start, flat.len()));
             }
         }
-        let seg = |fi: usize| ranges.get(fi).copied().flatten().map(|(a, b)| &flat[a..b]);
+        // `enc`: capsules enclosing the frame's shapes; `seg`: the same when they are its shapes.
+        let enc = |fi: usize| ranges.get(fi).copied().flatten().map(|(a, b)| &flat[a..b]);
+        let seg = |fi: usize| enc(fi).filter(|_| self.capsules[fi]);
+        let seg_at = |fi: usize| ranges.get(fi).copied().flatten().filter(|_| self.capsules[fi]);
         let bounds = &self.bounds[height];
         for &(a, b) in &rh.robot.collision.self_pairs {
             // Bounding spheres apart: no contact possible.
@@ -120,6 +200,24 @@ impl Checker<'_> {
                         })
                     })
                 }),
+                // Enclosing capsules apart by more than a margin (far above parry's f32
+                // rounding, as for the slab test below): parry would find the shapes apart.
+                // So is a capsule beyond a face of a cylinder's bounding box.
+                _ if enc(a).zip(enc(b)).is_some_and(|(ca, cb)| {
+                    let beyond = |fi: usize, i: usize, (c0, c1, r): &Capsule| {
+                        self.cylinder_boxes[height][fi][i]
+                            .is_some_and(|(o, h)| box_gap(&(poses[fi] * o).inverse(), &h, c0, c1) > r + BOX_MARGIN)
+                    };
+                    ca.iter().enumerate().all(|(i, x)| {
+                        cb.iter().enumerate().all(|(j, y)| {
+                            let (p, q) = segment_closest(&x.0, &x.1, &y.0, &y.1);
+                            (p - q).norm() > x.2 + y.2 + BOX_MARGIN || beyond(a, i, y) || beyond(b, j, x)
+                        })
+                    })
+                }) =>
+                {
+                    None
+                }
                 _ => rh.shapes.pair_contact(a, b, poses),
             };
             let hit = match (&rh.exact, broad) {
@@ -147,7 +245,7 @@ impl Checker<'_> {
             if self.part_exempt[fi] {
                 continue;
             }
-            if let Some(caps) = seg(fi)
+            if let Some(caps) = enc(fi)
                 && caps.iter().all(|(a, b, r)| {
                     let (q, _) = segment_closest(a, b, &pc, &pc);
                     (q - pc).norm() > pr + r
@@ -173,6 +271,11 @@ impl Checker<'_> {
         // The static scene (frames fixed to the base were checked at placement).
         for (fi, pose) in poses.iter().enumerate().take(rh.shapes.frames.len()) {
             if rh.robot.fixed[fi] {
+                continue;
+            }
+            if let (Some(cl), Some((start, end))) = (clear.as_deref_mut(), seg_at(fi))
+                && cl.frame_clear(start, &flat[start..end], self.obstacles)
+            {
                 continue;
             }
             if let Some(p) = rh.frame_contact(fi, pose, self.obstacles) {

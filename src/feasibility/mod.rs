@@ -204,9 +204,16 @@ pub struct Checker<'a> {
     /// Per robot height, per frame: a bounding sphere (centre in the frame, radius) of its
     /// collision shapes, to skip self pairs that are far apart.
     bounds: Vec<Vec<Option<Sphere>>>,
-    /// Per frame: its shapes as capsules (segment in the frame, radius) when all of them are
-    /// capsules or spheres, for the closed-form self-collision test.
-    capsules: Vec<Option<Vec<Capsule>>>,
+    /// Per frame: whether all its shapes are capsules or spheres, so that `enclosing` is the
+    /// shapes themselves, for the closed-form self-collision test.
+    capsules: Vec<bool>,
+    /// Per robot height, per frame: capsules (segment in the frame, radius) that enclose its
+    /// shapes when all of them are capsules, spheres or cylinders (a cylinder lies inside the
+    /// capsule on its axis with its radius), to skip pairs that cannot touch.
+    enclosing: Vec<Vec<Option<Vec<Capsule>>>>,
+    /// Alongside `enclosing`, for each cylinder: the pose of its bounding box in the frame and
+    /// its half extents (a capsule beyond one of the box's faces cannot touch the cylinder).
+    cylinder_boxes: Vec<Vec<Vec<Option<CylinderBox>>>>,
 }
 
 pub(super) const PART_SAMPLES: usize = 64;
@@ -215,6 +222,31 @@ pub(super) const PART_SAMPLES: usize = 64;
 type Sphere = (Point3<f64>, f64);
 /// A capsule: segment end points and radius.
 type Capsule = (Point3<f64>, Point3<f64>, f64);
+/// A cylinder's bounding box: its pose in the frame and its half extents.
+type CylinderBox = (Pose, Vector3<f64>);
+
+/// Capsules (segment in the frame, radius) enclosing a frame's shapes, when every one is a
+/// capsule, a sphere or a cylinder (z-axis, centred: the capsule on its axis with its radius
+/// contains it); None for any other shape.
+fn enclosing_capsules(shapes: &[crate::geometry::PlacedShape]) -> Option<Vec<Capsule>> {
+    use crate::geometry::Shape;
+    shapes
+        .iter()
+        .map(|s| match &s.shape {
+            Shape::Capsule { a, b, radius } => Some((s.origin * a, s.origin * b, *radius)),
+            Shape::Sphere { radius } => {
+                let c = s.origin * Point3::origin();
+                Some((c, c, *radius))
+            }
+            Shape::Cylinder { radius, half_length } => Some((
+                s.origin * Point3::new(0.0, 0.0, -half_length),
+                s.origin * Point3::new(0.0, 0.0, *half_length),
+                *radius,
+            )),
+            _ => None,
+        })
+        .collect()
+}
 
 /// A bounding sphere (centre, radius) of an axis-aligned box, grown a little so that a sphere
 /// test never skips a touching pair.
@@ -308,17 +340,32 @@ impl<'a> Checker<'a> {
             .frames
             .iter()
             .map(|shapes| {
-                shapes
+                shapes.iter().all(|s| {
+                    matches!(s.shape, crate::geometry::Shape::Capsule { .. } | crate::geometry::Shape::Sphere { .. })
+                })
+            })
+            .collect();
+        let enclosing =
+            robots.iter().map(|rh| rh.robot.collision.frames.iter().map(|f| enclosing_capsules(f)).collect()).collect();
+        let cylinder_boxes = robots
+            .iter()
+            .map(|rh| {
+                rh.robot
+                    .collision
+                    .frames
                     .iter()
-                    .map(|s| match &s.shape {
-                        crate::geometry::Shape::Capsule { a, b, radius } => Some((s.origin * a, s.origin * b, *radius)),
-                        crate::geometry::Shape::Sphere { radius } => {
-                            let c = s.origin * Point3::origin();
-                            Some((c, c, *radius))
-                        }
-                        _ => None,
+                    .map(|shapes| {
+                        shapes
+                            .iter()
+                            .map(|s| match s.shape {
+                                crate::geometry::Shape::Cylinder { radius, half_length } => {
+                                    Some((s.origin, Vector3::new(radius, radius, half_length)))
+                                }
+                                _ => None,
+                            })
+                            .collect()
                     })
-                    .collect::<Option<Vec<_>>>()
+                    .collect()
             })
             .collect();
         Ok(Checker {
@@ -338,6 +385,8 @@ impl<'a> Checker<'a> {
             part_slabs,
             bounds,
             capsules,
+            enclosing,
+            cylinder_boxes,
         })
     }
 

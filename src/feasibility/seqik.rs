@@ -90,8 +90,8 @@ impl Checker<'_> {
         if r.converged {
             let on_path = !refine || {
                 let mid: Vec<f64> = qa.iter().zip(&r.q).map(|(a, b)| 0.5 * (a + b)).collect();
-                let d = self.track(&(base * kin.fk_tip(&mid)));
-                d.translation <= 0.5 * self.opts.path_translation && d.rotation <= 0.5 * self.opts.path_rotation
+                let o = &self.opts;
+                self.art.tracks_within_half(&(base * kin.fk_tip(&mid)), o.path_translation, o.path_rotation)
             };
             if on_path {
                 out.q.push(r.q);

@@ -222,6 +222,16 @@ impl Articulation {
         if f_best.0 < f_near { PathDistance { s: s_best, translation: f_best.1, rotation: f_best.2 } } else { near }
     }
 
+    /// Whether `tracking(pose, tol_t, tol_r)` reports a point within half of both tolerances
+    /// — the same answer, without the search when the translation-nearest point already is:
+    /// tracking then reports that point or one whose larger ratio to the tolerances is smaller
+    /// still, so below ½ on both (halving is exact and rounding monotone, so a ratio rounded
+    /// below ½ belongs to a distance below half the tolerance).
+    pub fn tracks_within_half(&self, pose: &Pose, tol_t: f64, tol_r: f64) -> bool {
+        let within = |d: &PathDistance| d.translation <= 0.5 * tol_t && d.rotation <= 0.5 * tol_r;
+        within(&self.path_distance(pose)) || within(&self.tracking(pose, tol_t, tol_r))
+    }
+
     /// The part's shape moved to opening `s`.
     pub fn shape_at(&self, s: f64) -> PartShape {
         let m = self.motion(s);
