@@ -180,11 +180,15 @@ impl Checker<'_> {
         let enc = |fi: usize| ranges.get(fi).copied().flatten().map(|(a, b)| &flat[a..b]);
         let seg = |fi: usize| enc(fi).filter(|_| self.capsules[fi]);
         let seg_at = |fi: usize| ranges.get(fi).copied().flatten().filter(|_| self.capsules[fi]);
-        let bounds = &self.bounds[height];
+        // Bounding spheres in the world, each frame's once (the same products as per pair).
+        let mut spheres = [None::<(Point3<f64>, f64)>; 32];
+        for (fi, b) in self.bounds[height].iter().enumerate().take(32) {
+            spheres[fi] = b.map(|(c, r)| (poses[fi] * c, r));
+        }
         for &(a, b) in &rh.robot.collision.self_pairs {
             // Bounding spheres apart: no contact possible.
-            if let (Some((ca, ra)), Some((cb, rb))) = (bounds[a], bounds[b])
-                && (poses[a] * ca - poses[b] * cb).norm() > ra + rb
+            if let (Some(Some((ca, ra))), Some(Some((cb, rb)))) = (spheres.get(a), spheres.get(b))
+                && (ca - cb).norm() > ra + rb
             {
                 continue;
             }
