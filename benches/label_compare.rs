@@ -6,9 +6,15 @@
 //! bound skips solves that cannot converge and reports the bound instead. Any other difference
 //! fails the bench.
 //!
-//! Run: MPAO_BASELINE_BIN=/path/to/old/mpao [MPAO_COMPARE_DATASET=DIR] cargo bench --bench label_compare
-//! (the old binary, e.g. from `git worktree add /tmp/old 7bfd00b && cargo build --release`;
-//! the dataset defaults to the embedded one). Without MPAO_BASELINE_BIN it says so and stops.
+//! With MPAO_COMPARE_RUNS=R (default 1) the two binaries take turns R times (old, new, old,
+//! new, …) and each object's time is its fastest of the R: on a shared machine whose speed
+//! drifts by tens of percent within minutes, one pass each measures the drift as much as the
+//! code.
+//!
+//! Run: MPAO_BASELINE_BIN=/path/to/old/mpao [MPAO_COMPARE_DATASET=DIR] [MPAO_COMPARE_RUNS=R]
+//! cargo bench --bench label_compare (the old binary, e.g. from `git worktree add /tmp/old
+//! 7bfd00b && cargo build --release`; the dataset defaults to the embedded one). Without
+//! MPAO_BASELINE_BIN it says so and stops.
 
 use mpao::feasibility::Failure;
 use mpao::io::labels::{find_label_files, read_labels};
@@ -39,8 +45,24 @@ fn main() {
     let work = root.join("target/bench-data/label_compare");
     let (old_dir, new_dir) = (work.join("old"), work.join("new"));
     let new_bin = PathBuf::from(env!("CARGO_BIN_EXE_mpao"));
-    let old_wall = label(&old_bin, &dataset, &old_dir);
-    let new_wall = label(&new_bin, &dataset, &new_dir);
+    let runs: usize = std::env::var("MPAO_COMPARE_RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(1).max(1);
+    // Each object's fastest time over the runs (by label file path); the last run's files are
+    // compared.
+    let mut fastest: BTreeMap<PathBuf, f64> = BTreeMap::new();
+    let mut keep = |dir: &Path| {
+        for f in find_label_files(dir) {
+            let s = read_labels(&f).unwrap().seconds;
+            let e = fastest.entry(f).or_insert(f64::INFINITY);
+            *e = e.min(s);
+        }
+    };
+    let (mut old_wall, mut new_wall) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..runs {
+        old_wall = old_wall.min(label(&old_bin, &dataset, &old_dir));
+        keep(&old_dir);
+        new_wall = new_wall.min(label(&new_bin, &dataset, &new_dir));
+        keep(&new_dir);
+    }
 
     let mut times: BTreeMap<String, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
     let (mut total, mut equal, mut first_solve, mut skipped) = (0usize, 0usize, 0usize, 0usize);
@@ -51,8 +73,8 @@ fn main() {
         let (la, lb) = (read_labels(a).unwrap(), read_labels(&b).unwrap());
         assert_eq!(la.candidates.len(), lb.candidates.len(), "{}", la.object);
         let e = times.entry(la.family.to_string()).or_default();
-        e.0.push(la.seconds);
-        e.1.push(lb.seconds);
+        e.0.push(fastest[a]);
+        e.1.push(fastest[&b]);
         for (i, (ca, cb)) in la.candidates.iter().zip(&lb.candidates).enumerate() {
             total += 1;
             let (oa, ob) = (&ca.outcome, &cb.outcome);
@@ -72,7 +94,7 @@ fn main() {
         }
     }
     println!(
-        "label --dataset {} ({} objects): old {} {:.1} s, new {:.1} s (whole commands, {:.2}×)",
+        "label --dataset {} ({} objects, fastest of {runs} run(s) each): old {} {:.1} s, new {:.1} s (whole commands, {:.2}×)",
         dataset.display(),
         files.len(),
         old_bin.display(),

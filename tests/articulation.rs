@@ -178,3 +178,29 @@ fn lids_turn_up_about_their_annotated_axis() {
     assert!((r * Vector3::z() - Vector3::y()).norm() < 1e-12);
     assert!((r * Vector3::y()).dot(&Vector3::z()).abs() > 0.999);
 }
+
+/// The refinement's on-path test: `tracks_within_half` answers as the full tracking search
+/// does, for poses on, near and off the path of every articulation type (the shortcut through
+/// the nearest path point must never say yes where the search says no, nor the reverse).
+#[test]
+fn tracks_within_half_answers_as_the_search() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let (tol_t, tol_r) = (0.01, 0.01);
+    let mut answers = [0usize; 2];
+    for kind in [ArticulationType::Prismatic, ArticulationType::VerticalHingeLeft, ArticulationType::DownHinge] {
+        let a = Articulation::new(&front(kind));
+        for _ in 0..4000 {
+            let s: f64 = rng.random_range(-0.1..1.1);
+            let scale = 10f64.powf(rng.random_range(-3.5..-1.5));
+            let dp = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)) * scale;
+            let dr = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)) * scale;
+            let pose = Pose::from_parts(Translation3::from(dp), UnitQuaternion::from_scaled_axis(dr)) * a.path(s);
+            let d = a.tracking(&pose, tol_t, tol_r);
+            let want = d.translation <= 0.5 * tol_t && d.rotation <= 0.5 * tol_r;
+            assert_eq!(a.tracks_within_half(&pose, tol_t, tol_r), want, "{kind:?} at s = {s}, offset {scale}");
+            answers[want as usize] += 1;
+        }
+    }
+    assert!(answers.iter().all(|&n| n > 1000), "both answers occur: {answers:?}");
+}

@@ -4,9 +4,10 @@
 //! by tests/oracles/label_digest.py from its label files). Every outcome field is compared bit
 //! for bit, except the residual of a failed first IK solve (ik_failed at waypoint 0): where the
 //! reach bound proves a solve cannot converge it is skipped and reports the bound instead.
-//! The digest was made on an x86-64 CPU with FMA and AVX2 and without AVX-512, as CI's: IK's sums
-//! follow the kernel matrixmultiply picks for the CPU, so on another CPU the old binary's
-//! labels themselves would differ in their last bits, and this digest with them.
+//! The digest was made on an x86-64 CPU with FMA and AVX2 and without AVX-512; it holds as well
+//! where matrixmultiply runs its AVX-512 kernel (the dev machine's), whose J Jᵀ sums the same
+//! fused multiply-adds in the same order. On a CPU without FMA the old binary's labels
+//! themselves would differ in their last bits, and this digest with them.
 
 use mpao::pipeline::{Dataset, Decode, Decoder, SceneCache};
 use mpao::split::{Split, Splits};
