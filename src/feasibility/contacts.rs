@@ -86,6 +86,50 @@ impl Clearance {
     }
 }
 
+/// A lower bound of the distance between a segment and the cylinder around the z axis with
+/// `radius` and half length `half` (all in the cylinder's frame): the distance from a point to
+/// the cylinder is convex along the segment, so the tangents at 9 evenly spaced points bound it
+/// from below between them (on each interval, the lowest point of the upper envelope of the two
+/// end tangents). 0 when a sample lies inside.
+fn segment_cylinder_gap(a: &Point3<f64>, b: &Point3<f64>, radius: f64, half: f64) -> f64 {
+    const N: usize = 8;
+    let ab = b - a;
+    // Distance at t and its derivative along t.
+    let at = |t: f64| {
+        let p = a + ab * t;
+        let rho = (p.x * p.x + p.y * p.y).sqrt();
+        let (dr, dz) = ((rho - radius).max(0.0), (p.z.abs() - half).max(0.0));
+        let d = (dr * dr + dz * dz).sqrt();
+        if d <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let radial = if dr > 0.0 { Vector3::new(p.x / rho, p.y / rho, 0.0) * dr } else { Vector3::zeros() };
+        let axial = Vector3::new(0.0, 0.0, dz * p.z.signum());
+        (d, (radial + axial).dot(&ab) / d)
+    };
+    let mut lower = f64::INFINITY;
+    let (mut t0, (mut f0, mut g0)) = (0.0, at(0.0));
+    for k in 1..=N {
+        let t1 = k as f64 / N as f64;
+        let (f1, g1) = at(t1);
+        if f0 <= 0.0 || f1 <= 0.0 {
+            return 0.0;
+        }
+        let l0 = |t: f64| f0 + g0 * (t - t0);
+        let l1 = |t: f64| f1 + g1 * (t - t1);
+        let mut m = f0.max(l1(t0)).min(l0(t1).max(f1));
+        if g0 < g1 {
+            let t = (f1 - f0 + g0 * t0 - g1 * t1) / (g0 - g1);
+            if (t0..=t1).contains(&t) {
+                m = m.min(l0(t));
+            }
+        }
+        lower = lower.min(m);
+        (t0, f0, g0) = (t1, f1, g1);
+    }
+    lower.max(0.0)
+}
+
 impl Checker<'_> {
     /// Stage 5, collisions state by state (self, the part at its opening, the obstacles): the
     /// first state in contact and its failure. Stops there unless the recorder keeps every
@@ -209,8 +253,11 @@ impl Checker<'_> {
                 // So is a capsule beyond a face of a cylinder's bounding box.
                 _ if enc(a).zip(enc(b)).is_some_and(|(ca, cb)| {
                     let beyond = |fi: usize, i: usize, (c0, c1, r): &Capsule| {
-                        self.cylinder_boxes[height][fi][i]
-                            .is_some_and(|(o, h)| box_gap(&(poses[fi] * o).inverse(), &h, c0, c1) > r + BOX_MARGIN)
+                        self.cylinder_boxes[height][fi][i].is_some_and(|(o, h)| {
+                            let inv = (poses[fi] * o).inverse();
+                            box_gap(&inv, &h, c0, c1) > r + BOX_MARGIN
+                                || segment_cylinder_gap(&(inv * c0), &(inv * c1), h.x, h.z) > r + BOX_MARGIN
+                        })
                     };
                     ca.iter().enumerate().all(|(i, x)| {
                         cb.iter().enumerate().all(|(j, y)| {
@@ -290,5 +337,36 @@ impl Checker<'_> {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The exact distance from a point to the cylinder (radius 0.1, half length 0.25).
+    fn to_cylinder(p: &Point3<f64>) -> f64 {
+        let rho = (p.x * p.x + p.y * p.y).sqrt();
+        ((rho - 0.1).max(0.0).powi(2) + (p.z.abs() - 0.25).max(0.0).powi(2)).sqrt()
+    }
+
+    /// The bound never exceeds the distance (the densely sampled minimum along the segment)
+    /// and, on segments up to 2 m long, mostly comes within 2 cm of it, so it both keeps every
+    /// pair parry must see and skips most of the others.
+    #[test]
+    fn segment_cylinder_gap_bounds_the_distance_from_below() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut close = 0;
+        for _ in 0..20000 {
+            let mut p = || Point3::from(Vector3::from_fn(|_, _| rng.random_range(-0.6..0.6)));
+            let (a, b) = (p(), p());
+            let true_min =
+                (0..=2000).map(|k| to_cylinder(&(a + (b - a) * (k as f64 / 2000.0)))).fold(f64::MAX, f64::min);
+            let gap = segment_cylinder_gap(&a, &b, 0.1, 0.25);
+            assert!(gap <= true_min + 1e-12, "{a} {b}: bound {gap} above the distance {true_min}");
+            close += (true_min - gap < 0.02) as usize;
+        }
+        assert!(close > 19000, "the bound is within 2 cm of the distance for {close} of 20000 segments");
     }
 }
