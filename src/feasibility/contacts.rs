@@ -6,10 +6,10 @@ use crate::collide::shape_contact;
 use crate::geometry::segment_closest;
 use crate::math::Pose;
 use nalgebra::{Point3, Vector3};
+use parry3d::shape::SharedShape;
 
 /// A capsule in the world: segment end points and radius.
 type Capsule = (Point3<f64>, Point3<f64>, f64);
-use parry3d::shape::SharedShape;
 
 /// The margin of the slab test in `state_contacts` (m).
 const BOX_MARGIN: f64 = 1e-3;
