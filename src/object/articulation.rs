@@ -173,7 +173,11 @@ impl Articulation {
     /// and `tol_r` (rad) of `pose`? Searches s near the translation-nearest point for the s
     /// minimising max(translation / tol_t, rotation / tol_r) and reports that point.
     pub fn tracking(&self, pose: &Pose, tol_t: f64, tol_r: f64) -> PathDistance {
-        let near = self.path_distance(pose);
+        self.tracking_from(self.path_distance(pose), pose, tol_t, tol_r)
+    }
+
+    /// `tracking` from `near`, the translation-nearest point (`path_distance(pose)`).
+    fn tracking_from(&self, near: PathDistance, pose: &Pose, tol_t: f64, tol_r: f64) -> PathDistance {
         // Path speed (m per unit s) bounds how far s can move while staying within 2 tol_t.
         let speed = match self.axis {
             None => self.range,
@@ -229,7 +233,8 @@ impl Articulation {
     /// below ½ belongs to a distance below half the tolerance).
     pub fn tracks_within_half(&self, pose: &Pose, tol_t: f64, tol_r: f64) -> bool {
         let within = |d: &PathDistance| d.translation <= 0.5 * tol_t && d.rotation <= 0.5 * tol_r;
-        within(&self.path_distance(pose)) || within(&self.tracking(pose, tol_t, tol_r))
+        let near = self.path_distance(pose);
+        within(&near) || within(&self.tracking_from(near, pose, tol_t, tol_r))
     }
 
     /// The part's shape moved to opening `s`.
