@@ -33,6 +33,12 @@ pub trait Obstacles: Sync {
     fn capsule_clear(&self, _a: &Point3<f64>, _b: &Point3<f64>, _radius: f64) -> bool {
         false
     }
+
+    /// Whether `contact` finds a point: a broad phase whose point is not wanted asks this,
+    /// which may skip the work of locating the contact.
+    fn intersects(&self, pose: &Pose, shape: &dyn Shape) -> bool {
+        self.contact(pose, shape).is_some()
+    }
 }
 
 fn parry_ray(origin: Point3<f64>, dir: Vector3<f64>) -> parry3d::query::Ray {
@@ -45,12 +51,10 @@ fn parry_ray(origin: Point3<f64>, dir: Vector3<f64>) -> parry3d::query::Ray {
 /// The triangle-mesh scene, through parry's BVH.
 impl Obstacles for Scene {
     fn contact(&self, pose: &Pose, shape: &dyn Shape) -> Option<Point3<f64>> {
-        let id = parry3d::math::Pose::IDENTITY;
-        let pp = parry_pose(pose);
-        if !parry3d::query::intersection_test(&id, &self.collision, &pp, shape).map(|r| r.intersecting).unwrap_or(false)
-        {
+        if !self.intersects(pose, shape) {
             return None;
         }
+        let (id, pp) = (parry3d::math::Pose::IDENTITY, parry_pose(pose));
         let c = parry3d::query::contact(&id, &self.collision, &pp, shape, 0.0).ok().flatten();
         Some(match c {
             Some(c) => Point3::new(c.point1.x as f64, c.point1.y as f64, c.point1.z as f64),
@@ -62,6 +66,11 @@ impl Obstacles for Scene {
     /// glTF meshes are written), not parry's, which faces the ray.
     fn ray_hit(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<(f64, Vector3<f64>)> {
         self.first_hit(origin, dir, max).map(|(t, _, n)| (t, n))
+    }
+
+    fn intersects(&self, pose: &Pose, shape: &dyn Shape) -> bool {
+        let id = parry3d::math::Pose::IDENTITY;
+        parry3d::query::intersection_test(&id, &self.collision, &parry_pose(pose), shape).is_ok_and(|r| r.intersecting)
     }
 
     fn ray(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<f64> {
@@ -105,11 +114,15 @@ impl Scene {
     }
 }
 
+/// Whether two convex shapes intersect: `shape_contact` without locating the contact.
+pub fn shapes_intersect(pa: &Pose, a: &dyn Shape, pb: &Pose, b: &dyn Shape) -> bool {
+    parry3d::query::intersection_test(&parry_pose(pa), a, &parry_pose(pb), b).is_ok_and(|r| r.intersecting)
+}
+
 /// Where two convex shapes touch: a point on `a`, if they intersect.
 pub fn shape_contact(pa: &Pose, a: &dyn Shape, pb: &Pose, b: &dyn Shape) -> Option<[f64; 3]> {
-    let (pa, pb) = (parry_pose(pa), parry_pose(pb));
-    let touching = parry3d::query::intersection_test(&pa, a, &pb, b).is_ok_and(|r| r.intersecting);
-    touching.then(|| {
+    shapes_intersect(pa, a, pb, b).then(|| {
+        let (pa, pb) = (parry_pose(pa), parry_pose(pb));
         let c = parry3d::query::contact(&pa, a, &pb, b, 0.0).ok().flatten();
         c.map(|c| [c.point1.x as f64, c.point1.y as f64, c.point1.z as f64]).unwrap_or([0.0; 3])
     })
@@ -183,6 +196,15 @@ impl ParryModel {
         })
     }
 
+    /// Whether the shapes of frames `a` and `b` intersect (`pair_contact` finds a point).
+    pub fn pair_intersects(&self, a: usize, b: usize, frame_poses: &[Pose]) -> bool {
+        self.frames[a].iter().any(|(oa, sa)| {
+            self.frames[b].iter().any(|(ob, sb)| {
+                shapes_intersect(&(frame_poses[a] * oa), sa.as_ref(), &(frame_poses[b] * ob), sb.as_ref())
+            })
+        })
+    }
+
     /// Non-excluded frame pairs whose shapes intersect, given every frame's pose.
     pub fn self_collisions(&self, model: &CollisionModel, frame_poses: &[Pose]) -> Vec<(usize, usize)> {
         model.self_pairs.iter().copied().filter(|&(a, b)| self.pair_contact(a, b, frame_poses).is_some()).collect()
@@ -194,6 +216,11 @@ impl ParryModel {
             .iter()
             .find_map(|(o, shape)| obstacles.contact(&(pose * o), shape.as_ref()))
             .map(|p| [p.x, p.y, p.z])
+    }
+
+    /// Whether a shape of `frame` at `pose` touches the obstacles (`frame_contact` finds one).
+    pub fn frame_intersects(&self, frame: usize, pose: &Pose, obstacles: &dyn Obstacles) -> bool {
+        self.frames[frame].iter().any(|(o, shape)| obstacles.intersects(&(pose * o), shape.as_ref()))
     }
 }
 

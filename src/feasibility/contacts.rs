@@ -2,7 +2,7 @@
 //! the part at its opening, the static obstacles.
 
 use super::{Checker, Contact, ContactKind, Failure, PART_SAMPLES, Recorder};
-use crate::collide::shape_contact;
+use crate::collide::{shape_contact, shapes_intersect};
 use crate::geometry::segment_closest;
 use crate::math::Pose;
 use nalgebra::{Point3, Vector3};
@@ -269,6 +269,8 @@ impl Checker<'_> {
                 {
                     None
                 }
+                // With exact shapes to confirm, the broad shapes' point is not wanted.
+                _ if rh.exact.is_some() => rh.shapes.pair_intersects(a, b, poses).then_some([0.0; 3]),
                 _ => rh.shapes.pair_contact(a, b, poses),
             };
             let hit = match (&rh.exact, broad) {
@@ -308,9 +310,13 @@ impl Checker<'_> {
             let touch = |shapes: &[(Pose, SharedShape)]| {
                 shapes.iter().find_map(|(o, s)| shape_contact(ppose, pshape.as_ref(), &(poses[fi] * o), s.as_ref()))
             };
-            let hit = match (&rh.exact, touch(shapes)) {
-                (Some(ex), Some(_)) => touch(&ex.frames[fi]),
-                (_, hit) => hit,
+            let hit = match &rh.exact {
+                Some(ex) => shapes
+                    .iter()
+                    .any(|(o, s)| shapes_intersect(ppose, pshape.as_ref(), &(poses[fi] * o), s.as_ref()))
+                    .then(|| touch(&ex.frames[fi]))
+                    .flatten(),
+                None => touch(shapes),
             };
             if let Some(p) = hit {
                 out.push(Contact { kind: ContactKind::Part, link: name(fi), other: None, point: p });

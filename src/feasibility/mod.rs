@@ -120,10 +120,11 @@ impl RobotAtHeight {
     /// A contact of frame `fi`'s enclosing shapes with the obstacles, confirmed by its exact
     /// shapes when there are any.
     fn frame_contact(&self, fi: usize, pose: &Pose, obstacles: &dyn Obstacles) -> Option<[f64; 3]> {
-        let p = self.shapes.frame_contact(fi, pose, obstacles)?;
         match &self.exact {
-            Some(ex) => ex.frame_contact(fi, pose, obstacles),
-            None => Some(p),
+            Some(ex) => {
+                self.shapes.frame_intersects(fi, pose, obstacles).then(|| ex.frame_contact(fi, pose, obstacles))?
+            }
+            None => self.shapes.frame_contact(fi, pose, obstacles),
         }
     }
 }
