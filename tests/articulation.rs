@@ -204,3 +204,81 @@ fn tracks_within_half_answers_as_the_search() {
     }
     assert!(answers.iter().all(|&n| n > 1000), "both answers occur: {answers:?}");
 }
+
+/// The search `Articulation::tracking` documents, as written down from its definition: a
+/// golden-section search of max(translation / tol_t, rotation / tol_r) over path points
+/// `distance_at` measures, within 2 tol_t of path travel around the translation-nearest
+/// point, which it reports unless the search found a smaller maximum.
+fn tracking_by_definition(a: &Articulation, pose: &Pose, tol_t: f64, tol_r: f64) -> (f64, f64, f64) {
+    let near = a.path_distance(pose);
+    let speed = match a.axis {
+        None => a.range,
+        Some(ax) => {
+            let d = a.grasp.translation.vector - ax.origin.coords;
+            (d - ax.direction.into_inner() * ax.direction.dot(&d)).norm() * a.range
+        }
+    }
+    .max(1e-9);
+    let half = (2.0 * tol_t / speed).min(0.5);
+    let f = |s: f64| {
+        let (t, r) = a.distance_at(pose, s);
+        ((t / tol_t).max(r / tol_r), t, r, s)
+    };
+    let (mut lo, mut hi) = ((near.s - half).max(0.0), (near.s + half).min(1.0));
+    let g = 0.618_033_988_749_895;
+    let (mut p1, mut p2) = (f(hi - g * (hi - lo)), f(lo + g * (hi - lo)));
+    for _ in 0..30 {
+        if p1.0 <= p2.0 {
+            hi = p2.3;
+            p2 = p1;
+            p1 = f(hi - g * (hi - lo));
+        } else {
+            lo = p1.3;
+            p1 = p2;
+            p2 = f(lo + g * (hi - lo));
+        }
+    }
+    let best = if p1.0 <= p2.0 { p1 } else { p2 };
+    if best.0 < (near.translation / tol_t).max(near.rotation / tol_r) {
+        (best.3, best.1, best.2)
+    } else {
+        (near.s, near.translation, near.rotation)
+    }
+}
+
+/// Tracking skips parts of that search where they cannot change its answer (a prismatic
+/// path's rotation error is one value; its translation is measured without composing
+/// `path(s)`): what it reports must be the definition's, to the bit, where the rotation
+/// decides and where the translation does.
+#[test]
+fn tracking_answers_as_its_definition() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+    let bits = |(s, t, r): (f64, f64, f64)| [s.to_bits(), t.to_bits(), r.to_bits()];
+    for kind in [ArticulationType::Prismatic, ArticulationType::VerticalHingeLeft, ArticulationType::DownHinge] {
+        let a = Articulation::new(&front(kind));
+        let (mut searched, mut rotation_decides) = (0, 0);
+        for _ in 0..4000 {
+            let s: f64 = rng.random_range(-0.1..1.1);
+            let dp = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)) * 10f64.powf(rng.random_range(-3.5..-1.5));
+            let dr = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0)) * 10f64.powf(rng.random_range(-3.5..-1.5));
+            let pose = Pose::from_parts(Translation3::from(dp), UnitQuaternion::from_scaled_axis(dr)) * a.path(s);
+            let d = a.tracking(&pose, 0.01, 0.01);
+            assert_eq!(
+                bits((d.s, d.translation, d.rotation)),
+                bits(tracking_by_definition(&a, &pose, 0.01, 0.01)),
+                "{kind:?} at s = {s}"
+            );
+            let near = a.path_distance(&pose);
+            searched += (d != near) as usize;
+            rotation_decides += (near.rotation >= near.translation) as usize;
+        }
+        assert!(
+            rotation_decides > 500 && rotation_decides < 3500,
+            "{kind:?}: rotation decides {rotation_decides} of 4000"
+        );
+        if kind != ArticulationType::Prismatic {
+            assert!(searched > 500, "{kind:?}: the search moved off the nearest point {searched} times");
+        }
+    }
+}

@@ -178,6 +178,15 @@ impl Articulation {
 
     /// `tracking` from `near`, the translation-nearest point (`path_distance(pose)`).
     fn tracking_from(&self, near: PathDistance, pose: &Pose, tol_t: f64, tol_r: f64) -> PathDistance {
+        // A prismatic path keeps the grasp's orientation at every s (the motion's rotation is
+        // the identity, whatever s), so its rotation error is one value: the nearest point's,
+        // the same bits distance_at gives at any s. Where that ratio is the larger one at the
+        // nearest point, no s has a smaller max(translation / tol_t, rotation / tol_r), and the
+        // search below could only report `near`.
+        let fixed_rotation = self.axis.is_none().then_some(near.rotation);
+        if fixed_rotation.is_some_and(|r| r / tol_r >= near.translation / tol_t) {
+            return near;
+        }
         // Path speed (m per unit s) bounds how far s can move while staying within 2 tol_t.
         let speed = match self.axis {
             None => self.range,
@@ -189,13 +198,13 @@ impl Articulation {
         }
         .max(1e-9);
         let half = (2.0 * tol_t / speed).min(0.5);
-        // A prismatic path keeps the grasp's orientation at every s (the motion's rotation is
-        // the identity, whatever s), so its rotation error is one value: the nearest point's,
-        // the same bits distance_at gives at any s.
-        let fixed_rotation = self.axis.is_none().then_some(near.rotation);
+        // A prismatic path's translation at s is the grasp's slid along the normal: `path(s)`
+        // composes the same sum (an identity rotation turns the grasp's offset into itself, up
+        // to the sign of a zero, which no norm sees), without composing the rotations.
+        let (n, g) = (self.normal.into_inner(), self.grasp.translation.vector);
         let at = |s: f64| -> (f64, f64, f64) {
             let (t, r) = match fixed_rotation {
-                Some(r) => ((pose.translation.vector - self.path(s).translation.vector).norm(), r),
+                Some(r) => ((pose.translation.vector - (n * (s.clamp(0.0, 1.0) * self.range) + g)).norm(), r),
                 None => self.distance_at(pose, s),
             };
             ((t / tol_t).max(r / tol_r), t, r)
