@@ -41,6 +41,20 @@ impl Motion {
     }
 }
 
+/// `t * motion.pose(q)`, bit for bit, without turning a joint's zero offset: nalgebra's
+/// quaternion–vector product ends by adding the vector, so a zero vector comes out as +0 in
+/// every coordinate whatever the rotation, and the product's translation is `t`'s plus +0.
+#[inline]
+fn then(t: &Pose, motion: &Motion, q: &[f64]) -> Pose {
+    match *motion {
+        Motion::Rotate(axis, r) => Isometry3::from_parts(
+            Translation3::from(t.translation.vector + Vector3::zeros()),
+            t.rotation * UnitQuaternion::from_axis_angle(&axis, value(r, q)),
+        ),
+        _ => t * motion.pose(q),
+    }
+}
+
 #[inline]
 fn value(r: QRef, q: &[f64]) -> f64 {
     match r {
@@ -299,7 +313,7 @@ impl Kinematics {
         debug_assert_eq!(q.len(), self.dof());
         out.clear();
         for f in &self.frames {
-            let local = f.origin * f.motion.pose(q);
+            let local = then(&f.origin, &f.motion, q);
             let t = match f.parent {
                 Some(p) => out[p] * local,
                 None => local,
@@ -332,7 +346,7 @@ impl Kinematics {
     pub fn fk_tip(&self, q: &[f64]) -> Pose {
         let mut t = Pose::identity();
         for s in &self.path {
-            t = t * s.origin * s.motion.pose(q);
+            t = then(&(t * s.origin), &s.motion, q);
         }
         t * self.tip_offset
     }
@@ -360,7 +374,7 @@ impl Kinematics {
                 Motion::Fixed => Vector3::zeros(),
             };
             *slot = (axis, t.translation.vector, s.motion);
-            t *= s.motion.pose(q);
+            t = then(&t, &s.motion, q);
         }
         let tip = t * self.tip_offset;
         jac.fill(0.0);
@@ -406,5 +420,48 @@ impl Kinematics {
         let mut j = Matrix6xX::zeros(self.dof());
         self.fk_jacobian(q, &mut j);
         j
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// `then` must give `t * motion.pose(q)`'s bits (zero signs included) for any pose,
+    /// joint axis and angle, also where `t` holds zeros of either sign, or FK would change.
+    #[test]
+    fn then_is_the_product_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let bits = |p: &Pose| {
+            let (v, q) = (p.translation.vector, p.rotation.quaternion().coords);
+            [v.x, v.y, v.z, q.x, q.y, q.z, q.w].map(f64::to_bits)
+        };
+        for case in 0..100_000 {
+            let mut v = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            // Zeros of either sign in the translation.
+            for k in 0..3 {
+                match rng.random_range(0..4) {
+                    0 => v[k] = 0.0,
+                    1 => v[k] = -0.0,
+                    _ => {}
+                }
+            }
+            let rot = match case % 3 {
+                0 => UnitQuaternion::identity(),
+                _ => UnitQuaternion::from_scaled_axis(Vector3::from_fn(|_, _| rng.random_range(-3.0..3.0))),
+            };
+            let t = Isometry3::from_parts(Translation3::from(v), rot);
+            let axis = match case % 4 {
+                0 => Vector3::z_axis(),
+                1 => -Vector3::y_axis(),
+                _ => Unit::new_normalize(Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0))),
+            };
+            let q = [rng.random_range(-3.0..3.0), if case % 5 == 0 { 0.0 } else { -0.0 }];
+            let r = if case % 7 == 0 { QRef::Active(1) } else { QRef::Active(0) };
+            for m in [Motion::Rotate(axis, r), Motion::Slide(axis, r), Motion::Fixed] {
+                assert_eq!(bits(&then(&t, &m, &q)), bits(&(t * m.pose(&q))), "{m:?} after {t:?}");
+            }
+        }
     }
 }
