@@ -703,3 +703,61 @@ fn recheck_hinged(object: &str) {
     }
     assert!(checked >= 3, "{checked} feasible candidates checked for {}", obj.id);
 }
+
+/// The labels' tracking (`tracking_as_needed`) skips the path search where its answer cannot
+/// matter; it must measure what `tracking` measures, to the bit: the maxima, the first state
+/// off the path, and each state's part sample (what the collision check uses of its opening),
+/// stopping at the first deviation and measuring on past it. Plans of a door decoded by the
+/// paper's decoder (many leave the arc) and of a drawer, and the same joint paths with a
+/// wobble added.
+#[test]
+fn tracking_as_needed_measures_what_tracking_does() {
+    use mpao::feasibility::{FirstFailure, Steps, interpolate};
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+    let sample = |s: f64| (s.clamp(0.0, 1.0) * 64.0).round() as usize;
+    let (mut compared, mut deviations, mut stood_in) = (0, 0, 0);
+    for obj in [door(), drawer()] {
+        let scene = scene_for(&obj, &[]);
+        let (arms, grid) = (arms(), GridSpec::default());
+        let c = checker(&obj, &scene, &arms, &grid);
+        let out = label_all(&c);
+        let reached = |o: &&mpao::feasibility::Outcome| {
+            !matches!(o.failure, Some(Failure::IkFailed { .. } | Failure::BaseInCollision { .. }))
+        };
+        for (i, _) in out.iter().enumerate().filter(|(_, o)| reached(o)).step_by(3).take(150) {
+            let plan = c.decode_full(i);
+            let h = plan.candidate.height;
+            for wobble in [0.0, 0.003, 0.02] {
+                let qs: Vec<Vec<f64>> = plan
+                    .target_q
+                    .iter()
+                    .map(|q| q.iter().map(|v| v + wobble * rng.random_range(-1.0..1.0)).collect())
+                    .collect();
+                let states = interpolate(&qs, 0.01);
+                let (want, got) = (
+                    c.tracking(h, &plan.base, &states, &mut FirstFailure),
+                    c.tracking_as_needed(h, &plan.base, &states, true),
+                );
+                let (all, got_all) = (
+                    c.tracking(h, &plan.base, &states, &mut Steps::default()),
+                    c.tracking_as_needed(h, &plan.base, &states, false),
+                );
+                for (w, g) in [(&want, &got), (&all, &got_all)] {
+                    assert_eq!(g.max_translation.to_bits(), w.max_translation.to_bits(), "candidate {i}");
+                    assert_eq!(g.max_rotation.to_bits(), w.max_rotation.to_bits(), "candidate {i}");
+                    assert_eq!(g.deviation, w.deviation, "candidate {i}");
+                    assert_eq!(g.openings.len(), w.openings.len());
+                    for (a, b) in g.openings.iter().zip(&w.openings) {
+                        assert_eq!(sample(*a), sample(*b), "candidate {i}: opening {a} for {b}");
+                        stood_in += (a != b) as usize;
+                    }
+                }
+                deviations += want.deviation.is_some() as usize;
+                compared += 1;
+            }
+        }
+    }
+    println!("{compared} paths, {deviations} off the path, {stood_in} openings stood in for by their sample");
+    assert!(compared > 300 && deviations > 50 && deviations * 2 < compared && stood_in > 10_000);
+}

@@ -27,7 +27,7 @@ use crate::candidates::{CandidateIndex, GridSpec};
 use crate::collide::{Obstacles, ParryModel, part_colliders, shape_bounds};
 use crate::error::{Error, Result};
 use crate::math::Pose;
-use crate::object::articulation::{Articulation, NUM_WAYPOINTS};
+use crate::object::articulation::{Articulation, NUM_WAYPOINTS, PathDistance};
 use crate::object::{ArticulatedObject, ArticulationType};
 use crate::robot::Robot;
 use crate::robot::ik::{IkOptions, IkWorkspace};
@@ -481,7 +481,11 @@ impl<'a> Checker<'a> {
         out.joint_path_length =
             qs.windows(2).map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()).sum::<f64>()).sum();
         let states = interpolate(qs, self.opts.max_joint_step);
-        let tr = self.tracking(height, base, &states, rec);
+        let tr = if R::ALL {
+            self.tracking(height, base, &states, rec)
+        } else {
+            self.tracking_as_needed(height, base, &states, true)
+        };
         out.max_translation = tr.max_translation;
         out.max_rotation = tr.max_rotation;
         let at = |k: usize| 0.5 + 0.5 * k as f64 / states.len() as f64;
@@ -520,17 +524,9 @@ impl<'a> Checker<'a> {
     /// A plan off the path measured to its end: its largest deviation over every state and
     /// whether it is free of collisions.
     fn whole_path(&self, height: usize, base: &Pose, states: &[Vec<f64>]) -> WholePath {
-        let kin = &self.robots[height].robot.kin;
-        let (mut max_translation, mut max_rotation) = (0.0f64, 0.0f64);
-        let mut openings = Vec::with_capacity(states.len());
-        for q in states {
-            let d = self.track(&(base * kin.fk_tip(q)));
-            max_translation = max_translation.max(d.translation);
-            max_rotation = max_rotation.max(d.rotation);
-            openings.push(d.s);
-        }
-        let collision_free = self.collisions(height, base, states, &openings, &mut FirstFailure).is_none();
-        WholePath { max_translation, max_rotation, collision_free }
+        let tr = self.tracking_as_needed(height, base, states, false);
+        let collision_free = self.collisions(height, base, states, &tr.openings, &mut FirstFailure).is_none();
+        WholePath { max_translation: tr.max_translation, max_rotation: tr.max_rotation, collision_free }
     }
 
     /// Stage 1, base placement. Vertical rays go up from the floor at the column's centre and
@@ -613,6 +609,95 @@ impl<'a> Checker<'a> {
             });
         }
         tr
+    }
+
+    /// What `tracking` measures for a decode that keeps nothing (`FirstFailure`), the same
+    /// fields to the bit, with tracking's search run only for the states whose answer needs it.
+    /// Each state's translation-nearest path point (`path_distance`) bounds the search's
+    /// answer: its max(translation / tol_t, rotation / tol_r) is at most the nearest point's
+    /// f, so a state with f < 1 is on the path (a distance at or above a tolerance has a ratio
+    /// at or above 1: division rounds monotonically), its distances are at most f times the
+    /// tolerances (the maxima only need the states whose bound reaches the largest distance
+    /// measured), and its opening lies within `Articulation::tracking_window` of the nearest
+    /// point's (the collision check only needs the part sample it rounds to; where the whole
+    /// window rounds to one, that sample's own opening stands for it). With
+    /// `stop_at_deviation` it ends at the first state off the path, as `tracking` does;
+    /// `openings` then stop there too.
+    pub fn tracking_as_needed(
+        &self,
+        height: usize,
+        base: &Pose,
+        states: &[Vec<f64>],
+        stop_at_deviation: bool,
+    ) -> Tracking {
+        let kin = &self.robots[height].robot.kin;
+        let (tol_t, tol_r) = (self.opts.path_translation, self.opts.path_rotation);
+        let art = &self.art;
+        let n = states.len();
+        let (mut tips, mut near, mut exact) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+        let mut deviation = None;
+        for (k, q) in states.iter().enumerate() {
+            let tip = base * kin.fk_tip(q);
+            let nd = art.path_distance(&tip);
+            let f = (nd.translation / tol_t).max(nd.rotation / tol_r);
+            // f ≥ 1 (or NaN): the search decides whether the state is off the path.
+            let d = (f >= 1.0 || f.is_nan()).then(|| art.tracking_from(nd, &tip, tol_t, tol_r));
+            if let Some(d) = d
+                && deviation.is_none()
+                && (d.translation >= tol_t || d.rotation >= tol_r)
+            {
+                deviation = Some((
+                    k,
+                    Failure::Deviation { step: k, translation: d.translation, rotation: d.rotation, whole: None },
+                ));
+            }
+            tips.push(tip);
+            near.push(nd);
+            exact.push(d);
+            if deviation.is_some() && stop_at_deviation {
+                break;
+            }
+        }
+        let f_near = |k: usize| (near[k].translation / tol_t).max(near[k].rotation / tol_r);
+        let measure = |k: usize, exact: &mut [Option<PathDistance>]| {
+            *exact[k].get_or_insert_with(|| art.tracking_from(near[k], &tips[k], tol_t, tol_r))
+        };
+        // The maxima: states by their bound, largest first, measured until the bound of the
+        // rest falls below both maxima found (both bounds are f times a tolerance, so one
+        // order serves both). A state measured already counts with its own distances.
+        let mut order: Vec<usize> = (0..tips.len()).collect();
+        order.sort_by(|&a, &b| f_near(b).total_cmp(&f_near(a)));
+        let (mut max_translation, mut max_rotation) = (0.0f64, 0.0f64);
+        for d in exact.iter().flatten() {
+            max_translation = max_translation.max(d.translation);
+            max_rotation = max_rotation.max(d.rotation);
+        }
+        for &k in &order {
+            let bound = f_near(k) * (1.0 + 1e-9);
+            if bound * tol_t < max_translation && bound * tol_r < max_rotation {
+                break;
+            }
+            let d = measure(k, &mut exact);
+            max_translation = max_translation.max(d.translation);
+            max_rotation = max_rotation.max(d.rotation);
+        }
+        let samples = PART_SAMPLES as f64;
+        let sample = |s: f64| (s.clamp(0.0, 1.0) * samples).round();
+        let openings = (0..tips.len())
+            .map(|k| {
+                if let Some(d) = exact[k] {
+                    return d.s;
+                }
+                if let Some(w) = art.tracking_window(&near[k], tol_t, tol_r) {
+                    let (lo, hi) = (sample(near[k].s - w), sample(near[k].s + w));
+                    if lo == hi {
+                        return lo / samples;
+                    }
+                }
+                measure(k, &mut exact).s
+            })
+            .collect();
+        Tracking { openings, max_translation, max_rotation, deviation }
     }
 }
 

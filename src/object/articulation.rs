@@ -176,8 +176,47 @@ impl Articulation {
         self.tracking_from(self.path_distance(pose), pose, tol_t, tol_r)
     }
 
+    /// How far from `near.s` the opening `tracking` reports can lie, from `near` alone (None
+    /// where this gives no bound). The search reports `near` or a point w(s) within
+    /// `f · tol_t` of the pose, f = max(translation / tol_t, rotation / tol_r) at `near` (it only
+    /// reports a point whose f is smaller); both points are then within that plus
+    /// `near.translation` of each other (triangle inequality). A prismatic path's points lie
+    /// `range · |Δs|` apart; a hinge's grasp point runs on a circle of radius ρ, whose chord for
+    /// a turn |Δθ| ≤ π is 2ρ sin(|Δθ| / 2) ≥ (2 / π) ρ |Δθ|, and the search keeps the turn
+    /// below `range · half`, which must then be at most π. Margins cover the rounding.
+    pub fn tracking_window(&self, near: &PathDistance, tol_t: f64, tol_r: f64) -> Option<f64> {
+        let f = (near.translation / tol_t).max(near.rotation / tol_r);
+        let apart = f * tol_t * (1.0 + 1e-9) + near.translation + 1e-9;
+        let (speed, half) = (self.path_speed(), self.search_half(tol_t));
+        let w = match self.axis {
+            None => apart / self.range,
+            Some(_) if self.range * half <= std::f64::consts::PI => std::f64::consts::FRAC_PI_2 * apart / speed,
+            Some(_) => return None,
+        };
+        let w = w * (1.0 + 1e-9) + 1e-12;
+        w.is_finite().then_some(w)
+    }
+
+    /// Speed of the grasp point along the path (m per unit s).
+    fn path_speed(&self) -> f64 {
+        match self.axis {
+            None => self.range,
+            Some(a) => {
+                let h = self.grasp.translation.vector;
+                let d = h - a.origin.coords;
+                (d - a.direction.into_inner() * a.direction.dot(&d)).norm() * self.range
+            }
+        }
+    }
+
+    /// Half the width of tracking's search interval: how far s can move while staying within
+    /// 2 tol_t of the path.
+    fn search_half(&self, tol_t: f64) -> f64 {
+        (2.0 * tol_t / self.path_speed().max(1e-9)).min(0.5)
+    }
+
     /// `tracking` from `near`, the translation-nearest point (`path_distance(pose)`).
-    fn tracking_from(&self, near: PathDistance, pose: &Pose, tol_t: f64, tol_r: f64) -> PathDistance {
+    pub fn tracking_from(&self, near: PathDistance, pose: &Pose, tol_t: f64, tol_r: f64) -> PathDistance {
         // A prismatic path keeps the grasp's orientation at every s (the motion's rotation is
         // the identity, whatever s), so its rotation error is one value: the nearest point's,
         // the same bits distance_at gives at any s. Where that ratio is the larger one at the
@@ -187,17 +226,7 @@ impl Articulation {
         if fixed_rotation.is_some_and(|r| r / tol_r >= near.translation / tol_t) {
             return near;
         }
-        // Path speed (m per unit s) bounds how far s can move while staying within 2 tol_t.
-        let speed = match self.axis {
-            None => self.range,
-            Some(a) => {
-                let h = self.grasp.translation.vector;
-                let d = h - a.origin.coords;
-                (d - a.direction.into_inner() * a.direction.dot(&d)).norm() * self.range
-            }
-        }
-        .max(1e-9);
-        let half = (2.0 * tol_t / speed).min(0.5);
+        let half = self.search_half(tol_t);
         // A prismatic path's translation at s is the grasp's slid along the normal: `path(s)`
         // composes the same sum (an identity rotation turns the grasp's offset into itself, up
         // to the sign of a zero, which no norm sees), without composing the rotations.
