@@ -123,10 +123,10 @@ fn local_solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, 
         for d in 0..6 {
             a[(d, d)] += lambda;
         }
-        let Some(y) = cholesky_solve(&a, &we) else {
+        let Some(ch) = a.cholesky() else {
             return Local { converged: false, position_error: best.1, rotation_error: best.2, iterations: it };
         };
-        jt_mul(&ws.jac, &y, &mut ws.dq);
+        jt_mul(&ws.jac, &ch.solve(&we), &mut ws.dq);
         let dq = &mut ws.dq;
         // Joints resting on a limit that the step pushes further out are frozen for this step
         // and the step is re-solved without them, so the other joints take up the motion
@@ -144,8 +144,8 @@ fn local_solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, 
             for d in 0..6 {
                 a[(d, d)] += lambda;
             }
-            if let Some(y) = cholesky_solve(&a, &we) {
-                jt_mul(&ws.jac, &y, dq);
+            if let Some(ch) = a.cholesky() {
+                jt_mul(&ws.jac, &ch.solve(&we), dq);
             }
         }
         for (k, v) in ws.q.iter_mut().enumerate() {
@@ -214,54 +214,6 @@ pub fn jt_mul(j: &Matrix6xX<f64>, y: &Vector6<f64>, out: &mut [f64]) {
         }
         *o = acc;
     }
-}
-
-/// Solves A x = b for a symmetric positive definite 6×6 `a` (its lower triangle read) by
-/// Cholesky, bit for bit what nalgebra's `a.cholesky()?.solve(&b)` gives, with the same None
-/// where its factorisation stops (a zero, negative or NaN pivot): the same operations in the
-/// same order — the factor column by column (each earlier column's update a multiply then an
-/// add, then the square root of the pivot and a division), the forward substitution, and the
-/// backward one whose dot products sum from zero in row order — without its generic views.
-/// Tested against nalgebra in this module's tests.
-pub fn cholesky_solve(a: &Matrix6<f64>, b: &Vector6<f64>) -> Option<Vector6<f64>> {
-    let mut l = [[0.0f64; 6]; 6]; // l[column][row], lower triangle
-    for (c, col) in l.iter_mut().enumerate() {
-        for (r, v) in col.iter_mut().enumerate().skip(c) {
-            *v = a[(r, c)];
-        }
-    }
-    for j in 0..6 {
-        let (done, rest) = l.split_at_mut(j);
-        let col = &mut rest[0];
-        for prev in done.iter() {
-            let factor = -prev[j];
-            for (v, p) in col[j..].iter_mut().zip(&prev[j..]) {
-                *v += factor * p;
-            }
-        }
-        // nalgebra stops at a zero pivot and at one without a square root (negative, NaN).
-        let denom = if col[j] > 0.0 { col[j].sqrt() } else { return None };
-        col[j] = denom;
-        for v in &mut col[j + 1..] {
-            *v /= denom;
-        }
-    }
-    let mut x = *b;
-    for (i, col) in l.iter().enumerate() {
-        let coeff = x[i] / col[i];
-        x[i] = coeff;
-        for k in i + 1..6 {
-            x[k] += -coeff * col[k];
-        }
-    }
-    for i in (0..6).rev() {
-        let mut dot = 0.0f64;
-        for k in i + 1..6 {
-            dot += l[i][k] * x[k];
-        }
-        x[i] = (x[i] - dot) / l[i][i];
-    }
-    Some(x)
 }
 
 /// One local solve from `seed` (a warm start). Deterministic.
@@ -424,41 +376,5 @@ mod tests {
                 assert!(dq.iter().zip(want.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "Jᵀ y differs");
             }
         }
-    }
-
-    /// The damped system's solve must be nalgebra's Cholesky bit for bit, None included: the
-    /// solver's J Jᵀ + λ I over many scales and dampings, rank-deficient ones (zeroed
-    /// columns, λ = 0), and symmetric matrices that are not positive definite.
-    #[test]
-    fn cholesky_solve_is_nalgebras_bit_for_bit() {
-        let mut rng = ChaCha8Rng::seed_from_u64(8);
-        let mut nones = 0;
-        for case in 0..60000 {
-            let n = [6, 7, 9][case % 3];
-            let scale = 10f64.powi(rng.random_range(-6..3));
-            let mut j = Matrix6xX::from_fn(n, |_, _| rng.random_range(-1.0..1.0) * scale);
-            for _ in 0..rng.random_range(0..3) {
-                j.column_mut(rng.random_range(0..n)).fill(0.0);
-            }
-            let lambda = if rng.random_bool(0.1) { 0.0 } else { 10f64.powi(rng.random_range(-9..1)) };
-            let mut a = jjt(&j) + Matrix6::identity() * lambda;
-            if case % 10 == 0 {
-                // Symmetric, not necessarily definite: a pivot goes negative somewhere.
-                let s = Matrix6::from_fn(|_, _| rng.random_range(-1.0..1.0));
-                a = s + s.transpose();
-            }
-            let b = Vector6::from_fn(|_, _| rng.random_range(-1.0..1.0) * scale);
-            let want = a.cholesky().map(|c| c.solve(&b));
-            let got = cholesky_solve(&a, &b);
-            nones += want.is_none() as usize;
-            match (got, want) {
-                (None, None) => {}
-                (Some(g), Some(w)) => {
-                    assert!(g.iter().zip(w.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "solve differs:\n{g}\n{w}")
-                }
-                (g, w) => panic!("factorisation differs: {g:?} vs {w:?}\n{a}"),
-            }
-        }
-        assert!(nones > 1000, "{nones} systems without a factor");
     }
 }
