@@ -169,7 +169,9 @@ impl Recorder for Steps {
 /// What the tracking stage measured over the interpolated states.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tracking {
-    /// The part's opening at each state checked (the nearest point of the handle's path).
+    /// The part's opening at each state checked (the nearest point of the handle's path; from
+    /// `tracking_as_needed`, where that point was not searched for, the opening of the part
+    /// sample it rounds to).
     pub openings: Vec<f64>,
     pub max_translation: f64,
     pub max_rotation: f64,
