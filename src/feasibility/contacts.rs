@@ -310,12 +310,12 @@ impl Checker<'_> {
             let touch = |shapes: &[(Pose, SharedShape)]| {
                 shapes.iter().find_map(|(o, s)| shape_contact(ppose, pshape.as_ref(), &(poses[fi] * o), s.as_ref()))
             };
+            let touches = |shapes: &[(Pose, SharedShape)]| {
+                shapes.iter().any(|(o, s)| shapes_intersect(ppose, pshape.as_ref(), &(poses[fi] * o), s.as_ref()))
+            };
+            // With exact shapes to confirm, the broad shapes' point is not wanted.
             let hit = match &rh.exact {
-                Some(ex) => shapes
-                    .iter()
-                    .any(|(o, s)| shapes_intersect(ppose, pshape.as_ref(), &(poses[fi] * o), s.as_ref()))
-                    .then(|| touch(&ex.frames[fi]))
-                    .flatten(),
+                Some(ex) => touches(shapes).then(|| touch(&ex.frames[fi])).flatten(),
                 None => touch(shapes),
             };
             if let Some(p) = hit {

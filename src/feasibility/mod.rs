@@ -637,6 +637,8 @@ impl<'a> Checker<'a> {
         let art = &self.art;
         let n = states.len();
         let (mut tips, mut near, mut exact) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+        // Each state's max(translation / tol_t, rotation / tol_r) at its nearest point.
+        let mut f_near = Vec::with_capacity(n);
         let mut deviation = None;
         for (k, q) in states.iter().enumerate() {
             let tip = base * kin.fk_tip(q);
@@ -655,12 +657,12 @@ impl<'a> Checker<'a> {
             }
             tips.push(tip);
             near.push(nd);
+            f_near.push(f);
             exact.push(d);
             if deviation.is_some() && stop_at_deviation {
                 break;
             }
         }
-        let f_near = |k: usize| (near[k].translation / tol_t).max(near[k].rotation / tol_r);
         let measure = |k: usize, exact: &mut [Option<PathDistance>]| {
             *exact[k].get_or_insert_with(|| art.tracking_from(near[k], &tips[k], tol_t, tol_r))
         };
@@ -668,14 +670,14 @@ impl<'a> Checker<'a> {
         // rest falls below both maxima found (both bounds are f times a tolerance, so one
         // order serves both). A state measured already counts with its own distances.
         let mut order: Vec<usize> = (0..tips.len()).collect();
-        order.sort_by(|&a, &b| f_near(b).total_cmp(&f_near(a)));
+        order.sort_by(|&a, &b| f_near[b].total_cmp(&f_near[a]));
         let (mut max_translation, mut max_rotation) = (0.0f64, 0.0f64);
         for d in exact.iter().flatten() {
             max_translation = max_translation.max(d.translation);
             max_rotation = max_rotation.max(d.rotation);
         }
         for &k in &order {
-            let bound = f_near(k) * (1.0 + 1e-9);
+            let bound = f_near[k] * (1.0 + 1e-9);
             if bound * tol_t < max_translation && bound * tol_r < max_rotation {
                 break;
             }
