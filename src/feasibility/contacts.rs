@@ -1,7 +1,7 @@
 //! Stage 5 of the checker: collisions state by state — self pairs (closed form for capsules),
 //! the part at its opening, the static obstacles.
 
-use super::{Checker, Contact, ContactKind, Failure, PART_SAMPLES, Recorder};
+use super::{Checker, Contact, ContactKind, Failure, Recorder, part_sample};
 use crate::collide::{shape_contact, shapes_intersect};
 use crate::geometry::segment_closest;
 use crate::math::Pose;
@@ -286,7 +286,7 @@ impl Checker<'_> {
         }
         // The part at its opening (nearest precomputed sample); links whose capsules all lie
         // outside the part's bounding sphere are skipped.
-        let sample = (opening.clamp(0.0, 1.0) * PART_SAMPLES as f64).round() as usize;
+        let sample = part_sample(opening);
         let (ppose, pshape) = &self.part_shapes[sample];
         let (pc, pr) = self.part_spheres[sample];
         // A slab part (a box): a capsule whose segment lies beyond one of the box's faces by

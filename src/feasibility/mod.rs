@@ -221,6 +221,11 @@ pub struct Checker<'a> {
 
 pub(super) const PART_SAMPLES: usize = 64;
 
+/// The precomputed part sample the collision check uses for `opening`: the nearest one.
+pub(super) fn part_sample(opening: f64) -> usize {
+    (opening.clamp(0.0, 1.0) * PART_SAMPLES as f64).round() as usize
+}
+
 /// A bounding sphere: centre and radius.
 type Sphere = (Point3<f64>, f64);
 /// A capsule: segment end points and radius.
@@ -643,7 +648,7 @@ impl<'a> Checker<'a> {
         for (k, q) in states.iter().enumerate() {
             let tip = base * kin.fk_tip(q);
             let nd = art.path_distance(&tip);
-            let f = (nd.translation / tol_t).max(nd.rotation / tol_r);
+            let f = nd.ratio(tol_t, tol_r);
             // f ≥ 1 (or NaN): the search decides whether the state is off the path.
             let d = (f >= 1.0 || f.is_nan()).then(|| art.tracking_from(nd, &tip, tol_t, tol_r));
             if let Some(d) = d
@@ -685,17 +690,15 @@ impl<'a> Checker<'a> {
             max_translation = max_translation.max(d.translation);
             max_rotation = max_rotation.max(d.rotation);
         }
-        let samples = PART_SAMPLES as f64;
-        let sample = |s: f64| (s.clamp(0.0, 1.0) * samples).round();
         let openings = (0..tips.len())
             .map(|k| {
                 if let Some(d) = exact[k] {
                     return d.s;
                 }
                 if let Some(w) = art.tracking_window(&near[k], tol_t, tol_r) {
-                    let (lo, hi) = (sample(near[k].s - w), sample(near[k].s + w));
+                    let (lo, hi) = (part_sample(near[k].s - w), part_sample(near[k].s + w));
                     if lo == hi {
-                        return lo / samples;
+                        return lo as f64 / PART_SAMPLES as f64;
                     }
                 }
                 measure(k, &mut exact).s

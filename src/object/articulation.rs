@@ -48,6 +48,14 @@ pub struct PathDistance {
     pub rotation: f64,
 }
 
+impl PathDistance {
+    /// The larger of its distances as a fraction of its tolerance: what tracking minimises,
+    /// and at or above 1 exactly when a distance reaches its tolerance.
+    pub fn ratio(&self, tol_t: f64, tol_r: f64) -> f64 {
+        (self.translation / tol_t).max(self.rotation / tol_r)
+    }
+}
+
 impl Articulation {
     pub fn new(obj: &ArticulatedObject) -> Self {
         let n = obj.normal();
@@ -177,7 +185,7 @@ impl Articulation {
     }
 
     /// How far from `near.s` the opening `tracking` reports can lie, from `near` alone (None
-    /// where this gives no bound). The search reports `near` or a point w(s) within
+    /// where this gives no bound, and where `near.s` is not a number). The search reports `near` or a point w(s) within
     /// `f · tol_t` of the pose, f = max(translation / tol_t, rotation / tol_r) at `near` (it only
     /// reports a point whose f is smaller); both points are then within that plus
     /// `near.translation` of each other (triangle inequality). A prismatic path's points lie
@@ -185,7 +193,7 @@ impl Articulation {
     /// a turn |Δθ| ≤ π is 2ρ sin(|Δθ| / 2) ≥ (2 / π) ρ |Δθ|, and the search keeps the turn
     /// below `range · half`, which must then be at most π. Margins cover the rounding.
     pub fn tracking_window(&self, near: &PathDistance, tol_t: f64, tol_r: f64) -> Option<f64> {
-        let f = (near.translation / tol_t).max(near.rotation / tol_r);
+        let f = near.ratio(tol_t, tol_r);
         let apart = f * tol_t * (1.0 + 1e-9) + near.translation + 1e-9;
         let (speed, half) = (self.path_speed(), self.search_half(tol_t));
         let w = match self.axis {
@@ -194,7 +202,7 @@ impl Articulation {
             Some(_) => return None,
         };
         let w = w * (1.0 + 1e-9) + 1e-12;
-        w.is_finite().then_some(w)
+        (w.is_finite() && near.s.is_finite()).then_some(w)
     }
 
     /// Speed of the grasp point along the path (m per unit s).
@@ -260,7 +268,7 @@ impl Articulation {
             }
         }
         let (s_best, f_best) = if f1.0 <= f2.0 { (x1, f1) } else { (x2, f2) };
-        let f_near = (near.translation / tol_t).max(near.rotation / tol_r);
+        let f_near = near.ratio(tol_t, tol_r);
         if f_best.0 < f_near { PathDistance { s: s_best, translation: f_best.1, rotation: f_best.2 } } else { near }
     }
 
