@@ -11,8 +11,11 @@
 //! drifts by tens of percent within minutes, one pass each measures the drift as much as the
 //! code.
 //!
+//! MPAO_COMPARE_ARGS adds `label` arguments to both commands (split at spaces), e.g.
+//! `--obstacles depth` to compare the labels against depth voxels.
+//!
 //! Run: MPAO_BASELINE_BIN=/path/to/old/mpao [MPAO_COMPARE_DATASET=DIR] [MPAO_COMPARE_RUNS=R]
-//! cargo bench --bench label_compare (the old binary, e.g. from `git worktree add /tmp/old
+//! [MPAO_COMPARE_ARGS="..."] cargo bench --bench label_compare (the old binary, e.g. from `git worktree add /tmp/old
 //! 7bfd00b && cargo build --release`; the dataset defaults to the embedded one). Without
 //! MPAO_BASELINE_BIN it says so and stops.
 
@@ -24,11 +27,12 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-fn label(bin: &Path, dataset: &Path, out: &Path) -> f64 {
+fn label(bin: &Path, dataset: &Path, out: &Path, extra: &[String]) -> f64 {
     let _ = std::fs::remove_dir_all(out);
     let t = Instant::now();
     let o = Command::new(bin)
         .args(["label", "--dataset", dataset.to_str().unwrap(), "--format", "json", "--out", out.to_str().unwrap()])
+        .args(extra)
         .output()
         .unwrap();
     assert!(o.status.success(), "{} failed: {}", bin.display(), String::from_utf8_lossy(&o.stderr));
@@ -45,6 +49,8 @@ fn main() {
     let work = root.join("target/bench-data/label_compare");
     let (old_dir, new_dir) = (work.join("old"), work.join("new"));
     let new_bin = PathBuf::from(env!("CARGO_BIN_EXE_mpao"));
+    let extra: Vec<String> =
+        std::env::var("MPAO_COMPARE_ARGS").unwrap_or_default().split_whitespace().map(String::from).collect();
     let runs: usize = std::env::var("MPAO_COMPARE_RUNS").ok().and_then(|v| v.parse().ok()).unwrap_or(1).max(1);
     // Each object's fastest time over the runs (by label file path); the last run's files are
     // compared.
@@ -58,9 +64,9 @@ fn main() {
     };
     let (mut old_wall, mut new_wall) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..runs {
-        old_wall = old_wall.min(label(&old_bin, &dataset, &old_dir));
+        old_wall = old_wall.min(label(&old_bin, &dataset, &old_dir, &extra));
         keep(&old_dir);
-        new_wall = new_wall.min(label(&new_bin, &dataset, &new_dir));
+        new_wall = new_wall.min(label(&new_bin, &dataset, &new_dir, &extra));
         keep(&new_dir);
     }
 
@@ -94,8 +100,10 @@ fn main() {
         }
     }
     println!(
-        "label --dataset {} ({} objects, fastest of {runs} run(s) each): old {} {:.1} s, new {:.1} s (whole commands, {:.2}×)",
+        "label --dataset {}{}{} ({} objects, fastest of {runs} run(s) each): old {} {:.1} s, new {:.1} s (whole commands, {:.2}×)",
         dataset.display(),
+        if extra.is_empty() { "" } else { " " },
+        extra.join(" "),
         files.len(),
         old_bin.display(),
         old_wall,

@@ -27,7 +27,8 @@
 //! centre, of a cube's half diagonal and of half the sample spacing still exceeds its radius — a
 //! few memory reads per capsule. Otherwise (near a surface) the occupied cubes inside the shape's
 //! bounds are tested exactly with parry. Other shapes use their bounding sphere for the quick
-//! test. Rays walk the grid cell by cell (Amanatides–Woo); the normal of a hit is the mean of
+//! test. The grid (MBs) is read only where a table of per-block minima (4³ voxels, KBs) and one
+//! read at a capsule's midpoint cannot decide: exact bounds, so every answer is the grid's. Rays walk the grid cell by cell (Amanatides–Woo); the normal of a hit is the mean of
 //! its points' surface normals, turned towards the camera that saw them.
 
 use crate::candidates::GridSpec;
@@ -287,6 +288,12 @@ pub struct DepthObstacles {
     /// Per voxel (x fastest): distance (m) from its centre to the nearest occupied centre; 0 =
     /// occupied.
     dist: Vec<f32>,
+    /// Per block of `BLOCK`³ voxels (x fastest): the least `dist` in it (0: a voxel in it is
+    /// occupied). A lower bound that decides most clearance tests and skips empty runs of the
+    /// scans from a table small enough to stay in cache; `dist` (MBs) decides the rest.
+    coarse: Vec<f32>,
+    /// Blocks per axis.
+    blocks: [usize; 3],
     /// Per occupied voxel: the mean normal of its points.
     normals: HashMap<usize, Vector3<f64>>,
     /// Points that marked a voxel.
@@ -424,8 +431,9 @@ impl DepthObstacles {
                 .sum();
         }
         edt_3d(&mut sq, dims);
-        let dist = sq.iter().map(|&d| (d.sqrt() * voxel) as f32).collect();
-        Some(DepthObstacles { voxel, origin, dims, dist, normals, points: kept.len(), unseen })
+        let dist: Vec<f32> = sq.iter().map(|&d| (d.sqrt() * voxel) as f32).collect();
+        let (coarse, blocks) = block_minima(&dist, dims);
+        Some(DepthObstacles { voxel, origin, dims, dist, coarse, blocks, normals, points: kept.len(), unseen })
     }
 
     /// Occupied voxels.
@@ -476,16 +484,32 @@ impl DepthObstacles {
         (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
     }
 
-    /// The cell whose centre is nearest to `p`, clamped into the grid.
-    fn nearest_cell(&self, p: &Point3<f64>) -> [usize; 3] {
-        [0, 1, 2].map(|k| (((p[k] - self.origin[k]) / self.voxel).round().max(0.0) as usize).min(self.dims[k] - 1))
+    /// The block (`coarse`'s index) of a cell.
+    fn block_of(&self, c: [usize; 3]) -> usize {
+        (c[2] / BLOCK * self.blocks[1] + c[1] / BLOCK) * self.blocks[0] + c[0] / BLOCK
     }
 
-    /// A lower bound of the distance from `p` to every occupied cube.
-    fn clearance(&self, p: &Point3<f64>) -> f64 {
+    /// The cell whose centre is nearest to `p`, clamped into the grid.
+    fn nearest_cell(&self, p: &Point3<f64>) -> [usize; 3] {
+        let cell = |k: usize| round_index((p[k] - self.origin[k]) / self.voxel).min(self.dims[k] - 1);
+        [cell(0), cell(1), cell(2)]
+    }
+
+    /// Whether the clearance of `p` is at most `limit`, the clearance being a lower bound of the
+    /// distance from `p` to every occupied cube: the nearest cell's distance less `p`'s offset
+    /// from its centre and a cube's half diagonal. The block's least distance in its place is
+    /// no greater, and so (rounding is monotone) is every step of the same arithmetic: when
+    /// even that is above `limit`, so is the clearance, and the fine grid is not read. The
+    /// screen compares squares, with a margin (1 nm) far above the rounding of either form.
+    fn clearance_within(&self, p: &Point3<f64>, limit: f64) -> bool {
         let c = self.nearest_cell(p);
         let centre = self.origin + Vector3::new(c[0] as f64, c[1] as f64, c[2] as f64) * self.voxel;
-        self.dist[self.index(c)] as f64 - (p - centre).norm() - self.voxel * 0.5 * 3f64.sqrt()
+        let (off2, hd) = ((p - centre).norm_squared(), self.voxel * 0.5 * 3f64.sqrt());
+        let room = self.coarse[self.block_of(c)] as f64 - hd - limit - 1e-9;
+        if room > 0.0 && off2 < room * room {
+            return false;
+        }
+        self.dist[self.index(c)] as f64 - off2.sqrt() - hd <= limit
     }
 
     /// Quick test of the capsule (segment a–b, radius r): None when it certainly touches no
@@ -497,11 +521,14 @@ impl DepthObstacles {
         let h = self.voxel;
         let n = (len / h).ceil().max(1.0) as usize;
         let half = len / n as f64 / 2.0;
+        if self.segment_far(a, b, len, r + half) {
+            return None;
+        }
         let grow = Vector3::repeat(r + half + self.voxel * 0.5 * 3f64.sqrt());
         let mut bx: Option<(Point3<f64>, Point3<f64>)> = None;
         for j in 0..=n {
             let s = a + (b - a) * (j as f64 / n as f64);
-            if self.clearance(&s) <= r + half {
+            if self.clearance_within(&s, r + half) {
                 let (lo, hi) = (s - grow, s + grow);
                 bx = Some(match bx {
                     None => (lo, hi),
@@ -512,36 +539,84 @@ impl DepthObstacles {
         bx
     }
 
-    /// Exact test: the first occupied cube that `shape` at `pose` intersects, by its centre.
-    /// Cubes are screened by their centre's distance to the shape's core (a capsule's segment,
-    /// else its bounding sphere's centre): beyond the radius plus the cube's half diagonal they
-    /// cannot touch; a capsule containing the centre certainly touches; parry decides the rest.
+    /// Whether every sample of the segment a–b (length `len`) has a clearance above `limit`,
+    /// from one lookup at its midpoint. With the segment inside the grid's cubes each sample is
+    /// within a half diagonal of its cell's centre, and so is the midpoint; the distance
+    /// transform changes no faster than the centres move apart; so a sample's clearance is at
+    /// least the midpoint cell's distance less four half diagonals and half the length. The
+    /// margin (10 µm plus a millionth of the distance) is far above the f32 rounding of the
+    /// distances and the f64 rounding of the samples.
+    fn segment_far(&self, a: &Point3<f64>, b: &Point3<f64>, len: f64, limit: f64) -> bool {
+        let half = self.voxel / 2.0;
+        let inside = (0..3).all(|k| {
+            let hi = self.origin[k] + (self.dims[k] - 1) as f64 * self.voxel + half;
+            a[k].min(b[k]) - 1e-9 >= self.origin[k] - half && a[k].max(b[k]) + 1e-9 <= hi
+        });
+        if !inside {
+            return false;
+        }
+        let c = self.nearest_cell(&(a + (b - a) * 0.5));
+        let hd = self.voxel * 0.5 * 3f64.sqrt();
+        // Any lower bound of the midpoint cell's distance will do: the block's least (in cache)
+        // first, the cell's own when that is not enough.
+        let far = |d: f64| d - 4.0 * hd - len / 2.0 - limit > 1e-5 + 1e-6 * d;
+        far(self.coarse[self.block_of(c)] as f64) || far(self.dist[self.index(c)] as f64)
+    }
+
+    /// Exact test: the first occupied cube that `shape` at `pose` intersects, by its centre,
+    /// among those within the shape's box (and `within`, when given), in grid order.
     fn exact_contact(
         &self,
         pose: &Pose,
         shape: &dyn Shape,
         within: Option<(Point3<f64>, Point3<f64>)>,
     ) -> Option<Point3<f64>> {
+        let ranges = self.scan_ranges(&shape.compute_aabb(&parry_pose(pose)), within);
+        self.first_occupied(ranges, self.cube_test(pose, shape))
+    }
+
+    /// Whether `shape` at `pose` touches the cube centred at a point. Cubes are screened by
+    /// their centre's distance to the shape's core (a capsule's segment, else its bounding
+    /// sphere's centre): beyond the radius plus the cube's half diagonal they cannot touch; a
+    /// capsule containing the centre certainly touches; parry decides the rest.
+    fn cube_test<'a>(&self, pose: &Pose, shape: &'a dyn Shape) -> impl Fn(&Point3<f64>) -> bool + 'a {
         let pp = parry_pose(pose);
         let hd = self.voxel * 0.5 * 3f64.sqrt();
         let p = |v: PV| Point3::new(v.x as f64, v.y as f64, v.z as f64);
-        let core: (Point3<f64>, Point3<f64>, f64, bool) = match shape.as_capsule() {
+        let (a, b, r, solid_core) = match shape.as_capsule() {
             Some(c) => (pose * p(c.segment.a), pose * p(c.segment.b), c.radius as f64, true),
             None => {
                 let s = shape.compute_bounding_sphere(&pp);
                 (p(s.center), p(s.center), s.radius as f64, shape.as_ball().is_some())
             }
         };
-        let (a, b, r, solid_core) = core;
         let ab = b - a;
         let len2 = ab.norm_squared();
-        let seg_dist = |c: &Point3<f64>| {
+        let h = (self.voxel / 2.0) as f32;
+        let cube = Cuboid::new(PV::new(h, h, h));
+        move |c: &Point3<f64>| {
             let t = if len2 > 0.0 { ((c - a).dot(&ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
-            (c - (a + ab * t)).norm()
-        };
-        let aabb = shape.compute_aabb(&pp);
+            let dc = (c - (a + ab * t)).norm();
+            if dc > r + hd {
+                return false;
+            }
+            if solid_core && dc <= r {
+                return true;
+            }
+            let cp = parry3d::math::Pose::from_translation(PV::new(c.x as f32, c.y as f32, c.z as f32));
+            parry3d::query::intersection_test(&pp, shape, &cp, &cube).is_ok_and(|r| r.intersecting)
+        }
+    }
+
+    /// The cells (inclusive ranges per axis; empty as (1, 0)) whose cubes may meet `aabb`,
+    /// within `within` when given.
+    fn scan_ranges(
+        &self,
+        aabb: &parry3d::bounding_volume::Aabb,
+        within: Option<(Point3<f64>, Point3<f64>)>,
+    ) -> [(usize, usize); 3] {
         let half = self.voxel / 2.0;
-        let range = |k: usize| {
+        [0, 1, 2].map(|k| {
             let (mut lo, mut hi) = (aabb.mins[k] as f64 - half, aabb.maxs[k] as f64 + half);
             if let Some((wl, wh)) = within {
                 lo = lo.max(wl[k]);
@@ -550,28 +625,26 @@ impl DepthObstacles {
             let lo = ((lo - self.origin[k]) / self.voxel).ceil().max(0.0) as usize;
             let hi = ((hi - self.origin[k]) / self.voxel).floor();
             if hi < 0.0 { (1, 0) } else { (lo, (hi as usize).min(self.dims[k] - 1)) }
-        };
-        let (rx, ry, rz) = (range(0), range(1), range(2));
-        let h = half as f32;
-        let cube = Cuboid::new(PV::new(h, h, h));
+        })
+    }
+
+    /// The centre of the first occupied cell of `ranges`, in grid order (x fastest), that
+    /// passes `test`. Blocks without an occupied cell are stepped over whole.
+    fn first_occupied(&self, ranges: [(usize, usize); 3], test: impl Fn(&Point3<f64>) -> bool) -> Option<Point3<f64>> {
+        let [rx, ry, rz] = ranges;
         for z in rz.0..=rz.1 {
             for y in ry.0..=ry.1 {
-                for x in rx.0..=rx.1 {
+                let row = (z / BLOCK * self.blocks[1] + y / BLOCK) * self.blocks[0];
+                let mut x = rx.0;
+                while x <= rx.1 {
+                    if self.coarse[row + x / BLOCK] != 0.0 {
+                        x = (x / BLOCK + 1) * BLOCK;
+                        continue;
+                    }
                     let i = self.index([x, y, z]);
-                    if self.dist[i] != 0.0 {
-                        continue;
-                    }
-                    let c = self.centre_of(i);
-                    let dc = seg_dist(&c);
-                    if dc > r + hd {
-                        continue;
-                    }
-                    if solid_core && dc <= r {
-                        return Some(c);
-                    }
-                    let cp = parry3d::math::Pose::from_translation(PV::new(c.x as f32, c.y as f32, c.z as f32));
-                    if parry3d::query::intersection_test(&pp, shape, &cp, &cube).is_ok_and(|r| r.intersecting) {
-                        return Some(c);
+                    x += 1;
+                    if self.dist[i] == 0.0 && test(&self.centre_of(i)) {
+                        return Some(self.centre_of(i));
                     }
                 }
             }
@@ -591,7 +664,7 @@ impl Obstacles for DepthObstacles {
             None => {
                 let s = shape.compute_bounding_sphere(&parry_pose(pose));
                 let c = s.center;
-                if self.clearance(&Point3::new(c.x as f64, c.y as f64, c.z as f64)) > s.radius as f64 {
+                if !self.clearance_within(&Point3::new(c.x as f64, c.y as f64, c.z as f64), s.radius as f64) {
                     return None;
                 }
                 self.exact_contact(pose, shape, None)
@@ -710,6 +783,40 @@ impl<'a> Sight<'a> {
             Seen::Behind
         }
     }
+}
+
+/// `x.round().max(0.0) as usize` (NaN: 0) without a call to libm's `round` (the per-sample
+/// lookups' hot spot on a baseline x86-64 target): below 0 the rounding clamps to 0; above, the
+/// truncation and the fraction `x - t` are exact, and the half rounds up, as `round`'s away
+/// from zero does.
+fn round_index(x: f64) -> usize {
+    if x.is_nan() || x <= 0.0 {
+        return 0;
+    }
+    let t = x as u64;
+    let up = x - t as f64 >= 0.5;
+    (t as usize).saturating_add(up as usize)
+}
+
+/// Edge of the blocks of `DepthObstacles::coarse`, in voxels.
+const BLOCK: usize = 4;
+
+/// The least of `dist` (x fastest, `dims`) in each block of `BLOCK`³ voxels (the last ones per
+/// axis partial), with the blocks per axis.
+fn block_minima(dist: &[f32], dims: [usize; 3]) -> (Vec<f32>, [usize; 3]) {
+    let blocks = dims.map(|d| d.div_ceil(BLOCK));
+    let mut coarse = vec![f32::INFINITY; blocks[0] * blocks[1] * blocks[2]];
+    for z in 0..dims[2] {
+        for y in 0..dims[1] {
+            let row = (z / BLOCK * blocks[1] + y / BLOCK) * blocks[0];
+            let cells = &dist[(z * dims[1] + y) * dims[0]..][..dims[0]];
+            for (x, &d) in cells.iter().enumerate() {
+                let m = &mut coarse[row + x / BLOCK];
+                *m = m.min(d);
+            }
+        }
+    }
+    (coarse, blocks)
 }
 
 /// Squared Euclidean distance transform in place (voxel units): `f` holds 0 at occupied cells
@@ -850,6 +957,134 @@ mod tests {
         }
         // Both kinds of answer occur.
         assert!(hits > n / 10 && hits < n * 9 / 10, "{hits} of {n} touch");
+    }
+
+    /// `round_index` is `round`, clamped below at 0, NaN to 0, on edges of the rounding and
+    /// on random values of every magnitude.
+    #[test]
+    fn round_index_is_round_clamped() {
+        let plain = |x: f64| x.round().max(0.0) as usize;
+        let mut xs = vec![0.0, -0.0, 0.5, 1.5, 2.5, -0.5, -0.6, 0.49999999999999994, 1e300, -1e300, 4503599627370497.0];
+        xs.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, f64::MIN_POSITIVE, 2f64.powi(52), 2f64.powi(63)]);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        for _ in 0..200000 {
+            let e = rng.random_range(-4..20);
+            let x: f64 = rng.random_range(-1.0..1.0) * 2f64.powi(e);
+            xs.extend([x, x.round() + 0.5, x.round() - 0.5, (x.round() + 0.5).next_down()]);
+        }
+        for x in xs {
+            assert_eq!(round_index(x), plain(x), "{x:e}");
+        }
+    }
+
+    /// The clearance test reading the fine grid at every point (no block minima).
+    fn clearance_plain(o: &DepthObstacles, p: &Point3<f64>, limit: f64) -> bool {
+        let c = [0, 1, 2].map(|k| (((p[k] - o.origin[k]) / o.voxel).round().max(0.0) as usize).min(o.dims[k] - 1));
+        let centre = o.origin + Vector3::new(c[0] as f64, c[1] as f64, c[2] as f64) * o.voxel;
+        o.dist[o.index(c)] as f64 - (p - centre).norm() - o.voxel * 0.5 * 3f64.sqrt() <= limit
+    }
+
+    /// `capsule_suspects` sampling every point of the segment, with the plain clearance.
+    fn suspects_plain(
+        o: &DepthObstacles,
+        a: &Point3<f64>,
+        b: &Point3<f64>,
+        r: f64,
+    ) -> Option<(Point3<f64>, Point3<f64>)> {
+        let len = (b - a).norm();
+        let n = (len / o.voxel).ceil().max(1.0) as usize;
+        let half = len / n as f64 / 2.0;
+        let grow = Vector3::repeat(r + half + o.voxel * 0.5 * 3f64.sqrt());
+        (0..=n)
+            .map(|j| a + (b - a) * (j as f64 / n as f64))
+            .filter(|s| clearance_plain(o, s, r + half))
+            .map(|s| (s - grow, s + grow))
+            .reduce(|(l, u), (lo, hi)| (l.inf(&lo), u.sup(&hi)))
+    }
+
+    /// `contact` with the plain clearance and suspects and a scan of every cell in range.
+    fn contact_plain(o: &DepthObstacles, pose: &Pose, shape: &dyn Shape) -> Option<Point3<f64>> {
+        let within = match shape.as_capsule() {
+            Some(c) => {
+                let p = |v: PV| pose * Point3::new(v.x as f64, v.y as f64, v.z as f64);
+                Some(suspects_plain(o, &p(c.segment.a), &p(c.segment.b), c.radius as f64)?)
+            }
+            None => {
+                let s = shape.compute_bounding_sphere(&parry_pose(pose));
+                if !clearance_plain(
+                    o,
+                    &Point3::new(s.center.x as f64, s.center.y as f64, s.center.z as f64),
+                    s.radius as f64,
+                ) {
+                    return None;
+                }
+                None
+            }
+        };
+        let [rx, ry, rz] = o.scan_ranges(&shape.compute_aabb(&parry_pose(pose)), within);
+        let test = o.cube_test(pose, shape);
+        let cells = (rz.0..=rz.1).flat_map(|z| (ry.0..=ry.1).flat_map(move |y| (rx.0..=rx.1).map(move |x| [x, y, z])));
+        cells.map(|c| o.index(c)).find(|&i| o.dist[i] == 0.0 && test(&o.centre_of(i))).map(|i| o.centre_of(i))
+    }
+
+    /// The block minima, the one-lookup segment screen and the block steps of the scan change
+    /// no answer: the suspects' boxes and the contacts (which cube) are those of the plain
+    /// reading, for capsules, balls and hulls inside, across and outside a grid with much free
+    /// space, and the screens do decide many of the cases.
+    #[test]
+    fn screens_give_the_plain_answers() {
+        let mut pts = cloud();
+        let sp = |x, y, z| SurfacePoint { point: Point3::new(x, y, z), normal: Vector3::z() };
+        for i in 0..10 {
+            for j in 0..10 {
+                let (a, b) = (i as f64 * 0.013, j as f64 * 0.013);
+                pts.push(sp(-1.0 + a, -1.0 + b, -0.5));
+                pts.push(sp(2.0 - a, 1.0 - b, 1.5));
+            }
+        }
+        let all = (Point3::new(-10.0, -10.0, -10.0), Point3::new(10.0, 10.0, 10.0));
+        let o = DepthObstacles::new(&pts, all, &|_| false, DEFAULT_VOXEL).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (mut far, mut hits, mut n) = (0, 0, 0);
+        for _ in 0..3000 {
+            let mut p = || -> Point3<f64> {
+                Point3::new(rng.random_range(-1.3..2.3), rng.random_range(-1.3..1.3), rng.random_range(-0.8..1.8))
+            };
+            let (a, b) = (p(), p());
+            let b = a + (b - a) * 0.25;
+            let r: f64 = rng.random_range(0.005..0.1);
+            let len = (b - a).norm();
+            let half = len / (len / o.voxel).ceil().max(1.0) / 2.0;
+            far += o.segment_far(&a, &b, len, r + half) as usize;
+            assert_eq!(o.capsule_suspects(&a, &b, r), suspects_plain(&o, &a, &b, r), "{a} {b} {r}");
+        }
+        for _ in 0..1500 {
+            // Two in three near the wall, floor and box; the others anywhere.
+            let t = if rng.random_bool(2.0 / 3.0) {
+                Vector3::new(rng.random_range(-0.4..1.2), rng.random_range(-0.6..0.6), rng.random_range(-0.1..0.8))
+            } else {
+                Vector3::new(rng.random_range(-1.2..2.2), rng.random_range(-1.2..1.2), rng.random_range(-0.7..1.7))
+            };
+            let rot = nalgebra::UnitQuaternion::from_scaled_axis(Vector3::from_fn(|_, _| rng.random_range(-3.0..3.0)));
+            let pose = Pose::from_parts(t.into(), rot);
+            let rad = rng.random_range(0.005..0.08) as f32;
+            let cap = Capsule::new(PV::new(0.0, 0.0, -0.1), PV::new(0.0, 0.0, 0.12), rad);
+            let ball = Ball::new(rad);
+            let corners: Vec<PV> = (0..12)
+                .map(|_| {
+                    PV::new(rng.random_range(-0.06..0.06), rng.random_range(-0.06..0.06), rng.random_range(-0.12..0.12))
+                })
+                .collect();
+            let hull = parry3d::shape::ConvexPolyhedron::from_convex_hull(&corners).unwrap();
+            for shape in [&cap as &dyn Shape, &ball, &hull] {
+                let want = contact_plain(&o, &pose, shape);
+                assert_eq!(o.contact(&pose, shape), want, "at {t:?} radius {rad}");
+                hits += want.is_some() as usize;
+                n += 1;
+            }
+        }
+        assert!(far > 600 && far < 2700, "the segment screen decided {far} of 3000");
+        assert!(hits > n / 20 && hits < n / 2, "{hits} of {n} touch");
     }
 
     #[test]
