@@ -55,6 +55,25 @@ fn main() {
         DEFAULT_VOXEL,
         median(&mut build)
     );
+    // The default setting (`--obstacles depth`: views 0 and floor, unseen space occupied): the
+    // grid spans the whole workspace, so the unseen space's marking and the distance transform
+    // dominate the build.
+    let default = DepthSpec {
+        views: vec![0, mpao::render::FLOOR_VIEW],
+        unseen: mpao::depth::Unseen::Unknown,
+        ..spec.clone()
+    };
+    let mut build = Vec::new();
+    let mut voxels = 0;
+    for _ in 0..if quick { 1 } else { 5 } {
+        let t = Instant::now();
+        voxels = default.obstacles(&scene, &obj, &grid).expect("the views see the kitchen").occupied();
+        build.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    println!(
+        "default depth obstacles (views 0 + floor, unseen space occupied): {voxels} voxels; built (render incl.) in {:.1} ms median",
+        median(&mut build)
+    );
     for (name, collision) in [("capsules", CollisionGeometry::Capsules), ("meshes", CollisionGeometry::Meshes)] {
         let robots = robots_for_heights(&RobotSource { collision, ..Default::default() }, &grid.heights).unwrap();
         for (what, obstacles) in
