@@ -58,11 +58,8 @@ fn main() {
     // The default setting (`--obstacles depth`: views 0 and floor, unseen space occupied): the
     // grid spans the whole workspace, so the unseen space's marking and the distance transform
     // dominate the build.
-    let default = DepthSpec {
-        views: vec![0, mpao::render::FLOOR_VIEW],
-        unseen: mpao::depth::Unseen::Unknown,
-        ..spec.clone()
-    };
+    let default =
+        DepthSpec { views: vec![0, mpao::render::FLOOR_VIEW], unseen: mpao::depth::Unseen::Unknown, ..spec.clone() };
     let mut build = Vec::new();
     let mut voxels = 0;
     for _ in 0..if quick { 1 } else { 5 } {
