@@ -28,7 +28,8 @@
 //! few memory reads per capsule. Otherwise (near a surface) the occupied cubes inside the shape's
 //! bounds are tested exactly with parry. Other shapes use their bounding sphere for the quick
 //! test. The grid (MBs) is read only where a table of per-block minima (4³ voxels, KBs) and one
-//! read at a capsule's midpoint cannot decide: exact bounds, so every answer is the grid's. Rays walk the grid cell by cell (Amanatides–Woo); the normal of a hit is the mean of
+//! read at a capsule's midpoint cannot decide: exact bounds, so every answer is the grid's.
+//! Rays walk the grid cell by cell (Amanatides–Woo); the normal of a hit is the mean of
 //! its points' surface normals, turned towards the camera that saw them.
 
 use crate::candidates::GridSpec;
