@@ -488,6 +488,11 @@ impl DepthObstacles {
         (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
     }
 
+    /// Half a voxel cube's diagonal: how far a point of a cube lies from its centre at most.
+    fn half_diagonal(&self) -> f64 {
+        self.voxel * 0.5 * 3f64.sqrt()
+    }
+
     /// The block (`coarse`'s index) of a cell.
     fn block_of(&self, c: [usize; 3]) -> usize {
         (c[2] / BLOCK * self.blocks[1] + c[1] / BLOCK) * self.blocks[0] + c[0] / BLOCK
@@ -508,7 +513,7 @@ impl DepthObstacles {
     fn clearance_within(&self, p: &Point3<f64>, limit: f64) -> bool {
         let c = self.nearest_cell(p);
         let centre = self.origin + Vector3::new(c[0] as f64, c[1] as f64, c[2] as f64) * self.voxel;
-        let (off2, hd) = ((p - centre).norm_squared(), self.voxel * 0.5 * 3f64.sqrt());
+        let (off2, hd) = ((p - centre).norm_squared(), self.half_diagonal());
         let room = self.coarse[self.block_of(c)] as f64 - hd - limit - 1e-9;
         if room > 0.0 && off2 < room * room {
             return false;
@@ -528,7 +533,7 @@ impl DepthObstacles {
         if self.segment_far(a, b, len, r + half) {
             return None;
         }
-        let grow = Vector3::repeat(r + half + self.voxel * 0.5 * 3f64.sqrt());
+        let grow = Vector3::repeat(r + half + self.half_diagonal());
         let mut bx: Option<(Point3<f64>, Point3<f64>)> = None;
         for j in 0..=n {
             let s = a + (b - a) * (j as f64 / n as f64);
@@ -560,7 +565,7 @@ impl DepthObstacles {
             return false;
         }
         let c = self.nearest_cell(&(a + (b - a) * 0.5));
-        let hd = self.voxel * 0.5 * 3f64.sqrt();
+        let hd = self.half_diagonal();
         // Any lower bound of the midpoint cell's distance will do: the block's least (in cache)
         // first, the cell's own when that is not enough.
         let far = |d: f64| d - 4.0 * hd - len / 2.0 - limit > 1e-5 + 1e-6 * d;
@@ -585,7 +590,7 @@ impl DepthObstacles {
     /// capsule containing the centre certainly touches; parry decides the rest.
     fn cube_test<'a>(&self, pose: &Pose, shape: &'a dyn Shape) -> impl Fn(&Point3<f64>) -> bool + 'a {
         let pp = parry_pose(pose);
-        let hd = self.voxel * 0.5 * 3f64.sqrt();
+        let hd = self.half_diagonal();
         let p = |v: PV| Point3::new(v.x as f64, v.y as f64, v.z as f64);
         let (a, b, r, solid_core) = match shape.as_capsule() {
             Some(c) => (pose * p(c.segment.a), pose * p(c.segment.b), c.radius as f64, true),
@@ -638,7 +643,8 @@ impl DepthObstacles {
         let [rx, ry, rz] = ranges;
         for z in rz.0..=rz.1 {
             for y in ry.0..=ry.1 {
-                let row = (z / BLOCK * self.blocks[1] + y / BLOCK) * self.blocks[0];
+                // The row's first block; x's is `x / BLOCK` further on.
+                let row = self.block_of([0, y, z]);
                 let mut x = rx.0;
                 while x <= rx.1 {
                     if self.coarse[row + x / BLOCK] != 0.0 {
@@ -647,8 +653,11 @@ impl DepthObstacles {
                     }
                     let i = self.index([x, y, z]);
                     x += 1;
-                    if self.dist[i] == 0.0 && test(&self.centre_of(i)) {
-                        return Some(self.centre_of(i));
+                    if self.dist[i] == 0.0 {
+                        let c = self.centre_of(i);
+                        if test(&c) {
+                            return Some(c);
+                        }
                     }
                 }
             }
