@@ -83,7 +83,6 @@ struct Local {
 }
 
 fn local_solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, ws: &mut IkWorkspace) -> Local {
-    let n = kin.dof();
     ws.q.copy_from_slice(seed);
     kin.clamp(&mut ws.q);
     let w = opts.rotation_weight;
@@ -113,9 +112,9 @@ fn local_solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, 
             return Local { converged: false, position_error: best.1, rotation_error: best.2, iterations: it };
         }
         // Weighted Jacobian rows; solve (J J^T + lambda I) y = e, dq = J^T y.
-        for r in 0..6 {
-            for c in 0..n {
-                ws.jac[(r, c)] *= weights[r];
+        for col in ws.jac.as_mut_slice().chunks_exact_mut(6) {
+            for (v, w) in col.iter_mut().zip(weights.iter()) {
+                *v *= w;
             }
         }
         let lambda = cost + opts.min_damping;
@@ -135,7 +134,7 @@ fn local_solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, 
         for (c, j) in kin.joints().iter().enumerate() {
             let q = ws.q[c];
             if (q <= j.lower && dq[c] < 0.0) || (q >= j.upper && dq[c] > 0.0) {
-                ws.jac.column_mut(c).fill(0.0);
+                ws.jac.as_mut_slice()[6 * c..6 * c + 6].fill(0.0);
                 frozen = true;
             }
         }
@@ -173,19 +172,33 @@ pub fn jjt(j: &Matrix6xX<f64>) -> Matrix6<f64> {
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "fma")]
+#[target_feature(enable = "avx2,fma")]
 fn jjt_fma(j: &Matrix6xX<f64>) -> Matrix6<f64> {
-    let n = j.ncols();
+    use std::arch::x86_64::{_mm_fmadd_pd, _mm_loadu_pd, _mm_set1_pd, _mm_setzero_pd, _mm_storeu_pd};
+    use std::arch::x86_64::{_mm256_fmadd_pd, _mm256_loadu_pd, _mm256_set1_pd, _mm256_setzero_pd, _mm256_storeu_pd};
+    // Column by column of J, its outer product added into all 36 entries (rows 0–3 and 4–5 of
+    // each output column as one 4- and one 2-lane vector): every lane is one fused
+    // multiply-add, so entry (r, c) sums j_rl j_cl over l in order from zero, as the kernel
+    // does, and (c, r) sums the same exact products (a fused product does not round): the
+    // upper triangle's value mirrored, as the kernel stores it.
+    let mut lo = [_mm256_setzero_pd(); 6];
+    let mut hi = [_mm_setzero_pd(); 6];
+    for col in j.as_slice().chunks_exact(6) {
+        // SAFETY: `col` holds 6 values: lanes 0–3 and 4–5 are in bounds.
+        #[allow(unsafe_code)]
+        let (a, b) = unsafe { (_mm256_loadu_pd(col.as_ptr()), _mm_loadu_pd(col.as_ptr().add(4))) };
+        for c in 0..6 {
+            lo[c] = _mm256_fmadd_pd(a, _mm256_set1_pd(col[c]), lo[c]);
+            hi[c] = _mm_fmadd_pd(b, _mm_set1_pd(col[c]), hi[c]);
+        }
+    }
     let mut out = Matrix6::zeros();
-    for r in 0..6 {
-        for c in r..6 {
-            let mut acc = 0.0f64;
-            for l in 0..n {
-                // One fused multiply-add instruction (the target feature), exactly rounded.
-                acc = j[(r, l)].mul_add(j[(c, l)], acc);
-            }
-            out[(r, c)] = acc;
-            out[(c, r)] = acc;
+    for (c, o) in out.as_mut_slice().chunks_exact_mut(6).enumerate() {
+        // SAFETY: `o` is one output column of 6 values.
+        #[allow(unsafe_code)]
+        unsafe {
+            _mm256_storeu_pd(o.as_mut_ptr(), lo[c]);
+            _mm_storeu_pd(o.as_mut_ptr().add(4), hi[c]);
         }
     }
     out

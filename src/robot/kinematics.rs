@@ -44,7 +44,7 @@ impl Motion {
 /// `t * motion.pose(q)`, bit for bit, without turning a joint's zero offset: nalgebra's
 /// quaternion–vector product ends by adding the vector, so a zero vector comes out as +0 in
 /// every coordinate whatever the rotation, and the product's translation is `t`'s plus +0.
-#[inline]
+#[inline(always)]
 fn then(t: &Pose, motion: &Motion, q: &[f64]) -> Pose {
     match *motion {
         Motion::Rotate(axis, r) => Isometry3::from_parts(
@@ -78,6 +78,36 @@ struct Frame {
 struct PathStep {
     origin: Pose,
     motion: Motion,
+    /// The Jacobian column this step's joint adds to (None: the joint is held).
+    column: Option<Column>,
+}
+
+impl PathStep {
+    fn new(origin: Pose, motion: Motion) -> Self {
+        let column = match motion {
+            Motion::Rotate(a, r) | Motion::Slide(a, r) => {
+                let (col, scale) = match r {
+                    QRef::Active(i) => (i, 1.0),
+                    QRef::Mimic { active, multiplier, .. } => (active, multiplier),
+                    QRef::Held(_) => return PathStep { origin, motion, column: None },
+                };
+                Some(Column { col, scale, axis: a.into_inner(), rotates: matches!(motion, Motion::Rotate(..)) })
+            }
+            Motion::Fixed => None,
+        };
+        PathStep { origin, motion, column }
+    }
+}
+
+/// What a path step's joint adds to the Jacobian: `scale` times its velocity twist, in column
+/// `col` (a mimic joint moves `scale` times as fast as its master).
+#[derive(Debug, Clone, Copy)]
+struct Column {
+    col: usize,
+    scale: f64,
+    /// The joint's axis in its own frame.
+    axis: Vector3<f64>,
+    rotates: bool,
 }
 
 /// An independent degree of freedom of the chain, in chain order (base to tip).
@@ -215,7 +245,7 @@ impl Kinematics {
             match motion(j) {
                 Motion::Fixed => {}
                 m => {
-                    path.push(PathStep { origin: acc, motion: m });
+                    path.push(PathStep::new(acc, m));
                     acc = Pose::identity();
                 }
             }
@@ -355,48 +385,36 @@ impl Kinematics {
     /// frame; columns: chain joints).
     pub fn fk_jacobian(&self, q: &[f64], jac: &mut Matrix6xX<f64>) -> Pose {
         debug_assert_eq!(jac.ncols(), self.dof());
-        // Axis (world) and origin of every path step, then the tip, then the columns.
-        let mut axes: [(Vector3<f64>, Vector3<f64>, Motion); 16] =
-            [(Vector3::zeros(), Vector3::zeros(), Motion::Fixed); 16];
+        // World axis and origin of every path step's joint, then the tip, then the columns. The
+        // buffer stays on the stack for any arm (a chain of more than 16 steps goes to the heap).
+        let mut local = [(Vector3::zeros(), Vector3::zeros()); 16];
         let n = self.path.len();
         let mut heap = Vec::new();
-        let store: &mut [(Vector3<f64>, Vector3<f64>, Motion)] = if n <= 16 {
-            &mut axes[..n]
+        let store: &mut [(Vector3<f64>, Vector3<f64>)] = if n <= local.len() {
+            &mut local[..n]
         } else {
-            heap.resize(n, (Vector3::zeros(), Vector3::zeros(), Motion::Fixed));
+            heap.resize(n, (Vector3::zeros(), Vector3::zeros()));
             &mut heap[..]
         };
         let mut t = Pose::identity();
         for (s, slot) in self.path.iter().zip(store.iter_mut()) {
             t *= s.origin;
-            let axis = match s.motion {
-                Motion::Rotate(a, _) | Motion::Slide(a, _) => t.rotation * a.into_inner(),
-                Motion::Fixed => Vector3::zeros(),
-            };
-            *slot = (axis, t.translation.vector, s.motion);
+            if let Some(c) = &s.column {
+                *slot = (t.rotation * c.axis, t.translation.vector);
+            }
             t = then(&t, &s.motion, q);
         }
         let tip = t * self.tip_offset;
-        jac.fill(0.0);
+        let cols = jac.as_mut_slice();
+        cols.fill(0.0);
         let p = tip.translation.vector;
-        for (axis, o, m) in store.iter() {
-            let (col, scale, rot) = match *m {
-                Motion::Rotate(_, r) => match r {
-                    QRef::Active(i) => (i, 1.0, true),
-                    QRef::Mimic { active, multiplier, .. } => (active, multiplier, true),
-                    QRef::Held(_) => continue,
-                },
-                Motion::Slide(_, r) => match r {
-                    QRef::Active(i) => (i, 1.0, false),
-                    QRef::Mimic { active, multiplier, .. } => (active, multiplier, false),
-                    QRef::Held(_) => continue,
-                },
-                Motion::Fixed => continue,
-            };
-            let (lin, ang) = if rot { (axis.cross(&(p - o)), *axis) } else { (*axis, Vector3::zeros()) };
+        for (s, (axis, o)) in self.path.iter().zip(store.iter()) {
+            let Some(c) = &s.column else { continue };
+            let (lin, ang) = if c.rotates { (axis.cross(&(p - o)), *axis) } else { (*axis, Vector3::zeros()) };
+            let col = &mut cols[6 * c.col..6 * c.col + 6];
             for k in 0..3 {
-                jac[(k, col)] += scale * lin[k];
-                jac[(k + 3, col)] += scale * ang[k];
+                col[k] += c.scale * lin[k];
+                col[k + 3] += c.scale * ang[k];
             }
         }
         tip
@@ -427,6 +445,121 @@ impl Kinematics {
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// The Jacobian as first written: every step's axis stored with its motion, the columns
+    /// worked out from the motion afterwards (the reference for `fk_jacobian`).
+    fn fk_jacobian_plain(k: &Kinematics, q: &[f64], jac: &mut Matrix6xX<f64>) -> Pose {
+        let mut store = Vec::new();
+        let mut t = Pose::identity();
+        for s in &k.path {
+            t *= s.origin;
+            let axis = match s.motion {
+                Motion::Rotate(a, _) | Motion::Slide(a, _) => t.rotation * a.into_inner(),
+                Motion::Fixed => Vector3::zeros(),
+            };
+            store.push((axis, t.translation.vector, s.motion));
+            t = t * s.motion.pose(q);
+        }
+        let tip = t * k.tip_offset;
+        jac.fill(0.0);
+        let p = tip.translation.vector;
+        for (axis, o, m) in &store {
+            let (col, scale, rot) = match *m {
+                Motion::Rotate(_, QRef::Active(i)) => (i, 1.0, true),
+                Motion::Rotate(_, QRef::Mimic { active, multiplier, .. }) => (active, multiplier, true),
+                Motion::Slide(_, QRef::Active(i)) => (i, 1.0, false),
+                Motion::Slide(_, QRef::Mimic { active, multiplier, .. }) => (active, multiplier, false),
+                _ => continue,
+            };
+            let (lin, ang) = if rot { (axis.cross(&(p - o)), *axis) } else { (*axis, Vector3::zeros()) };
+            for r in 0..3 {
+                jac[(r, col)] += scale * lin[r];
+                jac[(r + 3, col)] += scale * ang[r];
+            }
+        }
+        tip
+    }
+
+    fn pose_bits(p: &Pose) -> [u64; 7] {
+        let (v, q) = (p.translation.vector, p.rotation.quaternion().coords);
+        [v.x, v.y, v.z, q.x, q.y, q.z, q.w].map(f64::to_bits)
+    }
+
+    /// `fk_jacobian` gives the plain chain's bits (tip and every Jacobian entry, zero signs
+    /// included) for the embedded Panda on each column height and for random chains of
+    /// revolute, prismatic, mimic and held joints, some longer than its stack buffer.
+    #[test]
+    fn fk_jacobian_is_the_plain_chain_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        let mut chains = Vec::new();
+        for h in [0.25, 0.5, 1.0, 1.5] {
+            let src = crate::io::robot::RobotSource { base_height: Some(h), ..Default::default() };
+            chains.push(crate::io::robot::load_robot(&src).unwrap().0.kin);
+        }
+        for case in 0..300 {
+            let dof = rng.random_range(1..9);
+            let steps = if case % 10 == 0 { rng.random_range(17..24) } else { rng.random_range(1..12) };
+            let mut path = Vec::new();
+            for s in 0..steps {
+                let origin = Isometry3::from_parts(
+                    Translation3::new(rng.random_range(-0.3..0.3), 0.0, rng.random_range(-0.3..0.3)),
+                    if s % 3 == 0 {
+                        UnitQuaternion::identity()
+                    } else {
+                        UnitQuaternion::from_scaled_axis(Vector3::from_fn(|_, _| rng.random_range(-2.0..2.0)))
+                    },
+                );
+                let axis = match rng.random_range(0..3) {
+                    0 => Vector3::z_axis(),
+                    1 => -Vector3::x_axis(),
+                    _ => Unit::new_normalize(Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0))),
+                };
+                let r = match rng.random_range(0..6) {
+                    0 => QRef::Mimic { active: s % dof, multiplier: rng.random_range(-2.0..2.0), offset: 0.1 },
+                    1 => QRef::Held(rng.random_range(-1.0..1.0)),
+                    _ => QRef::Active(s % dof),
+                };
+                let motion = match rng.random_range(0..8) {
+                    0 => Motion::Fixed,
+                    1 | 2 => Motion::Slide(axis, r),
+                    _ => Motion::Rotate(axis, r),
+                };
+                path.push(PathStep::new(origin, motion));
+            }
+            let joints = (0..dof)
+                .map(|i| ChainJoint { name: format!("j{i}"), kind: JointKind::Revolute, lower: -3.0, upper: 3.0 })
+                .collect();
+            let tip_offset = Isometry3::translation(0.0, 0.0, rng.random_range(0.0..0.2));
+            chains.push(Kinematics {
+                frames: Vec::new(),
+                frame_link: Vec::new(),
+                joints,
+                path,
+                tip_offset,
+                base: 0,
+                tip: 0,
+            });
+        }
+        for k in &chains {
+            let (mut a, mut b) = (Matrix6xX::zeros(k.dof()), Matrix6xX::zeros(k.dof()));
+            for _ in 0..50 {
+                let q: Vec<f64> = (0..k.dof())
+                    .map(|_| match rng.random_range(0..8) {
+                        0 => 0.0,
+                        1 => -0.0,
+                        _ => rng.random_range(-3.0..3.0),
+                    })
+                    .collect();
+                let (ta, tb) = (k.fk_jacobian(&q, &mut a), fk_jacobian_plain(k, &q, &mut b));
+                assert_eq!(pose_bits(&ta), pose_bits(&tb));
+                assert_eq!(
+                    a.as_slice().iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    b.as_slice().iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    "{q:?}"
+                );
+            }
+        }
+    }
 
     /// `then` must give `t * motion.pose(q)`'s bits (zero signs included) for any pose,
     /// joint axis and angle, also where `t` holds zeros of either sign, or FK would change.
