@@ -196,6 +196,19 @@ impl ParryModel {
         })
     }
 
+    /// The distance between the shapes of frames `a` and `b` (m, from parry's f32 query; 0
+    /// when they touch), None when parry cannot measure one of the shape pairs.
+    pub fn pair_distance(&self, a: usize, b: usize, frame_poses: &[Pose]) -> Option<f64> {
+        let mut d = f64::INFINITY;
+        for (oa, sa) in &self.frames[a] {
+            for (ob, sb) in &self.frames[b] {
+                let (pa, pb) = (parry_pose(&(frame_poses[a] * oa)), parry_pose(&(frame_poses[b] * ob)));
+                d = d.min(parry3d::query::distance(&pa, sa.as_ref(), &pb, sb.as_ref()).ok()?.distance as f64);
+            }
+        }
+        Some(d)
+    }
+
     /// Whether the shapes of frames `a` and `b` intersect (`pair_contact` finds a point).
     pub fn pair_intersects(&self, a: usize, b: usize, frame_poses: &[Pose]) -> bool {
         self.frames[a].iter().any(|(oa, sa)| {

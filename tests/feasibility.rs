@@ -407,6 +407,62 @@ fn the_culled_state_check_equals_a_brute_force_parry_check() {
 }
 
 #[test]
+fn carried_certificates_keep_every_states_first_contact() {
+    // Joint-linear trajectories between random in-limit states, checked the way plans are
+    // (`collisions`, which carries clearance certificates from state to state: the capsules'
+    // against the scene, the exact shapes' of self pairs), must find at every state the first
+    // contact (kind, links, point) of that state checked alone, from scratch. The states come
+    // close to themselves and to a shelf, so certificates are made, used and outgrown.
+    use mpao::feasibility::{Contact, Recorder, StepState, interpolate};
+    use rand::{Rng, SeedableRng};
+    struct All(Vec<(usize, Vec<Contact>)>);
+    impl Recorder for All {
+        const ALL: bool = true;
+        fn state(&mut self, _: impl FnOnce() -> StepState) {}
+        fn contacts(&mut self, step: usize, contacts: Vec<Contact>) {
+            self.0.push((step, contacts));
+        }
+    }
+    let obj = door();
+    let shelf = ([-1.0, 0.35, 0.95], [1.0, 0.7, 1.0]);
+    let scene = scene_for(&obj, &[shelf]);
+    let (arms, grid) = (arms(), GridSpec::default());
+    // Franka's meshes (the default decoder's model): exact shapes behind the capsules.
+    use mpao::io::robot::{CollisionGeometry, RobotSource, robots_for_heights};
+    let src = RobotSource { collision: CollisionGeometry::Meshes, ..RobotSource::default() };
+    let robots = robots_for_heights(&src, &grid.heights).unwrap();
+    assert!(robots[0].exact.is_some(), "the mesh model has exact shapes to certify");
+    let c = Checker::new(&obj, &scene, &robots, &arms, &grid, CheckOptions::default()).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(23);
+    let (mut states_seen, mut self_contacts, mut free) = (0, 0, 0);
+    for k in 0..60 {
+        let h = k % grid.heights.len();
+        let kin = &robots[h].robot.kin;
+        let base = grid.base_pose(&obj, rng.random_range(0..3), rng.random_range(4..12));
+        let ends = [
+            mpao::robot::ik::random_configuration(kin, &mut rng),
+            mpao::robot::ik::random_configuration(kin, &mut rng),
+        ];
+        let states = interpolate(&ends, 0.01);
+        let openings = vec![0.0; states.len()];
+        let mut rec = All(Vec::new());
+        c.collisions(h, &base, &states, &openings, &mut rec);
+        assert_eq!(rec.0.len(), states.len());
+        for (step, contacts) in &rec.0 {
+            let alone = c.state_contact(h, &base, &states[*step], 0.0);
+            assert_eq!(contacts.first(), alone.as_ref(), "trajectory {k}, state {step}");
+            states_seen += 1;
+            match alone.map(|a| a.kind) {
+                Some(mpao::feasibility::ContactKind::SelfPair) => self_contacts += 1,
+                None => free += 1,
+                _ => {}
+            }
+        }
+    }
+    assert!(self_contacts > 100 && free > 1000, "{states_seen} states: {self_contacts} self contacts, {free} free");
+}
+
+#[test]
 fn a_goal_tolerance_tighter_than_the_ik_fails_goal_error() {
     // SeqIK stops once within 1e-4 m / 1e-4 rad; with a goal tolerance of 1e-7 the goal stage
     // must fail exactly the candidates whose last waypoint is further than that from the goal

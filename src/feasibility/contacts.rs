@@ -1,7 +1,7 @@
 //! Stage 5 of the checker: collisions state by state — self pairs (closed form for capsules),
 //! the part at its opening, the static obstacles.
 
-use super::{Checker, Contact, ContactKind, Failure, Recorder, part_sample};
+use super::{Checker, Contact, ContactKind, Failure, Recorder, Sphere, part_sample};
 use crate::collide::{shape_contact, shapes_intersect};
 use crate::geometry::segment_closest;
 use crate::math::Pose;
@@ -41,6 +41,42 @@ const CLEAR_WAIT: u8 = 3;
 pub(super) struct Clearance {
     /// Per capsule (index into a state's flat capsule buffer).
     slots: Vec<Slot>,
+    /// Per self pair (index into the model's pairs): the pose of its second frame in its first
+    /// when their exact shapes were last measured apart, and that distance.
+    pairs: Vec<Option<(Pose, f64)>>,
+}
+
+/// How far any point within `r` of `c` (in the frame) can have moved from frame pose `p0` to
+/// `p1`: the centre's displacement plus `r` times the rotation's chord length. For unit
+/// quaternions q₀, q₁ of a rotation by θ between them, ‖R₁v − R₀v‖ = 2 sin(θ/2)‖v‖ and
+/// min(‖q₁ − q₀‖, ‖q₁ + q₀‖) = 2 sin(θ'/4) with θ' = min(θ, 2π − θ), which is at least
+/// sin(θ/2): twice it bounds the chord.
+fn moved(p0: &Pose, p1: &Pose, (c, r): &(Point3<f64>, f64)) -> f64 {
+    let (q0, q1) = (p0.rotation.coords, p1.rotation.coords);
+    let chord = 2.0 * (q1 - q0).norm().min((q1 + q0).norm());
+    (p1 * c - p0 * c).norm() + r * chord
+}
+
+impl Clearance {
+    /// Whether self pair `i` (frames `a`, `b`) is certified apart at `poses`: its exact shapes
+    /// were measured `d` apart, and the second frame's shapes, seen from the first (the distance
+    /// is the same in any frame), have not moved so far since that the two could have come
+    /// within 2 mm (1 mm for parry's f32 rounding of the measured distance, 1 mm so that parry's
+    /// own test would find them apart: its f32 rounding is far below that). Only the joints
+    /// between the two frames move one against the other.
+    fn pair_clear(&self, i: usize, (a, b): (usize, usize), poses: &[Pose], spheres: &[Option<Sphere>]) -> bool {
+        let (Some(Some((rel, d))), Some(Some(sb))) = (self.pairs.get(i), spheres.get(b)) else {
+            return false;
+        };
+        moved(rel, &(poses[a].inverse() * poses[b]), sb) < d - 2.0 * BOX_MARGIN
+    }
+
+    fn certify_pair(&mut self, i: usize, (a, b): (usize, usize), poses: &[Pose], d: f64) {
+        if self.pairs.len() <= i {
+            self.pairs.resize(i + 1, None);
+        }
+        self.pairs[i] = (d > 2.0 * BOX_MARGIN).then(|| (poses[a].inverse() * poses[b], d));
+    }
 }
 
 #[derive(Clone, Copy)]
@@ -229,11 +265,15 @@ impl Checker<'_> {
         for (fi, b) in self.bounds[height].iter().enumerate().take(32) {
             spheres[fi] = b.map(|(c, r)| (poses[fi] * c, r));
         }
-        for &(a, b) in &rh.robot.collision.self_pairs {
+        for (i, &(a, b)) in rh.robot.collision.self_pairs.iter().enumerate() {
             // Bounding spheres apart: no contact possible.
             if let (Some(Some((ca, ra))), Some(Some((cb, rb)))) = (spheres.get(a), spheres.get(b))
                 && (ca - cb).norm() > ra + rb
             {
+                continue;
+            }
+            // Exact shapes measured apart at an earlier state and not moved enough since.
+            if clear.as_deref().is_some_and(|cl| cl.pair_clear(i, (a, b), poses, &rh.exact_spheres)) {
                 continue;
             }
             // Broad phase: closed form for capsule pairs, parry else; the exact shapes, when
@@ -274,7 +314,17 @@ impl Checker<'_> {
                 _ => rh.shapes.pair_contact(a, b, poses),
             };
             let hit = match (&rh.exact, broad) {
-                (Some(ex), Some(_)) => ex.pair_contact(a, b, poses),
+                (Some(ex), Some(_)) => {
+                    let hit = ex.pair_contact(a, b, poses);
+                    // Apart: how far, so that the next states may skip the pair (a trajectory's
+                    // states move little from one to the next).
+                    if let (None, Some(cl)) = (hit, clear.as_deref_mut())
+                        && let Some(d) = ex.pair_distance(a, b, poses)
+                    {
+                        cl.certify_pair(i, (a, b), poses, d);
+                    }
+                    hit
+                }
                 (_, hit) => hit,
             };
             if let Some(p) = hit {

@@ -107,6 +107,9 @@ pub struct RobotAtHeight {
     pub exact: Option<ParryModel>,
     /// The arm's reach bound, to skip first solves that cannot converge (None: no bound).
     pub reach: Option<Reach>,
+    /// Per frame: a bounding sphere (centre in the frame, radius) of its exact shapes, for the
+    /// self pairs' clearance certificates (empty without exact shapes).
+    exact_spheres: Vec<Option<Sphere>>,
 }
 
 impl RobotAtHeight {
@@ -114,7 +117,9 @@ impl RobotAtHeight {
         let shapes = ParryModel::new(&robot.collision);
         let exact = ParryModel::exact(&robot.collision);
         let reach = robot.kin.reach();
-        RobotAtHeight { robot, shapes, exact, reach }
+        let exact_spheres =
+            exact.as_ref().map(|ex| ex.frames.iter().map(|f| frame_sphere(f)).collect()).unwrap_or_default();
+        RobotAtHeight { robot, shapes, exact, reach, exact_spheres }
     }
 
     /// A contact of frame `fi`'s enclosing shapes with the obstacles, confirmed by its exact
@@ -256,6 +261,17 @@ fn enclosing_capsules(shapes: &[crate::geometry::PlacedShape]) -> Option<Vec<Cap
         .collect()
 }
 
+/// A bounding sphere (centre in the frame, radius) of a frame's shapes (None: it has none).
+fn frame_sphere(shapes: &[(Pose, SharedShape)]) -> Option<Sphere> {
+    let mut it = shapes.iter().map(|(o, sh)| shape_bounds(o, sh.as_ref()));
+    let (mut lo, mut hi) = it.next()?;
+    for (a, b) in it {
+        lo = lo.inf(&a);
+        hi = hi.sup(&b);
+    }
+    Some(bounding_sphere((lo, hi)))
+}
+
 /// A bounding sphere (centre, radius) of an axis-aligned box, grown a little so that a sphere
 /// test never skips a touching pair.
 fn bounding_sphere((lo, hi): (Point3<f64>, Point3<f64>)) -> Sphere {
@@ -324,24 +340,8 @@ impl<'a> Checker<'a> {
                 })
             })
             .collect();
-        let bounds = robots
-            .iter()
-            .map(|rh| {
-                rh.shapes
-                    .frames
-                    .iter()
-                    .map(|shapes| {
-                        let mut it = shapes.iter().map(|(o, sh)| shape_bounds(o, sh.as_ref()));
-                        let (mut lo, mut hi) = it.next()?;
-                        for (a, b) in it {
-                            lo = lo.inf(&a);
-                            hi = hi.sup(&b);
-                        }
-                        Some(bounding_sphere((lo, hi)))
-                    })
-                    .collect()
-            })
-            .collect();
+        let bounds =
+            robots.iter().map(|rh| rh.shapes.frames.iter().map(|shapes| frame_sphere(shapes)).collect()).collect();
         let capsules = first
             .robot
             .collision

@@ -458,7 +458,7 @@ mod tests {
                 Motion::Fixed => Vector3::zeros(),
             };
             store.push((axis, t.translation.vector, s.motion));
-            t = t * s.motion.pose(q);
+            t *= s.motion.pose(q);
         }
         let tip = t * k.tip_offset;
         jac.fill(0.0);
