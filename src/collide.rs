@@ -196,17 +196,36 @@ impl ParryModel {
         })
     }
 
-    /// The distance between the shapes of frames `a` and `b` (m, from parry's f32 query; 0
-    /// when they touch), None when parry cannot measure one of the shape pairs.
-    pub fn pair_distance(&self, a: usize, b: usize, frame_poses: &[Pose]) -> Option<f64> {
-        let mut d = f64::INFINITY;
+    /// A lower bound of the distance between the shapes of frames `a` and `b` (m), None where
+    /// it cannot be had (shapes touching, not convex, or parry unable to measure a pair). Per
+    /// shape pair, the gap between the two along the direction of parry's closest points: the
+    /// second shape's least extent along it minus the first's greatest, from their support
+    /// points. Any direction's gap bounds the distance from below (so it holds whatever parry's
+    /// iteration reached, unlike its distance, which can come out above the true one); f32
+    /// rounding, about 1e-7 m here, is all it can be off by.
+    pub fn pair_gap(&self, a: usize, b: usize, frame_poses: &[Pose]) -> Option<f64> {
+        use parry3d::query::ClosestPoints;
+        let mut gap = f64::INFINITY;
         for (oa, sa) in &self.frames[a] {
             for (ob, sb) in &self.frames[b] {
                 let (pa, pb) = (parry_pose(&(frame_poses[a] * oa)), parry_pose(&(frame_poses[b] * ob)));
-                d = d.min(parry3d::query::distance(&pa, sa.as_ref(), &pb, sb.as_ref()).ok()?.distance as f64);
+                let (ma, mb) = (sa.as_support_map()?, sb.as_support_map()?);
+                let ClosestPoints::WithinMargin(p1, p2) =
+                    parry3d::query::closest_points(&pa, sa.as_ref(), &pb, sb.as_ref(), 1e3).ok()?
+                else {
+                    return None;
+                };
+                let d = p2 - p1;
+                let len = d.length();
+                if len.is_nan() || len <= 0.0 {
+                    return None;
+                }
+                let n = d / len;
+                let (reach_a, reach_b) = (ma.support_point(&pa, n).dot(n), mb.support_point(&pb, -n).dot(n));
+                gap = gap.min((reach_b - reach_a) as f64);
             }
         }
-        Some(d)
+        gap.is_finite().then_some(gap)
     }
 
     /// Whether the shapes of frames `a` and `b` intersect (`pair_contact` finds a point).

@@ -463,6 +463,39 @@ fn carried_certificates_keep_every_states_first_contact() {
 }
 
 #[test]
+fn certificates_keep_the_contacts_of_real_plans() {
+    // The default decoder's plans for an embedded drawer whose arm folds down to its column
+    // (candidates where a certificate from parry's distance, which can come out above the true
+    // one for the column's cylinder, once skipped a contact), and a spread of others: every
+    // recorded state's first contact, found with certificates carried from state to state,
+    // is that of the state checked alone.
+    use mpao::io::robot::{CollisionGeometry, RobotSource, robots_for_heights};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset/kitchen_000");
+    let obj = mpao::io::object::load_object(&root.join("objects/kitchen_000_07_drawer.json")).unwrap();
+    let (scene, _) = mpao::io::scene_mesh::load_scene(&root.join("scene.obj"), mpao::io::scene_mesh::Up::Z).unwrap();
+    let stat = scene.without_part(&obj).unwrap();
+    let (arms, grid) = (arms(), GridSpec::default());
+    let src = RobotSource { collision: CollisionGeometry::Meshes, ..RobotSource::default() };
+    let robots = robots_for_heights(&src, &grid.heights).unwrap();
+    let c = Checker::new(&obj, &stat, &robots, &arms, &grid, CheckOptions::dense()).unwrap();
+    let (mut states, mut column) = (0, 0);
+    for i in [247, 407, 935, 951, 1303, 1479].into_iter().chain((0..c.count()).step_by(53)) {
+        let plan = c.decode_full(i);
+        // A plan whose IK failed shows the states it reached, unchecked.
+        if matches!(plan.outcome.failure, Some(Failure::IkFailed { .. })) {
+            continue;
+        }
+        for (k, st) in plan.steps.iter().enumerate() {
+            let alone = c.state_contact(plan.candidate.height, &plan.base, &st.q, st.opening);
+            assert_eq!(st.collisions.first(), alone.as_ref(), "candidate {i}, state {k}");
+            states += 1;
+            column += alone.is_some_and(|a| a.link == "column" || a.other.as_deref() == Some("column")) as usize;
+        }
+    }
+    assert!(states > 2000 && column > 50, "{states} states, {column} touching the column");
+}
+
+#[test]
 fn a_goal_tolerance_tighter_than_the_ik_fails_goal_error() {
     // SeqIK stops once within 1e-4 m / 1e-4 rad; with a goal tolerance of 1e-7 the goal stage
     // must fail exactly the candidates whose last waypoint is further than that from the goal

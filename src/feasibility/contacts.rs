@@ -42,8 +42,9 @@ pub(super) struct Clearance {
     /// Per capsule (index into a state's flat capsule buffer).
     slots: Vec<Slot>,
     /// Per self pair (index into the model's pairs): the pose of its second frame in its first
-    /// when their exact shapes were last measured apart, and that distance.
-    pairs: Vec<Option<(Pose, f64)>>,
+    /// when its shapes were last measured apart, that distance, and whether it was the exact
+    /// shapes' (else the capsules', the broad phase's).
+    pairs: Vec<Option<(Pose, f64, bool)>>,
 }
 
 /// How far any point within `r` of `c` (in the frame) can have moved from frame pose `p0` to
@@ -58,24 +59,36 @@ fn moved(p0: &Pose, p1: &Pose, (c, r): &(Point3<f64>, f64)) -> f64 {
 }
 
 impl Clearance {
-    /// Whether self pair `i` (frames `a`, `b`) is certified apart at `poses`: its exact shapes
-    /// were measured `d` apart, and the second frame's shapes, seen from the first (the distance
-    /// is the same in any frame), have not moved so far since that the two could have come
-    /// within 2 mm (1 mm for parry's f32 rounding of the measured distance, 1 mm so that parry's
-    /// own test would find them apart: its f32 rounding is far below that). Only the joints
-    /// between the two frames move one against the other.
-    fn pair_clear(&self, i: usize, (a, b): (usize, usize), poses: &[Pose], spheres: &[Option<Sphere>]) -> bool {
-        let (Some(Some((rel, d))), Some(Some(sb))) = (self.pairs.get(i), spheres.get(b)) else {
+    /// Whether self pair `i` (frames `a`, `b`) is certified apart at `poses`: its shapes (the
+    /// exact ones, or the capsules around them) were measured `d` apart, and the second frame's
+    /// shapes, seen from the first (the distance is the same in any frame), have not moved so
+    /// far since that the two could have come within 2 mm (1 mm for the rounding of the
+    /// measured distance — parry's f32 for exact shapes —, 1 mm so that the test at this state
+    /// would find them apart: its rounding is far below that). Only the joints between the two
+    /// frames move one against the other. `exact` and `broad` bound each frame's shapes.
+    fn pair_clear(
+        &self,
+        i: usize,
+        (a, b): (usize, usize),
+        poses: &[Pose],
+        exact: &[Option<Sphere>],
+        broad: &[Option<Sphere>],
+    ) -> bool {
+        let Some(Some((rel, d, is_exact))) = self.pairs.get(i) else {
+            return false;
+        };
+        let Some(Some(sb)) = (if *is_exact { exact } else { broad }).get(b) else {
             return false;
         };
         moved(rel, &(poses[a].inverse() * poses[b]), sb) < d - 2.0 * BOX_MARGIN
     }
 
-    fn certify_pair(&mut self, i: usize, (a, b): (usize, usize), poses: &[Pose], d: f64) {
+    /// Self pair `i` measured `d` apart at `poses` (`exact`: its exact shapes).
+    fn certify_pair(&mut self, i: usize, (a, b): (usize, usize), poses: &[Pose], d: f64, exact: bool) {
         if self.pairs.len() <= i {
             self.pairs.resize(i + 1, None);
         }
-        self.pairs[i] = (d > 2.0 * BOX_MARGIN).then(|| (poses[a].inverse() * poses[b], d));
+        self.pairs[i] = (d > 2.0 * BOX_MARGIN).then(|| (poses[a].inverse() * poses[b], d, exact));
     }
 }
 
@@ -272,22 +285,35 @@ impl Checker<'_> {
             {
                 continue;
             }
-            // Exact shapes measured apart at an earlier state and not moved enough since.
-            if clear.as_deref().is_some_and(|cl| cl.pair_clear(i, (a, b), poses, &rh.exact_spheres)) {
+            // Shapes measured apart at an earlier state and not moved enough since.
+            if clear
+                .as_deref()
+                .is_some_and(|cl| cl.pair_clear(i, (a, b), poses, &rh.exact_spheres, &self.bounds[height]))
+            {
                 continue;
             }
             // Broad phase: closed form for capsule pairs, parry else; the exact shapes, when
             // there are any, confirm a contact.
             let broad = match (seg(a), seg(b)) {
-                (Some(ca), Some(cb)) => ca.iter().find_map(|(a0, a1, ra)| {
-                    cb.iter().find_map(|(b0, b1, rb)| {
-                        let (p, q) = segment_closest(a0, a1, b0, b1);
-                        ((p - q).norm() < ra + rb).then(|| {
-                            let m = p + (q - p) * (ra / (ra + rb));
-                            [m.x, m.y, m.z]
+                (Some(ca), Some(cb)) => {
+                    // Apart, the least gap between the capsules certifies the next states.
+                    let mut gap = f64::INFINITY;
+                    let hit = ca.iter().find_map(|(a0, a1, ra)| {
+                        cb.iter().find_map(|(b0, b1, rb)| {
+                            let (p, q) = segment_closest(a0, a1, b0, b1);
+                            let d = (p - q).norm();
+                            gap = gap.min(d - (ra + rb));
+                            (d < ra + rb).then(|| {
+                                let m = p + (q - p) * (ra / (ra + rb));
+                                [m.x, m.y, m.z]
+                            })
                         })
-                    })
-                }),
+                    });
+                    if let (None, Some(cl)) = (hit, clear.as_deref_mut()) {
+                        cl.certify_pair(i, (a, b), poses, gap, false);
+                    }
+                    hit
+                }
                 // Enclosing capsules apart by more than a margin (far above parry's f32
                 // rounding, as for the slab test below): parry would find the shapes apart.
                 // So is a capsule beyond a face of a cylinder's bounding box.
@@ -319,9 +345,9 @@ impl Checker<'_> {
                     // Apart: how far, so that the next states may skip the pair (a trajectory's
                     // states move little from one to the next).
                     if let (None, Some(cl)) = (hit, clear.as_deref_mut())
-                        && let Some(d) = ex.pair_distance(a, b, poses)
+                        && let Some(d) = ex.pair_gap(a, b, poses)
                     {
-                        cl.certify_pair(i, (a, b), poses, d);
+                        cl.certify_pair(i, (a, b), poses, d, true);
                     }
                     hit
                 }
