@@ -163,8 +163,8 @@ fn local_solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, 
 /// results. Tested against nalgebra's product in this module's tests.
 pub fn jjt(j: &Matrix6xX<f64>) -> Matrix6<f64> {
     #[cfg(target_arch = "x86_64")]
-    if fma_kernel() {
-        // SAFETY: `jjt_fma` needs the FMA instructions, and `fma_kernel` found them on this CPU.
+    if fma_kernel() && is_x86_feature_detected!("avx2") {
+        // SAFETY: `jjt_fma` needs AVX2 and FMA, and this CPU has both.
         #[allow(unsafe_code)]
         return unsafe { jjt_fma(j) };
     }
@@ -377,8 +377,8 @@ mod tests {
                 // The hand-written kernel itself, where this CPU runs it (jjt above may be
                 // nalgebra's own product here).
                 #[cfg(target_arch = "x86_64")]
-                if fma_kernel() {
-                    // SAFETY: fma_kernel found the FMA instructions on this CPU.
+                if fma_kernel() && is_x86_feature_detected!("avx2") {
+                    // SAFETY: this CPU has AVX2 and FMA.
                     #[allow(unsafe_code)]
                     let f = unsafe { jjt_fma(&j) };
                     assert!(f.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "FMA J Jᵀ differs");
