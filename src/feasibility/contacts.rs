@@ -36,7 +36,8 @@ const CLEAR_WAIT: u8 = 3;
 /// `d` of the certified ones: such a capsule lies inside the inflated one (each point of its
 /// segment is the same mix of its ends, so within `d` of the certified segment's point). A
 /// frame whose capsules are all certified cannot touch the obstacles and skips its test; every
-/// other test runs as before, so contacts (and their points) are the same.
+/// other test runs as before, so contacts (and their points) are the same. Self pairs carry
+/// certificates of their own (`pair_clear`).
 #[derive(Default)]
 pub(super) struct Clearance {
     /// Per capsule (index into a state's flat capsule buffer).

@@ -163,8 +163,8 @@ fn local_solve(kin: &Kinematics, target: &Pose, seed: &[f64], opts: &IkOptions, 
 /// results. Tested against nalgebra's product in this module's tests.
 pub fn jjt(j: &Matrix6xX<f64>) -> Matrix6<f64> {
     #[cfg(target_arch = "x86_64")]
-    if fma_kernel() && is_x86_feature_detected!("avx2") {
-        // SAFETY: `jjt_fma` needs AVX2 and FMA, and this CPU has both.
+    if vector_kernel() {
+        // SAFETY: `jjt_fma` needs AVX2 and FMA, and `vector_kernel` found both on this CPU.
         #[allow(unsafe_code)]
         return unsafe { jjt_fma(j) };
     }
@@ -202,6 +202,13 @@ fn jjt_fma(j: &Matrix6xX<f64>) -> Matrix6<f64> {
         }
     }
     out
+}
+
+/// Whether `jjt_fma` may run here: where matrixmultiply's fused kernel runs (whose bits it
+/// gives) and the CPU has AVX2 (its target features).
+#[cfg(target_arch = "x86_64")]
+fn vector_kernel() -> bool {
+    fma_kernel() && is_x86_feature_detected!("avx2")
 }
 
 /// Whether matrixmultiply runs one of its fused multiply-add kernels on this CPU (its own
@@ -377,8 +384,8 @@ mod tests {
                 // The hand-written kernel itself, where this CPU runs it (jjt above may be
                 // nalgebra's own product here).
                 #[cfg(target_arch = "x86_64")]
-                if fma_kernel() && is_x86_feature_detected!("avx2") {
-                    // SAFETY: this CPU has AVX2 and FMA.
+                if vector_kernel() {
+                    // SAFETY: vector_kernel found AVX2 and FMA on this CPU.
                     #[allow(unsafe_code)]
                     let f = unsafe { jjt_fma(&j) };
                     assert!(f.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits()), "FMA J Jᵀ differs");
