@@ -13,6 +13,9 @@ use parry3d::math::Vector as PV;
 use parry3d::query::RayCast;
 use parry3d::shape::{ConvexPolyhedron, Cuboid, Shape, SharedShape};
 
+mod hull;
+pub use hull::Hull;
+
 /// The static geometry a plan is checked against (the scene without the moving part).
 pub trait Obstacles: Sync {
     /// A point where `shape` placed at `pose` (world frame) touches the obstacles, if it does.
@@ -141,8 +144,9 @@ pub struct ParryModel {
     pub frames: Vec<Vec<(Pose, SharedShape)>>,
 }
 
-/// Converts a core shape. Link meshes become their convex hull: robot link meshes are close to
-/// convex and parry tests convex pairs exactly. Cylinders are along z here, along y in parry.
+/// Converts a core shape. Link meshes become their convex hull (`Hull`: parry's polyhedron with
+/// a faster support function): robot link meshes are close to convex and parry tests convex
+/// pairs exactly. Cylinders are along z here, along y in parry.
 pub fn to_parry(s: &PlacedShape) -> Option<(Pose, SharedShape)> {
     let p = |x: &Point3<f64>| PV::new(x.x as f32, x.y as f32, x.z as f32);
     Some(match &s.shape {
@@ -158,7 +162,7 @@ pub fn to_parry(s: &PlacedShape) -> Option<(Pose, SharedShape)> {
         }
         CoreShape::Mesh { mesh, .. } => {
             let pts: Vec<PV> = mesh.positions.iter().map(|v| PV::new(v[0], v[1], v[2])).collect();
-            (s.origin, SharedShape::convex_hull(&pts)?)
+            (s.origin, SharedShape::new(Hull::from_points(&pts)?))
         }
     })
 }
