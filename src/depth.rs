@@ -528,6 +528,12 @@ impl DepthObstacles {
     fn capsule_suspects(&self, a: &Point3<f64>, b: &Point3<f64>, r: f64) -> Option<(Point3<f64>, Point3<f64>)> {
         let len = (b - a).norm();
         let h = self.voxel;
+        // First with half the spacing's upper bound (h / 2, and 1 nm for the rounding of
+        // len / n): far then is far with the samples' own `half` too (the test is monotone in
+        // its limit), and most capsules are decided before the division.
+        if self.segment_far(a, b, len, r + h / 2.0 + 1e-9) {
+            return None;
+        }
         let n = (len / h).ceil().max(1.0) as usize;
         let half = len / n as f64 / 2.0;
         if self.segment_far(a, b, len, r + half) {
@@ -806,9 +812,14 @@ fn round_index(x: f64) -> usize {
     if x.is_nan() || x <= 0.0 {
         return 0;
     }
-    let t = x as u64;
+    // From 2^52 on every f64 is an integer: no fraction to round (saturating from 2^64).
+    if x >= 4_503_599_627_370_496.0 {
+        return x as usize;
+    }
+    // Below it the signed conversions are exact and single instructions (the unsigned ones are not).
+    let t = x as i64;
     let up = x - t as f64 >= 0.5;
-    (t as usize).saturating_add(up as usize)
+    (t + up as i64) as usize
 }
 
 /// Edge of the blocks of `DepthObstacles::coarse`, in voxels.
@@ -1032,6 +1043,14 @@ mod tests {
         let plain = |x: f64| x.round().max(0.0) as usize;
         let mut xs = vec![0.0, -0.0, 0.5, 1.5, 2.5, -0.5, -0.6, 0.49999999999999994, 1e300, -1e300, 4503599627370497.0];
         xs.extend([f64::NAN, f64::INFINITY, f64::NEG_INFINITY, f64::MIN_POSITIVE, 2f64.powi(52), 2f64.powi(63)]);
+        xs.extend([
+            2f64.powi(52).next_down(),
+            2f64.powi(52) - 0.5,
+            2f64.powi(64),
+            2f64.powi(64).next_down(),
+            1e19,
+            3e19,
+        ]);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
         for _ in 0..200000 {
             let e = rng.random_range(-4..20);

@@ -211,6 +211,16 @@ pub struct PlacedShape {
     pub rgba: Option<[f32; 4]>,
 }
 
+/// The point of segment [a0, a1] closest to `p`: `segment_closest(a0, a1, p, p).0`, bit for
+/// bit (its branch for a second segment of length zero), without the second segment's terms.
+#[inline]
+pub fn segment_point_closest(a0: &Point3<f64>, a1: &Point3<f64>, p: &Point3<f64>) -> Point3<f64> {
+    let d1 = a1 - a0;
+    let a = d1.norm_squared();
+    let s = if a <= 1e-12 { 0.0 } else { (-d1.dot(&(a0 - p)) / a).clamp(0.0, 1.0) };
+    a0 + d1 * s
+}
+
 /// Closest points of segments [a0, a1] and [b0, b1] (Ericson, Real-Time Collision Detection 5.1.9).
 pub fn segment_closest(
     a0: &Point3<f64>,
@@ -245,4 +255,35 @@ pub fn segment_closest(
         }
     };
     (a0 + d1 * s, b0 + d2 * t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The point-segment form is `segment_closest`'s answer with a point for the second
+    /// segment, bit for bit: random segments and points, degenerate and short segments, points
+    /// beyond either end, signed zeros.
+    #[test]
+    fn segment_point_closest_is_segment_closests_bit_for_bit() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let mut cases = vec![
+            (Point3::origin(), Point3::origin(), Point3::new(-0.0, 0.0, -0.0)),
+            (Point3::new(-0.0, -0.0, -0.0), Point3::new(1.0, 0.0, 0.0), Point3::new(-3.0, -0.0, 0.0)),
+            (Point3::new(-0.0, 1.0, -0.0), Point3::new(-0.0, 1.0, 5e-7), Point3::new(-0.0, 2.0, 0.0)),
+        ];
+        for _ in 0..200_000 {
+            let scale = 10f64.powi(rng.random_range(-7..2));
+            let mut p =
+                || Point3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            let (a, d, q) = (p(), p(), p());
+            cases.push((a, a + d.coords * scale, q));
+        }
+        for (a, b, q) in cases {
+            let want = segment_closest(&a, &b, &q, &q).0;
+            let got = segment_point_closest(&a, &b, &q);
+            assert_eq!(got.coords.map(f64::to_bits), want.coords.map(f64::to_bits), "{a} {b} {q}");
+        }
+    }
 }

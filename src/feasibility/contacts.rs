@@ -3,7 +3,7 @@
 
 use super::{Checker, Contact, ContactKind, Failure, Recorder, Sphere, part_sample};
 use crate::collide::{shape_contact, shapes_intersect};
-use crate::geometry::segment_closest;
+use crate::geometry::{segment_closest, segment_point_closest};
 use crate::math::Pose;
 use nalgebra::{Point3, Vector3};
 use parry3d::shape::SharedShape;
@@ -259,9 +259,9 @@ impl Checker<'_> {
         };
         let mut out = Vec::new();
         // Self: closed form for capsule pairs (segment distance against the radii), parry else.
-        // World capsules (enclosing ones for cylinders) of every frame in one buffer (one
-        // allocation per state).
-        let mut flat: Vec<(Point3<f64>, Point3<f64>, f64)> = Vec::with_capacity(32);
+        // World capsules (enclosing ones for cylinders) of every frame in one buffer (on the
+        // stack for the Panda's).
+        let mut flat: smallvec::SmallVec<[Capsule; 32]> = smallvec::SmallVec::new();
         let mut ranges = [None::<(usize, usize)>; 32];
         for (fi, caps) in self.enclosing[height].iter().enumerate().take(32) {
             if let Some(caps) = caps {
@@ -375,10 +375,17 @@ impl Checker<'_> {
             if self.part_exempt[fi] {
                 continue;
             }
+            // A frame of capsules whose bounding sphere (around its shapes, grown 0.1 mm:
+            // around these capsules too) lies 1 µm beyond the part's passes the capsules' test
+            // below (each segment point then lies more than its radius and 1 µm beyond).
+            if seg(fi).is_some()
+                && spheres.get(fi).copied().flatten().is_some_and(|(c, r)| (c - pc).norm() > pr + r + 1e-6)
+            {
+                continue;
+            }
             if let Some(caps) = enc(fi)
                 && caps.iter().all(|(a, b, r)| {
-                    let (q, _) = segment_closest(a, b, &pc, &pc);
-                    (q - pc).norm() > pr + r
+                    (segment_point_closest(a, b, &pc) - pc).norm() > pr + r
                         || slab.as_ref().is_some_and(|(inv, h)| box_gap(inv, h, a, b) > r + BOX_MARGIN)
                 })
             {
