@@ -1,6 +1,7 @@
 //! Depth obstacles (`--obstacles depth`): building them from a 224 × 224 depth image of an
 //! embedded object, and the per-state collision check against them with either collision model
-//! (target median ≤ 5 µs), beside the same check against the full scene without the part.
+//! (medians over 5000 random states: the first pass's, and each state's fastest of five), beside
+//! the same check against the full scene without the part.
 //! Run: cargo bench --bench depth
 
 use mpao::candidates::{ArmConfigs, GridSpec};
@@ -82,17 +83,29 @@ fn main() {
             let states: Vec<Vec<f64>> = (0..n).map(|_| random_configuration(&robots[1].robot.kin, &mut rng)).collect();
             // A base of the grid in front of the object (row 3, middle column).
             let base = grid.base_pose(&obj, 3, grid.cols / 2);
+            // The first pass's times, and each state's fastest of five passes: on a shared
+            // machine one call in a few is slowed by its neighbours, and the fastest of five is
+            // the steadier measure of the check itself (the first pass's is the target's).
+            let passes = if quick { 1 } else { 5 };
             let mut per_state = Vec::with_capacity(n);
+            let mut fastest = vec![f64::INFINITY; n];
             let mut hits = 0;
-            for q in &states {
-                let t = Instant::now();
-                let hit = c.state_contact(1, &base, q, 0.0);
-                per_state.push(t.elapsed().as_secs_f64() * 1e6);
-                hits += hit.is_some() as usize;
+            for pass in 0..passes {
+                for (q, best) in states.iter().zip(fastest.iter_mut()) {
+                    let t = Instant::now();
+                    let hit = c.state_contact(1, &base, q, 0.0);
+                    let us = t.elapsed().as_secs_f64() * 1e6;
+                    *best = best.min(us);
+                    if pass == 0 {
+                        per_state.push(us);
+                        hits += hit.is_some() as usize;
+                    }
+                }
             }
             println!(
-                "per-state check ({name}) against {what}: median {:.2} µs over {n} states ({hits} in contact)",
-                median(&mut per_state)
+                "per-state check ({name}) against {what}: median {:.2} µs over {n} states ({hits} in contact); each state's fastest of {passes} passes: median {:.2} µs",
+                median(&mut per_state),
+                median(&mut fastest)
             );
             if what == "depth" && !quick {
                 let t = Instant::now();
