@@ -19,6 +19,8 @@ const LANES: usize = 8;
 pub struct Hull {
     poly: ConvexPolyhedron,
     xyz: [Vec<f32>; 3],
+    /// The largest vertex coordinate's magnitude (NaN or infinite for such vertices).
+    max_abs: f32,
     local_aabb: Aabb,
     local_sphere: BoundingSphere,
 }
@@ -29,8 +31,10 @@ impl Hull {
         let padded = pts.len().div_ceil(LANES) * LANES;
         let coord = |k: usize| (0..padded).map(|i| pts.get(i).unwrap_or(&pts[0])[k]).collect();
         let xyz = [coord(0), coord(1), coord(2)];
+        let max_abs =
+            pts.iter().map(|p| p.abs().max_element()).fold(0.0f32, |m, a| if a.is_nan() { a } else { m.max(a) });
         let (local_aabb, local_sphere) = (poly.local_aabb(), poly.local_bounding_sphere());
-        Hull { poly, xyz, local_aabb, local_sphere }
+        Hull { poly, xyz, max_abs, local_aabb, local_sphere }
     }
 
     /// The convex hull of `points` (None where parry cannot build one).
@@ -46,20 +50,28 @@ impl Hull {
     /// (`utils::point_cloud_support_point_id`: each dot `x·dx + y·dy + z·dz` in f32, in that
     /// order; the first of equal maxima).
     pub fn support_index(&self, dir: PV) -> usize {
+        // The vector scan only where no dot can overflow (so none is NaN): every product below
+        // 1e37 in magnitude, a sum of three below f32's largest. NaN or infinite directions or
+        // vertices fail the test and take parry's scan.
         #[cfg(target_arch = "x86_64")]
-        if dir.is_finite() && avx2() {
-            // SAFETY: `avx2` found AVX2 on this CPU.
+        if self.vector_scan(dir) {
+            // SAFETY: `vector_scan` found AVX2 on this CPU.
             #[allow(unsafe_code)]
             return unsafe { self.support_index_avx(dir) };
         }
         parry3d::utils::point_cloud_support_point_id(dir, self.poly.points())
     }
 
+    /// Whether `support_index` scans eight vertices at a time for `dir`.
+    fn vector_scan(&self, dir: PV) -> bool {
+        cfg!(target_arch = "x86_64") && dir.is_finite() && dir.abs().max_element() * self.max_abs < 1e37 && avx2()
+    }
+
     /// `support_index` eight vertices at a time. Each lane keeps the first of its greatest dots
     /// (a later one must be strictly greater), and the lanes are merged by value, then by the
     /// lowest index: that is the first greatest over all vertices. The dots are the same IEEE
     /// products and sums in the same order as the scalar scan's (no fused multiply-add), so the
-    /// same values; with `dir` finite and the vertices finite none is NaN. A lane's greatest
+    /// same values; `support_index` calls it only where none can be NaN. A lane's greatest
     /// value is kept with `max` (off the index's dependency chain): equal values may differ
     /// only in the sign of zero, which no comparison sees.
     #[cfg(target_arch = "x86_64")]
@@ -107,11 +119,15 @@ impl Hull {
 }
 
 /// Whether the vector scan may run here (its target feature).
-#[cfg(target_arch = "x86_64")]
 fn avx2() -> bool {
-    use std::sync::OnceLock;
-    static AVX2: OnceLock<bool> = OnceLock::new();
-    *AVX2.get_or_init(|| is_x86_feature_detected!("avx2"))
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::sync::OnceLock;
+        static AVX2: OnceLock<bool> = OnceLock::new();
+        *AVX2.get_or_init(|| is_x86_feature_detected!("avx2"))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 impl SupportMap for Hull {
@@ -240,8 +256,19 @@ mod tests {
         for d in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, f32::MAX, f32::MIN_POSITIVE, 1e-45] {
             dirs.extend([PV::new(d, 0.0, 0.0), PV::new(1.0, d, 0.0), PV::new(0.0, 1.0, d), PV::splat(d)]);
         }
-        let mut ties = 0;
-        for h in hulls() {
+        // Products that overflow: dots of +inf and -inf terms are NaN.
+        for d in [1e38f32, 3e38, 1e37, 9e36] {
+            dirs.extend([PV::new(d, -d, 0.0), PV::new(d, d, -d), PV::new(-d, 1.0, d)]);
+        }
+        // A hull of huge coordinates, where directions of 1e9–1e10 give overflowing products
+        // (dots of +inf and -inf terms: NaN).
+        let mut all = hulls();
+        all.push(Hull::new(all[5].polyhedron().clone().scaled(PV::splat(1e30)).unwrap()));
+        for d in [1e9f32, 1e10, 3e10] {
+            dirs.extend([PV::new(d, -d, 0.0), PV::new(d, d, -d), PV::new(-d, 1.0, d)]);
+        }
+        let (mut ties, mut vector) = (0, 0);
+        for h in all {
             let pts = h.polyhedron().points();
             let mut own = dirs.clone();
             for (i, p) in pts.iter().enumerate() {
@@ -254,6 +281,7 @@ mod tests {
             for d in own {
                 let want = parry3d::utils::point_cloud_support_point_id(d, pts);
                 assert_eq!(h.support_index(d), want, "direction {d:?}");
+                vector += h.vector_scan(d) as usize;
                 let top = pts[want].dot(d);
                 ties += (pts.iter().filter(|p| p.dot(d) == top).count() > 1) as usize;
             }
@@ -261,6 +289,10 @@ mod tests {
         // Ties decided by the lowest index really occur among these directions (dots that
         // round alike, or underflow to zero).
         assert!(ties > 1000, "{ties} directions with tied vertices");
+        // Where the CPU has AVX2 nearly all of them went through the vector scan.
+        if avx2() {
+            assert!(vector > 1_700_000, "{vector} directions scanned eight vertices at a time");
+        }
     }
 
     /// The wrapper answers parry's queries as the polyhedron does, bit for bit.
