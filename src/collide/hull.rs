@@ -50,9 +50,6 @@ impl Hull {
     /// (`utils::point_cloud_support_point_id`: each dot `x·dx + y·dy + z·dz` in f32, in that
     /// order; the first of equal maxima).
     pub fn support_index(&self, dir: PV) -> usize {
-        // The vector scan only where no dot can overflow (so none is NaN): every product below
-        // 1e37 in magnitude, a sum of three below f32's largest. NaN or infinite directions or
-        // vertices fail the test and take parry's scan.
         #[cfg(target_arch = "x86_64")]
         if self.vector_scan(dir) {
             // SAFETY: `vector_scan` found AVX2 on this CPU.
@@ -62,9 +59,11 @@ impl Hull {
         parry3d::utils::point_cloud_support_point_id(dir, self.poly.points())
     }
 
-    /// Whether `support_index` scans eight vertices at a time for `dir`.
+    /// Whether `support_index` scans eight vertices at a time for `dir`: on a CPU with AVX2,
+    /// where no dot can overflow (so none is NaN): every product below 1e37 in magnitude, a sum
+    /// of three below f32's largest. NaN or infinite directions or vertices take parry's scan.
     fn vector_scan(&self, dir: PV) -> bool {
-        cfg!(target_arch = "x86_64") && dir.is_finite() && dir.abs().max_element() * self.max_abs < 1e37 && avx2()
+        dir.is_finite() && dir.abs().max_element() * self.max_abs < 1e37 && avx2()
     }
 
     /// `support_index` eight vertices at a time. Each lane keeps the first of its greatest dots
@@ -118,14 +117,10 @@ impl Hull {
     }
 }
 
-/// Whether the vector scan may run here (its target feature).
+/// Whether the vector scan may run here (its target feature; std caches the detection).
 fn avx2() -> bool {
     #[cfg(target_arch = "x86_64")]
-    {
-        use std::sync::OnceLock;
-        static AVX2: OnceLock<bool> = OnceLock::new();
-        *AVX2.get_or_init(|| is_x86_feature_detected!("avx2"))
-    }
+    return is_x86_feature_detected!("avx2");
     #[cfg(not(target_arch = "x86_64"))]
     false
 }
