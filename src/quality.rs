@@ -311,8 +311,7 @@ pub fn overall(checks: &[Check]) -> Verdict {
 }
 
 fn segment_distance(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
-    let (q, _) = crate::geometry::segment_closest(a, b, p, p);
-    (p - q).norm()
+    (p - crate::geometry::segment_point_closest(a, b, p)).norm()
 }
 
 /// Checks of an object against a depth image of it (a lifted annotation, or any object with a
