@@ -31,8 +31,7 @@ impl Hull {
         let padded = pts.len().div_ceil(LANES) * LANES;
         let coord = |k: usize| (0..padded).map(|i| pts.get(i).unwrap_or(&pts[0])[k]).collect();
         let xyz = [coord(0), coord(1), coord(2)];
-        let max_abs =
-            pts.iter().map(|p| p.abs().max_element()).fold(0.0f32, |m, a| if a.is_nan() { a } else { m.max(a) });
+        let max_abs = max_abs(pts);
         let (local_aabb, local_sphere) = (poly.local_aabb(), poly.local_bounding_sphere());
         Hull { poly, xyz, max_abs, local_aabb, local_sphere }
     }
@@ -115,6 +114,14 @@ impl Hull {
         low = _mm256_min_epi32(low, _mm256_shuffle_epi32::<0b10_11_00_01>(low));
         _mm256_cvtsi256_si32(low) as usize
     }
+}
+
+/// The largest coordinate magnitude of `pts`, NaN where any coordinate is NaN (`f32::max`
+/// and glam's `max_element` both pass over a NaN, so it is carried by hand).
+fn max_abs(pts: &[PV]) -> f32 {
+    pts.iter()
+        .flat_map(|p| p.to_array())
+        .fold(0.0f32, |m, c| if m.is_nan() || c.is_nan() { f32::NAN } else { m.max(c.abs()) })
 }
 
 /// Whether the vector scan may run here (its target feature; std caches the detection).
@@ -288,6 +295,17 @@ mod tests {
         if avx2() {
             assert!(vector > 1_700_000, "{vector} directions scanned eight vertices at a time");
         }
+    }
+
+    /// A NaN coordinate anywhere (beside finite ones, before finite vertices) makes the bound
+    /// NaN, and infinities make it infinite: `vector_scan`'s product then fails its test.
+    #[test]
+    fn max_abs_carries_nan_and_infinity() {
+        let v = |x, y, z| PV::new(x, y, z);
+        assert_eq!(max_abs(&[v(1.0, -3.0, 2.0), v(0.5, 0.0, -2.5)]), 3.0);
+        assert!(max_abs(&[v(1.0, f32::NAN, 2.0), v(4.0, 5.0, 6.0)]).is_nan());
+        assert!(max_abs(&[v(4.0, 5.0, 6.0), v(f32::NAN, 1.0, 1.0)]).is_nan());
+        assert_eq!(max_abs(&[v(1.0, f32::NEG_INFINITY, 2.0), v(4.0, 5.0, 6.0)]), f32::INFINITY);
     }
 
     /// The wrapper answers parry's queries as the polyhedron does, bit for bit.
