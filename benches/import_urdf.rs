@@ -7,7 +7,6 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use mpao::environment::{ImportOptions, import};
 use mpao::io::urdf::{LoadOptions, PackagePath, load_urdf_file};
-use mpao::math::Pose;
 use mpao::pipeline::{Decode, Decoder, prepare};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -20,12 +19,7 @@ fn import_file(urdf: &Path, packages: &Path) -> usize {
         ..LoadOptions::default()
     };
     let model = load_urdf_file(urdf, &opts).unwrap().model;
-    let io = ImportOptions {
-        scene: "bench".into(),
-        handle: regex::Regex::new("(?i)handle").unwrap(),
-        base_link: None,
-        pose: Pose::identity(),
-    };
+    let io = ImportOptions::new("bench", regex::Regex::new("(?i)handle").unwrap());
     import(&model, &io).unwrap().objects.len()
 }
 

@@ -10,30 +10,96 @@
 //! URDF's agree); the face is the front rectangle of the part's body (its links without the
 //! handle) on that side; the hinge axis is the joint's own axis.
 
-use crate::geometry::TriMesh;
+use crate::geometry::{PlacedShape, Shape, TriMesh};
 use crate::math::Pose;
 use crate::object::{ArticulatedObject, ArticulationType, Axis, Category, Handle, HandleKind, PartGeometry};
 use crate::robot::model::{JointKind, RobotModel};
 use nalgebra::{Point3, Unit, Vector3};
 use std::sync::Arc;
 
+/// How big the environment is made: its URDF's units as metres times a factor, or scaled so
+/// that its geometry stands this tall (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Size {
+    Scale(f64),
+    Height(f64),
+}
+
+/// What a dataset's own files say a link is (PartNet-Mobility's `semantics.txt` or
+/// `mobility_v2.json`): the kind of its joint (`hinge`, `slider`, `static`, …) and its label
+/// (`door`, `drawer`, `knob`, `wheel`, …).
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct SemanticPart {
+    pub joint: String,
+    pub label: String,
+}
+
+/// Semantic labels per link name, and the file they came from (named in skip reasons).
+#[derive(Debug, Clone, Default)]
+pub struct Semantics {
+    pub source: String,
+    pub links: std::collections::BTreeMap<String, SemanticPart>,
+}
+
+/// Labels (and link or joint names) of parts a robot opens by pulling: a word `door`
+/// (`door`, `rotation_door`, `door1`), `drawer`, `lid` or `flap`. Every other label (knob,
+/// button, wheel, caster, rotation_tray, shelf, …) is not an object.
+pub fn is_openable_label(label: &str) -> bool {
+    label
+        .to_ascii_lowercase()
+        .split(|c: char| !c.is_ascii_alphabetic())
+        .any(|w| matches!(w, "door" | "doors" | "drawer" | "drawers" | "lid" | "flap"))
+}
+
 /// What to import and where the environment stands.
 #[derive(Debug, Clone)]
 pub struct ImportOptions {
     /// Scene name (object ids start with it).
     pub scene: String,
-    /// Links whose name matches are handles.
+    /// Links whose name matches are handles; so are visual elements whose name matches
+    /// (PartNet-Mobility's `handle-15`: a handle that is part of the moving link).
     pub handle: regex::Regex,
     /// The link placed at `pose` (default: the root).
     pub base_link: Option<String>,
-    /// Pose of the base link in the world (z up).
+    /// Pose of the base link in the world (z up); with `on_floor`, of the geometry's bottom
+    /// centre.
     pub pose: Pose,
+    /// The environment's size (scaled about the base link's origin).
+    pub size: Size,
+    /// Stand the geometry on the floor: its bounding box's bottom centre at `pose`.
+    pub on_floor: bool,
+    /// What the dataset's files say each link is; parts they label as not openable are left out.
+    pub semantics: Option<Semantics>,
+    /// A door, drawer or lid without any handle geometry gets a synthesized interaction point
+    /// (see `synthesized_handle`); otherwise it is left out (`no_handle`).
+    pub synthesize_handles: bool,
+    /// A word naming what the environment is (PartNet-Mobility's `model_cat`), used with the
+    /// joint's and links' names to guess each object's category.
+    pub category_hint: Option<String>,
+}
+
+impl ImportOptions {
+    /// The defaults for a scene named `scene`: handles by name, the root at the origin, the
+    /// file's own size, handles synthesized where a door or drawer has none.
+    pub fn new(scene: &str, handle: regex::Regex) -> Self {
+        ImportOptions {
+            scene: scene.to_string(),
+            handle,
+            base_link: None,
+            pose: Pose::identity(),
+            size: Size::Scale(1.0),
+            on_floor: false,
+            semantics: None,
+            synthesize_handles: true,
+            category_hint: None,
+        }
+    }
 }
 
 /// Why a movable joint did not become an object.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum SkipReason {
-    /// No link moved by it matches the handle pattern.
+    /// No link moved by it matches the handle pattern (and none was synthesized).
     NoHandle,
     /// It mimics another joint (it moves with that one, and is part of its object if any).
     MimicSlave,
@@ -48,6 +114,9 @@ pub enum SkipReason {
     NoMotion,
     /// The handle is not on the side the part opens towards.
     HandleBehind,
+    /// The dataset's semantic files label the part as something that is not opened (a knob,
+    /// wheel, button, tray…); the label is in the detail and in `Skipped::label`.
+    NotOpenable,
 }
 
 impl SkipReason {
@@ -60,6 +129,7 @@ impl SkipReason {
             SkipReason::Axis => "axis_neither_vertical_nor_horizontal",
             SkipReason::NoMotion => "no_motion_allowed",
             SkipReason::HandleBehind => "handle_behind_the_opening_side",
+            SkipReason::NotOpenable => "not_openable",
         }
     }
 }
@@ -76,6 +146,9 @@ pub struct Skipped {
     pub joint: String,
     pub reason: SkipReason,
     pub detail: String,
+    /// The part's semantic label, where the dataset gives one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
 }
 
 /// One imported object and where it came from.
@@ -83,9 +156,14 @@ pub struct Skipped {
 pub struct ImportedObject {
     pub object: ArticulatedObject,
     pub joint: String,
+    /// The link the handle is fixed to (for a synthesized interaction point: the part's link).
     pub handle_link: String,
+    /// The handle's visual element, when the handle is one (PartNet-Mobility's `handle-15`).
+    pub handle_visual: Option<String>,
     /// +1 when the part opens towards the joint's positive values, −1 towards negative ones.
     pub sign: f64,
+    /// The part's semantic label, where the dataset gives one.
+    pub label: Option<String>,
 }
 
 /// The environment as mpao sees it.
@@ -95,11 +173,55 @@ pub struct Imported {
     pub scene: TriMesh,
     pub objects: Vec<ImportedObject>,
     pub skipped: Vec<Skipped>,
-    /// Links matching the handle pattern.
+    /// Links matching the handle pattern, and links with handle visuals.
     pub handle_links: usize,
     /// Links with geometry, and without.
     pub links_with_geometry: usize,
     pub links_without_geometry: usize,
+    /// URDF (root frame) coordinates → world: rotation and translation with the uniform scale
+    /// applied, row-major.
+    pub urdf_to_world: [[f64; 4]; 4],
+    /// The scale applied (world metres per URDF unit).
+    pub scale: f64,
+    /// The scene's extents in the world after scaling (m): x, y, z.
+    pub extent: [f64; 3],
+    /// What was noticed but not fatal (semantic files that name links the URDF lacks, …).
+    pub warnings: Vec<String>,
+}
+
+/// Typical heights (m) of whole objects by PartNet-Mobility category (`meta.json`'s
+/// `model_cat`), which set an imported object's scale when no `--scale` or `--height` is given:
+/// PartNet-Mobility's geometry is normalized (about 1–1.5 units across whatever the object).
+/// Kitchen sizes where a category spans several: a storage furniture is a base cabinet, an oven
+/// a freestanding range, a refrigerator a full-height one.
+pub const TYPICAL_HEIGHTS: &[(&str, f64)] = &[
+    ("Refrigerator", 1.75),
+    ("Microwave", 0.30),
+    ("Oven", 0.90),
+    ("Dishwasher", 0.85),
+    ("StorageFurniture", 0.90),
+    ("WashingMachine", 0.85),
+    ("Toilet", 0.75),
+    ("Table", 0.75),
+    ("Safe", 0.50),
+    ("TrashCan", 0.65),
+    ("Box", 0.30),
+    ("Door", 2.00),
+    ("Window", 1.20),
+    ("Suitcase", 0.65),
+    ("Cart", 0.90),
+    ("KitchenPot", 0.20),
+    ("Kettle", 0.25),
+    ("CoffeeMachine", 0.35),
+    ("Toaster", 0.20),
+    ("Bucket", 0.30),
+];
+
+/// The typical height of a category (case and spaces ignored), if the table has it.
+pub fn typical_height(category: &str) -> Option<f64> {
+    let key = |s: &str| s.chars().filter(|c| c.is_alphanumeric()).collect::<String>().to_ascii_lowercase();
+    let k = key(category);
+    TYPICAL_HEIGHTS.iter().find(|(c, _)| key(c) == k).map(|&(_, h)| h)
 }
 
 /// A part smaller than this in both face directions is knob-sized (m).
@@ -126,15 +248,28 @@ pub fn link_poses(model: &RobotModel, base: usize, pose: &Pose) -> Vec<Pose> {
     fk.iter().map(|p| to_world * p).collect()
 }
 
-/// A link's geometry in world coordinates: its collision elements, else its visuals; coloured
-/// by its first visual's material, else by the mesh's own colours, else grey.
-fn link_mesh(model: &RobotModel, link: usize, pose: &Pose) -> TriMesh {
+/// A link's geometry, split into its body and its handle visuals (the link itself is not a
+/// handle link): the body from its collision elements, else its visuals; the handle from the
+/// visuals whose name matches the pattern, with the collision elements that repeat them (same
+/// mesh, same origin, as PartNet-Mobility writes one collision per visual) left out of the body.
+/// Coloured by the link's first visual material, else the mesh's own colours, else grey.
+struct LinkGeometry {
+    body: TriMesh,
+    /// Per handle visual name (one handle may be several meshes of one name): its triangles.
+    handles: Vec<(String, TriMesh)>,
+}
+
+fn link_geometry(
+    model: &RobotModel,
+    link: usize,
+    pose: &Pose,
+    handle: &regex::Regex,
+    whole_handle: bool,
+) -> LinkGeometry {
     let l = &model.links[link];
-    let shapes = if l.collisions.is_empty() { &l.visuals } else { &l.collisions };
     let rgb = |c: [f32; 4]| [c[0], c[1], c[2]].map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8);
     let material = l.visuals.iter().find_map(|v| v.rgba).map(rgb);
-    let mut out = TriMesh::default();
-    for s in shapes {
+    let mesh_of = |s: &PlacedShape| {
         let mut m = s.shape.triangles().transformed(&(pose * s.origin));
         let n = m.positions.len();
         m.vertex_colors = match (material, m.vertex_colors.take()) {
@@ -142,9 +277,50 @@ fn link_mesh(model: &RobotModel, link: usize, pose: &Pose) -> TriMesh {
             (None, Some(c)) => Some(c),
             (None, None) => Some(vec![GREY; n]),
         };
-        out.append(&m);
+        m
+    };
+    let named = |s: &PlacedShape| !whole_handle && s.name.as_deref().is_some_and(|n| handle.is_match(n));
+    let handle_visuals: Vec<&PlacedShape> = l.visuals.iter().filter(|v| named(v)).collect();
+    let same = |a: &PlacedShape, b: &PlacedShape| match (&a.shape, &b.shape) {
+        (Shape::Mesh { source: x, .. }, Shape::Mesh { source: y, .. }) => x == y && a.origin == b.origin,
+        (x, y) => x == y && a.origin == b.origin,
+    };
+    let mut body = TriMesh::default();
+    let mut handles: Vec<(String, TriMesh)> = Vec::new();
+    let mut add_handle = |name: &str, m: &TriMesh| match handles.iter_mut().find(|(n, _)| n == name) {
+        Some((_, h)) => h.append(m),
+        None => handles.push((name.to_string(), m.clone())),
+    };
+    if l.collisions.is_empty() {
+        for v in &l.visuals {
+            match named(v) {
+                true => add_handle(v.name.as_deref().unwrap_or(""), &mesh_of(v)),
+                false => body.append(&mesh_of(v)),
+            }
+        }
+    } else {
+        let mut covered = vec![false; handle_visuals.len()];
+        for c in &l.collisions {
+            let twin = handle_visuals.iter().position(|v| same(v, c));
+            match (twin, named(c)) {
+                (Some(k), _) => {
+                    covered[k] = true;
+                    add_handle(handle_visuals[k].name.as_deref().unwrap_or(""), &mesh_of(c));
+                }
+                (None, true) => add_handle(c.name.as_deref().unwrap_or(""), &mesh_of(c)),
+                (None, false) => body.append(&mesh_of(c)),
+            }
+        }
+        // Handle visuals without a collision twin still say where the handle is.
+        for (v, _) in handle_visuals.iter().zip(&covered).filter(|(_, c)| !**c) {
+            add_handle(v.name.as_deref().unwrap_or(""), &mesh_of(v));
+        }
     }
-    out
+    if whole_handle {
+        // A handle link: all of it is the handle (body first so the scene keeps its order).
+        return LinkGeometry { body: TriMesh::default(), handles: vec![(String::new(), body)] };
+    }
+    LinkGeometry { body, handles }
 }
 
 /// Links below `link` (itself included), and for each whether a movable joint lies between.
@@ -162,47 +338,137 @@ fn subtree(model: &RobotModel, link: usize) -> Vec<(usize, Option<usize>)> {
     out
 }
 
+/// A handle candidate: the link it is fixed to, its visual's name (empty for a handle link),
+/// and its geometry (in the world).
+struct HandleGroup<'a> {
+    link: usize,
+    visual: &'a str,
+    mesh: &'a TriMesh,
+}
+
+/// Where the URDF's geometry goes: `iso` places each link (composed exactly as the poses are);
+/// `affine` (scale, floor offset and the user's pose), when there is one, maps the result.
+struct Placement {
+    affine: Option<nalgebra::Similarity3<f64>>,
+}
+
+impl Placement {
+    fn point(&self, p: Point3<f64>) -> Point3<f64> {
+        self.affine.map_or(p, |a| a * p)
+    }
+    fn vector(&self, v: Vector3<f64>) -> Vector3<f64> {
+        self.affine.map_or(v, |a| a.isometry.rotation * v)
+    }
+    fn mesh(&self, mut m: TriMesh) -> TriMesh {
+        if let Some(a) = self.affine {
+            for p in &mut m.positions {
+                let q = a * Point3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+                *p = [q.x as f32, q.y as f32, q.z as f32];
+            }
+        }
+        m
+    }
+}
+
 /// Imports the environment: its scene, its objects, and every movable joint left out.
 pub fn import(model: &RobotModel, opts: &ImportOptions) -> Result<Imported, String> {
     let base = match &opts.base_link {
         Some(b) => model.link_index(b).ok_or_else(|| format!("--base-link '{b}' is not a link of '{}'", model.name))?,
         None => model.root,
     };
-    let poses = link_poses(model, base, &opts.pose);
-    let meshes: Vec<TriMesh> = (0..model.links.len()).map(|l| link_mesh(model, l, &poses[l])).collect();
-    let mut scene = TriMesh::default();
-    for m in &meshes {
-        scene.append(m);
+    let mut warnings = Vec::new();
+    let semantic = |l: usize| opts.semantics.as_ref().and_then(|s| s.links.get(&model.links[l].name));
+    if let Some(sem) = &opts.semantics {
+        let missing: Vec<&str> =
+            sem.links.keys().filter(|n| model.link_index(n).is_none()).map(String::as_str).collect();
+        if !missing.is_empty() {
+            warnings.push(format!("{}: names links the URDF lacks: {}", sem.source, missing.join(", ")));
+        }
     }
-    let with_geometry = meshes.iter().filter(|m| !m.triangles.is_empty()).count();
-    let is_handle = |l: usize| opts.handle.is_match(&model.links[l].name);
+    let is_handle_link =
+        |l: usize| opts.handle.is_match(&model.links[l].name) || semantic(l).is_some_and(|p| p.label == "handle");
+    // Without scaling or a floor offset, the user's pose goes into the link poses (the exact
+    // composition an unscaled import always had); else it is part of the affine map after them.
+    let plain = opts.size == Size::Scale(1.0) && !opts.on_floor;
+    let poses = link_poses(model, base, &if plain { opts.pose } else { Pose::identity() });
+    let geometry: Vec<LinkGeometry> =
+        (0..model.links.len()).map(|l| link_geometry(model, l, &poses[l], &opts.handle, is_handle_link(l))).collect();
+    let mut raw = TriMesh::default();
+    for g in &geometry {
+        raw.append(&g.body);
+        for (_, h) in &g.handles {
+            raw.append(h);
+        }
+    }
+    let bounds = raw.bounds().map(|(lo, hi)| (lo.map(f64::from), hi.map(f64::from)));
+    let scale = match opts.size {
+        Size::Scale(s) => s,
+        Size::Height(h) => match bounds {
+            Some((lo, hi)) if hi[2] - lo[2] > 1e-9 => h / (hi[2] - lo[2]),
+            _ => return Err(format!("'{}' has no height to scale to {h} m (no geometry)", model.name)),
+        },
+    };
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(format!("scale {scale}: must be positive and finite"));
+    }
+    let placement = if plain {
+        Placement { affine: None }
+    } else {
+        let floor = match (opts.on_floor, bounds) {
+            (true, Some((lo, hi))) => Vector3::new(-(lo[0] + hi[0]) / 2.0, -(lo[1] + hi[1]) / 2.0, -lo[2]) * scale,
+            _ => Vector3::zeros(),
+        };
+        let scaled = nalgebra::Similarity3::from_parts(nalgebra::Translation3::from(floor), Default::default(), scale);
+        Placement { affine: Some(opts.pose * scaled) }
+    };
+    let geometry: Vec<LinkGeometry> = geometry
+        .into_iter()
+        .map(|g| LinkGeometry {
+            body: placement.mesh(g.body),
+            handles: g.handles.into_iter().map(|(n, m)| (n, placement.mesh(m))).collect(),
+        })
+        .collect();
+    let mut scene = TriMesh::default();
+    for g in &geometry {
+        scene.append(&g.body);
+        for (_, h) in &g.handles {
+            scene.append(h);
+        }
+    }
+    let extent = scene.bounds().map_or([0.0; 3], |(lo, hi)| [0, 1, 2].map(|k| (hi[k] - lo[k]) as f64));
+    let has_geometry =
+        |g: &LinkGeometry| !g.body.triangles.is_empty() || g.handles.iter().any(|(_, h)| !h.triangles.is_empty());
+    let with_geometry = geometry.iter().filter(|g| has_geometry(g)).count();
+    let carries_handle = |l: usize| is_handle_link(l) || !geometry[l].handles.is_empty();
     let mut objects = Vec::new();
     let mut skipped = Vec::new();
     for (ji, j) in model.joints.iter().enumerate().filter(|(_, j)| j.kind.is_movable()) {
-        let skip = |reason: SkipReason, detail: String| Skipped { joint: j.name.clone(), reason, detail };
-        let below = subtree(model, j.child);
-        let handles: Vec<&(usize, Option<usize>)> = below.iter().filter(|(l, _)| is_handle(*l)).collect();
+        let sem = semantic(j.child);
+        let label = sem.map(|p| p.label.clone());
+        let skip = |reason: SkipReason, detail: String| Skipped {
+            joint: j.name.clone(),
+            reason,
+            detail,
+            label: label.clone(),
+        };
         if let Some(m) = &j.mimic {
             skipped.push(skip(SkipReason::MimicSlave, format!("mimics '{}'", m.joint)));
             continue;
         }
-        if handles.is_empty() {
-            skipped.push(skip(SkipReason::NoHandle, "no link it moves matches the handle pattern".into()));
-            continue;
-        }
-        // The handle rigidly on the part (no other movable joint between), nearest the joint.
-        let Some(&&(handle, _)) = handles.iter().find(|(_, moved)| moved.is_none()) else {
-            let (h, via) = handles[0];
+        if let (Some(p), Some(sem_file)) = (sem, &opts.semantics)
+            && !is_openable_label(&p.label)
+        {
             skipped.push(skip(
-                SkipReason::DeeperChain,
+                SkipReason::NotOpenable,
                 format!(
-                    "movable joint '{}' lies between it and its handle '{}'",
-                    model.joints[via.unwrap_or(ji)].name,
-                    model.links[*h].name
+                    "{}: '{} {} {}' is not a door, drawer, lid or flap",
+                    sem_file.source, model.links[j.child].name, p.joint, p.label
                 ),
             ));
             continue;
-        };
+        }
+        let below = subtree(model, j.child);
+        let carriers: Vec<&(usize, Option<usize>)> = below.iter().filter(|(l, _)| carries_handle(*l)).collect();
         if let Some(slave) = model.joints.iter().find(|s| s.mimic.as_ref().is_some_and(|m| m.joint == j.name)) {
             skipped.push(skip(
                 SkipReason::DeeperChain,
@@ -210,18 +476,68 @@ pub fn import(model: &RobotModel, opts: &ImportOptions) -> Result<Imported, Stri
             ));
             continue;
         }
-        match object_of(model, ji, handle, &below, &meshes, &poses, opts, &is_handle, objects.len()) {
-            Ok(o) => objects.push(o),
+        // Handles rigidly on the part (no other movable joint between).
+        let rigid: Vec<usize> = carriers.iter().filter(|(_, moved)| moved.is_none()).map(|(l, _)| *l).collect();
+        let names = {
+            let mut v = vec![j.name.clone(), model.links[j.child].name.clone()];
+            v.extend(label.clone());
+            v.extend(opts.category_hint.clone());
+            v
+        };
+        let openable =
+            label.as_deref().is_some_and(is_openable_label) || names[..2].iter().any(|n| is_openable_label(n));
+        if rigid.is_empty() {
+            if let Some((h, via)) = carriers.first()
+                && !(opts.synthesize_handles && openable)
+            {
+                skipped.push(skip(
+                    SkipReason::DeeperChain,
+                    format!(
+                        "movable joint '{}' lies between it and its handle '{}'",
+                        model.joints[via.unwrap_or(ji)].name,
+                        model.links[*h].name
+                    ),
+                ));
+                continue;
+            }
+            if !(opts.synthesize_handles && openable) {
+                skipped.push(skip(SkipReason::NoHandle, "no link it moves matches the handle pattern".into()));
+                continue;
+            }
+        }
+        let mut groups = Vec::new();
+        for &l in &rigid {
+            for (name, mesh) in &geometry[l].handles {
+                groups.push(HandleGroup { link: l, visual: name, mesh });
+            }
+            if geometry[l].handles.is_empty() {
+                static EMPTY: TriMesh = TriMesh { positions: Vec::new(), triangles: Vec::new(), vertex_colors: None };
+                groups.push(HandleGroup { link: l, visual: "", mesh: &EMPTY });
+            }
+        }
+        let ctx =
+            PartContext { model, ji, below: &below, geometry: &geometry, poses: &poses, placement: &placement, scale };
+        match object_of(&ctx, &groups, opts, &names, objects.len()) {
+            Ok(mut o) => {
+                o.label = label.clone();
+                objects.push(o)
+            }
             Err((reason, detail)) => skipped.push(skip(reason, detail)),
         }
     }
+    let root = poses[model.root].to_homogeneous();
+    let full = placement.affine.map_or(root, |a| a.to_homogeneous() * root);
     Ok(Imported {
         scene,
         objects,
         skipped,
-        handle_links: (0..model.links.len()).filter(|&l| is_handle(l)).count(),
+        handle_links: (0..model.links.len()).filter(|&l| carries_handle(l)).count(),
         links_with_geometry: with_geometry,
         links_without_geometry: model.links.len() - with_geometry,
+        urdf_to_world: std::array::from_fn(|r| std::array::from_fn(|c| full[(r, c)])),
+        scale,
+        extent,
+        warnings,
     })
 }
 
@@ -287,50 +603,118 @@ pub fn guess_category(names: &[&str], articulation: ArticulationType) -> Categor
     }
 }
 
-/// The object of movable joint `ji` with its handle link `handle`.
-#[allow(clippy::too_many_arguments)]
-fn object_of(
-    model: &RobotModel,
+/// What `object_of` reads of the environment.
+struct PartContext<'a> {
+    model: &'a RobotModel,
     ji: usize,
-    handle: usize,
-    below: &[(usize, Option<usize>)],
-    meshes: &[TriMesh],
-    poses: &[Pose],
+    below: &'a [(usize, Option<usize>)],
+    geometry: &'a [LinkGeometry],
+    poses: &'a [Pose],
+    placement: &'a Placement,
+    scale: f64,
+}
+
+/// How far a synthesized interaction point lies inside the face from its free edge (m), at
+/// most a quarter of the face's size across that edge.
+pub const SYNTHESIZED_INSET: f64 = 0.02;
+
+/// Where a robot takes a door, drawer or lid that has no handle: on its front face, at the
+/// middle of the edge farthest from the hinge axis (a drawer's, or a part without an axis: its
+/// top edge; a lid's: its front edge), `SYNTHESIZED_INSET` inside the face. `face` is
+/// counter-clockwise seen from the front (u right, v up); returns the point and the edge's
+/// inward direction in the face plane.
+pub fn synthesized_handle(face: &[Point3<f64>; 4], axis: Option<&Axis>) -> (Point3<f64>, Vector3<f64>) {
+    let centre = Point3::from(face.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / 4.0);
+    let edges = [(face[0], face[1]), (face[1], face[2]), (face[2], face[3]), (face[3], face[0])];
+    let mid = |(a, b): (Point3<f64>, Point3<f64>)| Point3::from((a.coords + b.coords) / 2.0);
+    let distance = |p: Point3<f64>| match axis {
+        Some(ax) => {
+            let d = p - ax.origin;
+            (d - ax.direction.into_inner() * ax.direction.dot(&d)).norm()
+        }
+        // No axis (a drawer): the top edge.
+        None => p.z,
+    };
+    let far = edges.iter().copied().max_by(|a, b| distance(mid(*a)).total_cmp(&distance(mid(*b)))).unwrap_or(edges[2]);
+    let m = mid(far);
+    let inward = centre - m;
+    let across = inward.norm();
+    if across < 1e-12 {
+        return (m, Vector3::zeros());
+    }
+    let dir = inward / across;
+    (m + dir * SYNTHESIZED_INSET.min(across / 2.0), dir)
+}
+
+/// The object of movable joint `ctx.ji` with its rigidly attached handle candidates `groups`
+/// (none: a synthesized interaction point).
+fn object_of(
+    ctx: &PartContext,
+    groups: &[HandleGroup],
     opts: &ImportOptions,
-    is_handle: &dyn Fn(usize) -> bool,
+    names: &[String],
     k: usize,
 ) -> Result<ImportedObject, (SkipReason, String)> {
-    let j = &model.joints[ji];
-    let joint_pose = poses[j.parent] * j.origin;
-    let axis = Unit::new_normalize(joint_pose.rotation * j.axis.into_inner());
-    let origin = Point3::from(joint_pose.translation.vector);
-    // The direction the limits allow from zero, and how far.
+    let (model, placement) = (ctx.model, ctx.placement);
+    let j = &model.joints[ctx.ji];
+    let joint_pose = ctx.poses[j.parent] * j.origin;
+    let axis = Unit::new_normalize(placement.vector(joint_pose.rotation * j.axis.into_inner()));
+    let origin = placement.point(Point3::from(joint_pose.translation.vector));
+    // The direction the limits allow from zero, and how far (a slide scales with the model).
     let (lo, hi) = j.limits;
+    let unit = if j.kind == JointKind::Prismatic { ctx.scale } else { 1.0 };
     let (sign, limit) = match j.kind {
         JointKind::Continuous => (1.0, None),
-        _ if hi > 1e-9 => (1.0, Some(hi)),
-        _ if lo < -1e-9 => (-1.0, Some(-lo)),
+        _ if hi > 1e-9 => (1.0, Some(hi * unit)),
+        _ if lo < -1e-9 => (-1.0, Some(-lo * unit)),
         _ => return Err((SkipReason::NoMotion, format!("limits [{lo}, {hi}] allow no motion from zero"))),
     };
-    // The part: the links it moves but the handle links (those are the handle).
+    // The part: the links it moves, without the handles (those are the handle).
     let mut body = TriMesh::default();
     let mut grip = TriMesh::default();
-    for &(l, _) in below {
-        if is_handle(l) {
-            grip.append(&meshes[l]);
-        } else {
-            body.append(&meshes[l]);
+    for &(l, _) in ctx.below {
+        body.append(&ctx.geometry[l].body);
+        for (_, h) in &ctx.geometry[l].handles {
+            grip.append(h);
         }
     }
     if body.triangles.is_empty() {
         return Err((SkipReason::KnobSized, "the part has no geometry but its handle".into()));
     }
-    let hp = if meshes[handle].positions.is_empty() {
-        vec![Point3::from(poses[handle].translation.vector)]
-    } else {
-        points(&meshes[handle])
+    let bp = points(&body);
+    let (body_centre, _, _) = principal(&bp);
+    let point_of = |g: &HandleGroup| {
+        if g.mesh.positions.is_empty() {
+            vec![placement.point(Point3::from(ctx.poses[g.link].translation.vector))]
+        } else {
+            points(g.mesh)
+        }
     };
-    let (hc, haxes, hext) = principal(&hp);
+    // Of several handles on one part: a hinged part's farthest from its axis, else the
+    // largest (a drawer's bar rather than a decorative knob), the first of equals.
+    let off_axis = |p: &Point3<f64>| {
+        let d = p - origin;
+        (d - axis.into_inner() * axis.dot(&d)).norm()
+    };
+    let chosen = groups
+        .iter()
+        .map(|g| {
+            let pts = point_of(g);
+            let (c, ax, ext) = principal(&pts);
+            (g, c, ax, ext)
+        })
+        .fold(None::<(&HandleGroup, Point3<f64>, [Vector3<f64>; 3], [f64; 3])>, |best, cand| {
+            let key = |c: &(&HandleGroup, Point3<f64>, [Vector3<f64>; 3], [f64; 3])| {
+                if j.kind == JointKind::Prismatic { c.3[0] } else { off_axis(&c.1) }
+            };
+            match best {
+                Some(b) if key(&b) >= key(&cand) - 1e-9 => Some(b),
+                _ => Some(cand),
+            }
+        });
+    // Where the part is pulled from: the handle, or (none) the part's middle until the face
+    // is known.
+    let hc = chosen.as_ref().map_or(body_centre, |c| c.1);
     // The axis point nearest the handle: which side of it the handle is.
     let foot = origin + axis.into_inner() * axis.dot(&(hc - origin));
     // The face normal: where the handle starts to go.
@@ -376,7 +760,6 @@ fn object_of(
     }
     .normalize();
     let u = v.cross(&n);
-    let bp = points(&body);
     let range = |d: &Vector3<f64>| {
         bp.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
             let x = p.coords.dot(d);
@@ -390,32 +773,52 @@ fn object_of(
             format!("part {:.3} m × {:.3} m across its face (at least {MIN_PART} m one way)", a1 - a0, b1 - b0),
         ));
     }
-    if hc.coords.dot(&n) < (c0 + c1) / 2.0 {
+    if chosen.is_some() && hc.coords.dot(&n) < (c0 + c1) / 2.0 {
         return Err((SkipReason::HandleBehind, "the handle is behind the part's middle along its opening".into()));
     }
     let corner = |a: f64, b: f64| Point3::from(u * a + v * b + n * c1);
     let face = [corner(a0, b0), corner(a1, b0), corner(a1, b1), corner(a0, b1)];
-    let kind = if hext[0] >= MIN_BAR && hext[0] >= BAR_RATIO * hext[1] { HandleKind::Bar } else { HandleKind::Knob };
+    let hinge = articulation.is_hinge().then_some(Axis { origin, direction: axis });
+    let handle = match &chosen {
+        Some((_, hc, haxes, hext)) => {
+            let kind =
+                if hext[0] >= MIN_BAR && hext[0] >= BAR_RATIO * hext[1] { HandleKind::Bar } else { HandleKind::Knob };
+            Handle {
+                point: *hc,
+                kind,
+                direction: (kind == HandleKind::Bar).then(|| Unit::new_normalize(haxes[0])),
+                length: if kind == HandleKind::Bar { hext[0] } else { hext[0].max(0.01) },
+                synthesized: false,
+            }
+        }
+        None => {
+            let (point, _) = synthesized_handle(&face, hinge.as_ref());
+            Handle { point, kind: HandleKind::Knob, direction: None, length: 0.01, synthesized: true }
+        }
+    };
     let max_range = if articulation.is_hinge() { std::f64::consts::PI } else { 3.0 };
     let range_val = limit.unwrap_or(articulation.default_range()).min(max_range);
-    let handle_name = model.links[handle].name.as_str();
-    let names = [j.name.as_str(), model.links[j.child].name.as_str(), handle_name];
+    let handle_link = chosen.as_ref().map_or(j.child, |c| c.0.link);
+    let mut all: Vec<&str> = names.iter().map(String::as_str).collect();
+    all.push(model.links[handle_link].name.as_str());
     let object = ArticulatedObject {
         id: format!("{}_{k:02}_{}", opts.scene, j.name),
         scene: opts.scene.clone(),
-        category: guess_category(&names, articulation),
+        category: guess_category(&all, articulation),
         articulation,
         face,
-        handle: Handle {
-            point: hc,
-            kind,
-            direction: (kind == HandleKind::Bar).then(|| Unit::new_normalize(haxes[0])),
-            length: if kind == HandleKind::Bar { hext[0] } else { hext[0].max(0.01) },
-        },
-        axis: articulation.is_hinge().then_some(Axis { origin, direction: axis }),
+        handle,
+        axis: hinge,
         range: range_val,
         thickness: (c1 - c0).clamp(0.01, 2.9),
         part: Some(Arc::new(PartGeometry { body, handle: grip })),
     };
-    Ok(ImportedObject { object, joint: j.name.clone(), handle_link: handle_name.to_string(), sign })
+    Ok(ImportedObject {
+        object,
+        joint: j.name.clone(),
+        handle_link: model.links[handle_link].name.clone(),
+        handle_visual: chosen.as_ref().map(|c| c.0.visual).filter(|v| !v.is_empty()).map(str::to_string),
+        sign,
+        label: None,
+    })
 }

@@ -209,6 +209,9 @@ pub struct PlacedShape {
     pub shape: Shape,
     /// RGBA colour from the URDF material, when given (visuals only).
     pub rgba: Option<[f32; 4]>,
+    /// The element's `name` in the URDF, when given (PartNet-Mobility names its visuals by
+    /// part: `handle-15`).
+    pub name: Option<String>,
 }
 
 /// The point of segment [a0, a1] closest to `p`: `segment_closest(a0, a1, p, p).0`, bit for

@@ -577,6 +577,7 @@ pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(Articulate
             kind: HandleKind::Knob,
             direction: None,
             length: 0.0,
+            synthesized: false,
         }
     } else {
         let d = ends[1] - ends[0];
@@ -590,9 +591,15 @@ pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(Articulate
             .map(|a| *a * d.dot(a).signum() * length)
             .unwrap_or(d);
         if length < 0.04 {
-            Handle { point: mid, kind: HandleKind::Knob, direction: None, length: 0.0 }
+            Handle { point: mid, kind: HandleKind::Knob, direction: None, length: 0.0, synthesized: false }
         } else {
-            Handle { point: mid, kind: HandleKind::Bar, direction: Some(Unit::new_normalize(d)), length }
+            Handle {
+                point: mid,
+                kind: HandleKind::Bar,
+                direction: Some(Unit::new_normalize(d)),
+                length,
+                synthesized: false,
+            }
         }
     };
     // 8. Axis.

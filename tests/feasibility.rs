@@ -42,6 +42,7 @@ fn door() -> ArticulatedObject {
             kind: HandleKind::Bar,
             direction: Some(Vector3::z_axis()),
             length: 0.15,
+            synthesized: false,
         },
         axis: None,
         range: 1.2,

@@ -23,10 +23,18 @@ fn read(p: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))).unwrap()
 }
 
-/// The fixture imported into `dir`.
+/// The fixture imported into `dir`, with its handle links only (the two drawers without a
+/// handle link left out, as before synthesized interaction points).
 fn import(dir: &Path) -> PathBuf {
+    import_with(dir, &["--no-synthesized-handles"])
+}
+
+fn import_with(dir: &Path, extra: &[&str]) -> PathBuf {
     let out = dir.join("iai");
-    let o = mpao(&["import-urdf", s(&urdf()), "--package-path", s(&fixture()), "--out", s(&out)]);
+    let (u, f) = (urdf(), fixture());
+    let mut a = vec!["import-urdf", s(&u), "--package-path", s(&f), "--out", s(&out)];
+    a.extend_from_slice(extra);
+    let o = mpao(&a);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     out
 }
@@ -64,6 +72,18 @@ fn the_fixture_imports_with_every_joint_accounted_for() {
     ];
     assert_eq!(skipped, want_skipped.map(|(a, b)| (a.to_string(), b.to_string())));
     assert_eq!(r["movable_joints"], 9, "every movable joint is imported or listed");
+    // By default the two drawers without a handle link get synthesized interaction points.
+    let d = tempfile::tempdir().unwrap();
+    let r2 = read(&import_with(d.path(), &[]).join("import.json"));
+    let synthesized: Vec<&str> = r2["imported"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|o| o["synthesized_handle"] == true)
+        .map(|o| o["joint"].as_str().unwrap())
+        .collect();
+    assert_eq!(synthesized, ["cabinet2_drawer_small_joint", "cabinet2_drawer_big_joint"], "{r2}");
+    assert_eq!(r2["imported"].as_array().unwrap().len(), 7);
     // A one-scene dataset every command reads: the objects are version 2, with their meshes.
     let m = read(&out.join("dataset.json"));
     assert_eq!(
@@ -123,7 +143,7 @@ fn the_part_is_its_own_meshes_and_leaves_the_scene_exactly() {
 #[test]
 fn waypoints_follow_the_environments_own_kinematics() {
     let dir = tempfile::tempdir().unwrap();
-    let out = import(dir.path());
+    let out = import_with(dir.path(), &[]);
     let r = read(&out.join("import.json"));
     let m = read(&out.join("dataset.json"));
     let files: Vec<PathBuf> =
@@ -149,7 +169,7 @@ fn waypoints_follow_the_environments_own_kinematics() {
     let o = Command::new(common::pinocchio_venv().join("bin/python")).arg(script).arg(urdf()).arg(&q).output().unwrap();
     assert!(o.status.success(), "pinocchio: {}", String::from_utf8_lossy(&o.stderr));
     let pin: Vec<Value> = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(pin.len(), 5);
+    assert_eq!(pin.len(), 7);
     for (k, ((p, w), query)) in pin.iter().zip(&waypoints).zip(&queries).enumerate() {
         // The range is the joint's own limit in the direction it opens.
         let (theirs, ours) = (p["range"].as_f64().unwrap(), query["mpao_range"].as_f64().unwrap());
@@ -253,8 +273,8 @@ fn bad_environments_are_named_and_never_panic() {
     assert_eq!(code, Some(0), "{err}");
     let r = read(&dir.path().join("out/import.json"));
     assert!(r["unreadable_meshes"][0]["problem"].as_str().unwrap().contains("carcass_missing.stl"), "{r}");
-    // No handle link matches: nothing importable, exit 1, saying why.
-    let (code, err) = run(&good, &["--handle-pattern", "knob$"]);
+    // No handle link matches (and none synthesized): nothing importable, exit 1, saying why.
+    let (code, err) = run(&good, &["--handle-pattern", "knob$", "--no-synthesized-handles"]);
     assert_eq!(code, Some(1));
     assert!(err.contains("no link matches --handle-pattern 'knob$'"), "{err}");
     // An empty or malformed pattern is a command-line mistake.
@@ -337,4 +357,399 @@ fn object_files_with_a_part_are_checked() {
     v1["version"] = 1.into();
     let e = write(&v1).unwrap_err();
     assert!(e.contains("edited.json") && e.contains("version 2"), "{e}");
+}
+
+// ---- PartNet-Mobility folders and the conventions of other public assets ----
+
+fn partnet(id: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/partnet_like").join(id)
+}
+
+/// `import-urdf` of `src` into `out` with `extra` flags: exit code, stderr, import.json (if any).
+fn import_into(src: &Path, out: &Path, extra: &[&str]) -> (Option<i32>, String, Option<Value>) {
+    let mut a = vec!["import-urdf", s(src), "--out", s(out)];
+    a.extend_from_slice(extra);
+    let o = mpao(&a);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(!err.contains("panicked"), "{err}");
+    let report = out.join("import.json");
+    (o.status.code(), err, report.is_file().then(|| read(&report)))
+}
+
+/// The 4×4 `urdf_to_world` of an import report.
+fn urdf_to_world(r: &Value) -> nalgebra::Matrix4<f64> {
+    let m: [[f64; 4]; 4] = serde_json::from_value(r["urdf_to_world"].clone()).unwrap();
+    nalgebra::Matrix4::from_fn(|i, j| m[i][j])
+}
+
+/// A point of the fixtures' own (raw, y-up, front +z) frame in the world: through the base
+/// joint's rotation (rpy π/2, 0, −π/2: raw (x, y, z) → (−z, −x, y)) and `urdf_to_world`.
+fn raw_to_world(r: &Value, p: [f64; 3]) -> nalgebra::Point3<f64> {
+    let m = urdf_to_world(r);
+    let q = m * nalgebra::Vector4::new(-p[2], -p[0], p[1], 1.0);
+    nalgebra::Point3::new(q.x, q.y, q.z)
+}
+
+fn summary(r: &Value) -> (Vec<(String, String, Value, bool, String)>, Vec<(String, String, String)>) {
+    let imported = r["imported"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| {
+            (
+                o["joint"].as_str().unwrap().to_string(),
+                o["articulation"].as_str().unwrap().to_string(),
+                o["handle_visual"].clone(),
+                o["synthesized_handle"].as_bool().unwrap(),
+                o["category"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    let skipped = r["skipped"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| {
+            (
+                o["joint"].as_str().unwrap().to_string(),
+                o["reason"].as_str().unwrap().to_string(),
+                o["label"].as_str().unwrap_or("").to_string(),
+            )
+        })
+        .collect();
+    (imported, skipped)
+}
+
+fn object_file(out: &Path, scene: &str, id: &str) -> Value {
+    read(&out.join(scene).join("objects").join(format!("{id}.json")))
+}
+
+/// A PartNet-Mobility folder imports with the default options: doors and drawers become
+/// objects (a handle-less drawer with a synthesized interaction point), the knob is left out by
+/// its semantic label, the limits without effort/velocity are warnings, and the object is made
+/// real-size by its category and stands on the floor.
+#[test]
+fn partnet_folders_import_at_real_size_by_their_semantics() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cab");
+    let (code, err, r) = import_into(&partnet("9001"), &out, &[]);
+    assert_eq!(code, Some(0), "{err}");
+    let r = r.unwrap();
+    assert_eq!((r["source"].as_str(), r["semantics"].as_str()), (Some("partnet_mobility"), Some("semantics.txt")));
+    assert_eq!((r["scene"].as_str(), r["model_cat"].as_str()), (Some("partnet_9001"), Some("StorageFurniture")));
+    let (imported, skipped) = summary(&r);
+    let want = [
+        ("joint_0", "vertical_hinge_left", Value::from("handle-4"), false, "cabinet_door"),
+        ("joint_1", "prismatic", Value::from("handle-15"), false, "drawer"),
+        ("joint_2", "prismatic", Value::Null, true, "drawer"),
+    ];
+    assert_eq!(imported, want.map(|(a, b, c, d, e)| (a.into(), b.into(), c, d, e.into())), "{r}");
+    assert_eq!(skipped, [("joint_3".to_string(), "not_openable".to_string(), "knob".to_string())], "{r}");
+    let warnings = r["warnings"].to_string();
+    assert!(warnings.contains("without effort/velocity on 4 joint(s)"), "{warnings}");
+    // Real size: a storage furniture is 0.9 m tall (the raw geometry 1.03 units, knob included).
+    let scale = r["scale"].as_f64().unwrap();
+    assert!((scale - 0.9 / 1.03).abs() < 1e-6, "scale {scale}");
+    let e: [f64; 3] = serde_json::from_value(r["extent"].clone()).unwrap();
+    assert!((e[2] - 0.9).abs() < 1e-5 && (e[1] - 1.2 * scale).abs() < 1e-5, "{e:?}");
+    assert!(r["scale_source"].as_str().unwrap().contains("StorageFurniture"), "{r}");
+    // On the floor, centred: the scene's bounds from its own file.
+    let (scene, _) =
+        mpao::io::scene_mesh::load_scene_mesh(&out.join("partnet_9001/scene.obj"), mpao::io::scene_mesh::Up::Z)
+            .unwrap();
+    let (lo, hi) = scene.bounds().unwrap();
+    assert!(lo[2].abs() < 1e-5 && (lo[0] + hi[0]).abs() < 1e-5 && (lo[1] + hi[1]).abs() < 1e-5, "{lo:?} {hi:?}");
+    // The door's handle: the bar of three meshes named handle-4, vertical, at its centre.
+    let door = object_file(&out, "partnet_9001", "partnet_9001_00_joint_0");
+    assert_eq!(door["handle"]["kind"], "bar", "{door}");
+    let d: [f64; 3] = serde_json::from_value(door["handle"]["direction"].clone()).unwrap();
+    assert!(d[2].abs() > 0.999, "a vertical bar: {d:?}");
+    let hp: [f64; 3] = serde_json::from_value(door["handle"]["point"].clone()).unwrap();
+    let want = raw_to_world(&r, [-0.09, 0.0, 0.45]);
+    assert!((nalgebra::Point3::from(hp) - want).norm() < 1e-5, "{hp:?} vs {want}");
+    // A slide scales with the object; a hinge's angle does not.
+    let drawer = object_file(&out, "partnet_9001", "partnet_9001_01_joint_1");
+    assert!((drawer["range"].as_f64().unwrap() - 0.5 * scale).abs() < 1e-9, "{drawer}");
+    assert!((door["range"].as_f64().unwrap() - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+    // The push-to-open drawer: the middle of its front's top edge, 2 cm inside, marked.
+    let push = object_file(&out, "partnet_9001", "partnet_9001_02_joint_2");
+    assert_eq!(push["handle"]["synthesized"], true, "{push}");
+    let pp: [f64; 3] = serde_json::from_value(push["handle"]["point"].clone()).unwrap();
+    let want = raw_to_world(&r, [0.295, -0.01, 0.43]) - nalgebra::Vector3::new(0.0, 0.0, 0.02);
+    assert!((nalgebra::Point3::from(pp) - want).norm() < 1e-5, "{pp:?} vs {want}");
+    assert!(drawer["handle"].get("synthesized").is_none(), "found handles are not marked");
+
+    // A microwave: 0.30 m tall, its handle-less door gets the free edge's middle (on the glass
+    // front, 2 cm in from the edge opposite the hinge; within 3 mm, as the face's normal is the
+    // direction the part's middle starts to move in, 1.6° off the door's plane here); the
+    // button and turntable are left out.
+    let out = dir.path().join("mw");
+    let (code, err, r) = import_into(&partnet("9002"), &out, &[]);
+    assert_eq!(code, Some(0), "{err}");
+    let r = r.unwrap();
+    let (imported, skipped) = summary(&r);
+    assert_eq!(
+        imported,
+        [("joint_0".to_string(), "vertical_hinge_left".to_string(), Value::Null, true, "microwave".to_string())]
+    );
+    let skipped: Vec<(&str, &str, &str)> =
+        skipped.iter().map(|(a, b, c)| (a.as_str(), b.as_str(), c.as_str())).collect();
+    assert_eq!(skipped, [("joint_1", "not_openable", "button"), ("joint_2", "not_openable", "rotation_tray")]);
+    let e: [f64; 3] = serde_json::from_value(r["extent"].clone()).unwrap();
+    assert!((e[2] - 0.30).abs() < 1e-5, "{e:?}");
+    let door = object_file(&out, "partnet_9002", "partnet_9002_00_joint_0");
+    let pp: [f64; 3] = serde_json::from_value(door["handle"]["point"].clone()).unwrap();
+    let want = raw_to_world(&r, [0.2, 0.0, 0.385]) + nalgebra::Vector3::new(0.0, 0.02, 0.0);
+    assert!((nalgebra::Point3::from(pp) - want).norm() < 3e-3, "{pp:?} vs {want}");
+    // --height and --scale override the table.
+    let (code, err, r) = import_into(&partnet("9002"), &dir.path().join("mw2"), &["--height", "0.45"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!((r.unwrap()["extent"][2].as_f64().unwrap() - 0.45).abs() < 1e-5);
+    let (code, err, r) = import_into(&partnet("9002"), &dir.path().join("mw3"), &["--scale", "2"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!((r.unwrap()["extent"][2].as_f64().unwrap() - 1.2).abs() < 1e-5);
+}
+
+/// A URDF with every effort and velocity written, for pinocchio (urdfdom needs them; the
+/// kinematics do not depend on them).
+fn with_rates(urdf: &Path, to: &Path) {
+    let text = std::fs::read_to_string(urdf).unwrap();
+    std::fs::write(to, text.replace("<limit ", "<limit effort=\"1\" velocity=\"1\" ")).unwrap();
+}
+
+/// Every imported PartNet waypoint against the object's own kinematics (pinocchio reading its
+/// URDF), mapped through `urdf_to_world`: within 1 mm at all 10 waypoints, the gripper turning
+/// with the part. Also run on real PartNet-Mobility folders when MPAO_PARTNET_DIRS names them
+/// (e.g. SAPIEN's manualtest objects 40147 and 41083), since those cannot be shipped.
+#[test]
+fn partnet_waypoints_follow_the_objects_own_kinematics() {
+    let mut folders = vec![partnet("9001"), partnet("9002")];
+    if let Ok(more) = std::env::var("MPAO_PARTNET_DIRS") {
+        folders.extend(std::env::split_paths(&more));
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for (f, folder) in folders.iter().enumerate() {
+        let out = dir.path().join(format!("o{f}"));
+        let (code, err, r) = import_into(folder, &out, &[]);
+        assert_eq!(code, Some(0), "{}: {err}", folder.display());
+        let r = r.unwrap();
+        let m = urdf_to_world(&r);
+        let scale = r["scale"].as_f64().unwrap();
+        let inv = m.try_inverse().unwrap();
+        let rot = m.fixed_view::<3, 3>(0, 0) / scale;
+        let scene_name = r["scene"].as_str().unwrap();
+        let scene = out.join(scene_name).join("scene.obj");
+        let (mut queries, mut waypoints, mut ranges) = (Vec::new(), Vec::new(), Vec::new());
+        for o in r["imported"].as_array().unwrap() {
+            let file = out.join(scene_name).join("objects").join(format!("{}.json", o["id"].as_str().unwrap()));
+            let obj = read(&file);
+            let plan = dir.path().join("plan.json");
+            let p = mpao(&["plan", "--scene", s(&scene), "--object", s(&file), "--candidate", "0", "--out", s(&plan)]);
+            assert!(p.status.success(), "{}", String::from_utf8_lossy(&p.stderr));
+            let w: Vec<[[f64; 4]; 4]> = serde_json::from_value(read(&plan)["waypoints"].clone()).unwrap();
+            waypoints.push(w);
+            let hp: [f64; 3] = serde_json::from_value(obj["handle"]["point"].clone()).unwrap();
+            let local = inv * nalgebra::Vector4::new(hp[0], hp[1], hp[2], 1.0);
+            queries.push(serde_json::json!({
+                "joint": o["joint"], "handle_link": o["handle_link"], "sign": o["direction"],
+                "point": [local.x, local.y, local.z],
+            }));
+            let unit = if o["articulation"] == "prismatic" { scale } else { 1.0 };
+            ranges.push((obj["range"].as_f64().unwrap(), unit));
+        }
+        assert!(!queries.is_empty(), "{}: nothing imported", folder.display());
+        let q = dir.path().join("objects.json");
+        std::fs::write(&q, serde_json::to_string(&queries).unwrap()).unwrap();
+        let urdf = dir.path().join(format!("rated{f}.urdf"));
+        with_rates(&folder.join("mobility.urdf"), &urdf);
+        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracles/pinocchio_environment.py");
+        let o =
+            Command::new(common::pinocchio_venv().join("bin/python")).arg(script).arg(&urdf).arg(&q).output().unwrap();
+        assert!(o.status.success(), "pinocchio: {}", String::from_utf8_lossy(&o.stderr));
+        let pin: Vec<Value> = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(pin.len(), queries.len());
+        for (k, ((p, w), (ours, unit))) in pin.iter().zip(&waypoints).zip(&ranges).enumerate() {
+            let what = format!("{} object {k}", folder.display());
+            let theirs = p["range"].as_f64().unwrap() * unit;
+            assert!((theirs - ours).abs() < 1e-9, "{what}: range {ours}, the URDF's limit {theirs}");
+            let states = p["states"].as_array().unwrap();
+            assert_eq!((states.len(), w.len()), (10, 10));
+            let wrot = |m: &[[f64; 4]; 4]| nalgebra::Matrix3::from_fn(|i, j| m[i][j]);
+            let w0 = wrot(&w[0]);
+            for (t, (st, wt)) in states.iter().zip(w).enumerate() {
+                let pt: [f64; 3] = serde_json::from_value(st["point"].clone()).unwrap();
+                let pw = m * nalgebra::Vector4::new(pt[0], pt[1], pt[2], 1.0);
+                let d = nalgebra::Vector3::new(pw.x - wt[0][3], pw.y - wt[1][3], pw.z - wt[2][3]).norm();
+                assert!(d < 1e-3, "{what} waypoint {t}: {d} m from pinocchio's handle point");
+                let r3: [[f64; 3]; 3] = serde_json::from_value(st["rotation"].clone()).unwrap();
+                let turned = rot * nalgebra::Matrix3::from_fn(|i, j| r3[i][j]) * rot.transpose() * w0;
+                let angle = nalgebra::Rotation3::from_matrix(&(turned.transpose() * wrot(wt))).angle();
+                assert!(angle < 1e-3, "{what} waypoint {t}: the gripper is {angle} rad off the part's turn");
+            }
+        }
+    }
+}
+
+/// Missing or broken semantic files, bad sizes, unreadable meshes: warnings or errors naming
+/// the file, never a panic, never a non-openable part imported.
+#[test]
+fn partnet_bad_input_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let copy = |name: &str| {
+        let to = dir.path().join(name);
+        common::copy_dir(&partnet("9001"), &to);
+        to
+    };
+    let joints = |r: &Value| summary(r).0.into_iter().map(|o| o.0).collect::<Vec<_>>();
+    // Without semantics.txt: mobility_v2.json's labels, the same objects.
+    let v2 = copy("v2only");
+    std::fs::remove_file(v2.join("semantics.txt")).unwrap();
+    let (code, err, r) = import_into(&v2, &dir.path().join("o1"), &[]);
+    assert_eq!(code, Some(0), "{err}");
+    let r = r.unwrap();
+    assert_eq!(r["semantics"], "mobility_v2.json");
+    assert_eq!(joints(&r), ["joint_0", "joint_1", "joint_2"]);
+    assert!(r["warnings"].to_string().contains("read from mobility_v2.json"), "{r}");
+    // Without either: names and geometry; the knob is knob-sized, the nameless push drawer has
+    // no handle; no non-openable part comes in.
+    std::fs::remove_file(v2.join("mobility_v2.json")).unwrap();
+    let (code, err, r) = import_into(&v2, &dir.path().join("o2"), &[]);
+    assert_eq!(code, Some(0), "{err}");
+    let r = r.unwrap();
+    assert_eq!(joints(&r), ["joint_0", "joint_1"]);
+    let (_, skipped) = summary(&r);
+    assert_eq!(skipped.iter().map(|s| s.1.as_str()).collect::<Vec<_>>(), ["no_handle", "knob_sized_part"]);
+    assert!(r["warnings"].to_string().contains("names and geometry only"), "{r}");
+    // A semantic file naming a link the URDF lacks: a warning naming it.
+    let extra = copy("extra");
+    let sem = extra.join("semantics.txt");
+    std::fs::write(&sem, std::fs::read_to_string(&sem).unwrap() + "link_9 hinge door\n").unwrap();
+    let (code, _, r) = import_into(&extra, &dir.path().join("o3"), &[]);
+    assert_eq!(code, Some(0));
+    assert!(r.unwrap()["warnings"].to_string().contains("names links the URDF lacks: link_9"));
+    // A malformed one: an error naming the file and line.
+    std::fs::write(&sem, "link_0 hinge\n").unwrap();
+    let (code, err, _) = import_into(&extra, &dir.path().join("o4"), &[]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(err.contains("semantics.txt") && err.contains("line 1"), "{err}");
+    // A category the size table lacks: scale 1, said.
+    let odd = copy("odd");
+    std::fs::write(odd.join("meta.json"), r#"{"model_cat": "Spaceship"}"#).unwrap();
+    let (code, _, r) = import_into(&odd, &dir.path().join("o5"), &[]);
+    assert_eq!(code, Some(0));
+    let r = r.unwrap();
+    assert_eq!(r["scale"], 1.0);
+    assert!(r["warnings"].to_string().contains("'Spaceship' is not in the size table"), "{r}");
+    // A zero, negative or non-numeric size is a command-line mistake.
+    for bad in [["--scale", "0"], ["--scale", "-1"], ["--height", "nan"]] {
+        let (code, err, _) = import_into(&partnet("9001"), &dir.path().join("o6"), &bad);
+        assert_eq!(code, Some(2), "{bad:?}: {err}");
+        assert!(err.contains(bad[0]), "{err}");
+    }
+    // A folder without mobility.urdf.
+    let (code, err, _) = import_into(dir.path(), &dir.path().join("o7"), &[]);
+    assert_eq!(code, Some(1));
+    assert!(err.contains("mobility.urdf"), "{err}");
+    // A mesh that cannot be read (a broken GLB): named, the rest imported.
+    let glb = copy("glb");
+    std::fs::write(glb.join("textured_objs/broken.glb"), b"glTF not really").unwrap();
+    let u = glb.join("mobility.urdf");
+    let text =
+        std::fs::read_to_string(&u).unwrap().replacen("textured_objs/original-19.obj", "textured_objs/broken.glb", 2);
+    std::fs::write(&u, text).unwrap();
+    let (code, err, r) = import_into(&glb, &dir.path().join("o8"), &[]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(r.unwrap()["unreadable_meshes"].to_string().contains("broken.glb"));
+}
+
+/// A binary glTF of one box, (lo, hi) corners, written here (not by the code under test).
+fn glb_box(lo: [f32; 3], hi: [f32; 3]) -> Vec<u8> {
+    let mut bin = Vec::new();
+    for i in 0..8 {
+        for k in 0..3 {
+            bin.extend_from_slice(&(if i >> k & 1 == 1 { hi[k] } else { lo[k] }).to_le_bytes());
+        }
+    }
+    for t in mpao::geometry::BOX_TRIANGLES {
+        for i in t {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+    }
+    let json = serde_json::json!({
+        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 8, "type": "VEC3", "min": lo, "max": hi},
+            {"bufferView": 1, "componentType": 5125, "count": 36, "type": "SCALAR"}],
+        "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 96}, {"buffer": 0, "byteOffset": 96, "byteLength": 144}],
+        "buffers": [{"byteLength": bin.len()}],
+    });
+    let mut j = json.to_string().into_bytes();
+    while j.len() % 4 != 0 {
+        j.push(b' ');
+    }
+    let total = 12 + 8 + j.len() + 8 + bin.len();
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(j.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&j);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    out
+}
+
+/// Conventions of common assets: door pulls named `*_nob_link`, a fixed joint with a stale
+/// `<mimic>`, vectors written with commas, and a Habitat-style door of GLB meshes (y up) with
+/// its handle baked into the mesh.
+#[test]
+fn other_asset_conventions_import() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |urdf: &Path, name: &str| import_into(urdf, &dir.path().join(name), &[]);
+    // A pull named like a knob, behind a fixed joint that still carries a mimic, origins with commas.
+    let nob = CABINET
+        .replace("drawer_handle", "drawer_nob_link")
+        .replace("<child link='drawer_nob_link'/>", "<child link='drawer_nob_link'/><mimic joint='drawer_joint'/>")
+        .replace("<origin xyz='0.31 0 0.2'/>", "<origin xyz='0.31, 0, 0.2'/>");
+    let u = env_urdf(dir.path(), "nob", &nob);
+    let (code, err, r) = run(&u, "nob");
+    assert_eq!(code, Some(0), "{err}");
+    let r = r.unwrap();
+    let (imported, _) = summary(&r);
+    assert_eq!((imported.len(), imported[0].0.as_str(), imported[0].3), (1, "drawer_joint", false), "{r}");
+    assert_eq!(r["imported"][0]["handle_link"], "drawer_nob_link");
+    let w = r["warnings"].to_string();
+    assert!(w.contains("<mimic> on 1 fixed joint(s) ignored") && w.contains("written with commas"), "{w}");
+    let d = read(&dir.path().join("nob/nob/objects/nob_00_drawer_joint.json"));
+    let h: [f64; 3] = serde_json::from_value(d["handle"]["point"].clone()).unwrap();
+    assert!((h[0] - 0.34).abs() < 1e-6 && (h[2] - 0.65).abs() < 1e-6, "{d}");
+    // A GLB cabinet (glTF's y up: its 0.9 m height along y) and door in front of it (its front
+    // at y = −0.32 once turned), hinged on its right edge, no handle.
+    std::fs::write(dir.path().join("carcass.glb"), glb_box([-0.3, 0.0, -0.3], [0.3, 0.9, 0.3])).unwrap();
+    std::fs::write(dir.path().join("door.glb"), glb_box([-0.6, 0.1, 0.0], [0.0, 0.8, 0.02])).unwrap();
+    let habitat = "
+<link name='root'><visual><geometry><mesh filename='carcass.glb' scale='1.0, 1.0, 1.0'/></geometry></visual></link>
+<joint name='door1_joint' type='revolute'><parent link='root'/><child link='door1'/>
+  <origin xyz='0.3 -0.3 0'/><axis xyz='0 0 1'/><limit lower='0' upper='1.57' effort='1' velocity='1'/></joint>
+<link name='door1'><visual><geometry><mesh filename='door.glb' scale='1.0,1.0,1.0'/></geometry></visual></link>";
+    let u = env_urdf(dir.path(), "habitat", habitat);
+    let (code, err, r) = run(&u, "habitat");
+    assert_eq!(code, Some(0), "{err}");
+    let r = r.unwrap();
+    let (imported, _) = summary(&r);
+    assert_eq!(imported.len(), 1, "{r}");
+    assert_eq!((imported[0].1.as_str(), imported[0].3), ("vertical_hinge_right", true), "{r}");
+    // Turned to z up: the scene is 0.9 m tall, the door spans z 0.1..0.8.
+    assert!((r["extent"][2].as_f64().unwrap() - 0.9).abs() < 1e-6, "{r}");
+    let door = read(&dir.path().join("habitat/habitat/objects/habitat_00_door1_joint.json"));
+    let face: [[f64; 3]; 4] = serde_json::from_value(door["face"].clone()).unwrap();
+    let (zlo, zhi) = face.iter().fold((9.0f64, -9.0f64), |(a, b), p| (a.min(p[2]), b.max(p[2])));
+    assert!((zlo - 0.1).abs() < 1e-6 && (zhi - 0.8).abs() < 1e-6, "{face:?}");
+    // --gltf-keep-axes takes the file as it is: the scene then lies 0.6 m "tall".
+    let (code, _, r) = import_into(&u, &dir.path().join("kept"), &["--gltf-keep-axes"]);
+    assert!(code.is_some());
+    assert!((r.unwrap()["extent"][2].as_f64().unwrap() - 0.6).abs() < 1e-6);
 }

@@ -5,7 +5,8 @@
 //! out with its reason.
 
 use mpao::args::Floats;
-use mpao::environment::{ImportOptions, import};
+use mpao::environment::{ImportOptions, Size, import, typical_height};
+use mpao::io::partnet;
 use mpao::io::urdf::{LoadOptions, PackagePath, load_urdf_file};
 use mpao::io::write_json;
 use mpao::math::Pose;
@@ -16,12 +17,13 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// Handle links by default: names containing "handle", any case.
-pub const DEFAULT_HANDLE_PATTERN: &str = "(?i)handle";
+/// Handles by default: links, or visual elements, whose name contains one of these words.
+pub const DEFAULT_HANDLE_PATTERN: &str = "(?i)handle|knob|nob|pull";
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The environment's URDF (xacro expanded).
+    /// The environment's URDF (xacro expanded), or a PartNet-Mobility object folder (with its
+    /// mobility.urdf, semantics.txt, mobility_v2.json, meta.json).
     urdf: PathBuf,
     /// Directory searched for package://NAME/... (repeatable; ROS_PACKAGE_PATH is searched after).
     #[arg(long = "package-path", value_name = "DIR")]
@@ -29,13 +31,28 @@ pub struct Args {
     /// The link placed at --pose (default: the URDF's root).
     #[arg(long)]
     base_link: Option<String>,
-    /// Where the base link stands: x,y,z (m) and yaw (rad) about z.
+    /// Where the base link stands (a PartNet-Mobility object: its bottom centre): x,y,z (m)
+    /// and yaw (rad) about z.
     #[arg(long, value_name = "X,Y,Z,YAW", allow_hyphen_values = true)]
     pose: Option<Floats>,
-    /// Links whose name matches this regular expression are handles.
+    /// Links and visual elements whose name matches this regular expression are handles.
     #[arg(long, default_value = DEFAULT_HANDLE_PATTERN)]
     handle_pattern: String,
-    /// Scene name (default: the URDF's robot name).
+    /// World metres per URDF unit (default: 1, or for a PartNet-Mobility object the typical
+    /// height of its category, see --height).
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "height")]
+    scale: Option<f64>,
+    /// Scale the object so that it stands this tall (m).
+    #[arg(long, allow_hyphen_values = true)]
+    height: Option<f64>,
+    /// Leave out doors, drawers and lids that have no handle, instead of giving them a
+    /// synthesized interaction point (the middle of the face's free edge).
+    #[arg(long)]
+    no_synthesized_handles: bool,
+    /// Take glTF link meshes' coordinates as they are (default: glTF's y up turned to z up).
+    #[arg(long)]
+    gltf_keep_axes: bool,
+    /// Scene name (default: the URDF's robot name; a PartNet-Mobility folder: partnet_<folder>).
     #[arg(long)]
     name: Option<String>,
     /// The split the scene is put in (an imported environment is usually evaluated, not trained on).
@@ -53,24 +70,39 @@ impl Args {
         let handle = regex::Regex::new(&self.handle_pattern)
             .map_err(|e| Error::flag(format!("--handle-pattern '{}': {e}", self.handle_pattern)))?;
         let pose = match self.pose.map(|p| p.0) {
-            None => Pose::identity(),
-            Some(v) if v.len() == 4 => Pose::from_parts(
+            None => None,
+            Some(v) if v.len() == 4 => Some(Pose::from_parts(
                 nalgebra::Translation3::new(v[0], v[1], v[2]),
                 nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), v[3]),
-            ),
+            )),
             Some(v) => return Err(Error::flag(format!("--pose: expected x,y,z,yaw (4 values), got {}", v.len()))),
         };
+        for (flag, v) in [("--scale", self.scale), ("--height", self.height)] {
+            if let Some(x) = v
+                && !(x.is_finite() && x > 0.0)
+            {
+                return Err(Error::flag(format!("{flag} {x}: must be a positive number")));
+            }
+        }
         if let Some(n) = &self.name
             && (n.is_empty() || n.contains(['/', '\\']))
         {
             return Err(Error::flag(format!("--name '{n}': a scene name is a plain file name")));
         }
+        let size = match (self.scale, self.height) {
+            (Some(s), _) => Some(Size::Scale(s)),
+            (_, Some(h)) => Some(Size::Height(h)),
+            _ => None,
+        };
         Ok(Config {
             urdf: self.urdf,
             package_paths: self.package_path,
             base_link: self.base_link,
             pose,
             handle,
+            size,
+            synthesize_handles: !self.no_synthesized_handles,
+            gltf_keep_axes: self.gltf_keep_axes,
             name: self.name,
             split: self.split,
             out: self.out,
@@ -82,8 +114,12 @@ pub struct Config {
     pub urdf: PathBuf,
     pub package_paths: Vec<PathBuf>,
     pub base_link: Option<String>,
-    pub pose: Pose,
+    pub pose: Option<Pose>,
     pub handle: regex::Regex,
+    /// None: the file's own units, or a PartNet-Mobility object's typical height.
+    pub size: Option<Size>,
+    pub synthesize_handles: bool,
+    pub gltf_keep_axes: bool,
     pub name: Option<String>,
     pub split: Split,
     pub out: PathBuf,
@@ -91,33 +127,91 @@ pub struct Config {
 
 pub fn run(c: &Config) -> Result<i32> {
     let t = Instant::now();
-    // Collision geometry, visual meshes where a link has no collision element; a mesh that
-    // cannot be read is named in import.json, the rest imported.
+    let urdf = partnet::urdf_of(&c.urdf)?;
+    let is_partnet = partnet::is_partnet(&urdf);
+    let info = if is_partnet { partnet::read_info(&urdf)? } else { Default::default() };
+    // Collision geometry, visual meshes where a link has no collision element and handle
+    // visuals; a mesh that cannot be read is named in import.json, the rest imported.
     let opts = LoadOptions {
         package_path: PackagePath::from_env(&c.package_paths),
         visual_meshes: false,
         visuals_without_collision: true,
         skip_unreadable_meshes: true,
+        visual_names: Some(c.handle.clone()),
+        gltf_keep_axes: c.gltf_keep_axes,
     };
-    let loaded = load_urdf_file(&c.urdf, &opts)?;
+    let loaded = load_urdf_file(&urdf, &opts)?;
     let model = &loaded.model;
-    let scene = c.name.clone().unwrap_or_else(|| sanitize(&model.name));
-    let io =
-        ImportOptions { scene: scene.clone(), handle: c.handle.clone(), base_link: c.base_link.clone(), pose: c.pose };
-    let imported = import(model, &io).map_err(Error::flag)?;
+    let folder = urdf
+        .parent()
+        .and_then(|d| d.canonicalize().ok())
+        .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()));
+    let scene = c.name.clone().unwrap_or_else(|| match (is_partnet, &folder) {
+        (true, Some(f)) => sanitize(&format!("partnet_{f}")),
+        _ => sanitize(&model.name),
+    });
+    let mut warnings = loaded.warnings.clone();
+    warnings.extend(info.notes.iter().cloned());
+    // A PartNet-Mobility object is normalized: its category's typical height makes it real-size.
+    let (size, scale_source) = match (c.size, &info.category) {
+        (Some(Size::Scale(s)), _) => (Size::Scale(s), format!("--scale {s}")),
+        (Some(Size::Height(h)), _) => (Size::Height(h), format!("--height {h}")),
+        (None, Some(cat)) if is_partnet => match typical_height(cat) {
+            Some(h) => (Size::Height(h), format!("typical height of {cat} ({h} m, docs/formats.md)")),
+            None => {
+                warnings.push(format!(
+                    "{}: category '{cat}' is not in the size table: scale 1 (the file's own units); give --height or --scale",
+                    urdf.display()
+                ));
+                (Size::Scale(1.0), format!("scale 1: category '{cat}' not in the size table"))
+            }
+        },
+        (None, None) if is_partnet => {
+            warnings.push(format!(
+                "{}: no category (meta.json): scale 1 (the file's own units); give --height or --scale",
+                urdf.display()
+            ));
+            (Size::Scale(1.0), "scale 1: no category".to_string())
+        }
+        _ => (Size::Scale(1.0), "the file's own units".to_string()),
+    };
+    let mut io = ImportOptions::new(&scene, c.handle.clone());
+    io.base_link = c.base_link.clone();
+    io.pose = c.pose.unwrap_or_else(Pose::identity);
+    io.size = size;
+    io.on_floor = is_partnet;
+    io.semantics = info.semantics.clone();
+    io.synthesize_handles = c.synthesize_handles;
+    io.category_hint = info.category.clone();
+    let imported = import(model, &io).map_err(|e| Error::invalid(&urdf, "import", e))?;
+    warnings.extend(imported.warnings.iter().cloned());
     let objects: Vec<_> = imported.objects.iter().map(|o| o.object.clone()).collect();
     let mut by_reason: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut by_label: BTreeMap<&str, usize> = BTreeMap::new();
     for s in &imported.skipped {
         *by_reason.entry(s.reason.name()).or_default() += 1;
+        if let Some(l) = &s.label {
+            *by_label.entry(l.as_str()).or_default() += 1;
+        }
     }
     let mut by_type: BTreeMap<&str, usize> = BTreeMap::new();
-    for o in &objects {
-        *by_type.entry(o.articulation.family().name()).or_default() += 1;
+    let mut imported_by_label: BTreeMap<&str, usize> = BTreeMap::new();
+    for o in &imported.objects {
+        *by_type.entry(o.object.articulation.family().name()).or_default() += 1;
+        if let Some(l) = &o.label {
+            *imported_by_label.entry(l.as_str()).or_default() += 1;
+        }
     }
     let report = json!({
-        "format": "mpao.urdf_import", "version": 1,
-        "urdf": c.urdf, "scene": scene, "split": c.split, "base_link": c.base_link,
+        "format": "mpao.urdf_import", "version": 2,
+        "urdf": urdf, "source": if is_partnet { "partnet_mobility" } else { "urdf" },
+        "scene": scene, "split": c.split, "base_link": c.base_link,
         "handle_pattern": c.handle.as_str(),
+        "semantics": info.semantics.as_ref().map(|s| s.source.clone()),
+        "model_cat": info.category,
+        "scale": imported.scale, "scale_source": scale_source,
+        "urdf_to_world": imported.urdf_to_world,
+        "extent": imported.extent,
         "links": model.links.len(), "joints": model.joints.len(),
         "movable_joints": model.joints.iter().filter(|j| j.kind.is_movable()).count(),
         "handle_links": imported.handle_links,
@@ -125,45 +219,54 @@ pub fn run(c: &Config) -> Result<i32> {
         "scene_triangles": imported.scene.triangles.len(),
         "imported": imported.objects.iter().map(|o| json!({
             "id": o.object.id, "joint": o.joint, "handle_link": o.handle_link,
+            "handle_visual": o.handle_visual, "label": o.label,
             "articulation": o.object.articulation, "category": o.object.category,
             "range": o.object.range, "direction": o.sign,
-            "handle": o.object.handle.kind, "part_triangles": o.object.part.as_ref().map(|p| p.body.triangles.len()),
+            "handle": o.object.handle.kind, "synthesized_handle": o.object.handle.synthesized,
+            "size": [o.object.width(), o.object.height()],
+            "part_triangles": o.object.part.as_ref().map(|p| p.body.triangles.len()),
         })).collect::<Vec<_>>(),
         "objects_per_type": by_type,
+        "imported_per_label": imported_by_label,
         "skipped": imported.skipped,
         "skipped_per_reason": by_reason,
+        "skipped_per_label": by_label,
         "unreadable_meshes": loaded.skipped.iter().map(|(what, why)| json!({"element": what, "problem": why})).collect::<Vec<_>>(),
-        "warnings": loaded.warnings,
+        "warnings": warnings,
     });
     std::fs::create_dir_all(&c.out).map_err(|e| Error::io(&c.out, e))?;
     write_json(&c.out.join("import.json"), &report)?;
     for (what, why) in &loaded.skipped {
         eprintln!("warning: {what}: left out: {why}");
     }
+    for w in warnings.iter().filter(|w| !loaded.warnings.contains(w)) {
+        eprintln!("warning: {w}");
+    }
     if objects.is_empty() {
-        let why = if imported.handle_links == 0 {
+        let why = if imported.handle_links == 0 && !c.synthesize_handles {
             format!("no link matches --handle-pattern '{}'", c.handle.as_str())
         } else {
             format!("every movable joint was left out ({by_reason:?})")
         };
-        eprintln!(
-            "error: {}: nothing importable: {why}; see {}",
-            c.urdf.display(),
-            c.out.join("import.json").display()
-        );
+        eprintln!("error: {}: nothing importable: {why}; see {}", urdf.display(), c.out.join("import.json").display());
         return Ok(1);
     }
     let generator = format!("mpao import-urdf {}", c.urdf.display());
     mpao::io::dataset::write_scene_with_parts(&c.out, &scene, c.split, &imported.scene, &objects, &generator)?;
+    let e = imported.extent;
     println!(
-        "{}: {} links, {} movable joints: {} objects imported ({}), {} left out ({}); {} scene triangles -> {} in {:.1} s",
-        c.urdf.display(),
+        "{}: {} links, {} movable joints: {} objects imported ({}), {} left out ({}); {:.2} × {:.2} × {:.2} m (scale {:.4}), {} scene triangles -> {} in {:.1} s",
+        urdf.display(),
         model.links.len(),
         model.joints.iter().filter(|j| j.kind.is_movable()).count(),
         objects.len(),
         by_type.iter().map(|(k, v)| format!("{v} {k}")).collect::<Vec<_>>().join(", "),
         imported.skipped.len(),
         by_reason.iter().map(|(k, v)| format!("{v} {k}")).collect::<Vec<_>>().join(", "),
+        e[0],
+        e[1],
+        e[2],
+        imported.scale,
         imported.scene.triangles.len(),
         c.out.display(),
         t.elapsed().as_secs_f64()

@@ -200,7 +200,7 @@ pub struct Checker<'a> {
     pub arms: &'a [Vec<f64>],
     pub grid: &'a GridSpec,
     pub opts: CheckOptions,
-    /// Frames that may touch the part (the gripper, for lids).
+    /// Frames that may touch the part (the gripper, for lids and parts without a handle).
     part_exempt: Vec<bool>,
     /// The part's collision shape at 64 openings, precomputed.
     part_shapes: Vec<(Pose, SharedShape)>,
@@ -325,8 +325,9 @@ impl<'a> Checker<'a> {
             target_s.push(w[1]);
         }
         let targets = target_s.iter().map(|&s| art.path(s)).collect();
-        let lid = obj.articulation == ArticulationType::UpHinge;
-        let part_exempt = first.robot.gripper.iter().map(|&g| lid && g).collect();
+        // A lid, and a part without a handle, is pinched at its edge: the fingers touch it.
+        let pinched = obj.articulation == ArticulationType::UpHinge || obj.handle.synthesized;
+        let part_exempt = first.robot.gripper.iter().map(|&g| pinched && g).collect();
         let samples: Vec<f64> = (0..=PART_SAMPLES).map(|k| k as f64 / PART_SAMPLES as f64).collect();
         let part_shapes: Vec<(Pose, SharedShape)> = part_colliders(&art, &samples, 0.0);
         let part_spheres =

@@ -95,6 +95,7 @@ fn toilet(ctx: &mut Ctx, run: &Run, x: f64) {
             kind: HandleKind::Knob,
             direction: None,
             length: 0.0,
+            synthesized: false,
         },
         axis: Some(Axis { origin: run.w(x - lid_w / 2.0, yb, zt), direction: Unit::new_normalize(run.along) }),
         range: 1.6,

@@ -193,6 +193,7 @@ impl<'a> Ctx<'a> {
                 kind: if dir.is_some() { HandleKind::Bar } else { HandleKind::Knob },
                 direction: dir.map(Unit::new_normalize),
                 length: len,
+                synthesized: false,
             },
             axis: None,
             range,

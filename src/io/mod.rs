@@ -7,6 +7,7 @@ pub mod labels;
 pub mod mesh;
 pub mod npy;
 pub mod object;
+pub mod partnet;
 pub mod pickle;
 pub mod plot;
 pub mod prior;

@@ -60,6 +60,10 @@ pub struct HandleFile {
     pub direction: Option<[f64; 3]>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub length: Option<f64>,
+    /// The part has no handle: the point was made by a rule (the middle of the face's free
+    /// edge, slightly inside), and the gripper pinches the part's edge there.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub synthesized: bool,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -200,7 +204,7 @@ pub fn validate(raw: &ObjectFile, path: &Path) -> Result<ArticulatedObject> {
         category: raw.category,
         articulation: raw.articulation,
         face,
-        handle: Handle { point, kind: raw.handle.kind, direction, length },
+        handle: Handle { point, kind: raw.handle.kind, direction, length, synthesized: raw.handle.synthesized },
         axis,
         range,
         thickness,
@@ -237,6 +241,7 @@ pub fn to_file(obj: &ArticulatedObject) -> ObjectFile {
             kind: obj.handle.kind,
             direction: obj.handle.direction.map(|d| [d.x, d.y, d.z]),
             length: Some(obj.handle.length),
+            synthesized: obj.handle.synthesized,
         },
         axis: obj
             .axis

@@ -152,6 +152,7 @@ fn panda_exact_shapes(robot: &Robot) -> Result<Vec<Vec<PlacedShape>>> {
                 ),
                 shape: Shape::Cuboid { half_extents: Vector3::new(size[0], size[1], size[2]) * 0.5 },
                 rgba: None,
+                name: None,
             })
             .collect()
     };
@@ -160,7 +161,7 @@ fn panda_exact_shapes(robot: &Robot) -> Result<Vec<Vec<PlacedShape>>> {
         .map(|fi| {
             let name = robot.model.links[kin.frame_link(fi)].name.as_str();
             if let Some((_, shape)) = meshes.iter().find(|(l, _)| *l == name) {
-                return vec![PlacedShape { origin: Pose::identity(), shape: shape.clone(), rgba: None }];
+                return vec![PlacedShape { origin: Pose::identity(), shape: shape.clone(), rgba: None, name: None }];
             }
             match name {
                 "panda_leftfinger" => finger(1.0),

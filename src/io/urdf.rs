@@ -9,6 +9,7 @@
 use crate::error::{Error, Result};
 use crate::geometry::{PlacedShape, Shape, TriMesh};
 use crate::io::mesh;
+use crate::io::scene_mesh::{Up, load_scene_mesh};
 use crate::math::{Pose, pose_from_xyz_rpy};
 use crate::robot::model::{Joint, JointKind, Link, Mimic, RobotModel};
 use nalgebra::{Point3, Unit, Vector3};
@@ -75,6 +76,13 @@ pub struct LoadOptions {
     /// A mesh that cannot be found or read is left out and named in `LoadedRobot::skipped`
     /// instead of failing the load (an environment stays usable without one cupboard's mesh).
     pub skip_unreadable_meshes: bool,
+    /// Visual meshes whose `name` matches are loaded even when `visual_meshes` is off (handles
+    /// that are visual elements of the moving link, as in PartNet-Mobility's `handle-15`).
+    pub visual_names: Option<regex::Regex>,
+    /// glTF link meshes are y-up by the glTF standard (as Blender and Habitat write them) and
+    /// are turned to the URDF's z up, (x, y, z) → (x, −z, y); true takes their coordinates as
+    /// they are.
+    pub gltf_keep_axes: bool,
 }
 
 /// A loaded robot and what was noticed but not fatal (e.g. visual meshes in formats not read).
@@ -131,9 +139,9 @@ pub fn load_urdf_file(path: &Path, opts: &LoadOptions) -> Result<LoadedRobot> {
 
 /// Parses URDF text; `path` names it in errors, `dir` anchors relative mesh paths.
 pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<LoadedRobot> {
-    precheck(text, path)?;
-    let urdf = urdf_rs::read_from_string(text).map_err(|e| Error::invalid(path, "urdf", e.to_string()))?;
-    let mut loader = MeshLoader { path, dir, opts, cache: HashMap::new(), warnings: Vec::new(), skipped: Vec::new() };
+    let (text, tolerated) = precheck(text, path)?;
+    let urdf = urdf_rs::read_from_string(&text).map_err(|e| Error::invalid(path, "urdf", e.to_string()))?;
+    let mut loader = MeshLoader { path, dir, opts, cache: HashMap::new(), warnings: tolerated, skipped: Vec::new() };
 
     let mut links = Vec::with_capacity(urdf.links.len());
     let mut index = HashMap::new();
@@ -147,7 +155,7 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
             let w = what("collision", i);
             let origin = pose(path, &w, &c.origin)?;
             if let Some(shape) = loader.shape_or_skip(&w, &c.geometry, true)? {
-                collisions.push(PlacedShape { origin, shape, rgba: None });
+                collisions.push(PlacedShape { origin, shape, rgba: None, name: c.name.clone() });
             }
         }
         let mut visuals = Vec::new();
@@ -155,20 +163,22 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
         for (i, v) in l.visual.iter().enumerate() {
             let w = what("visual", i);
             let origin = pose(path, &w, &v.origin)?;
-            if !visual_meshes && matches!(v.geometry, urdf_rs::Geometry::Mesh { .. }) {
+            let wanted = opts.visual_names.as_ref().is_some_and(|re| v.name.as_deref().is_some_and(|n| re.is_match(n)));
+            if !visual_meshes && !wanted && matches!(v.geometry, urdf_rs::Geometry::Mesh { .. }) {
                 continue;
             }
             let rgba = v.material.as_ref().and_then(|m| m.color.as_ref()).map(|c| c.rgba.0.map(|x| x as f32));
             if let Some(shape) = loader.shape_or_skip(&w, &v.geometry, false)? {
-                visuals.push(PlacedShape { origin, shape, rgba });
+                visuals.push(PlacedShape { origin, shape, rgba, name: v.name.clone() });
             }
         }
         merge_capsules(&mut collisions);
         merge_capsules(&mut visuals);
         links.push(Link { name: l.name.clone(), visuals, collisions });
     }
-    let warnings = std::mem::take(&mut loader.warnings);
+    let mut warnings = std::mem::take(&mut loader.warnings);
     let skipped = std::mem::take(&mut loader.skipped);
+    let mut stale_mimics = Vec::new();
 
     let mut joints = Vec::with_capacity(urdf.joints.len());
     let mut joint_names = HashMap::new();
@@ -238,6 +248,12 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
             JointKind::Fixed => (0.0, 0.0),
         };
         let mimic = match &j.mimic {
+            // A fixed joint cannot follow another: a stale <mimic> (cabinet assets keep them
+            // after a joint was fixed) is dropped, so the joints behind it are not tied to it.
+            Some(_) if kind == JointKind::Fixed => {
+                stale_mimics.push(j.name.clone());
+                None
+            }
             Some(m) => {
                 let (mult, off) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
                 if !mult.is_finite() || !off.is_finite() {
@@ -250,6 +266,14 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
         joints.push(Joint { name: j.name.clone(), kind, parent, child, origin, axis, limits, mimic });
     }
 
+    if !stale_mimics.is_empty() {
+        warnings.push(format!(
+            "{}: <mimic> on {} fixed joint(s) ignored (a fixed joint does not move): {}",
+            path.display(),
+            stale_mimics.len(),
+            names_list(&stale_mimics)
+        ));
+    }
     // Mimic references exist and do not loop.
     for j in &joints {
         let Some(m) = &j.mimic else { continue };
@@ -352,8 +376,24 @@ fn pose(path: &Path, what: &str, p: &urdf_rs::Pose) -> Result<Pose> {
     Ok(pose_from_xyz_rpy(p.xyz.0, p.rpy.0))
 }
 
-/// Structure checks on the raw XML, with line numbers, before the typed parse.
-fn precheck(text: &str, path: &Path) -> Result<()> {
+/// Up to five names, then how many more.
+fn names_list(names: &[String]) -> String {
+    let mut s = names.iter().take(5).cloned().collect::<Vec<_>>().join(", ");
+    if names.len() > 5 {
+        s += &format!(" and {} more", names.len() - 5);
+    }
+    s
+}
+
+/// Attributes holding space-separated numbers, which some exporters write with commas.
+const VECTOR_ATTRIBUTES: &[&str] = &["xyz", "rpy", "scale", "size", "rgba"];
+
+/// Structure checks on the raw XML, with line numbers, before the typed parse; and what real
+/// files omit or write otherwise, made readable for urdf-rs and returned as warnings: a
+/// `<limit>` without `effort`/`velocity` (PartNet-Mobility writes only lower and upper; mpao
+/// uses neither) gets zeros, and vectors written with commas (`scale="1.0, 1.0, 1.0"`) get
+/// spaces. The text is returned unchanged when nothing needed it.
+fn precheck(text: &str, path: &Path) -> Result<(String, Vec<String>)> {
     let doc =
         roxmltree::Document::parse(text).map_err(|e| Error::invalid(path, "xml", format!("malformed XML: {e}")))?;
     let root = doc.root_element();
@@ -365,6 +405,9 @@ fn precheck(text: &str, path: &Path) -> Result<()> {
         ));
     }
     let line = |n: &roxmltree::Node| doc.text_pos_at(n.range().start).row;
+    // (byte offset, bytes replaced, replacement), applied from the end.
+    let mut edits: Vec<(usize, usize, String)> = Vec::new();
+    let mut no_rates = Vec::new();
     for n in root.children().filter(|n| n.is_element()) {
         let tag = n.tag_name().name();
         if tag != "link" && tag != "joint" {
@@ -393,18 +436,62 @@ fn precheck(text: &str, path: &Path) -> Result<()> {
                 }
             }
             let kind = n.attribute("type").unwrap_or("");
-            if matches!(kind, "revolute" | "prismatic") {
-                match n.children().find(|c| c.has_tag_name("limit")) {
-                    None => return Err(Error::invalid(path, w, format!("a {kind} joint needs a <limit> element"))),
-                    Some(l) if l.attribute("velocity").is_none() => {
-                        return Err(Error::invalid(path, format!("{w} limit"), "missing attribute 'velocity'"));
-                    }
-                    _ => {}
+            let limit = n.children().find(|c| c.has_tag_name("limit"));
+            if matches!(kind, "revolute" | "prismatic") && limit.is_none() {
+                return Err(Error::invalid(path, w, format!("a {kind} joint needs a <limit> element")));
+            }
+            if let Some(l) = limit {
+                let missing: String = ["effort", "velocity"]
+                    .iter()
+                    .filter(|a| l.attribute(**a).is_none())
+                    .map(|a| format!(" {a}=\"0\""))
+                    .collect();
+                if !missing.is_empty() {
+                    // Right after the tag's name: `<limit` + the attributes.
+                    let at =
+                        l.range().start + 1 + text[l.range().start + 1..].find(|c: char| !is_name_char(c)).unwrap_or(0);
+                    edits.push((at, 0, missing));
+                    no_rates.push(name.to_string());
                 }
             }
         }
     }
-    Ok(())
+    let mut commas = 0;
+    for n in doc.descendants().filter(|n| n.is_element()) {
+        for a in n.attributes() {
+            if VECTOR_ATTRIBUTES.contains(&a.name()) && a.value().contains(',') {
+                let r = a.range_value();
+                // The raw text (entities and all) with each comma a space: only separators change.
+                edits.push((r.start, r.len(), text[r.clone()].replace(',', " ")));
+                commas += 1;
+            }
+        }
+    }
+    let mut warnings = Vec::new();
+    if !no_rates.is_empty() {
+        warnings.push(format!(
+            "{}: <limit> without effort/velocity on {} joint(s), read as 0 (mpao uses neither): {}",
+            path.display(),
+            no_rates.len(),
+            names_list(&no_rates)
+        ));
+    }
+    if commas > 0 {
+        warnings.push(format!("{}: {commas} vector attribute(s) written with commas, read as spaces", path.display()));
+    }
+    if edits.is_empty() {
+        return Ok((text.to_string(), warnings));
+    }
+    edits.sort_by_key(|e| std::cmp::Reverse(e.0));
+    let mut out = text.to_string();
+    for (at, len, with) in edits {
+        out.replace_range(at..at + len, &with);
+    }
+    Ok((out, warnings))
+}
+
+fn is_name_char(c: char) -> bool {
+    c.is_alphanumeric() || matches!(c, '_' | '-' | '.' | ':')
 }
 
 struct MeshLoader<'a> {
@@ -462,16 +549,20 @@ impl MeshLoader<'_> {
             }
             urdf_rs::Geometry::Mesh { filename, scale } => {
                 let file = self.resolve(what, filename)?;
-                if !mesh::is_supported(&file) {
+                let gltf = matches!(
+                    file.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref(),
+                    Some("glb" | "gltf")
+                );
+                if !gltf && !mesh::is_supported(&file) {
                     if required {
                         return Err(Error::invalid(
                             self.path,
                             format!("{what} mesh"),
-                            format!("'{filename}': only STL, OBJ and COLLADA collision meshes are supported"),
+                            format!("'{filename}': only STL, OBJ, COLLADA and glTF collision meshes are supported"),
                         ));
                     }
                     self.warnings.push(format!(
-                        "{}: {what}: visual mesh '{filename}' skipped (only STL, OBJ and COLLADA are read)",
+                        "{}: {what}: visual mesh '{filename}' skipped (only STL, OBJ, COLLADA and glTF are read)",
                         self.path.display()
                     ));
                     return Ok(None);
@@ -484,7 +575,13 @@ impl MeshLoader<'_> {
                 let base = match self.cache.get(&key) {
                     Some(m) => m.clone(),
                     None => {
-                        let (m, _) = mesh::load_mesh(&file).map_err(|e| {
+                        let loaded = if gltf {
+                            let up = if self.opts.gltf_keep_axes { Up::Z } else { Up::Y };
+                            load_scene_mesh(&file, up)
+                        } else {
+                            mesh::load_mesh(&file)
+                        };
+                        let (m, _) = loaded.map_err(|e| {
                             Error::invalid(self.path, format!("{what} mesh '{filename}'"), e.to_string())
                         })?;
                         let m = Arc::new(m);

@@ -110,7 +110,7 @@ impl Articulation {
     ///     category: Category::Drawer,
     ///     articulation: ArticulationType::Prismatic,
     ///     face: [[-0.2, 1.0, 0.5], [0.2, 1.0, 0.5], [0.2, 1.0, 0.7], [-0.2, 1.0, 0.7]].map(Point3::from),
-    ///     handle: Handle { point: Point3::new(0.0, 0.96, 0.63), kind: HandleKind::Bar, direction: Some(Vector3::x_axis()), length: 0.2 },
+    ///     handle: Handle { point: Point3::new(0.0, 0.96, 0.63), kind: HandleKind::Bar, direction: Some(Vector3::x_axis()), length: 0.2, synthesized: false },
     ///     axis: None,
     ///     range: 0.25,
     ///     thickness: 0.4,
@@ -304,7 +304,8 @@ pub fn face_frame(obj: &ArticulatedObject) -> Pose {
 }
 
 /// w(0): TCP at the handle point, z into the face, x along the bar (pointing right or up), y
-/// across it. Knobs: x along the face's up direction, so fingers close sideways. Lids: see below.
+/// across it. Knobs: x along the face's up direction, so fingers close sideways. Lids and
+/// synthesized interaction points (no handle): the part's edge pinched, see below.
 pub fn grasp_pose(obj: &ArticulatedObject) -> Pose {
     let u = obj.u().normalize();
     let v = obj.v().normalize();
@@ -319,6 +320,27 @@ pub fn grasp_pose(obj: &ArticulatedObject) -> Pose {
             Translation3::from(obj.handle.point.coords),
             UnitQuaternion::from_rotation_matrix(&rot),
         );
+    }
+    if obj.handle.synthesized {
+        // No handle: the fingers pinch the part's free edge, approaching along the face towards
+        // its middle, x along the edge (pointing up or right), closing across the part.
+        let n = obj.normal().into_inner();
+        let inward = obj.center() - obj.handle.point;
+        let z = inward - n * n.dot(&inward);
+        if z.norm() > 1e-9 {
+            let z = z.normalize();
+            let mut x = n.cross(&z);
+            let reference = if x.dot(&v).abs() >= x.dot(&u).abs() { v } else { u };
+            if x.dot(&reference) < 0.0 {
+                x = -x;
+            }
+            let y = z.cross(&x);
+            let rot = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
+            return Pose::from_parts(
+                Translation3::from(obj.handle.point.coords),
+                UnitQuaternion::from_rotation_matrix(&rot),
+            );
+        }
     }
     let z = -obj.normal().into_inner();
     let bar = match (obj.handle.kind, obj.handle.direction) {

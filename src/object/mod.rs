@@ -266,6 +266,9 @@ pub struct Handle {
     pub direction: Option<Unit<Vector3<f64>>>,
     /// Bar length (m), for drawing and checks.
     pub length: f64,
+    /// No handle was found on the part: `point` was made by a rule (the free edge's middle,
+    /// see `environment::synthesized_handle`), and the gripper pinches the part's edge there.
+    pub synthesized: bool,
 }
 
 /// A hinge axis: a point on it and its direction (unit).

@@ -183,12 +183,18 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
             .with_radii([0.008])
             .with_labels([obj.articulation.name()]),
     )?;
+    // A synthesized interaction point (the part has no handle) is orange, and says so.
+    let (handle_color, handle_label) = if obj.handle.synthesized {
+        ([255, 120, 0], "synthesized grasp (no handle)")
+    } else {
+        ([0, 200, 255], "handle")
+    };
     rec.log_static(
         e("world/object/handle"),
         &rerun::Points3D::new([p3(&obj.handle.point)])
             .with_radii([0.02])
-            .with_colors([[0, 200, 255]])
-            .with_labels(["handle"]),
+            .with_colors([handle_color])
+            .with_labels([handle_label]),
     )?;
     let (half, closed) = match &ins.art.shape {
         PartShape::Slab { pose, half_extents } => (Some(*half_extents), *pose),

@@ -53,6 +53,7 @@ pub fn drawer() -> ArticulatedObject {
             kind: HandleKind::Bar,
             direction: Some(Vector3::x_axis()),
             length: 0.2,
+            synthesized: false,
         },
         axis: None,
         range: 0.25,
