@@ -568,6 +568,30 @@ fn principal(points: &[Point3<f64>]) -> (Point3<f64>, [Vector3<f64>; 3], [f64; 3
     (Point3::from(centre), axes, ext)
 }
 
+/// The direction perpendicular to `axis` along which `points` are thinnest (to 0.1°): a door's
+/// or lid's plane normal, up to sign.
+fn thinnest_across(points: &[Point3<f64>], axis: &Unit<Vector3<f64>>) -> Vector3<f64> {
+    let a = axis.into_inner();
+    let e1 = (if a.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() }).cross(&a).normalize();
+    let e2 = a.cross(&e1);
+    let plane: Vec<(f64, f64)> = points.iter().map(|p| (p.coords.dot(&e1), p.coords.dot(&e2))).collect();
+    let width = |t: f64| {
+        let (c, s) = (t.cos(), t.sin());
+        let (lo, hi) = plane.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &(x, y)| {
+            let d = x * c + y * s;
+            (lo.min(d), hi.max(d))
+        });
+        hi - lo
+    };
+    // A coarse scan over half a turn, then a fine one around its best.
+    let best = |from: f64, step: f64, n: usize| {
+        (0..n).map(|k| from + step * k as f64).min_by(|&x, &y| width(x).total_cmp(&width(y))).unwrap_or(0.0)
+    };
+    let coarse = best(0.0, std::f64::consts::PI / 180.0, 180);
+    let t = best(coarse - 1f64.to_radians(), 0.1f64.to_radians(), 21);
+    e1 * t.cos() + e2 * t.sin()
+}
+
 fn points(m: &TriMesh) -> Vec<Point3<f64>> {
     m.positions.iter().map(|p| Point3::new(p[0] as f64, p[1] as f64, p[2] as f64)).collect()
 }
@@ -717,7 +741,9 @@ fn object_of(
     let hc = chosen.as_ref().map_or(body_centre, |c| c.1);
     // The axis point nearest the handle: which side of it the handle is.
     let foot = origin + axis.into_inner() * axis.dot(&(hc - origin));
-    // The face normal: where the handle starts to go.
+    // The face normal: where the handle starts to go; for a hinged part, its own plane's
+    // normal (its thinnest direction across the axis) turned that way, so that the face is
+    // the part's front and not tilted by how far the handle stands off the axis.
     let n = match j.kind {
         JointKind::Prismatic => axis.into_inner() * sign,
         _ => {
@@ -725,7 +751,11 @@ fn object_of(
             if v.norm() < 1e-6 {
                 return Err((SkipReason::HandleBehind, "the handle lies on the hinge axis".into()));
             }
-            v.normalize()
+            let motion = v.normalize();
+            let thin = thinnest_across(&bp, &axis);
+            let t = if thin.dot(&motion) < 0.0 { -thin } else { thin };
+            // A part that is not a plate across its motion (a thick block) keeps the motion.
+            if t.dot(&motion) > std::f64::consts::FRAC_1_SQRT_2 { t } else { motion }
         }
     };
     let articulation = match j.kind {

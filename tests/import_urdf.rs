@@ -467,6 +467,13 @@ fn partnet_folders_import_at_real_size_by_their_semantics() {
     let hp: [f64; 3] = serde_json::from_value(door["handle"]["point"].clone()).unwrap();
     let want = raw_to_world(&r, [-0.09, 0.0, 0.45]);
     assert!((nalgebra::Point3::from(hp) - want).norm() < 1e-5, "{hp:?} vs {want}");
+    // The face is the door's front plane (not tilted by the handle's stand-off from the axis):
+    // the bar's centre 2 cm (raw) in front of it.
+    let face: [[f64; 3]; 4] = serde_json::from_value(door["face"].clone()).unwrap();
+    let f = face.map(nalgebra::Point3::from);
+    let n = (f[1] - f[0]).cross(&(f[3] - f[0])).normalize();
+    assert!((n.x + 1.0).abs() < 1e-6, "the door faces −x: {n}");
+    assert!(((nalgebra::Point3::from(hp) - f[0]).dot(&n) - 0.02 * scale).abs() < 1e-5, "{face:?}");
     // A slide scales with the object; a hinge's angle does not.
     let drawer = object_file(&out, "partnet_9001", "partnet_9001_01_joint_1");
     assert!((drawer["range"].as_f64().unwrap() - 0.5 * scale).abs() < 1e-9, "{drawer}");
@@ -480,9 +487,7 @@ fn partnet_folders_import_at_real_size_by_their_semantics() {
     assert!(drawer["handle"].get("synthesized").is_none(), "found handles are not marked");
 
     // A microwave: 0.30 m tall, its handle-less door gets the free edge's middle (on the glass
-    // front, 2 cm in from the edge opposite the hinge; within 3 mm, as the face's normal is the
-    // direction the part's middle starts to move in, 1.6° off the door's plane here); the
-    // button and turntable are left out.
+    // front, 2 cm in from the edge opposite the hinge); the button and turntable are left out.
     let out = dir.path().join("mw");
     let (code, err, r) = import_into(&partnet("9002"), &out, &[]);
     assert_eq!(code, Some(0), "{err}");
@@ -500,7 +505,7 @@ fn partnet_folders_import_at_real_size_by_their_semantics() {
     let door = object_file(&out, "partnet_9002", "partnet_9002_00_joint_0");
     let pp: [f64; 3] = serde_json::from_value(door["handle"]["point"].clone()).unwrap();
     let want = raw_to_world(&r, [0.2, 0.0, 0.385]) + nalgebra::Vector3::new(0.0, 0.02, 0.0);
-    assert!((nalgebra::Point3::from(pp) - want).norm() < 3e-3, "{pp:?} vs {want}");
+    assert!((nalgebra::Point3::from(pp) - want).norm() < 1e-5, "{pp:?} vs {want}");
     // --height and --scale override the table.
     let (code, err, r) = import_into(&partnet("9002"), &dir.path().join("mw2"), &["--height", "0.45"]);
     assert_eq!(code, Some(0), "{err}");
