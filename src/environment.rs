@@ -1,14 +1,18 @@
 //! Real articulated environments — a URDF tree of links and joints (lab kitchens, simulator
-//! exports: drawers as prismatic joints, doors and flaps as revolute joints, handles as child
-//! links) — turned into mpao's scene and objects: the scene is every link's geometry at the
-//! joints' zero positions, and each movable joint whose moving links carry a handle becomes an
-//! `ArticulatedObject` with the part's own geometry. Every joint that does not become an object
-//! is listed with its reason. Pure computation on the loaded model (`io::urdf` reads files).
+//! exports, PartNet-Mobility objects: drawers as prismatic joints, doors and flaps as revolute
+//! joints, handles as child links or as named visual elements of the moving link) — turned into
+//! mpao's scene and objects: the scene is every link's geometry at the joints' zero positions,
+//! scaled and placed, and each movable joint of a door, drawer, lid or flap becomes an
+//! `ArticulatedObject` with the part's own geometry (a part without any handle gets a
+//! synthesized interaction point). What the dataset says a link is (`Semantics`) keeps knobs,
+//! wheels and buttons out. Every joint that does not become an object is listed with its
+//! reason. Pure computation on the loaded model (`io::urdf` and `io::partnet` read files).
 //!
 //! Conventions, from the joint: the part opens in the direction its limits allow from zero; the
-//! face normal is the direction the handle starts to move in (so mpao's hinge sense and the
-//! URDF's agree); the face is the front rectangle of the part's body (its links without the
-//! handle) on that side; the hinge axis is the joint's own axis.
+//! face normal is the direction the handle starts to move in (for a hinged part, its own
+//! plane's normal turned that way), so mpao's hinge sense and the URDF's agree; the face is the
+//! front rectangle of the part's body (its links without the handles) on that side; the hinge
+//! axis is the joint's own axis.
 
 use crate::geometry::{PlacedShape, Shape, TriMesh};
 use crate::math::Pose;

@@ -390,7 +390,12 @@ fn raw_to_world(r: &Value, p: [f64; 3]) -> nalgebra::Point3<f64> {
     nalgebra::Point3::new(q.x, q.y, q.z)
 }
 
-fn summary(r: &Value) -> (Vec<(String, String, Value, bool, String)>, Vec<(String, String, String)>) {
+/// Per imported object: joint, type, handle visual, synthesized, category.
+type ImportedRow = (String, String, Value, bool, String);
+/// Per joint left out: joint, reason, label.
+type SkippedRow = (String, String, String);
+
+fn summary(r: &Value) -> (Vec<ImportedRow>, Vec<SkippedRow>) {
     let imported = r["imported"]
         .as_array()
         .unwrap()
@@ -690,7 +695,7 @@ fn glb_box(lo: [f32; 3], hi: [f32; 3]) -> Vec<u8> {
         "buffers": [{"byteLength": bin.len()}],
     });
     let mut j = json.to_string().into_bytes();
-    while j.len() % 4 != 0 {
+    while !j.len().is_multiple_of(4) {
         j.push(b' ');
     }
     let total = 12 + 8 + j.len() + 8 + bin.len();

@@ -4,7 +4,9 @@
 //! types, link references) so errors can name the line and element; urdf-rs then gives the typed
 //! description, which is validated (finite numbers, limits, one tree) and turned into the model.
 //! Mesh filenames are resolved relative to the URDF, as absolute paths, `file://` URIs, or
-//! `package://NAME/...` through the package search path (see `PackagePath`).
+//! `package://NAME/...` through the package search path (see `PackagePath`). What real files
+//! omit or write otherwise (limits without effort/velocity, vectors with commas, a mimic on a
+//! fixed joint) is read and returned as a warning (`precheck`).
 
 use crate::error::{Error, Result};
 use crate::geometry::{PlacedShape, Shape, TriMesh};
