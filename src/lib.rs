@@ -19,6 +19,7 @@ pub mod detect;
 pub mod environment;
 pub mod feasibility;
 pub mod generate;
+pub mod importer;
 pub mod inspect;
 pub mod labels;
 pub mod lift;

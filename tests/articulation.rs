@@ -294,3 +294,30 @@ fn tracking_answers_as_its_definition() {
         }
     }
 }
+
+/// A part moved, turned and scaled (a real object placed in a generated room) opens along the
+/// same path moved, turned and scaled: every waypoint the similarity of the original's, with
+/// the gripper turned by its rotation; a slide's range scales, a hinge's angle does not.
+#[test]
+fn a_transformed_part_opens_along_the_transformed_path() {
+    let t = nalgebra::Similarity3::from_parts(
+        Translation3::new(1.5, -0.7, 0.2),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 2.1),
+        0.8,
+    );
+    for kind in [ArticulationType::Prismatic, ArticulationType::VerticalHingeLeft, ArticulationType::DownHinge] {
+        let obj = front(kind);
+        let moved = obj.transformed(&t);
+        let unit = if kind == ArticulationType::Prismatic { 0.8 } else { 1.0 };
+        assert!((moved.range - obj.range * unit).abs() < 1e-12, "{kind:?}");
+        assert_eq!(moved.articulation, kind);
+        let (a, b) =
+            (Articulation::new(&obj).waypoints(NUM_WAYPOINTS), Articulation::new(&moved).waypoints(NUM_WAYPOINTS));
+        for (k, (wa, wb)) in a.iter().zip(&b).enumerate() {
+            let p = t * Point3::from(wa.translation.vector);
+            assert!((p - Point3::from(wb.translation.vector)).norm() < 1e-9, "{kind:?} waypoint {k}");
+            let r = t.isometry.rotation * wa.rotation;
+            assert!(r.angle_to(&wb.rotation) < 1e-9, "{kind:?} waypoint {k}: gripper turned otherwise");
+        }
+    }
+}

@@ -763,3 +763,87 @@ fn other_asset_conventions_import() {
     assert!(code.is_some());
     assert!((r.unwrap()["extent"][2].as_f64().unwrap() - 0.6).abs() < 1e-6);
 }
+
+/// `generate --objects`: real objects placed in the kitchens where they belong (a storage
+/// furniture under the counter, a microwave on it), facing the room like the procedural
+/// fronts, recorded as real in the dataset, and labelled like any other object; without
+/// `--objects` the scenes are the generator's own.
+#[test]
+fn real_objects_are_placed_in_generated_kitchens() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("gen");
+    let (a, b) = (partnet("9001"), partnet("9002"));
+    let o = mpao(&["generate", "--scenes", "3", "--seed", "5", "--objects", s(&a), s(&b), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = read(&out.join("dataset.json"));
+    let scenes = m["scenes"].as_array().unwrap();
+    assert!(m["generator"].as_str().unwrap().contains("--objects"), "{m}");
+    for sc in scenes {
+        let name = sc["name"].as_str().unwrap();
+        let real: Vec<&str> =
+            sc["real"].as_array().map_or(vec![], |r| r.iter().map(|e| e["object"].as_str().unwrap()).collect());
+        if name.starts_with("bathroom") {
+            assert!(real.is_empty());
+            continue;
+        }
+        // 9001's door and two drawers, 9002's door.
+        assert_eq!(real.len(), 4, "{name}: {sc}");
+        let listed: Vec<&str> = sc["objects"].as_array().unwrap().iter().map(|o| o.as_str().unwrap()).collect();
+        let objects: Vec<Value> = listed.iter().map(|rel| read(&out.join(rel))).collect();
+        let normal = |o: &Value| {
+            let f: [[f64; 3]; 4] = serde_json::from_value(o["face"].clone()).unwrap();
+            let f = f.map(nalgebra::Point3::from);
+            (f[1] - f[0]).cross(&(f[3] - f[0])).normalize()
+        };
+        // The back run's fronts face −y; so do the real ones, in front of the wall.
+        let procedural =
+            objects.iter().find(|o| o["category"] == "drawer" && !real.contains(&o["id"].as_str().unwrap())).unwrap();
+        let back = normal(procedural);
+        for id in &real {
+            let o =
+                objects.iter().find(|o| o["id"] == *id).unwrap_or_else(|| panic!("{id} not among the scene's objects"));
+            assert!(normal(o).dot(&back) > 0.999, "{id} faces {}", normal(o));
+            assert!(o["version"] == 2 && o["part"]["body"].is_string(), "{id}: the real part's own meshes");
+            let z = o["face"].as_array().unwrap().iter().map(|p| p[2].as_f64().unwrap()).fold(0.0, f64::max);
+            if o["category"] == "microwave" {
+                assert!(z > 0.9 && o["handle"]["synthesized"] == true, "{id}: on the counter: {o}");
+            } else {
+                assert!(z < 0.87, "{id}: under the counter (top {z})");
+            }
+        }
+    }
+    // Every command reads it: labels of the first kitchen, real objects among them.
+    let labels = dir.path().join("labels");
+    let kitchen = out.join("kitchen_000/scene.obj");
+    let first = out.join(
+        scenes[0]["objects"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|o| o.as_str().unwrap().contains("partnet_9001"))
+            .unwrap()
+            .as_str()
+            .unwrap(),
+    );
+    let l = mpao(&["label", "--scene", s(&kitchen), "--object", s(&first), "--out", s(&labels), "--decoder", "paper"]);
+    assert!(l.status.success(), "{}", String::from_utf8_lossy(&l.stderr));
+    // Without --objects: the generator's own scenes, byte for byte.
+    let plain = dir.path().join("plain");
+    let p = mpao(&["generate", "--scenes", "3", "--seed", "5", "--out", s(&plain)]);
+    assert!(p.status.success());
+    let again = dir.path().join("again");
+    assert!(mpao(&["generate", "--scenes", "3", "--seed", "5", "--out", s(&again)]).status.success());
+    assert_eq!(
+        std::fs::read(plain.join("kitchen_000/scene.obj")).unwrap(),
+        std::fs::read(again.join("kitchen_000/scene.obj")).unwrap()
+    );
+    let mesh = |d: &Path| std::fs::read(d.join("kitchen_000/scene.obj")).unwrap();
+    assert_ne!(mesh(&plain), mesh(&out), "the real objects are in the scene");
+    // An object with no kitchen slot is a clear error.
+    let odd = dir.path().join("odd");
+    common::copy_dir(&partnet("9001"), &odd);
+    std::fs::write(odd.join("meta.json"), r#"{"model_cat": "Toilet"}"#).unwrap();
+    let o = mpao(&["generate", "--scenes", "3", "--objects", s(&odd), "--out", s(&dir.path().join("x"))]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no kitchen slot"), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -1,6 +1,8 @@
 //! `mpao generate`: a procedural dataset of kitchens and bathrooms.
 
-use mpao::Result;
+use mpao::generate::real::{RealObject, Slot};
+use mpao::importer::{Request, import_path};
+use mpao::{Error, Result};
 use std::path::PathBuf;
 
 /// The command's flags; they need no check beyond clap's, so they are its config.
@@ -17,11 +19,56 @@ pub struct Config {
     /// shifted (outside varied's ranges: evaluation on settings a model was not trained on).
     #[arg(long, value_enum, default_value_t = mpao::generate::Variety::Classic)]
     pub variety: mpao::generate::Variety,
+    /// Real objects to place in the kitchens instead of procedural ones: PartNet-Mobility
+    /// folders or object URDFs (imported as `import-urdf` does, at their real size). A
+    /// refrigerator takes the fridge's place, a storage furniture, dishwasher or oven a base
+    /// unit under the counter (scaled to meet it), a microwave the counter; kitchen k gets the
+    /// k-th of each kind in turn.
+    #[arg(long, num_args = 1.., value_name = "DIR|URDF")]
+    pub objects: Vec<PathBuf>,
 }
 
 pub fn run(c: &Config) -> Result<i32> {
     let (out, scenes, seed, variety) = (&c.out, c.scenes, c.seed, c.variety);
-    let (generated, how) = mpao::generate::generate_dataset(scenes, seed, variety);
+    let (generated, how) = if c.objects.is_empty() {
+        mpao::generate::generate_dataset(scenes, seed, variety)
+    } else {
+        let mut reals = Vec::new();
+        for path in &c.objects {
+            let o = import_path(&Request::new(path))?;
+            for w in &o.warnings {
+                eprintln!("warning: {w}");
+            }
+            let categories: Vec<_> = o.imported.objects.iter().map(|x| x.object.category).collect();
+            let Some(slot) = Slot::of(o.category.as_deref(), &categories) else {
+                return Err(Error::invalid(
+                    path,
+                    "--objects",
+                    format!(
+                        "no kitchen slot for it (category {}): refrigerators, storage furniture, dishwashers, ovens and microwaves are placed",
+                        o.category.as_deref().unwrap_or("not given")
+                    ),
+                ));
+            };
+            let objects = o.imported.objects.iter().map(|x| (x.object.clone(), x.joint.clone())).collect();
+            let r = RealObject::new(&o.scene, &path.display().to_string(), slot, &o.imported.scene, objects)
+                .map_err(|e| Error::invalid(path, "--objects", e))?;
+            println!(
+                "{}: {} objects, {:.2} × {:.2} × {:.2} m, for the {} slot",
+                path.display(),
+                o.imported.objects.len(),
+                r.size[0],
+                r.size[1],
+                r.size[2],
+                slot.name()
+            );
+            reals.push(r);
+        }
+        let generated = mpao::generate::generate_dataset_real(scenes, seed, variety, &reals);
+        let how = mpao::generate::generator_command(scenes, seed, variety);
+        let listed: Vec<String> = c.objects.iter().map(|p| p.display().to_string()).collect();
+        (generated, format!("{how} --objects {}", listed.join(" ")))
+    };
     let m = mpao::io::dataset::write_dataset(out, &generated, &how)?;
     let mut counts = std::collections::BTreeMap::new();
     for s in &generated {
@@ -30,6 +77,10 @@ pub fn run(c: &Config) -> Result<i32> {
         }
     }
     let total: usize = counts.values().sum();
+    let real: usize = generated.iter().map(|s| s.real.len()).sum();
+    if real > 0 {
+        println!("{real} of the objects are real (dataset.json lists them per scene)");
+    }
     println!(
         "wrote {} scenes ({} objects) to {} (seed {seed}, {} variety)",
         m.scenes.len(),

@@ -499,6 +499,7 @@ fn import_release(c: &Config, parts: &[Part], problems: &mut Problems) -> Result
             mesh: relative(&mesh_abs, &root),
             up: Some(Up::Y),
             objects,
+            real: Vec::new(),
         });
         per_scene.push(json!({
             "scene": scene_name, "split": split, "mesh": mesh.display().to_string(), "images": imgs.len(),

@@ -5,9 +5,8 @@
 //! out with its reason.
 
 use mpao::args::Floats;
-use mpao::environment::{ImportOptions, Size, import, typical_height};
-use mpao::io::partnet;
-use mpao::io::urdf::{LoadOptions, PackagePath, load_urdf_file};
+use mpao::environment::Size;
+use mpao::importer::{Outcome, Request, import_path};
 use mpao::io::write_json;
 use mpao::math::Pose;
 use mpao::split::Split;
@@ -17,8 +16,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// Handles by default: links, or visual elements, whose name contains one of these words.
-pub const DEFAULT_HANDLE_PATTERN: &str = "(?i)handle|knob|nob|pull";
+use mpao::importer::DEFAULT_HANDLE_PATTERN;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -127,64 +125,20 @@ pub struct Config {
 
 pub fn run(c: &Config) -> Result<i32> {
     let t = Instant::now();
-    let urdf = partnet::urdf_of(&c.urdf)?;
-    let is_partnet = partnet::is_partnet(&urdf);
-    let info = if is_partnet { partnet::read_info(&urdf)? } else { Default::default() };
-    // Collision geometry, visual meshes where a link has no collision element and handle
-    // visuals; a mesh that cannot be read is named in import.json, the rest imported.
-    let opts = LoadOptions {
-        package_path: PackagePath::from_env(&c.package_paths),
-        visual_meshes: false,
-        visuals_without_collision: true,
-        skip_unreadable_meshes: true,
-        visual_names: Some(c.handle.clone()),
+    let request = Request {
+        path: c.urdf.clone(),
+        package_paths: c.package_paths.clone(),
+        base_link: c.base_link.clone(),
+        pose: c.pose,
+        handle: c.handle.clone(),
+        size: c.size,
+        synthesize_handles: c.synthesize_handles,
         gltf_keep_axes: c.gltf_keep_axes,
+        name: c.name.clone(),
     };
-    let loaded = load_urdf_file(&urdf, &opts)?;
+    let Outcome { urdf, is_partnet, semantics, category, scene, loaded, imported, scale_source, warnings } =
+        import_path(&request)?;
     let model = &loaded.model;
-    let folder = urdf
-        .parent()
-        .and_then(|d| d.canonicalize().ok())
-        .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()));
-    let scene = c.name.clone().unwrap_or_else(|| match (is_partnet, &folder) {
-        (true, Some(f)) => sanitize(&format!("partnet_{f}")),
-        _ => sanitize(&model.name),
-    });
-    let mut warnings = loaded.warnings.clone();
-    warnings.extend(info.notes.iter().cloned());
-    // A PartNet-Mobility object is normalized: its category's typical height makes it real-size.
-    let (size, scale_source) = match (c.size, &info.category) {
-        (Some(Size::Scale(s)), _) => (Size::Scale(s), format!("--scale {s}")),
-        (Some(Size::Height(h)), _) => (Size::Height(h), format!("--height {h}")),
-        (None, Some(cat)) if is_partnet => match typical_height(cat) {
-            Some(h) => (Size::Height(h), format!("typical height of {cat} ({h} m, docs/formats.md)")),
-            None => {
-                warnings.push(format!(
-                    "{}: category '{cat}' is not in the size table: scale 1 (the file's own units); give --height or --scale",
-                    urdf.display()
-                ));
-                (Size::Scale(1.0), format!("scale 1: category '{cat}' not in the size table"))
-            }
-        },
-        (None, None) if is_partnet => {
-            warnings.push(format!(
-                "{}: no category (meta.json): scale 1 (the file's own units); give --height or --scale",
-                urdf.display()
-            ));
-            (Size::Scale(1.0), "scale 1: no category".to_string())
-        }
-        _ => (Size::Scale(1.0), "the file's own units".to_string()),
-    };
-    let mut io = ImportOptions::new(&scene, c.handle.clone());
-    io.base_link = c.base_link.clone();
-    io.pose = c.pose.unwrap_or_else(Pose::identity);
-    io.size = size;
-    io.on_floor = is_partnet;
-    io.semantics = info.semantics.clone();
-    io.synthesize_handles = c.synthesize_handles;
-    io.category_hint = info.category.clone();
-    let imported = import(model, &io).map_err(|e| Error::invalid(&urdf, "import", e))?;
-    warnings.extend(imported.warnings.iter().cloned());
     let objects: Vec<_> = imported.objects.iter().map(|o| o.object.clone()).collect();
     let mut by_reason: BTreeMap<&str, usize> = BTreeMap::new();
     let mut by_label: BTreeMap<&str, usize> = BTreeMap::new();
@@ -207,8 +161,8 @@ pub fn run(c: &Config) -> Result<i32> {
         "urdf": urdf, "source": if is_partnet { "partnet_mobility" } else { "urdf" },
         "scene": scene, "split": c.split, "base_link": c.base_link,
         "handle_pattern": c.handle.as_str(),
-        "semantics": info.semantics.as_ref().map(|s| s.source.clone()),
-        "model_cat": info.category,
+        "semantics": semantics.as_ref().map(|s| s.source.clone()),
+        "model_cat": category,
         "scale": imported.scale, "scale_source": scale_source,
         "urdf_to_world": imported.urdf_to_world,
         "extent": imported.extent,
@@ -272,11 +226,4 @@ pub fn run(c: &Config) -> Result<i32> {
         t.elapsed().as_secs_f64()
     );
     Ok(0)
-}
-
-/// A robot name as a scene (folder) name.
-fn sanitize(name: &str) -> String {
-    let s: String =
-        name.chars().map(|ch| if ch.is_ascii_alphanumeric() || ch == '_' || ch == '-' { ch } else { '_' }).collect();
-    if s.is_empty() { "environment".into() } else { s }
 }

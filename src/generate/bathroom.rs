@@ -51,7 +51,7 @@ pub(super) fn bathroom(name: &str, rng: &mut ChaCha8Rng, style: &Style) -> Gener
         ctx.clutter(&WORLD, x, y, 0.0);
     }
     let objects = std::mem::take(&mut ctx.objects);
-    GeneratedScene { name: name.to_string(), kind: RoomKind::Bathroom, mesh: b.finish(), objects }
+    GeneratedScene { name: name.to_string(), kind: RoomKind::Bathroom, mesh: b.finish(), objects, real: Vec::new() }
 }
 
 /// Toilet centred at run-x `x`: tank against the wall, bowl, seat, and the lid (up-hinge).

@@ -7,8 +7,10 @@
 
 use super::builder::MeshBuilder;
 use super::layout::{Ctx, Front, Fronts, HandleStyle, PANEL, Rect, Run, WORLD, room_shell};
+use super::real::{RealEntry, RealSlots};
 use super::{CERAMIC, COUNTER, DARK, GeneratedScene, RoomKind, STEEL, Style, WOOD, tinted};
-use crate::object::{ArticulationType, Category};
+use crate::geometry::TriMesh;
+use crate::object::{ArticulatedObject, ArticulationType, Category};
 use nalgebra::{Point3, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -20,6 +22,8 @@ enum UnitKind {
     DoorAndDrawer,
     Oven,
     Dishwasher,
+    /// A real object (`generate --objects`) stands here.
+    Real,
 }
 
 /// A base unit: x0..x1 along the back run.
@@ -27,7 +31,7 @@ type Unit = (f64, f64, UnitKind);
 
 /// Base units stand `style.depth` deep (classic 0.6 m), on a `style.plinth` plinth (0.1 m),
 /// `style.top` tall (0.87 m); the counter on them is 4 cm.
-pub(super) fn kitchen(name: &str, rng: &mut ChaCha8Rng, style: &Style) -> GeneratedScene {
+pub(super) fn kitchen(name: &str, rng: &mut ChaCha8Rng, style: &Style, real: RealSlots) -> GeneratedScene {
     let l = rng.random_range(3.6..5.4);
     let d = rng.random_range(3.8..4.8);
     let mut b = MeshBuilder::new();
@@ -37,29 +41,50 @@ pub(super) fn kitchen(name: &str, rng: &mut ChaCha8Rng, style: &Style) -> Genera
     let (top, depth) = (style.top, style.depth);
     let back = Run::new(Point3::new(0.0, d, 0.0), -Vector3::y());
 
-    // Fridge at one end of the back run.
+    // Fridge at one end of the back run (a real one at its own width instead, if given).
+    let mut placed = Placed::default();
     let fridge_left = ctx.rng.random_bool(0.5);
     let fw = ctx.rng.random_range(0.62..0.76);
+    let fw = real.tall.map_or(fw, |r| r.size[0]);
     let (fx0, run_x0, run_x1) =
         if fridge_left { (0.02, 0.02 + fw + 0.02, l - 0.02) } else { (l - 0.02 - fw, 0.02, l - 0.04 - fw) };
-    fridge(&mut ctx, &back, fx0, fx0 + fw);
+    match real.tall {
+        Some(r) => placed.add(r.place(&back, [fx0, 0.0, 0.0], 1.0, name, placed.objects.len())),
+        None => fridge(&mut ctx, &back, fx0, fx0 + fw),
+    }
 
-    // Base units along the rest, under a counter.
-    let units = base_units(&mut ctx, run_x0, run_x1);
+    // Base units along the rest, under a counter; a real base unit first, scaled so that its
+    // top stands 2 mm under the counter.
+    let under_scale = real.under.map(|r| (top - 0.002) / r.size[2]);
+    let under_width = real.under.zip(under_scale).map(|(r, s)| r.size[0] * s);
+    let units = base_units(&mut ctx, run_x0, run_x1, under_width);
     for &unit in &units {
-        base_unit(&mut ctx, &back, unit, front_color);
+        match (unit.2, real.under, under_scale) {
+            (UnitKind::Real, Some(r), Some(s)) => {
+                placed.add(r.place(&back, [unit.0, 0.0, 0.0], s, name, placed.objects.len()))
+            }
+            _ => base_unit(&mut ctx, &back, unit, front_color),
+        }
     }
     if let (Some(first), Some(last)) = (units.first(), units.last()) {
         back.cuboid(ctx.b, [first.0, 0.0, top], [last.1, depth + 0.03, top + 0.04], tinted(COUNTER, style.room_tint));
     }
     let counter_z = top + 0.04;
 
-    // Microwave on the counter, over a door or drawer unit.
+    // Microwave on the counter, over a door or drawer unit (a real one, its front where the
+    // procedural one's is, if given).
     let mut keep_clear: Vec<(f64, f64)> = Vec::new();
-    if let Some(&(x0, x1, _)) = units.iter().find(|u| u.1 - u.0 >= 0.5) {
-        let mx0 = x0 + ((x1 - x0) - 0.5) / 2.0;
-        microwave(&mut ctx, &back, mx0, counter_z);
-        keep_clear.push((mx0 - 0.08, mx0 + 0.58));
+    let mw = real.counter.map_or(0.5, |r| r.size[0]);
+    if let Some(&(x0, x1, _)) = units.iter().find(|u| u.1 - u.0 >= mw) {
+        let mx0 = x0 + ((x1 - x0) - mw) / 2.0;
+        match real.counter {
+            Some(r) => {
+                let y0 = (0.53 - r.size[1]).max(0.0);
+                placed.add(r.place(&back, [mx0, y0, counter_z], 1.0, name, placed.objects.len()));
+            }
+            None => microwave(&mut ctx, &back, mx0, counter_z),
+        }
+        keep_clear.push((mx0 - 0.08, mx0 + mw + 0.08));
     }
     wall_cabinets(&mut ctx, &back, &units, front_color);
     counter_clutter(&mut ctx, &back, &units, counter_z, &mut keep_clear);
@@ -71,15 +96,38 @@ pub(super) fn kitchen(name: &str, rng: &mut ChaCha8Rng, style: &Style) -> Genera
         let (x, y) = (ctx.rng.random_range(1.3..l - 0.3), ctx.rng.random_range(0.3..d - 1.6));
         ctx.clutter(&WORLD, x, y, 0.0);
     }
-    let objects = std::mem::take(&mut ctx.objects);
-    GeneratedScene { name: name.to_string(), kind: RoomKind::Kitchen, mesh: b.finish(), objects }
+    let mut objects = std::mem::take(&mut ctx.objects);
+    let mut mesh = b.finish();
+    mesh.append(&placed.mesh);
+    objects.extend(placed.objects);
+    GeneratedScene { name: name.to_string(), kind: RoomKind::Kitchen, mesh, objects, real: placed.entries }
+}
+
+/// Real objects placed so far: their geometry, objects and records.
+#[derive(Default)]
+struct Placed {
+    mesh: TriMesh,
+    objects: Vec<ArticulatedObject>,
+    entries: Vec<RealEntry>,
+}
+
+impl Placed {
+    fn add(&mut self, (mesh, objects, entries): (TriMesh, Vec<ArticulatedObject>, Vec<RealEntry>)) {
+        self.mesh.append(&mesh);
+        self.objects.extend(objects);
+        self.entries.extend(entries);
+    }
 }
 
 /// The base units' kinds and widths along x0..x1 of the back run: one oven and one
-/// dishwasher at most.
-fn base_units(ctx: &mut Ctx, run_x0: f64, run_x1: f64) -> Vec<Unit> {
+/// dishwasher at most; first a real unit `real` wide, if given and it fits.
+fn base_units(ctx: &mut Ctx, run_x0: f64, run_x1: f64, real: Option<f64>) -> Vec<Unit> {
     let mut x = run_x0;
     let mut units = Vec::new();
+    if let Some(w) = real.filter(|&w| w <= run_x1 - run_x0) {
+        units.push((x, x + w, UnitKind::Real));
+        x += w;
+    }
     let (mut oven, mut dish) = (false, false);
     while run_x1 - x > 0.35 {
         let remaining = run_x1 - x;
@@ -96,7 +144,7 @@ fn base_units(ctx: &mut Ctx, run_x0: f64, run_x1: f64) -> Vec<Unit> {
             UnitKind::Door | UnitKind::DoorAndDrawer => {
                 *[0.45, 0.5, 0.6, 0.8, 0.9].get(ctx.rng.random_range(0..5)).unwrap()
             }
-            UnitKind::Drawers => *[0.4, 0.45, 0.5, 0.6].get(ctx.rng.random_range(0..4)).unwrap(),
+            UnitKind::Drawers | UnitKind::Real => *[0.4, 0.45, 0.5, 0.6].get(ctx.rng.random_range(0..4)).unwrap(),
         };
         if w > remaining {
             w = remaining;
@@ -146,6 +194,8 @@ fn base_unit(ctx: &mut Ctx, back: &Run, (x0, x1, kind): Unit, front_color: [u8; 
         UnitKind::Dishwasher => {
             ctx.front(back, &down_hinged(inner, Fronts { yf: depth, color: STEEL }, Category::Dishwasher));
         }
+        // Placed by the caller.
+        UnitKind::Real => {}
     }
 }
 

@@ -12,6 +12,7 @@ mod bathroom;
 pub mod builder;
 mod kitchen;
 mod layout;
+pub mod real;
 
 use crate::geometry::TriMesh;
 use crate::object::ArticulatedObject;
@@ -31,6 +32,8 @@ pub struct GeneratedScene {
     pub kind: RoomKind,
     pub mesh: TriMesh,
     pub objects: Vec<ArticulatedObject>,
+    /// Which of `objects` are real ones placed in the room (`generate --objects`).
+    pub real: Vec<real::RealEntry>,
 }
 
 /// Seed and size of the embedded default dataset (`assets/dataset`).
@@ -64,11 +67,16 @@ pub fn generate_scene(seed: u64, i: usize) -> GeneratedScene {
 /// manifest's `generator`).
 pub fn generate_dataset(scenes: usize, seed: u64, variety: Variety) -> (Vec<GeneratedScene>, String) {
     let generated = (0..scenes).map(|i| generate_scene_with(seed, i, variety)).collect();
+    (generated, generator_command(scenes, seed, variety))
+}
+
+/// The command that makes a dataset (its manifest's `generator`).
+pub fn generator_command(scenes: usize, seed: u64, variety: Variety) -> String {
     let mut how = format!("mpao generate --scenes {scenes} --seed {seed}");
     if variety != Variety::Classic {
         how += &format!(" --variety {}", variety.name());
     }
-    (generated, how)
+    how
 }
 
 impl std::str::FromStr for Variety {
@@ -82,13 +90,32 @@ impl std::str::FromStr for Variety {
 
 /// Scene `i` of a dataset with `seed` and `variety`.
 pub fn generate_scene_with(seed: u64, i: usize, variety: Variety) -> GeneratedScene {
+    generate_scene_real(seed, i, variety, &[])
+}
+
+/// A dataset's scenes like `generate_dataset`, with `reals` placed in its kitchens: kitchen k
+/// gets, per slot, the k-th real object of that slot (in turn), instead of the procedural one.
+/// Without real objects, the scenes are `generate_dataset`'s.
+pub fn generate_dataset_real(
+    scenes: usize,
+    seed: u64,
+    variety: Variety,
+    reals: &[real::RealObject],
+) -> Vec<GeneratedScene> {
+    (0..scenes).map(|i| generate_scene_real(seed, i, variety, reals)).collect()
+}
+
+/// Scene `i` with `reals` placed (see `generate_dataset_real`).
+pub fn generate_scene_real(seed: u64, i: usize, variety: Variety, reals: &[real::RealObject]) -> GeneratedScene {
     let key = seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(i as u64 + 1));
     let mut rng = ChaCha8Rng::seed_from_u64(key);
     let style = Style::draw(variety, &mut ChaCha8Rng::seed_from_u64(key ^ 0x5354_594C_4521_u64));
     if i % 3 == 2 {
         bathroom::bathroom(&format!("bathroom_{i:03}"), &mut rng, &style)
     } else {
-        kitchen::kitchen(&format!("kitchen_{i:03}"), &mut rng, &style)
+        // The k-th kitchen (two of every three scenes).
+        let slots = real::RealSlots::for_kitchen(reals, i - i / 3);
+        kitchen::kitchen(&format!("kitchen_{i:03}"), &mut rng, &style, slots)
     }
 }
 

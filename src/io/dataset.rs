@@ -42,6 +42,10 @@ pub struct SceneEntry {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub up: Option<crate::io::scene_mesh::Up>,
     pub objects: Vec<String>,
+    /// Which objects are real ones placed in the generated room (`generate --objects`): the
+    /// object's id, the file or folder it was imported from, its joint there.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub real: Vec<crate::generate::real::RealEntry>,
 }
 
 impl Manifest {
@@ -115,6 +119,7 @@ pub fn write_dataset(out: &Path, scenes: &[GeneratedScene], generator: &str) -> 
             mesh: format!("{}/scene.obj", s.name),
             up: None,
             objects,
+            real: s.real.clone(),
         });
     }
     write_manifest(out, generator, entries)
@@ -200,6 +205,7 @@ pub fn write_scene_with_parts(
         mesh: format!("{scene}/scene.obj"),
         up: None,
         objects,
+        real: Vec::new(),
     };
     write_manifest(out, generator, vec![entry])
 }

@@ -308,6 +308,38 @@ pub struct ArticulatedObject {
 }
 
 impl ArticulatedObject {
+    /// The object moved, turned and scaled by `t` (a real object placed in a generated room):
+    /// every point and its part's meshes mapped, lengths (a slide's range too) scaled.
+    pub fn transformed(&self, t: &nalgebra::Similarity3<f64>) -> Self {
+        let s = t.scaling();
+        let rot = |v: &Unit<Vector3<f64>>| Unit::new_normalize(t.isometry.rotation * v.into_inner());
+        let mesh = |m: &crate::geometry::TriMesh| {
+            let mut m = m.clone();
+            for p in &mut m.positions {
+                let q = t * Point3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+                *p = [q.x as f32, q.y as f32, q.z as f32];
+            }
+            m
+        };
+        ArticulatedObject {
+            face: self.face.map(|p| t * p),
+            handle: Handle {
+                point: t * self.handle.point,
+                direction: self.handle.direction.as_ref().map(rot),
+                length: self.handle.length * s,
+                ..self.handle.clone()
+            },
+            axis: self.axis.map(|a| Axis { origin: t * a.origin, direction: rot(&a.direction) }),
+            range: if self.articulation.is_hinge() { self.range } else { self.range * s },
+            thickness: self.thickness * s,
+            part: self
+                .part
+                .as_ref()
+                .map(|p| std::sync::Arc::new(PartGeometry { body: mesh(&p.body), handle: mesh(&p.handle) })),
+            ..self.clone()
+        }
+    }
+
     pub fn u(&self) -> Vector3<f64> {
         self.face[1] - self.face[0]
     }

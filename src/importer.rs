@@ -1,0 +1,146 @@
+//! An articulated environment's files → imported scene and objects: a URDF, or a
+//! PartNet-Mobility folder with its semantic files, loaded (`io::urdf`, `io::partnet`), sized
+//! and imported (`environment`). What `import-urdf` reports and what `generate --objects`
+//! places in kitchens.
+
+use crate::environment::{ImportOptions, Imported, Semantics, Size, import, typical_height};
+use crate::error::{Error, Result};
+use crate::io::partnet;
+use crate::io::urdf::{LoadOptions, LoadedRobot, PackagePath, load_urdf_file};
+use crate::math::Pose;
+use std::path::{Path, PathBuf};
+
+/// Handles by default: links, or visual elements, whose name contains one of these words.
+pub const DEFAULT_HANDLE_PATTERN: &str = "(?i)handle|knob|nob|pull";
+
+/// What to import and how.
+#[derive(Debug, Clone)]
+pub struct Request {
+    /// The URDF, or a PartNet-Mobility folder.
+    pub path: PathBuf,
+    pub package_paths: Vec<PathBuf>,
+    pub base_link: Option<String>,
+    /// Where the base link stands (a PartNet-Mobility object: its bottom centre).
+    pub pose: Option<Pose>,
+    pub handle: regex::Regex,
+    /// None: the file's own units, or a PartNet-Mobility object's typical height.
+    pub size: Option<Size>,
+    pub synthesize_handles: bool,
+    pub gltf_keep_axes: bool,
+    /// Scene name (default: the robot's name; a PartNet-Mobility folder: partnet_<folder>).
+    pub name: Option<String>,
+}
+
+impl Request {
+    /// The defaults for `path`: handles by the default pattern, synthesized where missing.
+    pub fn new(path: &Path) -> Self {
+        Request {
+            path: path.to_path_buf(),
+            package_paths: Vec::new(),
+            base_link: None,
+            pose: None,
+            handle: regex::Regex::new(DEFAULT_HANDLE_PATTERN).expect("the default pattern is valid"),
+            size: None,
+            synthesize_handles: true,
+            gltf_keep_axes: false,
+            name: None,
+        }
+    }
+}
+
+/// An import and where it came from.
+#[derive(Debug)]
+pub struct Outcome {
+    /// The URDF read (a folder's `mobility.urdf`).
+    pub urdf: PathBuf,
+    pub is_partnet: bool,
+    pub semantics: Option<Semantics>,
+    /// `meta.json`'s `model_cat`.
+    pub category: Option<String>,
+    pub scene: String,
+    pub loaded: LoadedRobot,
+    pub imported: Imported,
+    /// Where the scale came from, in words.
+    pub scale_source: String,
+    /// Everything noticed but not fatal: the loader's, the semantic files', the importer's.
+    pub warnings: Vec<String>,
+}
+
+/// Loads and imports `r.path`. Errors name the file.
+pub fn import_path(r: &Request) -> Result<Outcome> {
+    let urdf = partnet::urdf_of(&r.path)?;
+    let is_partnet = partnet::is_partnet(&urdf);
+    let info = if is_partnet { partnet::read_info(&urdf)? } else { Default::default() };
+    // Collision geometry, visual meshes where a link has no collision element and handle
+    // visuals; a mesh that cannot be read is named in the outcome, the rest imported.
+    let opts = LoadOptions {
+        package_path: PackagePath::from_env(&r.package_paths),
+        visual_meshes: false,
+        visuals_without_collision: true,
+        skip_unreadable_meshes: true,
+        visual_names: Some(r.handle.clone()),
+        gltf_keep_axes: r.gltf_keep_axes,
+    };
+    let loaded = load_urdf_file(&urdf, &opts)?;
+    let folder = urdf
+        .parent()
+        .and_then(|d| d.canonicalize().ok())
+        .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()));
+    let scene = r.name.clone().unwrap_or_else(|| match (is_partnet, &folder) {
+        (true, Some(f)) => sanitize(&format!("partnet_{f}")),
+        _ => sanitize(&loaded.model.name),
+    });
+    let mut warnings = loaded.warnings.clone();
+    warnings.extend(info.notes.iter().cloned());
+    // A PartNet-Mobility object is normalized: its category's typical height makes it real-size.
+    let (size, scale_source) = match (r.size, &info.category) {
+        (Some(Size::Scale(s)), _) => (Size::Scale(s), format!("--scale {s}")),
+        (Some(Size::Height(h)), _) => (Size::Height(h), format!("--height {h}")),
+        (None, Some(cat)) if is_partnet => match typical_height(cat) {
+            Some(h) => (Size::Height(h), format!("typical height of {cat} ({h} m, docs/formats.md)")),
+            None => {
+                warnings.push(format!(
+                    "{}: category '{cat}' is not in the size table: scale 1 (the file's own units); give --height or --scale",
+                    urdf.display()
+                ));
+                (Size::Scale(1.0), format!("scale 1: category '{cat}' not in the size table"))
+            }
+        },
+        (None, None) if is_partnet => {
+            warnings.push(format!(
+                "{}: no category (meta.json): scale 1 (the file's own units); give --height or --scale",
+                urdf.display()
+            ));
+            (Size::Scale(1.0), "scale 1: no category".to_string())
+        }
+        _ => (Size::Scale(1.0), "the file's own units".to_string()),
+    };
+    let mut io = ImportOptions::new(&scene, r.handle.clone());
+    io.base_link = r.base_link.clone();
+    io.pose = r.pose.unwrap_or_else(Pose::identity);
+    io.size = size;
+    io.on_floor = is_partnet;
+    io.semantics = info.semantics.clone();
+    io.synthesize_handles = r.synthesize_handles;
+    io.category_hint = info.category.clone();
+    let imported = import(&loaded.model, &io).map_err(|e| Error::invalid(&urdf, "import", e))?;
+    warnings.extend(imported.warnings.iter().cloned());
+    Ok(Outcome {
+        urdf,
+        is_partnet,
+        semantics: info.semantics,
+        category: info.category,
+        scene,
+        loaded,
+        imported,
+        scale_source,
+        warnings,
+    })
+}
+
+/// A name as a scene or file name: letters, digits, `_` and `-` kept, everything else `_`.
+pub fn sanitize(name: &str) -> String {
+    let s: String =
+        name.chars().map(|ch| if ch.is_ascii_alphanumeric() || ch == '_' || ch == '-' { ch } else { '_' }).collect();
+    if s.is_empty() { "environment".into() } else { s }
+}
