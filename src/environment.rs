@@ -397,14 +397,12 @@ pub fn import(model: &RobotModel, opts: &ImportOptions) -> Result<Imported, Stri
     let poses = link_poses(model, base, &if plain { opts.pose } else { Pose::identity() });
     let geometry: Vec<LinkGeometry> =
         (0..model.links.len()).map(|l| link_geometry(model, l, &poses[l], &opts.handle, is_handle_link(l))).collect();
-    let mut raw = TriMesh::default();
-    for g in &geometry {
-        raw.append(&g.body);
-        for (_, h) in &g.handles {
-            raw.append(h);
-        }
-    }
-    let bounds = raw.bounds().map(|(lo, hi)| (lo.map(f64::from), hi.map(f64::from)));
+    let bounds = geometry
+        .iter()
+        .flat_map(|g| std::iter::once(&g.body).chain(g.handles.iter().map(|(_, h)| h)))
+        .filter_map(TriMesh::bounds)
+        .map(|(lo, hi)| (lo.map(f64::from), hi.map(f64::from)))
+        .reduce(|(a, b), (c, d)| (std::array::from_fn(|k| a[k].min(c[k])), std::array::from_fn(|k| b[k].max(d[k]))));
     let scale = match opts.size {
         Size::Scale(s) => s,
         Size::Height(h) => match bounds {
@@ -511,12 +509,9 @@ pub fn import(model: &RobotModel, opts: &ImportOptions) -> Result<Imported, Stri
         }
         let mut groups = Vec::new();
         for &l in &rigid {
+            // A handle link has one group (empty without geometry: its origin is the point).
             for (name, mesh) in &geometry[l].handles {
                 groups.push(HandleGroup { link: l, visual: name, mesh });
-            }
-            if geometry[l].handles.is_empty() {
-                static EMPTY: TriMesh = TriMesh { positions: Vec::new(), triangles: Vec::new(), vertex_colors: None };
-                groups.push(HandleGroup { link: l, visual: "", mesh: &EMPTY });
             }
         }
         let ctx =

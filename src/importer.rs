@@ -27,7 +27,7 @@ pub struct Request {
     pub size: Option<Size>,
     pub synthesize_handles: bool,
     pub gltf_keep_axes: bool,
-    /// Scene name (default: the robot's name; a PartNet-Mobility folder: partnet_<folder>).
+    /// Scene name (default: the robot's name; a PartNet-Mobility folder: `partnet_<folder>`).
     pub name: Option<String>,
 }
 
