@@ -2,10 +2,14 @@
 //! zero, the objects) and labelling one of its parts against a procedural part of the same
 //! type (target: within 2× of the procedural one). Runs on the vendored trimmed IAI kitchen;
 //! with `MPAO_APARTMENT=…/apartment.urdf` and `MPAO_PACKAGES=DIR` (a checkout of
-//! code-iai/iai_maps) it also imports the whole IAI apartment (target: ≤ 10 s).
+//! code-iai/iai_maps) it also imports the whole IAI apartment (target: ≤ 10 s). PartNet-Mobility
+//! folders: the fixture in its layout, and with `MPAO_PARTNET_DIRS=DIR:DIR` real ones (SAPIEN's
+//! 40147 and 41083): import (target ≤ 2 s) and each imported object labelled beside a procedural
+//! object of its type (target: within 2×).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use mpao::environment::{ImportOptions, import};
+use mpao::importer::{Request, import_path};
 use mpao::io::urdf::{LoadOptions, PackagePath, load_urdf_file};
 use mpao::pipeline::{Decode, Decoder, prepare};
 use std::path::{Path, PathBuf};
@@ -37,6 +41,15 @@ fn benches(c: &mut Criterion) {
     g.bench_function("iai_cabinets", |b| b.iter(|| import_file(&urdf, &fixture)));
     if let (Ok(apartment), Ok(packages)) = (std::env::var("MPAO_APARTMENT"), std::env::var("MPAO_PACKAGES")) {
         g.bench_function("iai_apartment", |b| b.iter(|| import_file(Path::new(&apartment), Path::new(&packages))));
+    }
+    let mut partnet = vec![root.join("tests/fixtures/partnet_like/9001")];
+    if let Ok(more) = std::env::var("MPAO_PARTNET_DIRS") {
+        partnet.extend(std::env::split_paths(&more));
+    }
+    for folder in &partnet {
+        let name = format!("partnet_{}", folder.file_name().unwrap().to_string_lossy());
+        let request = Request::new(folder);
+        g.bench_function(&name, |b| b.iter(|| import_path(&request).unwrap().imported.objects.len()));
     }
     g.finish();
 
@@ -77,6 +90,40 @@ fn benches(c: &mut Criterion) {
         rayon::current_num_threads(),
         real / procedural
     );
+    // Each PartNet object beside the embedded dataset's first object of its type.
+    let manifest = mpao::io::dataset::load_manifest(&ds).unwrap().0;
+    let procedural_of = |family: mpao::object::Family| {
+        manifest.scenes.iter().find_map(|sc| {
+            sc.objects.iter().find_map(|rel| {
+                let o = mpao::io::object::load_object(&ds.join(rel)).ok()?;
+                (o.articulation.family() == family).then(|| (ds.join(&sc.mesh), ds.join(rel)))
+            })
+        })
+    };
+    for folder in &partnet {
+        let out = dir.path().join(folder.file_name().unwrap());
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_mpao"))
+            .args(["import-urdf", folder.to_str().unwrap(), "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let m = mpao::io::dataset::load_manifest(&out).unwrap().0;
+        for sc in &m.scenes {
+            for rel in &sc.objects {
+                let obj = mpao::io::object::load_object(&out.join(rel)).unwrap();
+                let Some((pscene, pobj)) = procedural_of(obj.articulation.family()) else { continue };
+                let (real, procedural) = (time(&out.join(&sc.mesh), &out.join(rel)), time(&pscene, &pobj));
+                println!(
+                    "labelling {} ({}, full Θ, median of {runs}): {real:.2} s, procedural {} {procedural:.2} s ({:.2}×)",
+                    obj.id,
+                    obj.articulation.family().name(),
+                    pobj.file_stem().unwrap().to_string_lossy(),
+                    real / procedural
+                );
+            }
+        }
+    }
 }
 
 criterion_group!(import_urdf, benches);
