@@ -193,6 +193,17 @@ pub struct Imported {
     pub warnings: Vec<String>,
 }
 
+/// A name as a file name: ASCII letters, digits, `_` and `-` kept, everything else `_`, at
+/// most 80 characters (names come from input files: joints, links, robots).
+pub fn file_safe(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .take(80)
+        .map(|ch| if ch.is_ascii_alphanumeric() || ch == '_' || ch == '-' { ch } else { '_' })
+        .collect();
+    if s.is_empty() { "environment".into() } else { s }
+}
+
 /// Typical heights (m) of whole objects by PartNet-Mobility category (`meta.json`'s
 /// `model_cat`), which set an imported object's scale when no `--scale` or `--height` is given:
 /// PartNet-Mobility's geometry is normalized (about 1–1.5 units across whatever the object).
@@ -831,7 +842,8 @@ fn object_of(
     let mut all: Vec<&str> = names.iter().map(String::as_str).collect();
     all.push(model.links[handle_link].name.as_str());
     let object = ArticulatedObject {
-        id: format!("{}_{k:02}_{}", opts.scene, j.name),
+        // A joint's name is input (`a/../../x`): the id names files, so it is made file-safe.
+        id: format!("{}_{k:02}_{}", file_safe(&opts.scene), file_safe(&j.name)),
         scene: opts.scene.clone(),
         category: guess_category(&all, articulation),
         articulation,

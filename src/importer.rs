@@ -138,9 +138,7 @@ pub fn import_path(r: &Request) -> Result<Outcome> {
     })
 }
 
-/// A name as a scene or file name: letters, digits, `_` and `-` kept, everything else `_`.
+/// A name as a scene or file name (see `environment::file_safe`).
 pub fn sanitize(name: &str) -> String {
-    let s: String =
-        name.chars().map(|ch| if ch.is_ascii_alphanumeric() || ch == '_' || ch == '-' { ch } else { '_' }).collect();
-    if s.is_empty() { "environment".into() } else { s }
+    crate::environment::file_safe(name)
 }

@@ -847,3 +847,39 @@ fn real_objects_are_placed_in_generated_kitchens() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no kitchen slot"), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// Names taken from the file (joints, the robot) never write outside `--out`: a joint named
+/// like a path, one of 300 characters, a robot named `../..`: the objects land in the scene's
+/// folder with file-safe names.
+#[test]
+fn names_from_the_file_stay_inside_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let long = "j".repeat(300);
+    let body = CABINET.replace("name='drawer_joint'", "name='a/../../../../tmp/x'").replace("</robot>", "")
+        + &format!(
+            "<joint name='{long}' type='prismatic'><parent link='carcass'/><child link='d2'/>
+  <origin xyz='0.31 0 -0.2'/><axis xyz='1 0 0'/><limit lower='0' upper='0.4' effort='1' velocity='1'/></joint>
+<link name='d2'><collision><origin xyz='-0.25 0 0'/><geometry><box size='0.5 0.5 0.2'/></geometry></collision></link>
+<joint name='h2' type='fixed'><parent link='d2'/><child link='d2_handle'/><origin xyz='0.03 0 0'/></joint>
+<link name='d2_handle'><collision><geometry><box size='0.02 0.2 0.02'/></geometry></collision></link>"
+        );
+    let p = dir.path().join("evil.urdf");
+    std::fs::write(&p, format!("<robot name='../..'>{body}</robot>")).unwrap();
+    let out = dir.path().join("sub/out");
+    let (code, err, r) = import_into(&p, &out, &[]);
+    assert_eq!(code, Some(0), "{err}");
+    let r = r.unwrap();
+    assert_eq!(r["scene"], "_____", "{r}");
+    let m = read(&out.join("dataset.json"));
+    let files: Vec<&str> = m["scenes"][0]["objects"].as_array().unwrap().iter().map(|o| o.as_str().unwrap()).collect();
+    assert_eq!(files.len(), 2, "{m}");
+    for f in &files {
+        assert!(!f.contains("..") && f.starts_with("_____/objects/") && f.len() < 200, "{f}");
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    assert_eq!(files[0], "_____/objects/______00_a_____________tmp_x.json");
+    assert_eq!(files[1], format!("_____/objects/______01_{}.json", "j".repeat(80)));
+    // Nothing was written beside `out` or above it.
+    let beside: Vec<_> = std::fs::read_dir(dir.path().join("sub")).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(beside, ["out"]);
+}

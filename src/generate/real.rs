@@ -4,6 +4,7 @@
 //! counter's height), a microwave on the counter. Pure computation on imported geometry.
 
 use super::layout::Run;
+use crate::environment::file_safe;
 use crate::geometry::TriMesh;
 use crate::object::{ArticulatedObject, Category};
 use nalgebra::{Matrix3, Point3, Rotation3, Similarity3, Translation3, UnitQuaternion, Vector3};
@@ -134,7 +135,7 @@ impl RealObject {
         let mut entries = Vec::new();
         for (k, (o, joint)) in self.objects.iter().enumerate() {
             let mut placed = o.transformed(&t);
-            placed.id = crate::importer::sanitize(&format!("{scene}_{:02}_{}_{}", first + k, self.name, joint));
+            placed.id = format!("{scene}_{:02}_{}_{}", first + k, file_safe(&self.name), file_safe(joint));
             placed.scene = scene.to_string();
             entries.push(RealEntry { object: placed.id.clone(), source: self.source.clone(), joint: joint.clone() });
             objects.push(placed);

@@ -134,6 +134,15 @@ fn write_scene(
     mesh: &TriMesh,
     objects: &[crate::object::ArticulatedObject],
 ) -> Result<Vec<String>> {
+    // Scene names and object ids become paths under `out`: plain file names only, so that no
+    // name taken from an input file writes elsewhere.
+    let plain = |s: &str| !s.is_empty() && s != "." && s != ".." && !s.contains(['/', '\\', '\0']) && s.len() <= 200;
+    if !plain(name) {
+        return Err(Error::invalid(out, format!("scene '{name}'"), "a scene name must be a plain file name"));
+    }
+    if let Some(o) = objects.iter().find(|o| !plain(&o.id)) {
+        return Err(Error::invalid(out, format!("object '{}'", o.id), "an object id must be a plain file name"));
+    }
     let dir = out.join(name);
     let objects_dir = dir.join("objects");
     std::fs::create_dir_all(&objects_dir).map_err(|e| Error::io(&dir, e))?;
