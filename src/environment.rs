@@ -374,14 +374,11 @@ impl Placement {
     fn vector(&self, v: Vector3<f64>) -> Vector3<f64> {
         self.affine.map_or(v, |a| a.isometry.rotation * v)
     }
-    fn mesh(&self, mut m: TriMesh) -> TriMesh {
-        if let Some(a) = self.affine {
-            for p in &mut m.positions {
-                let q = a * Point3::new(p[0] as f64, p[1] as f64, p[2] as f64);
-                *p = [q.x as f32, q.y as f32, q.z as f32];
-            }
+    fn mesh(&self, m: TriMesh) -> TriMesh {
+        match &self.affine {
+            Some(a) => m.similar(a),
+            None => m,
         }
-        m
     }
 }
 

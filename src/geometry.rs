@@ -56,6 +56,15 @@ impl TriMesh {
         self
     }
 
+    /// The mesh moved, turned and uniformly scaled by `t` (a real object placed in a room).
+    pub fn similar(mut self, t: &nalgebra::Similarity3<f64>) -> Self {
+        for p in &mut self.positions {
+            let q = t * Point3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+            *p = [q.x as f32, q.y as f32, q.z as f32];
+        }
+        self
+    }
+
     /// Scales every vertex component-wise (URDF `<mesh scale>`).
     pub fn scaled(mut self, s: [f64; 3]) -> Self {
         for p in &mut self.positions {

@@ -3,7 +3,7 @@
 //! and imported (`environment`). What `import-urdf` reports and what `generate --objects`
 //! places in kitchens.
 
-use crate::environment::{ImportOptions, Imported, Semantics, Size, import, typical_height};
+use crate::environment::{ImportOptions, Imported, Semantics, Size, file_safe, import, typical_height};
 use crate::error::{Error, Result};
 use crate::io::partnet;
 use crate::io::urdf::{LoadOptions, LoadedRobot, PackagePath, load_urdf_file};
@@ -87,8 +87,8 @@ pub fn import_path(r: &Request) -> Result<Outcome> {
         .and_then(|d| d.canonicalize().ok())
         .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()));
     let scene = r.name.clone().unwrap_or_else(|| match (is_partnet, &folder) {
-        (true, Some(f)) => sanitize(&format!("partnet_{f}")),
-        _ => sanitize(&loaded.model.name),
+        (true, Some(f)) => file_safe(&format!("partnet_{f}")),
+        _ => file_safe(&loaded.model.name),
     });
     let mut warnings = loaded.warnings.clone();
     warnings.extend(info.notes.iter().cloned());
@@ -136,9 +136,4 @@ pub fn import_path(r: &Request) -> Result<Outcome> {
         scale_source,
         warnings,
     })
-}
-
-/// A name as a scene or file name (see `environment::file_safe`).
-pub fn sanitize(name: &str) -> String {
-    crate::environment::file_safe(name)
 }

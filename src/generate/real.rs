@@ -7,7 +7,7 @@ use super::layout::Run;
 use crate::environment::file_safe;
 use crate::geometry::TriMesh;
 use crate::object::{ArticulatedObject, Category};
-use nalgebra::{Matrix3, Point3, Rotation3, Similarity3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, Similarity3, Translation3, UnitQuaternion, Vector3};
 
 /// Where a real object goes in a kitchen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -103,11 +103,11 @@ impl RealObject {
         let turn = std::f64::consts::FRAC_PI_2 - front.y.atan2(front.x);
         let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn);
         let turned = Similarity3::from_parts(Translation3::identity(), rot, 1.0);
-        let mut m = transform_mesh(mesh, &turned);
+        let mut m = mesh.clone().similar(&turned);
         let Some((lo, hi)) = m.bounds() else { return Err(format!("{source}: no geometry")) };
         let shift = Translation3::new(-lo[0] as f64, -lo[1] as f64, -lo[2] as f64);
         let own = Similarity3::from_parts(shift, UnitQuaternion::identity(), 1.0) * turned;
-        m = transform_mesh(mesh, &own);
+        m = mesh.clone().similar(&own);
         let size = [0, 1, 2].map(|k| (hi[k] - lo[k]) as f64);
         let objects = objects.into_iter().map(|(o, j)| (o.transformed(&own), j)).collect();
         Ok(RealObject { name: name.to_string(), source: source.to_string(), slot, mesh: m, objects, size })
@@ -130,7 +130,7 @@ impl RealObject {
         let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(cols));
         let origin = run.w(at[0] + self.size[0] * scale, at[1], at[2]);
         let t = Similarity3::from_parts(Translation3::from(origin.coords), rot, scale);
-        let mesh = transform_mesh(&self.mesh, &t);
+        let mesh = self.mesh.clone().similar(&t);
         let mut objects = Vec::new();
         let mut entries = Vec::new();
         for (k, (o, joint)) in self.objects.iter().enumerate() {
@@ -142,15 +142,6 @@ impl RealObject {
         }
         (mesh, objects, entries)
     }
-}
-
-fn transform_mesh(m: &TriMesh, t: &Similarity3<f64>) -> TriMesh {
-    let mut m = m.clone();
-    for p in &mut m.positions {
-        let q = t * Point3::new(p[0] as f64, p[1] as f64, p[2] as f64);
-        *p = [q.x as f32, q.y as f32, q.z as f32];
-    }
-    m
 }
 
 /// The real objects one kitchen gets: one per slot at most.

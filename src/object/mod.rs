@@ -313,14 +313,7 @@ impl ArticulatedObject {
     pub fn transformed(&self, t: &nalgebra::Similarity3<f64>) -> Self {
         let s = t.scaling();
         let rot = |v: &Unit<Vector3<f64>>| Unit::new_normalize(t.isometry.rotation * v.into_inner());
-        let mesh = |m: &crate::geometry::TriMesh| {
-            let mut m = m.clone();
-            for p in &mut m.positions {
-                let q = t * Point3::new(p[0] as f64, p[1] as f64, p[2] as f64);
-                *p = [q.x as f32, q.y as f32, q.z as f32];
-            }
-            m
-        };
+        let mesh = |m: &crate::geometry::TriMesh| m.clone().similar(t);
         ArticulatedObject {
             face: self.face.map(|p| t * p),
             handle: Handle {
