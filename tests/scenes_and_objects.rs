@@ -302,22 +302,7 @@ fn glb() -> Vec<u8> {
 {{"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}}]}}"#,
         bin.len()
     );
-    let mut j = json.into_bytes();
-    while j.len() % 4 != 0 {
-        j.push(b' ');
-    }
-    let total = 12 + 8 + j.len() + 8 + bin.len();
-    let mut out = Vec::new();
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(j.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&j);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin);
-    out
+    common::glb_container(json.as_bytes(), &bin)
 }
 
 #[test]

@@ -92,8 +92,8 @@ impl Args {
             (_, Some(h)) => Some(Size::Height(h)),
             _ => None,
         };
-        Ok(Config {
-            urdf: self.urdf,
+        let request = Request {
+            path: self.urdf,
             package_paths: self.package_path,
             base_link: self.base_link,
             pose,
@@ -102,42 +102,22 @@ impl Args {
             synthesize_handles: !self.no_synthesized_handles,
             gltf_keep_axes: self.gltf_keep_axes,
             name: self.name,
-            split: self.split,
-            out: self.out,
-        })
+        };
+        Ok(Config { request, split: self.split, out: self.out })
     }
 }
 
+/// What to import (the library's request) and where the dataset goes.
 pub struct Config {
-    pub urdf: PathBuf,
-    pub package_paths: Vec<PathBuf>,
-    pub base_link: Option<String>,
-    pub pose: Option<Pose>,
-    pub handle: regex::Regex,
-    /// None: the file's own units, or a PartNet-Mobility object's typical height.
-    pub size: Option<Size>,
-    pub synthesize_handles: bool,
-    pub gltf_keep_axes: bool,
-    pub name: Option<String>,
+    pub request: Request,
     pub split: Split,
     pub out: PathBuf,
 }
 
 pub fn run(c: &Config) -> Result<i32> {
     let t = Instant::now();
-    let request = Request {
-        path: c.urdf.clone(),
-        package_paths: c.package_paths.clone(),
-        base_link: c.base_link.clone(),
-        pose: c.pose,
-        handle: c.handle.clone(),
-        size: c.size,
-        synthesize_handles: c.synthesize_handles,
-        gltf_keep_axes: c.gltf_keep_axes,
-        name: c.name.clone(),
-    };
     let Outcome { urdf, is_partnet, semantics, category, scene, loaded, imported, scale_source, warnings } =
-        import_path(&request)?;
+        import_path(&c.request)?;
     let model = &loaded.model;
     let objects: Vec<_> = imported.objects.iter().map(|o| o.object.clone()).collect();
     let mut by_reason: BTreeMap<&str, usize> = BTreeMap::new();
@@ -159,8 +139,8 @@ pub fn run(c: &Config) -> Result<i32> {
     let report = json!({
         "format": "mpao.urdf_import", "version": 2,
         "urdf": urdf, "source": if is_partnet { "partnet_mobility" } else { "urdf" },
-        "scene": scene, "split": c.split, "base_link": c.base_link,
-        "handle_pattern": c.handle.as_str(),
+        "scene": scene, "split": c.split, "base_link": c.request.base_link,
+        "handle_pattern": c.request.handle.as_str(),
         "semantics": semantics.as_ref().map(|s| s.source.clone()),
         "model_cat": category,
         "scale": imported.scale, "scale_source": scale_source,
@@ -197,15 +177,15 @@ pub fn run(c: &Config) -> Result<i32> {
         eprintln!("warning: {w}");
     }
     if objects.is_empty() {
-        let why = if imported.handle_links == 0 && !c.synthesize_handles {
-            format!("no link matches --handle-pattern '{}'", c.handle.as_str())
+        let why = if imported.handle_links == 0 && !c.request.synthesize_handles {
+            format!("no link matches --handle-pattern '{}'", c.request.handle.as_str())
         } else {
             format!("every movable joint was left out ({by_reason:?})")
         };
         eprintln!("error: {}: nothing importable: {why}; see {}", urdf.display(), c.out.join("import.json").display());
         return Ok(1);
     }
-    let generator = format!("mpao import-urdf {}", c.urdf.display());
+    let generator = format!("mpao import-urdf {}", c.request.path.display());
     mpao::io::dataset::write_scene_with_parts(&c.out, &scene, c.split, &imported.scene, &objects, &generator)?;
     let e = imported.extent;
     println!(
