@@ -19,6 +19,7 @@ use crate::math::Pose;
 use crate::object::{ArticulatedObject, ArticulationType, Axis, Category, Handle, HandleKind, PartGeometry};
 use crate::robot::model::{JointKind, RobotModel};
 use nalgebra::{Point3, Unit, Vector3};
+use std::collections::HashMap;
 use std::sync::Arc;
 
 /// How big the environment is made: its URDF's units as metres times a factor, or scaled so
@@ -252,9 +253,10 @@ const GREY: [u8; 3] = [180, 180, 180];
 pub fn link_poses(model: &RobotModel, base: usize, pose: &Pose) -> Vec<Pose> {
     let mut fk = vec![Pose::identity(); model.links.len()];
     // Parents before children: walk from the root.
+    let down = model.child_joints();
     let mut stack = vec![model.root];
     while let Some(l) = stack.pop() {
-        for j in model.joints.iter().filter(|j| j.parent == l) {
+        for j in down[l].iter().map(|&j| &model.joints[j]) {
             fk[j.child] = fk[l] * j.origin;
             stack.push(j.child);
         }
@@ -338,19 +340,115 @@ fn link_geometry(
     LinkGeometry { body, handles }
 }
 
-/// Links below `link` (itself included), and for each whether a movable joint lies between.
-fn subtree(model: &RobotModel, link: usize) -> Vec<(usize, Option<usize>)> {
+/// Links below `link` (itself included), and for each whether a movable joint lies between;
+/// `down` is the model's `child_joints`.
+fn subtree(model: &RobotModel, down: &[Vec<usize>], link: usize) -> Vec<(usize, Option<usize>)> {
     let mut out = vec![(link, None)];
     let mut k = 0;
     while k < out.len() {
         let (l, moved) = out[k];
-        for (ji, j) in model.joints.iter().enumerate().filter(|(_, j)| j.parent == l) {
+        for &ji in &down[l] {
+            let j = &model.joints[ji];
             let m = if j.kind.is_movable() { moved.or(Some(ji)) } else { moved };
             out.push((j.child, m));
         }
         k += 1;
     }
     out
+}
+
+/// The tree's structure as each movable joint's questions need it, built in a few linear
+/// passes so that import stays linear in the links (a subtree per joint would be quadratic on
+/// a long chain): the rigid groups (links joined by fixed joints; a movable joint's child
+/// starts a new one) and, per link, the first handle carrier below it in breadth-first order.
+struct Tree {
+    down: Vec<Vec<usize>>,
+    /// Links in breadth-first order from the root, and each link's place in it.
+    order: Vec<usize>,
+    rank: Vec<usize>,
+    /// Per link: the first link of its rigid group.
+    group: Vec<usize>,
+    /// Per group (by its first link): the handle carriers in it, breadth-first.
+    carriers_in: Vec<Vec<usize>>,
+    /// Per group: the movable joints that leave it.
+    exits: Vec<Vec<usize>>,
+    /// Per link: the rank of the first carrier in its subtree (`usize::MAX`: none).
+    first_carrier: Vec<usize>,
+    /// Depth-first entry and exit times: `b` is below `a` when `tin[a] <= tin[b] < tout[a]`.
+    tin: Vec<usize>,
+    tout: Vec<usize>,
+}
+
+impl Tree {
+    fn new(model: &RobotModel, carries_handle: impl Fn(usize) -> bool) -> Self {
+        let n = model.links.len();
+        let down = model.child_joints();
+        let mut order = vec![model.root];
+        let mut group = vec![model.root; n];
+        let mut k = 0;
+        while k < order.len() {
+            let l = order[k];
+            for &ji in &down[l] {
+                let j = &model.joints[ji];
+                group[j.child] = if j.kind.is_movable() { j.child } else { group[l] };
+                order.push(j.child);
+            }
+            k += 1;
+        }
+        let mut rank = vec![0; n];
+        for (r, &l) in order.iter().enumerate() {
+            rank[l] = r;
+        }
+        let mut carriers_in = vec![Vec::new(); n];
+        for &l in &order {
+            if carries_handle(l) {
+                carriers_in[group[l]].push(l);
+            }
+        }
+        let mut exits = vec![Vec::new(); n];
+        for (ji, j) in model.joints.iter().enumerate() {
+            if j.kind.is_movable() {
+                exits[group[j.parent]].push(ji);
+            }
+        }
+        let mut first_carrier = vec![usize::MAX; n];
+        for &l in order.iter().rev() {
+            let own = if carries_handle(l) { rank[l] } else { usize::MAX };
+            let below = down[l].iter().map(|&j| first_carrier[model.joints[j].child]).min().unwrap_or(usize::MAX);
+            first_carrier[l] = own.min(below);
+        }
+        let (mut tin, mut tout) = (vec![0; n], vec![0; n]);
+        let mut clock = 0;
+        let mut stack = vec![(model.root, false)];
+        while let Some((l, done)) = stack.pop() {
+            if done {
+                tout[l] = clock;
+                continue;
+            }
+            tin[l] = clock;
+            clock += 1;
+            stack.push((l, true));
+            stack.extend(down[l].iter().map(|&j| (model.joints[j].child, false)));
+        }
+        Tree { down, order, rank, group, carriers_in, exits, first_carrier, tin, tout }
+    }
+
+    /// The handle carriers below `link` (itself included) with no movable joint between, for
+    /// the child of a movable joint (the first link of its group), breadth-first.
+    fn rigid_carriers(&self, link: usize) -> &[usize] {
+        if self.group[link] == link { &self.carriers_in[link] } else { &[] }
+    }
+
+    /// The first carrier below `link` in breadth-first order and the movable joint below
+    /// `link` that it lies beyond (None when it is rigidly on `link`'s group).
+    fn first_carrier(&self, model: &RobotModel, link: usize) -> Option<(usize, Option<usize>)> {
+        let r = self.first_carrier[link];
+        let h = *self.order.get(r)?;
+        let below = |a: usize| self.tin[a] <= self.tin[h] && self.tin[h] < self.tout[a];
+        let via = self.exits[self.group[link]].iter().copied().find(|&j| below(model.joints[j].child));
+        debug_assert_eq!(self.rank[h], r);
+        Some((h, via))
+    }
 }
 
 /// A handle candidate: the link it is fixed to, its visual's name (empty for a handle link),
@@ -450,6 +548,14 @@ pub fn import(model: &RobotModel, opts: &ImportOptions) -> Result<Imported, Stri
         |g: &LinkGeometry| !g.body.triangles.is_empty() || g.handles.iter().any(|(_, h)| !h.triangles.is_empty());
     let with_geometry = geometry.iter().filter(|g| has_geometry(g)).count();
     let carries_handle = |l: usize| is_handle_link(l) || !geometry[l].handles.is_empty();
+    let tree = Tree::new(model, carries_handle);
+    // The first joint that mimics each joint.
+    let mut mimicked_by: HashMap<&str, &str> = HashMap::new();
+    for s in &model.joints {
+        if let Some(m) = &s.mimic {
+            mimicked_by.entry(m.joint.as_str()).or_insert(s.name.as_str());
+        }
+    }
     let mut objects = Vec::new();
     let mut skipped = Vec::new();
     for (ji, j) in model.joints.iter().enumerate().filter(|(_, j)| j.kind.is_movable()) {
@@ -477,17 +583,12 @@ pub fn import(model: &RobotModel, opts: &ImportOptions) -> Result<Imported, Stri
             ));
             continue;
         }
-        let below = subtree(model, j.child);
-        let carriers: Vec<&(usize, Option<usize>)> = below.iter().filter(|(l, _)| carries_handle(*l)).collect();
-        if let Some(slave) = model.joints.iter().find(|s| s.mimic.as_ref().is_some_and(|m| m.joint == j.name)) {
-            skipped.push(skip(
-                SkipReason::DeeperChain,
-                format!("joint '{}' mimics it and moves the part too", slave.name),
-            ));
+        if let Some(slave) = mimicked_by.get(j.name.as_str()) {
+            skipped.push(skip(SkipReason::DeeperChain, format!("joint '{slave}' mimics it and moves the part too")));
             continue;
         }
         // Handles rigidly on the part (no other movable joint between).
-        let rigid: Vec<usize> = carriers.iter().filter(|(_, moved)| moved.is_none()).map(|(l, _)| *l).collect();
+        let rigid = tree.rigid_carriers(j.child);
         let names = {
             let mut v = vec![j.name.clone(), model.links[j.child].name.clone()];
             v.extend(label.clone());
@@ -497,7 +598,7 @@ pub fn import(model: &RobotModel, opts: &ImportOptions) -> Result<Imported, Stri
         let openable =
             label.as_deref().is_some_and(is_openable_label) || names[..2].iter().any(|n| is_openable_label(n));
         if rigid.is_empty() {
-            if let Some((h, via)) = carriers.first()
+            if let Some((h, via)) = tree.first_carrier(model, j.child)
                 && !(opts.synthesize_handles && openable)
             {
                 skipped.push(skip(
@@ -505,7 +606,7 @@ pub fn import(model: &RobotModel, opts: &ImportOptions) -> Result<Imported, Stri
                     format!(
                         "movable joint '{}' lies between it and its handle '{}'",
                         model.joints[via.unwrap_or(ji)].name,
-                        model.links[*h].name
+                        model.links[h].name
                     ),
                 ));
                 continue;
@@ -516,12 +617,13 @@ pub fn import(model: &RobotModel, opts: &ImportOptions) -> Result<Imported, Stri
             }
         }
         let mut groups = Vec::new();
-        for &l in &rigid {
+        for &l in rigid {
             // A handle link has one group (empty without geometry: its origin is the point).
             for (name, mesh) in &geometry[l].handles {
                 groups.push(HandleGroup { link: l, visual: name, mesh });
             }
         }
+        let below = subtree(model, &tree.down, j.child);
         let ctx =
             PartContext { model, ji, below: &below, geometry: &geometry, poses: &poses, placement: &placement, scale };
         match object_of(&ctx, &groups, opts, &names, objects.len()) {

@@ -251,7 +251,11 @@ fn annotations(
     let quads: Vec<_> = t.faces.iter().map(|(_, q)| *q).collect();
     let lines: Vec<_> = t.handles.iter().map(|(_, l)| *l).collect();
     let owner = match_handles(&quads, &lines);
-    let stem = Path::new(&t.filename).file_stem().and_then(|s| s.to_str()).unwrap_or(&t.filename).to_string();
+    // File names come from the task's image name: kept to plain characters, so a name such as
+    // `..` or `/x` cannot write outside --out (real names are unchanged).
+    let stem = mpao::environment::file_safe(
+        Path::new(&t.filename).file_stem().and_then(|s| s.to_str()).unwrap_or(&t.filename),
+    );
     for (h, o) in owner.iter().enumerate() {
         if o.is_none() {
             unmatched.push(json!({"image": t.filename, "handle": t.handles[h].0}));
@@ -397,6 +401,11 @@ fn import_release(c: &Config, parts: &[Part], problems: &mut Problems) -> Result
                 }
             }
         };
+        if mpao::environment::file_safe(scene_name) != *scene_name {
+            scene_problem(problems, format!("scene name '{scene_name}' is not a plain file name: left out"));
+            bar.inc(imgs.len() as u64);
+            continue;
+        }
         let Some(pose) = poses.get(scene_name) else {
             scene_problem(problems, format!("scene {scene_name} is not in {}", scenes_dict.display()));
             bar.inc(imgs.len() as u64);
@@ -543,7 +552,7 @@ fn check_pose(pose: &ScenePose, scene: &str, problems: &mut Problems) {
 
 /// One rendered image as `DIR/views/<stem>.{png,depth.npy,views.json}`.
 fn write_view(out: &Path, image: &str, v: &mpao::render::View) -> Result<()> {
-    let stem = Path::new(image).file_stem().and_then(|s| s.to_str()).unwrap_or(image);
+    let stem = mpao::environment::file_safe(Path::new(image).file_stem().and_then(|s| s.to_str()).unwrap_or(image));
     let dir = out.join("views");
     let (png, depth) = (dir.join(format!("{stem}.png")), dir.join(format!("{stem}.depth.npy")));
     mpao::io::create_parent(&png)?;

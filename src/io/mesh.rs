@@ -85,6 +85,9 @@ fn load_with_mesh_loader(path: &Path, ext: &str) -> Result<TriMesh> {
 }
 
 fn mesh_loader_slice(bytes: &[u8], path: &Path, ext: &str) -> Result<TriMesh> {
+    if ext == "dae" {
+        check_collada(bytes, path)?;
+    }
     let loader = mesh_loader::Loader::default();
     let scene = if ext == "stl" {
         loader.load_stl_from_slice(bytes, path)
@@ -106,6 +109,57 @@ fn mesh_loader_slice(bytes: &[u8], path: &Path, ext: &str) -> Result<TriMesh> {
         parts.add(path, &format!("mesh '{}'", m.name), m.vertices.iter().copied(), color, m.faces.iter().copied())?;
     }
     Ok(parts.finish())
+}
+
+/// What mesh-loader's COLLADA reader would be asked to allocate, checked against the file first:
+/// it reserves room for the `count` an array or primitive claims before reading its values (a
+/// `<triangles count="4000000000">` asks for ~190 GB and aborts the process), and walks the
+/// element tree recursively. A claim is refused when the text that should hold it is too short
+/// (every value takes a character and a separator), and nesting past `limits::MAX_XML_DEPTH`.
+fn check_collada(bytes: &[u8], path: &Path) -> Result<()> {
+    let text = std::str::from_utf8(bytes).map_err(|e| Error::invalid(path, "dae", format!("not UTF-8 text: {e}")))?;
+    let doc = crate::io::limits::parse_xml(text, path)?;
+    let len = |t: Option<&str>| t.map_or(0, |t| t.trim().len()) as u64;
+    for n in doc.descendants().filter(|n| n.is_element()) {
+        let Some(count) = n.attribute("count").and_then(|c| c.trim().parse::<u64>().ok()) else { continue };
+        let tag = n.tag_name().name();
+        let kids = || n.children().filter(|c| c.is_element());
+        // (values claimed, characters that hold them)
+        let mut claims = Vec::new();
+        if tag.ends_with("_array") {
+            claims.push((count, len(n.text())));
+        } else if matches!(
+            tag,
+            "triangles" | "lines" | "polylist" | "polygons" | "linestrips" | "tristrips" | "trifans"
+        ) {
+            let stride = 1 + kids()
+                .filter(|c| c.has_tag_name("input"))
+                .filter_map(|c| c.attribute("offset")?.trim().parse::<u64>().ok())
+                .max()
+                .unwrap_or(0);
+            let p = kids().filter(|c| c.has_tag_name("p")).map(|c| len(c.text()) + 2).sum::<u64>();
+            let vcount = kids().find(|c| c.has_tag_name("vcount")).and_then(|c| c.text());
+            match tag {
+                "triangles" => claims.push((count.saturating_mul(3 * stride), p)),
+                "lines" => claims.push((count.saturating_mul(2 * stride), p)),
+                "polylist" => {
+                    let corners = vcount.unwrap_or("").split_whitespace().filter_map(|v| v.parse::<u64>().ok());
+                    claims.push((count, len(vcount)));
+                    claims.push((corners.fold(0, u64::saturating_add).saturating_mul(stride), p));
+                }
+                _ => claims.push((count, p)),
+            }
+        }
+        if let Some((claimed, room)) = claims.into_iter().find(|&(claimed, room)| claimed > room / 2 + 1) {
+            let line = doc.text_pos_at(n.range().start).row;
+            return Err(Error::invalid(
+                path,
+                format!("line {line}: <{tag}>"),
+                format!("count=\"{count}\" claims {claimed} values, more than its {room} characters of data can hold"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Parts of a file (OBJ models, COLLADA meshes) gathered into one mesh: positions appended,
@@ -135,9 +189,13 @@ impl Parts {
         if let Some(colors) = &mut self.colors {
             colors.extend((0..nv).map(|k| color(k).map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)));
         }
+        let budget = crate::io::limits::mesh_triangles();
         for f in faces {
             if f.iter().any(|&i| i as usize >= nv) {
                 return Err(Error::invalid(path, what, "face index out of range"));
+            }
+            if self.out.triangles.len() >= budget {
+                return Err(crate::io::limits::too_many_triangles(path, budget + 1));
             }
             self.out.triangles.push(f.map(|i| i + base));
         }

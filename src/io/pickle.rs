@@ -174,9 +174,10 @@ pub fn read_npy_object(path: &Path) -> Result<Py> {
             header.trim()
         )));
     }
+    let stream = &bytes[start + len..];
+    check_pickle(stream).map_err(|m| bad(format!("refused pickle: {m}")))?;
     let opts = serde_pickle::DeOptions::new().keep_restore_state().replace_unresolved_globals();
-    let v = serde_pickle::value_from_slice(&bytes[start + len..], opts)
-        .map_err(|e| bad(format!("malformed pickle: {e}")))?;
+    let v = serde_pickle::value_from_slice(stream, opts).map_err(|e| bad(format!("malformed pickle: {e}")))?;
     let py = convert(v).map_err(bad)?;
     // np.save wraps the object in a 0-d array.
     Ok(match py {
@@ -403,4 +404,218 @@ pub fn read_split(path: &Path) -> Result<std::collections::BTreeMap<String, crat
         }
     }
     Ok(out)
+}
+
+/// Measures what a pickle stream would unpickle to, without unpickling it: the nesting depth
+/// and the number of values of its result, counting each value reached through the memo as
+/// often as it is reached (serde-pickle copies them). serde-pickle converts values recursively
+/// and copies memo references, so a deep or self-multiplying stream would overflow the stack or
+/// exhaust memory there; this refuses them first (`limits::MAX_PICKLE_DEPTH`,
+/// `MAX_PICKLE_VALUES`). A stream this scan does not understand is left to serde-pickle, whose
+/// error then names the problem.
+pub fn check_pickle(stream: &[u8]) -> std::result::Result<(), String> {
+    use crate::io::limits::{MAX_PICKLE_DEPTH, MAX_PICKLE_VALUES};
+    let Some(top) = PickleGraph::scan(stream) else { return Ok(()) };
+    let (depth, values) = top.measure();
+    if depth > MAX_PICKLE_DEPTH {
+        return Err(format!("values nested more than {MAX_PICKLE_DEPTH} levels deep"));
+    }
+    if values > MAX_PICKLE_VALUES {
+        return Err(format!("shared references make it expand to more than {MAX_PICKLE_VALUES} values (the limit)"));
+    }
+    Ok(())
+}
+
+/// The items of the container on top of the stack (None for a scalar: not a container).
+fn container<'a>(children: &'a mut [Vec<u32>], stack: &[u32]) -> Option<&'a mut Vec<u32>> {
+    match *stack.last()? {
+        0 => None,
+        c => children.get_mut(c as usize),
+    }
+}
+
+/// The pickle machine run on shapes only: every value is a node (0: any scalar), a container
+/// node lists the nodes put into it.
+struct PickleGraph {
+    children: Vec<Vec<u32>>,
+    top: u32,
+}
+
+impl PickleGraph {
+    /// None when the stream ends early or uses an opcode or stack shape this scan does not
+    /// follow (serde-pickle reports those).
+    fn scan(b: &[u8]) -> Option<PickleGraph> {
+        let mut children: Vec<Vec<u32>> = vec![Vec::new()];
+        let mut stack: Vec<u32> = Vec::new();
+        let mut marks: Vec<usize> = Vec::new();
+        let mut memo: std::collections::HashMap<u64, u32> = std::collections::HashMap::new();
+        let mut at = 0usize;
+        let take = |at: &mut usize, n: usize| -> Option<&[u8]> {
+            let s = b.get(*at..at.checked_add(n)?)?;
+            *at += n;
+            Some(s)
+        };
+        let le = |s: &[u8]| s.iter().rev().fold(0u64, |a, &x| (a << 8) | x as u64);
+        let line = |at: &mut usize| -> Option<&[u8]> {
+            let n = b.get(*at..)?.iter().position(|&c| c == b'\n')?;
+            let s = &b[*at..*at + n];
+            *at += n + 1;
+            Some(s)
+        };
+        let new_node = |children: &mut Vec<Vec<u32>>, items: Vec<u32>| -> u32 {
+            children.push(items);
+            (children.len() - 1) as u32
+        };
+        loop {
+            let op = *take(&mut at, 1)?.first()?;
+            match op {
+                b'.' => return Some(PickleGraph { top: stack.pop()?, children }),
+                // Scalars with their arguments.
+                b'N' | 0x88 | 0x89 => stack.push(0),
+                b'K' => stack.push(take(&mut at, 1).map(|_| 0)?),
+                b'M' => stack.push(take(&mut at, 2).map(|_| 0)?),
+                b'J' => stack.push(take(&mut at, 4).map(|_| 0)?),
+                b'G' => stack.push(take(&mut at, 8).map(|_| 0)?),
+                b'F' | b'I' | b'L' | b'S' | b'V' => stack.push(line(&mut at).map(|_| 0)?),
+                0x8a | b'U' | b'C' | 0x8c => {
+                    let n = le(take(&mut at, 1)?) as usize;
+                    stack.push(take(&mut at, n).map(|_| 0)?)
+                }
+                0x8b | b'T' | b'X' | b'B' => {
+                    let n = le(take(&mut at, 4)?) as usize;
+                    stack.push(take(&mut at, n).map(|_| 0)?)
+                }
+                0x8d | 0x8e | 0x96 => {
+                    let n = usize::try_from(le(take(&mut at, 8)?)).ok()?;
+                    stack.push(take(&mut at, n).map(|_| 0)?)
+                }
+                b'c' => {
+                    line(&mut at)?;
+                    line(&mut at)?;
+                    stack.push(0)
+                }
+                0x93 => {
+                    stack.pop()?;
+                    stack.pop()?;
+                    stack.push(0)
+                }
+                b'P' => stack.push(line(&mut at).map(|_| 0)?),
+                b'Q' => {
+                    stack.pop()?;
+                    stack.push(0)
+                }
+                0x82 => stack.push(take(&mut at, 1).map(|_| 0)?),
+                0x83 => stack.push(take(&mut at, 2).map(|_| 0)?),
+                0x84 => stack.push(take(&mut at, 4).map(|_| 0)?),
+                0x97 => stack.push(0),
+                0x98 => {}
+                // Framing and protocol.
+                0x80 => drop(take(&mut at, 1)?),
+                0x95 => drop(take(&mut at, 8)?),
+                // Stack and memo.
+                b'(' => marks.push(stack.len()),
+                b'0' => drop(stack.pop()?),
+                b'1' => stack.truncate(marks.pop()?),
+                b'2' => stack.push(*stack.last()?),
+                b'p' => {
+                    let k = std::str::from_utf8(line(&mut at)?).ok()?.trim().parse().ok()?;
+                    memo.insert(k, *stack.last()?);
+                }
+                b'q' => drop(memo.insert(le(take(&mut at, 1)?), *stack.last()?)),
+                b'r' => drop(memo.insert(le(take(&mut at, 4)?), *stack.last()?)),
+                0x94 => drop(memo.insert(memo.len() as u64, *stack.last()?)),
+                b'g' => {
+                    let k: u64 = std::str::from_utf8(line(&mut at)?).ok()?.trim().parse().ok()?;
+                    stack.push(*memo.get(&k)?)
+                }
+                b'h' => stack.push(*memo.get(&le(take(&mut at, 1)?))?),
+                b'j' => stack.push(*memo.get(&le(take(&mut at, 4)?))?),
+                // Containers.
+                b']' | b'}' | b')' | 0x8f => {
+                    let n = new_node(&mut children, Vec::new());
+                    stack.push(n)
+                }
+                b'l' | b't' | b'd' | 0x91 | b'o' => {
+                    let items = stack.split_off(marks.pop()?);
+                    let n = new_node(&mut children, items);
+                    stack.push(n)
+                }
+                b'i' => {
+                    line(&mut at)?;
+                    line(&mut at)?;
+                    let items = stack.split_off(marks.pop()?);
+                    let n = new_node(&mut children, items);
+                    stack.push(n)
+                }
+                0x85..=0x87 => {
+                    let k = (op - 0x84) as usize;
+                    let items = stack.split_off(stack.len().checked_sub(k)?);
+                    let n = new_node(&mut children, items);
+                    stack.push(n)
+                }
+                b'R' | 0x81 | 0x92 => {
+                    let k = if op == 0x92 { 3 } else { 2 };
+                    let items = stack.split_off(stack.len().checked_sub(k)?);
+                    let n = new_node(&mut children, items);
+                    stack.push(n)
+                }
+                // Into the container below: one value, a key and value, or all down to the mark.
+                b'a' | b'b' => {
+                    let v = stack.pop()?;
+                    container(&mut children, &stack)?.push(v)
+                }
+                b's' => {
+                    let v = stack.pop()?;
+                    let k = stack.pop()?;
+                    container(&mut children, &stack)?.extend([k, v])
+                }
+                b'e' | b'u' | 0x90 => {
+                    let items = stack.split_off(marks.pop()?);
+                    container(&mut children, &stack)?.extend(items)
+                }
+                _ => return None,
+            }
+        }
+    }
+
+    /// (depth, values) of the top value, values saturating at `u64::MAX`. Iterative, each node
+    /// measured once; a node met again while it is being measured (a recursive structure,
+    /// which serde-pickle refuses) counts as a scalar.
+    fn measure(&self) -> (usize, u64) {
+        let n = self.children.len();
+        let mut depth = vec![0usize; n];
+        let mut values = vec![0u64; n];
+        // 0: not seen, 1: in progress, 2: measured.
+        let mut state = vec![0u8; n];
+        let mut stack = vec![self.top];
+        while let Some(&v) = stack.last() {
+            let vi = v as usize;
+            match state[vi] {
+                0 => {
+                    state[vi] = 1;
+                    stack.extend(self.children[vi].iter().filter(|&&c| state[c as usize] == 0));
+                }
+                1 => {
+                    stack.pop();
+                    let (mut d, mut s) = (0usize, 1u64);
+                    for &c in &self.children[vi] {
+                        let c = c as usize;
+                        if state[c] == 2 {
+                            d = d.max(depth[c]);
+                            s = s.saturating_add(values[c]);
+                        } else {
+                            s = s.saturating_add(1);
+                        }
+                    }
+                    depth[vi] = d + usize::from(vi != 0);
+                    values[vi] = s;
+                    state[vi] = 2;
+                }
+                _ => {
+                    stack.pop();
+                }
+            }
+        }
+        (depth[self.top as usize], values[self.top as usize])
+    }
 }

@@ -93,7 +93,17 @@ fn load_gltf(path: &Path) -> Result<TriMesh> {
     let mut out = TriMesh { vertex_colors: Some(Vec::new()), ..Default::default() };
     let scene = gltf.default_scene().or_else(|| gltf.scenes().next()).ok_or_else(|| bad("no scene".into()))?;
     let mut stack: Vec<(gltf::Node, Matrix4<f32>)> = scene.nodes().map(|n| (n, Matrix4::identity())).collect();
+    // A glTF node has one parent at most; a node met twice would be a cycle (a hang) or shared
+    // instancing that multiplies the scene, so each node is read once.
+    let mut seen = vec![false; gltf.nodes().len()];
+    let budget = crate::io::limits::mesh_triangles();
     while let Some((node, parent)) = stack.pop() {
+        if std::mem::replace(&mut seen[node.index()], true) {
+            return Err(bad(format!(
+                "node {} appears twice in the scene's node tree (a cycle, or a node with two parents)",
+                node.index()
+            )));
+        }
         let local = Matrix4::from(node.transform().matrix());
         let world = parent * local;
         if let Some(m) = node.mesh() {
@@ -112,6 +122,10 @@ fn load_gltf(path: &Path) -> Result<TriMesh> {
                     out.positions.push([w.x, w.y, w.z]);
                     out.vertex_colors.as_mut().unwrap().push(rgb);
                     count += 1;
+                }
+                let added = reader.read_indices().map_or(count as usize / 3, |ix| ix.into_u32().len() / 3);
+                if out.triangles.len() + added > budget {
+                    return Err(crate::io::limits::too_many_triangles(path, out.triangles.len() + added));
                 }
                 match reader.read_indices() {
                     Some(ix) => {

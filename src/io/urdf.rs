@@ -276,27 +276,36 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
             names_list(&stale_mimics)
         ));
     }
-    // Mimic references exist and do not loop.
-    for j in &joints {
-        let Some(m) = &j.mimic else { continue };
-        let mut seen = vec![j.name.as_str()];
-        let mut cur = m.joint.as_str();
-        loop {
-            let Some(mj) = joints.iter().find(|x| x.name == cur) else {
+    // Mimic references exist and do not loop: each chain is followed once (joints already
+    // known to end well stop the walk), so the check is linear in the joints.
+    let by_name: HashMap<&str, usize> = joints.iter().enumerate().map(|(i, j)| (j.name.as_str(), i)).collect();
+    let mut settled = vec![false; joints.len()];
+    // The walk that last passed each joint (start + 1), for the cycle test.
+    let mut on_walk = vec![0usize; joints.len()];
+    for (start, j) in joints.iter().enumerate() {
+        let mut walk = vec![start];
+        on_walk[start] = start + 1;
+        let mut cur = j;
+        while let Some(m) = &cur.mimic {
+            let Some(&next) = by_name.get(m.joint.as_str()) else {
                 return Err(Error::invalid(
                     path,
-                    format!("joint '{}' mimic", j.name),
-                    format!("mimicked joint '{cur}' is not defined"),
+                    format!("joint '{}' mimic", cur.name),
+                    format!("mimicked joint '{}' is not defined", m.joint),
                 ));
             };
-            if seen.contains(&cur) {
+            if settled[next] {
+                break;
+            }
+            if on_walk[next] == start + 1 {
                 return Err(Error::invalid(path, format!("joint '{}' mimic", j.name), "mimic references form a cycle"));
             }
-            seen.push(cur);
-            match &mj.mimic {
-                Some(next) => cur = next.joint.as_str(),
-                None => break,
-            }
+            walk.push(next);
+            on_walk[next] = start + 1;
+            cur = &joints[next];
+        }
+        for i in walk {
+            settled[i] = true;
         }
     }
 
@@ -316,18 +325,25 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
             ));
         }
     };
-    // With one root and one parent per link, a link that cannot reach the root sits on a cycle.
-    for start in 0..links.len() {
-        let mut l = start;
-        let mut steps = 0;
-        while l != root {
-            let j = joints.iter().find(|j| j.child == l).expect("non-root links have a parent");
-            l = j.parent;
-            steps += 1;
-            if steps > links.len() {
-                return Err(Error::invalid(path, format!("link '{}'", links[start].name), "is on a cycle of joints"));
+    // With one root and one parent per link, the links the root reaches are the tree; any other
+    // sits on a cycle. One breadth-first pass over the joints by parent.
+    let mut below: Vec<Vec<usize>> = vec![Vec::new(); links.len()];
+    for j in &joints {
+        below[j.parent].push(j.child);
+    }
+    let mut reached = vec![false; links.len()];
+    reached[root] = true;
+    let mut queue = vec![root];
+    while let Some(l) = queue.pop() {
+        for &c in &below[l] {
+            if !reached[c] {
+                reached[c] = true;
+                queue.push(c);
             }
         }
+    }
+    if let Some(l) = reached.iter().position(|r| !r) {
+        return Err(Error::invalid(path, format!("link '{}'", links[l].name), "is on a cycle of joints"));
     }
 
     Ok(LoadedRobot {
@@ -339,7 +355,7 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
 
 /// SRDF `<disable_collisions link1 link2 reason>` entries, checked against the model's links.
 pub fn parse_srdf_disabled(text: &str, path: &Path, model: &RobotModel) -> Result<Vec<(String, String, String)>> {
-    let doc = roxmltree::Document::parse(text).map_err(|e| Error::invalid(path, "xml", e.to_string()))?;
+    let doc = crate::io::limits::parse_xml(text, path)?;
     let mut out = Vec::new();
     for n in doc.descendants().filter(|n| n.has_tag_name("disable_collisions")) {
         let line = doc.text_pos_at(n.range().start).row;
@@ -396,8 +412,7 @@ const VECTOR_ATTRIBUTES: &[&str] = &["xyz", "rpy", "scale", "size", "rgba"];
 /// uses neither) gets zeros, and vectors written with commas (`scale="1.0, 1.0, 1.0"`) get
 /// spaces. The text is returned unchanged when nothing needed it.
 fn precheck(text: &str, path: &Path) -> Result<(String, Vec<String>)> {
-    let doc =
-        roxmltree::Document::parse(text).map_err(|e| Error::invalid(path, "xml", format!("malformed XML: {e}")))?;
+    let doc = crate::io::limits::parse_xml(text, path)?;
     let root = doc.root_element();
     if !root.has_tag_name("robot") {
         return Err(Error::invalid(
@@ -419,14 +434,15 @@ fn precheck(text: &str, path: &Path) -> Result<(String, Vec<String>)> {
             return Err(Error::invalid(path, format!("line {}: <{tag}>", line(&n)), "missing attribute 'name'"));
         };
         if tag == "joint" {
-            let w = format!("line {}: joint '{name}'", line(&n));
+            // The line is found by scanning from the file's start: only for an error.
+            let w = || format!("line {}: joint '{name}'", line(&n));
             match n.attribute("type") {
-                None => return Err(Error::invalid(path, w, "missing attribute 'type'")),
+                None => return Err(Error::invalid(path, w(), "missing attribute 'type'")),
                 Some("revolute" | "continuous" | "prismatic" | "fixed" | "floating" | "planar" | "spherical") => {}
                 Some(t) => {
                     return Err(Error::invalid(
                         path,
-                        w,
+                        w(),
                         format!("unknown joint type '{t}' (expected revolute, continuous, prismatic or fixed)"),
                     ));
                 }
@@ -434,13 +450,13 @@ fn precheck(text: &str, path: &Path) -> Result<(String, Vec<String>)> {
             for role in ["parent", "child"] {
                 let link = n.children().find(|c| c.has_tag_name(role)).and_then(|c| c.attribute("link"));
                 if link.is_none() {
-                    return Err(Error::invalid(path, w, format!("missing <{role} link=\"...\"/>")));
+                    return Err(Error::invalid(path, w(), format!("missing <{role} link=\"...\"/>")));
                 }
             }
             let kind = n.attribute("type").unwrap_or("");
             let limit = n.children().find(|c| c.has_tag_name("limit"));
             if matches!(kind, "revolute" | "prismatic") && limit.is_none() {
-                return Err(Error::invalid(path, w, format!("a {kind} joint needs a <limit> element")));
+                return Err(Error::invalid(path, w(), format!("a {kind} joint needs a <limit> element")));
             }
             if let Some(l) = limit {
                 let missing: String = ["effort", "velocity"]

@@ -144,12 +144,11 @@ impl Kinematics {
             .ok_or_else(|| Error::usage(format!("tip frame '{tip}' is not in robot '{}'", model.name)))?;
 
         // Path from tip up to base, via parent joints.
+        let up = model.parent_joints();
         let mut path_joints = Vec::new();
         let mut l = tip_link;
         while l != base_link {
-            let j = model
-                .parent_joint(l)
-                .ok_or_else(|| Error::usage(format!("tip frame '{tip}' is not below base link '{base}'")))?;
+            let j = up[l].ok_or_else(|| Error::usage(format!("tip frame '{tip}' is not below base link '{base}'")))?;
             path_joints.push(j);
             l = model.joints[j].parent;
         }
@@ -171,6 +170,9 @@ impl Kinematics {
             }
         }
 
+        let by_name: std::collections::HashMap<&str, usize> =
+            model.joints.iter().enumerate().map(|(i, j)| (j.name.as_str(), i)).collect();
+        let joint_index = |name: &str| by_name.get(name).copied();
         let held_value = |j: usize| {
             let mj = &model.joints[j];
             held(&mj.name).unwrap_or(0.0).clamp(mj.limits.0, mj.limits.1)
@@ -183,7 +185,7 @@ impl Kinematics {
             if let Some(m) = &mj.mimic {
                 // Validated at load: the master exists and mimic chains are acyclic; a master
                 // that is itself a mimic is resolved by composing.
-                let (mut mult, mut off, mut master) = (m.multiplier, m.offset, model.joint_index(&m.joint));
+                let (mut mult, mut off, mut master) = (m.multiplier, m.offset, joint_index(&m.joint));
                 let mut guard = 0;
                 while let Some(mi) = master {
                     if let Some(a) = active_of[mi] {
@@ -193,7 +195,7 @@ impl Kinematics {
                         Some(mm) if guard < model.joints.len() => {
                             off += mult * mm.offset;
                             mult *= mm.multiplier;
-                            master = model.joint_index(&mm.joint);
+                            master = joint_index(&mm.joint);
                             guard += 1;
                         }
                         _ => return QRef::Held(mult * held_value(mi) + off),
@@ -219,19 +221,19 @@ impl Kinematics {
             motion: Motion::Fixed,
         }];
         let mut frame_link = vec![base_link];
+        let down = model.child_joints();
         let mut head = 0;
         while head < frames.len() {
             let parent_link = frame_link[head];
-            for (j, mj) in model.joints.iter().enumerate() {
-                if mj.parent == parent_link {
-                    frames.push(Frame {
-                        name: model.links[mj.child].name.clone(),
-                        parent: Some(head),
-                        origin: mj.origin,
-                        motion: motion(j),
-                    });
-                    frame_link.push(mj.child);
-                }
+            for &j in &down[parent_link] {
+                let mj = &model.joints[j];
+                frames.push(Frame {
+                    name: model.links[mj.child].name.clone(),
+                    parent: Some(head),
+                    origin: mj.origin,
+                    motion: motion(j),
+                });
+                frame_link.push(mj.child);
             }
             head += 1;
         }
@@ -307,35 +309,28 @@ impl Kinematics {
         self.frames[i].parent
     }
 
-    /// True when frame `i` moves with some joint of the chain (false for the base and frames
-    /// fixed to it, whose pose never changes).
-    pub fn frame_moves(&self, mut i: usize) -> bool {
-        loop {
-            let f = &self.frames[i];
-            match f.motion {
-                Motion::Rotate(_, QRef::Held(_)) | Motion::Slide(_, QRef::Held(_)) | Motion::Fixed => {}
-                _ => return true,
-            }
-            match f.parent {
-                Some(p) => i = p,
-                None => return false,
-            }
-        }
+    /// Per frame: true when it moves with some joint of the chain (false for the base and
+    /// frames fixed to it, whose pose never changes). One pass: frames come parents first.
+    pub fn moving_frames(&self) -> Vec<bool> {
+        self.frames_with(|m| {
+            !matches!(m, Motion::Rotate(_, QRef::Held(_)) | Motion::Slide(_, QRef::Held(_)) | Motion::Fixed)
+        })
     }
 
-    /// True when frame `i` or one of its ancestors is moved by a joint off the chain (held at a
+    /// Per frame: true when it or an ancestor is moved by a joint off the chain (held at a
     /// fixed value, e.g. a gripper's fingers).
-    pub fn frame_held(&self, mut i: usize) -> bool {
-        loop {
-            let f = &self.frames[i];
-            if matches!(f.motion, Motion::Rotate(_, QRef::Held(_)) | Motion::Slide(_, QRef::Held(_))) {
-                return true;
-            }
-            match f.parent {
-                Some(p) => i = p,
-                None => return false,
-            }
+    pub fn held_frames(&self) -> Vec<bool> {
+        self.frames_with(|m| matches!(m, Motion::Rotate(_, QRef::Held(_)) | Motion::Slide(_, QRef::Held(_))))
+    }
+
+    /// Per frame: whether its own motion or an ancestor's has property `own`.
+    fn frames_with(&self, own: impl Fn(&Motion) -> bool) -> Vec<bool> {
+        let mut out: Vec<bool> = Vec::with_capacity(self.frames.len());
+        for f in &self.frames {
+            let v = own(&f.motion) || f.parent.is_some_and(|p| out[p]);
+            out.push(v);
         }
+        out
     }
 
     /// Poses of every frame (see `frame_names`), written into `out` (resized as needed).

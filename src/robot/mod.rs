@@ -74,9 +74,8 @@ impl Robot {
                 .collect(),
         };
         let collision = CollisionModel::new(&model, &kin);
-        let n = kin.frame_names().count();
-        let fixed = (0..n).map(|i| !kin.frame_moves(i)).collect();
-        let gripper = (0..n).map(|i| kin.frame_held(i)).collect();
+        let fixed = kin.moving_frames().into_iter().map(|m| !m).collect();
+        let gripper = kin.held_frames();
         Ok(Robot { model, kin, collision, home, footprint: None, fixed, gripper })
     }
 }

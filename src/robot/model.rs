@@ -101,9 +101,27 @@ impl RobotModel {
         self.joints.iter().position(|j| j.name == name)
     }
 
-    /// The joint whose child is `link`, if any.
+    /// The joint whose child is `link`, if any (a scan: for many links use `parent_joints`).
     pub fn parent_joint(&self, link: usize) -> Option<usize> {
         self.joints.iter().position(|j| j.child == link)
+    }
+
+    /// Each link's parent joint, by link index.
+    pub fn parent_joints(&self) -> Vec<Option<usize>> {
+        let mut up = vec![None; self.links.len()];
+        for (i, j) in self.joints.iter().enumerate() {
+            up[j.child] = Some(i);
+        }
+        up
+    }
+
+    /// Each link's child joints, by link index, in file order.
+    pub fn child_joints(&self) -> Vec<Vec<usize>> {
+        let mut down = vec![Vec::new(); self.links.len()];
+        for (i, j) in self.joints.iter().enumerate() {
+            down[j.parent].push(i);
+        }
+        down
     }
 
     /// Default tip: the deepest link, preferring a name that says it is a tool frame.
@@ -113,14 +131,17 @@ impl RobotModel {
                 return i;
             }
         }
-        let depth = |mut l: usize| {
-            let mut d = 0;
-            while let Some(j) = self.parent_joint(l) {
-                l = self.joints[j].parent;
-                d += 1;
+        // Depths from the root down, each link once (a validated model is a tree).
+        let down = self.child_joints();
+        let mut depth = vec![0usize; self.links.len()];
+        let mut stack = vec![self.root];
+        while let Some(l) = stack.pop() {
+            for &j in &down[l] {
+                let c = self.joints[j].child;
+                depth[c] = depth[l] + 1;
+                stack.push(c);
             }
-            d
-        };
-        (0..self.links.len()).max_by_key(|&l| (depth(l), std::cmp::Reverse(l))).unwrap_or(self.root)
+        }
+        (0..self.links.len()).max_by_key(|&l| (depth[l], std::cmp::Reverse(l))).unwrap_or(self.root)
     }
 }
