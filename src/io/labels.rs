@@ -329,6 +329,10 @@ fn column<'a, T: 'static>(path: &Path, b: &'a RecordBatch, name: &str) -> Result
 
 /// Reads a labels file (Parquet or JSON, by its name), checking format, version and columns.
 pub fn read_labels(path: &Path) -> Result<LabelFile> {
+    crate::io::guard::guarded(path, "parquet", || read_labels_unguarded(path))
+}
+
+fn read_labels_unguarded(path: &Path) -> Result<LabelFile> {
     if LabelFormat::of(path) == LabelFormat::Json {
         let l: LabelFile = read_json(path)?;
         check_format(path, &l.format, l.version, FORMAT, VERSION)?;

@@ -3,6 +3,7 @@
 pub mod annotation;
 pub mod arm_configs;
 pub mod dataset;
+pub mod guard;
 pub mod labels;
 pub mod limits;
 pub mod mesh;

@@ -177,7 +177,9 @@ pub fn read_npy_object(path: &Path) -> Result<Py> {
     let stream = &bytes[start + len..];
     check_pickle(stream).map_err(|m| bad(format!("refused pickle: {m}")))?;
     let opts = serde_pickle::DeOptions::new().keep_restore_state().replace_unresolved_globals();
-    let v = serde_pickle::value_from_slice(stream, opts).map_err(|e| bad(format!("malformed pickle: {e}")))?;
+    let v = crate::io::guard::guarded(path, "npy", || {
+        serde_pickle::value_from_slice(stream, opts).map_err(|e| bad(format!("malformed pickle: {e}")))
+    })?;
     let py = convert(v).map_err(bad)?;
     // np.save wraps the object in a 0-d array.
     Ok(match py {
@@ -426,6 +428,13 @@ pub fn check_pickle(stream: &[u8]) -> std::result::Result<(), String> {
     Ok(())
 }
 
+/// The values above the last mark, taken off the stack (None without a mark, or when values
+/// under it were popped since: serde-pickle refuses such a stream).
+fn above_mark(stack: &mut Vec<u32>, marks: &mut Vec<usize>) -> Option<Vec<u32>> {
+    let m = marks.pop()?;
+    (m <= stack.len()).then(|| stack.split_off(m))
+}
+
 /// The items of the container on top of the stack (None for a scalar: not a container).
 fn container<'a>(children: &'a mut [Vec<u32>], stack: &[u32]) -> Option<&'a mut Vec<u32>> {
     match *stack.last()? {
@@ -536,14 +545,14 @@ impl PickleGraph {
                     stack.push(n)
                 }
                 b'l' | b't' | b'd' | 0x91 | b'o' => {
-                    let items = stack.split_off(marks.pop()?);
+                    let items = above_mark(&mut stack, &mut marks)?;
                     let n = new_node(&mut children, items);
                     stack.push(n)
                 }
                 b'i' => {
                     line(&mut at)?;
                     line(&mut at)?;
-                    let items = stack.split_off(marks.pop()?);
+                    let items = above_mark(&mut stack, &mut marks)?;
                     let n = new_node(&mut children, items);
                     stack.push(n)
                 }
@@ -570,7 +579,7 @@ impl PickleGraph {
                     container(&mut children, &stack)?.extend([k, v])
                 }
                 b'e' | b'u' | 0x90 => {
-                    let items = stack.split_off(marks.pop()?);
+                    let items = above_mark(&mut stack, &mut marks)?;
                     container(&mut children, &stack)?.extend(items)
                 }
                 _ => return None,

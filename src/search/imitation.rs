@@ -79,6 +79,12 @@ fn concrete(shape: &tract_onnx::tract_hir::infer::ShapeFactoid) -> Option<Vec<i6
 impl ImitationModel {
     /// Loads a model from its bytes; `Err` says what is wrong with it.
     pub fn from_bytes(bytes: &[u8], file: &str) -> std::result::Result<ImitationModel, String> {
+        // tract's reader and optimiser assert on malformed models: a panic is an error here.
+        crate::io::guard::catch(|| Self::from_bytes_unguarded(bytes, file))
+            .map_err(|m| format!("not a usable ONNX model (tract failed on it: {m})"))?
+    }
+
+    fn from_bytes_unguarded(bytes: &[u8], file: &str) -> std::result::Result<ImitationModel, String> {
         let model = tract_onnx::onnx()
             .model_for_read(&mut &bytes[..])
             .map_err(|e| format!("not a readable ONNX model: {e}"))?;

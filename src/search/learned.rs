@@ -73,6 +73,12 @@ impl LearnedScorer {
 /// is wrong (not ONNX, other inputs or outputs, another input shape, an operator tract lacks).
 /// The learned scorer's and the detector's loading.
 pub(crate) fn image_model(bytes: &[u8], multiple: usize) -> std::result::Result<(u32, Plan), String> {
+    // tract's reader and optimiser assert on malformed models: a panic is an error here.
+    crate::io::guard::catch(|| image_model_unguarded(bytes, multiple))
+        .map_err(|m| format!("not a usable ONNX model (tract failed on it: {m})"))?
+}
+
+fn image_model_unguarded(bytes: &[u8], multiple: usize) -> std::result::Result<(u32, Plan), String> {
     let model =
         tract_onnx::onnx().model_for_read(&mut &bytes[..]).map_err(|e| format!("not a readable ONNX model: {e}"))?;
     if model.inputs.len() != 1 || model.outputs.len() != 1 {
