@@ -6,6 +6,11 @@
 //! folders: the fixture in its layout, and with `MPAO_PARTNET_DIRS=DIR:DIR` real ones (SAPIEN's
 //! 40147 and 41083): import (target ≤ 2 s) and each imported object labelled beside a procedural
 //! object of its type (target: within 2×).
+//!
+//! Link count (`links`): URDF chains and stars of 1 000, 10 000 and 100 000 links, loaded as
+//! `robot info` loads them (parse, validation, kinematics, collision model) and imported as
+//! `import-urdf` imports them: time must grow ~10× per 10× links (targets: 10 000 links ≤ 1 s,
+//! 100 000 ≤ 10 s); the ratios are printed at the end.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use mpao::environment::{ImportOptions, import};
@@ -126,5 +131,67 @@ fn benches(c: &mut Criterion) {
     }
 }
 
-criterion_group!(import_urdf, benches);
+/// A URDF of `n` + 1 box links: a chain, or a star (every joint on the root).
+fn tree_urdf(n: usize, star: bool) -> String {
+    let mut u = String::from(r#"<robot name="tree">"#);
+    for i in 0..=n {
+        u += &format!(r#"<link name="l{i}"><visual><geometry><box size="0.1 0.1 0.1"/></geometry></visual></link>"#);
+    }
+    for i in 0..n {
+        let parent = if star { 0 } else { i };
+        u += &format!(
+            r#"<joint name="j{i}" type="revolute"><parent link="l{parent}"/><child link="l{}"/><origin xyz="0 0 0.1"/><axis xyz="0 0 1"/><limit lower="-1" upper="1"/></joint>"#,
+            i + 1
+        );
+    }
+    u + "</robot>"
+}
+
+fn link_counts(c: &mut Criterion) {
+    let dir = tempfile::tempdir().unwrap();
+    let mut g = c.benchmark_group("links");
+    g.sample_size(10).sampling_mode(criterion::SamplingMode::Flat).warm_up_time(Duration::from_millis(100));
+    let counts = [1_000, 10_000, 100_000];
+    let mut rows = Vec::new();
+    for star in [false, true] {
+        let shape = if star { "star" } else { "chain" };
+        for &n in &counts {
+            let urdf = dir.path().join(format!("{shape}{n}.urdf"));
+            std::fs::write(&urdf, tree_urdf(n, star)).unwrap();
+            let src = mpao::io::robot::RobotSource { urdf: Some(urdf.clone()), ..Default::default() };
+            let handle = regex::Regex::new(mpao::importer::DEFAULT_HANDLE_PATTERN).unwrap();
+            let io = ImportOptions::new("bench", handle);
+            let load = format!("load_{shape}");
+            let imp = format!("import_{shape}");
+            g.measurement_time(Duration::from_secs(if n >= 100_000 { 60 } else { 5 }));
+            g.bench_with_input(criterion::BenchmarkId::new(&load, n), &n, |b, _| {
+                b.iter(|| mpao::io::robot::load_robot(&src).unwrap().0.kin.dof())
+            });
+            let model = load_urdf_file(&urdf, &LoadOptions::default()).unwrap().model;
+            g.bench_with_input(criterion::BenchmarkId::new(&imp, n), &n, |b, _| {
+                b.iter(|| import(&model, &io).unwrap().skipped.len())
+            });
+            rows.push((load, n));
+            rows.push((imp, n));
+        }
+    }
+    g.finish();
+    // Growth per 10× links, from criterion's own medians.
+    let median_s = |id: &str, n: usize| -> Option<f64> {
+        let p = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+            .join("../criterion/links")
+            .join(id)
+            .join(n.to_string())
+            .join("new/estimates.json");
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(p).ok()?).ok()?;
+        Some(v["median"]["point_estimate"].as_f64()? / 1e9)
+    };
+    for (id, n) in rows.iter().filter(|(_, n)| *n > counts[0]) {
+        if let (Some(t), Some(prev)) = (median_s(id, *n), median_s(id, n / 10)) {
+            println!("links/{id}: {n} links {t:.3} s, {:.1}× the time of {} links", t / prev, n / 10);
+        }
+    }
+}
+
+criterion_group!(import_urdf, benches, link_counts);
 criterion_main!(import_urdf);

@@ -22,6 +22,10 @@ pub enum Error {
     #[error("{0}")]
     Usage(String),
 
+    /// Work given up after its time limit (`--item-timeout`), so a batch goes on.
+    #[error("{0}")]
+    TimedOut(String),
+
     /// A mistake on the command line itself (a malformed or contradictory flag): exit code 2,
     /// like the ones clap finds.
     #[error("{0}")]

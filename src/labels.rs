@@ -16,8 +16,24 @@ pub const VERSION: u32 = 1;
 
 /// All candidates of one object, in index order.
 pub fn label_all(checker: &Checker) -> Vec<Outcome> {
+    label_all_until(checker, None).expect("no deadline")
+}
+
+/// All candidates of one object, in index order; None when `deadline` passes first (checked
+/// before each candidate, whose own work is bounded), so one pathological object cannot stall
+/// a batch.
+pub fn label_all_until(checker: &Checker, deadline: Option<std::time::Instant>) -> Option<Vec<Outcome>> {
     let dof = checker.robots[0].robot.kin.dof();
-    (0..checker.count()).into_par_iter().map_init(|| IkWorkspace::new(dof), |ws, i| checker.decode(i, ws)).collect()
+    (0..checker.count())
+        .into_par_iter()
+        .map_init(
+            || IkWorkspace::new(dof),
+            |ws, i| match deadline {
+                Some(d) if std::time::Instant::now() > d => None,
+                _ => Some(checker.decode(i, ws)),
+            },
+        )
+        .collect()
 }
 
 /// One candidate's label as stored.

@@ -15,7 +15,7 @@ use crate::io::labels::read_matching_labels;
 use crate::io::object::load_object;
 use crate::io::robot::{CollisionGeometry, RobotSource};
 use crate::io::scene_mesh::{Up, load_scene};
-use crate::labels::{LabelFile, label_all, label_file};
+use crate::labels::{LabelFile, label_all_until, label_file};
 use crate::math::matrix_row_major;
 use crate::object::ArticulatedObject;
 use crate::scene::Scene;
@@ -159,10 +159,29 @@ impl Decode {
         stat: &Scene,
         robots: &[RobotAtHeight],
     ) -> Result<LabelFile> {
+        self.label_within(obj, full, stat, robots, None)
+    }
+
+    /// `label`, given up with `Error::TimedOut` once `limit` has passed since the start.
+    pub fn label_within(
+        &self,
+        obj: &ArticulatedObject,
+        full: &Scene,
+        stat: &Scene,
+        robots: &[RobotAtHeight],
+        limit: Option<std::time::Duration>,
+    ) -> Result<LabelFile> {
+        let deadline = limit.map(|l| Instant::now() + l);
         let obstacles = self.obstacles(full, stat, obj)?;
         let checker = self.checker(obj, &obstacles, robots)?;
         let t = Instant::now();
-        let outcomes = label_all(&checker);
+        let outcomes = label_all_until(&checker, deadline).ok_or_else(|| {
+            Error::TimedOut(format!(
+                "labelling {} took longer than {} s: left out",
+                obj.id,
+                limit.map_or(0.0, |l| l.as_secs_f64())
+            ))
+        })?;
         let mut l = label_file(&checker, outcomes, t.elapsed().as_secs_f64());
         l.obstacles = self.obstacles.clone();
         Ok(l)

@@ -5,8 +5,9 @@
 //! input taking longer than `PER_INPUT`; an abort (stack overflow, failed allocation) kills the
 //! test binary, and `target/tmp/fuzz-last/<target>/` holds the input that did it.
 //!
-//! Time per target: `MPAO_FUZZ_SECONDS` (default 2; `.ci/run` gives more). With `--nocapture`
-//! each target prints how many inputs it tried and their mean time. For coverage-guided runs on
+//! Time per target: `MPAO_FUZZ_SECONDS` (default 2; `.ci/run` gives more). Each target writes
+//! how many inputs it tried and their mean time to `target/tmp/fuzz-report/<target>.txt` (and
+//! prints it with `--nocapture`). For coverage-guided runs on
 //! nightly, `cargo bolero test --test fuzz <target>` runs the same targets under libFuzzer.
 
 use std::panic::AssertUnwindSafe;
@@ -177,10 +178,16 @@ fn fuzz(name: &str, ext: &str, extra_seeds: &[&str], parse: impl Fn(&Path)) {
         .with_max_len(4096)
         .for_each(|input: &[u8]| run_one(&realize(input, &seeds)));
     let n = count.load(Ordering::Relaxed).max(1);
-    eprintln!(
-        "fuzz {name}: {n} inputs, {:.2} ms each on average, no panic, abort or hang",
+    let line = format!(
+        "fuzz {name}: {n} inputs in {} s, {:.3} ms each on average, no panic, abort or hang\n",
+        seconds(),
         nanos.load(Ordering::Relaxed) as f64 / n as f64 / 1e6
     );
+    eprint!("{line}");
+    // One line per target, for .ci/run's log.
+    let report = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fuzz-report");
+    std::fs::create_dir_all(&report).unwrap();
+    std::fs::write(report.join(format!("{name}.txt")), line).unwrap();
 }
 
 #[test]

@@ -325,3 +325,24 @@ fn names_from_input_files_stay_inside_out() {
     }
     assert!(!Path::new("/tmp/abs_handle").exists() && !Path::new("/escaped_robot").exists());
 }
+
+/// Output piped into a reader that stops early ends mpao with SIGPIPE's status, no panic.
+#[test]
+fn a_closed_stdout_pipe_is_not_a_panic() {
+    use std::io::Read;
+    let dir = tempfile::tempdir().unwrap();
+    let u = write(dir.path(), "chain.urdf", tree_urdf(10_000, false));
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_mpao"))
+        .args(["robot", "info", "--urdf", s(&u), "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 1];
+    child.stdout.take().unwrap().read_exact(&mut first).unwrap();
+    // The pipe's reader is gone: mpao's next writes fail.
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(141), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}

@@ -824,13 +824,21 @@ fn real_objects_are_placed_in_generated_kitchens() {
     );
     let mesh = |d: &Path| std::fs::read(d.join("kitchen_000/scene.obj")).unwrap();
     assert_ne!(mesh(&plain), mesh(&out), "the real objects are in the scene");
-    // An object with no kitchen slot is a clear error.
+    // An object with no kitchen slot is a clear error, recorded; the others are still placed.
     let odd = dir.path().join("odd");
     common::copy_dir(&partnet("9001"), &odd);
     std::fs::write(odd.join("meta.json"), r#"{"model_cat": "Toilet"}"#).unwrap();
-    let o = mpao(&["generate", "--scenes", "3", "--objects", s(&odd), "--out", s(&dir.path().join("x"))]);
+    let x = dir.path().join("x");
+    let o = mpao(&["generate", "--scenes", "3", "--objects", s(&odd), s(&a), "--out", s(&x)]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no kitchen slot"), "{}", String::from_utf8_lossy(&o.stderr));
+    let failed: serde_json::Value = read(&x.join("failures.json"));
+    assert_eq!(failed.as_array().map(Vec::len), Some(1));
+    assert!(failed[0]["object"].as_str().unwrap().ends_with("odd"), "{failed}");
+    let placed = read(&x.join("dataset.json"));
+    let reals: usize =
+        placed["scenes"].as_array().unwrap().iter().map(|sc| sc["real"].as_array().map_or(0, Vec::len)).sum();
+    assert!(reals > 0, "the good object is still placed: {placed}");
 }
 
 /// Names taken from the file (joints, the robot) never write outside `--out`: a joint named

@@ -203,6 +203,29 @@ fn a_bad_object_is_recorded_and_the_batch_goes_on() {
     assert!(done.contains(&format!("labeled {}", test_scene.objects.len() - 1)), "{done}");
 }
 
+/// An object past `--item-timeout` is given up, recorded with the reason, and the batch goes
+/// on to the next (here every object: no labelling finishes in a microsecond).
+#[test]
+fn objects_past_the_item_timeout_are_recorded_and_the_batch_goes_on() {
+    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("labels");
+    let o = mpao(&["label", "--dataset", s(&ds), "--split", "test", "--out", s(&out), "--item-timeout", "0.000001"]);
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    let failures: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("failures.json")).unwrap()).unwrap();
+    let (m, _) = mpao::io::dataset::load_manifest(&ds).unwrap();
+    let test_objects: usize =
+        m.scenes.iter().filter(|x| x.split == mpao::split::Split::Test).map(|x| x.objects.len()).sum();
+    assert_eq!(failures.as_array().unwrap().len(), test_objects);
+    for f in failures.as_array().unwrap() {
+        assert!(f["error"].as_str().unwrap().contains("took longer than"), "{f}");
+    }
+    assert!(mpao::io::labels::find_label_files(&out).is_empty());
+    let bad = mpao(&["label", "--dataset", s(&ds), "--out", s(&out), "--item-timeout", "-1"]);
+    assert_eq!(bad.status.code(), Some(2));
+}
+
 #[test]
 fn single_object_label_and_plan() {
     let dir = tempfile::tempdir().unwrap();

@@ -30,43 +30,36 @@ pub struct Config {
 
 pub fn run(c: &Config) -> Result<i32> {
     let (out, scenes, seed, variety) = (&c.out, c.scenes, c.seed, c.variety);
+    let mut failed = Vec::new();
     let (generated, how) = if c.objects.is_empty() {
         mpao::generate::generate_dataset(scenes, seed, variety)
     } else {
         let mut reals = Vec::new();
         for path in &c.objects {
-            let o = import_path(&Request::new(path))?;
-            for w in &o.warnings {
-                eprintln!("warning: {w}");
-            }
-            let categories: Vec<_> = o.imported.objects.iter().map(|x| x.object.category).collect();
-            let Some(slot) = Slot::of(o.category.as_deref(), &categories) else {
-                return Err(Error::invalid(
-                    path,
-                    "--objects",
-                    format!(
-                        "no kitchen slot for it (category {}): refrigerators, storage furniture, dishwashers, ovens and microwaves are placed",
-                        o.category.as_deref().unwrap_or("not given")
-                    ),
-                ));
+            // One object that cannot be imported or placed is left out (and recorded); the
+            // others still go into the kitchens.
+            let r = match real_object(path) {
+                Ok(r) => r,
+                Err(e) => {
+                    eprintln!("error: {e} (left out)");
+                    failed.push(serde_json::json!({"object": path.display().to_string(), "error": e.to_string()}));
+                    continue;
+                }
             };
-            let objects = o.imported.objects.iter().map(|x| (x.object.clone(), x.joint.clone())).collect();
-            let r = RealObject::new(&o.scene, &path.display().to_string(), slot, &o.imported.scene, objects)
-                .map_err(|e| Error::invalid(path, "--objects", e))?;
             println!(
                 "{}: {} objects, {:.2} × {:.2} × {:.2} m, for the {} slot",
                 path.display(),
-                o.imported.objects.len(),
+                r.object_count(),
                 r.size[0],
                 r.size[1],
                 r.size[2],
-                slot.name()
+                r.slot.name()
             );
             reals.push(r);
         }
         let generated = mpao::generate::generate_dataset_real(scenes, seed, variety, &reals);
         let how = mpao::generate::generator_command(scenes, seed, variety);
-        let listed: Vec<String> = c.objects.iter().map(|p| p.display().to_string()).collect();
+        let listed: Vec<String> = reals.iter().map(|r| r.source.clone()).collect();
         (generated, format!("{how} --objects {}", listed.join(" ")))
     };
     let m = mpao::io::dataset::write_dataset(out, &generated, &how)?;
@@ -91,5 +84,33 @@ pub fn run(c: &Config) -> Result<i32> {
     for (k, v) in counts {
         println!("  {k:<16} {v}");
     }
+    if !failed.is_empty() {
+        let f = out.join("failures.json");
+        mpao::io::write_json(&f, &failed)?;
+        eprintln!("{} of the --objects left out: see {}", failed.len(), f.display());
+        return Ok(1);
+    }
     Ok(0)
+}
+
+/// One `--objects` entry imported and given its kitchen slot.
+fn real_object(path: &std::path::Path) -> Result<RealObject> {
+    let o = import_path(&Request::new(path))?;
+    for w in &o.warnings {
+        eprintln!("warning: {w}");
+    }
+    let categories: Vec<_> = o.imported.objects.iter().map(|x| x.object.category).collect();
+    let Some(slot) = Slot::of(o.category.as_deref(), &categories) else {
+        return Err(Error::invalid(
+            path,
+            "--objects",
+            format!(
+                "no kitchen slot for it (category {}): refrigerators, storage furniture, dishwashers, ovens and microwaves are placed",
+                o.category.as_deref().unwrap_or("not given")
+            ),
+        ));
+    };
+    let objects = o.imported.objects.iter().map(|x| (x.object.clone(), x.joint.clone())).collect();
+    RealObject::new(&o.scene, &path.display().to_string(), slot, &o.imported.scene, objects)
+        .map_err(|e| Error::invalid(path, "--objects", e))
 }

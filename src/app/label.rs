@@ -37,6 +37,10 @@ pub struct Args {
     /// (.labels.parquet or .labels.json).
     #[arg(long, value_enum, default_value = "parquet")]
     format: LabelFormat,
+    /// Seconds one object of a dataset may take: one past it is recorded in failures.json and
+    /// the batch goes on (a procedural object takes ~0.2 s, a real-mesh one a few seconds).
+    #[arg(long, default_value_t = 300.0, value_parser = positive_seconds)]
+    item_timeout: f64,
     #[command(flatten)]
     decode: DecodeArgs,
 }
@@ -50,7 +54,14 @@ impl Args {
             (None, Some(scene), Some(object)) => Target::Object { scene, object },
             _ => return Err(Error::flag("give --scene and --object, or --dataset")),
         };
-        Ok(Config { target, out: self.out, format: self.format, threads: self.threads, decode: self.decode.config()? })
+        Ok(Config {
+            target,
+            out: self.out,
+            format: self.format,
+            threads: self.threads,
+            item_timeout: std::time::Duration::from_secs_f64(self.item_timeout),
+            decode: self.decode.config()?,
+        })
     }
 }
 
@@ -93,6 +104,8 @@ pub struct Config {
     pub format: LabelFormat,
     /// Worker threads (default: one per core).
     pub threads: Option<usize>,
+    /// Time one object of a dataset may take.
+    pub item_timeout: std::time::Duration,
     pub decode: Decode,
 }
 
@@ -158,7 +171,7 @@ fn label_dataset(c: &Config, dataset: &Path, split: Splits, shard: Shard) -> Res
         }
         let result = (|| -> Result<()> {
             let (obj, scene, stat) = scenes.prepare(&ds, item)?;
-            let l = c.decode.label(&obj, scene, &stat, &robots)?;
+            let l = c.decode.label_within(&obj, scene, &stat, &robots, Some(c.item_timeout))?;
             write_labels(&target, &l)
         })();
         match result {
@@ -181,4 +194,11 @@ fn label_dataset(c: &Config, dataset: &Path, split: Splits, shard: Shard) -> Res
     }
     println!("labeled {done}, already done {skipped}, failed {} -> {}", failed.len(), c.out.display());
     Ok(if failed.is_empty() { 0 } else { 1 })
+}
+
+fn positive_seconds(s: &str) -> std::result::Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}': expected a positive number of seconds")),
+    }
 }

@@ -84,6 +84,11 @@ pub struct RealEntry {
 }
 
 impl RealObject {
+    /// How many objects (movable parts) it brings.
+    pub fn object_count(&self) -> usize {
+        self.objects.len()
+    }
+
     /// An imported object's `mesh` and `objects` (world coordinates, z up) in its own frame:
     /// turned about z so that its objects' mean horizontal face normal points along +y.
     pub fn new(

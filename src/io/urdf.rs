@@ -502,11 +502,16 @@ fn precheck(text: &str, path: &Path) -> Result<(String, Vec<String>)> {
     if edits.is_empty() {
         return Ok((text.to_string(), warnings));
     }
-    edits.sort_by_key(|e| std::cmp::Reverse(e.0));
-    let mut out = text.to_string();
+    // One pass over the text (replacing in place would move the rest of it once per edit).
+    edits.sort_by_key(|e| e.0);
+    let mut out = String::with_capacity(text.len() + edits.iter().map(|e| e.2.len()).sum::<usize>());
+    let mut from = 0;
     for (at, len, with) in edits {
-        out.replace_range(at..at + len, &with);
+        out.push_str(&text[from..at]);
+        out.push_str(&with);
+        from = at + len;
     }
+    out.push_str(&text[from..]);
     Ok((out, warnings))
 }
 
