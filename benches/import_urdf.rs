@@ -153,14 +153,14 @@ fn link_counts(c: &mut Criterion) {
     g.sample_size(10).sampling_mode(criterion::SamplingMode::Flat).warm_up_time(Duration::from_millis(100));
     let counts = [1_000, 10_000, 100_000];
     let mut rows = Vec::new();
+    let handle = regex::Regex::new(mpao::importer::DEFAULT_HANDLE_PATTERN).unwrap();
     for star in [false, true] {
         let shape = if star { "star" } else { "chain" };
         for &n in &counts {
             let urdf = dir.path().join(format!("{shape}{n}.urdf"));
             std::fs::write(&urdf, tree_urdf(n, star)).unwrap();
             let src = mpao::io::robot::RobotSource { urdf: Some(urdf.clone()), ..Default::default() };
-            let handle = regex::Regex::new(mpao::importer::DEFAULT_HANDLE_PATTERN).unwrap();
-            let io = ImportOptions::new("bench", handle);
+            let io = ImportOptions::new("bench", handle.clone());
             let load = format!("load_{shape}");
             let imp = format!("import_{shape}");
             g.measurement_time(Duration::from_secs(if n >= 100_000 { 60 } else { 5 }));

@@ -282,17 +282,15 @@ fn names_from_input_files_stay_inside_out() {
     std::fs::create_dir_all(&work).unwrap();
     // import-urdf: robot, link and joint names that are paths, and a very long one.
     let long = "n".repeat(300);
+    let carcass =
+        format!(r#"<link name="{long}"><collision><geometry><box size="0.6 0.6 1"/></geometry></collision></link>"#);
     let urdf = write(
         &work,
         "evil.urdf",
         format!(
-            r#"<robot name="../../escaped_robot">{}{}<link name="/tmp/abs_handle"><visual><geometry><box size="0.02 0.1 0.02"/></geometry></visual></link>
+            r#"<robot name="../../escaped_robot">{carcass}<link name="../door"><collision><geometry><box size="0.02 0.5 0.6"/></geometry></collision></link><link name="/tmp/abs_handle"><visual><geometry><box size="0.02 0.1 0.02"/></geometry></visual></link>
             <joint name="../../../escaped_joint" type="prismatic"><parent link="{long}"/><child link="../door"/><origin xyz="0.3 0 0.5"/><axis xyz="1 0 0"/><limit lower="0" upper="0.4" effort="1" velocity="1"/></joint>
-            <joint name="fix" type="fixed"><parent link="../door"/><child link="/tmp/abs_handle"/><origin xyz="0.2 0 0"/></joint></robot>"#,
-            format!(
-                r#"<link name="{long}"><collision><geometry><box size="0.6 0.6 1"/></geometry></collision></link>"#
-            ),
-            r#"<link name="../door"><collision><geometry><box size="0.02 0.5 0.6"/></geometry></collision></link>"#,
+            <joint name="fix" type="fixed"><parent link="../door"/><child link="/tmp/abs_handle"/><origin xyz="0.2 0 0"/></joint></robot>"#
         ),
     );
     let out = work.join("out");
