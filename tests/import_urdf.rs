@@ -876,3 +876,45 @@ fn names_from_the_file_stay_inside_out() {
     let beside: Vec<_> = std::fs::read_dir(dir.path().join("sub")).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(beside, ["out"]);
 }
+
+/// Several inputs make one dataset, a scene each; an input that fails (not XML) or brings
+/// nothing importable is recorded and the others go on; two inputs of one name get two scenes.
+#[test]
+fn several_inputs_make_one_dataset_and_bad_ones_are_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let broken = dir.path().join("broken.urdf");
+    std::fs::write(&broken, "<robot name='b'><link name='a'>").unwrap();
+    let bare = dir.path().join("bare.urdf");
+    std::fs::write(
+        &bare,
+        format!("<robot name='bare'>{}</robot>", CABINET.split("<joint name='drawer_joint'").next().unwrap()),
+    )
+    .unwrap();
+    let out = dir.path().join("ds");
+    let (a, b) = (partnet("9001"), partnet("9002"));
+    let o = mpao(&["import-urdf", s(&a), s(&broken), s(&b), s(&bare), s(&a), "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    let (m, _) = mpao::io::dataset::load_manifest(&out).unwrap();
+    let names: Vec<&str> = m.scenes.iter().map(|sc| sc.name.as_str()).collect();
+    assert_eq!(names, ["partnet_9001", "partnet_9002", "partnet_9001_2"]);
+    for sc in &m.scenes {
+        assert!(!sc.objects.is_empty());
+        for rel in &sc.objects {
+            let obj = mpao::io::object::load_object(&out.join(rel)).unwrap();
+            assert_eq!(obj.scene, sc.name);
+        }
+    }
+    let report = read(&out.join("import.json"));
+    assert_eq!(report["format"], "mpao.urdf_import_batch");
+    let inputs = report["inputs"].as_array().unwrap();
+    assert_eq!(inputs.len(), 5);
+    assert!(inputs[1]["error"].as_str().unwrap().contains("broken.urdf"), "{}", inputs[1]);
+    assert_eq!(inputs[3]["error"], "nothing importable");
+    for i in [0, 2, 3, 4] {
+        let r = read(&out.join(inputs[i]["report"].as_str().unwrap()));
+        assert_eq!(r["format"], "mpao.urdf_import", "{}", inputs[i]);
+    }
+    // --name names one scene only.
+    let o = mpao(&["import-urdf", s(&a), s(&b), "--name", "x", "--out", s(&dir.path().join("n"))]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -12,8 +12,8 @@ use mpao::math::Pose;
 use mpao::split::Split;
 use mpao::{Error, Result};
 use serde_json::json;
-use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use mpao::importer::DEFAULT_HANDLE_PATTERN;
@@ -21,8 +21,10 @@ use mpao::importer::DEFAULT_HANDLE_PATTERN;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// The environment's URDF (xacro expanded), or a PartNet-Mobility object folder (with its
-    /// mobility.urdf, semantics.txt, mobility_v2.json, meta.json).
-    urdf: PathBuf,
+    /// mobility.urdf, semantics.txt, mobility_v2.json, meta.json); several make one dataset of
+    /// a scene each (an input that fails is recorded in import.json and the others go on).
+    #[arg(required = true, num_args = 1..)]
+    urdf: Vec<PathBuf>,
     /// Directory searched for package://NAME/... (repeatable; ROS_PACKAGE_PATH is searched after).
     #[arg(long = "package-path", value_name = "DIR")]
     package_path: Vec<PathBuf>,
@@ -82,6 +84,9 @@ impl Args {
                 return Err(Error::flag(format!("{flag} {x}: must be a positive number")));
             }
         }
+        if self.name.is_some() && self.urdf.len() > 1 {
+            return Err(Error::flag("--name names one scene: give it with one input"));
+        }
         if let Some(n) = &self.name
             && (n.is_empty() || n.contains(['/', '\\']))
         {
@@ -92,32 +97,103 @@ impl Args {
             (_, Some(h)) => Some(Size::Height(h)),
             _ => None,
         };
-        let request = Request {
-            path: self.urdf,
-            package_paths: self.package_path,
-            base_link: self.base_link,
+        let request = |path: PathBuf| Request {
+            path,
+            package_paths: self.package_path.clone(),
+            base_link: self.base_link.clone(),
             pose,
-            handle,
+            handle: handle.clone(),
             size,
             synthesize_handles: !self.no_synthesized_handles,
             gltf_keep_axes: self.gltf_keep_axes,
-            name: self.name,
+            name: self.name.clone(),
         };
-        Ok(Config { request, split: self.split, out: self.out })
+        let requests = self.urdf.iter().cloned().map(request).collect();
+        Ok(Config { requests, split: self.split, out: self.out })
     }
 }
 
 /// What to import (the library's request) and where the dataset goes.
 pub struct Config {
-    pub request: Request,
+    /// One per input, the same options.
+    pub requests: Vec<Request>,
     pub split: Split,
     pub out: PathBuf,
 }
 
 pub fn run(c: &Config) -> Result<i32> {
+    match c.requests.as_slice() {
+        [one] => {
+            let entry = import_one(import_path(one)?, one, c.split, &c.out, &c.out.join("import.json"))?;
+            let Some(entry) = entry else { return Ok(1) };
+            mpao::io::dataset::write_manifest(
+                &c.out,
+                &format!("mpao import-urdf {}", one.path.display()),
+                vec![entry],
+            )?;
+            Ok(0)
+        }
+        many => run_many(many, c.split, &c.out),
+    }
+}
+
+/// Several inputs as one dataset, a scene each: each input's report in `OUT/import/<scene>.json`,
+/// `OUT/import.json` listing them all with what became of each (an input that fails or brings
+/// nothing importable is recorded there and the others go on), the manifest last.
+fn run_many(requests: &[Request], split: Split, out: &Path) -> Result<i32> {
+    let mut entries = Vec::new();
+    let mut inputs = Vec::new();
+    let mut taken = BTreeSet::new();
+    for r in requests {
+        let input = r.path.display().to_string();
+        let result = (|| -> Result<(String, Option<mpao::io::dataset::SceneEntry>)> {
+            let mut o = import_path(r)?;
+            if taken.contains(&o.scene) {
+                // Two inputs of one name (two robots called the same): the later one numbered.
+                let name = (2..).map(|k| format!("{}_{k}", o.scene)).find(|n| !taken.contains(n)).expect("a free name");
+                o = import_path(&Request { name: Some(name), ..r.clone() })?;
+            }
+            taken.insert(o.scene.clone());
+            let scene = o.scene.clone();
+            let report = out.join("import").join(format!("{scene}.json"));
+            Ok((scene, import_one(o, r, split, out, &report)?))
+        })();
+        match result {
+            Ok((scene, Some(entry))) => {
+                inputs.push(json!({"input": input, "scene": scene, "report": format!("import/{scene}.json"), "objects": entry.objects.len()}));
+                entries.push(entry);
+            }
+            Ok((scene, None)) => inputs.push(json!({"input": input, "scene": scene, "report": format!("import/{scene}.json"), "objects": 0, "error": "nothing importable"})),
+            Err(e) => {
+                eprintln!("error: {e} (left out)");
+                inputs.push(json!({"input": input, "error": e.to_string()}));
+            }
+        }
+    }
+    let failed = inputs.iter().filter(|i| i.get("error").is_some()).count();
+    write_json(&out.join("import.json"), &json!({"format": "mpao.urdf_import_batch", "version": 1, "inputs": inputs}))?;
+    let listed: Vec<String> = requests.iter().map(|r| r.path.display().to_string()).collect();
+    mpao::io::dataset::write_manifest(out, &format!("mpao import-urdf {}", listed.join(" ")), entries)?;
+    println!(
+        "{} inputs: {} imported, {failed} failed or with nothing importable -> {}",
+        requests.len(),
+        requests.len() - failed,
+        out.display()
+    );
+    Ok(if failed == 0 { 0 } else { 1 })
+}
+
+/// One input imported: its report written to `report_path`; when it has objects, its scene
+/// written into `out` and its manifest entry returned.
+fn import_one(
+    o: Outcome,
+    request: &Request,
+    split: Split,
+    out: &Path,
+    report_path: &Path,
+) -> Result<Option<mpao::io::dataset::SceneEntry>> {
     let t = Instant::now();
-    let Outcome { urdf, is_partnet, semantics, category, scene, loaded, imported, scale_source, warnings } =
-        import_path(&c.request)?;
+    let Outcome { urdf, is_partnet, semantics, category, scene, loaded, imported, scale_source, warnings } = o;
     let model = &loaded.model;
     let objects: Vec<_> = imported.objects.iter().map(|o| o.object.clone()).collect();
     let mut by_reason: BTreeMap<&str, usize> = BTreeMap::new();
@@ -139,8 +215,8 @@ pub fn run(c: &Config) -> Result<i32> {
     let report = json!({
         "format": "mpao.urdf_import", "version": 2,
         "urdf": urdf, "source": if is_partnet { "partnet_mobility" } else { "urdf" },
-        "scene": scene, "split": c.split, "base_link": c.request.base_link,
-        "handle_pattern": c.request.handle.as_str(),
+        "scene": scene, "split": split, "base_link": request.base_link,
+        "handle_pattern": request.handle.as_str(),
         "semantics": semantics.as_ref().map(|s| s.source.clone()),
         "model_cat": category,
         "scale": imported.scale, "scale_source": scale_source,
@@ -168,8 +244,7 @@ pub fn run(c: &Config) -> Result<i32> {
         "unreadable_meshes": loaded.skipped.iter().map(|(what, why)| json!({"element": what, "problem": why})).collect::<Vec<_>>(),
         "warnings": warnings,
     });
-    std::fs::create_dir_all(&c.out).map_err(|e| Error::io(&c.out, e))?;
-    write_json(&c.out.join("import.json"), &report)?;
+    write_json(report_path, &report)?;
     for (what, why) in &loaded.skipped {
         eprintln!("warning: {what}: left out: {why}");
     }
@@ -177,16 +252,15 @@ pub fn run(c: &Config) -> Result<i32> {
         eprintln!("warning: {w}");
     }
     if objects.is_empty() {
-        let why = if imported.handle_links == 0 && !c.request.synthesize_handles {
-            format!("no link matches --handle-pattern '{}'", c.request.handle.as_str())
+        let why = if imported.handle_links == 0 && !request.synthesize_handles {
+            format!("no link matches --handle-pattern '{}'", request.handle.as_str())
         } else {
             format!("every movable joint was left out ({by_reason:?})")
         };
-        eprintln!("error: {}: nothing importable: {why}; see {}", urdf.display(), c.out.join("import.json").display());
-        return Ok(1);
+        eprintln!("error: {}: nothing importable: {why}; see {}", urdf.display(), report_path.display());
+        return Ok(None);
     }
-    let generator = format!("mpao import-urdf {}", c.request.path.display());
-    mpao::io::dataset::write_scene_with_parts(&c.out, &scene, c.split, &imported.scene, &objects, &generator)?;
+    let entry = mpao::io::dataset::write_scene_entry(out, &scene, split, &imported.scene, &objects)?;
     let e = imported.extent;
     println!(
         "{}: {} links, {} movable joints: {} objects imported ({}), {} left out ({}); {:.2} × {:.2} × {:.2} m (scale {:.4}), {} scene triangles -> {} in {:.1} s",
@@ -202,8 +276,8 @@ pub fn run(c: &Config) -> Result<i32> {
         e[2],
         imported.scale,
         imported.scene.triangles.len(),
-        c.out.display(),
+        out.display(),
         t.elapsed().as_secs_f64()
     );
-    Ok(0)
+    Ok(Some(entry))
 }

@@ -205,9 +205,22 @@ pub fn write_scene_with_parts(
     objects: &[crate::object::ArticulatedObject],
     generator: &str,
 ) -> Result<Manifest> {
+    let entry = write_scene_entry(out, scene, split, mesh, objects)?;
+    write_manifest(out, generator, vec![entry])
+}
+
+/// One scene with its objects and their part meshes written into `out` (as
+/// `write_scene_with_parts`), without the manifest: its entry, for a manifest of several.
+pub fn write_scene_entry(
+    out: &Path,
+    scene: &str,
+    split: crate::split::Split,
+    mesh: &TriMesh,
+    objects: &[crate::object::ArticulatedObject],
+) -> Result<SceneEntry> {
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let objects = write_scene(out, scene, mesh, objects)?;
-    let entry = SceneEntry {
+    Ok(SceneEntry {
         name: scene.to_string(),
         kind: None,
         split,
@@ -215,6 +228,5 @@ pub fn write_scene_with_parts(
         up: None,
         objects,
         real: Vec::new(),
-    };
-    write_manifest(out, generator, vec![entry])
+    })
 }
