@@ -3,7 +3,7 @@
 //! `demo` and `failures`: label an object and decode the candidates a rule picks.
 
 use crate::feasibility::{Outcome, Plan, RobotAtHeight};
-use crate::labels::label_all;
+use crate::labels::label_all_until;
 use crate::object::ArticulatedObject;
 use crate::object::articulation::Articulation;
 use crate::pipeline::Decode;
@@ -79,6 +79,19 @@ pub fn inspect_object<'a>(
     d: &Decode,
     pick: &dyn Fn(&[Outcome]) -> Vec<usize>,
 ) -> Result<Inspected<'a>> {
+    inspect_object_within(obj, scene, robots, d, pick, None)
+}
+
+/// `inspect_object`, given up with `Error::TimedOut` when its labelling runs past `limit`.
+pub fn inspect_object_within<'a>(
+    obj: ArticulatedObject,
+    scene: &'a Scene,
+    robots: &[RobotAtHeight],
+    d: &Decode,
+    pick: &dyn Fn(&[Outcome]) -> Vec<usize>,
+    limit: Option<std::time::Duration>,
+) -> Result<Inspected<'a>> {
+    let deadline = limit.map(|l| std::time::Instant::now() + l);
     // A scene that cannot lose the part is bad geometry; callers that know its file name it.
     let stat =
         scene.without_part(&obj).map_err(|e| Error::geometry(format!("scene without {}", obj.id), e.to_string()))?;
@@ -86,7 +99,13 @@ pub fn inspect_object<'a>(
     let obstacles = d.obstacles(scene, &stat, &obj)?;
     let depth = obstacles.depth_centres();
     let checker = d.checker(&obj, &obstacles, robots)?;
-    let labels = label_all(&checker);
+    let labels = label_all_until(&checker, deadline).ok_or_else(|| {
+        Error::TimedOut(format!(
+            "labelling {} took longer than {} s: left out",
+            obj.id,
+            limit.map_or(0.0, |l| l.as_secs_f64())
+        ))
+    })?;
     let plans = pick(&labels).into_iter().map(|i| checker.decode_full(i)).collect();
     let art = checker.art.clone();
     drop(checker);

@@ -245,6 +245,35 @@ fn recordings_are_deterministic_and_the_demo_verifies() {
     }
 }
 
+/// An object past `--item-timeout` is recorded among the index's errors and the review goes
+/// on (here every object: none labels in a microsecond).
+#[test]
+fn failures_past_the_item_timeout_are_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let out = dir.path().join("failures");
+    let o = mpao(&[
+        "failures",
+        "--dataset",
+        ds.to_str().unwrap(),
+        "--split",
+        "test",
+        "--out",
+        out.to_str().unwrap(),
+        "--item-timeout",
+        "0.000001",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    let index: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("index.json")).unwrap()).unwrap();
+    assert!(index["objects"].as_array().unwrap().is_empty(), "{index}");
+    let errors = index["errors"].as_array().unwrap();
+    assert!(!errors.is_empty());
+    for e in errors {
+        assert!(e["error"].as_str().unwrap().contains("took longer than"), "{e}");
+    }
+}
+
 #[test]
 fn failures_batch_writes_recordings_and_an_index() {
     let dir = tempfile::tempdir().unwrap();

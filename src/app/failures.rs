@@ -7,7 +7,7 @@
 use super::object_progress;
 use mpao::args::{DecodeArgs, LiveArgs};
 use mpao::feasibility::RobotAtHeight;
-use mpao::inspect::{Inspected, Place, inspect_object, nearest_failures};
+use mpao::inspect::{Inspected, Place, inspect_object_within, nearest_failures};
 use mpao::io::{write_atomic, write_json};
 use mpao::pipeline::{Dataset, Decode, Item, SceneCache};
 use mpao::record::{Sink, send_recording, write_recording};
@@ -27,6 +27,10 @@ pub struct Args {
     /// Also stream each new object's recording live (--connect [URL] or --spawn).
     #[command(flatten)]
     live: LiveArgs,
+    /// Seconds one object may take to label: one past it is recorded in the index's errors and
+    /// the review goes on.
+    #[arg(long, default_value_t = 300.0, value_parser = super::positive_seconds)]
+    item_timeout: f64,
     #[command(flatten)]
     decode: DecodeArgs,
 }
@@ -34,7 +38,14 @@ pub struct Args {
 impl Args {
     pub fn config(self) -> Result<Config> {
         let live = self.live.viewer("failures writes one recording per object")?;
-        Ok(Config { dataset: self.dataset, split: self.split, out: self.out, live, decode: self.decode.config()? })
+        Ok(Config {
+            dataset: self.dataset,
+            split: self.split,
+            out: self.out,
+            live,
+            item_timeout: std::time::Duration::from_secs_f64(self.item_timeout),
+            decode: self.decode.config()?,
+        })
     }
 }
 
@@ -44,6 +55,8 @@ pub struct Config {
     pub out: PathBuf,
     /// A viewer to stream each new object's recording to, beside its file.
     pub live: Option<Sink>,
+    /// Time one object may take to label.
+    pub item_timeout: std::time::Duration,
     pub decode: Decode,
 }
 
@@ -77,7 +90,7 @@ pub fn run(c: &Config) -> Result<i32> {
             continue;
         }
         let r = (|| -> Result<serde_json::Value> {
-            let x = review(&ds, &mut scenes, item, &robots, d)?;
+            let x = review(&ds, &mut scenes, item, &robots, d, c.item_timeout)?;
             let tabs = case_tabs(&x, &robots, d);
             write_recording(&file, &x.obj.id, &tabs)?;
             if let Some(live) = &c.live {
@@ -122,10 +135,12 @@ fn review<'s>(
     item: Item,
     robots: &[RobotAtHeight],
     d: &Decode,
+    limit: std::time::Duration,
 ) -> Result<Inspected<'s>> {
     let obj = ds.load_object(item)?;
     let sc = scenes.scene(ds, item.scene)?;
-    inspect_object(obj, sc, robots, d, &|l| nearest_failures(l, 3)).map_err(|e| e.in_file(ds.mesh_path(item.scene)))
+    inspect_object_within(obj, sc, robots, d, &|l| nearest_failures(l, 3), Some(limit))
+        .map_err(|e| e.in_file(ds.mesh_path(item.scene)))
 }
 
 /// A tab per reviewed case.

@@ -39,7 +39,7 @@ pub struct Args {
     format: LabelFormat,
     /// Seconds one object of a dataset may take: one past it is recorded in failures.json and
     /// the batch goes on (a procedural object takes ~0.2 s, a real-mesh one a few seconds).
-    #[arg(long, default_value_t = 300.0, value_parser = positive_seconds)]
+    #[arg(long, default_value_t = 300.0, value_parser = super::positive_seconds)]
     item_timeout: f64,
     #[command(flatten)]
     decode: DecodeArgs,
@@ -194,11 +194,4 @@ fn label_dataset(c: &Config, dataset: &Path, split: Splits, shard: Shard) -> Res
     }
     println!("labeled {done}, already done {skipped}, failed {} -> {}", failed.len(), c.out.display());
     Ok(if failed.is_empty() { 0 } else { 1 })
-}
-
-fn positive_seconds(s: &str) -> std::result::Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        _ => Err(format!("'{s}': expected a positive number of seconds")),
-    }
 }

@@ -62,3 +62,11 @@ pub fn object_progress(n: usize) -> ProgressBar {
     );
     bar
 }
+
+/// `--item-timeout`'s value: a positive, finite number of seconds.
+pub fn positive_seconds(s: &str) -> std::result::Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}': expected a positive number of seconds")),
+    }
+}
