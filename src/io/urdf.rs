@@ -358,22 +358,20 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
 /// SRDF `<disable_collisions link1 link2 reason>` entries, checked against the model's links.
 pub fn parse_srdf_disabled(text: &str, path: &Path, model: &RobotModel) -> Result<Vec<(String, String, String)>> {
     let doc = crate::io::limits::parse_xml(text, path)?;
+    let links: std::collections::HashSet<&str> = model.links.iter().map(|l| l.name.as_str()).collect();
     let mut out = Vec::new();
     for n in doc.descendants().filter(|n| n.has_tag_name("disable_collisions")) {
-        let line = doc.text_pos_at(n.range().start).row;
+        // The line is found by scanning from the file's start: only for an error.
+        let at = || format!("line {}: disable_collisions", doc.text_pos_at(n.range().start).row);
         let get = |a: &str| {
-            n.attribute(a).map(str::to_string).ok_or_else(|| {
-                Error::invalid(path, format!("line {line}: disable_collisions"), format!("missing attribute '{a}'"))
-            })
+            n.attribute(a)
+                .map(str::to_string)
+                .ok_or_else(|| Error::invalid(path, at(), format!("missing attribute '{a}'")))
         };
         let (a, b) = (get("link1")?, get("link2")?);
         for l in [&a, &b] {
-            if model.link_index(l).is_none() {
-                return Err(Error::invalid(
-                    path,
-                    format!("line {line}: disable_collisions"),
-                    format!("link '{l}' is not in the robot"),
-                ));
+            if !links.contains(l.as_str()) {
+                return Err(Error::invalid(path, at(), format!("link '{l}' is not in the robot")));
             }
         }
         out.push((a, b, n.attribute("reason").unwrap_or("").to_string()));
