@@ -67,6 +67,17 @@ fn deeply_nested_xml_is_refused() {
     let panda = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
     let srdf = write(dir.path(), "deep.srdf", format!(r#"<robot name="panda">{}</robot>"#, nest(100_000)));
     refused(&mpao(&["robot", "info", "--urdf", s(&panda), "--srdf", s(&srdf)]), &srdf, "nested more than 256 levels");
+    // An SRDF entry naming a link the robot lacks is named by its line.
+    let bad = write(
+        dir.path(),
+        "bad.srdf",
+        "<robot name=\"panda\">\n\n<disable_collisions link1=\"panda_link0\" link2=\"nowhere\"/></robot>",
+    );
+    refused(
+        &mpao(&["robot", "info", "--urdf", s(&panda), "--srdf", s(&bad)]),
+        &bad,
+        "line 3: disable_collisions: link 'nowhere'",
+    );
     let dae = write(dir.path(), "deep.dae", format!("<COLLADA>{}</COLLADA>", nest(100_000)));
     let u = write(dir.path(), "dae.urdf", mesh_urdf(&dae));
     refused(&mpao(&["robot", "info", "--urdf", s(&u)]), &dae, "nested more than 256 levels");
