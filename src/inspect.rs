@@ -99,13 +99,7 @@ pub fn inspect_object_within<'a>(
     let obstacles = d.obstacles(scene, &stat, &obj)?;
     let depth = obstacles.depth_centres();
     let checker = d.checker(&obj, &obstacles, robots)?;
-    let labels = label_all_until(&checker, deadline).ok_or_else(|| {
-        Error::TimedOut(format!(
-            "labelling {} took longer than {} s: left out",
-            obj.id,
-            limit.map_or(0.0, |l| l.as_secs_f64())
-        ))
-    })?;
+    let labels = label_all_until(&checker, deadline).ok_or_else(|| crate::labels::timed_out(&obj.id, limit))?;
     let plans = pick(&labels).into_iter().map(|i| checker.decode_full(i)).collect();
     let art = checker.art.clone();
     drop(checker);

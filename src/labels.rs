@@ -19,6 +19,14 @@ pub fn label_all(checker: &Checker) -> Vec<Outcome> {
     label_all_until(checker, None).expect("no deadline")
 }
 
+/// The error of an object whose labelling was given up at its time `limit`.
+pub fn timed_out(object: &str, limit: Option<std::time::Duration>) -> crate::error::Error {
+    crate::error::Error::TimedOut(format!(
+        "labelling {object} took longer than {} s: left out",
+        limit.map_or(0.0, |l| l.as_secs_f64())
+    ))
+}
+
 /// All candidates of one object, in index order; None when `deadline` passes first (checked
 /// before each candidate, whose own work is bounded), so one pathological object cannot stall
 /// a batch.

@@ -175,13 +175,7 @@ impl Decode {
         let obstacles = self.obstacles(full, stat, obj)?;
         let checker = self.checker(obj, &obstacles, robots)?;
         let t = Instant::now();
-        let outcomes = label_all_until(&checker, deadline).ok_or_else(|| {
-            Error::TimedOut(format!(
-                "labelling {} took longer than {} s: left out",
-                obj.id,
-                limit.map_or(0.0, |l| l.as_secs_f64())
-            ))
-        })?;
+        let outcomes = label_all_until(&checker, deadline).ok_or_else(|| crate::labels::timed_out(&obj.id, limit))?;
         let mut l = label_file(&checker, outcomes, t.elapsed().as_secs_f64());
         l.obstacles = self.obstacles.clone();
         Ok(l)
