@@ -178,34 +178,45 @@ fn a_triangle_budget_bounds_every_mesh() {
     let dir = tempfile::tempdir().unwrap();
     let obj = write(dir.path(), "two.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n");
     let u = write(dir.path(), "m.urdf", mesh_urdf(&obj));
-    let run = |budget: &str| {
+    let run = |u: &Path, budget: &str| {
         std::process::Command::new(env!("CARGO_BIN_EXE_mpao"))
-            .args(["robot", "info", "--urdf", s(&u)])
+            .args(["robot", "info", "--urdf", s(u)])
             .env("MPAO_MAX_TRIANGLES", budget)
             .output()
             .unwrap()
     };
-    refused(&run("1"), &obj, "MPAO_MAX_TRIANGLES");
-    assert!(run("2").status.success());
+    refused(&run(&u, "1"), &obj, "MPAO_MAX_TRIANGLES");
+    assert!(run(&u, "2").status.success());
+    // glTF too, counted before the primitive is read.
+    let glb = write(dir.path(), "one.glb", one_triangle_glb(serde_json::json!([{"mesh": 0}])));
+    let u = write(dir.path(), "m.urdf", mesh_urdf(&glb));
+    refused(&run(&u, "0"), &glb, "MPAO_MAX_TRIANGLES");
+    assert!(run(&u, "1").status.success());
 }
 
-/// A GLB whose node 0 is its own child: a cycle, which the node walk must not follow forever.
-#[test]
-fn gltf_node_cycles_are_refused() {
-    let dir = tempfile::tempdir().unwrap();
+/// A GLB of one triangle under the given nodes (node 0 in the scene).
+fn one_triangle_glb(nodes: serde_json::Value) -> Vec<u8> {
     let pos: Vec<u8> = [0f32, 0., 0., 1., 0., 0., 0., 1., 0.].iter().flat_map(|x| x.to_le_bytes()).collect();
     let json = serde_json::json!({
         "asset": {"version": "2.0"},
         "scene": 0,
         "scenes": [{"nodes": [0]}],
-        "nodes": [{"mesh": 0, "children": [1]}, {"children": [0]}],
+        "nodes": nodes,
         "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
         "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
                        "min": [0, 0, 0], "max": [1, 1, 0]}],
         "bufferViews": [{"buffer": 0, "byteLength": 36}],
         "buffers": [{"byteLength": 36}],
     });
-    let glb = write(dir.path(), "cycle.glb", common::glb_container(json.to_string().as_bytes(), &pos));
+    common::glb_container(json.to_string().as_bytes(), &pos)
+}
+
+/// A GLB whose node 0 is its own child: a cycle, which the node walk must not follow forever.
+#[test]
+fn gltf_node_cycles_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let nodes = serde_json::json!([{"mesh": 0, "children": [1]}, {"children": [0]}]);
+    let glb = write(dir.path(), "cycle.glb", one_triangle_glb(nodes));
     let e = mpao::io::scene_mesh::load_scene_mesh(&glb, Default::default()).unwrap_err().to_string();
     assert!(e.contains("cycle.glb") && e.contains("appears twice"), "{e}");
 }

@@ -113,6 +113,12 @@ fn load_gltf(path: &Path) -> Result<TriMesh> {
                 }
                 let reader = prim.reader(|b| buffers.get(b.index()).map(|d| d.as_slice()));
                 let Some(pos) = reader.read_positions() else { continue };
+                let indices = reader.read_indices().map(|ix| ix.into_u32());
+                // Counted before anything of the primitive is read.
+                let added = indices.as_ref().map_or(pos.len(), |ix| ix.len()) / 3;
+                if out.triangles.len() + added > budget {
+                    return Err(crate::io::limits::too_many_triangles(path, out.triangles.len() + added));
+                }
                 let base = out.positions.len() as u32;
                 let c = prim.material().pbr_metallic_roughness().base_color_factor();
                 let rgb = [c[0], c[1], c[2]].map(|x| (linear_to_srgb(x) * 255.0).round() as u8);
@@ -123,13 +129,9 @@ fn load_gltf(path: &Path) -> Result<TriMesh> {
                     out.vertex_colors.as_mut().unwrap().push(rgb);
                     count += 1;
                 }
-                let added = reader.read_indices().map_or(count as usize / 3, |ix| ix.into_u32().len() / 3);
-                if out.triangles.len() + added > budget {
-                    return Err(crate::io::limits::too_many_triangles(path, out.triangles.len() + added));
-                }
-                match reader.read_indices() {
+                match indices {
                     Some(ix) => {
-                        let ix: Vec<u32> = ix.into_u32().collect();
+                        let ix: Vec<u32> = ix.collect();
                         for t in ix.chunks_exact(3) {
                             if t.iter().any(|&i| i >= count) {
                                 return Err(bad(format!("mesh {}: index out of range", m.index())));

@@ -327,17 +327,15 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
             ));
         }
     };
+    let model = RobotModel { name: urdf.name, links, joints, root, disabled_collisions: Vec::new() };
     // With one root and one parent per link, the links the root reaches are the tree; any other
-    // sits on a cycle. One breadth-first pass over the joints by parent.
-    let mut below: Vec<Vec<usize>> = vec![Vec::new(); links.len()];
-    for j in &joints {
-        below[j.parent].push(j.child);
-    }
-    let mut reached = vec![false; links.len()];
+    // sits on a cycle. One pass over the joints by parent.
+    let below = model.child_joints();
+    let mut reached = vec![false; model.links.len()];
     reached[root] = true;
     let mut queue = vec![root];
     while let Some(l) = queue.pop() {
-        for &c in &below[l] {
+        for c in below[l].iter().map(|&j| model.joints[j].child) {
             if !reached[c] {
                 reached[c] = true;
                 queue.push(c);
@@ -345,14 +343,9 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
         }
     }
     if let Some(l) = reached.iter().position(|r| !r) {
-        return Err(Error::invalid(path, format!("link '{}'", links[l].name), "is on a cycle of joints"));
+        return Err(Error::invalid(path, format!("link '{}'", model.links[l].name), "is on a cycle of joints"));
     }
-
-    Ok(LoadedRobot {
-        model: RobotModel { name: urdf.name, links, joints, root, disabled_collisions: Vec::new() },
-        warnings,
-        skipped,
-    })
+    Ok(LoadedRobot { model, warnings, skipped })
 }
 
 /// SRDF `<disable_collisions link1 link2 reason>` entries, checked against the model's links.
