@@ -71,3 +71,32 @@ impl Error {
 }
 
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// One batch item's time limit (`--item-timeout`): started when the item starts, checked
+/// between its bounded steps (a candidate, a mesh file, an image), so one pathological item
+/// costs at most the limit plus one step.
+#[derive(Debug, Clone, Copy)]
+pub struct Deadline {
+    at: std::time::Instant,
+    limit: std::time::Duration,
+}
+
+impl Deadline {
+    pub fn after(limit: std::time::Duration) -> Self {
+        Deadline { at: std::time::Instant::now() + limit, limit }
+    }
+
+    pub fn passed(&self) -> bool {
+        std::time::Instant::now() > self.at
+    }
+
+    /// The error of `work` ("labelling X", "importing Y") given up at this limit.
+    pub fn error(&self, work: &str) -> Error {
+        Error::TimedOut(format!("{work} took longer than {} s: left out", self.limit.as_secs_f64()))
+    }
+
+    /// `Err(self.error(work))` once the limit has passed.
+    pub fn check(&self, work: &str) -> Result<()> {
+        if self.passed() { Err(self.error(work)) } else { Ok(()) }
+    }
+}

@@ -29,6 +29,8 @@ pub struct Request {
     pub gltf_keep_axes: bool,
     /// Scene name (default: the robot's name; a PartNet-Mobility folder: `partnet_<folder>`).
     pub name: Option<String>,
+    /// Given up with `Error::TimedOut` once this much time has passed since the start.
+    pub time_limit: Option<std::time::Duration>,
 }
 
 impl Request {
@@ -44,6 +46,7 @@ impl Request {
             synthesize_handles: true,
             gltf_keep_axes: false,
             name: None,
+            time_limit: None,
         }
     }
 }
@@ -80,6 +83,9 @@ pub fn import_path(r: &Request) -> Result<Outcome> {
         skip_unreadable_meshes: true,
         visual_names: Some(r.handle.clone()),
         gltf_keep_axes: r.gltf_keep_axes,
+        // Checked while loading, which dominates; the assembly after it is linear in links
+        // and triangles.
+        deadline: r.time_limit.map(crate::error::Deadline::after),
     };
     let loaded = load_urdf_file(&urdf, &opts)?;
     let folder = urdf

@@ -3,7 +3,6 @@
 //! `demo` and `failures`: label an object and decode the candidates a rule picks.
 
 use crate::feasibility::{Outcome, Plan, RobotAtHeight};
-use crate::labels::label_all_until;
 use crate::object::ArticulatedObject;
 use crate::object::articulation::Articulation;
 use crate::pipeline::Decode;
@@ -91,7 +90,7 @@ pub fn inspect_object_within<'a>(
     pick: &dyn Fn(&[Outcome]) -> Vec<usize>,
     limit: Option<std::time::Duration>,
 ) -> Result<Inspected<'a>> {
-    let deadline = limit.map(|l| std::time::Instant::now() + l);
+    let deadline = limit.map(crate::error::Deadline::after);
     // A scene that cannot lose the part is bad geometry; callers that know its file name it.
     let stat =
         scene.without_part(&obj).map_err(|e| Error::geometry(format!("scene without {}", obj.id), e.to_string()))?;
@@ -99,7 +98,7 @@ pub fn inspect_object_within<'a>(
     let obstacles = d.obstacles(scene, &stat, &obj)?;
     let depth = obstacles.depth_centres();
     let checker = d.checker(&obj, &obstacles, robots)?;
-    let labels = label_all_until(&checker, deadline).ok_or_else(|| crate::labels::timed_out(&obj.id, limit))?;
+    let labels = crate::labels::label_all_within(&checker, deadline, &obj.id)?;
     let plans = pick(&labels).into_iter().map(|i| checker.decode_full(i)).collect();
     let art = checker.art.clone();
     drop(checker);

@@ -4,6 +4,7 @@
 
 use crate::candidates::{CandidateIndex, GridSpec};
 use crate::depth::ObstacleSource;
+use crate::error::Deadline;
 use crate::feasibility::{Checker, FailureReason, Outcome, SUCCESS};
 use crate::object::{ArticulationType, Category, Family};
 use crate::robot::ik::IkWorkspace;
@@ -19,29 +20,33 @@ pub fn label_all(checker: &Checker) -> Vec<Outcome> {
     label_all_until(checker, None).expect("no deadline")
 }
 
-/// The error of an object whose labelling was given up at its time `limit`.
-pub fn timed_out(object: &str, limit: Option<std::time::Duration>) -> crate::error::Error {
-    crate::error::Error::TimedOut(format!(
-        "labelling {object} took longer than {} s: left out",
-        limit.map_or(0.0, |l| l.as_secs_f64())
-    ))
-}
-
 /// All candidates of one object, in index order; None when `deadline` passes first (checked
 /// before each candidate, whose own work is bounded), so one pathological object cannot stall
 /// a batch.
-pub fn label_all_until(checker: &Checker, deadline: Option<std::time::Instant>) -> Option<Vec<Outcome>> {
+pub fn label_all_until(checker: &Checker, deadline: Option<Deadline>) -> Option<Vec<Outcome>> {
     let dof = checker.robots[0].robot.kin.dof();
     (0..checker.count())
         .into_par_iter()
         .map_init(
             || IkWorkspace::new(dof),
             |ws, i| match deadline {
-                Some(d) if std::time::Instant::now() > d => None,
+                Some(d) if d.passed() => None,
                 _ => Some(checker.decode(i, ws)),
             },
         )
         .collect()
+}
+
+/// `label_all`, or `Error::TimedOut` naming `object` once `deadline` has passed.
+pub fn label_all_within(
+    checker: &Checker,
+    deadline: Option<Deadline>,
+    object: &str,
+) -> crate::error::Result<Vec<Outcome>> {
+    match deadline {
+        None => Ok(label_all(checker)),
+        Some(d) => label_all_until(checker, Some(d)).ok_or_else(|| d.error(&format!("labelling {object}"))),
+    }
 }
 
 /// One candidate's label as stored.

@@ -15,7 +15,7 @@ use crate::io::labels::read_matching_labels;
 use crate::io::object::load_object;
 use crate::io::robot::{CollisionGeometry, RobotSource};
 use crate::io::scene_mesh::{Up, load_scene};
-use crate::labels::{LabelFile, label_all_until, label_file};
+use crate::labels::{LabelFile, label_file};
 use crate::math::matrix_row_major;
 use crate::object::ArticulatedObject;
 use crate::scene::Scene;
@@ -171,11 +171,11 @@ impl Decode {
         robots: &[RobotAtHeight],
         limit: Option<std::time::Duration>,
     ) -> Result<LabelFile> {
-        let deadline = limit.map(|l| Instant::now() + l);
+        let deadline = limit.map(crate::error::Deadline::after);
         let obstacles = self.obstacles(full, stat, obj)?;
         let checker = self.checker(obj, &obstacles, robots)?;
         let t = Instant::now();
-        let outcomes = label_all_until(&checker, deadline).ok_or_else(|| crate::labels::timed_out(&obj.id, limit))?;
+        let outcomes = crate::labels::label_all_within(&checker, deadline, &obj.id)?;
         let mut l = label_file(&checker, outcomes, t.elapsed().as_secs_f64());
         l.obstacles = self.obstacles.clone();
         Ok(l)

@@ -918,3 +918,29 @@ fn several_inputs_make_one_dataset_and_bad_ones_are_recorded() {
     let o = mpao(&["import-urdf", s(&a), s(&b), "--name", "x", "--out", s(&dir.path().join("n"))]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// An input past `--item-timeout` is recorded with the reason and the batch goes on (here every
+/// input: no import finishes in a microsecond); one input given a limit fails on it alone.
+#[test]
+fn inputs_past_the_item_timeout_are_recorded_and_the_batch_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ds");
+    let (a, b) = (partnet("9001"), partnet("9002"));
+    let o = mpao(&["import-urdf", s(&a), s(&b), "--item-timeout", "0.000001", "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    let inputs = read(&out.join("import.json"))["inputs"].as_array().unwrap().clone();
+    assert_eq!(inputs.len(), 2);
+    for i in &inputs {
+        assert!(i["error"].as_str().unwrap().contains("took longer than 0.000001 s"), "{i}");
+    }
+    assert!(mpao::io::dataset::load_manifest(&out).unwrap().0.scenes.is_empty());
+    let one = dir.path().join("one");
+    let o = mpao(&["import-urdf", s(&a), "--item-timeout", "0.000001", "--out", s(&one)]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("took longer than"));
+    // Without a limit (one input) or with the batch default, both import.
+    let o = mpao(&["import-urdf", s(&a), s(&b), "--out", s(&dir.path().join("ok"))]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let bad = mpao(&["import-urdf", s(&a), "--item-timeout", "0", "--out", s(&one)]);
+    assert_eq!(bad.status.code(), Some(2));
+}

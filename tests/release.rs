@@ -272,6 +272,19 @@ fn import_reports_missing_scenes_and_bad_files_and_goes_on() {
     // --scenes-dict without --scene-dir: a flag error.
     let o = mpao(&["import-scale", s(&dir.join("scale.json")), "--scenes-dict", s(&depth), "--out", s(out.path())]);
     assert_eq!(o.status.code(), Some(2));
+    // A scene past --item-timeout (every scene: none renders in a microsecond): each of its
+    // faces records why, the scene is left out of the dataset, the import goes on.
+    let o = import(dir, &out.path().join("c"), &["--item-timeout", "0.000001"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = json(&out.path().join("c/summary.json"));
+    assert_eq!(summary["release"]["timed_out_scenes"], serde_json::json!(["abcScene01"]), "{summary}");
+    assert_eq!(summary["release"]["images_rendered"], 0, "given up before its first image");
+    let problems = summary["problems"].as_array().unwrap();
+    assert_eq!(problems.len(), 16);
+    assert!(problems.iter().all(|p| p["problem"].as_str().unwrap().contains("took longer than")), "{summary}");
+    assert!(mpao::io::dataset::load_manifest(&out.path().join("c")).unwrap().0.scenes.is_empty());
+    let o = import(dir, &out.path().join("d"), &["--item-timeout", "-5"]);
+    assert_eq!(o.status.code(), Some(2));
 }
 
 /// HM3D's `.basis.glb` files require a texture extension the gltf crate does not know: the

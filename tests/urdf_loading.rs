@@ -302,3 +302,18 @@ fn shipped_panda_urdf_matches_the_generator() {
     assert_eq!(a.kin.tip_name(), "panda_hand_tcp");
     assert!(mpao::math::pose_distance(&a.kin.fk_tip(&q), &b.kin.fk_tip(&q)).0 < 1e-15);
 }
+
+/// A load past its deadline stops with a time-limit error naming the file (the batch records it
+/// and goes on), not with a robot.
+#[test]
+fn a_load_past_its_deadline_is_given_up() {
+    let (dir, urdf) = fixture();
+    let deadline = mpao::error::Deadline::after(std::time::Duration::from_nanos(1));
+    std::thread::sleep(std::time::Duration::from_millis(2));
+    let dirs = [dir.path().join("ws")];
+    let e = load_urdf_file(&urdf, &LoadOptions { deadline: Some(deadline), ..opts(&dirs) }).unwrap_err();
+    assert!(matches!(e, mpao::Error::TimedOut(_)), "{e}");
+    assert!(e.to_string().contains(&urdf.display().to_string()), "{e}");
+    let far = mpao::error::Deadline::after(std::time::Duration::from_secs(600));
+    assert!(load_urdf_file(&urdf, &LoadOptions { deadline: Some(far), ..opts(&dirs) }).is_ok());
+}

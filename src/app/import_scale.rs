@@ -58,6 +58,10 @@ pub struct Args {
     /// checking the convention on a first scene.
     #[arg(long, default_value = "w-first", requires = "scenes_dict")]
     pub quaternion_order: Order,
+    /// Seconds one scene may take (its mesh read, images rendered, faces lifted): one past it
+    /// is recorded in summary.json and left out of the dataset, and the import goes on.
+    #[arg(long, default_value_t = 300.0, value_parser = super::positive_seconds, requires = "scenes_dict")]
+    pub item_timeout: f64,
     #[arg(long)]
     pub out: PathBuf,
     /// Image size the annotations were made on (px; the release's renders are 1920 × 1920).
@@ -84,6 +88,8 @@ pub enum Views {
         only: Option<BTreeSet<String>>,
         write_views: bool,
         order: QuaternionOrder,
+        /// Per scene.
+        item_timeout: std::time::Duration,
     },
 }
 
@@ -113,6 +119,7 @@ impl Args {
                         Order::WFirst => QuaternionOrder::WFirst,
                         Order::AsWritten => QuaternionOrder::AsWritten,
                     },
+                    item_timeout: std::time::Duration::from_secs_f64(self.item_timeout),
                 }
             }
             _ => Views::None,
@@ -366,7 +373,7 @@ pub fn find_scene_mesh(dir: &Path, scene: &str) -> Option<PathBuf> {
 /// pixels on its plane kept), quality-checked, and written as an `mpao.dataset`. Returns the
 /// summary's `release` section.
 fn import_release(c: &Config, parts: &[Part], problems: &mut Problems) -> Result<Value> {
-    let Views::Release { scenes_dict, scene_dir, split, only, write_views, order } = &c.views else {
+    let Views::Release { scenes_dict, scene_dir, split, only, write_views, order, item_timeout } = &c.views else {
         unreachable!("import_release without --scenes-dict")
     };
     let poses = mpao::io::pickle::read_scenes_dict(scenes_dict)?;
@@ -391,8 +398,10 @@ fn import_release(c: &Config, parts: &[Part], problems: &mut Problems) -> Result
     let mut per_scene = Vec::new();
     let (mut rendered, mut lifted_n, mut refused, mut objects_n, mut quality_failed) = (0, 0, 0, 0, 0);
     let mut render_secs = 0.0;
+    let mut timed_out = Vec::new();
     let bar = object_progress(by_scene.values().map(BTreeMap::len).sum());
-    for (scene_name, imgs) in &by_scene {
+    'scenes: for (scene_name, imgs) in &by_scene {
+        let deadline = mpao::error::Deadline::after(*item_timeout);
         let n_parts: usize = imgs.values().map(|(_, ps)| ps.len()).sum();
         let scene_problem = |problems: &mut Problems, msg: String| {
             for (_, ps) in imgs.values() {
@@ -427,7 +436,14 @@ fn import_release(c: &Config, parts: &[Part], problems: &mut Problems) -> Result
             }
         };
         let mut sightings: Vec<(ArticulatedObject, LiftReport, &Part)> = Vec::new();
-        for (image, (name, ps)) in imgs {
+        for (done, (image, (name, ps))) in imgs.iter().enumerate() {
+            if deadline.passed() {
+                // Each of the scene's faces records why; the scene is left out.
+                scene_problem(problems, deadline.error(&format!("importing scene {scene_name}")).to_string());
+                timed_out.push(scene_name.clone());
+                bar.inc((imgs.len() - done) as u64);
+                continue 'scenes;
+            }
             let cam = camera(pose, name.band, name.k, c.width, *order);
             let t = Instant::now();
             // Nothing to mark: the eye itself projects nowhere.
@@ -521,7 +537,7 @@ fn import_release(c: &Config, parts: &[Part], problems: &mut Problems) -> Result
     Ok(json!({
         "scenes": per_scene.len(), "images_rendered": rendered, "render_seconds": render_secs,
         "lifted": lifted_n, "refused": refused, "objects": objects_n, "quality_failed": quality_failed,
-        "per_scene": per_scene,
+        "timed_out_scenes": timed_out, "per_scene": per_scene,
     }))
 }
 

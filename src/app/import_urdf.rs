@@ -18,6 +18,9 @@ use std::time::Instant;
 
 use mpao::importer::DEFAULT_HANDLE_PATTERN;
 
+/// `--item-timeout` of a batch, s.
+const DEFAULT_ITEM_TIMEOUT_S: u64 = 300;
+
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// The environment's URDF (xacro expanded), or a PartNet-Mobility object folder (with its
@@ -58,6 +61,10 @@ pub struct Args {
     /// The split the scene is put in (an imported environment is usually evaluated, not trained on).
     #[arg(long, value_enum, default_value = "test")]
     split: Split,
+    /// Seconds one input may take (default: 300 with several inputs, no limit with one): one
+    /// past it is recorded in import.json and the batch goes on (a lab kitchen takes ~1 s).
+    #[arg(long, value_parser = super::positive_seconds)]
+    item_timeout: Option<f64>,
     #[arg(long)]
     out: PathBuf,
 }
@@ -97,6 +104,11 @@ impl Args {
             (_, Some(h)) => Some(Size::Height(h)),
             _ => None,
         };
+        let time_limit = match (self.item_timeout, self.urdf.len()) {
+            (Some(t), _) => Some(std::time::Duration::from_secs_f64(t)),
+            (None, 1) => None,
+            (None, _) => Some(std::time::Duration::from_secs(DEFAULT_ITEM_TIMEOUT_S)),
+        };
         let request = |path: PathBuf| Request {
             path,
             package_paths: self.package_path.clone(),
@@ -107,6 +119,7 @@ impl Args {
             synthesize_handles: !self.no_synthesized_handles,
             gltf_keep_axes: self.gltf_keep_axes,
             name: self.name.clone(),
+            time_limit,
         };
         let requests = self.urdf.iter().cloned().map(request).collect();
         Ok(Config { requests, split: self.split, out: self.out })

@@ -85,6 +85,9 @@ pub struct LoadOptions {
     /// are turned to the URDF's z up, (x, y, z) → (x, −z, y); true takes their coordinates as
     /// they are.
     pub gltf_keep_axes: bool,
+    /// Given up with `Error::TimedOut` once this passes (checked before each link's geometry,
+    /// whose mesh reads are bounded by the triangle budget).
+    pub deadline: Option<crate::error::Deadline>,
 }
 
 /// A loaded robot and what was noticed but not fatal (e.g. visual meshes in formats not read).
@@ -150,6 +153,9 @@ pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Re
     let mut links = Vec::with_capacity(urdf.links.len());
     let mut index = HashMap::new();
     for l in &urdf.links {
+        if let Some(d) = &opts.deadline {
+            d.check(&format!("loading {}", path.display()))?;
+        }
         if index.insert(l.name.clone(), links.len()).is_some() {
             return Err(Error::invalid(path, format!("link '{}'", l.name), "defined twice"));
         }
