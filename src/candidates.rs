@@ -54,7 +54,7 @@ impl PartialEq for GridSpec {
 
 /// Distance of a toilet lid's first row from its front edge (m), by default. A lid's tip moves
 /// away from the robot by the lid's length (0.42–0.48 m) as it opens, and from 0.3 m no base of
-/// the grid reaches the opened tip (README, "What the labels say"); a door's or drawer's handle
+/// the grid reaches the opened tip (docs/labels.md); a door's or drawer's handle
 /// comes towards the robot instead. At 0.2 m the column (radius 0.1 m; its footprint is checked
 /// against the scene) still stands clear of the toilet.
 pub const LID_OFFSET: f64 = 0.2;

@@ -135,3 +135,42 @@ pub fn run(cli: Cli) -> Result<i32> {
         Command::Generate(a) => app::generate::run(&a),
     }
 }
+
+#[cfg(test)]
+#[path = "../tests/common/book.rs"]
+#[allow(dead_code)] // shared with tests/book.rs, which uses the rest
+mod book;
+
+#[cfg(test)]
+mod tests {
+    use super::{Cli, book};
+    use clap::Parser;
+
+    /// Every `mpao` command in README and the book parses with the real parser: a renamed,
+    /// removed or mistyped flag in the docs fails here (whether or not a test runs the block).
+    #[test]
+    fn every_documented_command_parses() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut checked = 0;
+        let mut bad = Vec::new();
+        for file in book::markdown_files(root) {
+            for b in book::blocks(&file).iter().filter(|b| b.is_commands()) {
+                for args in b.mpao_commands() {
+                    checked += 1;
+                    let parsed = Cli::try_parse_from(std::iter::once("mpao".to_string()).chain(args.iter().cloned()));
+                    if let Err(e) = parsed
+                        && !matches!(
+                            e.kind(),
+                            clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+                        )
+                    {
+                        let why = e.to_string().lines().next().unwrap_or("").to_string();
+                        bad.push(format!("{}: mpao {}: {why}", b.at(), args.join(" ")));
+                    }
+                }
+            }
+        }
+        assert!(checked > 20, "only {checked} documented commands found");
+        assert!(bad.is_empty(), "documented commands the CLI does not parse:\n{}", bad.join("\n"));
+    }
+}

@@ -62,7 +62,7 @@ pub enum Unseen {
     Occluded,
     /// Only what some view saw free is free: behind surfaces and outside every view occupied.
     /// The default: the only setting with no false feasible candidate on the datasets measured
-    /// (README, "Partial information").
+    /// (docs/partial.md).
     #[default]
     Unknown,
 }
@@ -181,7 +181,7 @@ impl ObstacleSource {
         let views = match text.split_once(':') {
             None if text == "full" => return Ok(ObstacleSource::Full),
             // View 0 and the floor where the robot will stand: one image cannot say whether the
-            // base is free below it (README, "Partial information").
+            // base is free below it (docs/partial.md).
             None if text == "depth" => vec![0, crate::render::FLOOR_VIEW],
             Some(("depth", list)) => {
                 let v: Vec<usize> =

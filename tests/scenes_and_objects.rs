@@ -148,7 +148,7 @@ fn shipped_default_dataset_is_what_the_generator_makes() {
         assert_eq!(
             std::fs::read(&e).unwrap(),
             std::fs::read(root.join(rel)).unwrap(),
-            "{} is stale: regenerate (README)",
+            "{} is stale: regenerate (docs/data.md)",
             rel.display()
         );
     }

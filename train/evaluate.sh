@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The learned scorer's evaluations in README ("The learned scorer"), each an `mpao eval` folder
+# The learned scorer's evaluations in docs/learned.md, each an `mpao eval` folder
 # under WORK (eval.json, tables, curves): the shipped model (or MODEL) beside random, the prior
 # (from the training dataset's train split) and ik-init, from views 0-3:
 #   WORK/eval-test     the held-out test split of the training dataset (train/reproduce.sh)

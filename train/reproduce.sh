@@ -2,7 +2,7 @@
 # Reproduces the shipped learned scorer (assets/models/scorer.onnx + scorer.json) from scratch:
 # dataset, labels, training tensors, training, and the check of the written model. On the 2-core
 # dev machine: labels 93 min, export 1 min, training 26 min (2026-12-17). WORK (default ./work-train)
-# holds the data (~4 GB). The evaluations README reports: train/evaluate.sh WORK.
+# holds the data (~4 GB). The evaluations docs/learned.md reports: train/evaluate.sh WORK.
 #   train/reproduce.sh [WORK]
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Reproduces the shipped face and handle detector (assets/models/detector.onnx + detector.json)
 # from scratch: two generated datasets (train splits only), their rendered views with the true
-# faces and handles, training, and the evaluation README reports (lift-eval --detector on test
+# faces and handles, training, and the evaluation docs/partial.md reports (lift-eval --detector on test
 # splits the detector never saw). WORK (default ./work-detector) holds the data (~4 GB).
 #   train/reproduce_detector.sh [WORK]
 set -euo pipefail

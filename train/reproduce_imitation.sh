@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Reproduces the imitation baseline's shipped model (assets/models/imitation.onnx + imitation.json)
-# and its evaluation (README, "The paper's baselines"). On the 2-core dev machine: labels ~25 min,
+# and its evaluation (docs/paper.md, "The paper's baselines"). On the 2-core dev machine: labels ~25 min,
 # export ~2 min, training ~7 min, each evaluation ~6 min. WORK (default ./work-imitation) holds
 # the data (~1 GB).
 #   train/reproduce_imitation.sh [WORK]

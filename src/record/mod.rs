@@ -1,6 +1,6 @@
 //! Rerun recordings: the only module that knows Rerun. It takes core results and logs them
 //! (`inspection`: scene, object, quality report, heat maps, an animated plan), lays out the
-//! blueprint, and writes `.rrd` files atomically. See the entity layout in README.
+//! blueprint, and writes `.rrd` files atomically. See the entity layout in docs/recordings.md.
 
 mod heatmaps;
 mod inspection;
