@@ -103,10 +103,11 @@ fn layout(prefix: &str, name: &str, shown: Shown) -> (Horizontal, String) {
 /// property entity `view/<id>/EyeControls3D` of the same blueprint store — where the viewer
 /// reads view properties, and where the Python SDK logs them.
 fn blueprint_msgs(
+    app: &rerun::ApplicationId,
     bp: rerun::blueprint::Blueprint,
     eyes: &[Eye],
 ) -> rerun::RecordingStreamResult<Option<(Vec<LogMsg>, BlueprintActivationCommand)>> {
-    let (collector, storage) = rerun::RecordingStreamBuilder::new("mpao").blueprint().memory()?;
+    let (collector, storage) = rerun::RecordingStreamBuilder::new(app.clone()).blueprint().memory()?;
     bp.send(&collector, rerun::blueprint::BlueprintActivation { make_active: true, make_default: true })?;
     let _ = collector.flush_blocking();
     let mut cmd = None;
@@ -120,7 +121,7 @@ fn blueprint_msgs(
     let Some(cmd) = cmd else { return Ok(None) };
     // Only the blueprint's own store (the collector announces one of its own).
     msgs.retain(|m| *m.store_id() == cmd.blueprint_id);
-    let (eye_rec, eye_storage) = rerun::RecordingStreamBuilder::new("mpao")
+    let (eye_rec, eye_storage) = rerun::RecordingStreamBuilder::new(app.clone())
         .recording_id(cmd.blueprint_id.recording_id().clone())
         .blueprint()
         .memory()?;
@@ -173,6 +174,15 @@ impl Sink {
 
 /// A headless recording stream with the blueprint embedded, paused on `timeline`, opened by
 /// `sink` on the builder.
+/// The application id of recording `id`: one per recording, because a viewer keeps one
+/// blueprint per application id — with one id for all, the viewer 0.41 showed a second mpao
+/// recording opened in the same session with the first one's layout (empty views).
+/// (Characters an application id cannot hold are replaced by the SDK.)
+fn application_id(id: &str) -> rerun::ApplicationId {
+    let name = if id.starts_with("mpao") { id.to_string() } else { format!("mpao-{id}") };
+    rerun::ApplicationId::try_new(name).unwrap_or_else(|_| rerun::ApplicationId::from("mpao"))
+}
+
 fn open(
     id: &str,
     root: rerun::blueprint::ContainerLike,
@@ -198,13 +208,14 @@ fn open(
         flush_tick: std::time::Duration::MAX,
         ..rerun::log::ChunkBatcherConfig::DEFAULT
     };
+    let app = application_id(id);
     let rec = sink(
-        rerun::RecordingStreamBuilder::new("mpao")
+        rerun::RecordingStreamBuilder::new(app.clone())
             .recording_id(id.to_string())
             .send_properties(false)
             .batcher_config(batching),
     )?;
-    if let Some((msgs, cmd)) = blueprint_msgs(bp, eyes)? {
+    if let Some((msgs, cmd)) = blueprint_msgs(&app, bp, eyes)? {
         rec.send_blueprint(msgs, cmd);
     }
     rec.set_log_time_enabled(false);
