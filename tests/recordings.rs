@@ -140,6 +140,17 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
     let (_, bp) = rr(&["rrd", "print", "-vvv", rec.to_str().unwrap()]);
     let view_chunk = bp.split("Chunk(").find(|b| b.contains(&format!("- {view} -"))).expect("the eye's view");
     assert!(view_chunk.contains("drawer: 3D"), "the eye belongs to the 3D view");
+    // Each map's view keeps the map and its colour bar in sight, whatever its panel's shape;
+    // the deviation plot's legend sits top right, over an axis with room above the limits.
+    let bounds: Vec<&String> = ents.keys().filter(|k| k.ends_with("/VisualBounds2D")).collect();
+    assert_eq!(bounds.len(), 2, "success and failure-reason maps: {:?}", ents.keys());
+    assert!(bounds.iter().all(|b| ents[*b].0.contains("VisualBounds2D:range")));
+    assert!(ents.keys().any(|k| k.ends_with("/PlotLegend") && ents[k].0.contains("PlotLegend:corner")));
+    assert!(ents.keys().any(|k| k.ends_with("/ScalarAxis") && ents[k].0.contains("ScalarAxis:range")));
+    // The type's label stands apart from the handle's.
+    let label = mpao_points(&rec, "/world/object/axis/label");
+    let handle = mpao_points(&rec, "/world/object/handle");
+    assert!(dist(label[0], handle[0]) > 0.15, "{label:?} vs {handle:?}");
     // With a scorer (the shipped learned model), its map goes beside the ground truth's.
     let scored = dir.path().join("out/scored.rrd");
     let o = inspect(&scene_p, &obj_p, &["--scorer", "onnx", "-o", scored.to_str().unwrap()]);
@@ -564,7 +575,7 @@ fn overview_shows_every_scene_state_charts_and_quality_failures() {
     let obj = "/scenes/bathroom_002/objects/bathroom_002_02_vanity_door";
     assert!(has(&format!("{obj}/face"), "LineStrips3D:strips") && has(&format!("{obj}/handle"), "Points3D:positions"));
     assert!(has(&format!("{obj}/quality/handle_offset"), "Points3D:positions"), "the failed check's marker");
-    assert!(has("/charts/objects/prismatic", "BarChart:values") && has("/charts/reasons/prismatic", "BarChart:values"));
+    assert!(has("/charts/objects", "TextDocument:text") && has("/charts/candidates", "TextDocument:text"));
     assert!(has("/quality", "TextDocument:text"));
     let (_, full) = rr(&["rrd", "print", "-vvv", rec.to_str().unwrap()]);
     let blocks: Vec<&str> = full.split("Chunk(").collect();
@@ -677,4 +688,52 @@ fn an_imported_part_is_drawn_with_its_own_mesh() {
     assert!(has("/world/object/part", "Mesh3D:vertex_positions"), "{:?}", ents.keys().collect::<Vec<_>>());
     assert!(!has("/world/object/part", "Boxes3D:half_sizes"), "a real part is not a box");
     assert!(has("/world/object/part", "Transform3D:translation"), "the part moves along the plan");
+}
+
+/// A recording that cannot be written or sent is one line naming the problem, exit 1, and
+/// nothing written: a path below a file, `--spawn` with no viewer installed. A folder that does
+/// not exist yet is made, as for every output of mpao.
+#[test]
+fn unwritable_recordings_and_missing_viewers_are_one_line_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, obj, _) = fixture(dir.path(), None);
+    let file = dir.path().join("a_file");
+    std::fs::write(&file, "x").unwrap();
+    let below = file.join("x.rrd");
+    let o = inspect(&scene, &obj, &["-o", below.to_str().unwrap(), "--grid-rows", "2", "--grid-cols", "2"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("a_file"), "{err}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+    // No viewer on PATH.
+    let empty = dir.path().join("empty-path");
+    std::fs::create_dir(&empty).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_mpao"))
+        .args(["inspect", "--scene", scene.to_str().unwrap(), "--object", obj.to_str().unwrap(), "--spawn"])
+        .args(["--grid-rows", "2", "--grid-cols", "2"])
+        .env("PATH", &empty)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("no `rerun` viewer on PATH"), "{err}");
+    let deep = dir.path().join("new/sub/x.rrd");
+    let o = inspect(&scene, &obj, &["-o", deep.to_str().unwrap(), "--grid-rows", "2", "--grid-cols", "2"]);
+    assert!(o.status.success() && deep.is_file(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// The 3D positions the static `Points3D` of `entity` holds, read from `rerun rrd print -vvv`.
+fn mpao_points(rec: &Path, entity: &str) -> Vec<[f64; 3]> {
+    let (ok, out) = rr(&["rrd", "print", "-vvv", rec.to_str().unwrap()]);
+    assert!(ok, "{out}");
+    let chunk =
+        out.split("Chunk(").find(|c| c.contains(&format!("- {entity} -"))).unwrap_or_else(|| panic!("no {entity}"));
+    let re = regex::Regex::new(r"\[\[(-?[\d.e-]+), (-?[\d.e-]+), (-?[\d.e-]+)\]\]").unwrap();
+    re.captures_iter(chunk).map(|c| [1, 2, 3].map(|k| c[k].parse::<f64>().unwrap())).collect()
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }

@@ -9,7 +9,11 @@ use rerun::components::Colormap;
 
 /// The 40 maps side by side (heights down, arm configurations across, one-pixel gaps), one
 /// value per candidate: (values, width, height).
-fn mosaic<T: Copy + Default>(g: &GridSpec, arms: usize, value: impl Fn(usize) -> T) -> (Vec<T>, usize, usize) {
+pub(super) fn mosaic<T: Copy + Default>(
+    g: &GridSpec,
+    arms: usize,
+    value: impl Fn(usize) -> T,
+) -> (Vec<T>, usize, usize) {
     let (rows, cols, hs) = (g.rows, g.cols, g.heights.len());
     let (mh, mw) = (hs * (rows + 1) - 1, arms * (cols + 1) - 1);
     let mut m = vec![T::default(); mh * mw];

@@ -180,7 +180,27 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
         &rerun::Arrows3D::from_vectors([v3(&dir)])
             .with_origins([p3(&origin)])
             .with_colors([[255, 0, 255]])
-            .with_radii([0.008])
+            .with_radii([0.008]),
+    )?;
+    // The type's name at the face's corner farthest from the handle (the higher of equals),
+    // 10 cm out from the face: clear of the handle's label and of the arm reaching for it, and
+    // for a hinge next to its axis. On the arrow it sat on one or the other.
+    let centre = obj.face.iter().fold(nalgebra::Vector3::zeros(), |a, p| a + p.coords) / 4.0;
+    let far = obj
+        .face
+        .iter()
+        .max_by(|a, b| {
+            let d = |p: &nalgebra::Point3<f64>| (p - obj.handle.point).norm();
+            d(a).total_cmp(&d(b)).then(a.z.total_cmp(&b.z))
+        })
+        .map(|p| p.coords)
+        .unwrap_or(centre);
+    let at = far + (far - centre).try_normalize(1e-9).unwrap_or_default() * 0.1;
+    rec.log_static(
+        e("world/object/axis/label"),
+        &rerun::Points3D::new([[at.x as f32, at.y as f32, at.z as f32]])
+            .with_radii([0.004])
+            .with_colors([[255, 0, 255]])
             .with_labels([obj.articulation.name()]),
     )?;
     // A synthesized interaction point (the part has no handle) is orange, and says so.
@@ -345,6 +365,18 @@ fn log_view(rec: &RecordingStream, prefix: &str, v: &crate::render::View) -> Rec
         .with_image_plane_distance(0.3),
     )?;
     rec.log_static(e("world/camera/rgb"), &rerun::Image::from_rgb24(v.rgb.clone(), [c.width, c.height]))?;
+    // Named where it stands, so the frustum reads as the view an image scorer is given.
+    rec.log_static(
+        e("world/camera_label"),
+        &rerun::Points3D::new([[
+            c.pose.translation.x as f32,
+            c.pose.translation.y as f32,
+            c.pose.translation.z as f32,
+        ]])
+        .with_radii([0.01])
+        .with_colors([[230, 230, 230]])
+        .with_labels(["camera: the image a scorer sees"]),
+    )?;
     let bytes: Vec<u8> = v.depth.iter().flat_map(|d| d.to_le_bytes()).collect();
     // The depth image stays out of the 3D view (under the pinhole it would be drawn as a
     // point cloud over the scene it was rendered from).

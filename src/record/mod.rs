@@ -40,40 +40,72 @@ struct Shown<'a> {
     labels: bool,
 }
 
-/// The default layout for one inspection under `prefix`: the 3D view, and beside it the heat
-/// maps, each with its colour bar, large enough to read, the rest in tabs below. A search's
-/// scorer map goes above the ground truth's, their difference below it, and its log and plots
-/// first among the tabs. Also returns the 3D view's blueprint id, for its eye.
-fn layout(prefix: &str, name: &str, shown: Shown) -> (Horizontal, String) {
+/// The default layout for one inspection under `prefix`: the 3D view with the report under it,
+/// and beside them the heat maps, each with its colour bar and kept whole in its panel (`mosaic`:
+/// the maps' size in pixels), the rest in tabs below. A search's scorer map goes above the
+/// ground truth's, their difference below it, and its log and plots first among the tabs; the
+/// deviation plot's axis reaches twice the path `limit` so that its legend (top right) sits
+/// above the curves. Also returns the 3D view's blueprint id, for its eye.
+fn layout(
+    prefix: &str,
+    name: &str,
+    shown: Shown,
+    mosaic: [f32; 2],
+    limit: f64,
+    props: &mut Vec<ViewProperty>,
+) -> (Horizontal, String) {
+    use rerun::external::re_sdk_types::blueprint::archetypes::{PlotLegend, ScalarAxis, VisualBounds2D};
     let e = |s: &str| format!("{prefix}{s}");
-    let map = |title: String, entity: &str, legend: &str| -> rerun::blueprint::ContainerLike {
-        Spatial2DView::new(title)
+    let [w, h] = mosaic;
+    // The colour bars and the reasons' names sit below the maps (heatmaps.rs), their labels
+    // centred on points at the maps' edges: room below and on both sides.
+    let bounds = |below: f32| {
+        let pad = 0.12 * w as f64;
+        let range = rerun::datatypes::Range2D {
+            x_range: [-pad, w as f64 + pad].into(),
+            y_range: [0.0, (h + below) as f64].into(),
+        };
+        Property::Bounds(VisualBounds2D::new(range))
+    };
+    let map = |title: String, entity: &str, legend: &str, props: &mut Vec<ViewProperty>| {
+        let view = Spatial2DView::new(title)
             .with_origin(e("heatmaps"))
             .with_contents([
                 e(entity),
                 e(&format!("heatmaps/legend/{legend}/**")),
                 e(&format!("heatmaps/legend/{legend}_margin")),
             ])
-            .into()
+            .into();
+        with_property(view, bounds(if legend == "reasons" { 24.0 } else { 15.0 }), props)
     };
-    let success =
-        || map("success (heights × arm configurations; failures: how far they got)".into(), "heatmaps/success", "unit");
-    let reasons = map("failure reasons".into(), "heatmaps/reasons", "reasons");
+    let success = |props: &mut Vec<ViewProperty>| {
+        map("success per tile: heights × arm configs".into(), "heatmaps/success", "unit", props)
+    };
+    let reasons = map("failure reasons".into(), "heatmaps/reasons", "reasons", props);
     let deviation = TimeSeriesView::new("deviation along the plan").with_origin(e("plots/deviation")).into();
+    let deviation = with_property(
+        deviation,
+        Property::Legend(PlotLegend::new().with_corner(rerun::blueprint::components::Corner2D::RightTop)),
+        props,
+    );
+    let deviation = with_property(deviation, Property::Axis(ScalarAxis::new().with_range([0.0, 2.0 * limit])), props);
     let report = TextDocumentView::new("report").with_origin(e("report")).into();
     let mut maps: Vec<rerun::blueprint::ContainerLike> = Vec::new();
     let mut rest: Vec<rerun::blueprint::ContainerLike> = Vec::new();
     match shown.search {
-        None if shown.labels => maps.extend([success(), reasons]),
+        None if shown.labels => {
+            let s = success(props);
+            maps.extend([s, reasons]);
+        }
         None => {}
         Some((scorer, has_map)) => {
             if has_map {
-                maps.push(map(format!("scorer {scorer}"), "heatmaps/scorer", "unit"));
+                maps.push(map(format!("scorer {scorer}"), "heatmaps/scorer", "unit", props));
             }
             if shown.labels {
-                maps.push(success());
+                maps.push(success(props));
                 if has_map {
-                    maps.push(map(format!("{scorer} − ground truth"), "heatmaps/difference", "signed"));
+                    maps.push(map(format!("{scorer} − ground truth"), "heatmaps/difference", "signed", props));
                 }
             }
             rest.push(TextLogView::new("tries").with_origin(e("search")).into());
@@ -83,7 +115,7 @@ fn layout(prefix: &str, name: &str, shown: Shown) -> (Horizontal, String) {
             }
         }
     }
-    rest.extend([deviation, report]);
+    rest.push(deviation);
     let n = maps.len() as f32;
     let mut side = maps;
     side.push(Tabs::new(rest).into());
@@ -95,17 +127,18 @@ fn layout(prefix: &str, name: &str, shown: Shown) -> (Horizontal, String) {
         rerun::blueprint::ContainerLike::View(v) => v.blueprint_path().to_string(),
         _ => String::new(),
     };
+    // The report under the 3D view, in sight rather than behind a tab.
+    let left = Vertical::new([view3d, report]).with_row_shares([0.78, 0.22]);
     let side = Vertical::new(side).with_row_shares(shares);
-    (Horizontal::new([view3d, side.into()]).with_column_shares([0.55, 0.45]), path)
+    (Horizontal::new([left.into(), side.into()]).with_column_shares([0.55, 0.45]), path)
 }
 
-/// The blueprint's messages, with each 3D view's eye (`EyeControls3D`) logged to the view's
-/// property entity `view/<id>/EyeControls3D` of the same blueprint store — where the viewer
-/// reads view properties, and where the Python SDK logs them.
+/// The blueprint's messages, with the views' properties (`Property`) logged to their property
+/// entities (`view/<id>/EyeControls3D`, …) of the same blueprint store.
 fn blueprint_msgs(
     app: &rerun::ApplicationId,
     bp: rerun::blueprint::Blueprint,
-    eyes: &[Eye],
+    props: &[ViewProperty],
 ) -> rerun::RecordingStreamResult<Option<(Vec<LogMsg>, BlueprintActivationCommand)>> {
     let (collector, storage) = rerun::RecordingStreamBuilder::new(app.clone()).blueprint().memory()?;
     bp.send(&collector, rerun::blueprint::BlueprintActivation { make_active: true, make_default: true })?;
@@ -127,8 +160,13 @@ fn blueprint_msgs(
         .memory()?;
     eye_rec.set_log_time_enabled(false);
     eye_rec.set_time_sequence("blueprint", 0);
-    for (view, eye) in eyes.iter().filter(|(v, _)| !v.is_empty()) {
-        eye_rec.log(format!("{view}/EyeControls3D"), eye)?;
+    for (view, p) in props.iter().filter(|(v, _)| !v.is_empty()) {
+        match p {
+            Property::Eye(x) => eye_rec.log(format!("{view}/EyeControls3D"), x.as_ref())?,
+            Property::Bounds(x) => eye_rec.log(format!("{view}/VisualBounds2D"), x)?,
+            Property::Legend(x) => eye_rec.log(format!("{view}/PlotLegend"), x)?,
+            Property::Axis(x) => eye_rec.log(format!("{view}/ScalarAxis"), x)?,
+        }
     }
     let _ = eye_rec.flush_blocking();
     msgs.extend(eye_storage.take().into_iter().filter(|m| matches!(m, LogMsg::ArrowMsg(..))));
@@ -186,7 +224,7 @@ fn application_id(id: &str) -> rerun::ApplicationId {
 fn open(
     id: &str,
     root: rerun::blueprint::ContainerLike,
-    eyes: &[Eye],
+    props: &[ViewProperty],
     timeline: &str,
     sink: impl FnOnce(rerun::RecordingStreamBuilder) -> rerun::RecordingStreamResult<RecordingStream>,
 ) -> rerun::RecordingStreamResult<RecordingStream> {
@@ -215,7 +253,7 @@ fn open(
             .send_properties(false)
             .batcher_config(batching),
     )?;
-    if let Some((msgs, cmd)) = blueprint_msgs(&app, bp, eyes)? {
+    if let Some((msgs, cmd)) = blueprint_msgs(&app, bp, props)? {
         rec.send_blueprint(msgs, cmd);
     }
     rec.set_log_time_enabled(false);
@@ -233,13 +271,40 @@ fn shown<'a>(t: &'a Tab) -> Shown<'a> {
     }
 }
 
-/// A 3D view's blueprint id and where its eye starts.
-type Eye = (String, EyeControls3D);
+/// A property of one view, logged into the blueprint under the view's blueprint path
+/// (`view/<id>/<archetype>`, where the viewer reads a view's properties and the Python SDK logs
+/// them): the 0.36 Rust blueprint API sets none of these itself.
+enum Property {
+    /// Where a 3D view's eye starts.
+    Eye(Box<EyeControls3D>),
+    /// What a 2D view keeps in sight (a heat map and its colour bar, whatever the panel's shape).
+    Bounds(rerun::external::re_sdk_types::blueprint::archetypes::VisualBounds2D),
+    Legend(rerun::external::re_sdk_types::blueprint::archetypes::PlotLegend),
+    Axis(rerun::external::re_sdk_types::blueprint::archetypes::ScalarAxis),
+}
 
-fn layout_of(t: &Tab, eyes: &mut Vec<Eye>) -> Horizontal {
-    let (h, id) = layout(&t.prefix, &t.inspection.obj.id, shown(t));
-    eyes.push((id, eye_of(&t.inspection)));
-    h
+/// A view's blueprint path and one of its properties.
+type ViewProperty = (String, Property);
+
+/// `view` with `property` recorded for it.
+fn with_property(
+    view: rerun::blueprint::ContainerLike,
+    property: Property,
+    props: &mut Vec<ViewProperty>,
+) -> rerun::blueprint::ContainerLike {
+    if let rerun::blueprint::ContainerLike::View(v) = &view {
+        props.push((v.blueprint_path().to_string(), property));
+    }
+    view
+}
+
+fn layout_of(t: &Tab, props: &mut Vec<ViewProperty>) -> Horizontal {
+    let i = &t.inspection;
+    let (_, w, h) = heatmaps::mosaic(i.grid, i.arms, |_| 0u8);
+    let limit = i.path_tolerance.0.max(i.path_tolerance.1);
+    let (layout, id) = layout(&t.prefix, &i.obj.id, shown(t), [w as f32, h as f32], limit, props);
+    props.push((id, Property::Eye(Box::new(eye_of(i)))));
+    layout
 }
 
 /// Writes the inspections to `out` as one recording (id `id`), atomically. Returns its size.
@@ -249,14 +314,14 @@ pub fn write_recording(out: &Path, id: &str, tabs: &[Tab]) -> Result<u64> {
 
 /// Sends the inspections as one recording (id `id`) to `sink`. Returns the size of a file.
 pub fn send_recording(sink: &Sink, id: &str, tabs: &[Tab]) -> Result<Option<u64>> {
-    let mut eyes = Vec::new();
+    let mut props = Vec::new();
     let root: rerun::blueprint::ContainerLike = match tabs {
-        [t] if t.name.is_none() => layout_of(t, &mut eyes).into(),
+        [t] if t.name.is_none() => layout_of(t, &mut props).into(),
         _ => Tabs::new(
             tabs.iter()
                 .map(|t| {
                     let name = t.name.clone().unwrap_or_else(|| t.inspection.obj.id.clone());
-                    layout_of(t, &mut eyes).with_name(name).into()
+                    layout_of(t, &mut props).with_name(name).into()
                 })
                 .collect::<Vec<rerun::blueprint::ContainerLike>>(),
         )
@@ -264,7 +329,7 @@ pub fn send_recording(sink: &Sink, id: &str, tabs: &[Tab]) -> Result<Option<u64>
     };
     // A search opens on its tries; the plan it found animates on `step`.
     let timeline = if tabs.iter().any(|t| t.inspection.search.is_some()) { "try" } else { "step" };
-    deliver(sink, id, root, &eyes, timeline, |rec| {
+    deliver(sink, id, root, &props, timeline, |rec| {
         tabs.iter().try_for_each(|t| log_inspection(rec, &t.prefix, &t.inspection))
     })
 }
@@ -276,7 +341,7 @@ fn deliver(
     sink: &Sink,
     id: &str,
     root: rerun::blueprint::ContainerLike,
-    eyes: &[Eye],
+    props: &[ViewProperty],
     timeline: &str,
     log: impl FnOnce(&RecordingStream) -> RecResult<()>,
 ) -> Result<Option<u64>> {
@@ -285,7 +350,7 @@ fn deliver(
         crate::io::create_parent(out)?;
         let tmp = crate::io::temp_beside(out)?.into_temp_path();
         let failed = |e: String| Error::invalid(&tmp, "recording", e);
-        let rec = open(id, root, eyes, timeline, |b| b.save(&tmp)).map_err(|e| failed(e.to_string()))?;
+        let rec = open(id, root, props, timeline, |b| b.save(&tmp)).map_err(|e| failed(e.to_string()))?;
         let logged = log(&rec);
         let flushed = rec.flush_blocking();
         drop(rec);
@@ -310,7 +375,14 @@ fn deliver(
             return Err(failed(format!("nothing listens at {addr} (start a viewer with `rerun`)")));
         }
     }
-    let rec = open(id, root, eyes, timeline, |b| match sink {
+    // The SDK's own message for a missing viewer is a page of install instructions.
+    if *sink == Sink::Spawn && !on_path("rerun") {
+        return Err(failed(format!(
+            "no `rerun` viewer on PATH (install one: pip install rerun-sdk=={})",
+            rerun::build_info().version
+        )));
+    }
+    let rec = open(id, root, props, timeline, |b| match sink {
         Sink::Stdout => b.stdout(),
         Sink::Connect(url) => b.connect_grpc_opts(url.clone()),
         _ => b.spawn(),
@@ -325,6 +397,15 @@ fn deliver(
     Ok(None)
 }
 
+/// Whether an executable `name` is in one of PATH's folders.
+fn on_path(name: &str) -> bool {
+    use std::os::unix::fs::PermissionsExt;
+    std::env::var_os("PATH").is_some_and(|p| {
+        std::env::split_paths(&p)
+            .any(|d| std::fs::metadata(d.join(name)).is_ok_and(|m| m.is_file() && m.permissions().mode() & 0o111 != 0))
+    })
+}
+
 /// `host:port` of a Rerun gRPC URL (`rerun+http://127.0.0.1:9876/proxy`), where it names a port.
 fn host_port(url: &str) -> Option<String> {
     let rest = url.split_once("://").map_or(url, |(_, r)| r);
@@ -335,8 +416,8 @@ fn host_port(url: &str) -> Option<String> {
 /// A dataset's overview (`mpao overview`) to `sink`. Returns the size of a file.
 pub fn send_overview(sink: &Sink, id: &str, scenes: &[OverviewScene]) -> Result<Option<u64>> {
     let (root, eye) = overview::overview_layout(scenes);
-    let eyes: Vec<Eye> = eye.into_iter().collect();
-    deliver(sink, id, root, &eyes, "step", |rec| overview::log_overview(rec, scenes))
+    let props: Vec<ViewProperty> = eye.into_iter().map(|(v, e)| (v, Property::Eye(Box::new(e)))).collect();
+    deliver(sink, id, root, &props, "step", |rec| overview::log_overview(rec, scenes))
 }
 
 /// One success curve of an evaluation: fraction of a type's objects solved within k = 1, 2, …

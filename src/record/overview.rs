@@ -93,9 +93,10 @@ pub(super) fn log_overview(rec: &RecordingStream, scenes: &[OverviewScene]) -> R
             mesh = mesh.with_vertex_colors(c.iter().map(|c| rerun::Color::from_rgb(c[0], c[1], c[2])));
         }
         rec.log_static(e("mesh"), &mesh)?;
-        // The scene's name above its middle (objects' names would crowd a whole dataset).
+        // The scene's name on its own floor near the front (the eye looks from the south; above
+        // the scene it covered the scene behind). Objects' names would crowd a whole dataset.
         if let Some((lo, hi)) = s.mesh.bounds() {
-            let mid = [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0, hi[2] + 0.3];
+            let mid = [(lo[0] + hi[0]) / 2.0, lo[1] + 0.15 * (hi[1] - lo[1]), 0.02];
             rec.log_static(e("name"), &rerun::Points3D::new([mid]).with_radii([0.01]).with_labels([s.name.clone()]))?;
         }
         // Object geometry is drawn in the scene's own frame (the transform above moves it).
@@ -153,61 +154,52 @@ pub(super) fn log_overview(rec: &RecordingStream, scenes: &[OverviewScene]) -> R
     }
     rec.log_static("quality", &rerun::TextDocument::from_markdown(table))?;
 
-    // Per type: objects solved / unsolved / unlabelled, and the candidates' results.
-    rec.log_static(
-        "charts/legend",
-        &rerun::TextDocument::new("objects: bar 0 solved, 1 unsolved, 2 unlabelled; results: see each type's legend"),
-    )?;
+    // Per type: objects solved / unsolved / unlabelled, and the candidates' results, as tables
+    // that name their categories (a bar chart's axis would only number them).
     let all: Vec<&OverviewObject> = scenes.iter().flat_map(|s| &s.objects).collect();
+    let states = [ObjectState::Solved, ObjectState::Unsolved, ObjectState::Unlabelled];
+    let mut objects = String::from("| type | solved | unsolved | unlabelled |\n|---|---|---|---|\n");
+    let mut per_type: Vec<(crate::object::Family, BTreeMap<&str, usize>)> = Vec::new();
     for f in crate::object::Family::ALL {
         let of: Vec<&&OverviewObject> = all.iter().filter(|o| o.obj.articulation.family() == f).collect();
         if of.is_empty() {
             continue;
         }
-        let count = |st: ObjectState| of.iter().filter(|o| o.state == st).count() as f64;
-        let states = [ObjectState::Solved, ObjectState::Unsolved, ObjectState::Unlabelled];
-        rec.log_static(
-            format!("charts/objects/{f}"),
-            &rerun::BarChart::new(states.map(count).to_vec()).with_color(SOLVED),
-        )?;
+        let count = |st: ObjectState| of.iter().filter(|o| o.state == st).count();
+        objects.push_str(&format!("| {f} | {} | {} | {} |\n", count(states[0]), count(states[1]), count(states[2])));
         let mut reasons: BTreeMap<&str, usize> = BTreeMap::new();
         for o in &of {
             for (r, n) in &o.reasons {
                 *reasons.entry(r.as_str()).or_default() += n;
             }
         }
-        if !reasons.is_empty() {
-            rec.log_static(
-                format!("charts/reasons/{f}"),
-                &rerun::BarChart::new(reasons.values().map(|&n| n as f64).collect::<Vec<_>>()).with_color(UNSOLVED),
-            )?;
-            let legend: Vec<String> = reasons.keys().enumerate().map(|(i, r)| format!("{i}: {r}")).collect();
-            rec.log_static(
-                format!("charts/reasons/{f}/legend"),
-                &rerun::TextDocument::new(format!("bars of {f}: {}", legend.join(", "))),
-            )?;
-        }
+        per_type.push((f, reasons));
     }
+    rec.log_static("charts/objects", &rerun::TextDocument::from_markdown(objects))?;
+    // Candidates: a row per result, a column per type.
+    let names: std::collections::BTreeSet<&str> = per_type.iter().flat_map(|(_, r)| r.keys().copied()).collect();
+    let mut candidates = format!(
+        "| result | {} |\n|---|{}\n",
+        per_type.iter().map(|(f, _)| f.to_string()).collect::<Vec<_>>().join(" | "),
+        "---|".repeat(per_type.len())
+    );
+    for n in &names {
+        let row: Vec<String> = per_type.iter().map(|(_, r)| r.get(n).copied().unwrap_or(0).to_string()).collect();
+        candidates.push_str(&format!("| {n} | {} |\n", row.join(" | ")));
+    }
+    if names.is_empty() {
+        candidates.push_str("| (no labels) |\n");
+    }
+    rec.log_static("charts/candidates", &rerun::TextDocument::from_markdown(candidates))?;
     Ok(())
 }
 
-/// The overview's layout: the scenes in 3D; per type, bar charts of objects and results (tabs);
-/// the quality table.
-pub(super) fn overview_layout(scenes: &[OverviewScene]) -> (rerun::blueprint::ContainerLike, Option<super::Eye>) {
-    use rerun::blueprint::{BarChartView, Horizontal, Spatial3DView, Tabs, TextDocumentView, Vertical};
-    let present: Vec<crate::object::Family> = crate::object::Family::ALL
-        .into_iter()
-        .filter(|f| scenes.iter().flat_map(|s| &s.objects).any(|o| o.obj.articulation.family() == *f))
-        .collect();
-    let charts = |what: &str| -> rerun::blueprint::ContainerLike {
-        Tabs::new(
-            present
-                .iter()
-                .map(|f| BarChartView::new(format!("{f}: {what}")).with_origin(format!("charts/{what}/{f}")).into())
-                .collect::<Vec<rerun::blueprint::ContainerLike>>(),
-        )
-        .into()
-    };
+/// The overview's layout: the scenes in 3D; the tables of objects and results per type; the
+/// quality table.
+pub(super) fn overview_layout(
+    scenes: &[OverviewScene],
+) -> (rerun::blueprint::ContainerLike, Option<(String, super::EyeControls3D)>) {
+    use rerun::blueprint::{Horizontal, Spatial3DView, TextDocumentView, Vertical};
     let view3d: rerun::blueprint::ContainerLike = Spatial3DView::new("dataset").with_origin("scenes").into();
     let eye = match &view3d {
         rerun::blueprint::ContainerLike::View(v) => eye_over(scenes).map(|e| (v.blueprint_path().to_string(), e)),
@@ -216,12 +208,11 @@ pub(super) fn overview_layout(scenes: &[OverviewScene]) -> (rerun::blueprint::Co
     let root = Horizontal::new([
         view3d,
         Vertical::new([
-            charts("objects"),
-            charts("reasons"),
-            TextDocumentView::new("legend").with_origin("charts/legend").into(),
+            TextDocumentView::new("objects per type").with_origin("charts/objects").into(),
+            TextDocumentView::new("candidates per type").with_origin("charts/candidates").into(),
             TextDocumentView::new("quality-check failures").with_origin("quality").into(),
         ])
-        .with_row_shares([0.3, 0.3, 0.08, 0.32])
+        .with_row_shares([0.3, 0.4, 0.3])
         .into(),
     ])
     .with_column_shares([0.62, 0.38])
