@@ -183,6 +183,8 @@ def _rerun():
 def test_record_writes_the_recording_of_mpao_inspect(drawer, tmp_path):
     scene, obj, mesh, path = drawer
     a, b = tmp_path / "py.rrd", tmp_path / "cli.rrd"
+    # A search recorded first in this process (its `try` timeline) must leave nothing behind.
+    mpao.record(scene, obj, tmp_path / "searched.rrd", scorer="random:1")
     info = mpao.record(scene, obj, a, candidate=12, tiles=(1, 2))
     cli("inspect", "--scene", mesh, "--object", path, "--candidate", 12, "--tiles", "1,2", "-o", b)
     assert info["candidate"] == 12 and info["bytes"] == a.stat().st_size

@@ -253,6 +253,10 @@ fn open(
             .send_properties(false)
             .batcher_config(batching),
     )?;
+    // The SDK keeps each thread's time per store id, so a process that records the same object
+    // twice (the Python module: a search, then a plain inspection) would carry the first
+    // recording's `try` into the second.
+    rec.reset_time();
     if let Some((msgs, cmd)) = blueprint_msgs(&app, bp, props)? {
         rec.send_blueprint(msgs, cmd);
     }
