@@ -154,22 +154,22 @@ fn blueprint_msgs(
     let Some(cmd) = cmd else { return Ok(None) };
     // Only the blueprint's own store (the collector announces one of its own).
     msgs.retain(|m| *m.store_id() == cmd.blueprint_id);
-    let (eye_rec, eye_storage) = rerun::RecordingStreamBuilder::new(app.clone())
+    let (prop_rec, prop_storage) = rerun::RecordingStreamBuilder::new(app.clone())
         .recording_id(cmd.blueprint_id.recording_id().clone())
         .blueprint()
         .memory()?;
-    eye_rec.set_log_time_enabled(false);
-    eye_rec.set_time_sequence("blueprint", 0);
+    prop_rec.set_log_time_enabled(false);
+    prop_rec.set_time_sequence("blueprint", 0);
     for (view, p) in props.iter().filter(|(v, _)| !v.is_empty()) {
         match p {
-            Property::Eye(x) => eye_rec.log(format!("{view}/EyeControls3D"), x.as_ref())?,
-            Property::Bounds(x) => eye_rec.log(format!("{view}/VisualBounds2D"), x)?,
-            Property::Legend(x) => eye_rec.log(format!("{view}/PlotLegend"), x)?,
-            Property::Axis(x) => eye_rec.log(format!("{view}/ScalarAxis"), x)?,
+            Property::Eye(x) => prop_rec.log(format!("{view}/EyeControls3D"), x.as_ref())?,
+            Property::Bounds(x) => prop_rec.log(format!("{view}/VisualBounds2D"), x)?,
+            Property::Legend(x) => prop_rec.log(format!("{view}/PlotLegend"), x)?,
+            Property::Axis(x) => prop_rec.log(format!("{view}/ScalarAxis"), x)?,
         }
     }
-    let _ = eye_rec.flush_blocking();
-    msgs.extend(eye_storage.take().into_iter().filter(|m| matches!(m, LogMsg::ArrowMsg(..))));
+    let _ = prop_rec.flush_blocking();
+    msgs.extend(prop_storage.take().into_iter().filter(|m| matches!(m, LogMsg::ArrowMsg(..))));
     Ok(Some((msgs, cmd)))
 }
 
