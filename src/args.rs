@@ -72,6 +72,7 @@ pub struct GivenViewArgs {
     /// The image image scorers (onnx, imitation) look at instead of rendering view 0.
     #[arg(long)]
     pub view: Option<PathBuf>,
+    /// Which view of the --view file.
     #[arg(long, default_value_t = 0, requires = "view")]
     pub view_index: usize,
 }
@@ -298,6 +299,7 @@ pub struct ObstacleArgs {
     /// Depth obstacles: image side (pixels) and voxel side (m).
     #[arg(long, default_value_t = crate::render::DEFAULT_SIZE, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=4096))]
     pub depth_size: u32,
+    /// Side of the depth voxels (m), with --obstacles depth.
     #[arg(long, default_value_t = crate::depth::DEFAULT_VOXEL, value_parser = positive)]
     pub voxel: f64,
     /// Depth obstacles: what space no view saw free is taken to be — `unknown`: all of it is

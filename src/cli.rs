@@ -18,6 +18,29 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// The command line as clap reads it: every command takes negative numbers as values, so
+/// `--threads -2` is refused as an invalid value (exit 2, saying why) rather than as an unknown
+/// argument `-2`.
+pub fn command() -> clap::Command {
+    fn negatives(c: clap::Command) -> clap::Command {
+        c.allow_negative_numbers(true).mut_subcommands(negatives)
+    }
+    negatives(<Cli as clap::CommandFactory>::command())
+}
+
+/// The parsed command line (clap's own errors and `--help` exit here, as `Cli::parse` does).
+pub fn parse() -> Cli {
+    use clap::FromArgMatches;
+    Cli::from_arg_matches(&command().get_matches()).unwrap_or_else(|e| e.exit())
+}
+
+/// `parse` of `args` (the program name first), for tests.
+#[cfg(test)]
+fn try_parse_from(args: impl IntoIterator<Item = String>) -> std::result::Result<Cli, clap::Error> {
+    use clap::FromArgMatches;
+    Cli::from_arg_matches(&command().try_get_matches_from(args)?)
+}
+
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Robot description, kinematics and IK debugging commands.
@@ -143,8 +166,7 @@ mod book;
 
 #[cfg(test)]
 mod tests {
-    use super::{Cli, book};
-    use clap::Parser;
+    use super::book;
 
     /// Every `mpao` command in README and the book parses with the real parser: a renamed,
     /// removed or mistyped flag in the docs fails here (whether or not a test runs the block).
@@ -157,7 +179,7 @@ mod tests {
             for b in book::blocks(&file).iter().filter(|b| b.is_commands()) {
                 for args in b.mpao_commands() {
                     checked += 1;
-                    let parsed = Cli::try_parse_from(std::iter::once("mpao".to_string()).chain(args.iter().cloned()));
+                    let parsed = super::try_parse_from(std::iter::once("mpao".to_string()).chain(args.iter().cloned()));
                     if let Err(e) = parsed
                         && !matches!(
                             e.kind(),
@@ -172,5 +194,29 @@ mod tests {
         }
         assert!(checked > 20, "only {checked} documented commands found");
         assert!(bad.is_empty(), "documented commands the CLI does not parse:\n{}", bad.join("\n"));
+    }
+
+    /// Every flag and positional argument of every command says what it is in `--help`.
+    #[test]
+    fn every_argument_has_help() {
+        fn walk(c: &clap::Command, path: &str, missing: &mut Vec<String>) {
+            let here = format!("{path} {}", c.get_name());
+            for a in
+                c.get_arguments().filter(|a| !a.is_hide_set() && !matches!(a.get_id().as_str(), "help" | "version"))
+            {
+                if a.get_help().is_none_or(|h| h.to_string().trim().is_empty()) {
+                    missing.push(format!(
+                        "{here}: {}",
+                        a.get_long().map_or_else(|| a.get_id().to_string(), |l| format!("--{l}"))
+                    ));
+                }
+            }
+            for sub in c.get_subcommands() {
+                walk(sub, &here, missing);
+            }
+        }
+        let mut missing = Vec::new();
+        walk(&super::command(), "", &mut missing);
+        assert!(missing.is_empty(), "{} arguments without help:\n{}", missing.len(), missing.join("\n"));
     }
 }

@@ -1,11 +1,9 @@
 mod app;
 mod cli;
 
-use clap::Parser;
-
 fn main() {
     quiet_broken_pipe();
-    let cli = cli::Cli::parse();
+    let cli = cli::parse();
     match cli::run(cli) {
         Ok(code) => std::process::exit(code),
         Err(e) => {

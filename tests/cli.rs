@@ -211,3 +211,22 @@ fn a_labels_folder_without_the_splits_labels_is_named() {
         assert!(e.contains(none) && e.contains("has no labels of this split's 45 objects"), "{e}");
     }
 }
+
+/// A negative number where a count is expected is an invalid value, named as one (exit 2),
+/// not an unknown argument `-2`.
+#[test]
+fn negative_counts_are_invalid_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x");
+    let ds = common::embedded();
+    for args in [
+        vec!["label", "--dataset", common::s(&ds), "--threads", "-2", "--out", common::s(&out)],
+        vec!["generate", "--scenes", "-3", "--out", common::s(&out)],
+    ] {
+        let o = common::mpao(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("invalid value '-"), "{}: {err}", args.join(" "));
+    }
+    assert!(!out.exists());
+}

@@ -13,14 +13,19 @@ use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    /// Dataset folder (or its dataset.json).
     #[arg(long)]
     dataset: PathBuf,
+    /// Split whose objects rank the configurations.
     #[arg(long, default_value = "train")]
     split: Splits,
+    /// Seed of the sampled arm configurations.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Arm configurations sampled (each decoded on every object of the split).
     #[arg(long, default_value_t = 20, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     samples: usize,
+    /// How many of the best-ranked configurations are kept (the method uses 10).
     #[arg(long, default_value_t = 10, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     keep: usize,
     /// Up axis of the scene files (y for HM3D / Habitat / glTF sources).
@@ -29,6 +34,7 @@ pub struct Args {
     /// The decoder whose successes rank the sampled configurations (as `label --decoder`).
     #[arg(long, value_enum, default_value_t = Decoder::default())]
     decoder: Decoder,
+    /// The arm configurations file to write (`mpao.arm_configs`, for --arm-configs).
     #[arg(long)]
     out: PathBuf,
 }

@@ -17,12 +17,14 @@ pub struct Config {
     /// Up axis of the scene file (y for HM3D / Habitat / glTF sources).
     #[arg(long, default_value = "z")]
     pub up: Up,
+    /// Print the checks as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
     /// A view of the object (`mpao.views` file, view --index, or one camera): adds the
     /// checks against its depth image (face plane fit, corners on the depth surface).
     #[arg(long)]
     pub view: Option<PathBuf>,
+    /// Which view of the --view file.
     #[arg(long, default_value_t = 0, requires = "view")]
     pub index: usize,
     /// The view's depth image (default: the one the view names).

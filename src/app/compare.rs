@@ -20,8 +20,10 @@ use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    /// Dataset folder (or its dataset.json).
     #[arg(long)]
     dataset: PathBuf,
+    /// Split compared.
     #[arg(long, default_value = "test")]
     split: Splits,
     /// The labels taken as the truth (e.g. checked against the full scene).

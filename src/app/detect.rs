@@ -15,6 +15,7 @@ pub struct Args {
     /// `.npy`.
     #[arg(long)]
     view: PathBuf,
+    /// Which view of the --view file.
     #[arg(long, default_value_t = 0)]
     view_index: usize,
     /// An ONNX detector (default: the shipped `assets/models/detector.onnx`).
@@ -27,6 +28,7 @@ pub struct Args {
     /// Faces whose centre probability is below this are not reported.
     #[arg(long, default_value_t = mpao::detect::CENTRE_THRESHOLD)]
     min_score: f64,
+    /// Folder for one `mpao.annotation` per detected face.
     #[arg(long)]
     out: PathBuf,
 }

@@ -20,8 +20,10 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    /// Dataset folder (or its dataset.json).
     #[arg(long)]
     dataset: PathBuf,
+    /// Split evaluated.
     #[arg(long, default_value = "test")]
     split: Splits,
     /// Labels folder of the dataset (`label --dataset`).

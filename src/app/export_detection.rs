@@ -20,8 +20,10 @@ use std::path::PathBuf;
 /// The command's flags; they need no check beyond clap's, so they are its config.
 #[derive(clap::Args, Debug)]
 pub struct Config {
+    /// Dataset folder (or its dataset.json).
     #[arg(long)]
     pub dataset: PathBuf,
+    /// Split exported.
     #[arg(long, default_value = "train")]
     pub split: Splits,
     /// Views per object (view 0 straight in front, the others jittered: `render::view_spec`).
@@ -33,11 +35,13 @@ pub struct Config {
     /// Side the views are rendered at before they are fitted to --size.
     #[arg(long, default_value_t = 512, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=8192))]
     pub render: u32,
+    /// Seed of the views' cameras.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Up axis of the scene files.
     #[arg(long, default_value = "z")]
     pub up: Up,
+    /// Folder of the training data (tensors, parts, manifest).
     #[arg(long)]
     pub out: PathBuf,
 }

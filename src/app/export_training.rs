@@ -29,19 +29,25 @@ use std::path::PathBuf;
 /// The command's flags; they need no check beyond clap's, so they are its config.
 #[derive(clap::Args, Debug)]
 pub struct Config {
+    /// Dataset folder (or its dataset.json).
     #[arg(long)]
     pub dataset: PathBuf,
     /// Labels folder of the dataset (`label --dataset`).
     #[arg(long)]
     pub labels: PathBuf,
+    /// Split exported.
     #[arg(long, default_value = "train")]
     pub split: Splits,
+    /// Views rendered per object.
     #[arg(long, default_value_t = 4, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
     pub views: usize,
+    /// Side of each view's square image (px).
     #[arg(long, default_value_t = mpao::render::DEFAULT_SIZE, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(8..=4096))]
     pub size: u32,
+    /// Seed of the views' cameras.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Folder of the training tensors (.npy) and their manifest.
     #[arg(long)]
     pub out: PathBuf,
     /// Also export up to N feasible plans per object and the waypoints per view (the imitation

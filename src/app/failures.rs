@@ -18,10 +18,13 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    /// Dataset folder (or its dataset.json).
     #[arg(long)]
     dataset: PathBuf,
+    /// Split reviewed.
     #[arg(long, default_value = "all")]
     split: Splits,
+    /// Folder of the recordings (one per object) and their index.md / index.json.
     #[arg(long)]
     out: PathBuf,
     /// Also stream each new object's recording live (--connect [URL] or --spawn).

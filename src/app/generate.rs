@@ -8,10 +8,13 @@ use std::path::PathBuf;
 /// The command's flags; they need no check beyond clap's, so they are its config.
 #[derive(clap::Args, Debug)]
 pub struct Config {
+    /// Folder of the new dataset.
     #[arg(long)]
     pub out: PathBuf,
+    /// Number of scenes (every third a bathroom).
     #[arg(long, default_value_t = 4, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     pub scenes: usize,
+    /// Seed of the generator (the same seed gives the same dataset).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// How much the scenes vary beyond their layout: classic (as always; the embedded

@@ -62,11 +62,13 @@ pub struct Args {
     /// is recorded in summary.json and left out of the dataset, and the import goes on.
     #[arg(long, default_value_t = 300.0, value_parser = super::positive_seconds, requires = "scenes_dict")]
     pub item_timeout: f64,
+    /// Folder of the annotations, summary.json and (with --scenes-dict) the dataset.
     #[arg(long)]
     pub out: PathBuf,
     /// Image size the annotations were made on (px; the release's renders are 1920 × 1920).
     #[arg(long, default_value_t = 1920, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(1..))]
     pub width: u32,
+    /// Image height the annotations were made on (px).
     #[arg(long, default_value_t = 1920, value_parser = clap::builder::RangedU64ValueParser::<u32>::new().range(1..))]
     pub height: u32,
 }

@@ -65,6 +65,7 @@ pub struct Args {
     /// past it is recorded in import.json and the batch goes on (a lab kitchen takes ~1 s).
     #[arg(long, value_parser = super::positive_seconds)]
     item_timeout: Option<f64>,
+    /// Folder of the one-scene dataset and import.json.
     #[arg(long)]
     out: PathBuf,
 }

@@ -38,6 +38,7 @@ pub struct Args {
     /// it; image scorers (--scorer onnx) look at it too.
     #[arg(long)]
     view: Option<PathBuf>,
+    /// Which view of the --view file.
     #[arg(long, default_value_t = 0, requires = "view")]
     view_index: usize,
     /// A 2D annotation (`mpao.annotation`) drawn on the view with the object projected back.

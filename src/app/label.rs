@@ -15,13 +15,16 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    /// Scene mesh (OBJ, STL, GLB/glTF) of the one object to label.
     #[arg(long, required_unless_present = "dataset")]
     scene: Option<PathBuf>,
+    /// Object file (`mpao.object`) to label.
     #[arg(long, required_unless_present = "dataset")]
     object: Option<PathBuf>,
     /// Dataset folder (or its dataset.json): label every object of --split into --out DIR.
     #[arg(long, conflicts_with_all = ["scene", "object"])]
     dataset: Option<PathBuf>,
+    /// Split labelled (with --dataset).
     #[arg(long, default_value = "all")]
     split: Splits,
     /// Work on part i of n (1-based), for cluster job arrays.
@@ -30,6 +33,7 @@ pub struct Args {
     /// Labels file (one object) or folder (dataset).
     #[arg(long)]
     out: PathBuf,
+    /// Worker threads (default: one per core).
     #[arg(long, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1024))]
     threads: Option<usize>,
     /// Storage of the labels written into a dataset folder: parquet (one row per

@@ -14,13 +14,16 @@ pub struct Config {
     /// The camera: a `mpao.views` file (`mpao render`; view --index) or one camera object.
     #[arg(long)]
     pub view: PathBuf,
+    /// Which view of the --view file.
     #[arg(long, default_value_t = 0)]
     pub index: usize,
     /// Depth image (.npy, float32 metres, rows × columns); default: the one the view names.
     #[arg(long)]
     pub depth: Option<PathBuf>,
+    /// The 2D annotation (`mpao.annotation`: face polygon and handle line).
     #[arg(long)]
     pub annotation: PathBuf,
+    /// The lifted object file to write (`mpao.object`).
     #[arg(long)]
     pub out: PathBuf,
     /// The lift's report (fit residual, reprojection errors) as JSON.

@@ -30,8 +30,10 @@ use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    /// Dataset folder (or its dataset.json).
     #[arg(long)]
     dataset: PathBuf,
+    /// Split evaluated.
     #[arg(long, default_value = "test")]
     split: Splits,
     /// Image side (px) of the rendered view.
@@ -44,6 +46,7 @@ pub struct Args {
     /// model) or `onnx:MODEL.onnx`; the face under the marker is lifted with the detected type.
     #[arg(long, conflicts_with_all = ["noise", "guess_type"])]
     detector: Option<String>,
+    /// Seed of the pixel noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Also decode drawers from the lifted annotation and re-check against the truth.
@@ -53,6 +56,7 @@ pub struct Args {
     /// guesses it (and fits the face's plane in any orientation); the table counts wrong guesses.
     #[arg(long)]
     guess_type: bool,
+    /// Write the results as JSON (`mpao.lift_eval`) here.
     #[arg(long)]
     out: Option<PathBuf>,
     /// The drawers' curve (valid plans vs noise, needs --decode) as a PNG.

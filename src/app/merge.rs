@@ -12,9 +12,12 @@ use std::path::PathBuf;
 /// The command's flags; they need no check beyond clap's, so they are its config.
 #[derive(clap::Args, Debug)]
 pub struct Config {
+    /// The labels folder the shards wrote into.
     pub dir: PathBuf,
+    /// Dataset folder (or its dataset.json).
     #[arg(long)]
     pub dataset: PathBuf,
+    /// Split whose objects must all have labels.
     #[arg(long, default_value = "all")]
     pub split: Splits,
     /// Format of the labels to look for (as `label --format`).

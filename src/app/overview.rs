@@ -20,8 +20,10 @@ use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    /// Dataset folder (or its dataset.json).
     #[arg(long)]
     dataset: PathBuf,
+    /// Split shown (the other scenes are left out).
     #[arg(long, default_value = "all")]
     split: Splits,
     /// Labels folder of the dataset (`label --dataset`): objects solved or not.

@@ -12,8 +12,10 @@ use std::path::PathBuf;
 pub struct Args {
     #[command(flatten)]
     files: ObjectFiles,
+    /// The candidate's index in Θ (0..7040), as `label` lists them.
     #[arg(long)]
     candidate: usize,
+    /// The plan file to write (`mpao.plan`).
     #[arg(long)]
     out: PathBuf,
     #[command(flatten)]

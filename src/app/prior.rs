@@ -15,10 +15,13 @@ pub struct Config {
     /// Labels folder (`label --dataset`).
     #[arg(long)]
     pub labels: PathBuf,
+    /// Dataset folder (or its dataset.json).
     #[arg(long)]
     pub dataset: PathBuf,
+    /// Split whose labels make the prior.
     #[arg(long, default_value = "train")]
     pub split: Splits,
+    /// The prior file to write (`mpao.prior`, for --scorer prior:FILE).
     #[arg(long)]
     pub out: PathBuf,
 }

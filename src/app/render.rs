@@ -15,10 +15,13 @@ use std::time::Instant;
 /// The command's flags; they need no check beyond clap's, so they are its config.
 #[derive(clap::Args, Debug)]
 pub struct Config {
+    /// Scene mesh (OBJ, STL, GLB/glTF).
     #[arg(long)]
     pub scene: PathBuf,
+    /// Object file (`mpao.object`).
     #[arg(long)]
     pub object: PathBuf,
+    /// Folder of the views (PNG, depth .npy, views.json).
     #[arg(long)]
     pub out: PathBuf,
     /// Image width and height (pixels).
@@ -27,6 +30,7 @@ pub struct Config {
     /// Views: the first straight in front of the handle, the others jittered (seeded).
     #[arg(long, default_value_t = 1, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..=1000))]
     pub views: usize,
+    /// Seed of the cameras (views after the first).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Up axis of the scene file.

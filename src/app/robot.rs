@@ -51,6 +51,7 @@ pub enum RobotCommand {
         /// Tip frame of the chain (default: the robot's tool frame).
         #[arg(long)]
         tip: Option<String>,
+        /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
     },
@@ -102,6 +103,7 @@ pub enum RobotCommand {
         /// Iteration cap per attempt.
         #[arg(long, default_value_t = IkOptions::default().max_iterations)]
         max_iters: usize,
+        /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
     },

@@ -17,8 +17,10 @@ use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    /// Dataset folder (or its dataset.json).
     #[arg(long)]
     dataset: PathBuf,
+    /// Split planned for.
     #[arg(long, default_value = "test")]
     split: Splits,
     /// The objects' labels: each object's base and θ₀ are its first feasible candidate's, else
@@ -28,6 +30,7 @@ pub struct Args {
     /// Join each waypoint's IK solution to the next, or the first to the last only.
     #[arg(long, value_enum, default_value = "waypoints")]
     connect: Connect,
+    /// Seed of the planner's sampling.
     #[arg(long, default_value_t = RrtOptions::default().seed)]
     seed: u64,
     /// Node spacing of the trees (rad, Euclidean over the joints).

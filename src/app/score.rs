@@ -24,6 +24,7 @@ pub struct Args {
     /// Also write the exact input tensor an image scorer (learned) is given, as .npy.
     #[arg(long)]
     save_input: Option<PathBuf>,
+    /// The scores file to write (`mpao.scores`, 7040 in index order).
     #[arg(long)]
     out: PathBuf,
     #[command(flatten)]

@@ -12,7 +12,9 @@ use std::path::PathBuf;
 /// The command's flags; they need no check beyond clap's, so they are its config.
 #[derive(clap::Args, Debug)]
 pub struct Config {
+    /// Folder searched for `*.labels.parquet` / `*.labels.json` (at any depth).
     pub dir: PathBuf,
+    /// Print the statistics as JSON.
     #[arg(long)]
     pub json: bool,
     /// Also read every candidate: the reason of the furthest candidate of each unsolved
