@@ -53,7 +53,8 @@ fn ok<T>(r: mpao::Result<T>) -> Res<T> {
 /// The decode flags of the commands (`--decoder paper`, `--obstacles depth`, …) as one checked
 /// `Decode`; and the search budget flags beside them.
 #[derive(Parser, Debug)]
-#[command(name = "mpao", no_binary_name = true, disable_help_flag = true)]
+// Negative numbers are values (as on the command line): `goal_tol_m=-1` is an invalid value.
+#[command(name = "mpao", no_binary_name = true, disable_help_flag = true, allow_negative_numbers = true)]
 struct Flags {
     #[command(flatten)]
     decode: DecodeArgs,

@@ -220,6 +220,10 @@ def test_bad_input_raises_the_cli_message(drawer, tmp_path):
     assert r.returncode == 2 and f"error: {e.value}" in r.stderr
     with pytest.raises(mpao.MpaoError, match="invalid value 'bogus'"):
         mpao.plan(scene, obj, 0, decoder="bogus")
+    # A negative number is a value, refused as the command line refuses it.
+    with pytest.raises(mpao.MpaoError, match="invalid value '-1' for '--goal-tol-m") as e:
+        mpao.label(scene, obj, goal_tol_m=-1)
+    assert e.value.exit_code == 2
     with pytest.raises(mpao.MpaoError, match="there are 7040 candidates"):
         mpao.plan(scene, obj, 7040)
     with pytest.raises(mpao.MpaoError, match="unexpected argument"):
