@@ -133,15 +133,35 @@ impl BudgetArgs {
     }
 }
 
-/// Live sinks of a recording, as in Rerun's examples (a file is the command's `-o FILE`).
+/// A viewer to stream to, for commands whose recordings are files anyway (`eval`, `failures`):
+/// their stdout carries a report, so they take no `--stdout`.
 #[derive(Args, Debug, Clone)]
-pub struct LiveArgs {
+pub struct ViewerArgs {
     /// Stream the recording to a running viewer (default: the address `rerun` listens on).
     #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = crate::record::DEFAULT_CONNECT_URL)]
     pub connect: Option<String>,
     /// Start a viewer (`rerun` from PATH) and stream the recording to it.
     #[arg(long)]
     pub spawn: bool,
+}
+
+impl ViewerArgs {
+    /// The viewer asked for, if any.
+    pub fn sink(&self) -> Result<Option<Sink>> {
+        match (&self.connect, self.spawn) {
+            (Some(_), true) => Err(Error::flag("give one of --connect [URL], --spawn")),
+            (Some(url), false) => Ok(Some(Sink::Connect(url.clone()))),
+            (None, true) => Ok(Some(Sink::Spawn)),
+            (None, false) => Ok(None),
+        }
+    }
+}
+
+/// Live sinks of a recording, as in Rerun's examples (a file is the command's `-o FILE`).
+#[derive(Args, Debug, Clone)]
+pub struct LiveArgs {
+    #[command(flatten)]
+    pub viewer: ViewerArgs,
     /// Write the recording's .rrd bytes to stdout (e.g. `| rerun -`); reports go to stderr.
     #[arg(long)]
     pub stdout: bool,
@@ -152,8 +172,8 @@ impl LiveArgs {
     pub fn sink(&self, file: Option<PathBuf>) -> Result<Option<Sink>> {
         let mut all: Vec<Sink> = Vec::new();
         all.extend(file.map(Sink::File));
-        all.extend(self.connect.clone().map(Sink::Connect));
-        if self.spawn {
+        all.extend(self.viewer.connect.clone().map(Sink::Connect));
+        if self.viewer.spawn {
             all.push(Sink::Spawn);
         }
         if self.stdout {
@@ -169,16 +189,6 @@ impl LiveArgs {
     pub fn required(&self, file: Option<PathBuf>, command: &str) -> Result<Sink> {
         self.sink(file)?
             .ok_or_else(|| Error::flag(format!("{command}: give -o FILE, --connect [URL], --spawn or --stdout")))
-    }
-
-    /// A viewer to stream to beside files a command writes anyway (not stdout, which carries
-    /// the command's report).
-    pub fn viewer(&self, why: &str) -> Result<Option<Sink>> {
-        let live = self.sink(None)?;
-        if live.as_ref().is_some_and(|s| s.is_stdout()) {
-            return Err(Error::flag(format!("{why}: stream with --connect or --spawn")));
-        }
-        Ok(live)
     }
 }
 

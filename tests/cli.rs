@@ -230,3 +230,20 @@ fn negative_counts_are_invalid_values() {
     }
     assert!(!out.exists());
 }
+
+/// `failures` and `eval` write their recordings as files and their reports on stdout: they
+/// offer a viewer to stream to, not `--stdout` (their help listed it and then refused it).
+#[test]
+fn file_writing_commands_offer_no_stdout_sink() {
+    for cmd in ["failures", "eval"] {
+        let help = stdout(&mpao(&[cmd, "--help"]));
+        assert!(help.contains("--connect") && help.contains("--spawn"), "{cmd}: {help}");
+        assert!(!help.contains("--stdout"), "{cmd} --help lists --stdout");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let ds = common::embedded();
+    let out = dir.path().join("f");
+    let o = mpao(&["failures", "--dataset", common::s(&ds), "--out", common::s(&out), "--connect", "--spawn"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("give one of --connect [URL], --spawn"), "{}", stderr(&o));
+}

@@ -4,7 +4,7 @@
 //! plot and a Rerun recording.
 
 use super::object_progress;
-use mpao::args::{BudgetArgs, DecodeArgs, LiveArgs};
+use mpao::args::{BudgetArgs, DecodeArgs, ViewerArgs};
 use mpao::feasibility::{Outcome, RobotAtHeight};
 use mpao::io::labels::find_labels;
 use mpao::io::{write_atomic, write_json};
@@ -48,14 +48,14 @@ pub struct Args {
     out: PathBuf,
     /// Also stream the curves' recording live (--connect [URL] or --spawn).
     #[command(flatten)]
-    live: LiveArgs,
+    live: ViewerArgs,
     #[command(flatten)]
     decode: DecodeArgs,
 }
 
 impl Args {
     pub fn config(self) -> Result<Config> {
-        let live = self.live.viewer("eval prints its table on stdout")?;
+        let live = self.live.sink()?;
         let decode = self.decode.config()?;
         let scorers = self.scorer.iter().map(|s| mpao::io::scorer::parse_scorer(s)).collect::<Result<Vec<_>>>()?;
         let mut names: Vec<String> = scorers.iter().map(|s| s.short()).collect();

@@ -5,7 +5,7 @@
 //! (reused ones are not: their files are there).
 
 use super::object_progress;
-use mpao::args::{DecodeArgs, LiveArgs};
+use mpao::args::{DecodeArgs, ViewerArgs};
 use mpao::feasibility::RobotAtHeight;
 use mpao::inspect::{Inspected, Place, inspect_object_within, nearest_failures};
 use mpao::io::{write_atomic, write_json};
@@ -29,7 +29,7 @@ pub struct Args {
     out: PathBuf,
     /// Also stream each new object's recording live (--connect [URL] or --spawn).
     #[command(flatten)]
-    live: LiveArgs,
+    live: ViewerArgs,
     /// Seconds one object may take to label: one past it is recorded in the index's errors and
     /// the review goes on.
     #[arg(long, default_value_t = 300.0, value_parser = super::positive_seconds)]
@@ -40,7 +40,7 @@ pub struct Args {
 
 impl Args {
     pub fn config(self) -> Result<Config> {
-        let live = self.live.viewer("failures writes one recording per object")?;
+        let live = self.live.sink()?;
         Ok(Config {
             dataset: self.dataset,
             split: self.split,
