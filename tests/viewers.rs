@@ -108,13 +108,7 @@ fn recordings(dir: &Path) -> BTreeMap<&'static str, PathBuf> {
     run_ok(&["label", "--dataset", d, "--split", "test", "--out", s(&labels)], dir);
     let failures = dir.join("failures");
     run_ok(&["failures", "--dataset", d, "--split", "test", "--out", s(&failures)], dir);
-    let one = std::fs::read_dir(&failures)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .find(|p| p.extension().is_some_and(|x| x == "rrd"))
-        .expect("failures writes a recording per object");
-    m.insert("failures (one object's)", one);
+    m.insert("failures (one object's)", first_recording(&failures, "failures writes a recording per object"));
     run_ok(&["overview", "--dataset", d, "--labels", s(&labels), "-o", s(&r("overview"))], dir);
     m.insert("overview", r("overview"));
     let eval = dir.join("eval");
@@ -122,14 +116,15 @@ fn recordings(dir: &Path) -> BTreeMap<&'static str, PathBuf> {
         &["eval", "--dataset", d, "--split", "test", "--labels", s(&labels), "--scorer", "random", "--out", s(&eval)],
         dir,
     );
-    let curves = std::fs::read_dir(&eval)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .find(|p| p.extension().is_some_and(|x| x == "rrd"))
-        .expect("eval writes its curves as a recording");
-    m.insert("eval (curves)", curves);
+    m.insert("eval (curves)", first_recording(&eval, "eval writes its curves as a recording"));
     m
+}
+
+/// The first `.rrd` file in `dir` (`why`: what should have written one).
+fn first_recording(dir: &Path, why: &str) -> PathBuf {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir).unwrap().flatten().map(|e| e.path()).collect();
+    files.sort();
+    files.into_iter().find(|p| p.extension().is_some_and(|x| x == "rrd")).expect(why)
 }
 
 /// `viewer_check.py` in `venv` on `recs`: one JSON report per recording.

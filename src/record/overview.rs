@@ -165,8 +165,8 @@ pub(super) fn log_overview(rec: &RecordingStream, scenes: &[OverviewScene]) -> R
         if of.is_empty() {
             continue;
         }
-        let count = |st: ObjectState| of.iter().filter(|o| o.state == st).count();
-        objects.push_str(&format!("| {f} | {} | {} | {} |\n", count(states[0]), count(states[1]), count(states[2])));
+        let [solved, unsolved, unlabelled] = states.map(|st| of.iter().filter(|o| o.state == st).count());
+        objects.push_str(&format!("| {f} | {solved} | {unsolved} | {unlabelled} |\n"));
         let mut reasons: BTreeMap<&str, usize> = BTreeMap::new();
         for o in &of {
             for (r, n) in &o.reasons {
