@@ -116,14 +116,27 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
     // The rendered view (what an image scorer sees): a camera in the scene with its image.
     assert!(has("/world/camera", "Pinhole:image_from_camera") && has("/world/camera", "Transform3D:translation"));
     assert!(has("/world/camera/rgb", "Image:buffer") && has("/view/depth", "DepthImage:buffer"));
+    // The robot as Rerun's URDF importer lays one out (checked against the importer itself in
+    // robot_is_logged_as_rerun_urdf_importer_logs_it): visual and collision trees in the links'
+    // frames, the joints moved on `transforms`, one row per moving joint and step.
+    let root = "/world/robot/panda_column";
+    assert!(has(root, "CoordinateFrame:frame") && has("/world/robot", "Transform3D:child_frame"));
+    assert!(
+        has("/tf_static", "Transform3D:parent_frame") && ents["/tf_static"].1 == 13,
+        "{:?}",
+        ents.get("/tf_static")
+    );
+    assert!(has("/transforms", "Transform3D:child_frame") && ents["/transforms"].1 > 10);
     for link in ["panda_link1", "panda_link4", "panda_hand", "panda_leftfinger"] {
-        let path = format!("/world/robot/{link}");
-        assert!(has(&path, "Capsules3D:radii") && has(&path, "Transform3D:translation"), "{path}");
-        assert!(ents[&path].1 > 10, "{path}: per-step transforms");
-        assert!(has(&path, "Capsules3D:fill_mode"), "{path}: drawn solid");
+        let vis = format!("{root}/visual_geometries/{link}/visual_0");
+        let col = format!("{root}/collision_geometries/capsule/{link}/collision_0");
+        for path in [&vis, &col] {
+            assert!(has(path, "Capsules3D:radii") && has(path, "Capsules3D:fill_mode"), "{path}: drawn solid");
+            assert!(has(path, "CoordinateFrame:frame") && has(path, "InstancePoses3D:translations"), "{path}");
+        }
     }
-    // The embedded Panda has no meshes: its primitives on one layer, no second one.
-    assert!(!ents.keys().any(|k| k.starts_with("/world/robot_collision") || k.contains("/visual")));
+    // Franka's exact meshes inside the capsules (the default collision model decides with them).
+    assert!(has(&format!("{root}/collision_geometries/mesh/panda_link4/exact_0"), "Mesh3D:vertex_positions"));
     for h in 0..4 {
         for a in 0..10 {
             assert!(has(&format!("/heatmaps/maps/h{h}/arm{a}"), "DepthImage:buffer"));
@@ -211,27 +224,29 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
     }
     assert!(!expected.is_empty());
     let red = u32::from_be_bytes([230, 30, 30, 255]);
+    let n_steps = plan["steps"].as_array().unwrap().len() as i64;
     let mut checked = 0;
     for (link, steps) in &expected {
-        let Some(block) =
-            blocks.iter().find(|b| b.contains(&format!("- /world/robot/{link} -")) && b.contains("Capsules3D:colors"))
-        else {
-            continue;
-        };
-        let mut red_steps = BTreeSet::new();
-        let mut seen = 0;
-        for line in block.lines().filter(|l| l.contains("row_")) {
-            let cells: Vec<&str> = line.split('┆').map(str::trim).collect();
-            if cells.len() < 3 {
-                continue;
-            }
-            let step: i64 = cells[1].parse().unwrap();
-            seen += 1;
-            if cells[2].contains(&red.to_string()) {
-                red_steps.insert(step);
+        let path = format!("- /world/robot/panda_column/visual_geometries/{link}/visual_0 -");
+        // The colour rows on the step timeline (logged where a link's colour changes).
+        let mut rows: Vec<(i64, bool)> = Vec::new();
+        for block in blocks.iter().filter(|b| b.contains(&path) && b.contains("index_name: step")) {
+            for line in block.lines().filter(|l| l.contains("row_")) {
+                let cells: Vec<&str> = line.split('┆').map(str::trim).collect();
+                if cells.len() >= 3 {
+                    rows.push((cells[1].parse().unwrap(), cells[2].contains(&red.to_string())));
+                }
             }
         }
-        assert!(seen > 10, "{link}: colour rows");
+        if rows.is_empty() {
+            continue;
+        }
+        rows.sort();
+        assert_eq!(rows[0], (0, steps.contains(&0)), "{link}: a colour from the first step");
+        // Red at a step: the latest colour at or before it (what the viewer shows there).
+        let red_steps: BTreeSet<i64> =
+            (0..n_steps).filter(|k| rows.iter().rev().find(|(s, _)| s <= k).is_some_and(|r| r.1)).collect();
+        assert!(rows.len() < n_steps as usize, "{link}: logged where it changes, not per step");
         assert_eq!(&red_steps, steps, "{link}: red exactly at its colliding steps");
         checked += 1;
     }
@@ -356,7 +371,7 @@ fn search_and_eval_recordings_play_back_and_pass_verify() {
     );
     assert!(has("/search/log", "TextLog:text") && has("/plots/search/score", "Scalars:scalars"));
     assert!(has("/heatmaps/scorer", "DepthImage:buffer") && has("/heatmaps/success", "DepthImage:buffer"));
-    assert!(has("/world/robot/panda_hand", "Transform3D:translation"), "the plan found animates");
+    assert!(has("/transforms", "Transform3D:translation"), "the plan found animates");
     assert!(ents.keys().any(|k| k.contains("__properties")), "the recording has a name: {:?}", ents.keys());
 
     // The evaluation's curves: one series per scorer and type, 7040 tries long.
@@ -401,7 +416,7 @@ fn stdout_and_connect_sinks_deliver_the_file_recording() {
     let file = dir.path().join("file.rrd");
     assert!(inspect(&scene, &obj, &["-o", file.to_str().unwrap()]).status.success());
     let expected = entity_paths(&file);
-    assert!(expected.contains("/world/robot/panda_hand") && expected.contains("/heatmaps/success"));
+    assert!(expected.contains("/world/robot/panda_column") && expected.contains("/heatmaps/success"));
 
     let o = inspect(&scene, &obj, &["--stdout"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -472,7 +487,7 @@ fn stdout_and_connect_sinks_deliver_the_file_recording() {
     let fo = dir.path().join("failures");
     let o = mpao(&["failures", "--dataset", d, "--split", "test", "--out", fo.to_str().unwrap(), "--connect", &url]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let case = "/case1/world/robot/panda_hand".to_string();
+    let case = "/case1/world/robot/panda_column".to_string();
     while start.elapsed().as_secs() < 150 && !entity_paths(&received).contains(&case) {
         std::thread::sleep(std::time::Duration::from_millis(300));
     }
@@ -519,25 +534,28 @@ fn recording_with_franka_description_draws_its_link_meshes() {
     assert!(ok, "{out}");
     let ents = entities(&rec);
     let has = |path: &str, col: &str| ents.get(path).is_some_and(|(c, _)| c.contains(col));
+    // Laid out as Rerun's URDF importer lays it out, under the URDF's robot name, with the
+    // pedestal mpao adds as the root link.
+    let root = "/world/robot/panda";
+    assert!(has(root, "CoordinateFrame:frame") && has("/transforms", "Transform3D:child_frame"));
     for link in ["panda_link0", "panda_link3", "panda_link7", "panda_hand", "panda_leftfinger"] {
-        let vis = format!("/world/robot/{link}/visual0");
+        let vis = format!("{root}/visual_geometries/{link}/visual_0");
         assert!(
             has(&vis, "Mesh3D:vertex_positions") && has(&vis, "Mesh3D:triangle_indices"),
             "{vis}: {:?}",
             ents.get(&vis)
         );
-        assert!(ents[&vis].1 > 10, "{vis}: colours per step");
-        let frame = format!("/world/robot/{link}");
-        assert!(has(&frame, "Transform3D:translation") && ents[&frame].1 > 10, "{frame}: per-step transforms");
-        let col = format!("/world/robot_collision/{link}");
-        assert!(has(&col, "Transform3D:translation"), "{col}");
-        assert!(
-            // Its STL meshes (the fingers: boxes), recoloured per step.
-            ents.keys().any(|k| k.starts_with(&format!("{col}/shape"))
-                && (has(k, "Mesh3D:vertex_positions") || has(k, "Boxes3D:half_sizes"))
-                && ents[k].1 > 10),
-            "{col}"
-        );
+        assert!(has(&vis, "CoordinateFrame:frame") && has(&vis, "Mesh3D:albedo_factor"), "{vis}");
+        // Its STL meshes (the fingers: boxes), each in the link's frame.
+        let col: Vec<&String> = ents
+            .keys()
+            .filter(|k| {
+                k.starts_with(&format!("{root}/collision_geometries/"))
+                    && k.contains(&format!("/{link}/collision_"))
+                    && (has(k, "Mesh3D:vertex_positions") || has(k, "Boxes3D:half_sizes"))
+            })
+            .collect();
+        assert!(!col.is_empty() && col.iter().all(|k| has(k, "CoordinateFrame:frame")), "{link}: {col:?}");
     }
 }
 
@@ -736,4 +754,205 @@ fn mpao_points(rec: &Path, entity: &str) -> Vec<[f64; 3]> {
 
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Every chunk of a recording file, decoded with the SDK's own reader.
+fn chunks_of(rec: &Path) -> Vec<rerun::log::Chunk> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::external::re_log_types::LogMsg;
+    let file = std::io::BufReader::new(std::fs::File::open(rec).unwrap());
+    DecoderApp::decode_lazy(file)
+        .filter_map(|m| match m.unwrap() {
+            LogMsg::ArrowMsg(_, a) => Some(rerun::log::Chunk::from_arrow_msg(&a).unwrap()),
+            _ => None,
+        })
+        .collect()
+}
+
+/// One named-frame transform: (parent, child, translation, quaternion xyzw), with its step.
+type FrameTransform = (String, String, [f32; 3], [f32; 4]);
+
+/// The `Transform3D` rows of `entity` with parent and child frames, and each row's `step`
+/// (None: static).
+fn frame_transforms(chunks: &[rerun::log::Chunk], entity: &str) -> Vec<(Option<i64>, FrameTransform)> {
+    use rerun::components::{RotationQuat, TransformFrameId, Translation3D};
+    let mut out = Vec::new();
+    for c in chunks.iter().filter(|c| c.entity_path().to_string() == entity) {
+        let id = |d: rerun::ComponentDescriptor| d.component;
+        let parents: Vec<_> =
+            c.iter_component::<TransformFrameId>(id(rerun::Transform3D::descriptor_parent_frame())).collect();
+        let children: Vec<_> =
+            c.iter_component::<TransformFrameId>(id(rerun::Transform3D::descriptor_child_frame())).collect();
+        let ts: Vec<_> = c.iter_component::<Translation3D>(id(rerun::Transform3D::descriptor_translation())).collect();
+        let qs: Vec<_> = c.iter_component::<RotationQuat>(id(rerun::Transform3D::descriptor_quaternion())).collect();
+        let steps = c.timelines().get(&"step".into()).map(|t| t.times_raw().to_vec());
+        for r in 0..c.num_rows() {
+            let (Some(p), Some(ch)) = (parents.get(r).and_then(|v| v.first()), children.get(r).and_then(|v| v.first()))
+            else {
+                continue;
+            };
+            let t = ts.get(r).and_then(|v| v.first()).map_or([0.0; 3], |t| (t.0).0);
+            let q = qs.get(r).and_then(|v| v.first()).map_or([0.0, 0.0, 0.0, 1.0], |q| (q.0).0);
+            out.push((steps.as_ref().map(|s| s[r]), (p.0.as_str().to_string(), ch.0.as_str().to_string(), t, q)));
+        }
+    }
+    out
+}
+
+/// Entity path -> its `CoordinateFrame`.
+fn coordinate_frames(chunks: &[rerun::log::Chunk]) -> BTreeMap<String, String> {
+    let id = rerun::CoordinateFrame::descriptor_frame().component;
+    let mut m = BTreeMap::new();
+    for c in chunks {
+        for f in c.iter_component::<rerun::components::TransformFrameId>(id) {
+            if let Some(f) = f.first() {
+                m.insert(c.entity_path().to_string(), f.0.as_str().to_string());
+            }
+        }
+    }
+    m
+}
+
+fn same_pose(a: &FrameTransform, b: &FrameTransform) -> bool {
+    let dt = (0..3).map(|k| (a.2[k] - b.2[k]).abs()).fold(0.0, f32::max);
+    // q and -q are the same rotation.
+    let dot: f32 = (0..4).map(|k| a.3[k] * b.3[k]).sum();
+    a.0 == b.0 && a.1 == b.1 && dt < 1e-5 && 1.0 - dot.abs() < 1e-5
+}
+
+/// The robot is laid out as Rerun's own URDF importer lays out the same URDF (the importer's
+/// output for `mpao robot urdf`'s file is the oracle), so a user dropping that file into the
+/// viewer sees it line up: the same frame names for the root and every link's visual and
+/// collision geometry, the same static joint transforms on the same entity (`tf_static`), the
+/// joints animated on `transforms` by exactly the transforms the importer's own joint
+/// function gives for the plan's joint values, and the robot placed at the plan's base.
+#[test]
+fn robot_is_logged_as_rerun_urdf_importer_logs_it() {
+    use rerun::external::re_importer::{UrdfTree, urdf_joint_transform::internal::compute_joint_transform};
+    let dir = tempfile::tempdir().unwrap();
+    let (scene, obj, _) = fixture(dir.path(), None);
+    let rec = dir.path().join("drawer.rrd");
+    let o = inspect(&scene, &obj, &["-o", rec.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The plan shown: "candidate N" on stdout; the same plan's joint values from `mpao plan`.
+    let said = String::from_utf8_lossy(&o.stdout).into_owned();
+    let i: usize = said
+        .split("candidate ")
+        .nth(1)
+        .and_then(|s| s.split(|c: char| !c.is_ascii_digit()).next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("{said}"));
+    let plan_p = dir.path().join("plan.json");
+    let (sc, ob) = (scene.to_str().unwrap(), obj.to_str().unwrap());
+    assert!(
+        mpao(&[
+            "plan",
+            "--scene",
+            sc,
+            "--object",
+            ob,
+            "--candidate",
+            &i.to_string(),
+            "--out",
+            plan_p.to_str().unwrap()
+        ])
+        .status
+        .success()
+    );
+    let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&plan_p).unwrap()).unwrap();
+    let h = plan["column_height"].as_f64().unwrap();
+    let urdf = dir.path().join("panda.urdf");
+    std::fs::write(&urdf, mpao::robot::panda::urdf(h)).unwrap();
+
+    let tree = UrdfTree::from_file_path(&urdf, Some("world/robot".into())).unwrap();
+    let mut theirs = Vec::new();
+    tree.emit(&mut |c| theirs.push(c), &rerun::time::TimePoint::STATIC, true).unwrap();
+    let ours = chunks_of(&rec);
+
+    // Frames: the root's, and every link's geometry in that link's frame, in the same subtree
+    // (visual or collision) of the same link.
+    let (their_frames, our_frames) = (coordinate_frames(&theirs), coordinate_frames(&ours));
+    let root = "/world/robot/panda_column";
+    assert_eq!(their_frames.get(root), Some(&"column".to_string()));
+    assert_eq!(our_frames.get(root), their_frames.get(root), "the root link's frame");
+    // (kind, link) of a geometry entity, from its path.
+    let key = |path: &str| {
+        let rest = path.strip_prefix(&format!("{root}/"))?;
+        let parts: Vec<&str> = rest.split('/').collect();
+        match parts.as_slice() {
+            ["visual_geometries", link, _] => Some(("visual", link.to_string())),
+            ["collision_geometries", _, link, _] => Some(("collision", link.to_string())),
+            _ => None,
+        }
+    };
+    let by_key = |frames: &BTreeMap<String, String>| {
+        let mut m: BTreeMap<(&str, String), BTreeSet<String>> = BTreeMap::new();
+        for (p, f) in frames {
+            if let Some(k) = key(p) {
+                m.entry(k).or_default().insert(f.clone());
+            }
+        }
+        m
+    };
+    let (their_geo, our_geo) = (by_key(&their_frames), by_key(&our_frames));
+    assert!(their_geo.len() >= 20, "{their_geo:?}");
+    for (k, f) in &their_geo {
+        assert_eq!(our_geo.get(k), Some(f), "{k:?}: the importer's geometry frames vs ours");
+    }
+
+    // The static joint transforms: every one the importer writes, the same on `/tf_static`.
+    let their_static: Vec<FrameTransform> =
+        frame_transforms(&theirs, "/tf_static").into_iter().map(|(_, t)| t).collect();
+    let our_static: Vec<FrameTransform> = frame_transforms(&ours, "/tf_static")
+        .into_iter()
+        .map(|(s, t)| {
+            assert_eq!(s, None, "static");
+            t
+        })
+        .collect();
+    assert_eq!(their_static.len(), 13, "{their_static:?}");
+    for t in &their_static {
+        assert!(our_static.iter().any(|o| same_pose(o, t)), "{t:?} not in {our_static:?}");
+    }
+
+    // Placement: the world's frame to the root link's, at the plan's base.
+    let placed = frame_transforms(&ours, "/world/robot");
+    assert_eq!(placed.len(), 1);
+    let (_, (parent, child, t, _)) = &placed[0];
+    assert_eq!((parent.as_str(), child.as_str()), ("tf#/world", "column"));
+    let b = &plan["base_pose"];
+    for k in 0..3 {
+        assert!((t[k] as f64 - b[k][3].as_f64().unwrap()).abs() < 1e-5, "base {t:?} vs {b}");
+    }
+
+    // The joints per step: the importer's transform for the plan's joint value.
+    let robot = mpao::robot::panda::model(h).unwrap();
+    let joint_of = |child: &str| robot.joints.iter().find(|j| robot.links[j.child].name == child).unwrap();
+    let chain: Vec<String> =
+        mpao::io::robot::panda_robots(&[h]).unwrap()[0].robot.kin.joints().iter().map(|j| j.name.clone()).collect();
+    let steps = plan["steps"].as_array().unwrap();
+    let moving = frame_transforms(&ours, "/transforms");
+    assert!(moving.len() >= 7 * steps.len(), "{} rows for {} steps", moving.len(), steps.len());
+    let mut checked = 0;
+    for (step, ours_t) in &moving {
+        let k = step.expect("on the step timeline") as usize;
+        let q = steps[k]["q"].as_array().unwrap();
+        let joint = tree.get_joint_by_name(&joint_of(&ours_t.1).name).unwrap();
+        let value = match chain.iter().position(|n| *n == joint.name) {
+            Some(c) => q[c].as_f64().unwrap(),
+            // Held joints (the fingers): the value mpao holds them at, within their limits.
+            None => {
+                let a = joint.axis.xyz.0;
+                let o = joint.origin.xyz.0;
+                let v: f64 = (0..3).map(|d| (ours_t.2[d] as f64 - o[d]) * a[d]).sum();
+                assert!((joint.limit.lower - 1e-6..=joint.limit.upper + 1e-6).contains(&v), "{}: {v}", joint.name);
+                v
+            }
+        };
+        let r = compute_joint_transform(joint, value, false).unwrap();
+        let theirs_t = (r.parent_frame, r.child_frame, r.translation.to_array(), r.quaternion.to_array());
+        assert!(same_pose(ours_t, &theirs_t), "step {k}: ours {ours_t:?} vs the importer's {theirs_t:?}");
+        checked += 1;
+    }
+    assert!(checked >= 7 * steps.len());
 }

@@ -6,6 +6,7 @@ mod heatmaps;
 mod inspection;
 mod overview;
 mod plan;
+mod robot;
 
 pub use inspection::{
     AnnotationOverlay, EyeControls3D, Inspection, REASON_CLASSES, SearchTrace, eye_of, log_inspection, score,
@@ -49,6 +50,7 @@ struct Shown<'a> {
 fn layout(
     prefix: &str,
     name: &str,
+    robot: Option<&str>,
     shown: Shown,
     mosaic: [f32; 2],
     limit: f64,
@@ -120,8 +122,14 @@ fn layout(
     let mut side = maps;
     side.push(Tabs::new(rest).into());
     let shares: Vec<f32> = (0..side.len()).map(|k| if (k as f32) < n { 0.7 / n.max(1.0) } else { 0.3 }).collect();
+    // A lone inspection's 3D view also takes in `/<robot>/**`: where the viewer's URDF importer
+    // puts the robot's own URDF dropped in beside it (it lines up: record/robot.rs).
+    let mut contents = vec!["$origin/**".to_string()];
+    if let (true, Some(robot)) = (prefix.is_empty(), robot) {
+        contents.push(format!("/{}/**", rerun::external::re_log_types::EntityPathPart::new(robot).escaped_string()));
+    }
     let view3d: rerun::blueprint::ContainerLike =
-        Spatial3DView::new(format!("{name}: 3D")).with_origin(e("world")).into();
+        Spatial3DView::new(format!("{name}: 3D")).with_origin(e("world")).with_contents(contents).into();
     // The view's blueprint entity (`view/<id>`): where its properties go.
     let path = match &view3d {
         rerun::blueprint::ContainerLike::View(v) => v.blueprint_path().to_string(),
@@ -306,7 +314,8 @@ fn layout_of(t: &Tab, props: &mut Vec<ViewProperty>) -> Horizontal {
     let i = &t.inspection;
     let (_, w, h) = heatmaps::mosaic(i.grid, i.arms, |_| 0u8);
     let limit = i.path_tolerance.0.max(i.path_tolerance.1);
-    let (layout, id) = layout(&t.prefix, &i.obj.id, shown(t), [w as f32, h as f32], limit, props);
+    let robot = i.plan.map(|(_, r)| r.model.name.as_str());
+    let (layout, id) = layout(&t.prefix, &i.obj.id, robot, shown(t), [w as f32, h as f32], limit, props);
     props.push((id, Property::Eye(Box::new(eye_of(i)))));
     layout
 }

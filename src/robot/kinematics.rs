@@ -296,6 +296,25 @@ impl Kinematics {
         self.frames.iter().map(|f| f.name.as_str())
     }
 
+    /// Frame `i`'s pose in its parent's frame at `q`: its joint's origin, then the joint's
+    /// motion (`fk_all_into`'s factor, bit for bit).
+    pub fn local_pose(&self, i: usize, q: &[f64]) -> Pose {
+        then(&self.frames[i].origin, &self.frames[i].motion, q)
+    }
+
+    /// Frame `i`'s joint origin: its pose in its parent's frame with the joint at zero, as the
+    /// URDF writes it.
+    pub fn frame_origin(&self, i: usize) -> Pose {
+        self.frames[i].origin
+    }
+
+    /// Whether frame `i` has a joint of its own that is not fixed: a joint of the chain, a
+    /// mimic of one, or one held at a value (fingers held open), whose pose in its parent is
+    /// not the joint's origin alone.
+    pub fn frame_has_motion(&self, i: usize) -> bool {
+        !matches!(self.frames[i].motion, Motion::Fixed)
+    }
+
     pub fn frame_index(&self, name: &str) -> Option<usize> {
         self.frames.iter().position(|f| f.name == name)
     }
@@ -305,6 +324,7 @@ impl Kinematics {
         self.frame_link[i]
     }
 
+    /// The parent of frame `i` (None: the base).
     pub fn frame_parent(&self, i: usize) -> Option<usize> {
         self.frames[i].parent
     }
