@@ -944,3 +944,95 @@ fn inputs_past_the_item_timeout_are_recorded_and_the_batch_goes_on() {
     let bad = mpao(&["import-urdf", s(&a), "--item-timeout", "0", "--out", s(&one)]);
     assert_eq!(bad.status.code(), Some(2));
 }
+
+/// The environment `import-urdf` writes beside its scene (`scene.urdf`: real size, in the
+/// world) is the environment as imported: pinocchio reads it as a standard URDF, and moving
+/// each object's joint (named in `environment.json`) through the object's range moves the
+/// handle point along mpao's 10 waypoints (within 1 mm) and turns the handle link as the
+/// gripper turns — for the lab kitchen (scale 1) and a PartNet-like object (scaled and placed
+/// on the floor).
+#[test]
+fn the_written_scene_urdf_is_the_environment_in_the_world() {
+    let dir = tempfile::tempdir().unwrap();
+    let iai = import_with(dir.path(), &[]);
+    let (code, err, _) = import_into(&partnet("9001"), &dir.path().join("p"), &[]);
+    assert_eq!(code, Some(0), "{err}");
+    let mut checked = 0;
+    for out in [iai, dir.path().join("p")] {
+        let r = read(&out.join("import.json"));
+        let scene_dir = out.join(r["scene"].as_str().unwrap());
+        let env = read(&scene_dir.join("environment.json"));
+        assert_eq!((env["format"].as_str(), env["urdf"].as_str()), (Some("mpao.environment"), Some("scene.urdf")));
+        // Its geometry at the joints' zero (each link's collision elements, else its visuals)
+        // spans the scene mesh's box.
+        let opts = mpao::io::urdf::LoadOptions { visuals_without_collision: true, ..Default::default() };
+        let model = mpao::io::urdf::load_urdf_file(&scene_dir.join("scene.urdf"), &opts).unwrap().model;
+        let poses = mpao::environment::link_poses(&model, model.root, &mpao::math::Pose::identity());
+        let mut urdf_mesh = TriMesh::default();
+        for (l, pose) in model.links.iter().zip(&poses) {
+            for sh in if l.collisions.is_empty() { &l.visuals } else { &l.collisions } {
+                urdf_mesh.append(&sh.shape.triangles().transformed(&(pose * sh.origin)));
+            }
+        }
+        let scene_mesh =
+            mpao::io::scene_mesh::load_scene_mesh(&scene_dir.join("scene.obj"), mpao::io::scene_mesh::Up::Z).unwrap().0;
+        let bounds = |m: &TriMesh| {
+            m.positions.iter().fold(([f32::MAX; 3], [f32::MIN; 3]), |(lo, hi), p| {
+                (std::array::from_fn(|k| lo[k].min(p[k])), std::array::from_fn(|k| hi[k].max(p[k])))
+            })
+        };
+        let ((a0, a1), (b0, b1)) = (bounds(&urdf_mesh), bounds(&scene_mesh));
+        for k in 0..3 {
+            assert!(
+                (a0[k] - b0[k]).abs() < 1e-3 && (a1[k] - b1[k]).abs() < 1e-3,
+                "{a0:?} {a1:?} vs the scene's {b0:?} {b1:?}"
+            );
+        }
+        let (mut queries, mut waypoints, mut ranges) = (Vec::new(), Vec::new(), Vec::new());
+        for (o, e) in r["imported"].as_array().unwrap().iter().zip(env["objects"].as_array().unwrap()) {
+            assert_eq!((&o["id"], &o["joint"], &o["direction"]), (&e["id"], &e["joint"], &e["sign"]));
+            let file = scene_dir.join("objects").join(format!("{}.json", o["id"].as_str().unwrap()));
+            let obj = read(&file);
+            let plan = dir.path().join("plan.json");
+            let scene = scene_dir.join("scene.obj");
+            let p = mpao(&["plan", "--scene", s(&scene), "--object", s(&file), "--candidate", "0", "--out", s(&plan)]);
+            assert!(p.status.success(), "{}", String::from_utf8_lossy(&p.stderr));
+            let w: Vec<[[f64; 4]; 4]> = serde_json::from_value(read(&plan)["waypoints"].clone()).unwrap();
+            waypoints.push(w);
+            queries.push(serde_json::json!({
+                "joint": e["joint"], "handle_link": o["handle_link"], "sign": e["sign"], "point": obj["handle"]["point"],
+            }));
+            ranges.push(obj["range"].as_f64().unwrap());
+        }
+        let q = dir.path().join("objects.json");
+        std::fs::write(&q, serde_json::to_string(&queries).unwrap()).unwrap();
+        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracles/pinocchio_environment.py");
+        let o = Command::new(common::pinocchio_venv().join("bin/python"))
+            .arg(script)
+            .arg(scene_dir.join("scene.urdf"))
+            .arg(&q)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "pinocchio: {}", String::from_utf8_lossy(&o.stderr));
+        let pin: Vec<Value> = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(pin.len(), queries.len());
+        for (k, ((p, w), ours)) in pin.iter().zip(&waypoints).zip(&ranges).enumerate() {
+            let what = format!("{} object {k}", scene_dir.display());
+            let theirs = p["range"].as_f64().unwrap();
+            assert!((theirs - ours).abs() < 1e-9, "{what}: range {ours}, scene.urdf's limit {theirs}");
+            let rot = |m: &[[f64; 4]; 4]| nalgebra::Matrix3::from_fn(|i, j| m[i][j]);
+            let w0 = rot(&w[0]);
+            for (t, (st, wt)) in p["states"].as_array().unwrap().iter().zip(w).enumerate() {
+                let pt: [f64; 3] = serde_json::from_value(st["point"].clone()).unwrap();
+                let d = nalgebra::Vector3::new(pt[0] - wt[0][3], pt[1] - wt[1][3], pt[2] - wt[2][3]).norm();
+                assert!(d < 1e-3, "{what} waypoint {t}: {d} m from pinocchio's handle point");
+                let r3: [[f64; 3]; 3] = serde_json::from_value(st["rotation"].clone()).unwrap();
+                let turned = nalgebra::Matrix3::from_fn(|i, j| r3[i][j]) * w0;
+                let angle = nalgebra::Rotation3::from_matrix(&(turned.transpose() * rot(wt))).angle();
+                assert!(angle < 1e-3, "{what} waypoint {t}: the gripper is {angle} rad off the handle link's turn");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 80, "{checked}");
+}

@@ -19,6 +19,7 @@ pub mod scene_mesh;
 pub mod scorer;
 pub mod trajectory;
 pub mod urdf;
+pub mod urdf_write;
 
 use crate::error::{Error, Result};
 use std::path::Path;

@@ -1,0 +1,186 @@
+//! A robot or environment model written as a standard URDF 1.0 file, its meshes as OBJ files
+//! beside it: what `import-urdf` leaves as `scene.urdf` (the environment at real size, in the
+//! world), read back by mpao, pinocchio and Rerun's own URDF importer alike.
+
+use crate::error::{Error, Result};
+use crate::geometry::Shape;
+use crate::io::dataset::obj_text;
+use crate::math::Pose;
+use crate::robot::model::{JointKind, RobotModel};
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Numbers that round-trip, without noise like 0.30000000000000004.
+fn num(v: f64) -> String {
+    let s = format!("{v:.12}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.into() }
+}
+
+fn attr(s: &str) -> std::borrow::Cow<'_, str> {
+    quick_xml::escape::escape(s)
+}
+
+fn origin(p: &Pose) -> String {
+    let t = p.translation.vector;
+    let (r, pi, y) = p.rotation.euler_angles();
+    format!("<origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>", num(t.x), num(t.y), num(t.z), num(r), num(pi), num(y))
+}
+
+/// Writes `model` to `path` and its meshes, each once, into the folder `<stem>_meshes` beside
+/// it (OBJ with their colours, named by link). Capsules are written as URDF 1.0 writes them: a
+/// cylinder between the sphere centres and a sphere at each end (mpao reads them back as one).
+pub fn write_urdf(model: &RobotModel, path: &Path) -> Result<()> {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("model");
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let meshes_dir = format!("{stem}_meshes");
+    std::fs::create_dir_all(dir.join(&meshes_dir)).map_err(|e| Error::io(&dir.join(&meshes_dir), e))?;
+    // A mesh shared by several elements (PartNet-Mobility repeats each visual as a collision)
+    // is written once.
+    let mut written: HashMap<*const crate::geometry::TriMesh, String> = HashMap::new();
+    let mut s = String::new();
+    let _ = writeln!(s, "<?xml version=\"1.0\"?>\n<!-- written by mpao -->\n<robot name=\"{}\">", attr(&model.name));
+    for (li, l) in model.links.iter().enumerate() {
+        let _ = writeln!(s, "  <link name=\"{}\">", attr(&l.name));
+        for (tag, shapes) in [("visual", &l.visuals), ("collision", &l.collisions)] {
+            for (k, p) in shapes.iter().enumerate() {
+                let element = |s: &mut String, o: &Pose, geometry: String| {
+                    let name = p.name.as_deref().map(|n| format!(" name=\"{}\"", attr(n))).unwrap_or_default();
+                    let material = match (tag, p.rgba) {
+                        ("visual", Some(c)) => format!(
+                            "\n      <material name=\"{}_{tag}{k}\"><color rgba=\"{} {} {} {}\"/></material>",
+                            attr(&l.name),
+                            num(c[0] as f64),
+                            num(c[1] as f64),
+                            num(c[2] as f64),
+                            num(c[3] as f64)
+                        ),
+                        _ => String::new(),
+                    };
+                    let _ = writeln!(
+                        s,
+                        "    <{tag}{name}>\n      {}\n      <geometry>{geometry}</geometry>{material}\n    </{tag}>",
+                        origin(o)
+                    );
+                };
+                match &p.shape {
+                    Shape::Sphere { radius } => {
+                        element(&mut s, &p.origin, format!("<sphere radius=\"{}\"/>", num(*radius)))
+                    }
+                    Shape::Cuboid { half_extents: h } => element(
+                        &mut s,
+                        &p.origin,
+                        format!("<box size=\"{} {} {}\"/>", num(2.0 * h.x), num(2.0 * h.y), num(2.0 * h.z)),
+                    ),
+                    Shape::Cylinder { radius, half_length } => element(
+                        &mut s,
+                        &p.origin,
+                        format!("<cylinder radius=\"{}\" length=\"{}\"/>", num(*radius), num(2.0 * half_length)),
+                    ),
+                    Shape::Capsule { a, b, radius } => {
+                        let d = b - a;
+                        let len = d.norm();
+                        let sphere = format!("<sphere radius=\"{}\"/>", num(*radius));
+                        let at = |c: &nalgebra::Point3<f64>| p.origin * Pose::translation(c.x, c.y, c.z);
+                        if len > 1e-12 {
+                            let rot = nalgebra::UnitQuaternion::rotation_between(&nalgebra::Vector3::z(), &d)
+                                .unwrap_or_else(|| {
+                                    nalgebra::UnitQuaternion::from_axis_angle(
+                                        &nalgebra::Vector3::x_axis(),
+                                        std::f64::consts::PI,
+                                    )
+                                });
+                            let mid = nalgebra::center(a, b);
+                            let o = p.origin * Pose::from_parts(mid.coords.into(), rot);
+                            element(
+                                &mut s,
+                                &o,
+                                format!("<cylinder radius=\"{}\" length=\"{}\"/>", num(*radius), num(len)),
+                            );
+                            element(&mut s, &at(a), sphere.clone());
+                        }
+                        element(&mut s, &at(b), sphere);
+                    }
+                    Shape::Mesh { mesh, .. } => {
+                        let key = std::sync::Arc::as_ptr(mesh);
+                        let file = match written.get(&key) {
+                            Some(f) => f.clone(),
+                            None => {
+                                let base = format!("{}_{li}_{tag}{k}", crate::environment::file_safe(&l.name));
+                                let (obj, mtl) = obj_text(mesh, &format!("{base}.mtl"));
+                                for (ext, text) in [("obj", obj), ("mtl", mtl)] {
+                                    let p = dir.join(&meshes_dir).join(format!("{base}.{ext}"));
+                                    std::fs::write(&p, text).map_err(|e| Error::io(&p, e))?;
+                                }
+                                let f = format!("{meshes_dir}/{base}.obj");
+                                written.insert(key, f.clone());
+                                f
+                            }
+                        };
+                        element(&mut s, &p.origin, format!("<mesh filename=\"{}\"/>", attr(&file)));
+                    }
+                }
+            }
+        }
+        let _ = writeln!(s, "  </link>");
+    }
+    for j in &model.joints {
+        let kind = match j.kind {
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+            JointKind::Fixed => "fixed",
+        };
+        let a = j.axis.into_inner();
+        let _ = write!(
+            s,
+            "  <joint name=\"{}\" type=\"{kind}\">\n    <parent link=\"{}\"/>\n    <child link=\"{}\"/>\n    {}\n",
+            attr(&j.name),
+            attr(&model.links[j.parent].name),
+            attr(&model.links[j.child].name),
+            origin(&j.origin)
+        );
+        if j.kind != JointKind::Fixed {
+            let _ = writeln!(s, "    <axis xyz=\"{} {} {}\"/>", num(a.x), num(a.y), num(a.z));
+        }
+        if matches!(j.kind, JointKind::Revolute | JointKind::Prismatic) {
+            let _ = writeln!(
+                s,
+                "    <limit lower=\"{}\" upper=\"{}\" effort=\"0\" velocity=\"0\"/>",
+                num(j.limits.0),
+                num(j.limits.1)
+            );
+        }
+        if let Some(m) = &j.mimic {
+            let _ = writeln!(
+                s,
+                "    <mimic joint=\"{}\" multiplier=\"{}\" offset=\"{}\"/>",
+                attr(&m.joint),
+                num(m.multiplier),
+                num(m.offset)
+            );
+        }
+        let _ = writeln!(s, "  </joint>");
+    }
+    let _ = writeln!(s, "</robot>");
+    std::fs::write(path, s).map_err(|e| Error::io(path, e))
+}
+
+/// The file beside a scene's `scene.obj` that names its URDF and the joint of each object.
+pub const ENVIRONMENT_FILE: &str = "environment.json";
+
+/// Writes an imported environment into its scene folder `dir`: `scene.urdf` (the model at real
+/// size in the world, `environment::world_model`) with its meshes, and `environment.json`
+/// (`mpao.environment`): the URDF's file name and, per object, the joint that moves it and the
+/// sign of the joint's values it opens towards.
+pub fn write_environment(dir: &Path, world: &RobotModel, objects: &[crate::environment::ImportedObject]) -> Result<()> {
+    write_urdf(world, &dir.join("scene.urdf"))?;
+    let v = serde_json::json!({
+        "format": "mpao.environment", "version": 1,
+        "urdf": "scene.urdf",
+        "objects": objects.iter().map(|o| serde_json::json!({"id": o.object.id, "joint": o.joint, "sign": o.sign})).collect::<Vec<_>>(),
+    });
+    let p = dir.join(ENVIRONMENT_FILE);
+    std::fs::write(&p, serde_json::to_string_pretty(&v).unwrap_or_default()).map_err(|e| Error::io(&p, e))
+}
