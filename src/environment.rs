@@ -1020,3 +1020,26 @@ pub fn world_model(model: &RobotModel, urdf_to_world: &[[f64; 4]; 4], scale: f64
     });
     out
 }
+
+/// An imported environment at real size in the world (`world_model`, as `scene.urdf` holds it)
+/// and the joint that moves each of its objects: what recordings draw link by link.
+#[derive(Debug, Clone)]
+pub struct WorldEnvironment {
+    pub model: RobotModel,
+    pub objects: Vec<EnvironmentObject>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvironmentObject {
+    pub id: String,
+    /// Index into the model's joints.
+    pub joint: usize,
+    /// +1 when the part opens towards the joint's positive values, −1 towards negative ones.
+    pub sign: f64,
+}
+
+impl WorldEnvironment {
+    pub fn object(&self, id: &str) -> Option<&EnvironmentObject> {
+        self.objects.iter().find(|o| o.id == id)
+    }
+}

@@ -7,7 +7,7 @@ use crate::object::ArticulatedObject;
 use crate::object::articulation::Articulation;
 use crate::pipeline::Decode;
 use crate::quality::Check;
-use crate::record::{AnnotationOverlay, Inspection, SearchTrace, Sink, Tab, send_recording};
+use crate::record::{AnnotationOverlay, EnvironmentDrawing, Inspection, SearchTrace, Sink, Tab, send_recording};
 use crate::scene::Scene;
 use crate::search::{Scorer, SearchResult};
 use crate::{Error, Result};
@@ -25,6 +25,8 @@ pub struct Inspected<'a> {
     pub view: crate::render::View,
     /// Depth obstacles (voxel centres, side) when plans were checked against them.
     pub depth: Option<crate::pipeline::DepthDrawing>,
+    /// The imported environment the scene came from (`io::environment`), when there is one.
+    pub environment: Option<crate::environment::WorldEnvironment>,
 }
 
 /// Where one plan goes in a recording: tab name (None: no tabs), entity prefix, title.
@@ -65,6 +67,10 @@ impl Inspected<'_> {
                 view: Some(&self.view),
                 obstacles: self.depth.as_ref(),
                 annotation: None,
+                environment: self
+                    .environment
+                    .as_ref()
+                    .and_then(|env| env.object(&self.obj.id).map(|object| EnvironmentDrawing { env, object })),
             },
         }
     }
@@ -104,7 +110,7 @@ pub fn inspect_object_within<'a>(
     drop(checker);
     let (_, view) = crate::render::render_view(scene, &obj, 0, 0, crate::render::DEFAULT_SIZE);
     drop(obstacles);
-    Ok(Inspected { obj, scene, art, checks, labels, plans, view, depth })
+    Ok(Inspected { obj, scene, art, checks, labels, plans, view, depth, environment: None })
 }
 
 /// The first feasible candidate, else the failure that got furthest.
@@ -193,6 +199,7 @@ pub fn record_inspection(
     let robots = d.robots()?;
     let mut x = inspect_object(obj, scene, &robots, d, &|l| vec![o.candidate.unwrap_or_else(|| best_candidate(l))])
         .map_err(|e| e.in_file(scene_file))?;
+    x.environment = crate::io::environment::load_environment(scene_file)?;
     // With a scorer, its search plays back on the `try` timeline, and the plan it found is the
     // one shown (unless a candidate is named).
     // A given view is shown, and image scorers look at it: the image it names, else the scene

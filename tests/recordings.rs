@@ -706,6 +706,93 @@ fn an_imported_part_is_drawn_with_its_own_mesh() {
     assert!(has("/world/object/part", "Mesh3D:vertex_positions"), "{:?}", ents.keys().collect::<Vec<_>>());
     assert!(!has("/world/object/part", "Boxes3D:half_sizes"), "a real part is not a box");
     assert!(has("/world/object/part", "Transform3D:translation"), "the part moves along the plan");
+
+    // The environment link by link, as Rerun's importer lays out its `scene.urdf`: the same
+    // frames and static transforms as the importer's own output for that file (a dropped
+    // `scene.urdf` lines up), and the drawer's link moved by its joint exactly as the part.
+    use rerun::external::re_importer::UrdfTree;
+    let root = "/world/environment/iai_cabinets";
+    let drawer = format!("{root}/collision_geometries/mesh/cabinet1_drawer_middle/collision_0");
+    assert!(has(&drawer, "Mesh3D:vertex_positions") && has(&drawer, "CoordinateFrame:frame"), "{drawer}");
+    let tree = UrdfTree::from_file_path(ds.join("iai_cabinets/scene.urdf"), Some("world/environment".into())).unwrap();
+    let mut theirs = Vec::new();
+    tree.emit(&mut |c| theirs.push(c), &rerun::time::TimePoint::STATIC, true).unwrap();
+    let ours = chunks_of(&rec);
+    let (tf, of) = (coordinate_frames(&theirs), coordinate_frames(&ours));
+    assert_eq!(tf.get(root), of.get(root), "the root link's frame");
+    for (path, f) in tf.iter().filter(|(p, _)| p.contains("/collision_geometries/")) {
+        assert_eq!(of.get(path), Some(f), "{path}");
+    }
+    let their_static: Vec<FrameTransform> =
+        frame_transforms(&theirs, "/tf_static").into_iter().map(|(_, t)| t).collect();
+    let our_static: Vec<FrameTransform> =
+        frame_transforms(&ours, "/world/environment/tf_static").into_iter().map(|(_, t)| t).collect();
+    assert_eq!(their_static.len(), our_static.len());
+    for t in &their_static {
+        assert!(our_static.iter().any(|o| same_pose(o, t)), "{t:?}");
+    }
+    // World pose of a frame: up the static tree, the moving joint at its step.
+    let iso = |t: &FrameTransform| {
+        let q = nalgebra::Quaternion::new(t.3[3] as f64, t.3[0] as f64, t.3[1] as f64, t.3[2] as f64);
+        nalgebra::Isometry3::from_parts(
+            nalgebra::Translation3::new(t.2[0] as f64, t.2[1] as f64, t.2[2] as f64),
+            nalgebra::UnitQuaternion::from_quaternion(q),
+        )
+    };
+    let moving = frame_transforms(&ours, "/world/environment/transforms");
+    let world_of = |frame: &str, step: i64| {
+        let mut pose = nalgebra::Isometry3::identity();
+        let mut f = frame.to_string();
+        while let Some(t) = moving
+            .iter()
+            .find(|(s, t)| *s == Some(step) && t.1 == f)
+            .map(|(_, t)| t)
+            .or_else(|| our_static.iter().find(|t| t.1 == f))
+        {
+            pose = iso(t) * pose;
+            f = t.0.clone();
+        }
+        assert_eq!(f, "mpao_world", "{frame}: up to the environment's root");
+        pose
+    };
+    let part = frame_transforms(&ours, "/world/object/part");
+    let part_at = |k: i64| {
+        // The part's transform rows carry no frames: read them as plain transforms.
+        let c = ours.iter().filter(|c| c.entity_path().to_string() == "/world/object/part");
+        let mut out = None;
+        for c in c {
+            let steps = c.timelines().get(&"step".into()).map(|t| t.times_raw().to_vec());
+            let ts: Vec<_> = c
+                .iter_component::<rerun::components::Translation3D>(
+                    rerun::Transform3D::descriptor_translation().component,
+                )
+                .collect();
+            let qs: Vec<_> = c
+                .iter_component::<rerun::components::RotationQuat>(
+                    rerun::Transform3D::descriptor_quaternion().component,
+                )
+                .collect();
+            for r in 0..c.num_rows() {
+                if steps.as_ref().is_some_and(|s| s[r] == k)
+                    && let (Some(t), Some(q)) = (ts.get(r).and_then(|v| v.first()), qs.get(r).and_then(|v| v.first()))
+                {
+                    out = Some(iso(&(String::new(), String::new(), (t.0).0, (q.0).0)));
+                }
+            }
+        }
+        out.unwrap_or_else(|| panic!("part at step {k}"))
+    };
+    assert!(part.is_empty(), "the part is placed by the implicit tree");
+    let n = moving.len() as i64;
+    assert!(n > 10, "{n} steps of the drawer's joint");
+    let (l0, p0) = (world_of("cabinet1_drawer_middle", 0), part_at(0));
+    for k in [n / 2, n - 1] {
+        let link = world_of("cabinet1_drawer_middle", k) * l0.inverse();
+        let moved = part_at(k) * p0.inverse();
+        let d = (link.translation.vector - moved.translation.vector).norm();
+        assert!(d < 1e-4 && link.rotation.angle_to(&moved.rotation) < 1e-4, "step {k}: link {link} vs part {moved}");
+        assert!(moved.translation.vector.norm() > 0.05 || k == 0, "the drawer opens: {moved}");
+    }
 }
 
 /// A recording that cannot be written or sent is one line naming the problem, exit 1, and

@@ -278,7 +278,7 @@ fn import_one(
     // The environment as a URDF at real size in the world, beside its scene: recordings draw
     // it link by link, other tools read it as it is.
     let world = mpao::environment::world_model(model, &imported.urdf_to_world, imported.scale);
-    mpao::io::urdf_write::write_environment(&out.join(&scene), &world, &imported.objects)?;
+    mpao::io::environment::write_environment(&out.join(&scene), &world, &imported.objects)?;
     let e = imported.extent;
     println!(
         "{}: {} links, {} movable joints: {} objects imported ({}), {} left out ({}); {:.2} × {:.2} × {:.2} m (scale {:.4}), {} scene triangles -> {} in {:.1} s",

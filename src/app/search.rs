@@ -97,7 +97,15 @@ pub fn run(c: &Config) -> Result<i32> {
         let _ = writeln!(say, "plan -> {}", out.display());
     }
     if let Some(out) = &c.recording {
-        let shown = Shown { p: &p, checker: &checker, obstacles: &obstacles, robots: &robots, view: c.view.as_ref() };
+        let environment = mpao::io::environment::load_environment(&c.scene)?;
+        let shown = Shown {
+            p: &p,
+            checker: &checker,
+            obstacles: &obstacles,
+            robots: &robots,
+            view: c.view.as_ref(),
+            environment: environment.as_ref(),
+        };
         let size = record(out, d, &shown, &name, &run, outcomes.as_deref(), plan.as_ref().map(|(_, p)| p))?;
         let _ = writeln!(say, "{}", super::sent(out, size));
     }
@@ -128,6 +136,8 @@ struct Shown<'a> {
     robots: &'a [RobotAtHeight],
     /// The image the scorer was given (None: view 0 rendered).
     view: Option<&'a mpao::render::View>,
+    /// The imported environment the scene came from, when there is one.
+    environment: Option<&'a mpao::environment::WorldEnvironment>,
 }
 
 /// The recording of a search: the `try` timeline steps through the tries, `step` animates the
@@ -171,6 +181,9 @@ fn record(
         view: Some(&view),
         obstacles: depth.as_ref(),
         annotation: None,
+        environment: x
+            .environment
+            .and_then(|env| env.object(&obj.id).map(|object| mpao::record::EnvironmentDrawing { env, object })),
     };
     let tab = Tab { name: None, prefix: String::new(), inspection };
     send_recording(out, &format!("{}-search", obj.id), &[tab])

@@ -3,6 +3,7 @@
 pub mod annotation;
 pub mod arm_configs;
 pub mod dataset;
+pub mod environment;
 pub mod guard;
 pub mod labels;
 pub mod limits;
@@ -19,7 +20,6 @@ pub mod scene_mesh;
 pub mod scorer;
 pub mod trajectory;
 pub mod urdf;
-pub mod urdf_write;
 
 use crate::error::{Error, Result};
 use std::path::Path;

@@ -45,6 +45,16 @@ pub struct Inspection<'a> {
     /// A 2D annotation on `view`'s image: the clicks, and the object's corners and handle
     /// projected back (None: not on the image).
     pub annotation: Option<AnnotationOverlay>,
+    /// An imported environment the scene came from, drawn link by link with the object's joint
+    /// moving (record/urdf_tree.rs); None: the scene mesh alone (generated kitchens).
+    pub environment: Option<EnvironmentDrawing<'a>>,
+}
+
+/// An imported environment in an inspection: its URDF tree and the object's joint in it.
+#[derive(Clone, Copy)]
+pub struct EnvironmentDrawing<'a> {
+    pub env: &'a crate::environment::WorldEnvironment,
+    pub object: &'a crate::environment::EnvironmentObject,
 }
 
 /// A 2D annotation and the object's reprojection, drawn on the view's image.
@@ -315,6 +325,14 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
     }
     if let Some((plan, robot)) = ins.plan {
         log_plan(rec, prefix, ins, plan, robot, closed)?;
+    }
+    if let Some(d) = ins.environment {
+        let mut env = super::urdf_tree::EnvironmentTree::new(prefix, d, ins.plan.map(|(_, r)| r));
+        env.log_model(rec)?;
+        for (k, st) in ins.plan.iter().flat_map(|(p, _)| p.steps.iter()).enumerate() {
+            env.log_step(k as i64, st.opening, ins.obj.range);
+        }
+        env.finish(rec)?;
     }
     rec.log_static(e("report"), &rerun::TextDocument::from_markdown(report(ins)))?;
     Ok(())

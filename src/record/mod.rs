@@ -6,11 +6,11 @@ mod heatmaps;
 mod inspection;
 mod overview;
 mod plan;
-mod robot;
+mod urdf_tree;
 
 pub use inspection::{
-    AnnotationOverlay, EyeControls3D, Inspection, REASON_CLASSES, SearchTrace, eye_of, log_inspection, score,
-    unit_scores,
+    AnnotationOverlay, EnvironmentDrawing, EyeControls3D, Inspection, REASON_CLASSES, SearchTrace, eye_of,
+    log_inspection, score, unit_scores,
 };
 pub use overview::{ObjectState, OverviewObject, OverviewScene, state_color};
 
@@ -39,6 +39,8 @@ struct Shown<'a> {
     search: Option<(&'a str, bool)>,
     /// Whether the ground truth's maps are there (all of Θ labelled).
     labels: bool,
+    /// Whether an imported environment is drawn link by link (its own 3D view, beside the first).
+    environment: bool,
 }
 
 /// The default layout for one inspection under `prefix`: the 3D view with the report under it,
@@ -46,7 +48,7 @@ struct Shown<'a> {
 /// the maps' size in pixels), the rest in tabs below. A search's scorer map goes above the
 /// ground truth's, their difference below it, and its log and plots first among the tabs; the
 /// deviation plot's axis reaches twice the path `limit` so that its legend (top right) sits
-/// above the curves. Also returns the 3D view's blueprint id, for its eye.
+/// above the curves. Also returns the 3D views' blueprint ids, for their eye.
 fn layout(
     prefix: &str,
     name: &str,
@@ -55,7 +57,7 @@ fn layout(
     mosaic: [f32; 2],
     limit: f64,
     props: &mut Vec<ViewProperty>,
-) -> (Horizontal, String) {
+) -> (Horizontal, Vec<String>) {
     use rerun::external::re_sdk_types::blueprint::archetypes::{PlotLegend, ScalarAxis, VisualBounds2D};
     let e = |s: &str| format!("{prefix}{s}");
     let [w, h] = mosaic;
@@ -123,22 +125,38 @@ fn layout(
     side.push(Tabs::new(rest).into());
     let shares: Vec<f32> = (0..side.len()).map(|k| if (k as f32) < n { 0.7 / n.max(1.0) } else { 0.3 }).collect();
     // A lone inspection's 3D view also takes in `/<robot>/**`: where the viewer's URDF importer
-    // puts the robot's own URDF dropped in beside it (it lines up: record/robot.rs).
+    // puts the robot's own URDF dropped in beside it (it lines up: record/urdf_tree.rs).
     let mut contents = vec!["$origin/**".to_string()];
     if let (true, Some(robot)) = (prefix.is_empty(), robot) {
         contents.push(format!("/{}/**", rerun::external::re_log_types::EntityPathPart::new(robot).escaped_string()));
     }
+    // An imported environment drawn link by link is the scene mesh again: the first view shows
+    // the mesh (cut away so the eye sees in), a second one the environment's URDF tree instead.
+    if shown.environment {
+        contents.push("- $origin/environment/**".into());
+    }
     let view3d: rerun::blueprint::ContainerLike =
         Spatial3DView::new(format!("{name}: 3D")).with_origin(e("world")).with_contents(contents).into();
-    // The view's blueprint entity (`view/<id>`): where its properties go.
-    let path = match &view3d {
+    let view_path = |v: &rerun::blueprint::ContainerLike| match v {
         rerun::blueprint::ContainerLike::View(v) => v.blueprint_path().to_string(),
         _ => String::new(),
+    };
+    // The views' blueprint entities (`view/<id>`): where their properties go.
+    let mut paths = vec![view_path(&view3d)];
+    let view3d = if shown.environment {
+        let env: rerun::blueprint::ContainerLike = Spatial3DView::new(format!("{name}: environment as URDF"))
+            .with_origin(e("world"))
+            .with_contents(["$origin/**", "- $origin/scene", "- $origin/object/part"])
+            .into();
+        paths.push(view_path(&env));
+        Tabs::new([view3d, env]).into()
+    } else {
+        view3d
     };
     // The report under the 3D view, in sight rather than behind a tab.
     let left = Vertical::new([view3d, report]).with_row_shares([0.78, 0.22]);
     let side = Vertical::new(side).with_row_shares(shares);
-    (Horizontal::new([left.into(), side.into()]).with_column_shares([0.55, 0.45]), path)
+    (Horizontal::new([left.into(), side.into()]).with_column_shares([0.55, 0.45]), paths)
 }
 
 /// The blueprint's messages, with the views' properties (`Property`) logged to their property
@@ -280,6 +298,7 @@ fn shown<'a>(t: &'a Tab) -> Shown<'a> {
     Shown {
         search: i.search.as_ref().map(|s| (s.scorer.as_str(), s.scores.is_some())),
         labels: i.labels.len() == i.grid.count(i.arms),
+        environment: i.environment.is_some(),
     }
 }
 
@@ -315,8 +334,10 @@ fn layout_of(t: &Tab, props: &mut Vec<ViewProperty>) -> Horizontal {
     let (_, w, h) = heatmaps::mosaic(i.grid, i.arms, |_| 0u8);
     let limit = i.path_tolerance.0.max(i.path_tolerance.1);
     let robot = i.plan.map(|(_, r)| r.model.name.as_str());
-    let (layout, id) = layout(&t.prefix, &i.obj.id, robot, shown(t), [w as f32, h as f32], limit, props);
-    props.push((id, Property::Eye(Box::new(eye_of(i)))));
+    let (layout, ids) = layout(&t.prefix, &i.obj.id, robot, shown(t), [w as f32, h as f32], limit, props);
+    for id in ids {
+        props.push((id, Property::Eye(Box::new(eye_of(i)))));
+    }
     layout
 }
 

@@ -1,8 +1,8 @@
-//! The plan of an inspection: the robot (record/robot.rs) moved along the `step` timeline,
+//! The plan of an inspection: the robot (record/urdf_tree.rs) moved along the `step` timeline,
 //! contacts highlighted, the handle's path and the deviations from it.
 
 use super::inspection::*;
-use super::robot::RobotTree;
+use super::urdf_tree::RobotTree;
 use crate::feasibility::Plan;
 use crate::geometry::Shape;
 use crate::math::Pose;
@@ -64,7 +64,7 @@ pub(super) fn log_plan(
         .with_colors(col_best)
         .with_fill_mode(rerun::FillMode::Solid),
     )?;
-    // The robot as Rerun's URDF importer lays one out (record/robot.rs).
+    // The robot as Rerun's URDF importer lays one out (record/urdf_tree.rs).
     let mut tree = RobotTree::new(prefix, robot);
     tree.log_model(rec, &plan.base)?;
 

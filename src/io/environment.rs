@@ -1,6 +1,7 @@
-//! A robot or environment model written as a standard URDF 1.0 file, its meshes as OBJ files
-//! beside it: what `import-urdf` leaves as `scene.urdf` (the environment at real size, in the
-//! world), read back by mpao, pinocchio and Rerun's own URDF importer alike.
+//! An imported environment beside its scene: written as a standard URDF 1.0 file at real size
+//! in the world (`scene.urdf`, its meshes as OBJ files beside it; read back by mpao, pinocchio
+//! and Rerun's own URDF importer alike) with `environment.json` (the joint of each object), and
+//! read back for recordings, which draw it link by link.
 
 use crate::error::{Error, Result};
 use crate::geometry::Shape;
@@ -35,7 +36,7 @@ pub fn write_urdf(model: &RobotModel, path: &Path) -> Result<()> {
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("model");
     let dir = path.parent().unwrap_or(Path::new("."));
     let meshes_dir = format!("{stem}_meshes");
-    std::fs::create_dir_all(dir.join(&meshes_dir)).map_err(|e| Error::io(&dir.join(&meshes_dir), e))?;
+    std::fs::create_dir_all(dir.join(&meshes_dir)).map_err(|e| Error::io(dir.join(&meshes_dir), e))?;
     // A mesh shared by several elements (PartNet-Mobility repeats each visual as a collision)
     // is written once.
     let mut written: HashMap<*const crate::geometry::TriMesh, String> = HashMap::new();
@@ -183,4 +184,46 @@ pub fn write_environment(dir: &Path, world: &RobotModel, objects: &[crate::envir
     });
     let p = dir.join(ENVIRONMENT_FILE);
     std::fs::write(&p, serde_json::to_string_pretty(&v).unwrap_or_default()).map_err(|e| Error::io(&p, e))
+}
+
+/// Reads the environment beside the scene file `scene_file` (`environment.json` in its folder),
+/// if there is one: its URDF loaded as mpao loads any (visual meshes included), and each
+/// object's joint. A scene without one (generated kitchens, release scenes) gives None.
+pub fn load_environment(scene_file: &Path) -> Result<Option<crate::environment::WorldEnvironment>> {
+    let dir = scene_file.parent().unwrap_or(Path::new("."));
+    let path = dir.join(ENVIRONMENT_FILE);
+    if !path.is_file() {
+        return Ok(None);
+    }
+    #[derive(serde::Deserialize)]
+    struct Entry {
+        id: String,
+        joint: String,
+        sign: f64,
+    }
+    #[derive(serde::Deserialize)]
+    struct File {
+        format: String,
+        urdf: String,
+        objects: Vec<Entry>,
+    }
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let f: File = serde_json::from_str(&text)
+        .map_err(|e| Error::invalid(&path, "json", format!("not an mpao.environment file: {e}")))?;
+    if f.format != "mpao.environment" {
+        return Err(Error::invalid(&path, "format", format!("'{}', expected mpao.environment", f.format)));
+    }
+    let opts = crate::io::urdf::LoadOptions { visual_meshes: true, ..Default::default() };
+    let model = crate::io::urdf::load_urdf_file(&dir.join(&f.urdf), &opts)?.model;
+    let mut objects = Vec::new();
+    for e in f.objects {
+        let joint = model.joints.iter().position(|j| j.name == e.joint && j.kind.is_movable()).ok_or_else(|| {
+            Error::invalid(&path, "objects", format!("{}: '{}' is not a movable joint of {}", e.id, e.joint, f.urdf))
+        })?;
+        if !e.sign.is_finite() || e.sign.abs() != 1.0 {
+            return Err(Error::invalid(&path, "objects", format!("{}: sign {}, expected 1 or -1", e.id, e.sign)));
+        }
+        objects.push(crate::environment::EnvironmentObject { id: e.id, joint, sign: e.sign });
+    }
+    Ok(Some(crate::environment::WorldEnvironment { model, objects }))
 }

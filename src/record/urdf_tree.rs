@@ -95,7 +95,7 @@ pub(super) struct RobotTree<'a> {
     /// Per kinematic frame: whether its shapes show red now (None: not logged on the timeline).
     shown: Vec<Option<bool>>,
     /// The joint transforms of the steps so far, sent by `finish`.
-    moved: Vec<(i64, rerun::Transform3D)>,
+    moved: Vec<(Option<i64>, rerun::Transform3D)>,
 }
 
 impl<'a> RobotTree<'a> {
@@ -110,46 +110,15 @@ impl<'a> RobotTree<'a> {
         let any_visual = (0..names.len()).any(|i| !links(i).visuals.is_empty());
         let tint = |i: usize| links(i).visuals.iter().find_map(|v| v.rgba).map_or(WHITE, |c| rgba8(Some(c), WHITE));
         let translucent = |c: [u8; 4]| if any_visual { [c[0], c[1], c[2], 70] } else { c };
-        let visuals = (0..names.len())
-            .map(|i| {
-                let link = part(names[i]);
-                let vs = &links(i).visuals;
-                vs.iter()
-                    .enumerate()
-                    .map(|(k, v)| Drawn {
-                        path: format!(
-                            "{root}/visual_geometries/{link}/{}",
-                            v.name.as_deref().map(part).unwrap_or(format!("visual_{k}"))
-                        ),
-                        shape: v,
-                        color: rgba8(v.rgba, VISUAL_GREY),
-                    })
-                    .collect()
-            })
-            .collect();
+        let visuals = (0..names.len()).map(|i| visual_drawn(&root, names[i], &links(i).visuals)).collect();
         let collisions = (0..names.len())
             .map(|i| {
-                let link = part(names[i]);
-                let path = |s: &PlacedShape, name: String| {
-                    format!("{root}/collision_geometries/{}/{link}/{name}", type_name(&s.shape))
-                };
-                let mut v: Vec<Drawn> = robot.collision.frames[i]
-                    .iter()
-                    .enumerate()
-                    .map(|(k, s)| Drawn {
-                        path: path(s, s.name.as_deref().map(part).unwrap_or(format!("collision_{k}"))),
-                        shape: s,
-                        color: translucent(tint(i)),
-                    })
-                    .collect();
+                let color = translucent(tint(i));
+                let mut v = collision_drawn(&root, names[i], &robot.collision.frames[i], "collision", color);
                 // The exact shapes that decide a contact of the enclosing ones (Franka's
                 // meshes inside the capsules): shown too, as what the checker tests.
                 if let Some(exact) = &robot.collision.exact {
-                    v.extend(exact[i].iter().enumerate().map(|(k, s)| Drawn {
-                        path: path(s, format!("exact_{k}")),
-                        shape: s,
-                        color: translucent(tint(i)),
-                    }));
+                    v.extend(collision_drawn(&root, names[i], &exact[i], "exact", color));
                 }
                 v
             })
@@ -181,17 +150,10 @@ impl<'a> RobotTree<'a> {
             ],
         )?;
         // Every joint's origin, in one static chunk, as the importer writes `tf_static`.
-        let mut chunk = Chunk::builder(self.tf_static.as_str());
-        for i in 0..self.frames.len() {
-            if let Some(p) = kin.frame_parent(i) {
-                chunk = chunk.with_archetype(
-                    RowId::new(),
-                    TimePoint::STATIC,
-                    &frame_transform(&kin.frame_origin(i), &self.frames[p], &self.frames[i]),
-                );
-            }
-        }
-        rec.send_chunk(chunk.build().map_err(rerun::RecordingStreamError::Chunk)?);
+        let rows = (0..self.frames.len()).filter_map(|i| {
+            kin.frame_parent(i).map(|p| (None, frame_transform(&kin.frame_origin(i), &self.frames[p], &self.frames[i])))
+        });
+        send_transforms(rec, &self.tf_static, &rows.collect::<Vec<_>>())?;
         for (i, layer) in self.visuals.iter().chain(self.collisions.iter()).enumerate() {
             let frame = &self.frames[i % self.frames.len()];
             for d in layer {
@@ -209,7 +171,7 @@ impl<'a> RobotTree<'a> {
         let kin = &self.robot.kin;
         for i in 0..self.frames.len() {
             if let (Some(p), true) = (kin.frame_parent(i), kin.frame_has_motion(i)) {
-                self.moved.push((step, frame_transform(&kin.local_pose(i, q), &self.frames[p], &self.frames[i])));
+                self.moved.push((Some(step), frame_transform(&kin.local_pose(i, q), &self.frames[p], &self.frames[i])));
             }
         }
         let mut hit = vec![false; self.frames.len()];
@@ -233,20 +195,162 @@ impl<'a> RobotTree<'a> {
         Ok(())
     }
 
-    /// Sends the joint transforms of every step, in chunks of a fixed number of rows: the
-    /// batcher would cut them where its clock says, and two recordings of one plan would differ.
+    /// Sends the joint transforms of every step.
     pub fn finish(self, rec: &RecordingStream) -> RecResult<()> {
-        const ROWS: usize = 4096;
-        for rows in self.moved.chunks(ROWS) {
-            let mut chunk = Chunk::builder(self.transforms.as_str());
-            for (step, t) in rows {
-                chunk =
-                    chunk.with_archetype(RowId::new(), TimePoint::from([(Timeline::new_sequence("step"), *step)]), t);
-            }
-            rec.send_chunk(chunk.build().map_err(rerun::RecordingStreamError::Chunk)?);
+        send_transforms(rec, &self.transforms, &self.moved)
+    }
+}
+
+/// An imported environment (`scene.urdf`) laid out the same way under
+/// `world/environment/<name>`, its static transforms on `world/environment/tf_static` and the
+/// object's joint moving on `world/environment/transforms` (entities of its own, so its rows
+/// never replace the robot's). Its frames are its link names, as a dropped `scene.urdf` has
+/// them, unless one is also a robot frame: then all carry `environment/`.
+pub(super) struct EnvironmentTree<'a> {
+    env: &'a crate::environment::WorldEnvironment,
+    object: &'a crate::environment::EnvironmentObject,
+    frames: Vec<String>,
+    world_frame: String,
+    placement: String,
+    tf_static: String,
+    transforms: String,
+    root: String,
+    /// Each shape with its link's index.
+    shapes: Vec<(usize, Drawn<'a>)>,
+    moved: Vec<(Option<i64>, rerun::Transform3D)>,
+}
+
+impl<'a> EnvironmentTree<'a> {
+    pub fn new(prefix: &str, d: super::inspection::EnvironmentDrawing<'a>, robot: Option<&Robot>) -> Self {
+        let model = &d.env.model;
+        let taken = |n: &str| robot.is_some_and(|r| r.kin.frame_index(n).is_some());
+        let clash = model.links.iter().any(|l| taken(&l.name));
+        let frames = model
+            .links
+            .iter()
+            .map(|l| if clash { format!("{prefix}environment/{}", l.name) } else { format!("{prefix}{}", l.name) })
+            .collect();
+        let root = format!("{prefix}world/environment/{}", part(&model.name));
+        let mut shapes = Vec::new();
+        for (i, l) in model.links.iter().enumerate() {
+            shapes.extend(visual_drawn(&root, &l.name, &l.visuals).into_iter().map(|d| (i, d)));
+            // Translucent over visuals, solid where a link has none (the lab kitchens).
+            let alpha = if l.visuals.is_empty() { 255 } else { 70 };
+            let tint = l.visuals.iter().find_map(|v| v.rgba).map_or(VISUAL_GREY, |c| rgba8(Some(c), VISUAL_GREY));
+            let color = [tint[0], tint[1], tint[2], alpha];
+            shapes
+                .extend(collision_drawn(&root, &l.name, &l.collisions, "collision", color).into_iter().map(|d| (i, d)));
+        }
+        EnvironmentTree {
+            env: d.env,
+            object: d.object,
+            frames,
+            world_frame: format!("tf#/{prefix}world"),
+            placement: format!("{prefix}world/environment"),
+            tf_static: format!("{prefix}world/environment/tf_static"),
+            transforms: format!("{prefix}world/environment/transforms"),
+            root,
+            shapes,
+            moved: Vec::new(),
+        }
+    }
+
+    /// The environment at the joints' zero: geometry, its root frame at the world's origin
+    /// (`scene.urdf` is in world coordinates), the static transforms.
+    pub fn log_model(&self, rec: &RecordingStream) -> RecResult<()> {
+        let model = &self.env.model;
+        let root = &self.frames[model.root];
+        rec.log_static(self.placement.clone(), &frame_transform(&Pose::identity(), &self.world_frame, root))?;
+        rec.log_static(self.root.clone(), &rerun::CoordinateFrame::new(root.as_str()))?;
+        let rows: Vec<_> = model
+            .joints
+            .iter()
+            .map(|j| (None, frame_transform(&j.origin, &self.frames[j.parent], &self.frames[j.child])))
+            .collect();
+        send_transforms(rec, &self.tf_static, &rows)?;
+        for (i, d) in &self.shapes {
+            let frame = self.frames[*i].as_str();
+            log_shape(rec, d, frame)?;
         }
         Ok(())
     }
+
+    /// Step `step`: the object's joint where the part is at `opening` ∈ [0, 1] of `range`
+    /// (the object's, in the joint's units: `scene.urdf` is at real size).
+    pub fn log_step(&mut self, step: i64, opening: f64, range: f64) {
+        let j = &self.env.model.joints[self.object.joint];
+        let v = self.object.sign * opening.clamp(0.0, 1.0) * range;
+        let motion = match j.kind {
+            crate::robot::model::JointKind::Prismatic => {
+                Pose::from_parts((j.axis.into_inner() * v).into(), Default::default())
+            }
+            _ => Pose::from_parts(Default::default(), nalgebra::UnitQuaternion::from_axis_angle(&j.axis, v)),
+        };
+        let t = frame_transform(&(j.origin * motion), &self.frames[j.parent], &self.frames[j.child]);
+        self.moved.push((Some(step), t));
+    }
+
+    pub fn finish(self, rec: &RecordingStream) -> RecResult<()> {
+        send_transforms(rec, &self.transforms, &self.moved)
+    }
+}
+
+/// Each visual of a link as its own entity under `root`, as the importer names them.
+fn visual_drawn<'s>(root: &str, link: &str, shapes: &'s [PlacedShape]) -> Vec<Drawn<'s>> {
+    let link = part(link);
+    shapes
+        .iter()
+        .enumerate()
+        .map(|(k, v)| Drawn {
+            path: format!(
+                "{root}/visual_geometries/{link}/{}",
+                v.name.as_deref().map(part).unwrap_or(format!("visual_{k}"))
+            ),
+            shape: v,
+            color: rgba8(v.rgba, VISUAL_GREY),
+        })
+        .collect()
+}
+
+/// Each collision shape of a link as its own entity under `root`, by geometry type, named as
+/// the importer names them (`<stem>_k` where an element has no name), in `color`.
+fn collision_drawn<'s>(
+    root: &str,
+    link: &str,
+    shapes: &'s [PlacedShape],
+    stem: &str,
+    color: [u8; 4],
+) -> Vec<Drawn<'s>> {
+    let link = part(link);
+    shapes
+        .iter()
+        .enumerate()
+        .map(|(k, s)| Drawn {
+            path: format!(
+                "{root}/collision_geometries/{}/{link}/{}",
+                type_name(&s.shape),
+                s.name.as_deref().map(part).unwrap_or(format!("{stem}_{k}"))
+            ),
+            shape: s,
+            color,
+        })
+        .collect()
+}
+
+/// Named-frame transforms on `entity`, static (None) or at their step, in chunks of a fixed
+/// number of rows: the batcher would cut them where its clock says, and two recordings of one
+/// plan would differ.
+fn send_transforms(rec: &RecordingStream, entity: &str, rows: &[(Option<i64>, rerun::Transform3D)]) -> RecResult<()> {
+    const ROWS: usize = 4096;
+    for rows in rows.chunks(ROWS) {
+        let mut chunk = Chunk::builder(entity);
+        for (step, t) in rows {
+            let at = step.map_or(TimePoint::STATIC, |k| TimePoint::from([(Timeline::new_sequence("step"), k)]));
+            chunk = chunk.with_archetype(RowId::new(), at, t);
+        }
+        rec.send_chunk(chunk.build().map_err(rerun::RecordingStreamError::Chunk)?);
+    }
+    Ok(())
 }
 
 /// One shape as its own entity: in `frame`, placed by its origin, solid in its colour.
