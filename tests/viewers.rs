@@ -102,6 +102,17 @@ fn recordings(dir: &Path) -> BTreeMap<&'static str, PathBuf> {
         dir,
     );
     m.insert("inspect --view --annotation (a 2D annotation lifted)", with_view);
+    // An imported real kitchen: its environment drawn link by link beside the scene mesh.
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/iai_cabinets");
+    let iai = dir.join("iai");
+    let urdf = fixture.join("iai_apartment/urdf/cabinets.urdf");
+    run_ok(&["import-urdf", s(&urdf), "--package-path", s(&fixture), "--out", s(&iai)], dir);
+    let (iai_scene, iai_drawer) = (
+        iai.join("iai_cabinets/scene.obj"),
+        iai.join("iai_cabinets/objects/iai_cabinets_01_cabinet1_drawer_middle_joint.json"),
+    );
+    run_ok(&["inspect", "--scene", s(&iai_scene), "--object", s(&iai_drawer), "-o", s(&r("inspect-imported"))], dir);
+    m.insert("inspect of an imported environment (its URDF tree)", r("inspect-imported"));
     run_ok(&["search", "--scene", scene, "--object", door, "--scorer", "random:1", "-o", s(&r("search"))], dir);
     m.insert("search", r("search"));
     let labels = dir.join("labels");

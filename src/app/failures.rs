@@ -142,8 +142,11 @@ fn review<'s>(
 ) -> Result<Inspected<'s>> {
     let obj = ds.load_object(item)?;
     let sc = scenes.scene(ds, item.scene)?;
-    inspect_object_within(obj, sc, robots, d, &|l| nearest_failures(l, 3), Some(limit))
-        .map_err(|e| e.in_file(ds.mesh_path(item.scene)))
+    let mesh = ds.mesh_path(item.scene);
+    let mut x = inspect_object_within(obj, sc, robots, d, &|l| nearest_failures(l, 3), Some(limit))
+        .map_err(|e| e.in_file(&mesh))?;
+    x.environment = mpao::io::environment::load_environment(&mesh)?;
+    Ok(x)
 }
 
 /// A tab per reviewed case.
