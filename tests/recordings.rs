@@ -707,6 +707,10 @@ fn an_imported_part_is_drawn_with_its_own_mesh() {
     assert!(!has("/world/object/part", "Boxes3D:half_sizes"), "a real part is not a box");
     assert!(has("/world/object/part", "Transform3D:translation"), "the part moves along the plan");
 
+    // Its own 3D view beside the first: the environment's tree with the robot, not the mesh.
+    let (_, bp) = rr(&["rrd", "print", "-vvv", rec.to_str().unwrap()]);
+    assert!(bp.contains("environment as URDF") && bp.contains("$origin/environment/**"), "the environment's view");
+    assert!(bp.contains("- $origin/environment/**"), "the first view leaves the tree out (the mesh is there)");
     // The environment link by link, as Rerun's importer lays out its `scene.urdf`: the same
     // frames and static transforms as the importer's own output for that file (a dropped
     // `scene.urdf` lines up), and the drawer's link moved by its joint exactly as the part.

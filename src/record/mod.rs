@@ -146,7 +146,16 @@ fn layout(
     let view3d = if shown.environment {
         let env: rerun::blueprint::ContainerLike = Spatial3DView::new(format!("{name}: environment as URDF"))
             .with_origin(e("world"))
-            .with_contents(["$origin/**", "- $origin/scene", "- $origin/object/part"])
+            .with_contents([
+                "$origin/environment/**",
+                "$origin/robot/**",
+                "$origin/contacts",
+                "$origin/collision_snapshot",
+                "$origin/ee_path",
+                "$origin/desired_path",
+                "$origin/object/handle",
+                "$origin/object/axis/**",
+            ])
             .into();
         paths.push(view_path(&env));
         Tabs::new([view3d, env]).into()

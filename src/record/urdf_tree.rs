@@ -1,5 +1,7 @@
-//! A robot logged the way Rerun's own URDF importer logs one (`re_importer`'s `UrdfTree`,
-//! Rerun 0.36), so a user finds the layout Rerun's documentation describes:
+//! A robot, and an imported environment, logged the way Rerun's own URDF importer logs one
+//! (`re_importer`'s `UrdfTree`, Rerun 0.36), so a user finds the layout Rerun's documentation
+//! describes (the robot's; the environment's is the same under `world/environment`, see
+//! `EnvironmentTree`):
 //!
 //! - `<root>` = `world/robot/<robot name>`, in the frame of the root link (`CoordinateFrame`);
 //! - `<root>/visual_geometries/<link>/<visual name or visual_k>` and
@@ -71,7 +73,7 @@ fn frame_transform(p: &Pose, parent: &str, child: &str) -> rerun::Transform3D {
     .with_child_frame(child)
 }
 
-/// One drawn shape: its entity, its link's frame, and its colour when nothing collides.
+/// One drawn shape: its entity, the shape, and its colour when nothing collides.
 struct Drawn<'a> {
     path: String,
     shape: &'a PlacedShape,
