@@ -192,20 +192,16 @@ pub fn log_inspection(rec: &RecordingStream, prefix: &str, ins: &Inspection) -> 
             .with_colors([[255, 0, 255]])
             .with_radii([0.008]),
     )?;
-    // The type's name at the face's corner farthest from the handle (the higher of equals),
-    // 10 cm out from the face: clear of the handle's label and of the arm reaching for it, and
-    // for a hinge next to its axis. On the arrow it sat on one or the other.
-    let centre = obj.face.iter().fold(nalgebra::Vector3::zeros(), |a, p| a + p.coords) / 4.0;
-    let far = obj
-        .face
-        .iter()
-        .max_by(|a, b| {
-            let d = |p: &nalgebra::Point3<f64>| (p - obj.handle.point).norm();
-            d(a).total_cmp(&d(b)).then(a.z.total_cmp(&b.z))
-        })
-        .map(|p| p.coords)
-        .unwrap_or(centre);
-    let at = far + (far - centre).try_normalize(1e-9).unwrap_or_default() * 0.1;
+    // The type's name 20 cm above the face, over its upper corner farther from the handle:
+    // clear of the handle's label from any side the eye looks from (beside the face, a corner
+    // and the handle can line up in the picture), and above the arm that reaches for the
+    // handle. On the arrow it sat on one or the other.
+    let mut corners: Vec<&nalgebra::Point3<f64>> = obj.face.iter().collect();
+    corners.sort_by(|a, b| b.z.total_cmp(&a.z));
+    let d = |p: &nalgebra::Point3<f64>| (*p - obj.handle.point).norm();
+    let far = corners[..2].iter().max_by(|a, b| d(a).total_cmp(&d(b))).map_or(obj.center().coords, |p| p.coords);
+    let top = corners[0].z;
+    let at = nalgebra::Vector3::new(far.x, far.y, top + 0.2);
     rec.log_static(
         e("world/object/axis/label"),
         &rerun::Points3D::new([[at.x as f32, at.y as f32, at.z as f32]])
