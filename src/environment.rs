@@ -1025,6 +1025,8 @@ pub fn world_model(model: &RobotModel, urdf_to_world: &[[f64; 4]; 4], scale: f64
 /// and the joint that moves each of its objects: what recordings draw link by link.
 #[derive(Debug, Clone)]
 pub struct WorldEnvironment {
+    /// The URDF file it was read from (`scene.urdf`).
+    pub urdf: std::path::PathBuf,
     pub model: RobotModel,
     pub objects: Vec<EnvironmentObject>,
 }

@@ -711,13 +711,14 @@ fn an_imported_part_is_drawn_with_its_own_mesh() {
     let (_, bp) = rr(&["rrd", "print", "-vvv", rec.to_str().unwrap()]);
     assert!(bp.contains("environment as URDF") && bp.contains("$origin/environment/**"), "the environment's view");
     assert!(bp.contains("- $origin/environment/**"), "the first view leaves the tree out (the mesh is there)");
-    // The environment link by link, as Rerun's importer lays out its `scene.urdf`: the same
-    // frames and static transforms as the importer's own output for that file (a dropped
-    // `scene.urdf` lines up), and the drawer's link moved by its joint exactly as the part.
+    // The environment link by link, drawn by Rerun's own importer from its `scene.urdf` (each
+    // link's mesh an `Asset3D` in the link's frame; the same frames and static transforms as
+    // the importer gives for that file on its own, so a dropped `scene.urdf` lines up), and the
+    // drawer's link moved by its joint exactly as the part.
     use rerun::external::re_importer::UrdfTree;
     let root = "/world/environment/iai_cabinets";
     let drawer = format!("{root}/collision_geometries/mesh/cabinet1_drawer_middle/collision_0");
-    assert!(has(&drawer, "Mesh3D:vertex_positions") && has(&drawer, "CoordinateFrame:frame"), "{drawer}");
+    assert!(has(&drawer, "Asset3D:blob") && has(&drawer, "CoordinateFrame:frame"), "{drawer}: {:?}", ents.get(&drawer));
     let tree = UrdfTree::from_file_path(ds.join("iai_cabinets/scene.urdf"), Some("world/environment".into())).unwrap();
     let mut theirs = Vec::new();
     tree.emit(&mut |c| theirs.push(c), &rerun::time::TimePoint::STATIC, true).unwrap();

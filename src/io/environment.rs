@@ -214,7 +214,8 @@ pub fn load_environment(scene_file: &Path) -> Result<Option<crate::environment::
         return Err(Error::invalid(&path, "format", format!("'{}', expected mpao.environment", f.format)));
     }
     let opts = crate::io::urdf::LoadOptions { visual_meshes: true, ..Default::default() };
-    let model = crate::io::urdf::load_urdf_file(&dir.join(&f.urdf), &opts)?.model;
+    let urdf = dir.join(&f.urdf);
+    let model = crate::io::urdf::load_urdf_file(&urdf, &opts)?.model;
     let mut objects = Vec::new();
     for e in f.objects {
         let joint = model.joints.iter().position(|j| j.name == e.joint && j.kind.is_movable()).ok_or_else(|| {
@@ -225,5 +226,5 @@ pub fn load_environment(scene_file: &Path) -> Result<Option<crate::environment::
         }
         objects.push(crate::environment::EnvironmentObject { id: e.id, joint, sign: e.sign });
     }
-    Ok(Some(crate::environment::WorldEnvironment { model, objects }))
+    Ok(Some(crate::environment::WorldEnvironment { urdf, model, objects }))
 }

@@ -1,7 +1,7 @@
 //! A robot, and an imported environment, logged the way Rerun's own URDF importer logs one
 //! (`re_importer`'s `UrdfTree`, Rerun 0.36), so a user finds the layout Rerun's documentation
-//! describes (the robot's; the environment's is the same under `world/environment`, see
-//! `EnvironmentTree`):
+//! describes (the robot's; an imported environment is drawn by the importer itself under
+//! `world/environment`, see `EnvironmentTree`):
 //!
 //! - `<root>` = `world/robot/<robot name>`, in the frame of the root link (`CoordinateFrame`);
 //! - `<root>/visual_geometries/<link>/<visual name or visual_k>` and
@@ -203,22 +203,20 @@ impl<'a> RobotTree<'a> {
     }
 }
 
-/// An imported environment (`scene.urdf`) laid out the same way under
-/// `world/environment/<name>`, its static transforms on `world/environment/tf_static` and the
-/// object's joint moving on `world/environment/transforms` (entities of its own, so its rows
-/// never replace the robot's). Its frames are its link names, as a dropped `scene.urdf` has
-/// them, unless one is also a robot frame: then all carry `environment/`.
+/// An imported environment, drawn by Rerun's own URDF importer from the `scene.urdf` that
+/// `import-urdf` wrote (a standard file mpao made, so the importer serves here): under
+/// `world/environment/<name>`, its static transforms on `world/environment/tf_static` (an entity
+/// of its own, so its rows never replace the robot's), and the object's joint moving on
+/// `world/environment/transforms`. Its frames are its link names, as a dropped `scene.urdf` has
+/// them, unless one is also a robot frame: then all carry `environment/` (and a tab's prefix).
 pub(super) struct EnvironmentTree<'a> {
     env: &'a crate::environment::WorldEnvironment,
     object: &'a crate::environment::EnvironmentObject,
-    frames: Vec<String>,
+    frame_prefix: String,
     world_frame: String,
     placement: String,
     tf_static: String,
     transforms: String,
-    root: String,
-    /// Each shape with its link's index.
-    shapes: Vec<(usize, Drawn<'a>)>,
     moved: Vec<(Option<i64>, rerun::Transform3D)>,
 }
 
@@ -227,54 +225,34 @@ impl<'a> EnvironmentTree<'a> {
         let model = &d.env.model;
         let taken = |n: &str| robot.is_some_and(|r| r.kin.frame_index(n).is_some());
         let clash = model.links.iter().any(|l| taken(&l.name));
-        let frames = model
-            .links
-            .iter()
-            .map(|l| if clash { format!("{prefix}environment/{}", l.name) } else { format!("{prefix}{}", l.name) })
-            .collect();
-        let root = format!("{prefix}world/environment/{}", part(&model.name));
-        let mut shapes = Vec::new();
-        for (i, l) in model.links.iter().enumerate() {
-            shapes.extend(visual_drawn(&root, &l.name, &l.visuals).into_iter().map(|d| (i, d)));
-            // Translucent over visuals, solid where a link has none (the lab kitchens).
-            let alpha = if l.visuals.is_empty() { 255 } else { 70 };
-            let tint = l.visuals.iter().find_map(|v| v.rgba).map_or(VISUAL_GREY, |c| rgba8(Some(c), VISUAL_GREY));
-            let color = [tint[0], tint[1], tint[2], alpha];
-            shapes
-                .extend(collision_drawn(&root, &l.name, &l.collisions, "collision", color).into_iter().map(|d| (i, d)));
-        }
         EnvironmentTree {
             env: d.env,
             object: d.object,
-            frames,
+            frame_prefix: if clash { format!("{prefix}environment/") } else { prefix.to_string() },
             world_frame: format!("tf#/{prefix}world"),
             placement: format!("{prefix}world/environment"),
             tf_static: format!("{prefix}world/environment/tf_static"),
             transforms: format!("{prefix}world/environment/transforms"),
-            root,
-            shapes,
             moved: Vec::new(),
         }
     }
 
-    /// The environment at the joints' zero: geometry, its root frame at the world's origin
-    /// (`scene.urdf` is in world coordinates), the static transforms.
+    fn frame(&self, link: usize) -> String {
+        format!("{}{}", self.frame_prefix, self.env.model.links[link].name)
+    }
+
+    /// The environment at the joints' zero, through the importer: geometry, root frame, the
+    /// static transforms; its root at the world's origin (`scene.urdf` is in world coordinates).
     pub fn log_model(&self, rec: &RecordingStream) -> RecResult<()> {
-        let model = &self.env.model;
-        let root = &self.frames[model.root];
-        rec.log_static(self.placement.clone(), &frame_transform(&Pose::identity(), &self.world_frame, root))?;
-        rec.log_static(self.root.clone(), &rerun::CoordinateFrame::new(root.as_str()))?;
-        let rows: Vec<_> = model
-            .joints
-            .iter()
-            .map(|j| (None, frame_transform(&j.origin, &self.frames[j.parent], &self.frames[j.child])))
-            .collect();
-        send_transforms(rec, &self.tf_static, &rows)?;
-        for (i, d) in &self.shapes {
-            let frame = self.frames[*i].as_str();
-            log_shape(rec, d, frame)?;
-        }
-        Ok(())
+        use rerun::external::re_importer::UrdfTree;
+        let root = self.frame(self.env.model.root);
+        rec.log_static(self.placement.clone(), &frame_transform(&Pose::identity(), &self.world_frame, &root))?;
+        let tree = UrdfTree::from_file_path(&self.env.urdf, Some(self.placement.as_str().into()))
+            .map_err(|e| rerun::RecordingStreamError::ImporterError(e.into()))?
+            .with_frame_prefix(self.frame_prefix.clone())
+            .with_static_transform_entity(self.tf_static.as_str());
+        tree.emit(&mut |c| rec.send_chunk(c), &TimePoint::STATIC, true)
+            .map_err(|e| rerun::RecordingStreamError::ImporterError(e.into()))
     }
 
     /// Step `step`: the object's joint where the part is at `opening` ∈ [0, 1] of `range`
@@ -288,7 +266,7 @@ impl<'a> EnvironmentTree<'a> {
             }
             _ => Pose::from_parts(Default::default(), nalgebra::UnitQuaternion::from_axis_angle(&j.axis, v)),
         };
-        let t = frame_transform(&(j.origin * motion), &self.frames[j.parent], &self.frames[j.child]);
+        let t = frame_transform(&(j.origin * motion), &self.frame(j.parent), &self.frame(j.child));
         self.moved.push((Some(step), t));
     }
 
