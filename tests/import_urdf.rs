@@ -1036,3 +1036,33 @@ fn the_written_scene_urdf_is_the_environment_in_the_world() {
     }
     assert!(checked >= 80, "{checked}");
 }
+
+/// A broken `environment.json` beside an imported scene is an error naming it and the problem
+/// (a recording would draw the wrong thing), exit 1, never a panic; a path out of the scene's
+/// folder is refused.
+#[test]
+fn a_broken_environment_file_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = import_with(dir.path(), &[]);
+    let scene_dir = out.join("iai_cabinets");
+    let env = scene_dir.join("environment.json");
+    let good = std::fs::read_to_string(&env).unwrap();
+    let obj = scene_dir.join("objects/iai_cabinets_01_cabinet1_drawer_middle_joint.json");
+    let scene = scene_dir.join("scene.obj");
+    let rec = dir.path().join("r.rrd");
+    let bad_joint = good.replacen("\"cabinet1_drawer_middle_joint\"", "\"no_such_joint\"", 1);
+    let outside = good.replace("\"scene.urdf\"", "\"../../cabinets.urdf\"");
+    for (text, says) in [
+        ("{not json", "not an mpao.environment file"),
+        (bad_joint.as_str(), "'no_such_joint' is not a movable joint"),
+        (outside.as_str(), "expected a file name beside it"),
+    ] {
+        std::fs::write(&env, text).unwrap();
+        let o = mpao(&["inspect", "--scene", s(&scene), "--object", s(&obj), "-o", s(&rec)]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(err.contains("environment.json") && err.contains(says) && !err.contains("panicked"), "{err}");
+    }
+    std::fs::write(&env, good).unwrap();
+    assert!(mpao(&["inspect", "--scene", s(&scene), "--object", s(&obj), "-o", s(&rec)]).status.success());
+}

@@ -213,7 +213,13 @@ pub fn load_environment(scene_file: &Path) -> Result<Option<crate::environment::
     if f.format != "mpao.environment" {
         return Err(Error::invalid(&path, "format", format!("'{}', expected mpao.environment", f.format)));
     }
-    let opts = crate::io::urdf::LoadOptions { visual_meshes: true, ..Default::default() };
+    // A file beside it, as `import-urdf` writes it: never a path out of the scene's folder.
+    let plain = Path::new(&f.urdf).file_name().is_some_and(|n| n == std::ffi::OsStr::new(&f.urdf));
+    if !plain {
+        return Err(Error::invalid(&path, "urdf", format!("'{}': expected a file name beside it", f.urdf)));
+    }
+    // Links and joints are what recordings need of it (Rerun's importer reads the meshes).
+    let opts = crate::io::urdf::LoadOptions::default();
     let urdf = dir.join(&f.urdf);
     let model = crate::io::urdf::load_urdf_file(&urdf, &opts)?.model;
     let mut objects = Vec::new();
