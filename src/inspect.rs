@@ -197,9 +197,11 @@ pub fn record_inspection(
     sink: &Sink,
 ) -> Result<InspectReport> {
     let robots = d.robots()?;
+    // Read before labelling, so a broken file fails at once.
+    let environment = crate::io::environment::load_environment(scene_file)?;
     let mut x = inspect_object(obj, scene, &robots, d, &|l| vec![o.candidate.unwrap_or_else(|| best_candidate(l))])
         .map_err(|e| e.in_file(scene_file))?;
-    x.environment = crate::io::environment::load_environment(scene_file)?;
+    x.environment = environment;
     // With a scorer, its search plays back on the `try` timeline, and the plan it found is the
     // one shown (unless a candidate is named).
     // A given view is shown, and image scorers look at it: the image it names, else the scene

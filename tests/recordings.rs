@@ -36,6 +36,14 @@ fn inspect(scene: &Path, obj: &Path, extra: &[&str]) -> std::process::Output {
     mpao(&[&["inspect", "--scene", scene.to_str().unwrap(), "--object", obj.to_str().unwrap()][..], extra].concat())
 }
 
+/// `mpao plan` of candidate `i` of `obj` in `scene`, its JSON (written to `out`).
+fn plan_of(scene: &Path, obj: &Path, i: usize, out: &Path) -> serde_json::Value {
+    let (sc, ob, o) = (scene.to_str().unwrap(), obj.to_str().unwrap(), out.to_str().unwrap());
+    let p = mpao(&["plan", "--scene", sc, "--object", ob, "--candidate", &i.to_string(), "--out", o]);
+    assert!(p.status.success(), "{}", String::from_utf8_lossy(&p.stderr));
+    serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
+}
+
 /// Entity path -> (columns, rows) from the chunk summary lines of `rerun rrd print`.
 fn entities(rec: &Path) -> BTreeMap<String, (BTreeSet<String>, usize)> {
     let (ok, out) = rr(&["rrd", "print", rec.to_str().unwrap()]);
@@ -195,23 +203,7 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
     let blocks: Vec<&str> = full.split("Chunk(").collect();
     let hm = blocks.iter().find(|b| b.contains("- /heatmaps/maps/h0/arm0 -")).unwrap();
     assert!(hm.contains("width: 16, height: 11"), "heat map shape");
-    let plan_p = dir.path().join("plan.json");
-    assert!(
-        mpao(&[
-            "plan",
-            "--scene",
-            scene_p.to_str().unwrap(),
-            "--object",
-            obj_p.to_str().unwrap(),
-            "--candidate",
-            &i.to_string(),
-            "--out",
-            plan_p.to_str().unwrap()
-        ])
-        .status
-        .success()
-    );
-    let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&plan_p).unwrap()).unwrap();
+    let plan = plan_of(&scene_p, &obj_p, i, &dir.path().join("plan.json"));
     assert_eq!(plan["outcome"]["failure"]["reason"], "scene_collision");
     let mut expected: BTreeMap<String, BTreeSet<i64>> = BTreeMap::new();
     for (k, st) in plan["steps"].as_array().unwrap().iter().enumerate() {
@@ -934,24 +926,7 @@ fn robot_is_logged_as_rerun_urdf_importer_logs_it() {
         .and_then(|s| s.split(|c: char| !c.is_ascii_digit()).next())
         .and_then(|s| s.parse().ok())
         .unwrap_or_else(|| panic!("{said}"));
-    let plan_p = dir.path().join("plan.json");
-    let (sc, ob) = (scene.to_str().unwrap(), obj.to_str().unwrap());
-    assert!(
-        mpao(&[
-            "plan",
-            "--scene",
-            sc,
-            "--object",
-            ob,
-            "--candidate",
-            &i.to_string(),
-            "--out",
-            plan_p.to_str().unwrap()
-        ])
-        .status
-        .success()
-    );
-    let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&plan_p).unwrap()).unwrap();
+    let plan = plan_of(&scene, &obj, i, &dir.path().join("plan.json"));
     let h = plan["column_height"].as_f64().unwrap();
     let urdf = dir.path().join("panda.urdf");
     std::fs::write(&urdf, mpao::robot::panda::urdf(h)).unwrap();

@@ -42,17 +42,6 @@ use rerun::time::{TimePoint, Timeline};
 /// Light grey: visuals whose description gives no colour.
 const VISUAL_GREY: [u8; 4] = [200, 200, 205, 255];
 
-/// The importer's name for a geometry type (its collision subtrees).
-fn type_name(s: &Shape) -> &'static str {
-    match s {
-        Shape::Mesh { .. } => "mesh",
-        Shape::Cuboid { .. } => "box",
-        Shape::Cylinder { .. } => "cylinder",
-        Shape::Capsule { .. } => "capsule",
-        Shape::Sphere { .. } => "sphere",
-    }
-}
-
 /// One entity path part, escaped as the importer escapes link and element names.
 fn part(s: &str) -> String {
     EntityPathPart::new(s).escaped_string()
@@ -308,7 +297,8 @@ fn collision_drawn<'s>(
         .map(|(k, s)| Drawn {
             path: format!(
                 "{root}/collision_geometries/{}/{link}/{}",
-                type_name(&s.shape),
+                // The importer's names for geometry types are mpao's.
+                s.shape.kind(),
                 s.name.as_deref().map(part).unwrap_or(format!("{stem}_{k}"))
             ),
             shape: s,
