@@ -23,6 +23,8 @@ pub struct Hull {
     max_abs: f32,
     local_aabb: Aabb,
     local_sphere: BoundingSphere,
+    /// A capsule holding every vertex (segment ends, radius; local frame).
+    enclosing: ([f64; 3], [f64; 3], f64),
 }
 
 impl Hull {
@@ -33,7 +35,14 @@ impl Hull {
         let xyz = [coord(0), coord(1), coord(2)];
         let max_abs = max_abs(pts);
         let (local_aabb, local_sphere) = (poly.local_aabb(), poly.local_bounding_sphere());
-        Hull { poly, xyz, max_abs, local_aabb, local_sphere }
+        let enclosing = enclosing_capsule(pts, &local_aabb);
+        Hull { poly, xyz, max_abs, local_aabb, local_sphere, enclosing }
+    }
+
+    /// A capsule holding the hull (segment ends and radius, in its frame): around the longest
+    /// axis of its bounding box, through the box's centre.
+    pub fn enclosing_capsule(&self) -> ([f64; 3], [f64; 3], f64) {
+        self.enclosing
     }
 
     /// The convex hull of `points` (None where parry cannot build one).
@@ -118,6 +127,34 @@ impl Hull {
 
 /// The largest coordinate magnitude of `pts`, NaN where any coordinate is NaN (`f32::max`
 /// and glam's `max_element` both pass over a NaN, so it is carried by hand).
+/// The capsule of `Hull::enclosing_capsule`: the radius is the vertices' greatest distance to
+/// the axis; the segment is the shortest along it that comes within the radius of each vertex
+/// (a vertex at axial position t and distance ρ is within reach of [t - w, t + w], w = √(R² − ρ²)).
+fn enclosing_capsule(pts: &[PV], aabb: &Aabb) -> ([f64; 3], [f64; 3], f64) {
+    let v = |p: PV| nalgebra::Vector3::new(p.x as f64, p.y as f64, p.z as f64);
+    let (lo, hi) = (v(aabb.mins), v(aabb.maxs));
+    let (c, ext) = ((lo + hi) / 2.0, hi - lo);
+    let k = ext.imax();
+    let axis_t = |p: PV| v(p)[k] - c[k];
+    let rho = |p: PV| {
+        let mut d = v(p) - c;
+        d[k] = 0.0;
+        d.norm()
+    };
+    // Above f32 rounding of the vertices (the walk that uses it keeps a far larger margin).
+    let r = pts.iter().map(|&p| rho(p)).fold(0.0, f64::max) * (1.0 + 1e-6) + 1e-7;
+    let w = |p: PV| (r * r - rho(p).powi(2)).max(0.0).sqrt();
+    let s1 = pts.iter().map(|&p| axis_t(p) - w(p)).fold(f64::NEG_INFINITY, f64::max);
+    let s0 = pts.iter().map(|&p| axis_t(p) + w(p)).fold(f64::INFINITY, f64::min);
+    let (s0, s1) = if s0 > s1 { ((s0 + s1) / 2.0, (s0 + s1) / 2.0) } else { (s0, s1) };
+    let end = |s: f64| {
+        let mut e = c;
+        e[k] += s;
+        [e.x, e.y, e.z]
+    };
+    (end(s0), end(s1), r)
+}
+
 fn max_abs(pts: &[PV]) -> f32 {
     pts.iter()
         .flat_map(|p| p.to_array())
@@ -219,11 +256,27 @@ impl Shape for Hull {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
-    fn hulls() -> Vec<Hull> {
+    /// Every vertex of Franka's hulls lies inside the hull's enclosing capsule, and the capsule
+    /// is tighter than the bounding sphere.
+    #[test]
+    fn enclosing_capsule_holds_the_hull() {
+        for h in hulls() {
+            let (a, b, r) = h.enclosing_capsule();
+            let p = |x: [f64; 3]| nalgebra::Point3::new(x[0], x[1], x[2]);
+            for v in h.polyhedron().points() {
+                let v = nalgebra::Point3::new(v.x as f64, v.y as f64, v.z as f64);
+                let q = crate::geometry::segment_point_closest(&p(a), &p(b), &v);
+                assert!((q - v).norm() <= r + 1e-12, "vertex {v} outside: {} > {r}", (q - v).norm());
+            }
+            assert!(r < h.compute_local_bounding_sphere().radius as f64);
+        }
+    }
+
+    pub(crate) fn hulls() -> Vec<Hull> {
         crate::robot::panda::COLLISION_MESHES
             .iter()
             .map(|(_, file, bytes)| {
