@@ -5,7 +5,7 @@
 //! code-iai/iai_maps) it also imports the whole IAI apartment (target: ≤ 10 s). PartNet-Mobility
 //! folders: the fixture in its layout, and with `MPAO_PARTNET_DIRS=DIR:DIR` real ones (SAPIEN's
 //! 40147 and 41083): import (target ≤ 2 s) and each imported object labelled beside a procedural
-//! object of its type (target: within 2×).
+//! object of its type and the median of the embedded objects of its type (target: within 2×).
 //!
 //! Link count (`links`): URDF chains and stars of 1 000, 10 000 and 100 000 links, loaded as
 //! `robot info` loads them (parse, validation, kinematics, collision model) and imported as
@@ -95,8 +95,21 @@ fn benches(c: &mut Criterion) {
         rayon::current_num_threads(),
         real / procedural
     );
-    // Each PartNet object beside the embedded dataset's first object of its type.
+    // Each PartNet object beside the embedded dataset's first object of its type, and beside
+    // the median over all the embedded objects of its type (each labelled once, in this run).
     let manifest = mpao::io::dataset::load_manifest(&ds).unwrap().0;
+    let mut type_times: std::collections::BTreeMap<&'static str, Vec<f64>> = Default::default();
+    for sc in &manifest.scenes {
+        for rel in &sc.objects {
+            let o = mpao::io::object::load_object(&ds.join(rel)).unwrap();
+            let p = prepare(&ds.join(&sc.mesh), &ds.join(rel), d.up).unwrap();
+            let t = Instant::now();
+            d.label(&p.obj, &p.scene, &p.stat, &robots).unwrap();
+            type_times.entry(o.articulation.family().name()).or_default().push(t.elapsed().as_secs_f64());
+        }
+    }
+    let type_median: std::collections::BTreeMap<&str, f64> =
+        type_times.into_iter().map(|(k, v)| (k, median(v))).collect();
     let procedural_of = |family: mpao::object::Family| {
         manifest.scenes.iter().find_map(|sc| {
             sc.objects.iter().find_map(|rel| {
@@ -119,12 +132,14 @@ fn benches(c: &mut Criterion) {
                 let obj = mpao::io::object::load_object(&out.join(rel)).unwrap();
                 let Some((pscene, pobj)) = procedural_of(obj.articulation.family()) else { continue };
                 let (real, procedural) = (time(&out.join(&sc.mesh), &out.join(rel)), time(&pscene, &pobj));
+                let family = obj.articulation.family().name();
+                let typical = type_median[family];
                 println!(
-                    "labelling {} ({}, full Θ, median of {runs}): {real:.2} s, procedural {} {procedural:.2} s ({:.2}×)",
+                    "labelling {} ({family}, full Θ, median of {runs}): {real:.2} s, procedural {} {procedural:.2} s ({:.2}×), procedural median of the type {typical:.2} s ({:.2}×)",
                     obj.id,
-                    obj.articulation.family().name(),
                     pobj.file_stem().unwrap().to_string_lossy(),
-                    real / procedural
+                    real / procedural,
+                    real / typical
                 );
             }
         }

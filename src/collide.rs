@@ -14,6 +14,7 @@ use parry3d::query::RayCast;
 use parry3d::shape::{ConvexPolyhedron, Cuboid, Shape, SharedShape};
 
 mod hull;
+mod mesh;
 pub use hull::Hull;
 
 /// The static geometry a plan is checked against (the scene without the moving part).
@@ -57,8 +58,7 @@ impl Obstacles for Scene {
         if !self.intersects(pose, shape) {
             return None;
         }
-        let (id, pp) = (parry3d::math::Pose::IDENTITY, parry_pose(pose));
-        let c = parry3d::query::contact(&id, &self.collision, &pp, shape, 0.0).ok().flatten();
+        let c = mesh::contact(&parry3d::math::Pose::IDENTITY, &self.collision, &parry_pose(pose), shape);
         Some(match c {
             Some(c) => Point3::new(c.point1.x as f64, c.point1.y as f64, c.point1.z as f64),
             None => Point3::from(pose.translation.vector),
@@ -72,21 +72,19 @@ impl Obstacles for Scene {
     }
 
     fn intersects(&self, pose: &Pose, shape: &dyn Shape) -> bool {
-        let id = parry3d::math::Pose::IDENTITY;
-        parry3d::query::intersection_test(&id, &self.collision, &parry_pose(pose), shape).is_ok_and(|r| r.intersecting)
+        mesh::intersects(&parry3d::math::Pose::IDENTITY, &self.collision, &parry_pose(pose), shape)
     }
 
     fn ray(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<f64> {
         self.collision.cast_local_ray(&parry_ray(origin, dir), max as f32, false).map(|t| t as f64)
     }
 
-    /// parry's intersection test of the capsule with the mesh; `contact` starts with the same
-    /// test on the shapes inside it. Callers keep a margin to f32 rounding (feasibility).
+    /// parry's intersection test of the capsule with the mesh (`mesh::capsule_intersects`);
+    /// `contact` starts with the same test on the shapes inside it. Callers keep a margin to f32 rounding (feasibility).
     fn capsule_clear(&self, a: &Point3<f64>, b: &Point3<f64>, radius: f64) -> bool {
         let p = |x: &Point3<f64>| PV::new(x.x as f32, x.y as f32, x.z as f32);
         let capsule = parry3d::shape::Capsule::new(p(a), p(b), radius as f32);
-        let id = parry3d::math::Pose::IDENTITY;
-        parry3d::query::intersection_test(&id, &self.collision, &id, &capsule).is_ok_and(|r| !r.intersecting)
+        !mesh::capsule_intersects(&self.collision, &parry3d::math::Pose::IDENTITY, &capsule)
     }
 }
 
@@ -119,14 +117,13 @@ impl Scene {
 
 /// Whether two convex shapes intersect: `shape_contact` without locating the contact.
 pub fn shapes_intersect(pa: &Pose, a: &dyn Shape, pb: &Pose, b: &dyn Shape) -> bool {
-    parry3d::query::intersection_test(&parry_pose(pa), a, &parry_pose(pb), b).is_ok_and(|r| r.intersecting)
+    mesh::intersects(&parry_pose(pa), a, &parry_pose(pb), b)
 }
 
 /// Where two convex shapes touch: a point on `a`, if they intersect.
 pub fn shape_contact(pa: &Pose, a: &dyn Shape, pb: &Pose, b: &dyn Shape) -> Option<[f64; 3]> {
     shapes_intersect(pa, a, pb, b).then(|| {
-        let (pa, pb) = (parry_pose(pa), parry_pose(pb));
-        let c = parry3d::query::contact(&pa, a, &pb, b, 0.0).ok().flatten();
+        let c = mesh::contact(&parry_pose(pa), a, &parry_pose(pb), b);
         c.map(|c| [c.point1.x as f64, c.point1.y as f64, c.point1.z as f64]).unwrap_or([0.0; 3])
     })
 }

@@ -3,13 +3,14 @@
 //! parry tests a shape against a mesh by walking the mesh's BVH with the shape's bounding box
 //! and running its pair test (GJK) on every triangle whose box overlaps: most of the labelling
 //! time on real meshes (docs/benchmarks.md). Here the same walk, pruned where no triangle can
-//! be near, asks parry only about the triangles it cannot answer in closed form. A capsule is
-//! its segment and radius: a triangle whose distance to the segment lies more than `MARGIN`
-//! above the radius is apart, one more than `MARGIN` below it touches. Any other convex shape
-//! (Franka's link hulls, boxes) is inside its bounding sphere: a triangle more than `MARGIN`
-//! beyond the sphere is apart. parry's GJK decides within about 1e-6 m (its tolerance,
-//! f32::EPSILON × 10, and the f32 rounding of coordinates of a few metres), so outside the band
-//! both decide alike, and the answer for the mesh, whether any triangle touches, is parry's.
+//! be near, answers in closed form every triangle it can and asks parry's pair test about the
+//! rest. A capsule is its segment and radius; a Franka hull lies inside its enclosing capsule,
+//! any other convex shape inside its bounding sphere. parry's GJK is not the exact distance: on
+//! fine meshes it calls a capsule or a hull touching a triangle up to 5 mm away (in up to half
+//! the pairs 0.1–1 mm apart), and never called a pair more than 0.1 mm inside apart
+//! (`band::parry_band`). So a triangle more than `APART` beyond the shape's stand-in is apart,
+//! one more than `TOUCHING` inside a capsule touches, and only the triangles between go to
+//! parry: the answer for the mesh, whether any triangle touches, is parry's.
 
 use crate::geometry::{segment_closest, segment_point_closest};
 use nalgebra::Point3;
@@ -19,8 +20,9 @@ use parry3d::partitioning::BvhNode;
 use parry3d::query::{Contact, DefaultQueryDispatcher, QueryDispatcher};
 use parry3d::shape::{Capsule, Shape, TriMesh, Triangle};
 
-/// How far (m) beyond a shape a triangle must lie for parry to call the pair apart, and how far
-/// inside a capsule for it to call them touching (measured: `parry_band`).
+/// How far (m) beyond a shape a triangle lies where parry's pair test is taken to call it apart
+/// (twice the widest gap it was seen to call touching), and how far inside a capsule where it
+/// is taken to call it touching (`band::parry_band`).
 const APART: f64 = 1e-2;
 const TOUCHING: f64 = 1e-4;
 
