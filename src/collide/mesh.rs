@@ -57,6 +57,7 @@ pub fn capsule_intersects(mesh: &TriMesh, pose12: &Pose, capsule: &Capsule) -> b
 /// touches, so the order is free).
 fn mesh_intersects(mesh: &TriMesh, pose12: &Pose, shape: &dyn Shape, walk: &Walk) -> bool {
     let aabb = shape.compute_aabb(pose12);
+    let hull = shape.as_shape::<super::Hull>();
     let mut band: smallvec::SmallVec<[Triangle; 16]> = smallvec::SmallVec::new();
     for leaf in mesh.bvh().leaves(|node| node.aabb().intersects(&aabb) && walk.may_touch(node)) {
         let tri = mesh.triangle(leaf);
@@ -68,7 +69,7 @@ fn mesh_intersects(mesh: &TriMesh, pose12: &Pose, shape: &dyn Shape, walk: &Walk
     }
     // The pair test parry's dispatch picks for a triangle and a capsule or a hull, called
     // directly; anything else through the dispatch.
-    let support_map = shape.as_capsule().is_some() || shape.as_shape::<super::Hull>().is_some();
+    let support_map = shape.as_capsule().is_some() || hull.is_some();
     band.iter().any(|tri| match shape.as_support_map() {
         Some(s) if support_map => parry3d::query::details::intersection_test_support_map_support_map(pose12, tri, s),
         _ => DefaultQueryDispatcher.intersection_test(pose12, tri, shape).is_ok_and(|r| r.intersecting),
