@@ -429,7 +429,9 @@ mod band {
     /// parry's distance query) placed at gaps from 1 µm to 3 cm, apart and inside. Prints, per
     /// half decade of gap, how often parry calls an apart pair touching, and the widest such gap
     /// (`APART` must lie well beyond it), and the deepest pair it calls apart (`TOUCHING`).
-    /// `cargo test --release --lib parry_band -- --ignored --nocapture` (about a minute).
+    /// `cargo test --release --lib parry_band -- --ignored --nocapture` (about a minute);
+    /// `MPAO_BAND_MESH=coarse|fine|nN` picks metre-sized triangles, 1 cm ones or an N × N grid
+    /// (the default: 24, 4 cm), `MPAO_BAND_GAPS=lo:hi` the gaps' decades, `MPAO_BAND_N` the count.
     #[test]
     #[ignore]
     fn parry_band() {
@@ -439,10 +441,19 @@ mod band {
             super::tests::coarse_mesh()
         } else if fine {
             super::tests::wavy_mesh_of(100)
+        } else if let Some(n) =
+            std::env::var("MPAO_BAND_MESH").ok().and_then(|v| v.strip_prefix("n").and_then(|n| n.parse().ok()))
+        {
+            super::tests::wavy_mesh_of(n)
         } else {
             super::tests::wavy_mesh()
         };
         let hulls = super::super::hull::tests::hulls();
+        // Gaps drawn log-uniformly between 10^lo and 10^hi m (MPAO_BAND_GAPS=lo:hi).
+        let (lo, hi) = std::env::var("MPAO_BAND_GAPS")
+            .ok()
+            .and_then(|v| v.split_once(':').and_then(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?))))
+            .unwrap_or((-6.0, -1.5));
         let mut rng = rand::rngs::StdRng::seed_from_u64(3);
         let id = Pose::IDENTITY;
         for kind in ["capsule", "hull"] {
@@ -457,7 +468,7 @@ mod band {
                 };
                 let pose =
                     Pose::from_parts(at, parry3d::math::Rotation::from_scaled_axis(PV::new(v[3], v[4], v[5]) * 3.0));
-                let gap = 10f64.powf(rng.random_range(-6.0..-1.5)) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+                let gap = 10f64.powf(rng.random_range(lo..hi)) * if rng.random_bool(0.5) { 1.0 } else { -1.0 };
                 // The shape moved along its closest direction to the mesh so that it lies `gap` away.
                 let (shape, true_gap): (parry3d::shape::SharedShape, f64) = if kind == "capsule" {
                     let half = 0.2 * v[6].abs();
