@@ -118,9 +118,8 @@ impl RobotFileArgs {
 /// Limits of a search.
 #[derive(Args, Debug, Clone)]
 pub struct BudgetArgs {
-    /// Candidates decoded at most per object (default: all of Θ, 7040).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
-    pub max_tries: Option<u64>,
+    #[command(flatten)]
+    pub tries: TriesArgs,
     /// IK attempts at most per object for ik-init.
     #[arg(long, default_value_t = 7040, value_parser = clap::value_parser!(u64).range(1..))]
     pub ik_attempts: u64,
@@ -128,8 +127,21 @@ pub struct BudgetArgs {
 
 impl BudgetArgs {
     pub fn budget(&self, d: &Decode) -> Budget {
-        let max_tries = self.max_tries.map(|v| v as usize).unwrap_or(d.grid.count(d.arms.len()));
-        Budget { max_tries, ik_attempts: self.ik_attempts as usize }
+        Budget { max_tries: self.tries.max_tries(d), ik_attempts: self.ik_attempts as usize }
+    }
+}
+
+/// The tries of a search, for commands without ik-init (whose IK attempts would go unused).
+#[derive(Args, Debug, Clone)]
+pub struct TriesArgs {
+    /// Candidates decoded at most per object (default: all of Θ, 7040).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_tries: Option<u64>,
+}
+
+impl TriesArgs {
+    pub fn max_tries(&self, d: &Decode) -> usize {
+        self.max_tries.map(|v| v as usize).unwrap_or(d.grid.count(d.arms.len()))
     }
 }
 
@@ -357,6 +369,20 @@ pub struct DecodeArgs {
 }
 
 impl DecodeArgs {
+    /// Whether every decode flag but `--up` is left at its default: a command that decodes only
+    /// on request refuses them otherwise (the defaults are clap's, so parsed, not restated).
+    pub fn only_up_given(&self) -> bool {
+        #[derive(clap::Parser)]
+        struct Defaults {
+            #[command(flatten)]
+            d: DecodeArgs,
+        }
+        <Defaults as clap::Parser>::try_parse_from(["mpao"]).is_ok_and(|x| {
+            let d = DecodeArgs { up: self.up, ..x.d };
+            format!("{d:?}") == format!("{self:?}")
+        })
+    }
+
     /// The checked decode settings: the robot, and arm configurations for its joints.
     pub fn config(&self) -> Result<Decode> {
         let urdf = self.robot.urdf.is_some();

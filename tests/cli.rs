@@ -141,6 +141,14 @@ fn command_line_mistakes_exit_2() {
         ),
         (mpao(&["arm-configs", "--dataset", "/x", "--keep", "30", "--out", "/y"]), "--keep"),
         (mpao(&["lift-eval", "--dataset", "/x", "--noise=-1"]), "--noise"),
+        // Flags a command would ignore: decode flags without --decode, IK attempts without ik-init.
+        (mpao(&["lift-eval", "--dataset", "/x", "--substeps", "2"]), "with --decode only"),
+        (mpao(&["lift-eval", "--dataset", "/x", "--decoder", "paper"]), "with --decode only"),
+        (
+            mpao(&["compare", "--dataset", "/x", "--reference", "/y", "--labels", "/z", "--ik-attempts", "5"]),
+            "--ik-attempts",
+        ),
+        (mpao(&["label", "--scene", scene, "--object", obj, "--out", "/tmp/y.txt"]), ".labels.json"),
         (mpao(&["generate", "--out", "/x", "--scenes", "0"]), "--scenes"),
     ];
     for (k, (o, want)) in cases.iter().enumerate() {

@@ -217,7 +217,17 @@ fn depth_labels_say_what_they_were_checked_against_and_compare_counts_the_differ
     assert!(!o.status.success() && err.contains("'full'") && err.contains("depth:0"), "{err}");
     // Malformed settings are command-line mistakes.
     for bad in ["depth:", "depth:x", "voxels", "depth:0+"] {
-        let o = mpao(&["label", "--scene", s(&scene), "--object", s(&object), "--out", "x.json", "--obstacles", bad]);
+        let o = mpao(&[
+            "label",
+            "--scene",
+            s(&scene),
+            "--object",
+            s(&object),
+            "--out",
+            "x.labels.json",
+            "--obstacles",
+            bad,
+        ]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(o.status.code() == Some(2) && err.contains("--obstacles"), "{bad}: {err}");
     }

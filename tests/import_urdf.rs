@@ -798,7 +798,7 @@ fn real_objects_are_placed_in_generated_kitchens() {
         }
     }
     // Every command reads it: labels of the first kitchen, real objects among them.
-    let labels = dir.path().join("labels");
+    let labels = dir.path().join("first.labels.parquet");
     let kitchen = out.join("kitchen_000/scene.obj");
     let first = out.join(
         scenes[0]["objects"]

@@ -97,6 +97,12 @@ fn parquet_labels_hold_the_json_content_and_bad_files_are_named() {
         let o = mpao(&["label", "--scene", s(&scene), "--object", s(&obj), "--out", s(out)]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
+    // Any other name is refused before labelling (it would be a file no command finds).
+    let txt = dir.path().join("y.txt");
+    let o = mpao(&["label", "--scene", s(&scene), "--object", s(&obj), "--out", s(&txt)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.code() == Some(2) && err.contains("y.txt") && err.contains(".labels.parquet"), "{err}");
+    assert!(!txt.exists());
     let text = std::fs::read_to_string(&j).unwrap();
     assert!(text.starts_with("{\"format\":\"mpao.labels\""), "JSON as before");
     let (a, b) = (mpao::io::labels::read_labels(&j).unwrap(), mpao::io::labels::read_labels(&p).unwrap());

@@ -5,7 +5,7 @@
 //! against `--reference`.
 
 use super::object_progress;
-use mpao::args::{BudgetArgs, DecodeArgs};
+use mpao::args::{DecodeArgs, TriesArgs};
 use mpao::io::labels::{find_labels, read_labels};
 use mpao::io::write_json;
 use mpao::object::Group;
@@ -36,7 +36,7 @@ pub struct Args {
     #[arg(long)]
     scorer: Vec<String>,
     #[command(flatten)]
-    budget: BudgetArgs,
+    tries: TriesArgs,
     /// The comparison as JSON (per type and per object).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -57,7 +57,7 @@ impl Args {
             reference: self.reference,
             labels: self.labels,
             scorers,
-            max_tries: self.budget.budget(&decode).max_tries,
+            max_tries: self.tries.max_tries(&decode),
             out: self.out,
             decode,
         })

@@ -58,13 +58,23 @@ impl Args {
             (None, Some(scene), Some(object)) => Target::Object { scene, object },
             _ => return Err(Error::flag("give --scene and --object, or --dataset")),
         };
+        let decode = self.decode.config()?;
+        // One object's file: its name picks the format, so it must name one.
+        let ext = self.out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        if matches!(target, Target::Object { .. }) && !matches!(ext.as_deref(), Some("json" | "parquet")) {
+            return Err(Error::flag(format!(
+                "--out {}: one object's labels file ends with .json or .parquet (.labels.json or \
+                 .labels.parquet for one that dataset commands find in a folder)",
+                self.out.display()
+            )));
+        }
         Ok(Config {
             target,
             out: self.out,
             format: self.format,
             threads: self.threads,
             item_timeout: std::time::Duration::from_secs_f64(self.item_timeout),
-            decode: self.decode.config()?,
+            decode,
         })
     }
 }

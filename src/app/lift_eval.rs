@@ -49,7 +49,8 @@ pub struct Args {
     /// Seed of the pixel noise.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Also decode drawers from the lifted annotation and re-check against the truth.
+    /// Also decode drawers from the lifted annotation and re-check against the truth (the
+    /// decode flags below take effect with it only).
     #[arg(long = "decode")]
     decode_drawers: bool,
     /// Annotations without their type, as a person clicking on an image gives them: lift
@@ -70,6 +71,11 @@ impl Args {
     pub fn config(self) -> Result<Config> {
         if self.noise.0.iter().any(|n| *n < 0.0) {
             return Err(Error::flag("--noise: pixel noise levels must be non-negative"));
+        }
+        if !self.decode_drawers && !self.decode.only_up_given() {
+            return Err(Error::flag(
+                "the decode flags (--decoder, --substeps, --grid-*, --collision-model, --robot, --obstacles, …) take effect with --decode only",
+            ));
         }
         let decode = self.decode.config()?;
         if !decode.obstacles.is_full() {
