@@ -6,9 +6,9 @@
 //! be near, answers in closed form every triangle it can and asks parry's pair test about the
 //! rest. A capsule is its segment and radius; a Franka hull lies inside its enclosing capsule,
 //! any other convex shape inside its bounding sphere. parry's GJK is not the exact distance: on
-//! fine meshes it calls a capsule or a hull touching a triangle up to 5 mm away (in up to half
-//! the pairs 0.1–1 mm apart), and never called a pair more than 0.1 mm inside apart
-//! (`band::parry_band`). So a triangle more than `APART` beyond the shape's stand-in is apart,
+//! fine meshes it calls a capsule or a hull touching a triangle up to 6.4 mm away (in up to half
+//! the pairs 0.1–1 mm apart), and never called a capsule more than 0.1 mm inside apart (hulls
+//! it did, so they are never taken as touching here) (`band::parry_band`). So a triangle more than `APART` beyond the shape's stand-in is apart,
 //! one more than `TOUCHING` inside a capsule touches, and only the triangles between go to
 //! parry: the answer for the mesh, whether any triangle touches, is parry's.
 
