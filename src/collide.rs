@@ -80,7 +80,8 @@ impl Obstacles for Scene {
     }
 
     /// parry's intersection test of the capsule with the mesh (`mesh::capsule_intersects`);
-    /// `contact` starts with the same test on the shapes inside it. Callers keep a margin to f32 rounding (feasibility).
+    /// `contact` starts with the same test on the shapes inside it. Callers keep a margin to
+    /// f32 rounding (feasibility).
     fn capsule_clear(&self, a: &Point3<f64>, b: &Point3<f64>, radius: f64) -> bool {
         let p = |x: &Point3<f64>| PV::new(x.x as f32, x.y as f32, x.z as f32);
         let capsule = parry3d::shape::Capsule::new(p(a), p(b), radius as f32);

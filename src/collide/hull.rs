@@ -125,8 +125,6 @@ impl Hull {
     }
 }
 
-/// The largest coordinate magnitude of `pts`, NaN where any coordinate is NaN (`f32::max`
-/// and glam's `max_element` both pass over a NaN, so it is carried by hand).
 /// The capsule of `Hull::enclosing_capsule`: the radius is the vertices' greatest distance to
 /// the axis; the segment is the shortest along it that comes within the radius of each vertex
 /// (a vertex at axial position t and distance ρ is within reach of [t - w, t + w], w = √(R² − ρ²)).
@@ -155,6 +153,8 @@ fn enclosing_capsule(pts: &[PV], aabb: &Aabb) -> ([f64; 3], [f64; 3], f64) {
     (end(s0), end(s1), r)
 }
 
+/// The largest coordinate magnitude of `pts`, NaN where any coordinate is NaN (`f32::max`
+/// and glam's `max_element` both pass over a NaN, so it is carried by hand).
 fn max_abs(pts: &[PV]) -> f32 {
     pts.iter()
         .flat_map(|p| p.to_array())

@@ -8,9 +8,10 @@
 //! any other convex shape inside its bounding sphere. parry's GJK is not the exact distance: on
 //! fine meshes it calls a capsule or a hull touching a triangle up to 6.4 mm away (in up to half
 //! the pairs 0.1–1 mm apart), and never called a capsule more than 0.1 mm inside apart (hulls
-//! it did, so they are never taken as touching here) (`band::parry_band`). So a triangle more than `APART` beyond the shape's stand-in is apart,
-//! one more than `TOUCHING` inside a capsule touches, and only the triangles between go to
-//! parry: the answer for the mesh, whether any triangle touches, is parry's.
+//! it did, so they are never taken as touching here) (`band::parry_band`). So a triangle more
+//! than `APART` beyond the shape's stand-in is apart, one more than `TOUCHING` inside a capsule
+//! touches, and only the triangles between go to parry: the answer for the mesh, whether any
+//! triangle touches, is parry's.
 
 use crate::geometry::{segment_closest, segment_point_closest};
 use nalgebra::Point3;
@@ -21,7 +22,7 @@ use parry3d::query::{Contact, DefaultQueryDispatcher, QueryDispatcher};
 use parry3d::shape::{Capsule, Shape, TriMesh, Triangle};
 
 /// How far (m) beyond a shape a triangle lies where parry's pair test is taken to call it apart
-/// (twice the widest gap it was seen to call touching), and how far inside a capsule where it
+/// (the widest gap it was seen to call touching: 6.4 mm), and how far inside a capsule where it
 /// is taken to call it touching (`band::parry_band`).
 const APART: f64 = 1e-2;
 const TOUCHING: f64 = 1e-4;
@@ -104,7 +105,8 @@ pub fn contact(pa: &Pose, a: &dyn Shape, pb: &Pose, b: &dyn Shape) -> Option<Con
 }
 
 /// A shape's closed-form stand-in in the mesh's frame, for one walk of the mesh's BVH: a
-/// capsule's segment, or a convex shape's bounding sphere (a segment of no length).
+/// capsule's segment, a hull's enclosing capsule, or another convex shape's bounding sphere (a
+/// segment of no length).
 struct Walk {
     a: Point3<f64>,
     b: Point3<f64>,
