@@ -17,10 +17,9 @@ use rand::SeedableRng;
 use std::path::Path;
 use std::time::Instant;
 
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+/// The library's median; benches time at least one run.
+fn median(v: &[f64]) -> f64 {
+    mpao::math::median(v).expect("a bench times at least one run")
 }
 
 fn main() {
@@ -54,7 +53,7 @@ fn main() {
         depth.points,
         depth.occupied(),
         DEFAULT_VOXEL,
-        median(&mut build)
+        median(&build)
     );
     // The default setting (`--obstacles depth`: views 0 and floor, unseen space occupied): the
     // grid spans the whole workspace, so the unseen space's marking and the distance transform
@@ -70,7 +69,7 @@ fn main() {
     }
     println!(
         "default depth obstacles (views 0 + floor, unseen space occupied): {voxels} voxels; built (render incl.) in {:.1} ms median",
-        median(&mut build)
+        median(&build)
     );
     for (name, collision) in [("capsules", CollisionGeometry::Capsules), ("meshes", CollisionGeometry::Meshes)] {
         let robots = robots_for_heights(&RobotSource { collision, ..Default::default() }, &grid.heights).unwrap();
@@ -104,8 +103,8 @@ fn main() {
             }
             println!(
                 "per-state check ({name}) against {what}: median {:.2} µs over {n} states ({hits} in contact); each state's fastest of {passes} passes: median {:.2} µs",
-                median(&mut per_state),
-                median(&mut fastest)
+                median(&per_state),
+                median(&fastest)
             );
             if what == "depth" && !quick {
                 let t = Instant::now();

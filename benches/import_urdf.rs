@@ -32,9 +32,9 @@ fn import_file(urdf: &Path, packages: &Path) -> usize {
     import(&model, &io).unwrap().objects.len()
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+/// The library's median; benches time at least one run.
+fn median(v: &[f64]) -> f64 {
+    mpao::math::median(v).expect("a bench times at least one run")
 }
 
 fn benches(c: &mut Criterion) {
@@ -74,13 +74,13 @@ fn benches(c: &mut Criterion) {
     let time = |scene: &Path, object: &Path| {
         let p = prepare(scene, object, d.up).unwrap();
         median(
-            (0..runs)
+            &(0..runs)
                 .map(|_| {
                     let t = Instant::now();
                     d.label(&p.obj, &p.scene, &p.stat, &robots).unwrap();
                     t.elapsed().as_secs_f64()
                 })
-                .collect(),
+                .collect::<Vec<_>>(),
         )
     };
     let real = time(
@@ -109,7 +109,7 @@ fn benches(c: &mut Criterion) {
         }
     }
     let type_median: std::collections::BTreeMap<&str, f64> =
-        type_times.into_iter().map(|(k, v)| (k, median(v))).collect();
+        type_times.into_iter().map(|(k, v)| (k, median(&v))).collect();
     let procedural_of = |family: mpao::object::Family| {
         manifest.scenes.iter().find_map(|sc| {
             sc.objects.iter().find_map(|rel| {

@@ -21,7 +21,7 @@
 
 use mpao::feasibility::Failure;
 use mpao::io::labels::{find_label_files, read_labels};
-use mpao::search::eval::median;
+use mpao::math::median;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -14,9 +14,9 @@ use mpao::labels::{label_all, label_file};
 use std::path::Path;
 use std::time::Instant;
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+/// The library's median; benches time at least one run.
+fn median(v: &[f64]) -> f64 {
+    mpao::math::median(v).expect("a bench times at least one run")
 }
 
 fn main() {
@@ -54,7 +54,7 @@ fn main() {
         let bytes: u64 = files.iter().map(|p| std::fs::metadata(p).unwrap().len()).sum();
         let time = |read: &dyn Fn(&Path)| {
             median(
-                (0..if quick { 1 } else { 5 })
+                &(0..if quick { 1 } else { 5 })
                     .map(|_| {
                         let t = Instant::now();
                         for p in &files {
@@ -62,7 +62,7 @@ fn main() {
                         }
                         t.elapsed().as_secs_f64()
                     })
-                    .collect(),
+                    .collect::<Vec<_>>(),
             )
         };
         let stats = time(&|p| assert_eq!(read_summary(p).unwrap().reasons.len(), 7040));

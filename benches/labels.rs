@@ -16,10 +16,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
 
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+/// The library's median; benches time at least one run.
+fn median(v: &[f64]) -> f64 {
+    mpao::math::median(v).expect("a bench times at least one run")
 }
 
 fn main() {
@@ -106,7 +105,7 @@ fn main() {
             per_state.push(t.elapsed().as_secs_f64() * 1e6);
             free += hit.is_none() as usize;
         }
-        let mut free_times: Vec<f64> = states
+        let free_times: Vec<f64> = states
             .iter()
             .zip(&per_state)
             .filter(|(q, _)| c.state_contact(1, &base, q, 0.0).is_none())
@@ -115,10 +114,10 @@ fn main() {
         println!(
             "per-state collision check ({name}), {} triangles: median {:.2} µs over {} states ({} collision-free, median {:.2} µs for those)",
             tris,
-            median(&mut per_state),
+            median(&per_state),
             states.len(),
             free,
-            median(&mut free_times)
+            median(&free_times)
         );
     }
 }

@@ -13,10 +13,9 @@ use mpao::search::{ScoreInput, Scorer};
 use std::path::Path;
 use std::time::Instant;
 
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+/// The library's median; benches time at least one run.
+fn median(v: &[f64]) -> f64 {
+    mpao::math::median(v).expect("a bench times at least one run")
 }
 
 fn main() {
@@ -66,7 +65,7 @@ fn main() {
         "learned scorer, {} objects ({:?}) × {runs} runs: inference median {:.1} ms; render view 0 + inference median {:.1} ms",
         seen.len(),
         seen,
-        median(&mut infer),
-        median(&mut whole)
+        median(&infer),
+        median(&whole)
     );
 }

@@ -24,10 +24,9 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+/// The library's median; benches time at least one run.
+fn median(v: &[f64]) -> f64 {
+    mpao::math::median(v).expect("a bench times at least one run")
 }
 
 fn mpao(args: &[&str]) {
@@ -74,7 +73,7 @@ fn main() {
     }
     println!(
         "mpao eval, embedded test split, scorers random + prior ({prior_split} split) + ik-init: median {:.2} s over {} runs",
-        median(&mut times),
+        median(&times),
         times.len()
     );
 

@@ -59,13 +59,8 @@ pub fn expected_random_tries(n: usize, k: usize) -> f64 {
     (n as f64 + 1.0) / (k as f64 + 1.0)
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+fn median(v: &[f64]) -> f64 {
+    crate::math::median(v).unwrap_or(f64::NAN)
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -108,13 +103,13 @@ impl Acc {
             objects: self.objects,
             solved: self.solved,
             plans: self.translation.len(),
-            translation_median: median(self.translation.clone()),
+            translation_median: median(&self.translation),
             translation_mean: mean(&self.translation),
-            rotation_median: median(self.rotation.clone()),
+            rotation_median: median(&self.rotation),
             rotation_mean: mean(&self.rotation),
-            tries_median: median(self.tries.clone()),
-            seconds_median: median(self.seconds.clone()),
-            label_seconds_median: median(self.label_seconds.clone()),
+            tries_median: median(&self.tries),
+            seconds_median: median(&self.seconds),
+            label_seconds_median: median(&self.label_seconds),
         }
     }
 }
@@ -291,9 +286,9 @@ mod tests {
 
     #[test]
     fn medians_and_means() {
-        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(vec![4.0, 1.0, 2.0, 3.0]), 2.5);
-        assert!(median(vec![]).is_nan());
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert!(median(&[]).is_nan());
         assert_eq!(mean(&[1.0, 2.0, 6.0]), 3.0);
     }
 

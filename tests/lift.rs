@@ -5,7 +5,7 @@ use mpao::io::dataset::load_manifest;
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::{Up, load_scene};
 use mpao::lift::{lift_error, project_annotation, round_trip, true_annotation};
-use mpao::search::eval::median;
+use mpao::math::median;
 use rand::SeedableRng;
 use std::collections::BTreeMap;
 use std::path::Path;

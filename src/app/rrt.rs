@@ -83,13 +83,8 @@ struct Tally {
     seconds: Vec<f64>,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => v[n / 2],
-        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
-    }
+fn median(v: &[f64]) -> f64 {
+    mpao::math::median(v).unwrap_or(f64::NAN)
 }
 
 pub fn run(c: &Config) -> Result<i32> {
@@ -184,7 +179,7 @@ pub fn run(c: &Config) -> Result<i32> {
     for g in Group::ALL {
         let Some(t) = by.get(&g) else { continue };
         let (dt, dr): (Vec<f64>, Vec<f64>) = t.deviations.iter().copied().unzip();
-        let (mt, mr, secs) = (median(dt.clone()), median(dr.clone()), median(t.seconds.clone()));
+        let (mt, mr, secs) = (median(&dt), median(&dr), median(&t.seconds));
         let least = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
         println!(
             "{:<15} {:>7} {:>9} {:>9.1}% {:>8.1}% {:>24} {:>9.2}",

@@ -10,6 +10,7 @@
 //! curve at k is the fraction of all the type's objects solved within k tries.
 
 use crate::feasibility::Outcome;
+use crate::math::median;
 use crate::object::{ArticulationType, Family, Group};
 use serde::{Deserialize, Serialize};
 
@@ -51,16 +52,6 @@ pub struct Row {
     /// Wall time to the first feasible plan (s), over the solved objects whose search was timed.
     pub median_seconds: Option<f64>,
     pub mean_seconds: Option<f64>,
-}
-
-pub fn median(v: &[f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let m = s.len() / 2;
-    Some(if s.len() % 2 == 1 { s[m] } else { 0.5 * (s[m - 1] + s[m]) })
 }
 
 fn mean(v: &[f64]) -> Option<f64> {
