@@ -73,8 +73,19 @@ fn lift_command_reads_a_rendered_view_and_names_bad_annotations() {
     let good = write("good.json", &ann(serde_json::json!([face[1], face[3], face[0], face[2]]), None));
     let out = dir.path().join("door.json");
     let report = dir.path().join("report.json");
-    let o =
-        mpao(&["lift", "--view", &s(&index), "--annotation", &s(&good), "--out", &s(&out), "--report", &s(&report)]);
+    let o = mpao(&[
+        "lift",
+        "--view",
+        &s(&index),
+        "--view-index",
+        "0",
+        "--annotation",
+        &s(&good),
+        "--out",
+        &s(&out),
+        "--report",
+        &s(&report),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let lifted = load_object(&out).unwrap();
     // Type guessed: a door hinged on the side away from its handle.
@@ -96,6 +107,8 @@ fn lift_command_reads_a_rendered_view_and_names_bad_annotations() {
             &s(obj),
             "--view",
             &s(&index),
+            "--index", // the old name of --view-index, still read
+            "0",
             "--annotation",
             &s(&good),
             "--json",

@@ -20,12 +20,12 @@ pub struct Config {
     /// Print the checks as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// A view of the object (`mpao.views` file, view --index, or one camera): adds the
+    /// A view of the object (`mpao.views` file, view --view-index, or one camera): adds the
     /// checks against its depth image (face plane fit, corners on the depth surface).
     #[arg(long)]
     pub view: Option<PathBuf>,
-    /// Which view of the --view file.
-    #[arg(long, default_value_t = 0, requires = "view")]
+    /// Which view of the --view file (`--index` is its old name).
+    #[arg(long = "view-index", alias = "index", value_name = "VIEW_INDEX", default_value_t = 0, requires = "view")]
     pub index: usize,
     /// The view's depth image (default: the one the view names).
     #[arg(long, requires = "view")]

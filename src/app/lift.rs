@@ -11,11 +11,11 @@ use std::path::{Path, PathBuf};
 /// The command's flags; they need no check beyond clap's, so they are its config.
 #[derive(clap::Args, Debug)]
 pub struct Config {
-    /// The camera: a `mpao.views` file (`mpao render`; view --index) or one camera object.
+    /// The camera: a `mpao.views` file (`mpao render`; view --view-index) or one camera object.
     #[arg(long)]
     pub view: PathBuf,
-    /// Which view of the --view file.
-    #[arg(long, default_value_t = 0)]
+    /// Which view of the --view file (`--index` is its old name).
+    #[arg(long = "view-index", alias = "index", value_name = "VIEW_INDEX", default_value_t = 0)]
     pub index: usize,
     /// Depth image (.npy, float32 metres, rows × columns); default: the one the view names.
     #[arg(long)]
