@@ -255,3 +255,27 @@ fn file_writing_commands_offer_no_stdout_sink() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("give one of --connect [URL], --spawn"), "{}", stderr(&o));
 }
+
+/// The scorers each command's help lists are the ones it takes: every name the parser takes in
+/// `search`, the ones that rank Θ in `inspect`, and the refusal of another names those.
+#[test]
+fn scorer_lists_agree_with_the_parser() {
+    let names = |list: &str| list.split(", ").map(str::to_string).collect::<Vec<_>>();
+    let help = |cmd: &str| {
+        let o = mpao(&[cmd, "--help"]);
+        stdout(&o).split_whitespace().collect::<Vec<_>>().join(" ")
+    };
+    let (search, inspect) = (help("search"), help("inspect"));
+    for n in names(mpao::io::scorer::SCORER_NAMES) {
+        assert!(search.contains(&n), "search --help lacks {n}");
+    }
+    for n in names(mpao::io::scorer::GRID_SCORER_NAMES) {
+        assert!(inspect.contains(&n), "inspect --help lacks {n}");
+    }
+    assert!(!inspect.contains("ik-init[:SEED]") && !inspect.contains("imitation[:MODEL"));
+    let d = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/dataset/kitchen_000");
+    let (scene, obj) = (format!("{d}/scene.obj"), format!("{d}/objects/kitchen_000_02_drawer.json"));
+    let o = mpao(&["inspect", "--scene", &scene, "--object", &obj, "--scorer", "ik-init", "-o", "/tmp/never.rrd"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains(mpao::io::scorer::GRID_SCORER_NAMES), "{}", stderr(&o));
+}

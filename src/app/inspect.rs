@@ -24,7 +24,7 @@ pub struct Args {
     /// e.g. 1,4 (default: the plan's).
     #[arg(long, value_name = "HEIGHT,ARM")]
     tiles: Option<String>,
-    /// Heat maps of this scorer beside the ground truth's: random[:SEED], prior:FILE,
+    /// Heat maps of this scorer beside the ground truth's: random[:SEED], prior:FILE, labels,
     /// onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
     #[arg(long)]
     scorer: Option<String>,

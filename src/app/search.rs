@@ -16,7 +16,8 @@ use std::path::PathBuf;
 pub struct Args {
     #[command(flatten)]
     files: ObjectFiles,
-    /// random[:SEED], prior:FILE, labels, ik-init[:SEED], onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
+    /// random[:SEED], prior:FILE, labels, ik-init[:SEED], onnx[:MODEL.onnx] (the learned scorer;
+    /// default: the shipped model), imitation[:MODEL.onnx] (the pure-learning baseline).
     #[arg(long)]
     scorer: String,
     #[command(flatten)]

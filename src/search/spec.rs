@@ -51,9 +51,11 @@ impl ScorerSpec {
     pub fn into_grid(self, why: &str) -> Result<Box<dyn Scorer>> {
         match self {
             ScorerSpec::Grid(s) => Ok(s),
-            other => {
-                Err(crate::error::Error::flag(format!("--scorer {} makes its own candidates: {why}", other.short())))
-            }
+            other => Err(crate::error::Error::flag(format!(
+                "--scorer {} makes its own candidates: {why} (scorers that rank Θ: {})",
+                other.short(),
+                crate::io::scorer::GRID_SCORER_NAMES
+            ))),
         }
     }
 
