@@ -96,10 +96,11 @@ fn benches(c: &mut Criterion) {
         real / procedural
     );
     // Each PartNet object beside the embedded dataset's first object of its type, and beside
-    // the median over all the embedded objects of its type (each labelled once, in this run).
+    // the median over all the embedded objects of its type (each labelled once, in this run;
+    // in a quick run, the first scene's).
     let manifest = mpao::io::dataset::load_manifest(&ds).unwrap().0;
     let mut type_times: std::collections::BTreeMap<&'static str, Vec<f64>> = Default::default();
-    for sc in &manifest.scenes {
+    for sc in &manifest.scenes[..if quick { 1 } else { manifest.scenes.len() }] {
         for rel in &sc.objects {
             let o = mpao::io::object::load_object(&ds.join(rel)).unwrap();
             let p = prepare(&ds.join(&sc.mesh), &ds.join(rel), d.up).unwrap();
@@ -133,7 +134,7 @@ fn benches(c: &mut Criterion) {
                 let Some((pscene, pobj)) = procedural_of(obj.articulation.family()) else { continue };
                 let (real, procedural) = (time(&out.join(&sc.mesh), &out.join(rel)), time(&pscene, &pobj));
                 let family = obj.articulation.family().name();
-                let typical = type_median[family];
+                let typical = type_median.get(family).copied().unwrap_or(f64::NAN);
                 println!(
                     "labelling {} ({family}, full Θ, median of {runs}): {real:.2} s, procedural {} {procedural:.2} s ({:.2}×), procedural median of the type {typical:.2} s ({:.2}×)",
                     obj.id,

@@ -5,7 +5,6 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3, Vector6};
 
 pub type Pose = Isometry3<f64>;
 
-/// URDF convention: fixed-axis roll-pitch-yaw, R = Rz(yaw) * Ry(pitch) * Rx(roll).
 /// The median of `v` (the mean of the middle two for an even count), None for no values.
 /// NaNs sort last (`f64::total_cmp`).
 pub fn median(v: &[f64]) -> Option<f64> {
@@ -18,6 +17,7 @@ pub fn median(v: &[f64]) -> Option<f64> {
     Some(if s.len() % 2 == 1 { s[m] } else { 0.5 * (s[m - 1] + s[m]) })
 }
 
+/// URDF convention: fixed-axis roll-pitch-yaw, R = Rz(yaw) * Ry(pitch) * Rx(roll).
 pub fn pose_from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Pose {
     Isometry3::from_parts(
         Translation3::new(xyz[0], xyz[1], xyz[2]),

@@ -74,7 +74,8 @@ impl Args {
         }
         if !self.decode_drawers && !self.decode.only_up_given() {
             return Err(Error::flag(
-                "the decode flags (--decoder, --substeps, --grid-*, --collision-model, --robot, --obstacles, …) take effect with --decode only",
+                "the decode flags (--decoder, --substeps, --grid-*, --collision-model, --robot, \
+                 --obstacles, …) take effect with --decode only",
             ));
         }
         let decode = self.decode.config()?;
