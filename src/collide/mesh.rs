@@ -70,10 +70,10 @@ fn mesh_intersects(mesh: &TriMesh, pose12: &Pose, shape: &dyn Shape, walk: &Walk
     }
     // The pair test parry's dispatch picks for a triangle and a capsule or a hull, called
     // directly; anything else through the dispatch.
-    let support_map = shape.as_capsule().is_some() || hull.is_some();
-    band.iter().any(|tri| match shape.as_support_map() {
-        Some(s) if support_map => parry3d::query::details::intersection_test_support_map_support_map(pose12, tri, s),
-        _ => DefaultQueryDispatcher.intersection_test(pose12, tri, shape).is_ok_and(|r| r.intersecting),
+    let support_map = shape.as_support_map().filter(|_| shape.as_capsule().is_some() || hull.is_some());
+    band.iter().any(|tri| match support_map {
+        Some(s) => parry3d::query::details::intersection_test_support_map_support_map(pose12, tri, s),
+        None => DefaultQueryDispatcher.intersection_test(pose12, tri, shape).is_ok_and(|r| r.intersecting),
     })
 }
 
