@@ -50,7 +50,13 @@ fn benches(c: &mut Criterion) {
     g.bench_function("load_obj", |b| b.iter(|| load_scene_mesh(&path, Up::Z).unwrap()));
     let (mesh, _) = load_scene_mesh(&path, Up::Z).unwrap();
     assert_eq!(mesh.num_triangles(), 2_000_000);
-    g.bench_function("build_bvh", |b| b.iter(|| Scene::new(mesh.clone()).unwrap()));
+    g.bench_function("build_bvh", |b| {
+        b.iter(|| {
+            let scene = Scene::new(mesh.clone()).unwrap();
+            scene.collision(); // built on first use
+            scene
+        })
+    });
     g.finish();
     println!("peak resident memory of the benchmark process: {:.0} MiB", peak_rss_mib());
 }

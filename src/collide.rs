@@ -58,7 +58,7 @@ impl Obstacles for Scene {
         if !self.intersects(pose, shape) {
             return None;
         }
-        let c = mesh::contact(&parry3d::math::Pose::IDENTITY, &self.collision, &parry_pose(pose), shape);
+        let c = mesh::contact(&parry3d::math::Pose::IDENTITY, self.collision(), &parry_pose(pose), shape);
         Some(match c {
             Some(c) => Point3::new(c.point1.x as f64, c.point1.y as f64, c.point1.z as f64),
             None => Point3::from(pose.translation.vector),
@@ -72,11 +72,11 @@ impl Obstacles for Scene {
     }
 
     fn intersects(&self, pose: &Pose, shape: &dyn Shape) -> bool {
-        mesh::intersects(&parry3d::math::Pose::IDENTITY, &self.collision, &parry_pose(pose), shape)
+        mesh::intersects(&parry3d::math::Pose::IDENTITY, self.collision(), &parry_pose(pose), shape)
     }
 
     fn ray(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<f64> {
-        self.collision.cast_local_ray(&parry_ray(origin, dir), max as f32, false).map(|t| t as f64)
+        self.collision().cast_local_ray(&parry_ray(origin, dir), max as f32, false).map(|t| t as f64)
     }
 
     /// parry's intersection test of the capsule with the mesh (`mesh::capsule_intersects`);
@@ -85,7 +85,7 @@ impl Obstacles for Scene {
     fn capsule_clear(&self, a: &Point3<f64>, b: &Point3<f64>, radius: f64) -> bool {
         let p = |x: &Point3<f64>| PV::new(x.x as f32, x.y as f32, x.z as f32);
         let capsule = parry3d::shape::Capsule::new(p(a), p(b), radius as f32);
-        !mesh::capsule_intersects(&self.collision, &parry3d::math::Pose::IDENTITY, &capsule)
+        !mesh::capsule_intersects(self.collision(), &parry3d::math::Pose::IDENTITY, &capsule)
     }
 }
 
@@ -93,7 +93,7 @@ impl Scene {
     /// The first triangle along a ray (unit `dir`) up to `max`: distance, triangle index and its
     /// unit normal by winding.
     pub fn first_hit(&self, origin: Point3<f64>, dir: Vector3<f64>, max: f64) -> Option<(f64, usize, Vector3<f64>)> {
-        let hit = self.collision.cast_local_ray_and_get_normal(&parry_ray(origin, dir), max as f32, false)?;
+        let hit = self.collision().cast_local_ray_and_get_normal(&parry_ray(origin, dir), max as f32, false)?;
         let i = hit.subshape as usize;
         let t = self.mesh.triangles.get(i)?;
         let p = |i: u32| {

@@ -98,8 +98,9 @@ pub fn inspect_object_within<'a>(
 ) -> Result<Inspected<'a>> {
     let deadline = limit.map(crate::error::Deadline::after);
     // A scene that cannot lose the part is bad geometry; callers that know its file name it.
-    let stat =
-        scene.without_part(&obj).map_err(|e| Error::geometry(format!("scene without {}", obj.id), e.to_string()))?;
+    // The whole scene's BVH (its checks and view) is built on the other core meanwhile.
+    let (stat, _) = rayon::join(|| scene.without_part(&obj), || scene.collision());
+    let stat = stat.map_err(|e| Error::geometry(format!("scene without {}", obj.id), e.to_string()))?;
     let checks = crate::quality::check_object(&obj, scene, &stat);
     let obstacles = d.obstacles(scene, &stat, &obj)?;
     let depth = obstacles.depth_centres();

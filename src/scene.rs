@@ -12,20 +12,44 @@ use parry3d::math::Vector as PV;
 
 pub struct Scene {
     pub mesh: TriMesh,
-    pub collision: parry3d::shape::TriMesh,
+    /// parry's mesh and BVH, built on first use: a scene read only to be drawn, or only to lose
+    /// its part, never pays for it (a 1M-triangle BVH takes ~0.5 s).
+    collision: std::sync::OnceLock<parry3d::shape::TriMesh>,
 }
 
 /// Margin (m) around the closed part within which scene triangles count as the part.
 pub const PART_REGION_MARGIN: f64 = 0.01;
 
 impl Scene {
-    /// Builds the BVH. Fails only for meshes parry rejects (e.g. no triangles); the error is
-    /// `Error::Geometry`, which callers that know the file turn into `Invalid` (`Error::in_file`).
+    /// A scene over `mesh`; its BVH is built when first queried (`collision`). Fails only for
+    /// meshes parry rejects (no triangles: its one refusal); the error is `Error::Geometry`,
+    /// which callers that know the file turn into `Invalid` (`Error::in_file`).
     pub fn new(mesh: TriMesh) -> Result<Self> {
-        let verts: Vec<PV> = mesh.positions.iter().map(|p| PV::new(p[0], p[1], p[2])).collect();
-        let collision = parry3d::shape::TriMesh::new(verts, mesh.triangles.clone())
-            .map_err(|e| Error::geometry("mesh", format!("cannot build the collision mesh: {e}")))?;
-        Ok(Scene { mesh, collision })
+        if mesh.triangles.is_empty() {
+            return Err(Error::geometry("mesh", "cannot build the collision mesh: it has no triangles"));
+        }
+        Ok(Scene { mesh, collision: std::sync::OnceLock::new() })
+    }
+
+    /// A static scene, which is there to be queried: its BVH built now, before the threads
+    /// that label against it would wait on its first query.
+    fn static_of(mesh: TriMesh) -> Result<Self> {
+        let scene = Scene::new(mesh)?;
+        scene.collision();
+        Ok(scene)
+    }
+
+    /// parry's collision mesh over the scene, its BVH built on the first call (by one thread;
+    /// others wait for it).
+    pub fn collision(&self) -> &parry3d::shape::TriMesh {
+        self.collision.get_or_init(|| {
+            let verts: Vec<PV> = self.mesh.positions.iter().map(|p| PV::new(p[0], p[1], p[2])).collect();
+            match parry3d::shape::TriMesh::new(verts, self.mesh.triangles.clone()) {
+                Ok(m) => m,
+                // `new` refused the one mesh parry rejects (no triangles).
+                Err(e) => unreachable!("parry refused a mesh with triangles: {e}"),
+            }
+        })
     }
 
     /// The scene without the closed part: every triangle whose centroid lies inside the part's
@@ -51,7 +75,7 @@ impl Scene {
             triangles: self.mesh.triangles.iter().filter(|t| keep(t)).copied().collect(),
             vertex_colors: self.mesh.vertex_colors.clone(),
         };
-        Scene::new(mesh)
+        Scene::static_of(mesh)
     }
 }
 
@@ -68,7 +92,7 @@ impl Scene {
             triangles: self.mesh.triangles.iter().filter(|t| keep(t)).copied().collect(),
             vertex_colors: self.mesh.vertex_colors.clone(),
         };
-        Scene::new(mesh)
+        Scene::static_of(mesh)
     }
 }
 

@@ -28,7 +28,7 @@ fn voxels_lie_on_the_seen_surfaces_and_not_on_the_part() {
     let hd = DEFAULT_VOXEL * 0.5 * 3f64.sqrt() + 1e-4;
     for c in d.occupied_centres() {
         let p = parry3d::math::Vector::new(c.x as f32, c.y as f32, c.z as f32);
-        let proj = scene.collision.project_local_point(p, false);
+        let proj = scene.collision().project_local_point(p, false);
         assert!((proj.point - p).length() as f64 <= hd, "voxel at {c:?} is off the surface");
     }
     // The part is not an obstacle (it is simulated): the face centre and the handle are free.
@@ -99,7 +99,7 @@ fn unseen_space_is_what_the_mode_says_it_is() {
         let p = Point3::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y), rng.random_range(0.0..hi.z));
         let near_part = (0..3).all(|k| p[k] > plo[k] - 0.06 && p[k] < phi[k] + 0.06);
         let q = parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32);
-        if near_part || (scene.collision.distance_to_local_point(q, true) as f64) < 0.06 {
+        if near_part || (scene.collision().distance_to_local_point(q, true) as f64) < 0.06 {
             continue;
         }
         let to = p - eye;

@@ -252,7 +252,7 @@ fn mesh_collision_model_reports_what_frankas_meshes_report() {
             let scene_hit = (0..names.len()).filter(|&fi| !ours.fixed[fi]).any(|fi| {
                 shapes[fi].iter().any(|(o, s)| {
                     let p = mpao::collide::parry_pose(&(poses[fi] * o));
-                    parry3d::query::intersection_test(&parry3d::math::Pose::IDENTITY, &scene.collision, &p, s.as_ref())
+                    parry3d::query::intersection_test(&parry3d::math::Pose::IDENTITY, scene.collision(), &p, s.as_ref())
                         .unwrap()
                         .intersecting
                 })

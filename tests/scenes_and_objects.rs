@@ -270,6 +270,14 @@ fn scene_mesh_errors_name_the_file() {
 }
 
 #[test]
+fn a_scene_without_triangles_is_refused_when_made_not_when_queried() {
+    // The collision BVH is built on first use; the one mesh parry refuses is refused up front.
+    let empty = mpao::geometry::TriMesh { positions: vec![[0.0; 3]; 3], triangles: vec![], vertex_colors: None };
+    let e = mpao::scene::Scene::new(empty).err().expect("an empty scene was made").to_string();
+    assert!(e.contains("no triangles"), "{e}");
+}
+
+#[test]
 fn degenerate_triangles_are_dropped_and_counted() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("s.obj");
