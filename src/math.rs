@@ -83,6 +83,18 @@ pub fn pose_distance(a: &Pose, b: &Pose) -> (f64, f64) {
     (dp.norm(), rotation_vector(&(a.rotation * b.rotation.inverse())).norm())
 }
 
+/// The inverse right and left Jacobians of SO(3) at rotation vector `e`: how `log` changes
+/// under a small turn δ applied on the right (body) or on the left,
+/// log(exp(e)·exp(δ)) ≈ e + J_r⁻¹ δ and log(exp(δ)·exp(e)) ≈ e + J_l⁻¹ δ.
+pub fn so3_inverse_jacobians(e: &Vector3<f64>) -> (nalgebra::Matrix3<f64>, nalgebra::Matrix3<f64>) {
+    let t = e.norm();
+    let k = e.cross_matrix();
+    let i = nalgebra::Matrix3::identity();
+    // (1/θ² − (1 + cos θ)/(2θ sin θ)), → 1/12 as θ → 0.
+    let c = if t < 1e-6 { 1.0 / 12.0 } else { 1.0 / (t * t) - (1.0 + t.cos()) / (2.0 * t * t.sin()) };
+    (i + 0.5 * k + c * k * k, i - 0.5 * k + c * k * k)
+}
+
 /// Axis * angle of a rotation, angle in [0, pi]. Uses atan2, which stays exact for tiny angles
 /// where acos of the quaternion's w loses half the digits.
 pub fn rotation_vector(r: &UnitQuaternion<f64>) -> Vector3<f64> {
@@ -94,4 +106,23 @@ pub fn rotation_vector(r: &UnitQuaternion<f64>) -> Vector3<f64> {
     }
     let angle = 2.0 * s.atan2(w);
     v * (angle / s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn so3_inverse_jacobians_map_small_turns_onto_log() {
+        for e in [Vector3::new(0.3, -1.2, 0.7), Vector3::new(1e-8, 0.0, 2e-8), Vector3::new(-2.5, 0.4, 0.1)] {
+            let (jr, jl) = so3_inverse_jacobians(&e);
+            let r = UnitQuaternion::from_scaled_axis(e);
+            for d in [Vector3::new(1e-6, 0.0, 0.0), Vector3::new(0.0, -1e-6, 0.0), Vector3::new(0.0, 0.0, 1e-6)] {
+                let right = rotation_vector(&(r * UnitQuaternion::from_scaled_axis(d))) - e;
+                let left = rotation_vector(&(UnitQuaternion::from_scaled_axis(d) * r)) - e;
+                assert!((right - jr * d).norm() < 1e-11, "right at {e:?}: {right:?} vs {:?}", jr * d);
+                assert!((left - jl * d).norm() < 1e-11, "left at {e:?}: {left:?} vs {:?}", jl * d);
+            }
+        }
+    }
 }

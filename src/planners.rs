@@ -11,6 +11,9 @@
 
 use crate::feasibility::{Checker, TrajectoryReport};
 use crate::math::Pose;
+use crate::object::articulation::Articulation;
+use crate::robot::kinematics::Kinematics;
+use nalgebra::{DMatrix, Matrix6xX, Vector6};
 use rand::{Rng, SeedableRng};
 use std::cell::RefCell;
 use std::time::Instant;
@@ -93,4 +96,48 @@ pub fn rrt_connect(
     let ok = connected == tried && !path.is_empty();
     let report = ok.then(|| checker.check_given(height, base, &path));
     RrtResult { path: ok.then_some(path), segments: (connected, tried), seconds: t.elapsed().as_secs_f64(), report }
+}
+
+/// The constraint "the tip holds the handle at opening s" at x = (q, s), for the robot `kin`
+/// standing at `base`, as a planner on the constraint's manifold needs it (the constrained
+/// planner baseline calls it through the Python module): F(x) (6: the tip's position minus the
+/// path point's, in the world; the rotation vector from the path's orientation to the tip's, in
+/// the path's frame) and its Jacobian (6 × (dof + 1); the joints' columns from the robot's
+/// geometric Jacobian, the last from the path's derivative in s). `s` is clamped to [0, 1].
+pub fn holding_constraint(
+    kin: &Kinematics,
+    base: &Pose,
+    art: &Articulation,
+    q: &[f64],
+    s: f64,
+) -> (Vector6<f64>, DMatrix<f64>) {
+    let n = kin.dof();
+    let s = s.clamp(0.0, 1.0);
+    let mut jb = Matrix6xX::zeros(n);
+    let tip = base * kin.fk_jacobian(q, &mut jb);
+    let target = art.path(s);
+    let rb = base.rotation.to_rotation_matrix();
+    let dp = tip.translation.vector - target.translation.vector;
+    let e = (target.rotation.inverse() * tip.rotation).scaled_axis();
+    // d log(E) for E = R_path^T R_tip: a turn ω of the tip (world) is E·exp(R_tip^T ω), a turn
+    // η of the path point (its frame) is exp(-η)·E; the inverse right and left Jacobians of
+    // SO(3) at e map them onto e.
+    let (jr_inv, jl_inv) = crate::math::so3_inverse_jacobians(&e);
+    let tip_inv = tip.rotation.inverse().to_rotation_matrix();
+    let mut j = DMatrix::<f64>::zeros(6, n + 1);
+    for k in 0..n {
+        let v = rb * jb.fixed_view::<3, 1>(0, k).into_owned();
+        let w = jr_inv * (tip_inv * (rb * jb.fixed_view::<3, 1>(3, k).into_owned()));
+        j.fixed_view_mut::<3, 1>(0, k).copy_from(&v);
+        j.fixed_view_mut::<3, 1>(3, k).copy_from(&w);
+    }
+    // d/ds by central differences of the path, inside [0, 1].
+    let h = 1e-5;
+    let (a, b) = ((s - h).max(0.0), (s + h).min(1.0));
+    let (pa, pb) = (art.path(a), art.path(b));
+    let dv = (pb.translation.vector - pa.translation.vector) / (b - a);
+    let eta = (pa.rotation.inverse() * pb.rotation).scaled_axis() / (b - a);
+    j.fixed_view_mut::<3, 1>(0, n).copy_from(&(-dv));
+    j.fixed_view_mut::<3, 1>(3, n).copy_from(&(jl_inv * (-eta)));
+    (Vector6::new(dp.x, dp.y, dp.z, e.x, e.y, e.z), j)
 }

@@ -153,7 +153,7 @@ fn recheck_successes(substeps: usize, refine: usize) {
             for (fi, shapes) in rh.shapes.frames.iter().enumerate() {
                 for (origin, shape) in shapes {
                     let p = plan.base * poses[fi] * origin;
-                    let hit = touching(&mpao::math::Pose::identity(), &scene.collision, &p, shape.as_ref());
+                    let hit = touching(&mpao::math::Pose::identity(), scene.collision(), &p, shape.as_ref());
                     assert!(!hit, "candidate {i}: link {fi} touches the scene");
                 }
             }
@@ -388,7 +388,7 @@ fn the_culled_state_check_equals_a_brute_force_parry_check() {
         let scene_hit = frames.iter().enumerate().filter(|(fi, _)| !rh.robot.fixed[*fi]).any(|(fi, shapes)| {
             shapes
                 .iter()
-                .any(|(o, s)| touching(&mpao::math::Pose::identity(), &scene.collision, &(poses[fi] * o), s.as_ref()))
+                .any(|(o, s)| touching(&mpao::math::Pose::identity(), scene.collision(), &(poses[fi] * o), s.as_ref()))
         });
         let expected = if self_hit {
             Some(ContactKind::SelfPair)
@@ -572,7 +572,7 @@ fn recheck_collision(c: &Checker, scene: &Scene, i: usize) -> Failure {
             let (pp, ps) = mpao::collide::part_collider(&c.art, (st.opening * 64.0).round() / 64.0, 0.0);
             touch_any(links[0], &pp, ps.as_ref())
         }
-        _ => touch_any(links[0], &mpao::math::Pose::identity(), &scene.collision),
+        _ => touch_any(links[0], &mpao::math::Pose::identity(), scene.collision()),
     };
     assert!(hit, "candidate {i}: {f:?} is not confirmed by parry");
     f
@@ -779,7 +779,7 @@ fn recheck_hinged(object: &str) {
                     let p = plan.base * poses[fi] * o;
                     let id = mpao::math::Pose::identity();
                     assert!(
-                        !touching(&id, &stat.collision, &p, shape.as_ref()),
+                        !touching(&id, stat.collision(), &p, shape.as_ref()),
                         "candidate {i}: frame {fi} touches the scene"
                     );
                     if !(lid && rh.robot.gripper[fi]) {
@@ -850,4 +850,45 @@ fn tracking_as_needed_measures_what_tracking_does() {
     }
     println!("{compared} paths, {deviations} off the path, {stood_in} openings stood in for by their sample");
     assert!(compared > 300 && deviations > 50 && deviations * 2 < compared && stood_in > 10_000);
+}
+
+#[test]
+fn the_holding_constraint_jacobian_is_its_derivative() {
+    // Central differences of F against the analytic columns, on the door (rotation varies with
+    // s) at random joints and openings, the ends of [0, 1] included.
+    use rand::{Rng, SeedableRng};
+    let obj = door();
+    let art = Articulation::new(&obj);
+    let kin = &robots()[0].robot.kin;
+    let base = mpao::math::pose_from_xyz_rpy([0.1, 0.3, 0.0], [0.0, 0.0, 1.5]);
+    let (lo, hi) = (kin.lower(), kin.upper());
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let f = |q: &[f64], s: f64| mpao::planners::holding_constraint(kin, &base, &art, q, s).0;
+    let mut checked = 0;
+    for s in [0.0, 0.13, 0.5, 0.87, 1.0] {
+        for _ in 0..20 {
+            let q: Vec<f64> = lo.iter().zip(&hi).map(|(l, h)| rng.random_range(*l..*h)).collect();
+            let (f0, j) = mpao::planners::holding_constraint(kin, &base, &art, &q, s);
+            // log is not smooth at a half turn.
+            if f0.fixed_rows::<3>(3).norm() > 2.8 {
+                continue;
+            }
+            let h = 1e-6;
+            for k in 0..kin.dof() {
+                let (mut a, mut b) = (q.clone(), q.clone());
+                a[k] -= h;
+                b[k] += h;
+                let fd = (f(&b, s) - f(&a, s)) / (2.0 * h);
+                let err = (fd - j.column(k)).norm();
+                assert!(err < 1e-6 * (1.0 + fd.norm()), "s {s}, joint {k}: {fd:?} vs {:?}", j.column(k));
+            }
+            let (a, b) = ((s - 1e-4f64).max(0.0), (s + 1e-4f64).min(1.0));
+            let fd = (f(&q, b) - f(&q, a)) / (b - a);
+            let n = kin.dof();
+            let err = (fd - j.column(n)).norm();
+            assert!(err < 1e-4 * (1.0 + fd.norm()), "s {s}, opening column: {fd:?} vs {:?}", j.column(n));
+            checked += 1;
+        }
+    }
+    assert!(checked >= 60, "only {checked} states away from a half turn");
 }

@@ -21,13 +21,14 @@ Long calls release the GIL, so threads may run several at once.
 
 from __future__ import annotations
 
-import json
-import os
+import json as _json
+import os as _os
+import warnings as _warnings
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
-import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
+import numpy as _np
+import pyarrow as _pa
+import pyarrow.parquet as _pq
 
 from . import _mpao
 from ._mpao import Dataset, MpaoError, Object, Scene
@@ -38,6 +39,7 @@ __all__ = [
     "Object",
     "Robot",
     "Scene",
+    "SearchResult",
     "StateChecker",
     "candidates",
     "check_trajectory",
@@ -54,8 +56,13 @@ __all__ = [
 
 __version__ = _mpao.version()
 
-PathLike = Union[str, "os.PathLike[str]"]
-Scorer = Union[str, Sequence[float], np.ndarray, Callable[..., Any]]
+
+def __dir__() -> List[str]:
+    # The public API, not the modules and typing names this file imports.
+    return sorted(__all__)
+
+PathLike = Union[str, "_os.PathLike[str]"]
+Scorer = Union[str, Sequence[float], _np.ndarray, Callable[..., Any]]
 
 
 def _flag_args(options: Dict[str, Any]) -> List[str]:
@@ -65,17 +72,17 @@ def _flag_args(options: Dict[str, Any]) -> List[str]:
         if value is None or value is False:
             continue
         flag = "--" + key.replace("_", "-")
+        # `--flag=value`, so that a value starting with "-" is the flag's value, not another flag.
         if value is True:
             argv.append(flag)
         elif key == "package_path" and isinstance(value, (list, tuple)):
-            for v in value:  # a repeatable flag
-                argv += [flag, os.fspath(v)]
-        elif isinstance(value, (list, tuple, np.ndarray)):
-            argv += [flag, ",".join(repr(float(v)) if isinstance(v, float) else str(v) for v in value)]
-        elif isinstance(value, os.PathLike):
-            argv += [flag, os.fspath(value)]
+            argv += [f"{flag}={_os.fspath(v)}" for v in value]  # a repeatable flag
+        elif isinstance(value, (list, tuple, _np.ndarray)):
+            argv.append(f"{flag}=" + ",".join(repr(float(v)) if isinstance(v, float) else str(v) for v in value))
+        elif isinstance(value, _os.PathLike):
+            argv.append(f"{flag}={_os.fspath(value)}")
         else:
-            argv += [flag, str(value)]
+            argv.append(f"{flag}={value}")
     return argv
 
 
@@ -107,9 +114,9 @@ class Robot:
         return len(self._robot.joint_names)
 
     @property
-    def limits(self) -> Tuple[np.ndarray, np.ndarray]:
+    def limits(self) -> Tuple[_np.ndarray, _np.ndarray]:
         """Lower and upper joint limits (rad or m)."""
-        return np.array(self._robot.lower), np.array(self._robot.upper)
+        return _np.array(self._robot.lower), _np.array(self._robot.upper)
 
     @property
     def base_link(self) -> str:
@@ -119,9 +126,9 @@ class Robot:
     def tip_link(self) -> str:
         return self._robot.tip_link
 
-    def fk(self, q: Sequence[float]) -> np.ndarray:
+    def fk(self, q: Sequence[float]) -> _np.ndarray:
         """The tip's pose in the base frame at joints ``q`` (4 × 4)."""
-        return np.array(self._robot.fk([float(v) for v in q]))
+        return _np.array(self._robot.fk([float(v) for v in q]))
 
     def __repr__(self) -> str:
         return f"mpao.Robot({self.name!r}, {self.dof} joints, {self.base_link} -> {self.tip_link})"
@@ -140,11 +147,11 @@ def generate(out: PathLike, scenes: int = 4, seed: int = 0, variety: str = "clas
 
 
 def label(scene: Scene, obj: Object, robot: Optional[Robot] = None, threads: Optional[int] = None,
-          **decode: Any) -> pa.Table:
+          **decode: Any) -> _pa.Table:
     """Labels of every candidate of Θ (7040 with the defaults), as the table ``mpao label``
     writes to Parquet: one row per candidate, the same columns and file metadata."""
     data = _mpao.label(scene, obj, _flags(robot, decode), threads)
-    return pq.read_table(pa.BufferReader(data))
+    return _pq.read_table(_pa.BufferReader(data))
 
 
 _PLAN_ARRAYS = ("base_pose", "waypoints", "waypoint_q", "theta0", "target_q", "target_s")
@@ -155,14 +162,14 @@ def _plan_arrays(p: Dict[str, Any]) -> Dict[str, Any]:
     interpolated states' fields stacked (``states["q"]`` is (n, dof), …)."""
     for k in _PLAN_ARRAYS:
         if p.get(k) is not None:
-            p[k] = np.array(p[k], dtype=float)
+            p[k] = _np.array(p[k], dtype=float)
     steps = p.get("steps") or []
-    states: Dict[str, np.ndarray] = {}
+    states: Dict[str, _np.ndarray] = {}
     for key in (steps[0].keys() if steps else []):
         values = [s.get(key) for s in steps]
         if all(isinstance(v, (int, float, bool, list)) for v in values):
             try:
-                states[key] = np.array(values)
+                states[key] = _np.array(values)
             except ValueError:
                 pass
     p["states"] = states
@@ -173,7 +180,7 @@ def plan(scene: Scene, obj: Object, candidate: int, robot: Optional[Robot] = Non
     """One candidate decoded in full (``mpao plan``): base pose, waypoints, joints at the
     waypoints and along the interpolation, deviations and contacts. The ``mpao.plan`` document
     as a dict, matrices and joints as numpy arrays, the steps also stacked in ``states``."""
-    return _plan_arrays(json.loads(_mpao.plan(scene, obj, int(candidate), _flags(robot, decode))))
+    return _plan_arrays(_json.loads(_mpao.plan(scene, obj, int(candidate), _flags(robot, decode))))
 
 
 def check_trajectory(scene: Scene, obj: Object, q: Sequence[Sequence[float]], base_pose: Any,
@@ -184,9 +191,9 @@ def check_trajectory(scene: Scene, obj: Object, q: Sequence[Sequence[float]], ba
     ``mpao.trajectory_check`` report (``success``, ``reason``, ``goal``, ``deviation``,
     ``collisions``, ``outside_limits``, ``steps``; the steps' fields stacked in ``states``)."""
     doc = {"format": "mpao.trajectory", "version": 1, "object": obj.id,
-           "base_pose": np.asarray(base_pose, dtype=float).tolist(), "column_height": float(column_height),
-           "q": np.asarray(q, dtype=float).tolist()}
-    r = json.loads(_mpao.check_trajectory(scene, obj, json.dumps(doc), _flags(robot, decode)))
+           "base_pose": _np.asarray(base_pose, dtype=float).tolist(), "column_height": float(column_height),
+           "q": _np.asarray(q, dtype=float).tolist()}
+    r = _json.loads(_mpao.check_trajectory(scene, obj, _json.dumps(doc), _flags(robot, decode)))
     return _plan_arrays(r)
 
 
@@ -198,28 +205,28 @@ class StateChecker:
 
     def __init__(self, scene: Scene, obj: Object, height: int, base_pose: Any, robot: Optional[Robot] = None,
                  **decode: Any) -> None:
-        base = np.asarray(base_pose, dtype=float).tolist()
+        base = _np.asarray(base_pose, dtype=float).tolist()
         self._c = _mpao.StateChecker(scene, obj, int(height), base, _flags(robot, decode))
 
-    def tip(self, q: Sequence[float]) -> np.ndarray:
+    def tip(self, q: Sequence[float]) -> _np.ndarray:
         """The tip's pose in the world at joints ``q`` (4 × 4)."""
-        return np.array(self._c.tip([float(v) for v in q]))
+        return _np.array(self._c.tip([float(v) for v in q]))
 
-    def path(self, s: float) -> np.ndarray:
+    def path(self, s: float) -> _np.ndarray:
         """The grasp pose on the handle's path at opening fraction ``s`` in [0, 1] (4 × 4)."""
-        return np.array(self._c.path(float(s)))
+        return _np.array(self._c.path(float(s)))
 
     def tracking(self, q: Sequence[float]) -> Tuple[float, float, float]:
         """``(s, translation, rotation)``: the path point nearest the tip at ``q`` and the tip's
         deviation from it (m, rad), as the method measures a state."""
         return self._c.tracking([float(v) for v in q])
 
-    def constraint(self, x: Sequence[float]) -> Tuple[np.ndarray, np.ndarray]:
+    def constraint(self, x: Sequence[float]) -> Tuple[_np.ndarray, _np.ndarray]:
         """At ``x = (q, s)``: ``F`` (6: tip position minus the path point's at opening ``s``,
         then the rotation vector from the path's orientation to the tip's) and its Jacobian
         (6 × (dof + 1)) — the constraint "the hand holds the handle" of a constrained planner."""
         f, j = self._c.constraint([float(v) for v in x])
-        return np.array(f), np.array(j)
+        return _np.array(f), _np.array(j)
 
     def free(self, q: Sequence[float], s: Optional[float] = None) -> bool:
         """Within the joint limits and touching nothing — itself, the scene, the part at opening
@@ -233,40 +240,40 @@ def render(scene: Scene, obj: Object, view: int = 0, seed: int = 0, size: int = 
     surface), ``K`` (3 × 3 intrinsics), ``camera_to_world`` (4 × 4; camera x right, y down, z
     forward) and ``view`` (the view's ``mpao.views`` entry)."""
     rgb, depth, entry = _mpao.render(scene, obj, int(view), int(seed), int(size))
-    e = json.loads(entry)
+    e = _json.loads(entry)
     h, w = e["height"], e["width"]
     return {
-        "rgb": np.frombuffer(rgb, dtype=np.uint8).reshape(h, w, 3),
-        "depth": np.frombuffer(depth, dtype="<f4").reshape(h, w),
-        "K": np.array([[e["fx"], 0.0, e["cx"]], [0.0, e["fy"], e["cy"]], [0.0, 0.0, 1.0]]),
-        "camera_to_world": np.array(e["camera_to_world"], dtype=float),
-        "marker_px": None if e["marker_px"] is None else np.array(e["marker_px"]),
+        "rgb": _np.frombuffer(rgb, dtype=_np.uint8).reshape(h, w, 3),
+        "depth": _np.frombuffer(depth, dtype="<f4").reshape(h, w),
+        "K": _np.array([[e["fx"], 0.0, e["cx"]], [0.0, e["fy"], e["cy"]], [0.0, 0.0, 1.0]]),
+        "camera_to_world": _np.array(e["camera_to_world"], dtype=float),
+        "marker_px": None if e["marker_px"] is None else _np.array(e["marker_px"]),
         "view": e,
     }
 
 
-def candidates(obj: Object, robot: Optional[Robot] = None, **decode: Any) -> Dict[str, np.ndarray]:
+def candidates(obj: Object, robot: Optional[Robot] = None, **decode: Any) -> Dict[str, _np.ndarray]:
     """The candidates of Θ in index order, as columns: ``index``, ``height`` (index),
     ``arm`` (configuration index), ``row``, ``col``, ``column_height`` (m), ``base_x``,
     ``base_y`` (m, world) and ``base_yaw`` (rad)."""
     rows = _mpao.candidates(obj, _flags(robot, decode))
     names = ("index", "height", "arm", "row", "col", "column_height", "base_x", "base_y", "base_yaw")
     cols = list(zip(*rows)) if rows else [()] * len(names)
-    return {n: np.array(c, dtype=int if i < 5 else float) for i, (n, c) in enumerate(zip(names, cols))}
+    return {n: _np.array(c, dtype=int if i < 5 else float) for i, (n, c) in enumerate(zip(names, cols))}
 
 
 def score(scene: Scene, obj: Object, scorer: str, labels: Optional[PathLike] = None,
-          robot: Optional[Robot] = None, **decode: Any) -> np.ndarray:
+          robot: Optional[Robot] = None, **decode: Any) -> _np.ndarray:
     """A scorer's scores of the candidates in index order (``mpao score``): ``random[:SEED]``,
     ``prior:FILE``, ``labels`` (with ``labels=`` the object's labels file), ``onnx[:MODEL]``."""
-    return np.array(_mpao.score(scene, obj, scorer, _flags(robot, decode), None if labels is None else os.fspath(labels)))
+    return _np.array(_mpao.score(scene, obj, scorer, _flags(robot, decode), None if labels is None else _os.fspath(labels)))
 
 
 def _given_scores(scene: Scene, obj: Object, scorer: Any, robot: Optional[Robot], decode: Dict[str, Any]) -> List[float]:
     """Scores from an array, or from a callable given ``(scene, obj, candidates)``."""
     if callable(scorer):
         scorer = scorer(scene, obj, candidates(obj, robot=robot, **_grid_only(decode)))
-    arr = np.asarray(scorer, dtype=float)
+    arr = _np.asarray(scorer, dtype=float)
     if arr.ndim != 1:
         raise MpaoError(f"a scorer's scores must be one number per candidate, got shape {arr.shape}")
     return arr.tolist()
@@ -275,6 +282,26 @@ def _given_scores(scene: Scene, obj: Object, scorer: Any, robot: Optional[Robot]
 def _grid_only(decode: Dict[str, Any]) -> Dict[str, Any]:
     budget = ("max_tries", "ik_attempts")
     return {k: v for k, v in decode.items() if k not in budget}
+
+
+class SearchResult(dict):
+    """What :func:`search` returns: a dict (``success``, ``found_at``, ``tries_to_success``,
+    ``tries``, ``seconds``, ``scores``, ``plan``). Its old key ``found`` — the position of the
+    plan in ``tries``, 0 when the first try succeeded, so not a flag — still reads as
+    ``found_at`` with a :class:`DeprecationWarning`."""
+
+    def _moved(self, key: Any) -> Any:
+        if key == "found" and not super().__contains__("found"):
+            _warnings.warn('search(...)["found"] is deprecated: it is the position of the plan in "tries", '
+                           'now "found_at"; "success" says whether one was found', DeprecationWarning, stacklevel=3)
+            return "found_at"
+        return key
+
+    def __getitem__(self, key: Any) -> Any:
+        return super().__getitem__(self._moved(key))
+
+    def get(self, key: Any, default: Any = None) -> Any:
+        return super().get(self._moved(key), default)
 
 
 def search(scene: Scene, obj: Object, scorer: Scorer, labels: Optional[PathLike] = None,
@@ -286,24 +313,24 @@ def search(scene: Scene, obj: Object, scorer: Scorer, labels: Optional[PathLike]
     or a callable ``f(scene, obj, candidates) -> scores`` (``candidates`` as
     :func:`candidates` returns them). ``max_tries=`` and ``ik_attempts=`` bound it.
 
-    Returns ``found`` (position in ``tries`` of the plan found, or None),
-    ``tries_to_success``, ``tries`` (index, height, arm, score, success, reason, progress of
-    each), ``seconds``, ``scores`` and ``plan`` (the plan found, else the try that got
-    furthest, as :func:`plan` returns it).
+    Returns a :class:`SearchResult`: ``success`` (whether a feasible plan was found),
+    ``found_at`` (its position in ``tries``, or None), ``tries_to_success``, ``tries`` (index,
+    height, arm, score, success, reason, progress of each), ``seconds``, ``scores`` and ``plan``
+    (the plan found, else the try that got furthest, as :func:`plan` returns it).
     """
     flags = _flags(robot, decode)
-    lab = None if labels is None else os.fspath(labels)
+    lab = None if labels is None else _os.fspath(labels)
     if isinstance(scorer, str):
         out = _mpao.search(scene, obj, flags, scorer=scorer, labels=lab)
     else:
         name = getattr(scorer, "__name__", "python") if callable(scorer) else "array"
         scores = _given_scores(scene, obj, scorer, robot, decode)
         out = _mpao.search(scene, obj, flags, scores=scores, name=f"python:{name}", labels=lab)
-    r = json.loads(out)
+    r = SearchResult(_json.loads(out))
     if r.get("plan") is not None:
         r["plan"] = _plan_arrays(r["plan"])
     if r.get("scores") is not None:
-        r["scores"] = np.array(r["scores"], dtype=float)
+        r["scores"] = _np.array(r["scores"], dtype=float)
     return r
 
 
@@ -316,7 +343,7 @@ def record(scene: Scene, obj: Object, out: PathLike, candidate: Optional[int] = 
     best), a scorer's heat maps and search, another ``view`` and a 2D ``annotation``.
     Returns what it showed (candidate, reason, steps, feasible candidates, bytes written)."""
     t = None if tiles is None else f"{int(tiles[0])},{int(tiles[1])}"
-    r = _mpao.record(scene, obj, os.fspath(out), _flags(robot, decode), candidate=candidate, tiles=t,
-                     scorer=scorer, view=None if view is None else os.fspath(view), view_index=int(view_index),
-                     annotation=None if annotation is None else os.fspath(annotation))
-    return json.loads(r)
+    r = _mpao.record(scene, obj, _os.fspath(out), _flags(robot, decode), candidate=candidate, tiles=t,
+                     scorer=scorer, view=None if view is None else _os.fspath(view), view_index=int(view_index),
+                     annotation=None if annotation is None else _os.fspath(annotation))
+    return _json.loads(r)

@@ -64,16 +64,45 @@ struct Flags {
 
 fn flags(argv: &[String]) -> Res<(Decode, BudgetArgs)> {
     let f = Flags::try_parse_from(argv).map_err(|e| {
-        // clap's message as the CLI prints it, without "error: " and the usage lines after it.
+        // clap's message as the CLI prints it, without "error: " and the usage lines after it,
+        // naming keyword arguments as Python spells them.
         let text = e.to_string();
         let lines: Vec<&str> = text.lines().take_while(|l| !l.trim().is_empty()).collect();
-        err(mpao::Error::flag(lines.join("\n").trim_start_matches("error: ").to_string()))
+        err(mpao::Error::flag(as_keywords(lines.join("\n").trim_start_matches("error: "))))
     })?;
     let d = ok(f.decode.config())?;
     Ok((d, f.budget))
 }
 
-/// A scene mesh, loaded once (its collision structure built) and shared by every call.
+/// clap's message about flags made from keyword arguments (`_flag_args` in `mpao/__init__.py`
+/// writes `x_y=v` as `--x-y=v`), with each quoted flag as its keyword: "unexpected argument
+/// '--x-y' found" reads "unexpected keyword argument 'x_y' found", "for '--x-y <X_Y>'" reads
+/// "for 'x_y'".
+fn as_keywords(msg: &str) -> String {
+    let mut out = String::with_capacity(msg.len());
+    let mut rest = msg;
+    while let Some(i) = rest.find("'--") {
+        out.push_str(&rest[..i + 1]);
+        let after = &rest[i + 3..];
+        // A flag where clap names one; a value that starts with "--" stays as given.
+        if !["for ", "argument ", "with "].iter().any(|w| rest[..i].ends_with(w)) {
+            out.push_str("--");
+            rest = after;
+            continue;
+        }
+        let end = after.find('\'').unwrap_or(after.len());
+        let name = after[..end].split([' ', '=']).next().unwrap_or_default();
+        out.push_str(&name.replace('-', "_"));
+        rest = &after[end..];
+    }
+    out.push_str(rest);
+    if out.starts_with("unexpected argument '") {
+        out = out.replacen("unexpected argument", "unexpected keyword argument", 1);
+    }
+    out
+}
+
+/// A scene mesh, loaded once and shared by every call (its collision structure built on first use).
 #[pyclass(frozen, name = "Scene", module = "mpao")]
 struct PyScene {
     scene: Scene,
@@ -184,9 +213,19 @@ struct PyDataset {
 
 #[pymethods]
 impl PyDataset {
+    /// `path`: a `dataset.json` or its folder; none: the embedded dataset (the clone's
+    /// `assets/dataset`), written once under the cache folder (`$MPAO_CACHE_DIR`, else
+    /// `$XDG_CACHE_HOME/mpao` or `~/.cache/mpao`).
     #[new]
-    fn new(path: PathBuf) -> Res<Self> {
-        Ok(PyDataset { ds: ok(Dataset::open(&path))? })
+    #[pyo3(signature = (path = None))]
+    fn new(py: Python<'_>, path: Option<PathBuf>) -> Res<Self> {
+        ok(py.detach(|| {
+            let path = match path {
+                Some(p) => p,
+                None => mpao::io::dataset::embedded_dataset_in(&mpao::io::dataset::default_cache_dir())?,
+            };
+            Ok(PyDataset { ds: Dataset::open(&path)? })
+        }))
     }
 
     /// The folder its paths are relative to.
@@ -453,17 +492,6 @@ self_cell::self_cell!(
     }
 );
 
-/// The inverse right and left Jacobians of SO(3) at rotation vector `e`: how `log` changes
-/// under a turn applied on the right (body) or on the left.
-fn so3_inverse_jacobians(e: &nalgebra::Vector3<f64>) -> (nalgebra::Matrix3<f64>, nalgebra::Matrix3<f64>) {
-    let t = e.norm();
-    let k = e.cross_matrix();
-    let i = nalgebra::Matrix3::identity();
-    // (1/θ² − (1 + cos θ)/(2θ sin θ)), → 1/12 as θ → 0.
-    let c = if t < 1e-6 { 1.0 / 12.0 } else { 1.0 / (t * t) - (1.0 + t.cos()) / (2.0 * t * t.sin()) };
-    (i + 0.5 * k + c * k * k, i - 0.5 * k + c * k * k)
-}
-
 /// The method's per-state checks for one object, the robot standing at one base: what a
 /// planner outside mpao (e.g. OMPL, `baselines/constrained_planner.py`) calls for every state
 /// it samples. Built once (the part's collision shapes, the depth voxels with `--obstacles
@@ -569,36 +597,8 @@ impl PyStateChecker {
         }
         Ok(self.with(|o, c| {
             let kin = &o.robots[o.height].robot.kin;
-            let (q, s) = (&x[..n], x[n].clamp(0.0, 1.0));
-            let mut jb = nalgebra::Matrix6xX::zeros(n);
-            let tip = o.base * kin.fk_jacobian(q, &mut jb);
-            let target = c.art.path(s);
-            let rb = o.base.rotation.to_rotation_matrix();
-            let dp = tip.translation.vector - target.translation.vector;
-            let e = (target.rotation.inverse() * tip.rotation).scaled_axis();
-            // d log(E) for E = R_path^T R_tip: a turn ω of the tip (world) is E·exp(R_tip^T ω),
-            // a turn η of the path point (its frame) is exp(-η)·E; the inverse right and left
-            // Jacobians of SO(3) at e map them onto e.
-            let (jr_inv, jl_inv) = so3_inverse_jacobians(&e);
-            let tip_inv = tip.rotation.inverse().to_rotation_matrix();
-            let mut j = nalgebra::DMatrix::<f64>::zeros(6, n + 1);
-            for k in 0..n {
-                let v = rb * jb.fixed_view::<3, 1>(0, k).into_owned();
-                let w = jr_inv * (tip_inv * (rb * jb.fixed_view::<3, 1>(3, k).into_owned()));
-                j.fixed_view_mut::<3, 1>(0, k).copy_from(&v);
-                j.fixed_view_mut::<3, 1>(3, k).copy_from(&w);
-            }
-            // d/ds by central differences of the path, inside [0, 1].
-            let h = 1e-5;
-            let (a, b) = ((s - h).max(0.0), (s + h).min(1.0));
-            let (pa, pb) = (c.art.path(a), c.art.path(b));
-            let dv = (pb.translation.vector - pa.translation.vector) / (b - a);
-            let eta = (pa.rotation.inverse() * pb.rotation).scaled_axis() / (b - a);
-            let dw = jl_inv * (-eta);
-            j.fixed_view_mut::<3, 1>(0, n).copy_from(&(-dv));
-            j.fixed_view_mut::<3, 1>(3, n).copy_from(&dw);
-            let rows = (0..6).map(|r| j.row(r).iter().copied().collect()).collect();
-            (vec![dp.x, dp.y, dp.z, e.x, e.y, e.z], rows)
+            let (f, j) = mpao::planners::holding_constraint(kin, &o.base, &c.art, &x[..n], x[n]);
+            (f.iter().copied().collect(), (0..6).map(|r| j.row(r).iter().copied().collect()).collect())
         }))
     }
 
@@ -682,7 +682,7 @@ fn search(
             .collect();
         Ok(json!({
             "object": obj.obj.id, "scorer": name,
-            "found": r.found, "tries_to_success": r.tries_to_success(),
+            "success": r.found.is_some(), "found_at": r.found, "tries_to_success": r.tries_to_success(),
             "seconds": r.seconds, "ik_attempts": r.ik_attempts,
             "tries": tries, "scores": run.scores, "plan": plan,
         })

@@ -161,12 +161,14 @@ def test_a_python_scorer_drives_a_search(drawer):
 
     r = mpao.search(scene, obj, last_feasible_first)
     assert seen["n"] == 7040 and "base_x" in seen["columns"]
-    assert r["found"] == 0 and r["tries"][0]["index"] == target
+    assert r["success"] is True and r["found_at"] == 0 and r["tries"][0]["index"] == target
+    with pytest.warns(DeprecationWarning, match="found_at"):
+        assert r["found"] == 0 and r.get("found") == 0
     assert r["plan"]["candidate"]["index"] == target and r["plan"]["success"]
     # An array of scores is a scorer too; an infeasible-first order takes more tries.
     worst = np.where(ok, 0.0, 1.0)
     r = mpao.search(scene, obj, worst, max_tries=50)
-    assert r["found"] is None and len(r["tries"]) == 50
+    assert r["success"] is False and r["found_at"] is None and len(r["tries"]) == 50
     assert not any(t["success"] for t in r["tries"])
     with pytest.raises(mpao.MpaoError, match="scores given"):
         mpao.search(scene, obj, np.zeros(5))
@@ -221,13 +223,31 @@ def test_bad_input_raises_the_cli_message(drawer, tmp_path):
     with pytest.raises(mpao.MpaoError, match="invalid value 'bogus'"):
         mpao.plan(scene, obj, 0, decoder="bogus")
     # A negative number is a value, refused as the command line refuses it.
-    with pytest.raises(mpao.MpaoError, match="invalid value '-1' for '--goal-tol-m") as e:
+    with pytest.raises(mpao.MpaoError, match="invalid value '-1' for 'goal_tol_m'") as e:
         mpao.label(scene, obj, goal_tol_m=-1)
     assert e.value.exit_code == 2
     with pytest.raises(mpao.MpaoError, match="there are 7040 candidates"):
         mpao.plan(scene, obj, 7040)
-    with pytest.raises(mpao.MpaoError, match="unexpected argument"):
+    with pytest.raises(mpao.MpaoError, match="unexpected keyword argument 'no_such_flag'"):
         mpao.label(scene, obj, no_such_flag=1)
+    # A value that looks like a flag is still the keyword's value.
+    with pytest.raises(mpao.MpaoError, match="invalid value '--x' for 'decoder'"):
+        mpao.plan(scene, obj, 0, decoder="--x")
+
+
+def test_the_module_shows_its_api_and_the_embedded_dataset(tmp_path, monkeypatch):
+    assert dir(mpao) == sorted(mpao.__all__)
+    for imported in ("np", "pa", "pq", "os", "json"):
+        assert not hasattr(mpao, imported), imported
+    # Dataset() is the embedded dataset: the clone's assets/dataset, written once.
+    monkeypatch.setenv("MPAO_CACHE_DIR", str(tmp_path / "cache"))
+    ds = mpao.Dataset()
+    assert ds.root.parent == tmp_path / "cache"
+    ref = mpao.Dataset(DATASET)
+    assert [o[0] for o in ds.objects()] == [o[0] for o in ref.objects()]
+    for (_, mesh, path), (_, ref_mesh, ref_path) in list(zip(ds.objects(), ref.objects()))[::40]:
+        assert path.read_bytes() == ref_path.read_bytes() and mesh.read_bytes() == ref_mesh.read_bytes()
+    assert mpao.Dataset().root == ds.root and len(list((tmp_path / "cache").iterdir())) == 1
 
 
 def test_long_calls_release_the_gil(drawer):

@@ -125,6 +125,69 @@ pub fn write_dataset(out: &Path, scenes: &[GeneratedScene], generator: &str) -> 
     write_manifest(out, generator, entries)
 }
 
+/// The embedded dataset (`mpao generate` with the default scenes and seed, as the clone's
+/// `assets/dataset`) on disk under `cache`, written there when missing: generated (a few tens of
+/// ms) into a fresh folder, then kept under a name made from its content (`dataset-<hash>`), so a
+/// build whose generator changed writes its own and processes racing to write it agree.
+pub fn embedded_dataset_in(cache: &Path) -> Result<PathBuf> {
+    use std::hash::Hasher;
+    std::fs::create_dir_all(cache).map_err(|e| Error::io(cache, e))?;
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.subsec_nanos());
+    let tmp = cache.join(format!(".dataset-{}-{nanos}.tmp", std::process::id()));
+    let (scenes, how) = crate::generate::generate_dataset(
+        crate::generate::DEFAULT_SCENES,
+        crate::generate::DEFAULT_SEED,
+        crate::generate::Variety::Classic,
+    );
+    let written = write_dataset(&tmp, &scenes, &how).and_then(|_| {
+        // Every file, by relative path, in a fixed order.
+        let mut files = Vec::new();
+        let mut dirs = vec![tmp.clone()];
+        while let Some(d) = dirs.pop() {
+            for e in std::fs::read_dir(&d).map_err(|e| Error::io(&d, e))? {
+                let p = e.map_err(|e| Error::io(&d, e))?.path();
+                if p.is_dir() { dirs.push(p) } else { files.push(p) }
+            }
+        }
+        files.sort();
+        let mut h = std::hash::DefaultHasher::new();
+        for f in &files {
+            h.write(f.strip_prefix(&tmp).unwrap_or(f).to_string_lossy().as_bytes());
+            h.write(&std::fs::read(f).map_err(|e| Error::io(f, e))?);
+        }
+        Ok(cache.join(format!("dataset-{:016x}", h.finish())))
+    });
+    let dir = match written {
+        Ok(dir) => dir,
+        Err(e) => {
+            let _ = std::fs::remove_dir_all(&tmp);
+            return Err(e);
+        }
+    };
+    if dir.join(MANIFEST).is_file() {
+        // This content is there already (an earlier call).
+        let _ = std::fs::remove_dir_all(&tmp);
+    } else if let Err(e) = std::fs::rename(&tmp, &dir) {
+        let _ = std::fs::remove_dir_all(&tmp);
+        // A racing process may have kept the same content first.
+        if !dir.join(MANIFEST).is_file() {
+            return Err(Error::io(&dir, e));
+        }
+    }
+    Ok(dir)
+}
+
+/// Where mpao keeps files it makes for itself (the embedded dataset for `mpao.Dataset()`):
+/// `$MPAO_CACHE_DIR`, else `$XDG_CACHE_HOME/mpao`, else `~/.cache/mpao`, else the temporary
+/// folder's `mpao`.
+pub fn default_cache_dir() -> PathBuf {
+    let env = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+    env("MPAO_CACHE_DIR")
+        .or_else(|| env("XDG_CACHE_HOME").map(|d| d.join("mpao")))
+        .or_else(|| env("HOME").map(|d| d.join(".cache/mpao")))
+        .unwrap_or_else(|| std::env::temp_dir().join("mpao"))
+}
+
 /// One scene's files in `out`: `<name>/scene.obj` with its `scene.mtl`, and each object's file
 /// `<name>/objects/<id>.json` — version 2 with its part's meshes beside it (`<id>.body.obj`,
 /// `<id>.handle.obj`) when it has them. Returns the objects' paths relative to `out`.
