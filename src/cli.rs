@@ -1,11 +1,11 @@
 //! Command-line interface: the list of commands and the dispatch. Each command's flags, their
 //! checks and its work live in its own file under `app/` (`Args` → `Config` → `run`), so adding
-//! a command touches that file and one line here. Exit codes: 0 ok, 1 bad input or files, 2 a
-//! command-line mistake (clap's or the flags' checks), 3 no solution, 4 a quality check failed.
+//! a command touches that file and one line here. Exit codes: `mpao::Exit`, one meaning each
+//! (docs/commands.md).
 
 use crate::app;
 use clap::{Parser, Subcommand};
-use mpao::Result;
+use mpao::{Exit, Result};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -127,7 +127,7 @@ pub enum Command {
 }
 
 /// Runs a command; Ok(code) is the exit code of a run that completed.
-pub fn run(cli: Cli) -> Result<i32> {
+pub fn run(cli: Cli) -> Result<Exit> {
     match cli.command {
         Command::Robot(a) => app::robot::run(&a.config()?),
         Command::Demo(a) => app::demo::run(&a.config()?),

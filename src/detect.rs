@@ -252,7 +252,7 @@ impl Detector {
     /// The shipped model.
     pub fn shipped() -> Result<Detector> {
         Detector::from_bytes(SHIPPED, SHIPPED_NAME)
-            .map_err(|e| Error::usage(format!("the shipped model {SHIPPED_NAME}: {e}")))
+            .map_err(|e| Error::internal(format!("the shipped model {SHIPPED_NAME}: {e}")))
     }
 
     /// The model's raw output for an input tensor (1 × 4 × S × S values).

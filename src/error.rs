@@ -18,18 +18,70 @@ pub enum Error {
     #[error("{what}: {msg}")]
     Geometry { what: String, msg: String },
 
-    /// A request that does not fit the loaded data (unknown frame, wrong joint count, ...).
+    /// A request that does not fit the loaded data: a frame the robot lacks, a joint count, a
+    /// grid or candidate count that differs, labels or objects that are not there.
     #[error("{0}")]
-    Usage(String),
+    Mismatch(String),
+
+    /// An output that could not be made (a recording's sink, a plot, a table writer).
+    #[error("{0}")]
+    Output(String),
+
+    /// The work was done and found nothing to go on with (e.g. no face detected in a view).
+    #[error("{0}")]
+    Unsolved(String),
+
+    /// A 2D annotation whose lift went wrong (face hidden, seen through, misprojected).
+    #[error("{0}")]
+    Refused(String),
 
     /// Work given up after its time limit (`--item-timeout`), so a batch goes on.
     #[error("{0}")]
     TimedOut(String),
 
-    /// A mistake on the command line itself (a malformed or contradictory flag): exit code 2,
-    /// like the ones clap finds.
+    /// A mistake on the command line itself (a malformed, missing or contradictory flag, or a
+    /// Python argument standing for one): exit code 2, like the ones clap finds.
     #[error("{0}")]
     Flag(String),
+
+    /// mpao's own consistency check failed, or a part of it built in (a shipped model, a thread
+    /// pool) would not start: a bug to report, not bad input.
+    #[error("internal error (please report): {0}")]
+    Internal(String),
+}
+
+/// How a command ends, as its process exit code: one meaning each (docs/commands.md, "Exit
+/// codes"). Commands return it; an `Error` maps onto it with `Error::exit`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exit {
+    /// 0: done.
+    Ok = 0,
+    /// 1: bad input — a file, a mesh, a model, a request that does not fit the loaded data, an
+    /// output that could not be written, work past its time limit. A batch command that left
+    /// such items out (each named with its error, the rest done) ends with it too.
+    BadInput = 1,
+    /// 2: a mistake on the command line (clap's or the flags' own checks).
+    Usage = 2,
+    /// 3: the work was done and the answer is no: no feasible plan (`search`,
+    /// `check-trajectory`), no face kept (`detect`), IK that did not converge (`robot ik`).
+    NoSolution = 3,
+    /// 4: an annotation quality check failed (`check`).
+    CheckFailed = 4,
+    /// 5: an annotation that cannot be lifted (`lift`); nothing written.
+    Refused = 5,
+    /// 70 (sysexits' EX_SOFTWARE): mpao's own fault, `Error::Internal`.
+    Internal = 70,
+}
+
+impl Exit {
+    /// Every exit, in code order (docs/commands.md has a row for each).
+    pub const ALL: [Exit; 7] =
+        [Exit::Ok, Exit::BadInput, Exit::Usage, Exit::NoSolution, Exit::CheckFailed, Exit::Refused, Exit::Internal];
+
+    /// The process exit code.
+    pub fn code(self) -> i32 {
+        self as i32
+    }
 }
 
 impl Error {
@@ -53,20 +105,49 @@ impl Error {
         }
     }
 
-    pub fn usage(msg: impl Into<String>) -> Self {
-        Error::Usage(msg.into())
+    pub fn mismatch(msg: impl Into<String>) -> Self {
+        Error::Mismatch(msg.into())
+    }
+
+    pub fn output(msg: impl Into<String>) -> Self {
+        Error::Output(msg.into())
+    }
+
+    pub fn unsolved(msg: impl Into<String>) -> Self {
+        Error::Unsolved(msg.into())
+    }
+
+    pub fn refused(msg: impl Into<String>) -> Self {
+        Error::Refused(msg.into())
     }
 
     pub fn flag(msg: impl Into<String>) -> Self {
         Error::Flag(msg.into())
     }
 
-    /// The process exit code of this error: 2 for a command-line mistake, 1 for the rest.
-    pub fn exit_code(&self) -> i32 {
+    pub fn internal(msg: impl Into<String>) -> Self {
+        Error::Internal(msg.into())
+    }
+
+    /// How a command that stops with this error ends.
+    pub fn exit(&self) -> Exit {
         match self {
-            Error::Flag(_) => 2,
-            _ => 1,
+            Error::Flag(_) => Exit::Usage,
+            Error::Unsolved(_) => Exit::NoSolution,
+            Error::Refused(_) => Exit::Refused,
+            Error::Internal(_) => Exit::Internal,
+            Error::Io { .. }
+            | Error::Invalid { .. }
+            | Error::Geometry { .. }
+            | Error::Mismatch(_)
+            | Error::Output(_)
+            | Error::TimedOut(_) => Exit::BadInput,
         }
+    }
+
+    /// The process exit code of this error (`exit`'s).
+    pub fn exit_code(&self) -> i32 {
+        self.exit().code()
     }
 }
 
@@ -98,5 +179,35 @@ impl Deadline {
     /// `Err(self.error(work))` once the limit has passed.
     pub fn check(&self, work: &str) -> Result<()> {
         if self.passed() { Err(self.error(work)) } else { Ok(()) }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_exit_code_has_one_meaning_and_a_row_in_the_book() {
+        let codes: Vec<i32> = Exit::ALL.iter().map(|e| e.code()).collect();
+        assert!(codes.windows(2).all(|w| w[0] < w[1]), "{codes:?}");
+        let book = include_str!("../docs/commands.md");
+        let rows: Vec<i32> = book
+            .lines()
+            .skip_while(|l| !l.starts_with("**Exit codes**"))
+            .filter_map(|l| l.strip_prefix("| ")?.split(' ').next()?.parse().ok())
+            .collect();
+        assert_eq!(rows, codes, "docs/commands.md's exit code table");
+        let cases = [
+            (Error::flag("x"), Exit::Usage),
+            (Error::mismatch("x"), Exit::BadInput),
+            (Error::output("x"), Exit::BadInput),
+            (Error::invalid("f", "w", "m"), Exit::BadInput),
+            (Error::unsolved("x"), Exit::NoSolution),
+            (Error::refused("x"), Exit::Refused),
+            (Error::internal("x"), Exit::Internal),
+        ];
+        for (e, want) in cases {
+            assert_eq!(e.exit(), want, "{e}");
+        }
     }
 }

@@ -10,7 +10,7 @@ pub mod io;
 pub mod math;
 pub mod robot;
 
-pub use error::{Error, Result};
+pub use error::{Error, Exit, Result};
 pub mod args;
 pub mod candidates;
 pub mod collide;

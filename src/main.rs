@@ -5,7 +5,7 @@ fn main() {
     quiet_broken_pipe();
     let cli = cli::parse();
     match cli::run(cli) {
-        Ok(code) => std::process::exit(code),
+        Ok(exit) => std::process::exit(exit.code()),
         Err(e) => {
             eprintln!("error: {e}");
             std::process::exit(e.exit_code());

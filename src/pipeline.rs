@@ -263,7 +263,7 @@ impl Dataset {
             .flat_map(|s| s.objects.iter().map(move |o| Item { scene: s, object: o.as_str() }))
             .collect();
         if work.is_empty() {
-            return Err(Error::usage(format!("split '{splits}' of {} has no objects", self.path.display())));
+            return Err(Error::mismatch(format!("split '{splits}' of {} has no objects", self.path.display())));
         }
         Ok(work)
     }
@@ -313,7 +313,7 @@ pub fn check_labels_present(labels: &Path, work: &[Item]) -> Result<()> {
     if any {
         Ok(())
     } else {
-        Err(Error::usage(format!(
+        Err(Error::mismatch(format!(
             "{} has no labels of this split's {} objects (run `mpao label --dataset` into it first)",
             labels.display(),
             work.len()

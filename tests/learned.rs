@@ -121,7 +121,8 @@ fn malformed_and_wrong_shape_models_are_refused_by_name() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(1));
+    // A flag that does not go with the scorer: a command-line mistake.
+    assert_eq!(o.status.code(), Some(2));
     assert!(err(&o).contains("takes no image"));
 }
 

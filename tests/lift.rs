@@ -239,7 +239,7 @@ fn lifts_that_go_wrong_are_refused_with_a_reason() {
     let (_, r) = lift(&cam, &slope, &true_annotation(&cam, &truth, false).unwrap()).unwrap();
     assert!(matches!(r.refused, Some(Refusal::Misprojected { .. })), "{r:?}");
 
-    // `mpao lift`: exit 4, the reason on stderr and in the report, no object written.
+    // `mpao lift`: exit 5 (refused), the reason on stderr and in the report, no object written.
     let dir = tempfile::tempdir().unwrap();
     let cam_file = dir.path().join("cam.json");
     let m = mpao::math::matrix_row_major(&cam.pose);
@@ -278,7 +278,8 @@ fn lifts_that_go_wrong_are_refused_with_a_reason() {
     };
     let o = run(&d);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(4), "{err}");
+    assert_eq!(o.status.code(), Some(mpao::Exit::Refused.code()), "{err}");
+    assert_eq!(mpao::Exit::Refused.code(), 5);
     assert!(err.contains("seen_through") && err.contains("door.annotation.json"), "{err}");
     assert!(!out.exists());
     let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();

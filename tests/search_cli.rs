@@ -166,7 +166,7 @@ fn scores_are_written_in_index_order_and_deterministic() {
     assert_eq!(ja["inputs"]["seed"], 3);
     // The labels scorer: 1 where the label file says feasible, else 0.
     let o = score("labels", &a, &[]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2), "a missing --labels is a command-line mistake");
     assert!(String::from_utf8_lossy(&o.stderr).contains("needs the labels"));
     assert!(score("labels", &a, &["--labels", s(&lab)]).status.success());
     let l = read_labels(&lab).unwrap();

@@ -262,7 +262,7 @@ impl PyRobot {
         let (d, _) = self::flags(&flags)?;
         let robots = ok(d.robots())?;
         let robot =
-            robots.into_iter().next().map(|r| r.robot).ok_or_else(|| err(mpao::Error::usage("no column height")))?;
+            robots.into_iter().next().map(|r| r.robot).ok_or_else(|| err(mpao::Error::mismatch("no column height")))?;
         Ok(PyRobot { robot, flags })
     }
 
@@ -306,7 +306,7 @@ impl PyRobot {
     fn fk(&self, q: Vec<f64>) -> Res<[[f64; 4]; 4]> {
         let n = self.robot.kin.dof();
         if q.len() != n || q.iter().any(|v| !v.is_finite()) {
-            return Err(err(mpao::Error::usage(format!("q: expected {n} finite joint values, got {}", q.len()))));
+            return Err(err(mpao::Error::mismatch(format!("q: expected {n} finite joint values, got {}", q.len()))));
         }
         Ok(mpao::math::matrix_row_major(&self.robot.kin.fk_tip(&q)))
     }
@@ -320,7 +320,7 @@ fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(n)
                 .build()
-                .map_err(|e| err(mpao::Error::usage(e.to_string())))?;
+                .map_err(|e| err(mpao::Error::internal(e.to_string())))?;
             Ok(pool.install(f))
         }
     }
@@ -426,14 +426,14 @@ impl Scorer for Given {
     fn score(&self, input: &ScoreInput) -> mpao::Result<Vec<f64>> {
         let n = input.grid.count(input.arm_configs.len());
         if self.scores.len() != n {
-            return Err(mpao::Error::usage(format!(
+            return Err(mpao::Error::mismatch(format!(
                 "scorer {}: {} scores given, there are {n} candidates",
                 self.name,
                 self.scores.len()
             )));
         }
         if let Some(i) = self.scores.iter().position(|s| s.is_nan()) {
-            return Err(mpao::Error::usage(format!("scorer {}: score {i} is NaN", self.name)));
+            return Err(mpao::Error::mismatch(format!("scorer {}: score {i} is NaN", self.name)));
         }
         Ok(self.scores.clone())
     }
@@ -444,7 +444,7 @@ fn scorer_spec(scorer: Option<&str>, scores: Option<Vec<f64>>, name: &str) -> Re
     match (scorer, scores) {
         (Some(s), None) => ok(mpao::io::scorer::parse_scorer(s)),
         (None, Some(scores)) => Ok(ScorerSpec::Grid(Box::new(Given { name: name.to_string(), scores }))),
-        _ => Err(err(mpao::Error::usage("give a scorer's name or its scores"))),
+        _ => Err(err(mpao::Error::flag("give a scorer's name or its scores"))),
     }
 }
 
@@ -514,7 +514,7 @@ impl PyStateChecker {
     fn joints(&self, q: &[f64]) -> Res<()> {
         let n = self.with(|o, _| o.robots[o.height].robot.kin.dof());
         if q.len() != n || q.iter().any(|v| !v.is_finite()) {
-            return Err(err(mpao::Error::usage(format!("q: expected {n} finite joint values, got {}", q.len()))));
+            return Err(err(mpao::Error::mismatch(format!("q: expected {n} finite joint values, got {}", q.len()))));
         }
         Ok(())
     }
@@ -565,7 +565,7 @@ impl PyStateChecker {
     /// the tip must be (4 × 4, rows).
     fn path(&self, s: f64) -> Res<[[f64; 4]; 4]> {
         if !(0.0..=1.0).contains(&s) {
-            return Err(err(mpao::Error::usage(format!("s = {s}: expected an opening fraction in [0, 1]"))));
+            return Err(err(mpao::Error::flag(format!("s = {s}: expected an opening fraction in [0, 1]"))));
         }
         Ok(self.with(|_, c| mpao::math::matrix_row_major(&c.art.path(s))))
     }
@@ -589,7 +589,7 @@ impl PyStateChecker {
     fn constraint(&self, x: Vec<f64>) -> Res<(Vec<f64>, Vec<Vec<f64>>)> {
         let n = self.with(|o, _| o.robots[o.height].robot.kin.dof());
         if x.len() != n + 1 || x.iter().any(|v| !v.is_finite()) {
-            return Err(err(mpao::Error::usage(format!(
+            return Err(err(mpao::Error::mismatch(format!(
                 "x: expected {} finite values (joints, s), got {}",
                 n + 1,
                 x.len()

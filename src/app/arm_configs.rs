@@ -2,6 +2,7 @@
 //! keep those with the most SeqIK successes over a split.
 
 use super::object_progress;
+use mpao::Exit;
 use mpao::candidates::{ARM_CONFIGS_FORMAT, ARM_CONFIGS_VERSION, ArmConfigs};
 use mpao::io::scene_mesh::Up;
 use mpao::io::{create_parent, write_atomic};
@@ -61,7 +62,7 @@ pub struct Config {
     pub out: PathBuf,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let ds = Dataset::open(&c.dataset)?;
     let mut d = Decode { up: c.up, ..Decode::preset(c.decoder) };
     let robots = d.robots()?;
@@ -103,5 +104,5 @@ pub fn run(c: &Config) -> Result<i32> {
     write_atomic(&c.out, text.as_bytes())?;
     println!("successes per sampled configuration: {wins:?}");
     println!("kept {} -> {}", c.keep, c.out.display());
-    Ok(0)
+    Ok(Exit::Ok)
 }

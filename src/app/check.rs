@@ -1,7 +1,7 @@
 //! `mpao check`: annotation quality checks of one object in its scene (exit 4 when one fails).
 
-use mpao::Result;
 use mpao::io::scene_mesh::Up;
+use mpao::{Exit, Result};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -35,7 +35,7 @@ pub struct Config {
     pub annotation: Option<PathBuf>,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let (scene_path, object_path, up, json) = (&c.scene, &c.object, c.up, c.json);
     use mpao::quality::{Verdict, check_object, overall};
     let obj = mpao::io::object::load_object(object_path)?;
@@ -70,5 +70,5 @@ pub fn run(c: &Config) -> Result<i32> {
         }
         println!("overall: {verdict:?}");
     }
-    Ok(if verdict == Verdict::Fail { 4 } else { 0 })
+    Ok(if verdict == Verdict::Fail { Exit::CheckFailed } else { Exit::Ok })
 }

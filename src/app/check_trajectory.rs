@@ -2,12 +2,12 @@
 //! checked with the method's criteria — goal error, deviation from the handle's path at every
 //! interpolated state, collisions — as an `mpao.trajectory_check` v1 report.
 
-use mpao::Result;
 use mpao::args::{DecodeArgs, ObjectFiles};
 use mpao::feasibility::ContactKind;
 use mpao::io::trajectory::{load_trajectory, report_json};
 use mpao::io::write_json;
 use mpao::pipeline::{Decode, check_trajectory, prepare};
+use mpao::{Exit, Result};
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
@@ -44,7 +44,7 @@ pub struct Config {
     pub decode: Decode,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let d = &c.decode;
     let dof = d.robots()?[0].robot.kin.dof();
     let t = load_trajectory(&c.trajectory, dof)?;
@@ -78,5 +78,5 @@ pub fn run(c: &Config) -> Result<i32> {
     if let Some(out) = &c.out {
         println!("report -> {}", out.display());
     }
-    Ok(if r.success() { 0 } else { 3 })
+    Ok(if r.success() { Exit::Ok } else { Exit::NoSolution })
 }

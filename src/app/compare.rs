@@ -5,6 +5,7 @@
 //! against `--reference`.
 
 use super::object_progress;
+use mpao::Exit;
 use mpao::args::{DecodeArgs, TriesArgs};
 use mpao::io::labels::{find_labels, read_labels};
 use mpao::io::write_json;
@@ -86,7 +87,7 @@ struct Tally {
     searches: Vec<Vec<Rechecked>>,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let d = &c.decode;
     let ds = Dataset::open(&c.dataset)?;
     let work = ds.objects(c.split)?;
@@ -103,7 +104,7 @@ pub fn run(c: &Config) -> Result<i32> {
         let one = (|| -> Result<()> {
             let find = |dir: &PathBuf| {
                 find_labels(dir, &s.name, o)
-                    .ok_or_else(|| Error::usage(format!("no labels of {o} in {}", dir.display())))
+                    .ok_or_else(|| Error::mismatch(format!("no labels of {o} in {}", dir.display())))
             };
             let (rp, tp) = (find(&c.reference)?, find(&c.labels)?);
             let (r, t) = (read_labels(&rp)?, read_labels(&tp)?);
@@ -204,5 +205,5 @@ pub fn run(c: &Config) -> Result<i32> {
     if !skipped.is_empty() {
         eprintln!("{} objects skipped (see above)", skipped.len());
     }
-    Ok(if skipped.is_empty() { 0 } else { 1 })
+    Ok(if skipped.is_empty() { Exit::Ok } else { Exit::BadInput })
 }

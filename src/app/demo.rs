@@ -3,13 +3,13 @@
 //! embedded dataset is regenerated in memory (it equals `assets/dataset`, see the tests), so the
 //! demo needs no files.
 
-use mpao::Result;
 use mpao::args::LiveArgs;
 use mpao::inspect::{Inspected, Place, best_candidate, inspect_object};
 use mpao::object::{ArticulatedObject, Family};
 use mpao::pipeline::{Decode, Decoder};
 use mpao::record::{Sink, send_recording};
 use mpao::scene::Scene;
+use mpao::{Exit, Result};
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -34,7 +34,7 @@ pub struct Config {
     pub sink: Sink,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let t = Instant::now();
     // The default decoder, as `label` uses it.
     let d = Decode::preset(Decoder::default());
@@ -88,5 +88,5 @@ pub fn run(c: &Config) -> Result<i32> {
         );
     }
     let _ = writeln!(say, "{} in {:.1} s", super::sent(&c.sink, size), t.elapsed().as_secs_f64());
-    Ok(0)
+    Ok(Exit::Ok)
 }

@@ -3,6 +3,7 @@
 //! in `detection`), typed by the detected family, ready for `mpao lift` and `inspect
 //! --annotation`.
 
+use mpao::Exit;
 use mpao::detect::{Detection, Detector, marked};
 use mpao::io::annotation::{AnnotationFile, DetectionInfo, FORMAT, VERSION, load_view};
 use mpao::io::write_json;
@@ -69,7 +70,7 @@ pub fn load_detector(model: Option<&std::path::Path>) -> Result<Detector> {
     }
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let det = load_detector(c.model.as_deref())?;
     let view = load_view(&c.view, c.view_index)?;
     let all = det.detect(&view, c.min_score)?;
@@ -82,7 +83,7 @@ pub fn run(c: &Config) -> Result<i32> {
             c.view_index,
             c.min_score
         );
-        return Ok(3);
+        return Ok(Exit::NoSolution);
     }
     std::fs::create_dir_all(&c.out).map_err(|e| Error::io(&c.out, e))?;
     let stem = c.view.file_name().and_then(|n| n.to_str()).unwrap_or("view").trim_end_matches(".json");
@@ -113,5 +114,5 @@ pub fn run(c: &Config) -> Result<i32> {
             path.display()
         );
     }
-    Ok(0)
+    Ok(Exit::Ok)
 }

@@ -4,6 +4,7 @@
 //! plot and a Rerun recording.
 
 use super::object_progress;
+use mpao::Exit;
 use mpao::args::{BudgetArgs, DecodeArgs, ViewerArgs};
 use mpao::feasibility::{Outcome, RobotAtHeight};
 use mpao::io::labels::find_labels;
@@ -107,7 +108,7 @@ struct Skipped {
     error: String,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let d = &c.decode;
     let ds = Dataset::open(&c.dataset)?;
     let work = ds.objects(c.split)?;
@@ -144,12 +145,12 @@ pub fn run(c: &Config) -> Result<i32> {
     }
     if !disagreements.is_empty() {
         eprintln!("{} disagreements between the search and the labels", disagreements.len());
-        return Ok(1);
+        return Ok(Exit::BadInput);
     }
     if c.decode_mode {
         println!("search and labels agree on every try of every object");
     }
-    Ok(if skipped.is_empty() { 0 } else { 1 })
+    Ok(if skipped.is_empty() { Exit::Ok } else { Exit::BadInput })
 }
 
 /// One row group of the evaluation: a scorer, and the view it looks at if it looks at one.
@@ -192,7 +193,7 @@ fn evaluate(
     let d = &c.decode;
     let o = item.object;
     let path = find_labels(&c.labels, &item.scene.name, o)
-        .ok_or_else(|| Error::usage(format!("no labels of {o} in {}", c.labels.display())))?;
+        .ok_or_else(|| Error::mismatch(format!("no labels of {o} in {}", c.labels.display())))?;
     let (obj, scene, stat) = scenes.prepare(ds, item)?;
     let l = d.read_labels(&path, &obj.id)?;
     let outcomes: Vec<Outcome> = l.into_outcomes();

@@ -6,6 +6,7 @@
 //! `mpao.detection_data` v1 (`index.json`).
 
 use super::object_progress;
+use mpao::Exit;
 use mpao::detect::targets;
 use mpao::io::npy::write_npy_f32;
 use mpao::io::scene_mesh::Up;
@@ -46,7 +47,7 @@ pub struct Config {
     pub out: PathBuf,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let ds = Dataset::open(&c.dataset)?;
     let work = ds.objects(c.split)?;
     std::fs::create_dir_all(&c.out).map_err(|e| Error::io(&c.out, e))?;
@@ -101,5 +102,5 @@ pub fn run(c: &Config) -> Result<i32> {
         }),
     )?;
     println!("{images} views of {} scenes ({} failed) -> {}", files.len(), failed.len(), index.display());
-    Ok(if failed.is_empty() { 0 } else { 1 })
+    Ok(if failed.is_empty() { Exit::Ok } else { Exit::BadInput })
 }

@@ -14,6 +14,7 @@
 //! index order, so every base and height they cover is represented.
 
 use super::object_progress;
+use mpao::Exit;
 use mpao::args::DecodeArgs;
 use mpao::io::labels::{find_labels, read_labels};
 use mpao::io::npy::write_npy_f32;
@@ -67,7 +68,7 @@ fn spread(feasible: &[usize], n: usize) -> Vec<usize> {
     (0..n).map(|k| feasible[k * feasible.len() / n]).collect()
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let d = c.decode.config()?;
     let robots = if c.trajectories > 0 { d.robots()? } else { Vec::new() };
     let ds = Dataset::open(&c.dataset)?;
@@ -83,7 +84,7 @@ pub fn run(c: &Config) -> Result<i32> {
         bar.set_message(o.to_string());
         let one = (|| -> Result<Vec<serde_json::Value>> {
             let path = find_labels(&c.labels, &s.name, o)
-                .ok_or_else(|| Error::usage(format!("no labels of {o} in {}", c.labels.display())))?;
+                .ok_or_else(|| Error::mismatch(format!("no labels of {o} in {}", c.labels.display())))?;
             let l = read_labels(&path)?;
             let (hs, arms) = (l.grid.heights.len() * l.arm_configs.len(), l.grid.rows as u64);
             let sh = [hs as u64, arms, l.grid.cols as u64];
@@ -107,7 +108,7 @@ pub fn run(c: &Config) -> Result<i32> {
                 for i in spread(&feasible, c.trajectories) {
                     let plan = checker.decode_full(i);
                     if !plan.outcome.success || plan.waypoint_q.len() != checker.waypoints.len() {
-                        return Err(Error::usage(format!(
+                        return Err(Error::mismatch(format!(
                             "candidate {i} of {} is labelled feasible but decodes {} (were the labels made with other settings?)",
                             obj.id,
                             plan.outcome.reason_name()
@@ -176,5 +177,5 @@ pub fn run(c: &Config) -> Result<i32> {
         c.out.display(),
         failed.len()
     );
-    Ok(if failed.is_empty() { 0 } else { 1 })
+    Ok(if failed.is_empty() { Exit::Ok } else { Exit::BadInput })
 }

@@ -5,6 +5,7 @@
 //! (reused ones are not: their files are there).
 
 use super::object_progress;
+use mpao::Exit;
 use mpao::args::{DecodeArgs, ViewerArgs};
 use mpao::feasibility::RobotAtHeight;
 use mpao::inspect::{Inspected, Place, inspect_object_within, nearest_failures};
@@ -63,7 +64,7 @@ pub struct Config {
     pub decode: Decode,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let d = &c.decode;
     let out = &c.out;
     let ds = Dataset::open(&c.dataset)?;
@@ -128,7 +129,7 @@ pub fn run(c: &Config) -> Result<i32> {
     if let Some(e) = live_failed {
         return Err(e);
     }
-    Ok(if errors.is_empty() { 0 } else { 1 })
+    Ok(if errors.is_empty() { Exit::Ok } else { Exit::BadInput })
 }
 
 /// One object labelled, with its 3 failed candidates nearest to success decoded.

@@ -1,5 +1,6 @@
 //! `mpao generate`: a procedural dataset of kitchens and bathrooms.
 
+use mpao::Exit;
 use mpao::generate::real::{RealObject, Slot};
 use mpao::importer::{Request, import_path};
 use mpao::{Error, Result};
@@ -31,7 +32,7 @@ pub struct Config {
     pub objects: Vec<PathBuf>,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let (out, scenes, seed, variety) = (&c.out, c.scenes, c.seed, c.variety);
     let mut failed = Vec::new();
     let (generated, how) = if c.objects.is_empty() {
@@ -91,9 +92,9 @@ pub fn run(c: &Config) -> Result<i32> {
         let f = out.join("failures.json");
         mpao::io::write_json(&f, &failed)?;
         eprintln!("{} of the --objects left out: see {}", failed.len(), f.display());
-        return Ok(1);
+        return Ok(Exit::BadInput);
     }
-    Ok(0)
+    Ok(Exit::Ok)
 }
 
 /// One `--objects` entry imported and given its kitchen slot.

@@ -8,6 +8,7 @@
 //! skipped; the import goes on.
 
 use super::object_progress;
+use mpao::Exit;
 use mpao::io::annotation::{AnnotationFile, CameraFile};
 use mpao::io::dataset::SceneEntry;
 use mpao::io::npy::write_npy_f32;
@@ -175,7 +176,7 @@ impl Problems {
     }
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     std::fs::create_dir_all(&c.out).map_err(|e| Error::io(&c.out, e))?;
     let mut problems = Problems::default();
     let (mut listed, mut unreadable, mut faces, mut handles) = (0, 0, 0, 0);
@@ -245,7 +246,7 @@ pub fn run(c: &Config) -> Result<i32> {
         problems.0.len(),
         c.out.join("summary.json").display()
     );
-    Ok(0)
+    Ok(Exit::Ok)
 }
 
 /// One task's faces with a handle, as annotation files under `DIR/<image stem>/`.

@@ -4,6 +4,7 @@
 //! moving links carry a handle, and `import.json` listing what was imported and everything left
 //! out with its reason.
 
+use mpao::Exit;
 use mpao::args::Floats;
 use mpao::environment::Size;
 use mpao::importer::{Outcome, Request, import_path};
@@ -135,17 +136,17 @@ pub struct Config {
     pub out: PathBuf,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     match c.requests.as_slice() {
         [one] => {
             let entry = import_one(import_path(one)?, one, c.split, &c.out, &c.out.join("import.json"))?;
-            let Some(entry) = entry else { return Ok(1) };
+            let Some(entry) = entry else { return Ok(Exit::BadInput) };
             mpao::io::dataset::write_manifest(
                 &c.out,
                 &format!("mpao import-urdf {}", one.path.display()),
                 vec![entry],
             )?;
-            Ok(0)
+            Ok(Exit::Ok)
         }
         many => run_many(many, c.split, &c.out),
     }
@@ -154,7 +155,7 @@ pub fn run(c: &Config) -> Result<i32> {
 /// Several inputs as one dataset, a scene each: each input's report in `OUT/import/<scene>.json`,
 /// `OUT/import.json` listing them all with what became of each (an input that fails or brings
 /// nothing importable is recorded there and the others go on), the manifest last.
-fn run_many(requests: &[Request], split: Split, out: &Path) -> Result<i32> {
+fn run_many(requests: &[Request], split: Split, out: &Path) -> Result<Exit> {
     let mut entries = Vec::new();
     let mut inputs = Vec::new();
     let mut taken = BTreeSet::new();
@@ -194,7 +195,7 @@ fn run_many(requests: &[Request], split: Split, out: &Path) -> Result<i32> {
         requests.len() - failed,
         out.display()
     );
-    Ok(if failed == 0 { 0 } else { 1 })
+    Ok(if failed == 0 { Exit::Ok } else { Exit::BadInput })
 }
 
 /// One input imported: its report written to `report_path`; when it has objects, its scene

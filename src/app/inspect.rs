@@ -2,13 +2,13 @@
 //! candidates and an animated plan (the chosen candidate, or the best); `mpao::inspect` does
 //! the work.
 
-use mpao::Result;
 use mpao::args::{DecodeArgs, LiveArgs, ObjectFiles};
 use mpao::inspect::{InspectOptions, record_inspection};
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::load_scene;
 use mpao::pipeline::Decode;
 use mpao::record::Sink;
+use mpao::{Exit, Result};
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -77,7 +77,7 @@ pub struct Config {
     pub options: InspectOptions,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let t = Instant::now();
     let obj = load_object(&c.object)?;
     let (sc, _) = load_scene(&c.scene, c.decode.up)?;
@@ -102,5 +102,5 @@ pub fn run(c: &Config) -> Result<i32> {
         t.elapsed().as_secs_f64(),
         super::sent(&c.sink, r.size)
     );
-    Ok(0)
+    Ok(Exit::Ok)
 }

@@ -3,6 +3,7 @@
 //! counts), shardable, recording bad objects and going on.
 
 use super::object_progress;
+use mpao::Exit;
 use mpao::args::DecodeArgs;
 use mpao::io::labels::{LabelFormat, is_done, labels_path, write_labels};
 use mpao::io::write_json;
@@ -123,9 +124,9 @@ pub struct Config {
     pub decode: Decode,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     if let Some(n) = c.threads {
-        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().map_err(|e| Error::usage(e.to_string()))?;
+        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().map_err(|e| Error::internal(e.to_string()))?;
     }
     match &c.target {
         Target::Object { scene, object } => label_one(c, scene, object),
@@ -148,7 +149,7 @@ fn print_counts(l: &LabelFile) {
     );
 }
 
-fn label_one(c: &Config, scene: &Path, object: &Path) -> Result<i32> {
+fn label_one(c: &Config, scene: &Path, object: &Path) -> Result<Exit> {
     let p = prepare(scene, object, c.decode.up)?;
     let robots = c.decode.robots()?;
     let l = c.decode.label(&p.obj, &p.scene, &p.stat, &robots)?;
@@ -162,10 +163,10 @@ fn label_one(c: &Config, scene: &Path, object: &Path) -> Result<i32> {
         c.out.display()
     );
     print_counts(&l);
-    Ok(0)
+    Ok(Exit::Ok)
 }
 
-fn label_dataset(c: &Config, dataset: &Path, split: Splits, shard: Shard) -> Result<i32> {
+fn label_dataset(c: &Config, dataset: &Path, split: Splits, shard: Shard) -> Result<Exit> {
     let ds = Dataset::open(dataset)?;
     let work = ds.objects(split)?;
     let mine: Vec<_> =
@@ -207,5 +208,5 @@ fn label_dataset(c: &Config, dataset: &Path, split: Splits, shard: Shard) -> Res
         write_json(&c.out.join(name), &failed)?;
     }
     println!("labeled {done}, already done {skipped}, failed {} -> {}", failed.len(), c.out.display());
-    Ok(if failed.is_empty() { 0 } else { 1 })
+    Ok(if failed.is_empty() { Exit::Ok } else { Exit::BadInput })
 }

@@ -1,6 +1,7 @@
 //! `mpao lift`: one 2D annotation (face polygon + handle line on an image) lifted to an
 //! `mpao.object` file with the image's camera and depth (`mpao::lift` documents the steps).
 
+use mpao::Exit;
 use mpao::io::annotation::{load_annotation, load_camera};
 use mpao::io::object::to_file;
 use mpao::io::write_json;
@@ -37,12 +38,12 @@ pub fn load_view_depth(view: &Path, index: usize, depth: Option<&Path>) -> Resul
     let depth_path = depth
         .map(Path::to_path_buf)
         .or(named_depth)
-        .ok_or_else(|| Error::usage(format!("{} names no depth image: give --depth D.npy", view.display())))?;
+        .ok_or_else(|| Error::mismatch(format!("{} names no depth image: give --depth D.npy", view.display())))?;
     let depth = mpao::io::annotation::read_depth(&depth_path, &cam)?;
     Ok((cam, depth))
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let (cam, depth) = load_view_depth(&c.view, c.index, c.depth.as_deref())?;
     let a = load_annotation(&c.annotation)?;
     if (a.width, a.height) != (cam.width, cam.height) {
@@ -58,7 +59,7 @@ pub fn run(c: &Config) -> Result<i32> {
     }
     if let Some(why) = report.refused {
         eprintln!("error: {}: lift refused, {why}; nothing written to {}", c.annotation.display(), c.out.display());
-        return Ok(4);
+        return Ok(Exit::Refused);
     }
     // What lift made must pass the object format's own validation.
     let file = to_file(&obj);
@@ -78,5 +79,5 @@ pub fn run(c: &Config) -> Result<i32> {
         report.handle_reprojection,
         c.out.display()
     );
-    Ok(0)
+    Ok(Exit::Ok)
 }

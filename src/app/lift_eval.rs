@@ -9,6 +9,7 @@
 //! objects whose face it missed and how its detections match the view's true parts.
 
 use super::object_progress;
+use mpao::Exit;
 use mpao::args::{DecodeArgs, Floats};
 use mpao::detect::{Detection, Detector, Matches, marked, matches, targets};
 use mpao::feasibility::{CheckOptions, Checker, FirstFailure, RobotAtHeight};
@@ -152,7 +153,7 @@ type Cells = BTreeMap<(usize, Group), Cell>;
 
 const DRAWERS: Group = Group::Family(Family::Prismatic);
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let ds = Dataset::open(&c.dataset)?;
     let work = ds.objects(c.split)?;
     let robots = c.decode.as_ref().map(|d| d.robots()).transpose()?;
@@ -190,7 +191,7 @@ pub fn run(c: &Config) -> Result<i32> {
         )?;
         println!("-> {}", out.display());
     }
-    Ok(0)
+    Ok(Exit::Ok)
 }
 
 /// What the round trips use beyond the dataset: the robots (`--decode`) and the detector.
@@ -245,7 +246,7 @@ fn round_trips(
                     for key in rows {
                         cells.entry((k, key)).or_default().missed += 1;
                     }
-                    Err(Error::usage(format!("{}: no face detected", truth.id)))
+                    Err(Error::unsolved(format!("{}: no face detected", truth.id)))
                 }
             }
         } else {
@@ -307,7 +308,7 @@ fn lift_detected(
     let a = d.annotation(&truth.id, &truth.scene);
     let (mut obj, report) = lift(&view.camera, &view.depth, &a)?;
     if let Some(r) = report.refused {
-        return Err(Error::usage(format!("{}: lift refused: {r}", truth.id)));
+        return Err(Error::refused(format!("{}: lift refused: {r}", truth.id)));
     }
     obj.range = truth.range;
     obj.thickness = truth.thickness;
@@ -423,7 +424,7 @@ fn print_table(c: &Config, cells: &Cells) -> Vec<serde_json::Value> {
 /// The drawers' valid plans against the noise, as a PNG.
 fn plot(c: &Config, cells: &Cells, png: &std::path::Path) -> Result<()> {
     if c.detector.is_some() {
-        return Err(Error::usage("--plot draws the drawers against the noise: leave out --detector"));
+        return Err(Error::flag("--plot draws the drawers against the noise: leave out --detector"));
     }
     let line = |pick: fn(&Cell) -> usize| -> Vec<(f64, f64)> {
         c.noise
@@ -439,7 +440,7 @@ fn plot(c: &Config, cells: &Cells, png: &std::path::Path) -> Result<()> {
         ("within 0.05 m (path and goal)", line(|x| x.valid_loose)),
     ];
     if lines[0].1.is_empty() {
-        return Err(Error::usage("--plot needs --decode and drawers in the split"));
+        return Err(Error::flag("--plot needs --decode and drawers in the split"));
     }
     let bytes = mpao::io::plot::fraction_lines_png(
         &format!(
@@ -487,7 +488,7 @@ fn decode_and_recheck(
     let loose = Checker::new(truth, stat, robots, &d.arms, &d.grid, loose_opts)?;
     let ok_loose = loose.check_trajectory(cand.height, &base, &solved.q, &mut FirstFailure).success;
     if ok && !ok_loose {
-        return Err(Error::usage("a plan valid at 0.01 m failed at 0.05 m (the loose check must be looser)"));
+        return Err(Error::internal("a plan valid at 0.01 m failed at 0.05 m (the loose check must be looser)"));
     }
     Ok((true, ok, ok_loose, strict_out.reason_name()))
 }

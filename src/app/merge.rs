@@ -1,11 +1,11 @@
 //! `mpao merge`: after sharded runs, checks that every object of a split has labels and writes
 //! `DIR/index.json`.
 
-use mpao::Result;
 use mpao::io::dataset::load_manifest;
 use mpao::io::labels::{LabelFormat, is_done, labels_path};
 use mpao::io::write_json;
 use mpao::split::Splits;
+use mpao::{Exit, Result};
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -25,7 +25,7 @@ pub struct Config {
     pub format: LabelFormat,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let (m, _) = load_manifest(&c.dataset)?;
     let mut present = Vec::new();
     let mut missing = Vec::new();
@@ -49,5 +49,5 @@ pub fn run(c: &Config) -> Result<i32> {
     for o in &missing {
         println!("  missing: {o}");
     }
-    Ok(if missing.is_empty() { 0 } else { 1 })
+    Ok(if missing.is_empty() { Exit::Ok } else { Exit::BadInput })
 }

@@ -3,6 +3,7 @@
 //! charts per articulation type, and the table of quality-check failures — so annotation
 //! problems can be found at dataset scale.
 
+use mpao::Exit;
 use mpao::args::LiveArgs;
 use mpao::io::dataset::load_manifest;
 use mpao::io::labels::{find_labels, read_summary};
@@ -54,12 +55,12 @@ pub struct Config {
     pub up: Up,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let t = Instant::now();
     let (m, root) = load_manifest(&c.dataset)?;
     let entries: Vec<_> = m.scenes_of(c.split).collect();
     if entries.is_empty() {
-        return Err(Error::usage(format!("split '{}' of {} has no scenes", c.split, c.dataset.display())));
+        return Err(Error::mismatch(format!("split '{}' of {} has no scenes", c.split, c.dataset.display())));
     }
     let mut say = super::report_stream(&c.sink);
     // Load what can be loaded; a bad scene or object is reported and left out.
@@ -145,7 +146,7 @@ pub fn run(c: &Config) -> Result<i32> {
         super::sent(&c.sink, size),
         t.elapsed().as_secs_f64()
     );
-    Ok(if failed > 0 { 1 } else { 0 })
+    Ok(if failed > 0 { Exit::BadInput } else { Exit::Ok })
 }
 
 /// An object's id from its file path (`objects/kitchen_000_02_drawer.json` → `kitchen_000_02_drawer`).

@@ -1,6 +1,7 @@
 //! `mpao plan`: one candidate decoded in full — base pose, waypoint and interpolated joints,
 //! deviations, collisions — as an `mpao.plan` v1 file.
 
+use mpao::Exit;
 use mpao::args::{DecodeArgs, ObjectFiles};
 use mpao::io::write_json;
 use mpao::pipeline::{Decode, plan_json, prepare};
@@ -51,7 +52,7 @@ pub struct Config {
     pub decode: Decode,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let p = prepare(&c.scene, &c.object, c.decode.up)?;
     let robots = c.decode.robots()?;
     let obstacles = c.decode.obstacles(&p.scene, &p.stat, &p.obj)?;
@@ -67,5 +68,5 @@ pub fn run(c: &Config) -> Result<i32> {
         p.steps.len(),
         c.out.display()
     );
-    Ok(0)
+    Ok(Exit::Ok)
 }

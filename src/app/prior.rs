@@ -1,6 +1,7 @@
 //! `mpao prior`: the paper's "No NN" baseline — per articulation type, each candidate's success
 //! rate over a split's labels — as an `mpao.prior` v1 file.
 
+use mpao::Exit;
 use mpao::io::labels::find_labels;
 use mpao::io::write_json;
 use mpao::pipeline::{Dataset, check_labels_present};
@@ -26,7 +27,7 @@ pub struct Config {
     pub out: PathBuf,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let ds = Dataset::open(&c.dataset)?;
     let work = ds.objects(c.split)?;
     check_labels_present(&c.labels, &work)?;
@@ -34,7 +35,7 @@ pub fn run(c: &Config) -> Result<i32> {
     let mut first: Option<(mpao::candidates::GridSpec, Vec<Vec<f64>>)> = None;
     for w in &work {
         let path = find_labels(&c.labels, &w.scene.name, w.object).ok_or_else(|| {
-            Error::usage(format!(
+            Error::mismatch(format!(
                 "no labels of {} in {} (run `mpao label --dataset` first)",
                 w.object,
                 c.labels.display()
@@ -71,5 +72,5 @@ pub fn run(c: &Config) -> Result<i32> {
         let best = r.rates.iter().copied().fold(0.0f64, f64::max);
         println!("  {k:<22} {:>4} objects, {solvable:>5} candidates ever feasible, best rate {best:.2}", r.objects);
     }
-    Ok(0)
+    Ok(Exit::Ok)
 }

@@ -1,6 +1,7 @@
 //! `mpao render`: RGB-D views of one object in its scene (closed part in place) with the
 //! paper's marker, and the list of views with their cameras (`mpao.views` v1).
 
+use mpao::Exit;
 use mpao::io::annotation::view_entry;
 use mpao::io::npy::write_npy_f32;
 use mpao::io::object::load_object;
@@ -48,7 +49,7 @@ pub fn png(view: &View, path: &Path) -> Result<Vec<u8>> {
     Ok(out)
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let obj = load_object(&c.object)?;
     let (scene, _) = load_scene(&c.scene, c.up)?;
     std::fs::create_dir_all(&c.out).map_err(|e| Error::io(&c.out, e))?;
@@ -76,5 +77,5 @@ pub fn run(c: &Config) -> Result<i32> {
         }),
     )?;
     println!("{}: {} views of {}×{} in {:.2} s -> {}", obj.id, c.views, c.size, c.size, secs, index.display());
-    Ok(0)
+    Ok(Exit::Ok)
 }

@@ -1,6 +1,7 @@
 //! `mpao robot`: description, FK and IK of the embedded Panda or any URDF.
 
 use clap::Subcommand;
+use mpao::Exit;
 use mpao::args::{Floats, RobotFileArgs, parse_floats, positive};
 use mpao::io::robot::{CollisionGeometry, RobotSource, load_robot};
 use mpao::math::{Pose, matrix_row_major, pose_distance, pose_from_xyz_quat, quat_xyzw};
@@ -195,7 +196,7 @@ pub enum Config {
 fn check_q(robot: &Robot, q: &[f64], what: &str) -> Result<()> {
     if q.len() != robot.kin.dof() {
         let names: Vec<_> = robot.kin.joints().iter().map(|j| j.name.as_str()).collect();
-        return Err(Error::usage(format!(
+        return Err(Error::mismatch(format!(
             "{what}: {} values given, the chain has {} joints ({})",
             q.len(),
             robot.kin.dof(),
@@ -213,7 +214,7 @@ fn load(source: &RobotSource) -> Result<Robot> {
     Ok(robot)
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     match c {
         Config::Info { source, json } => {
             let r = load(source)?;
@@ -222,13 +223,13 @@ pub fn run(c: &Config) -> Result<i32> {
             } else {
                 print_info(&r);
             }
-            Ok(0)
+            Ok(Exit::Ok)
         }
         Config::Fk { source, configs, frame, json } => {
             let r = load(source)?;
             let frame_name = frame.clone().unwrap_or_else(|| r.kin.tip_name().to_string());
             let fi = r.kin.frame_index(&frame_name).ok_or_else(|| {
-                Error::usage(format!("--frame '{frame_name}' is not a link below base '{}'", r.kin.base_name()))
+                Error::mismatch(format!("--frame '{frame_name}' is not a link below base '{}'", r.kin.base_name()))
             })?;
             for (what, q) in configs {
                 check_q(&r, q, what)?;
@@ -254,7 +255,7 @@ pub fn run(c: &Config) -> Result<i32> {
                     );
                 }
             }
-            Ok(0)
+            Ok(Exit::Ok)
         }
         Config::Ik { source, target, seed_q, opts, json } => {
             let r = load(source)?;
@@ -302,12 +303,12 @@ pub fn run(c: &Config) -> Result<i32> {
                     dt.as_secs_f64() * 1e6
                 );
             }
-            Ok(if sol.converged { 0 } else { 3 })
+            Ok(if sol.converged { Exit::Ok } else { Exit::NoSolution })
         }
         Config::Urdf { base_height } => {
             panda::check_mount_height(*base_height)?;
             print!("{}", panda::urdf(*base_height));
-            Ok(0)
+            Ok(Exit::Ok)
         }
     }
 }

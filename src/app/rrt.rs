@@ -3,6 +3,7 @@
 //! checked with the method's criteria; per type: paths found, feasible, their deviation, time.
 
 use super::object_progress;
+use mpao::Exit;
 use mpao::args::DecodeArgs;
 use mpao::io::labels::find_labels;
 use mpao::io::write_json;
@@ -87,7 +88,7 @@ fn median(v: &[f64]) -> f64 {
     mpao::math::median(v).unwrap_or(f64::NAN)
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let d = &c.decode;
     let ds = Dataset::open(&c.dataset)?;
     let work = ds.objects(c.split)?;
@@ -101,7 +102,7 @@ pub fn run(c: &Config) -> Result<i32> {
         bar.set_message(item.object.to_string());
         let one = (|| -> Result<serde_json::Value> {
             let file = find_labels(&c.labels, &item.scene.name, item.object)
-                .ok_or_else(|| Error::usage(format!("no labels of {} in {}", item.object, c.labels.display())))?;
+                .ok_or_else(|| Error::mismatch(format!("no labels of {} in {}", item.object, c.labels.display())))?;
             let (obj, scene, stat) = scenes.prepare(&ds, item)?;
             let l = d.read_labels(&file, &obj.id)?;
             let fam = obj.articulation.family();
@@ -209,5 +210,5 @@ pub fn run(c: &Config) -> Result<i32> {
         )?;
         println!("-> {}", out.display());
     }
-    Ok(if skipped.is_empty() { 0 } else { 1 })
+    Ok(if skipped.is_empty() { Exit::Ok } else { Exit::BadInput })
 }

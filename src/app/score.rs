@@ -1,6 +1,7 @@
 //! `mpao score`: one scorer's scores of one object's candidates, in index order, as an
 //! `mpao.scores` v1 file.
 
+use mpao::Exit;
 use mpao::args::{DecodeArgs, GivenViewArgs, ObjectFiles};
 use mpao::feasibility::Outcome;
 use mpao::io::npy::write_npy_f32;
@@ -63,7 +64,7 @@ pub struct Config {
     pub decode: Decode,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let d = &c.decode;
     let scorer = &c.scorer;
     let p = prepare(&c.scene, &c.object, d.up)?;
@@ -79,7 +80,7 @@ pub fn run(c: &Config) -> Result<i32> {
     if let Some(p) = &c.save_input {
         let (shape, x) = scorer
             .image_input(&inp)
-            .ok_or_else(|| Error::usage(format!("--save-input: {} takes no image", scorer.name())))?;
+            .ok_or_else(|| Error::flag(format!("--save-input: {} takes no image", scorer.name())))?;
         write_npy_f32(p, &shape, &x)?;
         println!("input tensor {shape:?} -> {}", p.display());
     }
@@ -101,5 +102,5 @@ pub fn run(c: &Config) -> Result<i32> {
         scorer.name(),
         c.out.display()
     );
-    Ok(0)
+    Ok(Exit::Ok)
 }

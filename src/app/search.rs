@@ -1,7 +1,6 @@
 //! `mpao search`: decode one object's candidates in a scorer's order until the first feasible
 //! plan; print the tries, write the plan and a recording that plays the search back.
 
-use mpao::Result;
 use mpao::args::{BudgetArgs, DecodeArgs, GivenViewArgs, LiveArgs, ObjectFiles};
 use mpao::feasibility::{Checker, Outcome, Plan, RobotAtHeight};
 use mpao::io::write_json;
@@ -9,6 +8,7 @@ use mpao::labels::LabelFile;
 use mpao::pipeline::{Decode, Prepared, Static, prepare, search_plan_json, shown_plan};
 use mpao::record::{Inspection, SearchTrace, Tab, send_recording};
 use mpao::search::{Budget, ScorerSpec, SearchRun, reason_counts, run_search};
+use mpao::{Exit, Result};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -72,7 +72,7 @@ pub struct Config {
     pub decode: Decode,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let d = &c.decode;
     let p = prepare(&c.scene, &c.object, d.up)?;
     let labels = c.labels.as_deref().map(|l| d.read_labels(l, &p.obj.id)).transpose()?;
@@ -110,7 +110,7 @@ pub fn run(c: &Config) -> Result<i32> {
         let size = record(out, d, &shown, &name, &run, outcomes.as_deref(), plan.as_ref().map(|(_, p)| p))?;
         let _ = writeln!(say, "{}", super::sent(out, size));
     }
-    Ok(if r.found.is_some() { 0 } else { 3 })
+    Ok(if r.found.is_some() { Exit::Ok } else { Exit::NoSolution })
 }
 
 /// The report's first lines: what the search found, after how many tries, in what time.

@@ -1,6 +1,7 @@
 //! `mpao stats`: success rates over Θ per articulation type and failure reason, from a labels
 //! folder (Parquet files are read by their header and `reason` column only).
 
+use mpao::Exit;
 use mpao::feasibility::{FailureReason, SUCCESS};
 use mpao::io::labels::{find_label_files, read_summary};
 use mpao::object::Family;
@@ -107,10 +108,10 @@ struct Totals {
     reasons: BTreeMap<String, usize>,
 }
 
-pub fn run(c: &Config) -> Result<i32> {
+pub fn run(c: &Config) -> Result<Exit> {
     let files = find_label_files(&c.dir);
     if files.is_empty() {
-        return Err(Error::usage(format!("no *.labels.parquet or *.labels.json under {}", c.dir.display())));
+        return Err(Error::mismatch(format!("no *.labels.parquet or *.labels.json under {}", c.dir.display())));
     }
     // Rows in the paper's order of the types.
     let mut by: BTreeMap<Family, Totals> = BTreeMap::new();
@@ -165,7 +166,7 @@ pub fn run(c: &Config) -> Result<i32> {
         if bad > 0 {
             eprintln!("{bad} of {} label files could not be read (see the errors above)", files.len());
         }
-        return Ok(if bad > 0 { 1 } else { 0 });
+        return Ok(if bad > 0 { Exit::BadInput } else { Exit::Ok });
     }
     if c.json {
         let v: serde_json::Map<_, _> = by
@@ -181,7 +182,7 @@ pub fn run(c: &Config) -> Result<i32> {
             })
             .collect();
         println!("{}", serde_json::to_string_pretty(&v).expect("json"));
-        return Ok(if bad > 0 { 1 } else { 0 });
+        return Ok(if bad > 0 { Exit::BadInput } else { Exit::Ok });
     }
     println!(
         "{:<16} {:>7} {:>14} {:>10} {:>9}   failure reasons (share of candidates)",
@@ -229,16 +230,16 @@ pub fn run(c: &Config) -> Result<i32> {
     if bad > 0 {
         println!("{bad} of {} label files could not be read (see the errors above)", files.len());
     }
-    Ok(if bad > 0 { 1 } else { 0 })
+    Ok(if bad > 0 { Exit::BadInput } else { Exit::Ok })
 }
 
 /// Rows as CSV bytes.
 fn csv_bytes(records: Vec<Vec<String>>) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in records {
-        w.write_record(&r).map_err(|e| Error::usage(e.to_string()))?;
+        w.write_record(&r).map_err(|e| Error::output(e.to_string()))?;
     }
-    w.into_inner().map_err(|e| Error::usage(e.to_string()))
+    w.into_inner().map_err(|e| Error::output(e.to_string()))
 }
 
 /// `--table2`: the table as Markdown on stdout (JSON with --json), and into --out.

@@ -290,30 +290,30 @@ impl<'a> Checker<'a> {
         grid: &'a GridSpec,
         opts: CheckOptions,
     ) -> Result<Self> {
-        let first = robots.first().ok_or_else(|| Error::usage("no robot to decode with"))?;
+        let first = robots.first().ok_or_else(|| Error::mismatch("no robot to decode with"))?;
         let dof = first.robot.kin.dof();
         if robots.len() != grid.heights.len() {
-            return Err(Error::usage(format!(
+            return Err(Error::mismatch(format!(
                 "{} robots for {} column heights of the grid",
                 robots.len(),
                 grid.heights.len()
             )));
         }
         if let Some(r) = robots.iter().find(|r| r.robot.kin.dof() != dof) {
-            return Err(Error::usage(format!(
+            return Err(Error::mismatch(format!(
                 "robot '{}' has {} joints, not {dof}",
                 r.robot.model.name,
                 r.robot.kin.dof()
             )));
         }
         if let Some((i, a)) = arms.iter().enumerate().find(|(_, a)| a.len() != dof) {
-            return Err(Error::usage(format!(
+            return Err(Error::mismatch(format!(
                 "arm configuration {i} has {} joint values, the robot has {dof} joints",
                 a.len()
             )));
         }
         if opts.substeps == 0 {
-            return Err(Error::usage("substeps must be at least 1"));
+            return Err(Error::flag("substeps must be at least 1"));
         }
         let art = Articulation::new(obj);
         let waypoints = art.waypoints(NUM_WAYPOINTS);

@@ -26,7 +26,7 @@ const COLORS: [RGBColor; 6] = [
 ];
 
 fn plot_error(e: impl std::fmt::Display) -> Error {
-    Error::usage(format!("drawing the plot: {e}"))
+    Error::output(format!("drawing the plot: {e}"))
 }
 
 /// The curves in `panels` order, 2 panels per row, `width` × `height` pixels.

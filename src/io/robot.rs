@@ -44,7 +44,7 @@ pub fn check_urdf_mount_height(h: f64) -> Result<()> {
     if h.is_finite() && (0.0..=3.0).contains(&h) {
         Ok(())
     } else {
-        Err(Error::usage(format!("height {h}: expected a mount height in metres, 0 to 3")))
+        Err(Error::flag(format!("height {h}: expected a mount height in metres, 0 to 3")))
     }
 }
 
@@ -77,7 +77,7 @@ pub fn load_robot(src: &RobotSource) -> Result<(Robot, Vec<String>)> {
         }
         Some(path) => {
             if src.collision != CollisionGeometry::Capsules {
-                return Err(Error::usage(
+                return Err(Error::flag(
                     "--collision-model applies to the embedded Panda only (a URDF robot uses its own collision elements)",
                 ));
             }
@@ -101,7 +101,7 @@ pub fn load_robot(src: &RobotSource) -> Result<(Robot, Vec<String>)> {
             if let Some(h) = src.base_height.filter(|h| *h > 0.0) {
                 let root = model.links[model.root].name.clone();
                 if base.as_ref().is_some_and(|b| *b != root) {
-                    return Err(Error::usage(format!(
+                    return Err(Error::flag(format!(
                         "a mount height puts the URDF's root '{root}' on a pedestal: the chain then starts at its root, not --base-link {}",
                         base.unwrap_or_default()
                     )));

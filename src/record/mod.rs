@@ -402,7 +402,7 @@ fn deliver(
         tmp.persist(out).map_err(|e| Error::io(out, e.error))?;
         return Ok(Some(std::fs::metadata(out).map(|m| m.len()).unwrap_or(0)));
     }
-    let failed = |e: String| Error::usage(format!("recording to {sink}: {e}"));
+    let failed = |e: String| Error::output(format!("recording to {sink}: {e}"));
     // The SDK waits for a viewer that is not there; ask the port first.
     if let Sink::Connect(url) = sink
         && let Some(addr) = host_port(url)

@@ -138,17 +138,18 @@ impl Kinematics {
     pub fn new(model: &RobotModel, base: &str, tip: &str, held: &dyn Fn(&str) -> Option<f64>) -> Result<Self> {
         let base_link = model
             .link_index(base)
-            .ok_or_else(|| Error::usage(format!("base link '{base}' is not in robot '{}'", model.name)))?;
+            .ok_or_else(|| Error::mismatch(format!("base link '{base}' is not in robot '{}'", model.name)))?;
         let tip_link = model
             .link_index(tip)
-            .ok_or_else(|| Error::usage(format!("tip frame '{tip}' is not in robot '{}'", model.name)))?;
+            .ok_or_else(|| Error::mismatch(format!("tip frame '{tip}' is not in robot '{}'", model.name)))?;
 
         // Path from tip up to base, via parent joints.
         let up = model.parent_joints();
         let mut path_joints = Vec::new();
         let mut l = tip_link;
         while l != base_link {
-            let j = up[l].ok_or_else(|| Error::usage(format!("tip frame '{tip}' is not below base link '{base}'")))?;
+            let j =
+                up[l].ok_or_else(|| Error::mismatch(format!("tip frame '{tip}' is not below base link '{base}'")))?;
             path_joints.push(j);
             l = model.joints[j].parent;
         }

@@ -59,7 +59,7 @@ impl Robot {
         let tip = tip.map(str::to_string).unwrap_or_else(|| model.links[model.default_tip()].name.clone());
         let kin = Kinematics::new(&model, &base, &tip, held)?;
         if kin.dof() == 0 {
-            return Err(Error::usage(format!("the chain from '{base}' to '{tip}' has no movable joints")));
+            return Err(Error::mismatch(format!("the chain from '{base}' to '{tip}' has no movable joints")));
         }
         let home = match home {
             Some(h) if h.len() == kin.dof() => {

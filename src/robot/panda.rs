@@ -184,7 +184,7 @@ pub fn check_mount_height(h: f64) -> Result<()> {
     if (0.05..=3.0).contains(&h) {
         Ok(())
     } else {
-        Err(crate::Error::usage(format!("--base-height {h}: expected a column height in metres, 0.05 to 3")))
+        Err(crate::Error::flag(format!("--base-height {h}: expected a column height in metres, 0.05 to 3")))
     }
 }
 

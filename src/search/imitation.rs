@@ -131,7 +131,7 @@ impl ImitationModel {
     /// The shipped model (`imitation` without a file).
     pub fn shipped() -> Result<ImitationModel> {
         let mut m = ImitationModel::from_bytes(SHIPPED, SHIPPED_NAME)
-            .map_err(|e| Error::usage(format!("the shipped model {SHIPPED_NAME}: {e}")))?;
+            .map_err(|e| Error::internal(format!("the shipped model {SHIPPED_NAME}: {e}")))?;
         m.shipped = true;
         Ok(m)
     }
@@ -144,7 +144,7 @@ impl ImitationModel {
     /// model gives them.
     pub fn run(&self, image: &[f32], waypoints: &[f32]) -> Result<(Vec<f32>, Vec<f32>)> {
         let s = self.size as usize;
-        let failed = |e: TractError| Error::usage(format!("model {}: {e}", self.file));
+        let failed = |e: TractError| Error::invalid(&self.file, "model", e.to_string());
         let a = Tensor::from_shape(&[1, 4, s, s], image).map_err(failed)?;
         let b = Tensor::from_shape(&[1, WAYPOINTS, WAYPOINT_FEATURES], waypoints).map_err(failed)?;
         let out = self.plan.run(tvec![a.into(), b.into()]).map_err(failed)?;
@@ -157,7 +157,7 @@ impl ImitationModel {
     /// (view 0 unless given) and the waypoints in its camera's frame.
     pub fn inputs(&self, checker: &Checker, scene: &Scene, image: ImageSource) -> Result<(Vec<f32>, Vec<f32>)> {
         if checker.waypoints.len() != WAYPOINTS {
-            return Err(Error::usage(format!(
+            return Err(Error::mismatch(format!(
                 "model {} takes {WAYPOINTS} waypoints, {} has {}",
                 self.file,
                 checker.obj.id,
@@ -172,7 +172,10 @@ impl ImitationModel {
     pub fn predict(&self, checker: &Checker, scene: &Scene, image: ImageSource) -> Result<Vec<Predicted>> {
         let dof = checker.robots[0].robot.kin.dof();
         if dof != self.dof {
-            return Err(Error::usage(format!("model {} predicts {} joints, the robot has {dof}", self.file, self.dof)));
+            return Err(Error::mismatch(format!(
+                "model {} predicts {} joints, the robot has {dof}",
+                self.file, self.dof
+            )));
         }
         let (x, wp) = self.inputs(checker, scene, image)?;
         let (t, l) = self.run(&x, &wp)?;

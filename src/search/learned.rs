@@ -51,7 +51,7 @@ impl LearnedScorer {
     /// The shipped model (`onnx` without a file).
     pub fn shipped() -> Result<LearnedScorer> {
         let mut m = LearnedScorer::from_bytes(SHIPPED, SHIPPED_NAME)
-            .map_err(|e| Error::usage(format!("the shipped model {SHIPPED_NAME}: {e}")))?;
+            .map_err(|e| Error::internal(format!("the shipped model {SHIPPED_NAME}: {e}")))?;
         m.shipped = true;
         Ok(m)
     }
@@ -111,7 +111,7 @@ fn image_model_unguarded(bytes: &[u8], multiple: usize) -> std::result::Result<(
 /// An image model's output (flattened) for one input tensor of 1 × 4 × `size` × `size` values.
 pub(crate) fn run_image(plan: &Plan, size: u32, file: &str, x: &[f32]) -> Result<Vec<f32>> {
     let s = size as usize;
-    let failed = |e: TractError| Error::usage(format!("model {file}: {e}"));
+    let failed = |e: TractError| Error::invalid(file, "model", e.to_string());
     let t = Tensor::from_shape(&[1, 4, s, s], x).map_err(failed)?;
     let out = plan.run(tvec![t.into()]).map_err(failed)?;
     let v = out[0].to_plain_array_view::<f32>().map_err(failed)?;
@@ -129,7 +129,7 @@ impl Scorer for LearnedScorer {
     fn score(&self, input: &ScoreInput) -> Result<Vec<f64>> {
         let n = input.grid.count(input.arm_configs.len());
         if n != 7040 {
-            return Err(Error::usage(format!("model {} scores 7040 candidates, the grid has {n}", self.file)));
+            return Err(Error::mismatch(format!("model {} scores 7040 candidates, the grid has {n}", self.file)));
         }
         Ok(self.run(&self.input(input))?.into_iter().map(f64::from).collect())
     }

@@ -116,12 +116,12 @@ impl Scorer for LabelsScorer {
         serde_json::json!({"labels": "the object's ground-truth labels"})
     }
     fn score(&self, input: &ScoreInput) -> Result<Vec<f64>> {
-        let labels = input.labels.ok_or_else(|| {
-            Error::usage(format!("the labels scorer needs the labels of {} (--labels)", input.obj.id))
-        })?;
+        let labels = input
+            .labels
+            .ok_or_else(|| Error::flag(format!("the labels scorer needs the labels of {} (--labels)", input.obj.id)))?;
         let n = input.grid.count(input.arm_configs.len());
         if labels.len() != n {
-            return Err(Error::usage(format!(
+            return Err(Error::mismatch(format!(
                 "labels of {} have {} candidates, the grid has {n}",
                 input.obj.id,
                 labels.len()

@@ -53,7 +53,7 @@ impl Prior {
         let mut sums: BTreeMap<String, (Family, usize, Vec<f64>)> = BTreeMap::new();
         for (t, feasible) in objects {
             if feasible.len() != n {
-                return Err(Error::usage(format!(
+                return Err(Error::mismatch(format!(
                     "labels with {} candidates, the grid and arm configurations make {n}",
                     feasible.len()
                 )));
@@ -139,7 +139,7 @@ impl Scorer for PriorScorer {
     }
     fn score(&self, input: &ScoreInput) -> Result<Vec<f64>> {
         if input.grid != &self.prior.grid || input.arm_configs != self.prior.arm_configs.as_slice() {
-            return Err(Error::usage(format!(
+            return Err(Error::mismatch(format!(
                 "prior {} was made for another grid or set of arm configurations than the one decoding {}",
                 self.file, input.obj.id
             )));
@@ -147,7 +147,7 @@ impl Scorer for PriorScorer {
         let (rates, _) = self
             .prior
             .rates_for(input.obj.articulation)
-            .ok_or_else(|| Error::usage(format!("prior {} has no rates", self.file)))?;
+            .ok_or_else(|| Error::mismatch(format!("prior {} has no rates", self.file)))?;
         Ok(rates)
     }
 }
