@@ -160,8 +160,8 @@ pub fn run(cli: Cli) -> Result<Exit> {
 }
 
 #[cfg(test)]
-#[path = "../tests/common/book.rs"]
-#[allow(dead_code)] // shared with tests/book.rs, which uses the rest
+#[path = "../tests/it/common/book.rs"]
+#[allow(dead_code)] // shared with tests/it/book.rs, which uses the rest
 mod book;
 
 #[cfg(test)]

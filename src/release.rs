@@ -11,7 +11,7 @@
 //! quaternion's four numbers read as (w, x, y, z). Read that way — and only that way — every
 //! camera stands upright (image up has a positive world-up component), `top` looks down 30°,
 //! `bot` up 30°, and k turns the view about the vertical by k · 60°; read as scipy meant it,
-//! the cameras would hang upside down or rolled ±30° about their view axis (tests/release.rs
+//! the cameras would hang upside down or rolled ±30° about their view axis (tests/it/release.rs
 //! checks both). The rotation is Habitat's camera convention (x right, y up, looking along −z);
 //! mpao's cameras are OpenCV's (y down, looking along +z): one turn of 180° about x between
 //! them. Habitat's frame becomes mpao's z-up frame as scene meshes do with `--up y`.

@@ -3,7 +3,7 @@
 #   jid=$(sbatch --parsable --array=0-31 docs/cluster/label.sbatch)
 #   sbatch --dependency=afterok:$jid docs/cluster/finish.sbatch
 # Without Slurm (no SLURM_ARRAY_TASK_ID) it runs the same shards one after another, which is
-# what the test (tests/cluster.rs) does.
+# what the test (tests/it/cluster.rs) does.
 #SBATCH --job-name=mpao-label
 #SBATCH --cpus-per-task=8
 #SBATCH --mem=8G

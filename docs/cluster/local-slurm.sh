@@ -3,7 +3,7 @@
 # scheduler (docs/cluster.md, "Tested under Slurm").
 #
 #   docs/cluster/local-slurm.sh start   # install (Debian, as root), configure, start; prints SLURM_CONF=...
-#   docs/cluster/local-slurm.sh test    # start, run `cargo test --release --test slurm`, stop
+#   docs/cluster/local-slurm.sh test    # start, run `cargo test --release --test it slurm`, stop
 #   docs/cluster/local-slurm.sh stop    # cancel every job, stop the daemons
 #
 # Everything it writes (config, state, logs, pid files) lives in $MPAO_SLURM_DIR (default
@@ -136,7 +136,7 @@ case "${1:-}" in
       exit 0
     fi
     trap stop EXIT
-    SLURM_CONF=$CONF MPAO_REQUIRE_SLURM=1 cargo test --release --test slurm -- --nocapture
+    SLURM_CONF=$CONF MPAO_REQUIRE_SLURM=1 cargo test --release --test it slurm -- --nocapture
     ;;
   *)
     echo "usage: $0 start|stop|test" >&2

@@ -1,5 +1,5 @@
 """The Python module's recording (`mpao.record`) opened by path in every viewer the Rust viewer
-test installed (tests/viewers.rs: 0.36.3, 0.41.0 and the newest rerun-sdk, as venvs under
+test installed (tests/it/viewers.rs: 0.36.3, 0.41.0 and the newest rerun-sdk, as venvs under
 target/tmp), with the same check (tests/oracles/viewer_check.py): shown, no warning, no view
 problem, not blank. `.ci/run` runs the Rust tests first; without those viewers this test fails
 and says so."""
@@ -17,7 +17,7 @@ ICD = sorted(Path("/usr/share/vulkan/icd.d").glob("lvp_icd*.json"))
 
 
 def test_the_modules_recording_opens_in_every_viewer(tmp_path):
-    assert len(VIEWERS) >= 3, "run tests/viewers.rs first (cargo test --release --test viewers): it installs the viewers"
+    assert len(VIEWERS) >= 3, "run tests/it/viewers.rs first (cargo test --release --test it viewers): it installs the viewers"
     assert ICD, "Mesa's software Vulkan driver is missing (Debian: mesa-vulkan-drivers)"
     _, mesh, path = mpao.Dataset(ROOT / "assets" / "dataset").objects("test")[1]
     rec = tmp_path / "module.rrd"

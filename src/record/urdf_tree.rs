@@ -25,7 +25,7 @@
 //! requires), mounts robots without a pedestal on a link of its own, reads URDF capsules back as
 //! capsules, adds Franka's exact meshes inside them, and decodes meshes the importer's
 //! `Asset3D` cannot show (COLLADA); and the per-step collision highlights need each shape's
-//! kind. So the layout is the importer's and the content mpao's; tests/recordings.rs checks
+//! kind. So the layout is the importer's and the content mpao's; tests/it/recordings.rs checks
 //! the frames, the static transforms and the joint transforms against the importer's own
 //! output for the embedded Panda. The search playback's per-try arms stay one sketch entity
 //! (`world/try/arm`): a glyph per try, not a robot model.

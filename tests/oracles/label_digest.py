@@ -1,4 +1,4 @@
-"""Digest of label files, for tests/label_identity.rs: per object its candidate count, successes
+"""Digest of label files, for tests/it/label_identity.rs: per object its candidate count, successes
 and an FNV-1a 64 hash of every candidate's outcome in canonical form (keys sorted, integers as
 written, floats as the hex of their IEEE bits). A first IK solve that failed (ik_failed at
 waypoint 0) counts by its reason only: since the reach bound, solves that cannot converge are

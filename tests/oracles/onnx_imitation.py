@@ -1,4 +1,4 @@
-"""ONNX oracle for tests/imitation.rs (numpy, onnx, onnxruntime in the test's own venv).
+"""ONNX oracle for tests/it/imitation.rs (numpy, onnx, onnxruntime in the test's own venv).
 
 make-const MODEL S TRAJ.npy LOSSES.npy   write a model of the imitation contract (inputs image
                                          1 x 4 x S x S, waypoints 1 x 10 x 9) whose outputs are

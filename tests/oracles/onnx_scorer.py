@@ -1,4 +1,4 @@
-"""ONNX oracle for tests/learned.rs (numpy, onnx, onnxruntime in the test's own venv).
+"""ONNX oracle for tests/it/learned.rs (numpy, onnx, onnxruntime in the test's own venv).
 
 make MODEL S [--bad-input] [--no-bias]
                              write a small random scorer: 1 x 4 x S x S -> 1 x 40 x 11 x 16

@@ -1,4 +1,4 @@
-"""An environment's own kinematics as pinocchio reads its URDF: the oracle of tests/import_urdf.rs.
+"""An environment's own kinematics as pinocchio reads its URDF: the oracle of tests/it/import_urdf.rs.
 
 usage: pinocchio_environment.py ENV.urdf OBJECTS.json
 OBJECTS.json: a list of {"joint", "handle_link", "sign", "point": [x, y, z]} (the point fixed to

@@ -1,4 +1,4 @@
-"""Collision geometry of a URDF as pinocchio reads it: the oracle of tests/urdf_standard.rs.
+"""Collision geometry of a URDF as pinocchio reads it: the oracle of tests/it/urdf_standard.rs.
 
 usage: pinocchio_geometry.py ROBOT.urdf '{"joint": value, ...}'
 Prints a JSON list, one entry per geometry object: its link, kind (Cylinder, Sphere, Box, ...),

@@ -2,7 +2,7 @@
 //! loads with its `.dae` meshes, and its FK equals an independent evaluation of the URDF's
 //! joint chain written here (XML read with roxmltree, transforms composed with nalgebra).
 
-mod common;
+use crate::common;
 
 use mpao::collide::ParryModel;
 use mpao::geometry::Shape;

@@ -3,7 +3,7 @@
 //! failure's whole-path measurement against a full decode of the same plan; label files from
 //! before that measurement still read.
 
-mod common;
+use crate::common;
 
 use common::{mpao, s};
 use std::collections::BTreeMap;

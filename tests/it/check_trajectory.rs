@@ -3,7 +3,7 @@
 //! state), and a plan the method found colliding; a plan file re-checked gives the plan's own
 //! outcome; bad files are named.
 
-mod common;
+use crate::common;
 
 use common::{mpao, s};
 use mpao::io::labels::read_labels;

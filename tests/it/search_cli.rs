@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 use std::sync::OnceLock;
 
-mod common;
+use crate::common;
 use common::{embedded, mpao, s};
 
 fn json(p: &Path) -> serde_json::Value {

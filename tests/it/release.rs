@@ -11,7 +11,7 @@ use nalgebra::{Point3, Vector3};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-mod common;
+use crate::common;
 use common::{mpao, s};
 
 /// The oracle's venv (numpy, scipy, trimesh), made once.

@@ -47,12 +47,12 @@ fn every_command_block_is_run_by_a_test_or_says_why_not() {
     );
 }
 
-/// The blocks marked `run by tests/book.rs`, each command run in order from a fresh folder with
+/// The blocks marked `run by tests/it/book.rs`, each command run in order from a fresh folder with
 /// the clone's `assets/` and an empty `recordings/`: each exits 0 and writes what its `-o` or
 /// `--out` names.
 #[test]
 fn the_blocks_marked_for_this_test_run_as_written() {
-    let mine: Vec<Block> = all_blocks().into_iter().filter(|b| b.run_by() == Some("tests/book.rs")).collect();
+    let mine: Vec<Block> = all_blocks().into_iter().filter(|b| b.run_by() == Some("tests/it/book.rs")).collect();
     assert!(mine.len() >= 3, "README's tour blocks are not marked for this test");
     let dir = tempfile::tempdir().unwrap();
     std::os::unix::fs::symlink(root().join("assets"), dir.path().join("assets")).unwrap();
@@ -90,12 +90,12 @@ fn blocks_are_read_as_a_shell_would() {
     let md = dir.path().join("x.md");
     std::fs::write(
         &md,
-        "# T\n\n<!-- run by tests/book.rs -->\n```sh\nRUST_LOG=1 mpao label --dataset 'a b' \\\n  --out l  # why\ncargo run --release -- demo -o x.rrd\necho '# not a comment'\nX=1; mpao stats l && mpao stats m\n```\n\n<!-- not run: needs HM3D -->\n\ntext\n\n```sh\nmpao stats l\n```\n\n```json\n{}\n```\n",
+        "# T\n\n<!-- run by tests/it/book.rs -->\n```sh\nRUST_LOG=1 mpao label --dataset 'a b' \\\n  --out l  # why\ncargo run --release -- demo -o x.rrd\necho '# not a comment'\nX=1; mpao stats l && mpao stats m\n```\n\n<!-- not run: needs HM3D -->\n\ntext\n\n```sh\nmpao stats l\n```\n\n```json\n{}\n```\n",
     )
     .unwrap();
     let b = blocks(&md);
     assert_eq!(b.len(), 3);
-    assert_eq!((b[0].run_by(), b[0].line), (Some("tests/book.rs"), 4));
+    assert_eq!((b[0].run_by(), b[0].line), (Some("tests/it/book.rs"), 4));
     assert_eq!(
         b[0].mpao_commands()[..2],
         [vec!["label", "--dataset", "a b", "--out", "l"], vec!["demo", "-o", "x.rrd"]]

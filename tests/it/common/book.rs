@@ -1,6 +1,6 @@
 //! The book's command blocks: the fenced code blocks of README.md and docs/**/*.md, the marker
 //! comment before each (`<!-- run by FILE -->` or `<!-- not run: why -->`), and the command lines
-//! in them, split as a shell splits them. Shared by `tests/book.rs` (which runs the blocks marked
+//! in them, split as a shell splits them. Shared by `tests/it/book.rs` (which runs the blocks marked
 //! for it) and the CLI's unit test (which parses every `mpao` command with the real parser).
 
 use std::path::{Path, PathBuf};
@@ -71,7 +71,7 @@ impl Block {
         COMMAND_LANGS.contains(&self.lang.as_str())
     }
 
-    /// `run by tests/book.rs` → `tests/book.rs`.
+    /// `run by tests/it/book.rs` → `tests/it/book.rs`.
     pub fn run_by(&self) -> Option<&str> {
         self.marker.as_deref()?.strip_prefix("run by ").map(str::trim)
     }

@@ -14,7 +14,7 @@ use mpao::search::ik_init::{IkInitOptions, search_ik_init};
 use mpao::search::{LabelsScorer, Prior, RandomScorer, ScoreInput, Scorer, order, search, tries_from_labels};
 use std::sync::OnceLock;
 
-mod common;
+use crate::common;
 
 fn robots() -> &'static [RobotAtHeight] {
     static R: OnceLock<Vec<RobotAtHeight>> = OnceLock::new();

@@ -10,7 +10,7 @@ use mpao::search::imitation::{ImitationModel, SHIPPED, WAYPOINTS, search_imitati
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-mod common;
+use crate::common;
 use common::{mpao, s};
 
 fn python() -> PathBuf {

@@ -7,7 +7,7 @@
 //! `MPAO_REQUIRE_SLURM=1`, so that there a missing cluster fails the test. Elsewhere it is
 //! skipped with a message.
 
-mod common;
+use crate::common;
 
 use common::{mpao, s};
 use std::path::{Path, PathBuf};

@@ -7,7 +7,7 @@ use mpao::lift::{lift_error, project_annotation};
 use serde_json::{Value, json};
 use std::path::Path;
 
-mod common;
+use crate::common;
 use common::mpao;
 
 fn poly(label: &str, kind: &str, uuid: &str, pts: &[[f64; 2]]) -> Value {

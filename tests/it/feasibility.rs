@@ -12,7 +12,7 @@ use mpao::scene::Scene;
 use nalgebra::{Point3, Unit, Vector3};
 use std::sync::OnceLock;
 
-mod common;
+use crate::common;
 use common::drawer;
 
 fn robots() -> &'static [RobotAtHeight] {

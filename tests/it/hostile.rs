@@ -3,7 +3,7 @@
 //! taken from input files never write outside `--out`. Timings of the large cases are in
 //! `benches/import_urdf.rs`, not here.
 
-mod common;
+use crate::common;
 
 use common::{mpao, s};
 use std::path::{Path, PathBuf};

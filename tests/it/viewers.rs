@@ -7,7 +7,7 @@
 //! printed; docs/recordings.md lists the same kinds. (The Python module's recording is checked
 //! the same way by `python/tests/test_viewers.py`.)
 
-mod common;
+use crate::common;
 
 use common::{embedded, s};
 use std::collections::BTreeMap;

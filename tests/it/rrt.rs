@@ -2,7 +2,7 @@
 //! the waypoints' IK solutions through free states, repeat with the same seed, and are judged
 //! by the method's check; first-to-last paths do not track the handle.
 
-mod common;
+use crate::common;
 
 use common::{mpao, s};
 use mpao::pipeline::{Decode, Decoder, prepare};

@@ -11,7 +11,7 @@ use nalgebra::{Point3, Vector3};
 use parry3d::query::PointQuery;
 use std::path::{Path, PathBuf};
 
-mod common;
+use crate::common;
 use common::{embedded, mpao, s};
 
 #[test]

@@ -2,7 +2,7 @@
 //! collision meshes and COLLADA visuals, as packaged in `example-robot-data` on PyPI. The test
 //! fetches that wheel itself (pip, the package registry) into the target directory once.
 
-mod common;
+use crate::common;
 use common::example_robot_data as share_dir;
 
 use mpao::geometry::Shape;

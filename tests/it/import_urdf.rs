@@ -3,7 +3,7 @@
 //! checked against the environment's own kinematics as pinocchio reads its URDF; the part's
 //! own meshes are what plans are checked against; bad environments are named, never a panic.
 
-mod common;
+use crate::common;
 
 use common::{mpao, s};
 use mpao::geometry::TriMesh;

@@ -1,7 +1,7 @@
 //! docs/cluster: the Slurm scripts' shard loop, run locally with 2 shards, gives the labels of
 //! an unsharded run; the finishing script merges, builds the prior and evaluates.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

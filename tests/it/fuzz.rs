@@ -8,7 +8,7 @@
 //! Time per target: `MPAO_FUZZ_SECONDS` (default 2; `.ci/run` gives more). Each target writes
 //! how many inputs it tried and their mean time to `target/tmp/fuzz-report/<target>.txt` (and
 //! prints it with `--nocapture`). For coverage-guided runs on
-//! nightly, `cargo bolero test --test fuzz <target>` runs the same targets under libFuzzer.
+//! nightly, `cargo bolero test --test it fuzz::<target>` runs the same targets under libFuzzer.
 
 use std::panic::AssertUnwindSafe;
 use std::path::{Path, PathBuf};

@@ -12,7 +12,7 @@ use nalgebra::{Matrix4, Point3, Vector3};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-mod common;
+use crate::common;
 
 use common::pinocchio_venv as venv;
 

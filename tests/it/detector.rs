@@ -1,5 +1,5 @@
 //! The face and handle detector (`mpao detect`, `mpao::detect`): the shipped model matches its
-//! card and runs in tract as in onnxruntime (the oracle venv of tests/learned.rs); its
+//! card and runs in tract as in onnxruntime (the oracle venv of tests/it/learned.rs); its
 //! detections lift to the true parts of embedded objects it never saw in training; its training
 //! data puts the marked handle where the image's red marker is; bad models are refused by name.
 
@@ -7,7 +7,7 @@ use mpao::detect::{Detector, targets};
 use mpao::render::{fit_view, input_tensor, render_view};
 use std::path::Path;
 
-mod common;
+use crate::common;
 use common::{mpao, s};
 
 fn embedded_prepared(name: &str) -> mpao::pipeline::Prepared {

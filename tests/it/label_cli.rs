@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-mod common;
+use crate::common;
 use common::{copy_dir, mpao, s};
 
 /// A copy of the embedded dataset (so tests may break files in it).

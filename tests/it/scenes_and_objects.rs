@@ -9,7 +9,7 @@ use mpao::quality::{Verdict, check_object};
 use std::collections::BTreeSet;
 use std::path::Path;
 
-mod common;
+use crate::common;
 use common::mpao;
 
 #[test]
