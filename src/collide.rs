@@ -1,7 +1,8 @@
-//! The collision boundary: what the plan checker collides with (`Obstacles`), and every
-//! conversion between the core's shapes and parry's. Nothing else in the crate calls parry's
-//! queries, so a second obstacle representation (a depth-image point cloud) only has to
-//! implement `Obstacles`.
+//! The collision boundary: what the plan checker collides with (`Obstacles`), and the
+//! conversions between the core's shapes and parry's. The checker asks only `Obstacles`, so an
+//! obstacle representation other than the scene mesh (the depth voxels of `depth`, which run
+//! parry's pair tests on their own cubes) only has to implement it; the scene's point queries
+//! for its part region (`scene`) are the one other use of parry's queries.
 
 use crate::geometry::{PlacedShape, Shape as CoreShape};
 use crate::math::Pose;

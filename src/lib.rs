@@ -1,8 +1,9 @@
 //! mpao: a re-implementation of "Predicting Motion Plans for Articulating Everyday Objects"
 //! (Gupta, Shepherd, Gupta; ICRA 2023) as an inspector.
 //!
-//! Data flows one way: files (`io`) → core structs (`robot`, `geometry`) → computation
-//! (kinematics, IK, Sequential IK) → results → recordings. The core does no I/O.
+//! Data flows one way: files (`io`) → core structs (`robot`, `geometry`, `object`, `scene`) →
+//! computation (kinematics, IK, Sequential IK, labels, searches) → results → recordings
+//! (`record`). Reading and writing files is `io`'s (and `record`'s, which writes `.rrd`).
 
 pub mod error;
 pub mod geometry;

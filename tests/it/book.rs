@@ -3,10 +3,7 @@
 //! file are run here, as a reader would, from a folder laid out like the clone's root. (Every
 //! `mpao` command in them is also parsed by the CLI's own parser: `cli::tests`.)
 
-#[path = "common/book.rs"]
-mod book;
-
-use book::{Block, blocks, markdown_files};
+use crate::common::book::{Block, blocks, markdown_files};
 use std::path::Path;
 use std::process::Command;
 

@@ -1,6 +1,8 @@
 //! Fixtures shared by integration tests.
 #![allow(dead_code)]
 
+pub mod book;
+
 use mpao::object::{ArticulatedObject, ArticulationType, Category, Handle, HandleKind};
 use nalgebra::{Point3, Vector3};
 use std::path::{Path, PathBuf};
