@@ -24,8 +24,8 @@
 use crate::error::{Error, Result};
 use crate::lift::{Annotation2d, Line, Quad, order_quad, project_annotation};
 use crate::object::{ArticulatedObject, ArticulationType, Family};
+use crate::onnx::{Plan, image_model, run_image};
 use crate::render::{Camera, View, fit_view, input_tensor};
-use crate::search::learned::{Plan, image_model, run_image};
 use serde::Serialize;
 
 pub const STRIDE: usize = 4;

@@ -25,6 +25,7 @@ pub mod inspect;
 pub mod labels;
 pub mod lift;
 pub mod object;
+pub mod onnx;
 pub mod paper;
 pub mod pipeline;
 pub mod planners;

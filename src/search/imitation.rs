@@ -22,18 +22,15 @@ use super::{SearchResult, Try};
 use crate::error::{Error, Result};
 use crate::feasibility::Checker;
 use crate::math::Pose;
+use crate::onnx;
 use crate::render::{Camera, ImageSource, input_tensor};
 use crate::scene::Scene;
 use std::time::Instant;
-use tract_onnx::prelude::*;
-use tract_onnx::tract_hir::infer::Factoid;
 
 /// Waypoints the model takes.
 pub const WAYPOINTS: usize = 10;
 /// Numbers per waypoint in the model's input: position, then two rotation columns.
 pub const WAYPOINT_FEATURES: usize = 9;
-
-type Plan = std::sync::Arc<TypedRunnableModel>;
 
 /// One predicted trajectory.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,7 +52,7 @@ pub struct ImitationModel {
     pub k: usize,
     pub dof: usize,
     pub shipped: bool,
-    plan: Plan,
+    plan: onnx::Plan,
 }
 
 impl std::fmt::Debug for ImitationModel {
@@ -72,43 +69,23 @@ impl std::fmt::Debug for ImitationModel {
 pub const SHIPPED: &[u8] = include_bytes!("../../assets/models/imitation.onnx");
 pub const SHIPPED_NAME: &str = "assets/models/imitation.onnx";
 
-fn concrete(shape: &tract_onnx::tract_hir::infer::ShapeFactoid) -> Option<Vec<i64>> {
-    shape.concretize().and_then(|d| d.iter().map(|x| x.to_i64().ok()).collect())
-}
-
 impl ImitationModel {
     /// Loads a model from its bytes; `Err` says what is wrong with it.
     pub fn from_bytes(bytes: &[u8], file: &str) -> std::result::Result<ImitationModel, String> {
-        // tract's reader and optimiser assert on malformed models: a panic is an error here.
-        crate::io::guard::catch(|| Self::from_bytes_unguarded(bytes, file))
-            .map_err(|m| format!("not a usable ONNX model (tract failed on it: {m})"))?
+        onnx::guarded(|| Self::from_bytes_unguarded(bytes, file))
     }
 
     fn from_bytes_unguarded(bytes: &[u8], file: &str) -> std::result::Result<ImitationModel, String> {
-        let model = tract_onnx::onnx()
-            .model_for_read(&mut &bytes[..])
-            .map_err(|e| format!("not a readable ONNX model: {e}"))?;
-        if model.inputs.len() != 2 || model.outputs.len() != 2 {
-            return Err(format!(
-                "expected 2 inputs (image, waypoints) and 2 outputs (trajectories, losses), the model has {} and {}",
-                model.inputs.len(),
-                model.outputs.len()
-            ));
-        }
-        let size = match concrete(&model.input_fact(0).map_err(|e| e.to_string())?.shape).as_deref() {
-            Some([1 | -1, 4, h, w]) if h == w && *h > 0 => *h as usize,
-            other => return Err(format!("input 0 (image) shape {other:?}: expected [1, 4, S, S]")),
+        let model = onnx::read(bytes, 2, 2, "2 inputs (image, waypoints) and 2 outputs (trajectories, losses)")?;
+        let dims = onnx::input_dims(&model, 0)?;
+        let Some(size) = onnx::image_side(dims.as_deref(), 1) else {
+            return Err(format!("input 0 (image) shape {:?}: expected [1, 4, S, S]", dims.as_deref()));
         };
         let wp = [1, WAYPOINTS, WAYPOINT_FEATURES];
-        let plan = model
-            .with_input_fact(0, f32::fact([1, 4, size, size]).into())
-            .and_then(|m| m.with_input_fact(1, f32::fact(wp).into()))
-            .and_then(|m| m.into_optimized())
-            .and_then(|m| m.into_runnable())
+        let plan = onnx::optimise(model, &[&[1, 4, size, size], &wp])
             .map_err(|e| format!("tract cannot run it (inputs [1, 4, {size}, {size}] and {wp:?}): {e}"))?;
         let shape = |i: usize| -> std::result::Result<Vec<usize>, String> {
-            let f = plan.model().output_fact(i).map_err(|e| e.to_string())?;
-            f.shape.as_concrete().map(|d| d.to_vec()).ok_or_else(|| format!("output {i} has no fixed shape"))
+            onnx::output_dims(&plan, i)?.ok_or_else(|| format!("output {i} has no fixed shape"))
         };
         let (t, l) = (shape(0)?, shape(1)?);
         let (k, width) = match (t.as_slice(), l.as_slice()) {
@@ -144,13 +121,12 @@ impl ImitationModel {
     /// model gives them.
     pub fn run(&self, image: &[f32], waypoints: &[f32]) -> Result<(Vec<f32>, Vec<f32>)> {
         let s = self.size as usize;
-        let failed = |e: TractError| Error::invalid(&self.file, "model", e.to_string());
-        let a = Tensor::from_shape(&[1, 4, s, s], image).map_err(failed)?;
-        let b = Tensor::from_shape(&[1, WAYPOINTS, WAYPOINT_FEATURES], waypoints).map_err(failed)?;
-        let out = self.plan.run(tvec![a.into(), b.into()]).map_err(failed)?;
-        let t = out[0].to_plain_array_view::<f32>().map_err(failed)?.iter().copied().collect();
-        let l = out[1].to_plain_array_view::<f32>().map_err(failed)?.iter().copied().collect();
-        Ok((t, l))
+        let inputs: [(&[usize], &[f32]); 2] = [(&[1, 4, s, s], image), (&[1, WAYPOINTS, WAYPOINT_FEATURES], waypoints)];
+        let mut out = onnx::run(&self.plan, &self.file, &inputs)?.into_iter();
+        match (out.next(), out.next()) {
+            (Some(t), Some(l)) => Ok((t, l)),
+            _ => Err(Error::invalid(&self.file, "model", "expected 2 outputs (trajectories, losses)")),
+        }
     }
 
     /// The model's inputs for the checker's object in `scene` (closed part in place): the image

@@ -9,11 +9,8 @@
 use super::{ScoreInput, Scorer};
 use crate::error::{Error, Result};
 use crate::object::ArticulatedObject;
+use crate::onnx::{Plan, image_model, run_image};
 use crate::render::input_tensor;
-use tract_onnx::prelude::*;
-use tract_onnx::tract_hir::infer::Factoid;
-
-pub(crate) type Plan = std::sync::Arc<TypedRunnableModel>;
 
 /// The shipped model's bytes and the name it is known by.
 pub const SHIPPED: &[u8] = include_bytes!("../../assets/models/scorer.onnx");
@@ -66,56 +63,6 @@ impl LearnedScorer {
     pub fn run(&self, x: &[f32]) -> Result<Vec<f32>> {
         run_image(&self.plan, self.size, &self.file, x)
     }
-}
-
-/// An ONNX model with one square RGB-D image input (1 × 4 × S × S float32, S a multiple of
-/// `multiple`) and one output, optimised for that input: S and the runnable plan. `Err` says what
-/// is wrong (not ONNX, other inputs or outputs, another input shape, an operator tract lacks).
-/// The learned scorer's and the detector's loading.
-pub(crate) fn image_model(bytes: &[u8], multiple: usize) -> std::result::Result<(u32, Plan), String> {
-    // tract's reader and optimiser assert on malformed models: a panic is an error here.
-    crate::io::guard::catch(|| image_model_unguarded(bytes, multiple))
-        .map_err(|m| format!("not a usable ONNX model (tract failed on it: {m})"))?
-}
-
-fn image_model_unguarded(bytes: &[u8], multiple: usize) -> std::result::Result<(u32, Plan), String> {
-    let model =
-        tract_onnx::onnx().model_for_read(&mut &bytes[..]).map_err(|e| format!("not a readable ONNX model: {e}"))?;
-    if model.inputs.len() != 1 || model.outputs.len() != 1 {
-        return Err(format!(
-            "expected 1 input and 1 output, the model has {} and {}",
-            model.inputs.len(),
-            model.outputs.len()
-        ));
-    }
-    let fact = model.input_fact(0).map_err(|e| e.to_string())?;
-    let dims: Option<Vec<i64>> =
-        fact.shape.concretize().and_then(|d| d.iter().map(|x| x.to_i64().ok()).collect::<Option<Vec<i64>>>());
-    let size = match dims.as_deref() {
-        Some([1 | -1, 4, h, w]) if h == w && *h > 0 && (*h as usize).is_multiple_of(multiple) => *h as u32,
-        Some(d) => {
-            let of = if multiple > 1 { format!(", S a multiple of {multiple}") } else { String::new() };
-            return Err(format!("input shape {d:?}: expected [1, 4, S, S] (RGB + depth, square{of})"));
-        }
-        None => return Err("the model's input has no fixed shape: expected [1, 4, S, S]".into()),
-    };
-    let s = size as usize;
-    let plan = model
-        .with_input_fact(0, f32::fact([1, 4, s, s]).into())
-        .and_then(|m| m.into_optimized())
-        .and_then(|m| m.into_runnable())
-        .map_err(|e| format!("tract cannot run it: {e}"))?;
-    Ok((size, plan))
-}
-
-/// An image model's output (flattened) for one input tensor of 1 × 4 × `size` × `size` values.
-pub(crate) fn run_image(plan: &Plan, size: u32, file: &str, x: &[f32]) -> Result<Vec<f32>> {
-    let s = size as usize;
-    let failed = |e: TractError| Error::invalid(file, "model", e.to_string());
-    let t = Tensor::from_shape(&[1, 4, s, s], x).map_err(failed)?;
-    let out = plan.run(tvec![t.into()]).map_err(failed)?;
-    let v = out[0].to_plain_array_view::<f32>().map_err(failed)?;
-    Ok(v.iter().copied().collect())
 }
 
 impl Scorer for LearnedScorer {
