@@ -24,7 +24,7 @@ pub struct Inspected<'a> {
     /// View 0 of the object (what the learned scorer sees).
     pub view: crate::render::View,
     /// Depth obstacles (voxel centres, side) when plans were checked against them.
-    pub depth: Option<crate::pipeline::DepthDrawing>,
+    pub depth: Option<crate::depth::DepthDrawing>,
     /// The imported environment the scene came from (`io::environment`), when there is one.
     pub environment: Option<crate::environment::WorldEnvironment>,
 }

@@ -7,7 +7,7 @@
 
 use crate::candidates::{ArmConfigs, CandidateIndex, GridSpec, LID_OFFSET};
 use crate::collide::Obstacles;
-use crate::depth::{DepthObstacles, ObstacleSource};
+use crate::depth::{DepthDrawing, DepthObstacles, ObstacleSource};
 use crate::error::{Error, Result};
 use crate::feasibility::{CheckOptions, Checker, Plan, RobotAtHeight};
 use crate::io::dataset::{Manifest, SceneEntry, load_manifest};
@@ -21,7 +21,6 @@ use crate::object::ArticulatedObject;
 use crate::scene::Scene;
 use crate::search::{SearchResult, Try};
 use crate::split::Splits;
-use nalgebra::Point3;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -182,15 +181,6 @@ impl Decode {
     }
 }
 
-/// Depth obstacles as recordings draw them: centres of the voxels holding seen points and of
-/// the surface of the unseen space taken as occupied, and the voxel side.
-#[derive(Debug, Clone, Default)]
-pub struct DepthDrawing {
-    pub seen: Vec<Point3<f64>>,
-    pub unseen: Vec<Point3<f64>>,
-    pub voxel: f64,
-}
-
 /// The static obstacles of one object: the scene without the part, or depth voxels.
 pub enum Static<'s> {
     Full(&'s Scene),
@@ -205,14 +195,11 @@ impl Static<'_> {
         }
     }
 
-    /// Depth obstacles as the recordings draw them (`DepthObstacles::drawn_centres`).
+    /// Depth obstacles as the recordings draw them (`DepthObstacles::drawing`).
     pub fn depth_centres(&self) -> Option<DepthDrawing> {
         match self {
             Static::Full(_) => None,
-            Static::Depth(d) => {
-                let (seen, unseen) = d.drawn_centres();
-                Some(DepthDrawing { seen, unseen, voxel: d.voxel() })
-            }
+            Static::Depth(d) => Some(d.drawing()),
         }
     }
 }

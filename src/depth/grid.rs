@@ -179,6 +179,12 @@ impl DepthObstacles {
         (0..self.dist.len()).filter(|&i| self.dist[i] == 0.0).map(|i| self.centre_of(i)).collect()
     }
 
+    /// The obstacles as recordings draw them (`drawn_centres` and the voxel side).
+    pub fn drawing(&self) -> DepthDrawing {
+        let (seen, unseen) = self.drawn_centres();
+        DepthDrawing { seen, unseen, voxel: self.voxel() }
+    }
+
     /// Centres of the voxels a viewer draws: those holding seen points, and the unseen ones
     /// that face free space across a face (the surface of the unseen space; the millions inside
     /// it, and those on the grid's own boundary, would hide the scene).

@@ -49,6 +49,16 @@ mod sight;
 
 pub use grid::DepthObstacles;
 
+/// Depth obstacles as recordings draw them (`DepthObstacles::drawing`): centres of the voxels
+/// holding seen points and of the surface of the unseen space taken as occupied, and the voxel
+/// side.
+#[derive(Debug, Clone, Default)]
+pub struct DepthDrawing {
+    pub seen: Vec<Point3<f64>>,
+    pub unseen: Vec<Point3<f64>>,
+    pub voxel: f64,
+}
+
 /// Voxel side (m) unless told otherwise.
 pub const DEFAULT_VOXEL: f64 = 0.02;
 

@@ -5,12 +5,22 @@ use crate::error::{Error, Result};
 use crate::feasibility::RobotAtHeight;
 use crate::geometry::{PlacedShape, Shape};
 use crate::io::mesh::load_mesh_bytes;
-use crate::io::urdf::{LoadOptions, PackagePath, load_urdf_file, parse_srdf_disabled};
+use crate::io::urdf::{LoadOptions, PackagePath, load_urdf_file, parse_srdf_disabled, parse_urdf};
 use crate::math::Pose;
 use crate::robot::panda;
 use crate::robot::{Footprint, Robot};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
+
+/// The embedded Panda for a column of height `mount_height` (`panda::urdf`), read by the same
+/// loader as any URDF, with the shipped SRDF's excluded pairs.
+pub fn panda_model(mount_height: f64) -> Result<crate::robot::RobotModel> {
+    let text = panda::urdf(mount_height);
+    let name = Path::new("<embedded panda.urdf>");
+    let mut model = parse_urdf(&text, name, Path::new("."), &LoadOptions::default())?.model;
+    model.disabled_collisions = parse_srdf_disabled(panda::SRDF, Path::new("<embedded panda.srdf>"), &model)?;
+    Ok(model)
+}
 
 #[derive(Debug, Clone, Default)]
 pub struct RobotSource {
@@ -55,7 +65,7 @@ pub fn load_robot(src: &RobotSource) -> Result<(Robot, Vec<String>)> {
         None => {
             let h = src.base_height.unwrap_or(panda::DEFAULT_MOUNT_HEIGHT);
             panda::check_mount_height(h)?;
-            let mut model = panda::model(h)?;
+            let mut model = panda_model(h)?;
             if let Some(s) = &src.srdf {
                 model.disabled_collisions = read_srdf(s, &model)?;
             }

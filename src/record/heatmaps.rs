@@ -2,7 +2,7 @@
 //! down, arm configurations across), a scorer's map on the same scale above it with their
 //! difference, the failure reasons as classes, each with its colour bar.
 
-use super::inspection::*;
+use super::common::*;
 use crate::candidates::GridSpec;
 use rerun::RecordingStream;
 use rerun::components::Colormap;

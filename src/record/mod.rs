@@ -2,20 +2,21 @@
 //! (`inspection`: scene, object, quality report, heat maps, an animated plan), lays out the
 //! blueprint, and writes `.rrd` files atomically. See the entity layout in docs/recordings.md.
 
+mod common;
 mod heatmaps;
 mod inspection;
 mod overview;
 mod plan;
 mod urdf_tree;
 
-pub use inspection::{
-    AnnotationOverlay, EnvironmentDrawing, EyeControls3D, Inspection, REASON_CLASSES, SearchTrace, eye_of,
-    log_inspection, score, unit_scores,
+pub use common::{
+    AnnotationOverlay, EnvironmentDrawing, EyeControls3D, Inspection, REASON_CLASSES, SearchTrace, score, unit_scores,
 };
+pub use inspection::{eye_of, log_inspection};
 pub use overview::{ObjectState, OverviewObject, OverviewScene, state_color};
 
 use crate::error::{Error, Result};
-use inspection::RecResult;
+use common::RecResult;
 use rerun::RecordingStream;
 use rerun::blueprint::{
     Horizontal, Spatial2DView, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimeSeriesView, Vertical,

@@ -2,7 +2,7 @@
 //! coloured by its state with its handle and axis, bar charts per articulation type, and a
 //! table of the quality-check failures with markers where they point.
 
-use super::inspection::RecResult;
+use super::common::RecResult;
 use crate::geometry::TriMesh;
 use crate::object::ArticulatedObject;
 use crate::quality::{Check, Verdict};

@@ -1,7 +1,7 @@
 //! The plan of an inspection: the robot (record/urdf_tree.rs) moved along the `step` timeline,
 //! contacts highlighted, the handle's path and the deviations from it.
 
-use super::inspection::*;
+use super::common::*;
 use super::urdf_tree::RobotTree;
 use crate::feasibility::Plan;
 use crate::geometry::Shape;

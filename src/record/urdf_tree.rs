@@ -30,7 +30,7 @@
 //! output for the embedded Panda. The search playback's per-try arms stay one sketch entity
 //! (`world/try/arm`): a glyph per try, not a robot model.
 
-use super::inspection::{RED, RecResult, WHITE, p3, v3};
+use super::common::{RED, RecResult, WHITE, p3, v3};
 use crate::geometry::{PlacedShape, Shape};
 use crate::math::Pose;
 use crate::robot::Robot;
@@ -210,7 +210,7 @@ pub(super) struct EnvironmentTree<'a> {
 }
 
 impl<'a> EnvironmentTree<'a> {
-    pub fn new(prefix: &str, d: super::inspection::EnvironmentDrawing<'a>, robot: Option<&Robot>) -> Self {
+    pub fn new(prefix: &str, d: super::common::EnvironmentDrawing<'a>, robot: Option<&Robot>) -> Self {
         let model = &d.env.model;
         let taken = |n: &str| robot.is_some_and(|r| r.kin.frame_index(n).is_some());
         let clash = model.links.iter().any(|l| taken(&l.name));

@@ -3,14 +3,12 @@
 //!
 //! `urdf(h)` writes the description for a column of height `h` (the method uses 0.25, 0.5, 1.0
 //! and 1.5 m); `assets/robots/panda/panda.urdf` is its output for the default height and a test
-//! keeps the two in sync. The URDF goes through the same loader as any other robot.
+//! keeps the two in sync. The URDF goes through the same loader as any other robot
+//! (`io::robot::panda_model`).
 
 use crate::error::Result;
-use crate::io::urdf::{LoadOptions, parse_srdf_disabled, parse_urdf};
-use crate::robot::RobotModel;
 use nalgebra::{UnitQuaternion, Vector3};
 use std::fmt::Write;
-use std::path::Path;
 
 /// Column height of the shipped `panda.urdf`.
 pub const DEFAULT_MOUNT_HEIGHT: f64 = 0.5;
@@ -285,13 +283,4 @@ pub fn urdf(mount_height: f64) -> String {
     }
     let _ = writeln!(s, "</robot>");
     s
-}
-
-/// The Panda model for a column of height `mount_height`, with the shipped SRDF's excluded pairs.
-pub fn model(mount_height: f64) -> Result<RobotModel> {
-    let text = urdf(mount_height);
-    let name = Path::new("<embedded panda.urdf>");
-    let mut model = parse_urdf(&text, name, Path::new("."), &LoadOptions::default())?.model;
-    model.disabled_collisions = parse_srdf_disabled(SRDF, Path::new("<embedded panda.srdf>"), &model)?;
-    Ok(model)
 }

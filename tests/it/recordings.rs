@@ -993,7 +993,7 @@ fn robot_is_logged_as_rerun_urdf_importer_logs_it() {
     }
 
     // The joints per step: the importer's transform for the plan's joint value.
-    let robot = mpao::robot::panda::model(h).unwrap();
+    let robot = mpao::io::robot::panda_model(h).unwrap();
     let joint_of = |child: &str| robot.joints.iter().find(|j| robot.links[j.child].name == child).unwrap();
     let chain: Vec<String> =
         mpao::io::robot::panda_robots(&[h]).unwrap()[0].robot.kin.joints().iter().map(|j| j.name.clone()).collect();
