@@ -7,6 +7,7 @@
 
 pub mod error;
 pub mod geometry;
+pub mod guard;
 pub mod io;
 pub mod math;
 pub mod robot;

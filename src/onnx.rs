@@ -15,7 +15,7 @@ pub type Model = InferenceModel;
 
 /// `f` with tract's panics (its reader and optimiser assert on malformed models) as errors.
 pub fn guarded<T>(f: impl FnOnce() -> std::result::Result<T, String>) -> std::result::Result<T, String> {
-    crate::io::guard::catch(f).map_err(|m| format!("not a usable ONNX model (tract failed on it: {m})"))?
+    crate::guard::catch(f).map_err(|m| format!("not a usable ONNX model (tract failed on it: {m})"))?
 }
 
 /// Reads a model (call inside `guarded`); `Err` says what is wrong: not ONNX, or another count

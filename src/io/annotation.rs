@@ -177,7 +177,7 @@ pub fn load_image(path: &Path, index: usize) -> Result<(Camera, Option<crate::re
     })?;
     let (rgb_file, depth_file) = (beside(path, rgb), beside(path, depth));
     let (w, h) = (camera.width, camera.height);
-    let img = crate::io::guard::guarded(&rgb_file, "image", || {
+    let img = crate::guard::guarded(&rgb_file, "image", || {
         image::open(&rgb_file).map_err(|e| Error::invalid(&rgb_file, "image", e.to_string()))
     })?
     .to_rgb8();

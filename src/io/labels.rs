@@ -329,7 +329,7 @@ fn column<'a, T: 'static>(path: &Path, b: &'a RecordBatch, name: &str) -> Result
 
 /// Reads a labels file (Parquet or JSON, by its name), checking format, version and columns.
 pub fn read_labels(path: &Path) -> Result<LabelFile> {
-    crate::io::guard::guarded(path, "parquet", || read_labels_unguarded(path))
+    crate::guard::guarded(path, "parquet", || read_labels_unguarded(path))
 }
 
 fn read_labels_unguarded(path: &Path) -> Result<LabelFile> {

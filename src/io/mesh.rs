@@ -18,7 +18,7 @@ pub struct MeshRepairs {
 pub fn load_mesh(path: &Path) -> Result<(TriMesh, MeshRepairs)> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let mesh = match ext.as_str() {
-        "obj" => crate::io::guard::guarded(path, "OBJ", || load_obj(path))?,
+        "obj" => crate::guard::guarded(path, "OBJ", || load_obj(path))?,
         "stl" | "dae" => load_with_mesh_loader(path, &ext)?,
         other => {
             return Err(Error::invalid(
@@ -88,7 +88,7 @@ fn mesh_loader_slice(bytes: &[u8], path: &Path, ext: &str) -> Result<TriMesh> {
     if ext == "dae" {
         check_collada(bytes, path)?;
     }
-    crate::io::guard::guarded(path, &ext.to_ascii_uppercase(), || read_with_mesh_loader(bytes, path, ext))
+    crate::guard::guarded(path, &ext.to_ascii_uppercase(), || read_with_mesh_loader(bytes, path, ext))
 }
 
 fn read_with_mesh_loader(bytes: &[u8], path: &Path, ext: &str) -> Result<TriMesh> {

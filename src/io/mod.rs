@@ -4,7 +4,6 @@ pub mod annotation;
 pub mod arm_configs;
 pub mod dataset;
 pub mod environment;
-pub mod guard;
 pub mod labels;
 pub mod limits;
 pub mod mesh;

@@ -177,7 +177,7 @@ pub fn read_npy_object(path: &Path) -> Result<Py> {
     let stream = &bytes[start + len..];
     check_pickle(stream).map_err(|m| bad(format!("refused pickle: {m}")))?;
     let opts = serde_pickle::DeOptions::new().keep_restore_state().replace_unresolved_globals();
-    let v = crate::io::guard::guarded(path, "npy", || {
+    let v = crate::guard::guarded(path, "npy", || {
         serde_pickle::value_from_slice(stream, opts).map_err(|e| bad(format!("malformed pickle: {e}")))
     })?;
     let py = convert(v).map_err(bad)?;

@@ -31,7 +31,7 @@ impl std::str::FromStr for Up {
 pub fn load_scene_mesh(path: &Path, up: Up) -> Result<(TriMesh, MeshRepairs)> {
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let (mut m, rep) = match ext.as_str() {
-        "glb" | "gltf" => mesh::finish_checked(path, crate::io::guard::guarded(path, "glTF", || load_gltf(path))?)?,
+        "glb" | "gltf" => mesh::finish_checked(path, crate::guard::guarded(path, "glTF", || load_gltf(path))?)?,
         _ => mesh::load_mesh(path)?,
     };
     if up == Up::Y {

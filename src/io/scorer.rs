@@ -12,8 +12,8 @@ use std::path::Path;
 /// The names `parse_scorer` takes, for messages.
 pub const SCORER_NAMES: &str =
     "random[:SEED], prior:FILE, labels, ik-init[:SEED], onnx[:MODEL.onnx], imitation[:MODEL.onnx]";
-/// Those of them that rank Θ (`ScorerSpec::into_grid`), for commands that need a map over it.
-pub const GRID_SCORER_NAMES: &str = "random[:SEED], prior:FILE, labels, onnx[:MODEL.onnx]";
+/// Those of them that rank Θ.
+pub use crate::search::GRID_SCORER_NAMES;
 
 /// A scorer from its name. A malformed name is an `Error::Flag` (a command-line mistake); a
 /// file it names that cannot be read is an error naming the file.

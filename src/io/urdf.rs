@@ -145,7 +145,7 @@ pub fn load_urdf_file(path: &Path, opts: &LoadOptions) -> Result<LoadedRobot> {
 /// Parses URDF text; `path` names it in errors, `dir` anchors relative mesh paths.
 pub fn parse_urdf(text: &str, path: &Path, dir: &Path, opts: &LoadOptions) -> Result<LoadedRobot> {
     let (text, tolerated) = precheck(text, path)?;
-    let urdf = crate::io::guard::guarded(path, "urdf", || {
+    let urdf = crate::guard::guarded(path, "urdf", || {
         urdf_rs::read_from_string(&text).map_err(|e| Error::invalid(path, "urdf", e.to_string()))
     })?;
     let mut loader = MeshLoader { path, dir, opts, cache: HashMap::new(), warnings: tolerated, skipped: Vec::new() };

@@ -25,7 +25,7 @@ pub use prior::Prior;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
-pub use spec::{Budget, ScorerSpec, SearchRun, reason_counts, run_search, score_input};
+pub use spec::{Budget, GRID_SCORER_NAMES, ScorerSpec, SearchRun, reason_counts, run_search, score_input};
 use std::time::Instant;
 
 /// What a scorer may look at for one object.

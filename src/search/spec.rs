@@ -11,6 +11,10 @@ use crate::render::ImageSource;
 use crate::scene::Scene;
 use std::collections::BTreeMap;
 
+/// The scorers by name (`io::scorer::parse_scorer`) that rank Θ (`ScorerSpec::into_grid`), for
+/// commands that need a map over it.
+pub const GRID_SCORER_NAMES: &str = "random[:SEED], prior:FILE, labels, onnx[:MODEL.onnx]";
+
 /// A scorer of a search.
 pub enum ScorerSpec {
     /// Ranks the candidates of Θ.
@@ -54,7 +58,7 @@ impl ScorerSpec {
             other => Err(crate::error::Error::flag(format!(
                 "--scorer {} makes its own candidates: {why} (scorers that rank Θ: {})",
                 other.short(),
-                crate::io::scorer::GRID_SCORER_NAMES
+                GRID_SCORER_NAMES
             ))),
         }
     }

@@ -23,6 +23,7 @@ mod kinematics;
 mod kinova;
 mod label_cli;
 mod label_identity;
+mod layers;
 mod learned;
 mod lift;
 mod paper_figures;

@@ -1,0 +1,127 @@
+//! The library's module graph (`use crate::…` in `src/`, test code left out): no circle among the
+//! top-level modules, and the core — what computes — imports none of the layers above it (file
+//! reading, recordings, the composition of the two, the command line's flags).
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+/// Top-level module → the top-level modules its code names.
+fn graph() -> BTreeMap<String, BTreeSet<String>> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let top = |p: &Path| -> Option<String> {
+        let rel = p.strip_prefix(&src).ok()?;
+        let first = rel.components().next()?.as_os_str().to_str()?;
+        Some(first.trim_end_matches(".rs").to_string())
+    };
+    let mut files = Vec::new();
+    let mut dirs = vec![src.clone()];
+    while let Some(d) = dirs.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                dirs.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                files.push(p);
+            }
+        }
+    }
+    let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    let binary = ["main", "cli", "app"];
+    for f in &files {
+        let Some(m) = top(f) else { continue };
+        if m == "lib" || binary.contains(&m.as_str()) {
+            continue;
+        }
+        let text = std::fs::read_to_string(f).unwrap();
+        let code: String = text
+            .split("#[cfg(test)]")
+            .next()
+            .unwrap_or_default()
+            .lines()
+            .filter(|l| !l.trim_start().starts_with("//"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let deps = g.entry(m.clone()).or_default();
+        for (i, _) in code.match_indices("crate::") {
+            let name: String = code[i + 7..].chars().take_while(|c| c.is_ascii_lowercase() || *c == '_').collect();
+            if !name.is_empty() && name != m {
+                deps.insert(name);
+            }
+        }
+    }
+    let known: BTreeSet<String> = g.keys().cloned().collect();
+    for deps in g.values_mut() {
+        deps.retain(|d| known.contains(d));
+    }
+    g
+}
+
+/// A circle through `start`, if there is one.
+fn circle(g: &BTreeMap<String, BTreeSet<String>>, start: &str) -> Option<Vec<String>> {
+    fn walk(
+        g: &BTreeMap<String, BTreeSet<String>>,
+        at: &str,
+        start: &str,
+        path: &mut Vec<String>,
+        seen: &mut BTreeSet<String>,
+    ) -> bool {
+        for next in g.get(at).into_iter().flatten() {
+            if next == start {
+                return true;
+            }
+            if seen.insert(next.clone()) {
+                path.push(next.clone());
+                if walk(g, next, start, path, seen) {
+                    return true;
+                }
+                path.pop();
+            }
+        }
+        false
+    }
+    let mut path = vec![start.to_string()];
+    walk(g, start, start, &mut path, &mut BTreeSet::new()).then_some(path)
+}
+
+#[test]
+fn the_module_graph_has_no_circle_and_the_core_no_arrow_back_up() {
+    let g = graph();
+    assert!(g.len() > 20 && g.contains_key("feasibility") && g["feasibility"].contains("robot"), "{g:?}");
+    for m in g.keys() {
+        if let Some(c) = circle(&g, m) {
+            panic!("a circle: {} -> {m}", c.join(" -> "));
+        }
+    }
+    let above = ["io", "record", "pipeline", "inspect", "args", "importer"];
+    let core = [
+        "math",
+        "geometry",
+        "error",
+        "guard",
+        "split",
+        "object",
+        "robot",
+        "scene",
+        "collide",
+        "candidates",
+        "feasibility",
+        "depth",
+        "render",
+        "labels",
+        "search",
+        "generate",
+        "environment",
+        "lift",
+        "quality",
+        "paper",
+        "planners",
+        "release",
+        "detect",
+        "onnx",
+    ];
+    for m in core {
+        let deps = g.get(m).unwrap_or_else(|| panic!("no module {m}"));
+        let back: Vec<&String> = deps.iter().filter(|d| above.contains(&d.as_str())).collect();
+        assert!(back.is_empty(), "{m} imports {back:?}, a layer above it");
+    }
+}
