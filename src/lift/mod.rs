@@ -41,8 +41,17 @@
 use crate::error::{Error, Result};
 use crate::object::{ArticulatedObject, ArticulationType, Axis, Category, Handle, HandleKind};
 use crate::render::Camera;
-use nalgebra::{Matrix3, Point3, SymmetricEigen, Unit, Vector3};
+use nalgebra::{Point3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
+
+mod check;
+mod plane;
+mod quad;
+
+pub use check::{LiftError, lift_error, project_annotation, round_trip, true_annotation};
+use plane::{Facing, Plane, fit, ransac};
+use quad::{inside, seg_dist};
+pub use quad::{order_quad, point_in_quad, quad_area, quad_bounds};
 
 /// 4 image points (px).
 pub type Quad = [[f64; 2]; 4];
@@ -181,158 +190,6 @@ pub const IN_FRONT: f64 = 0.02;
 
 fn bad(what: &str, msg: impl Into<String>) -> Error {
     Error::geometry(format!("annotation {what}"), msg.into())
-}
-
-/// The corners in order around their centroid (image angle), starting anywhere.
-pub fn order_quad(q: &[[f64; 2]; 4]) -> [[f64; 2]; 4] {
-    let c = q.iter().fold([0.0, 0.0], |a, p| [a[0] + p[0] / 4.0, a[1] + p[1] / 4.0]);
-    let mut v = *q;
-    v.sort_by(|a, b| (a[1] - c[1]).atan2(a[0] - c[0]).total_cmp(&(b[1] - c[1]).atan2(b[0] - c[0])));
-    v
-}
-
-/// The image box (min, max corners) of a quadrilateral.
-pub fn quad_bounds(q: &Quad) -> ([f64; 2], [f64; 2]) {
-    q.iter().fold(([f64::MAX; 2], [f64::MIN; 2]), |(lo, hi), p| {
-        ([lo[0].min(p[0]), lo[1].min(p[1])], [hi[0].max(p[0]), hi[1].max(p[1])])
-    })
-}
-
-/// Area (px²) of a quadrilateral whose corners are in order around it (`order_quad`).
-pub fn quad_area(q: &Quad) -> f64 {
-    0.5 * (0..4).map(|i| q[i][0] * q[(i + 1) % 4][1] - q[(i + 1) % 4][0] * q[i][1]).sum::<f64>().abs()
-}
-
-/// Whether an image point lies inside a quadrilateral whose corners are in order around it
-/// (`order_quad`).
-pub fn point_in_quad(poly: &Quad, p: [f64; 2]) -> bool {
-    inside(poly, p[0], p[1])
-}
-
-fn inside(poly: &[[f64; 2]; 4], x: f64, y: f64) -> bool {
-    let mut c = false;
-    for i in 0..4 {
-        let (a, b) = (poly[i], poly[(i + 1) % 4]);
-        if (a[1] > y) != (b[1] > y) && x < (b[0] - a[0]) * (y - a[1]) / (b[1] - a[1]) + a[0] {
-            c = !c;
-        }
-    }
-    c
-}
-
-fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
-    ((p[0] - a[0] - t * dx).powi(2) + (p[1] - a[1] - t * dy).powi(2)).sqrt()
-}
-
-/// A plane: unit normal and offset (n · x = d).
-#[derive(Debug, Clone, Copy)]
-struct Plane {
-    n: Vector3<f64>,
-    d: f64,
-}
-
-impl Plane {
-    fn dist(&self, p: &Point3<f64>) -> f64 {
-        self.n.dot(&p.coords) - self.d
-    }
-
-    /// Where the ray (origin, direction) meets the plane, if in front.
-    fn hit(&self, o: &Point3<f64>, dir: &Vector3<f64>) -> Option<Point3<f64>> {
-        let den = self.n.dot(dir);
-        if den.abs() < 1e-9 {
-            return None;
-        }
-        let t = (self.d - self.n.dot(&o.coords)) / den;
-        (t > 0.0).then(|| o + dir * t)
-    }
-}
-
-/// The orientation a face's plane must have, from the annotation's type: fronts (drawers,
-/// doors, down-hinges) are vertical, lids horizontal; without a type, any.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Facing {
-    Front,
-    Top,
-    Any,
-}
-
-impl Facing {
-    fn of(t: Option<ArticulationType>) -> Self {
-        match t {
-            None => Facing::Any,
-            Some(ArticulationType::UpHinge) => Facing::Top,
-            Some(_) => Facing::Front,
-        }
-    }
-
-    /// Whether a unit normal is within `RANSAC_ORIENTATION` of this facing.
-    fn admits(self, n: &Vector3<f64>) -> bool {
-        let lim = RANSAC_ORIENTATION.to_radians();
-        match self {
-            Facing::Front => n.z.abs() <= lim.sin(),
-            Facing::Top => n.z.abs() >= lim.cos(),
-            Facing::Any => true,
-        }
-    }
-
-    fn describe(self) -> &'static str {
-        match self {
-            Facing::Front => "of a vertical front",
-            Facing::Top => "of a horizontal lid",
-            Facing::Any => "at all",
-        }
-    }
-}
-
-/// Plane hypotheses RANSAC draws, the points each is scored on, and how far from the facing's
-/// orientation (deg) a hypothesis may lie — beyond the 15° the normal is later snapped within,
-/// so that depth noise on three points does not reject the face's plane.
-const RANSAC_HYPOTHESES: usize = 400;
-const RANSAC_SCORED: usize = 4000;
-const RANSAC_ORIENTATION: f64 = 25.0;
-
-/// Per facing, the plane through three face points with the most points within `INLIER` among
-/// an even subsample, of that facing's orientation, and its support. One set of draws serves
-/// every facing (each hypothesis is scored once). Seeded by the point count: the same pixels
-/// give the same planes.
-fn ransac<const N: usize>(points: &[Point3<f64>], facings: [Facing; N]) -> [Option<(usize, Plane)>; N] {
-    use rand::{Rng, SeedableRng};
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(points.len() as u64);
-    let stride = points.len().div_ceil(RANSAC_SCORED).max(1);
-    let scored: Vec<Point3<f64>> = points.iter().step_by(stride).copied().collect();
-    let mut best: [Option<(usize, Plane)>; N] = [None; N];
-    for _ in 0..RANSAC_HYPOTHESES {
-        let [a, b, c] = [0; 3].map(|_| points[rng.random_range(0..points.len())]);
-        let Some(n) = (b - a).cross(&(c - a)).try_normalize(1e-12) else { continue };
-        if !facings.iter().any(|f| f.admits(&n)) {
-            continue;
-        }
-        let p = Plane { n, d: n.dot(&a.coords) };
-        let support = scored.iter().filter(|q| p.dist(q).abs() <= INLIER).count();
-        for (f, b) in facings.iter().zip(best.iter_mut()) {
-            if f.admits(&n) && b.as_ref().is_none_or(|(s, _)| support > *s) {
-                *b = Some((support, p));
-            }
-        }
-    }
-    best
-}
-
-/// Total least squares plane of points.
-fn fit(points: &[Point3<f64>]) -> Plane {
-    let c = points.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / points.len() as f64;
-    let mut m = Matrix3::zeros();
-    for p in points {
-        let d = p.coords - c;
-        m += d * d.transpose();
-    }
-    let e = SymmetricEigen::new(m);
-    let k = e.eigenvalues.imin();
-    let n = e.eigenvectors.column(k).into_owned().normalize();
-    Plane { n, d: n.dot(&c) }
 }
 
 /// The ray of image point (u, v) (continuous): eye and unit direction.
@@ -651,107 +508,4 @@ pub fn lift(cam: &Camera, depth: &[f32], a: &Annotation2d) -> Result<(Articulate
     };
     report.refused = report.judge(cam.width.max(cam.height));
     Ok((obj, report))
-}
-
-/// The image points of an object's annotation as a camera sees them: the 4 face corners (in
-/// the face's order) and the handle's ends (a knob's or lid tip's: the point twice). None when
-/// a point is behind the camera.
-pub fn project_annotation(cam: &Camera, obj: &ArticulatedObject) -> Option<(Quad, Line)> {
-    let px = |p: &Point3<f64>| cam.project(p).map(|(u, v, _)| [u, v]);
-    let face = [px(&obj.face[0])?, px(&obj.face[1])?, px(&obj.face[2])?, px(&obj.face[3])?];
-    let (a, b) = match (obj.handle.direction, obj.articulation) {
-        (Some(d), t) if t != ArticulationType::UpHinge => {
-            let h = d.into_inner() * (obj.handle.length / 2.0);
-            (obj.handle.point - h, obj.handle.point + h)
-        }
-        _ => {
-            // A lid's tip: the edge point above it, on the top; a knob: its centre.
-            let p = if obj.articulation == ArticulationType::UpHinge {
-                obj.handle.point + obj.normal().into_inner() * (obj.thickness / 2.0)
-            } else {
-                obj.handle.point
-            };
-            let s = obj.u().normalize() * 0.01;
-            (p - s, p + s)
-        }
-    };
-    Some((face, [px(&a)?, px(&b)?]))
-}
-
-/// The annotation a perfect annotator clicks for an object on a camera's image: its projected
-/// corners (in the face's order) and handle ends (`project_annotation`), with the object's type
-/// and category when `typed` (an image alone lacks them). None when a point is behind the camera.
-pub fn true_annotation(cam: &Camera, truth: &ArticulatedObject, typed: bool) -> Option<Annotation2d> {
-    let (face, handle) = project_annotation(cam, truth)?;
-    Some(Annotation2d {
-        id: truth.id.clone(),
-        scene: truth.scene.clone(),
-        face,
-        handle,
-        articulation: typed.then_some(truth.articulation),
-        category: typed.then_some(truth.category),
-    })
-}
-
-/// How far a lifted object is from the truth: mean corner distance (corners compared in the
-/// face's order, so a wrongly ordered face counts), handle point distance (m), angle between
-/// the normals (rad), and the mean distance of the `NUM_WAYPOINTS` waypoints (the grasp's path
-/// from closed to open, the lifted object's range its own: a lift keeps the truth's) — the
-/// paper's "waypoint error".
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct LiftError {
-    pub corner: f64,
-    pub handle: f64,
-    pub normal: f64,
-    pub waypoint: f64,
-}
-
-pub fn lift_error(lifted: &ArticulatedObject, truth: &ArticulatedObject) -> LiftError {
-    use crate::object::articulation::{Articulation, NUM_WAYPOINTS};
-    let corner = lifted.face.iter().zip(&truth.face).map(|(a, b)| (a - b).norm()).sum::<f64>() / 4.0;
-    let (a, b) =
-        (Articulation::new(lifted).waypoints(NUM_WAYPOINTS), Articulation::new(truth).waypoints(NUM_WAYPOINTS));
-    let waypoint = a.iter().zip(&b).map(|(p, q)| (p.translation.vector - q.translation.vector).norm()).sum::<f64>()
-        / NUM_WAYPOINTS as f64;
-    LiftError {
-        corner,
-        handle: (lifted.handle.point - truth.handle.point).norm(),
-        normal: lifted.normal().dot(&truth.normal()).clamp(-1.0, 1.0).acos(),
-        waypoint,
-    }
-}
-
-/// The round trip of the paper's annotation process on a rendered view: the true corners and
-/// handle projected into the image, each coordinate moved by up to `noise` px (uniform, from
-/// `rng`), lifted with the given type (the annotation tool asks for it), compared with the
-/// truth. Corners are passed in a rotated order, as clicks come in any order. The opening range
-/// and thickness, which no image shows, are the truth's (the dataset adds them, as the type);
-/// with `typed` false the annotation carries no type and `lift` guesses it.
-pub fn round_trip(
-    cam: &Camera,
-    depth: &[f32],
-    truth: &ArticulatedObject,
-    noise: f64,
-    typed: bool,
-    rng: &mut impl rand::Rng,
-) -> Result<(ArticulatedObject, LiftReport, LiftError)> {
-    let mut a = true_annotation(cam, truth, typed).ok_or_else(|| bad(&truth.id, "a point is behind the camera"))?;
-    let mut jitter = |p: [f64; 2]| {
-        let n = |x: f64, rng: &mut dyn rand::RngCore| {
-            let r = if noise > 0.0 { rand::Rng::random_range(rng, -noise..=noise) } else { 0.0 };
-            x + r
-        };
-        [n(p[0], rng), n(p[1], rng)]
-    };
-    let (face, handle) = (a.face, a.handle);
-    a.face = [jitter(face[2]), jitter(face[3]), jitter(face[0]), jitter(face[1])];
-    a.handle = [jitter(handle[0]), jitter(handle[1])];
-    let (mut obj, report) = lift(cam, depth, &a)?;
-    if let Some(r) = report.refused {
-        return Err(bad(&truth.id, format!("lift refused: {r}")));
-    }
-    obj.range = truth.range;
-    obj.thickness = truth.thickness;
-    let err = lift_error(&obj, truth);
-    Ok((obj, report, err))
 }
