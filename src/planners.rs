@@ -104,6 +104,37 @@ pub fn rrt_connect(
 /// path point's, in the world; the rotation vector from the path's orientation to the tip's, in
 /// the path's frame) and its Jacobian (6 × (dof + 1); the joints' columns from the robot's
 /// geometric Jacobian, the last from the path's derivative in s). `s` is clamped to [0, 1].
+///
+/// The embedded Panda at its ready pose, against a drawer in front of it:
+///
+/// ```
+/// use mpao::object::articulation::Articulation;
+/// use mpao::object::{ArticulatedObject, ArticulationType, Category, Handle, HandleKind};
+/// use nalgebra::{Point3, Vector3};
+/// let drawer = ArticulatedObject {
+///     id: "drawer".into(),
+///     scene: "doc".into(),
+///     category: Category::Drawer,
+///     articulation: ArticulationType::Prismatic,
+///     face: [[0.4, 0.2, 0.8], [0.4, -0.2, 0.8], [0.4, -0.2, 1.0], [0.4, 0.2, 1.0]].map(Point3::from),
+///     handle: Handle { point: Point3::new(0.37, 0.0, 0.9), kind: HandleKind::Bar, direction: Some(Vector3::y_axis()), length: 0.2, synthesized: false },
+///     axis: None,
+///     range: 0.25,
+///     thickness: 0.4,
+///     part: None,
+/// };
+/// let art = Articulation::new(&drawer);
+/// let (panda, _) = mpao::io::robot::load_robot(&Default::default()).unwrap();
+/// let base = mpao::math::Pose::identity();
+/// let q = mpao::robot::panda::READY;
+/// let (f, j) = mpao::planners::holding_constraint(&panda.kin, &base, &art, &q, 0.5);
+/// assert_eq!((j.nrows(), j.ncols()), (6, 8));
+/// // The first three values: where the tip is, minus where the path wants it at s = 0.5.
+/// let gap = panda.kin.fk_tip(&q).translation.vector - art.path(0.5).translation.vector;
+/// assert!((f.fixed_rows::<3>(0) - gap).norm() < 1e-12);
+/// // Opening the drawer moves the path point out along the face normal (−x): F grows along x.
+/// assert!((j[(0, 7)] - 0.25).abs() < 1e-6, "{}", j[(0, 7)]);
+/// ```
 pub fn holding_constraint(
     kin: &Kinematics,
     base: &Pose,

@@ -24,6 +24,20 @@ impl Scene {
     /// A scene over `mesh`; its BVH is built when first queried (`collision`). Fails only for
     /// meshes parry rejects (no triangles: its one refusal); the error is `Error::Geometry`,
     /// which callers that know the file turn into `Invalid` (`Error::in_file`).
+    ///
+    /// A floor triangle, and a ray down onto it through `collide::Obstacles`:
+    ///
+    /// ```
+    /// use mpao::collide::Obstacles;
+    /// use mpao::geometry::TriMesh;
+    /// use nalgebra::{Point3, Vector3};
+    /// let floor = TriMesh { positions: vec![[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]], triangles: vec![[0, 1, 2]], vertex_colors: None };
+    /// let scene = mpao::scene::Scene::new(floor).unwrap();
+    /// let t = scene.ray(Point3::new(0.0, 0.0, 2.0), -Vector3::z(), 10.0).unwrap();
+    /// assert!((t - 2.0).abs() < 1e-6);
+    /// let empty = TriMesh { positions: vec![], triangles: vec![], vertex_colors: None };
+    /// assert!(mpao::scene::Scene::new(empty).is_err());
+    /// ```
     pub fn new(mesh: TriMesh) -> Result<Self> {
         if mesh.triangles.is_empty() {
             return Err(Error::geometry("mesh", "cannot build the collision mesh: it has no triangles"));

@@ -129,6 +129,15 @@ pub fn write_dataset(out: &Path, scenes: &[GeneratedScene], generator: &str) -> 
 /// `assets/dataset`) on disk under `cache`, written there when missing: generated (a few tens of
 /// ms) into a fresh folder, then kept under a name made from its content (`dataset-<hash>`), so a
 /// build whose generator changed writes its own and processes racing to write it agree.
+///
+/// ```
+/// let cache = tempfile::tempdir().unwrap();
+/// let dir = mpao::io::dataset::embedded_dataset_in(cache.path()).unwrap();
+/// let (manifest, _) = mpao::io::dataset::load_manifest(&dir).unwrap();
+/// assert_eq!(manifest.scenes.len(), mpao::generate::DEFAULT_SCENES);
+/// // A second call finds it there.
+/// assert_eq!(mpao::io::dataset::embedded_dataset_in(cache.path()).unwrap(), dir);
+/// ```
 pub fn embedded_dataset_in(cache: &Path) -> Result<PathBuf> {
     use std::hash::Hasher;
     std::fs::create_dir_all(cache).map_err(|e| Error::io(cache, e))?;
