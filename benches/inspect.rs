@@ -41,19 +41,17 @@ fn inspect(scene: &Path, object: &Path, out: &Path) -> (f64, f64) {
         .spawn()
         .unwrap();
     let status = format!("/proc/{}/status", child.id());
-    let mut peak_kib = 0.0f64;
+    let mut peak = 0.0f64;
     let exit = loop {
         if let Some(exit) = child.try_wait().unwrap() {
             break exit;
         }
-        let s = std::fs::read_to_string(&status).unwrap_or_default();
-        let hwm = s.lines().find(|l| l.starts_with("VmHWM")).and_then(|l| l.split_whitespace().nth(1));
-        peak_kib = peak_kib.max(hwm.and_then(|v| v.parse().ok()).unwrap_or(0.0));
+        peak = peak.max(common::peak_rss_mib(&status));
         std::thread::sleep(std::time::Duration::from_millis(10));
     };
     let secs = t.elapsed().as_secs_f64();
     assert!(exit.success(), "{}", std::fs::read_to_string(&log).unwrap_or_default());
-    (secs, peak_kib / 1024.0)
+    (secs, peak)
 }
 
 fn main() {

@@ -7,6 +7,8 @@ use mpao::scene::Scene;
 use std::path::PathBuf;
 use std::time::Duration;
 
+mod common;
+
 /// A wavy 20 m × 20 m surface of 1000 × 1000 quads = 2,000,000 triangles, as OBJ text.
 fn big_obj() -> PathBuf {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench-data/wavy_2m.obj");
@@ -33,16 +35,6 @@ fn big_obj() -> PathBuf {
     p
 }
 
-fn peak_rss_mib() -> f64 {
-    let s = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    s.lines()
-        .find(|l| l.starts_with("VmHWM"))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|v| v.parse::<f64>().ok())
-        .unwrap_or(0.0)
-        / 1024.0
-}
-
 fn benches(c: &mut Criterion) {
     let path = big_obj();
     let mut g = c.benchmark_group("scene_2m_triangles");
@@ -58,7 +50,7 @@ fn benches(c: &mut Criterion) {
         })
     });
     g.finish();
-    println!("peak resident memory of the benchmark process: {:.0} MiB", peak_rss_mib());
+    println!("peak resident memory of the benchmark process: {:.0} MiB", common::peak_rss_mib("/proc/self/status"));
 }
 
 criterion_group!(scene, benches);

@@ -1,4 +1,5 @@
-//! What several benchmarks share.
+//! What several benchmarks share (each uses some of it).
+#![allow(dead_code)]
 
 use mpao::geometry::TriMesh;
 
@@ -24,4 +25,11 @@ pub fn add_tessellated_floor(mesh: &mut TriMesh, n: u32) {
             mesh.triangles.push([a, a + n + 1, a + n + 2]);
         }
     }
+}
+
+/// The peak resident memory (MiB, `VmHWM`) in a `/proc/PID/status` file; 0 when unreadable.
+pub fn peak_rss_mib(status_file: &str) -> f64 {
+    let s = std::fs::read_to_string(status_file).unwrap_or_default();
+    let kib = s.lines().find(|l| l.starts_with("VmHWM")).and_then(|l| l.split_whitespace().nth(1));
+    kib.and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0) / 1024.0
 }

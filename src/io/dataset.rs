@@ -150,17 +150,8 @@ pub fn embedded_dataset_in(cache: &Path) -> Result<PathBuf> {
     );
     let written = write_dataset(&tmp, &scenes, &how).and_then(|_| {
         // Every file, by relative path, in a fixed order.
-        let mut files = Vec::new();
-        let mut dirs = vec![tmp.clone()];
-        while let Some(d) = dirs.pop() {
-            for e in std::fs::read_dir(&d).map_err(|e| Error::io(&d, e))? {
-                let p = e.map_err(|e| Error::io(&d, e))?.path();
-                if p.is_dir() { dirs.push(p) } else { files.push(p) }
-            }
-        }
-        files.sort();
         let mut h = std::hash::DefaultHasher::new();
-        for f in &files {
+        for f in &crate::io::files_below(&tmp) {
             h.write(f.strip_prefix(&tmp).unwrap_or(f).to_string_lossy().as_bytes());
             h.write(&std::fs::read(f).map_err(|e| Error::io(f, e))?);
         }

@@ -518,18 +518,7 @@ pub fn read_summary(path: &Path) -> Result<LabelSummary> {
 
 /// Every labels file (either format) below `dir`, sorted.
 pub fn find_label_files(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let Ok(rd) = std::fs::read_dir(dir) else { return out };
-    for e in rd.flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            out.extend(find_label_files(&p));
-        } else if LabelFormat::is_labels_file(&p) {
-            out.push(p);
-        }
-    }
-    out.sort();
-    out
+    crate::io::files_below(dir).into_iter().filter(|p| LabelFormat::is_labels_file(p)).collect()
 }
 
 /// `DIR/<scene>/<object file stem>.labels.parquet` (or `.labels.json`): where `label --dataset`

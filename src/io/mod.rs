@@ -21,7 +21,7 @@ pub mod trajectory;
 pub mod urdf;
 
 use crate::error::{Error, Result};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A temporary file beside `path` (same folder, so the final rename is atomic), removed when
 /// dropped unless persisted to `path`. Created with the permissions of a plain new file.
@@ -83,4 +83,17 @@ pub fn create_parent(path: &Path) -> Result<()> {
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     serde_json::from_str(&text).map_err(|e| Error::invalid(path, "json", e.to_string()))
+}
+
+/// Every file below `dir` (any depth), sorted; folders that cannot be read are left out.
+pub fn files_below(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut dirs = vec![dir.to_path_buf()];
+    while let Some(d) = dirs.pop() {
+        for p in std::fs::read_dir(&d).into_iter().flatten().flatten().map(|e| e.path()) {
+            if p.is_dir() { dirs.push(p) } else { out.push(p) }
+        }
+    }
+    out.sort();
+    out
 }

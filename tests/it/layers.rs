@@ -13,18 +13,8 @@ fn graph() -> BTreeMap<String, BTreeSet<String>> {
         let first = rel.components().next()?.as_os_str().to_str()?;
         Some(first.trim_end_matches(".rs").to_string())
     };
-    let mut files = Vec::new();
-    let mut dirs = vec![src.clone()];
-    while let Some(d) = dirs.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                dirs.push(p);
-            } else if p.extension().is_some_and(|x| x == "rs") {
-                files.push(p);
-            }
-        }
-    }
+    let files: Vec<_> =
+        mpao::io::files_below(&src).into_iter().filter(|p| p.extension().is_some_and(|x| x == "rs")).collect();
     let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
     let binary = ["main", "cli", "app"];
     for f in &files {

@@ -21,19 +21,9 @@ pub struct Block {
 
 /// README.md and every Markdown file under docs/, sorted.
 pub fn markdown_files(root: &Path) -> Vec<PathBuf> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        let Ok(rd) = std::fs::read_dir(dir) else { return };
-        for e in rd.flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(&p, out);
-            } else if p.extension().is_some_and(|x| x == "md") {
-                out.push(p);
-            }
-        }
-    }
-    let mut out = vec![root.join("README.md")];
-    walk(&root.join("docs"), &mut out);
+    let docs = mpao::io::files_below(&root.join("docs"));
+    let mut out: Vec<PathBuf> = docs.into_iter().filter(|p| p.extension().is_some_and(|x| x == "md")).collect();
+    out.push(root.join("README.md"));
     out.sort();
     out
 }
