@@ -26,7 +26,7 @@ fn main() {
     let quick = !std::env::args().any(|a| a == "--bench");
     let grid = GridSpec::default();
     let arms = ArmConfigs::embedded().configs;
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("assets/dataset");
     let (m, root) = load_manifest(&root).unwrap();
     let s = &m.scenes[0];
     let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();

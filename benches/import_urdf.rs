@@ -38,7 +38,7 @@ fn median(v: &[f64]) -> f64 {
 }
 
 fn benches(c: &mut Criterion) {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
     let fixture = root.join("tests/fixtures/iai_cabinets");
     let urdf = fixture.join("iai_apartment/urdf/cabinets.urdf");
     let mut g = c.benchmark_group("import_urdf");

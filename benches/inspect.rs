@@ -56,7 +56,7 @@ fn inspect(scene: &Path, object: &Path, out: &Path) -> (f64, f64) {
 
 fn main() {
     let quick = !std::env::args().any(|a| a == "--bench"); // `cargo bench` passes --bench; `cargo test` runs it small
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
     let data = root.join("target/bench-data");
     std::fs::create_dir_all(&data).unwrap();
     // The small run's scene has its own name, so `cargo bench` never reuses it.

@@ -44,7 +44,7 @@ fn main() {
         println!("label_compare: set MPAO_BASELINE_BIN to an older mpao binary to compare with; skipped");
         return;
     };
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
     let dataset = std::env::var_os("MPAO_COMPARE_DATASET").map(PathBuf::from).unwrap_or(root.join("assets/dataset"));
     let work = root.join("target/bench-data/label_compare");
     let (old_dir, new_dir) = (work.join("old"), work.join("new"));

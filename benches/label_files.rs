@@ -24,7 +24,8 @@ fn main() {
     let grid = GridSpec::default();
     let robots = panda_robots(&grid.heights).unwrap();
     let arms = ArmConfigs::embedded().configs;
-    let (m, root) = load_manifest(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset")).unwrap();
+    let (m, root) =
+        load_manifest(&Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("assets/dataset")).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let limit = if quick { 2 } else { usize::MAX };
     let mut n = 0;

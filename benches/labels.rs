@@ -25,7 +25,7 @@ fn main() {
     let quick = !std::env::args().any(|a| a == "--bench"); // `cargo bench` passes --bench; `cargo test` runs it small
     let grid = GridSpec::default();
     let arms = ArmConfigs::embedded().configs;
-    let ds = Dataset::open(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset")).unwrap();
+    let ds = Dataset::open(&Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("assets/dataset")).unwrap();
     // What `mpao label` does with each `--decoder`, objects walked as `label --dataset` walks them.
     for (name, decoder) in [("dense (default)", Decoder::Dense), ("paper", Decoder::Paper)] {
         let d = Decode::preset(decoder);

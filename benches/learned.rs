@@ -29,7 +29,7 @@ fn main() {
         m.size,
         t.elapsed().as_secs_f64() * 1e3
     );
-    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let ds = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("assets/dataset");
     let (man, root) = load_manifest(&ds).unwrap();
     let (grid, arms) = (GridSpec::default(), ArmConfigs::embedded().configs);
     let mut seen = std::collections::BTreeSet::new();

@@ -16,7 +16,8 @@ mod common;
 
 fn main() {
     let quick = !std::env::args().any(|a| a == "--bench"); // `cargo test` runs it small
-    let (m, ds) = load_manifest(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset")).unwrap();
+    let (m, ds) =
+        load_manifest(&Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("assets/dataset")).unwrap();
     let s = &m.scenes[0];
     let (mut mesh, _) = load_scene_mesh(&ds.join(&s.mesh), Up::Z).unwrap();
     let n: u32 = if quick { 50 } else { 707 };

@@ -11,7 +11,7 @@ mod common;
 
 /// A wavy 20 m × 20 m surface of 1000 × 1000 quads = 2,000,000 triangles, as OBJ text.
 fn big_obj() -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench-data/wavy_2m.obj");
+    let p = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("target/bench-data/wavy_2m.obj");
     if p.is_file() {
         return p;
     }

@@ -36,7 +36,7 @@ fn mpao(args: &[&str]) {
 
 fn main() {
     let quick = !std::env::args().any(|a| a == "--bench"); // `cargo test` runs it small
-    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let ds = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).join("assets/dataset");
     let dir = tempfile::tempdir().unwrap();
     let labels = dir.path().join("labels");
     let (d, l) = (ds.to_str().unwrap(), labels.to_str().unwrap());

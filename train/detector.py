@@ -1,4 +1,4 @@
-"""Trains mpao's face and handle detector (src/detect.rs documents the model's output layout)
+"""Trains mpao's face and handle detector (crates/mpao/src/detect.rs documents the model's output layout)
 on `mpao export-detection` data, and exports it to ONNX with its model card.
 
     python train/detector.py --data DIR --onnx assets/models/detector.onnx --card assets/models/detector.json
@@ -255,7 +255,7 @@ def main():
         "output": {"name": "maps", "shape": [1, CHANNELS, n, n], "stride": STRIDE,
                    "meaning": "per cell: 4 face-centre logits (prismatic, vertical_hinge, down_hinge, up_hinge), 1 marked logit, "
                               f"12 key-point offsets from the cell centre (input px / {REG_SCALE:g}), 6 key-point logits, "
-                              "12 key-point sub-cell positions; key points: face corners in image order, handle ends (src/detect.rs)"},
+                              "12 key-point sub-cell positions; key points: face corners in image order, handle ends (crates/mpao/src/detect.rs)"},
         "architecture": f"CenterNet-style: conv encoder to stride 32 (widths 24-128), nearest-upsampling decoder with skips to stride 4, 3x3+1x1 head; {params} parameters",
         "training": {
             "data": {"exports": [{"dataset": i.get("dataset"), "split": i.get("split"), "views_per_object": i.get("views_per_object"),

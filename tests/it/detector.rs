@@ -5,7 +5,6 @@
 
 use mpao::detect::{Detector, targets};
 use mpao::render::{fit_view, input_tensor, render_view};
-use std::path::Path;
 
 use crate::common;
 use common::{mpao, s};
@@ -27,7 +26,7 @@ const OBJECTS: [&str; 4] =
 
 #[test]
 fn shipped_detector_matches_its_card_and_onnxruntime() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = crate::common::root();
     let model = root.join("assets/models/detector.onnx");
     let bytes = std::fs::read(&model).unwrap();
     let card: serde_json::Value =
@@ -220,7 +219,7 @@ fn bad_models_are_refused_by_name() {
     let views = dir.path().join("kitchen_000_02_drawer.views.json");
     let junk = dir.path().join("junk.onnx");
     std::fs::write(&junk, b"not a model").unwrap();
-    let scorer = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/scorer.onnx");
+    let scorer = crate::common::root().join("assets/models/scorer.onnx");
     for (model, why) in [(junk.as_path(), "not a readable ONNX model"), (scorer.as_path(), "output shape")] {
         let o = mpao(&["detect", "--view", s(&views), "--model", s(model), "--out", s(&dir.path().join("x"))]);
         let err = String::from_utf8_lossy(&o.stderr);

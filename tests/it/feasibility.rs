@@ -471,7 +471,7 @@ fn certificates_keep_the_contacts_of_real_plans() {
     // recorded state's first contact, found with certificates carried from state to state,
     // is that of the state checked alone.
     use mpao::io::robot::{CollisionGeometry, RobotSource, robots_for_heights};
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset/kitchen_000");
+    let root = crate::common::root().join("assets/dataset/kitchen_000");
     let obj = mpao::io::object::load_object(&root.join("objects/kitchen_000_07_drawer.json")).unwrap();
     let (scene, _) = mpao::io::scene_mesh::load_scene(&root.join("scene.obj"), mpao::io::scene_mesh::Up::Z).unwrap();
     let stat = scene.without_part(&obj).unwrap();
@@ -716,7 +716,7 @@ fn successful_lid_plans_pass_an_independent_recheck() {
 fn recheck_hinged(object: &str) {
     use mpao::io::robot::{CollisionGeometry, RobotSource, robots_for_heights};
     use nalgebra::UnitQuaternion;
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let root = crate::common::root().join("assets/dataset");
     let obj = mpao::io::object::load_object(&root.join(object)).unwrap();
     let mesh = root.join(object.split('/').next().unwrap()).join("scene.obj");
     let (scene, _) = mpao::io::scene_mesh::load_scene(&mesh, mpao::io::scene_mesh::Up::Z).unwrap();

@@ -201,7 +201,7 @@ fn mesh_collision_model_reports_what_frankas_meshes_report() {
     use mpao::collide::{part_collider, to_parry};
     use mpao::feasibility::{CheckOptions, Checker};
     use mpao::io::robot::{CollisionGeometry, robots_for_heights};
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset/kitchen_000");
+    let root = crate::common::root().join("assets/dataset/kitchen_000");
     let (scene, _) = mpao::io::scene_mesh::load_scene(&root.join("scene.obj"), mpao::io::scene_mesh::Up::Z).unwrap();
     let obj = mpao::io::object::load_object(&root.join("objects/kitchen_000_03_cabinet_door.json")).unwrap();
     let grid = GridSpec { heights: vec![0.5], ..GridSpec::default() };

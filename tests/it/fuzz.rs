@@ -19,7 +19,7 @@ use std::time::{Duration, Instant};
 const PER_INPUT: Duration = Duration::from_secs(10);
 
 fn repo(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
+    crate::common::root().join(p)
 }
 
 /// The target's seeds: `tests/fuzz/<name>/*` and the named repository files.

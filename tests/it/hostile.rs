@@ -64,7 +64,7 @@ fn deeply_nested_xml_is_refused() {
     let out = dir.path().join("out");
     refused(&mpao(&["import-urdf", s(&urdf), "--out", s(&out)]), &urdf, "nested more than 256 levels");
     // SRDF and COLLADA are XML too.
-    let panda = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
+    let panda = crate::common::root().join("assets/robots/panda/panda.urdf");
     let srdf = write(dir.path(), "deep.srdf", format!(r#"<robot name="panda">{}</robot>"#, nest(100_000)));
     refused(&mpao(&["robot", "info", "--urdf", s(&panda), "--srdf", s(&srdf)]), &srdf, "nested more than 256 levels");
     // An SRDF entry naming a link the robot lacks is named by its line.

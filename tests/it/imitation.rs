@@ -47,7 +47,7 @@ fn the_shipped_model_runs_in_tract_as_in_onnxruntime_and_matches_its_card() {
         write_npy_f32(&wpp, &[1, WAYPOINTS as u64, 9], &wp).unwrap();
         let (t, l) = m.run(&image, &wp).unwrap();
         assert_eq!((t.len(), l.len()), (m.k * (3 + 10 * 7), m.k));
-        let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/imitation.onnx");
+        let model = crate::common::root().join("assets/models/imitation.onnx");
         let theirs: Vec<f64> = String::from_utf8(oracle(&["run", s(&model), s(&ip), s(&wpp)]).stdout)
             .unwrap()
             .lines()
@@ -62,10 +62,10 @@ fn the_shipped_model_runs_in_tract_as_in_onnxruntime_and_matches_its_card() {
     }
     // The card describes this file.
     let card: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/imitation.json")).unwrap(),
+        &std::fs::read_to_string(crate::common::root().join("assets/models/imitation.json")).unwrap(),
     )
     .unwrap();
-    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/imitation.onnx");
+    let model = crate::common::root().join("assets/models/imitation.onnx");
     assert_eq!(std::fs::read(&model).unwrap(), SHIPPED, "the embedded model is the file");
     let sha = Command::new(python())
         .args(["-c", "import hashlib, sys; print(hashlib.sha256(open(sys.argv[1], 'rb').read()).hexdigest())"])
@@ -157,7 +157,7 @@ fn given_trajectories_are_tried_lowest_loss_first_placed_on_the_grid_and_checked
 #[test]
 fn models_that_break_the_contract_are_refused_by_name() {
     let (sp, op) = files("kitchen_000_02_drawer");
-    let scorer = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/models/scorer.onnx");
+    let scorer = crate::common::root().join("assets/models/scorer.onnx");
     let spec = format!("imitation:{}", s(&scorer));
     let o = mpao(&["search", "--scene", s(&sp), "--object", s(&op), "--scorer", &spec]);
     let e = String::from_utf8_lossy(&o.stderr);

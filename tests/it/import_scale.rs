@@ -115,7 +115,7 @@ fn handles_go_to_the_faces_containing_them_and_bad_tasks_are_reported() {
 #[test]
 fn with_cameras_and_depth_every_face_is_lifted() {
     let dir = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let root = crate::common::root().join("assets/dataset");
     let scene = root.join("kitchen_000/scene.obj");
     let objects = ["kitchen_000_02_drawer", "kitchen_000_03_cabinet_door"];
     let views = dir.path().join("views");

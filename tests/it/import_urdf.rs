@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn fixture() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/iai_cabinets")
+    crate::common::root().join("tests/fixtures/iai_cabinets")
 }
 
 fn urdf() -> PathBuf {
@@ -165,7 +165,7 @@ fn waypoints_follow_the_environments_own_kinematics() {
     }
     let q = dir.path().join("objects.json");
     std::fs::write(&q, serde_json::to_string(&queries).unwrap()).unwrap();
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracles/pinocchio_environment.py");
+    let script = crate::common::root().join("tests/oracles/pinocchio_environment.py");
     let o = Command::new(common::pinocchio_venv().join("bin/python")).arg(script).arg(urdf()).arg(&q).output().unwrap();
     assert!(o.status.success(), "pinocchio: {}", String::from_utf8_lossy(&o.stderr));
     let pin: Vec<Value> = serde_json::from_slice(&o.stdout).unwrap();
@@ -362,7 +362,7 @@ fn object_files_with_a_part_are_checked() {
 // ---- PartNet-Mobility folders and the conventions of other public assets ----
 
 fn partnet(id: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/partnet_like").join(id)
+    crate::common::root().join("tests/fixtures/partnet_like").join(id)
 }
 
 /// `import-urdf` of `src` into `out` with `extra` flags: exit code, stderr, import.json (if any).
@@ -572,7 +572,7 @@ fn partnet_waypoints_follow_the_objects_own_kinematics() {
         std::fs::write(&q, serde_json::to_string(&queries).unwrap()).unwrap();
         let urdf = dir.path().join(format!("rated{f}.urdf"));
         with_rates(&folder.join("mobility.urdf"), &urdf);
-        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracles/pinocchio_environment.py");
+        let script = crate::common::root().join("tests/oracles/pinocchio_environment.py");
         let o =
             Command::new(common::pinocchio_venv().join("bin/python")).arg(script).arg(&urdf).arg(&q).output().unwrap();
         assert!(o.status.success(), "pinocchio: {}", String::from_utf8_lossy(&o.stderr));
@@ -1006,7 +1006,7 @@ fn the_written_scene_urdf_is_the_environment_in_the_world() {
         }
         let q = dir.path().join("objects.json");
         std::fs::write(&q, serde_json::to_string(&queries).unwrap()).unwrap();
-        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracles/pinocchio_environment.py");
+        let script = crate::common::root().join("tests/oracles/pinocchio_environment.py");
         let o = Command::new(common::pinocchio_venv().join("bin/python"))
             .arg(script)
             .arg(scene_dir.join("scene.urdf"))

@@ -7,7 +7,7 @@ use common::{copy_dir, mpao, s};
 
 /// A copy of the embedded dataset (so tests may break files in it).
 fn dataset_copy(dir: &Path) -> PathBuf {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let src = crate::common::root().join("assets/dataset");
     let dst = dir.join("ds");
     copy_dir(&src, &dst);
     dst
@@ -88,7 +88,7 @@ fn parquet_labels_hold_the_json_content_and_bad_files_are_named() {
     // One object labelled as JSON and as Parquet: the Parquet rows read back to the same labels
     // (every outcome, reason and failure detail), and its columns are typed.
     let dir = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let root = crate::common::root().join("assets/dataset");
     let (m, _) = mpao::io::dataset::load_manifest(&root).unwrap();
     let sc = &m.scenes[0];
     let (scene, obj) = (root.join(&sc.mesh), root.join(&sc.objects[0]));
@@ -162,7 +162,7 @@ fn parquet_labels_hold_the_json_content_and_bad_files_are_named() {
 fn labels_round_trip_bit_for_bit_as_parquet_and_json() {
     use mpao::feasibility::{CheckOptions, Checker};
     let dir = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let root = crate::common::root().join("assets/dataset");
     let (m, _) = mpao::io::dataset::load_manifest(&root).unwrap();
     let sc = &m.scenes[0];
     let (scene, _) = mpao::io::scene_mesh::load_scene(&root.join(&sc.mesh), mpao::io::scene_mesh::Up::Z).unwrap();
@@ -213,7 +213,7 @@ fn a_bad_object_is_recorded_and_the_batch_goes_on() {
 /// on to the next (here every object: no labelling finishes in a microsecond).
 #[test]
 fn objects_past_the_item_timeout_are_recorded_and_the_batch_goes_on() {
-    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let ds = crate::common::root().join("assets/dataset");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("labels");
     let o = mpao(&["label", "--dataset", s(&ds), "--split", "test", "--out", s(&out), "--item-timeout", "0.000001"]);
@@ -235,7 +235,7 @@ fn objects_past_the_item_timeout_are_recorded_and_the_batch_goes_on() {
 #[test]
 fn single_object_label_and_plan() {
     let dir = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let root = crate::common::root().join("assets/dataset");
     let (m, _) = mpao::io::dataset::load_manifest(&root).unwrap();
     let sc = &m.scenes[0];
     let drawer = sc.objects.iter().find(|o| o.contains("drawer")).unwrap();
@@ -270,7 +270,7 @@ fn single_object_label_and_plan() {
 #[test]
 fn the_grid_is_configurable() {
     let dir = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let root = crate::common::root().join("assets/dataset");
     let (m, _) = mpao::io::dataset::load_manifest(&root).unwrap();
     let sc = &m.scenes[0];
     let (scene, obj) = (root.join(&sc.mesh), root.join(&sc.objects[2]));
@@ -317,7 +317,7 @@ fn decoder_presets_label_as_the_library_options_say() {
     use mpao::feasibility::{CheckOptions, Checker};
     use mpao::io::robot::{CollisionGeometry, RobotSource, robots_for_heights};
     let dir = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let root = crate::common::root().join("assets/dataset");
     let (m, _) = mpao::io::dataset::load_manifest(&root).unwrap();
     let sc = &m.scenes[0];
     let o = sc.objects.iter().find(|o| o.contains("door")).unwrap();
@@ -364,7 +364,7 @@ fn toilet_lids_stand_closer_by_default_and_as_in_mpao_0x_with_the_paper_decoder(
     // out of reach from 0.3 m); `--decoder paper` keeps mpao 0.x's 0.3 m, and a drawer's grid
     // is the same with either.
     let dir = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let root = crate::common::root().join("assets/dataset");
     let (m, _) = mpao::io::dataset::load_manifest(&root).unwrap();
     let find = |kind: &str| {
         m.scenes

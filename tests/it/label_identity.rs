@@ -13,7 +13,6 @@ use mpao::pipeline::{Dataset, Decode, Decoder, SceneCache};
 use mpao::split::{Split, Splits};
 use serde_json::Value;
 use std::collections::BTreeMap;
-use std::path::Path;
 
 /// As tests/oracles/label_digest.py: keys sorted, integers as written, floats as IEEE bits.
 fn canon(v: &Value) -> String {
@@ -49,7 +48,7 @@ fn fnv(lines: impl Iterator<Item = String>) -> u64 {
 
 #[test]
 fn labels_match_the_binary_before_the_speed_ups() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = crate::common::root();
     let want: BTreeMap<String, (usize, usize, u64)> =
         std::fs::read_to_string(root.join("tests/fixtures/labels_7bfd00b_val.digest"))
             .unwrap()

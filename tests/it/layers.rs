@@ -1,4 +1,4 @@
-//! The library's module graph (`use crate::…` in `src/`, test code left out): no circle among the
+//! The library's module graph (`use crate::…` in `crates/mpao/src/`, test code left out): no circle among the
 //! top-level modules, and the core — what computes — imports none of the layers above it (file
 //! reading, recordings, the composition of the two, the command line's flags).
 
@@ -7,7 +7,7 @@ use std::path::Path;
 
 /// Top-level module → the top-level modules its code names.
 fn graph() -> BTreeMap<String, BTreeSet<String>> {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let src = crate::common::root().join("crates/mpao/src");
     let top = |p: &Path| -> Option<String> {
         let rel = p.strip_prefix(&src).ok()?;
         let first = rel.components().next()?.as_os_str().to_str()?;
@@ -16,10 +16,9 @@ fn graph() -> BTreeMap<String, BTreeSet<String>> {
     let files: Vec<_> =
         mpao::io::files_below(&src).into_iter().filter(|p| p.extension().is_some_and(|x| x == "rs")).collect();
     let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
-    let binary = ["main", "cli", "app"];
     for f in &files {
         let Some(m) = top(f) else { continue };
-        if m == "lib" || binary.contains(&m.as_str()) {
+        if m == "lib" {
             continue;
         }
         let text = std::fs::read_to_string(f).unwrap();

@@ -18,7 +18,7 @@ fn oracle(args: &[&str]) -> Output {
 }
 
 fn object(name: &str) -> (String, String) {
-    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let ds = crate::common::root().join("assets/dataset");
     let scene = name.split('_').take(2).collect::<Vec<_>>().join("_"); // kitchen_000_02_drawer -> kitchen_000
     (
         ds.join(&scene).join("scene.obj").to_str().unwrap().to_string(),
@@ -130,7 +130,7 @@ fn malformed_and_wrong_shape_models_are_refused_by_name() {
 /// as onnxruntime does on rendered views of objects of each family.
 #[test]
 fn shipped_model_matches_its_card_and_onnxruntime() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = crate::common::root();
     let model = root.join("assets/models/scorer.onnx");
     let card: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(root.join("assets/models/scorer.json")).unwrap()).unwrap();

@@ -312,9 +312,7 @@ fn check_view_fails_a_face_on_the_wrong_plane_and_passes_a_hidden_one() {
     // Issue 28's freezer as the least-squares plane lifted it (mpao 90dc9c4, kept as a
     // fixture): 90° off, it fails against seed 31's view 0; today's lift of it passes.
     let (freezer, view) = freezer_view();
-    let old =
-        load_object(&Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/freezer_seed31_lift_90dc9c4.json"))
-            .unwrap();
+    let old = load_object(&crate::common::root().join("tests/fixtures/freezer_seed31_lift_90dc9c4.json")).unwrap();
     let checks = check_lifted(&old, &view.camera, &view.depth, None);
     for n in ["face_visible", "depth_behind", "depth_fit"] {
         assert_eq!(checks.iter().find(|k| k.name == n).unwrap().verdict, Verdict::Fail, "{n}: {checks:?}");

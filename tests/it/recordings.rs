@@ -268,7 +268,7 @@ fn recordings_are_deterministic_and_the_demo_verifies() {
 #[test]
 fn failures_past_the_item_timeout_are_recorded() {
     let dir = tempfile::tempdir().unwrap();
-    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let ds = crate::common::root().join("assets/dataset");
     let out = dir.path().join("failures");
     let o = mpao(&[
         "failures",
@@ -295,7 +295,7 @@ fn failures_past_the_item_timeout_are_recorded() {
 #[test]
 fn failures_batch_writes_recordings_and_an_index() {
     let dir = tempfile::tempdir().unwrap();
-    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let ds = crate::common::root().join("assets/dataset");
     let out = dir.path().join("failures");
     let o = mpao(&["failures", "--dataset", ds.to_str().unwrap(), "--split", "test", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -367,7 +367,7 @@ fn search_and_eval_recordings_play_back_and_pass_verify() {
     assert!(ents.keys().any(|k| k.contains("__properties")), "the recording has a name: {:?}", ents.keys());
 
     // The evaluation's curves: one series per scorer and type, 7040 tries long.
-    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let ds = crate::common::root().join("assets/dataset");
     let lab = dir.path().join("labels");
     let o = mpao(&["label", "--dataset", ds.to_str().unwrap(), "--split", "test", "--out", lab.to_str().unwrap()]);
     assert!(o.status.success());
@@ -462,7 +462,7 @@ fn stdout_and_connect_sinks_deliver_the_file_recording() {
     }
     assert_eq!(got, expected, "entities received over gRPC");
     // eval streams its curves too (beside its files).
-    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let ds = crate::common::root().join("assets/dataset");
     let lab = dir.path().join("labels");
     let (d, l) = (ds.to_str().unwrap(), lab.to_str().unwrap());
     assert!(mpao(&["label", "--dataset", d, "--split", "test", "--out", l]).status.success());
@@ -558,7 +558,7 @@ fn recording_with_franka_description_draws_its_link_meshes() {
 fn overview_shows_every_scene_state_charts_and_quality_failures() {
     let dir = tempfile::tempdir().unwrap();
     let ds = dir.path().join("ds");
-    copy_dir(&Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset"), &ds);
+    copy_dir(&crate::common::root().join("assets/dataset"), &ds);
     // A handle half a metre off its door: the handle_offset check fails.
     let bad = ds.join("bathroom_002/objects/bathroom_002_02_vanity_door.json");
     let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&bad).unwrap()).unwrap();
@@ -674,7 +674,7 @@ fn depth_obstacles_and_a_2d_annotation_are_drawn() {
 #[test]
 fn an_imported_part_is_drawn_with_its_own_mesh() {
     let dir = tempfile::tempdir().unwrap();
-    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/iai_cabinets");
+    let fixture = crate::common::root().join("tests/fixtures/iai_cabinets");
     let urdf = fixture.join("iai_apartment/urdf/cabinets.urdf");
     let ds = dir.path().join("iai");
     let o = mpao(&[

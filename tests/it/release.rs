@@ -31,7 +31,7 @@ fn oracle_files() -> &'static Path {
     static DIR: std::sync::OnceLock<tempfile::TempDir> = std::sync::OnceLock::new();
     DIR.get_or_init(|| {
         let d = tempfile::tempdir().unwrap();
-        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracles/release_scene.py");
+        let script = crate::common::root().join("tests/oracles/release_scene.py");
         let o = Command::new(oracle_python()).arg(script).arg(d.path()).output().unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let scenes = d.path().join("scenes/00017-abcScene01");

@@ -6,7 +6,6 @@ use mpao::render::{Camera, marker_point, marker_radius, render, view_spec};
 use mpao::scene::Scene;
 use nalgebra::{Point3, Vector3};
 use rand::{Rng, SeedableRng};
-use std::path::Path;
 use std::process::Command;
 
 /// A 20 m × 20 m wall whose front face is the plane y = `y0`, facing −y.
@@ -70,7 +69,7 @@ fn projection_and_back_projection_round_trip() {
 
 #[test]
 fn the_handle_lands_on_the_marker_pixel_and_is_visible() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let root = crate::common::root().join("assets/dataset");
     let (m, ds) = mpao::io::dataset::load_manifest(&root).unwrap();
     let mut checked = 0;
     for s in &m.scenes {
@@ -103,7 +102,7 @@ fn the_handle_lands_on_the_marker_pixel_and_is_visible() {
 #[test]
 fn render_command_writes_images_depth_and_cameras() {
     let dir = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset/kitchen_000");
+    let root = crate::common::root().join("assets/dataset/kitchen_000");
     let obj = root.join("objects/kitchen_000_02_drawer.json");
     let run = |extra: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_mpao"))
@@ -161,7 +160,7 @@ fn render_command_writes_images_depth_and_cameras() {
 #[test]
 fn training_export_holds_the_rendered_views_and_the_labels() {
     let dir = tempfile::tempdir().unwrap();
-    let ds = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let ds = crate::common::root().join("assets/dataset");
     let mpao = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap();
     let labels = dir.path().join("labels");
     let o = mpao(&["label", "--dataset", ds.to_str().unwrap(), "--split", "test", "--out", labels.to_str().unwrap()]);

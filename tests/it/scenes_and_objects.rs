@@ -131,7 +131,7 @@ fn walk(d: &Path) -> Vec<std::path::PathBuf> {
 
 #[test]
 fn shipped_default_dataset_is_what_the_generator_makes() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let root = crate::common::root().join("assets/dataset");
     let (m, _) = load_manifest(&root).unwrap();
     let seed: u64 = m.generator.rsplit(' ').next().unwrap().parse().unwrap();
     let n = m.scenes.len();
@@ -329,7 +329,7 @@ fn glb_loads_with_node_transforms_colours_and_y_up_conversion() {
 
 #[test]
 fn check_command_prints_a_table_and_json() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset");
+    let root = crate::common::root().join("assets/dataset");
     let (m, _) = load_manifest(&root).unwrap();
     let s = &m.scenes[0];
     let scene = root.join(&s.mesh);

@@ -287,14 +287,15 @@ fn missing_urdf_file_is_reported() {
 #[test]
 fn shipped_panda_urdf_matches_the_generator() {
     let shipped =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/robots/panda/panda.urdf")).unwrap();
+        std::fs::read_to_string(&*crate::common::root().join("assets/robots/panda/panda.urdf").to_string_lossy())
+            .unwrap();
     assert_eq!(
         shipped,
         mpao::robot::panda::urdf(mpao::robot::panda::DEFAULT_MOUNT_HEIGHT),
         "regenerate with `mpao robot urdf > assets/robots/panda/panda.urdf`"
     );
     // And it loads as a file like any third-party URDF, with the same kinematics.
-    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/robots/panda/panda.urdf"));
+    let path = &crate::common::root().join("assets/robots/panda/panda.urdf");
     let m = load_urdf_file(path, &LoadOptions::default()).unwrap().model;
     let a = Robot::new(m, None, None, None, &|_| None).unwrap();
     let b = mpao::io::robot::load_robot(&Default::default()).unwrap().0;

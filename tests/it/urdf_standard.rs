@@ -29,7 +29,7 @@ fn check_urdf() -> PathBuf {
 fn shipped_urdf_passes_ros_check_urdf_at_every_column_height() {
     let dir = tempfile::tempdir().unwrap();
     let bin = check_urdf();
-    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/robots/panda/panda.urdf");
+    let committed = crate::common::root().join("assets/robots/panda/panda.urdf");
     let mut files = vec![committed];
     for h in GridSpec::default().heights {
         let p = dir.path().join(format!("panda_{h}.urdf"));
@@ -50,7 +50,7 @@ fn shipped_urdf_passes_ros_check_urdf_at_every_column_height() {
 
 /// Pinocchio's collision objects at joint values `q` (mpao's chain joints by name).
 fn pinocchio_geometry(urdf: &Path, q: &[(String, f64)]) -> Vec<serde_json::Value> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracles/pinocchio_geometry.py");
+    let script = crate::common::root().join("tests/oracles/pinocchio_geometry.py");
     let values: serde_json::Map<String, serde_json::Value> = q.iter().map(|(n, v)| (n.clone(), (*v).into())).collect();
     let o = Command::new(venv().join("bin/python"))
         .arg(script)

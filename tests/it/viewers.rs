@@ -103,7 +103,7 @@ fn recordings(dir: &Path) -> BTreeMap<&'static str, PathBuf> {
     );
     m.insert("inspect --view --annotation (a 2D annotation lifted)", with_view);
     // An imported real kitchen: its environment drawn link by link beside the scene mesh.
-    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/iai_cabinets");
+    let fixture = crate::common::root().join("tests/fixtures/iai_cabinets");
     let iai = dir.join("iai");
     let urdf = fixture.join("iai_apartment/urdf/cabinets.urdf");
     run_ok(&["import-urdf", s(&urdf), "--package-path", s(&fixture), "--out", s(&iai)], dir);
@@ -140,7 +140,7 @@ fn first_recording(dir: &Path, why: &str) -> PathBuf {
 
 /// `viewer_check.py` in `venv` on `recs`: one JSON report per recording.
 fn check(venv: &Path, icd: &Path, out: &Path, recs: &[&PathBuf]) -> Vec<serde_json::Value> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracles/viewer_check.py");
+    let script = crate::common::root().join("tests/oracles/viewer_check.py");
     let path = format!("{}:{}", venv.join("bin").display(), std::env::var("PATH").unwrap_or_default());
     let runtime = out.join("xdg");
     std::fs::create_dir_all(&runtime).unwrap();
@@ -214,7 +214,7 @@ fn every_recording_kind_opens_in_every_current_viewer() {
     println!("{table}");
     assert!(failed.is_empty(), "recordings a viewer does not show as it should:\n{}", failed.join("\n"));
     // The book's table names the same kinds.
-    let book = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/recordings.md")).unwrap();
+    let book = std::fs::read_to_string(crate::common::root().join("docs/recordings.md")).unwrap();
     for kind in recs.keys() {
         assert!(book.contains(&format!("| {kind} |")), "docs/recordings.md's viewer table lacks '{kind}'");
     }

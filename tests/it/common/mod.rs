@@ -18,9 +18,15 @@ pub fn s(p: &Path) -> &str {
     p.to_str().expect("a UTF-8 path")
 }
 
+/// The repository's root (the tests are the CLI package's, two folders below it).
+pub fn root() -> &'static Path {
+    static ROOT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    ROOT.get_or_init(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap())
+}
+
 /// The embedded dataset, `assets/dataset`.
 pub fn embedded() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/dataset")
+    crate::common::root().join("assets/dataset")
 }
 
 /// A recursive copy of a folder (so tests may break files in the copy).
@@ -189,7 +195,7 @@ pub fn onnx_python() -> PathBuf {
 /// Runs the oracle script `tests/oracles/SCRIPT` with the ONNX oracle venv's Python and checks
 /// that it succeeded.
 pub fn onnx_oracle(script: &str, args: &[&str]) -> Output {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/oracles").join(script);
+    let path = crate::common::root().join("tests/oracles").join(script);
     let o = Command::new(onnx_python()).arg(path).args(args).output().unwrap();
     assert!(o.status.success(), "oracle {script} {args:?}: {}", String::from_utf8_lossy(&o.stderr));
     o

@@ -190,7 +190,7 @@ mod tests {
     fn each_exit_code_has_one_meaning_and_a_row_in_the_book() {
         let codes: Vec<i32> = Exit::ALL.iter().map(|e| e.code()).collect();
         assert!(codes.windows(2).all(|w| w[0] < w[1]), "{codes:?}");
-        let book = include_str!("../docs/commands.md");
+        let book = include_str!("../../../docs/commands.md");
         let rows: Vec<i32> = book
             .lines()
             .skip_while(|l| !l.starts_with("**Exit codes**"))

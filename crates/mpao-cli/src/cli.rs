@@ -160,7 +160,7 @@ pub fn run(cli: Cli) -> Result<Exit> {
 }
 
 #[cfg(test)]
-#[path = "../tests/it/common/book.rs"]
+#[path = "../../../tests/it/common/book.rs"]
 #[allow(dead_code)] // shared with tests/it/book.rs, which uses the rest
 mod book;
 
@@ -172,7 +172,7 @@ mod tests {
     /// removed or mistyped flag in the docs fails here (whether or not a test runs the block).
     #[test]
     fn every_documented_command_parses() {
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let root = &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap();
         let mut checked = 0;
         let mut bad = Vec::new();
         for file in book::markdown_files(root) {

@@ -170,6 +170,7 @@ pub const ARM_CONFIGS_VERSION: u32 = 1;
 impl ArmConfigs {
     /// The shipped set (assets/arm_configs.json).
     pub fn embedded() -> Self {
-        serde_json::from_str(include_str!("../assets/arm_configs.json")).expect("assets/arm_configs.json is valid")
+        serde_json::from_str(include_str!("../../../assets/arm_configs.json"))
+            .expect("assets/arm_configs.json is valid")
     }
 }

@@ -24,7 +24,7 @@ pub const READY: [f64; 7] = [
 ];
 pub const BASE_LINK: &str = "column";
 pub const TIP_FRAME: &str = "panda_hand_tcp";
-pub const SRDF: &str = include_str!("../../assets/robots/panda/panda.srdf");
+pub const SRDF: &str = include_str!("../../../../assets/robots/panda/panda.srdf");
 /// Column radius (m) and the gap between its collision cylinder and the floor, so standing on
 /// the floor is not a collision.
 pub const COLUMN_RADIUS: f64 = 0.1;
@@ -70,15 +70,15 @@ pub const FINGER_TRAVEL: f64 = 0.04;
 /// `assets/robots/panda/collision/`), per link, in the link frame: the exact shapes of
 /// `--collision-model meshes` (their convex hulls; the capsules enclose them).
 pub const COLLISION_MESHES: &[(&str, &str, &[u8])] = &[
-    ("panda_link0", "link0.stl", include_bytes!("../../assets/robots/panda/collision/link0.stl")),
-    ("panda_link1", "link1.stl", include_bytes!("../../assets/robots/panda/collision/link1.stl")),
-    ("panda_link2", "link2.stl", include_bytes!("../../assets/robots/panda/collision/link2.stl")),
-    ("panda_link3", "link3.stl", include_bytes!("../../assets/robots/panda/collision/link3.stl")),
-    ("panda_link4", "link4.stl", include_bytes!("../../assets/robots/panda/collision/link4.stl")),
-    ("panda_link5", "link5.stl", include_bytes!("../../assets/robots/panda/collision/link5.stl")),
-    ("panda_link6", "link6.stl", include_bytes!("../../assets/robots/panda/collision/link6.stl")),
-    ("panda_link7", "link7.stl", include_bytes!("../../assets/robots/panda/collision/link7.stl")),
-    ("panda_hand", "hand.stl", include_bytes!("../../assets/robots/panda/collision/hand.stl")),
+    ("panda_link0", "link0.stl", include_bytes!("../../../../assets/robots/panda/collision/link0.stl")),
+    ("panda_link1", "link1.stl", include_bytes!("../../../../assets/robots/panda/collision/link1.stl")),
+    ("panda_link2", "link2.stl", include_bytes!("../../../../assets/robots/panda/collision/link2.stl")),
+    ("panda_link3", "link3.stl", include_bytes!("../../../../assets/robots/panda/collision/link3.stl")),
+    ("panda_link4", "link4.stl", include_bytes!("../../../../assets/robots/panda/collision/link4.stl")),
+    ("panda_link5", "link5.stl", include_bytes!("../../../../assets/robots/panda/collision/link5.stl")),
+    ("panda_link6", "link6.stl", include_bytes!("../../../../assets/robots/panda/collision/link6.stl")),
+    ("panda_link7", "link7.stl", include_bytes!("../../../../assets/robots/panda/collision/link7.stl")),
+    ("panda_hand", "hand.stl", include_bytes!("../../../../assets/robots/panda/collision/hand.stl")),
 ];
 
 /// Franka's collision boxes of the left finger (franka_description's `panda.urdf`): centre,

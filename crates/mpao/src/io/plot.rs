@@ -5,7 +5,7 @@
 use crate::error::{Error, Result};
 use plotters::prelude::*;
 
-const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+const FONT: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
 
 /// One line: its panel (articulation type), its legend (scorer) and the fraction of the type's
 /// objects solved within k = 1, 2, … tries.

@@ -44,7 +44,7 @@ pub const KP_THRESHOLD: f64 = 0.1;
 pub const SNAP_CELLS: i64 = 2;
 
 /// The shipped model's bytes and the name it is known by.
-pub const SHIPPED: &[u8] = include_bytes!("../assets/models/detector.onnx");
+pub const SHIPPED: &[u8] = include_bytes!("../../../assets/models/detector.onnx");
 pub const SHIPPED_NAME: &str = "assets/models/detector.onnx";
 
 /// One part as the detector (or the truth, for training) sees it in an image: image points in

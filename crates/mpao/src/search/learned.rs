@@ -13,7 +13,7 @@ use crate::onnx::{Plan, image_model, run_image};
 use crate::render::input_tensor;
 
 /// The shipped model's bytes and the name it is known by.
-pub const SHIPPED: &[u8] = include_bytes!("../../assets/models/scorer.onnx");
+pub const SHIPPED: &[u8] = include_bytes!("../../../../assets/models/scorer.onnx");
 pub const SHIPPED_NAME: &str = "assets/models/scorer.onnx";
 
 pub struct LearnedScorer {

@@ -66,7 +66,7 @@ impl std::fmt::Debug for ImitationModel {
 }
 
 /// The shipped model's bytes and the name it is known by.
-pub const SHIPPED: &[u8] = include_bytes!("../../assets/models/imitation.onnx");
+pub const SHIPPED: &[u8] = include_bytes!("../../../../assets/models/imitation.onnx");
 pub const SHIPPED_NAME: &str = "assets/models/imitation.onnx";
 
 impl ImitationModel {
