@@ -114,3 +114,57 @@ fn the_module_graph_has_no_circle_and_the_core_no_arrow_back_up() {
         assert!(back.is_empty(), "{m} imports {back:?}, a layer above it");
     }
 }
+
+/// Each command of the CLI (`crates/mpao-cli/src/app/<command>.rs`) is its flags, its config and
+/// library calls: what two commands share lives in the library (or in `app/mod.rs`), so no
+/// command names another.
+#[test]
+fn no_command_imports_another() {
+    let app = crate::common::root().join("crates/mpao-cli/src/app");
+    let commands: Vec<String> = mpao::io::files_below(&app)
+        .into_iter()
+        .filter_map(|p| p.file_stem()?.to_str().map(str::to_string))
+        .filter(|n| n != "mod")
+        .collect();
+    assert!(commands.len() > 20 && commands.iter().any(|c| c == "label"), "{commands:?}");
+    let mut found = Vec::new();
+    for c in &commands {
+        let text = std::fs::read_to_string(app.join(format!("{c}.rs"))).unwrap();
+        for other in commands.iter().filter(|o| *o != c) {
+            for pattern in [format!("super::{other}::"), format!("crate::app::{other}::"), format!("app::{other}::")] {
+                if text.contains(&pattern) {
+                    found.push(format!("{c} -> {other} ({pattern})"));
+                }
+            }
+        }
+    }
+    assert!(found.is_empty(), "commands that import another: {found:?}");
+}
+
+/// A library user's `mpao = { default-features = false }` pulls none of the heavy parts: no
+/// Rerun, tract, Parquet/Arrow, plotters or clap among its normal dependencies (`cargo tree`,
+/// offline, from the lock file).
+#[test]
+fn the_library_without_default_features_has_no_heavy_dependencies() {
+    let tree = |features: &[&str]| -> BTreeSet<String> {
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let mut args = vec!["tree", "-p", "mpao", "-e", "normal", "--prefix", "none", "--offline", "--locked"];
+        args.extend_from_slice(features);
+        let o = std::process::Command::new(cargo).args(&args).current_dir(crate::common::root()).output().unwrap();
+        assert!(o.status.success(), "cargo tree: {}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .filter_map(|l| l.split_whitespace().next().map(str::to_string))
+            .collect()
+    };
+    let heavy = ["rerun", "tract-onnx", "parquet", "arrow-array", "plotters", "clap"];
+    let full = tree(&[]);
+    for h in heavy {
+        assert!(full.contains(h), "the default features bring {h}");
+    }
+    let lean = tree(&["--no-default-features"]);
+    let pulled: Vec<&str> = heavy.into_iter().filter(|h| lean.contains(*h)).collect();
+    assert!(pulled.is_empty(), "without default features mpao still depends on {pulled:?}");
+    assert!(lean.contains("parry3d") && lean.contains("nalgebra"), "{lean:?}");
+    assert!(lean.len() * 3 < full.len(), "{} crates without default features, {} with", lean.len(), full.len());
+}

@@ -10,6 +10,7 @@ use crate::feasibility::CheckOptions;
 use crate::io::robot::{CollisionGeometry, RobotSource};
 use crate::io::scene_mesh::Up;
 use crate::pipeline::{Decode, Decoder};
+#[cfg(feature = "record")]
 use crate::record::Sink;
 use crate::robot::panda;
 use crate::search::Budget;
@@ -145,6 +146,7 @@ impl TriesArgs {
     }
 }
 
+#[cfg(feature = "record")]
 /// A viewer to stream to, for commands whose recordings are files anyway (`eval`, `failures`):
 /// their stdout carries a report, so they take no `--stdout`.
 #[derive(Args, Debug, Clone)]
@@ -157,6 +159,7 @@ pub struct ViewerArgs {
     pub spawn: bool,
 }
 
+#[cfg(feature = "record")]
 impl ViewerArgs {
     /// The viewer asked for, if any.
     pub fn sink(&self) -> Result<Option<Sink>> {
@@ -169,6 +172,7 @@ impl ViewerArgs {
     }
 }
 
+#[cfg(feature = "record")]
 /// Live sinks of a recording, as in Rerun's examples (a file is the command's `-o FILE`).
 #[derive(Args, Debug, Clone)]
 pub struct LiveArgs {
@@ -179,6 +183,7 @@ pub struct LiveArgs {
     pub stdout: bool,
 }
 
+#[cfg(feature = "record")]
 impl LiveArgs {
     /// The one sink asked for with `file` (the command's `-o`), or None.
     pub fn sink(&self, file: Option<PathBuf>) -> Result<Option<Sink>> {

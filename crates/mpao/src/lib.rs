@@ -13,24 +13,29 @@ pub mod math;
 pub mod robot;
 
 pub use error::{Error, Exit, Result};
+#[cfg(feature = "cli")]
 pub mod args;
 pub mod candidates;
 pub mod collide;
 pub mod depth;
+#[cfg(feature = "onnx")]
 pub mod detect;
 pub mod environment;
 pub mod feasibility;
 pub mod generate;
 pub mod importer;
+#[cfg(feature = "record")]
 pub mod inspect;
 pub mod labels;
 pub mod lift;
 pub mod object;
+#[cfg(feature = "onnx")]
 pub mod onnx;
 pub mod paper;
 pub mod pipeline;
 pub mod planners;
 pub mod quality;
+#[cfg(feature = "record")]
 pub mod record;
 pub mod release;
 pub mod render;

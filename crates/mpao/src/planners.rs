@@ -19,7 +19,8 @@ use std::cell::RefCell;
 use std::time::Instant;
 
 /// Which configurations RRT-Connect joins.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Connect {
     /// Each waypoint's IK solution to the next (9 plans, concatenated).

@@ -43,7 +43,7 @@ pub fn run(c: &Config) -> Result<Exit> {
     let static_scene = scene.without_part(&obj).map_err(|e| e.in_file(scene_path))?;
     let mut checks = check_object(&obj, &scene, &static_scene);
     if let Some(view) = &c.view {
-        let (cam, depth) = super::lift::load_view_depth(view, c.index, c.depth.as_deref())?;
+        let (cam, depth) = mpao::io::annotation::load_view_depth(view, c.index, c.depth.as_deref())?;
         let ann = c.annotation.as_deref().map(mpao::io::annotation::load_annotation).transpose()?;
         checks.extend(mpao::quality::check_lifted(&obj, &cam, &depth, ann.as_ref().map(|a| &a.part)));
     }

@@ -4,7 +4,7 @@
 //! --annotation`.
 
 use mpao::Exit;
-use mpao::detect::{Detection, Detector, marked};
+use mpao::detect::{Detection, marked};
 use mpao::io::annotation::{AnnotationFile, DetectionInfo, FORMAT, VERSION, load_view};
 use mpao::io::write_json;
 use mpao::{Error, Result};
@@ -59,19 +59,8 @@ impl Args {
     }
 }
 
-/// The detector a `--model`/`--detector` flag names: a file, or the shipped one.
-pub fn load_detector(model: Option<&std::path::Path>) -> Result<Detector> {
-    match model {
-        None => Detector::shipped(),
-        Some(p) => {
-            let bytes = std::fs::read(p).map_err(|e| Error::io(p, e))?;
-            Detector::from_bytes(&bytes, &p.display().to_string()).map_err(|e| Error::invalid(p, "model", e))
-        }
-    }
-}
-
 pub fn run(c: &Config) -> Result<Exit> {
-    let det = load_detector(c.model.as_deref())?;
+    let det = mpao::io::scorer::load_detector(c.model.as_deref())?;
     let view = load_view(&c.view, c.view_index)?;
     let all = det.detect(&view, c.min_score)?;
     let kept: Vec<&Detection> = if c.marker { marked(&all).into_iter().collect() } else { all.iter().collect() };

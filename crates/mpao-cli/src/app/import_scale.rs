@@ -575,7 +575,7 @@ fn write_view(out: &Path, image: &str, v: &mpao::render::View) -> Result<()> {
     let dir = out.join("views");
     let (png, depth) = (dir.join(format!("{stem}.png")), dir.join(format!("{stem}.depth.npy")));
     mpao::io::create_parent(&png)?;
-    write_atomic(&png, &super::render::png(v, &png)?)?;
+    write_atomic(&png, &mpao::io::annotation::view_png(v, &png)?)?;
     write_npy_f32(&depth, &[v.camera.height as u64, v.camera.width as u64], &v.depth)?;
     let cam = &v.camera;
     write_json(

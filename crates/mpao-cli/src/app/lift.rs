@@ -2,12 +2,11 @@
 //! `mpao.object` file with the image's camera and depth (`mpao::lift` documents the steps).
 
 use mpao::Exit;
-use mpao::io::annotation::{load_annotation, load_camera};
+use mpao::io::annotation::{load_annotation, load_view_depth};
 use mpao::io::object::to_file;
 use mpao::io::write_json;
-use mpao::render::Camera;
 use mpao::{Error, Result};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// The command's flags; they need no check beyond clap's, so they are its config.
 #[derive(clap::Args, Debug)]
@@ -30,17 +29,6 @@ pub struct Config {
     /// The lift's report (fit residual, reprojection errors) as JSON.
     #[arg(long)]
     pub report: Option<PathBuf>,
-}
-
-/// A view's camera and depth image (`depth`, else the file the view names), checked to match.
-pub fn load_view_depth(view: &Path, index: usize, depth: Option<&Path>) -> Result<(Camera, Vec<f32>)> {
-    let (cam, named_depth) = load_camera(view, index)?;
-    let depth_path = depth
-        .map(Path::to_path_buf)
-        .or(named_depth)
-        .ok_or_else(|| Error::mismatch(format!("{} names no depth image: give --depth D.npy", view.display())))?;
-    let depth = mpao::io::annotation::read_depth(&depth_path, &cam)?;
-    Ok((cam, depth))
 }
 
 pub fn run(c: &Config) -> Result<Exit> {

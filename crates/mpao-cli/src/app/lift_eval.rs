@@ -157,7 +157,7 @@ pub fn run(c: &Config) -> Result<Exit> {
     let ds = Dataset::open(&c.dataset)?;
     let work = ds.objects(c.split)?;
     let robots = c.decode.as_ref().map(|d| d.robots()).transpose()?;
-    let detector = c.detector.as_ref().map(|m| super::detect::load_detector(m.as_deref())).transpose()?;
+    let detector = c.detector.as_ref().map(|m| mpao::io::scorer::load_detector(m.as_deref())).transpose()?;
     let mut cells = Cells::new();
     let mut objects = Vec::new();
     let mut scenes = SceneCache::new(c.up);

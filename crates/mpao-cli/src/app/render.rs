@@ -7,10 +7,10 @@ use mpao::io::npy::write_npy_f32;
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::{Up, load_scene};
 use mpao::io::{write_atomic, write_json};
-use mpao::render::{View, render_view};
+use mpao::render::render_view;
 use mpao::{Error, Result};
 use serde_json::json;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// The command's flags; they need no check beyond clap's, so they are its config.
@@ -39,16 +39,6 @@ pub struct Config {
     pub up: Up,
 }
 
-/// The RGB image as PNG bytes.
-pub fn png(view: &View, path: &Path) -> Result<Vec<u8>> {
-    let img = image::RgbImage::from_raw(view.camera.width, view.camera.height, view.rgb.clone())
-        .ok_or_else(|| Error::invalid(path, "image", "buffer size"))?;
-    let mut out = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png)
-        .map_err(|e| Error::invalid(path, "png", e.to_string()))?;
-    Ok(out)
-}
-
 pub fn run(c: &Config) -> Result<Exit> {
     let obj = load_object(&c.object)?;
     let (scene, _) = load_scene(&c.scene, c.up)?;
@@ -59,7 +49,7 @@ pub fn run(c: &Config) -> Result<Exit> {
         let (spec, v) = render_view(&scene, &obj, k, c.seed, c.size);
         let stem = format!("{}_view{k}", obj.id);
         let (rgb, depth) = (c.out.join(format!("{stem}.png")), c.out.join(format!("{stem}.depth.npy")));
-        write_atomic(&rgb, &png(&v, &rgb)?)?;
+        write_atomic(&rgb, &mpao::io::annotation::view_png(&v, &rgb)?)?;
         write_npy_f32(&depth, &[c.size as u64, c.size as u64], &v.depth)?;
         list.push(view_entry(k, &spec, &v, &format!("{stem}.png"), &format!("{stem}.depth.npy")));
         if v.marker.is_none() {

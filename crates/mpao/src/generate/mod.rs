@@ -82,9 +82,10 @@ pub fn generator_command(scenes: usize, seed: u64, variety: Variety) -> String {
 impl std::str::FromStr for Variety {
     type Err = crate::Error;
     fn from_str(s: &str) -> crate::Result<Variety> {
-        use clap::ValueEnum;
-        <Variety as ValueEnum>::from_str(s, true)
-            .map_err(|_| crate::Error::flag(format!("--variety {s}: expected classic, varied or shifted")))
+        [Variety::Classic, Variety::Varied, Variety::Shifted]
+            .into_iter()
+            .find(|v| v.name().eq_ignore_ascii_case(s))
+            .ok_or_else(|| crate::Error::flag(format!("--variety {s}: expected classic, varied or shifted")))
     }
 }
 
@@ -126,7 +127,8 @@ pub fn generate_scene_real(seed: u64, i: usize, variety: Variety, reals: &[real:
 /// higher wall cabinets, denser clutter, more knobs, higher seats — to evaluate a model on
 /// settings it was not trained on. The style's draws come from their own random stream, so a
 /// classic scene is what it always was.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Variety {
     #[default]
     Classic,

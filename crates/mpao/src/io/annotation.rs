@@ -152,6 +152,17 @@ pub fn load_camera(path: &Path, index: usize) -> Result<(Camera, Option<PathBuf>
     Ok((c.camera(path)?, depth))
 }
 
+/// A view's camera and depth image (`depth`, else the file the view names), checked to match.
+pub fn load_view_depth(view: &Path, index: usize, depth: Option<&Path>) -> Result<(Camera, Vec<f32>)> {
+    let (cam, named_depth) = load_camera(view, index)?;
+    let depth_path = depth
+        .map(Path::to_path_buf)
+        .or(named_depth)
+        .ok_or_else(|| Error::mismatch(format!("{} names no depth image: give --depth D.npy", view.display())))?;
+    let depth = read_depth(&depth_path, &cam)?;
+    Ok((cam, depth))
+}
+
 /// A depth image (.npy, float32 metres) checked to be `camera`'s size, rows × columns.
 pub fn read_depth(file: &Path, camera: &Camera) -> Result<Vec<f32>> {
     let (shape, depth) = super::npy::read_npy_f32(file)?;
@@ -191,6 +202,16 @@ pub fn load_image(path: &Path, index: usize) -> Result<(Camera, Option<crate::re
     }
     let marker = c.marker_px.map(|[u, v]| (u, v));
     Ok((camera.clone(), Some(crate::render::View { camera, rgb: img.into_raw(), depth, marker })))
+}
+
+/// The RGB image as PNG bytes.
+pub fn view_png(view: &crate::render::View, path: &Path) -> Result<Vec<u8>> {
+    let img = image::RgbImage::from_raw(view.camera.width, view.camera.height, view.rgb.clone())
+        .ok_or_else(|| Error::invalid(path, "image", "buffer size"))?;
+    let mut out = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut out), image::ImageFormat::Png)
+        .map_err(|e| Error::invalid(path, "png", e.to_string()))?;
+    Ok(out)
 }
 
 /// The image a camera took (`load_image`); an entry that names no colour image is an error.

@@ -11,6 +11,7 @@ pub mod npy;
 pub mod object;
 pub mod partnet;
 pub mod pickle;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod prior;
 pub mod robot;

@@ -39,7 +39,8 @@ pub struct RobotSource {
 }
 
 /// Which collision geometry the embedded Panda is checked with.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum CollisionGeometry {
     /// The 17 capsules and the column (docs/panda.md): `--decoder paper`, fastest, conservative.
     #[default]

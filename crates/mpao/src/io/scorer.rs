@@ -3,7 +3,9 @@
 //! (the pure-learning baseline; default: its shipped model). Reads the files they name.
 
 use crate::error::{Error, Result};
+#[cfg(feature = "onnx")]
 use crate::search::imitation::ImitationModel;
+#[cfg(feature = "onnx")]
 use crate::search::learned::LearnedScorer;
 use crate::search::prior::PriorScorer;
 use crate::search::{LabelsScorer, RandomScorer, ScorerSpec};
@@ -38,6 +40,7 @@ pub fn parse_scorer(s: &str) -> Result<ScorerSpec> {
             ScorerSpec::Grid(Box::new(PriorScorer { prior, file: file.to_string() }))
         }
         "ik-init" => ScorerSpec::IkInit { seed: seed("the ik-init")? },
+        #[cfg(feature = "onnx")]
         "onnx" => {
             let m = match arg {
                 None | Some("") => LearnedScorer::shipped()?,
@@ -48,6 +51,7 @@ pub fn parse_scorer(s: &str) -> Result<ScorerSpec> {
             };
             ScorerSpec::Grid(Box::new(m))
         }
+        #[cfg(feature = "onnx")]
         "imitation" => {
             let m = match arg {
                 None | Some("") => ImitationModel::shipped()?,
@@ -58,6 +62,25 @@ pub fn parse_scorer(s: &str) -> Result<ScorerSpec> {
             };
             ScorerSpec::Imitation(Box::new(m))
         }
+        #[cfg(not(feature = "onnx"))]
+        "onnx" | "imitation" => {
+            return Err(Error::flag(format!(
+                "--scorer {s}: this build of mpao has no ONNX models (the `onnx` feature)"
+            )));
+        }
         _ => return Err(Error::flag(format!("--scorer {s}: unknown scorer ({SCORER_NAMES})"))),
     })
+}
+
+#[cfg(feature = "onnx")]
+/// The detector a `--model`/`--detector` flag names: a file, or the shipped one.
+pub fn load_detector(model: Option<&std::path::Path>) -> Result<crate::detect::Detector> {
+    match model {
+        None => crate::detect::Detector::shipped(),
+        Some(p) => {
+            let bytes = std::fs::read(p).map_err(|e| Error::io(p, e))?;
+            crate::detect::Detector::from_bytes(&bytes, &p.display().to_string())
+                .map_err(|e| Error::invalid(p, "model", e))
+        }
+    }
 }

@@ -9,7 +9,9 @@
 
 pub mod eval;
 pub mod ik_init;
+#[cfg(feature = "onnx")]
 pub mod imitation;
+#[cfg(feature = "onnx")]
 pub mod learned;
 pub mod prior;
 pub mod spec;

@@ -3,6 +3,7 @@
 //! the names the command line gives (`random:7`, `prior:FILE`, …) into a `ScorerSpec`.
 
 use super::ik_init::{IkInitOptions, search_ik_init};
+#[cfg(feature = "onnx")]
 use super::imitation::{ImitationModel, search_imitation};
 use super::{ScoreInput, Scorer, SearchResult, search};
 use crate::error::Result;
@@ -22,6 +23,7 @@ pub enum ScorerSpec {
     /// The paper's IK baseline: makes its own candidates (`ik-init[:SEED]`).
     IkInit { seed: u64 },
     /// The pure-learning baseline: a network's own trajectories (`imitation[:MODEL]`).
+    #[cfg(feature = "onnx")]
     Imitation(Box<ImitationModel>),
 }
 
@@ -36,6 +38,7 @@ impl ScorerSpec {
         match self {
             ScorerSpec::Grid(s) => s.name(),
             ScorerSpec::IkInit { seed } => format!("ik-init:{seed}"),
+            #[cfg(feature = "onnx")]
             ScorerSpec::Imitation(m) => m.name(),
         }
     }
@@ -46,6 +49,7 @@ impl ScorerSpec {
         match self {
             ScorerSpec::Grid(s) => s.short(),
             ScorerSpec::IkInit { .. } => "ik-init".into(),
+            #[cfg(feature = "onnx")]
             ScorerSpec::Imitation(_) => "imitation".into(),
         }
     }
@@ -68,6 +72,7 @@ impl ScorerSpec {
         match self {
             ScorerSpec::Grid(s) => s.looks_at_image(),
             ScorerSpec::IkInit { .. } => false,
+            #[cfg(feature = "onnx")]
             ScorerSpec::Imitation(_) => true,
         }
     }
@@ -76,7 +81,9 @@ impl ScorerSpec {
     pub fn grid(&self) -> Option<&dyn Scorer> {
         match self {
             ScorerSpec::Grid(s) => Some(s.as_ref()),
-            ScorerSpec::IkInit { .. } | ScorerSpec::Imitation(_) => None,
+            ScorerSpec::IkInit { .. } => None,
+            #[cfg(feature = "onnx")]
+            ScorerSpec::Imitation(_) => None,
         }
     }
 }
@@ -128,6 +135,7 @@ pub fn run_search(
             let opts = IkInitOptions::new(budget.ik_attempts, *seed, checker.opts.ik_first.clone());
             Ok(SearchRun { result: search_ik_init(checker, &opts, budget.max_tries), scores: None })
         }
+        #[cfg(feature = "onnx")]
         ScorerSpec::Imitation(m) => {
             Ok(SearchRun { result: search_imitation(checker, m, scene, view, budget.max_tries)?, scores: None })
         }
