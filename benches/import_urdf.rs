@@ -20,6 +20,9 @@ use mpao::pipeline::{Decode, Decoder, prepare};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+mod common;
+use common::median;
+
 fn import_file(urdf: &Path, packages: &Path) -> usize {
     let opts = LoadOptions {
         package_path: PackagePath::new(&[packages.to_path_buf()], None),
@@ -30,11 +33,6 @@ fn import_file(urdf: &Path, packages: &Path) -> usize {
     let model = load_urdf_file(urdf, &opts).unwrap().model;
     let io = ImportOptions::new("bench", regex::Regex::new("(?i)handle").unwrap());
     import(&model, &io).unwrap().objects.len()
-}
-
-/// The library's median; benches time at least one run.
-fn median(v: &[f64]) -> f64 {
-    mpao::math::median(v).expect("a bench times at least one run")
 }
 
 fn benches(c: &mut Criterion) {

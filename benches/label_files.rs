@@ -14,10 +14,8 @@ use mpao::labels::{label_all, label_file};
 use std::path::Path;
 use std::time::Instant;
 
-/// The library's median; benches time at least one run.
-fn median(v: &[f64]) -> f64 {
-    mpao::math::median(v).expect("a bench times at least one run")
-}
+mod common;
+use common::median;
 
 fn main() {
     let quick = !std::env::args().any(|a| a == "--bench"); // `cargo bench` passes --bench; `cargo test` runs it small

@@ -24,10 +24,8 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-/// The library's median; benches time at least one run.
-fn median(v: &[f64]) -> f64 {
-    mpao::math::median(v).expect("a bench times at least one run")
-}
+mod common;
+use common::median;
 
 fn mpao(args: &[&str]) {
     let o = Command::new(env!("CARGO_BIN_EXE_mpao")).args(args).output().unwrap();

@@ -33,3 +33,9 @@ pub fn peak_rss_mib(status_file: &str) -> f64 {
     let kib = s.lines().find(|l| l.starts_with("VmHWM")).and_then(|l| l.split_whitespace().nth(1));
     kib.and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0) / 1024.0
 }
+
+/// The library's median (`mpao::math::median`, the one every figure uses); a bench times at
+/// least one run.
+pub fn median(v: &[f64]) -> f64 {
+    mpao::math::median(v).expect("a bench times at least one run")
+}

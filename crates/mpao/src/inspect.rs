@@ -76,7 +76,25 @@ impl Inspected<'_> {
     }
 }
 
-/// Labels an object and decodes the candidates `pick` chooses from the labels.
+/// Labels an object and decodes the candidates `pick` chooses from the labels; `Inspected::tab`
+/// is what a recording shows of each.
+///
+/// ```
+/// use mpao::inspect::{Place, best_candidate, inspect_object};
+/// use mpao::pipeline::{Decode, Decoder};
+/// let kitchen = mpao::generate::generate_scene_with(mpao::generate::DEFAULT_SEED, 0, Default::default());
+/// let scene = mpao::scene::Scene::new(kitchen.mesh).unwrap();
+/// let obj = kitchen.objects.into_iter().find(|o| o.id == "kitchen_000_04_drawer").unwrap();
+/// let d = Decode::preset(Decoder::Dense);
+/// let robots = d.robots().unwrap();
+/// let seen = inspect_object(obj, &scene, &robots, &d, &|labels| vec![best_candidate(labels)]).unwrap();
+/// assert!(seen.plans[0].outcome.success);
+/// let place = Place { name: None, prefix: "drawer".into(), title: "kitchen_000_04_drawer".into() };
+/// let dir = tempfile::tempdir().unwrap();
+/// let rrd = dir.path().join("drawer.rrd");
+/// let bytes = mpao::record::write_recording(&rrd, "drawer", &[seen.tab(0, place, &robots, &d, None)]).unwrap();
+/// assert_eq!(bytes, std::fs::metadata(&rrd).unwrap().len());
+/// ```
 pub fn inspect_object<'a>(
     obj: ArticulatedObject,
     scene: &'a Scene,

@@ -160,6 +160,18 @@ fn linear_to_srgb(x: f32) -> f32 {
 }
 
 /// Loads a scene file and builds its collision structure.
+///
+/// ```
+/// use mpao::io::scene_mesh::{Up, load_scene};
+/// let kitchen = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/dataset/kitchen_000"));
+/// let (scene, _repairs) = load_scene(&kitchen.join("scene.obj"), Up::Z).unwrap();
+/// assert!(scene.mesh.triangles.len() > 1000);
+/// let drawer = mpao::io::object::load_object(&kitchen.join("objects/kitchen_000_04_drawer.json")).unwrap();
+/// assert_eq!(drawer.id, "kitchen_000_04_drawer");
+/// // A file that is not there is an error naming it.
+/// let e = load_scene(&kitchen.join("no_such_scene.obj"), Up::Z).err().unwrap();
+/// assert!(e.to_string().contains("no_such_scene.obj"), "{e}");
+/// ```
 pub fn load_scene(path: &Path, up: Up) -> Result<(crate::scene::Scene, MeshRepairs)> {
     let (mesh, rep) = load_scene_mesh(path, up)?;
     let scene = crate::scene::Scene::new(mesh).map_err(|e| e.in_file(path))?;

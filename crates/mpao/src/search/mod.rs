@@ -180,6 +180,25 @@ impl SearchResult {
 /// Decodes candidates in score order until the first success or `max_tries`. Candidates are
 /// decoded a few at a time in parallel (one per thread), and the first success in order wins,
 /// so the answer and the tries counted are those of a one-by-one search.
+///
+/// ```
+/// use mpao::candidates::{ArmConfigs, GridSpec};
+/// use mpao::feasibility::{CheckOptions, Checker};
+/// let kitchen = mpao::generate::generate_scene_with(mpao::generate::DEFAULT_SEED, 0, Default::default());
+/// let scene = mpao::scene::Scene::new(kitchen.mesh).unwrap();
+/// let obj = kitchen.objects.iter().find(|o| o.id == "kitchen_000_04_drawer").unwrap();
+/// let obstacles = scene.without_part(obj).unwrap();
+/// let (grid, arms) = (GridSpec::default(), ArmConfigs::embedded().configs);
+/// let robots = mpao::io::robot::panda_robots(&grid.heights).unwrap();
+/// let checker = Checker::new(obj, &obstacles, &robots, &arms, &grid, CheckOptions::default()).unwrap();
+/// // Any scores over Θ (7040 candidates): here a fixed pseudo-random order, with ties.
+/// let scores: Vec<f64> = (0..7040).map(|i| (mpao::search::fnv1a(&i.to_string()) % 1000) as f64).collect();
+/// let r = mpao::search::search(&checker, &scores, 7040);
+/// // What decoding one candidate after another in score order finds, with the same tries.
+/// let feasible: Vec<bool> = mpao::labels::label_all(&checker).iter().map(|o| o.success).collect();
+/// assert!(r.tries_to_success().is_some());
+/// assert_eq!(r.tries_to_success(), mpao::search::tries_from_labels(&scores, &feasible));
+/// ```
 pub fn search(checker: &Checker, scores: &[f64], max_tries: usize) -> SearchResult {
     let t = Instant::now();
     let arms = checker.arms.len();
