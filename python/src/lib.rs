@@ -389,9 +389,11 @@ fn render<'py>(
     }
     let (spec, v) = py.detach(|| mpao::render::render_view(&scene.scene, &obj.obj, view, seed, size));
     let stem = format!("{}_view{view}", obj.obj.id);
-    let entry = mpao::io::annotation::view_entry(view, &spec, &v, &format!("{stem}.png"), &format!("{stem}.depth.npy"));
+    let entry =
+        mpao::io::annotation::view_entry(view, Some(&spec), &v, &format!("{stem}.png"), &format!("{stem}.depth.npy"));
     let depth: Vec<u8> = v.depth.iter().flat_map(|d| d.to_le_bytes()).collect();
-    Ok((PyBytes::new(py, &v.rgb), PyBytes::new(py, &depth), entry.to_string()))
+    let entry = serde_json::to_string(&entry).expect("a views entry is plain data");
+    Ok((PyBytes::new(py, &v.rgb), PyBytes::new(py, &depth), entry))
 }
 
 /// The candidates of Θ: (index, height index, arm configuration, row, column, column height,

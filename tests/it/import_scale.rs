@@ -80,6 +80,12 @@ fn handles_go_to_the_faces_containing_them_and_bad_tasks_are_reported() {
     assert_eq!(s["images"], 2);
     let said = String::from_utf8_lossy(&o.stdout);
     assert!(said.starts_with("4 tasks (2 unreadable; 2 images)"), "{said}");
+    assert!(
+        said.contains(
+            "7 faces, 6 handles; 5 annotations written, 2 faces without handle, 1 handles matching no face; 7 problems"
+        ),
+        "{said}"
+    );
     assert_eq!(s["faces"], 7); // big small side bare wide notch | ok
     assert_eq!(s["handles"], 6);
     assert_eq!(s["annotations_written"], 5);
@@ -175,6 +181,8 @@ fn with_cameras_and_depth_every_face_is_lifted() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = read(&out.join("summary.json"));
     assert_eq!(s["lifted"], 2, "{s}");
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.contains("handles matching no face; 2 lifted; 0 problems"), "{said}");
     for (i, truth) in truths.iter().enumerate() {
         let stem = format!("kitchen_000_cent_{i}");
         let lifted = load_object(&out.join(&stem).join(format!("{stem}_f0.object.json"))).unwrap();

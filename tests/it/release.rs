@@ -164,6 +164,11 @@ fn import_from_the_release_files_lifts_onto_the_truth() {
         (Some(8), Some(16), Some(6)),
         "{r}"
     );
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        said.contains("; 8 images rendered in ") && said.contains("16 faces lifted (0 refused), 6 parts in 1 scenes"),
+        "{said}"
+    );
     let ds = mpao::pipeline::Dataset::open(out.path()).unwrap();
     let items = ds.objects(mpao::split::Splits::All).unwrap();
     assert_eq!(items.len(), 6);

@@ -140,6 +140,19 @@ fn render_command_writes_images_depth_and_cameras() {
                 && (w - view["marker_px"][1].as_f64().unwrap()).abs() < 1e-6
         );
     }
+    // The file is the typed format: it reads back as `ViewsFile` and writes back the same JSON;
+    // every key it has is in the format's section of docs/formats.md.
+    let typed: mpao::io::annotation::ViewsFile = serde_json::from_value(v.clone()).unwrap();
+    assert_eq!(
+        (typed.object.as_deref(), typed.seed, typed.views[2].index, typed.views[0].hfov_deg),
+        (Some("kitchen_000_02_drawer"), Some(4), 2, Some(80.0))
+    );
+    assert_eq!(serde_json::to_value(&typed).unwrap(), v);
+    let formats = std::fs::read_to_string(crate::common::root().join("docs/formats.md")).unwrap();
+    let section = formats.split("## Views").nth(1).and_then(|s| s.split("\n## ").next()).unwrap();
+    let keys = v.as_object().unwrap().keys().chain(v["views"][0].as_object().unwrap().keys());
+    let undocumented: Vec<&String> = keys.filter(|k| !section.contains(&format!("\"{k}\""))).collect();
+    assert!(undocumented.is_empty(), "mpao.views keys not in docs/formats.md: {undocumented:?}");
     // Bad input: a missing object file is named.
     let o = Command::new(env!("CARGO_BIN_EXE_mpao"))
         .args([

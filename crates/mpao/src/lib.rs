@@ -74,6 +74,7 @@ pub mod quality;
 pub mod record;
 pub mod release;
 pub mod render;
+pub mod scale_import;
 pub mod scene;
 pub mod search;
 pub mod split;

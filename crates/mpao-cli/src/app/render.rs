@@ -2,14 +2,13 @@
 //! paper's marker, and the list of views with their cameras (`mpao.views` v1).
 
 use mpao::Exit;
-use mpao::io::annotation::view_entry;
+use mpao::io::annotation::{ViewsFile, view_entry};
 use mpao::io::npy::write_npy_f32;
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::{Up, load_scene};
 use mpao::io::{write_atomic, write_json};
 use mpao::render::render_view;
 use mpao::{Error, Result};
-use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -51,21 +50,20 @@ pub fn run(c: &Config) -> Result<Exit> {
         let (rgb, depth) = (c.out.join(format!("{stem}.png")), c.out.join(format!("{stem}.depth.npy")));
         write_atomic(&rgb, &mpao::io::annotation::view_png(&v, &rgb)?)?;
         write_npy_f32(&depth, &[c.size as u64, c.size as u64], &v.depth)?;
-        list.push(view_entry(k, &spec, &v, &format!("{stem}.png"), &format!("{stem}.depth.npy")));
+        list.push(view_entry(k, Some(&spec), &v, &format!("{stem}.png"), &format!("{stem}.depth.npy")));
         if v.marker.is_none() {
             eprintln!("warning: view {k}: the handle is outside the image (no marker)");
         }
     }
     let secs = t.elapsed().as_secs_f64();
     let index = c.out.join(format!("{}.views.json", obj.id));
-    write_json(
-        &index,
-        &json!({
-            "format": "mpao.views", "version": 1, "object": obj.id, "scene": obj.scene, "seed": c.seed,
-            "conventions": "camera x right, y down, z forward; camera_to_world row-major 4x4; depth: float32 metres along the camera z axis, 0 = no surface; marker: red disc at the handle (lids: the tip)",
-            "views": list,
-        }),
-    )?;
+    let file = ViewsFile {
+        object: Some(obj.id.clone()),
+        scene: Some(obj.scene.clone()),
+        seed: Some(c.seed),
+        ..ViewsFile::new(list)
+    };
+    write_json(&index, &file)?;
     println!("{}: {} views of {}×{} in {:.2} s -> {}", obj.id, c.views, c.size, c.size, secs, index.display());
     Ok(Exit::Ok)
 }

@@ -104,24 +104,97 @@ impl CameraFile {
     }
 }
 
-/// One view's entry of a `mpao.views` file (as `mpao render` writes it; `load_camera` reads it
-/// back): its files, camera intrinsics and pose, how it was drawn, the marker.
+/// `mpao.views`: a list of views (camera, colour and depth images), docs/formats.md.
+pub const VIEWS_FORMAT: &str = "mpao.views";
+pub const VIEWS_VERSION: u32 = 1;
+/// The conventions every `mpao.views` file states.
+pub const VIEWS_CONVENTIONS: &str = "camera x right, y down, z forward; camera_to_world row-major 4x4 (mpao's z-up frame); depth: float32 metres along the camera z axis, 0 = no surface; marker: red disc at the handle (lids: the tip)";
+
+/// A `mpao.views` file, as `mpao render`, `import-scale --write-views` and the Python module
+/// write it (`load_camera`, `load_image` read its entries back).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ViewsFile {
+    pub format: String,
+    pub version: u32,
+    /// The object the views were drawn of (`mpao render`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub object: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scene: Option<String>,
+    /// The seed views k ≥ 1 were drawn from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// The release image the view re-renders (`import-scale --write-views`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub image: Option<String>,
+    #[serde(default)]
+    pub conventions: String,
+    pub views: Vec<ViewEntry>,
+}
+
+impl ViewsFile {
+    /// A file of `views`, the rest of its header unset.
+    pub fn new(views: Vec<ViewEntry>) -> ViewsFile {
+        ViewsFile {
+            format: VIEWS_FORMAT.into(),
+            version: VIEWS_VERSION,
+            object: None,
+            scene: None,
+            seed: None,
+            image: None,
+            conventions: VIEWS_CONVENTIONS.into(),
+            views,
+        }
+    }
+}
+
+/// One view of a `mpao.views` file: its index, its camera with the files it names, and, when
+/// `mpao render` drew it, from where.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ViewEntry {
+    pub index: usize,
+    #[serde(flatten)]
+    pub camera: CameraFile,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eye: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target: Option<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hfov_deg: Option<f64>,
+    /// Pixels with a surface in the depth image.
+    #[serde(default)]
+    pub pixels_with_depth: usize,
+}
+
+/// The entry of view `index` (`spec`: how it was drawn, when it was), naming its colour and
+/// depth files `rgb` and `depth` (relative to the views file).
 pub fn view_entry(
     index: usize,
-    spec: &crate::render::ViewSpec,
+    spec: Option<&crate::render::ViewSpec>,
     v: &crate::render::View,
     rgb: &str,
     depth: &str,
-) -> serde_json::Value {
+) -> ViewEntry {
     let cam = &v.camera;
-    serde_json::json!({
-        "index": index, "rgb": rgb, "depth": depth,
-        "width": cam.width, "height": cam.height, "fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy,
-        "camera_to_world": crate::math::matrix_row_major(&cam.pose),
-        "eye": spec.eye, "target": spec.target, "hfov_deg": spec.hfov.to_degrees(),
-        "marker_px": v.marker.map(|(u, v)| [u, v]),
-        "pixels_with_depth": v.depth.iter().filter(|d| **d > 0.0).count(),
-    })
+    ViewEntry {
+        index,
+        camera: CameraFile {
+            width: cam.width,
+            height: cam.height,
+            fx: cam.fx,
+            fy: cam.fy,
+            cx: cam.cx,
+            cy: cam.cy,
+            camera_to_world: crate::math::matrix_row_major(&cam.pose),
+            depth: Some(depth.into()),
+            rgb: Some(rgb.into()),
+            marker_px: v.marker.map(|(u, v)| [u, v]),
+        },
+        eye: spec.map(|s| s.eye),
+        target: spec.map(|s| s.target),
+        hfov_deg: spec.map(|s| s.hfov.to_degrees()),
+        pixels_with_depth: v.depth.iter().filter(|d| **d > 0.0).count(),
+    }
 }
 
 /// Entry `index` of a `mpao.views` file, or the file itself when it is one camera object.
