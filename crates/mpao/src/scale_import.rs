@@ -1,6 +1,6 @@
-//! The paper's release import (`mpao import-scale`): its's Scale annotation files → one `mpao.annotation` file per
-//! face with a handle and a summary; where the images' cameras and depth are known, the lifted
-//! `mpao.object` files. Two ways to know them: `--cameras` (a camera and a depth image per image
+//! The paper's release import (`mpao import-scale`): its Scale annotation files → one
+//! `mpao.annotation` file per face with a handle and a summary; where the images' cameras and
+//! depth are known, the lifted `mpao.object` files. Two ways to know them: `--cameras` (a camera and a depth image per image
 //! name, made by the user), or `--scenes-dict` with `--scene-dir` (the release's own camera
 //! poses, and the HM3D scene meshes to render each image's depth from): then every face is
 //! lifted, the same part seen in several images merged, splits assigned, quality checks run, and

@@ -97,6 +97,7 @@ fn read_labels_unguarded(path: &Path) -> Result<LabelFile> {
     }
     parquet::read(path)
 }
+
 /// What `stats` needs of one object: its type and each candidate's result name.
 pub struct LabelSummary {
     pub family: Family,
@@ -112,6 +113,7 @@ pub fn read_summary(path: &Path) -> Result<LabelSummary> {
     }
     parquet::read_summary(path)
 }
+
 /// Every labels file (either format) below `dir`, sorted.
 pub fn find_label_files(dir: &Path) -> Vec<PathBuf> {
     crate::io::files_below(dir).into_iter().filter(|p| LabelFormat::is_labels_file(p)).collect()
