@@ -93,13 +93,10 @@ fn bad_input_gives_a_message_and_exit_code_1() {
 /// clap or the command's own checks find it.
 #[test]
 fn command_line_mistakes_exit_2() {
-    let obj = crate::common::root()
-        .join("assets/dataset/kitchen_000/objects/kitchen_000_04_drawer.json")
-        .to_string_lossy()
-        .into_owned();
-    let obj = obj.as_str();
-    let scene = crate::common::root().join("assets/dataset/kitchen_000/scene.obj").to_string_lossy().into_owned();
-    let scene = scene.as_str();
+    let obj = common::root().join("assets/dataset/kitchen_000/objects/kitchen_000_04_drawer.json");
+    let obj = common::s(&obj);
+    let scene = common::root().join("assets/dataset/kitchen_000/scene.obj");
+    let scene = common::s(&scene);
     let decode = |extra: &[&str]| {
         let mut a = vec!["plan", "--scene", scene, "--object", obj, "--out", "/nonexistent/p.json"];
         if !extra.contains(&"--candidate") {
@@ -166,10 +163,7 @@ fn command_line_mistakes_exit_2() {
 #[test]
 fn urdf_command_writes_the_shipped_file_and_heights_differ() {
     let o = mpao(&["robot", "urdf"]);
-    let shipped = std::fs::read_to_string(
-        crate::common::root().join("assets/robots/panda/panda.urdf").to_string_lossy().into_owned(),
-    )
-    .unwrap();
+    let shipped = std::fs::read_to_string(common::root().join("assets/robots/panda/panda.urdf")).unwrap();
     assert_eq!(stdout(&o), shipped);
     let hi = mpao(&["robot", "fk", "--q", "0,0,0,-1,0,1,0", "--base-height", "1.5", "--json"]);
     let lo = mpao(&["robot", "fk", "--q", "0,0,0,-1,0,1,0", "--base-height", "0.25", "--json"]);
@@ -178,8 +172,8 @@ fn urdf_command_writes_the_shipped_file_and_heights_differ() {
     };
     assert!((z(&hi) - z(&lo) - 1.25).abs() < 1e-12);
     // A URDF robot's root raised onto a pedestal: the same chain, 0.3 m higher.
-    let urdf = crate::common::root().join("assets/robots/panda/panda.urdf").to_string_lossy().into_owned();
-    let urdf = urdf.as_str();
+    let urdf = common::root().join("assets/robots/panda/panda.urdf");
+    let urdf = common::s(&urdf);
     let flat = mpao(&["robot", "fk", "--urdf", urdf, "--q", "0,0,0,-1,0,1,0", "--json"]);
     let raised = mpao(&["robot", "fk", "--urdf", urdf, "--base-height", "0.3", "--q", "0,0,0,-1,0,1,0", "--json"]);
     assert!(raised.status.success(), "{}", stderr(&raised));
@@ -210,8 +204,8 @@ fn demo_writes_its_recording() {
 #[test]
 fn a_labels_folder_without_the_splits_labels_is_named() {
     let dir = tempfile::tempdir().unwrap();
-    let ds = crate::common::root().join("assets/dataset").to_string_lossy().into_owned();
-    let ds = ds.as_str();
+    let ds = common::root().join("assets/dataset");
+    let ds = common::s(&ds);
     let none = dir.path().join("no-labels");
     let out = dir.path().join("out");
     let (none, out) = (none.to_str().unwrap(), out.to_str().unwrap());
@@ -282,8 +276,8 @@ fn scorer_lists_agree_with_the_parser() {
         assert!(inspect.contains(&n), "inspect --help lacks {n}");
     }
     assert!(!inspect.contains("ik-init[:SEED]") && !inspect.contains("imitation[:MODEL"));
-    let d = crate::common::root().join("assets/dataset/kitchen_000").to_string_lossy().into_owned();
-    let d = d.as_str();
+    let d = common::root().join("assets/dataset/kitchen_000");
+    let d = common::s(&d);
     let (scene, obj) = (format!("{d}/scene.obj"), format!("{d}/objects/kitchen_000_02_drawer.json"));
     let o = mpao(&["inspect", "--scene", &scene, "--object", &obj, "--scorer", "ik-init", "-o", "/tmp/never.rrd"]);
     assert_eq!(o.status.code(), Some(2));

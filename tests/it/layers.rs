@@ -131,7 +131,8 @@ fn no_command_imports_another() {
     for c in &commands {
         let text = std::fs::read_to_string(app.join(format!("{c}.rs"))).unwrap();
         for other in commands.iter().filter(|o| *o != c) {
-            for pattern in [format!("super::{other}::"), format!("crate::app::{other}::"), format!("app::{other}::")] {
+            // `app::x::` covers `crate::app::x::` too.
+            for pattern in [format!("super::{other}::"), format!("app::{other}::")] {
                 if text.contains(&pattern) {
                     found.push(format!("{c} -> {other} ({pattern})"));
                 }

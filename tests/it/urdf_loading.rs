@@ -286,9 +286,7 @@ fn missing_urdf_file_is_reported() {
 
 #[test]
 fn shipped_panda_urdf_matches_the_generator() {
-    let shipped =
-        std::fs::read_to_string(&*crate::common::root().join("assets/robots/panda/panda.urdf").to_string_lossy())
-            .unwrap();
+    let shipped = std::fs::read_to_string(crate::common::root().join("assets/robots/panda/panda.urdf")).unwrap();
     assert_eq!(
         shipped,
         mpao::robot::panda::urdf(mpao::robot::panda::DEFAULT_MOUNT_HEIGHT),

@@ -14,11 +14,10 @@ use crate::Result;
 use crate::error::Error;
 use crate::io::annotation::{AnnotationFile, CameraFile};
 use crate::io::dataset::SceneEntry;
-use crate::io::npy::write_npy_f32;
 use crate::io::object::to_file;
 use crate::io::scale::{Task, match_handles, parse_scale, scene_of};
 use crate::io::scene_mesh::{Up, load_scene};
-use crate::io::{check_format, read_json, write_atomic, write_json};
+use crate::io::{check_format, read_json, write_json};
 use crate::lift::{Annotation2d, LiftReport, lift};
 use crate::object::ArticulatedObject;
 use crate::quality::{Verdict, check_object, overall};
@@ -494,11 +493,7 @@ fn check_pose(pose: &ScenePose, scene: &str, problems: &mut Problems) {
 fn write_view(out: &Path, image: &str, v: &crate::render::View) -> Result<()> {
     let stem = crate::environment::file_safe(Path::new(image).file_stem().and_then(|s| s.to_str()).unwrap_or(image));
     let dir = out.join("views");
-    let (png, depth) = (dir.join(format!("{stem}.png")), dir.join(format!("{stem}.depth.npy")));
-    crate::io::create_parent(&png)?;
-    write_atomic(&png, &crate::io::annotation::view_png(v, &png)?)?;
-    write_npy_f32(&depth, &[v.camera.height as u64, v.camera.width as u64], &v.depth)?;
-    let entry = crate::io::annotation::view_entry(0, None, v, &format!("{stem}.png"), &format!("{stem}.depth.npy"));
+    let entry = crate::io::annotation::write_view_images(&dir, &stem, 0, None, v)?;
     let file = crate::io::annotation::ViewsFile {
         image: Some(image.to_string()),
         ..crate::io::annotation::ViewsFile::new(vec![entry])

@@ -2,11 +2,10 @@
 //! paper's marker, and the list of views with their cameras (`mpao.views` v1).
 
 use mpao::Exit;
-use mpao::io::annotation::{ViewsFile, view_entry};
-use mpao::io::npy::write_npy_f32;
+use mpao::io::annotation::{ViewsFile, write_view_images};
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::{Up, load_scene};
-use mpao::io::{write_atomic, write_json};
+use mpao::io::write_json;
 use mpao::render::render_view;
 use mpao::{Error, Result};
 use std::path::PathBuf;
@@ -46,11 +45,7 @@ pub fn run(c: &Config) -> Result<Exit> {
     let t = Instant::now();
     for k in 0..c.views {
         let (spec, v) = render_view(&scene, &obj, k, c.seed, c.size);
-        let stem = format!("{}_view{k}", obj.id);
-        let (rgb, depth) = (c.out.join(format!("{stem}.png")), c.out.join(format!("{stem}.depth.npy")));
-        write_atomic(&rgb, &mpao::io::annotation::view_png(&v, &rgb)?)?;
-        write_npy_f32(&depth, &[c.size as u64, c.size as u64], &v.depth)?;
-        list.push(view_entry(k, Some(&spec), &v, &format!("{stem}.png"), &format!("{stem}.depth.npy")));
+        list.push(write_view_images(&c.out, &format!("{}_view{k}", obj.id), k, Some(&spec), &v)?);
         if v.marker.is_none() {
             eprintln!("warning: view {k}: the handle is outside the image (no marker)");
         }

@@ -277,6 +277,23 @@ pub fn load_image(path: &Path, index: usize) -> Result<(Camera, Option<crate::re
     Ok((camera.clone(), Some(crate::render::View { camera, rgb: img.into_raw(), depth, marker })))
 }
 
+/// Writes view `index` as `dir/<stem>.png` and `dir/<stem>.depth.npy` (`dir` made if needed) and
+/// returns its `mpao.views` entry naming them (`spec`: how it was drawn, when it was).
+pub fn write_view_images(
+    dir: &Path,
+    stem: &str,
+    index: usize,
+    spec: Option<&crate::render::ViewSpec>,
+    v: &crate::render::View,
+) -> Result<ViewEntry> {
+    let (rgb, depth) = (format!("{stem}.png"), format!("{stem}.depth.npy"));
+    let png = dir.join(&rgb);
+    super::create_parent(&png)?;
+    super::write_atomic(&png, &view_png(v, &png)?)?;
+    super::npy::write_npy_f32(&dir.join(&depth), &[v.camera.height as u64, v.camera.width as u64], &v.depth)?;
+    Ok(view_entry(index, spec, v, &rgb, &depth))
+}
+
 /// The RGB image as PNG bytes.
 pub fn view_png(view: &crate::render::View, path: &Path) -> Result<Vec<u8>> {
     let img = image::RgbImage::from_raw(view.camera.width, view.camera.height, view.rgb.clone())
