@@ -13,7 +13,8 @@ use mpao::feasibility::Outcome;
 use mpao::inspect::{InspectOptions, parse_tiles, record_inspection};
 use mpao::io::scene_mesh::{Up, load_scene};
 use mpao::object::ArticulatedObject;
-use mpao::pipeline::{Dataset, Decode, plan_json, search_plan_json, shown_plan};
+use mpao::io::format;
+use mpao::pipeline::{Dataset, Decode, plan_file, search_plan_file, shown_plan};
 use mpao::record::Sink;
 use mpao::scene::Scene;
 use mpao::search::{ScoreInput, Scorer, ScorerSpec, run_search, score_input};
@@ -367,8 +368,8 @@ fn plan(py: Python<'_>, scene: &PyScene, obj: &PyObj, candidate: usize, flags: V
         let obstacles = d.obstacles(&scene.scene, &stat, &obj.obj)?;
         let checker = d.checker(&obj.obj, &obstacles, &robots)?;
         let p = checker.decode_full(candidate);
-        let v = plan_json(&checker, &d, &p, &d.arms[p.candidate.arm], json!({"candidate": p.candidate}));
-        Ok(v.to_string())
+        let v = plan_file(&checker, &d, &p, &d.arms[p.candidate.arm], Some(p.candidate), None);
+        Ok(format::to_value(&v)?.to_string())
     }))
 }
 
@@ -465,7 +466,8 @@ fn check_trajectory(py: Python<'_>, scene: &PyScene, obj: &PyObj, trajectory: &s
         let t = mpao::io::trajectory::trajectory_from_value(&v, source, dof)?;
         let stat = scene.scene.without_part(&obj.obj).map_err(|e| e.in_file(&scene.path))?;
         let r = mpao::pipeline::check_trajectory(&d, &obj.obj, &scene.scene, &stat, &t, source)?;
-        Ok(mpao::io::trajectory::report_json(&obj.obj.id, "<trajectory>", &t, &r, &d.opts).to_string())
+        let report = mpao::io::trajectory::check_report(&obj.obj.id, "<trajectory>", &t, &r, &d.opts);
+        Ok(format::to_value(&report)?.to_string())
     }))
 }
 
@@ -528,7 +530,10 @@ fn search(
         let run = run_search(&spec, &checker, &scene.scene, outcomes.as_deref(), Default::default(), budget)?;
         let r = &run.result;
         let name = spec.name();
-        let plan = shown_plan(&checker, r).map(|(k, p)| search_plan_json(&checker, &d, &name, r, k, &p));
+        let plan = match shown_plan(&checker, r) {
+            Some((k, p)) => Some(format::to_value(&search_plan_file(&checker, &d, &name, r, k, &p))?),
+            None => None,
+        };
         let tries: Vec<_> = r
             .tries
             .iter()

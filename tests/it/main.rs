@@ -13,6 +13,7 @@ mod depth;
 mod detector;
 mod feasibility;
 mod franka_description;
+mod formats;
 mod fuzz;
 mod given_view;
 mod hostile;

@@ -76,6 +76,7 @@ impl Default for GridSpec {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct CandidateIndex {
     pub index: usize,
     pub height: usize,

@@ -21,7 +21,7 @@ use crate::object::ArticulatedObject;
 use crate::scene::Scene;
 use crate::search::{SearchResult, Try};
 use crate::split::Splits;
-use serde_json::json;
+use crate::io::trajectory::{PlanFile, SearchInfo};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -309,37 +309,34 @@ pub fn check_labels_present(labels: &Path, work: &[Item]) -> Result<()> {
     }
 }
 
-/// The `mpao.plan` v1 document of a decoded plan; `strategy` names where it came from (a grid
-/// candidate, or a search's off-grid candidate) and is merged in.
-pub fn plan_json(
+/// The `mpao.plan` document of a decoded plan at the grid candidate it decoded, or off the
+/// grid (`candidate` None: a search's `ik-init` try); `search` says where a search found it.
+pub fn plan_file(
     checker: &Checker,
     d: &Decode,
     p: &Plan,
     theta0: &[f64],
-    strategy: serde_json::Value,
-) -> serde_json::Value {
-    let mut v = json!({
-        "format": "mpao.plan", "version": 1,
-        "object": checker.obj.id,
-        "candidate": p.candidate,
-        "base_pose": matrix_row_major(&p.base),
-        "column_height": d.grid.heights[p.candidate.height],
-        "theta0": theta0,
-        "success": p.outcome.success,
-        "outcome": p.outcome,
-        "waypoints": checker.waypoints.iter().map(matrix_row_major).collect::<Vec<_>>(),
-        "waypoint_q": p.waypoint_q,
-        "substeps": d.opts.substeps,
-        "refine": d.opts.refine,
-        "collision_model": format!("{:?}", d.collision()).to_lowercase(),
-        "target_q": p.target_q,
-        "target_s": p.target_s,
-        "steps": p.steps,
-    });
-    if let (Some(m), serde_json::Value::Object(extra)) = (v.as_object_mut(), strategy) {
-        m.extend(extra);
+    candidate: Option<CandidateIndex>,
+    search: Option<SearchInfo>,
+) -> PlanFile {
+    PlanFile {
+        object: checker.obj.id.clone(),
+        candidate,
+        base_pose: matrix_row_major(&p.base),
+        column_height: d.grid.heights[p.candidate.height],
+        theta0: theta0.to_vec(),
+        success: p.outcome.success,
+        outcome: p.outcome.clone(),
+        waypoints: checker.waypoints.iter().map(matrix_row_major).collect(),
+        waypoint_q: p.waypoint_q.clone(),
+        substeps: d.opts.substeps,
+        refine: d.opts.refine,
+        collision_model: format!("{:?}", d.collision()).to_lowercase(),
+        target_q: p.target_q.clone(),
+        target_s: p.target_s.clone(),
+        steps: p.steps.clone(),
+        search,
     }
-    v
 }
 
 /// The plan a search shows and writes: the one found, else the try that got furthest (an
@@ -384,21 +381,24 @@ fn given_plan(checker: &Checker, candidate: CandidateIndex, t: &Try, qs: &[Vec<f
 }
 
 /// The `mpao.plan` document of a search's plan `plan` (try `k` of `r`, by scorer `name`).
-pub fn search_plan_json(
+pub fn search_plan_file(
     checker: &Checker,
     d: &Decode,
     name: &str,
     r: &SearchResult,
     k: usize,
     plan: &Plan,
-) -> serde_json::Value {
+) -> PlanFile {
     let t = &r.tries[k];
-    let strategy = json!({
-        "candidate": if t.index.is_some() { json!(plan.candidate) } else { serde_json::Value::Null },
-        "search": {"scorer": name, "try": k + 1, "tries": r.tries.len(), "found": r.found.is_some(),
-                   "seconds": r.seconds, "ik_attempts": r.ik_attempts},
-    });
-    plan_json(checker, d, plan, &t.theta0, strategy)
+    let search = SearchInfo {
+        scorer: name.to_string(),
+        try_: k + 1,
+        tries: r.tries.len(),
+        found: r.found.is_some(),
+        seconds: r.seconds,
+        ik_attempts: r.ik_attempts,
+    };
+    plan_file(checker, d, plan, &t.theta0, t.index.map(|_| plan.candidate), Some(search))
 }
 
 /// The grid point nearest an off-grid base (for naming an `ik-init` plan and its tiles).

@@ -4,8 +4,8 @@
 
 use mpao::args::{DecodeArgs, ObjectFiles};
 use mpao::feasibility::ContactKind;
-use mpao::io::trajectory::{load_trajectory, report_json};
-use mpao::io::write_json;
+use mpao::io::format;
+use mpao::io::trajectory::{check_report, load_trajectory};
 use mpao::pipeline::{Decode, check_trajectory, prepare};
 use mpao::{Exit, Result};
 use std::path::PathBuf;
@@ -53,9 +53,9 @@ pub fn run(c: &Config) -> Result<Exit> {
         eprintln!("warning: {} was made for {o}, checked against {}", c.trajectory.display(), p.obj.id);
     }
     let r = check_trajectory(d, &p.obj, &p.scene, &p.stat, &t, &c.trajectory)?;
-    let report = report_json(&p.obj.id, &c.trajectory.display().to_string(), &t, &r, &d.opts);
+    let report = check_report(&p.obj.id, &c.trajectory.display().to_string(), &t, &r, &d.opts);
     if let Some(out) = &c.out {
-        write_json(out, &report)?;
+        format::write(out, &report)?;
     }
     let verdict =
         if r.success() { "feasible".to_string() } else { format!("not feasible ({})", r.outcome.reason_name()) };
@@ -63,13 +63,12 @@ pub fn run(c: &Config) -> Result<Exit> {
     let (max_t, max_r) = r.max_deviation();
     println!(
         "  goal error {:.4} m, {:.4} rad; max deviation {:.4} m, {:.4} rad ({} states off the path)",
-        r.goal_translation, r.goal_rotation, max_t, max_r, report["deviation"]["states_off_path"]
+        r.goal_translation, r.goal_rotation, max_t, max_r, report.deviation.states_off_path
     );
-    let pairs = report["collisions"]["pairs"].as_array().cloned().unwrap_or_default();
-    let kinds = |k: ContactKind| pairs.iter().filter(|p| p["kind"] == k.name()).count();
+    let kinds = |k: ContactKind| report.collisions.pairs.iter().filter(|p| p.kind == k.name()).count();
     println!(
         "  collisions at {} states (self {}, scene {}, part {} pairs); {} joint values outside the limits",
-        report["collisions"]["states"],
+        report.collisions.states,
         kinds(ContactKind::SelfPair),
         kinds(ContactKind::Scene),
         kinds(ContactKind::Part),

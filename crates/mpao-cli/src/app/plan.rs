@@ -3,10 +3,9 @@
 
 use mpao::Exit;
 use mpao::args::{DecodeArgs, ObjectFiles};
-use mpao::io::write_json;
-use mpao::pipeline::{Decode, plan_json, prepare};
+use mpao::io::format;
+use mpao::pipeline::{Decode, plan_file, prepare};
 use mpao::{Error, Result};
-use serde_json::json;
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
@@ -58,8 +57,8 @@ pub fn run(c: &Config) -> Result<Exit> {
     let obstacles = c.decode.obstacles(&p.scene, &p.stat, &p.obj)?;
     let checker = c.decode.checker(&p.obj, &obstacles, &robots)?;
     let p = checker.decode_full(c.candidate);
-    let v = plan_json(&checker, &c.decode, &p, &c.decode.arms[p.candidate.arm], json!({"candidate": p.candidate}));
-    write_json(&c.out, &v)?;
+    let v = plan_file(&checker, &c.decode, &p, &c.decode.arms[p.candidate.arm], Some(p.candidate), None);
+    format::write(&c.out, &v)?;
     println!(
         "candidate {} {:?}: {}; {} states -> {}",
         c.candidate,

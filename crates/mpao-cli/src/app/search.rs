@@ -3,9 +3,8 @@
 
 use mpao::args::{BudgetArgs, DecodeArgs, GivenViewArgs, LiveArgs, ObjectFiles};
 use mpao::feasibility::{Checker, Outcome, Plan, RobotAtHeight};
-use mpao::io::write_json;
 use mpao::labels::LabelFile;
-use mpao::pipeline::{Decode, Prepared, Static, prepare, search_plan_json, shown_plan};
+use mpao::pipeline::{Decode, Prepared, Static, prepare, search_plan_file, shown_plan};
 use mpao::record::{Inspection, SearchTrace, Tab, send_recording};
 use mpao::search::{Budget, ScorerSpec, SearchRun, reason_counts, run_search};
 use mpao::{Exit, Result};
@@ -94,7 +93,7 @@ pub fn run(c: &Config) -> Result<Exit> {
     }
     let plan = shown_plan(&checker, r);
     if let (Some(out), Some((k, plan))) = (&c.plan_out, &plan) {
-        write_json(out, &search_plan_json(&checker, d, &name, r, *k, plan))?;
+        mpao::io::format::write(out, &search_plan_file(&checker, d, &name, r, *k, plan))?;
         let _ = writeln!(say, "plan -> {}", out.display());
     }
     if let Some(out) = &c.recording {

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 /// Why a candidate failed, in check order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum FailureReason {
     BaseInCollision,
@@ -59,6 +60,7 @@ pub fn result_name(failure: Option<&Failure>) -> &'static str {
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "reason", rename_all = "snake_case")]
 pub enum Failure {
     BaseInCollision {
@@ -103,6 +105,7 @@ pub enum Failure {
 /// A plan that left the path, measured to its end: its largest deviation over every state and
 /// whether any state collides (self, scene, part).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct WholePath {
     pub max_translation: f64,
     pub max_rotation: f64,
@@ -146,6 +149,7 @@ impl Failure {
 
 /// What a candidate's decoding produced.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Outcome {
     pub success: bool,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -182,6 +186,7 @@ impl Outcome {
 
 /// What a link touched.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum ContactKind {
     /// Another link of the robot (`Contact::other`).
     #[serde(rename = "self")]
@@ -205,6 +210,7 @@ impl ContactKind {
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Contact {
     pub kind: ContactKind,
     pub link: String,
@@ -215,6 +221,7 @@ pub struct Contact {
 
 /// One interpolated state of a plan, for `mpao plan` and recordings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct StepState {
     pub q: Vec<f64>,
     pub opening: f64,

@@ -4,6 +4,7 @@ pub mod annotation;
 pub mod arm_configs;
 pub mod dataset;
 pub mod environment;
+pub mod format;
 pub mod labels;
 pub mod limits;
 pub mod mesh;

@@ -1,0 +1,211 @@
+//! The typed `mpao.*` formats (`mpao::io::format`): their JSON Schemas are the committed files
+//! in docs/schemas/, every field is in docs/formats.md, every format the docs name is typed,
+//! and real outputs of the commands validate against the schemas with the reference validator
+//! (Python's `jsonschema`) and read back as their types to the same JSON.
+
+use crate::common::{mpao, root, s};
+use mpao::io::format::{self, Format};
+use serde_json::Value;
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// Formats the docs name that are not JSON documents of a type here: the Parquet labels' header
+/// (its JSON twin is typed as `mpao.labels`), the Python baseline's output and the model card.
+const NOT_TYPED: &[&str] = &["mpao.constrained", "mpao.model_card"];
+
+fn schema_file(name: &str, version: u32) -> PathBuf {
+    root().join(format!("docs/schemas/{name}.v{version}.json"))
+}
+
+/// The `##` sections of docs/formats.md that name `format` in backticks.
+fn sections_naming<'a>(docs: &'a str, format: &str) -> Vec<&'a str> {
+    let tag = format!("`{format}`");
+    docs.split("\n## ").filter(|s| s.contains(&tag) || s.contains(&format!("\"{format}\""))).collect()
+}
+
+/// Every property name in a schema (top level, nested objects, `$defs`).
+fn property_names(v: &Value, out: &mut BTreeSet<String>) {
+    match v {
+        Value::Object(m) => {
+            if let Some(Value::Object(p)) = m.get("properties") {
+                out.extend(p.keys().cloned());
+            }
+            m.values().for_each(|x| property_names(x, out));
+        }
+        Value::Array(a) => a.iter().for_each(|x| property_names(x, out)),
+        _ => {}
+    }
+}
+
+#[test]
+fn schemas_are_committed_and_documented() {
+    let docs = std::fs::read_to_string(root().join("docs/formats.md")).unwrap();
+    let bless = std::env::var_os("MPAO_BLESS").is_some();
+    let mut problems = Vec::new();
+    for f in format::schemas() {
+        let text = serde_json::to_string_pretty(&f.schema).unwrap() + "\n";
+        let file = schema_file(f.name, f.version);
+        if bless {
+            std::fs::create_dir_all(file.parent().unwrap()).unwrap();
+            std::fs::write(&file, &text).unwrap();
+        } else if std::fs::read_to_string(&file).ok().as_deref() != Some(text.as_str()) {
+            problems.push(format!("{} differs from the type (MPAO_BLESS=1 writes it)", file.display()));
+        }
+        let sections = sections_naming(&docs, f.name);
+        if sections.is_empty() {
+            problems.push(format!("{}: no section of docs/formats.md names it", f.name));
+        }
+        // The format's own fields in its sections; those of the types formats share (`$defs`:
+        // an outcome, a failure, a contact) anywhere in the file.
+        let (mut own, mut shared) = (BTreeSet::new(), BTreeSet::new());
+        let mut top = f.schema.clone();
+        let defs = top.as_object_mut().unwrap().remove("$defs").unwrap_or_default();
+        property_names(&top, &mut own);
+        property_names(&defs, &mut shared);
+        let named = |text: &str, k: &str| text.contains(&format!("`{k}`")) || text.contains(&format!("\"{k}\""));
+        let missing: Vec<_> = own
+            .iter()
+            .filter(|k| !sections.iter().any(|s| named(s, k)))
+            .chain(shared.iter().filter(|k| !named(&docs, k)))
+            .collect();
+        if !missing.is_empty() {
+            problems.push(format!("{}: fields not in its docs/formats.md sections: {missing:?}", f.name));
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+#[test]
+fn every_documented_format_is_typed() {
+    let docs = std::fs::read_to_string(root().join("docs/formats.md")).unwrap();
+    let re = regex::Regex::new(r"`(mpao\.[a-z_]+)`").unwrap();
+    let named: BTreeSet<&str> = re.captures_iter(&docs).map(|c| c.get(1).unwrap().as_str()).collect();
+    let typed: BTreeSet<&str> = format::schemas().iter().map(|f| f.name).collect();
+    let untyped: Vec<_> = named.iter().filter(|n| !typed.contains(**n) && !NOT_TYPED.contains(n)).collect();
+    assert!(untyped.is_empty(), "formats in docs/formats.md without a type in io::format::schemas: {untyped:?}");
+    // No stale schema files either.
+    let files: BTreeSet<String> = std::fs::read_dir(root().join("docs/schemas"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    let expected: BTreeSet<String> = format::schemas()
+        .iter()
+        .map(|f| schema_file(f.name, f.version).file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(files, expected, "docs/schemas/ holds exactly one schema per typed format");
+}
+
+/// A venv with the reference JSON Schema validator.
+fn validator() -> PathBuf {
+    let ok = |v: &Path| {
+        Command::new(v.join("bin/python")).args(["-c", "import jsonschema"]).output().is_ok_and(|o| o.status.success())
+    };
+    crate::common::venv("jsonschema-venv", &["jsonschema==4.23.0"], ok).join("bin/python")
+}
+
+/// Validates each document against its committed schema with `jsonschema`; returns its errors.
+fn validate(docs: &[(&str, PathBuf)]) -> String {
+    let script = r#"
+import json, sys, jsonschema
+bad = []
+for schema, doc in zip(sys.argv[1::2], sys.argv[2::2]):
+    s = json.load(open(schema))
+    jsonschema.Draft202012Validator.check_schema(s)
+    for e in jsonschema.Draft202012Validator(s).iter_errors(json.load(open(doc))):
+        bad.append(f"{doc}: {list(e.absolute_path)}: {e.message}")
+print("\n".join(bad))
+"#;
+    let mut c = Command::new(validator());
+    c.args(["-c", script]);
+    for (name, doc) in docs {
+        let v: Value = serde_json::from_str(&std::fs::read_to_string(doc).unwrap()).unwrap();
+        c.arg(schema_file(name, v["version"].as_u64().unwrap() as u32)).arg(doc);
+    }
+    let o = c.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).trim().to_string()
+}
+
+/// The document at `path` reads as `T` and writes back as the same JSON.
+fn round_trip<T: Format>(path: &Path) -> T {
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let t: T = format::read(path).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(format::to_value(&t).unwrap(), v, "{} does not write back as read", path.display());
+    t
+}
+
+#[test]
+fn outputs_validate_and_round_trip() {
+    use mpao::io::trajectory::{PlanFile, TrajectoryCheckFile};
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let data = crate::common::embedded().join("kitchen_000");
+    let (scene, obj) = (data.join("scene.obj"), data.join("objects/kitchen_000_02_drawer.json"));
+    let plan = d.join("plan.json");
+    let o = mpao(&["plan", "--scene", s(&scene), "--object", s(&obj), "--candidate", "1234", "--out", s(&plan)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let search = d.join("search.json");
+    let o = mpao(&["search", "--scene", s(&scene), "--object", s(&obj), "--scorer", "random:3", "--out", s(&search)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let check = d.join("check.json");
+    let o = mpao(&[
+        "check-trajectory",
+        "--scene",
+        s(&scene),
+        "--object",
+        s(&obj),
+        "--trajectory",
+        s(&search),
+        "--out",
+        s(&check),
+    ]);
+    assert!(o.status.code().is_some_and(|c| c == 0 || c == 3), "{}", String::from_utf8_lossy(&o.stderr));
+
+    let p: PlanFile = round_trip(&plan);
+    assert_eq!((p.candidate.map(|c| c.index), p.search.is_none()), (Some(1234), true));
+    let p: PlanFile = round_trip(&search);
+    assert!(p.search.as_ref().is_some_and(|s| s.scorer.starts_with("random") && s.try_ >= 1));
+    let c: TrajectoryCheckFile = round_trip(&check);
+    assert_eq!(c.configurations, p.target_q.len());
+
+    let errors = validate(&[
+        (PlanFile::NAME, plan.clone()),
+        (PlanFile::NAME, search.clone()),
+        (TrajectoryCheckFile::NAME, check.clone()),
+    ]);
+    assert!(errors.is_empty(), "{errors}");
+    // The validator is not vacuous: a plan without its outcome, or with a string for a number, fails.
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+    v.as_object_mut().unwrap().remove("outcome");
+    v["column_height"] = "high".into();
+    let bad = d.join("bad_plan.json");
+    std::fs::write(&bad, v.to_string()).unwrap();
+    let errors = validate(&[(PlanFile::NAME, bad.clone())]);
+    assert!(errors.contains("'outcome' is a required property") && errors.contains("column_height"), "{errors}");
+    // And the type says the same, naming the file.
+    let e = format::read::<PlanFile>(&bad).unwrap_err().to_string();
+    assert!(e.contains("bad_plan.json"), "{e}");
+}
+
+#[test]
+fn headers_are_checked() {
+    use mpao::io::trajectory::TrajectoryFile;
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("t.json");
+    let body = r#""base_pose": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "column_height": 0.5, "q": [[0.0]]"#;
+    for (head, msg) in [
+        (r#""format": "mpao.plan", "version": 1"#, "expected \"mpao.trajectory\", got \"mpao.plan\""),
+        (r#""version": 1"#, "got none"),
+        (r#""format": "mpao.trajectory""#, "version: missing"),
+        (r#""format": "mpao.trajectory", "version": 7"#, "version 7 is not supported (this mpao reads 1)"),
+        (r#""format": "mpao.trajectory", "version": 1, "extra": 1"#, "unknown field `extra`"),
+    ] {
+        std::fs::write(&f, format!("{{{head}, {body}}}")).unwrap();
+        let e = format::read::<TrajectoryFile>(&f).unwrap_err().to_string();
+        assert!(e.contains(msg) && e.contains("t.json"), "{head}: {e}");
+    }
+    std::fs::write(&f, format!(r#"{{"format": "mpao.trajectory", "version": 1, {body}}}"#)).unwrap();
+    let t = format::read::<TrajectoryFile>(&f).unwrap();
+    assert_eq!((t.q.len(), t.object), (1, None));
+}
