@@ -63,7 +63,10 @@ fn schemas_are_committed_and_documented() {
         let defs = top.as_object_mut().unwrap().remove("$defs").unwrap_or_default();
         property_names(&top, &mut own);
         property_names(&defs, &mut shared);
-        let named = |text: &str, k: &str| text.contains(&format!("`{k}`")) || text.contains(&format!("\"{k}\""));
+        // As `key`, "key" (in a JSON example) or `parent.key`.
+        let named = |text: &str, k: &str| {
+            text.contains(&format!("`{k}`")) || text.contains(&format!("\"{k}\"")) || text.contains(&format!(".{k}`"))
+        };
         let missing: Vec<_> = own
             .iter()
             .filter(|k| !sections.iter().any(|s| named(s, k)))

@@ -18,6 +18,7 @@ use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct GridSpec {
     pub rows: usize,
     pub cols: usize,
@@ -157,6 +158,7 @@ impl GridSpec {
 
 /// The arm configurations (θ₀ candidates), in chain order of the Panda.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ArmConfigs {
     pub format: String,
     pub version: u32,
@@ -167,6 +169,12 @@ pub struct ArmConfigs {
 
 pub const ARM_CONFIGS_FORMAT: &str = "mpao.arm_configs";
 pub const ARM_CONFIGS_VERSION: u32 = 1;
+
+impl crate::io::format::Format for ArmConfigs {
+    const NAME: &'static str = ARM_CONFIGS_FORMAT;
+    const VERSION: u32 = ARM_CONFIGS_VERSION;
+    const HEADER_IN_TYPE: bool = true;
+}
 
 impl ArmConfigs {
     /// The shipped set (assets/arm_configs.json).

@@ -15,6 +15,12 @@ use std::collections::BTreeMap;
 pub const FORMAT: &str = "mpao.labels";
 pub const VERSION: u32 = 1;
 
+impl crate::io::format::Format for LabelFile {
+    const NAME: &'static str = FORMAT;
+    const VERSION: u32 = VERSION;
+    const HEADER_IN_TYPE: bool = true;
+}
+
 /// All candidates of one object, in index order.
 pub fn label_all(checker: &Checker) -> Vec<Outcome> {
     label_all_until(checker, None).expect("no deadline")
@@ -51,6 +57,7 @@ pub fn label_all_within(
 
 /// One candidate's label as stored.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct CandidateLabel {
     #[serde(flatten)]
     pub index: CandidateIndex,
@@ -62,6 +69,7 @@ pub struct CandidateLabel {
 
 /// The labels file of one object (format `mpao.labels` v1, docs/formats.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct LabelFile {
     pub format: String,
     pub version: u32,

@@ -15,13 +15,13 @@ use crate::io::labels::read_matching_labels;
 use crate::io::object::load_object;
 use crate::io::robot::{CollisionGeometry, RobotSource};
 use crate::io::scene_mesh::{Up, load_scene};
+use crate::io::trajectory::{PlanFile, SearchInfo};
 use crate::labels::{LabelFile, label_file};
 use crate::math::matrix_row_major;
 use crate::object::ArticulatedObject;
 use crate::scene::Scene;
 use crate::search::{SearchResult, Try};
 use crate::split::Splits;
-use crate::io::trajectory::{PlanFile, SearchInfo};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

@@ -17,7 +17,7 @@ use crate::io::dataset::SceneEntry;
 use crate::io::object::to_file;
 use crate::io::scale::{Task, match_handles, parse_scale, scene_of};
 use crate::io::scene_mesh::{Up, load_scene};
-use crate::io::{check_format, read_json, write_json};
+use crate::io::write_json;
 use crate::lift::{Annotation2d, LiftReport, lift};
 use crate::object::ArticulatedObject;
 use crate::quality::{Verdict, check_object, overall};
@@ -70,11 +70,16 @@ pub struct Request {
 
 /// `mpao.cameras` v1: per image file name, its camera (as in `mpao.views`) and depth image
 /// (.npy, relative to the cameras file).
-#[derive(serde::Deserialize)]
-struct CamerasFile {
-    format: String,
-    version: u32,
-    images: BTreeMap<String, CameraFile>,
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct CamerasFile {
+    /// Per image file name of the release, its camera and depth image.
+    pub images: BTreeMap<String, CameraFile>,
+}
+
+impl crate::io::format::Format for CamerasFile {
+    const NAME: &'static str = "mpao.cameras";
+    const VERSION: u32 = 1;
 }
 
 /// One face with its handle, ready to lift.
@@ -235,8 +240,7 @@ fn lift_part(cam: &Camera, depth: &[f32], p: &Part) -> Result<(ArticulatedObject
 /// `--cameras`: each part lifted with its image's camera and depth, written beside its
 /// annotation. Returns how many were lifted.
 fn lift_with_cameras(c: &Request, cams: &Path, parts: &[Part], problems: &mut Problems) -> Result<usize> {
-    let f: CamerasFile = read_json(cams)?;
-    check_format(cams, &f.format, f.version, "mpao.cameras", 1)?;
+    let f: CamerasFile = crate::io::format::read(cams)?;
     let mut views: BTreeMap<&str, Option<(Camera, Vec<f32>)>> = BTreeMap::new();
     let mut lifted = 0;
     for p in parts {

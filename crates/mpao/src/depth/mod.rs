@@ -276,6 +276,22 @@ impl<'de> serde::Deserialize<'de> for ObstacleSource {
     }
 }
 
+// The name `name` writes, as a schema: `full` or `depth:…`.
+#[cfg(feature = "schema")]
+impl schemars::JsonSchema for ObstacleSource {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "ObstacleSource".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "type": "string",
+            "description": "What plans were checked against: `full`, or `depth:K+K@SIZEpx/VOXELm` with `/occluded` or `/unknown` where unseen space is not free.",
+            "pattern": r"^(full|depth:(\d+|floor)(\+(\d+|floor))*@\d+px/[0-9.eE+-]+m(/occluded|/unknown)?)$"
+        })
+    }
+}
+
 /// Where depth obstacles come from: views `views` of the object (`render::view_spec` with
 /// `seed`) at `size` × `size`, voxels of `voxel` m, and what unseen space is taken to be.
 #[derive(Debug, Clone, PartialEq)]

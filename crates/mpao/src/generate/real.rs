@@ -73,6 +73,7 @@ pub struct RealObject {
 
 /// A real object's part of a generated scene: which objects are real, and from where.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct RealEntry {
     /// The object's id in the scene.

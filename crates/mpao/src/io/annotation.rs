@@ -10,8 +10,15 @@ use std::path::{Path, PathBuf};
 pub const FORMAT: &str = "mpao.annotation";
 pub const VERSION: u32 = 1;
 
+impl crate::io::format::Format for AnnotationFile {
+    const NAME: &'static str = FORMAT;
+    const VERSION: u32 = VERSION;
+    const HEADER_IN_TYPE: bool = true;
+}
+
 /// One annotated part of one image.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct AnnotationFile {
     pub format: String,
@@ -31,6 +38,7 @@ pub struct AnnotationFile {
 
 /// A detected annotation's provenance.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct DetectionInfo {
     /// The face centre's probability (0–1).
@@ -69,6 +77,7 @@ pub fn load_annotation(path: &Path) -> Result<AnnotationFile> {
 /// A camera as `mpao render` writes it (one entry of `views`): intrinsics in pixels and the
 /// camera → world transform (OpenCV axes: x right, y down, z forward), row-major 4 × 4.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct CameraFile {
     pub width: u32,
     pub height: u32,
@@ -107,12 +116,19 @@ impl CameraFile {
 /// `mpao.views`: a list of views (camera, colour and depth images), docs/formats.md.
 pub const VIEWS_FORMAT: &str = "mpao.views";
 pub const VIEWS_VERSION: u32 = 1;
+
+impl crate::io::format::Format for ViewsFile {
+    const NAME: &'static str = VIEWS_FORMAT;
+    const VERSION: u32 = VIEWS_VERSION;
+    const HEADER_IN_TYPE: bool = true;
+}
 /// The conventions every `mpao.views` file states.
 pub const VIEWS_CONVENTIONS: &str = "camera x right, y down, z forward; camera_to_world row-major 4x4 (mpao's z-up frame); depth: float32 metres along the camera z axis, 0 = no surface; marker: red disc at the handle (lids: the tip)";
 
 /// A `mpao.views` file, as `mpao render`, `import-scale --write-views` and the Python module
 /// write it (`load_camera`, `load_image` read its entries back).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ViewsFile {
     pub format: String,
     pub version: u32,
@@ -151,6 +167,7 @@ impl ViewsFile {
 /// One view of a `mpao.views` file: its index, its camera with the files it names, and, when
 /// `mpao render` drew it, from where.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ViewEntry {
     pub index: usize,
     #[serde(flatten)]

@@ -17,7 +17,14 @@ pub const FORMAT: &str = "mpao.dataset";
 pub const VERSION: u32 = 1;
 pub const MANIFEST: &str = "dataset.json";
 
+impl crate::io::format::Format for Manifest {
+    const NAME: &'static str = FORMAT;
+    const VERSION: u32 = VERSION;
+    const HEADER_IN_TYPE: bool = true;
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Manifest {
     pub format: String,
@@ -29,6 +36,7 @@ pub struct Manifest {
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SceneEntry {
     pub name: String,

@@ -24,6 +24,11 @@ pub trait Format: Serialize + DeserializeOwned {
     /// this module); otherwise they are added on writing and taken off on reading.
     const HEADER_IN_TYPE: bool = false;
 
+    /// The versions this mpao reads (the current one, and any `upgrade` turns into it).
+    fn reads() -> Vec<u32> {
+        vec![Self::VERSION]
+    }
+
     /// Turns a document of an older `version` into the current version's fields; formats that
     /// read no older version keep the default, which refuses it.
     fn upgrade(version: u32, doc: Value) -> std::result::Result<Value, String> {
@@ -118,7 +123,9 @@ mod schema {
             let props = m.entry("properties").or_insert_with(|| json!({}));
             if let Some(p) = props.as_object_mut() {
                 p.insert("format".into(), json!({"const": T::NAME}));
-                p.insert("version".into(), json!({"const": T::VERSION}));
+                let versions = T::reads();
+                let v = if versions.len() == 1 { json!({"const": versions[0]}) } else { json!({"enum": versions}) };
+                p.insert("version".into(), v);
             }
             let req = m.entry("required").or_insert_with(|| json!([]));
             if let Some(r) = req.as_array_mut() {
@@ -136,6 +143,14 @@ mod schema {
     pub fn schemas() -> Vec<FormatSchema> {
         use crate::io::trajectory::{PlanFile, TrajectoryCheckFile, TrajectoryFile};
         let mut all = vec![
+            schema_of::<crate::io::object::ObjectFile>(),
+            schema_of::<crate::io::annotation::AnnotationFile>(),
+            schema_of::<crate::io::annotation::ViewsFile>(),
+            schema_of::<crate::io::dataset::Manifest>(),
+            schema_of::<crate::labels::LabelFile>(),
+            schema_of::<crate::candidates::ArmConfigs>(),
+            schema_of::<crate::search::prior::Prior>(),
+            schema_of::<crate::scale_import::CamerasFile>(),
             schema_of::<PlanFile>(),
             schema_of::<TrajectoryFile>(),
             schema_of::<TrajectoryCheckFile>(),

@@ -18,7 +18,26 @@ pub const VERSION: u32 = 1;
 /// The version with the part's own geometry (`part`).
 pub const VERSION_PART: u32 = 2;
 
+impl crate::io::format::Format for ObjectFile {
+    const NAME: &'static str = FORMAT;
+    const VERSION: u32 = VERSION_PART;
+    const HEADER_IN_TYPE: bool = true;
+
+    fn reads() -> Vec<u32> {
+        vec![VERSION, VERSION_PART]
+    }
+
+    // A version-1 file is a version-2 file without `part`.
+    fn upgrade(version: u32, doc: serde_json::Value) -> std::result::Result<serde_json::Value, String> {
+        match version {
+            VERSION => Ok(doc),
+            v => Err(format!("version {v} is not supported (this mpao reads {VERSION} and {VERSION_PART})")),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct ObjectFile {
     pub format: String,
@@ -44,6 +63,7 @@ pub struct ObjectFile {
 /// The part's own meshes (closed, world coordinates, metres), paths relative to the object
 /// file: its body (what the arm must clear, moved by the articulation) and its handle.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct PartFile {
     pub body: String,
@@ -52,6 +72,7 @@ pub struct PartFile {
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct HandleFile {
     pub point: [f64; 3],
@@ -67,6 +88,7 @@ pub struct HandleFile {
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct AxisFile {
     pub origin: [f64; 3],

@@ -10,6 +10,7 @@ use nalgebra::{Matrix4, Point3};
 use std::path::Path;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "lowercase")]
 pub enum Up {
     #[default]

@@ -61,6 +61,7 @@ pub type Line = [[f64; 2]; 2];
 /// One part as clicked on an image (pixel coordinates, continuous: x right, y down from the
 /// top-left corner of the image).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Annotation2d {
     pub id: String,
     pub scene: String,

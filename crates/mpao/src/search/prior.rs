@@ -17,8 +17,15 @@ use std::collections::BTreeMap;
 pub const FORMAT: &str = "mpao.prior";
 pub const VERSION: u32 = 1;
 
+impl crate::io::format::Format for Prior {
+    const NAME: &'static str = FORMAT;
+    const VERSION: u32 = VERSION;
+    const HEADER_IN_TYPE: bool = true;
+}
+
 /// Success rates of one articulation type.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct TypeRates {
     pub family: Family,
     /// Training objects of this type.
@@ -29,6 +36,7 @@ pub struct TypeRates {
 
 /// The prior file (`mpao.prior` v1, docs/formats.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Prior {
     pub format: String,
     pub version: u32,
