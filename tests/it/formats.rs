@@ -67,8 +67,10 @@ fn schemas_are_committed_and_documented() {
         let named = |text: &str, k: &str| {
             text.contains(&format!("`{k}`")) || text.contains(&format!("\"{k}\"")) || text.contains(&format!(".{k}`"))
         };
+        // The header, `format` and `version`, is documented once for all.
         let missing: Vec<_> = own
             .iter()
+            .filter(|k| !matches!(k.as_str(), "format" | "version"))
             .filter(|k| !sections.iter().any(|s| named(s, k)))
             .chain(shared.iter().filter(|k| !named(&docs, k)))
             .collect();

@@ -7,8 +7,10 @@ use super::object_progress;
 use mpao::Exit;
 use mpao::args::{BudgetArgs, DecodeArgs, ViewerArgs};
 use mpao::feasibility::{Outcome, RobotAtHeight};
+use mpao::io::format;
 use mpao::io::labels::find_labels;
-use mpao::io::{write_atomic, write_json};
+use mpao::io::reports::{Curve, EvalCurves, EvalFile, ScorerResults, SkippedObject as Skipped};
+use mpao::io::write_atomic;
 use mpao::object::Group;
 use mpao::pipeline::{Dataset, Decode, Item, SceneCache, check_labels_present};
 use mpao::render::ImageSource;
@@ -16,7 +18,6 @@ use mpao::search::eval::{ObjectResult, Row, curve, rows};
 use mpao::search::{Budget, ScoreInput, ScorerSpec, run_search, tries_from_labels};
 use mpao::split::Splits;
 use mpao::{Error, Result};
-use serde_json::json;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
@@ -103,10 +104,6 @@ pub struct Config {
 }
 
 /// What went wrong with one object (recorded; the evaluation goes on).
-struct Skipped {
-    object: String,
-    error: String,
-}
 
 pub fn run(c: &Config) -> Result<Exit> {
     let d = &c.decode;
@@ -329,26 +326,30 @@ fn write_outputs(
         .flat_map(|(nm, r)| families.iter().map(move |&f| (f.to_string(), nm.clone(), curve(r, f, kmax))))
         .collect();
     let e = |p: &str| c.out.join(p);
-    write_json(
-        &e("eval.json"),
-        &json!({
-            "format": "mpao.eval", "version": 1,
-            "dataset": c.dataset.display().to_string(), "split": c.split,
-            "labels": c.labels.display().to_string(),
-            "scorers": c.scorers.iter().map(|s| s.name()).collect::<Vec<_>>(),
-            "scorer_views": c.scorer_views,
-            "decode": c.decode_mode, "max_tries": c.budget.max_tries, "ik_attempts": c.budget.ik_attempts,
-            "table": table,
-            "objects": names.iter().zip(results).map(|(n, r)| json!({"scorer": n, "results": r})).collect::<Vec<_>>(),
-            "skipped": skipped.iter().map(|s| json!({"object": s.object, "error": s.error})).collect::<Vec<_>>(),
-            "disagreements": disagreements,
-        }),
-    )?;
-    write_json(
-        &e("curves.json"),
-        &json!({"format": "mpao.eval_curves", "version": 1, "k": "1..=k_max", "k_max": kmax,
-                "series": curves.iter().map(|(f, s, v)| json!({"family": f, "scorer": s, "solved_fraction": v})).collect::<Vec<_>>()}),
-    )?;
+    let file = EvalFile {
+        dataset: c.dataset.display().to_string(),
+        split: c.split.to_string(),
+        labels: c.labels.display().to_string(),
+        scorers: c.scorers.iter().map(|s| s.name()).collect(),
+        scorer_views: c.scorer_views.clone(),
+        decode: c.decode_mode,
+        max_tries: c.budget.max_tries,
+        ik_attempts: c.budget.ik_attempts,
+        table: table.to_vec(),
+        objects: names
+            .iter()
+            .zip(results)
+            .map(|(n, r)| ScorerResults { scorer: n.clone(), results: r.clone() })
+            .collect(),
+        skipped: skipped.to_vec(),
+        disagreements: disagreements.to_vec(),
+    };
+    format::write(&e("eval.json"), &file)?;
+    let series = curves
+        .iter()
+        .map(|(f, s, v)| Curve { family: f.clone(), scorer: s.clone(), solved_fraction: v.clone() })
+        .collect();
+    format::write(&e("curves.json"), &EvalCurves { k: "1..=k_max".into(), k_max: kmax, series })?;
     let p = e("table.csv");
     write_atomic(&p, &csv_bytes(&p, table)?)?;
     let p = e("objects.csv");

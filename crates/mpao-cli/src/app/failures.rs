@@ -9,12 +9,13 @@ use mpao::Exit;
 use mpao::args::{DecodeArgs, ViewerArgs};
 use mpao::feasibility::RobotAtHeight;
 use mpao::inspect::{Inspected, Place, inspect_object_within, nearest_failures};
+use mpao::io::format;
+use mpao::io::reports::{FailureCase, FailuresIndex, ObjectError, ReviewedObject};
 use mpao::io::{write_atomic, write_json};
 use mpao::pipeline::{Dataset, Decode, Item, SceneCache};
 use mpao::record::{Sink, send_recording, write_recording};
 use mpao::split::Splits;
 use mpao::{Error, Result};
-use serde_json::json;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
@@ -72,7 +73,7 @@ pub fn run(c: &Config) -> Result<Exit> {
     let work = ds.objects(c.split)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let bar = object_progress(work.len());
-    let mut index: Vec<serde_json::Value> = Vec::new();
+    let mut index: Vec<ReviewedObject> = Vec::new();
     let mut errors = Vec::new();
     let mut scenes = SceneCache::new(d.up);
     let mut reused = 0;
@@ -86,14 +87,14 @@ pub fn run(c: &Config) -> Result<Exit> {
         bar.set_message(stem.clone());
         if file.is_file()
             && let Some(v) =
-                std::fs::read_to_string(&meta).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+                std::fs::read_to_string(&meta).ok().and_then(|t| serde_json::from_str::<ReviewedObject>(&t).ok())
         {
             index.push(v);
             reused += 1;
             bar.inc(1);
             continue;
         }
-        let r = (|| -> Result<serde_json::Value> {
+        let r = (|| -> Result<ReviewedObject> {
             let x = review(&ds, &mut scenes, item, &robots, d, c.item_timeout)?;
             let tabs = case_tabs(&x, &robots, d);
             write_recording(&file, &x.obj.id, &tabs)?;
@@ -101,16 +102,33 @@ pub fn run(c: &Config) -> Result<Exit> {
                 live_failed = send_recording(live, &x.obj.id, &tabs).err();
             }
             let feasible = x.labels.iter().filter(|l| l.success).count();
-            let cases: Vec<serde_json::Value> = x.plans.iter().map(|p| json!({"candidate": p.candidate.index, "reason": p.outcome.failure.as_ref().map(|f| f.reason().name()), "failure": p.outcome.failure, "progress": p.outcome.progress})).collect();
-            let v = json!({"object": x.obj.id, "scene": s.name, "articulation": x.obj.articulation.name(), "feasible_candidates": feasible, "no_feasible_candidate": feasible == 0, "cases": cases, "file": file.file_name().map(|n| n.to_string_lossy().into_owned())});
-            write_atomic(&meta, v.to_string().as_bytes())?;
+            let cases = x
+                .plans
+                .iter()
+                .map(|p| FailureCase {
+                    candidate: p.candidate.index,
+                    reason: p.outcome.failure.as_ref().map(|f| f.reason().name().to_string()),
+                    failure: p.outcome.failure.clone(),
+                    progress: p.outcome.progress,
+                })
+                .collect();
+            let v = ReviewedObject {
+                object: x.obj.id.clone(),
+                scene: s.name.clone(),
+                articulation: x.obj.articulation.name().to_string(),
+                feasible_candidates: feasible,
+                no_feasible_candidate: feasible == 0,
+                cases,
+                file: file.file_name().map(|n| n.to_string_lossy().into_owned()),
+            };
+            write_json(&meta, &v)?;
             Ok(v)
         })();
         match r {
             Ok(v) => index.push(v),
             Err(e) => {
                 bar.println(format!("error: {e}"));
-                errors.push(json!({"object": o, "scene": s.name, "error": e.to_string()}));
+                errors.push(ObjectError { object: o.to_string(), scene: s.name.clone(), error: e.to_string() });
             }
         }
         bar.inc(1);
@@ -165,35 +183,33 @@ fn case_tabs<'a>(x: &'a Inspected, robots: &'a [RobotAtHeight], d: &'a Decode) -
 }
 
 /// `index.md` (a table of the cases, then the objects that failed) and `index.json`.
-fn write_index(c: &Config, index: &[serde_json::Value], errors: &[serde_json::Value]) -> Result<()> {
+fn write_index(c: &Config, index: &[ReviewedObject], errors: &[ObjectError]) -> Result<()> {
     let out = &c.out;
     let mut md = String::from(
         "# Failure cases\n\n| object | type | feasible candidates | case | candidate | reason | progress | file |\n|---|---|---|---|---|---|---|---|\n",
     );
     for v in index {
-        for (k, c) in v["cases"].as_array().into_iter().flatten().enumerate() {
+        for (k, c) in v.cases.iter().enumerate() {
             md.push_str(&format!(
                 "| {} | {} | {} | {} | {} | {} | {:.2} | {} |\n",
-                v["object"].as_str().unwrap_or(""),
-                v["articulation"].as_str().unwrap_or(""),
-                v["feasible_candidates"],
+                v.object,
+                v.articulation,
+                v.feasible_candidates,
                 k + 1,
-                c["candidate"],
-                c["reason"].as_str().unwrap_or(""),
-                c["progress"].as_f64().unwrap_or(0.0),
-                v["file"].as_str().unwrap_or("")
+                c.candidate,
+                c.reason.as_deref().unwrap_or(""),
+                c.progress,
+                v.file.as_deref().unwrap_or("")
             ));
         }
     }
     if !errors.is_empty() {
         md.push_str("\n## Objects that could not be processed\n\n");
         for e in errors {
-            md.push_str(&format!("- {}: {}\n", e["object"].as_str().unwrap_or(""), e["error"].as_str().unwrap_or("")));
+            md.push_str(&format!("- {}: {}\n", e.object, e.error));
         }
     }
     write_atomic(&out.join("index.md"), md.as_bytes())?;
-    write_json(
-        &out.join("index.json"),
-        &json!({"format": "mpao.failures_index", "version": 1, "split": c.split, "objects": index, "errors": errors}),
-    )
+    let file = FailuresIndex { split: c.split.to_string(), objects: index.to_vec(), errors: errors.to_vec() };
+    format::write(&out.join("index.json"), &file)
 }

@@ -2,11 +2,11 @@
 //! `DIR/index.json`.
 
 use mpao::io::dataset::load_manifest;
+use mpao::io::format;
 use mpao::io::labels::{LabelFormat, is_done, labels_path};
-use mpao::io::write_json;
+use mpao::io::reports::{LabelledObject, LabelsIndex};
 use mpao::split::Splits;
 use mpao::{Exit, Result};
-use serde_json::json;
 use std::path::PathBuf;
 
 /// The command's flags; they need no check beyond clap's, so they are its config.
@@ -34,20 +34,19 @@ pub fn run(c: &Config) -> Result<Exit> {
             let p = labels_path(&c.dir, &s.name, o, c.format);
             if is_done(&p) {
                 let rel = p.strip_prefix(&c.dir).unwrap_or(&p).display().to_string();
-                present.push(json!({"scene": s.name, "object": o, "labels": rel}));
+                present.push(LabelledObject { scene: s.name.clone(), object: o.clone(), labels: rel });
             } else {
                 missing.push(o.clone());
             }
         }
     }
     let index = c.dir.join("index.json");
-    write_json(
-        &index,
-        &json!({"format": "mpao.labels_index", "version": 1, "split": c.split, "objects": present, "missing": missing}),
-    )?;
-    println!("{} objects labeled, {} missing -> {}", present.len(), missing.len(), index.display());
-    for o in &missing {
+    let (n_present, n_missing) = (present.len(), missing.len());
+    let file = LabelsIndex { split: c.split.to_string(), objects: present, missing };
+    format::write(&index, &file)?;
+    println!("{n_present} objects labeled, {n_missing} missing -> {}", index.display());
+    for o in &file.missing {
         println!("  missing: {o}");
     }
-    Ok(if missing.is_empty() { Exit::Ok } else { Exit::BadInput })
+    Ok(if file.missing.is_empty() { Exit::Ok } else { Exit::BadInput })
 }

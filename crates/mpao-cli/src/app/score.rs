@@ -4,12 +4,12 @@
 use mpao::Exit;
 use mpao::args::{DecodeArgs, GivenViewArgs, ObjectFiles};
 use mpao::feasibility::Outcome;
+use mpao::io::format;
 use mpao::io::npy::write_npy_f32;
-use mpao::io::write_json;
+use mpao::io::scorer::ScoresFile;
 use mpao::pipeline::{Decode, prepare};
 use mpao::search::{Scorer, order, score_input};
 use mpao::{Error, Result};
-use serde_json::json;
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
@@ -85,16 +85,16 @@ pub fn run(c: &Config) -> Result<Exit> {
         println!("input tensor {shape:?} -> {}", p.display());
     }
     let first: Vec<usize> = order(&scores).into_iter().take(5).collect();
-    write_json(
-        &c.out,
-        &json!({
-            "format": "mpao.scores", "version": 1,
-            "object": obj.id, "scene": obj.scene,
-            "scorer": scorer.name(), "inputs": scorer.inputs(obj),
-            "grid": d.grid, "arm_configs": d.arms,
-            "scores": scores,
-        }),
-    )?;
+    let file = ScoresFile {
+        object: obj.id.clone(),
+        scene: obj.scene.clone(),
+        scorer: scorer.name(),
+        inputs: scorer.inputs(obj),
+        grid: d.grid.clone(),
+        arm_configs: d.arms.clone(),
+        scores: scores.iter().map(|s| Some(*s).filter(|s| s.is_finite())).collect(),
+    };
+    format::write(&c.out, &file)?;
     println!(
         "{}: {} scores from {} -> {} (tried first: {first:?})",
         obj.id,

@@ -171,19 +171,44 @@ pub fn write_urdf(model: &RobotModel, path: &Path) -> Result<()> {
 /// The file beside a scene's `scene.obj` that names its URDF and the joint of each object.
 pub const ENVIRONMENT_FILE: &str = "environment.json";
 
+/// `mpao.environment` v1: the URDF beside a scene and the joint of each of its objects.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct EnvironmentFile {
+    /// The URDF's file name, beside this file.
+    pub urdf: String,
+    pub objects: Vec<EnvironmentEntry>,
+}
+
+/// One object of an environment: the joint that moves it and the sign of the joint values it
+/// opens towards (+1 or −1).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct EnvironmentEntry {
+    pub id: String,
+    pub joint: String,
+    pub sign: f64,
+}
+
+impl crate::io::format::Format for EnvironmentFile {
+    const NAME: &'static str = "mpao.environment";
+    const VERSION: u32 = 1;
+}
+
 /// Writes an imported environment into its scene folder `dir`: `scene.urdf` (the model at real
 /// size in the world, `environment::world_model`) with its meshes, and `environment.json`
 /// (`mpao.environment`): the URDF's file name and, per object, the joint that moves it and the
 /// sign of the joint's values it opens towards.
 pub fn write_environment(dir: &Path, world: &RobotModel, objects: &[crate::environment::ImportedObject]) -> Result<()> {
     write_urdf(world, &dir.join("scene.urdf"))?;
-    let v = serde_json::json!({
-        "format": "mpao.environment", "version": 1,
-        "urdf": "scene.urdf",
-        "objects": objects.iter().map(|o| serde_json::json!({"id": o.object.id, "joint": o.joint, "sign": o.sign})).collect::<Vec<_>>(),
-    });
-    let p = dir.join(ENVIRONMENT_FILE);
-    std::fs::write(&p, serde_json::to_string_pretty(&v).unwrap_or_default()).map_err(|e| Error::io(&p, e))
+    let f = EnvironmentFile {
+        urdf: "scene.urdf".into(),
+        objects: objects
+            .iter()
+            .map(|o| EnvironmentEntry { id: o.object.id.clone(), joint: o.joint.clone(), sign: o.sign })
+            .collect(),
+    };
+    crate::io::format::write_pretty(&dir.join(ENVIRONMENT_FILE), &f)
 }
 
 /// Reads the environment beside the scene file `scene_file` (`environment.json` in its folder),
@@ -195,24 +220,7 @@ pub fn load_environment(scene_file: &Path) -> Result<Option<crate::environment::
     if !path.is_file() {
         return Ok(None);
     }
-    #[derive(serde::Deserialize)]
-    struct Entry {
-        id: String,
-        joint: String,
-        sign: f64,
-    }
-    #[derive(serde::Deserialize)]
-    struct File {
-        format: String,
-        urdf: String,
-        objects: Vec<Entry>,
-    }
-    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    let f: File = serde_json::from_str(&text)
-        .map_err(|e| Error::invalid(&path, "json", format!("not an mpao.environment file: {e}")))?;
-    if f.format != "mpao.environment" {
-        return Err(Error::invalid(&path, "format", format!("'{}', expected mpao.environment", f.format)));
-    }
+    let f: EnvironmentFile = crate::io::format::read(&path)?;
     // A file beside it, as `import-urdf` writes it: never a path out of the scene's folder.
     let plain = Path::new(&f.urdf).file_name().is_some_and(|n| n == std::ffi::OsStr::new(&f.urdf));
     if !plain {

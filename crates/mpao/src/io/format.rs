@@ -65,7 +65,10 @@ pub fn write_pretty<T: Format>(path: &Path, x: &T) -> Result<()> {
 
 /// Reads a `T` document from `path`.
 pub fn read<T: Format>(path: &Path) -> Result<T> {
-    from_value(super::read_json(path)?, path)
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let v = serde_json::from_str(&text)
+        .map_err(|e| Error::invalid(path, "json", format!("not an {} file: {e}", T::NAME)))?;
+    from_value(v, path)
 }
 
 /// A `T` from a parsed document; `path` names it in errors.
@@ -151,6 +154,12 @@ mod schema {
             schema_of::<crate::candidates::ArmConfigs>(),
             schema_of::<crate::search::prior::Prior>(),
             schema_of::<crate::scale_import::CamerasFile>(),
+            schema_of::<crate::io::scorer::ScoresFile>(),
+            schema_of::<crate::io::environment::EnvironmentFile>(),
+            schema_of::<crate::io::reports::LabelsIndex>(),
+            schema_of::<crate::io::reports::FailuresIndex>(),
+            schema_of::<crate::io::reports::EvalFile>(),
+            schema_of::<crate::io::reports::EvalCurves>(),
             schema_of::<PlanFile>(),
             schema_of::<TrajectoryFile>(),
             schema_of::<TrajectoryCheckFile>(),

@@ -15,6 +15,7 @@ pub mod pickle;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod prior;
+pub mod reports;
 pub mod robot;
 pub mod scale;
 pub mod scene_mesh;

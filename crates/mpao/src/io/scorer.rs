@@ -84,3 +84,31 @@ pub fn load_detector(model: Option<&std::path::Path>) -> Result<crate::detect::D
         }
     }
 }
+
+/// `mpao.scores` v1: one scorer's scores of one object's candidates (`mpao score`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct ScoresFile {
+    pub object: String,
+    pub scene: String,
+    /// The scorer's name as given (`random:3`, `onnx`, …).
+    pub scorer: String,
+    /// What the scorer read of the object (its seed, model, view), as it reports it.
+    pub inputs: serde_json::Value,
+    pub grid: crate::candidates::GridSpec,
+    pub arm_configs: Vec<Vec<f64>>,
+    /// One score per candidate in index order (null: not a number, tried last).
+    pub scores: Vec<Option<f64>>,
+}
+
+impl crate::io::format::Format for ScoresFile {
+    const NAME: &'static str = "mpao.scores";
+    const VERSION: u32 = 1;
+}
+
+impl ScoresFile {
+    /// The scores, NaN where the file has null.
+    pub fn values(&self) -> Vec<f64> {
+        self.scores.iter().map(|s| s.unwrap_or(f64::NAN)).collect()
+    }
+}

@@ -241,6 +241,18 @@ impl Serialize for Group {
     }
 }
 
+#[cfg(feature = "schema")]
+impl schemars::JsonSchema for Group {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "Group".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let names: Vec<&str> = Group::ALL.iter().map(|g| g.name()).collect();
+        schemars::json_schema!({"type": "string", "enum": names, "description": "An articulation family, or all of them."})
+    }
+}
+
 impl<'de> Deserialize<'de> for Group {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
         let s = String::deserialize(d)?;

@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 
 /// One object under one scorer.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ObjectResult {
     pub object: String,
     pub scene: String,
@@ -36,6 +37,7 @@ pub struct ObjectResult {
 
 /// One line of the table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Row {
     /// Articulation family (`prismatic`, `vertical_hinge`, `down_hinge`, `up_hinge`) or `all`.
     pub family: Group,
