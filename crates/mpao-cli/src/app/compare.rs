@@ -7,15 +7,15 @@
 use super::object_progress;
 use mpao::Exit;
 use mpao::args::{DecodeArgs, TriesArgs};
+use mpao::io::format;
 use mpao::io::labels::{find_labels, read_labels};
-use mpao::io::write_json;
+use mpao::io::reports::{CompareFile, CompareScorer, CompareType, ComparedObject, SkippedObject};
 use mpao::object::Group;
 use mpao::pipeline::{Dataset, Decode, SceneCache, check_labels_present};
 use mpao::search::eval::{LabelDiff, Rechecked, recheck};
 use mpao::search::{ScoreInput, Scorer};
 use mpao::split::Splits;
 use mpao::{Error, Result};
-use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -140,14 +140,17 @@ pub fn run(c: &Config) -> Result<Exit> {
                     e.searches[k].push(*r);
                 }
             }
-            per_object.push(
-                json!({"object": obj.id, "articulation": obj.articulation.name(), "diff": diff, "searches": searches}),
-            );
+            per_object.push(ComparedObject {
+                object: obj.id.clone(),
+                articulation: obj.articulation.name().into(),
+                diff,
+                searches,
+            });
             Ok(())
         })();
         if let Err(e) = one {
             bar.println(format!("error: {o}: {e}"));
-            skipped.push(json!({"object": o, "error": e.to_string()}));
+            skipped.push(SkippedObject { object: o.to_string(), error: e.to_string() });
         }
         bar.inc(1);
     }
@@ -184,22 +187,28 @@ pub fn run(c: &Config) -> Result<Exit> {
                 pct(valid, t.objects),
                 pct(reference, t.objects)
             );
-            scorers.push(json!({"scorer": nm, "found": found, "valid": valid, "reference_found": reference}));
+            scorers.push(CompareScorer { scorer: nm.clone(), found, valid, reference_found: reference });
         }
-        summary.push(json!({
-            "type": fam, "objects": t.objects, "reference_solved": t.reference_solved, "test_solved": t.test_solved,
-            "candidates": t.diff, "scorers": scorers,
-        }));
+        summary.push(CompareType {
+            family: fam,
+            objects: t.objects,
+            reference_solved: t.reference_solved,
+            test_solved: t.test_solved,
+            candidates: t.diff.clone(),
+            scorers,
+        });
     }
     if let Some(out) = &c.out {
-        write_json(
-            out,
-            &json!({
-                "format": "mpao.compare", "version": 1, "split": c.split, "max_tries": c.max_tries,
-                "reference": c.reference, "labels": c.labels,
-                "types": summary, "objects": per_object, "skipped": skipped,
-            }),
-        )?;
+        let file = CompareFile {
+            split: c.split.to_string(),
+            max_tries: c.max_tries,
+            reference: c.reference.display().to_string(),
+            labels: c.labels.display().to_string(),
+            types: summary,
+            objects: per_object,
+            skipped: skipped.clone(),
+        };
+        format::write(out, &file)?;
         println!("-> {}", out.display());
     }
     if !skipped.is_empty() {

@@ -5,14 +5,14 @@
 use super::object_progress;
 use mpao::Exit;
 use mpao::args::DecodeArgs;
+use mpao::io::format;
 use mpao::io::labels::find_labels;
-use mpao::io::write_json;
+use mpao::io::reports::{RrtFile, RrtObject, RrtPath, RrtSegments, RrtType, SkippedObject, finite};
 use mpao::object::Group;
 use mpao::pipeline::{Dataset, Decode, SceneCache, check_labels_present};
 use mpao::planners::{Connect, RrtOptions, rrt_connect};
 use mpao::split::Splits;
 use mpao::{Error, Result};
-use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -100,7 +100,7 @@ pub fn run(c: &Config) -> Result<Exit> {
     let bar = object_progress(work.len());
     for &item in &work {
         bar.set_message(item.object.to_string());
-        let one = (|| -> Result<serde_json::Value> {
+        let one = (|| -> Result<RrtObject> {
             let file = find_labels(&c.labels, &item.scene.name, item.object)
                 .ok_or_else(|| Error::mismatch(format!("no labels of {} in {}", item.object, c.labels.display())))?;
             let (obj, scene, stat) = scenes.prepare(&ds, item)?;
@@ -114,12 +114,16 @@ pub fn run(c: &Config) -> Result<Exit> {
             let pick = l.candidates.iter().find(|c| c.outcome.success).or_else(|| {
                 l.candidates.iter().filter(reached).max_by(|a, b| a.outcome.progress.total_cmp(&b.outcome.progress))
             });
-            let mut row = json!({"object": obj.id, "articulation": obj.articulation.name()});
+            let mut row = RrtObject {
+                object: obj.id.clone(),
+                articulation: obj.articulation.name().to_string(),
+                ..Default::default()
+            };
             for g in Group::of(fam) {
                 by.entry(g).or_default().objects += 1;
             }
             let Some(pick) = pick else {
-                row["result"] = json!("no candidate solves every waypoint");
+                row.result = Some("no candidate solves every waypoint".into());
                 return Ok(row);
             };
             let obstacles = d.obstacles(scene, &stat, &obj)?;
@@ -138,27 +142,27 @@ pub fn run(c: &Config) -> Result<Exit> {
                     t.deviations.push((mt, mr));
                 }
             }
-            row["candidate"] = json!(pick.index.index);
-            row["candidate_success"] = json!(pick.outcome.success);
-            row["segments"] = json!({"connected": r.segments.0, "tried": r.segments.1});
-            row["found"] = json!(rep.is_some());
-            row["seconds"] = json!(r.seconds);
-            if let Some(x) = rep {
-                row["success"] = json!(x.success());
-                row["reason"] = json!(x.outcome.reason_name());
-                row["configurations"] = json!(r.path.as_ref().map(Vec::len));
-                row["states"] = json!(x.steps.len());
-                row["max_translation"] = json!(mt);
-                row["max_rotation"] = json!(mr);
-                row["goal"] = json!([x.goal_translation, x.goal_rotation]);
-            }
+            row.candidate = Some(pick.index.index);
+            row.candidate_success = Some(pick.outcome.success);
+            row.segments = Some(RrtSegments { connected: r.segments.0, tried: r.segments.1 });
+            row.found = Some(rep.is_some());
+            row.seconds = Some(r.seconds);
+            row.path = rep.map(|x| RrtPath {
+                success: x.success(),
+                reason: x.outcome.reason_name().to_string(),
+                configurations: r.path.as_ref().map(Vec::len),
+                states: x.steps.len(),
+                max_translation: finite(mt),
+                max_rotation: finite(mr),
+                goal: [x.goal_translation, x.goal_rotation],
+            });
             Ok(row)
         })();
         match one {
             Ok(row) => per_object.push(row),
             Err(e) => {
                 bar.println(format!("error: {}: {e}", item.object));
-                skipped.push(json!({"object": item.object, "error": e.to_string()}));
+                skipped.push(SkippedObject { object: item.object.to_string(), error: e.to_string() });
             }
         }
         bar.inc(1);
@@ -192,22 +196,36 @@ pub fn run(c: &Config) -> Result<Exit> {
             format!("{mt:.3} / {mr:.3} (min {:.3})", least(&dt)),
             secs
         );
-        types.push(json!({
-            "type": g, "objects": t.objects, "with_waypoints": t.with_waypoints, "found": t.found,
-            "feasible": t.feasible, "success_pct": pct(t.feasible, t.objects),
-            "median_max_translation": mt, "median_max_rotation": mr,
-            "min_max_translation": least(&dt), "min_max_rotation": least(&dr), "median_seconds": secs,
-        }));
+        types.push(RrtType {
+            family: g,
+            objects: t.objects,
+            with_waypoints: t.with_waypoints,
+            found: t.found,
+            feasible: t.feasible,
+            success_pct: finite(pct(t.feasible, t.objects)),
+            median_max_translation: finite(mt),
+            median_max_rotation: finite(mr),
+            min_max_translation: finite(least(&dt)),
+            min_max_rotation: finite(least(&dr)),
+            median_seconds: finite(secs),
+        });
     }
     if let Some(out) = &c.out {
-        write_json(
-            out,
-            &json!({
-                "format": "mpao.rrt", "version": 1, "split": c.split, "connect": c.connect,
-                "seed": c.opts.seed, "extend": c.opts.extend, "max_samples": c.opts.max_samples,
-                "types": types, "objects": per_object, "skipped": skipped,
-            }),
-        )?;
+        let connect = match c.connect {
+            Connect::Waypoints => "waypoints",
+            Connect::Ends => "ends",
+        };
+        let file = RrtFile {
+            split: c.split.to_string(),
+            connect: connect.into(),
+            seed: c.opts.seed,
+            extend: c.opts.extend,
+            max_samples: c.opts.max_samples,
+            types,
+            objects: per_object,
+            skipped: skipped.clone(),
+        };
+        format::write(out, &file)?;
         println!("-> {}", out.display());
     }
     Ok(if skipped.is_empty() { Exit::Ok } else { Exit::BadInput })

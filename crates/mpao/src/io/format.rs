@@ -160,6 +160,8 @@ mod schema {
             schema_of::<crate::io::reports::FailuresIndex>(),
             schema_of::<crate::io::reports::EvalFile>(),
             schema_of::<crate::io::reports::EvalCurves>(),
+            schema_of::<crate::io::reports::CompareFile>(),
+            schema_of::<crate::io::reports::RrtFile>(),
             schema_of::<PlanFile>(),
             schema_of::<TrajectoryFile>(),
             schema_of::<TrajectoryCheckFile>(),

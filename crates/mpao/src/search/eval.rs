@@ -126,7 +126,8 @@ pub fn curve(results: &[ObjectResult], group: Group, max_k: usize) -> Vec<f64> {
 
 /// Two labellings of one object's Θ compared candidate by candidate: `reference` (e.g. checked
 /// against the full scene) and `test` (e.g. against depth obstacles only).
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct LabelDiff {
     pub candidates: usize,
     pub reference_feasible: usize,
@@ -169,7 +170,8 @@ impl LabelDiff {
 /// A search that trusts the `test` labels, re-checked against the `reference`: the candidate it
 /// stops at (the first `test`-feasible one in score order, within `max_tries`), and whether
 /// that plan is feasible in the reference.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Rechecked {
     /// Tries to the plan the search returns.
     pub tries: Option<usize>,
