@@ -170,12 +170,6 @@ pub struct ArmConfigs {
 pub const ARM_CONFIGS_FORMAT: &str = "mpao.arm_configs";
 pub const ARM_CONFIGS_VERSION: u32 = 1;
 
-impl crate::io::format::Format for ArmConfigs {
-    const NAME: &'static str = ARM_CONFIGS_FORMAT;
-    const VERSION: u32 = ARM_CONFIGS_VERSION;
-    const HEADER_IN_TYPE: bool = true;
-}
-
 impl ArmConfigs {
     /// The shipped set (assets/arm_configs.json).
     pub fn embedded() -> Self {

@@ -6,6 +6,7 @@
 use crate::environment::{ImportOptions, Imported, Semantics, Size, file_safe, import, typical_height};
 use crate::error::{Error, Result};
 use crate::io::partnet;
+use crate::io::reports::{ImportReport, ImportedPart, UnreadableMesh};
 use crate::io::urdf::{LoadOptions, LoadedRobot, PackagePath, load_urdf_file};
 use crate::math::Pose;
 use std::path::{Path, PathBuf};
@@ -142,4 +143,68 @@ pub fn import_path(r: &Request) -> Result<Outcome> {
         scale_source,
         warnings,
     })
+}
+
+/// The `mpao.urdf_import` report of an import `o` of `r` into `split`.
+pub fn report(o: &Outcome, r: &Request, split: crate::split::Split) -> ImportReport {
+    use std::collections::BTreeMap;
+    let (model, imported) = (&o.loaded.model, &o.imported);
+    let count = |names: &mut dyn Iterator<Item = String>| {
+        let mut m: BTreeMap<String, usize> = BTreeMap::new();
+        for n in names {
+            *m.entry(n).or_default() += 1;
+        }
+        m
+    };
+    ImportReport {
+        urdf: o.urdf.display().to_string(),
+        source: if o.is_partnet { "partnet_mobility" } else { "urdf" }.into(),
+        scene: o.scene.clone(),
+        split,
+        base_link: r.base_link.clone(),
+        handle_pattern: r.handle.as_str().to_string(),
+        semantics: o.semantics.as_ref().map(|s| s.source.clone()),
+        model_cat: o.category.clone(),
+        scale: imported.scale,
+        scale_source: o.scale_source.clone(),
+        urdf_to_world: imported.urdf_to_world,
+        extent: imported.extent,
+        links: model.links.len(),
+        joints: model.joints.len(),
+        movable_joints: model.joints.iter().filter(|j| j.kind.is_movable()).count(),
+        handle_links: imported.handle_links,
+        links_without_geometry: imported.links_without_geometry,
+        scene_triangles: imported.scene.triangles.len(),
+        imported: imported
+            .objects
+            .iter()
+            .map(|p| ImportedPart {
+                id: p.object.id.clone(),
+                joint: p.joint.clone(),
+                handle_link: p.handle_link.clone(),
+                handle_visual: p.handle_visual.clone(),
+                label: p.label.clone(),
+                articulation: p.object.articulation,
+                category: p.object.category,
+                range: p.object.range,
+                direction: p.sign,
+                handle: p.object.handle.kind,
+                synthesized_handle: p.object.handle.synthesized,
+                size: [p.object.width(), p.object.height()],
+                part_triangles: p.object.part.as_ref().map(|g| g.body.triangles.len()),
+            })
+            .collect(),
+        objects_per_type: count(&mut imported.objects.iter().map(|p| p.object.articulation.family().name().into())),
+        imported_per_label: count(&mut imported.objects.iter().filter_map(|p| p.label.clone())),
+        skipped: imported.skipped.clone(),
+        skipped_per_reason: count(&mut imported.skipped.iter().map(|s| s.reason.name().into())),
+        skipped_per_label: count(&mut imported.skipped.iter().filter_map(|s| s.label.clone())),
+        unreadable_meshes: o
+            .loaded
+            .skipped
+            .iter()
+            .map(|(element, problem)| UnreadableMesh { element: element.clone(), problem: problem.clone() })
+            .collect(),
+        warnings: o.warnings.clone(),
+    }
 }

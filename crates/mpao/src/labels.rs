@@ -15,12 +15,6 @@ use std::collections::BTreeMap;
 pub const FORMAT: &str = "mpao.labels";
 pub const VERSION: u32 = 1;
 
-impl crate::io::format::Format for LabelFile {
-    const NAME: &'static str = FORMAT;
-    const VERSION: u32 = VERSION;
-    const HEADER_IN_TYPE: bool = true;
-}
-
 /// All candidates of one object, in index order.
 pub fn label_all(checker: &Checker) -> Vec<Outcome> {
     label_all_until(checker, None).expect("no deadline")

@@ -68,20 +68,6 @@ pub struct Request {
     pub height: u32,
 }
 
-/// `mpao.cameras` v1: per image file name, its camera (as in `mpao.views`) and depth image
-/// (.npy, relative to the cameras file).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
-pub struct CamerasFile {
-    /// Per image file name of the release, its camera and depth image.
-    pub images: BTreeMap<String, CameraFile>,
-}
-
-impl crate::io::format::Format for CamerasFile {
-    const NAME: &'static str = "mpao.cameras";
-    const VERSION: u32 = 1;
-}
-
 /// One face with its handle, ready to lift.
 struct Part {
     file: usize,
@@ -240,7 +226,7 @@ fn lift_part(cam: &Camera, depth: &[f32], p: &Part) -> Result<(ArticulatedObject
 /// `--cameras`: each part lifted with its image's camera and depth, written beside its
 /// annotation. Returns how many were lifted.
 fn lift_with_cameras(c: &Request, cams: &Path, parts: &[Part], problems: &mut Problems) -> Result<usize> {
-    let f: CamerasFile = crate::io::format::read(cams)?;
+    let f: crate::io::annotation::CamerasFile = crate::io::format::read(cams)?;
     let mut views: BTreeMap<&str, Option<(Camera, Vec<f32>)>> = BTreeMap::new();
     let mut lifted = 0;
     for p in parts {

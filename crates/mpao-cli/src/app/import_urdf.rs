@@ -8,12 +8,12 @@ use mpao::Exit;
 use mpao::args::Floats;
 use mpao::environment::Size;
 use mpao::importer::{Outcome, Request, import_path};
-use mpao::io::write_json;
+use mpao::io::format;
+use mpao::io::reports::{BatchInput, ImportBatch};
 use mpao::math::Pose;
 use mpao::split::Split;
 use mpao::{Error, Result};
-use serde_json::json;
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -175,18 +175,22 @@ fn run_many(requests: &[Request], split: Split, out: &Path) -> Result<Exit> {
         })();
         match result {
             Ok((scene, Some(entry))) => {
-                inputs.push(json!({"input": input, "scene": scene, "report": format!("import/{scene}.json"), "objects": entry.objects.len()}));
+                inputs
+                    .push(BatchInput { objects: Some(entry.objects.len()), ..batch_input(input, Some(&scene), None) });
                 entries.push(entry);
             }
-            Ok((scene, None)) => inputs.push(json!({"input": input, "scene": scene, "report": format!("import/{scene}.json"), "objects": 0, "error": "nothing importable"})),
+            Ok((scene, None)) => inputs.push(BatchInput {
+                objects: Some(0),
+                ..batch_input(input, Some(&scene), Some("nothing importable".into()))
+            }),
             Err(e) => {
                 eprintln!("error: {e} (left out)");
-                inputs.push(json!({"input": input, "error": e.to_string()}));
+                inputs.push(batch_input(input, None, Some(e.to_string())));
             }
         }
     }
-    let failed = inputs.iter().filter(|i| i.get("error").is_some()).count();
-    write_json(&out.join("import.json"), &json!({"format": "mpao.urdf_import_batch", "version": 1, "inputs": inputs}))?;
+    let failed = inputs.iter().filter(|i| i.error.is_some()).count();
+    format::write(&out.join("import.json"), &ImportBatch { inputs })?;
     let listed: Vec<String> = requests.iter().map(|r| r.path.display().to_string()).collect();
     mpao::io::dataset::write_manifest(out, &format!("mpao import-urdf {}", listed.join(" ")), entries)?;
     println!(
@@ -196,6 +200,17 @@ fn run_many(requests: &[Request], split: Split, out: &Path) -> Result<Exit> {
         out.display()
     );
     Ok(if failed == 0 { Exit::Ok } else { Exit::BadInput })
+}
+
+/// A batch's entry of `input`: its scene and report when it was imported as one.
+fn batch_input(input: String, scene: Option<&str>, error: Option<String>) -> BatchInput {
+    BatchInput {
+        input,
+        scene: scene.map(String::from),
+        report: scene.map(|s| format!("import/{s}.json")),
+        objects: None,
+        error,
+    }
 }
 
 /// One input imported: its report written to `report_path`; when it has objects, its scene
@@ -208,58 +223,11 @@ fn import_one(
     report_path: &Path,
 ) -> Result<Option<mpao::io::dataset::SceneEntry>> {
     let t = Instant::now();
-    let Outcome { urdf, is_partnet, semantics, category, scene, loaded, imported, scale_source, warnings } = o;
+    let report = mpao::importer::report(&o, request, split);
+    let Outcome { urdf, scene, loaded, imported, warnings, .. } = o;
     let model = &loaded.model;
     let objects: Vec<_> = imported.objects.iter().map(|o| o.object.clone()).collect();
-    let mut by_reason: BTreeMap<&str, usize> = BTreeMap::new();
-    let mut by_label: BTreeMap<&str, usize> = BTreeMap::new();
-    for s in &imported.skipped {
-        *by_reason.entry(s.reason.name()).or_default() += 1;
-        if let Some(l) = &s.label {
-            *by_label.entry(l.as_str()).or_default() += 1;
-        }
-    }
-    let mut by_type: BTreeMap<&str, usize> = BTreeMap::new();
-    let mut imported_by_label: BTreeMap<&str, usize> = BTreeMap::new();
-    for o in &imported.objects {
-        *by_type.entry(o.object.articulation.family().name()).or_default() += 1;
-        if let Some(l) = &o.label {
-            *imported_by_label.entry(l.as_str()).or_default() += 1;
-        }
-    }
-    let report = json!({
-        "format": "mpao.urdf_import", "version": 2,
-        "urdf": urdf, "source": if is_partnet { "partnet_mobility" } else { "urdf" },
-        "scene": scene, "split": split, "base_link": request.base_link,
-        "handle_pattern": request.handle.as_str(),
-        "semantics": semantics.as_ref().map(|s| s.source.clone()),
-        "model_cat": category,
-        "scale": imported.scale, "scale_source": scale_source,
-        "urdf_to_world": imported.urdf_to_world,
-        "extent": imported.extent,
-        "links": model.links.len(), "joints": model.joints.len(),
-        "movable_joints": model.joints.iter().filter(|j| j.kind.is_movable()).count(),
-        "handle_links": imported.handle_links,
-        "links_without_geometry": imported.links_without_geometry,
-        "scene_triangles": imported.scene.triangles.len(),
-        "imported": imported.objects.iter().map(|o| json!({
-            "id": o.object.id, "joint": o.joint, "handle_link": o.handle_link,
-            "handle_visual": o.handle_visual, "label": o.label,
-            "articulation": o.object.articulation, "category": o.object.category,
-            "range": o.object.range, "direction": o.sign,
-            "handle": o.object.handle.kind, "synthesized_handle": o.object.handle.synthesized,
-            "size": [o.object.width(), o.object.height()],
-            "part_triangles": o.object.part.as_ref().map(|p| p.body.triangles.len()),
-        })).collect::<Vec<_>>(),
-        "objects_per_type": by_type,
-        "imported_per_label": imported_by_label,
-        "skipped": imported.skipped,
-        "skipped_per_reason": by_reason,
-        "skipped_per_label": by_label,
-        "unreadable_meshes": loaded.skipped.iter().map(|(what, why)| json!({"element": what, "problem": why})).collect::<Vec<_>>(),
-        "warnings": warnings,
-    });
-    write_json(report_path, &report)?;
+    format::write(report_path, &report)?;
     for (what, why) in &loaded.skipped {
         eprintln!("warning: {what}: left out: {why}");
     }
@@ -270,7 +238,7 @@ fn import_one(
         let why = if imported.handle_links == 0 && !request.synthesize_handles {
             format!("no link matches --handle-pattern '{}'", request.handle.as_str())
         } else {
-            format!("every movable joint was left out ({by_reason:?})")
+            format!("every movable joint was left out ({:?})", report.skipped_per_reason)
         };
         eprintln!("error: {}: nothing importable: {why}; see {}", urdf.display(), report_path.display());
         return Ok(None);
@@ -287,9 +255,9 @@ fn import_one(
         model.links.len(),
         model.joints.iter().filter(|j| j.kind.is_movable()).count(),
         objects.len(),
-        by_type.iter().map(|(k, v)| format!("{v} {k}")).collect::<Vec<_>>().join(", "),
+        report.objects_per_type.iter().map(|(k, v)| format!("{v} {k}")).collect::<Vec<_>>().join(", "),
         imported.skipped.len(),
-        by_reason.iter().map(|(k, v)| format!("{v} {k}")).collect::<Vec<_>>().join(", "),
+        report.skipped_per_reason.iter().map(|(k, v)| format!("{v} {k}")).collect::<Vec<_>>().join(", "),
         e[0],
         e[1],
         e[2],

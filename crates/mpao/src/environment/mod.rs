@@ -135,6 +135,17 @@ pub enum SkipReason {
 }
 
 impl SkipReason {
+    pub const ALL: [SkipReason; 8] = [
+        SkipReason::NoHandle,
+        SkipReason::MimicSlave,
+        SkipReason::DeeperChain,
+        SkipReason::KnobSized,
+        SkipReason::Axis,
+        SkipReason::NoMotion,
+        SkipReason::HandleBehind,
+        SkipReason::NotOpenable,
+    ];
+
     pub fn name(self) -> &'static str {
         match self {
             SkipReason::NoHandle => "no_handle",
@@ -155,14 +166,37 @@ impl serde::Serialize for SkipReason {
     }
 }
 
+impl<'de> serde::Deserialize<'de> for SkipReason {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        SkipReason::ALL
+            .into_iter()
+            .find(|r| r.name() == s)
+            .ok_or_else(|| serde::de::Error::custom(format!("unknown skip reason '{s}'")))
+    }
+}
+
+#[cfg(feature = "schema")]
+impl schemars::JsonSchema for SkipReason {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "SkipReason".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        let names: Vec<&str> = SkipReason::ALL.iter().map(|r| r.name()).collect();
+        schemars::json_schema!({"type": "string", "enum": names, "description": "Why a joint was not imported."})
+    }
+}
+
 /// A joint not imported.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Skipped {
     pub joint: String,
     pub reason: SkipReason,
     pub detail: String,
     /// The part's semantic label, where the dataset gives one.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub label: Option<String>,
 }
 

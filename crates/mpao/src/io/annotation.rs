@@ -327,3 +327,17 @@ pub fn load_view(path: &Path, index: usize) -> Result<crate::render::View> {
         Error::invalid(path, "rgb", format!("view {index} names no rgb image (the image scorers need one)"))
     })
 }
+
+/// `mpao.cameras` v1: per image file name, its camera (as in `mpao.views`) and depth image
+/// (.npy, relative to the cameras file).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct CamerasFile {
+    /// Per image file name of the release, its camera and depth image.
+    pub images: std::collections::BTreeMap<String, CameraFile>,
+}
+
+impl super::format::Format for CamerasFile {
+    const NAME: &'static str = "mpao.cameras";
+    const VERSION: u32 = 1;
+}

@@ -21,3 +21,9 @@ pub fn load_arm_configs(path: Option<&Path>, dof: usize) -> Result<Vec<Vec<f64>>
     }
     Ok(a.configs)
 }
+
+impl crate::io::format::Format for crate::candidates::ArmConfigs {
+    const NAME: &'static str = crate::candidates::ARM_CONFIGS_FORMAT;
+    const VERSION: u32 = crate::candidates::ARM_CONFIGS_VERSION;
+    const HEADER_IN_TYPE: bool = true;
+}

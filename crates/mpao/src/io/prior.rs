@@ -13,3 +13,9 @@ pub fn read_prior(path: &Path) -> Result<Prior> {
     p.validate().map_err(|m| Error::invalid(path, "prior", m))?;
     Ok(p)
 }
+
+impl crate::io::format::Format for crate::search::prior::Prior {
+    const NAME: &'static str = crate::search::prior::FORMAT;
+    const VERSION: u32 = crate::search::prior::VERSION;
+    const HEADER_IN_TYPE: bool = true;
+}

@@ -17,12 +17,6 @@ use std::collections::BTreeMap;
 pub const FORMAT: &str = "mpao.prior";
 pub const VERSION: u32 = 1;
 
-impl crate::io::format::Format for Prior {
-    const NAME: &'static str = FORMAT;
-    const VERSION: u32 = VERSION;
-    const HEADER_IN_TYPE: bool = true;
-}
-
 /// Success rates of one articulation type.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]

@@ -169,3 +169,9 @@ pub fn read_matching_labels(
     }
     Ok(l)
 }
+
+impl crate::io::format::Format for crate::labels::LabelFile {
+    const NAME: &'static str = crate::labels::FORMAT;
+    const VERSION: u32 = crate::labels::VERSION;
+    const HEADER_IN_TYPE: bool = true;
+}
