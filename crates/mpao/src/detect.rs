@@ -49,7 +49,8 @@ pub const SHIPPED_NAME: &str = "assets/models/detector.onnx";
 
 /// One part as the detector (or the truth, for training) sees it in an image: image points in
 /// that image's pixels.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Detection {
     /// Centre probability (0–1); 1 for a true target.
     pub score: f64,

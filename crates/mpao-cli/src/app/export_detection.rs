@@ -10,12 +10,12 @@ use mpao::Exit;
 use mpao::detect::targets;
 use mpao::io::npy::write_npy_f32;
 use mpao::io::scene_mesh::Up;
-use mpao::io::write_json;
+use mpao::io::format;
+use mpao::io::reports::{DetectionData, DetectionScene, DetectionView, SceneError};
 use mpao::pipeline::{Dataset, Item, SceneCache};
 use mpao::render::{fit_view, input_tensor, render_view};
 use mpao::split::Splits;
 use mpao::{Error, Result};
-use serde_json::json;
 use std::path::PathBuf;
 
 /// The command's flags; they need no check beyond clap's, so they are its config.
@@ -55,7 +55,7 @@ pub fn run(c: &Config) -> Result<Exit> {
     let bar = object_progress(work.len());
     let (mut files, mut failed, mut images) = (Vec::new(), Vec::new(), 0usize);
     for entry in ds.manifest.scenes_of(c.split) {
-        let one = (|| -> Result<serde_json::Value> {
+        let one = (|| -> Result<DetectionScene> {
             let objects: Vec<_> = entry
                 .objects
                 .iter()
@@ -70,37 +70,41 @@ pub fn run(c: &Config) -> Result<Exit> {
                     let v = fit_view(&v, c.size);
                     let t = targets(&v.camera, &v.depth, &objects, &obj.id);
                     tensors.extend(input_tensor(&v));
-                    views.push(json!({"object": obj.id, "view": k, "parts": t}));
+                    views.push(DetectionView { object: obj.id.clone(), view: k, parts: t });
                 }
                 bar.inc(1);
             }
             let rel = format!("{}.npy", entry.name);
             let n = views.len() as u64;
             write_npy_f32(&c.out.join(&rel), &[n, 4, c.size as u64, c.size as u64], &tensors)?;
-            Ok(json!({"scene": entry.name, "inputs": rel, "views": views}))
+            Ok(DetectionScene { scene: entry.name.clone(), inputs: rel, views })
         })();
         match one {
             Ok(v) => {
-                images += v["views"].as_array().map_or(0, |a| a.len());
+                images += v.views.len();
                 files.push(v);
             }
             Err(e) => {
                 bar.println(format!("error: {}: {e}", entry.name));
-                failed.push(json!({"scene": entry.name, "error": e.to_string()}));
+                failed.push(SceneError { scene: entry.name.clone(), error: e.to_string() });
             }
         }
     }
     bar.finish_and_clear();
     let index = c.out.join("index.json");
-    write_json(
-        &index,
-        &json!({
-            "format": "mpao.detection_data", "version": 1, "dataset": c.dataset, "split": c.split.to_string(),
-            "size": c.size, "render": c.render, "views_per_object": c.views, "seed": c.seed,
-            "points": "input pixels (x right, y down from the top-left corner); face: corners in image order (top-left first for an upright face); handle: ends, left one first (upper one first for lines steeper than 45°)",
-            "scenes": files, "failed": failed,
-        }),
-    )?;
-    println!("{images} views of {} scenes ({} failed) -> {}", files.len(), failed.len(), index.display());
-    Ok(if failed.is_empty() { Exit::Ok } else { Exit::BadInput })
+    let (n_scenes, n_failed) = (files.len(), failed.len());
+    let file = DetectionData {
+        dataset: c.dataset.display().to_string(),
+        split: c.split.to_string(),
+        size: c.size,
+        render: c.render,
+        views_per_object: c.views,
+        seed: c.seed,
+        points: "input pixels (x right, y down from the top-left corner); face: corners in image order (top-left first for an upright face); handle: ends, left one first (upper one first for lines steeper than 45°)".into(),
+        scenes: files,
+        failed,
+    };
+    format::write(&index, &file)?;
+    println!("{images} views of {n_scenes} scenes ({n_failed} failed) -> {}", index.display());
+    Ok(if n_failed == 0 { Exit::Ok } else { Exit::BadInput })
 }

@@ -168,6 +168,8 @@ mod schema {
             schema_of::<TrajectoryFile>(),
             schema_of::<TrajectoryCheckFile>(),
         ];
+        #[cfg(feature = "onnx")]
+        all.push(schema_of::<crate::io::reports::DetectionData>());
         all.sort_by_key(|s| s.name);
         all
     }

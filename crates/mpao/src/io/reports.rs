@@ -410,3 +410,58 @@ pub struct BatchInput {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
 }
+
+/// `mpao.detection_data` v1 (`mpao export-detection --out DIR`, `DIR/index.json`): per scene
+/// its tensors file and the true parts of each view, in the tensors' pixels.
+#[cfg(feature = "onnx")]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct DetectionData {
+    pub dataset: String,
+    pub split: String,
+    /// Side of the tensors (px).
+    pub size: u32,
+    /// Side the views were rendered at (px).
+    pub render: u32,
+    pub views_per_object: usize,
+    pub seed: u64,
+    /// The pixel and point conventions, in words.
+    pub points: String,
+    pub scenes: Vec<DetectionScene>,
+    pub failed: Vec<SceneError>,
+}
+
+#[cfg(feature = "onnx")]
+impl Format for DetectionData {
+    const NAME: &'static str = "mpao.detection_data";
+    const VERSION: u32 = 1;
+}
+
+/// One scene's views: `inputs` its N × 4 × S × S tensors (.npy, relative to the index), views
+/// in the same order.
+#[cfg(feature = "onnx")]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct DetectionScene {
+    pub scene: String,
+    pub inputs: String,
+    pub views: Vec<DetectionView>,
+}
+
+/// One view of an object (the marker on its handle) and every part it shows.
+#[cfg(feature = "onnx")]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct DetectionView {
+    pub object: String,
+    pub view: usize,
+    pub parts: Vec<crate::detect::Detection>,
+}
+
+/// A scene a batch command could not process, and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct SceneError {
+    pub scene: String,
+    pub error: String,
+}
