@@ -8,10 +8,10 @@
 use super::object_progress;
 use mpao::Exit;
 use mpao::detect::targets;
-use mpao::io::npy::write_npy_f32;
-use mpao::io::scene_mesh::Up;
 use mpao::io::format;
+use mpao::io::npy::write_npy_f32;
 use mpao::io::reports::{DetectionData, DetectionScene, DetectionView, SceneError};
+use mpao::io::scene_mesh::Up;
 use mpao::pipeline::{Dataset, Item, SceneCache};
 use mpao::render::{fit_view, input_tensor, render_view};
 use mpao::split::Splits;

@@ -16,15 +16,15 @@
 use super::object_progress;
 use mpao::Exit;
 use mpao::args::DecodeArgs;
+use mpao::io::format;
 use mpao::io::labels::{find_labels, read_labels};
 use mpao::io::npy::write_npy_f32;
-use mpao::io::write_json;
+use mpao::io::reports::{SkippedObject, TensorInfo, TrainingData, TrainingEntry};
 use mpao::pipeline::{Dataset, SceneCache, check_labels_present};
 use mpao::render::{DEPTH_SCALE, input_tensor, render_view};
 use mpao::search::imitation::waypoint_tensor;
 use mpao::split::Splits;
 use mpao::{Error, Result};
-use serde_json::json;
 use std::path::PathBuf;
 
 /// The command's flags; they need no check beyond clap's, so they are its config.
@@ -82,7 +82,7 @@ pub fn run(c: &Config) -> Result<Exit> {
     for &item in &work {
         let (s, o) = (item.scene, item.object);
         bar.set_message(o.to_string());
-        let one = (|| -> Result<Vec<serde_json::Value>> {
+        let one = (|| -> Result<Vec<TrainingEntry>> {
             let path = find_labels(&c.labels, &s.name, o)
                 .ok_or_else(|| Error::mismatch(format!("no labels of {o} in {}", c.labels.display())))?;
             let l = read_labels(&path)?;
@@ -130,16 +130,25 @@ pub fn run(c: &Config) -> Result<Exit> {
                 let (_, v) = render_view(scene, &obj, k, c.seed, c.size);
                 let rel = format!("inputs/{}_view{k}.npy", obj.id);
                 write_npy_f32(&c.out.join(&rel), &[4, c.size as u64, c.size as u64], &input_tensor(&v))?;
-                let mut e = json!({
-                    "object": obj.id, "scene": s.name, "split": s.split, "articulation": obj.articulation.name(),
-                    "family": obj.articulation.family(), "view": k, "input": rel, "label": label_rel,
-                    "positives": l.successes, "marker_px": v.marker.map(|(u, v)| [u, v]),
-                });
+                let mut e = TrainingEntry {
+                    object: obj.id.clone(),
+                    scene: s.name.clone(),
+                    split: s.split,
+                    articulation: obj.articulation.name().into(),
+                    family: obj.articulation.family(),
+                    view: k,
+                    input: rel,
+                    label: label_rel.clone(),
+                    positives: l.successes,
+                    marker_px: v.marker.map(|(u, v)| [u, v]),
+                    waypoints: None,
+                    trajectories: None,
+                };
                 if let Some(w) = &waypoints {
                     let wrel = format!("waypoints/{}_view{k}.npy", obj.id);
                     write_npy_f32(&c.out.join(&wrel), &[w.len() as u64, 9], &waypoint_tensor(&v.camera, w))?;
-                    e["waypoints"] = json!(wrel);
-                    e["trajectories"] = json!(traj_rel);
+                    e.waypoints = Some(wrel);
+                    e.trajectories = traj_rel.clone();
                 }
                 out.push(e);
             }
@@ -149,33 +158,48 @@ pub fn run(c: &Config) -> Result<Exit> {
             Ok(e) => entries.extend(e),
             Err(e) => {
                 bar.println(format!("error: {o}: {e}"));
-                failed.push(json!({"object": o, "error": e.to_string()}));
+                failed.push(SkippedObject { object: o.to_string(), error: e.to_string() });
             }
         }
         bar.inc(1);
     }
     bar.finish_and_clear();
     let [a, r, cc] = shape.unwrap_or([0, 0, 0]);
-    write_json(
-        &c.out.join("manifest.json"),
-        &json!({
-            "format": "mpao.training", "version": 1,
-            "dataset": c.dataset.display().to_string(), "labels": c.labels.display().to_string(),
-            "split": c.split, "views": c.views, "size": c.size, "seed": c.seed, "trajectories": c.trajectories,
-            "input": {"shape": [4, c.size, c.size], "dtype": "float32", "channels": ["r", "g", "b", "depth"],
-                      "normalisation": format!("rgb / 255; depth_m / {DEPTH_SCALE} clipped to [0, 1], 0 = no surface")},
-            "label": {"shape": [a, r, cc], "dtype": "float32", "meaning": "1 = feasible candidate; channel = height * arms + arm"},
-            "waypoints": {"shape": [10, 9], "dtype": "float32", "meaning": "per view: each waypoint in the camera frame, position (m) then the first two columns of its rotation"},
-            "trajectory": {"dtype": "float32", "meaning": "per object, M x (3 + 10 * dof): base grid row, column (fractional), column height (m), the configurations at the 10 waypoints (rad)"},
-            "entries": entries, "failed": failed,
-        }),
-    )?;
-    println!(
-        "{} inputs of {} objects -> {} ({} failed)",
-        entries.len(),
-        work.len() - failed.len(),
-        c.out.display(),
-        failed.len()
-    );
-    Ok(if failed.is_empty() { Exit::Ok } else { Exit::BadInput })
+    let f32 = |shape: Option<Vec<u64>>, meaning: &str| TensorInfo {
+        shape,
+        dtype: "float32".into(),
+        meaning: Some(meaning.into()),
+        ..Default::default()
+    };
+    let (n_entries, n_failed) = (entries.len(), failed.len());
+    let file = TrainingData {
+        dataset: c.dataset.display().to_string(),
+        labels: c.labels.display().to_string(),
+        split: c.split.to_string(),
+        views: c.views,
+        size: c.size,
+        seed: c.seed,
+        trajectories: c.trajectories,
+        input: TensorInfo {
+            shape: Some(vec![4, c.size as u64, c.size as u64]),
+            dtype: "float32".into(),
+            channels: Some(["r", "g", "b", "depth"].map(String::from).to_vec()),
+            normalisation: Some(format!("rgb / 255; depth_m / {DEPTH_SCALE} clipped to [0, 1], 0 = no surface")),
+            meaning: None,
+        },
+        label: f32(Some(vec![a, r, cc]), "1 = feasible candidate; channel = height * arms + arm"),
+        waypoints: f32(
+            Some(vec![10, 9]),
+            "per view: each waypoint in the camera frame, position (m) then the first two columns of its rotation",
+        ),
+        trajectory: f32(
+            None,
+            "per object, M x (3 + 10 * dof): base grid row, column (fractional), column height (m), the configurations at the 10 waypoints (rad)",
+        ),
+        entries,
+        failed,
+    };
+    format::write(&c.out.join("manifest.json"), &file)?;
+    println!("{n_entries} inputs of {} objects -> {} ({n_failed} failed)", work.len() - n_failed, c.out.display());
+    Ok(if n_failed == 0 { Exit::Ok } else { Exit::BadInput })
 }

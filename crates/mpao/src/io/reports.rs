@@ -465,3 +465,70 @@ pub struct SceneError {
     pub scene: String,
     pub error: String,
 }
+
+/// `mpao.training` v1 (`mpao export-training --out DIR`, `DIR/manifest.json`): every input
+/// tensor with its object and label file, the tensors' shapes and meaning, and the objects that
+/// could not be exported.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct TrainingData {
+    pub dataset: String,
+    pub labels: String,
+    pub split: String,
+    /// Views per object.
+    pub views: usize,
+    /// Side of the input tensors (px).
+    pub size: u32,
+    pub seed: u64,
+    /// Feasible plans kept per object for the imitation baseline (0: none).
+    pub trajectories: usize,
+    pub input: TensorInfo,
+    pub label: TensorInfo,
+    pub waypoints: TensorInfo,
+    pub trajectory: TensorInfo,
+    pub entries: Vec<TrainingEntry>,
+    pub failed: Vec<SkippedObject>,
+}
+
+impl Format for TrainingData {
+    const NAME: &'static str = "mpao.training";
+    const VERSION: u32 = 1;
+}
+
+/// What one kind of tensor file holds.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct TensorInfo {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shape: Option<Vec<u64>>,
+    pub dtype: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub channels: Option<Vec<String>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normalisation: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub meaning: Option<String>,
+}
+
+/// One input tensor (one view of one object) and its label, relative to the manifest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct TrainingEntry {
+    pub object: String,
+    pub scene: String,
+    pub split: crate::split::Split,
+    pub articulation: String,
+    pub family: crate::object::Family,
+    pub view: usize,
+    pub input: String,
+    pub label: String,
+    /// Feasible candidates.
+    pub positives: usize,
+    /// Where the marker is in the view (px), if it is in view.
+    pub marker_px: Option<[f64; 2]>,
+    /// With `--trajectories`: the waypoints in the view's camera frame and the object's plans.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub waypoints: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trajectories: Option<String>,
+}
