@@ -15,6 +15,9 @@ use crate::error::Error;
 use crate::io::annotation::{AnnotationFile, CameraFile};
 use crate::io::dataset::SceneEntry;
 use crate::io::object::to_file;
+use crate::io::reports::{
+    ImageFace, ImageHandle, MergedObject, QualityFailure, ReleaseImport, ReleaseScene, ScaleImportSummary, ScaleProblem,
+};
 use crate::io::scale::{Task, match_handles, parse_scale, scene_of};
 use crate::io::scene_mesh::{Up, load_scene};
 use crate::io::write_json;
@@ -24,7 +27,6 @@ use crate::quality::{Verdict, check_object, overall};
 use crate::release::{ImageName, QuaternionOrder, ScenePose, camera, parse_image_name, same_parts};
 use crate::render::Camera;
 use crate::split::Split;
-use serde_json::{Value, json};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -81,22 +83,18 @@ struct Part {
 
 /// The problems of an import, each with where it was met.
 #[derive(Default)]
-struct Problems(Vec<Value>);
+struct Problems(Vec<ScaleProblem>);
 
 impl Problems {
     fn at(&mut self, file: Option<usize>, task: Option<usize>, image: Option<&str>, face: Option<&str>, msg: String) {
-        let mut v = json!({ "problem": msg });
-        for (k, x) in [("file", file.map(Value::from)), ("task", task.map(Value::from))] {
-            if let Some(x) = x {
-                v[k] = x;
-            }
-        }
-        for (k, x) in [("image", image), ("face", face)] {
-            if let Some(x) = x {
-                v[k] = x.into();
-            }
-        }
-        self.0.push(v);
+        self.0.push(ScaleProblem {
+            file,
+            task,
+            image: image.map(String::from),
+            face: face.map(String::from),
+            annotation: None,
+            problem: msg,
+        });
     }
 
     fn part(&mut self, p: &Part, msg: String) {
@@ -108,7 +106,7 @@ impl Problems {
 /// views a dataset) and writes `summary.json`; returns that summary (`mpao.scale_import` v2,
 /// docs/formats.md). Problems with single tasks, faces, images and scenes are in it; an error
 /// is what stops the whole import (an unreadable task list, a folder that cannot be written).
-pub fn import(c: &Request, progress: &dyn Progress) -> Result<Value> {
+pub fn import(c: &Request, progress: &dyn Progress) -> Result<ScaleImportSummary> {
     std::fs::create_dir_all(&c.out).map_err(|e| Error::io(&c.out, e))?;
     let mut problems = Problems::default();
     let (mut listed, mut unreadable, mut faces, mut handles) = (0, 0, 0, 0);
@@ -123,7 +121,7 @@ pub fn import(c: &Request, progress: &dyn Progress) -> Result<Value> {
         for p in &parsed.problems {
             problems.at(Some(fi), Some(p.task), p.filename.as_deref(), None, p.message.clone());
             if let (Some(a), Some(last)) = (&p.annotation, problems.0.last_mut()) {
-                last["annotation"] = a.as_str().into();
+                last.annotation = Some(a.clone());
             }
         }
         for t in &parsed.tasks {
@@ -134,29 +132,32 @@ pub fn import(c: &Request, progress: &dyn Progress) -> Result<Value> {
         }
     }
     let written = parts.len();
-    let mut summary = json!({
-        "format": "mpao.scale_import", "version": 2, "sources": c.files,
-        "tasks": listed, "unreadable_tasks": unreadable, "images": images.len(), "faces": faces, "handles": handles,
-        "annotations_written": written, "faces_without_handle": without_handle.len(),
-        "unmatched_handles": unmatched.len(), "lifted": 0,
-    });
-    match &c.views {
-        Views::None => {}
-        Views::Cameras(cams) => {
-            let lifted = lift_with_cameras(c, cams, &parts, &mut problems)?;
-            summary["lifted"] = lifted.into();
-        }
+    let (lifted, release) = match &c.views {
+        Views::None => (0, None),
+        Views::Cameras(cams) => (lift_with_cameras(c, cams, &parts, &mut problems)?, None),
         Views::Release { .. } => {
             let r = import_release(c, &parts, &mut problems, progress)?;
-            summary["lifted"] = r["lifted"].clone();
-            summary["release"] = r;
+            (r.lifted, Some(r))
         }
-    }
-    summary["problems_count"] = problems.0.len().into();
-    summary["problems"] = Value::Array(problems.0.clone());
-    summary["without_handle"] = Value::Array(without_handle.clone());
-    summary["unmatched"] = Value::Array(unmatched.clone());
-    write_json(&c.out.join("summary.json"), &summary)?;
+    };
+    let summary = ScaleImportSummary {
+        sources: c.files.iter().map(|f| f.display().to_string()).collect(),
+        tasks: listed,
+        unreadable_tasks: unreadable,
+        images: images.len(),
+        faces,
+        handles,
+        annotations_written: written,
+        faces_without_handle: without_handle.len(),
+        unmatched_handles: unmatched.len(),
+        lifted,
+        release,
+        problems_count: problems.0.len(),
+        problems: problems.0,
+        without_handle,
+        unmatched,
+    };
+    crate::io::format::write(&c.out.join("summary.json"), &summary)?;
     Ok(summary)
 }
 
@@ -166,8 +167,8 @@ fn annotations(
     file: usize,
     t: &Task,
     parts: &mut Vec<Part>,
-    without_handle: &mut Vec<Value>,
-    unmatched: &mut Vec<Value>,
+    without_handle: &mut Vec<ImageFace>,
+    unmatched: &mut Vec<ImageHandle>,
 ) -> Result<()> {
     let quads: Vec<_> = t.faces.iter().map(|(_, q)| *q).collect();
     let lines: Vec<_> = t.handles.iter().map(|(_, l)| *l).collect();
@@ -179,12 +180,12 @@ fn annotations(
     );
     for (h, o) in owner.iter().enumerate() {
         if o.is_none() {
-            unmatched.push(json!({"image": t.filename, "handle": t.handles[h].0}));
+            unmatched.push(ImageHandle { image: t.filename.clone(), handle: t.handles[h].0.clone() });
         }
     }
     for (k, (uuid, quad)) in t.faces.iter().enumerate() {
         let Some(h) = owner.iter().position(|o| *o == Some(k)) else {
-            without_handle.push(json!({"image": t.filename, "face": uuid}));
+            without_handle.push(ImageFace { image: t.filename.clone(), face: uuid.clone() });
             continue;
         };
         let id = format!("{stem}_f{k}");
@@ -285,7 +286,12 @@ pub fn find_scene_mesh(dir: &Path, scene: &str) -> Option<PathBuf> {
 /// faces lifted, the same part from several images merged (the sighting with the most face
 /// pixels on its plane kept), quality-checked, and written as an `mpao.dataset`. Returns the
 /// summary's `release` section.
-fn import_release(c: &Request, parts: &[Part], problems: &mut Problems, progress: &dyn Progress) -> Result<Value> {
+fn import_release(
+    c: &Request,
+    parts: &[Part],
+    problems: &mut Problems,
+    progress: &dyn Progress,
+) -> Result<ReleaseImport> {
     let Views::Release { scenes_dict, scene_dir, split, only, write_views, order, item_timeout } = &c.views else {
         unreachable!("import_release without --scenes-dict")
     };
@@ -405,11 +411,17 @@ fn import_release(c: &Request, parts: &[Part], problems: &mut Problems, progress
             if overall(&checks) == Verdict::Fail {
                 quality_failed += 1;
                 let names: Vec<&str> = checks.iter().filter(|k| k.verdict == Verdict::Fail).map(|k| k.name).collect();
-                failed_here.push(json!({"object": obj.id, "failed": names}));
+                failed_here.push(QualityFailure {
+                    object: obj.id.clone(),
+                    failed: names.iter().map(|n| n.to_string()).collect(),
+                });
                 problems.part(p, format!("object {}: quality checks failed: {}", obj.id, names.join(", ")));
             }
             let merged: Vec<&str> = g.iter().map(|&i| sightings[i].2.ann.id.as_str()).collect();
-            ids.push(json!({"object": obj.id, "sightings": merged}));
+            ids.push(MergedObject {
+                object: obj.id.clone(),
+                sightings: merged.iter().map(|n| n.to_string()).collect(),
+            });
             objects.push(rel);
         }
         objects_n += groups.len();
@@ -439,19 +451,32 @@ fn import_release(c: &Request, parts: &[Part], problems: &mut Problems, progress
             objects,
             real: Vec::new(),
         });
-        per_scene.push(json!({
-            "scene": scene_name, "split": split, "mesh": mesh.display().to_string(), "images": imgs.len(),
-            "faces": n_parts, "lifted": sightings.len(), "parts": groups.len(), "objects": ids, "quality_failed": failed_here,
-        }));
+        per_scene.push(ReleaseScene {
+            scene: scene_name.clone(),
+            split,
+            mesh: mesh.display().to_string(),
+            images: imgs.len(),
+            faces: n_parts,
+            lifted: sightings.len(),
+            parts: groups.len(),
+            objects: ids,
+            quality_failed: failed_here,
+        });
     }
     progress.finish();
     let generator = format!("mpao import-scale --scenes-dict {}", scenes_dict.display());
     crate::io::dataset::write_manifest(&c.out, &generator, entries)?;
-    Ok(json!({
-        "scenes": per_scene.len(), "images_rendered": rendered, "render_seconds": render_secs,
-        "lifted": lifted_n, "refused": refused, "objects": objects_n, "quality_failed": quality_failed,
-        "timed_out_scenes": timed_out, "per_scene": per_scene,
-    }))
+    Ok(ReleaseImport {
+        scenes: per_scene.len(),
+        images_rendered: rendered,
+        render_seconds: render_secs,
+        lifted: lifted_n,
+        refused,
+        objects: objects_n,
+        quality_failed,
+        timed_out_scenes: timed_out,
+        per_scene,
+    })
 }
 
 /// `path` relative to `base` (both absolute), with `..` where needed; the absolute path when

@@ -110,32 +110,32 @@ impl Progress for Bar {
 
 pub fn run(c: &Config) -> Result<Exit> {
     let s = mpao::scale_import::import(c, &Bar(object_progress(0)))?;
-    let tail = match &s["release"] {
-        serde_json::Value::Null if matches!(c.views, Views::Cameras(_)) => format!("; {} lifted", s["lifted"]),
-        serde_json::Value::Null => String::new(),
-        r => format!(
+    let tail = match &s.release {
+        None if matches!(c.views, Views::Cameras(_)) => format!("; {} lifted", s.lifted),
+        None => String::new(),
+        Some(r) => format!(
             "; {} images rendered in {:.0} s, {} faces lifted ({} refused), {} parts in {} scenes ({} failing a quality check) -> {}",
-            r["images_rendered"],
-            r["render_seconds"].as_f64().unwrap_or(0.0),
-            r["lifted"],
-            r["refused"],
-            r["objects"],
-            r["scenes"],
-            r["quality_failed"],
+            r.images_rendered,
+            r.render_seconds,
+            r.lifted,
+            r.refused,
+            r.objects,
+            r.scenes,
+            r.quality_failed,
             c.out.join(mpao::io::dataset::MANIFEST).display()
         ),
     };
     println!(
         "{} tasks ({} unreadable; {} images): {} faces, {} handles; {} annotations written, {} faces without handle, {} handles matching no face{tail}; {} problems -> {}",
-        s["tasks"],
-        s["unreadable_tasks"],
-        s["images"],
-        s["faces"],
-        s["handles"],
-        s["annotations_written"],
-        s["faces_without_handle"],
-        s["unmatched_handles"],
-        s["problems_count"],
+        s.tasks,
+        s.unreadable_tasks,
+        s.images,
+        s.faces,
+        s.handles,
+        s.annotations_written,
+        s.faces_without_handle,
+        s.unmatched_handles,
+        s.problems_count,
         c.out.join("summary.json").display()
     );
     Ok(Exit::Ok)

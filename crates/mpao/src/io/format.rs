@@ -165,6 +165,7 @@ mod schema {
             schema_of::<crate::io::reports::ImportReport>(),
             schema_of::<crate::io::reports::ImportBatch>(),
             schema_of::<crate::io::reports::TrainingData>(),
+            schema_of::<crate::io::reports::ScaleImportSummary>(),
             schema_of::<PlanFile>(),
             schema_of::<TrajectoryFile>(),
             schema_of::<TrajectoryCheckFile>(),

@@ -532,3 +532,114 @@ pub struct TrainingEntry {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub trajectories: Option<String>,
 }
+
+/// `mpao.scale_import` v2 (`mpao import-scale --out DIR`, `DIR/summary.json`): what the Scale
+/// task lists held, what was written and lifted, and every problem met on the way.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct ScaleImportSummary {
+    /// The task lists, in order (`problems[].file` indexes them).
+    pub sources: Vec<String>,
+    pub tasks: usize,
+    pub unreadable_tasks: usize,
+    pub images: usize,
+    pub faces: usize,
+    pub handles: usize,
+    pub annotations_written: usize,
+    pub faces_without_handle: usize,
+    pub unmatched_handles: usize,
+    /// Faces lifted (0 without cameras).
+    pub lifted: usize,
+    /// With the release's views (`--scenes-dict`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub release: Option<ReleaseImport>,
+    pub problems_count: usize,
+    pub problems: Vec<ScaleProblem>,
+    pub without_handle: Vec<ImageFace>,
+    pub unmatched: Vec<ImageHandle>,
+}
+
+impl Format for ScaleImportSummary {
+    const NAME: &'static str = "mpao.scale_import";
+    const VERSION: u32 = 2;
+}
+
+/// One problem, with where it was met: task list (`file`, an index into `sources`), `task`,
+/// `image`, the face's or annotation's uuid.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct ScaleProblem {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub image: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub face: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub annotation: Option<String>,
+    pub problem: String,
+}
+
+/// A face (its uuid) of an image.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct ImageFace {
+    pub image: String,
+    pub face: String,
+}
+
+/// A handle (its uuid) of an image.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct ImageHandle {
+    pub image: String,
+    pub handle: String,
+}
+
+/// The release's views: images rendered, faces lifted, parts merged, per scene.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct ReleaseImport {
+    pub scenes: usize,
+    pub images_rendered: usize,
+    pub render_seconds: f64,
+    pub lifted: usize,
+    pub refused: usize,
+    pub objects: usize,
+    pub quality_failed: usize,
+    /// Scenes given up at `--item-timeout` (left out of the dataset).
+    pub timed_out_scenes: Vec<String>,
+    pub per_scene: Vec<ReleaseScene>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct ReleaseScene {
+    pub scene: String,
+    pub split: crate::split::Split,
+    pub mesh: String,
+    pub images: usize,
+    pub faces: usize,
+    pub lifted: usize,
+    pub parts: usize,
+    pub objects: Vec<MergedObject>,
+    pub quality_failed: Vec<QualityFailure>,
+}
+
+/// An object and the annotations (ids) of its sightings, merged.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct MergedObject {
+    pub object: String,
+    pub sightings: Vec<String>,
+}
+
+/// An object and the quality checks it failed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct QualityFailure {
+    pub object: String,
+    pub failed: Vec<String>,
+}
