@@ -285,7 +285,8 @@ impl Detector {
 /// How detections match the true parts of a view (`targets`): a part is found when a
 /// detection's centre lies inside its face, a detection is on a part when its centre lies inside
 /// one; the marker is right when the most likely marked detection lies inside the marked part.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Matches {
     pub parts: usize,
     pub found: usize,

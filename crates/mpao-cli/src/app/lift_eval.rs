@@ -13,7 +13,8 @@ use mpao::Exit;
 use mpao::args::{DecodeArgs, Floats};
 use mpao::detect::{Detection, Detector, Matches, marked, matches, targets};
 use mpao::feasibility::{CheckOptions, Checker, FirstFailure, RobotAtHeight};
-use mpao::io::write_json;
+use mpao::io::format;
+use mpao::io::reports::{DrawerFigures, DrawerRecheck, LiftEvalFile, LiftEvalRow, LiftRecord, finite};
 use mpao::lift::{lift, lift_error, round_trip};
 use mpao::math::median;
 use mpao::object::{ArticulatedObject, ArticulationType, Family, Group};
@@ -25,7 +26,6 @@ use mpao::search::{RandomScorer, ScoreInput, Scorer, order};
 use mpao::split::Splits;
 use mpao::{Error, Result};
 use rand::SeedableRng;
-use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -174,7 +174,11 @@ pub fn run(c: &Config) -> Result<Exit> {
             &mut objects,
         ) {
             bar.println(format!("error: {}: {e}", item.object));
-            objects.push(json!({"object": item.object, "failed": e.to_string()}));
+            objects.push(LiftRecord {
+                object: item.object.to_string(),
+                failed: Some(e.to_string()),
+                ..Default::default()
+            });
         }
         bar.inc(1);
     }
@@ -185,10 +189,7 @@ pub fn run(c: &Config) -> Result<Exit> {
         println!("-> {}", png.display());
     }
     if let Some(out) = &c.out {
-        write_json(
-            out,
-            &json!({"format": "mpao.lift_eval", "version": 2, "size": c.size, "seed": c.seed, "table": table, "objects": objects}),
-        )?;
+        format::write(out, &LiftEvalFile { size: c.size, seed: c.seed, table, objects })?;
         println!("-> {}", out.display());
     }
     Ok(Exit::Ok)
@@ -209,14 +210,14 @@ fn round_trips(
     item: Item,
     tools: Tools,
     cells: &mut Cells,
-    objects: &mut Vec<serde_json::Value>,
+    objects: &mut Vec<LiftRecord>,
 ) -> Result<()> {
     let Tools { robots, detector } = tools;
     let (truth, scene, stat) = scenes.prepare(ds, item)?;
     let (_, view) = mpao::render::render_view(scene, &truth, 0, 0, c.size);
     for (k, &noise) in levels(c).iter().enumerate() {
         let rows = Group::of(truth.articulation.family());
-        let mut rec = json!({"object": truth.id});
+        let mut rec = LiftRecord { object: truth.id.clone(), ..Default::default() };
         let r = if let Some(det) = detector {
             let all = det.detect(&view, mpao::detect::CENTRE_THRESHOLD)?;
             let found = marked(&all).cloned();
@@ -238,8 +239,8 @@ fn round_trips(
                     x.marker_hits += right as usize;
                 }
             }
-            rec["detection"] = json!(found);
-            rec["matches"] = json!(m);
+            rec.detection = Some(found.clone());
+            rec.matches = Some(m);
             match found {
                 Some(d) => lift_detected(&view, &d, &truth),
                 None => {
@@ -250,7 +251,7 @@ fn round_trips(
                 }
             }
         } else {
-            rec["noise_px"] = json!(noise);
+            rec.noise_px = Some(noise);
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(c.seed ^ mpao::search::fnv1a(&truth.id) ^ k as u64);
             round_trip(&view.camera, &view.depth, &truth, noise, !c.guess_type, &mut rng)
         };
@@ -269,17 +270,17 @@ fn round_trips(
         }
         match &r {
             Ok((lifted, rep, e)) => {
-                rec["error"] = json!(e);
-                rec["articulation"] = json!(lifted.articulation);
-                rec["report"] = json!(rep);
+                rec.error = Some(*e);
+                rec.articulation = Some(lifted.articulation);
+                rec.report = Some(rep.clone());
             }
-            Err(e) => rec["failed"] = json!(e.to_string()),
+            Err(e) => rec.failed = Some(e.to_string()),
         }
         if let (Some(d), Some(robots), Ok((lifted, _, _))) = (&c.decode, robots, &r)
             && truth.articulation == ArticulationType::Prismatic
         {
             let v = decode_and_recheck(d, robots, scene, &stat, lifted, &truth)?;
-            rec["decode"] = json!({"found": v.0, "valid": v.1, "valid_5cm": v.2, "recheck": v.3});
+            rec.decode = Some(DrawerRecheck { found: v.0, valid: v.1, valid_5cm: v.2, recheck: v.3.to_string() });
             for key in rows {
                 let cell = cells.entry((k, key)).or_default();
                 cell.decoded += 1;
@@ -317,7 +318,7 @@ fn lift_detected(
 }
 
 /// Prints the table per noise level and type; returns its rows.
-fn print_table(c: &Config, cells: &Cells) -> Vec<serde_json::Value> {
+fn print_table(c: &Config, cells: &Cells) -> Vec<LiftEvalRow> {
     let med = |v: &[f64]| median(v).unwrap_or(f64::NAN);
     let max = |v: &[f64]| v.iter().copied().fold(f64::NAN, f64::max);
     println!(
@@ -362,13 +363,30 @@ fn print_table(c: &Config, cells: &Cells) -> Vec<serde_json::Value> {
                 pair(&x.waypoint, 1e3),
                 pair(&x.normal, 180.0 / std::f64::consts::PI),
             );
-            let mut row = json!({
-                "type": fam, "objects": x.corner.len() + x.failed, "failed": x.failed,
-                "median_corner_m": med(&x.corner), "median_handle_m": med(&x.handle),
-                "median_waypoint_m": med(&x.waypoint),
-                "median_normal_deg": med(&x.normal).to_degrees(), "max_corner_m": max(&x.corner),
-                "max_handle_m": max(&x.handle), "max_waypoint_m": max(&x.waypoint), "max_normal_deg": max(&x.normal).to_degrees(),
-            });
+            let mut row = LiftEvalRow {
+                family: fam,
+                objects: x.corner.len() + x.failed,
+                failed: x.failed,
+                median_corner_m: finite(med(&x.corner)),
+                median_handle_m: finite(med(&x.handle)),
+                median_waypoint_m: finite(med(&x.waypoint)),
+                median_normal_deg: finite(med(&x.normal).to_degrees()),
+                max_corner_m: finite(max(&x.corner)),
+                max_handle_m: finite(max(&x.handle)),
+                max_waypoint_m: finite(max(&x.waypoint)),
+                max_normal_deg: finite(max(&x.normal).to_degrees()),
+                noise_px: None,
+                source: None,
+                missed: None,
+                wrong_type: None,
+                parts_in_view: None,
+                parts_found: None,
+                detections: None,
+                detections_on_a_part: None,
+                marker_checked: None,
+                marker_right: None,
+                drawers: None,
+            };
             if c.detector.is_some() {
                 let m = &x.matches;
                 println!(
@@ -385,20 +403,20 @@ fn print_table(c: &Config, cells: &Cells) -> Vec<serde_json::Value> {
                     x.marker_checked,
                     x.wrong_type
                 );
-                row["source"] = json!("detector");
-                row["missed"] = json!(x.missed);
-                row["wrong_type"] = json!(x.wrong_type);
-                row["parts_in_view"] = json!(m.parts);
-                row["parts_found"] = json!(m.found);
-                row["detections"] = json!(m.detections);
-                row["detections_on_a_part"] = json!(m.on_part);
-                row["marker_checked"] = json!(x.marker_checked);
-                row["marker_right"] = json!(x.marker_hits);
+                row.source = Some("detector".into());
+                row.missed = Some(x.missed);
+                row.wrong_type = Some(x.wrong_type);
+                row.parts_in_view = Some(m.parts);
+                row.parts_found = Some(m.found);
+                row.detections = Some(m.detections);
+                row.detections_on_a_part = Some(m.on_part);
+                row.marker_checked = Some(x.marker_checked);
+                row.marker_right = Some(x.marker_hits);
             } else {
-                row["noise_px"] = json!(noise);
+                row.noise_px = Some(noise);
             }
             if c.guess_type {
-                row["wrong_type"] = json!(x.wrong_type);
+                row.wrong_type = Some(x.wrong_type);
             }
             if x.decoded > 0 {
                 println!(
@@ -412,8 +430,12 @@ fn print_table(c: &Config, cells: &Cells) -> Vec<serde_json::Value> {
                     x.valid_loose,
                     100.0 * x.valid_loose as f64 / x.decoded as f64
                 );
-                row["drawers"] =
-                    json!({"decoded": x.decoded, "found": x.found, "valid": x.valid, "valid_5cm": x.valid_loose});
+                row.drawers = Some(DrawerFigures {
+                    decoded: x.decoded,
+                    found: x.found,
+                    valid: x.valid,
+                    valid_5cm: x.valid_loose,
+                });
             }
             table.push(row);
         }

@@ -171,7 +171,7 @@ mod schema {
             schema_of::<TrajectoryCheckFile>(),
         ];
         #[cfg(feature = "onnx")]
-        all.push(schema_of::<crate::io::reports::DetectionData>());
+        all.extend([schema_of::<crate::io::reports::DetectionData>(), schema_of::<crate::io::reports::LiftEvalFile>()]);
         all.sort_by_key(|s| s.name);
         all
     }

@@ -643,3 +643,121 @@ pub struct QualityFailure {
     pub object: String,
     pub failed: Vec<String>,
 }
+
+/// `mpao.lift_eval` v2 (`mpao lift-eval --out F`): the annotation round trip, per noise level
+/// (or the detector) and type, and per object.
+#[cfg(feature = "onnx")]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct LiftEvalFile {
+    /// Side of the rendered view (px).
+    pub size: u32,
+    /// Seed of the pixel noise.
+    pub seed: u64,
+    pub table: Vec<LiftEvalRow>,
+    pub objects: Vec<LiftRecord>,
+}
+
+#[cfg(feature = "onnx")]
+impl Format for LiftEvalFile {
+    const NAME: &'static str = "mpao.lift_eval";
+    const VERSION: u32 = 2;
+}
+
+/// One row: a noise level (or the detector) and a type. Errors are medians and maxima over the
+/// lifts that did not fail (m, deg; null without any).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct LiftEvalRow {
+    #[serde(rename = "type")]
+    pub family: Group,
+    pub objects: usize,
+    pub failed: usize,
+    pub median_corner_m: Option<f64>,
+    pub median_handle_m: Option<f64>,
+    pub median_waypoint_m: Option<f64>,
+    pub median_normal_deg: Option<f64>,
+    pub max_corner_m: Option<f64>,
+    pub max_handle_m: Option<f64>,
+    pub max_waypoint_m: Option<f64>,
+    pub max_normal_deg: Option<f64>,
+    /// The click noise (px), without `--detector`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_px: Option<f64>,
+    /// `detector` with `--detector`, and the detector's figures.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub missed: Option<usize>,
+    /// Lifts of the wrong type (`--detector`, `--guess-type`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wrong_type: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parts_in_view: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parts_found: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detections: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detections_on_a_part: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub marker_checked: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub marker_right: Option<usize>,
+    /// Drawers decoded from their lift and re-checked (`--decode`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drawers: Option<DrawerFigures>,
+}
+
+/// Drawers decoded from their lifted annotation: plans found, valid on the true drawer at the
+/// method's tolerances, and within 0.05 m.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct DrawerFigures {
+    pub decoded: usize,
+    pub found: usize,
+    pub valid: usize,
+    pub valid_5cm: usize,
+}
+
+/// One object at one noise level: the lift's errors and report, or why it failed.
+#[cfg(feature = "onnx")]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct LiftRecord {
+    pub object: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_px: Option<f64>,
+    /// With `--detector`: the face detected under the marker (null: none).
+    #[serde(default, skip_serializing_if = "Option::is_none", deserialize_with = "present")]
+    pub detection: Option<Option<crate::detect::Detection>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub matches: Option<crate::detect::Matches>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<crate::lift::LiftError>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub articulation: Option<crate::object::ArticulationType>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub report: Option<crate::lift::LiftReport>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failed: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decode: Option<DrawerRecheck>,
+}
+
+/// A drawer's plan from its lift, re-checked: found, valid at 0.01 m and 0.05 m, and the
+/// strict re-check's result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct DrawerRecheck {
+    pub found: bool,
+    pub valid: bool,
+    pub valid_5cm: bool,
+    pub recheck: String,
+}
+
+/// A field that is there, null or not: `Some(None)` for null (absent is None, by `default`).
+#[cfg(feature = "onnx")]
+fn present<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(d: D) -> Result<Option<T>, D::Error> {
+    T::deserialize(d).map(Some)
+}

@@ -48,7 +48,8 @@ pub fn true_annotation(cam: &Camera, truth: &ArticulatedObject, typed: bool) -> 
 /// the normals (rad), and the mean distance of the `NUM_WAYPOINTS` waypoints (the grasp's path
 /// from closed to open, the lifted object's range its own: a lift keeps the truth's) — the
 /// paper's "waypoint error".
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct LiftError {
     pub corner: f64,
     pub handle: f64,

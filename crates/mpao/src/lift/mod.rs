@@ -77,7 +77,8 @@ pub struct Annotation2d {
 }
 
 /// How well the lift went.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct LiftReport {
     /// Face pixels with depth, and how many of their points the plane kept (within 1 cm).
     pub face_pixels: usize,
@@ -106,7 +107,7 @@ pub struct LiftReport {
     /// Why the lift must not be used (`Refusal`), when it must not; the object is still made,
     /// for inspection, but `mpao lift` does not write it and the importers and `lift-eval`
     /// count it as failed.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub refused: Option<Refusal>,
 }
 
@@ -115,7 +116,8 @@ pub struct LiftReport {
 /// 960 px): lifts within 5 cm of the truth had ≥ 44 % of their face pixels on the plane, ≤ 13 %
 /// behind it and corner reprojection ≤ 9.9 px (at 10 px click noise); each threshold is about
 /// twice the worst of those.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case", tag = "reason")]
 pub enum Refusal {
     /// Under `MIN_VISIBLE` of the face pixels lie on the plane: the face is mostly hidden (or
