@@ -103,8 +103,6 @@ pub struct Config {
     pub live: Option<mpao::record::Sink>,
 }
 
-/// What went wrong with one object (recorded; the evaluation goes on).
-
 pub fn run(c: &Config) -> Result<Exit> {
     let d = &c.decode;
     let ds = Dataset::open(&c.dataset)?;

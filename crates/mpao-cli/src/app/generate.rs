@@ -46,7 +46,10 @@ pub fn run(c: &Config) -> Result<Exit> {
                 Ok(r) => r,
                 Err(e) => {
                     eprintln!("error: {e} (left out)");
-                    failed.push(serde_json::json!({"object": path.display().to_string(), "error": e.to_string()}));
+                    failed.push(mpao::io::reports::SkippedObject {
+                        object: path.display().to_string(),
+                        error: e.to_string(),
+                    });
                     continue;
                 }
             };

@@ -11,7 +11,6 @@ use mpao::labels::LabelFile;
 use mpao::pipeline::{Dataset, Decode, SceneCache, prepare};
 use mpao::split::Splits;
 use mpao::{Error, Result};
-use serde_json::json;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Debug)]
@@ -193,7 +192,11 @@ fn label_dataset(c: &Config, dataset: &Path, split: Splits, shard: Shard) -> Res
             Ok(()) => done += 1,
             Err(e) => {
                 bar.println(format!("error: {e}"));
-                failed.push(json!({"object": o, "scene": s.name, "error": e.to_string()}));
+                failed.push(mpao::io::reports::ObjectError {
+                    object: o.to_string(),
+                    scene: s.name.clone(),
+                    error: e.to_string(),
+                });
             }
         }
         bar.inc(1);
