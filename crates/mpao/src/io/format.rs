@@ -7,6 +7,24 @@
 //! and names the file and the field in every error. With the `schema` feature each format has a
 //! JSON Schema (`schemas`), which `docs/schemas/` holds and a test keeps equal to the types and
 //! to docs/formats.md.
+//!
+//! ```
+//! use mpao::io::format::{self, Format};
+//! use mpao::io::reports::{Curve, EvalCurves};
+//!
+//! let dir = tempfile::tempdir().unwrap();
+//! let path = dir.path().join("curves.json");
+//! let series = vec![Curve { family: "all".into(), scorer: "prior".into(), solved_fraction: vec![0.5, 1.0] }];
+//! format::write(&path, &EvalCurves { k: "1..=k_max".into(), k_max: 2, series })?;
+//! let text = std::fs::read_to_string(&path).unwrap();
+//! assert!(text.contains(r#""format":"mpao.eval_curves""#) && text.contains(r#""version":1"#));
+//! let back: EvalCurves = format::read(&path)?;
+//! assert_eq!((back.k_max, back.series[0].solved_fraction[1]), (2, 1.0));
+//! // Another format's file is refused, naming it.
+//! let err = format::read::<mpao::io::reports::EvalFile>(&path).unwrap_err().to_string();
+//! assert!(err.contains("curves.json") && err.contains("expected \"mpao.eval\""), "{err}");
+//! # Ok::<(), mpao::Error>(())
+//! ```
 
 use crate::error::{Error, Result};
 use serde::Serialize;
@@ -21,19 +39,19 @@ pub trait Format: Serialize + DeserializeOwned {
     /// The version this mpao writes.
     const VERSION: u32;
     /// Whether the type has `format` and `version` fields of its own (the formats typed before
-    /// this module); otherwise they are added on writing and taken off on reading.
+    /// this module): it then reads every version in `reads` itself. Otherwise they are added
+    /// on writing and taken off on reading, and an older version goes through `upgrade`.
     const HEADER_IN_TYPE: bool = false;
 
-    /// The versions this mpao reads (the current one, and any `upgrade` turns into it).
+    /// The versions this mpao reads.
     fn reads() -> Vec<u32> {
         vec![Self::VERSION]
     }
 
-    /// Turns a document of an older `version` into the current version's fields; formats that
-    /// read no older version keep the default, which refuses it.
+    /// Turns the fields of an older `version` (one of `reads`) into the current version's.
     fn upgrade(version: u32, doc: Value) -> std::result::Result<Value, String> {
         let _ = doc;
-        Err(format!("version {version} is not supported (this mpao reads {})", Self::VERSION))
+        Err(format!("no upgrade from version {version}"))
     }
 }
 
@@ -86,18 +104,22 @@ pub fn from_value<T: Format>(v: Value, path: &Path) -> Result<T> {
         .and_then(Value::as_u64)
         .and_then(|v| u32::try_from(v).ok())
         .ok_or_else(|| Error::invalid(path, "version", "missing: a whole number"))?;
+    let reads = T::reads();
+    if !reads.contains(&version) {
+        let list: Vec<String> = reads.iter().map(u32::to_string).collect();
+        return Err(Error::invalid(
+            path,
+            "version",
+            format!("version {version} is not supported (this mpao reads {})", list.join(" and ")),
+        ));
+    }
     if !T::HEADER_IN_TYPE {
         m.remove("format");
         m.remove("version");
     }
     let mut doc = Value::Object(m);
-    if version != T::VERSION {
+    if version != T::VERSION && !T::HEADER_IN_TYPE {
         doc = T::upgrade(version, doc).map_err(|msg| Error::invalid(path, "version", msg))?;
-        if T::HEADER_IN_TYPE
-            && let Value::Object(m) = &mut doc
-        {
-            m.insert("version".into(), T::VERSION.into());
-        }
     }
     serde_json::from_value(doc).map_err(|e| Error::invalid(path, T::NAME, e.to_string()))
 }
@@ -174,5 +196,60 @@ mod schema {
         all.extend([schema_of::<crate::io::reports::DetectionData>(), schema_of::<crate::io::reports::LiftEvalFile>()]);
         all.sort_by_key(|s| s.name);
         all
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde::Deserialize;
+
+    /// Version 2 of a made-up format; version 1 had no `b`.
+    #[derive(Debug, PartialEq, Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Two {
+        a: u32,
+        b: String,
+    }
+
+    impl Format for Two {
+        const NAME: &'static str = "mpao.test";
+        const VERSION: u32 = 2;
+
+        fn reads() -> Vec<u32> {
+            vec![1, 2]
+        }
+
+        fn upgrade(version: u32, mut doc: Value) -> std::result::Result<Value, String> {
+            match (version, doc.as_object_mut()) {
+                (1, Some(m)) => {
+                    m.insert("b".into(), "from v1".into());
+                    Ok(doc)
+                }
+                _ => Err(format!("no upgrade from version {version}")),
+            }
+        }
+    }
+
+    #[test]
+    fn documents_carry_their_header_and_older_versions_upgrade() {
+        let p = Path::new("x.json");
+        let v = to_value(&Two { a: 3, b: "b".into() }).unwrap();
+        assert_eq!(v, serde_json::json!({"format": "mpao.test", "version": 2, "a": 3, "b": "b"}));
+        assert_eq!(from_value::<Two>(v, p).unwrap(), Two { a: 3, b: "b".into() });
+        let old = serde_json::json!({"format": "mpao.test", "version": 1, "a": 4});
+        assert_eq!(from_value::<Two>(old, p).unwrap(), Two { a: 4, b: "from v1".into() });
+        let e = from_value::<Two>(serde_json::json!({"format": "mpao.test", "version": 3, "a": 4}), p).unwrap_err();
+        assert!(e.to_string().contains("version 3 is not supported (this mpao reads 1 and 2)"), "{e}");
+    }
+
+    #[test]
+    fn a_format_with_its_own_header_keeps_the_version_read() {
+        let text = include_str!("../../../../assets/dataset/kitchen_000/objects/kitchen_000_02_drawer.json");
+        let v: Value = serde_json::from_str(text).unwrap();
+        assert_eq!(v["version"], 1);
+        let o: crate::io::object::ObjectFile = from_value(v.clone(), Path::new("o.json")).unwrap();
+        assert_eq!((o.version, o.part.is_none()), (1, true));
+        assert_eq!(to_value(&o).unwrap(), v);
     }
 }

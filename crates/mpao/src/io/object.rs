@@ -23,16 +23,9 @@ impl crate::io::format::Format for ObjectFile {
     const VERSION: u32 = VERSION_PART;
     const HEADER_IN_TYPE: bool = true;
 
+    // Version 1 is version 2 without `part`; the type reads both.
     fn reads() -> Vec<u32> {
         vec![VERSION, VERSION_PART]
-    }
-
-    // A version-1 file is a version-2 file without `part`.
-    fn upgrade(version: u32, doc: serde_json::Value) -> std::result::Result<serde_json::Value, String> {
-        match version {
-            VERSION => Ok(doc),
-            v => Err(format!("version {v} is not supported (this mpao reads {VERSION} and {VERSION_PART})")),
-        }
     }
 }
 
