@@ -123,9 +123,11 @@ print("\n".join(bad))
 "#;
     let mut c = Command::new(validator());
     c.args(["-c", script]);
+    let current = format::schemas();
     for (name, doc) in docs {
-        let v: Value = serde_json::from_str(&std::fs::read_to_string(doc).unwrap()).unwrap();
-        c.arg(schema_file(name, v["version"].as_u64().unwrap() as u32)).arg(doc);
+        // The current version's schema, which names every version it reads.
+        let version = current.iter().find(|f| f.name == *name).map(|f| f.version).expect("a typed format");
+        c.arg(schema_file(name, version)).arg(doc);
     }
     let o = c.output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -213,4 +215,78 @@ fn headers_are_checked() {
     std::fs::write(&f, format!(r#"{{"format": "mpao.trajectory", "version": 1, {body}}}"#)).unwrap();
     let t = format::read::<TrajectoryFile>(&f).unwrap();
     assert_eq!((t.q.len(), t.object), (1, None));
+}
+
+/// The batch commands' reports on the embedded test split (4 objects), an imported
+/// PartNet-Mobility-like fixture and the embedded files: each validates against its schema and
+/// reads back as its type to the same JSON.
+#[test]
+fn batch_reports_validate_and_round_trip() {
+    use mpao::io::reports::*;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let data = crate::common::embedded();
+    let ds = s(&data);
+    let labels = d.join("labels");
+    let ok = |a: &[&str]| {
+        let o = mpao(a);
+        assert!(o.status.success(), "{a:?}: {}", String::from_utf8_lossy(&o.stderr));
+    };
+    ok(&["label", "--dataset", ds, "--split", "test", "--format", "json", "--out", s(&labels)]);
+    ok(&["merge", s(&labels), "--dataset", ds, "--split", "test", "--format", "json"]);
+    let ev = d.join("eval");
+    ok(&["eval", "--dataset", ds, "--split", "test", "--labels", s(&labels), "--scorer", "random", "--out", s(&ev)]);
+    let cmp = d.join("compare.json");
+    let a = ["compare", "--dataset", ds, "--split", "test", "--reference", s(&labels), "--labels", s(&labels)];
+    ok(&[&a[..], &["--out", s(&cmp)]].concat());
+    let prior = d.join("prior.json");
+    ok(&["prior", "--dataset", ds, "--split", "test", "--labels", s(&labels), "--out", s(&prior)]);
+    let (scene, obj) =
+        (data.join("kitchen_000/scene.obj"), data.join("kitchen_000/objects/kitchen_000_02_drawer.json"));
+    let scores = d.join("scores.json");
+    ok(&["score", "--scene", s(&scene), "--object", s(&obj), "--scorer", "random:3", "--out", s(&scores)]);
+    let views = d.join("views");
+    ok(&["render", "--scene", s(&scene), "--object", s(&obj), "--size", "48", "--views", "1", "--out", s(&views)]);
+    let imported = d.join("imported");
+    let fixture = root().join("tests/fixtures/partnet_like/9001");
+    ok(&["import-urdf", s(&fixture), "--out", s(&imported)]);
+    let label_file = crate::common::label_files(&labels).into_iter().next().unwrap();
+    let environment = mpao::io::files_below(&imported).into_iter().find(|p| p.ends_with("environment.json")).unwrap();
+
+    let docs: Vec<(&str, PathBuf)> = vec![
+        (mpao::labels::FORMAT, labels.join(label_file)),
+        (LabelsIndex::NAME, labels.join("index.json")),
+        (EvalFile::NAME, ev.join("eval.json")),
+        (EvalCurves::NAME, ev.join("curves.json")),
+        (CompareFile::NAME, cmp.clone()),
+        (mpao::search::prior::FORMAT, prior.clone()),
+        (mpao::io::scorer::ScoresFile::NAME, scores.clone()),
+        (mpao::io::annotation::VIEWS_FORMAT, views.join("kitchen_000_02_drawer.views.json")),
+        (ImportReport::NAME, imported.join("import.json")),
+        (mpao::io::environment::EnvironmentFile::NAME, environment.clone()),
+        (mpao::io::dataset::FORMAT, imported.join("dataset.json")),
+        (mpao::io::dataset::FORMAT, data.join("dataset.json")),
+        (mpao::io::object::FORMAT, obj.clone()),
+        (mpao::candidates::ARM_CONFIGS_FORMAT, root().join("assets/arm_configs.json")),
+    ];
+    let errors = validate(&docs);
+    assert!(errors.is_empty(), "{errors}");
+
+    let index: LabelsIndex = round_trip(&labels.join("index.json"));
+    assert_eq!((index.objects.len(), index.missing.len()), (4, 0));
+    let e: EvalFile = round_trip(&ev.join("eval.json"));
+    assert_eq!(e.objects[0].results.len(), 4);
+    let curves: EvalCurves = round_trip(&ev.join("curves.json"));
+    assert!(curves.series.iter().all(|c| c.solved_fraction.len() == curves.k_max));
+    let c: CompareFile = round_trip(&cmp);
+    assert!(c.objects.iter().all(|o| o.diff.false_feasible == 0 && o.diff.false_infeasible == 0));
+    let sc: mpao::io::scorer::ScoresFile = round_trip(&scores);
+    assert_eq!(sc.values().len(), 7040);
+    let r: ImportReport = round_trip(&imported.join("import.json"));
+    assert!(!r.imported.is_empty() && r.source == "partnet_mobility");
+    let env: mpao::io::environment::EnvironmentFile = round_trip(&environment);
+    assert_eq!(env.objects.len(), r.imported.len());
+    let _: mpao::labels::LabelFile = round_trip(&labels.join(crate::common::label_files(&labels)[0].clone()));
+    let _: mpao::search::prior::Prior = round_trip(&prior);
+    let _: mpao::io::annotation::ViewsFile = round_trip(&views.join("kitchen_000_02_drawer.views.json"));
 }
