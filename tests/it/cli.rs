@@ -283,3 +283,40 @@ fn scorer_lists_agree_with_the_parser() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains(mpao::io::scorer::GRID_SCORER_NAMES), "{}", stderr(&o));
 }
+
+/// One name for the recording: every command that writes one takes `-o` and `--recording`
+/// (search's `--out` is its plan), as its help says.
+#[test]
+fn the_recording_is_minus_o_and_recording_everywhere() {
+    for cmd in ["inspect", "demo", "overview", "search"] {
+        let help = stdout(&mpao(&[cmd, "--help"]));
+        // The -o entry: its line and its description (where clap lists the aliases).
+        let lines: Vec<&str> = help.lines().collect();
+        let at =
+            lines.iter().position(|l| l.trim_start().starts_with("-o, ")).unwrap_or_else(|| panic!("{cmd}: no -o"));
+        let next_flag = |l: &&&str| l.trim_start().starts_with('-') && l.trim_start().len() < l.len() - 1;
+        let rest = lines[at + 1..].iter().take_while(|l| !next_flag(l)).take(8);
+        let entry: Vec<&str> = std::iter::once(lines[at]).chain(rest.copied()).collect();
+        let names_it =
+            entry[0].contains("--recording") || entry.iter().any(|l| l.contains("alias") && l.contains("--recording"));
+        assert!(names_it, "{cmd}: {entry:?}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("a.rrd");
+    let d = common::root().join("assets/dataset/kitchen_000");
+    let (scene, obj) = (d.join("scene.obj"), d.join("objects/kitchen_000_02_drawer.json"));
+    let o =
+        mpao(&["inspect", "--scene", common::s(&scene), "--object", common::s(&obj), "--recording", common::s(&rec)]);
+    assert!(o.status.success() && rec.is_file(), "{}", stderr(&o));
+}
+
+/// A file given as an object that is not JSON at all is named as not being one.
+#[test]
+fn a_file_that_is_not_an_object_says_so() {
+    let d = common::root().join("assets/dataset/kitchen_000");
+    let scene = d.join("scene.obj");
+    let o = mpao(&["check", "--scene", common::s(&scene), "--object", common::s(&scene)]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("scene.obj") && e.contains("not an mpao.object file (not JSON)"), "{e}");
+}

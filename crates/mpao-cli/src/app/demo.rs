@@ -17,7 +17,7 @@ use std::time::Instant;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// The recording file (default recordings/demo.rrd, unless streamed live).
-    #[arg(short, long, visible_alias = "save")]
+    #[arg(short, long, visible_aliases = ["recording", "save"])]
     out: Option<PathBuf>,
     #[command(flatten)]
     live: LiveArgs,

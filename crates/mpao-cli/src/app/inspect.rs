@@ -29,7 +29,7 @@ pub struct Args {
     #[arg(long)]
     scorer: Option<String>,
     /// The recording file (or stream it live: --connect, --spawn, --stdout).
-    #[arg(short, long, visible_alias = "save")]
+    #[arg(short, long, visible_aliases = ["recording", "save"])]
     out: Option<PathBuf>,
     #[command(flatten)]
     live: LiveArgs,

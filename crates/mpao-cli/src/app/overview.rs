@@ -31,7 +31,7 @@ pub struct Args {
     #[arg(long)]
     labels: Option<PathBuf>,
     /// The recording file (or stream it live: --connect, --spawn, --stdout).
-    #[arg(short, long, visible_alias = "save")]
+    #[arg(short, long, visible_aliases = ["recording", "save"])]
     out: Option<PathBuf>,
     #[command(flatten)]
     live: LiveArgs,

@@ -105,7 +105,16 @@ pub fn parse_object(text: &str, path: &Path) -> Result<ArticulatedObject> {
 }
 
 fn read_raw(text: &str, path: &Path) -> Result<ObjectFile> {
-    serde_json::from_str(text).map_err(|e| Error::invalid(path, "json", e.to_string()))
+    serde_json::from_str(text).map_err(|e| {
+        use serde_json::error::Category;
+        // Say what the file should have been when it is not JSON at all (a mesh, a labels file).
+        let what = if matches!(e.classify(), Category::Syntax | Category::Eof) {
+            format!("not an mpao.object file (not JSON): {e}")
+        } else {
+            e.to_string()
+        };
+        Error::invalid(path, "json", what)
+    })
 }
 
 /// The part's meshes named by an object file (relative to its folder).
