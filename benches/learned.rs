@@ -1,9 +1,11 @@
-//! The learned scorer's speed on the CPU (tract): (1) inference per image with the shipped
-//! model (`assets/models/scorer.onnx`), input rendered beforehand, median of 30 runs per object
-//! (target ≤ 50 ms on the 2-core machine); (2) the whole scoring call, rendering view 0
-//! included. Objects: one per family of the embedded dataset.
+//! The learned scorer's speed on the CPU (tract), criterion medians: (1) `inference`: one image
+//! through the shipped model (`assets/models/scorer.onnx`), input rendered beforehand (target
+//! ≤ 50 ms on the 2-core machine); (2) `render_and_inference`: the whole scoring call, view 0
+//! rendered. One object per articulation family of the embedded dataset, each its own
+//! benchmark; loading and optimising the model is timed once and printed.
 //! Run: cargo bench --bench learned
 
+use criterion::{Criterion, criterion_group, criterion_main};
 use mpao::candidates::{ArmConfigs, GridSpec};
 use mpao::io::dataset::load_manifest;
 use mpao::io::object::load_object;
@@ -11,14 +13,9 @@ use mpao::io::scene_mesh::{Up, load_scene};
 use mpao::search::learned::LearnedScorer;
 use mpao::search::{ScoreInput, Scorer};
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
-mod common;
-use common::median;
-
-fn main() {
-    let quick = !std::env::args().any(|a| a == "--bench"); // `cargo test` runs it small
-    let runs = if quick { 2 } else { 30 };
+fn benches(c: &mut Criterion) {
     let t = Instant::now();
     let m = LearnedScorer::shipped().unwrap();
     println!(
@@ -31,12 +28,14 @@ fn main() {
     let (man, root) = load_manifest(&ds).unwrap();
     let (grid, arms) = (GridSpec::default(), ArmConfigs::embedded().configs);
     let mut seen = std::collections::BTreeSet::new();
-    let (mut infer, mut whole) = (Vec::new(), Vec::new());
+    let mut g = c.benchmark_group("learned_scorer");
+    g.sample_size(20).measurement_time(Duration::from_secs(5));
     for s in &man.scenes {
         let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
         for o in &s.objects {
             let obj = load_object(&root.join(o)).unwrap();
-            if !seen.insert(obj.articulation.family()) {
+            let family = obj.articulation.family();
+            if !seen.insert(family) {
                 continue;
             }
             let input = ScoreInput {
@@ -48,22 +47,16 @@ fn main() {
                 view: Default::default(),
             };
             let x = m.input(&input);
-            m.run(&x).unwrap(); // warm-up
-            for _ in 0..runs {
-                let t = Instant::now();
-                std::hint::black_box(m.run(&x).unwrap());
-                infer.push(t.elapsed().as_secs_f64() * 1e3);
-                let t = Instant::now();
-                std::hint::black_box(m.score(&input).unwrap());
-                whole.push(t.elapsed().as_secs_f64() * 1e3);
-            }
+            assert_eq!(m.run(&x).unwrap().len(), grid.count(arms.len()));
+            g.bench_function(format!("inference/{}", family.name()), |b| b.iter(|| m.run(&x).unwrap()));
+            g.bench_function(format!("render_and_inference/{}", family.name()), |b| {
+                b.iter(|| m.score(&input).unwrap())
+            });
         }
     }
-    println!(
-        "learned scorer, {} objects ({:?}) × {runs} runs: inference median {:.1} ms; render view 0 + inference median {:.1} ms",
-        seen.len(),
-        seen,
-        median(&infer),
-        median(&whole)
-    );
+    g.finish();
+    assert_eq!(seen.len(), 4, "one object per family: {seen:?}");
 }
+
+criterion_group!(learned, benches);
+criterion_main!(learned);
