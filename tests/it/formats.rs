@@ -134,6 +134,12 @@ print("\n".join(bad))
     String::from_utf8_lossy(&o.stdout).trim().to_string()
 }
 
+/// Runs mpao with `args`, which must succeed.
+fn ok(args: &[&str]) {
+    let o = mpao(args);
+    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+}
+
 /// The document at `path` reads as `T` and writes back as the same JSON.
 fn round_trip<T: Format>(path: &Path) -> T {
     let v: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
@@ -150,23 +156,13 @@ fn outputs_validate_and_round_trip() {
     let data = crate::common::embedded().join("kitchen_000");
     let (scene, obj) = (data.join("scene.obj"), data.join("objects/kitchen_000_02_drawer.json"));
     let plan = d.join("plan.json");
-    let o = mpao(&["plan", "--scene", s(&scene), "--object", s(&obj), "--candidate", "1234", "--out", s(&plan)]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(&["plan", "--scene", s(&scene), "--object", s(&obj), "--candidate", "1234", "--out", s(&plan)]);
     let search = d.join("search.json");
-    let o = mpao(&["search", "--scene", s(&scene), "--object", s(&obj), "--scorer", "random:3", "--out", s(&search)]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ok(&["search", "--scene", s(&scene), "--object", s(&obj), "--scorer", "random:3", "--out", s(&search)]);
+    // Feasible (0) or not (3): a report either way.
     let check = d.join("check.json");
-    let o = mpao(&[
-        "check-trajectory",
-        "--scene",
-        s(&scene),
-        "--object",
-        s(&obj),
-        "--trajectory",
-        s(&search),
-        "--out",
-        s(&check),
-    ]);
+    let a = ["check-trajectory", "--scene", s(&scene), "--object", s(&obj), "--trajectory", s(&search)];
+    let o = mpao(&[&a[..], &["--out", s(&check)]].concat());
     assert!(o.status.code().is_some_and(|c| c == 0 || c == 3), "{}", String::from_utf8_lossy(&o.stderr));
 
     let p: PlanFile = round_trip(&plan);
@@ -228,10 +224,6 @@ fn batch_reports_validate_and_round_trip() {
     let data = crate::common::embedded();
     let ds = s(&data);
     let labels = d.join("labels");
-    let ok = |a: &[&str]| {
-        let o = mpao(a);
-        assert!(o.status.success(), "{a:?}: {}", String::from_utf8_lossy(&o.stderr));
-    };
     ok(&["label", "--dataset", ds, "--split", "test", "--format", "json", "--out", s(&labels)]);
     ok(&["merge", s(&labels), "--dataset", ds, "--split", "test", "--format", "json"]);
     let ev = d.join("eval");
