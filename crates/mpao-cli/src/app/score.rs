@@ -92,7 +92,7 @@ pub fn run(c: &Config) -> Result<Exit> {
         inputs: scorer.inputs(obj),
         grid: d.grid.clone(),
         arm_configs: d.arms.clone(),
-        scores: scores.iter().map(|s| Some(*s).filter(|s| s.is_finite())).collect(),
+        scores: scores.iter().map(|&s| mpao::io::reports::finite(s)).collect(),
     };
     format::write(&c.out, &file)?;
     println!(

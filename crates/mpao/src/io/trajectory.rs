@@ -274,13 +274,3 @@ pub fn check_report(
         steps: r.steps.clone(),
     }
 }
-
-/// The `mpao.trajectory` document of a trajectory.
-pub fn trajectory_file(t: &Trajectory) -> TrajectoryFile {
-    TrajectoryFile {
-        object: t.object.clone(),
-        base_pose: crate::math::matrix_row_major(&t.base),
-        column_height: t.column_height,
-        q: t.q.clone(),
-    }
-}
