@@ -1,39 +1,17 @@
-//! `StateChecker`: the method's per-state checks of one object for a planner outside mpao,
-//! holding what its checker borrows (`self_cell`).
+//! `StateChecker`: the method's per-state checks of one object for a planner outside mpao, an
+//! owned `mpao::problem::Problem` and the robot's placement.
 
 use crate::{PyObj, PyScene, Res, err, flags, ok};
-use mpao::feasibility::Checker;
-use mpao::object::ArticulatedObject;
-use mpao::pipeline::{Decode, Static};
-use mpao::scene::Scene;
+use mpao::feasibility::{Checker, RobotAtHeight};
+use mpao::problem::Problem;
 use pyo3::prelude::*;
 
-/// What a `StateChecker` owns: the object, its scene without the part, the robots and the
-/// robot's placement.
-struct Owned {
-    obj: ArticulatedObject,
-    stat: Scene,
-    robots: Vec<mpao::feasibility::RobotAtHeight>,
-    decode: Decode,
+/// The robots and where the one checked stands.
+struct Owned<'a> {
+    robots: &'a [RobotAtHeight],
     height: usize,
     base: mpao::math::Pose,
 }
-
-self_cell::self_cell!(
-    struct WithObstacles {
-        owner: Owned,
-        #[covariant]
-        dependent: Static,
-    }
-);
-
-self_cell::self_cell!(
-    struct CheckerCell {
-        owner: WithObstacles,
-        #[not_covariant]
-        dependent: Checker,
-    }
-);
 
 /// The method's per-state checks for one object, the robot standing at one base: what a
 /// planner outside mpao (e.g. OMPL, `baselines/constrained_planner.py`) calls for every state
@@ -41,7 +19,9 @@ self_cell::self_cell!(
 /// depth`); each call is one forward kinematics and one collision query.
 #[pyclass(frozen, name = "StateChecker", module = "mpao")]
 pub(crate) struct PyStateChecker {
-    cell: CheckerCell,
+    problem: Problem,
+    height: usize,
+    base: mpao::math::Pose,
 }
 
 fn pose_arg(m: [[f64; 4]; 4], what: &str) -> Res<mpao::math::Pose> {
@@ -51,7 +31,8 @@ fn pose_arg(m: [[f64; 4]; 4], what: &str) -> Res<mpao::math::Pose> {
 
 impl PyStateChecker {
     fn with<T>(&self, f: impl FnOnce(&Owned, &Checker) -> T) -> T {
-        self.cell.with_dependent(|w, checker| f(w.borrow_owner(), checker))
+        let o = Owned { robots: &self.problem.parts().robots, height: self.height, base: self.base };
+        f(&o, self.problem.checker())
     }
 
     fn joints(&self, q: &[f64]) -> Res<()> {
@@ -84,18 +65,7 @@ impl PyStateChecker {
                 decode.grid.heights.len()
             ))));
         }
-        ok(py.detach(|| {
-            let stat = scene.scene.without_part(&obj.obj).map_err(|e| e.in_file(&scene.path))?;
-            let robots = decode.robots()?;
-            let owned = Owned { obj: obj.obj.clone(), stat, robots, decode, height, base };
-            let w = WithObstacles::try_new(owned, |o| o.decode.obstacles(&scene.scene, &o.stat, &o.obj))?;
-            // The checker borrows what `w` owns, for as long as `w` lives.
-            let cell = CheckerCell::try_new(w, |w| {
-                let o = w.borrow_owner();
-                o.decode.checker(&o.obj, w.borrow_dependent(), &o.robots)
-            })?;
-            Ok(PyStateChecker { cell })
-        }))
+        ok(py.detach(|| Ok(PyStateChecker { problem: crate::problem_of(&decode, scene, obj)?, height, base })))
     }
 
     /// The tip's pose in the world at joints `q` (4 × 4, rows).

@@ -363,12 +363,10 @@ fn plan(py: Python<'_>, scene: &PyScene, obj: &PyObj, candidate: usize, flags: V
         ))));
     }
     ok(py.detach(|| {
-        let stat = scene.scene.without_part(&obj.obj).map_err(|e| e.in_file(&scene.path))?;
-        let robots = d.robots()?;
-        let obstacles = d.obstacles(&scene.scene, &stat, &obj.obj)?;
-        let checker = d.checker(&obj.obj, &obstacles, &robots)?;
+        let problem = problem_of(&d, scene, obj)?;
+        let checker = problem.checker();
         let p = checker.decode_full(candidate);
-        let v = plan_file(&checker, &d, &p, &d.arms[p.candidate.arm], Some(p.candidate), None);
+        let v = plan_file(checker, &d, &p, &d.arms[p.candidate.arm], Some(p.candidate), None);
         Ok(format::to_value(&v)?.to_string())
     }))
 }
@@ -487,12 +485,15 @@ fn score(
         .and_then(|spec| spec.into_grid("it does not score Θ (see its tries with `search`)")))?;
     ok(py.detach(|| {
         let outcomes = labels_of(&d, labels.as_deref(), &obj.obj)?;
-        let stat = scene.scene.without_part(&obj.obj).map_err(|e| e.in_file(&scene.path))?;
-        let robots = d.robots()?;
-        let obstacles = d.obstacles(&scene.scene, &stat, &obj.obj)?;
-        let checker = d.checker(&obj.obj, &obstacles, &robots)?;
-        s.score(&score_input(&checker, &scene.scene, outcomes.as_deref(), Default::default()))
+        let problem = problem_of(&d, scene, obj)?;
+        s.score(&score_input(problem.checker(), &scene.scene, outcomes.as_deref(), Default::default()))
     }))
+}
+
+/// The planning problem of `obj` in `scene` as `d` decodes it.
+fn problem_of(d: &Decode, scene: &PyScene, obj: &PyObj) -> mpao::Result<mpao::problem::Problem> {
+    let stat = scene.scene.without_part(&obj.obj).map_err(|e| e.in_file(&scene.path))?;
+    mpao::problem::Problem::new(d, &scene.scene, stat, obj.obj.clone(), d.robots()?.into())
 }
 
 fn labels_of(
@@ -523,15 +524,13 @@ fn search(
     let budget = budget.budget(&d);
     ok(py.detach(|| {
         let outcomes = labels_of(&d, labels.as_deref(), &obj.obj)?;
-        let stat = scene.scene.without_part(&obj.obj).map_err(|e| e.in_file(&scene.path))?;
-        let robots = d.robots()?;
-        let obstacles = d.obstacles(&scene.scene, &stat, &obj.obj)?;
-        let checker = d.checker(&obj.obj, &obstacles, &robots)?;
-        let run = run_search(&spec, &checker, &scene.scene, outcomes.as_deref(), Default::default(), budget)?;
+        let problem = problem_of(&d, scene, obj)?;
+        let checker = problem.checker();
+        let run = run_search(&spec, checker, &scene.scene, outcomes.as_deref(), Default::default(), budget)?;
         let r = &run.result;
         let name = spec.name();
-        let plan = match shown_plan(&checker, r) {
-            Some((k, p)) => Some(format::to_value(&search_plan_file(&checker, &d, &name, r, k, &p))?),
+        let plan = match shown_plan(checker, r) {
+            Some((k, p)) => Some(format::to_value(&search_plan_file(checker, &d, &name, r, k, &p))?),
             None => None,
         };
         let tries: Vec<_> = r

@@ -232,3 +232,26 @@ fn depth_labels_say_what_they_were_checked_against_and_compare_counts_the_differ
         assert!(o.status.code() == Some(2) && err.contains("--obstacles"), "{bad}: {err}");
     }
 }
+
+/// A `Problem` with `--obstacles depth` checks against the depth voxels, as labelling does: its
+/// checker's outcomes equal the labels made against depth, and differ from those against the
+/// full scene (the cabinet door has candidates the two disagree on).
+#[test]
+fn a_problem_checks_against_its_depth_obstacles() {
+    use mpao::pipeline::{Decode, prepare};
+    let ds = embedded();
+    let (scene, object) =
+        (ds.join("kitchen_000/scene.obj"), ds.join("kitchen_000/objects/kitchen_000_03_cabinet_door.json"));
+    let full = Decode::preset(Default::default());
+    let mut depth = full.clone();
+    depth.obstacles =
+        mpao::depth::ObstacleSource::from_flag("depth", 224, DEFAULT_VOXEL, mpao::depth::Unseen::Unknown).unwrap();
+    let p = prepare(&scene, &object, Up::Z).unwrap();
+    let robots: std::sync::Arc<[_]> = full.robots().unwrap().into();
+    let labels = |d: &Decode| d.label(&p.obj, &p.scene, &p.stat, &robots).unwrap().into_outcomes();
+    let (by_full, by_depth) = (labels(&full), labels(&depth));
+    assert_ne!(by_full, by_depth, "the door's labels against depth and the full scene differ somewhere");
+    let problem = mpao::problem::Problem::new(&depth, &p.scene, p.stat, p.obj, robots).unwrap();
+    assert!(problem.depth_drawing().is_some());
+    assert_eq!(mpao::labels::label_all(problem.checker()), by_depth);
+}

@@ -81,7 +81,7 @@ fn the_module_graph_has_no_circle_and_the_core_no_arrow_back_up() {
             panic!("a circle: {} -> {m}", c.join(" -> "));
         }
     }
-    let above = ["io", "record", "pipeline", "inspect", "args", "importer", "scale_import"];
+    let above = ["io", "record", "pipeline", "inspect", "args", "importer", "scale_import", "problem"];
     let core = [
         "math",
         "geometry",

@@ -69,6 +69,7 @@ pub mod onnx;
 pub mod paper;
 pub mod pipeline;
 pub mod planners;
+pub mod problem;
 pub mod quality;
 #[cfg(feature = "record")]
 pub mod record;

@@ -5,6 +5,7 @@ use mpao::Exit;
 use mpao::args::{DecodeArgs, ObjectFiles};
 use mpao::io::format;
 use mpao::pipeline::{Decode, plan_file, prepare};
+use mpao::problem::Problem;
 use mpao::{Error, Result};
 use std::path::PathBuf;
 
@@ -53,11 +54,10 @@ pub struct Config {
 
 pub fn run(c: &Config) -> Result<Exit> {
     let p = prepare(&c.scene, &c.object, c.decode.up)?;
-    let robots = c.decode.robots()?;
-    let obstacles = c.decode.obstacles(&p.scene, &p.stat, &p.obj)?;
-    let checker = c.decode.checker(&p.obj, &obstacles, &robots)?;
+    let problem = Problem::new(&c.decode, &p.scene, p.stat, p.obj, c.decode.robots()?.into())?;
+    let checker = problem.checker();
     let p = checker.decode_full(c.candidate);
-    let v = plan_file(&checker, &c.decode, &p, &c.decode.arms[p.candidate.arm], Some(p.candidate), None);
+    let v = plan_file(checker, &c.decode, &p, &c.decode.arms[p.candidate.arm], Some(p.candidate), None);
     format::write(&c.out, &v)?;
     println!(
         "candidate {} {:?}: {}; {} states -> {}",

@@ -8,6 +8,7 @@ use mpao::io::format;
 use mpao::io::npy::write_npy_f32;
 use mpao::io::scorer::ScoresFile;
 use mpao::pipeline::{Decode, prepare};
+use mpao::problem::Problem;
 use mpao::search::{Scorer, order, score_input};
 use mpao::{Error, Result};
 use std::path::PathBuf;
@@ -68,14 +69,13 @@ pub fn run(c: &Config) -> Result<Exit> {
     let d = &c.decode;
     let scorer = &c.scorer;
     let p = prepare(&c.scene, &c.object, d.up)?;
-    let (obj, scene) = (&p.obj, &p.scene);
-    let labels = c.labels.as_deref().map(|l| d.read_labels(l, &obj.id)).transpose()?;
+    let labels = c.labels.as_deref().map(|l| d.read_labels(l, &p.obj.id)).transpose()?;
     let outcomes: Option<Vec<Outcome>> = labels.map(mpao::labels::LabelFile::into_outcomes);
-    let robots = d.robots()?;
-    let obstacles = d.obstacles(scene, &p.stat, obj)?;
-    let checker = d.checker(obj, &obstacles, &robots)?;
+    let scene = &p.scene;
+    let problem = Problem::new(d, scene, p.stat, p.obj, d.robots()?.into())?;
+    let obj = problem.obj();
     let image = c.view.as_ref().map_or_else(Default::default, mpao::render::ImageSource::Given);
-    let inp = score_input(&checker, scene, outcomes.as_deref(), image);
+    let inp = score_input(problem.checker(), scene, outcomes.as_deref(), image);
     let scores = scorer.score(&inp)?;
     if let Some(p) = &c.save_input {
         let (shape, x) = scorer

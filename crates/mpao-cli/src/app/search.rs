@@ -2,9 +2,10 @@
 //! plan; print the tries, write the plan and a recording that plays the search back.
 
 use mpao::args::{BudgetArgs, DecodeArgs, GivenViewArgs, LiveArgs, ObjectFiles};
-use mpao::feasibility::{Checker, Outcome, Plan, RobotAtHeight};
+use mpao::feasibility::{Outcome, Plan};
 use mpao::labels::LabelFile;
-use mpao::pipeline::{Decode, Prepared, Static, prepare, search_plan_file, shown_plan};
+use mpao::pipeline::{Decode, prepare, search_plan_file, shown_plan};
+use mpao::problem::Problem;
 use mpao::record::{Inspection, SearchTrace, Tab, send_recording};
 use mpao::search::{Budget, ScorerSpec, SearchRun, reason_counts, run_search};
 use mpao::{Exit, Result};
@@ -76,36 +77,30 @@ pub fn run(c: &Config) -> Result<Exit> {
     let p = prepare(&c.scene, &c.object, d.up)?;
     let labels = c.labels.as_deref().map(|l| d.read_labels(l, &p.obj.id)).transpose()?;
     let outcomes: Option<Vec<Outcome>> = labels.map(LabelFile::into_outcomes);
-    let robots = d.robots()?;
-    let obstacles = d.obstacles(&p.scene, &p.stat, &p.obj)?;
-    let checker = d.checker(&p.obj, &obstacles, &robots)?;
+    let scene = p.scene;
+    let problem = Problem::new(d, &scene, p.stat, p.obj, d.robots()?.into())?;
+    let checker = problem.checker();
     let image = c.view.as_ref().map_or_else(Default::default, mpao::render::ImageSource::Given);
-    let run = run_search(&c.scorer, &checker, &p.scene, outcomes.as_deref(), image, c.budget)?;
+    let run = run_search(&c.scorer, checker, &scene, outcomes.as_deref(), image, c.budget)?;
     let r = &run.result;
     let name = c.scorer.name();
     let mut say = match &c.recording {
         Some(sink) => super::report_stream(sink),
         None => Box::new(std::io::stdout()),
     };
-    let _ = writeln!(say, "{}", summary(&p.obj.id, &name, r));
+    let _ = writeln!(say, "{}", summary(&problem.obj().id, &name, r));
     for (k, v) in reason_counts(r) {
         let _ = writeln!(say, "  failed tries: {k:<18} {v}");
     }
-    let plan = shown_plan(&checker, r);
+    let plan = shown_plan(checker, r);
     if let (Some(out), Some((k, plan))) = (&c.plan_out, &plan) {
-        mpao::io::format::write(out, &search_plan_file(&checker, d, &name, r, *k, plan))?;
+        mpao::io::format::write(out, &search_plan_file(checker, d, &name, r, *k, plan))?;
         let _ = writeln!(say, "plan -> {}", out.display());
     }
     if let Some(out) = &c.recording {
         let environment = mpao::io::environment::load_environment(&c.scene)?;
-        let shown = Shown {
-            p: &p,
-            checker: &checker,
-            obstacles: &obstacles,
-            robots: &robots,
-            view: c.view.as_ref(),
-            environment: environment.as_ref(),
-        };
+        let shown =
+            Shown { scene: &scene, problem: &problem, view: c.view.as_ref(), environment: environment.as_ref() };
         let size = record(out, d, &shown, &name, &run, outcomes.as_deref(), plan.as_ref().map(|(_, p)| p))?;
         let _ = writeln!(say, "{}", super::sent(out, size));
     }
@@ -130,10 +125,9 @@ fn summary(id: &str, name: &str, r: &mpao::search::SearchResult) -> String {
 
 /// What a search's recording is made of.
 struct Shown<'a> {
-    p: &'a Prepared,
-    checker: &'a Checker<'a>,
-    obstacles: &'a Static<'a>,
-    robots: &'a [RobotAtHeight],
+    /// The scene with the part in place.
+    scene: &'a mpao::scene::Scene,
+    problem: &'a Problem,
     /// The image the scorer was given (None: view 0 rendered).
     view: Option<&'a mpao::render::View>,
     /// The imported environment the scene came from, when there is one.
@@ -151,30 +145,30 @@ fn record(
     labels: Option<&[Outcome]>,
     plan: Option<&Plan>,
 ) -> Result<Option<u64>> {
-    let (obj, scene) = (&x.p.obj, &x.p.scene);
+    let (obj, scene, parts) = (x.problem.obj(), x.scene, x.problem.parts());
     let r = &run.result;
-    let checks = mpao::quality::check_object(obj, scene, &x.p.stat);
+    let checks = mpao::quality::check_object(obj, scene, &parts.stat);
     let view =
         x.view.cloned().unwrap_or_else(|| mpao::render::render_view(scene, obj, 0, 0, mpao::render::DEFAULT_SIZE).1);
-    let depth = x.obstacles.depth_centres();
+    let depth = x.problem.depth_drawing();
     let trace = SearchTrace {
         scorer: name.to_string(),
         scores: run.scores.as_deref(),
         tries: &r.tries,
         found: r.found,
-        robots: x.robots.iter().map(|rh| &rh.robot).collect(),
+        robots: parts.robots.iter().map(|rh| &rh.robot).collect(),
         seconds: r.seconds,
     };
     let inspection = Inspection {
         title: format!("{} — search with {name}", obj.id),
         scene: &scene.mesh,
         obj,
-        art: &x.checker.art,
+        art: &x.problem.checker().art,
         checks: &checks,
         grid: &d.grid,
         arms: d.arms.len(),
         labels: labels.unwrap_or(&[]),
-        plan: plan.map(|p| (p, &x.robots[p.candidate.height].robot)),
+        plan: plan.map(|p| (p, &parts.robots[p.candidate.height].robot)),
         tiles: plan.map(|p| (p.candidate.height, p.candidate.arm)),
         path_tolerance: (d.opts.path_translation, d.opts.path_rotation),
         search: Some(trace),
