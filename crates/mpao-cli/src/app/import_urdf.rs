@@ -252,8 +252,8 @@ fn import_one(
     println!(
         "{}: {} links, {} movable joints: {} objects imported ({}), {} left out ({}); {:.2} × {:.2} × {:.2} m (scale {:.4}), {} scene triangles -> {} in {:.1} s",
         urdf.display(),
-        model.links.len(),
-        model.joints.iter().filter(|j| j.kind.is_movable()).count(),
+        report.links,
+        report.movable_joints,
         objects.len(),
         report.objects_per_type.iter().map(|(k, v)| format!("{v} {k}")).collect::<Vec<_>>().join(", "),
         imported.skipped.len(),
@@ -262,7 +262,7 @@ fn import_one(
         e[1],
         e[2],
         imported.scale,
-        imported.scene.triangles.len(),
+        report.scene_triangles,
         out.display(),
         t.elapsed().as_secs_f64()
     );
