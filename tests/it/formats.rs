@@ -216,6 +216,45 @@ fn headers_are_checked() {
 /// The batch commands' reports on the embedded test split (4 objects), an imported
 /// PartNet-Mobility-like fixture and the embedded files: each validates against its schema and
 /// reads back as its type to the same JSON.
+/// The loaders of the formats that carry their own header fields (objects, datasets, labels,
+/// priors, arm configurations, annotations) check the header before the fields: another
+/// format's file is named as such, not as a missing field.
+#[test]
+fn self_headed_loaders_check_the_header_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let other = r#"{"format": "mpao.eval", "version": 1, "objects": []}"#;
+    let f = |name: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, other).unwrap();
+        p
+    };
+    let (o, d, l, p, a, n) =
+        (f("o.json"), f("dataset.json"), f("l.labels.json"), f("p.json"), f("a.json"), f("n.json"));
+    let errors = [
+        ("mpao.object", mpao::io::object::load_object(&o).map(|_| ()).unwrap_err(), "o.json"),
+        ("mpao.dataset", mpao::io::dataset::load_manifest(&d).map(|_| ()).unwrap_err(), "dataset.json"),
+        ("mpao.labels", mpao::io::labels::read_labels(&l).map(|_| ()).unwrap_err(), "l.labels.json"),
+        ("mpao.prior", mpao::io::prior::read_prior(&p).map(|_| ()).unwrap_err(), "p.json"),
+        ("mpao.arm_configs", mpao::io::arm_configs::load_arm_configs(Some(&a), 7).map(|_| ()).unwrap_err(), "a.json"),
+    ];
+    for (name, e, file) in errors {
+        let e = e.to_string();
+        assert!(e.contains(&format!("expected \"{name}\", got \"mpao.eval\"")) && e.contains(file), "{name}: {e}");
+    }
+    // An annotation names its polygons first (they are checked before the fields), then the header.
+    std::fs::write(
+        &n,
+        r#"{"format": "mpao.eval", "version": 1, "face": [[0,0],[1,0],[1,1],[0,1]], "handle": [[0,0],[1,1]]}"#,
+    )
+    .unwrap();
+    let e = mpao::io::annotation::load_annotation(&n).unwrap_err().to_string();
+    assert!(e.contains("expected \"mpao.annotation\", got \"mpao.eval\"") && e.contains("n.json"), "{e}");
+    // A version this mpao does not read, in an object file.
+    std::fs::write(&o, r#"{"format": "mpao.object", "version": 9}"#).unwrap();
+    let e = mpao::io::object::load_object(&o).unwrap_err().to_string();
+    assert!(e.contains("version 9 is not supported (this mpao reads 1 and 2)"), "{e}");
+}
+
 #[test]
 fn batch_reports_validate_and_round_trip() {
     use mpao::io::reports::*;

@@ -60,8 +60,7 @@ pub fn load_annotation(path: &Path) -> Result<AnnotationFile> {
             None => return Err(Error::invalid(path, key, format!("missing: a list of {n} [x, y] {what}"))),
         }
     }
-    let a: AnnotationFile = serde_json::from_value(v).map_err(|e| Error::invalid(path, "annotation", e.to_string()))?;
-    super::check_format(path, &a.format, a.version, FORMAT, VERSION)?;
+    let a: AnnotationFile = super::format::from_value(v, path)?;
     if a.width == 0 || a.height == 0 {
         return Err(Error::invalid(path, "width", "the image size must be positive"));
     }

@@ -1,16 +1,15 @@
 //! Arm configuration files (`mpao.arm_configs` v1, docs/formats.md): the θ₀ candidates.
 
-use crate::candidates::{ARM_CONFIGS_FORMAT, ARM_CONFIGS_VERSION, ArmConfigs};
+use crate::candidates::ArmConfigs;
 use crate::error::{Error, Result};
-use crate::io::{check_format, read_json};
+use crate::io::format;
 use std::path::Path;
 
 /// The shipped set (None) or a file's, checked: format, version, a non-empty list of finite
 /// joint vectors of `dof` values each.
 pub fn load_arm_configs(path: Option<&Path>, dof: usize) -> Result<Vec<Vec<f64>>> {
     let Some(p) = path else { return Ok(ArmConfigs::embedded().configs) };
-    let a: ArmConfigs = read_json(p)?;
-    check_format(p, &a.format, a.version, ARM_CONFIGS_FORMAT, ARM_CONFIGS_VERSION)?;
+    let a: ArmConfigs = format::read(p)?;
     if a.configs.is_empty() {
         return Err(Error::invalid(p, "configs", "the list is empty"));
     }

@@ -65,18 +65,7 @@ impl Manifest {
 
 pub fn load_manifest(dir_or_file: &Path) -> Result<(Manifest, PathBuf)> {
     let file = if dir_or_file.is_dir() { dir_or_file.join(MANIFEST) } else { dir_or_file.to_path_buf() };
-    let text = std::fs::read_to_string(&file).map_err(|e| Error::io(&file, e))?;
-    let m: Manifest = serde_json::from_str(&text).map_err(|e| Error::invalid(&file, "json", e.to_string()))?;
-    if m.format != FORMAT {
-        return Err(Error::invalid(&file, "format", format!("expected \"{FORMAT}\", got \"{}\"", m.format)));
-    }
-    if m.version != VERSION {
-        return Err(Error::invalid(
-            &file,
-            "version",
-            format!("version {} is not supported (this mpao reads {VERSION})", m.version),
-        ));
-    }
+    let m: Manifest = crate::io::format::read(&file)?;
     let root = file.parent().map(Path::to_path_buf).unwrap_or_default();
     Ok((m, root))
 }

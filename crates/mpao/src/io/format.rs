@@ -84,9 +84,49 @@ pub fn write_pretty<T: Format>(path: &Path, x: &T) -> Result<()> {
 /// Reads a `T` document from `path`.
 pub fn read<T: Format>(path: &Path) -> Result<T> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let v = serde_json::from_str(&text)
-        .map_err(|e| Error::invalid(path, "json", format!("not an {} file: {e}", T::NAME)))?;
+    parse(&text, path)
+}
+
+/// A `T` from a document's text; `path` names it in errors.
+pub fn parse<T: Format>(text: &str, path: &Path) -> Result<T> {
+    let v = serde_json::from_str(text).map_err(|e| {
+        use serde_json::error::Category;
+        // Say what the file should have been when it is not JSON at all (a mesh, a Parquet file).
+        let what = match e.classify() {
+            Category::Syntax | Category::Eof => format!("not an {} file (not JSON): {e}", T::NAME),
+            _ => format!("not an {} file: {e}", T::NAME),
+        };
+        Error::invalid(path, "json", what)
+    })?;
     from_value(v, path)
+}
+
+/// Checks a document's `format` and `version` against what `T` reads (for headers kept outside
+/// JSON, e.g. a Parquet file's metadata, and for types that carry their own header fields).
+pub fn check_header<T: Format>(path: &Path, format: &str, version: u32) -> Result<()> {
+    check_name::<T>(path, format)?;
+    check_version::<T>(path, version)
+}
+
+fn check_name<T: Format>(path: &Path, format: &str) -> Result<()> {
+    if format == T::NAME {
+        return Ok(());
+    }
+    let got = if format.is_empty() { "none".to_string() } else { format!("\"{format}\"") };
+    Err(Error::invalid(path, "format", format!("expected \"{}\", got {got}", T::NAME)))
+}
+
+fn check_version<T: Format>(path: &Path, version: u32) -> Result<()> {
+    let reads = T::reads();
+    if reads.contains(&version) {
+        return Ok(());
+    }
+    let list: Vec<String> = reads.iter().map(u32::to_string).collect();
+    Err(Error::invalid(
+        path,
+        "version",
+        format!("version {version} is not supported (this mpao reads {})", list.join(" and ")),
+    ))
 }
 
 /// A `T` from a parsed document; `path` names it in errors.
@@ -94,25 +134,13 @@ pub fn from_value<T: Format>(v: Value, path: &Path) -> Result<T> {
     let Value::Object(mut m) = v else {
         return Err(Error::invalid(path, "json", format!("expected an {} object", T::NAME)));
     };
-    let format = m.get("format").and_then(Value::as_str).unwrap_or_default().to_string();
-    if format != T::NAME {
-        let got = if format.is_empty() { "none".to_string() } else { format!("\"{format}\"") };
-        return Err(Error::invalid(path, "format", format!("expected \"{}\", got {got}", T::NAME)));
-    }
+    check_name::<T>(path, m.get("format").and_then(Value::as_str).unwrap_or_default())?;
     let version = m
         .get("version")
         .and_then(Value::as_u64)
         .and_then(|v| u32::try_from(v).ok())
         .ok_or_else(|| Error::invalid(path, "version", "missing: a whole number"))?;
-    let reads = T::reads();
-    if !reads.contains(&version) {
-        let list: Vec<String> = reads.iter().map(u32::to_string).collect();
-        return Err(Error::invalid(
-            path,
-            "version",
-            format!("version {version} is not supported (this mpao reads {})", list.join(" and ")),
-        ));
-    }
+    check_version::<T>(path, version)?;
     if !T::HEADER_IN_TYPE {
         m.remove("format");
         m.remove("version");

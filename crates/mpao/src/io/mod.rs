@@ -52,21 +52,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-/// Checks a file's `format` and `version` fields against what this mpao reads.
-pub fn check_format(path: &Path, format: &str, version: u32, expected: &str, supported: u32) -> Result<()> {
-    if format != expected {
-        return Err(Error::invalid(path, "format", format!("expected \"{expected}\", got \"{format}\"")));
-    }
-    if version != supported {
-        return Err(Error::invalid(
-            path,
-            "version",
-            format!("version {version} is not supported (this mpao reads {supported})"),
-        ));
-    }
-    Ok(())
-}
-
 /// Writes JSON (one line) atomically, creating the parent folder.
 pub fn write_json(path: &Path, v: &impl serde::Serialize) -> Result<()> {
     create_parent(path)?;

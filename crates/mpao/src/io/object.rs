@@ -105,16 +105,7 @@ pub fn parse_object(text: &str, path: &Path) -> Result<ArticulatedObject> {
 }
 
 fn read_raw(text: &str, path: &Path) -> Result<ObjectFile> {
-    serde_json::from_str(text).map_err(|e| {
-        use serde_json::error::Category;
-        // Say what the file should have been when it is not JSON at all (a mesh, a labels file).
-        let what = if matches!(e.classify(), Category::Syntax | Category::Eof) {
-            format!("not an mpao.object file (not JSON): {e}")
-        } else {
-            e.to_string()
-        };
-        Error::invalid(path, "json", what)
-    })
+    crate::io::format::parse(text, path)
 }
 
 /// The part's meshes named by an object file (relative to its folder).
@@ -150,16 +141,7 @@ fn unit(path: &Path, field: &str, v: [f64; 3]) -> Result<Unit<Vector3<f64>>> {
 }
 
 pub fn validate(raw: &ObjectFile, path: &Path) -> Result<ArticulatedObject> {
-    if raw.format != FORMAT {
-        return Err(Error::invalid(path, "format", format!("expected \"{FORMAT}\", got \"{}\"", raw.format)));
-    }
-    if raw.version != VERSION && raw.version != VERSION_PART {
-        return Err(Error::invalid(
-            path,
-            "version",
-            format!("version {} is not supported (this mpao reads {VERSION} and {VERSION_PART})", raw.version),
-        ));
-    }
+    crate::io::format::check_header::<ObjectFile>(path, &raw.format, raw.version)?;
     if raw.part.is_some() && raw.version < VERSION_PART {
         return Err(Error::invalid(path, "part", format!("the part's geometry needs version {VERSION_PART}")));
     }

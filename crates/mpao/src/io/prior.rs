@@ -2,14 +2,13 @@
 //! a training split.
 
 use crate::error::{Error, Result};
-use crate::io::{check_format, read_json};
-use crate::search::prior::{FORMAT, Prior, VERSION};
+use crate::io::format;
+use crate::search::prior::Prior;
 use std::path::Path;
 
 /// Reads and checks a prior file.
 pub fn read_prior(path: &Path) -> Result<Prior> {
-    let p: Prior = read_json(path)?;
-    check_format(path, &p.format, p.version, FORMAT, VERSION)?;
+    let p: Prior = format::read(path)?;
     p.validate().map_err(|m| Error::invalid(path, "prior", m))?;
     Ok(p)
 }

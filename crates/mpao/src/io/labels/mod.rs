@@ -9,8 +9,8 @@
 
 use crate::depth::ObstacleSource;
 use crate::error::{Error, Result};
-use crate::io::{check_format, create_parent, read_json, write_atomic, write_json};
-use crate::labels::{FORMAT, LabelFile, VERSION};
+use crate::io::{create_parent, write_atomic, write_json};
+use crate::labels::LabelFile;
 use crate::object::Family;
 use std::path::{Path, PathBuf};
 
@@ -91,9 +91,7 @@ pub fn read_labels(path: &Path) -> Result<LabelFile> {
 
 fn read_labels_unguarded(path: &Path) -> Result<LabelFile> {
     if LabelFormat::of(path) == LabelFormat::Json {
-        let l: LabelFile = read_json(path)?;
-        check_format(path, &l.format, l.version, FORMAT, VERSION)?;
-        return Ok(l);
+        return super::format::read(path);
     }
     parquet::read(path)
 }

@@ -5,8 +5,7 @@ use super::LabelSummary;
 use crate::depth::ObstacleSource;
 use crate::error::{Error, Result};
 use crate::feasibility::{Failure, FailureReason, Outcome, SUCCESS};
-use crate::io::check_format;
-use crate::labels::{CandidateLabel, FORMAT, LabelFile, VERSION};
+use crate::labels::{CandidateLabel, LabelFile};
 use crate::object::{ArticulationType, Category, Family};
 use arrow_array::builder::{BooleanBuilder, Float64Builder, StringBuilder, UInt16Builder, UInt32Builder};
 use arrow_array::{Array, ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt16Array, UInt32Array};
@@ -258,7 +257,7 @@ fn open_parquet(path: &Path) -> Result<(std::fs::File, ArrowReaderMetadata, Head
         .and_then(|k| k.value.clone())
         .ok_or_else(|| Error::invalid(path, HEADER_KEY, "missing: not an mpao labels file"))?;
     let h: Header = serde_json::from_str(&text).map_err(|e| Error::invalid(path, HEADER_KEY, e.to_string()))?;
-    check_format(path, &h.format, h.version, FORMAT, VERSION)?;
+    crate::io::format::check_header::<LabelFile>(path, &h.format, h.version)?;
     let expected = schema();
     let got = meta.schema();
     for f in expected.fields() {
