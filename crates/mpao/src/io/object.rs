@@ -89,8 +89,7 @@ pub struct AxisFile {
 }
 
 pub fn load_object(path: &Path) -> Result<ArticulatedObject> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let raw = read_raw(&text, path)?;
+    let raw: ObjectFile = crate::io::format::read(path)?;
     let mut obj = validate(&raw, path)?;
     if let Some(p) = &raw.part {
         obj.part = Some(std::sync::Arc::new(load_part(path, p)?));
@@ -101,11 +100,7 @@ pub fn load_object(path: &Path) -> Result<ArticulatedObject> {
 /// Parses an object file's text; a version-2 file's part meshes are not read (`load_object`
 /// reads them).
 pub fn parse_object(text: &str, path: &Path) -> Result<ArticulatedObject> {
-    validate(&read_raw(text, path)?, path)
-}
-
-fn read_raw(text: &str, path: &Path) -> Result<ObjectFile> {
-    crate::io::format::parse(text, path)
+    validate(&crate::io::format::parse(text, path)?, path)
 }
 
 /// The part's meshes named by an object file (relative to its folder).
