@@ -529,7 +529,7 @@ fn search(
         let run = run_search(&spec, checker, &scene.scene, outcomes.as_deref(), Default::default(), budget)?;
         let r = &run.result;
         let name = spec.name();
-        let plan = match shown_plan(checker, r) {
+        let plan = match shown_plan(problem.checkers(), r) {
             Some((k, p)) => Some(format::to_value(&search_plan_file(checker, &d, &name, r, k, &p))?),
             None => None,
         };

@@ -16,6 +16,7 @@ mod formats;
 mod franka_description;
 mod fuzz;
 mod given_view;
+mod grasps;
 mod hostile;
 mod imitation;
 mod import_scale;

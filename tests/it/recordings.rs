@@ -246,6 +246,33 @@ fn inspect_recording_has_the_layout_highlights_and_passes_verify() {
 }
 
 #[test]
+fn inspect_with_grasps_has_a_success_map_per_grasp_and_shows_the_plans_grasp() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scene_p, obj_p, _) = fixture(dir.path(), None);
+    let rec = dir.path().join("grasps.rrd");
+    // Candidate 7040 + 1234: Θ's candidate 1234 held by the fingertips (grasp 1).
+    let o = inspect(&scene_p, &obj_p, &["--grasps", "3", "--candidate", "8274", "-o", rec.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout).to_string() + &String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{out}");
+    assert!(out.contains("candidate 8274 (grasp 1, fingertips)") && out.contains("of 21120 candidates"), "{out}");
+    let (ok, v) = rr(&["rrd", "verify", rec.to_str().unwrap()]);
+    assert!(ok, "rrd verify: {v}");
+    let ents = entities(&rec);
+    for g in 0..3 {
+        let path = format!("/heatmaps/grasps/{g}/success");
+        assert!(ents.get(&path).is_some_and(|(c, _)| c.contains("DepthImage:buffer")), "no {path}: {:?}", ents.keys());
+    }
+    assert!(!ents.contains_key("/heatmaps/grasps/3/success"));
+    assert!(ents.contains_key("/heatmaps/success") && ents.contains_key("/heatmaps/reasons"));
+    let (_, printed) = rr(&["rrd", "print", "-vvv", rec.to_str().unwrap()]);
+    // The layout: the main map is the best over grasps, each grasp's map in a tab of its own.
+    assert!(printed.contains("success per tile, best of 3 grasps"), "the main map's title");
+    for name in ["grasp 0: paper", "grasp 1: fingertips", "grasp 2: flipped"] {
+        assert!(printed.contains(name), "no view '{name}'");
+    }
+}
+
+#[test]
 fn recordings_are_deterministic_and_the_demo_verifies() {
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (dir.path().join("a.rrd"), dir.path().join("b.rrd"));

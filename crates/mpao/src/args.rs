@@ -135,14 +135,14 @@ impl BudgetArgs {
 /// The tries of a search, for commands without ik-init (whose IK attempts would go unused).
 #[derive(Args, Debug, Clone)]
 pub struct TriesArgs {
-    /// Candidates decoded at most per object (default: all of Θ, 7040).
+    /// Candidates decoded at most per object (default: all of them, 7040 per grasp).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub max_tries: Option<u64>,
 }
 
 impl TriesArgs {
     pub fn max_tries(&self, d: &Decode) -> usize {
-        self.max_tries.map(|v| v as usize).unwrap_or(d.grid.count(d.arms.len()))
+        self.max_tries.map(|v| v as usize).unwrap_or(d.count())
     }
 }
 
@@ -415,6 +415,24 @@ impl DecodeArgs {
             grid: self.grid.grid(urdf, decoder)?,
             robot,
             obstacles: self.obstacles.source()?,
+            grasps: 1,
         })
     }
+}
+
+/// How many grasps per handle are candidates (`object::grasp`).
+#[derive(Args, Debug, Clone)]
+pub struct GraspArgs {
+    /// Grasps per handle, 1 to 6: the paper's one grasp (the TCP at the handle's centre), then
+    /// the fingertips, the wrist flipped, both, and two positions along the handle
+    /// (docs/grasps.md). Candidates are Θ × grasps; labels say which grasp.
+    #[arg(long, default_value_t = 1, value_parser = grasp_count)]
+    pub grasps: usize,
+}
+
+fn grasp_count(text: &str) -> std::result::Result<usize, String> {
+    let max = crate::object::grasp::MAX_GRASPS;
+    let bad = || format!("expected 1 (the paper's grasp) to {max} grasps per handle");
+    let k: usize = text.parse().map_err(|_| bad())?;
+    crate::object::grasp::check_count(k).map_err(|_| bad())
 }

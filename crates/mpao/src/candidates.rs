@@ -84,6 +84,13 @@ pub struct CandidateIndex {
     pub arm: usize,
     pub row: usize,
     pub col: usize,
+    /// The handle's grasp (`--grasps`, `object::grasp`; 0, the paper's, is not written).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub grasp: usize,
+}
+
+fn is_zero(g: &usize) -> bool {
+    *g == 0
 }
 
 impl GridSpec {
@@ -110,7 +117,24 @@ impl GridSpec {
         let col = index % self.cols;
         let row = (index / self.cols) % self.rows;
         let ha = index / (self.cols * self.rows);
-        CandidateIndex { index, height: ha / arms, arm: ha % arms, row, col }
+        let heights = self.heights.len().max(1);
+        CandidateIndex { index, height: (ha / arms) % heights, arm: ha % arms, row, col, grasp: ha / arms / heights }
+    }
+
+    /// The index of candidate `i` of Θ held with grasp `g`: with K grasps the candidates are
+    /// Θ once per grasp, grasp-major (`g · count + i`), so grasp 0's are Θ's own indices.
+    ///
+    /// ```
+    /// use mpao::candidates::GridSpec;
+    /// let g = GridSpec::default();
+    /// let i = g.with_grasp(10, 2, 1234);
+    /// assert_eq!(i, 2 * 7040 + 1234);
+    /// let c = g.unpack(10, i);
+    /// assert_eq!((c.grasp, c.index), (2, i));
+    /// assert_eq!(g.unpack(10, 1234), mpao::candidates::CandidateIndex { index: 1234, grasp: 0, ..c });
+    /// ```
+    pub fn with_grasp(&self, arms: usize, g: usize, i: usize) -> usize {
+        g * self.count(arms) + i
     }
 
     /// Horizontal approach direction h (unit) and the lateral direction (to the robot's right

@@ -17,7 +17,8 @@ use std::path::{Path, PathBuf};
 pub struct Inspected<'a> {
     pub obj: ArticulatedObject,
     pub scene: &'a Scene,
-    pub art: Articulation,
+    /// The part's articulation with each grasp of the handle (`Decode::grasps` of them).
+    pub arts: Vec<Articulation>,
     pub checks: Vec<Check>,
     pub labels: Vec<Outcome>,
     pub plans: Vec<Plan>,
@@ -55,7 +56,7 @@ impl Inspected<'_> {
                 title,
                 scene: &self.scene.mesh,
                 obj: &self.obj,
-                art: &self.art,
+                art: &self.arts[p.candidate.grasp.min(self.arts.len() - 1)],
                 checks: &self.checks,
                 grid: &d.grid,
                 arms: d.arms.len(),
@@ -122,14 +123,15 @@ pub fn inspect_object_within<'a>(
     let checks = crate::quality::check_object(&obj, scene, &stat);
     let obstacles = d.obstacles(scene, &stat, &obj)?;
     let depth = obstacles.depth_centres();
-    let checker = d.checker(&obj, &obstacles, robots)?;
-    let labels = crate::labels::label_all_within(&checker, deadline, &obj.id)?;
-    let plans = pick(&labels).into_iter().map(|i| checker.decode_full(i)).collect();
-    let art = checker.art.clone();
-    drop(checker);
+    let checkers = d.checkers(&obj, &obstacles, robots)?;
+    let labels = crate::labels::label_grasps_within(&checkers, deadline, &obj.id)?;
+    let n = checkers[0].count();
+    let plans = pick(&labels).into_iter().map(|i| checkers[i / n].decode_full(i)).collect();
+    let arts = checkers.iter().map(|c| c.art.clone()).collect();
+    drop(checkers);
     let (_, view) = crate::render::render_view(scene, &obj, 0, 0, crate::render::DEFAULT_SIZE);
     drop(obstacles);
-    Ok(Inspected { obj, scene, art, checks, labels, plans, view, depth, environment: None })
+    Ok(Inspected { obj, scene, arts, checks, labels, plans, view, depth, environment: None })
 }
 
 /// The first feasible candidate, else the failure that got furthest.
@@ -172,9 +174,11 @@ impl InspectOptions {
                 d.arms.len() - 1
             )));
         }
-        let n = d.grid.count(d.arms.len());
+        let n = d.count();
         if let Some(k) = self.candidate.filter(|&k| k >= n) {
-            return Err(Error::flag(format!("--candidate {k}: there are {n} candidates")));
+            let grasps =
+                if d.grasps > 1 { format!(" ({} grasps × {})", d.grasps, n / d.grasps) } else { String::new() };
+            return Err(Error::flag(format!("--candidate {k}: there are {n} candidates{grasps}")));
         }
         Ok(())
     }
@@ -194,6 +198,8 @@ pub struct InspectReport {
     pub object: String,
     /// The plan shown: candidate index, outcome, interpolated states.
     pub candidate: usize,
+    /// Its grasp of the handle: index and name (`object::grasp`).
+    pub grasp: String,
     pub reason: String,
     pub steps: usize,
     pub feasible: usize,
@@ -254,6 +260,7 @@ pub fn record_inspection(
     Ok(InspectReport {
         object: x.obj.id.clone(),
         candidate: p.candidate.index,
+        grasp: format!("{}, {}", p.candidate.grasp, crate::object::grasp::GRASP_NAMES[p.candidate.grasp]),
         reason: p.outcome.reason_name().to_string(),
         steps: p.steps.len(),
         feasible: x.labels.iter().filter(|o| o.success).count(),
@@ -285,11 +292,11 @@ fn scorer_search(
     let scores = s.score(&input)?;
     let stat = x.scene.without_part(&x.obj).map_err(|e| Error::geometry("scene without the part", e.to_string()))?;
     let obstacles = d.obstacles(x.scene, &stat, &x.obj)?;
-    let checker = d.checker(&x.obj, &obstacles, robots)?;
-    let r = crate::search::search(&checker, &scores, scores.len());
+    let checkers = d.checkers(&x.obj, &obstacles, robots)?;
+    let r = crate::search::search_grasps(&checkers, &scores, d.count())?;
     let found = r.found.and_then(|k| r.tries[k].index).filter(|_| show_found);
-    let plan = found.map(|i| checker.decode_full(i));
-    drop(checker);
+    let plan = found.map(|i| checkers[i / scores.len()].decode_full(i));
+    drop(checkers);
     if let Some(p) = plan {
         x.plans[0] = p;
     }

@@ -25,7 +25,8 @@ pub fn label_all(checker: &Checker) -> Vec<Outcome> {
 /// a batch.
 pub fn label_all_until(checker: &Checker, deadline: Option<Deadline>) -> Option<Vec<Outcome>> {
     let dof = checker.robots[0].robot.kin.dof();
-    (0..checker.count())
+    checker
+        .indices()
         .into_par_iter()
         .map_init(
             || IkWorkspace::new(dof),
@@ -47,6 +48,30 @@ pub fn label_all_within(
         None => Ok(label_all(checker)),
         Some(d) => label_all_until(checker, Some(d)).ok_or_else(|| d.error(&format!("labelling {object}"))),
     }
+}
+
+/// The candidates of every grasp (`Checker::grasps`), grasp after grasp: index `g · |Θ| + i` is
+/// Θ's candidate i held with grasp g (`GridSpec::with_grasp`).
+pub fn label_grasps_within(
+    checkers: &[Checker],
+    deadline: Option<Deadline>,
+    object: &str,
+) -> crate::error::Result<Vec<Outcome>> {
+    let mut all = Vec::with_capacity(checkers.iter().map(Checker::count).sum());
+    for c in checkers {
+        all.extend(label_all_within(c, deadline, object)?);
+    }
+    Ok(all)
+}
+
+/// Θ's labels from those of every grasp (`n` = |Θ| candidates per grasp, grasp after grasp):
+/// each candidate's first feasible grasp's, else the paper's grasp's. One grasp's labels are
+/// themselves.
+pub fn best_of_grasps(outcomes: &[Outcome], n: usize) -> Vec<Outcome> {
+    if n == 0 || outcomes.len() <= n {
+        return outcomes.to_vec();
+    }
+    (0..n).map(|i| outcomes.iter().skip(i).step_by(n).find(|o| o.success).unwrap_or(&outcomes[i]).clone()).collect()
 }
 
 /// One candidate's label as stored.
@@ -81,7 +106,19 @@ pub struct LabelFile {
     /// What plans were checked against (`full`, or `depth:…`); files without it are `full`.
     #[serde(default, skip_serializing_if = "ObstacleSource::is_full")]
     pub obstacles: ObstacleSource,
+    /// Grasps per handle (`--grasps`, `object::grasp`): the candidates are Θ once per grasp,
+    /// grasp after grasp, each labelled with its `grasp`. Files without it have the paper's one.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub grasps: usize,
     pub candidates: Vec<CandidateLabel>,
+}
+
+pub(crate) fn one() -> usize {
+    1
+}
+
+pub(crate) fn is_one(k: &usize) -> bool {
+    *k == 1
 }
 
 impl LabelFile {
@@ -100,6 +137,8 @@ pub fn counts(outcomes: &[Outcome]) -> BTreeMap<String, usize> {
     m
 }
 
+/// The labels file of `outcomes`: Θ's candidates of `checker`, or of every grasp in turn
+/// (`label_grasps_within`), indexed as `GridSpec::unpack` reads them.
 pub fn label_file(checker: &Checker, outcomes: Vec<Outcome>, seconds: f64) -> LabelFile {
     let arms = checker.arms.len();
     let candidates = outcomes
@@ -128,6 +167,7 @@ pub fn label_file(checker: &Checker, outcomes: Vec<Outcome>, seconds: f64) -> La
         counts,
         seconds,
         obstacles: ObstacleSource::Full,
+        grasps: (outs.len() / checker.count().max(1)).max(1),
         candidates,
     }
 }

@@ -94,6 +94,8 @@ pub struct Decode {
     pub robot: RobotSource,
     /// What plans are checked against.
     pub obstacles: ObstacleSource,
+    /// Grasps per handle (`--grasps`, `object::grasp`): 1, the paper's, by default.
+    pub grasps: usize,
 }
 
 impl Decode {
@@ -108,6 +110,7 @@ impl Decode {
             grid: decoder.grid(),
             robot: RobotSource { collision, ..RobotSource::default() },
             obstacles: ObstacleSource::Full,
+            grasps: 1,
         }
     }
 
@@ -131,6 +134,22 @@ impl Decode {
         Checker::new(obj, obstacles.as_dyn(), robots, &self.arms, &self.grid, self.opts.clone())
     }
 
+    /// The checkers of `obj`'s grasps (`grasps` of them, the paper's first): candidate
+    /// `g · |Θ| + i` is Θ's candidate i with grasp g.
+    pub fn checkers<'a>(
+        &'a self,
+        obj: &'a ArticulatedObject,
+        obstacles: &'a Static<'a>,
+        robots: &'a [RobotAtHeight],
+    ) -> Result<Vec<Checker<'a>>> {
+        self.checker(obj, obstacles, robots)?.grasps(self.grasps)
+    }
+
+    /// Candidates with every grasp: `grasps` × |Θ|.
+    pub fn count(&self) -> usize {
+        self.grasps * self.grid.count(self.arms.len())
+    }
+
     /// The obstacles plans of `obj` are checked against: `stat` (the scene without the part)
     /// or the depth voxels of views rendered in `full`.
     pub fn obstacles<'s>(&self, full: &Scene, stat: &'s Scene, obj: &ArticulatedObject) -> Result<Static<'s>> {
@@ -147,7 +166,15 @@ impl Decode {
 
     /// One object's labels file, checked to describe this decoding's candidates.
     pub fn read_labels(&self, path: &Path, object: &str) -> Result<LabelFile> {
-        read_matching_labels(path, object, &self.grid, &self.arms, &self.obstacles)
+        let l = read_matching_labels(path, object, &self.grid, &self.arms, &self.obstacles)?;
+        if l.grasps != self.grasps {
+            return Err(Error::invalid(
+                path,
+                "grasps",
+                format!("labels of {} grasps per handle, this decoding has {} (--grasps)", l.grasps, self.grasps),
+            ));
+        }
+        Ok(l)
     }
 
     /// Labels of every candidate of `obj`, checked against this decoding's obstacles (the scene
@@ -173,10 +200,10 @@ impl Decode {
     ) -> Result<LabelFile> {
         let deadline = limit.map(crate::error::Deadline::after);
         let obstacles = self.obstacles(full, stat, obj)?;
-        let checker = self.checker(obj, &obstacles, robots)?;
+        let checkers = self.checkers(obj, &obstacles, robots)?;
         let t = Instant::now();
-        let outcomes = crate::labels::label_all_within(&checker, deadline, &obj.id)?;
-        let mut l = label_file(&checker, outcomes, t.elapsed().as_secs_f64());
+        let outcomes = crate::labels::label_grasps_within(&checkers, deadline, &obj.id)?;
+        let mut l = label_file(&checkers[0], outcomes, t.elapsed().as_secs_f64());
         l.obstacles = self.obstacles.clone();
         Ok(l)
     }
@@ -342,7 +369,10 @@ pub fn plan_file(
 /// The plan a search shows and writes: the one found, else the try that got furthest (an
 /// off-grid try named by its nearest grid cell), decoded in full — or, for a trajectory
 /// checked as given (`imitation`), that trajectory with its checked states; with its try.
-pub fn shown_plan(checker: &Checker, r: &SearchResult) -> Option<(usize, Plan)> {
+/// `checkers` are those the search decoded with, one per grasp (`Checker::grasps`); the plan
+/// is decoded with its own grasp's.
+pub fn shown_plan(checkers: &[Checker], r: &SearchResult) -> Option<(usize, Plan)> {
+    let checker = checkers.first()?;
     let shown = r.found.or_else(|| {
         (0..r.tries.len()).max_by(|&a, &b| r.tries[a].outcome.progress.total_cmp(&r.tries[b].outcome.progress))
     });
@@ -354,7 +384,7 @@ pub fn shown_plan(checker: &Checker, r: &SearchResult) -> Option<(usize, Plan)> 
         };
         match &t.given {
             Some(qs) => (k, given_plan(checker, cand, t, qs)),
-            None => (k, checker.decode_full_at(cand, &t.base, &t.theta0)),
+            None => (k, checkers.get(cand.grasp).unwrap_or(checker).decode_full_at(cand, &t.base, &t.theta0)),
         }
     })
 }
@@ -415,7 +445,7 @@ pub fn nearest_cell(checker: &Checker, t: &Try) -> CandidateIndex {
         }
     }
     let index = g.index(checker.arms.len(), t.height, 0, best.1, best.2);
-    CandidateIndex { index, height: t.height, arm: 0, row: best.1, col: best.2 }
+    CandidateIndex { index, height: t.height, arm: 0, row: best.1, col: best.2, grasp: 0 }
 }
 
 /// A trajectory checked with the method's criteria against `obj` in its scene (`full`, and

@@ -47,11 +47,14 @@ impl Parts {
     }
 }
 
+/// The checker of each grasp of the handle (`Decode::grasps`), the paper's first.
+type Checkers<'a> = Vec<Checker<'a>>;
+
 self_cell::self_cell!(
     struct Cell {
         owner: Parts,
         #[covariant]
-        dependent: Checker,
+        dependent: Checkers,
     }
 );
 
@@ -82,12 +85,18 @@ impl Problem {
         let parts = Parts { decode: decode.clone(), obj, stat, robots, depth };
         Cell::try_new(parts, |p| {
             let d = &p.decode;
-            Checker::new(&p.obj, p.obstacles(), &p.robots, &d.arms, &d.grid, d.opts.clone())
+            Checker::new(&p.obj, p.obstacles(), &p.robots, &d.arms, &d.grid, d.opts.clone())?.grasps(d.grasps)
         })
         .map(Problem)
     }
 
+    /// The checker of the paper's grasp.
     pub fn checker(&self) -> &Checker<'_> {
+        &self.0.borrow_dependent()[0]
+    }
+
+    /// The checkers of every grasp (`Decode::grasps`), in grasp order.
+    pub fn checkers(&self) -> &[Checker<'_>] {
         self.0.borrow_dependent()
     }
 

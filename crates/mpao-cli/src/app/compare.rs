@@ -108,8 +108,19 @@ pub fn run(c: &Config) -> Result<Exit> {
             };
             let (rp, tp) = (find(&c.reference)?, find(&c.labels)?);
             let (r, t) = (read_labels(&rp)?, read_labels(&tp)?);
-            if r.object != t.object || r.grid != t.grid || r.arm_configs != t.arm_configs {
-                return Err(Error::invalid(&tp, "grid", format!("not the same object and Θ as {}", rp.display())));
+            if r.object != t.object || r.grid != t.grid || r.arm_configs != t.arm_configs || r.grasps != t.grasps {
+                return Err(Error::invalid(
+                    &tp,
+                    "grid",
+                    format!("not the same object, Θ and grasps as {}", rp.display()),
+                ));
+            }
+            if t.grasps != 1 {
+                return Err(Error::invalid(
+                    &tp,
+                    "grasps",
+                    format!("labels of {} grasps per handle: compare takes the paper's one grasp", t.grasps),
+                ));
             }
             let obj = ds.load_object(item)?;
             let (ro, to) = (r.into_outcomes(), t.into_outcomes());

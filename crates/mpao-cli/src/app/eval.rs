@@ -5,7 +5,7 @@
 
 use super::object_progress;
 use mpao::Exit;
-use mpao::args::{BudgetArgs, DecodeArgs, ViewerArgs};
+use mpao::args::{BudgetArgs, DecodeArgs, GraspArgs, ViewerArgs};
 use mpao::feasibility::{Outcome, RobotAtHeight};
 use mpao::io::format;
 use mpao::io::labels::find_labels;
@@ -15,7 +15,7 @@ use mpao::object::Group;
 use mpao::pipeline::{Dataset, Decode, Item, SceneCache, check_labels_present};
 use mpao::render::ImageSource;
 use mpao::search::eval::{ObjectResult, Row, curve, rows};
-use mpao::search::{Budget, ScoreInput, ScorerSpec, run_search, tries_from_labels};
+use mpao::search::{Budget, ScoreInput, ScorerSpec, pair_order, run_search_grasps, tries_in};
 use mpao::split::Splits;
 use mpao::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -52,13 +52,15 @@ pub struct Args {
     #[command(flatten)]
     live: ViewerArgs,
     #[command(flatten)]
+    grasps: GraspArgs,
+    #[command(flatten)]
     decode: DecodeArgs,
 }
 
 impl Args {
     pub fn config(self) -> Result<Config> {
         let live = self.live.sink()?;
-        let decode = self.decode.config()?;
+        let decode = Decode { grasps: self.grasps.grasps, ..self.decode.config()? };
         let scorers = self.scorer.iter().map(|s| mpao::io::scorer::parse_scorer(s)).collect::<Result<Vec<_>>>()?;
         let mut names: Vec<String> = scorers.iter().map(|s| s.short()).collect();
         names.sort();
@@ -195,8 +197,10 @@ fn evaluate(
     let feasible: Vec<bool> = outcomes.iter().map(|o| o.success).collect();
     let solvable = feasible.iter().any(|&f| f);
     let obstacles = d.obstacles(scene, &stat, &obj)?;
-    let checker = d.checker(&obj, &obstacles, robots)?;
-    let n = d.grid.count(d.arms.len());
+    let checkers = d.checkers(&obj, &obstacles, robots)?;
+    let n = d.count();
+    // What a scorer of Θ is given: with several grasps, each candidate's best.
+    let theta_labels = mpao::labels::best_of_grasps(&outcomes, checkers[0].count());
     let base = |tries: Option<usize>, tried: usize, seconds: Option<f64>, ik: Option<usize>| ObjectResult {
         object: obj.id.clone(),
         scene: item.scene.name.clone(),
@@ -213,14 +217,21 @@ fn evaluate(
         let (spec, view) = (&c.scorers[e.scorer], ImageSource::Rendered(e.view));
         let r = match spec {
             ScorerSpec::Grid(scorer) if !c.decode_mode => {
-                let input =
-                    ScoreInput { obj: &obj, scene, grid: &d.grid, arm_configs: &d.arms, labels: Some(&outcomes), view };
+                let input = ScoreInput {
+                    obj: &obj,
+                    scene,
+                    grid: &d.grid,
+                    arm_configs: &d.arms,
+                    labels: Some(&theta_labels),
+                    view,
+                };
                 let scores = scorer.score(&input)?;
-                let t = tries_from_labels(&scores, &feasible).filter(|&t| t <= c.budget.max_tries);
+                let order = pair_order(&scores, checkers[0].count(), d.grasps)?;
+                let t = tries_in(&order, &feasible).filter(|&t| t <= c.budget.max_tries);
                 base(t, t.unwrap_or(c.budget.max_tries.min(n)), None, None)
             }
             _ => {
-                let run = run_search(spec, &checker, scene, Some(&outcomes), view, c.budget)?;
+                let run = run_search_grasps(spec, &checkers, scene, Some(&outcomes), view, c.budget)?;
                 let r = &run.result;
                 if let Some(scores) = &run.scores {
                     // The search and the labels must agree: every try's outcome is its
@@ -237,7 +248,8 @@ fn evaluate(
                             ));
                         }
                     }
-                    let expect = tries_from_labels(scores, &feasible).filter(|&t| t <= c.budget.max_tries);
+                    let order = pair_order(scores, checkers[0].count(), d.grasps)?;
+                    let expect = tries_in(&order, &feasible).filter(|&t| t <= c.budget.max_tries);
                     if expect != r.tries_to_success() {
                         disagreements.push(format!(
                             "{} {}: search needed {:?} tries, labels say {expect:?}",
@@ -313,7 +325,7 @@ fn write_outputs(
     disagreements: &[String],
 ) -> Result<()> {
     std::fs::create_dir_all(&c.out).map_err(|e| Error::io(&c.out, e))?;
-    let kmax = c.budget.max_tries.min(c.decode.grid.count(c.decode.arms.len())).max(1);
+    let kmax = c.budget.max_tries.min(c.decode.count()).max(1);
     let families: Vec<Group> = Group::ALL
         .into_iter()
         .filter(|&f| f == Group::All || results.iter().flatten().any(|r| f.contains(r.family)))
@@ -333,6 +345,7 @@ fn write_outputs(
         decode: c.decode_mode,
         max_tries: c.budget.max_tries,
         ik_attempts: c.budget.ik_attempts,
+        grasps: c.decode.grasps,
         table: table.to_vec(),
         objects: names
             .iter()

@@ -86,6 +86,16 @@ pub fn run(c: &Config) -> Result<Exit> {
             let path = find_labels(&c.labels, &s.name, o)
                 .ok_or_else(|| Error::mismatch(format!("no labels of {o} in {}", c.labels.display())))?;
             let l = read_labels(&path)?;
+            if l.grasps != 1 {
+                return Err(Error::invalid(
+                    &path,
+                    "grasps",
+                    format!(
+                        "labels of {} grasps per handle: the training targets are Θ's with the paper's grasp (label with --grasps 1)",
+                        l.grasps
+                    ),
+                ));
+            }
             let (hs, arms) = (l.grid.heights.len() * l.arm_configs.len(), l.grid.rows as u64);
             let sh = [hs as u64, arms, l.grid.cols as u64];
             if *shape.get_or_insert(sh) != sh {

@@ -2,7 +2,7 @@
 //! candidates and an animated plan (the chosen candidate, or the best); `mpao::inspect` does
 //! the work.
 
-use mpao::args::{DecodeArgs, LiveArgs, ObjectFiles};
+use mpao::args::{DecodeArgs, GraspArgs, LiveArgs, ObjectFiles};
 use mpao::inspect::{InspectOptions, record_inspection};
 use mpao::io::object::load_object;
 use mpao::io::scene_mesh::load_scene;
@@ -45,13 +45,15 @@ pub struct Args {
     #[arg(long)]
     annotation: Option<PathBuf>,
     #[command(flatten)]
+    grasps: GraspArgs,
+    #[command(flatten)]
     decode: DecodeArgs,
 }
 
 impl Args {
     pub fn config(self) -> Result<Config> {
         let sink = self.live.required(self.out, "inspect")?;
-        let decode = self.decode.config()?;
+        let decode = Decode { grasps: self.grasps.grasps, ..self.decode.config()? };
         let tiles = self.tiles.as_deref().map(mpao::inspect::parse_tiles).transpose()?;
         let scorer = match self.scorer.as_deref().map(mpao::io::scorer::parse_scorer).transpose()? {
             Some(spec) => Some(spec.into_grid("it has no map over the grid")?),
@@ -92,9 +94,13 @@ pub fn run(c: &Config) -> Result<Exit> {
     }
     let _ = writeln!(
         say,
-        "{}: candidate {} {} ({} steps, {} of {} candidates feasible) in {:.1} s; {}",
+        "{}: candidate {}{} {} ({} steps, {} of {} candidates feasible) in {:.1} s; {}",
         r.object,
         r.candidate,
+        match c.decode.grasps {
+            1 => String::new(),
+            _ => format!(" (grasp {})", r.grasp),
+        },
         r.reason,
         r.steps,
         r.feasible,

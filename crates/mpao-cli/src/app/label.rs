@@ -4,8 +4,8 @@
 
 use super::object_progress;
 use mpao::Exit;
-use mpao::args::DecodeArgs;
-use mpao::io::labels::{LabelFormat, is_done, labels_path, write_labels};
+use mpao::args::{DecodeArgs, GraspArgs};
+use mpao::io::labels::{LabelFormat, is_done, labels_path, read_summary, write_labels};
 use mpao::io::write_json;
 use mpao::labels::LabelFile;
 use mpao::pipeline::{Dataset, Decode, SceneCache, prepare};
@@ -46,6 +46,8 @@ pub struct Args {
     #[arg(long, default_value_t = 300.0, value_parser = super::positive_seconds)]
     item_timeout: f64,
     #[command(flatten)]
+    grasps: GraspArgs,
+    #[command(flatten)]
     decode: DecodeArgs,
 }
 
@@ -58,7 +60,7 @@ impl Args {
             (None, Some(scene), Some(object)) => Target::Object { scene, object },
             _ => return Err(Error::flag("give --scene and --object, or --dataset")),
         };
-        let decode = self.decode.config()?;
+        let decode = Decode { grasps: self.grasps.grasps, ..self.decode.config()? };
         // One object's file: its name picks the format, so it must name one.
         let ext = self.out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
         if matches!(target, Target::Object { .. }) && !matches!(ext.as_deref(), Some("json" | "parquet")) {
@@ -162,6 +164,15 @@ fn label_one(c: &Config, scene: &Path, object: &Path) -> Result<Exit> {
         c.out.display()
     );
     print_counts(&l);
+    if l.grasps > 1 {
+        let n = l.candidates.len() / l.grasps;
+        for (g, chunk) in l.candidates.chunks(n).enumerate() {
+            let ok = chunk.iter().filter(|c| c.outcome.success).count();
+            println!("grasp {g} ({}): {ok} of {n} feasible", mpao::object::grasp::GRASP_NAMES[g]);
+        }
+        let any = (0..n).filter(|&i| (0..l.grasps).any(|g| l.candidates[g * n + i].outcome.success)).count();
+        println!("any grasp: {any} of {n} candidates of Θ feasible");
+    }
     Ok(Exit::Ok)
 }
 
@@ -178,12 +189,24 @@ fn label_dataset(c: &Config, dataset: &Path, split: Splits, shard: Shard) -> Res
         let (s, o) = (item.scene, item.object);
         let target = labels_path(&c.out, &s.name, o, c.format);
         bar.set_message(o.to_string());
-        if is_done(&target) {
+        // Done before with as many grasps: skipped; with another count: said, not overwritten.
+        let before = is_done(&target).then(|| read_summary(&target).map(|s| s.grasps).unwrap_or(0));
+        if before == Some(c.decode.grasps) {
             skipped += 1;
             bar.inc(1);
             continue;
         }
         let result = (|| -> Result<()> {
+            if let Some(k) = before {
+                return Err(Error::invalid(
+                    &target,
+                    "grasps",
+                    format!(
+                        "labelled with {k} grasps per handle, not {} (--grasps): label into another --out",
+                        c.decode.grasps
+                    ),
+                ));
+            }
             let (obj, scene, stat) = scenes.prepare(&ds, item)?;
             let l = c.decode.label_within(&obj, scene, &stat, &robots, Some(c.item_timeout))?;
             write_labels(&target, &l)

@@ -54,6 +54,7 @@ pub fn run(c: &Config) -> Result<Exit> {
             }
             Some(_) => {}
         }
+        // Labels of several grasps give a rate per (candidate, grasp) pair.
         objects.push((t, l.candidates.iter().map(|c| c.outcome.success).collect()));
     }
     let (grid, arms) = first.expect("Dataset::objects returns at least one object");
@@ -66,7 +67,11 @@ pub fn run(c: &Config) -> Result<Exit> {
     );
     let prior = Prior::from_labels(&grid, &arms, objects.iter().map(|(t, f)| (*t, f.as_slice())), provenance)?;
     write_json(&c.out, &prior)?;
-    println!("prior of {} objects ({} split) -> {}", objects.len(), c.split, c.out.display());
+    let grasps = match prior.grasps {
+        1 => String::new(),
+        k => format!(", rates of (candidate, grasp) pairs for {k} grasps per handle"),
+    };
+    println!("prior of {} objects ({} split{grasps}) -> {}", objects.len(), c.split, c.out.display());
     for (k, r) in &prior.types {
         let solvable = r.rates.iter().filter(|&&v| v > 0.0).count();
         let best = r.rates.iter().copied().fold(0.0f64, f64::max);

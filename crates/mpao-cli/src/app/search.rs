@@ -1,13 +1,13 @@
 //! `mpao search`: decode one object's candidates in a scorer's order until the first feasible
 //! plan; print the tries, write the plan and a recording that plays the search back.
 
-use mpao::args::{BudgetArgs, DecodeArgs, GivenViewArgs, LiveArgs, ObjectFiles};
+use mpao::args::{BudgetArgs, DecodeArgs, GivenViewArgs, GraspArgs, LiveArgs, ObjectFiles};
 use mpao::feasibility::{Outcome, Plan};
 use mpao::labels::LabelFile;
 use mpao::pipeline::{Decode, prepare, search_plan_file, shown_plan};
 use mpao::problem::Problem;
 use mpao::record::{Inspection, SearchTrace, Tab, send_recording};
-use mpao::search::{Budget, ScorerSpec, SearchRun, reason_counts, run_search};
+use mpao::search::{Budget, ScorerSpec, SearchRun, reason_counts, run_search_grasps};
 use mpao::{Exit, Result};
 use std::io::Write;
 use std::path::PathBuf;
@@ -36,13 +36,15 @@ pub struct Args {
     #[command(flatten)]
     view: GivenViewArgs,
     #[command(flatten)]
+    grasps: GraspArgs,
+    #[command(flatten)]
     decode: DecodeArgs,
 }
 
 impl Args {
     pub fn config(self) -> Result<Config> {
         let recording = self.live.sink(self.recording)?;
-        let decode = self.decode.config()?;
+        let decode = Decode { grasps: self.grasps.grasps, ..self.decode.config()? };
         Ok(Config {
             scene: self.files.scene,
             object: self.files.object,
@@ -79,21 +81,22 @@ pub fn run(c: &Config) -> Result<Exit> {
     let outcomes: Option<Vec<Outcome>> = labels.map(LabelFile::into_outcomes);
     let scene = p.scene;
     let problem = Problem::new(d, &scene, p.stat, p.obj, d.robots()?.into())?;
-    let checker = problem.checker();
+    let checkers = problem.checkers();
     let image = c.view.as_ref().map_or_else(Default::default, mpao::render::ImageSource::Given);
-    let run = run_search(&c.scorer, checker, &scene, outcomes.as_deref(), image, c.budget)?;
+    let run = run_search_grasps(&c.scorer, checkers, &scene, outcomes.as_deref(), image, c.budget)?;
     let r = &run.result;
     let name = c.scorer.name();
     let mut say = match &c.recording {
         Some(sink) => super::report_stream(sink),
         None => Box::new(std::io::stdout()),
     };
-    let _ = writeln!(say, "{}", summary(&problem.obj().id, &name, r));
+    let _ = writeln!(say, "{}", summary(&problem.obj().id, &name, r, d));
     for (k, v) in reason_counts(r) {
         let _ = writeln!(say, "  failed tries: {k:<18} {v}");
     }
-    let plan = shown_plan(checker, r);
+    let plan = shown_plan(checkers, r);
     if let (Some(out), Some((k, plan))) = (&c.plan_out, &plan) {
+        let checker = &checkers[plan.candidate.grasp.min(checkers.len() - 1)];
         mpao::io::format::write(out, &search_plan_file(checker, d, &name, r, *k, plan))?;
         let _ = writeln!(say, "plan -> {}", out.display());
     }
@@ -108,11 +111,19 @@ pub fn run(c: &Config) -> Result<Exit> {
 }
 
 /// The report's first lines: what the search found, after how many tries, in what time.
-fn summary(id: &str, name: &str, r: &mpao::search::SearchResult) -> String {
+fn summary(id: &str, name: &str, r: &mpao::search::SearchResult, d: &Decode) -> String {
+    let n = d.grid.count(d.arms.len());
     let mut s = match r.found {
         Some(k) => {
             let t = &r.tries[k];
-            let what = t.index.map(|i| format!("candidate {i}")).unwrap_or_else(|| "a candidate off the grid".into());
+            let grasp = |i: usize| match d.grasps {
+                1 => String::new(),
+                _ => format!(", grasp {} ({})", i / n, mpao::object::grasp::GRASP_NAMES[i / n]),
+            };
+            let what = t
+                .index
+                .map(|i| format!("candidate {i}{}", grasp(i)))
+                .unwrap_or_else(|| "a candidate off the grid".into());
             format!("{id}: {name} found a feasible plan ({what}) after {} tries in {:.2} s", k + 1, r.seconds)
         }
         None => format!("{id}: {name}: no feasible plan in {} tries ({:.2} s)", r.tries.len(), r.seconds),
@@ -163,7 +174,7 @@ fn record(
         title: format!("{} — search with {name}", obj.id),
         scene: &scene.mesh,
         obj,
-        art: &x.problem.checker().art,
+        art: &x.problem.checkers()[plan.map_or(0, |p| p.candidate.grasp).min(x.problem.checkers().len() - 1)].art,
         checks: &checks,
         grid: &d.grid,
         arms: d.arms.len(),

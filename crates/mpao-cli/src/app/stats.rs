@@ -106,6 +106,9 @@ struct Totals {
     candidates: usize,
     successes: usize,
     reasons: BTreeMap<String, usize>,
+    /// Labels of several grasps per handle (`--grasps`): objects solved with the first k of
+    /// them, k = 1, 2, … (the first: the paper's grasp alone).
+    solved_with_grasps: Vec<usize>,
 }
 
 pub fn run(c: &Config) -> Result<Exit> {
@@ -127,7 +130,7 @@ pub fn run(c: &Config) -> Result<Exit> {
                 table2.add(&l);
                 fig5.add(&l);
                 let reasons = l.candidates.iter().map(|c| c.outcome.reason_name().to_string()).collect();
-                mpao::io::labels::LabelSummary { family: l.family, reasons }
+                mpao::io::labels::LabelSummary { family: l.family, reasons, grasps: l.grasps }
             })
         } else {
             read_summary(f)
@@ -148,6 +151,13 @@ pub fn run(c: &Config) -> Result<Exit> {
             ..Totals::default()
         });
         let successes = s.reasons.iter().filter(|r| *r == SUCCESS).count();
+        let n = s.reasons.len() / s.grasps.max(1);
+        if t.solved_with_grasps.len() < s.grasps {
+            t.solved_with_grasps.resize(s.grasps, 0);
+        }
+        for k in 1..=s.grasps {
+            t.solved_with_grasps[k - 1] += s.reasons[..k * n].iter().any(|r| r == SUCCESS) as usize;
+        }
         t.objects += 1;
         t.objects_solved += (successes > 0) as usize;
         t.candidates += s.reasons.len();
@@ -177,6 +187,7 @@ pub fn run(c: &Config) -> Result<Exit> {
                     json!({"objects": t.objects, "objects_with_a_feasible_candidate": t.objects_solved,
                         "candidates": t.candidates, "successes": t.successes,
                         "success_rate": t.successes as f64 / t.candidates as f64, "reasons": t.reasons,
+                        "objects_solved_with_first_k_grasps": t.solved_with_grasps,
                         "detail": details.get(k).map(Detail::json)}),
                 )
             })
@@ -204,6 +215,22 @@ pub fn run(c: &Config) -> Result<Exit> {
             100.0 * t.successes as f64 / t.candidates as f64,
             reasons.join(", ")
         );
+    }
+    if by.values().any(|t| t.solved_with_grasps.len() > 1) {
+        println!();
+        println!(
+            "{:<16} {:>7}   objects solved with the first k grasps (docs/grasps.md), k = 1, 2, …",
+            "type", "objects"
+        );
+        for (k, t) in &by {
+            let solved: Vec<String> = t
+                .solved_with_grasps
+                .iter()
+                .enumerate()
+                .map(|(g, v)| format!("{}: {v}", mpao::object::grasp::GRASP_NAMES.get(g).copied().unwrap_or("?")))
+                .collect();
+            println!("{:<16} {:>7}   {}", k, t.objects, solved.join(", "));
+        }
     }
     if c.detail {
         println!();

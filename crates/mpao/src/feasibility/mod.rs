@@ -176,6 +176,7 @@ impl Recorder for Steps {
 }
 
 /// Per-object checking context, shared read-only by all candidates (threads).
+#[derive(Clone)]
 pub struct Checker<'a> {
     pub obj: &'a ArticulatedObject,
     pub art: Articulation,
@@ -216,6 +217,20 @@ pub struct Checker<'a> {
 }
 
 pub(super) const PART_SAMPLES: usize = 64;
+
+/// The waypoints, the SeqIK targets (with `substeps` K > 1, K − 1 path points between each
+/// pair of waypoints) and each target's opening fraction.
+fn path_targets(art: &Articulation, substeps: usize) -> (Vec<Pose>, Vec<Pose>, Vec<f64>) {
+    let waypoints = art.waypoints(NUM_WAYPOINTS);
+    let fractions = Articulation::waypoint_fractions(NUM_WAYPOINTS);
+    let mut target_s = vec![fractions[0]];
+    for w in fractions.windows(2) {
+        target_s.extend((1..substeps).map(|j| w[0] + (w[1] - w[0]) * j as f64 / substeps as f64));
+        target_s.push(w[1]);
+    }
+    let targets = target_s.iter().map(|&s| art.path(s)).collect();
+    (waypoints, targets, target_s)
+}
 
 /// The precomputed part sample the collision check uses for `opening`: the nearest one.
 pub(super) fn part_sample(opening: f64) -> usize {
@@ -307,15 +322,7 @@ impl<'a> Checker<'a> {
             return Err(Error::flag("substeps must be at least 1"));
         }
         let art = Articulation::new(obj);
-        let waypoints = art.waypoints(NUM_WAYPOINTS);
-        let fractions = Articulation::waypoint_fractions(NUM_WAYPOINTS);
-        let k = opts.substeps;
-        let mut target_s = vec![fractions[0]];
-        for w in fractions.windows(2) {
-            target_s.extend((1..k).map(|j| w[0] + (w[1] - w[0]) * j as f64 / k as f64));
-            target_s.push(w[1]);
-        }
-        let targets = target_s.iter().map(|&s| art.path(s)).collect();
+        let (waypoints, targets, target_s) = path_targets(&art, opts.substeps);
         // A lid, and a part without a handle, is pinched at its edge: the fingers touch it.
         let pinched = obj.articulation == ArticulationType::UpHinge || obj.handle.synthesized;
         let part_exempt = first.robot.gripper.iter().map(|&g| pinched && g).collect();
@@ -390,13 +397,43 @@ impl<'a> Checker<'a> {
         })
     }
 
+    /// This checker for grasp `g` of the handle (`object::grasp`): its candidates are Θ held
+    /// that way, indices `g · count .. (g + 1) · count` ([`Checker::indices`]). An error when
+    /// the handle has no such grasp (too short to hold along it).
+    pub fn with_grasp(&self, g: usize) -> Result<Checker<'a>> {
+        let art = Articulation::with_grasp(self.obj, g)?;
+        let (waypoints, targets, fractions) = path_targets(&art, self.opts.substeps);
+        Ok(Checker { art, waypoints, targets, fractions, ..self.clone() })
+    }
+
+    /// The checkers of the first `k` grasps (`--grasps K`): this one's paper grasp, then the
+    /// others in table order.
+    pub fn grasps(&self, k: usize) -> Result<Vec<Checker<'a>>> {
+        crate::object::grasp::check_count(k)?;
+        (0..k).map(|g| self.with_grasp(g)).collect()
+    }
+
+    /// The candidates of Θ (one grasp's).
     pub fn count(&self) -> usize {
         self.grid.count(self.arms.len())
     }
 
-    /// Decodes and checks candidate `index` (fast path: no per-step record).
+    /// Which grasp of the handle this checker holds (`object::grasp`; the paper's: 0).
+    pub fn grasp(&self) -> usize {
+        self.art.grasp_index
+    }
+
+    /// The indices of this grasp's candidates: Θ's, offset by the grasp (`GridSpec::with_grasp`).
+    pub fn indices(&self) -> std::ops::Range<usize> {
+        let first = self.grid.with_grasp(self.arms.len(), self.grasp(), 0);
+        first..first + self.count()
+    }
+
+    /// Decodes and checks candidate `index` (fast path: no per-step record); it must be one of
+    /// this grasp's (`indices`).
     pub fn decode(&self, index: usize, ws: &mut IkWorkspace) -> Outcome {
         let c = self.grid.unpack(self.arms.len(), index);
+        debug_assert_eq!(c.grasp, self.grasp(), "candidate {index} is not of grasp {}", self.grasp());
         let base = self.grid.base_pose(self.obj, c.row, c.col);
         self.decode_at(c.height, &base, &self.arms[c.arm], ws, &mut FirstFailure).0
     }

@@ -36,6 +36,8 @@ pub struct Articulation {
     pub normal: Unit<Vector3<f64>>,
     /// Gripper pose at the handle when closed: w(0).
     pub grasp: Pose,
+    /// Which of the handle's grasps `grasp` is (`super::grasp`; the paper's: 0).
+    pub grasp_index: usize,
     pub shape: PartShape,
 }
 
@@ -74,8 +76,21 @@ impl Articulation {
             axis,
             normal: n,
             grasp: grasp_pose(obj),
+            grasp_index: 0,
             shape: part_shape(obj),
         }
+    }
+
+    /// The articulation with grasp `g` of the handle (`super::grasp`) instead of the paper's:
+    /// the same motion, the gripper held at that grasp's offset from the paper's grasp pose.
+    pub fn with_grasp(obj: &ArticulatedObject, g: usize) -> crate::error::Result<Self> {
+        let mut art = Articulation::new(obj);
+        if g > 0 {
+            let x = art.grasp.rotation * Vector3::x();
+            art.grasp *= super::grasp::grasp(obj, &x, g)?.offset();
+            art.grasp_index = g;
+        }
+        Ok(art)
     }
 
     /// Rigid motion that takes the closed part to opening `s` (clamped to [0, 1]).

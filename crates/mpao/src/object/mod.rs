@@ -7,6 +7,7 @@
 //! the face is the lid's top: `c0, c1` the front edge, `n` up.
 
 pub mod articulation;
+pub mod grasp;
 
 use crate::geometry::TriMesh;
 use nalgebra::{Point3, Unit, Vector3};

@@ -48,6 +48,37 @@ pub struct Inspection<'a> {
     pub environment: Option<EnvironmentDrawing<'a>>,
 }
 
+impl Inspection<'_> {
+    /// How many grasps per handle the labels cover (Θ once per grasp, `--grasps`); None when
+    /// they are not all of Θ (a search without labels).
+    pub fn label_grasps(&self) -> Option<usize> {
+        let n = self.grid.count(self.arms);
+        (n > 0 && !self.labels.is_empty() && self.labels.len().is_multiple_of(n)).then(|| self.labels.len() / n)
+    }
+
+    /// The label of Θ's candidate `i` with its best grasp: the first that is feasible, else the
+    /// one that got furthest (with one grasp, its label).
+    pub fn best_label(&self, i: usize) -> &Outcome {
+        let n = self.grid.count(self.arms);
+        let k = self.label_grasps().unwrap_or(1);
+        (0..k).map(|g| &self.labels[g * n + i]).fold(
+            &self.labels[i],
+            |best, o| {
+                if score(o) > score(best) { o } else { best }
+            },
+        )
+    }
+}
+
+/// The name of a candidate's grasp, for logs and reports: "" for the paper's when it is the
+/// only one.
+pub(super) fn grasp_note(grasp: usize, grasps: usize) -> String {
+    match (grasp, grasps) {
+        (0, 0 | 1) => String::new(),
+        (g, _) => format!(", grasp {g} ({})", crate::object::grasp::GRASP_NAMES.get(g).copied().unwrap_or("?")),
+    }
+}
+
 /// An imported environment in an inspection: its URDF tree and the object's joint in it.
 #[derive(Clone, Copy)]
 pub struct EnvironmentDrawing<'a> {

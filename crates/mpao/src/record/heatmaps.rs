@@ -1,6 +1,7 @@
 //! The heat maps of an inspection: the labels' scores of all candidates as one mosaic (heights
 //! down, arm configurations across), a scorer's map on the same scale above it with their
-//! difference, the failure reasons as classes, each with its colour bar.
+//! difference, the failure reasons as classes, each with its colour bar. With several grasps per
+//! handle the maps show each candidate's best grasp, and each grasp has its own success map.
 
 use super::common::*;
 use crate::candidates::GridSpec;
@@ -41,13 +42,14 @@ pub(super) fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection
         log_unit_map(rec, e("heatmaps/scorer"), &m, w, h)?;
         log_legend(rec, e("heatmaps/legend/unit"), mw, mh, Colormap::Viridis, [0.0, 1.0], &UNIT_TICKS)?;
     }
-    if ins.labels.len() != g.count(arms) {
+    let Some(grasps) = ins.label_grasps() else {
         return Ok(());
-    }
+    };
+    let best = |i: usize| ins.best_label(i);
     if let Some(n) = &scorer {
         // Where the ranking goes wrong: + a high score for an infeasible candidate (a wasted
         // try), − a low score for a feasible one (a plan found late).
-        let (d, w, h) = mosaic(g, arms, |i| n[i] - if ins.labels[i].success { 1.0 } else { 0.0 });
+        let (d, w, h) = mosaic(g, arms, |i| n[i] - if best(i).success { 1.0 } else { 0.0 });
         log_map(rec, e("heatmaps/difference"), &d, w, h, Colormap::CyanToYellow, [-1.0, 1.0])?;
         log_legend(rec, e("heatmaps/legend/signed"), mw, mh, Colormap::CyanToYellow, [-1.0, 1.0], &SIGNED_TICKS)?;
     }
@@ -59,7 +61,7 @@ pub(super) fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection
             let mut map = Vec::with_capacity(rows * cols);
             for r in 0..rows {
                 for c in 0..cols {
-                    let s = score(&ins.labels[g.index(arms, h, a, r, c)]);
+                    let s = score(best(g.index(arms, h, a, r, c)));
                     map.push(s);
                     tensor.push(s);
                 }
@@ -82,9 +84,16 @@ pub(super) fn log_heatmaps(rec: &RecordingStream, prefix: &str, ins: &Inspection
         rerun::TensorBuffer::F32(tensor.into()),
     );
     rec.log_static(e("heatmaps/tensor"), &rerun::Tensor::new(data).with_dim_names(["height_x_arm", "row", "col"]))?;
-    let (classes, _, _) = mosaic(g, arms, |i| reason_class(&ins.labels[i]));
-    let (success, _, _) = mosaic(g, arms, |i| score(&ins.labels[i]));
+    let (classes, _, _) = mosaic(g, arms, |i| reason_class(best(i)));
+    let (success, _, _) = mosaic(g, arms, |i| score(best(i)));
     log_unit_map(rec, e("heatmaps/success"), &success, mw, mh)?;
+    if grasps > 1 {
+        let n = g.count(arms);
+        for k in 0..grasps {
+            let (m, _, _) = mosaic(g, arms, |i| score(&ins.labels[k * n + i]));
+            log_unit_map(rec, e(&format!("heatmaps/grasps/{k}/success")), &m, mw, mh)?;
+        }
+    }
     log_legend(rec, e("heatmaps/legend/unit"), mw, mh, Colormap::Viridis, [0.0, 1.0], &UNIT_TICKS)?;
     let ctx: Vec<rerun::datatypes::ClassDescription> = REASON_CLASSES
         .iter()

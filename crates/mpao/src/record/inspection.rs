@@ -333,7 +333,8 @@ fn log_search(rec: &RecordingStream, prefix: &str, ins: &Inspection, sr: &Search
         let what = match (t.index, t.arm) {
             (Some(i), Some(arm)) => {
                 let c = g.unpack(ins.arms, i);
-                format!("candidate {i} (height {}, arm {arm}, row {}, col {})", c.height, c.row, c.col)
+                let grasp = grasp_note(c.grasp, ins.label_grasps().unwrap_or(c.grasp + 1));
+                format!("candidate {i} (height {}, arm {arm}, row {}, col {}{grasp})", c.height, c.row, c.col)
             }
             _ => format!("off-grid candidate (height {}, base {:.3}, {:.3})", t.height, b0.x, b0.y),
         };
@@ -389,12 +390,13 @@ fn report(ins: &Inspection) -> String {
     if let Some((plan, _)) = ins.plan {
         let c = plan.candidate;
         s.push_str(&format!(
-            "\n## Plan shown\n\ncandidate {} (column height {} m, arm configuration {}, row {}, col {}): **{}**\n\n{} interpolated states, max deviation {:.4} m / {:.4} rad, joint path {:.2} rad\n",
+            "\n## Plan shown\n\ncandidate {} (column height {} m, arm configuration {}, row {}, col {}{}): **{}**\n\n{} interpolated states, max deviation {:.4} m / {:.4} rad, joint path {:.2} rad\n",
             c.index,
             ins.grid.heights[c.height],
             c.arm,
             c.row,
             c.col,
+            grasp_note(c.grasp, ins.label_grasps().unwrap_or(c.grasp + 1)),
             plan.outcome.failure.as_ref().map(|f| format!("{f:?}")).unwrap_or_else(|| "success".into()),
             plan.steps.len(),
             plan.outcome.max_translation,

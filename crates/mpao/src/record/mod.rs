@@ -42,6 +42,8 @@ struct Shown<'a> {
     labels: bool,
     /// Whether an imported environment is drawn link by link (its own 3D view, beside the first).
     environment: bool,
+    /// Grasps per handle the labels cover (each has its own success map when more than one).
+    grasps: usize,
 }
 
 /// The default layout for one inspection under `prefix`: the 3D view with the report under it,
@@ -84,7 +86,11 @@ fn layout(
         with_property(view, bounds(if legend == "reasons" { 24.0 } else { 15.0 }), props)
     };
     let success = |props: &mut Vec<ViewProperty>| {
-        map("success per tile: heights × arm configs".into(), "heatmaps/success", "unit", props)
+        let title = match shown.grasps {
+            0 | 1 => "success per tile: heights × arm configs".to_string(),
+            k => format!("success per tile, best of {k} grasps: heights × arm configs"),
+        };
+        map(title, "heatmaps/success", "unit", props)
     };
     let reasons = map("failure reasons".into(), "heatmaps/reasons", "reasons", props);
     let deviation = TimeSeriesView::new("deviation along the plan").with_origin(e("plots/deviation")).into();
@@ -121,6 +127,12 @@ fn layout(
         }
     }
     rest.push(deviation);
+    if shown.labels && shown.grasps > 1 {
+        for k in 0..shown.grasps {
+            let name = crate::object::grasp::GRASP_NAMES.get(k).copied().unwrap_or("?");
+            rest.push(map(format!("grasp {k}: {name}"), &format!("heatmaps/grasps/{k}/success"), "unit", props));
+        }
+    }
     let n = maps.len() as f32;
     let mut side = maps;
     side.push(Tabs::new(rest).into());
@@ -307,8 +319,9 @@ fn shown<'a>(t: &'a Tab) -> Shown<'a> {
     let i = &t.inspection;
     Shown {
         search: i.search.as_ref().map(|s| (s.scorer.as_str(), s.scores.is_some())),
-        labels: i.labels.len() == i.grid.count(i.arms),
+        labels: i.label_grasps().is_some(),
         environment: i.environment.is_some(),
+        grasps: i.label_grasps().unwrap_or(1),
     }
 }
 

@@ -27,9 +27,11 @@ pub(super) fn log_plan(
     let (th, ta) = ins.tiles.unwrap_or((plan.candidate.height, plan.candidate.arm));
     // Tiles show the labels; without them (a search), the scorer's normalised scores.
     let scores = ins.search.as_ref().and_then(|s| s.scores).map(unit_scores);
-    let have_labels = ins.labels.len() == g.count(ins.arms);
+    // With several grasps, the labels of the plan's grasp.
+    let have_labels = ins.label_grasps().is_some_and(|k| plan.candidate.grasp < k);
+    let offset = plan.candidate.grasp * g.count(ins.arms);
     let value = |i: usize| match (&scores, have_labels) {
-        (_, true) => score(&ins.labels[i]),
+        (_, true) => score(&ins.labels[offset + i]),
         (Some(n), false) => n[i],
         (None, false) => 0.5,
     };

@@ -27,7 +27,9 @@ pub use prior::Prior;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rayon::prelude::*;
-pub use spec::{Budget, GRID_SCORER_NAMES, ScorerSpec, SearchRun, reason_counts, run_search, score_input};
+pub use spec::{
+    Budget, GRID_SCORER_NAMES, ScorerSpec, SearchRun, reason_counts, run_search, run_search_grasps, score_input,
+};
 use std::time::Instant;
 
 /// What a scorer may look at for one object.
@@ -199,17 +201,79 @@ impl SearchResult {
 /// assert!(r.tries_to_success().is_some());
 /// assert_eq!(r.tries_to_success(), mpao::search::tries_from_labels(&scores, &feasible));
 /// ```
+///
+/// Panics when `scores` has fewer entries than Θ has candidates (a scorer gives one each).
 pub fn search(checker: &Checker, scores: &[f64], max_tries: usize) -> SearchResult {
+    let n = checker.count();
+    // One grasp: Θ's scores, or the paper grasp's of a pair prior (the first n).
+    search_grasps(std::slice::from_ref(checker), &scores[..n.min(scores.len())], max_tries)
+        .expect("scores: one per candidate of Θ (documented)")
+}
+
+/// The order in which (candidate, grasp) pairs are tried with `k` grasps per handle, as
+/// indices `g · |Θ| + i` (`GridSpec::with_grasp`): candidates by score as [`order`], each
+/// with its grasps in table order (the paper's first) before the next candidate. With one
+/// grasp, `order` itself.
+///
+/// ```
+/// let scores = [0.1, 0.9, 0.5];
+/// assert_eq!(mpao::search::grasp_order(&scores, 1), mpao::search::order(&scores));
+/// assert_eq!(mpao::search::grasp_order(&scores, 2), vec![1, 4, 2, 5, 0, 3]);
+/// ```
+pub fn grasp_order(scores: &[f64], k: usize) -> Vec<usize> {
+    let n = scores.len();
+    order(scores).into_iter().flat_map(|i| (0..k).map(move |g| g * n + i)).collect()
+}
+
+/// The order in which a search with `k` grasps per handle tries the (candidate, grasp) pairs,
+/// `n` = |Θ| candidates per grasp: scores of Θ (`n` of them) in [`grasp_order`]; scores of
+/// pairs (a prior made from labels of K ≥ `k` grasps: K · n of them, grasp after grasp) by the
+/// pairs' own scores, those of the first `k` grasps. An error for scores of neither length.
+///
+/// ```
+/// let theta = [0.1, 0.9, 0.5];
+/// assert_eq!(mpao::search::pair_order(&theta, 3, 2).unwrap(), mpao::search::grasp_order(&theta, 2));
+/// // Rates of 3 grasps' pairs, searched with 2: grasp 1 of candidate 0 first.
+/// let pairs = [0.1, 0.6, 0.5, 0.8, 0.0, 0.2, 1.0, 1.0, 1.0];
+/// assert_eq!(mpao::search::pair_order(&pairs, 3, 2).unwrap(), vec![3, 1, 2, 5, 0, 4]);
+/// assert!(mpao::search::pair_order(&pairs[..6], 3, 3).is_err());
+/// ```
+pub fn pair_order(scores: &[f64], n: usize, k: usize) -> Result<Vec<usize>> {
+    if scores.len() == n {
+        return Ok(grasp_order(scores, k));
+    }
+    if n == 0 || !scores.len().is_multiple_of(n) || scores.len() < k * n {
+        return Err(Error::mismatch(format!(
+            "{} scores: neither {n} (one per candidate) nor one per (candidate, grasp) pair of {k} grasps ({})",
+            scores.len(),
+            k * n
+        )));
+    }
+    Ok(order(&scores[..k * n]))
+}
+
+/// Tries up to and including the first feasible entry of `order` (None: none is).
+pub fn tries_in(order: &[usize], feasible: &[bool]) -> Option<usize> {
+    order.iter().position(|&i| feasible.get(i).copied().unwrap_or(false)).map(|k| k + 1)
+}
+
+/// `search` over the candidates of every grasp (`Checker::grasps`, one checker per grasp in
+/// order), in [`pair_order`]: `scores` rank Θ or its (candidate, grasp) pairs, and a try's
+/// index names its grasp.
+pub fn search_grasps(checkers: &[Checker], scores: &[f64], max_tries: usize) -> Result<SearchResult> {
     let t = Instant::now();
+    let checker = &checkers[0];
     let arms = checker.arms.len();
-    let ord = order(scores);
+    let n = checker.count();
+    let ord = pair_order(scores, n, checkers.len())?;
+    let theta_scores = scores.len() == n;
     let dof = checker.robots[0].robot.kin.dof();
     let batch = rayon::current_num_threads().max(1);
     let mut tries = Vec::new();
     let mut found = None;
     for chunk in ord[..max_tries.min(ord.len())].chunks(batch) {
         let outs: Vec<Outcome> =
-            chunk.par_iter().map_init(|| IkWorkspace::new(dof), |ws, &i| checker.decode(i, ws)).collect();
+            chunk.par_iter().map_init(|| IkWorkspace::new(dof), |ws, &i| checkers[i / n].decode(i, ws)).collect();
         for (&i, outcome) in chunk.iter().zip(outs) {
             let c = checker.grid.unpack(arms, i);
             let ok = outcome.success;
@@ -219,7 +283,7 @@ pub fn search(checker: &Checker, scores: &[f64], max_tries: usize) -> SearchResu
                 arm: Some(c.arm),
                 base: checker.grid.base_pose(checker.obj, c.row, c.col),
                 theta0: checker.arms[c.arm].clone(),
-                score: scores[i],
+                score: if theta_scores { scores[i % n] } else { scores[i] },
                 outcome,
                 given: None,
             });
@@ -232,7 +296,7 @@ pub fn search(checker: &Checker, scores: &[f64], max_tries: usize) -> SearchResu
             break;
         }
     }
-    SearchResult { tries, found, ik_attempts: 0, seconds: t.elapsed().as_secs_f64() }
+    Ok(SearchResult { tries, found, ik_attempts: 0, seconds: t.elapsed().as_secs_f64() })
 }
 
 /// Decodes one off-grid candidate (fast path).
@@ -241,7 +305,9 @@ pub fn decode_strategy(checker: &Checker, height: usize, base: &Pose, theta0: &[
 }
 
 /// Tries a grid scorer needs on an object whose labels are known, without decoding: one more
-/// than the rank of the first feasible candidate (None: the object has none).
+/// than the rank of the first feasible candidate (None: the object has none). Labels of K
+/// grasps per handle (K × |Θ| of them) are tried in [`grasp_order`].
 pub fn tries_from_labels(scores: &[f64], feasible: &[bool]) -> Option<usize> {
-    order(scores).iter().position(|&i| feasible[i]).map(|k| k + 1)
+    let k = (feasible.len() / scores.len().max(1)).max(1);
+    tries_in(&grasp_order(scores, k), feasible)
 }

@@ -6,6 +6,10 @@
 //! Rates are kept per articulation type of mpao (left and right vertical hinges apart: their
 //! maps are mirror images, and pooling them would blur both). An object whose type the training
 //! split lacks is scored with its family's pooled rates, else with all types pooled.
+//!
+//! A prior made from labels of K grasps per handle (`label --grasps K`) has a rate for every
+//! (candidate, grasp) pair, index `g · |Θ| + i`: the search then tries the pairs in the order of
+//! their own rates (`search::pair_order`), with up to K grasps.
 
 use super::{ScoreInput, Scorer};
 use crate::candidates::GridSpec;
@@ -24,7 +28,8 @@ pub struct TypeRates {
     pub family: Family,
     /// Training objects of this type.
     pub objects: usize,
-    /// Per candidate (index order, heights × arms × rows × cols): feasible objects / objects.
+    /// Per candidate (index order, heights × arms × rows × cols; with several grasps, Θ once
+    /// per grasp): feasible objects / objects.
     pub rates: Vec<f64>,
 }
 
@@ -40,23 +45,31 @@ pub struct Prior {
     pub arm_configs: Vec<Vec<f64>>,
     /// Keyed by articulation type name (`prismatic`, `vertical_hinge_left`, …).
     pub types: BTreeMap<String, TypeRates>,
+    /// Grasps per handle of the labels it was made from (`--grasps`): rates are per
+    /// (candidate, grasp) pair. Files without it have the paper's one grasp.
+    #[serde(default = "crate::labels::one", skip_serializing_if = "crate::labels::is_one")]
+    pub grasps: usize,
 }
 
 impl Prior {
     /// Counts successes per candidate over labelled objects, given as (type, feasible per
-    /// candidate). Fails when an object's labels do not have one entry per candidate.
+    /// candidate). Fails when an object's labels do not have one entry per candidate — or per
+    /// (candidate, grasp) pair, the same number of grasps for every object.
     pub fn from_labels<'a>(
         grid: &GridSpec,
         arm_configs: &[Vec<f64>],
         objects: impl IntoIterator<Item = (ArticulationType, &'a [bool])>,
         provenance: String,
     ) -> Result<Prior> {
-        let n = grid.count(arm_configs.len());
+        let theta = grid.count(arm_configs.len());
         let mut sums: BTreeMap<String, (Family, usize, Vec<f64>)> = BTreeMap::new();
+        let mut grasps = None;
         for (t, feasible) in objects {
-            if feasible.len() != n {
+            let k = *grasps.get_or_insert(feasible.len() / theta.max(1));
+            let n = k * theta;
+            if feasible.len() != n || k == 0 {
                 return Err(Error::mismatch(format!(
-                    "labels with {} candidates, the grid and arm configurations make {n}",
+                    "labels with {} candidates, the grid and arm configurations make {theta} per grasp ({k} grasps in the first)",
                     feasible.len()
                 )));
             }
@@ -79,6 +92,7 @@ impl Prior {
             grid: grid.clone(),
             arm_configs: arm_configs.to_vec(),
             types,
+            grasps: grasps.unwrap_or(1),
         })
     }
 
@@ -107,10 +121,17 @@ impl Prior {
         if self.format != FORMAT || self.version != VERSION {
             return Err(format!("expected {FORMAT} v{VERSION}, found {} v{}", self.format, self.version));
         }
-        let n = self.grid.count(self.arm_configs.len());
+        let n = self.grid.count(self.arm_configs.len()) * self.grasps;
+        if self.grasps == 0 {
+            return Err("0 grasps per handle".into());
+        }
         for (k, r) in &self.types {
             if r.rates.len() != n {
-                return Err(format!("type {k}: {} rates, the grid has {n} candidates", r.rates.len()));
+                return Err(format!(
+                    "type {k}: {} rates, the grid has {n} candidates ({} grasps per handle)",
+                    r.rates.len(),
+                    self.grasps
+                ));
             }
             if let Some(v) = r.rates.iter().find(|v| !(0.0..=1.0).contains(*v)) {
                 return Err(format!("type {k}: rate {v} outside [0, 1]"));

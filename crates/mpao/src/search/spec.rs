@@ -5,7 +5,7 @@
 use super::ik_init::{IkInitOptions, search_ik_init};
 #[cfg(feature = "onnx")]
 use super::imitation::{ImitationModel, search_imitation};
-use super::{ScoreInput, Scorer, SearchResult, search};
+use super::{ScoreInput, Scorer, SearchResult, search_grasps};
 use crate::error::Result;
 use crate::feasibility::{Checker, Outcome};
 use crate::render::ImageSource;
@@ -126,10 +126,35 @@ pub fn run_search(
     view: ImageSource,
     budget: Budget,
 ) -> Result<SearchRun> {
+    run_search_grasps(spec, std::slice::from_ref(checker), scene, labels, view, budget)
+}
+
+/// `run_search` over every grasp of the handle (`Checker::grasps`, one checker per grasp): a
+/// scorer of Θ's (candidate, grasp) pairs are tried in `search::grasp_order`; `labels` are
+/// those of all of them. The baselines that make their own candidates hold the paper's grasp.
+pub fn run_search_grasps(
+    spec: &ScorerSpec,
+    checkers: &[Checker],
+    scene: &Scene,
+    labels: Option<&[Outcome]>,
+    view: ImageSource,
+    budget: Budget,
+) -> Result<SearchRun> {
+    let checker = checkers.first().ok_or_else(|| crate::error::Error::mismatch("no checker to search with"))?;
+    if checkers.len() > 1 && spec.grid().is_none() {
+        return Err(crate::error::Error::flag(format!(
+            "--grasps {}: --scorer {} makes its own candidates with the paper's grasp (--grasps 1)",
+            checkers.len(),
+            spec.short()
+        )));
+    }
     match spec {
         ScorerSpec::Grid(s) => {
+            // A scorer of Θ sees Θ's labels: with several grasps, a candidate's best.
+            let best = labels.map(|l| crate::labels::best_of_grasps(l, checker.count()));
+            let labels = best.as_deref();
             let scores = s.score(&score_input(checker, scene, labels, view))?;
-            Ok(SearchRun { result: search(checker, &scores, budget.max_tries), scores: Some(scores) })
+            Ok(SearchRun { result: search_grasps(checkers, &scores, budget.max_tries)?, scores: Some(scores) })
         }
         ScorerSpec::IkInit { seed } => {
             let opts = IkInitOptions::new(budget.ik_attempts, *seed, checker.opts.ik_first.clone());

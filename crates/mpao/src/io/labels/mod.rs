@@ -100,6 +100,8 @@ fn read_labels_unguarded(path: &Path) -> Result<LabelFile> {
 pub struct LabelSummary {
     pub family: Family,
     pub reasons: Vec<String>,
+    /// Grasps per handle (`--grasps`): the reasons are Θ's once per grasp.
+    pub grasps: usize,
 }
 
 /// Reads only the header and the `reason` column (Parquet) — what stats over a dataset need.
@@ -107,7 +109,7 @@ pub fn read_summary(path: &Path) -> Result<LabelSummary> {
     if LabelFormat::of(path) == LabelFormat::Json {
         let l = read_labels(path)?;
         let reasons = l.candidates.iter().map(|c| c.outcome.reason_name().to_string()).collect();
-        return Ok(LabelSummary { family: l.family, reasons });
+        return Ok(LabelSummary { family: l.family, reasons, grasps: l.grasps });
     }
     parquet::read_summary(path)
 }

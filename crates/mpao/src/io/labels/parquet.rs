@@ -38,7 +38,13 @@ struct Header {
     seconds: f64,
     #[serde(default, skip_serializing_if = "ObstacleSource::is_full")]
     obstacles: ObstacleSource,
+    #[serde(default = "crate::labels::one", skip_serializing_if = "crate::labels::is_one")]
+    grasps: usize,
 }
+
+/// The column of each row's grasp, in files of more than one grasp per handle (last, so that a
+/// file of the paper's one grasp is as before).
+const GRASP_COLUMN: &str = "grasp";
 
 /// The row columns, in order; `fail_*` columns are null where the failure has no such field.
 fn schema() -> Schema {
@@ -139,6 +145,7 @@ fn header_of(l: &LabelFile) -> Header {
         counts: l.counts.clone(),
         seconds: l.seconds,
         obstacles: l.obstacles.clone(),
+        grasps: l.grasps,
     }
 }
 
@@ -224,7 +231,16 @@ pub fn to_record_batch(l: &LabelFile) -> RecordBatch {
         Arc::new(whole_r.finish()),
         Arc::new(whole_free.finish()),
     ];
-    RecordBatch::try_new(Arc::new(schema()), columns).expect("columns match the schema")
+    let mut schema = schema();
+    let mut columns = columns;
+    if l.grasps > 1 {
+        let grasp: arrow_array::UInt16Array = l.candidates.iter().map(|c| Some(c.index.grasp as u16)).collect();
+        columns.push(Arc::new(grasp));
+        let mut fields: Vec<Field> = schema.fields().iter().map(|f| f.as_ref().clone()).collect();
+        fields.push(Field::new(GRASP_COLUMN, DataType::UInt16, false));
+        schema = Schema::new(fields);
+    }
+    RecordBatch::try_new(Arc::new(schema), columns).expect("columns match the schema")
 }
 
 /// The Parquet bytes of a labels file, for `write_labels`.
@@ -274,6 +290,16 @@ fn open_parquet(path: &Path) -> Result<(std::fs::File, ArrowReaderMetadata, Head
             Err(_) => return Err(Error::invalid(path, format!("column '{}'", f.name()), "missing")),
         }
     }
+    if h.grasps == 0 {
+        return Err(Error::invalid(path, "grasps", "0 grasps per handle"));
+    }
+    if h.grasps > 1 && got.field_with_name(GRASP_COLUMN).map(|g| g.data_type() != &DataType::UInt16).unwrap_or(true) {
+        return Err(Error::invalid(
+            path,
+            format!("column '{GRASP_COLUMN}'"),
+            format!("missing or not UInt16 in a file of {} grasps per handle", h.grasps),
+        ));
+    }
     Ok((file, meta, h))
 }
 
@@ -301,6 +327,7 @@ pub(super) fn read(path: &Path) -> Result<LabelFile> {
         let (index, states, waypoint, step) =
             (u32c("index")?, u32c("states")?, u32c("fail_waypoint")?, u32c("fail_step")?);
         let (height, arm, row, col) = (u16c("height")?, u16c("arm")?, u16c("row")?, u16c("col")?);
+        let grasp = if h.grasps > 1 { Some(u16c(GRASP_COLUMN)?) } else { None };
         let success = column::<BooleanArray>(path, &b, "success")?;
         // Absent in older files: no whole-path measurement.
         let optional = |n: &str| b.column_by_name(n).map(|_| column::<Float64Array>(path, &b, n)).transpose();
@@ -400,6 +427,9 @@ pub(super) fn read(path: &Path) -> Result<LabelFile> {
             {
                 return Err(bad("index does not match (height, arm, row, col) of the grid in the header"));
             }
+            if index.grasp != grasp.map_or(0, |g| usize::from(g.value(i))) || index.grasp >= h.grasps {
+                return Err(bad(&format!("index does not match its grasp ({} grasps per handle)", h.grasps)));
+            }
             candidates.push(CandidateLabel {
                 index,
                 base: [fl[0].value(i), fl[1].value(i), fl[2].value(i)],
@@ -429,6 +459,7 @@ pub(super) fn read(path: &Path) -> Result<LabelFile> {
         counts: h.counts,
         seconds: h.seconds,
         obstacles: h.obstacles,
+        grasps: h.grasps,
         candidates,
     })
 }
@@ -449,5 +480,5 @@ pub(super) fn read_summary(path: &Path) -> Result<LabelSummary> {
         let r = column::<StringArray>(path, &b, "reason")?;
         reasons.extend(r.iter().map(|v| v.unwrap_or_default().to_string()));
     }
-    Ok(LabelSummary { family: h.family, reasons })
+    Ok(LabelSummary { family: h.family, reasons, grasps: h.grasps })
 }

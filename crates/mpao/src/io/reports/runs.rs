@@ -92,6 +92,9 @@ pub struct EvalFile {
     pub decode: bool,
     pub max_tries: usize,
     pub ik_attempts: usize,
+    /// Grasps per handle (`--grasps`): tries count (candidate, grasp) pairs.
+    #[serde(default = "crate::labels::one", skip_serializing_if = "crate::labels::is_one")]
+    pub grasps: usize,
     pub table: Vec<Row>,
     pub objects: Vec<ScorerResults>,
     /// Objects left out, and why.
