@@ -149,7 +149,8 @@ def generate(out: PathLike, scenes: int = 4, seed: int = 0, variety: str = "clas
 def label(scene: Scene, obj: Object, robot: Optional[Robot] = None, threads: Optional[int] = None,
           **decode: Any) -> _pa.Table:
     """Labels of every candidate of Θ (7040 with the defaults), as the table ``mpao label``
-    writes to Parquet: one row per candidate, the same columns and file metadata."""
+    writes to Parquet: one row per candidate, the same columns and file metadata. ``grasps=K``
+    labels Θ once per grasp of the handle (``--grasps``, docs/grasps.md), with a ``grasp`` column."""
     data = _mpao.label(scene, obj, _flags(robot, decode), threads)
     return _pq.read_table(_pa.BufferReader(data))
 
@@ -311,7 +312,8 @@ def search(scene: Scene, obj: Object, scorer: Scorer, labels: Optional[PathLike]
     ``scorer``: a name as on the command line (``random:3``, ``prior:FILE``, ``labels``,
     ``ik-init[:SEED]``, ``onnx``), an array of one score per candidate (highest tried first),
     or a callable ``f(scene, obj, candidates) -> scores`` (``candidates`` as
-    :func:`candidates` returns them). ``max_tries=`` and ``ik_attempts=`` bound it.
+    :func:`candidates` returns them). ``max_tries=`` and ``ik_attempts=`` bound it; ``grasps=K``
+    tries each candidate with K grasps of the handle (``--grasps``, docs/grasps.md).
 
     Returns a :class:`SearchResult`: ``success`` (whether a feasible plan was found),
     ``found_at`` (its position in ``tries``, or None), ``tries_to_success``, ``tries`` (index,

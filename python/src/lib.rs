@@ -8,7 +8,7 @@
 //! interpreter released (`Python::detach`).
 
 use clap::Parser;
-use mpao::args::{BudgetArgs, DecodeArgs};
+use mpao::args::{BudgetArgs, DecodeArgs, GraspArgs};
 use mpao::feasibility::Outcome;
 use mpao::inspect::{InspectOptions, parse_tiles, record_inspection};
 use mpao::io::format;
@@ -17,7 +17,7 @@ use mpao::object::ArticulatedObject;
 use mpao::pipeline::{Dataset, Decode, plan_file, search_plan_file, shown_plan};
 use mpao::record::Sink;
 use mpao::scene::Scene;
-use mpao::search::{ScoreInput, Scorer, ScorerSpec, run_search, score_input};
+use mpao::search::{ScoreInput, Scorer, ScorerSpec, run_search_grasps, score_input};
 use mpao::split::Splits;
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
@@ -62,6 +62,8 @@ struct Flags {
     #[command(flatten)]
     decode: DecodeArgs,
     #[command(flatten)]
+    grasps: GraspArgs,
+    #[command(flatten)]
     budget: BudgetArgs,
 }
 
@@ -73,7 +75,7 @@ fn flags(argv: &[String]) -> Res<(Decode, BudgetArgs)> {
         let lines: Vec<&str> = text.lines().take_while(|l| !l.trim().is_empty()).collect();
         err(mpao::Error::flag(as_keywords(lines.join("\n").trim_start_matches("error: "))))
     })?;
-    let d = ok(f.decode.config())?;
+    let d = Decode { grasps: f.grasps.grasps, ..ok(f.decode.config())? };
     Ok((d, f.budget))
 }
 
@@ -355,7 +357,7 @@ fn label<'py>(
 #[pyfunction]
 fn plan(py: Python<'_>, scene: &PyScene, obj: &PyObj, candidate: usize, flags: Vec<String>) -> Res<String> {
     let (d, _) = self::flags(&flags)?;
-    let n = d.grid.count(d.arms.len());
+    let n = d.count();
     if candidate >= n {
         return Err(err(mpao::Error::flag(format!(
             "--candidate {candidate}: there are {n} candidates (0..{})",
@@ -364,7 +366,7 @@ fn plan(py: Python<'_>, scene: &PyScene, obj: &PyObj, candidate: usize, flags: V
     }
     ok(py.detach(|| {
         let problem = problem_of(&d, scene, obj)?;
-        let checker = problem.checker();
+        let checker = &problem.checkers()[candidate / d.grid.count(d.arms.len())];
         let p = checker.decode_full(candidate);
         let v = plan_file(checker, &d, &p, &d.arms[p.candidate.arm], Some(p.candidate), None);
         Ok(format::to_value(&v)?.to_string())
@@ -525,19 +527,23 @@ fn search(
     ok(py.detach(|| {
         let outcomes = labels_of(&d, labels.as_deref(), &obj.obj)?;
         let problem = problem_of(&d, scene, obj)?;
-        let checker = problem.checker();
-        let run = run_search(&spec, checker, &scene.scene, outcomes.as_deref(), Default::default(), budget)?;
+        let checkers = problem.checkers();
+        let theta = checkers[0].count();
+        let run = run_search_grasps(&spec, checkers, &scene.scene, outcomes.as_deref(), Default::default(), budget)?;
         let r = &run.result;
         let name = spec.name();
-        let plan = match shown_plan(problem.checkers(), r) {
-            Some((k, p)) => Some(format::to_value(&search_plan_file(checker, &d, &name, r, k, &p))?),
+        let plan = match shown_plan(checkers, r) {
+            Some((k, p)) => {
+                let checker = &checkers[p.candidate.grasp.min(checkers.len() - 1)];
+                Some(format::to_value(&search_plan_file(checker, &d, &name, r, k, &p))?)
+            }
             None => None,
         };
         let tries: Vec<_> = r
             .tries
             .iter()
             .map(|t| {
-                json!({"index": t.index, "height": t.height, "arm": t.arm, "score": t.score,
+                json!({"index": t.index, "grasp": t.index.map(|i| i / theta), "height": t.height, "arm": t.arm, "score": t.score,
                        "success": t.outcome.success, "reason": t.outcome.reason_name(),
                        "progress": t.outcome.progress})
             })

@@ -360,3 +360,24 @@ def test_check_trajectory_judges_a_plan_as_the_cli_does(drawer, tmp_path):
         mpao.check_trajectory(scene, obj, [[0.0, 1.0]], p["base_pose"], p["column_height"])
     with pytest.raises(mpao.MpaoError, match="not one of the column heights"):
         mpao.check_trajectory(scene, obj, p["target_q"], p["base_pose"], 0.7)
+
+
+def test_grasps_label_plan_and_search_as_the_cli(drawer, tmp_path):
+    scene, obj, mesh, path = drawer
+    table = mpao.label(scene, obj, grasps=2)
+    out = tmp_path / "g.labels.parquet"
+    cli("label", "--scene", mesh, "--object", path, "--grasps", "2", "--out", out)
+    ref = pq.read_table(out)
+    assert table.num_rows == ref.num_rows == 2 * 7040
+    for name in ref.schema.names:
+        assert table.column(name).equals(ref.column(name)), name
+    assert table.column("grasp").to_pylist() == [0] * 7040 + [1] * 7040
+    ok = table.column("success").to_pylist()
+    k = 7040 + ok[7040:].index(True)  # a feasible candidate held by the fingertips
+    p = mpao.plan(scene, obj, k, grasps=2)
+    assert p["candidate"]["index"] == k and p["candidate"]["grasp"] == 1 and p["success"]
+    r = mpao.search(scene, obj, "random:5", grasps=2)
+    t = r["tries"][r["found_at"]]
+    assert r["success"] and ok[t["index"]] and t["grasp"] == t["index"] // 7040
+    with pytest.raises(mpao.MpaoError, match="grasps"):
+        mpao.label(scene, obj, grasps=7)
