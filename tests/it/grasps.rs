@@ -195,6 +195,15 @@ fn the_command_line_labels_searches_and_checks_grasps() {
     for (k, c) in l.candidates.iter().enumerate() {
         assert_eq!((c.index.index, c.index.grasp), (k, k / 7040));
     }
+    // `stats` counts the objects solved with the first k grasps.
+    let folder = dir.path().join("labels");
+    std::fs::create_dir_all(&folder).unwrap();
+    std::fs::copy(&three, folder.join("drawer.labels.parquet")).unwrap();
+    let st = mpao(&["stats", s(&folder)]);
+    let text = String::from_utf8_lossy(&st.stdout);
+    let paper_solves = l.candidates[..7040].iter().any(|c| c.outcome.success) as usize;
+    let line = format!("paper: {paper_solves}, fingertips: 1, flipped: 1");
+    assert!(text.contains("objects solved with the first k grasps") && text.contains(&line), "{text}");
     // The same labels through JSON (the grasp in each candidate).
     let json = dir.path().join("three.labels.json");
     mpao::io::labels::write_labels(&json, &l).unwrap();
