@@ -366,7 +366,7 @@ fn plan(py: Python<'_>, scene: &PyScene, obj: &PyObj, candidate: usize, flags: V
     }
     ok(py.detach(|| {
         let problem = problem_of(&d, scene, obj)?;
-        let checker = &problem.checkers()[candidate / d.grid.count(d.arms.len())];
+        let checker = mpao::feasibility::checker_for(problem.checkers(), candidate);
         let p = checker.decode_full(candidate);
         let v = plan_file(checker, &d, &p, &d.arms[p.candidate.arm], Some(p.candidate), None);
         Ok(format::to_value(&v)?.to_string())
@@ -534,7 +534,7 @@ fn search(
         let name = spec.name();
         let plan = match shown_plan(checkers, r) {
             Some((k, p)) => {
-                let checker = &checkers[p.candidate.grasp.min(checkers.len() - 1)];
+                let checker = mpao::feasibility::checker_for(checkers, p.candidate.index);
                 Some(format::to_value(&search_plan_file(checker, &d, &name, r, k, &p))?)
             }
             None => None,

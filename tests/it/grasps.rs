@@ -269,3 +269,31 @@ fn a_prior_of_grasp_labels_rates_each_pair_and_orders_the_search() {
     bad.grasps = 3;
     assert!(bad.validate().unwrap_err().contains("3 grasps"));
 }
+
+#[test]
+fn an_inspection_searched_with_a_pair_prior_shows_the_plan_with_its_own_grasp() {
+    use mpao::inspect::{InspectOptions, record_inspection};
+    use mpao::search::{Prior, prior::PriorScorer};
+    let dir = tempfile::tempdir().unwrap();
+    let obj = drawer_with_standoff(0.011);
+    let scene = scene_for(&obj);
+    let d = Decode { grasps: 2, ..Decode::preset(Decoder::Dense) };
+    let robots = d.robots().unwrap();
+    let stat = scene.without_part(&obj).unwrap();
+    let c = Checker::new(&obj, &stat, &robots, &d.arms, &d.grid, d.opts.clone()).unwrap();
+    let labels = label_grasps_within(&c.grasps(2).unwrap(), None, &obj.id).unwrap();
+    let feasible: Vec<bool> = labels.iter().map(|o| o.success).collect();
+    // A prior of pairs made from this drawer's own labels: its first try is a feasible pair, and
+    // with the bar 1.1 cm off the front that pair holds it by the fingertips (grasp 1).
+    assert!(!feasible[..7040].iter().any(|&f| f) && feasible[7040..].iter().any(|&f| f));
+    let objects: Vec<(ArticulationType, &[bool])> = vec![(ArticulationType::Prismatic, &feasible)];
+    let prior = Prior::from_labels(&d.grid, &d.arms, objects, "test".into()).unwrap();
+    let opts =
+        InspectOptions { scorer: Some(Box::new(PriorScorer { prior, file: "own".into() })), ..Default::default() };
+    let sink = mpao::record::Sink::File(dir.path().join("x.rrd"));
+    let r = record_inspection(obj.clone(), &scene, &dir.path().join("scene.obj"), &d, &opts, &sink).unwrap();
+    assert_eq!(r.search.as_ref().map(|s| s.1), Some(Some(1)), "the pair prior's first try is feasible");
+    // The plan shown is the one found, decoded with its own grasp: feasible, as labelled.
+    assert!(r.candidate >= 7040 && r.grasp.starts_with("1,"), "{} {}", r.candidate, r.grasp);
+    assert_eq!(r.reason, "success", "candidate {} decoded with another grasp than its own", r.candidate);
+}

@@ -2,7 +2,7 @@
 //! recording `mpao inspect` (and `mpao.record` in Python) writes of it. Also the shared step of
 //! `demo` and `failures`: label an object and decode the candidates a rule picks.
 
-use crate::feasibility::{Outcome, Plan, RobotAtHeight};
+use crate::feasibility::{Outcome, Plan, RobotAtHeight, checker_for};
 use crate::object::ArticulatedObject;
 use crate::object::articulation::Articulation;
 use crate::pipeline::Decode;
@@ -125,8 +125,7 @@ pub fn inspect_object_within<'a>(
     let depth = obstacles.depth_centres();
     let checkers = d.checkers(&obj, &obstacles, robots)?;
     let labels = crate::labels::label_grasps_within(&checkers, deadline, &obj.id)?;
-    let n = checkers[0].count();
-    let plans = pick(&labels).into_iter().map(|i| checkers[i / n].decode_full(i)).collect();
+    let plans = pick(&labels).into_iter().map(|i| checker_for(&checkers, i).decode_full(i)).collect();
     let arts = checkers.iter().map(|c| c.art.clone()).collect();
     drop(checkers);
     let (_, view) = crate::render::render_view(scene, &obj, 0, 0, crate::render::DEFAULT_SIZE);
@@ -295,7 +294,7 @@ fn scorer_search(
     let checkers = d.checkers(&x.obj, &obstacles, robots)?;
     let r = crate::search::search_grasps(&checkers, &scores, d.count())?;
     let found = r.found.and_then(|k| r.tries[k].index).filter(|_| show_found);
-    let plan = found.map(|i| checkers[i / scores.len()].decode_full(i));
+    let plan = found.map(|i| checker_for(&checkers, i).decode_full(i));
     drop(checkers);
     if let Some(p) = plan {
         x.plans[0] = p;

@@ -64,14 +64,21 @@ pub fn label_grasps_within(
     Ok(all)
 }
 
-/// Θ's labels from those of every grasp (`n` = |Θ| candidates per grasp, grasp after grasp):
-/// each candidate's first feasible grasp's, else the paper's grasp's. One grasp's labels are
-/// themselves.
+/// The label of Θ's candidate `i` with its best grasp, from the labels of every grasp (`n` =
+/// |Θ| candidates per grasp, grasp after grasp): its first feasible grasp's, else the one that
+/// got furthest (the first of equals).
+pub fn best_grasp(outcomes: &[Outcome], n: usize, i: usize) -> &Outcome {
+    let rank = |o: &Outcome| if o.success { f64::INFINITY } else { o.progress };
+    outcomes.iter().skip(i).step_by(n.max(1)).fold(&outcomes[i], |best, o| if rank(o) > rank(best) { o } else { best })
+}
+
+/// Θ's labels from those of every grasp: each candidate's best grasp's (`best_grasp`). One
+/// grasp's labels are themselves.
 pub fn best_of_grasps(outcomes: &[Outcome], n: usize) -> Vec<Outcome> {
     if n == 0 || outcomes.len() <= n {
         return outcomes.to_vec();
     }
-    (0..n).map(|i| outcomes.iter().skip(i).step_by(n).find(|o| o.success).unwrap_or(&outcomes[i]).clone()).collect()
+    (0..n).map(|i| best_grasp(outcomes, n, i).clone()).collect()
 }
 
 /// One candidate's label as stored.

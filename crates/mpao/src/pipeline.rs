@@ -384,7 +384,7 @@ pub fn shown_plan(checkers: &[Checker], r: &SearchResult) -> Option<(usize, Plan
         };
         match &t.given {
             Some(qs) => (k, given_plan(checker, cand, t, qs)),
-            None => (k, checkers.get(cand.grasp).unwrap_or(checker).decode_full_at(cand, &t.base, &t.theta0)),
+            None => (k, crate::feasibility::checker_for(checkers, cand.index).decode_full_at(cand, &t.base, &t.theta0)),
         }
     })
 }

@@ -2,7 +2,7 @@
 //! plan; print the tries, write the plan and a recording that plays the search back.
 
 use mpao::args::{BudgetArgs, DecodeArgs, GivenViewArgs, GraspArgs, LiveArgs, ObjectFiles};
-use mpao::feasibility::{Outcome, Plan};
+use mpao::feasibility::{Outcome, Plan, checker_for};
 use mpao::labels::LabelFile;
 use mpao::pipeline::{Decode, prepare, search_plan_file, shown_plan};
 use mpao::problem::Problem;
@@ -96,7 +96,7 @@ pub fn run(c: &Config) -> Result<Exit> {
     }
     let plan = shown_plan(checkers, r);
     if let (Some(out), Some((k, plan))) = (&c.plan_out, &plan) {
-        let checker = &checkers[plan.candidate.grasp.min(checkers.len() - 1)];
+        let checker = checker_for(checkers, plan.candidate.index);
         mpao::io::format::write(out, &search_plan_file(checker, d, &name, r, *k, plan))?;
         let _ = writeln!(say, "plan -> {}", out.display());
     }
@@ -174,7 +174,7 @@ fn record(
         title: format!("{} — search with {name}", obj.id),
         scene: &scene.mesh,
         obj,
-        art: &x.problem.checkers()[plan.map_or(0, |p| p.candidate.grasp).min(x.problem.checkers().len() - 1)].art,
+        art: &checker_for(x.problem.checkers(), plan.map_or(0, |p| p.candidate.index)).art,
         checks: &checks,
         grid: &d.grid,
         arms: d.arms.len(),

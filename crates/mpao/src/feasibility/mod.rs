@@ -218,6 +218,13 @@ pub struct Checker<'a> {
 
 pub(super) const PART_SAMPLES: usize = 64;
 
+/// Among the checkers of every grasp (`Checker::grasps`, the paper's first), the one that
+/// decodes candidate `index`: grasp `index / |Θ|` (`GridSpec::with_grasp`).
+pub fn checker_for<'c, 'a>(checkers: &'c [Checker<'a>], index: usize) -> &'c Checker<'a> {
+    let g = index / checkers[0].count().max(1);
+    &checkers[g.min(checkers.len() - 1)]
+}
+
 /// The waypoints, the SeqIK targets (with `substeps` K > 1, K − 1 path points between each
 /// pair of waypoints) and each target's opening fraction.
 fn path_targets(art: &Articulation, substeps: usize) -> (Vec<Pose>, Vec<Pose>, Vec<f64>) {

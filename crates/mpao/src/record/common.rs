@@ -56,17 +56,10 @@ impl Inspection<'_> {
         (n > 0 && !self.labels.is_empty() && self.labels.len().is_multiple_of(n)).then(|| self.labels.len() / n)
     }
 
-    /// The label of Θ's candidate `i` with its best grasp: the first that is feasible, else the
-    /// one that got furthest (with one grasp, its label).
+    /// The label of Θ's candidate `i` with its best grasp (`labels::best_grasp`; with one
+    /// grasp, its label).
     pub fn best_label(&self, i: usize) -> &Outcome {
-        let n = self.grid.count(self.arms);
-        let k = self.label_grasps().unwrap_or(1);
-        (0..k).map(|g| &self.labels[g * n + i]).fold(
-            &self.labels[i],
-            |best, o| {
-                if score(o) > score(best) { o } else { best }
-            },
-        )
+        crate::labels::best_grasp(self.labels, self.grid.count(self.arms), i)
     }
 }
 

@@ -18,7 +18,7 @@ pub mod spec;
 
 use crate::candidates::GridSpec;
 use crate::error::{Error, Result};
-use crate::feasibility::{Checker, FirstFailure, Outcome};
+use crate::feasibility::{Checker, FirstFailure, Outcome, checker_for};
 use crate::math::Pose;
 use crate::object::ArticulatedObject;
 use crate::robot::ik::IkWorkspace;
@@ -272,8 +272,10 @@ pub fn search_grasps(checkers: &[Checker], scores: &[f64], max_tries: usize) -> 
     let mut tries = Vec::new();
     let mut found = None;
     for chunk in ord[..max_tries.min(ord.len())].chunks(batch) {
-        let outs: Vec<Outcome> =
-            chunk.par_iter().map_init(|| IkWorkspace::new(dof), |ws, &i| checkers[i / n].decode(i, ws)).collect();
+        let outs: Vec<Outcome> = chunk
+            .par_iter()
+            .map_init(|| IkWorkspace::new(dof), |ws, &i| checker_for(checkers, i).decode(i, ws))
+            .collect();
         for (&i, outcome) in chunk.iter().zip(outs) {
             let c = checker.grid.unpack(arms, i);
             let ok = outcome.success;

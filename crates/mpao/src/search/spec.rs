@@ -130,8 +130,8 @@ pub fn run_search(
 }
 
 /// `run_search` over every grasp of the handle (`Checker::grasps`, one checker per grasp): a
-/// scorer of Θ's (candidate, grasp) pairs are tried in `search::grasp_order`; `labels` are
-/// those of all of them. The baselines that make their own candidates hold the paper's grasp.
+/// scorer's (candidate, grasp) pairs are tried in `search::pair_order`; `labels` are those of
+/// all of them. The baselines that make their own candidates hold the paper's grasp.
 pub fn run_search_grasps(
     spec: &ScorerSpec,
     checkers: &[Checker],
