@@ -141,7 +141,7 @@ def load(scene: PathLike, obj: PathLike, up: str = "z") -> Tuple[Scene, Object]:
 
 def generate(out: PathLike, scenes: int = 4, seed: int = 0, variety: str = "classic") -> Dataset:
     """A procedural dataset written to ``out`` (as ``mpao generate``; the embedded dataset is
-    ``scenes=9, seed=7``); ``variety`` is ``"classic"``, ``"varied"`` or ``"shifted"`` (as
+    ``scenes=9, seed=7``); ``variety`` is ``"classic"``, ``"varied"``, ``"shifted"`` or ``"wide"`` (as
     ``--variety``)."""
     return _mpao.generate(out, scenes, seed, variety)
 

@@ -599,7 +599,7 @@ fn record(
 }
 
 /// A procedural dataset of kitchens and bathrooms written to `out` (as `mpao generate`; the
-/// embedded dataset is scenes 9, seed 7; `variety` "classic", "varied" or "shifted").
+/// embedded dataset is scenes 9, seed 7; `variety` "classic", "varied", "shifted" or "wide").
 #[pyfunction]
 #[pyo3(signature = (out, scenes = 4, seed = 0, variety = "classic"))]
 fn generate(py: Python<'_>, out: PathBuf, scenes: usize, seed: u64, variety: &str) -> Res<PyDataset> {

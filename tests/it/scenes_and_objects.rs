@@ -106,6 +106,72 @@ fn varied_and_shifted_scenes_pass_every_check_in_their_own_ranges() {
     assert_eq!(generate_scene(41, 0).mesh.positions, generate_scene_with(41, 0, Variety::Classic).mesh.positions);
 }
 
+/// What `--variety wide` promises: every object passes its checks; the furniture's fronts are
+/// opened by bars and knobs, by finger grooves (the groove's middle, half a groove inside the free
+/// edge) or by nothing (the importer's synthesized point, 2 cm inside), each point on the face
+/// at the middle of its free edge; bars stand 2–5 cm off the front; appliances keep their bars;
+/// two runs give the same meshes; the command line takes the name.
+#[test]
+fn wide_scenes_vary_how_fronts_open_and_pass_every_check() {
+    use mpao::environment::synthesized_handle;
+    use mpao::generate::{Variety, generate_scene_with};
+    use mpao::object::HandleKind;
+    let dir = tempfile::tempdir().unwrap();
+    let scenes: Vec<_> = (0..18).map(|i| generate_scene_with(43, i, Variety::Wide)).collect();
+    assert_eq!(scenes[4].mesh.positions, generate_scene_with(43, 4, Variety::Wide).mesh.positions);
+    let varied = generate_scene_with(43, 4, Variety::Varied);
+    assert_ne!(scenes[4].mesh.positions, varied.mesh.positions, "not the varied scene");
+    write_dataset(dir.path(), &scenes, "test").unwrap();
+    let (m, root) = load_manifest(dir.path()).unwrap();
+    let (mut grooves, mut plain, mut bars, mut scenes_with_points) = (0, 0, 0, 0);
+    for s in &m.scenes {
+        let (scene, _) = load_scene(&root.join(&s.mesh), Up::Z).unwrap();
+        let mut points = false;
+        for o in &s.objects {
+            let obj = load_object(&root.join(o)).unwrap();
+            let stat = scene.without_part(&obj).unwrap();
+            let bad: Vec<_> =
+                check_object(&obj, &scene, &stat).into_iter().filter(|c| c.verdict != Verdict::Pass).collect();
+            assert!(bad.is_empty(), "{o}: {bad:#?}");
+            let furniture = matches!(
+                obj.category,
+                Category::Drawer | Category::CabinetDoor | Category::WallCabinet | Category::VanityDoor
+            );
+            let h = &obj.handle;
+            let n = obj.normal().into_inner();
+            if h.synthesized {
+                assert!(furniture, "{o}: an appliance without its handle");
+                points = true;
+                // On the face, on the line from the free edge's middle to the face's centre.
+                assert!((h.point - obj.face[0]).dot(&n).abs() < 1e-9, "{o}: point off the face");
+                let (rule, inward) = synthesized_handle(&obj.face, obj.edge_axis().as_ref());
+                let edge_mid = rule - inward * 0.02;
+                let d = h.point - edge_mid;
+                assert!((d - inward * d.dot(&inward)).norm() < 1e-9, "{o}: not at the free edge's middle");
+                let inset = d.dot(&inward);
+                if (inset - 0.02).abs() < 1e-9 {
+                    plain += 1;
+                } else {
+                    assert!(inset > 0.005 && inset <= 0.0125 + 1e-9, "{o}: inset {inset}");
+                    grooves += 1;
+                }
+            } else if h.kind == HandleKind::Bar {
+                let standoff = (h.point - obj.face[0]).dot(&n);
+                assert!((0.02 - 1e-9..0.05).contains(&standoff), "{o}: bar {standoff} m off the front");
+                bars += 1;
+            }
+        }
+        scenes_with_points += points as usize;
+    }
+    assert!(grooves > 5 && plain > 5 && bars > 20, "grooves {grooves}, plain {plain}, bars {bars}");
+    assert!(scenes_with_points >= 3 && scenes_with_points < 18, "{scenes_with_points} scenes without handles");
+    let out = dir.path().join("cli");
+    let o = mpao(&["generate", "--scenes", "2", "--seed", "43", "--variety", "wide", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (m, _) = load_manifest(&out).unwrap();
+    assert_eq!(m.generator, "mpao generate --scenes 2 --seed 43 --variety wide");
+}
+
 #[test]
 fn proportions_follow_the_paper_dataset() {
     let mut count = std::collections::BTreeMap::new();

@@ -4,7 +4,8 @@
 //! colour `Fronts`.
 
 use super::builder::MeshBuilder;
-use super::{CARCASS, FLOOR, HANDLE, Style, WALL, held_down_hinge_range, tinted};
+use super::{CARCASS, FLOOR, Grip, Style, WALL, held_down_hinge_range, tinted};
+use crate::environment::SYNTHESIZED_INSET;
 use crate::object::{ArticulatedObject, ArticulationType, Category, Handle, HandleKind};
 use nalgebra::{Point3, Unit, Vector3};
 use rand::Rng;
@@ -13,6 +14,11 @@ use rand_chacha::ChaCha8Rng;
 /// Reveal between a front and its carcass, and gap between neighbouring fronts (m).
 pub(super) const REVEAL: f64 = 0.012;
 pub(super) const PANEL: f64 = 0.018;
+/// How far a shaker front's panel sits behind its frame, and a finger groove's width and depth
+/// (m; the groove at most a quarter of the front across it, at most half a door's thickness).
+const FRAME_DEPTH: f64 = 0.006;
+const GROOVE: f64 = 0.025;
+const GROOVE_DEPTH: f64 = 0.012;
 
 /// A wall run's frame.
 pub(super) struct Run {
@@ -81,6 +87,20 @@ pub(super) struct Fronts {
     pub color: [u8; 3],
 }
 
+/// Which edge of a front is its free one (run coordinates: left is low x).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Edge {
+    Top,
+    Left,
+    Right,
+}
+
+/// A finger groove's width across its edge: `GROOVE`, at most a quarter of the front.
+fn groove(f: &Front, free: Edge) -> f64 {
+    let across = if free == Edge::Top { f.rect.z1 - f.rect.z0 } else { f.rect.x1 - f.rect.x0 };
+    GROOVE.min(across / 4.0)
+}
+
 #[derive(Clone, Copy)]
 pub(super) enum HandleStyle {
     VerticalBar { at_top: bool },
@@ -128,9 +148,25 @@ impl<'a> Ctx<'a> {
         let (yf, articulation, style) = (f.fronts.yf, f.articulation, f.style);
         let r = self.style.panel_shade;
         let color = if r == 0 { f.fronts.color } else { tinted(f.fronts.color, [self.shade.random_range(-r..=r); 3]) };
-        run.cuboid(self.b, [x0, yf - f.thickness, z0], [x1, yf, z1], color);
+        // The scene's looks are the furniture's: appliances keep their bars (`Looks`).
+        let furniture = matches!(
+            f.category,
+            Category::Drawer | Category::CabinetDoor | Category::WallCabinet | Category::VanityDoor
+        );
+        let looks = if furniture { self.style.looks } else { super::Looks::default() };
         let (w, h) = (x1 - x0, z1 - z0);
-        let standoff = if matches!(style, HandleStyle::Knob) { 0.03 } else { self.rng.random_range(0.03..0.045) };
+        // The free edge: where a hinged door's handle goes, a drawer's top (the importer's rule).
+        let free = match articulation {
+            ArticulationType::VerticalHingeLeft => Edge::Right,
+            ArticulationType::VerticalHingeRight => Edge::Left,
+            _ => Edge::Top,
+        };
+        self.slab(run, f, color, &looks, free);
+        let standoff = if matches!(style, HandleStyle::Knob) {
+            0.03
+        } else {
+            self.rng.random_range(looks.standoff.0..looks.standoff.1)
+        };
         // Handle position near the free edge (hinges) or centred (drawers, down-hinges).
         let edge = self.style.edge;
         let free_x = match articulation {
@@ -157,29 +193,43 @@ impl<'a> Ctx<'a> {
                 (free_x, hz, None, 0.025)
             }
         };
-        let point = run.w(hx, yf + standoff, hz);
-        let axes = [run.along, run.out, Vector3::z()];
         let range = if articulation == ArticulationType::DownHinge {
             f.range.min(held_down_hinge_range(z0, hz - z0, standoff))
         } else {
             f.range
         };
-        match dir {
-            Some(d) => {
-                // Bar, and two posts back to the face.
-                let vertical = d == Vector3::z();
-                let half = if vertical { [0.007, 0.007, len / 2.0] } else { [len / 2.0, 0.007, 0.007] };
-                self.b.oriented_box(point, axes, half, HANDLE);
-                for s in [-1.0, 1.0] {
-                    let c = point + d * (s * (len / 2.0 - 0.015)) - run.out * (standoff / 2.0);
-                    self.b.oriented_box(c, axes, [0.005, standoff / 2.0, 0.005], HANDLE);
+        let handle = match looks.grip {
+            Grip::Handles => {
+                let point = run.w(hx, yf + standoff, hz);
+                self.handle(run, point, dir, len, standoff, &looks);
+                Handle {
+                    point,
+                    kind: if dir.is_some() { HandleKind::Bar } else { HandleKind::Knob },
+                    direction: dir.map(Unit::new_normalize),
+                    length: len,
+                    synthesized: false,
                 }
             }
-            None => {
-                self.b.oriented_box(point, axes, [0.012, 0.01, 0.012], HANDLE);
-                self.b.oriented_box(point - run.out * (standoff / 2.0), axes, [0.005, standoff / 2.0, 0.005], HANDLE);
+            // On the face, inside the free edge's middle: the groove's middle, or the
+            // importer's synthesized point (at most half-way to the face's centre).
+            grip => {
+                let across = if free == Edge::Top { h / 2.0 } else { w / 2.0 };
+                let inset =
+                    if grip == Grip::Groove { groove(f, free) / 2.0 } else { SYNTHESIZED_INSET.min(across / 2.0) };
+                let (u, v) = match free {
+                    Edge::Top => ((x0 + x1) / 2.0, z1 - inset),
+                    Edge::Right => (x1 - inset, (z0 + z1) / 2.0),
+                    Edge::Left => (x0 + inset, (z0 + z1) / 2.0),
+                };
+                Handle {
+                    point: run.w(u, yf, v),
+                    kind: HandleKind::Knob,
+                    direction: None,
+                    length: 0.01,
+                    synthesized: true,
+                }
             }
-        }
+        };
         let k = self.objects.len();
         let face = [run.w(x0, yf, z0), run.w(x1, yf, z0), run.w(x1, yf, z1), run.w(x0, yf, z1)];
         self.objects.push(ArticulatedObject {
@@ -188,18 +238,69 @@ impl<'a> Ctx<'a> {
             category: f.category,
             articulation,
             face,
-            handle: Handle {
-                point,
-                kind: if dir.is_some() { HandleKind::Bar } else { HandleKind::Knob },
-                direction: dir.map(Unit::new_normalize),
-                length: len,
-                synthesized: false,
-            },
+            handle,
             axis: None,
             range,
             thickness: f.thickness,
             part: None,
         });
+    }
+
+    /// The front's body: a flat slab, a shaker front (a frame around a panel set back), or a
+    /// slab with a finger groove along its free edge — all within the part's box.
+    fn slab(&mut self, run: &Run, f: &Front, color: [u8; 3], looks: &super::Looks, free: Edge) {
+        let Rect { x0, x1, z0, z1 } = f.rect;
+        let (yf, t) = (f.fronts.yf, f.thickness);
+        if looks.grip == Grip::Groove {
+            let (g, deep) = (groove(f, free), GROOVE_DEPTH.min(t / 2.0));
+            let shadow = tinted(color, [-60; 3]);
+            let (body, strip) = match free {
+                Edge::Top => (Rect::new(x0, x1, z0, z1 - g), Rect::new(x0, x1, z1 - g, z1)),
+                Edge::Right => (Rect::new(x0, x1 - g, z0, z1), Rect::new(x1 - g, x1, z0, z1)),
+                Edge::Left => (Rect::new(x0 + g, x1, z0, z1), Rect::new(x0, x0 + g, z0, z1)),
+            };
+            run.cuboid(self.b, [body.x0, yf - t, body.z0], [body.x1, yf, body.z1], color);
+            run.cuboid(self.b, [strip.x0, yf - t, strip.z0], [strip.x1, yf - deep, strip.z1], shadow);
+        } else if looks.frame > 0.0 {
+            let fw = looks.frame.min(0.25 * (x1 - x0).min(z1 - z0));
+            let y = yf - FRAME_DEPTH;
+            run.cuboid(self.b, [x0, yf - t, z0], [x1, y, z1], color);
+            run.cuboid(self.b, [x0, y, z0], [x0 + fw, yf, z1], color);
+            run.cuboid(self.b, [x1 - fw, y, z0], [x1, yf, z1], color);
+            run.cuboid(self.b, [x0 + fw, y, z0], [x1 - fw, yf, z0 + fw], color);
+            run.cuboid(self.b, [x0 + fw, y, z1 - fw], [x1 - fw, yf, z1], color);
+        } else {
+            run.cuboid(self.b, [x0, yf - t, z0], [x1, yf, z1], color);
+        }
+    }
+
+    /// A bar (and two posts back to the face) or a knob at `point`, `standoff` off the face.
+    fn handle(
+        &mut self,
+        run: &Run,
+        point: Point3<f64>,
+        dir: Option<Vector3<f64>>,
+        len: f64,
+        standoff: f64,
+        looks: &super::Looks,
+    ) {
+        let axes = [run.along, run.out, Vector3::z()];
+        let c = looks.handle_color;
+        match dir {
+            Some(d) => {
+                let (r, post) = (looks.bar_half, looks.bar_half.min(0.005));
+                let half = if d == Vector3::z() { [r, r, len / 2.0] } else { [len / 2.0, r, r] };
+                self.b.oriented_box(point, axes, half, c);
+                for s in [-1.0, 1.0] {
+                    let p = point + d * (s * (len / 2.0 - 0.015)) - run.out * (standoff / 2.0);
+                    self.b.oriented_box(p, axes, [post, standoff / 2.0, post], c);
+                }
+            }
+            None => {
+                self.b.oriented_box(point, axes, [0.012, 0.01, 0.012], c);
+                self.b.oriented_box(point - run.out * (standoff / 2.0), axes, [0.005, standoff / 2.0, 0.005], c);
+            }
+        }
     }
 
     pub(super) fn door_style(&mut self, vertical_at_top: bool) -> HandleStyle {

@@ -83,10 +83,10 @@ pub fn generator_command(scenes: usize, seed: u64, variety: Variety) -> String {
 impl std::str::FromStr for Variety {
     type Err = crate::Error;
     fn from_str(s: &str) -> crate::Result<Variety> {
-        [Variety::Classic, Variety::Varied, Variety::Shifted]
+        [Variety::Classic, Variety::Varied, Variety::Shifted, Variety::Wide]
             .into_iter()
             .find(|v| v.name().eq_ignore_ascii_case(s))
-            .ok_or_else(|| crate::Error::flag(format!("--variety {s}: expected classic, varied or shifted")))
+            .ok_or_else(|| crate::Error::flag(format!("--variety {s}: expected classic, varied, shifted or wide")))
     }
 }
 
@@ -126,8 +126,12 @@ pub fn generate_scene_real(seed: u64, i: usize, variety: Variety, reals: &[real:
 /// draws per scene sizes, heights, handles, clutter and colours from wider ranges (the learned
 /// scorer's training data); `Shifted` draws them outside `Varied`'s ranges — taller counters,
 /// higher wall cabinets, denser clutter, more knobs, higher seats — to evaluate a model on
-/// settings it was not trained on. The style's draws come from their own random stream, so a
-/// classic scene is what it always was.
+/// settings it was not trained on; `Wide` draws `Varied`'s ranges and also how fronts look and
+/// open, as real kitchens differ: bars, knobs, routed finger grooves or no handle at all
+/// (push-to-open fronts, taken at the importer's synthesized point), thin or thick bars close to
+/// the front or far from it, flat or framed (shaker) fronts, one-colour kitchens whose fronts are
+/// the carcass's colour, and a wider palette of fronts and handles (`Looks`). The style's draws
+/// come from their own random stream, so a classic scene is what it always was.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Variety {
@@ -135,6 +139,7 @@ pub enum Variety {
     Classic,
     Varied,
     Shifted,
+    Wide,
 }
 
 impl Variety {
@@ -143,6 +148,7 @@ impl Variety {
             Variety::Classic => "classic",
             Variety::Varied => "varied",
             Variety::Shifted => "shifted",
+            Variety::Wide => "wide",
         }
     }
 }
@@ -178,6 +184,83 @@ pub(crate) struct Style {
     /// Each front panel's own shade offset is drawn within ± this, from a stream of this seed.
     pub panel_shade: i16,
     pub shade_seed: u64,
+    /// How fronts look and open beyond the above (`Wide` only; the others: `Looks::default()`).
+    pub looks: Looks,
+}
+
+/// How a scene's doors and drawers are opened.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) enum Grip {
+    /// Bars and knobs (`Style::knob`).
+    #[default]
+    Handles,
+    /// A finger groove routed along the free edge (a drawer's top edge): the point is the
+    /// groove's middle, on the face, taken like the importer's synthesized points.
+    Groove,
+    /// No handle (push-to-open): the importer's synthesized point, `SYNTHESIZED_INSET` inside the
+    /// free edge.
+    Plain,
+}
+
+/// Fronts' looks that only `Variety::Wide` draws. Appliances (fridge, freezer, oven,
+/// dishwasher) keep their bars and colours: only the furniture's fronts take these.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Looks {
+    pub grip: Grip,
+    /// Bars' half thickness (m) and the range their standoff from the front is drawn in (m).
+    pub bar_half: f64,
+    pub standoff: (f64, f64),
+    /// Shaker fronts: a frame this wide (m) around a panel set `FRAME_DEPTH` back; 0: flat.
+    pub frame: f64,
+    /// Fronts in the carcass's colour (one-colour kitchens, like a lab's grey one).
+    pub monochrome: bool,
+    /// The furniture's fronts drawn from `PALETTE` instead of `WOOD`.
+    pub palette: bool,
+    pub handle_color: [u8; 3],
+}
+
+impl Default for Looks {
+    /// The other varieties' fronts: bars 14 mm thick, 3–4.5 cm off the front, flat fronts.
+    fn default() -> Looks {
+        Looks {
+            grip: Grip::Handles,
+            bar_half: 0.007,
+            standoff: (0.03, 0.045),
+            frame: 0.0,
+            monochrome: false,
+            palette: false,
+            handle_color: HANDLE,
+        }
+    }
+}
+
+impl Looks {
+    fn draw(rng: &mut ChaCha8Rng) -> Looks {
+        use rand::Rng;
+        let grip = match rng.random_range(0..10) {
+            0..6 => Grip::Handles,
+            6..8 => Grip::Groove,
+            _ => Grip::Plain,
+        };
+        // Standoffs from 2 cm: nearer, the paper's grasp puts a finger on the front.
+        let near = rng.random_range(0.02..0.035);
+        let frame = if grip == Grip::Handles && rng.random_bool(0.35) { rng.random_range(0.04..0.08) } else { 0.0 };
+        let monochrome = rng.random_bool(0.3);
+        let handle_color = if monochrome && rng.random_bool(0.5) {
+            CARCASS
+        } else {
+            HANDLE_COLORS[rng.random_range(0..HANDLE_COLORS.len())]
+        };
+        Looks {
+            grip,
+            bar_half: rng.random_range(0.004..0.01),
+            standoff: (near, near + rng.random_range(0.005..0.015)),
+            frame,
+            monochrome,
+            palette: true,
+            handle_color,
+        }
+    }
 }
 
 impl Style {
@@ -203,6 +286,7 @@ impl Style {
             room_tint: [0; 3],
             panel_shade: 0,
             shade_seed: 0,
+            looks: Looks::default(),
         }
     }
 
@@ -256,6 +340,7 @@ impl Style {
             room_tint,
             panel_shade,
             shade_seed: rng.random(),
+            looks: if variety == Variety::Wide { Looks::draw(rng) } else { Looks::default() },
         }
     }
 }
@@ -266,6 +351,23 @@ pub(crate) fn tinted(c: [u8; 3], d: [i16; 3]) -> [u8; 3] {
 }
 
 const WOOD: [[u8; 3]; 4] = [[205, 180, 140], [240, 238, 230], [120, 140, 160], [90, 110, 90]];
+/// `Wide`'s fronts: `WOOD` and white, two greys, anthracite, oak, walnut, red, navy.
+const PALETTE: [[u8; 3]; 12] = [
+    [205, 180, 140],
+    [240, 238, 230],
+    [120, 140, 160],
+    [90, 110, 90],
+    [250, 250, 250],
+    [185, 185, 185],
+    [128, 128, 130],
+    [60, 62, 66],
+    [170, 130, 85],
+    [95, 65, 45],
+    [150, 40, 35],
+    [40, 50, 90],
+];
+/// `Wide`'s handles: steel, black, brass, white.
+const HANDLE_COLORS: [[u8; 3]; 4] = [HANDLE, [30, 30, 32], [180, 150, 90], [245, 245, 245]];
 const CARCASS: [u8; 3] = [225, 222, 215];
 const COUNTER: [u8; 3] = [70, 70, 75];
 const STEEL: [u8; 3] = [170, 172, 178];
