@@ -44,10 +44,10 @@ $PY train/imitation.py --data "$WORK/x27" --val-data "$WORK/x11val" --onnx asset
 # The evaluation on the test split, at the method's tolerances and at the paper's looser 0.10.
 stage eval
 $MPAO label --dataset "$WORK/g11" --split test --out "$WORK/g11/labels" --threads 2
-$MPAO eval --dataset "$WORK/g11" --split test --labels "$WORK/g11/labels" --scorer imitation --scorer random \
+$MPAO eval --dataset "$WORK/g11" --split test --labels "$WORK/g11/labels" --scorer imitation:assets/models/imitation.onnx --scorer random \
   --out "$WORK/eval_imitation"
 LOOSE=(--path-tol-m 0.1 --path-tol-rad 0.1 --goal-tol-m 0.1 --goal-tol-rad 0.1)
 $MPAO label --dataset "$WORK/g11" --split test --out "$WORK/g11/labels_0.1" --threads 2 "${LOOSE[@]}"
-$MPAO eval --dataset "$WORK/g11" --split test --labels "$WORK/g11/labels_0.1" --scorer imitation --scorer random \
+$MPAO eval --dataset "$WORK/g11" --split test --labels "$WORK/g11/labels_0.1" --scorer imitation:assets/models/imitation.onnx --scorer random \
   "${LOOSE[@]}" --out "$WORK/eval_imitation_0.1"
 stage done
