@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Reproduces the shipped face and handle detector (assets/models/detector.onnx + detector.json)
-# from scratch: three generated datasets (train splits only; no real object), their rendered views
+# from scratch: two generated datasets (train splits only; no real object; WIDE=1 adds a third, of
+# `--variety wide` scenes: an experiment, not the shipped model, docs/partial.md), their rendered views
 # with the true faces and handles, training, and the evaluation docs/partial.md reports (lift-eval
 # --detector on test splits the detector never saw, and on real objects: SAPIEN's two
 # PartNet-Mobility objects in generated kitchens and the IAI apartment, with REAL=DIR holding
-# `40147`, `41083` and `iai_maps/`). WORK (default ./work-detector) holds the data (~6 GB).
+# `40147`, `41083` and `iai_maps/`). WORK (default ./work-detector) holds the data (~4 GB; WIDE=1 ~6).
 #   train/reproduce_detector.sh [WORK]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,15 +15,21 @@ if [ -z "${PY:-}" ]; then
   [ -d "$WORK/venv" ] || { python3 -m venv "$WORK/venv" && "$WORK/venv/bin/pip" install -r train/requirements.txt; }
   PY=$WORK/venv/bin/python
 fi
-# Varied scenes (sizes, heights, handles, clutter, colours drawn per scene), default ones, and
-# wide ones (grooves, no handles, thin bars, shaker and one-colour fronts, a wider palette).
+# Varied scenes (sizes, heights, handles, clutter, colours drawn per scene), default ones, and with
+# WIDE=1 wide ones (grooves, no handles, thin bars, shaker and one-colour fronts, a wider palette).
 $MPAO generate --out "$WORK/varied" --scenes 96 --seed 2027 --variety varied
 $MPAO generate --out "$WORK/plain" --scenes 48 --seed 4242
-$MPAO generate --out "$WORK/wide" --scenes 72 --seed 6161 --variety wide
-for d in varied plain wide; do
+SETS=(varied plain)
+if [ -n "${WIDE:-}" ]; then
+  $MPAO generate --out "$WORK/wide" --scenes 72 --seed 6161 --variety wide
+  SETS+=(wide)
+fi
+DATA=()
+for d in "${SETS[@]}"; do
   $MPAO export-detection --dataset "$WORK/$d" --split train --views 2 --size 256 --render 512 --out "$WORK/det-$d"
+  DATA+=(--data "$WORK/det-$d")
 done
-"$PY" train/detector.py --data "$WORK/det-varied" --data "$WORK/det-plain" --data "$WORK/det-wide" \
+"$PY" train/detector.py "${DATA[@]}" \
   --onnx assets/models/detector.onnx --card assets/models/detector.json --log "$WORK/detector.log.jsonl" \
   --epochs 8 --threads 2 --seed 0 --oversample up_hinge=6 --oversample down_hinge=2
 [ "$MPAO" != "$PWD/target/release/mpao" ] || cargo build --release --bin mpao   # embeds the new model
