@@ -164,7 +164,7 @@ fn wide_scenes_vary_how_fronts_open_and_pass_every_check() {
         scenes_with_points += points as usize;
     }
     assert!(grooves > 5 && plain > 5 && bars > 20, "grooves {grooves}, plain {plain}, bars {bars}");
-    assert!(scenes_with_points >= 3 && scenes_with_points < 18, "{scenes_with_points} scenes without handles");
+    assert!((3..18).contains(&scenes_with_points), "{scenes_with_points} scenes with points");
     let out = dir.path().join("cli");
     let o = mpao(&["generate", "--scenes", "2", "--seed", "43", "--variety", "wide", "--out", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
