@@ -23,8 +23,41 @@ pub fn write_npy_f32(path: &Path, shape: &[u64], data: &[f32]) -> Result<()> {
 /// Reads a float32 array: its shape and values.
 pub fn read_npy_f32(path: &Path) -> Result<(Vec<u64>, Vec<f32>)> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    // npyz's header parser takes time exponential in the header's nesting (a fuzzed header of
+    // nested `{` ran for minutes); a real header is a flat dict with a shape tuple (structured
+    // dtypes: lists of tuples), so anything nested deeper is refused before it is parsed.
+    let depth = header_depth(&bytes);
+    if depth > MAX_HEADER_DEPTH {
+        return Err(Error::invalid(path, "npy", format!("header nests {depth} deep (at most {MAX_HEADER_DEPTH})")));
+    }
     let npy = npyz::NpyFile::new(&bytes[..]).map_err(|e| Error::invalid(path, "npy", e.to_string()))?;
     let shape = npy.shape().to_vec();
     let data = npy.into_vec::<f32>().map_err(|e| Error::invalid(path, "npy", e.to_string()))?;
     Ok((shape, data))
+}
+
+const MAX_HEADER_DEPTH: usize = 8;
+
+/// The deepest nesting of brackets in a `.npy` header (0 where there is no header to read).
+fn header_depth(bytes: &[u8]) -> usize {
+    let (len, start) = match bytes.get(6) {
+        Some(1) if bytes.len() >= 10 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        Some(2 | 3) if bytes.len() >= 12 => {
+            (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12)
+        }
+        _ => return 0,
+    };
+    let header = &bytes[start.min(bytes.len())..(start.saturating_add(len)).min(bytes.len())];
+    let (mut depth, mut deepest) = (0usize, 0usize);
+    for &c in header {
+        match c {
+            b'{' | b'[' | b'(' => {
+                depth += 1;
+                deepest = deepest.max(depth);
+            }
+            b'}' | b']' | b')' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    deepest
 }
