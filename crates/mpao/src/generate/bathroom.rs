@@ -3,7 +3,7 @@
 
 use super::builder::MeshBuilder;
 use super::layout::{Ctx, Fronts, Rect, Run, WORLD, room_shell};
-use super::{CARCASS, CERAMIC, DARK, GeneratedScene, PALETTE, RoomKind, STEEL, Style, WOOD, tinted};
+use super::{CERAMIC, DARK, GeneratedScene, RoomKind, STEEL, Style};
 use crate::object::{ArticulatedObject, ArticulationType, Axis, Category, Handle, HandleKind};
 use nalgebra::{Point3, Unit, Vector3};
 use rand::Rng;
@@ -14,9 +14,7 @@ pub(super) fn bathroom(name: &str, rng: &mut ChaCha8Rng, style: &Style) -> Gener
     let d = rng.random_range(2.8..3.4);
     let mut b = MeshBuilder::new();
     room_shell(&mut b, l, d, style);
-    let palette: &[[u8; 3]] = if style.looks.palette { &PALETTE } else { &WOOD };
-    let color = tinted(palette[rng.random_range(0..palette.len())], style.front_tint);
-    let color = if style.looks.monochrome { tinted(CARCASS, style.room_tint) } else { color };
+    let color = style.front_color(rng);
     let mut ctx = Ctx::new(&mut b, rng, style, name);
     let back = Run::new(Point3::new(0.0, d, 0.0), -Vector3::y());
     let toilet_left = ctx.rng.random_bool(0.5);

@@ -8,7 +8,7 @@
 use super::builder::MeshBuilder;
 use super::layout::{Ctx, Front, Fronts, HandleStyle, PANEL, Rect, Run, WORLD, room_shell};
 use super::real::{RealEntry, RealSlots};
-use super::{CARCASS, CERAMIC, COUNTER, DARK, GeneratedScene, PALETTE, RoomKind, STEEL, Style, WOOD, tinted};
+use super::{CERAMIC, COUNTER, DARK, GeneratedScene, RoomKind, STEEL, Style, tinted};
 use crate::geometry::TriMesh;
 use crate::object::{ArticulatedObject, ArticulationType, Category};
 use nalgebra::{Point3, Vector3};
@@ -36,9 +36,7 @@ pub(super) fn kitchen(name: &str, rng: &mut ChaCha8Rng, style: &Style, real: Rea
     let d = rng.random_range(3.8..4.8);
     let mut b = MeshBuilder::new();
     room_shell(&mut b, l, d, style);
-    let palette: &[[u8; 3]] = if style.looks.palette { &PALETTE } else { &WOOD };
-    let front_color = tinted(palette[rng.random_range(0..palette.len())], style.front_tint);
-    let front_color = if style.looks.monochrome { tinted(CARCASS, style.room_tint) } else { front_color };
+    let front_color = style.front_color(rng);
     let mut ctx = Ctx::new(&mut b, rng, style, name);
     let (top, depth) = (style.top, style.depth);
     let back = Run::new(Point3::new(0.0, d, 0.0), -Vector3::y());

@@ -345,6 +345,17 @@ impl Style {
     }
 }
 
+impl Style {
+    /// The furniture's front colour of a scene: one draw from `rng` (the palette's), then the
+    /// scene's tint, or the carcass's colour in one-colour scenes.
+    pub(crate) fn front_color(&self, rng: &mut ChaCha8Rng) -> [u8; 3] {
+        use rand::Rng;
+        let palette: &[[u8; 3]] = if self.looks.palette { &PALETTE } else { &WOOD };
+        let c = tinted(palette[rng.random_range(0..palette.len())], self.front_tint);
+        if self.looks.monochrome { tinted(CARCASS, self.room_tint) } else { c }
+    }
+}
+
 /// `c` moved by `d` per channel, kept in 0..=255.
 pub(crate) fn tinted(c: [u8; 3], d: [i16; 3]) -> [u8; 3] {
     [0, 1, 2].map(|k| (c[k] as i16 + d[k]).clamp(0, 255) as u8)
