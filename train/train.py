@@ -66,6 +66,19 @@ class Scorer(nn.Module):
         return self.head(self.features(x)).reshape((-1,) + self.out_shape)
 
 
+def desaturate(x, rng, share):
+    """Pulls the colours of a random `share` of the batch's images towards their grey by U(0.5, 1),
+    in place, leaving the marker (pure red as `render` draws it, scaled by the gain) as it is."""
+    pick = rng.random(len(x)) < share
+    if not pick.any():
+        return
+    rgb = x[pick, :3]
+    grey = rgb.mean(1, keepdims=True)
+    marker = (rgb[:, 0:1] > 0.3) & (rgb[:, 1:2] < 0.01) & (rgb[:, 2:3] < 0.01)
+    t = rng.uniform(0.5, 1.0, (len(rgb), 1, 1, 1))
+    x[pick, :3] = np.where(marker, rgb, rgb + t * (grey - rgb))
+
+
 def average_precision(scores, labels):
     """Average precision of one ranking (all candidates of all objects pooled)."""
     order = np.argsort(-scores, kind="stable")
@@ -135,6 +148,9 @@ def main():
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--max-minutes", type=float, default=55.0, help="stop starting epochs after this")
+    p.add_argument("--desaturate", type=float, default=0.0,
+                   help="share of training images whose colours are pulled towards grey by U(0.5, 1), the marker's "
+                        "red pixels kept (colour-independence for fronts of other colours)")
     a = p.parse_args()
 
     torch.manual_seed(a.seed)
@@ -189,6 +205,8 @@ def main():
             x = xt[b].astype(np.float32)
             gain = rng.uniform(0.7, 1.3, (len(b), 1, 1, 1)) * rng.uniform(0.9, 1.1, (len(b), 3, 1, 1))
             x[:, :3] = np.clip(x[:, :3] * gain, 0.0, 1.0)
+            if a.desaturate > 0:
+                desaturate(x, rng, a.desaturate)
             x = torch.from_numpy(x)
             y = torch.from_numpy(yt[ot[b]])
             loss = nn.functional.binary_cross_entropy_with_logits(model(x), y)
@@ -241,7 +259,9 @@ def main():
             "epoch_chosen": row["epoch"], "selection": "best val average precision (view 0)",
             "loss": "binary cross-entropy with logits", "optimizer": f"AdamW lr {a.lr} one-cycle, batch {a.batch}",
             "sampling": "views drawn with replacement, each type's share proportional to sqrt(its object count)",
-            "augmentation": "RGB brightness gain U(0.7, 1.3) times per-channel U(0.9, 1.1), clipped to [0, 1]",
+            "augmentation": "RGB brightness gain U(0.7, 1.3) times per-channel U(0.9, 1.1), clipped to [0, 1]"
+                            + (f"; {a.desaturate:.0%} of the images pulled towards grey by U(0.5, 1), marker kept"
+                               if a.desaturate > 0 else ""),
             "minutes": round((time.time() - t0) / 60, 1),
         },
         "final": {k: row[k] for k in ("train_loss", "val_loss", "val_ap", "val_median_tries")},

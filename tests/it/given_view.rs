@@ -149,4 +149,24 @@ fn eval_scores_each_view_on_its_own() {
         let o = mpao(&[&a[..], &["--scorer-views", bad, "--out", s(&out)]].concat());
         assert_eq!(o.status.code(), Some(2), "{bad}: {}", String::from_utf8_lossy(&o.stderr));
     }
+    // Shifted views: the image scorer sees another image (other tries from some shift), the
+    // random scorer is untouched, and the file says how the views were moved.
+    let tries = |e: &serde_json::Value, row: usize| e["objects"][row]["results"][0]["tries"].as_u64();
+    let mut shifted = Vec::new();
+    for shift in ["15,0.3", "-15,-0.3", "30,0"] {
+        let out = d.join(format!("eval{shift}"));
+        ok(&mpao(&[&a[..], &[&format!("--view-shift={shift}"), "--out", s(&out)]].concat()));
+        let f = json(&out.join("eval.json"));
+        let want: Vec<f64> = shift.split(',').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(f["view_shift"], serde_json::json!(want), "{shift}");
+        assert_eq!(tries(&f, 1), tries(&e, 2), "{shift}: random does not look at the image");
+        shifted.push(tries(&f, 0));
+    }
+    assert!(shifted.iter().any(|&t| t != tries(&e, 0)), "no shift changed the model's tries: {shifted:?}");
+    assert!(json(&out.join("eval.json")).get("view_shift").is_none(), "unshifted runs say nothing of a shift");
+    for bad in ["15", "x,0", "91,0", "0,1.5", "nan,0"] {
+        let o = mpao(&[&a[..], &[&format!("--view-shift={bad}"), "--out", s(&out)]].concat());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.code() == Some(2) && err.contains("--view-shift"), "{bad}: {err}");
+    }
 }

@@ -2,7 +2,7 @@
 //! `render` command's files.
 
 use mpao::generate::builder::MeshBuilder;
-use mpao::render::{Camera, marker_point, marker_radius, render, view_spec};
+use mpao::render::{Camera, ViewShift, marker_point, marker_radius, render, shifted_view_spec, view_spec};
 use mpao::scene::Scene;
 use nalgebra::{Point3, Vector3};
 use rand::{Rng, SeedableRng};
@@ -97,6 +97,45 @@ fn the_handle_lands_on_the_marker_pixel_and_is_visible() {
         }
     }
     assert!(checked > 100);
+}
+
+#[test]
+fn shifted_views_turn_about_the_handle_rise_and_still_see_it() {
+    let root = crate::common::root().join("assets/dataset");
+    let (m, ds) = mpao::io::dataset::load_manifest(&root).unwrap();
+    let bearing = |v: Vector3<f64>| v.y.atan2(v.x);
+    let (mut checked, mut unmoved) = (0, 0);
+    for s in &m.scenes {
+        let (scene, _) = mpao::io::scene_mesh::load_scene(&ds.join(&s.mesh), mpao::io::scene_mesh::Up::Z).unwrap();
+        for o in &s.objects {
+            let obj = mpao::io::object::load_object(&ds.join(o)).unwrap();
+            let p = marker_point(&obj);
+            for k in 0..2 {
+                let v = view_spec(&scene, &obj, k, 0);
+                assert_eq!(shifted_view_spec(&scene, &obj, k, 0, ViewShift::default()), v);
+                for (yaw, lift) in [(15.0, 0.3), (-15.0, -0.3)] {
+                    let w = shifted_view_spec(&scene, &obj, k, 0, ViewShift { yaw_deg: yaw, lift_m: lift });
+                    let (e0, e1) = (Point3::from(v.eye) - p, Point3::from(w.eye) - p);
+                    // Turned by the yaw about the handle's vertical (seen from above), whether
+                    // or not a blocked line of sight moved the eye closer along it.
+                    let turn = (bearing(e1) - bearing(e0) - yaw.to_radians() + 3.0 * std::f64::consts::PI)
+                        .rem_euclid(2.0 * std::f64::consts::PI)
+                        - std::f64::consts::PI;
+                    assert!(turn.abs() < 1e-9, "{o} view {k}: turned {turn} rad off {yaw}°");
+                    if (e1.xy().norm() - e0.xy().norm()).abs() < 1e-9 {
+                        assert!((e1.z - e0.z - lift).abs() < 1e-9, "{o} view {k}: raised {}", e1.z - e0.z);
+                        unmoved += 1;
+                    }
+                    assert_eq!(w.hfov, v.hfov);
+                    let cam = w.camera(96);
+                    let seen = render(&scene, &cam, &p);
+                    assert!(seen.marker.is_some(), "{o} view {k} shifted {yaw}°, {lift} m: handle outside the image");
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 100 && unmoved > checked / 2, "{checked} views, {unmoved} with a clear line of sight");
 }
 
 #[test]

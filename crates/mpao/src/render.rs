@@ -243,6 +243,49 @@ pub fn render_view(scene: &Scene, obj: &ArticulatedObject, k: usize, seed: u64, 
     (spec, view)
 }
 
+/// A change of where a view is taken from, to measure a model on views outside the ones it was
+/// trained on: the eye turned about the vertical through the handle by `yaw_deg`
+/// (anticlockwise seen from above) and raised by `lift_m`, still aimed where the view aimed.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ViewShift {
+    pub yaw_deg: f64,
+    pub lift_m: f64,
+}
+
+impl ViewShift {
+    pub fn is_none(&self) -> bool {
+        self.yaw_deg == 0.0 && self.lift_m == 0.0
+    }
+}
+
+impl std::fmt::Display for ViewShift {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:+}°, {:+} m", self.yaw_deg, self.lift_m)
+    }
+}
+
+/// View k of an object (`view_spec`) moved by `shift`; a line of sight the move blocks is
+/// handled as `view_spec` does (the eye moved towards the handle until it is clear, then aimed
+/// at the handle).
+pub fn shifted_view_spec(scene: &Scene, obj: &ArticulatedObject, k: usize, seed: u64, shift: ViewShift) -> ViewSpec {
+    let v = view_spec(scene, obj, k, seed);
+    if shift.is_none() {
+        return v;
+    }
+    let p = marker_point(obj);
+    let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), shift.yaw_deg.to_radians());
+    let about = Point3::new(p.x, p.y, 0.0);
+    let eye = about + turn * (Point3::from(v.eye) - about) + Vector3::z() * shift.lift_m;
+    let target = about + turn * (Point3::from(v.target) - about);
+    let mut w =
+        clear_or_closer(scene, &p, ViewSpec { eye: eye.coords.into(), target: target.coords.into(), hfov: v.hfov });
+    if w.eye != <[f64; 3]>::from(eye.coords) {
+        // Moved close, an aim off the handle could leave it outside the image.
+        w.target = p.coords.into();
+    }
+    w
+}
+
 impl ViewSpec {
     pub fn camera(&self, size: u32) -> Camera {
         Camera::look_at(Point3::from(self.eye), Point3::from(self.target), size, size, self.hfov)
@@ -268,6 +311,8 @@ pub fn input_tensor(v: &View) -> Vec<f32> {
 #[derive(Debug, Clone, Copy)]
 pub enum ImageSource<'a> {
     Rendered(usize),
+    /// A rendered view moved off where `render` takes it (`shifted_view_spec`).
+    Shifted(usize, ViewShift),
     Given(&'a View),
 }
 
@@ -283,6 +328,9 @@ impl ImageSource<'_> {
     pub fn view(&self, scene: &Scene, obj: &ArticulatedObject, size: u32) -> View {
         match self {
             ImageSource::Rendered(k) => render_view(scene, obj, *k, 0, size).1,
+            ImageSource::Shifted(k, shift) => {
+                render(scene, &shifted_view_spec(scene, obj, *k, 0, *shift).camera(size), &marker_point(obj))
+            }
             ImageSource::Given(v) => fit_view(v, size),
         }
     }

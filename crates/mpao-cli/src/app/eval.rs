@@ -13,7 +13,7 @@ use mpao::io::reports::{Curve, EvalCurves, EvalFile, ScorerResults, SkippedObjec
 use mpao::io::write_atomic;
 use mpao::object::Group;
 use mpao::pipeline::{Dataset, Decode, Item, SceneCache, check_labels_present};
-use mpao::render::ImageSource;
+use mpao::render::{ImageSource, ViewShift};
 use mpao::search::eval::{ObjectResult, Row, curve, rows};
 use mpao::search::{Budget, ScoreInput, ScorerSpec, pair_order, run_search_grasps, tries_in};
 use mpao::split::Splits;
@@ -39,6 +39,11 @@ pub struct Args {
     /// `onnx@v1`, …; `render`'s views with seed 0): e.g. `--scorer-views 0,1,2,3`.
     #[arg(long, value_delimiter = ',', num_args = 1.., default_value = "0")]
     scorer_views: Vec<usize>,
+    /// Move those views off where `render` takes them: YAW_DEG,LIFT_M turns each eye about the
+    /// vertical through the handle by YAW_DEG (anticlockwise from above) and raises it by
+    /// LIFT_M, still aimed where it was (robustness to other cameras): e.g. `--view-shift=15,-0.3`.
+    #[arg(long, value_name = "YAW_DEG,LIFT_M", allow_hyphen_values = true)]
+    view_shift: Option<String>,
     /// Really search (decode every try, timed) and check that the search agrees with the
     /// labels exactly.
     #[arg(long = "decode")]
@@ -74,12 +79,14 @@ impl Args {
         if views.len() != self.scorer_views.len() {
             return Err(Error::flag("--scorer-views: give each view once"));
         }
+        let view_shift = self.view_shift.as_deref().map(parse_shift).transpose()?.unwrap_or_default();
         Ok(Config {
             dataset: self.dataset,
             split: self.split,
             labels: self.labels,
             scorers,
             scorer_views: self.scorer_views,
+            view_shift,
             out: self.out,
             decode_mode: self.decode_search,
             budget: self.budget.budget(&decode),
@@ -96,6 +103,8 @@ pub struct Config {
     pub scorers: Vec<ScorerSpec>,
     /// Views image scorers look at, each evaluated on its own.
     pub scorer_views: Vec<usize>,
+    /// How far those views are moved off `render`'s.
+    pub view_shift: ViewShift,
     pub out: PathBuf,
     /// Really search (decode each try) instead of reading the labels.
     pub decode_mode: bool,
@@ -214,7 +223,12 @@ fn evaluate(
     };
     let mut out = Vec::new();
     for e in entries {
-        let (spec, view) = (&c.scorers[e.scorer], ImageSource::Rendered(e.view));
+        let view = if c.view_shift.is_none() {
+            ImageSource::Rendered(e.view)
+        } else {
+            ImageSource::Shifted(e.view, c.view_shift)
+        };
+        let spec = &c.scorers[e.scorer];
         let r = match spec {
             ScorerSpec::Grid(scorer) if !c.decode_mode => {
                 let input = ScoreInput {
@@ -266,6 +280,19 @@ fn evaluate(
         out.push(r);
     }
     Ok(out)
+}
+
+/// `--view-shift YAW_DEG,LIFT_M`: two finite numbers, the turn within ±90° (beyond it the eye
+/// would look at the part's back) and the lift within ±1 m.
+fn parse_shift(s: &str) -> Result<ViewShift> {
+    let bad =
+        || Error::flag(format!("--view-shift {s:?}: give YAW_DEG,LIFT_M, e.g. 15,-0.3 (|yaw| <= 90, |lift| <= 1)"));
+    let (a, b) = s.split_once(',').ok_or_else(bad)?;
+    let (yaw_deg, lift_m) = (a.trim().parse::<f64>().map_err(|_| bad())?, b.trim().parse::<f64>().map_err(|_| bad())?);
+    if !(yaw_deg.abs() <= 90.0 && lift_m.abs() <= 1.0) {
+        return Err(bad());
+    }
+    Ok(ViewShift { yaw_deg, lift_m })
 }
 
 fn opt<T: std::fmt::Display>(v: Option<T>, prec: usize) -> String {
@@ -342,6 +369,7 @@ fn write_outputs(
         labels: c.labels.display().to_string(),
         scorers: c.scorers.iter().map(|s| s.name()).collect(),
         scorer_views: c.scorer_views.clone(),
+        view_shift: (!c.view_shift.is_none()).then_some([c.view_shift.yaw_deg, c.view_shift.lift_m]),
         decode: c.decode_mode,
         max_tries: c.budget.max_tries,
         ik_attempts: c.budget.ik_attempts,

@@ -88,6 +88,10 @@ pub struct EvalFile {
     pub scorers: Vec<String>,
     /// The views the learned scorers saw (`--scorer-views`).
     pub scorer_views: Vec<usize>,
+    /// How those views were moved off `render`'s (`--view-shift`): degrees turned about the
+    /// handle's vertical, metres raised.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub view_shift: Option<[f64; 2]>,
     /// Whether searches decoded (`--decode`) instead of ranking through the labels.
     pub decode: bool,
     pub max_tries: usize,
