@@ -38,16 +38,29 @@ pub fn read_npy_f32(path: &Path) -> Result<(Vec<u64>, Vec<f32>)> {
 
 const MAX_HEADER_DEPTH: usize = 8;
 
-/// The deepest nesting of brackets in a `.npy` header (0 where there is no header to read).
-fn header_depth(bytes: &[u8]) -> usize {
-    let (len, start) = match bytes.get(6) {
-        Some(1) if bytes.len() >= 10 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
-        Some(2 | 3) if bytes.len() >= 12 => {
-            (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12)
-        }
-        _ => return 0,
+/// A `.npy` file's header text and the offset its data starts at: the magic, the format version
+/// (1, 2 or 3) and the header's length checked, nothing parsed.
+pub(crate) fn split_header(bytes: &[u8]) -> std::result::Result<(&[u8], usize), String> {
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return Err("not a NumPy .npy file (no \\x93NUMPY magic)".into());
+    }
+    let (len, start) = match bytes[6] {
+        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12),
+        v => return Err(format!(".npy format version {v} is not supported")),
     };
-    let header = &bytes[start.min(bytes.len())..(start.saturating_add(len)).min(bytes.len())];
+    let header = bytes.get(start..start + len).ok_or("header runs past the end of the file")?;
+    Ok((header, start + len))
+}
+
+/// The deepest nesting of brackets in a `.npy` header (0 where there is no header to read: npyz
+/// then says what is wrong; a header cut short by the file's end counts up to there).
+fn header_depth(bytes: &[u8]) -> usize {
+    let header = match split_header(bytes) {
+        Ok((header, _)) => header,
+        Err(_) if bytes.starts_with(b"\x93NUMPY") => bytes.get(10..).unwrap_or_default(),
+        Err(_) => return 0,
+    };
     let (mut depth, mut deepest) = (0usize, 0usize);
     for &c in header {
         match c {

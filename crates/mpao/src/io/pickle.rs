@@ -158,15 +158,7 @@ impl Py {
 pub fn read_npy_object(path: &Path) -> Result<Py> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let bad = |msg: String| Error::invalid(path, "npy", msg);
-    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
-        return Err(bad("not a NumPy .npy file (no \\x93NUMPY magic)".into()));
-    }
-    let (len, start) = match bytes[6] {
-        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
-        2 | 3 if bytes.len() >= 12 => (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12),
-        v => return Err(bad(format!(".npy format version {v} is not supported"))),
-    };
-    let header = bytes.get(start..start + len).ok_or_else(|| bad("header runs past the end of the file".into()))?;
+    let (header, data) = crate::io::npy::split_header(&bytes).map_err(bad)?;
     let header = String::from_utf8_lossy(header);
     if !header.replace(' ', "").contains("'descr':'|O'") {
         return Err(bad(format!(
@@ -174,7 +166,7 @@ pub fn read_npy_object(path: &Path) -> Result<Py> {
             header.trim()
         )));
     }
-    let stream = &bytes[start + len..];
+    let stream = &bytes[data..];
     check_pickle(stream).map_err(|m| bad(format!("refused pickle: {m}")))?;
     let opts = serde_pickle::DeOptions::new().keep_restore_state().replace_unresolved_globals();
     let v = crate::guard::guarded(path, "npy", || {
