@@ -10,11 +10,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 WORK=${1:-work-detector}
-if [ -z "${MPAO:-}" ]; then MPAO=$PWD/target/release/mpao; cargo build --release --bin mpao; fi
-if [ -z "${PY:-}" ]; then
-  [ -d "$WORK/venv" ] || { python3 -m venv "$WORK/venv" && "$WORK/venv/bin/pip" install -r train/requirements.txt; }
-  PY=$WORK/venv/bin/python
-fi
+source train/tools.sh
 # Varied scenes (sizes, heights, handles, clutter, colours drawn per scene), default ones, and with
 # WIDE=1 wide ones (grooves, no handles, thin bars, shaker and one-colour fronts, a wider palette).
 $MPAO generate --out "$WORK/varied" --scenes 96 --seed 2027 --variety varied

@@ -9,13 +9,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 WORK=${1:-work-imitation}
-if [ -z "${MPAO:-}" ]; then MPAO=$PWD/target/release/mpao; cargo build --release --bin mpao; fi
-mkdir -p "$WORK"
-if [ -z "${PY:-}" ]; then
-  [ -d "$WORK/venv" ] || { python3 -m venv "$WORK/venv" && "$WORK/venv/bin/pip" install -r train/requirements.txt; }
-  PY=$WORK/venv/bin/python
-fi
-stage() { echo "[$(date -u +%H:%M:%S)] $*"; }
+source train/tools.sh
 # Training data: the first 240 scenes (all train split: a 360-scene dataset's train split is its
 # first 241) of `generate --scenes 360 --seed 2027`, 3819 objects; its first 22 scenes are the
 # 336-object set the model was first trained on. Val: the val split of the evaluation dataset

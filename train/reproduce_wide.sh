@@ -14,13 +14,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 WORK=${1:-work-wide}
 : "${REAL:?REAL=DIR: a folder holding the PartNet-Mobility objects 40147 and 41083}"
-if [ -z "${MPAO:-}" ]; then MPAO=$PWD/target/release/mpao; cargo build --release --bin mpao; fi
+source train/tools.sh
 mkdir -p "$WORK/model"
-if [ -z "${PY:-}" ]; then
-  [ -d "$WORK/venv" ] || { python3 -m venv "$WORK/venv" && "$WORK/venv/bin/pip" install -r train/requirements.txt; }
-  PY=$WORK/venv/bin/python
-fi
-stage() { echo "[$(date -u +%H:%M:%S)] $*"; }
 # 240 scenes, 3711 objects (480 of them SAPIEN's doors and drawers); `wide` draws sizes, heights,
 # handles (bars, knobs, grooves, none), fronts (flush, framed, one colour), clutter and colours.
 stage generate

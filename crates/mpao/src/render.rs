@@ -246,7 +246,7 @@ pub fn render_view(scene: &Scene, obj: &ArticulatedObject, k: usize, seed: u64, 
 /// A change of where a view is taken from, to measure a model on views outside the ones it was
 /// trained on: the eye turned about the vertical through the handle by `yaw_deg`
 /// (anticlockwise seen from above) and raised by `lift_m`, still aimed where the view aimed.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ViewShift {
     pub yaw_deg: f64,
     pub lift_m: f64,
@@ -255,12 +255,6 @@ pub struct ViewShift {
 impl ViewShift {
     pub fn is_none(&self) -> bool {
         self.yaw_deg == 0.0 && self.lift_m == 0.0
-    }
-}
-
-impl std::fmt::Display for ViewShift {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{:+}°, {:+} m", self.yaw_deg, self.lift_m)
     }
 }
 
