@@ -17,7 +17,7 @@ pub mod real;
 use crate::geometry::TriMesh;
 use crate::object::ArticulatedObject;
 use crate::split::Split;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -236,7 +236,6 @@ impl Default for Looks {
 
 impl Looks {
     fn draw(rng: &mut ChaCha8Rng) -> Looks {
-        use rand::Rng;
         let grip = match rng.random_range(0..10) {
             0..6 => Grip::Handles,
             6..8 => Grip::Groove,
@@ -291,7 +290,6 @@ impl Style {
     }
 
     pub(crate) fn draw(variety: Variety, rng: &mut ChaCha8Rng) -> Style {
-        use rand::Rng;
         let mut tint = |r: i16| [0; 3].map(|_: i16| rng.random_range(-r..=r));
         let (front_tint, room_tint) = match variety {
             Variety::Classic => return Style::classic(),
@@ -343,13 +341,10 @@ impl Style {
             looks: if variety == Variety::Wide { Looks::draw(rng) } else { Looks::default() },
         }
     }
-}
 
-impl Style {
     /// The furniture's front colour of a scene: one draw from `rng` (the palette's), then the
     /// scene's tint, or the carcass's colour in one-colour scenes.
     pub(crate) fn front_color(&self, rng: &mut ChaCha8Rng) -> [u8; 3] {
-        use rand::Rng;
         let palette: &[[u8; 3]] = if self.looks.palette { &PALETTE } else { &WOOD };
         let c = tinted(palette[rng.random_range(0..palette.len())], self.front_tint);
         if self.looks.monochrome { tinted(CARCASS, self.room_tint) } else { c }
