@@ -266,7 +266,8 @@ def candidates(obj: Object, robot: Optional[Robot] = None, **decode: Any) -> Dic
 def score(scene: Scene, obj: Object, scorer: str, labels: Optional[PathLike] = None,
           robot: Optional[Robot] = None, **decode: Any) -> _np.ndarray:
     """A scorer's scores of the candidates in index order (``mpao score``): ``random[:SEED]``,
-    ``prior:FILE``, ``labels`` (with ``labels=`` the object's labels file), ``onnx[:MODEL]``."""
+    ``prior:FILE``, ``labels`` (with ``labels=`` the object's labels file), ``onnx[:MODEL]``,
+    ``blend[:PRIOR[,W[,MODEL]]]`` (the learned scorer anchored to a prior)."""
     return _np.array(_mpao.score(scene, obj, scorer, _flags(robot, decode), None if labels is None else _os.fspath(labels)))
 
 
@@ -310,7 +311,7 @@ def search(scene: Scene, obj: Object, scorer: Scorer, labels: Optional[PathLike]
     """Decodes candidates in the scorer's order until the first feasible plan (``mpao search``).
 
     ``scorer``: a name as on the command line (``random:3``, ``prior:FILE``, ``labels``,
-    ``ik-init[:SEED]``, ``onnx``), an array of one score per candidate (highest tried first),
+    ``ik-init[:SEED]``, ``onnx``, ``blend``), an array of one score per candidate (highest tried first),
     or a callable ``f(scene, obj, candidates) -> scores`` (``candidates`` as
     :func:`candidates` returns them). ``max_tries=`` and ``ik_attempts=`` bound it; ``grasps=K``
     tries each candidate with K grasps of the handle (``--grasps``, docs/grasps.md).

@@ -126,7 +126,7 @@ def test_render_equals_mpao_render(drawer, tmp_path):
 
 def test_scores_equal_mpao_score(drawer, tmp_path):
     scene, obj, mesh, path = drawer
-    for scorer in ["random:5", "onnx"]:
+    for scorer in ["random:5", "onnx", "blend"]:
         out = tmp_path / "s.json"
         cli("score", "--scene", mesh, "--object", path, "--scorer", scorer, "--out", out)
         ref = json.loads(out.read_text())["scores"]

@@ -152,3 +152,27 @@ fn shipped_model_matches_its_card_and_onnxruntime() {
     assert_eq!(sides, [side; 3], "the input the card names");
     assert!(names.iter().all(|n| n == "onnx"), "{names:?}");
 }
+
+#[test]
+fn shipped_prior_is_the_shipped_models_train_split() {
+    // `blend` anchors the shipped model to the success rates of the split it was trained on:
+    // the same dataset, as many objects, the default grid and arm configurations.
+    let root = crate::common::root();
+    let card: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("assets/models/scorer.json")).unwrap()).unwrap();
+    let p = mpao::search::blend::shipped_prior().unwrap().prior;
+    let objects: usize = p.types.values().map(|t| t.objects).sum();
+    assert_eq!(Some(objects as u64), card["training"]["data"]["train_objects"].as_u64());
+    let data = "--scenes 186 --seed 2027 --variety varied";
+    assert!(card["training"]["data"]["dataset"].as_str().unwrap().contains(data));
+    assert!(p.provenance.contains(data) && p.provenance.contains("--split train"), "{}", p.provenance);
+    assert_eq!(p.grid, mpao::candidates::GridSpec::default());
+    assert_eq!(p.arm_configs, mpao::candidates::ArmConfigs::embedded().configs);
+    assert_eq!(p.grasps, 1);
+    let names: Vec<&str> = p.types.keys().map(|k| k.as_str()).collect();
+    assert_eq!(names, ["down_hinge", "prismatic", "up_hinge", "vertical_hinge_left", "vertical_hinge_right"]);
+    assert_eq!(
+        std::fs::read_to_string(root.join(mpao::search::blend::SHIPPED_PRIOR_NAME)).unwrap(),
+        mpao::search::blend::SHIPPED_PRIOR
+    );
+}

@@ -45,11 +45,11 @@ fn prior_is_the_per_type_success_rate_computed_by_hand() {
     assert_eq!(pr.rates, vec![2.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0, 0.0]);
     assert_eq!(p.types["vertical_hinge_left"].rates, vec![0.0, 1.0, 0.0, 1.0]);
     // A right hinge has no rates of its own: its family's (the left hinge's) pooled.
-    let (r, from) = p.rates_for(ArticulationType::VerticalHingeRight).unwrap();
-    assert_eq!((r, from.as_str()), (vec![0.0, 1.0, 0.0, 1.0], "vertical_hinge pooled"));
+    let (r, n, from) = p.rates_for(ArticulationType::VerticalHingeRight).unwrap();
+    assert_eq!((r, n, from.as_str()), (vec![0.0, 1.0, 0.0, 1.0], 1, "vertical_hinge pooled"));
     // No hinge of the family at all: all types pooled, weighted by objects (3 drawers, 1 door).
-    let (r, from) = p.rates_for(ArticulationType::DownHinge).unwrap();
-    assert_eq!(from, "all types pooled");
+    let (r, n, from) = p.rates_for(ArticulationType::DownHinge).unwrap();
+    assert_eq!((n, from.as_str()), (4, "all types pooled"));
     let want = [2.0 / 4.0, 2.0 / 4.0, 1.0 / 4.0, 1.0 / 4.0];
     for (x, w) in r.iter().zip(want) {
         assert!((x - w).abs() < 1e-12, "{r:?}");
@@ -230,4 +230,22 @@ fn ik_init_jacobian_matches_finite_differences_of_the_tool_pose() {
             assert!((j[(k + 3, c)] - ang[k]).abs() < 1e-4, "column {c}, angular {k}: {} vs {}", j[(k + 3, c)], ang[k]);
         }
     }
+}
+
+#[test]
+fn blend_adds_each_candidates_logit_to_every_grasp_of_it() {
+    use mpao::search::blend::combine;
+    let logits = [1.0, -2.0, 0.5];
+    // One grasp: logit + W · log-odds, candidate by candidate.
+    assert_eq!(combine(&logits, &[0.0, 1.0, -1.0], 2.0), Some(vec![1.0, 0.0, -1.5]));
+    // Two grasps (pairs g · 3 + i): candidate i's logit goes to both of its pairs.
+    let lo = [0.0, 0.0, 0.0, 1.0, 1.0, 1.0];
+    assert_eq!(combine(&logits, &lo, 0.5), Some(vec![1.0, -2.0, 0.5, 1.5, -1.5, 1.0]));
+    // Weight 0 orders as the model does; a weight that dwarfs the logits as the prior does.
+    assert_eq!(order(&combine(&logits, &[0.0; 3], 0.0).unwrap()), order(&logits));
+    let lo = [-1.0, 2.0, 0.0];
+    assert_eq!(order(&combine(&logits, &lo, 1e6).unwrap()), order(&lo));
+    // Lengths that do not fit.
+    assert_eq!(combine(&logits, &[0.0; 4], 1.0), None);
+    assert_eq!(combine(&[], &[], 1.0), None);
 }

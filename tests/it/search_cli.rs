@@ -209,3 +209,67 @@ fn bad_scorers_and_priors_are_named_and_a_search_without_a_plan_exits_3() {
     assert_eq!(o.status.code(), Some(3), "{}", err(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("no feasible plan in 5 tries"));
 }
+
+#[test]
+fn blend_is_the_model_plus_the_weighted_smoothed_prior_log_odds() {
+    let dir = tempfile::tempdir().unwrap();
+    let prior = prior_of_test_split(dir.path());
+    let (scene, obj, _) = object("bathroom_008_03_vanity_door");
+    let scores = |scorer: &str| -> (Output, Vec<f64>, serde_json::Value) {
+        let out = dir.path().join("scores.json");
+        let _ = std::fs::remove_file(&out);
+        let o = mpao(&["score", "--scene", s(&scene), "--object", s(&obj), "--scorer", scorer, "--out", s(&out)]);
+        if !o.status.success() {
+            return (o, vec![], serde_json::Value::Null);
+        }
+        let j = json(&out);
+        let v = j["scores"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        (o, v, j)
+    };
+    let (_, model, _) = scores("onnx");
+    let (_, rates, pj) = scores(&format!("prior:{}", s(&prior)));
+    assert_eq!((model.len(), rates.len()), (7040, 7040));
+    let ty = pj["inputs"]["rates_of"].as_str().unwrap().to_string();
+    let n = json(&prior)["types"][&ty]["objects"].as_f64().unwrap();
+    assert!(n >= 1.0, "{ty}");
+    // Weight 0 is the model; otherwise the model's logit plus W · ln((s + ½) / (n − s + ½)).
+    let (_, zero, _) = scores(&format!("blend:{},0", s(&prior)));
+    assert_eq!(zero, model);
+    for w in [0.7, 3.0] {
+        let (o, blend, bj) = scores(&format!("blend:{},{w}", s(&prior)));
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(bj["inputs"]["weight"], w);
+        assert_eq!(bj["scorer"].as_str().unwrap(), format!("blend:{},{w}", s(&prior)));
+        for i in 0..7040 {
+            let s_ = rates[i] * n;
+            let want = model[i] + w * ((s_ + 0.5) / (n - s_ + 0.5)).ln();
+            assert!((blend[i] - want).abs() <= 1e-9 * want.abs().max(1.0), "candidate {i}: {} vs {want}", blend[i]);
+        }
+    }
+    // `blend` alone: the shipped prior, the default weight and the shipped model, as when each
+    // is given as a file.
+    let (model_file, prior_file) = (dir.path().join("m.onnx"), dir.path().join("p.json"));
+    std::fs::write(&model_file, mpao::search::learned::SHIPPED).unwrap();
+    std::fs::write(&prior_file, mpao::search::blend::SHIPPED_PRIOR).unwrap();
+    let (_, a, aj) = scores("blend");
+    let (_, b, _) =
+        scores(&format!("blend:{},{},{}", s(&prior_file), mpao::search::blend::DEFAULT_WEIGHT, s(&model_file)));
+    assert_eq!(a, b);
+    assert_ne!(a, model);
+    assert_eq!(aj["scorer"], "blend");
+    assert_eq!(aj["inputs"]["prior"]["prior"], "assets/models/scorer.prior.json");
+    // Bad input: a bad weight, a model of another kind, a missing prior.
+    let err = |o: &Output| String::from_utf8_lossy(&o.stderr).into_owned();
+    let detector = dir.path().join("detector.onnx");
+    std::fs::write(&detector, std::fs::read(common::root().join("assets/models/detector.onnx")).unwrap()).unwrap();
+    for (arg, code, says) in [
+        (format!("blend:{},-1", s(&prior)), 2, "weight W must be a number ≥ 0, not '-1'"),
+        (format!("blend:{},NaN", s(&prior)), 2, "not 'NaN'"),
+        (format!("blend:{},1,{}", s(&prior), s(&detector)), 1, "detector.onnx"),
+        (format!("blend:{}", s(&dir.path().join("none.json"))), 1, "none.json"),
+    ] {
+        let (o, _, _) = scores(&arg);
+        assert_eq!(o.status.code(), Some(code), "{arg}: {}", err(&o));
+        assert!(err(&o).contains(says) && !err(&o).contains("panicked"), "{arg}: {}", err(&o));
+    }
+}

@@ -32,7 +32,9 @@ pub struct Args {
     #[arg(long)]
     labels: PathBuf,
     /// Scorers to compare (repeatable): random[:SEED], prior:FILE, labels, ik-init[:SEED],
-    /// onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
+    /// onnx[:MODEL.onnx] (the learned scorer; default: the shipped model),
+    /// blend[:PRIOR.json[,W[,MODEL.onnx]]] (the learned scorer anchored to a prior;
+    /// default: the shipped model and its training prior).
     #[arg(long, required = true)]
     scorer: Vec<String>,
     /// The views image scorers (onnx, imitation) look at, each evaluated on its own (rows

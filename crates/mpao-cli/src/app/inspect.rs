@@ -25,7 +25,9 @@ pub struct Args {
     #[arg(long, value_name = "HEIGHT,ARM")]
     tiles: Option<String>,
     /// Heat maps of this scorer beside the ground truth's: random[:SEED], prior:FILE, labels,
-    /// onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
+    /// onnx[:MODEL.onnx] (the learned scorer; default: the shipped model),
+    /// blend[:PRIOR.json[,W[,MODEL.onnx]]] (the learned scorer anchored to a prior;
+    /// default: the shipped model and its training prior).
     #[arg(long)]
     scorer: Option<String>,
     /// The recording file (or stream it live: --connect, --spawn, --stdout).

@@ -17,7 +17,9 @@ use std::path::PathBuf;
 pub struct Args {
     #[command(flatten)]
     files: ObjectFiles,
-    /// random[:SEED], prior:FILE, labels, onnx[:MODEL.onnx] (the learned scorer; default: the shipped model).
+    /// random[:SEED], prior:FILE, labels, onnx[:MODEL.onnx] (the learned scorer; default: the shipped model),
+    /// blend[:PRIOR.json[,W[,MODEL.onnx]]] (the learned scorer anchored to a prior;
+    /// default: the shipped model and its training prior).
     #[arg(long)]
     scorer: String,
     /// The object's labels file (input of the labels scorer).

@@ -17,7 +17,9 @@ pub struct Args {
     #[command(flatten)]
     files: ObjectFiles,
     /// random[:SEED], prior:FILE, labels, ik-init[:SEED], onnx[:MODEL.onnx] (the learned scorer;
-    /// default: the shipped model), imitation[:MODEL.onnx] (the pure-learning baseline).
+    /// default: the shipped model), blend[:PRIOR.json[,W[,MODEL.onnx]]] (the learned scorer
+    /// anchored to a prior; default: the shipped model and its training prior),
+    /// imitation[:MODEL.onnx] (the pure-learning baseline).
     #[arg(long)]
     scorer: String,
     #[command(flatten)]

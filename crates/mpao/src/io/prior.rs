@@ -13,6 +13,13 @@ pub fn read_prior(path: &Path) -> Result<Prior> {
     Ok(p)
 }
 
+/// Parses and checks a prior file's text; `name` stands for the file in messages.
+pub fn parse_prior(text: &str, name: &Path) -> Result<Prior> {
+    let p: Prior = format::parse(text, name)?;
+    p.validate().map_err(|m| Error::invalid(name, "prior", m))?;
+    Ok(p)
+}
+
 impl crate::io::format::Format for crate::search::prior::Prior {
     const NAME: &'static str = crate::search::prior::FORMAT;
     const VERSION: u32 = crate::search::prior::VERSION;

@@ -1,6 +1,7 @@
 //! Scorers by name, as the command line gives them: `random[:SEED]`, `prior:FILE`, `labels`,
 //! `ik-init[:SEED]`, `onnx[:MODEL.onnx]` (default: the shipped model), `imitation[:MODEL.onnx]`
-//! (the pure-learning baseline; default: its shipped model). Reads the files they name.
+//! (the pure-learning baseline; default: its shipped model), `blend[:PRIOR.json[,W[,MODEL.onnx]]]`
+//! (the learned scorer anchored to a prior; default: the shipped model and its training prior). Reads the files they name.
 
 use crate::error::{Error, Result};
 #[cfg(feature = "onnx")]
@@ -12,8 +13,8 @@ use crate::search::{LabelsScorer, RandomScorer, ScorerSpec};
 use std::path::Path;
 
 /// The names `parse_scorer` takes, for messages.
-pub const SCORER_NAMES: &str =
-    "random[:SEED], prior:FILE, labels, ik-init[:SEED], onnx[:MODEL.onnx], imitation[:MODEL.onnx]";
+pub const SCORER_NAMES: &str = "random[:SEED], prior:FILE, labels, ik-init[:SEED], onnx[:MODEL.onnx], imitation[:MODEL.onnx], \
+     blend[:PRIOR.json[,W[,MODEL.onnx]]]";
 /// Those of them that rank Θ.
 pub use crate::search::GRID_SCORER_NAMES;
 
@@ -32,25 +33,18 @@ pub fn parse_scorer(s: &str) -> Result<ScorerSpec> {
     Ok(match name {
         "random" => ScorerSpec::Grid(Box::new(RandomScorer { seed: seed("the random")? })),
         "labels" if arg.is_none() => ScorerSpec::Grid(Box::new(LabelsScorer)),
-        "prior" => {
-            let file = arg.filter(|a| !a.is_empty()).ok_or_else(|| {
-                Error::flag(format!("--scorer {s}: give the prior file, prior:FILE (made by `mpao prior`)"))
-            })?;
-            let prior = crate::io::prior::read_prior(Path::new(file))?;
-            ScorerSpec::Grid(Box::new(PriorScorer { prior, file: file.to_string() }))
-        }
+        "prior" => ScorerSpec::Grid(Box::new(prior_scorer(s, arg)?)),
         "ik-init" => ScorerSpec::IkInit { seed: seed("the ik-init")? },
         #[cfg(feature = "onnx")]
         "onnx" => {
             let m = match arg {
                 None | Some("") => LearnedScorer::shipped()?,
-                Some(file) => {
-                    let bytes = std::fs::read(file).map_err(|e| Error::io(file, e))?;
-                    LearnedScorer::from_bytes(&bytes, file).map_err(|e| Error::invalid(file, "onnx model", e))?
-                }
+                Some(file) => learned_file(file)?,
             };
             ScorerSpec::Grid(Box::new(m))
         }
+        #[cfg(feature = "onnx")]
+        "blend" => ScorerSpec::Grid(Box::new(blend_scorer(s, arg)?)),
         #[cfg(feature = "onnx")]
         "imitation" => {
             let m = match arg {
@@ -63,13 +57,56 @@ pub fn parse_scorer(s: &str) -> Result<ScorerSpec> {
             ScorerSpec::Imitation(Box::new(m))
         }
         #[cfg(not(feature = "onnx"))]
-        "onnx" | "imitation" => {
+        "onnx" | "imitation" | "blend" => {
             return Err(Error::flag(format!(
                 "--scorer {s}: this build of mpao has no ONNX models (the `onnx` feature)"
             )));
         }
         _ => return Err(Error::flag(format!("--scorer {s}: unknown scorer ({SCORER_NAMES})"))),
     })
+}
+
+/// `prior:FILE`: the file read and checked.
+fn prior_scorer(s: &str, file: Option<&str>) -> Result<PriorScorer> {
+    let file = file
+        .filter(|a| !a.is_empty())
+        .ok_or_else(|| Error::flag(format!("--scorer {s}: give the prior file, prior:FILE (made by `mpao prior`)")))?;
+    let prior = crate::io::prior::read_prior(Path::new(file))?;
+    Ok(PriorScorer { prior, file: file.to_string() })
+}
+
+#[cfg(feature = "onnx")]
+/// `blend[:PRIOR.json[,W[,MODEL.onnx]]]`: the prior (default: the shipped model's), the weight of
+/// its log-odds (finite, ≥ 0; default `blend::DEFAULT_WEIGHT`) and the model (default: the
+/// shipped one).
+fn blend_scorer(s: &str, arg: Option<&str>) -> Result<crate::search::blend::BlendScorer> {
+    use crate::search::blend;
+    let arg = arg.unwrap_or_default();
+    let mut parts = arg.splitn(3, ',');
+    let prior = match parts.next() {
+        None | Some("") => blend::shipped_prior()?,
+        file => prior_scorer(s, file)?,
+    };
+    let weight = match parts.next() {
+        None | Some("") => blend::DEFAULT_WEIGHT,
+        Some(w) => w
+            .parse::<f64>()
+            .ok()
+            .filter(|w| w.is_finite() && *w >= 0.0)
+            .ok_or_else(|| Error::flag(format!("--scorer {s}: the weight W must be a number ≥ 0, not '{w}'")))?,
+    };
+    let model = match parts.next() {
+        None | Some("") => LearnedScorer::shipped()?,
+        Some(file) => learned_file(file)?,
+    };
+    Ok(blend::BlendScorer { arg: arg.to_string(), prior, model, weight })
+}
+
+#[cfg(feature = "onnx")]
+/// A learned scorer's model file, read and checked.
+fn learned_file(file: &str) -> Result<LearnedScorer> {
+    let bytes = std::fs::read(file).map_err(|e| Error::io(file, e))?;
+    LearnedScorer::from_bytes(&bytes, file).map_err(|e| Error::invalid(file, "onnx model", e))
 }
 
 #[cfg(feature = "onnx")]

@@ -7,6 +7,8 @@
 //! scorer renders its image from the same input). The paper's IK baseline (`ik_init`) does not
 //! rank Θ: it makes its own candidates, so the search has a second entry point for it.
 
+#[cfg(feature = "onnx")]
+pub mod blend;
 pub mod eval;
 pub mod ik_init;
 #[cfg(feature = "onnx")]

@@ -96,24 +96,27 @@ impl Prior {
         })
     }
 
-    /// The rates an object of type `t` is scored with, and where they come from (its type, its
-    /// family pooled, or all types pooled — weighted by object counts).
-    pub fn rates_for(&self, t: ArticulationType) -> Option<(Vec<f64>, String)> {
+    /// The rates an object of type `t` is scored with, the training objects behind them, and
+    /// where they come from (its type, its family pooled, or all types pooled — weighted by
+    /// object counts).
+    pub fn rates_for(&self, t: ArticulationType) -> Option<(Vec<f64>, usize, String)> {
         if let Some(r) = self.types.get(t.name()) {
-            return Some((r.rates.clone(), t.name().into()));
+            return Some((r.rates.clone(), r.objects, t.name().into()));
         }
         let pool = |keep: &dyn Fn(&TypeRates) -> bool| {
             let sel: Vec<&TypeRates> = self.types.values().filter(|r| keep(r) && r.objects > 0).collect();
             let total: usize = sel.iter().map(|r| r.objects).sum();
             (total > 0).then(|| {
                 let n = sel[0].rates.len();
-                (0..n).map(|i| sel.iter().map(|r| r.rates[i] * r.objects as f64).sum::<f64>() / total as f64).collect()
+                let rates =
+                    (0..n).map(|i| sel.iter().map(|r| r.rates[i] * r.objects as f64).sum::<f64>() / total as f64);
+                (rates.collect(), total)
             })
         };
-        if let Some(r) = pool(&|r| r.family == t.family()) {
-            return Some((r, format!("{} pooled", t.family())));
+        if let Some((r, n)) = pool(&|r| r.family == t.family()) {
+            return Some((r, n, format!("{} pooled", t.family())));
         }
-        pool(&|_| true).map(|r| (r, "all types pooled".into()))
+        pool(&|_| true).map(|(r, n)| (r, n, "all types pooled".into()))
     }
 
     /// Checks the file's own consistency (after reading it).
@@ -157,20 +160,36 @@ impl Scorer for PriorScorer {
         format!("prior:{}", self.file)
     }
     fn inputs(&self, obj: &ArticulatedObject) -> serde_json::Value {
-        let from = self.prior.rates_for(obj.articulation).map(|(_, f)| f);
+        let from = self.prior.rates_for(obj.articulation).map(|(_, _, f)| f);
         serde_json::json!({"prior": self.file, "provenance": self.prior.provenance, "rates_of": from})
     }
     fn score(&self, input: &ScoreInput) -> Result<Vec<f64>> {
+        Ok(self.rates(input)?.0)
+    }
+}
+
+impl PriorScorer {
+    /// The rates of the input's object and the training objects behind them; an error when the
+    /// prior was made for another grid or set of arm configurations.
+    pub fn rates(&self, input: &ScoreInput) -> Result<(Vec<f64>, usize)> {
         if input.grid != &self.prior.grid || input.arm_configs != self.prior.arm_configs.as_slice() {
             return Err(Error::mismatch(format!(
                 "prior {} was made for another grid or set of arm configurations than the one decoding {}",
                 self.file, input.obj.id
             )));
         }
-        let (rates, _) = self
+        let (rates, objects, _) = self
             .prior
             .rates_for(input.obj.articulation)
             .ok_or_else(|| Error::mismatch(format!("prior {} has no rates", self.file)))?;
-        Ok(rates)
+        Ok((rates, objects))
+    }
+
+    /// The rates as log-odds, each smoothed as (successes + ½) / (objects + 1) (Jeffreys): a
+    /// candidate no training object solved is unlikely, not impossible, and finite.
+    pub fn log_odds(&self, input: &ScoreInput) -> Result<Vec<f64>> {
+        let (rates, n) = self.rates(input)?;
+        let n = n as f64;
+        Ok(rates.iter().map(|r| ((r * n + 0.5) / ((1.0 - r) * n + 0.5)).ln()).collect())
     }
 }

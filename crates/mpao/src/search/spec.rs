@@ -14,7 +14,8 @@ use std::collections::BTreeMap;
 
 /// The scorers by name (`io::scorer::parse_scorer`) that rank Θ (`ScorerSpec::into_grid`), for
 /// commands that need a map over it.
-pub const GRID_SCORER_NAMES: &str = "random[:SEED], prior:FILE, labels, onnx[:MODEL.onnx]";
+pub const GRID_SCORER_NAMES: &str =
+    "random[:SEED], prior:FILE, labels, onnx[:MODEL.onnx], blend[:PRIOR.json[,W[,MODEL.onnx]]]";
 
 /// A scorer of a search.
 pub enum ScorerSpec {
