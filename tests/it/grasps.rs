@@ -218,6 +218,29 @@ fn the_command_line_labels_searches_and_checks_grasps() {
     let i = p["candidate"]["index"].as_u64().unwrap() as usize;
     assert_eq!(p["candidate"]["grasp"].as_u64().unwrap_or(0) as usize, i / 7040);
     assert!(l.candidates[i].outcome.success);
+    // `blend` with a prior of pairs ranks the pairs: the model's logit of a candidate goes to each
+    // of its grasps. This drawer's own pair prior, made to dominate, finds a fingertip pair at
+    // once; with weight 0 (the model alone, the same score for a candidate's three pairs) the
+    // paper's grasp of the model's best candidate comes first, and fails.
+    let feasible: Vec<bool> = l.candidates.iter().map(|c| c.outcome.success).collect();
+    let d = Decode::preset(Decoder::Dense);
+    let own = vec![(ArticulationType::Prismatic, &feasible[..])];
+    let pair_prior = dir.path().join("pairs.json");
+    mpao::io::format::write(
+        &pair_prior,
+        &mpao::search::Prior::from_labels(&d.grid, &d.arms, own, "own".into()).unwrap(),
+    )
+    .unwrap();
+    let tries = |w: &str| {
+        let b = format!("blend:{},{w}", s(&pair_prior));
+        let (code, out, err) =
+            run(&["search", "--grasps", "3", "--scorer", &b, "--labels", s(&three), "--out", s(&plan)]);
+        assert_eq!(code, Some(0), "{out}{err}");
+        let p: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+        (p["search"]["tries"].as_u64().unwrap(), p["candidate"]["grasp"].as_u64().unwrap_or(0))
+    };
+    assert_eq!(tries("1000"), (1, 1));
+    assert!(tries("0").0 > 1);
     // Labels of 3 grasps are not those of 1: the file and the flag named.
     let (code, _, err) = run(&["search", "--scorer", "random:3", "--labels", s(&three)]);
     assert_eq!(code, Some(1), "{err}");
