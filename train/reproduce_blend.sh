@@ -4,9 +4,10 @@
 # evaluations. REAL names a folder holding SAPIEN's PartNet-Mobility objects 40147 and 41083
 # (`fetch` haosulab/SAPIEN, manualtest/partnet-mobility-dataset/), placed in the tuning kitchens;
 # APT, if given, an `import-urdf` dataset of the IAI apartment (held out: evaluated, never tuned
-# on). On the 2-core dev machine (2026-12-25): prior 11 min, tuning set 4 min, sweep 2.5 min,
-# evaluations 1 min. WORK (default ./work-blend) holds the data (~1 GB); MPAO a built binary
-# (default: this checkout's, built first); Python 3 (standard library) runs the sweep.
+# on). On the 2-core dev machine (2026-12-25, beside builds): prior 12 min, tuning set and sweep
+# 8 min, evaluations 1 min; every figure came out as in docs/learned.md. WORK (default
+# ./work-blend) holds the data (~0.5 GB); MPAO a built binary (default: this checkout's, built
+# first); Python 3 (standard library) runs the sweep.
 #   REAL=DIR [APT=DIR] train/reproduce_blend.sh [WORK]
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,7 +1,8 @@
 //! Scorers by name, as the command line gives them: `random[:SEED]`, `prior:FILE`, `labels`,
 //! `ik-init[:SEED]`, `onnx[:MODEL.onnx]` (default: the shipped model), `imitation[:MODEL.onnx]`
 //! (the pure-learning baseline; default: its shipped model), `blend[:PRIOR.json[,W[,MODEL.onnx]]]`
-//! (the learned scorer anchored to a prior; default: the shipped model and its training prior). Reads the files they name.
+//! (the learned scorer anchored to a prior; default: the shipped model and its training prior).
+//! Reads the files they name.
 
 use crate::error::{Error, Result};
 #[cfg(feature = "onnx")]
@@ -13,8 +14,8 @@ use crate::search::{LabelsScorer, RandomScorer, ScorerSpec};
 use std::path::Path;
 
 /// The names `parse_scorer` takes, for messages.
-pub const SCORER_NAMES: &str = "random[:SEED], prior:FILE, labels, ik-init[:SEED], onnx[:MODEL.onnx], imitation[:MODEL.onnx], \
-     blend[:PRIOR.json[,W[,MODEL.onnx]]]";
+pub const SCORER_NAMES: &str = "random[:SEED], prior:FILE, labels, ik-init[:SEED], onnx[:MODEL.onnx], \
+     imitation[:MODEL.onnx], blend[:PRIOR.json[,W[,MODEL.onnx]]]";
 /// Those of them that rank Θ.
 pub use crate::search::GRID_SCORER_NAMES;
 
