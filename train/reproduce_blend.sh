@@ -8,7 +8,7 @@
 # 8 min, evaluations 1 min; every figure came out as in docs/learned.md. WORK (default
 # ./work-blend) holds the data (~0.5 GB); MPAO a built binary (default: this checkout's, built
 # first); Python 3 (standard library) runs the sweep.
-#   REAL=DIR [APT=DIR] train/reproduce_blend.sh [WORK]
+#   REAL=DIR [APT=DIR] [PAIRS=1] train/reproduce_blend.sh [WORK]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 WORK=${1:-work-blend}
@@ -54,5 +54,23 @@ if [ -n "${APT:-}" ]; then
   $MPAO label --dataset "$APT" --split all --out "$WORK/apt-labels" --threads 2
   $MPAO eval --dataset "$APT" --split all --labels "$WORK/apt-labels" --scorer random --scorer "prior:$WORK/prior.json" \
     --scorer onnx --scorer "$B" --scorer-views 0,1,2,3 --out "$WORK/eval-apt"
+fi
+# PAIRS=1: the blend on (candidate, grasp) pairs (docs/grasps.md, "The learned model on pairs"):
+# a prior of 3 grasps from the same training split (22 min), seed 7272 and the apartment.
+if [ -n "${PAIRS:-}" ]; then
+  stage pairs
+  $MPAO label --dataset "$WORK/ds" --split train --grasps 3 --out "$WORK/labels3" --threads 2
+  $MPAO prior --dataset "$WORK/ds" --labels "$WORK/labels3" --out "$WORK/prior3.json"
+  sets=("$WORK/f72 test")
+  [ -n "${APT:-}" ] && sets+=("$APT all")
+  for d in "${sets[@]}"; do
+    set -- $d
+    n=$(basename "$1")
+    $MPAO label --dataset "$1" --split "$2" --grasps 3 --out "$WORK/$n-labels3" --threads 2
+    $MPAO eval --dataset "$1" --split "$2" --labels "$WORK/$n-labels3" --grasps 3 --scorer "prior:$WORK/prior3.json" \
+      --scorer "blend:$WORK/prior3.json,$W" --scorer onnx --out "$WORK/eval3-$n-pairs"
+    $MPAO eval --dataset "$1" --split "$2" --labels "$WORK/$n-labels3" --grasps 3 --scorer "prior:$WORK/prior.json" \
+      --scorer "$B" --out "$WORK/eval3-$n-rule"
+  done
 fi
 stage done
