@@ -160,7 +160,7 @@ fn shipped_prior_is_the_shipped_models_train_split() {
     let root = crate::common::root();
     let card: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(root.join("assets/models/scorer.json")).unwrap()).unwrap();
-    let p = mpao::search::blend::shipped_prior().unwrap().prior;
+    let p = mpao::io::prior::shipped_prior().unwrap().prior;
     let objects: usize = p.types.values().map(|t| t.objects).sum();
     assert_eq!(Some(objects as u64), card["training"]["data"]["train_objects"].as_u64());
     let data = "--scenes 186 --seed 2027 --variety varied";

@@ -13,11 +13,13 @@ pub fn read_prior(path: &Path) -> Result<Prior> {
     Ok(p)
 }
 
-/// Parses and checks a prior file's text; `name` stands for the file in messages.
-pub fn parse_prior(text: &str, name: &Path) -> Result<Prior> {
-    let p: Prior = format::parse(text, name)?;
-    p.validate().map_err(|m| Error::invalid(name, "prior", m))?;
-    Ok(p)
+/// The shipped model's training prior (`search::blend::SHIPPED_PRIOR`, embedded) as a scorer.
+#[cfg(feature = "onnx")]
+pub fn shipped_prior() -> Result<crate::search::prior::PriorScorer> {
+    use crate::search::blend::{SHIPPED_PRIOR, SHIPPED_PRIOR_NAME};
+    let prior: Prior = format::parse(SHIPPED_PRIOR, Path::new(SHIPPED_PRIOR_NAME))?;
+    prior.validate().map_err(|m| Error::internal(format!("the shipped prior {SHIPPED_PRIOR_NAME}: {m}")))?;
+    Ok(crate::search::prior::PriorScorer { prior, file: SHIPPED_PRIOR_NAME.into() })
 }
 
 impl crate::io::format::Format for crate::search::prior::Prior {

@@ -85,7 +85,7 @@ fn blend_scorer(s: &str, arg: Option<&str>) -> Result<crate::search::blend::Blen
     let arg = arg.unwrap_or_default();
     let mut parts = arg.splitn(3, ',');
     let prior = match parts.next() {
-        None | Some("") => blend::shipped_prior()?,
+        None | Some("") => crate::io::prior::shipped_prior()?,
         file => prior_scorer(s, file)?,
     };
     let weight = match parts.next() {

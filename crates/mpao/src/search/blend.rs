@@ -21,16 +21,10 @@ use crate::object::ArticulatedObject;
 /// prior": the best of a sweep on a tuning set that no figure is reported on).
 pub const DEFAULT_WEIGHT: f64 = 4.0;
 
-/// The shipped model's training prior (its train split's success rates) and its name.
+/// The shipped model's training prior (its train split's success rates, an `mpao.prior` file
+/// read by `io::prior::shipped_prior`) and its name.
 pub const SHIPPED_PRIOR: &str = include_str!("../../../../assets/models/scorer.prior.json");
 pub const SHIPPED_PRIOR_NAME: &str = "assets/models/scorer.prior.json";
-
-/// The shipped prior as a scorer.
-pub fn shipped_prior() -> Result<PriorScorer> {
-    let prior = crate::io::prior::parse_prior(SHIPPED_PRIOR, std::path::Path::new(SHIPPED_PRIOR_NAME))
-        .map_err(|e| Error::internal(format!("the shipped prior: {e}")))?;
-    Ok(PriorScorer { prior, file: SHIPPED_PRIOR_NAME.into() })
-}
 
 pub struct BlendScorer {
     /// The argument as given after `blend:` (for the name).
