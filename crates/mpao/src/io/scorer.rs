@@ -40,7 +40,7 @@ pub fn parse_scorer(s: &str) -> Result<ScorerSpec> {
         "onnx" => {
             let m = match arg {
                 None | Some("") => LearnedScorer::shipped()?,
-                Some(file) => learned_file(file)?,
+                Some(file) => model_file(file, LearnedScorer::from_bytes)?,
             };
             ScorerSpec::Grid(Box::new(m))
         }
@@ -50,10 +50,7 @@ pub fn parse_scorer(s: &str) -> Result<ScorerSpec> {
         "imitation" => {
             let m = match arg {
                 None | Some("") => ImitationModel::shipped()?,
-                Some(file) => {
-                    let bytes = std::fs::read(file).map_err(|e| Error::io(file, e))?;
-                    ImitationModel::from_bytes(&bytes, file).map_err(|e| Error::invalid(file, "onnx model", e))?
-                }
+                Some(file) => model_file(file, ImitationModel::from_bytes)?,
             };
             ScorerSpec::Imitation(Box::new(m))
         }
@@ -98,16 +95,16 @@ fn blend_scorer(s: &str, arg: Option<&str>) -> Result<crate::search::blend::Blen
     };
     let model = match parts.next() {
         None | Some("") => LearnedScorer::shipped()?,
-        Some(file) => learned_file(file)?,
+        Some(file) => model_file(file, LearnedScorer::from_bytes)?,
     };
     Ok(blend::BlendScorer { arg: arg.to_string(), prior, model, weight })
 }
 
 #[cfg(feature = "onnx")]
-/// A learned scorer's model file, read and checked.
-fn learned_file(file: &str) -> Result<LearnedScorer> {
+/// An ONNX model file, read and checked by the model's own loader.
+fn model_file<M>(file: &str, load: fn(&[u8], &str) -> std::result::Result<M, String>) -> Result<M> {
     let bytes = std::fs::read(file).map_err(|e| Error::io(file, e))?;
-    LearnedScorer::from_bytes(&bytes, file).map_err(|e| Error::invalid(file, "onnx model", e))
+    load(&bytes, file).map_err(|e| Error::invalid(file, "onnx model", e))
 }
 
 #[cfg(feature = "onnx")]
